@@ -1,0 +1,5 @@
+import sys
+
+from pathfinder.cli import main
+
+sys.exit(main())

@@ -1,0 +1,121 @@
+"""Every tunable number of the robot, the arena, the simulator and the agent.
+
+Defaults come from ``docs/robot-model.md`` (the MR32 board, the paper, and the
+CiberRato simulator used by the same course).  Behaviours read these models and
+never carry literals of their own, so a user can tune a run from one file.
+"""
+
+from __future__ import annotations
+
+from enum import Enum
+from typing import Literal
+
+from pydantic import BaseModel, ConfigDict, Field
+
+
+class _Model(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class IRSensorConfig(_Model):
+    """One Sharp IR obstacle sensor on the body edge, pointing outwards."""
+
+    name: Literal["left", "front", "right"]
+    angle_deg: float = Field(description="mounting angle, CCW from straight ahead")
+    radius_m: float = Field(0.1, description="distance of the sensor from the body centre")
+
+
+class RobotConfig(_Model):
+    """The MR32 differential-drive robot."""
+
+    wheel_base_m: float = Field(0.165, gt=0, description="wheel-to-wheel distance")
+    wheel_diameter_m: float = Field(0.0806, gt=0, description="nominal wheel diameter")
+    ticks_per_rev: int = Field(1000, gt=0, description="encoder pulses per wheel turn (100 x gear 10)")
+    body_radius_m: float = Field(0.1, gt=0, description="the body is about 20 cm wide")
+    max_speed_mps: float = Field(0.63, gt=0, description="wheel speed at command 100")
+    cycle_ms: int = Field(40, description="application loop period (SENSORS frame period)")
+    physics_ms: int = Field(10, description="odometry / physics sub-step period")
+    motor_lag: float = Field(
+        0.5, ge=0, lt=1, description="first-order lag per 50 ms: out = (1-lag)*in + lag*prev"
+    )
+    ir_sensors: tuple[IRSensorConfig, ...] = (
+        IRSensorConfig(name="left", angle_deg=45.0),
+        IRSensorConfig(name="front", angle_deg=0.0),
+        IRSensorConfig(name="right", angle_deg=-45.0),
+    )
+    ground_sensor_forward_m: float = Field(0.06, description="line sensors sit ahead of the centre")
+    ground_sensor_spacing_m: float = Field(0.012, description="lateral spacing of the 5 line sensors")
+
+
+class IRModelConfig(_Model):
+    """The Sharp sensor's response: ``ADC = gain / d_cm + offset`` (the inverse of the paper's law)."""
+
+    gain: float = Field(6200.0, description="the paper's numerator")
+    offset: float = Field(80.0, description="ADC at infinite distance")
+    min_range_cm: float = Field(10.0, description="closer objects read as this distance")
+    max_range_cm: float = Field(80.0, description="beyond this the sensor sees nothing")
+    cone_half_angle_deg: float = Field(4.0, ge=0, description="half-width of the narrow beam")
+    cone_rays: int = Field(3, ge=1, description="rays cast across the beam; the nearest hit wins")
+
+
+class ArenaConfig(_Model):
+    cell_m: float = Field(0.45, gt=0, description="cell pitch of the labyrinth grid")
+    wall_thickness_m: float = Field(0.02, gt=0, lt=0.2)
+    area_size_m: float = Field(0.35, gt=0, description="side of the black start / target squares")
+
+
+class NoisePreset(str, Enum):
+    none = "none"
+    default = "default"
+    high = "high"
+
+
+class NoiseConfig(_Model):
+    """Every random effect of the simulator; each draw comes from one seeded generator."""
+
+    motor_sigma: float = Field(0.015, ge=0, description="multiplicative motor noise per step (CiberRato)")
+    wheel_diameter_sigma: float = Field(
+        0.002, ge=0, description="relative error of each true wheel diameter, drawn once per run"
+    )
+    wheel_base_sigma: float = Field(
+        0.005, ge=0, description="relative error of the true wheel base, drawn once per run"
+    )
+    slip_sigma: float = Field(0.01, ge=0, description="relative wheel slip per physics step")
+    ir_sigma_adc: float = Field(4.0, ge=0, description="additive ADC noise on each IR reading")
+    ir_sigma_rel: float = Field(0.01, ge=0, description="multiplicative distance noise on each IR reading")
+    ground_flip_prob: float = Field(0.0, ge=0, le=1, description="chance a ground bit reads wrong")
+
+    @classmethod
+    def preset(cls, name: NoisePreset | str) -> NoiseConfig:
+        preset = NoisePreset(name)
+        if preset is NoisePreset.none:
+            return cls(
+                motor_sigma=0,
+                wheel_diameter_sigma=0,
+                wheel_base_sigma=0,
+                slip_sigma=0,
+                ir_sigma_adc=0,
+                ir_sigma_rel=0,
+                ground_flip_prob=0,
+            )
+        if preset is NoisePreset.high:
+            return cls(
+                motor_sigma=0.03,
+                wheel_diameter_sigma=0.005,
+                wheel_base_sigma=0.01,
+                slip_sigma=0.02,
+                ir_sigma_adc=8.0,
+                ir_sigma_rel=0.03,
+                ground_flip_prob=0.002,
+            )
+        return cls()
+
+
+class SimConfig(_Model):
+    """Everything the simulated world needs besides the maze and the seed."""
+
+    robot: RobotConfig = RobotConfig()
+    arena: ArenaConfig = ArenaConfig()
+    ir: IRModelConfig = IRModelConfig()
+    noise: NoiseConfig = NoiseConfig()
+    battery_dv: int = Field(112, description="reported battery voltage, decivolts")

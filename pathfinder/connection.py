@@ -1,0 +1,148 @@
+"""The one interface every robot source implements: simulator, serial link, mocks.
+
+Like httpx's transports, the caller picks the implementation; the runtime only
+ever sees ``RobotConnection``.  The frame and command types mirror the
+``SENSORS`` and ``COMMAND`` messages of link protocol v1 (docs/robot-link-v1.md)
+one to one, so the serial link fits without translation.
+"""
+
+from __future__ import annotations
+
+import abc
+from dataclasses import dataclass, field
+from enum import Enum, IntEnum, IntFlag
+
+
+class Command(IntEnum):
+    """``COMMAND.command`` of the link protocol."""
+
+    ARM = 1
+    DISARM = 2
+    ESTOP = 3
+    CLEAR_ESTOP = 4
+    RESET_ODOMETRY = 5
+
+
+class CommandResult(IntEnum):
+    """``COMMAND_ACK.result`` of the link protocol."""
+
+    DONE = 0
+    REFUSED = 1
+    UNKNOWN = 2
+
+
+class RobotStatus(IntFlag):
+    """``SENSORS.status`` bits."""
+
+    ARMED = 1
+    ESTOP = 2
+    WATCHDOG = 4
+    START_BUTTON = 8
+    STOP_BUTTON = 16
+
+
+@dataclass(frozen=True, slots=True)
+class SensorFrame:
+    """One ``SENSORS`` message plus the local time it arrived (``received_s``).
+
+    Odometry (``x_mm``, ``y_mm``, ``theta_mrad``) is in the robot's own frame:
+    its pose at boot or at the last RESET_ODOMETRY, +x ahead, +y to the left.
+    """
+
+    t_ms: int
+    ir_left: int
+    ir_front: int
+    ir_right: int
+    ground: int
+    x_mm: int
+    y_mm: int
+    theta_mrad: int
+    ticks_left: int
+    ticks_right: int
+    status: int
+    battery_dv: int
+    received_s: float = 0.0
+    boot_id: int = 0
+
+    @property
+    def ground_bits(self) -> tuple[bool, ...]:
+        """The five line sensors, left to right; True is black floor."""
+        return tuple(bool(self.ground >> i & 1) for i in range(5))
+
+
+class LinkState(str, Enum):
+    """Where a connection is in its life; the dashboard's connection pill shows it."""
+
+    DISCONNECTED = "disconnected"
+    CONNECTING = "connecting"
+    LIVE = "live"
+    STALE = "stale"
+    LOST = "lost"
+    CLOSED = "closed"
+
+
+@dataclass(slots=True)
+class LinkStatus:
+    """A snapshot of a connection's health, for ``GET /api/state`` and the stream."""
+
+    kind: str
+    state: LinkState = LinkState.DISCONNECTED
+    boot_id: int | None = None
+    firmware: int | None = None
+    cycle_ms: int | None = None
+    reconnects: int = 0
+    counters: dict[str, int] = field(default_factory=dict)
+    detail: str = ""
+
+    def to_json(self) -> dict[str, object]:
+        return {
+            "kind": self.kind,
+            "state": self.state.value,
+            "boot_id": self.boot_id,
+            "firmware": self.firmware,
+            "cycle_ms": self.cycle_ms,
+            "reconnects": self.reconnects,
+            "counters": dict(self.counters),
+            "detail": self.detail,
+        }
+
+
+class ConnectionError_(RuntimeError):
+    """The robot cannot be reached or refused the session (message says why)."""
+
+
+class LinkLost(ConnectionError_):
+    """The link went down while in use; the run must pause with motors at zero."""
+
+
+class RobotConnection(abc.ABC):
+    """A robot the runtime can drive.
+
+    ``read_frame`` yields SENSORS frames in order.  ``send_motors`` is called
+    from the control cycle once per frame (the link protocol's rule), so a
+    lockstep simulator may use it as the signal that the runtime has answered.
+    """
+
+    @abc.abstractmethod
+    async def connect(self) -> None:
+        """Open the link and complete the handshake; raise ConnectionError_ if impossible."""
+
+    @abc.abstractmethod
+    async def close(self) -> None:
+        """Stop the motors where possible and release the link; safe to call twice."""
+
+    @abc.abstractmethod
+    async def read_frame(self) -> SensorFrame:
+        """The next SENSORS frame; raises LinkLost if the link went down."""
+
+    @abc.abstractmethod
+    async def send_motors(self, left: int, right: int, ttl_ms: int = 200) -> None:
+        """Wheel speed targets −100…100, valid for ``ttl_ms`` on the robot."""
+
+    @abc.abstractmethod
+    async def command(self, command: Command) -> CommandResult:
+        """Send a COMMAND and wait for its acknowledgement."""
+
+    @abc.abstractmethod
+    def status(self) -> LinkStatus:
+        """Current link health; cheap, never blocks."""
