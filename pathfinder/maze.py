@@ -40,8 +40,10 @@ class Maze:
     )
 
     def __post_init__(self) -> None:
-        if not (1 <= self.width and 1 <= self.height):
-            raise MazeError(f"{self.name}: size must be at least 1 x 1, not {self.width} x {self.height}")
+        if self.width < 1 or self.height < 1:
+            raise MazeError(
+                f"{self.name}: size must be at least 1 x 1, not {self.width} x {self.height}"
+            )
         if len(self.horizontal) != self.height + 1 or any(
             len(row) != self.width for row in self.horizontal
         ):
@@ -52,7 +54,9 @@ class Maze:
             raise MazeError(f"{self.name}: vertical wall grid has the wrong shape")
         for cell in (self.start, *self.targets):
             if not self.contains(cell):
-                raise MazeError(f"{self.name}: cell {cell} lies outside the {self.width} x {self.height} maze")
+                raise MazeError(
+                    f"{self.name}: cell {cell} lies outside the {self.width} x {self.height} maze"
+                )
 
     # -- construction -----------------------------------------------------
 
@@ -177,7 +181,18 @@ class Maze:
             for x in range(self.width + 1):
                 row += "|" if self.vertical[cy][x] else " "
                 if x < self.width:
-                    mark = "S" if (x, cy) == self.start else "G" if (x, cy) in self.targets else " "
-                    row += f" {mark} "
+                    row += f" {self._text_mark((x, cy))} "
             lines.append(row.rstrip())
         return "\n".join(lines) + "\n"
+
+    def _text_mark(self, cell: Cell) -> str:
+        """``S``, ``G`` or blank; a start at ``(0, 0)`` inside the goal is written ``G``.
+
+        The text format has one mark per cell and an unmarked start means
+        ``(0, 0)``, so that case survives a round trip; a start elsewhere inside
+        the goal area cannot be written and keeps ``S``.
+        """
+        in_goal = cell in self.targets
+        if cell == self.start and not (in_goal and cell == (0, 0)):
+            return "S"
+        return "G" if in_goal else " "

@@ -1,0 +1,56 @@
+"""AvoidCollision: the reflex that keeps the body off the walls.
+
+Active when an IR sensor says a wall is very close; it stops, backs off from a
+front wall or turns away from the nearer side wall, and lets go only once
+there is room again (with a margin, so it does not flicker on and off).
+"""
+
+from __future__ import annotations
+
+from pathfinder.behaviours.base import Behaviour
+from pathfinder.behaviours.context import Context
+from pathfinder.motion import STOP, WheelTargets
+
+_RELEASE_MARGIN_CM = 2.0  # hysteresis: how much clearer than the trigger before letting go
+
+
+class AvoidCollision(Behaviour):
+    name = "AvoidCollision"
+    description = "Obstacle avoidance"
+
+    def _too_close(self, ctx: Context, margin: float) -> str | None:
+        p = ctx.perception
+        if p is None:
+            return None
+        cfg = ctx.config.behaviours
+        left, front, right = p.ir_cm
+        if front <= cfg.avoid_front_cm + margin:
+            return "front"
+        if left <= cfg.avoid_side_cm + margin or right <= cfg.avoid_side_cm + margin:
+            return "left" if left <= right else "right"
+        return None
+
+    def test(self, ctx: Context) -> bool:
+        margin = _RELEASE_MARGIN_CM if self.state != "idle" else 0.0
+        return self._too_close(ctx, margin) is not None
+
+    def execute(self, ctx: Context) -> WheelTargets:
+        side = self._too_close(ctx, _RELEASE_MARGIN_CM) or "front"
+        speed = ctx.config.motion.reverse_speed
+        self.state = f"clearing {side}"
+        if side == "front":
+            return WheelTargets(-speed, -speed)
+        if side == "left":  # turn right, away from the left wall
+            return WheelTargets(speed * 0.6, -speed * 0.6)
+        return WheelTargets(-speed * 0.6, speed * 0.6)
+
+    def terminate(self, ctx: Context) -> None:
+        self.state = "idle"
+
+    def initialise(self, ctx: Context) -> None:
+        ctx.log("AvoidCollision: too close to a wall")
+        self.state = "clearing"
+
+    @staticmethod
+    def brake() -> WheelTargets:
+        return STOP

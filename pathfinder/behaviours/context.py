@@ -1,0 +1,83 @@
+"""What every behaviour can see and change: the agent's blackboard for one run.
+
+Behaviours never talk to each other directly.  One sets ``path`` and
+FollowPath (a higher priority) picks it up; one changes ``phase`` and the
+arbiter switches priority lists; CorrectPosition reports an offset and the
+agent forwards it to the filter.  Keeping all of that here makes each
+behaviour's test and execute a pure function of this object.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from enum import Enum
+
+from pathfinder.filters import Perception
+from pathfinder.gridmap import GridMap
+from pathfinder.runtime.agent_config import AgentConfig
+from pathfinder.types import Cell, Heading, Pose
+
+
+class Phase(str, Enum):
+    SEARCHING = "searching"  # looking for the target area
+    PROVING = "proving"  # target found; making sure the known way home is the shortest
+    RETURNING = "returning"  # on the way home from the target
+    HOME = "home"  # stopped at the start: the run is over
+    EXHAUSTED = "exhausted"  # everything reachable explored, no target: the run is over
+
+    @property
+    def finished(self) -> bool:
+        return self in (Phase.HOME, Phase.EXHAUSTED)
+
+
+@dataclass
+class Context:
+    config: AgentConfig
+    map: GridMap
+    pose: Pose
+    perception: Perception | None = None
+    phase: Phase = Phase.SEARCHING
+    path: list[Cell] = field(default_factory=list)  # FollowPath's waypoints, next first
+    path_purpose: str = ""
+    target_cell: Cell | None = None
+    still_cycles: int = 0  # consecutive cycles with both wheels commanded to ~0
+    resting_cycles: int = 0  # consecutive cycles without forward motion (turning allowed)
+    log_lines: list[str] = field(default_factory=list)
+    _offsets: list[Pose] = field(default_factory=list)
+
+    @property
+    def cell_m(self) -> float:
+        return self.config.cell_m
+
+    @property
+    def cell(self) -> Cell:
+        return (math.floor(self.pose.x / self.cell_m), math.floor(self.pose.y / self.cell_m))
+
+    def centre(self, cell: Cell) -> tuple[float, float]:
+        return ((cell[0] + 0.5) * self.cell_m, (cell[1] + 0.5) * self.cell_m)
+
+    def off_centre(self, cell: Cell | None = None) -> float:
+        cx, cy = self.centre(cell or self.cell)
+        return math.hypot(self.pose.x - cx, self.pose.y - cy)
+
+    @property
+    def heading(self) -> Heading:
+        return Heading.from_angle(self.pose.theta)
+
+    def log(self, message: str) -> None:
+        self.log_lines.append(message)
+
+    def report_offset(self, corrected: Pose) -> None:
+        """The robot is really at ``corrected``: tell the filter, and believe it now."""
+        offset = corrected.compose(self.pose.inverse())
+        self._offsets.append(offset)
+        self.pose = corrected
+
+    def take_offsets(self) -> list[Pose]:
+        offsets, self._offsets = self._offsets, []
+        return offsets
+
+    def set_path(self, cells: list[Cell], purpose: str) -> None:
+        self.path = list(cells)
+        self.path_purpose = purpose

@@ -1,0 +1,170 @@
+"""The paper's sensor module: circular buffers, filters and position offsets.
+
+Obstacle distances are median-filtered (the IR sensors' outliers are spikes);
+everything else gets a weighted average with weights 1…N, newest heaviest, and
+the heading is averaged through sin/cos so that 355° and 5° average to 0°.
+Odometry arrives in the robot's boot frame; the filter maps it into the arena
+through a transform that starts at the start cell and absorbs every position
+offset the behaviours report, so all later readings include it.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+from pathfinder.config import IRModelConfig
+from pathfinder.connection import SensorFrame
+from pathfinder.runtime.agent_config import FilterConfig
+from pathfinder.types import Pose, wrap_angle
+
+
+class CircularBuffer:
+    """The newest ``size`` values, oldest first."""
+
+    def __init__(self, size: int) -> None:
+        self._items: deque[float] = deque(maxlen=size)
+
+    def push(self, value: float) -> None:
+        self._items.append(value)
+
+    def clear(self) -> None:
+        self._items.clear()
+
+    def values(self) -> list[float]:
+        return list(self._items)
+
+    def __len__(self) -> int:
+        return len(self._items)
+
+
+def weighted_average(values: Sequence[float]) -> float:
+    """Weights 1…N, the newest (last) value heaviest."""
+    if not values:
+        raise ValueError("no values to average")
+    total = sum((i + 1) * v for i, v in enumerate(values))
+    return total / (len(values) * (len(values) + 1) / 2)
+
+
+def angle_average(angles: Sequence[float]) -> float:
+    """Weighted average of angles through their unit vectors (radians)."""
+    if not angles:
+        raise ValueError("no angles to average")
+    s = sum((i + 1) * math.sin(a) for i, a in enumerate(angles))
+    c = sum((i + 1) * math.cos(a) for i, a in enumerate(angles))
+    return math.atan2(s, c)
+
+
+def median(values: Sequence[float]) -> float:
+    """Middle value, or the mean of the two middle values for an even count."""
+    if not values:
+        raise ValueError("no values for a median")
+    ordered = sorted(values)
+    mid = len(ordered) // 2
+    if len(ordered) % 2:
+        return ordered[mid]
+    return (ordered[mid - 1] + ordered[mid]) / 2
+
+
+def adc_to_cm(adc: float, ir: IRModelConfig, lo: float, hi: float) -> float:
+    """The paper's law ``d = 6200 / (ADC − 80)``, clamped to ``lo…hi`` cm."""
+    excess = adc - ir.offset
+    if excess <= 0:
+        return hi
+    return min(hi, max(lo, ir.gain / excess))
+
+
+@dataclass(frozen=True, slots=True)
+class Perception:
+    """One filtered view of the robot, what behaviours decide on."""
+
+    t: float  # robot time, s
+    received_s: float  # local clock time the frame arrived
+    pose: Pose  # arena pose from the newest odometry, offsets included
+    pose_avg: Pose  # weighted average of the buffered poses
+    ir_cm: tuple[float, float, float]  # median, left / front / right
+    ir_latest_cm: tuple[float, float, float]  # newest reading only, for moving looks
+    ground: tuple[float, ...]  # weighted share of black per line sensor
+    black: bool
+    status: int
+    offset_seq: int  # how many reported offsets this perception includes
+    frame: SensorFrame
+
+
+class SensorFilter:
+    """Turns SENSORS frames into Perceptions; one instance per run."""
+
+    def __init__(self, config: FilterConfig, ir: IRModelConfig, origin: Pose) -> None:
+        self.config = config
+        self.ir = ir
+        self.transform = origin  # odometry frame → arena frame
+        self.offset_seq = 0
+        size = config.buffer_size
+        self._ir = [CircularBuffer(size) for _ in range(3)]
+        self._ground = [CircularBuffer(size) for _ in range(5)]
+        self._x = CircularBuffer(size)
+        self._y = CircularBuffer(size)
+        self._theta = CircularBuffer(size)
+
+    def report_offset(self, correction: Pose) -> None:
+        """Apply a pose correction reported by a behaviour to every later reading.
+
+        ``correction`` is a world-frame rigid motion: the corrected pose is
+        ``correction ⊕ pose``.  The buffered poses move with it so the
+        averages do not mix corrected and uncorrected readings.
+        """
+        self.transform = correction.compose(self.transform)
+        moved = [
+            correction.compose(Pose(x, y, th))
+            for x, y, th in zip(self._x.values(), self._y.values(), self._theta.values(), strict=True)
+        ]
+        for buf in (self._x, self._y, self._theta):
+            buf.clear()
+        for p in moved:
+            self._x.push(p.x)
+            self._y.push(p.y)
+            self._theta.push(p.theta)
+        self.offset_seq += 1
+
+    def rebase(self, origin: Pose) -> None:
+        """The robot's odometry started over (reboot, RESET_ODOMETRY): map it to ``origin``."""
+        self.transform = origin
+        for buf in (self._x, self._y, self._theta):
+            buf.clear()
+
+    def update(self, frame: SensorFrame) -> Perception:
+        cfg = self.config
+        odo = Pose(frame.x_mm / 1000.0, frame.y_mm / 1000.0, frame.theta_mrad / 1000.0)
+        pose = self.transform.compose(odo)
+        self._x.push(pose.x)
+        self._y.push(pose.y)
+        self._theta.push(pose.theta)
+        latest = []
+        for buf, adc in zip(self._ir, (frame.ir_left, frame.ir_front, frame.ir_right), strict=True):
+            cm = adc_to_cm(adc, self.ir, cfg.ir_min_cm, cfg.ir_max_cm)
+            buf.push(cm)
+            latest.append(cm)
+        for i, buf in enumerate(self._ground):
+            buf.push(float(frame.ground >> i & 1))
+        ground = tuple(weighted_average(b.values()) for b in self._ground)
+        pose_avg = Pose(
+            weighted_average(self._x.values()),
+            weighted_average(self._y.values()),
+            wrap_angle(angle_average(self._theta.values())),
+        )
+        ir_cm = (median(self._ir[0].values()), median(self._ir[1].values()), median(self._ir[2].values()))
+        return Perception(
+            t=frame.t_ms / 1000.0,
+            received_s=frame.received_s,
+            pose=pose,
+            pose_avg=pose_avg,
+            ir_cm=ir_cm,
+            ir_latest_cm=(latest[0], latest[1], latest[2]),
+            ground=ground,
+            black=sum(ground) / len(ground) >= cfg.ground_black_fraction,
+            status=frame.status,
+            offset_seq=self.offset_seq,
+            frame=frame,
+        )

@@ -1,0 +1,143 @@
+"""Configuration of the agent and its runtime: filters, motion, behaviours, actors.
+
+Every threshold a behaviour uses is here with the reason for its default, so
+tuning never means editing a behaviour.  Distances are in the unit the code
+compares them in (cm for IR readings, metres for poses).
+"""
+
+from __future__ import annotations
+
+from enum import Enum
+
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+from pathfinder.config import IRModelConfig, RobotConfig
+
+
+class _Model(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class Strategy(str, Enum):
+    """How the robot decides it may go home."""
+
+    proven = "proven"  # explore until the known route home is provably the shortest
+    paper = "paper"  # the paper: Dijkstra over what is known once the target is found
+
+
+class FilterConfig(_Model):
+    """The paper's sensor module."""
+
+    buffer_size: int = Field(5, ge=1, le=50, description="circular buffer length (the paper's 5)")
+    ir_min_cm: float = Field(10.0, description="IR distances are clamped to 10…70 cm (the paper)")
+    ir_max_cm: float = Field(70.0)
+    ground_black_fraction: float = Field(
+        0.5, description="weighted share of black line sensors that counts as black floor"
+    )
+
+
+class MotionConfig(_Model):
+    """Motion primitives and the slew limiter (units: wheel command −100…100)."""
+
+    slew_step: float = Field(5.0, gt=0, description="largest change of a wheel command per cycle")
+    cruise: float = Field(45.0, description="straight-line speed between cells (≈0.28 m/s)")
+    approach_gain: float = Field(220.0, description="speed per metre left to the waypoint")
+    min_drive: float = Field(8.0, description="smallest forward command that still moves")
+    heading_gain: float = Field(90.0, description="steering command per radian of heading error")
+    cross_track_gain: float = Field(4.0, description="rad of heading correction per metre off line")
+    rotate_max: float = Field(28.0, description="wheel speed of an in-place rotation")
+    rotate_gain: float = Field(60.0, description="rotation command per radian left")
+    rotate_min: float = Field(6.0, description="smallest rotation command that still turns")
+    rotate_first_rad: float = Field(0.35, description="turn in place first beyond this heading error")
+    arrive_m: float = Field(0.02, description="a waypoint is reached within this distance")
+    align_rad: float = Field(0.03, description="a rotation is done within this heading error")
+    reverse_speed: float = Field(15.0, description="backing-off speed of AvoidCollision")
+
+
+class SurveyConfig(_Model):
+    """How wall sightings are turned into map connections."""
+
+    front_wall_cm: float = Field(25.0, description="stopped at a centre: a front wall reads ≈11.5 cm")
+    front_free_cm: float = Field(35.0, description="…and an open side reads ≥ 56 cm")
+    approach_window_m: tuple[float, float] = Field(
+        (0.05, 0.16), description="along-track distance before a centre where approach looks count"
+    )
+    approach_wall_cm: float = Field(20.0, description="front reading minus distance left, wall")
+    approach_free_cm: float = Field(35.0, description="front reading minus distance left, open")
+    side_window_m: tuple[float, float] = Field(
+        (0.06, 0.16), description="the 45° rays hit the next cell's side walls from here"
+    )
+    side_wall_cm: float = Field(26.0, description="a side wall reads ≈20 cm from the window")
+    side_free_cm: float = Field(31.0, description="an open side reads ≥ 32 cm from the window")
+    min_samples: int = Field(3, ge=1, description="side/approach samples needed for a verdict")
+    on_line_m: float = Field(0.05, description="largest lateral offset for side looks")
+    on_axis_rad: float = Field(0.12, description="largest heading error for any look")
+    centre_m: float = Field(0.035, description="a front look needs the robot this near a centre")
+    settle_cycles: int = Field(5, description="cycles stopped before a front look (buffer refresh)")
+
+
+class LocaliserConfig(_Model):
+    """The wall-based pose corrector that feeds CorrectPosition and the filter offsets."""
+
+    enabled: bool = True
+    sigma_per_m: float = Field(0.01, description="position drift σ added per metre travelled")
+    sigma_theta_per_rad: float = Field(0.02, description="heading drift σ per radian turned")
+    sigma_theta_per_m: float = Field(0.015, description="heading drift σ per metre travelled")
+    ir_sigma_m: float = Field(0.006, description="σ of one IR range at short distance")
+    ir_sigma_rel: float = Field(0.03, description="extra σ per metre of range")
+    max_range_m: float = Field(0.42, description="only walls nearer than this are used")
+    gate_m: float = Field(0.05, description="readings further than this from the prediction are ignored")
+    post_margin_m: float = Field(0.03, description="ignore hits this near a cell corner")
+    min_incidence_cos: float = Field(0.35, description="ignore rays more grazing than ~70°")
+
+
+class BehaviourConfig(_Model):
+    avoid_front_cm: float = Field(10.0, description="front reading at or below this is too close")
+    avoid_side_cm: float = Field(11.0, description="side reading at or below this is too close")
+    correct_threshold_m: float = Field(0.05, description="CorrectPosition: off by more than 5 cm")
+    home_tolerance_m: float = Field(0.06, description="StopAtStartingPosition: this near the centre")
+    turn_cost: float = Field(0.0, ge=0, description="extra path cost per 90° turn, in cells")
+    searching: tuple[str, ...] = (
+        "StopAtBeaconArea",
+        "AvoidCollision",
+        "CorrectPosition",
+        "FollowPath",
+        "ExploreLabyrinth",
+    )
+    returning: tuple[str, ...] = (
+        "StopAtStartingPosition",
+        "AvoidCollision",
+        "CorrectPosition",
+        "FollowPath",
+        "ReturnHome",
+    )
+
+
+class RuntimeConfig(_Model):
+    queue_size: int = Field(2, ge=1, description="bounded actor queues; the oldest frame is dropped")
+    stale_after_s: float = Field(0.2, description="older sensor data makes the robot stand still")
+    motors_ttl_ms: int = Field(200, ge=1, le=1000, description="MOTORS ttl (the link's rule)")
+    max_sim_time_s: float = Field(1800.0, gt=0, description="a run gives up after this robot time")
+    map_publish_every: int = Field(1, ge=1, description="publish the map every N changes")
+
+
+class AgentConfig(_Model):
+    strategy: Strategy = Strategy.proven
+    robot: RobotConfig = RobotConfig()
+    ir: IRModelConfig = IRModelConfig()
+    cell_m: float = Field(0.45, gt=0)
+    filter: FilterConfig = FilterConfig()
+    motion: MotionConfig = MotionConfig()
+    survey: SurveyConfig = SurveyConfig()
+    localiser: LocaliserConfig = LocaliserConfig()
+    behaviours: BehaviourConfig = BehaviourConfig()
+    runtime: RuntimeConfig = RuntimeConfig()
+
+    @model_validator(mode="after")
+    def _known_behaviours(self) -> AgentConfig:
+        from pathfinder.behaviours.registry import BEHAVIOURS
+
+        for name in (*self.behaviours.searching, *self.behaviours.returning):
+            if name not in BEHAVIOURS:
+                raise ValueError(f"unknown behaviour {name!r}; known: {', '.join(BEHAVIOURS)}")
+        return self

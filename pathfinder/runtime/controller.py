@@ -1,0 +1,205 @@
+"""Start, stop, reset and e-stop of runs, as an explicit state machine.
+
+The controller is what the REST API and the CLI drive.  Like starlette's
+``WebSocketState`` it refuses illegal transitions with a reason instead of
+guessing (start while running, reset while running), which the API answers
+with 409.  Each run is a ``Session``; the controller owns the one task that
+drives it, and cancels it on stop.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import itertools
+import logging
+from enum import Enum
+from typing import Any, Literal
+
+from pathfinder.clock import Clock, MonotonicClock
+from pathfinder.connection import LinkLost
+from pathfinder.runtime.agent_config import AgentConfig
+from pathfinder.runtime.session import Session
+from pathfinder.runtime.source import RobotSource
+from pathfinder.runtime.telemetry import TelemetryHub
+
+log = logging.getLogger(__name__)
+
+
+class RunState(str, Enum):
+    IDLE = "idle"  # ready; nothing has moved since the last reset
+    RUNNING = "running"
+    STOPPED = "stopped"  # stopped by the user; start resumes, reset starts over
+    PAUSED = "paused"  # the link was lost: motors at zero until the user starts again
+    FINISHED = "finished"  # home, target not found, or timed out
+    ESTOPPED = "estopped"  # emergency stop latched; only reset leaves it
+    FAILED = "failed"  # an actor failed; the error is in the state
+
+
+_ALLOWED: dict[str, frozenset[RunState]] = {
+    "start": frozenset({RunState.IDLE, RunState.STOPPED, RunState.PAUSED}),
+    "stop": frozenset({RunState.RUNNING, RunState.PAUSED}),
+    "reset": frozenset(set(RunState) - {RunState.RUNNING}),
+    "estop": frozenset(RunState),
+    "configure": frozenset(set(RunState) - {RunState.RUNNING, RunState.PAUSED}),
+}
+
+
+class IllegalTransition(RuntimeError):
+    """The requested action is not allowed in the current state (HTTP 409)."""
+
+    def __init__(self, action: str, state: RunState) -> None:
+        hint = {
+            RunState.RUNNING: "stop the run first",
+            RunState.FINISHED: "the run has finished; reset to start a new one",
+            RunState.ESTOPPED: "the emergency stop is latched; reset to clear it",
+            RunState.FAILED: "the run failed; reset to start a new one",
+            RunState.PAUSED: "the link was lost; start to resume or stop",
+        }.get(state, "")
+        super().__init__(f"cannot {action} while {state.value}" + (f": {hint}" if hint else ""))
+        self.action = action
+        self.state = state
+
+
+class Controller:
+    """Owns the current session and the task that drives it."""
+
+    def __init__(
+        self,
+        source: RobotSource,
+        config: AgentConfig | None = None,
+        *,
+        clock: Clock | None = None,
+        hub: TelemetryHub | None = None,
+    ) -> None:
+        self.source = source
+        self.config = config or AgentConfig()
+        self.clock = clock or MonotonicClock()
+        self.hub = hub or TelemetryHub()
+        self.state = RunState.IDLE
+        self.error: str | None = None
+        self._run_ids = itertools.count(1)
+        self.run_id = next(self._run_ids)
+        self._session: Session | None = None
+        self._task: asyncio.Task[None] | None = None
+        self._lock = asyncio.Lock()
+
+    # -- transitions --------------------------------------------------------
+
+    def _require(self, action: str) -> None:
+        if self.state not in _ALLOWED[action]:
+            raise IllegalTransition(action, self.state)
+
+    def _set(self, state: RunState, reason: str = "") -> None:
+        self.state = state
+        self.hub.publish(
+            {"type": "state", "state": state.value, "run_id": self.run_id, "reason": reason}
+        )
+
+    async def start(self) -> None:
+        async with self._lock:
+            self._require("start")
+            if self._session is None:
+                self._session = Session(self.source, self.config, self.clock, self.hub, self.run_id)
+                await self._session.open()
+            else:
+                await self._session.resume()
+            self.error = None
+            self._task = asyncio.create_task(self._drive(self._session), name="session")
+            self._set(RunState.RUNNING)
+
+    async def stop(self) -> None:
+        async with self._lock:
+            self._require("stop")
+            await self._cancel_task()
+            if self._session is not None:
+                await self._session.halt()
+            self._set(RunState.STOPPED, "stopped by the user")
+
+    async def reset(self) -> None:
+        async with self._lock:
+            self._require("reset")
+            await self._cancel_task()
+            if self._session is not None:
+                await self._session.close()
+                self._session = None
+            self.error = None
+            self.run_id = next(self._run_ids)
+            self._set(RunState.IDLE, "reset")
+
+    async def estop(self) -> None:
+        """Always allowed and idempotent: motors stop at once and stay stopped."""
+        if self._session is not None:
+            await self._session.estop()
+        await self._cancel_task()
+        self._set(RunState.ESTOPPED, "emergency stop")
+
+    def configure(self, source: RobotSource) -> None:
+        """Swap the robot source (e.g. a new simulated maze); only while not moving."""
+        self._require("configure")
+        if self._session is not None:
+            raise IllegalTransition("configure", self.state)
+        self.source = source
+
+    async def aclose(self) -> None:
+        await self._cancel_task()
+        if self._session is not None:
+            await self._session.close()
+            self._session = None
+
+    async def wait_finished(self) -> None:
+        """Wait until the driving task has ended (finished, failed or paused)."""
+        if self._task is not None:
+            with contextlib.suppress(asyncio.CancelledError):
+                await asyncio.shield(self._task)
+
+    # -- the driving task ---------------------------------------------------
+
+    async def _drive(self, session: Session) -> None:
+        try:
+            outcome = await session.run()
+        except asyncio.CancelledError:
+            raise
+        except LinkLost as exc:
+            await session.halt()
+            self._set(RunState.PAUSED, f"link lost: {exc}")
+        except Exception as exc:  # an actor failed: stop cleanly and say why
+            log.exception("run failed")
+            self.error = f"{type(exc).__name__}: {exc}"
+            with contextlib.suppress(Exception):
+                await session.halt()
+            self._set(RunState.FAILED, self.error)
+        else:
+            self._set(RunState.FINISHED, outcome)
+
+    async def _cancel_task(self) -> None:
+        task, self._task = self._task, None
+        if task is not None and not task.done():
+            task.cancel()
+            with contextlib.suppress(asyncio.CancelledError):
+                await task
+
+    # -- views --------------------------------------------------------------
+
+    @property
+    def session(self) -> Session | None:
+        return self._session
+
+    def snapshot(self) -> dict[str, Any]:
+        """Everything ``GET /api/state`` shows."""
+        base: dict[str, Any] = {
+            "state": self.state.value,
+            "run_id": self.run_id,
+            "error": self.error,
+            "source": self.source.describe(),
+        }
+        if self._session is not None:
+            base.update(self._session.snapshot())
+        else:
+            base.update(Session.idle_snapshot(self.source))
+        return base
+
+    def render_map(self, fmt: Literal["ascii", "svg", "json"], truth: bool = False) -> Any:
+        if self._session is not None:
+            return self._session.render_map(fmt, truth=truth)
+        return Session.render_blank(self.source, fmt, truth=truth)

@@ -1,0 +1,95 @@
+"""Where a run's robot comes from: the built-in simulator or a serial port.
+
+A source is what the controller re-creates a connection from on every reset,
+and what tells the agent the arena (size, start cell and heading).  Only the
+simulator knows the true maze; the dashboard's "show the truth" toggle and the
+end-of-run map check use it.
+"""
+
+from __future__ import annotations
+
+import abc
+from dataclasses import dataclass, field
+from typing import Literal
+
+from pathfinder.clock import Clock
+from pathfinder.config import NoiseConfig, NoisePreset, SimConfig
+from pathfinder.connection import RobotConnection
+from pathfinder.maze import Maze
+from pathfinder.types import Cell, Heading
+
+
+@dataclass(frozen=True)
+class Arena:
+    """What the agent is told before it starts: the grid, not the walls."""
+
+    width: int
+    height: int
+    start: Cell
+    heading: Heading
+
+    def to_json(self) -> dict[str, object]:
+        return {
+            "width": self.width,
+            "height": self.height,
+            "start": list(self.start),
+            "heading": self.heading.name,
+        }
+
+
+class RobotSource(abc.ABC):
+    kind: str
+    arena: Arena
+
+    @abc.abstractmethod
+    def connect(self, clock: Clock) -> RobotConnection:
+        """A fresh, not yet connected, connection for a new run."""
+
+    @property
+    def truth(self) -> Maze | None:
+        """The true maze, when this source knows it (simulation only)."""
+        return None
+
+    def describe(self) -> dict[str, object]:
+        return {"kind": self.kind, "arena": self.arena.to_json()}
+
+
+@dataclass
+class SimSource(RobotSource):
+    """The built-in physics simulator, lockstep (headless) or real time × speed."""
+
+    maze: Maze
+    seed: int = 1
+    noise: NoisePreset = NoisePreset.default
+    mode: Literal["lockstep", "realtime"] = "lockstep"
+    speed: float = 1.0
+    sim_config: SimConfig | None = None
+    kind: str = field(default="sim", init=False)
+
+    def __post_init__(self) -> None:
+        self.arena = Arena(self.maze.width, self.maze.height, self.maze.start, self.maze.heading)
+
+    @property
+    def truth(self) -> Maze:
+        return self.maze
+
+    def config(self) -> SimConfig:
+        base = self.sim_config or SimConfig()
+        return base.model_copy(update={"noise": NoiseConfig.preset(self.noise)})
+
+    def connect(self, clock: Clock) -> RobotConnection:
+        from pathfinder.sim.connection import SimConnection
+        from pathfinder.sim.robot import SimRobot
+
+        robot = SimRobot(self.maze, self.config(), self.seed)
+        return SimConnection(robot, clock, mode=self.mode, speed=self.speed)
+
+    def describe(self) -> dict[str, object]:
+        return {
+            **super().describe(),
+            "maze": self.maze.name,
+            "seed": self.seed,
+            "noise": self.noise.value,
+            "mode": self.mode,
+            "speed": self.speed,
+        }

@@ -1,0 +1,3 @@
+<Grid>
+  <Position X="1" Y="9" Dir="90"/>
+</Grid>

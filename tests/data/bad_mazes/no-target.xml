@@ -1,0 +1,5 @@
+<Lab Name="tiny" Width="6" Height="4">
+  <Row Pos="2" Pattern="     |      "/>
+  <Row Pos="1" Pattern="            "/>
+  <Row Pos="0" Pattern="  |         "/>
+</Lab>

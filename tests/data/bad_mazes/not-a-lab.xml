@@ -1,0 +1,1 @@
+<Maze Width="6" Height="4"/>
