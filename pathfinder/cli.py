@@ -10,12 +10,11 @@ import argparse
 import sys
 from collections.abc import Sequence
 
+from pydantic import ValidationError
+
 from pathfinder.commands import COMMANDS
+from pathfinder.errors import UsageError
 from pathfinder.maze import MazeError
-
-
-class UsageError(Exception):
-    """Bad command-line input discovered after parsing; exits with status 2."""
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -37,7 +36,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     try:
         return int(args.handler(args) or 0)
-    except (MazeError, UsageError) as exc:
+    except (MazeError, UsageError, ValidationError) as exc:
         print(f"pathfinder: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

@@ -1,0 +1,113 @@
+"""``pathfinder run``: one headless run, lockstep with the simulator (or over a serial link).
+
+Prints the final ASCII map and a summary; with ``--json`` the last line of
+stdout is one JSON object.  Exit status 0 when the robot is home, 1 when it
+is not, 2 for bad input.
+"""
+
+from __future__ import annotations
+
+import argparse
+import asyncio
+import json
+import sys
+from typing import Any
+
+from pathfinder.clock import ManualClock
+from pathfinder.config import NoisePreset
+from pathfinder.maze_files import resolve_maze
+from pathfinder.render import map_ascii
+from pathfinder.runtime.agent_config import AgentConfig, Strategy
+from pathfinder.runtime.config_file import load_agent_config
+from pathfinder.runtime.session import Session
+from pathfinder.runtime.source import SimSource
+from pathfinder.runtime.telemetry import TelemetryHub
+from pathfinder.summary import run_summary
+
+
+def add_sim_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--maze", metavar="FILE", help="maze file or built-in name (default 8x8-loops-a)")
+    p.add_argument("--grid", metavar="GRIDFILE", help="CiberRato grid file for a lab XML maze")
+    p.add_argument("--seed", type=int, default=1, help="random seed of the simulated world")
+    p.add_argument("--noise", choices=[n.value for n in NoisePreset], default="default")
+
+
+def add_agent_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--strategy", choices=[s.value for s in Strategy], default=None,
+                   help="proven (default): come home by a route proven shortest; paper: known map only")
+    p.add_argument("--config", metavar="FILE", help="agent configuration, TOML or JSON")
+
+
+def agent_config(args: argparse.Namespace, **overrides: Any) -> AgentConfig:
+    config = load_agent_config(args.config) if getattr(args, "config", None) else AgentConfig()
+    if getattr(args, "strategy", None):
+        overrides["strategy"] = Strategy(args.strategy)
+    return config.model_copy(update=overrides) if overrides else config
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    p = subparsers.add_parser("run", help="one headless run in the simulator", description=__doc__)
+    add_sim_arguments(p)
+    add_agent_arguments(p)
+    p.add_argument("--max-sim-time", type=float, default=None, metavar="SECONDS",
+                   help="give up after this much robot time (default 1800)")
+    p.add_argument("--json", action="store_true", help="end with one JSON summary line")
+    p.set_defaults(handler=handle)
+
+
+def handle(args: argparse.Namespace) -> int:
+    maze = resolve_maze(args.maze, args.grid, require_target=True)
+    config = agent_config(args)
+    if args.max_sim_time is not None:
+        if not args.max_sim_time > 0:
+            raise _usage("--max-sim-time must be positive")
+        config = config.model_copy(
+            update={"runtime": config.runtime.model_copy(update={"max_sim_time_s": args.max_sim_time})}
+        )
+    source = SimSource(maze, seed=args.seed, noise=NoisePreset(args.noise), mode="lockstep")
+    summary = asyncio.run(headless_run(source, config))
+    print_summary(summary, as_json=args.json)
+    return 0 if summary["outcome"] == "home" else 1
+
+
+async def headless_run(source: SimSource, config: AgentConfig, hub: TelemetryHub | None = None) -> dict[str, Any]:
+    session = Session(source, config, ManualClock(), hub or TelemetryHub(), run_id=1)
+    try:
+        await session.open()
+        try:
+            outcome = await session.run()
+        except Exception as exc:  # an actor failed: report it in the summary
+            summary = run_summary(session, "error")
+            summary["error"] = f"{type(exc).__name__}: {exc}"
+            return summary
+        summary = run_summary(session, outcome)
+        summary["ascii_map"] = map_ascii(session.agent.map, session.agent.ctx.cell)
+        return summary
+    finally:
+        await session.close()
+
+
+def print_summary(summary: dict[str, Any], *, as_json: bool) -> None:
+    ascii_text = summary.pop("ascii_map", "")
+    print(ascii_text, end="")
+    src = summary["source"]
+    lines = [
+        f"outcome: {summary['outcome']}" + (f" ({summary['error']})" if summary.get("error") else ""),
+        f"maze: {src.get('maze', '?')}  seed: {src.get('seed')}  noise: {src.get('noise')}  strategy: {summary['strategy']}",
+        f"explore cells: {summary['explore_cells']}  prove cells: {summary['prove_cells']}  "
+        f"return cells: {summary['return_cells']}"
+        + (f" (true shortest {summary['shortest_return_cells']})" if "shortest_return_cells" in summary else ""),
+        f"robot time: {summary['sim_time_s']:.1f} s  wall time: {summary['wall_time_s']:.2f} s  "
+        f"speed: {summary['speed_factor']}x  collisions: {summary['collisions']}"
+        + (f"  map errors: {len(summary['map_errors'])}" if "map_errors" in summary else ""),
+    ]
+    print("\n".join(lines))
+    if as_json:
+        print(json.dumps(summary))
+    sys.stdout.flush()
+
+
+def _usage(message: str) -> Exception:
+    from pathfinder.errors import UsageError
+
+    return UsageError(message)

@@ -1,0 +1,98 @@
+"""The behaviour arbiter actor: Perceptions in, wheel targets out.
+
+It runs the agent once per perception, forwards pose offsets back to the
+filter, tells the mapper when the map changed, and ends the run when the
+agent is done or the robot time runs out.  Sensor data older than the
+configured limit (200 ms) is not acted on: the robot is told to stand still.
+"""
+
+from __future__ import annotations
+
+import asyncio
+
+from pathfinder.agent import Agent
+from pathfinder.clock import Clock
+from pathfinder.motion import STOP
+from pathfinder.runtime.agent_config import RuntimeConfig
+from pathfinder.runtime.mailbox import Mailbox
+from pathfinder.runtime.messages import Filtered, MotorRequest
+from pathfinder.runtime.telemetry import TelemetryHub
+from pathfinder.types import Pose
+
+
+class ArbiterActor:
+    def __init__(
+        self,
+        agent: Agent,
+        inbox: Mailbox[Filtered],
+        out: Mailbox[MotorRequest],
+        offsets: Mailbox[Pose],
+        map_events: Mailbox[int],
+        hub: TelemetryHub,
+        clock: Clock,
+        config: RuntimeConfig,
+        run_id: int,
+        truth_pose=None,
+    ) -> None:
+        self.agent = agent
+        self.inbox = inbox
+        self.out = out
+        self.offsets = offsets
+        self.map_events = map_events
+        self.hub = hub
+        self.clock = clock
+        self.config = config
+        self.run_id = run_id
+        self.truth_pose = truth_pose
+        self.cycles = 0
+        self.stale_cycles = 0
+        self.t = 0.0
+        self.outcome: str | None = None
+        self.done = asyncio.Event()
+        self._path_key: tuple[int, int] = (0, 0)
+
+    async def run(self) -> None:
+        while True:
+            item = await self.inbox.get()
+            p = item.perception
+            self.t = p.t
+            if self.clock.now() - p.received_s > self.config.stale_after_s:
+                self.stale_cycles += 1
+                self.out.put(MotorRequest(STOP, p.t, item.wall))
+                continue
+            decision = self.agent.step(p)
+            self.cycles += 1
+            for offset in decision.offsets:
+                self.offsets.put(offset)
+            self.out.put(MotorRequest(decision.targets, p.t, item.wall))
+            path = self.agent.ctx.path
+            path_key = (id(path), len(path))
+            if decision.map_changed or path_key != self._path_key:
+                self._path_key = path_key
+                self.map_events.put(self.agent.map.version)
+            if self.hub.subscriber_count:
+                self._publish(decision, p.t)
+            if self.outcome is None:
+                if self.agent.phase.finished:
+                    self.outcome = "home" if self.agent.phase.value == "home" else "target_not_found"
+                elif p.t >= self.config.max_sim_time_s:
+                    self.outcome = "timeout"
+                if self.outcome is not None:
+                    self.done.set()
+
+    def _publish(self, decision, t: float) -> None:
+        pose = self.agent.ctx.pose
+        true = self.truth_pose() if self.truth_pose else None
+        self.hub.publish(
+            {
+                "type": "arbiter",
+                "run_id": self.run_id,
+                "t": t,
+                **decision.snapshot.to_json(),
+                "pose": {"x": pose.x, "y": pose.y, "theta": pose.theta},
+                "cell": list(self.agent.ctx.cell),
+                "true_pose": None if true is None else {"x": true.x, "y": true.y, "theta": true.theta},
+            }
+        )
+        for line in decision.logs:
+            self.hub.publish({"type": "log", "run_id": self.run_id, "t": t, "level": "info", "message": line})

@@ -1,0 +1,65 @@
+"""The filter actor: SENSORS frames in, Perceptions out (the paper's sensor module).
+
+Pose offsets reported by CorrectPosition arrive on their own mailbox and are
+applied before the next frame, so every later reading includes them.
+"""
+
+from __future__ import annotations
+
+from pathfinder.filters import SensorFilter
+from pathfinder.runtime.mailbox import Mailbox
+from pathfinder.runtime.messages import Filtered, Reading
+from pathfinder.runtime.telemetry import TelemetryHub
+from pathfinder.types import Pose
+
+
+class FilterActor:
+    def __init__(
+        self,
+        sensor_filter: SensorFilter,
+        inbox: Mailbox[Reading],
+        offsets: Mailbox[Pose],
+        out: Mailbox[Filtered],
+        hub: TelemetryHub,
+        run_id: int,
+    ) -> None:
+        self.filter = sensor_filter
+        self.inbox = inbox
+        self.offsets = offsets
+        self.out = out
+        self.hub = hub
+        self.run_id = run_id
+
+    async def run(self) -> None:
+        while True:
+            reading = await self.inbox.get()
+            for offset in self.offsets.drain():
+                self.filter.report_offset(offset)
+            p = self.filter.update(reading.frame)
+            self.out.put(Filtered(p, reading.wall))
+            if self.hub.subscriber_count:
+                f = reading.frame
+                self.hub.publish(
+                    {
+                        "type": "sensors",
+                        "run_id": self.run_id,
+                        "t": p.t,
+                        "raw": {
+                            "ir_left": f.ir_left,
+                            "ir_front": f.ir_front,
+                            "ir_right": f.ir_right,
+                            "ground": f.ground,
+                            "x_mm": f.x_mm,
+                            "y_mm": f.y_mm,
+                            "theta_mrad": f.theta_mrad,
+                            "ticks_left": f.ticks_left,
+                            "ticks_right": f.ticks_right,
+                            "status": f.status,
+                        },
+                        "filtered": {
+                            "ir_cm": dict(zip(("left", "front", "right"), p.ir_cm, strict=True)),
+                            "ground": [g >= 0.5 for g in p.ground],
+                            "odometry": {"x": p.pose.x, "y": p.pose.y, "theta": p.pose.theta},
+                        },
+                    }
+                )

@@ -1,0 +1,57 @@
+"""The motor slewer: wheel targets in, slew-limited MOTORS out, once per control cycle.
+
+It is the only writer of motor commands during a run, and it writes from the
+control cycle itself (never from a keep-alive timer), as the link protocol
+requires: if the runtime stalls, the robot's watchdog stops the wheels.
+"""
+
+from __future__ import annotations
+
+import time
+
+from pathfinder.connection import RobotConnection
+from pathfinder.motion import SlewLimiter
+from pathfinder.runtime.mailbox import Mailbox
+from pathfinder.runtime.messages import MotorRequest
+from pathfinder.runtime.telemetry import TelemetryHub
+
+
+class MotorSlewer:
+    def __init__(
+        self,
+        slew: SlewLimiter,
+        inbox: Mailbox[MotorRequest],
+        connection: RobotConnection,
+        hub: TelemetryHub,
+        run_id: int,
+        ttl_ms: int,
+    ) -> None:
+        self.slew = slew
+        self.inbox = inbox
+        self.connection = connection
+        self.hub = hub
+        self.run_id = run_id
+        self.ttl_ms = ttl_ms
+        self.sent = 0
+        self.latencies: list[float] = []  # seconds from frame received to MOTORS written
+        self.command = (0, 0)
+
+    async def run(self) -> None:
+        while True:
+            req = await self.inbox.get()
+            left, right = self.slew.update(req.targets)
+            await self.connection.send_motors(left, right, self.ttl_ms)
+            self.sent += 1
+            self.command = (left, right)
+            if len(self.latencies) < 200_000:
+                self.latencies.append(time.perf_counter() - req.wall)
+            if self.hub.subscriber_count:
+                self.hub.publish(
+                    {
+                        "type": "motors",
+                        "run_id": self.run_id,
+                        "t": req.t,
+                        "target": [req.targets.left, req.targets.right],
+                        "command": [left, right],
+                    }
+                )
