@@ -103,7 +103,10 @@ class SensorFilter:
         self.offset_seq = 0
         size = config.buffer_size
         self._ir = [CircularBuffer(size) for _ in range(3)]
-        self._ground = [CircularBuffer(size) for _ in range(5)]
+        self._ground: deque[int] = deque(maxlen=size)
+        # Poses are buffered in the odometry frame: the transform is rigid, so
+        # averaging then transforming equals transforming then averaging, and
+        # an offset never has to rewrite the buffer.
         self._x = CircularBuffer(size)
         self._y = CircularBuffer(size)
         self._theta = CircularBuffer(size)
@@ -112,20 +115,9 @@ class SensorFilter:
         """Apply a pose correction reported by a behaviour to every later reading.
 
         ``correction`` is a world-frame rigid motion: the corrected pose is
-        ``correction ⊕ pose``.  The buffered poses move with it so the
-        averages do not mix corrected and uncorrected readings.
+        ``correction ⊕ pose``.
         """
         self.transform = correction.compose(self.transform)
-        moved = [
-            correction.compose(Pose(x, y, th))
-            for x, y, th in zip(self._x.values(), self._y.values(), self._theta.values(), strict=True)
-        ]
-        for buf in (self._x, self._y, self._theta):
-            buf.clear()
-        for p in moved:
-            self._x.push(p.x)
-            self._y.push(p.y)
-            self._theta.push(p.theta)
         self.offset_seq += 1
 
     def rebase(self, origin: Pose) -> None:
@@ -136,23 +128,28 @@ class SensorFilter:
 
     def update(self, frame: SensorFrame) -> Perception:
         cfg = self.config
-        odo = Pose(frame.x_mm / 1000.0, frame.y_mm / 1000.0, frame.theta_mrad / 1000.0)
-        pose = self.transform.compose(odo)
-        self._x.push(pose.x)
-        self._y.push(pose.y)
-        self._theta.push(pose.theta)
+        ox, oy, oth = frame.x_mm / 1000.0, frame.y_mm / 1000.0, frame.theta_mrad / 1000.0
+        pose = self.transform.compose(Pose(ox, oy, oth))
+        self._x.push(ox)
+        self._y.push(oy)
+        self._theta.push(oth)
         latest = []
         for buf, adc in zip(self._ir, (frame.ir_left, frame.ir_front, frame.ir_right), strict=True):
             cm = adc_to_cm(adc, self.ir, cfg.ir_min_cm, cfg.ir_max_cm)
             buf.push(cm)
             latest.append(cm)
-        for i, buf in enumerate(self._ground):
-            buf.push(float(frame.ground >> i & 1))
-        ground = tuple(weighted_average(b.values()) for b in self._ground)
-        pose_avg = Pose(
-            weighted_average(self._x.values()),
-            weighted_average(self._y.values()),
-            wrap_angle(angle_average(self._theta.values())),
+        self._ground.append(frame.ground)
+        weights = len(self._ground) * (len(self._ground) + 1) / 2
+        ground = tuple(
+            sum((i + 1) for i, g in enumerate(self._ground) if g >> bit & 1) / weights
+            for bit in range(5)
+        )
+        pose_avg = self.transform.compose(
+            Pose(
+                weighted_average(self._x.values()),
+                weighted_average(self._y.values()),
+                angle_average(self._theta.values()),
+            )
         )
         ir_cm = (median(self._ir[0].values()), median(self._ir[1].values()), median(self._ir[2].values()))
         return Perception(

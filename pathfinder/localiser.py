@@ -94,11 +94,10 @@ class Localiser:
         # F = [[1,0,-ds sin],[0,1,ds cos],[0,0,1]]: heading error becomes lateral error
         a, b = -ds * math.sin(after.theta), ds * math.cos(after.theta)
         P = self.P
-        col = [P[0][2], P[1][2], P[2][2]]
         FP = [
             [P[0][0] + a * P[2][0], P[0][1] + a * P[2][1], P[0][2] + a * P[2][2]],
             [P[1][0] + b * P[2][0], P[1][1] + b * P[2][1], P[1][2] + b * P[2][2]],
-            [P[2][0], P[2][1], col[2]],
+            [P[2][0], P[2][1], P[2][2]],
         ]
         new = [
             [FP[0][0] + FP[0][2] * a, FP[0][1] + FP[0][2] * b, FP[0][2]],
@@ -120,6 +119,8 @@ class Localiser:
         x, y, th = pose.x, pose.y, pose.theta
         for sensor, z_cm in zip(self.sensors, ranges_cm, strict=True):
             z = z_cm / 100.0
+            if z > cfg.max_range_m + cfg.gate_m:
+                continue  # nothing near enough to be a known wall
             beta = math.radians(sensor.angle_deg)
             alpha = th + beta
             sx = x + sensor.radius_m * math.cos(alpha)

@@ -1,0 +1,146 @@
+"""``pathfinder bench``: many mazes × seeds × strategies in parallel processes, one table.
+
+The table answers what a user tuning the agent asks: how often does it come
+home, how close is the return to the true shortest, how long does exploring
+take, does the map stay correct, and how fast does the simulation run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import asyncio
+import json
+import os
+import statistics
+import sys
+from collections import defaultdict
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from pathlib import Path
+from typing import Any
+
+from pathfinder.config import NoisePreset
+from pathfinder.errors import UsageError
+from pathfinder.maze_files import builtin_names, resolve_maze
+from pathfinder.runtime.agent_config import AgentConfig, Strategy
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    p = subparsers.add_parser("bench", help="run many mazes and seeds; print a results table",
+                              description=__doc__)
+    p.add_argument("mazes", nargs="*", metavar="DIR|FILE",
+                   help="maze files, folders of them, or built-in names (default: all built-in)")
+    p.add_argument("--seeds", type=int, default=3, help="seeds 1…N per maze (default 3)")
+    p.add_argument("--noise", choices=[n.value for n in NoisePreset], default="default")
+    p.add_argument("--strategy", default="proven",
+                   help="comma-separated strategies to compare: proven, paper (default proven)")
+    p.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="parallel processes")
+    p.add_argument("--max-sim-time", type=float, default=None, metavar="SECONDS")
+    p.add_argument("--out", metavar="FILE", help="write every run's summary to this JSON report")
+    p.set_defaults(handler=handle)
+
+
+def expand(specs: list[str]) -> list[str]:
+    """Maze specs: folders become their .txt / lab .xml files, names stay names."""
+    if not specs:
+        return [n for n in builtin_names() if not n.endswith(".xml")]
+    out: list[str] = []
+    for spec in specs:
+        path = Path(spec)
+        if path.is_dir():
+            files = sorted(p for p in path.iterdir() if p.suffix == ".txt" or
+                           (p.suffix == ".xml" and not p.stem.endswith("-grid")))
+            if not files:
+                raise UsageError(f"{spec}: no maze files (.txt or lab .xml) in this folder")
+            out.extend(str(f) for f in files)
+        else:
+            out.append(spec)
+    return out
+
+
+def one_run(maze_spec: str, seed: int, noise: str, strategy: str, max_sim_time: float | None) -> dict[str, Any]:
+    from pathfinder.commands.run import headless_run
+    from pathfinder.runtime.source import SimSource
+
+    maze = resolve_maze(maze_spec)
+    config = AgentConfig(strategy=Strategy(strategy))
+    if max_sim_time:
+        config = config.model_copy(update={"runtime": config.runtime.model_copy(update={"max_sim_time_s": max_sim_time})})
+    summary = asyncio.run(headless_run(SimSource(maze, seed=seed, noise=NoisePreset(noise)), config))
+    summary.pop("ascii_map", None)
+    summary.pop("map", None)
+    summary["maze"] = maze.name
+    summary["seed"] = seed
+    return summary
+
+
+def handle(args: argparse.Namespace) -> int:
+    mazes = expand(args.mazes)
+    for spec in mazes:
+        resolve_maze(spec)  # bad files fail now, with their line, not inside a worker
+    strategies = [s.strip() for s in args.strategy.split(",") if s.strip()]
+    for s in strategies:
+        if s not in Strategy.__members__:
+            raise UsageError(f"unknown strategy {s!r}; choose from {', '.join(Strategy.__members__)}")
+    if args.seeds < 1 or args.jobs < 1:
+        raise UsageError("--seeds and --jobs must be at least 1")
+    jobs = [(m, seed, args.noise, s, args.max_sim_time)
+            for s in strategies for m in mazes for seed in range(1, args.seeds + 1)]
+    results = run_jobs(jobs, args.jobs)
+    print(format_table(results))
+    if args.out:
+        Path(args.out).write_text(json.dumps(results, indent=1))
+        print(f"report: {args.out}")
+    return 0 if all(r["outcome"] == "home" for r in results) else 1
+
+
+def run_jobs(jobs: list[tuple], workers: int) -> list[dict[str, Any]]:
+    results: list[dict[str, Any]] = []
+    with ProcessPoolExecutor(max_workers=workers) as pool:
+        futures = [pool.submit(one_run, *job) for job in jobs]
+        for done, future in enumerate(as_completed(futures), 1):
+            results.append(future.result())
+            _progress(done, len(jobs))
+    sys.stderr.write("\n")
+    results.sort(key=lambda r: (r["strategy"], r["maze"], r["seed"]))
+    return results
+
+
+def _progress(done: int, total: int) -> None:
+    width = 30
+    filled = round(width * done / total)
+    sys.stderr.write(f"\r[{'#' * filled}{'.' * (width - filled)}] {done}/{total} runs")
+    sys.stderr.flush()
+
+
+def aggregate(rows: list[dict[str, Any]]) -> dict[str, Any]:
+    home = [r for r in rows if r["outcome"] == "home"]
+    ratios = [r["return_cells"] / r["shortest_return_cells"] for r in home if r.get("shortest_return_cells")]
+    return {
+        "runs": len(rows),
+        "success": len(home) / len(rows),
+        "return_ratio": statistics.fmean(ratios) if ratios else float("nan"),
+        "return_ratio_max": max(ratios) if ratios else float("nan"),
+        "explore_cells": statistics.fmean(r["explore_cells"] for r in rows),
+        "prove_cells": statistics.fmean(r["prove_cells"] for r in rows),
+        "sim_time_s": statistics.fmean(r["sim_time_s"] for r in rows),
+        "map_errors": sum(len(r.get("map_errors", [])) for r in rows),
+        "speed": statistics.fmean(r["speed_factor"] or 0 for r in rows),
+    }
+
+
+def format_table(results: list[dict[str, Any]]) -> str:
+    groups: dict[tuple[str, str], list[dict[str, Any]]] = defaultdict(list)
+    for r in results:
+        groups[(r["strategy"], r["maze"])].append(r)
+        groups[(r["strategy"], "ALL")].append(r)
+    head = f"{'strategy':8} {'maze':16} {'runs':>4} {'home':>6} {'ret/short':>9} {'worst':>6} " \
+           f"{'explore':>8} {'prove':>6} {'sim s':>7} {'map err':>7} {'speed':>7}"
+    lines = [head, "-" * len(head)]
+    for (strategy, maze), rows in sorted(groups.items(), key=lambda kv: (kv[0][0], kv[0][1] == "ALL", kv[0][1])):
+        a = aggregate(rows)
+        lines.append(
+            f"{strategy:8} {maze:16} {a['runs']:>4} {a['success']:>6.0%} {a['return_ratio']:>9.3f} "
+            f"{a['return_ratio_max']:>6.2f} {a['explore_cells']:>8.1f} {a['prove_cells']:>6.1f} "
+            f"{a['sim_time_s']:>7.0f} {a['map_errors']:>7} {a['speed']:>6.0f}x"
+        )
+    return "\n".join(lines)
