@@ -1,0 +1,254 @@
+"""Each behaviour's test and execute, on hand-built situations."""
+
+import pytest
+
+from agent_helpers import at, context, open_all
+from pathfinder.behaviours.avoid_collision import AvoidCollision
+from pathfinder.behaviours.context import Phase
+from pathfinder.behaviours.correct_position import CorrectPosition
+from pathfinder.behaviours.explore_labyrinth import ExploreLabyrinth
+from pathfinder.behaviours.follow_path import FollowPath
+from pathfinder.behaviours.return_home import ReturnHome
+from pathfinder.behaviours.stop_at_beacon_area import StopAtBeaconArea
+from pathfinder.behaviours.stop_at_starting_position import StopAtStartingPosition
+from pathfinder.motion import STOP
+from pathfinder.runtime.agent_config import AgentConfig, Strategy
+from pathfinder.types import EdgeState, Heading
+
+
+class TestAvoidCollision:
+    def test_quiet_with_room_around(self):
+        assert not AvoidCollision().test(context(at((1, 1), Heading.N), ir_cm=(20, 11.5, 20)))
+
+    def test_backs_off_a_front_wall(self):
+        b = AvoidCollision()
+        ctx = context(at((1, 1), Heading.N), ir_cm=(20, 10, 20))
+        assert b.test(ctx)
+        b.initialise(ctx)
+        t = b.execute(ctx)
+        assert t.left < 0 and t.right < 0
+
+    def test_turns_away_from_the_nearer_side(self):
+        b = AvoidCollision()
+        ctx = context(at((1, 1), Heading.N), ir_cm=(10.5, 40, 25))
+        assert b.test(ctx)
+        t = b.execute(ctx)
+        assert t.left > t.right  # turning right, away from the left wall
+
+    def test_lets_go_only_with_a_margin(self):
+        b = AvoidCollision()
+        ctx = context(at((1, 1), Heading.N), ir_cm=(20, 10, 20))
+        b.initialise(ctx)
+        b.execute(ctx)
+        assert b.test(context(at((1, 1), Heading.N), ir_cm=(20, 11, 20)))  # still within the margin
+        b.terminate(ctx)
+        assert not b.test(context(at((1, 1), Heading.N), ir_cm=(20, 11, 20)))
+
+
+class TestStopAtBeaconArea:
+    def test_black_in_the_start_cell_is_not_the_target(self):
+        assert not StopAtBeaconArea().test(context(at((0, 0), Heading.E), black=True))
+
+    def test_black_elsewhere_stops_and_switches_phase(self):
+        b = StopAtBeaconArea()
+        ctx = context(at((1, 0), Heading.E), black=True)
+        assert b.test(ctx)
+        assert b.execute(ctx) == STOP
+        assert ctx.target_cell == (1, 0) and (1, 0) in ctx.map.targets
+        assert ctx.phase is Phase.SEARCHING  # not until the robot stands still
+        ctx.still_cycles = 1
+        b.execute(ctx)
+        assert ctx.phase is Phase.PROVING
+
+    def test_the_paper_strategy_returns_at_once(self):
+        b = StopAtBeaconArea()
+        ctx = context(at((1, 0), Heading.E), black=True, config=AgentConfig(strategy=Strategy.paper))
+        ctx.still_cycles = 3
+        b.execute(ctx)
+        assert ctx.phase is Phase.RETURNING
+
+    def test_uses_the_cell_under_the_line_sensors(self):
+        b = StopAtBeaconArea()
+        # the body is still in (0,0), 3 cm before the boundary; the sensors, 6 cm ahead, are over (1,0)
+        ctx = context(at((0, 0), Heading.E, dx=0.195), black=True)
+        assert b.test(ctx)
+        b.execute(ctx)
+        assert ctx.target_cell == (1, 0)
+
+    def test_only_while_searching(self):
+        assert not StopAtBeaconArea().test(context(at((1, 0), Heading.E), black=True, phase=Phase.RETURNING))
+
+
+class TestStopAtStartingPosition:
+    def test_stops_at_the_start_centre_on_the_way_home(self):
+        b = StopAtStartingPosition()
+        ctx = context(at((0, 0), Heading.S, dy=0.02), phase=Phase.RETURNING)
+        assert b.test(ctx)
+        ctx.still_cycles = 1
+        assert b.execute(ctx) == STOP
+        assert ctx.phase is Phase.HOME
+
+    def test_not_while_searching_or_off_centre(self):
+        assert not StopAtStartingPosition().test(context(at((0, 0), Heading.N)))
+        assert not StopAtStartingPosition().test(context(at((0, 0), Heading.N, dy=0.15), phase=Phase.RETURNING))
+
+
+class TestFollowPath:
+    def test_needs_a_path(self):
+        ctx = context(at((0, 0), Heading.N))
+        assert not FollowPath().test(ctx)
+        ctx.set_path([(0, 1)], "test")
+        assert FollowPath().test(ctx)
+
+    def test_skips_collinear_waypoints(self):
+        b = FollowPath()
+        ctx = context(at((0, 0), Heading.N), size=(3, 3))
+        open_all(ctx.map)
+        ctx.set_path([(0, 1), (0, 2), (1, 2)], "test")
+        b.initialise(ctx)
+        b.execute(ctx)
+        assert b.state == "(0, 0)→(0, 2)"  # one straight to (0,2), not a stop at (0,1)
+
+    def test_arriving_pops_the_straight(self):
+        b = FollowPath()
+        ctx = context(at((0, 0), Heading.N), size=(3, 3))
+        open_all(ctx.map)
+        ctx.set_path([(0, 1), (0, 2), (1, 2)], "test")
+        b.initialise(ctx)
+        ctx.pose = at((0, 2), Heading.N)
+        b.execute(ctx)
+        assert ctx.path == [(1, 2)]
+
+    def test_drops_a_blocked_path(self):
+        b = FollowPath()
+        ctx = context(at((0, 0), Heading.N))
+        ctx.map.set_connection((0, 0), Heading.N, EdgeState.OCCUPIED)
+        ctx.set_path([(0, 1)], "test")
+        b.initialise(ctx)
+        assert b.execute(ctx) == STOP
+        assert ctx.path == []
+
+    def test_drives_towards_the_next_waypoint(self):
+        b = FollowPath()
+        ctx = context(at((0, 0), Heading.N))
+        open_all(ctx.map)
+        ctx.set_path([(0, 1)], "test")
+        b.initialise(ctx)
+        t = b.execute(ctx)
+        assert t.left > 0 and t.right > 0
+
+
+class TestReturnHome:
+    def test_always_ready_and_routes_from_the_target(self):
+        b = ReturnHome()
+        ctx = context(at((2, 2), Heading.N), phase=Phase.RETURNING)
+        open_all(ctx.map)
+        ctx.target_cell = (2, 2)
+        assert b.test(ctx)
+        assert b.execute(ctx) == STOP
+        assert ctx.path[-1] == (0, 0) and len(ctx.path) == 4
+
+    def test_route_starts_at_the_target_when_stopped_short_of_it(self):
+        b = ReturnHome()
+        ctx = context(at((1, 2), Heading.E, dx=0.19), phase=Phase.RETURNING)
+        open_all(ctx.map)
+        ctx.target_cell = (2, 2)
+        b.execute(ctx)
+        assert ctx.path[0] == (2, 2) and ctx.path[-1] == (0, 0)
+
+
+class TestCorrectPosition:
+    def test_acts_only_at_rest_and_more_than_5cm_off(self):
+        b = CorrectPosition()
+        ctx = context(at((1, 1), Heading.N, dx=0.06))
+        assert not b.test(ctx)  # moving: no
+        ctx.resting_cycles = 3
+        assert b.test(ctx)
+        near = context(at((1, 1), Heading.N, dx=0.04))
+        near.resting_cycles = 3
+        assert not b.test(near)
+
+    def test_drives_back_to_the_centre_then_squares_up(self):
+        b = CorrectPosition()
+        ctx = context(at((1, 1), Heading.N, dy=-0.07))
+        ctx.resting_cycles = 3
+        b.initialise(ctx)
+        t = b.execute(ctx)
+        assert t.left > 0 and t.right > 0  # the centre is straight ahead
+        ctx.pose = at((1, 1), Heading.N)
+        assert b.execute(ctx) == STOP
+        assert b.state == "idle"
+
+
+class TestExploreLabyrinth:
+    def test_discovers_an_unknown_side_of_the_current_cell(self):
+        b = ExploreLabyrinth()
+        ctx = context(at((0, 0), Heading.N))
+        assert b.test(ctx)
+        b.execute(ctx)
+        assert b.state == "discovering" and b.side is Heading.N  # straight ahead first
+
+    def test_discovering_turns_to_face_the_side(self):
+        b = ExploreLabyrinth()
+        ctx = context(at((0, 0), Heading.N))
+        ctx.map.set_connection((0, 0), Heading.N, EdgeState.OCCUPIED)
+        b.execute(ctx)
+        assert b.side is Heading.E
+        t = b.execute(ctx)
+        assert t.left > 0 > t.right  # turning right, to the east
+
+    def test_moves_into_an_unvisited_open_neighbour(self):
+        b = ExploreLabyrinth()
+        ctx = context(at((0, 0), Heading.N))
+        ctx.map.set_connection((0, 0), Heading.N, EdgeState.FREE)
+        ctx.map.set_connection((0, 0), Heading.E, EdgeState.OCCUPIED)
+        b.execute(ctx)
+        assert b.state == "moving" and b.next_cell == (0, 1)
+
+    def test_hands_a_path_to_the_nearest_unexplored_field(self):
+        b = ExploreLabyrinth()
+        ctx = context(at((0, 0), Heading.N), size=(3, 1))
+        ctx.map.set_connection((0, 0), Heading.E, EdgeState.FREE)
+        ctx.map.visit((1, 0))
+        ctx.map.set_connection((1, 0), Heading.E, EdgeState.FREE)
+        b.execute(ctx)
+        assert ctx.path == [(1, 0), (2, 0)]
+
+    def test_gives_up_when_everything_is_explored(self):
+        b = ExploreLabyrinth()
+        ctx = context(at((0, 0), Heading.N), size=(1, 1))
+        b.execute(ctx)
+        assert ctx.phase is Phase.EXHAUSTED and not b.test(ctx)
+
+    def test_proving_looks_only_at_the_optimistic_route(self):
+        b = ExploreLabyrinth()
+        # 2x2: target (1,0); known detour via the top; the direct wall (0,0)|(1,0) unknown
+        ctx = context(at((1, 0), Heading.W), size=(2, 2), phase=Phase.PROVING)
+        m = ctx.map
+        for cell in m.cells():
+            m.visit(cell)
+        m.set_connection((0, 0), Heading.N, EdgeState.FREE)
+        m.set_connection((0, 1), Heading.E, EdgeState.FREE)
+        m.set_connection((1, 1), Heading.S, EdgeState.FREE)
+        ctx.target_cell = (1, 0)
+        b.execute(ctx)
+        assert b.state == "discovering" and b.side is Heading.W
+
+    def test_proven_route_starts_the_return_at_the_target(self):
+        b = ExploreLabyrinth()
+        ctx = context(at((1, 0), Heading.W), size=(2, 1), phase=Phase.PROVING)
+        ctx.map.set_connection((0, 0), Heading.E, EdgeState.FREE)
+        ctx.map.visit((1, 0))
+        ctx.target_cell = (1, 0)
+        b.execute(ctx)
+        assert ctx.phase is Phase.RETURNING
+
+
+@pytest.mark.parametrize("cls", [AvoidCollision, StopAtBeaconArea, StopAtStartingPosition, FollowPath,
+                                 ReturnHome, CorrectPosition, ExploreLabyrinth])
+def test_reset_returns_to_a_fresh_state(cls):
+    b = cls()
+    initial = b.state
+    b.state = "something"
+    b.reset()
+    assert b.state == initial

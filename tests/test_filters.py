@@ -1,0 +1,96 @@
+import math
+
+import pytest
+
+from pathfinder.config import IRModelConfig
+from pathfinder.filters import (
+    CircularBuffer,
+    SensorFilter,
+    adc_to_cm,
+    angle_average,
+    median,
+    weighted_average,
+)
+from pathfinder.mock import blank_frame
+from pathfinder.runtime.agent_config import FilterConfig
+from pathfinder.types import Pose
+
+IR = IRModelConfig()
+
+
+def test_weighted_average_weights_newest_most():
+    # (1*1 + 2*2 + 3*3 + 4*4 + 5*5) / 15
+    assert weighted_average([1, 2, 3, 4, 5]) == pytest.approx(55 / 15)
+    assert weighted_average([10]) == 10
+    assert weighted_average([0, 0, 0, 0, 15]) == pytest.approx(5.0)
+
+
+def test_angles_average_through_sin_cos():
+    assert angle_average([math.radians(355), math.radians(5)]) == pytest.approx(math.radians(1.6667), abs=1e-3)
+    assert abs(angle_average([math.pi - 0.01, -math.pi + 0.01])) == pytest.approx(math.pi, abs=0.01)
+
+
+def test_median_odd_and_even():
+    assert median([5, 1, 9, 3, 7]) == 5
+    assert median([4, 1, 3, 2]) == 2.5
+    assert median([12.0, 12.1, 70.0, 11.9, 12.0]) == 12.0  # a spike does not move it
+
+
+def test_adc_law_and_clamp():
+    assert adc_to_cm(390, IR, 10, 70) == pytest.approx(20.0)
+    assert adc_to_cm(80 + 6200 / 35, IR, 10, 70) == pytest.approx(35.0)
+    assert adc_to_cm(1000, IR, 10, 70) == 10  # 6.7 cm clamps to 10
+    assert adc_to_cm(100, IR, 10, 70) == 70  # 310 cm clamps to 70
+    assert adc_to_cm(50, IR, 10, 70) == 70  # at or below the offset: nothing seen
+
+
+def test_circular_buffer_keeps_newest():
+    buf = CircularBuffer(5)
+    for v in range(8):
+        buf.push(v)
+    assert buf.values() == [3, 4, 5, 6, 7]
+
+
+def _filter(size: int = 5) -> SensorFilter:
+    return SensorFilter(FilterConfig(buffer_size=size), IR, Pose(1.0, 2.0, math.pi / 2))
+
+
+def test_odometry_maps_into_the_arena_from_the_start_pose():
+    f = _filter()
+    p = f.update(blank_frame(x_mm=100, y_mm=0, theta_mrad=0))  # 10 cm straight ahead
+    assert (p.pose.x, p.pose.y) == pytest.approx((1.0, 2.1))
+    assert p.pose.theta == pytest.approx(math.pi / 2)
+
+
+def test_reported_offset_is_in_every_later_reading():
+    f = _filter()
+    f.update(blank_frame(x_mm=0))
+    f.report_offset(Pose(0.05, -0.02, 0.0))
+    p = f.update(blank_frame(x_mm=0))
+    assert (p.pose.x, p.pose.y) == pytest.approx((1.05, 1.98))
+    assert (p.pose_avg.x, p.pose_avg.y) == pytest.approx((1.05, 1.98))
+    assert p.offset_seq == 1
+    p = f.update(blank_frame(x_mm=100))
+    assert (p.pose.x, p.pose.y) == pytest.approx((1.05, 2.08))
+
+
+def test_ir_median_and_latest():
+    f = _filter()
+    cm = [20, 20, 70, 20, 20]
+    adcs = [round(6200 / c + 80) for c in cm]
+    p = None
+    for a in adcs:
+        p = f.update(blank_frame(ir_front=a))
+    assert p is not None
+    assert p.ir_cm[1] == pytest.approx(20, abs=0.1)
+    assert p.ir_latest_cm[1] == pytest.approx(20, abs=0.1)
+
+
+def test_ground_black_needs_most_recent_readings():
+    f = _filter()
+    p = f.update(blank_frame(ground=0b11111))
+    assert p.black
+    for _ in range(3):
+        p = f.update(blank_frame(ground=0))
+    assert not p.black
+    assert p.ground[0] == pytest.approx(1 / 10)  # weight 1 of 1+2+3+4
