@@ -1,6 +1,6 @@
 """The paper's ASCII map: fields and the connections between them.
 
-``S`` start, ``F`` finish (target), ``O`` free field, ``X`` occupied field,
+``S`` start, ``F`` finish (target), ``R`` the robot (elsewhere), ``O`` free field, ``X`` occupied field,
 ``-`` / ``|`` free connection, ``x`` occupied connection, ``?`` undefined
 connection.  Unknown fields are blank.  North is up; one character per field
 and one per connection, so a W x H grid prints as (2W+1) x (2H+1) characters.
@@ -35,12 +35,12 @@ def ascii_map(
             cell = (x, y)
             r, c = row_of(y), 2 * x + 1
             state = cell_state(cell)
-            if cell == robot:
-                char = "R"
-            elif cell == start:
+            if cell == start:
                 char = "S"
             elif cell in targets:
                 char = "F"
+            elif cell == robot:
+                char = "R"
             elif state is EdgeState.FREE:
                 char = "O"
             elif state is EdgeState.OCCUPIED:

@@ -121,6 +121,8 @@ class Controller:
             self._require("reset")
             await self._cancel_task()
             if self._session is not None:
+                if self.state is RunState.ESTOPPED:
+                    await self._session.clear_estop()
                 await self._session.close()
                 self._session = None
             self.error = None

@@ -150,6 +150,12 @@ class Session:
                 await self.connection.command(Command.ESTOP)
             await self.halt()
 
+    async def clear_estop(self) -> None:
+        """Release the robot's e-stop latch (it stays disarmed until the next start)."""
+        if self.connection is not None:
+            with contextlib.suppress(Exception):
+                await self.connection.command(Command.CLEAR_ESTOP)
+
     async def close(self) -> None:
         if self.connection is not None:
             await self.halt()

@@ -67,6 +67,7 @@ class SimSource(RobotSource):
     kind: str = field(default="sim", init=False)
 
     def __post_init__(self) -> None:
+        self.noise = NoisePreset(self.noise)
         self.arena = Arena(self.maze.width, self.maze.height, self.maze.start, self.maze.heading)
 
     @property

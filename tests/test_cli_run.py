@@ -1,0 +1,56 @@
+import json
+import subprocess
+import sys
+
+from pathfinder.cli import main
+
+
+def test_run_json_summary_is_the_last_line(capsys):
+    assert main(["run", "--maze", "tiny-3x2", "--json"]) == 0
+    out = capsys.readouterr().out.strip().splitlines()
+    summary = json.loads(out[-1])
+    for key in ("outcome", "found_target", "returned_home", "explore_cells", "return_cells",
+                "return_path", "sim_time_s", "wall_time_s", "cycles", "collisions", "map"):
+        assert key in summary
+    assert summary["outcome"] == "home"
+    assert summary["return_path"][0] == [2, 1] and summary["return_path"][-1] == [0, 0]
+    assert set(summary["map"]) == {"width", "height", "start", "targets", "cells"}
+    assert "S" in "\n".join(out[:-1])  # the ASCII map comes first
+
+
+def test_timeout_exits_1(capsys):
+    assert main(["run", "--maze", "8x8-tree-b", "--max-sim-time", "5", "--json"]) == 1
+    assert json.loads(capsys.readouterr().out.strip().splitlines()[-1])["outcome"] == "timeout"
+
+
+def test_bad_input_exits_2_without_traceback(tmp_path):
+    bad = tmp_path / "bad.txt"
+    bad.write_text("o---o\n|   |\n")
+    for args in (["--maze", str(bad)], ["--maze", "no-such-maze"], ["--max-sim-time", "-1"],
+                 ["--config", str(tmp_path / "missing.toml")]):
+        proc = subprocess.run([sys.executable, "-m", "pathfinder", "run", *args],
+                              capture_output=True, text=True, timeout=60)
+        assert proc.returncode == 2, args
+        assert proc.stderr.startswith("pathfinder: error:"), proc.stderr
+        assert "Traceback" not in proc.stderr
+
+
+def test_config_file_overrides_and_names_bad_fields(tmp_path, capsys):
+    good = tmp_path / "agent.toml"
+    good.write_text('strategy = "paper"\n[motion]\ncruise = 40.0\n')
+    assert main(["run", "--maze", "tiny-3x2", "--config", str(good), "--json"]) == 0
+    assert json.loads(capsys.readouterr().out.strip().splitlines()[-1])["strategy"] == "paper"
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[motion]\ncruise = 'fast'\n")
+    assert main(["run", "--config", str(bad)]) == 2
+    assert "motion.cruise" in capsys.readouterr().err
+
+
+def test_bench_prints_a_table(tmp_path, capsys):
+    out = tmp_path / "report.json"
+    assert main(["bench", "tiny-3x2", "--seeds", "2", "--strategy", "proven,paper", "--jobs", "2",
+                 "--out", str(out)]) == 0
+    table = capsys.readouterr().out
+    assert "ret/short" in table and "tiny-3x2" in table and "paper" in table
+    report = json.loads(out.read_text())
+    assert len(report) == 4 and all(r["outcome"] == "home" for r in report)

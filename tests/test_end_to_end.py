@@ -1,0 +1,68 @@
+"""The whole robot — every actor — against the simulator, on every example maze.
+
+Each run must come home, map nothing wrong, and (default strategy) return by a
+route exactly as short as the true shortest path.
+"""
+
+import pytest
+
+from pathfinder.commands.run import headless_run
+from pathfinder.maze_files import builtin_names, load_builtin
+from pathfinder.runtime.agent_config import AgentConfig, Strategy
+from pathfinder.runtime.source import SimSource
+from pathfinder.runtime.telemetry import TelemetryHub
+from pathfinder.types import Heading
+
+MAZES = [n for n in builtin_names() if not n.endswith(".xml")] + ["lab-8x8.xml"]
+SEEDS = (1, 2, 3)
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+@pytest.mark.parametrize("name", MAZES)
+async def test_comes_home_by_the_true_shortest_path(name, seed):
+    maze = load_builtin(name)
+    summary = await headless_run(SimSource(maze, seed=seed), AgentConfig())
+    assert summary["outcome"] == "home", summary.get("error")
+    assert summary["found_target"] and summary["returned_home"]
+    assert summary["map_errors"] == []
+    assert summary["collisions"] == 0
+    path = [tuple(c) for c in summary["return_path"]]
+    assert path[0] in maze.targets and path[-1] == maze.start
+    for a, b in zip(path, path[1:], strict=False):
+        assert not maze.has_wall(a, Heading.between(a, b)), f"return crossed a wall {a}→{b}"
+    assert summary["return_cells"] == len(path) - 1 == maze.shortest_return_length()
+
+
+async def test_same_seed_same_run_and_telemetry_changes_nothing():
+    maze = load_builtin("8x8-loops-a")
+    plain = await headless_run(SimSource(maze, seed=5), AgentConfig())
+    hub = TelemetryHub()
+    frozen = hub.subscribe(maxsize=8)  # a listener that never reads
+    watched = await headless_run(SimSource(maze, seed=5), AgentConfig(), hub=hub)
+    for key in ("outcome", "explore_cells", "prove_cells", "return_path", "sim_time_s", "cycles", "map"):
+        assert plain[key] == watched[key], key
+    assert frozen.dropped > 0 and frozen.pending() <= 8
+    other = await headless_run(SimSource(maze, seed=6), AgentConfig())
+    assert other["sim_time_s"] != plain["sim_time_s"]
+
+
+async def test_the_paper_strategy_still_comes_home():
+    maze = load_builtin("16x16-loops")
+    summary = await headless_run(SimSource(maze, seed=1), AgentConfig(strategy=Strategy.paper))
+    assert summary["outcome"] == "home" and summary["prove_cells"] == 0
+    assert summary["return_cells"] >= maze.shortest_return_length()
+
+
+async def test_high_noise_still_maps_correctly():
+    maze = load_builtin("8x8-loops-b")
+    summary = await headless_run(SimSource(maze, seed=2, noise="high"), AgentConfig())
+    assert summary["outcome"] == "home" and summary["map_errors"] == []
+
+
+async def test_timeout_outcome():
+    maze = load_builtin("16x16-loops")
+    config = AgentConfig()
+    config = config.model_copy(update={"runtime": config.runtime.model_copy(update={"max_sim_time_s": 20.0})})
+    summary = await headless_run(SimSource(maze, seed=1), config)
+    assert summary["outcome"] == "timeout" and not summary["returned_home"]
+    assert 20.0 <= summary["sim_time_s"] < 20.5

@@ -1,0 +1,78 @@
+import math
+
+import pytest
+
+from agent_helpers import at, centre
+from pathfinder.gridmap import GridMap
+from pathfinder.localiser import Localiser, cast_known
+from pathfinder.runtime.agent_config import AgentConfig
+from pathfinder.types import EdgeState, Heading, Pose
+
+CFG = AgentConfig()
+HALF_T = 0.01
+
+
+def corridor() -> GridMap:
+    """3x3 with the east and west walls of the middle column known, north-south open."""
+    m = GridMap(3, 3, (1, 0))
+    for y in range(3):
+        m.visit((1, y))
+        m.set_connection((1, y), Heading.E, EdgeState.OCCUPIED, 3)
+        m.set_connection((1, y), Heading.W, EdgeState.OCCUPIED, 3)
+        if y < 2:
+            m.set_connection((1, y), Heading.N, EdgeState.FREE, 3)
+    return m
+
+
+def ranges(m: GridMap, pose: Pose) -> tuple[float, float, float]:
+    """Noise-free IR ranges (cm) of the three sensors from ``pose``."""
+    out = []
+    for s in CFG.robot.ir_sensors:
+        a = pose.theta + math.radians(s.angle_deg)
+        hit = cast_known(m, 0.45, HALF_T, pose.x + s.radius_m * math.cos(a), pose.y + s.radius_m * math.sin(a), a, 0.7, 0.0)
+        out.append(70.0 if hit is None else hit.distance * 100)
+    return tuple(out)  # type: ignore[return-value]
+
+
+def test_cast_known_hits_known_walls_and_stops_at_unknowns():
+    m = corridor()
+    x, y = centre((1, 1))
+    hit = cast_known(m, 0.45, HALF_T, x, y, 0.0, 0.7, 0.0)
+    assert hit is not None and hit.vertical and hit.distance == pytest.approx(0.225 - HALF_T)
+    assert cast_known(m, 0.45, HALF_T, x, y, math.pi / 2, 0.3, 0.0) is None  # open, nothing in range
+    m2 = GridMap(3, 3, (1, 1))
+    assert cast_known(m2, 0.45, HALF_T, x, y, 0.0, 0.7, 0.0) is None  # unknown: no prediction
+
+
+def test_side_walls_pull_a_lateral_error_back():
+    m = corridor()
+    loc = Localiser(CFG.localiser, CFG.robot.ir_sensors, 0.45, HALF_T)
+    truth = at((1, 1), Heading.N, dx=0.015, dy=-0.12)
+    believed = at((1, 1), Heading.N, dy=-0.12)
+    for _ in range(20):
+        loc.predict(believed, Pose(believed.x, believed.y + 0.001, believed.theta))
+        believed = loc.correct(m, believed, ranges(m, truth))
+    assert believed.x == pytest.approx(truth.x, abs=0.004)
+    assert loc.used > 0
+
+
+def test_uncertainty_grows_with_distance_so_larger_drift_is_accepted():
+    m = corridor()
+    loc = Localiser(CFG.localiser, CFG.robot.ir_sensors, 0.45, HALF_T)
+    start = at((1, 0), Heading.N)
+    loc.predict(start, Pose(start.x, start.y + 3.0, start.theta))  # 3 m of driving
+    truth = at((1, 1), Heading.N, dx=0.03, dy=-0.12)
+    believed = at((1, 1), Heading.N, dy=-0.12)
+    for _ in range(10):
+        believed = loc.correct(m, believed, ranges(m, truth))
+    assert believed.x == pytest.approx(truth.x, abs=0.004)
+
+
+def test_readings_far_from_the_prediction_are_ignored():
+    m = corridor()
+    loc = Localiser(CFG.localiser, CFG.robot.ir_sensors, 0.45, HALF_T)
+    pose = at((1, 1), Heading.N, dy=-0.12)
+    left, front, right = ranges(m, pose)
+    out = loc.correct(m, pose, (left + 15, front, right))  # 15 cm off: an outlier
+    assert out.x == pytest.approx(pose.x, abs=0.003)
+    assert loc.rejected >= 1
