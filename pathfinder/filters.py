@@ -14,6 +14,7 @@ import math
 from collections import deque
 from collections.abc import Sequence
 from dataclasses import dataclass
+from operator import mul
 
 from pathfinder.config import IRModelConfig
 from pathfinder.connection import SensorFrame
@@ -33,27 +34,34 @@ class CircularBuffer:
     def clear(self) -> None:
         self._items.clear()
 
-    def values(self) -> list[float]:
-        return list(self._items)
+    def values(self) -> deque[float]:
+        """The buffered values, oldest first (a live view: do not keep it)."""
+        return self._items
 
     def __len__(self) -> int:
         return len(self._items)
 
 
+_WEIGHTS = tuple(range(1, 65))
+
+
 def weighted_average(values: Sequence[float]) -> float:
     """Weights 1…N, the newest (last) value heaviest."""
-    if not values:
+    n = len(values)
+    if not n:
         raise ValueError("no values to average")
-    total = sum((i + 1) * v for i, v in enumerate(values))
-    return total / (len(values) * (len(values) + 1) / 2)
+    weights = _WEIGHTS[:n] if n <= len(_WEIGHTS) else range(1, n + 1)
+    return sum(map(mul, weights, values)) / (n * (n + 1) / 2)
 
 
 def angle_average(angles: Sequence[float]) -> float:
     """Weighted average of angles through their unit vectors (radians)."""
-    if not angles:
+    n = len(angles)
+    if not n:
         raise ValueError("no angles to average")
-    s = sum((i + 1) * math.sin(a) for i, a in enumerate(angles))
-    c = sum((i + 1) * math.cos(a) for i, a in enumerate(angles))
+    weights = _WEIGHTS[:n] if n <= len(_WEIGHTS) else range(1, n + 1)
+    s = sum(map(mul, weights, map(math.sin, angles)))
+    c = sum(map(mul, weights, map(math.cos, angles)))
     return math.atan2(s, c)
 
 
@@ -139,11 +147,14 @@ class SensorFilter:
             buf.push(cm)
             latest.append(cm)
         self._ground.append(frame.ground)
-        weights = len(self._ground) * (len(self._ground) + 1) / 2
-        ground = tuple(
-            sum((i + 1) for i, g in enumerate(self._ground) if g >> bit & 1) / weights
-            for bit in range(5)
-        )
+        shares = [0, 0, 0, 0, 0]
+        for weight, bits in enumerate(self._ground, 1):
+            if bits:
+                for bit in range(5):
+                    if bits >> bit & 1:
+                        shares[bit] += weight
+        total = len(self._ground) * (len(self._ground) + 1) / 2
+        ground = tuple(share / total for share in shares)
         pose_avg = self.transform.compose(
             Pose(
                 weighted_average(self._x.values()),

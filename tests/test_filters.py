@@ -48,7 +48,7 @@ def test_circular_buffer_keeps_newest():
     buf = CircularBuffer(5)
     for v in range(8):
         buf.push(v)
-    assert buf.values() == [3, 4, 5, 6, 7]
+    assert list(buf.values()) == [3, 4, 5, 6, 7]
 
 
 def _filter(size: int = 5) -> SensorFilter:

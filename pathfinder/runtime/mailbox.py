@@ -1,12 +1,15 @@
-"""Bounded queues between actors that never block the sender.
+"""Bounded single-consumer queues between actors that never block the sender.
 
 A control loop must act on the newest reading, so when a mailbox is full the
-*oldest* item is dropped and counted rather than the sender waiting.
+*oldest* item is dropped and counted rather than the sender waiting.  Each
+mailbox has exactly one reader (its actor), which keeps the hand-over to one
+future per wake-up — cheaper than ``asyncio.Queue`` on the hot path.
 """
 
 from __future__ import annotations
 
 import asyncio
+from collections import deque
 from typing import Generic, TypeVar
 
 T = TypeVar("T")
@@ -17,23 +20,37 @@ class Mailbox(Generic[T]):
         if maxsize < 1:
             raise ValueError("a mailbox holds at least one item")
         self.name = name
-        self._queue: asyncio.Queue[T] = asyncio.Queue(maxsize)
+        self.maxsize = maxsize
+        self._items: deque[T] = deque()
+        self._waiter: asyncio.Future[None] | None = None
         self.dropped = 0
 
     def put(self, item: T) -> None:
-        if self._queue.full():
-            self._queue.get_nowait()
+        if len(self._items) >= self.maxsize:
+            self._items.popleft()
             self.dropped += 1
-        self._queue.put_nowait(item)
+        self._items.append(item)
+        waiter = self._waiter
+        if waiter is not None:
+            self._waiter = None
+            if not waiter.done():
+                waiter.set_result(None)
 
     async def get(self) -> T:
-        return await self._queue.get()
+        while not self._items:
+            if self._waiter is not None:
+                raise RuntimeError(f"mailbox {self.name!r} has a second reader")
+            self._waiter = asyncio.get_running_loop().create_future()
+            try:
+                await self._waiter
+            finally:
+                self._waiter = None
+        return self._items.popleft()
 
     def drain(self) -> list[T]:
-        items = []
-        while not self._queue.empty():
-            items.append(self._queue.get_nowait())
+        items = list(self._items)
+        self._items.clear()
         return items
 
     def __len__(self) -> int:
-        return self._queue.qsize()
+        return len(self._items)
