@@ -26,6 +26,7 @@ from pathfinder.types import Cell, Pose
 _STILL_M = 0.0008  # per cycle: below this the robot counts as standing still
 _STILL_RAD = 0.004
 _ENTER_MARGIN_M = 0.035  # a cell is entered once the centre is this far inside it
+_FRESH_LOOKS = 5  # wall ranges used for correction after stopping (one buffer's worth)
 
 
 @dataclass
@@ -81,9 +82,10 @@ class Agent:
         self.localiser.predict(previous, pose)
         ctx.pose = pose
         ctx.perception = p
-        corrected = self.localiser.correct(self.map, pose, p.ir_latest_cm)
-        if corrected is not pose:
-            ctx.report_offset(corrected)
+        if ctx.still_cycles <= _FRESH_LOOKS:  # standing still, the walls say nothing new
+            corrected = self.localiser.correct(self.map, pose, p.ir_latest_cm)
+            if corrected is not pose:
+                ctx.report_offset(corrected)
         self._track_cells()
         self.surveyor.observe(self.map, p, ctx.pose, ctx.still_cycles)
         phase_before = ctx.phase

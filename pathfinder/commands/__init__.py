@@ -8,7 +8,7 @@ from __future__ import annotations
 import importlib
 from types import ModuleType
 
-_NAMES = ("run", "bench", "maze", "serve", "export", "emulate")
+_NAMES = ("run", "bench", "maze", "config", "serve", "export", "emulate")
 
 
 def _load() -> list[ModuleType]:

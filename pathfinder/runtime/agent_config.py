@@ -97,20 +97,20 @@ class BehaviourConfig(_Model):
     correct_threshold_m: float = Field(0.05, description="CorrectPosition: off by more than 5 cm")
     home_tolerance_m: float = Field(0.06, description="StopAtStartingPosition: this near the centre")
     turn_cost: float = Field(0.0, ge=0, description="extra path cost per 90° turn, in cells")
-    searching: tuple[str, ...] = (
+    searching: tuple[str, ...] = Field(default=(
         "StopAtBeaconArea",
         "AvoidCollision",
         "CorrectPosition",
         "FollowPath",
         "ExploreLabyrinth",
-    )
-    returning: tuple[str, ...] = (
+    ), description="priority list until the target is found, highest first")
+    returning: tuple[str, ...] = Field(default=(
         "StopAtStartingPosition",
         "AvoidCollision",
         "CorrectPosition",
         "FollowPath",
         "ReturnHome",
-    )
+    ), description="priority list on the way home, highest first")
 
 
 class RuntimeConfig(_Model):
@@ -122,10 +122,12 @@ class RuntimeConfig(_Model):
 
 
 class AgentConfig(_Model):
-    strategy: Strategy = Strategy.proven
+    strategy: Strategy = Field(
+        Strategy.proven, description="proven: come home by a route proven shortest; paper: known map only"
+    )
     robot: RobotConfig = RobotConfig()
     ir: IRModelConfig = IRModelConfig()
-    cell_m: float = Field(0.45, gt=0)
+    cell_m: float = Field(0.45, gt=0, description="labyrinth cell pitch")
     filter: FilterConfig = FilterConfig()
     motion: MotionConfig = MotionConfig()
     survey: SurveyConfig = SurveyConfig()
