@@ -83,6 +83,8 @@ class Localiser:
         self.P: Matrix = [[1e-4, 0, 0], [0, 1e-4, 0], [0, 0, 4e-4]]
         self.used = 0
         self.rejected = 0
+        self.reacquired = 0
+        self._doubt = 0  # consecutive cycles whose usable ranges were all rejected
 
     def predict(self, before: Pose, after: Pose) -> None:
         """Grow the uncertainty with the odometry increment between two poses."""
@@ -117,6 +119,7 @@ class Localiser:
         if not cfg.enabled:
             return pose
         x, y, th = pose.x, pose.y, pose.theta
+        used = rejected = 0
         for sensor, z_cm in zip(self.sensors, ranges_cm, strict=True):
             z = z_cm / 100.0
             if z > cfg.max_range_m + cfg.gate_m:
@@ -145,14 +148,24 @@ class Localiser:
             PH = [P[i][0] * H[0] + P[i][1] * H[1] + P[i][2] * H[2] for i in range(3)]
             S = H[0] * PH[0] + H[1] * PH[1] + H[2] * PH[2] + r
             if abs(innovation) > cfg.gate_m or innovation * innovation > 9.0 * S:
-                self.rejected += 1
+                rejected += 1
                 continue
             K = [PH[i] / S for i in range(3)]
             x += K[0] * innovation
             y += K[1] * innovation
             th += K[2] * innovation
             self.P = [[P[i][j] - K[i] * PH[j] for j in range(3)] for i in range(3)]
-            self.used += 1
+            used += 1
+        self.used += used
+        self.rejected += rejected
+        self._doubt = self._doubt + 1 if rejected and not used else 0
+        if self._doubt >= cfg.reacquire_after:
+            # The walls keep disagreeing with a confident filter: it is the
+            # filter that is wrong (an unmodelled slip, a bump).  Widen it so
+            # the next ranges can pull the pose back.
+            self.P = [[v * cfg.reacquire_inflation for v in row] for row in self.P]
+            self.reacquired += 1
+            self._doubt = 0
         if (x, y, th) == (pose.x, pose.y, pose.theta):
             return pose
         return Pose(x, y, math.remainder(th, math.tau))

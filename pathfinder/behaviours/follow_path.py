@@ -21,12 +21,19 @@ class FollowPath(Behaviour):
     def __init__(self) -> None:
         super().__init__()
         self.anchor: Cell | None = None
+        self.segment: list[Cell] = []  # the straight being driven, for resuming after a push
 
     def test(self, ctx: Context) -> bool:
         return bool(ctx.path)
 
     def initialise(self, ctx: Context) -> None:
-        self.anchor = ctx.cell
+        cell = ctx.cell
+        seg = self.segment
+        if seg and ctx.path[: len(seg)] == seg and cell in seg:
+            # Interrupted mid-straight (a reflex pushed us along it): go on from
+            # here instead of driving back to where the straight began.
+            del ctx.path[: seg.index(cell)]
+        self.anchor = cell
 
     def terminate(self, ctx: Context) -> None:
         self.anchor = None
@@ -34,6 +41,7 @@ class FollowPath(Behaviour):
     def reset(self) -> None:
         super().reset()
         self.anchor = None
+        self.segment = []
 
     def _segment_end(self, anchor: Cell, path: list[Cell]) -> int:
         """Index of the last waypoint on the straight line that starts at ``anchor``."""
@@ -48,6 +56,8 @@ class FollowPath(Behaviour):
         if self.anchor is None:
             self.anchor = ctx.cell
         anchor = self.anchor
+        while len(path) > 1 and path[0] == anchor:
+            path.pop(0)
         if path[0] == anchor:  # first reach the centre of the cell we are in
             self.state = f"centring in {anchor}"
             targets, done = straight_line(
@@ -73,6 +83,7 @@ class FollowPath(Behaviour):
                 return STOP
             prev = cell
         goal = path[end]
+        self.segment = path[: end + 1]
         self.state = f"{anchor}→{goal}"
         targets, done = straight_line(ctx.pose, ctx.centre(anchor), ctx.centre(goal), ctx.config.motion)
         if done:

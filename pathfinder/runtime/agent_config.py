@@ -81,14 +81,18 @@ class LocaliserConfig(_Model):
 
     enabled: bool = True
     sigma_per_m: float = Field(0.01, description="position drift σ added per metre travelled")
-    sigma_theta_per_rad: float = Field(0.02, description="heading drift σ per radian turned")
+    sigma_theta_per_rad: float = Field(0.035, description="heading drift σ per radian turned")
     sigma_theta_per_m: float = Field(0.015, description="heading drift σ per metre travelled")
     ir_sigma_m: float = Field(0.006, description="σ of one IR range at short distance")
     ir_sigma_rel: float = Field(0.03, description="extra σ per metre of range")
     max_range_m: float = Field(0.42, description="only walls nearer than this are used")
-    gate_m: float = Field(0.05, description="readings further than this from the prediction are ignored")
+    gate_m: float = Field(0.10, description="readings further than this from the prediction are ignored")
     post_margin_m: float = Field(0.03, description="ignore hits this near a cell corner")
     min_incidence_cos: float = Field(0.35, description="ignore rays more grazing than ~70°")
+    reacquire_after: int = Field(
+        4, ge=1, description="cycles of only-rejected ranges before the filter doubts itself"
+    )
+    reacquire_inflation: float = Field(4.0, ge=1, description="covariance growth when it does")
 
 
 class BehaviourConfig(_Model):
