@@ -7,10 +7,10 @@ never carry literals of their own, so a user can tune a run from one file.
 
 from __future__ import annotations
 
-from enum import Enum
+from enum import StrEnum
 from typing import Literal
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 
 class _Model(BaseModel):
@@ -30,13 +30,21 @@ class RobotConfig(_Model):
 
     wheel_base_m: float = Field(0.165, gt=0, description="wheel-to-wheel distance")
     wheel_diameter_m: float = Field(0.0806, gt=0, description="nominal wheel diameter")
-    ticks_per_rev: int = Field(1000, gt=0, description="encoder pulses per wheel turn (100 x gear 10)")
+    ticks_per_rev: int = Field(
+        1000, gt=0, description="encoder pulses per wheel turn (100 x gear 10)"
+    )
     body_radius_m: float = Field(0.1, gt=0, description="the body is about 20 cm wide")
     max_speed_mps: float = Field(0.63, gt=0, description="wheel speed at command 100")
-    cycle_ms: int = Field(40, description="application loop period (SENSORS frame period)")
-    physics_ms: int = Field(10, description="odometry / physics sub-step period")
+    cycle_ms: int = Field(40, gt=0, description="application loop period (SENSORS frame period)")
+    physics_ms: int = Field(10, gt=0, description="odometry / physics sub-step period")
     motor_lag: float = Field(
-        0.5, ge=0, lt=1, description="first-order lag per 50 ms: out = (1-lag)*in + lag*prev"
+        0.5,
+        ge=0,
+        lt=1,
+        description="first-order lag per motor_model_ms: out = (1-lag)*in + lag*prev",
+    )
+    motor_model_ms: int = Field(
+        50, gt=0, description="period motor_lag and motor_sigma are stated for (CiberRato's cycle)"
     )
     ir_sensors: tuple[IRSensorConfig, ...] = (
         IRSensorConfig(name="left", angle_deg=45.0),
@@ -44,11 +52,30 @@ class RobotConfig(_Model):
         IRSensorConfig(name="right", angle_deg=-45.0),
     )
     ground_sensor_forward_m: float = Field(0.06, description="line sensors sit ahead of the centre")
-    ground_sensor_spacing_m: float = Field(0.012, description="lateral spacing of the 5 line sensors")
+    ground_sensor_spacing_m: float = Field(
+        0.012, description="lateral spacing of the 5 line sensors"
+    )
+
+    @model_validator(mode="after")
+    def _check(self) -> RobotConfig:
+        if self.cycle_ms % self.physics_ms:
+            raise ValueError(
+                f"robot.cycle_ms ({self.cycle_ms}) must be a multiple of "
+                f"robot.physics_ms ({self.physics_ms})"
+            )
+        names = sorted(s.name for s in self.ir_sensors)
+        if names != ["front", "left", "right"]:
+            raise ValueError(
+                f"robot.ir_sensors must name left, front and right once each, not {names}"
+            )
+        return self
 
 
 class IRModelConfig(_Model):
-    """The Sharp sensor's response: ``ADC = gain / d_cm + offset`` (the inverse of the paper's law)."""
+    """The Sharp sensor's response: ``ADC = gain / d_cm + offset``.
+
+    That is the inverse of the paper's law ``d_cm = 6200 / (ADC - 80)``.
+    """
 
     gain: float = Field(6200.0, description="the paper's numerator")
     offset: float = Field(80.0, description="ADC at infinite distance")
@@ -57,14 +84,27 @@ class IRModelConfig(_Model):
     cone_half_angle_deg: float = Field(4.0, ge=0, description="half-width of the narrow beam")
     cone_rays: int = Field(3, ge=1, description="rays cast across the beam; the nearest hit wins")
 
+    @model_validator(mode="after")
+    def _check(self) -> IRModelConfig:
+        if not 0 < self.min_range_cm < self.max_range_cm:
+            raise ValueError(
+                f"ir: need 0 < min_range_cm ({self.min_range_cm}) "
+                f"< max_range_cm ({self.max_range_cm})"
+            )
+        return self
+
 
 class ArenaConfig(_Model):
+    """The labyrinth's geometry (walls centred on the grid lines, posts at the corners)."""
+
     cell_m: float = Field(0.45, gt=0, description="cell pitch of the labyrinth grid")
-    wall_thickness_m: float = Field(0.02, gt=0, lt=0.2)
+    wall_thickness_m: float = Field(
+        0.02, gt=0, lt=0.2, description="walls and corner posts, centred on the grid lines"
+    )
     area_size_m: float = Field(0.35, gt=0, description="side of the black start / target squares")
 
 
-class NoisePreset(str, Enum):
+class NoisePreset(StrEnum):
     none = "none"
     default = "default"
     high = "high"
@@ -73,21 +113,30 @@ class NoisePreset(str, Enum):
 class NoiseConfig(_Model):
     """Every random effect of the simulator; each draw comes from one seeded generator."""
 
-    motor_sigma: float = Field(0.015, ge=0, description="multiplicative motor noise per step (CiberRato)")
+    motor_sigma: float = Field(
+        0.015, ge=0, description="multiplicative motor noise per motor_model_ms (CiberRato)"
+    )
     wheel_diameter_sigma: float = Field(
-        0.002, ge=0, description="relative error of each true wheel diameter, drawn once per run"
+        0.001, ge=0, description="relative error of each true wheel diameter, drawn once per run"
     )
     wheel_base_sigma: float = Field(
         0.005, ge=0, description="relative error of the true wheel base, drawn once per run"
     )
     slip_sigma: float = Field(0.01, ge=0, description="relative wheel slip per physics step")
     ir_sigma_adc: float = Field(4.0, ge=0, description="additive ADC noise on each IR reading")
-    ir_sigma_rel: float = Field(0.01, ge=0, description="multiplicative distance noise on each IR reading")
+    ir_sigma_rel: float = Field(
+        0.01, ge=0, description="multiplicative distance noise on each IR reading"
+    )
     ground_flip_prob: float = Field(0.0, ge=0, le=1, description="chance a ground bit reads wrong")
 
     @classmethod
     def preset(cls, name: NoisePreset | str) -> NoiseConfig:
-        preset = NoisePreset(name)
+        """The named presets of docs/robot-model.md."""
+        try:
+            preset = NoisePreset(name)
+        except ValueError:
+            choices = ", ".join(p.value for p in NoisePreset)
+            raise ValueError(f"noise preset must be one of {choices}, not {name!r}") from None
         if preset is NoisePreset.none:
             return cls(
                 motor_sigma=0,
@@ -101,7 +150,7 @@ class NoiseConfig(_Model):
         if preset is NoisePreset.high:
             return cls(
                 motor_sigma=0.03,
-                wheel_diameter_sigma=0.005,
+                wheel_diameter_sigma=0.003,
                 wheel_base_sigma=0.01,
                 slip_sigma=0.02,
                 ir_sigma_adc=8.0,

@@ -1,0 +1,140 @@
+"""``RobotConnection`` over an in-process ``SimRobot``: lockstep or real time.
+
+Lockstep is for headless runs and tests: simulated time moves one cycle each
+time the runtime answers a frame with ``send_motors``, so a run is exactly
+repeatable and as fast as the CPU allows.  Real time is for watching a run:
+frames fall due on the clock at ``cycle_ms / speed`` and the world keeps
+moving (with the last command) when the reader is late, as a real robot would.
+Neither mode needs a background task.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import dataclasses
+import math
+from typing import Literal
+
+from pathfinder.clock import Clock, ManualClock
+from pathfinder.connection import (
+    Command,
+    CommandResult,
+    ConnectionError_,
+    LinkLost,
+    LinkState,
+    LinkStatus,
+    RobotConnection,
+    SensorFrame,
+)
+from pathfinder.sim.robot import SimRobot
+from pathfinder.sim.world import World
+
+Mode = Literal["lockstep", "realtime"]
+_EPS = 1e-9  # slack for float cycle deadlines
+
+
+class SimConnection(RobotConnection):
+    def __init__(
+        self,
+        robot: SimRobot,
+        clock: Clock,
+        *,
+        mode: Mode = "lockstep",
+        speed: float = 1.0,
+    ) -> None:
+        if mode not in ("lockstep", "realtime"):
+            raise ValueError(f"SimConnection mode must be 'lockstep' or 'realtime', not {mode!r}")
+        if mode == "lockstep" and not isinstance(clock, ManualClock):
+            raise ValueError("lockstep mode moves the clock itself: pass a ManualClock")
+        if not (math.isfinite(speed) and speed > 0):
+            raise ValueError(f"SimConnection speed must be a positive number, not {speed!r}")
+        self.robot = robot
+        self.clock = clock
+        self.mode = mode
+        self.speed = speed
+        self._state = LinkState.DISCONNECTED
+        self._answered = asyncio.Event()
+        self._frames = 0  # frames returned
+        self._steps = 0  # cycles simulated since connect
+        self._t0 = 0.0
+        self._period = robot.cycle_ms / 1000.0 / speed
+
+    @property
+    def world(self) -> World:
+        return self.robot.world
+
+    async def connect(self) -> None:
+        if self._state is LinkState.CLOSED:
+            raise ConnectionError_("this SimConnection was closed; make a new one")
+        if self._state is LinkState.LIVE:
+            return  # already connected: keep the time line
+        self._state = LinkState.LIVE
+        self._t0 = self.clock.now()
+        self._answered.clear()
+
+    async def close(self) -> None:
+        if self._state is LinkState.CLOSED:
+            return
+        self.robot.disarm()
+        self._state = LinkState.CLOSED
+        self._answered.set()  # wake a reader blocked in lockstep, so it sees the close
+
+    def _check_live(self) -> None:
+        if self._state is LinkState.CLOSED:
+            raise LinkLost("the simulator connection is closed")
+        if self._state is not LinkState.LIVE:
+            raise ConnectionError_("SimConnection used before connect()")
+
+    async def read_frame(self) -> SensorFrame:
+        self._check_live()
+        if self.mode == "lockstep":
+            frame = await self._next_lockstep()
+        else:
+            frame = await self._next_realtime()
+        self._frames += 1
+        return dataclasses.replace(frame, received_s=self.clock.now())
+
+    async def _next_lockstep(self) -> SensorFrame:
+        if self._frames:
+            await self._answered.wait()
+            self._check_live()
+            frame = self.robot.step()
+            self._steps += 1
+            assert isinstance(self.clock, ManualClock)
+            self.clock.advance(self.robot.cycle_ms / 1000.0)
+        else:
+            frame = self.robot.frame()
+        self._answered.clear()
+        return frame
+
+    async def _next_realtime(self) -> SensorFrame:
+        wanted = self._steps + 1 if self._frames else 0
+        delay = self._t0 + wanted * self._period - self.clock.now()
+        if delay > 0:
+            await self.clock.sleep(delay)
+            self._check_live()
+        due = max(wanted, math.floor((self.clock.now() - self._t0) / self._period + _EPS))
+        frame: SensorFrame | None = None
+        while self._steps < due:
+            frame = self.robot.step()
+            self._steps += 1
+        return frame if frame is not None else self.robot.frame()
+
+    async def send_motors(self, left: int, right: int, ttl_ms: int = 200) -> None:
+        self._check_live()
+        self.robot.set_motors(left, right, ttl_ms)
+        self._answered.set()
+
+    async def command(self, command: Command) -> CommandResult:
+        self._check_live()
+        return self.robot.command(command)
+
+    def status(self) -> LinkStatus:
+        return LinkStatus(
+            kind="sim",
+            state=self._state,
+            boot_id=self.robot.boot_id,
+            cycle_ms=self.robot.cycle_ms,
+            counters={"frames": self._frames},
+            detail=f"{self.mode} x{self.speed:g}" if self.mode == "realtime" else self.mode,
+        )

@@ -1,0 +1,121 @@
+"""The firmware's rules on top of the simulated world, minus the wire framing.
+
+Both the in-process ``SimConnection`` and the serial emulator drive this class,
+so arming, the e-stop latch and the motor watchdog behave identically over
+either path (link protocol v1, "Robot side").
+"""
+
+from __future__ import annotations
+
+from pathfinder.config import SimConfig
+from pathfinder.connection import Command, CommandResult, RobotStatus, SensorFrame
+from pathfinder.maze import Maze
+from pathfinder.sim.world import World
+
+
+class SimRobot:
+    """A simulated MR32 board: boots disarmed with its motors at 0."""
+
+    def __init__(self, maze: Maze, config: SimConfig, seed: int) -> None:
+        self.config = config
+        self.world = World(maze, config, seed)
+        self.boot_id = int(self.world.rng.integers(1, 2**32))
+        self.cycle_ms = config.robot.cycle_ms
+        self.armed = False
+        self.estopped = False
+        self.watchdog_tripped = False
+        self.watchdog_trips = 0
+        self.motors: tuple[int, int] = (0, 0)
+        self._deadline_ms: int | None = None  # watchdog expiry, robot time
+
+    def status_bits(self) -> int:
+        bits = 0
+        if self.armed:
+            bits |= RobotStatus.ARMED
+        if self.estopped:
+            bits |= RobotStatus.ESTOP
+        if self.watchdog_tripped:
+            bits |= RobotStatus.WATCHDOG
+        return int(bits)
+
+    # -- what the link delivers -------------------------------------------------
+
+    def command(self, cmd: Command | int) -> CommandResult:
+        """Apply one COMMAND at once; unknown numbers are answered, not raised."""
+        try:
+            cmd = Command(cmd)
+        except ValueError:
+            return CommandResult.UNKNOWN
+        if cmd is Command.ARM:
+            if self.estopped:
+                return CommandResult.REFUSED
+            self.armed = True
+        elif cmd is Command.DISARM:
+            self.disarm()
+        elif cmd is Command.ESTOP:
+            # Also disarms, so clearing the latch never lets motion resume by itself.
+            self.estopped = True
+            self.disarm()
+        elif cmd is Command.CLEAR_ESTOP:
+            self.estopped = False
+        else:
+            self.world.reset_odometry()
+        return CommandResult.DONE
+
+    def set_motors(self, left: int, right: int, ttl_ms: int) -> None:
+        """A valid MOTORS message: restarts the watchdog, moves the wheels only when armed."""
+        self._deadline_ms = self.world.t_ms + max(0, ttl_ms)
+        self.watchdog_tripped = False
+        if self.armed and not self.estopped:
+            self.motors = (max(-100, min(100, int(left))), max(-100, min(100, int(right))))
+
+    def disarm(self) -> None:
+        """Motors to 0 and disarmed (DISARM, ESTOP, or the link-loss rule)."""
+        self.armed = False
+        self.motors = (0, 0)
+
+    # -- time ---------------------------------------------------------------------
+
+    def step(self) -> SensorFrame:
+        """One cycle: the watchdog (checked every physics step), physics, then SENSORS."""
+        world = self.world
+        physics_ms = self.config.robot.physics_ms
+        remaining = self.cycle_ms // physics_ms
+        deadline = self._deadline_ms
+        if deadline is not None:
+            # Run the sub-steps that start before the deadline with the motors on.
+            before = max(0, min(remaining, -((world.t_ms - deadline) // physics_ms)))
+            if before:
+                world.advance(*self.motors, before)
+                remaining -= before
+        if deadline is not None and world.t_ms >= deadline:
+            self._trip()
+        if remaining:
+            world.advance(*self.motors, remaining)
+        return self.frame()
+
+    def _trip(self) -> None:
+        self._deadline_ms = None
+        self.motors = (0, 0)
+        self.watchdog_tripped = True
+        self.watchdog_trips += 1
+
+    def frame(self) -> SensorFrame:
+        """The SENSORS message for the current instant (no time passes)."""
+        r = self.world.read_sensors()
+        return SensorFrame(
+            t_ms=r.t_ms,
+            ir_left=r.ir_left,
+            ir_front=r.ir_front,
+            ir_right=r.ir_right,
+            ground=r.ground,
+            x_mm=r.x_mm,
+            y_mm=r.y_mm,
+            theta_mrad=r.theta_mrad,
+            ticks_left=r.ticks_left,
+            ticks_right=r.ticks_right,
+            status=self.status_bits(),
+            battery_dv=self.config.battery_dv,
+            received_s=0.0,
+            boot_id=self.boot_id,
+        )

@@ -1,0 +1,116 @@
+"""The robot's exteroceptive sensors: three Sharp IR rangers and five line sensors.
+
+Both take the robot's true pose as ``(x, y, cos θ, sin θ)`` so the world
+computes the trigonometry once per cycle, and both draw their noise from the
+world's single normal stream (a ground bit flips when a standard normal
+exceeds the matching quantile, so no second random stream is needed).
+"""
+
+from __future__ import annotations
+
+import math
+from statistics import NormalDist
+from typing import Protocol
+
+from pathfinder.config import SimConfig
+from pathfinder.maze import Maze
+from pathfinder.sim.raycast import WallGrid
+
+
+class Normals(Protocol):
+    def take(self, n: int) -> list[float]: ...
+
+
+class IRSensors:
+    """Left, front and right rangers; each reads the nearest hit over a narrow cone."""
+
+    def __init__(self, config: SimConfig, grid: WallGrid, normals: Normals) -> None:
+        ir, nz = config.ir, config.noise
+        self._grid = grid
+        self._normals = normals
+        self._min_m = ir.min_range_cm / 100.0
+        self._max_m = ir.max_range_cm / 100.0
+        self._gain_m = ir.gain / 100.0  # ADC = gain / d_cm + offset = (gain/100) / d_m + offset
+        self._offset = ir.offset
+        self._rel = nz.ir_sigma_rel
+        self._adc = nz.ir_sigma_adc
+        half = math.radians(ir.cone_half_angle_deg)
+        n = ir.cone_rays
+        spread = [0.0] if n == 1 else [half * (2 * i / (n - 1) - 1) for i in range(n)]
+        by_name = {s.name: s for s in config.robot.ir_sensors}
+        # Per sensor: position offset in the body frame and the body-frame ray directions.
+        self._sensors = []
+        for name in ("left", "front", "right"):
+            sensor = by_name[name]
+            a = math.radians(sensor.angle_deg)
+            rays = tuple((math.cos(a + d), math.sin(a + d)) for d in spread)
+            self._sensors.append(
+                (sensor.radius_m * math.cos(a), sensor.radius_m * math.sin(a), rays)
+            )
+
+    def distances(self, x: float, y: float, c: float, s: float) -> list[float | None]:
+        """True nearest-hit distance per sensor in metres, None when nothing is in range."""
+        cast, limit = self._grid.cast, self._max_m
+        out: list[float | None] = []
+        for px, py, rays in self._sensors:
+            sx = x + c * px - s * py
+            sy = y + s * px + c * py
+            best = limit
+            for rx, ry in rays:
+                d = cast(sx, sy, c * rx - s * ry, s * rx + c * ry, best)
+                if d < best:
+                    best = d
+            out.append(None if best >= limit else best)
+        return out
+
+    def read(self, x: float, y: float, c: float, s: float) -> tuple[int, int, int]:
+        """Raw ADC values (0…1023) of left, front and right."""
+        lo, hi, rel, sig = self._min_m, self._max_m, self._rel, self._adc
+        gain, offset = self._gain_m, self._offset
+        noise = self._normals.take(6)
+        adc = []
+        for i, d in enumerate(self.distances(x, y, c, s)):
+            if d is None:
+                d = hi  # nothing seen: the sensor reports its far limit
+            else:
+                d *= 1.0 + rel * noise[i]
+                d = lo if d < lo else hi if d > hi else d
+            value = round(gain / d + offset + sig * noise[3 + i])
+            adc.append(0 if value < 0 else 1023 if value > 1023 else value)
+        return adc[0], adc[1], adc[2]
+
+
+class GroundSensors:
+    """Five line sensors ahead of the centre; black over the start and target squares."""
+
+    def __init__(self, maze: Maze, config: SimConfig, normals: Normals) -> None:
+        rc = config.robot
+        self._normals = normals
+        self._cell = config.arena.cell_m
+        self._half = config.arena.area_size_m / 2
+        self._black = {maze.start, *maze.targets}
+        spacing = rc.ground_sensor_spacing_m
+        # bit i sits (2 - i) spacings to the left (+y in the body frame): bit0 is leftmost.
+        self._points = [(rc.ground_sensor_forward_m, (2 - i) * spacing) for i in range(5)]
+        p = config.noise.ground_flip_prob
+        self._flip_z = (
+            math.inf if p <= 0 else -math.inf if p >= 1 else NormalDist().inv_cdf(1.0 - p)
+        )
+
+    def is_black(self, x: float, y: float) -> bool:
+        cell, half = self._cell, self._half
+        cx, cy = math.floor(x / cell), math.floor(y / cell)
+        if (cx, cy) not in self._black:
+            return False
+        return abs(x - (cx + 0.5) * cell) <= half and abs(y - (cy + 0.5) * cell) <= half
+
+    def read(self, x: float, y: float, c: float, s: float) -> int:
+        bits = 0
+        for i, (fx, ly) in enumerate(self._points):
+            if self.is_black(x + c * fx - s * ly, y + s * fx + c * ly):
+                bits |= 1 << i
+        if self._flip_z != math.inf:
+            for i, z in enumerate(self._normals.take(5)):
+                if z > self._flip_z:
+                    bits ^= 1 << i
+        return bits

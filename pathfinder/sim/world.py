@@ -1,0 +1,241 @@
+"""The simulated arena: true motion, collisions, and what the MR32 board would report.
+
+The world keeps two poses on purpose: the *true* one, moved with the true
+(randomly mis-sized) wheel geometry and per-step slip, and the board's
+*odometry*, integrated every ``physics_ms`` from encoder tick deltas with the
+nominal geometry, exactly as the real firmware does.  Their difference is
+the odometry drift the behaviours must live with.  Every random effect comes
+from one ``PCG64(seed)`` stream, so a run is repeatable from its seed.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from pathfinder.config import SimConfig
+from pathfinder.maze import Maze
+from pathfinder.sim.raycast import WallGrid
+from pathfinder.sim.sensors import GroundSensors, IRSensors
+from pathfinder.types import Cell, Pose, wrap_angle
+
+_BLOCK = 4096  # normals drawn per numpy call; only speed depends on it
+_PI = math.pi
+_TAU = math.tau
+
+
+@dataclass(frozen=True, slots=True)
+class SensorReadings:
+    """One cycle's raw sensor values, in the units of the link's SENSORS message."""
+
+    ir_left: int
+    ir_front: int
+    ir_right: int
+    ground: int
+    x_mm: int
+    y_mm: int
+    theta_mrad: int
+    ticks_left: int
+    ticks_right: int
+    t_ms: int
+
+
+class NormalStream:
+    """Standard normals from one seeded generator, fetched a block at a time."""
+
+    def __init__(self, rng: np.random.Generator) -> None:
+        self.rng = rng
+        self._buf: list[float] = []
+        self._i = 0
+
+    def take(self, n: int) -> list[float]:
+        if self._i + n > len(self._buf):
+            self._buf = self._buf[self._i :] + self.rng.standard_normal(_BLOCK).tolist()
+            self._i = 0
+        i = self._i
+        self._i = i + n
+        return self._buf[i : i + n]
+
+
+class World:
+    """One maze, one robot, one seed; ``step`` moves it one application cycle."""
+
+    def __init__(self, maze: Maze, config: SimConfig, seed: int) -> None:
+        self.maze = maze
+        self.config = config
+        self.seed = seed
+        self.rng = np.random.Generator(np.random.PCG64(seed))
+        self.normals = NormalStream(self.rng)
+        self.grid = WallGrid(maze, config.arena)
+        rc, nz = config.robot, config.noise
+        self._substeps = rc.cycle_ms // rc.physics_ms
+        self._dt = rc.physics_ms / 1000.0
+        # Same time constant as CiberRato's lag over motor_model_ms, at our sub-step.
+        ratio = rc.physics_ms / rc.motor_model_ms
+        self._lag = rc.motor_lag**ratio
+        # Noise scaled so the travelled distance diffuses as fast as under the
+        # per-motor_model_ms rule (a noise kick persists 1/(1-lag) steps).
+        self._motor_sigma = nz.motor_sigma * (1 - self._lag) / (1 - rc.motor_lag) / math.sqrt(ratio)
+        self._slip = nz.slip_sigma
+        d_left, d_right, base = self.normals.take(3)
+        self.true_wheel_diameters = (
+            rc.wheel_diameter_m * (1 + nz.wheel_diameter_sigma * d_left),
+            rc.wheel_diameter_m * (1 + nz.wheel_diameter_sigma * d_right),
+        )
+        self.true_wheel_base_m = rc.wheel_base_m * (1 + nz.wheel_base_sigma * base)
+        # Wheel turn per step for a surface speed, in encoder ticks and true metres.
+        self._ticks_per_m = rc.ticks_per_rev / (math.pi * rc.wheel_diameter_m)
+        self._true_per_nominal = (
+            self.true_wheel_diameters[0] / rc.wheel_diameter_m,
+            self.true_wheel_diameters[1] / rc.wheel_diameter_m,
+        )
+        self._m_per_tick = 1.0 / self._ticks_per_m
+        self._vmax = rc.max_speed_mps / 100.0
+        self._radius = rc.body_radius_m
+        self.ir = IRSensors(config, self.grid, self.normals)
+        self.ground = GroundSensors(maze, config, self.normals)
+
+        cell = config.arena.cell_m
+        self._x = (maze.start[0] + 0.5) * cell
+        self._y = (maze.start[1] + 0.5) * cell
+        self._theta = maze.heading.angle
+        if self.grid.overlaps_circle(self._x, self._y, self._radius):
+            raise ValueError(
+                f"{maze.name}: a robot of radius {self._radius} m does not fit in start cell "
+                f"{maze.start} with cell_m {cell} and "
+                f"wall_thickness_m {config.arena.wall_thickness_m}"
+            )
+        self._out_l = self._out_r = 0.0  # motor outputs, as nominal surface speed m/s
+        self._wheel_l = self._wheel_r = 0.0  # wheel angle in ticks (float)
+        self._ticks_l = self._ticks_r = 0
+        self._ox = self._oy = self._oth = 0.0  # the board's odometry
+        self._blocked = False
+        self.collisions = 0
+        self.t_ms = 0
+        self.distance_travelled_m = 0.0
+
+    # -- state ---------------------------------------------------------------
+
+    @property
+    def true_pose(self) -> Pose:
+        return Pose(self._x, self._y, wrap_angle(self._theta))
+
+    @property
+    def true_cell(self) -> Cell:
+        cell = self.config.arena.cell_m
+        cx = min(max(math.floor(self._x / cell), 0), self.maze.width - 1)
+        cy = min(max(math.floor(self._y / cell), 0), self.maze.height - 1)
+        return (cx, cy)
+
+    @property
+    def odometry_pose(self) -> Pose:
+        """The board's odometry in its boot frame, before integer rounding."""
+        return Pose(self._ox, self._oy, self._oth)
+
+    @property
+    def blocked(self) -> bool:
+        """True when the last physics step was stopped by a wall."""
+        return self._blocked
+
+    def reset_odometry(self) -> None:
+        self._ox = self._oy = self._oth = 0.0
+
+    def teleport(self, pose: Pose) -> None:
+        """Put the robot somewhere else (test set-ups, dashboard); odometry is not told."""
+        if self.grid.overlaps_circle(pose.x, pose.y, self._radius):
+            raise ValueError(f"pose {pose} puts the robot body inside a wall")
+        self._x, self._y, self._theta = pose.x, pose.y, pose.theta
+
+    # -- motion --------------------------------------------------------------
+
+    def step(self, left_cmd: float, right_cmd: float) -> None:
+        """Advance one application cycle (``cycle_ms``) with these wheel speed targets."""
+        self.advance(left_cmd, right_cmd, self._substeps)
+
+    def advance(self, left_cmd: float, right_cmd: float, substeps: int) -> None:
+        """Advance ``substeps`` physics steps of ``physics_ms`` each."""
+        lag, keep = self._lag, 1.0 - self._lag
+        sig, slip, dt = self._motor_sigma, self._slip, self._dt
+        in_l = max(-100.0, min(100.0, left_cmd)) * self._vmax * keep
+        in_r = max(-100.0, min(100.0, right_cmd)) * self._vmax * keep
+        tpm, mpt = self._ticks_per_m, self._m_per_tick
+        kl, kr = self._true_per_nominal
+        base, radius, grid = self.true_wheel_base_m, self._radius, self.grid
+        nominal_base = self.config.robot.wheel_base_m
+        out_l, out_r = self._out_l, self._out_r
+        x, y, th = self._x, self._y, self._theta
+        ox, oy, oth = self._ox, self._oy, self._oth
+        wl, wr, tl, tr = self._wheel_l, self._wheel_r, self._ticks_l, self._ticks_r
+        cos, sin, floor = math.cos, math.sin, math.floor
+        noise = self.normals.take(4 * substeps)
+        for i in range(0, 4 * substeps, 4):
+            n1, n2, n3, n4 = noise[i : i + 4]
+            out_l = (in_l + lag * out_l) * (1.0 + sig * n1)
+            out_r = (in_r + lag * out_r) * (1.0 + sig * n2)
+            # Encoders: the wheels turn whatever the body does.
+            sl = out_l * dt
+            sr = out_r * dt
+            wl += sl * tpm
+            wr += sr * tpm
+            nl, nr = floor(wl), floor(wr)
+            # The board's odometry, from tick deltas and nominal geometry.
+            el, er = (nl - tl) * mpt, (nr - tr) * mpt
+            tl, tr = nl, nr
+            if el or er:
+                dth = (er - el) / nominal_base
+                lin = (el + er) * 0.5
+                mid = oth + dth * 0.5
+                ox += lin * cos(mid)
+                oy += lin * sin(mid)
+                oth += dth
+                if oth > _PI:
+                    oth -= _TAU
+                elif oth < -_PI:
+                    oth += _TAU
+            # True motion: true wheel sizes, slip, and walls.
+            gl = sl * kl * (1.0 + slip * n3)
+            gr = sr * kr * (1.0 + slip * n4)
+            dth = (gr - gl) / base
+            lin = (gl + gr) * 0.5
+            mid = th + dth * 0.5
+            nx = x + lin * cos(mid)
+            ny = y + lin * sin(mid)
+            th += dth
+            if th > _PI:
+                th -= _TAU
+            elif th < -_PI:
+                th += _TAU
+            if grid.overlaps_circle(nx, ny, radius):
+                if not self._blocked:
+                    self.collisions += 1
+                    self._blocked = True
+            else:
+                x, y = nx, ny
+                self.distance_travelled_m += abs(lin)
+                self._blocked = False
+        self._out_l, self._out_r = out_l, out_r
+        self._x, self._y, self._theta = x, y, th
+        self._ox, self._oy, self._oth = ox, oy, oth
+        self._wheel_l, self._wheel_r, self._ticks_l, self._ticks_r = wl, wr, tl, tr
+        self.t_ms += substeps * self.config.robot.physics_ms
+
+    # -- sensors -------------------------------------------------------------
+
+    def read_sensors(self) -> SensorReadings:
+        x, y, th = self._x, self._y, self._theta
+        c, s = math.cos(th), math.sin(th)
+        left, front, right = self.ir.read(x, y, c, s)
+        return SensorReadings(
+            left,
+            front,
+            right,
+            self.ground.read(x, y, c, s),
+            round(self._ox * 1000.0),
+            round(self._oy * 1000.0),
+            round(self._oth * 1000.0),
+            self._ticks_l,
+            self._ticks_r,
+            self.t_ms,
+        )

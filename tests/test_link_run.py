@@ -1,0 +1,91 @@
+"""A whole run over the serial path: runtime, SerialConnection, a real pty, emulated firmware.
+
+The emulator runs in lockstep on the run's ManualClock (it ticks as soon as the
+runtime's MOTORS answer arrives), so a run of simulated minutes takes about a
+second and is exactly repeatable.
+"""
+
+from __future__ import annotations
+
+import itertools
+from typing import Any
+
+import pytest
+
+from pathfinder.clock import Clock, ManualClock
+from pathfinder.commands.run import headless_run
+from pathfinder.config import SimConfig
+from pathfinder.connection import RobotConnection
+from pathfinder.link.emulator import Emulator
+from pathfinder.link.serial_connection import SerialConnection
+from pathfinder.maze import Maze
+from pathfinder.maze_files import load_builtin
+from pathfinder.runtime.agent_config import AgentConfig
+from pathfinder.runtime.source import Arena, RobotSource
+from pathfinder.types import Heading
+
+
+class EmulatedSerialSource(RobotSource):
+    kind = "serial"
+
+    def __init__(self, maze: Maze, seed: int) -> None:
+        self.maze, self.seed = maze, seed
+        self.arena = Arena(maze.width, maze.height, maze.start, maze.heading)
+        self.emulators: list[Emulator] = []
+        self.connections: list[SerialConnection] = []
+
+    @property
+    def truth(self) -> Maze:
+        return self.maze
+
+    def config(self) -> SimConfig:
+        return SimConfig()
+
+    def connect(self, clock: Clock) -> RobotConnection:
+        assert isinstance(clock, ManualClock)
+        emulator = Emulator(self.maze, self.config(), self.seed, clock=clock)
+        path = emulator.open_pty()
+        emulator.start(lockstep=True)
+        self.emulators.append(emulator)
+        self.connections.append(SerialConnection(path, clock=clock))
+        return self.connections[-1]
+
+    async def aclose(self) -> None:
+        for emulator in self.emulators:
+            await emulator.stop()
+
+
+async def run_over_pty(name: str, seed: int) -> tuple[dict[str, Any], EmulatedSerialSource]:
+    source = EmulatedSerialSource(load_builtin(name), seed)
+    try:
+        return await headless_run(source, AgentConfig()), source  # type: ignore[arg-type]
+    finally:
+        await source.aclose()
+
+
+@pytest.mark.parametrize(("name", "seed"), [("5x5-small", 1), ("tiny-3x2", 2)])
+async def test_a_full_run_over_the_pty_comes_home_by_the_shortest_path(
+    name: str, seed: int
+) -> None:
+    summary, source = await run_over_pty(name, seed)
+    maze = source.maze
+    assert summary["outcome"] == "home", summary.get("error")
+    assert summary["map_errors"] == []
+    path = [tuple(c) for c in summary["return_path"]]
+    assert path[0] in maze.targets and path[-1] == maze.start
+    for a, b in itertools.pairwise(path):
+        assert not maze.has_wall(a, Heading.between(a, b)), f"return crossed a wall {a}→{b}"
+    assert summary["return_cells"] == len(path) - 1 == maze.shortest_return_length()
+    (emulator,) = source.emulators
+    assert emulator.robot.world.collisions == 0
+    counters = source.connections[0].status().counters
+    assert counters["crc"] == counters["framing"] == counters["lost"] == 0
+    assert counters["commands_failed"] == 0 and counters["losses"] == 0
+    assert emulator.firmware.received["Motors"] >= summary["cycles"] - 1
+
+
+async def test_a_run_over_the_pty_is_repeatable() -> None:
+    first, _ = await run_over_pty("tiny-3x2", 4)
+    second, _ = await run_over_pty("tiny-3x2", 4)
+    keys = ("outcome", "cycles", "explore_cells", "return_path", "sim_time_s", "map")
+    assert {k: first[k] for k in keys} == {k: second[k] for k in keys}
