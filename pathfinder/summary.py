@@ -12,7 +12,7 @@ def run_summary(session: Session, outcome: str) -> dict[str, Any]:
     truth = session.source.truth
     world = getattr(session.connection, "world", None)
     arb = session.arbiter
-    sim_time = arb.t if arb else 0.0
+    sim_time = arb.elapsed if arb else 0.0
     summary: dict[str, Any] = {
         "outcome": outcome,
         "found_target": agent.ctx.target_cell is not None,

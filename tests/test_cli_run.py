@@ -54,3 +54,17 @@ def test_bench_prints_a_table(tmp_path, capsys):
     assert "ret/short" in table and "tiny-3x2" in table and "paper" in table
     report = json.loads(out.read_text())
     assert len(report) == 4 and all(r["outcome"] == "home" for r in report)
+
+
+def test_real_robot_options_are_checked(capsys):
+    from pathfinder.runtime.source import parse_arena
+    from pathfinder.types import Heading
+
+    arena = parse_arena("5x4", "1,2", "e")
+    assert (arena.width, arena.height, arena.start, arena.heading) == (5, 4, (1, 2), Heading.E)
+    for args, message in ((["--arena", "8by8"], "--arena must look like 8x8"),
+                          (["--start", "9,9"], "outside the 8x8 arena"),
+                          (["--heading", "up"], "--heading"),
+                          (["--maze", "tiny-3x2"], "--maze is for the simulator")):
+        assert main(["run", "--serial", "/dev/null-robot", *args]) == 2
+        assert message in capsys.readouterr().err

@@ -11,16 +11,18 @@ import argparse
 import asyncio
 import json
 import sys
+from collections.abc import Awaitable, Callable
 from typing import Any
 
-from pathfinder.clock import ManualClock
+from pathfinder.clock import Clock, ManualClock, MonotonicClock
 from pathfinder.config import NoisePreset
+from pathfinder.connection import ConnectionError_, LinkLost
 from pathfinder.maze_files import resolve_maze
 from pathfinder.render import map_ascii
 from pathfinder.runtime.agent_config import AgentConfig, Strategy
 from pathfinder.runtime.config_file import load_agent_config
 from pathfinder.runtime.session import Session
-from pathfinder.runtime.source import SimSource
+from pathfinder.runtime.source import RobotSource, SerialSource, SimSource, parse_arena
 from pathfinder.runtime.telemetry import TelemetryHub
 from pathfinder.summary import run_summary
 
@@ -52,11 +54,20 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--max-sim-time", type=float, default=None, metavar="SECONDS",
                    help="give up after this much robot time (default 1800)")
     p.add_argument("--json", action="store_true", help="end with one JSON summary line")
+    add_serial_arguments(p)
     p.set_defaults(handler=handle)
 
 
+def add_serial_arguments(p: argparse.ArgumentParser) -> None:
+    g = p.add_argument_group("real robot", "drive the robot over a serial port instead of simulating")
+    g.add_argument("--serial", metavar="PORT", help="serial device of the robot, e.g. /dev/ttyUSB0")
+    g.add_argument("--baud", type=int, default=115200)
+    g.add_argument("--arena", default="8x8", metavar="WxH", help="labyrinth size in cells (8x8)")
+    g.add_argument("--start", default="0,0", metavar="X,Y", help="start cell, (0,0) is south-west")
+    g.add_argument("--heading", default="N", metavar="N|E|S|W", help="the robot's heading at the start")
+
+
 def handle(args: argparse.Namespace) -> int:
-    maze = resolve_maze(args.maze, args.grid, require_target=True)
     config = agent_config(args)
     if args.max_sim_time is not None:
         if not args.max_sim_time > 0:
@@ -64,19 +75,42 @@ def handle(args: argparse.Namespace) -> int:
         config = config.model_copy(
             update={"runtime": config.runtime.model_copy(update={"max_sim_time_s": args.max_sim_time})}
         )
-    source = SimSource(maze, seed=args.seed, noise=NoisePreset(args.noise), mode="lockstep")
-    summary = asyncio.run(headless_run(source, config))
+    if args.serial:
+        if args.maze:
+            raise _usage("--maze is for the simulator; a real robot finds its walls (give --arena)")
+        source: RobotSource = SerialSource(
+            args.serial, parse_arena(args.arena, args.start, args.heading), baud=args.baud
+        )
+        summary = asyncio.run(headless_run(source, config, clock=MonotonicClock(),
+                                           on_link_lost=_ask_to_resume))
+    else:
+        maze = resolve_maze(args.maze, args.grid, require_target=True)
+        source = SimSource(maze, seed=args.seed, noise=NoisePreset(args.noise), mode="lockstep")
+        summary = asyncio.run(headless_run(source, config))
     print_summary(summary, as_json=args.json)
     return 0 if summary["outcome"] == "home" else 1
 
 
-async def headless_run(source: SimSource, config: AgentConfig, hub: TelemetryHub | None = None) -> dict[str, Any]:
-    session = Session(source, config, ManualClock(), hub or TelemetryHub(), run_id=1)
+async def headless_run(
+    source: RobotSource,
+    config: AgentConfig,
+    hub: TelemetryHub | None = None,
+    *,
+    clock: Clock | None = None,
+    on_link_lost: Callable[[str], Awaitable[bool]] | None = None,
+) -> dict[str, Any]:
+    """One run to its end; a lost link pauses it until ``on_link_lost`` says go on."""
+    session = Session(source, config, clock or ManualClock(), hub or TelemetryHub(), run_id=1)
     try:
         await session.open()
         try:
-            outcome = await session.run()
-        except Exception as exc:  # an actor failed: report it in the summary
+            while True:
+                try:
+                    outcome = await session.run()
+                    break
+                except LinkLost as lost:
+                    await _pause_until_resumed(session, str(lost), on_link_lost)
+        except Exception as exc:  # an actor failed or the link is gone: report it
             summary = run_summary(session, "error")
             summary["error"] = f"{type(exc).__name__}: {exc}"
             return summary
@@ -93,7 +127,9 @@ def print_summary(summary: dict[str, Any], *, as_json: bool) -> None:
     src = summary["source"]
     lines = [
         f"outcome: {summary['outcome']}" + (f" ({summary['error']})" if summary.get("error") else ""),
-        f"maze: {src.get('maze', '?')}  seed: {src.get('seed')}  noise: {src.get('noise')}  strategy: {summary['strategy']}",
+        (f"maze: {src['maze']}  seed: {src['seed']}  noise: {src['noise']}" if "maze" in src
+         else f"robot on {src.get('port')}  arena: {src['arena']['width']}x{src['arena']['height']}")
+        + f"  strategy: {summary['strategy']}",
         f"explore cells: {summary['explore_cells']}  prove cells: {summary['prove_cells']}  "
         f"return cells: {summary['return_cells']}"
         + (f" (true shortest {summary['shortest_return_cells']})" if "shortest_return_cells" in summary else ""),
@@ -105,6 +141,29 @@ def print_summary(summary: dict[str, Any], *, as_json: bool) -> None:
     if as_json:
         print(json.dumps(summary))
     sys.stdout.flush()
+
+
+async def _pause_until_resumed(
+    session: Session, reason: str, ask: Callable[[str], Awaitable[bool]] | None
+) -> None:
+    """Ask until the run may go on and the link is live again; re-raise LinkLost if not."""
+    while True:
+        if ask is None or not await ask(reason):
+            raise LinkLost(reason)
+        try:
+            await session.resume()
+            return
+        except ConnectionError_ as exc:
+            reason = str(exc)
+
+
+async def _ask_to_resume(reason: str) -> bool:
+    """Link lost on a real robot: the motors are at zero; a person decides when to go on."""
+    print(f"link lost ({reason}): paused with the motors at zero.", file=sys.stderr)
+    if not sys.stdin.isatty():
+        return False
+    answer = await asyncio.to_thread(input, "press Enter to resume once the robot is back, q to stop: ")
+    return answer.strip().lower() != "q"
 
 
 def _usage(message: str) -> Exception:

@@ -47,6 +47,7 @@ class ArbiterActor:
         self.cycles = 0
         self.stale_cycles = 0
         self.t = 0.0
+        self.t0: float | None = None
         self.outcome: str | None = None
         self.done = asyncio.Event()
         self._path_key: tuple[int, int] = (0, 0)
@@ -55,6 +56,8 @@ class ArbiterActor:
         while True:
             item = await self.inbox.get()
             p = item.perception
+            if self.t0 is None:
+                self.t0 = p.t  # a real robot's clock counts from its boot, not from our start
             self.t = p.t
             if self.clock.now() - p.received_s > self.config.stale_after_s:
                 self.stale_cycles += 1
@@ -75,10 +78,15 @@ class ArbiterActor:
             if self.outcome is None:
                 if self.agent.phase.finished:
                     self.outcome = "home" if self.agent.phase.value == "home" else "target_not_found"
-                elif p.t >= self.config.max_sim_time_s:
+                elif p.t - self.t0 >= self.config.max_sim_time_s:
                     self.outcome = "timeout"
                 if self.outcome is not None:
                     self.done.set()
+
+    @property
+    def elapsed(self) -> float:
+        """Robot time since this run's first perception."""
+        return 0.0 if self.t0 is None else self.t - self.t0
 
     def _publish(self, decision, t: float) -> None:
         pose = self.agent.ctx.pose

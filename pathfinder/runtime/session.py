@@ -17,7 +17,14 @@ from typing import Any, Literal
 
 from pathfinder.agent import Agent
 from pathfinder.clock import Clock
-from pathfinder.connection import Command, CommandResult, ConnectionError_, LinkLost, RobotConnection
+from pathfinder.connection import (
+    Command,
+    CommandResult,
+    ConnectionError_,
+    LinkLost,
+    LinkState,
+    RobotConnection,
+)
 from pathfinder.filters import SensorFilter
 from pathfinder.gridmap import GridMap
 from pathfinder.motion import SlewLimiter
@@ -78,7 +85,21 @@ class Session:
         self.hub.publish(map_message(self.agent, self.run_id, 0.0))
 
     async def resume(self) -> None:
-        """Start again after a stop or a lost link: re-arm, keep the map."""
+        """Start again after a stop or a lost link: re-arm, keep the map.
+
+        A robot that rebooted meanwhile (new boot id) starts its odometry over
+        where it stands, so the filter re-bases it on the pose we believed.
+        """
+        assert self.connection is not None
+        status = self.connection.status()
+        if status.state is not LinkState.LIVE:
+            raise ConnectionError_(f"the link is {status.state.value}; start again once it is live")
+        if getattr(self.connection, "boot_changed", False):
+            self.filter.rebase(self.agent.ctx.pose)
+            self.agent.rebase()
+            self.connection.clear_boot_changed()  # type: ignore[attr-defined]
+            self.hub.publish({"type": "log", "run_id": self.run_id, "t": self.arbiter.t if self.arbiter else 0.0,
+                              "level": "warning", "message": "the robot rebooted: odometry re-based"})
         await self._arm()
 
     async def _arm(self) -> None:

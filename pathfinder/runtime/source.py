@@ -94,3 +94,49 @@ class SimSource(RobotSource):
             "mode": self.mode,
             "speed": self.speed,
         }
+
+
+@dataclass
+class SerialSource(RobotSource):
+    """The real robot over a serial port (link protocol v1).
+
+    The arena is what the user says it is (size, start cell, heading); the
+    walls are for the robot to find.
+    """
+
+    port: str
+    arena: Arena = field(default_factory=lambda: Arena(8, 8, (0, 0), Heading.N))
+    baud: int = 115200
+    kind: str = field(default="serial", init=False)
+
+    def connect(self, clock: Clock) -> RobotConnection:
+        from pathfinder.link.config import LinkConfig
+        from pathfinder.link.serial_connection import SerialConnection
+
+        return SerialConnection(self.port, LinkConfig(baud=self.baud), clock)
+
+    def describe(self) -> dict[str, object]:
+        return {**super().describe(), "port": self.port, "baud": self.baud}
+
+
+def parse_arena(size: str, start: str, heading: str) -> Arena:
+    """``--arena 8x8 --start 0,0 --heading N`` → Arena, with errors that name the option."""
+    from pathfinder.errors import UsageError
+
+    try:
+        w, h = (int(v) for v in size.lower().split("x"))
+    except ValueError:
+        raise UsageError(f"--arena must look like 8x8, not {size!r}") from None
+    try:
+        x, y = (int(v) for v in start.split(","))
+    except ValueError:
+        raise UsageError(f"--start must look like 0,0, not {start!r}") from None
+    try:
+        facing = Heading.parse(heading)
+    except ValueError as exc:
+        raise UsageError(f"--heading: {exc}") from None
+    if not (1 <= w <= 64 and 1 <= h <= 64):
+        raise UsageError(f"--arena {size}: each side must be 1…64 cells")
+    if not (0 <= x < w and 0 <= y < h):
+        raise UsageError(f"--start {start} lies outside the {w}x{h} arena")
+    return Arena(w, h, (x, y), facing)
