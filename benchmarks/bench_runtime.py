@@ -35,18 +35,23 @@ def machine() -> str:
 
 def speed_and_latency(seeds: int) -> None:
     print("\n## Full headless runs (lockstep, every actor, 40 ms robot cycle)")
-    print(f"{'maze':14} {'seed':>4} {'robot s':>8} {'wall s':>7} {'speed':>7} {'lat p50':>8} {'lat p99':>8}")
-    speeds, p50s, p99s = [], [], []
+    print(f"{'maze':14} {'seed':>4} {'robot s':>8} {'wall s':>7} {'speed':>7} {'cpu speed':>9} "
+          f"{'lat p50':>8} {'lat p99':>8}")
+    speeds, cpu_speeds, p50s, p99s = [], [], [], []
     for name in ("8x8-loops-a", "8x8-open", "lab-8x8", "16x16-loops"):
         for seed in range(1, seeds + 1):
             s = asyncio.run(headless_run(SimSource(load_builtin(name), seed=seed), AgentConfig()))
             lat = s["latency"]
             speeds.append(s["speed_factor"])
+            cpu_speeds.append(s["cpu_speed_factor"])
             p50s.append(lat["p50_ms"])
             p99s.append(lat["p99_ms"])
             print(f"{name:14} {seed:>4} {s['sim_time_s']:>8.1f} {s['wall_time_s']:>7.2f} "
-                  f"{s['speed_factor']:>6.0f}x {lat['p50_ms']:>6.3f}ms {lat['p99_ms']:>6.3f}ms")
-    print(f"speed factor: mean {statistics.fmean(speeds):.0f}x, min {min(speeds):.0f}x (aim >= 200x)")
+                  f"{s['speed_factor']:>6.0f}x {s['cpu_speed_factor']:>8.0f}x {lat['p50_ms']:>6.3f}ms {lat['p99_ms']:>6.3f}ms")
+    print(f"speed factor (robot time / wall time): mean {statistics.fmean(speeds):.0f}x, "
+          f"min {min(speeds):.0f}x (aim >= 200x)")
+    print(f"  per CPU second of this process (insensitive to other load): mean "
+          f"{statistics.fmean(cpu_speeds):.0f}x, min {min(cpu_speeds):.0f}x")
     print(f"sensor-to-motor latency inside the runtime: p50 {statistics.median(p50s):.3f} ms, "
           f"p99 {statistics.median(p99s):.3f} ms (median over runs)")
 

@@ -25,6 +25,7 @@ def run_summary(session: Session, outcome: str) -> dict[str, Any]:
         "sim_time_s": round(sim_time, 3),
         "wall_time_s": round(session.wall_time, 3),
         "speed_factor": round(sim_time / session.wall_time, 1) if session.wall_time else None,
+        "cpu_speed_factor": round(sim_time / session.cpu_time, 1) if session.cpu_time else None,
         "cycles": arb.cycles if arb else 0,
         "collisions": world.collisions if world is not None else 0,
         "target": list(agent.ctx.target_cell) if agent.ctx.target_cell else None,

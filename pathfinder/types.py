@@ -69,15 +69,15 @@ class Heading(IntEnum):
     @classmethod
     def between(cls, a: Cell, b: Cell) -> Heading:
         """The heading that leads from cell ``a`` to its neighbour ``b``."""
-        delta = (b[0] - a[0], b[1] - a[1])
-        for h in Heading:
-            if (_DX[h], _DY[h]) == delta:
-                return h
-        raise ValueError(f"cells {a} and {b} are not neighbours")
+        try:
+            return _BY_DELTA[(b[0] - a[0], b[1] - a[1])]
+        except KeyError:
+            raise ValueError(f"cells {a} and {b} are not neighbours") from None
 
 
 _DX = {Heading.N: 0, Heading.E: 1, Heading.S: 0, Heading.W: -1}
 _DY = {Heading.N: 1, Heading.E: 0, Heading.S: -1, Heading.W: 0}
+_BY_DELTA = {(0, 1): Heading.N, (1, 0): Heading.E, (0, -1): Heading.S, (-1, 0): Heading.W}
 _ANGLE = {
     Heading.N: math.pi / 2,
     Heading.E: 0.0,

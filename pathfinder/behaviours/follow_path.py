@@ -22,6 +22,8 @@ class FollowPath(Behaviour):
         super().__init__()
         self.anchor: Cell | None = None
         self.segment: list[Cell] = []  # the straight being driven, for resuming after a push
+        self._checked: tuple | None = None  # what the cached segment end was computed for
+        self._end = 0
 
     def test(self, ctx: Context) -> bool:
         return bool(ctx.path)
@@ -42,6 +44,7 @@ class FollowPath(Behaviour):
         super().reset()
         self.anchor = None
         self.segment = []
+        self._checked = None
 
     def _segment_end(self, anchor: Cell, path: list[Cell]) -> int:
         """Index of the last waypoint on the straight line that starts at ``anchor``."""
@@ -67,21 +70,25 @@ class FollowPath(Behaviour):
                 path.pop(0)
                 return self._finish(ctx) if not path else STOP
             return targets
-        try:
-            end = self._segment_end(anchor, path)
-        except ValueError:  # the path does not start next to us: re-anchor where we are
-            self.anchor = ctx.cell
-            if self.anchor == anchor:
-                ctx.log(f"FollowPath: path {path[:3]}… does not start at {anchor}; dropped")
-                ctx.set_path([], "")
-            return STOP
-        prev = anchor
-        for cell in path[: end + 1]:
-            if not ctx.map.passable(prev, Heading.between(prev, cell)):
-                ctx.log(f"FollowPath: {prev}→{cell} is blocked; path dropped")
-                ctx.set_path([], "")
+        key = (anchor, id(path), len(path), ctx.map.version)
+        if key != self._checked:  # the path, the anchor or the map changed: check the straight again
+            try:
+                end = self._segment_end(anchor, path)
+            except ValueError:  # the path does not start next to us: re-anchor where we are
+                self.anchor = ctx.cell
+                if self.anchor == anchor:
+                    ctx.log(f"FollowPath: path {path[:3]}… does not start at {anchor}; dropped")
+                    ctx.set_path([], "")
                 return STOP
-            prev = cell
+            prev = anchor
+            for cell in path[: end + 1]:
+                if not ctx.map.passable(prev, Heading.between(prev, cell)):
+                    ctx.log(f"FollowPath: {prev}→{cell} is blocked; path dropped")
+                    ctx.set_path([], "")
+                    return STOP
+                prev = cell
+            self._checked, self._end = key, end
+        end = self._end
         goal = path[end]
         self.segment = path[: end + 1]
         self.state = f"{anchor}→{goal}"

@@ -72,6 +72,7 @@ class Session:
         self.arbiter: ArbiterActor | None = None
         self.mapper: MapperActor | None = None
         self.wall_time = 0.0
+        self.cpu_time = 0.0  # this process's CPU time: a steadier speed measure on a busy machine
         self.outcome: str | None = None
 
     # -- lifecycle --------------------------------------------------------------
@@ -130,7 +131,7 @@ class Session:
         """Drive the robot until the agent is done; returns the outcome."""
         assert self.arbiter is not None and self.poller and self.slewer and self.mapper
         self.arbiter.done.clear()
-        started = time.perf_counter()
+        started, cpu_started = time.perf_counter(), time.process_time()
         try:
             async with asyncio.TaskGroup() as tg:
                 tg.create_task(self.poller.run(), name="poller")
@@ -147,6 +148,7 @@ class Session:
             raise group.exceptions[0] from None
         finally:
             self.wall_time += time.perf_counter() - started
+            self.cpu_time += time.process_time() - cpu_started
             await self.halt()
         self.outcome = self.arbiter.outcome or "error"
         self.hub.publish(map_message(self.agent, self.run_id, self.arbiter.t))
