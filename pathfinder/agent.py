@@ -46,7 +46,9 @@ class Agent:
         cx, cy = ((arena.start[0] + 0.5) * config.cell_m, (arena.start[1] + 0.5) * config.cell_m)
         self.origin = Pose(cx, cy, arena.heading.angle)
         self.ctx = Context(config, self.map, pose=self.origin)
-        self.localiser = Localiser(config.localiser, config.robot.ir_sensors, config.cell_m, wall_thickness_m / 2)
+        self.localiser = Localiser(
+            config.localiser, config.robot.ir_sensors, config.cell_m, wall_thickness_m / 2
+        )
         self.surveyor = Surveyor(config.survey, config.cell_m)
         self.arbiter = Arbiter(config.behaviours)
         self.trail: list[Cell] = [arena.start]

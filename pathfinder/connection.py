@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import abc
 from dataclasses import dataclass, field
-from enum import Enum, IntEnum, IntFlag
+from enum import IntEnum, IntFlag, StrEnum
 
 
 class Command(IntEnum):
@@ -70,7 +70,7 @@ class SensorFrame:
         return tuple(bool(self.ground >> i & 1) for i in range(5))
 
 
-class LinkState(str, Enum):
+class LinkState(StrEnum):
     """Where a connection is in its life; the dashboard's connection pill shows it."""
 
     DISCONNECTED = "disconnected"

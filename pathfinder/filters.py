@@ -19,7 +19,7 @@ from operator import mul
 from pathfinder.config import IRModelConfig
 from pathfinder.connection import SensorFrame
 from pathfinder.runtime.agent_config import FilterConfig
-from pathfinder.types import Pose, wrap_angle
+from pathfinder.types import Pose
 
 
 class CircularBuffer:
@@ -162,7 +162,11 @@ class SensorFilter:
                 angle_average(self._theta.values()),
             )
         )
-        ir_cm = (median(self._ir[0].values()), median(self._ir[1].values()), median(self._ir[2].values()))
+        ir_cm = (
+            median(self._ir[0].values()),
+            median(self._ir[1].values()),
+            median(self._ir[2].values()),
+        )
         return Perception(
             t=frame.t_ms / 1000.0,
             received_s=frame.received_s,

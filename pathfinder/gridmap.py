@@ -31,9 +31,13 @@ class GridMap:
         self.version = 0
         self._cells = [[_U] * width for _ in range(height)]
         # horizontal[y][x]: grid line y, below cell (x, y); vertical[y][x]: line x, left of (x, y)
-        self._h = [[_O if y in (0, height) else _U for _ in range(width)] for y in range(height + 1)]
+        self._h = [
+            [_O if y in (0, height) else _U for _ in range(width)] for y in range(height + 1)
+        ]
         self._v = [[_O if x in (0, width) else _U for x in range(width + 1)] for _ in range(height)]
-        self._hc = [[99 if y in (0, height) else 0 for _ in range(width)] for y in range(height + 1)]
+        self._hc = [
+            [99 if y in (0, height) else 0 for _ in range(width)] for y in range(height + 1)
+        ]
         self._vc = [[99 if x in (0, width) else 0 for x in range(width + 1)] for _ in range(height)]
         self.visit(start)
 
@@ -78,7 +82,9 @@ class GridMap:
         self.version += 1
         return True
 
-    def set_connection(self, cell: Cell, side: Heading, state: EdgeState, confidence: int = 1) -> bool:
+    def set_connection(
+        self, cell: Cell, side: Heading, state: EdgeState, confidence: int = 1
+    ) -> bool:
         """Record a sighting; returns True when the map changed.
 
         A sighting only replaces one of lower confidence, so a doubtful
@@ -122,7 +128,11 @@ class GridMap:
                     continue
                 wall = maze.has_wall(cell, side)
                 if (state is _O) != wall:
-                    what = "a wall where there is none" if state is _O else "an opening where there is a wall"
+                    what = (
+                        "a wall where there is none"
+                        if state is _O
+                        else "an opening where there is a wall"
+                    )
                     errors.append(f"{cell} {side.name}: {what}")
         return errors
 

@@ -29,8 +29,14 @@ class RayHit:
 
 
 def cast_known(
-    gmap: GridMap, cell_m: float, half_t: float, x: float, y: float, angle: float,
-    max_range: float, post_margin: float,
+    gmap: GridMap,
+    cell_m: float,
+    half_t: float,
+    x: float,
+    y: float,
+    angle: float,
+    max_range: float,
+    post_margin: float,
 ) -> RayHit | None:
     """First known wall along the ray, or None (nothing known in range, or an unknown crossed)."""
     dx, dy = math.cos(angle), math.sin(angle)
@@ -48,7 +54,11 @@ def cast_known(
         t = tx if vertical else ty
         if t - half_t > max_range:
             return None
-        side = (Heading.E if dx > 0 else Heading.W) if vertical else (Heading.N if dy > 0 else Heading.S)
+        side = (
+            (Heading.E if dx > 0 else Heading.W)
+            if vertical
+            else (Heading.N if dy > 0 else Heading.S)
+        )
         state = gmap.connection((cx, cy), side)
         if state is EdgeState.UNDEFINED:
             return None
@@ -74,8 +84,13 @@ def cast_known(
 class Localiser:
     """Tracks the pose uncertainty and turns IR ranges into pose corrections."""
 
-    def __init__(self, config: LocaliserConfig, sensors: tuple[IRSensorConfig, ...], cell_m: float,
-                 wall_half_thickness: float) -> None:
+    def __init__(
+        self,
+        config: LocaliserConfig,
+        sensors: tuple[IRSensorConfig, ...],
+        cell_m: float,
+        wall_half_thickness: float,
+    ) -> None:
         self.config = config
         self.sensors = sensors
         self.cell_m = cell_m
@@ -128,7 +143,9 @@ class Localiser:
             alpha = th + beta
             sx = x + sensor.radius_m * math.cos(alpha)
             sy = y + sensor.radius_m * math.sin(alpha)
-            hit = cast_known(gmap, self.cell_m, self.half_t, sx, sy, alpha, cfg.max_range_m, cfg.post_margin_m)
+            hit = cast_known(
+                gmap, self.cell_m, self.half_t, sx, sy, alpha, cfg.max_range_m, cfg.post_margin_m
+            )
             if hit is None:
                 continue
             h = hit.distance

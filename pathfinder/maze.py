@@ -157,10 +157,7 @@ class Maze:
                 {
                     "x": x,
                     "y": y,
-                    **{
-                        h.name: "occupied" if self.has_wall((x, y), h) else "free"
-                        for h in Heading
-                    },
+                    **{h.name: "occupied" if self.has_wall((x, y), h) else "free" for h in Heading},
                 }
                 for (x, y) in self.cells()
             ],

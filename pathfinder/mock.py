@@ -25,8 +25,20 @@ FrameFactory = Callable[["MockConnection"], SensorFrame | None]
 
 def blank_frame(t_ms: int = 0, **fields: int) -> SensorFrame:
     """A frame of a robot standing still far from every wall."""
-    base = dict(t_ms=t_ms, ir_left=150, ir_front=150, ir_right=150, ground=0, x_mm=0, y_mm=0,
-                theta_mrad=0, ticks_left=0, ticks_right=0, status=1, battery_dv=112)
+    base = dict(
+        t_ms=t_ms,
+        ir_left=150,
+        ir_front=150,
+        ir_right=150,
+        ground=0,
+        x_mm=0,
+        y_mm=0,
+        theta_mrad=0,
+        ticks_left=0,
+        ticks_right=0,
+        status=1,
+        battery_dv=112,
+    )
     base.update(fields)
     return SensorFrame(**base)  # type: ignore[arg-type]
 

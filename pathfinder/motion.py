@@ -52,8 +52,12 @@ def rotate_in_place(theta: float, target: float, cfg: MotionConfig) -> tuple[Whe
 
 
 def straight_line(
-    pose: Pose, start: tuple[float, float], goal: tuple[float, float], cfg: MotionConfig,
-    *, stop_at_goal: bool = True,
+    pose: Pose,
+    start: tuple[float, float],
+    goal: tuple[float, float],
+    cfg: MotionConfig,
+    *,
+    stop_at_goal: bool = True,
 ) -> tuple[WheelTargets, bool]:
     """Follow the segment ``start → goal``, steering back onto it; done at ``goal``.
 
@@ -91,7 +95,9 @@ def curve(linear: float, radius_m: float, wheel_base_m: float) -> WheelTargets:
     if math.isinf(radius_m):
         return WheelTargets(linear, linear)
     half = wheel_base_m / 2
-    return WheelTargets(linear * (radius_m - half) / radius_m, linear * (radius_m + half) / radius_m)
+    return WheelTargets(
+        linear * (radius_m - half) / radius_m, linear * (radius_m + half) / radius_m
+    )
 
 
 class SlewLimiter:

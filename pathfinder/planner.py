@@ -81,8 +81,13 @@ def _unwind(parent: dict, key: tuple, cost: float, turns: int) -> Path:
 
 
 def path_between(
-    gmap: GridMap, a: Cell, b: Cell | Iterable[Cell], *, heading: Heading | None = None,
-    optimistic: bool = False, turn_cost: float = 0.0,
+    gmap: GridMap,
+    a: Cell,
+    b: Cell | Iterable[Cell],
+    *,
+    heading: Heading | None = None,
+    optimistic: bool = False,
+    turn_cost: float = 0.0,
 ) -> Path | None:
     goals = {b} if isinstance(b, tuple) else set(b)
     return shortest_path(
@@ -90,13 +95,19 @@ def path_between(
     )
 
 
-def path_home(gmap: GridMap, cell: Cell, *, heading: Heading | None = None, turn_cost: float = 0.0) -> Path | None:
+def path_home(
+    gmap: GridMap, cell: Cell, *, heading: Heading | None = None, turn_cost: float = 0.0
+) -> Path | None:
     """The shortest *known* way back to the start."""
     return path_between(gmap, cell, gmap.start, heading=heading, turn_cost=turn_cost)
 
 
 def nearest_unexplored(
-    gmap: GridMap, cell: Cell, *, heading: Heading | None = None, turn_cost: float = 0.0,
+    gmap: GridMap,
+    cell: Cell,
+    *,
+    heading: Heading | None = None,
+    turn_cost: float = 0.0,
     exclude: Callable[[Cell], bool] | None = None,
 ) -> Path | None:
     """Path to the nearest visited field that still has an UNDEFINED connection."""

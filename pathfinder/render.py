@@ -68,7 +68,9 @@ def map_svg(
         elif cell in visited_set or gmap.cell_state(cell) is EdgeState.FREE:
             fill = "#eef5ea"
         if fill:
-            out.append(f'<rect class="cell" x="{x0}" y="{y0}" width="{PX}" height="{PX}" fill="{fill}"/>')
+            out.append(
+                f'<rect class="cell" x="{x0}" y="{y0}" width="{PX}" height="{PX}" fill="{fill}"/>'
+            )
     if truth is not None:
         out.append('<g class="truth" stroke="#f4a6a6" stroke-width="6" stroke-linecap="square">')
         out.extend(_walls(gmap, lambda c, s: truth.has_wall(c, s)))
@@ -80,15 +82,20 @@ def map_svg(
     out.extend(_walls(gmap, lambda c, s: gmap.connection(c, s) is EdgeState.OCCUPIED))
     out.append("</g>")
     if len(path) > 1:
-        pts = " ".join(f"{px:.1f},{py:.1f}" for px, py in (_xy(gmap, c[0] + 0.5, c[1] + 0.5) for c in path))
-        out.append(f'<polyline class="path" points="{pts}" fill="none" stroke="#2b7bff" stroke-width="3"/>')
+        pts = " ".join(
+            f"{px:.1f},{py:.1f}" for px, py in (_xy(gmap, c[0] + 0.5, c[1] + 0.5) for c in path)
+        )
+        out.append(
+            f'<polyline class="path" points="{pts}" fill="none" stroke="#2b7bff" stroke-width="3"/>'
+        )
     if pose is not None:
         cx, cy = _xy(gmap, pose.x / cell_m, pose.y / cell_m)
         r = PX * 0.22
         hx, hy = cx + r * 1.6 * math.cos(pose.theta), cy - r * 1.6 * math.sin(pose.theta)
         out.append(
             f'<g class="robot"><circle cx="{cx:.1f}" cy="{cy:.1f}" r="{r:.1f}" fill="#e4572e"/>'
-            f'<line x1="{cx:.1f}" y1="{cy:.1f}" x2="{hx:.1f}" y2="{hy:.1f}" stroke="#e4572e" stroke-width="3"/></g>'
+            f'<line x1="{cx:.1f}" y1="{cy:.1f}" x2="{hx:.1f}" y2="{hy:.1f}" '
+            'stroke="#e4572e" stroke-width="3"/></g>'
         )
     out.append("</svg>")
     return "\n".join(out)

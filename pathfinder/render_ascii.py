@@ -1,6 +1,7 @@
 """The paper's ASCII map: fields and the connections between them.
 
-``S`` start, ``F`` finish (target), ``R`` the robot (elsewhere), ``O`` free field, ``X`` occupied field,
+``S`` start, ``F`` finish (target), ``R`` the robot (elsewhere), ``O`` free
+field, ``X`` occupied field,
 ``-`` / ``|`` free connection, ``x`` occupied connection, ``?`` undefined
 connection.  Unknown fields are blank.  North is up; one character per field
 and one per connection, so a W x H grid prints as (2W+1) x (2H+1) characters.
@@ -49,8 +50,12 @@ def ascii_map(
                 char = " "
             rows[r][c] = char
             known = state is not EdgeState.UNDEFINED
-            for side, (dr, dc) in ((Heading.N, (-1, 0)), (Heading.S, (1, 0)),
-                                   (Heading.E, (0, 1)), (Heading.W, (0, -1))):
+            for side, (dr, dc) in (
+                (Heading.N, (-1, 0)),
+                (Heading.S, (1, 0)),
+                (Heading.E, (0, 1)),
+                (Heading.W, (0, -1)),
+            ):
                 e = edge(cell, side)
                 if e is EdgeState.FREE:
                     ch = "|" if side in (Heading.N, Heading.S) else "-"

@@ -103,7 +103,10 @@ class Surveyor:
             APPROACH: (cfg.approach_wall_cm, cfg.approach_free_cm),
             SIDE: (cfg.side_wall_cm, cfg.side_free_cm),
         }[kind]
-        if gmap.confidence(cell, side) >= kind and gmap.connection(cell, side) is not EdgeState.UNDEFINED:
+        if (
+            gmap.confidence(cell, side) >= kind
+            and gmap.connection(cell, side) is not EdgeState.UNDEFINED
+        ):
             return False
         if cm <= wall:
             state = EdgeState.OCCUPIED

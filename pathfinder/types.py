@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from enum import Enum, IntEnum
+from enum import IntEnum, StrEnum
 
 Cell = tuple[int, int]
 """A maze cell ``(x, y)``: ``x`` to the east, ``y`` to the north, ``(0, 0)`` south-west."""
@@ -86,7 +86,7 @@ _ANGLE = {
 }
 
 
-class EdgeState(str, Enum):
+class EdgeState(StrEnum):
     """What is known about a cell or a connection (the paper's three states)."""
 
     FREE = "free"

@@ -16,16 +16,33 @@ def centre(cell: Cell) -> tuple[float, float]:
     return ((cell[0] + 0.5) * CELL, (cell[1] + 0.5) * CELL)
 
 
-def perception(pose: Pose, ir_cm=(70.0, 70.0, 70.0), *, black: bool = False, t: float = 0.0) -> Perception:
+def perception(
+    pose: Pose, ir_cm=(70.0, 70.0, 70.0), *, black: bool = False, t: float = 0.0
+) -> Perception:
     return Perception(
-        t=t, received_s=t, pose=pose, pose_avg=pose, ir_cm=tuple(ir_cm), ir_latest_cm=tuple(ir_cm),
-        ground=(1.0 if black else 0.0,) * 5, black=black, status=1, offset_seq=0, frame=blank_frame(),
+        t=t,
+        received_s=t,
+        pose=pose,
+        pose_avg=pose,
+        ir_cm=tuple(ir_cm),
+        ir_latest_cm=tuple(ir_cm),
+        ground=(1.0 if black else 0.0,) * 5,
+        black=black,
+        status=1,
+        offset_seq=0,
+        frame=blank_frame(),
     )
 
 
 def context(
-    pose: Pose, *, ir_cm=(70.0, 70.0, 70.0), black: bool = False, phase: Phase = Phase.SEARCHING,
-    size: tuple[int, int] = (3, 3), start: Cell = (0, 0), config: AgentConfig | None = None,
+    pose: Pose,
+    *,
+    ir_cm=(70.0, 70.0, 70.0),
+    black: bool = False,
+    phase: Phase = Phase.SEARCHING,
+    size: tuple[int, int] = (3, 3),
+    start: Cell = (0, 0),
+    config: AgentConfig | None = None,
 ) -> Context:
     gmap = GridMap(size[0], size[1], start)
     ctx = Context(config or AgentConfig(), gmap, pose=pose, phase=phase)

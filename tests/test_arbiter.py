@@ -1,4 +1,5 @@
 from agent_helpers import at, context
+
 from pathfinder.behaviours.arbiter import Arbiter
 from pathfinder.behaviours.context import Phase
 from pathfinder.runtime.agent_config import AgentConfig, BehaviourConfig

@@ -1,8 +1,8 @@
 """Each behaviour's test and execute, on hand-built situations."""
 
 import pytest
-
 from agent_helpers import at, context, open_all
+
 from pathfinder.behaviours.avoid_collision import AvoidCollision
 from pathfinder.behaviours.context import Phase
 from pathfinder.behaviours.correct_position import CorrectPosition
@@ -62,21 +62,26 @@ class TestStopAtBeaconArea:
 
     def test_the_paper_strategy_returns_at_once(self):
         b = StopAtBeaconArea()
-        ctx = context(at((1, 0), Heading.E), black=True, config=AgentConfig(strategy=Strategy.paper))
+        ctx = context(
+            at((1, 0), Heading.E), black=True, config=AgentConfig(strategy=Strategy.paper)
+        )
         ctx.still_cycles = 3
         b.execute(ctx)
         assert ctx.phase is Phase.RETURNING
 
     def test_uses_the_cell_under_the_line_sensors(self):
         b = StopAtBeaconArea()
-        # the body is still in (0,0), 3 cm before the boundary; the sensors, 6 cm ahead, are over (1,0)
+        # the body is still in (0,0), 3 cm before the boundary; the sensors,
+        # 6 cm ahead, are already over (1,0)
         ctx = context(at((0, 0), Heading.E, dx=0.195), black=True)
         assert b.test(ctx)
         b.execute(ctx)
         assert ctx.target_cell == (1, 0)
 
     def test_only_while_searching(self):
-        assert not StopAtBeaconArea().test(context(at((1, 0), Heading.E), black=True, phase=Phase.RETURNING))
+        assert not StopAtBeaconArea().test(
+            context(at((1, 0), Heading.E), black=True, phase=Phase.RETURNING)
+        )
 
 
 class TestStopAtStartingPosition:
@@ -90,7 +95,9 @@ class TestStopAtStartingPosition:
 
     def test_not_while_searching_or_off_centre(self):
         assert not StopAtStartingPosition().test(context(at((0, 0), Heading.N)))
-        assert not StopAtStartingPosition().test(context(at((0, 0), Heading.N, dy=0.15), phase=Phase.RETURNING))
+        assert not StopAtStartingPosition().test(
+            context(at((0, 0), Heading.N, dy=0.15), phase=Phase.RETURNING)
+        )
 
 
 class TestFollowPath:
@@ -244,8 +251,18 @@ class TestExploreLabyrinth:
         assert ctx.phase is Phase.RETURNING
 
 
-@pytest.mark.parametrize("cls", [AvoidCollision, StopAtBeaconArea, StopAtStartingPosition, FollowPath,
-                                 ReturnHome, CorrectPosition, ExploreLabyrinth])
+@pytest.mark.parametrize(
+    "cls",
+    [
+        AvoidCollision,
+        StopAtBeaconArea,
+        StopAtStartingPosition,
+        FollowPath,
+        ReturnHome,
+        CorrectPosition,
+        ExploreLabyrinth,
+    ],
+)
 def test_reset_returns_to_a_fresh_state(cls):
     b = cls()
     initial = b.state

@@ -9,8 +9,19 @@ def test_run_json_summary_is_the_last_line(capsys):
     assert main(["run", "--maze", "tiny-3x2", "--json"]) == 0
     out = capsys.readouterr().out.strip().splitlines()
     summary = json.loads(out[-1])
-    for key in ("outcome", "found_target", "returned_home", "explore_cells", "return_cells",
-                "return_path", "sim_time_s", "wall_time_s", "cycles", "collisions", "map"):
+    for key in (
+        "outcome",
+        "found_target",
+        "returned_home",
+        "explore_cells",
+        "return_cells",
+        "return_path",
+        "sim_time_s",
+        "wall_time_s",
+        "cycles",
+        "collisions",
+        "map",
+    ):
         assert key in summary
     assert summary["outcome"] == "home"
     assert summary["return_path"][0] == [2, 1] and summary["return_path"][-1] == [0, 0]
@@ -26,10 +37,18 @@ def test_timeout_exits_1(capsys):
 def test_bad_input_exits_2_without_traceback(tmp_path):
     bad = tmp_path / "bad.txt"
     bad.write_text("o---o\n|   |\n")
-    for args in (["--maze", str(bad)], ["--maze", "no-such-maze"], ["--max-sim-time", "-1"],
-                 ["--config", str(tmp_path / "missing.toml")]):
-        proc = subprocess.run([sys.executable, "-m", "pathfinder", "run", *args],
-                              capture_output=True, text=True, timeout=60)
+    for args in (
+        ["--maze", str(bad)],
+        ["--maze", "no-such-maze"],
+        ["--max-sim-time", "-1"],
+        ["--config", str(tmp_path / "missing.toml")],
+    ):
+        proc = subprocess.run(
+            [sys.executable, "-m", "pathfinder", "run", *args],
+            capture_output=True,
+            text=True,
+            timeout=60,
+        )
         assert proc.returncode == 2, args
         assert proc.stderr.startswith("pathfinder: error:"), proc.stderr
         assert "Traceback" not in proc.stderr
@@ -48,8 +67,23 @@ def test_config_file_overrides_and_names_bad_fields(tmp_path, capsys):
 
 def test_bench_prints_a_table(tmp_path, capsys):
     out = tmp_path / "report.json"
-    assert main(["bench", "tiny-3x2", "--seeds", "2", "--strategy", "proven,paper", "--jobs", "2",
-                 "--out", str(out)]) == 0
+    assert (
+        main(
+            [
+                "bench",
+                "tiny-3x2",
+                "--seeds",
+                "2",
+                "--strategy",
+                "proven,paper",
+                "--jobs",
+                "2",
+                "--out",
+                str(out),
+            ]
+        )
+        == 0
+    )
     table = capsys.readouterr().out
     assert "ret/short" in table and "tiny-3x2" in table and "paper" in table
     report = json.loads(out.read_text())
@@ -62,9 +96,11 @@ def test_real_robot_options_are_checked(capsys):
 
     arena = parse_arena("5x4", "1,2", "e")
     assert (arena.width, arena.height, arena.start, arena.heading) == (5, 4, (1, 2), Heading.E)
-    for args, message in ((["--arena", "8by8"], "--arena must look like 8x8"),
-                          (["--start", "9,9"], "outside the 8x8 arena"),
-                          (["--heading", "up"], "--heading"),
-                          (["--maze", "tiny-3x2"], "--maze is for the simulator")):
+    for args, message in (
+        (["--arena", "8by8"], "--arena must look like 8x8"),
+        (["--start", "9,9"], "outside the 8x8 arena"),
+        (["--heading", "up"], "--heading"),
+        (["--maze", "tiny-3x2"], "--maze is for the simulator"),
+    ):
         assert main(["run", "--serial", "/dev/null-robot", *args]) == 2
         assert message in capsys.readouterr().err

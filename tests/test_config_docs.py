@@ -10,7 +10,9 @@ def test_documented_defaults_are_the_real_defaults():
     text = (Path(__file__).parent.parent / "docs" / "configuration.md").read_text()
     block = re.search(r"<!-- defaults -->\n```toml\n(.*?)```", text, re.S)
     assert block, "docs/configuration.md lost its defaults block"
-    assert block.group(1) == to_toml(AgentConfig()), "regenerate docs/configuration.md (pathfinder config)"
+    assert block.group(1) == to_toml(AgentConfig()), (
+        "regenerate docs/configuration.md (pathfinder config)"
+    )
 
 
 def test_printed_defaults_load_back_unchanged(tmp_path):

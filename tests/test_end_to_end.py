@@ -4,6 +4,8 @@ Each run must come home, map nothing wrong, and (default strategy) return by a
 route exactly as short as the true shortest path.
 """
 
+import itertools
+
 import pytest
 
 from pathfinder.commands.run import headless_run
@@ -28,7 +30,7 @@ async def test_comes_home_by_the_true_shortest_path(name, seed):
     assert summary["collisions"] == 0
     path = [tuple(c) for c in summary["return_path"]]
     assert path[0] in maze.targets and path[-1] == maze.start
-    for a, b in zip(path, path[1:], strict=False):
+    for a, b in itertools.pairwise(path):
         assert not maze.has_wall(a, Heading.between(a, b)), f"return crossed a wall {a}→{b}"
     assert summary["return_cells"] == len(path) - 1 == maze.shortest_return_length()
 
@@ -39,7 +41,15 @@ async def test_same_seed_same_run_and_telemetry_changes_nothing():
     hub = TelemetryHub()
     frozen = hub.subscribe(maxsize=8)  # a listener that never reads
     watched = await headless_run(SimSource(maze, seed=5), AgentConfig(), hub=hub)
-    for key in ("outcome", "explore_cells", "prove_cells", "return_path", "sim_time_s", "cycles", "map"):
+    for key in (
+        "outcome",
+        "explore_cells",
+        "prove_cells",
+        "return_path",
+        "sim_time_s",
+        "cycles",
+        "map",
+    ):
         assert plain[key] == watched[key], key
     assert frozen.dropped > 0 and frozen.pending() <= 8
     other = await headless_run(SimSource(maze, seed=6), AgentConfig())
@@ -62,7 +72,9 @@ async def test_high_noise_still_maps_correctly():
 async def test_timeout_outcome():
     maze = load_builtin("16x16-loops")
     config = AgentConfig()
-    config = config.model_copy(update={"runtime": config.runtime.model_copy(update={"max_sim_time_s": 20.0})})
+    config = config.model_copy(
+        update={"runtime": config.runtime.model_copy(update={"max_sim_time_s": 20.0})}
+    )
     summary = await headless_run(SimSource(maze, seed=1), config)
     assert summary["outcome"] == "timeout" and not summary["returned_home"]
     assert 20.0 <= summary["sim_time_s"] < 20.5

@@ -26,7 +26,9 @@ def test_weighted_average_weights_newest_most():
 
 
 def test_angles_average_through_sin_cos():
-    assert angle_average([math.radians(355), math.radians(5)]) == pytest.approx(math.radians(1.6667), abs=1e-3)
+    assert angle_average([math.radians(355), math.radians(5)]) == pytest.approx(
+        math.radians(1.6667), abs=1e-3
+    )
     assert abs(angle_average([math.pi - 0.01, -math.pi + 0.01])) == pytest.approx(math.pi, abs=0.01)
 
 

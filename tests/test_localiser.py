@@ -1,8 +1,8 @@
 import math
 
 import pytest
-
 from agent_helpers import at, centre
+
 from pathfinder.gridmap import GridMap
 from pathfinder.localiser import Localiser, cast_known
 from pathfinder.runtime.agent_config import AgentConfig
@@ -29,7 +29,16 @@ def ranges(m: GridMap, pose: Pose) -> tuple[float, float, float]:
     out = []
     for s in CFG.robot.ir_sensors:
         a = pose.theta + math.radians(s.angle_deg)
-        hit = cast_known(m, 0.45, HALF_T, pose.x + s.radius_m * math.cos(a), pose.y + s.radius_m * math.sin(a), a, 0.7, 0.0)
+        hit = cast_known(
+            m,
+            0.45,
+            HALF_T,
+            pose.x + s.radius_m * math.cos(a),
+            pose.y + s.radius_m * math.sin(a),
+            a,
+            0.7,
+            0.0,
+        )
         out.append(70.0 if hit is None else hit.distance * 100)
     return tuple(out)  # type: ignore[return-value]
 
@@ -39,7 +48,9 @@ def test_cast_known_hits_known_walls_and_stops_at_unknowns():
     x, y = centre((1, 1))
     hit = cast_known(m, 0.45, HALF_T, x, y, 0.0, 0.7, 0.0)
     assert hit is not None and hit.vertical and hit.distance == pytest.approx(0.225 - HALF_T)
-    assert cast_known(m, 0.45, HALF_T, x, y, math.pi / 2, 0.3, 0.0) is None  # open, nothing in range
+    assert (
+        cast_known(m, 0.45, HALF_T, x, y, math.pi / 2, 0.3, 0.0) is None
+    )  # open, nothing in range
     m2 = GridMap(3, 3, (1, 1))
     assert cast_known(m2, 0.45, HALF_T, x, y, 0.0, 0.7, 0.0) is None  # unknown: no prediction
 

@@ -27,7 +27,12 @@ def test_the_side_that_changes_more_sets_the_pace():
 def test_slew_reverses_through_zero_and_clamps():
     s = SlewLimiter(5)
     s.left = s.right = 10
-    assert [s.update(WheelTargets(-10, 10)) for _ in range(4)] == [(5, 10), (0, 10), (-5, 10), (-10, 10)]
+    assert [s.update(WheelTargets(-10, 10)) for _ in range(4)] == [
+        (5, 10),
+        (0, 10),
+        (-5, 10),
+        (-10, 10),
+    ]
     s = SlewLimiter(5)
     s.left = s.right = 98
     assert s.update(WheelTargets(150, 150)) == (100, 100)
@@ -43,7 +48,9 @@ def test_rotate_in_place_turns_the_short_way():
 
 def test_straight_line_steers_back_onto_the_line():
     # the line runs north along x = 0.225; the robot is 3 cm east of it, facing north
-    targets, done = straight_line(Pose(0.255, 0.3, math.pi / 2), (0.225, 0.225), (0.225, 0.675), CFG)
+    targets, done = straight_line(
+        Pose(0.255, 0.3, math.pi / 2), (0.225, 0.225), (0.225, 0.675), CFG
+    )
     assert not done
     assert targets.right > targets.left  # steer left, towards the line
     assert targets.left > 0

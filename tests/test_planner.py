@@ -4,7 +4,7 @@ from pathfinder.maze_files import load_builtin
 from pathfinder.planner import nearest_unexplored, path_between, path_home, prove_route
 from pathfinder.types import EdgeState, Heading
 
-F, O = EdgeState.FREE, EdgeState.OCCUPIED
+F, OCC = EdgeState.FREE, EdgeState.OCCUPIED
 
 
 def known(maze: Maze) -> GridMap:
@@ -13,7 +13,7 @@ def known(maze: Maze) -> GridMap:
     for cell in maze.cells():
         m.visit(cell)
         for side in Heading:
-            m.set_connection(cell, side, O if maze.has_wall(cell, side) else F, 3)
+            m.set_connection(cell, side, OCC if maze.has_wall(cell, side) else F, 3)
     return m
 
 
@@ -46,7 +46,12 @@ def test_turn_cost_can_buy_a_longer_straighter_route():
     zigzag = [((0, 0), Heading.E), ((1, 0), Heading.N), ((1, 1), Heading.E), ((2, 1), Heading.N)]
     for cell, side in zigzag:
         m.set_connection(cell, side, F)
-    for cell, side in [((0, 0), Heading.N), ((0, 1), Heading.N), ((0, 2), Heading.E), ((1, 2), Heading.E)]:
+    for cell, side in [
+        ((0, 0), Heading.N),
+        ((0, 1), Heading.N),
+        ((0, 2), Heading.E),
+        ((1, 2), Heading.E),
+    ]:
         m.set_connection(cell, side, F)
     plain = path_between(m, (0, 0), (2, 2), heading=Heading.E)
     assert plain is not None and plain.moves == 4
@@ -71,7 +76,7 @@ def test_proof_needs_unknowns_to_be_no_shortcut():
     assert proof.known is not None and proof.known.moves == 3
     assert proof.optimistic is not None and proof.optimistic.moves == 1
     assert not proof.proven
-    m.set_connection((0, 0), Heading.E, O)
+    m.set_connection((0, 0), Heading.E, OCC)
     assert prove_route(m, [(1, 0)]).proven
 
 
@@ -81,7 +86,7 @@ def test_nearest_unexplored_field():
     m.visit((1, 0))
     m.set_connection((1, 0), Heading.E, F)
     m.visit((2, 0))
-    m.set_connection((0, 0), Heading.N, O)
-    m.set_connection((1, 0), Heading.N, O)
+    m.set_connection((0, 0), Heading.N, OCC)
+    m.set_connection((1, 0), Heading.N, OCC)
     route = nearest_unexplored(m, (0, 0))
     assert route is not None and route.cells[-1] == (2, 0)  # (2,0) still has its east side unknown

@@ -6,13 +6,7 @@ from pathfinder.types import EdgeState, Heading, Pose
 
 def test_paper_ascii_of_a_whole_maze():
     maze = load_builtin("tiny-3x2")
-    assert maze_ascii(maze) == (
-        " x x x\n"
-        "xO-OxFx\n"
-        " | | |\n"
-        "xSxO-Ox\n"
-        " x x x\n"
-    )
+    assert maze_ascii(maze) == (" x x x\nxO-OxFx\n | | |\nxSxO-Ox\n x x x\n")
 
 
 def test_ascii_shows_unknown_connections_of_known_fields():

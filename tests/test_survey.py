@@ -1,4 +1,5 @@
 from agent_helpers import at, perception
+
 from pathfinder.gridmap import GridMap
 from pathfinder.runtime.agent_config import SurveyConfig
 from pathfinder.survey import Surveyor

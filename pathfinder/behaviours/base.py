@@ -31,10 +31,10 @@ class Behaviour(abc.ABC):
     def execute(self, ctx: Context) -> WheelTargets:
         """One cycle of the behaviour while it is in control."""
 
-    def initialise(self, ctx: Context) -> None:
+    def initialise(self, ctx: Context) -> None:  # noqa: B027 - an optional hook
         """Control has just passed to this behaviour."""
 
-    def terminate(self, ctx: Context) -> None:
+    def terminate(self, ctx: Context) -> None:  # noqa: B027 - an optional hook
         """A higher priority took control (or the list changed)."""
 
     def reset(self) -> None:

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from enum import Enum
+from enum import StrEnum
 
 from pathfinder.filters import Perception
 from pathfinder.gridmap import GridMap
@@ -19,7 +19,7 @@ from pathfinder.runtime.agent_config import AgentConfig
 from pathfinder.types import Cell, Heading, Pose
 
 
-class Phase(str, Enum):
+class Phase(StrEnum):
     SEARCHING = "searching"  # looking for the target area
     PROVING = "proving"  # target found; making sure the known way home is the shortest
     RETURNING = "returning"  # on the way home from the target

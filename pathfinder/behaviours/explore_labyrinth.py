@@ -17,6 +17,7 @@ is, and the explorer heads back to the target to start the return.
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Callable
 
 from pathfinder.behaviours.base import Behaviour
@@ -90,7 +91,10 @@ class ExploreLabyrinth(Behaviour):
                 mid = (survey.front_wall_cm + survey.front_free_cm) / 2
                 state = EdgeState.OCCUPIED if front < mid else EdgeState.FREE
                 ctx.map.set_connection(cell, self.side, state, 3)
-                ctx.log(f"ExploreLabyrinth: undecided look at {cell} {self.side.name} ({front:.0f} cm) settled as {state.value}")
+                ctx.log(
+                    f"ExploreLabyrinth: undecided look at {cell} {self.side.name} "
+                    f"({front:.0f} cm) settled as {state.value}"
+                )
         return STOP
 
     def _finding(self, ctx: Context) -> WheelTargets:
@@ -105,7 +109,10 @@ class ExploreLabyrinth(Behaviour):
         if step is not None:
             return self._move(ctx, here, step)
         route = shortest_path(
-            gmap, [here], self._frontier(ctx, lambda _c: True), heading=ctx.heading,
+            gmap,
+            [here],
+            self._frontier(ctx, lambda _c: True),
+            heading=ctx.heading,
             turn_cost=ctx.config.behaviours.turn_cost,
         )
         if route is None:
@@ -137,11 +144,13 @@ class ExploreLabyrinth(Behaviour):
         on_route = proof.optimistic.cells
         wanted = {
             (a, Heading.between(a, b))
-            for a, b in zip(on_route, on_route[1:], strict=False)
+            for a, b in itertools.pairwise(on_route)
             if gmap.connection(a, Heading.between(a, b)) is EdgeState.UNDEFINED
         }
         wanted |= {(b, h.opposite) for (a, h) in list(wanted) for b in [h.step(a)]}
-        here_unknown = [h for (c, h) in wanted if c == here and gmap.cell_state(c) is EdgeState.FREE]
+        here_unknown = [
+            h for (c, h) in wanted if c == here and gmap.cell_state(c) is EdgeState.FREE
+        ]
         if here_unknown:
             return self._discover(ctx, _prefer(ctx.heading, here_unknown))
         cells = set(on_route)
@@ -154,7 +163,9 @@ class ExploreLabyrinth(Behaviour):
         route = shortest_path(gmap, [here], goal, heading=ctx.heading, turn_cost=turn_cost)
         if route is None or route.moves == 0:
             # nothing on the optimistic route is reachable yet: explore anything
-            route = shortest_path(gmap, [here], self._frontier(ctx, lambda _c: True), heading=ctx.heading)
+            route = shortest_path(
+                gmap, [here], self._frontier(ctx, lambda _c: True), heading=ctx.heading
+            )
             if route is None:
                 ctx.log("ExploreLabyrinth: cannot prove the route; returning by the known one")
                 ctx.phase = Phase.RETURNING

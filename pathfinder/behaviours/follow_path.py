@@ -71,7 +71,9 @@ class FollowPath(Behaviour):
                 return self._finish(ctx) if not path else STOP
             return targets
         key = (anchor, id(path), len(path), ctx.map.version)
-        if key != self._checked:  # the path, the anchor or the map changed: check the straight again
+        if (
+            key != self._checked
+        ):  # the path, the anchor or the map changed: check the straight again
             try:
                 end = self._segment_end(anchor, path)
             except ValueError:  # the path does not start next to us: re-anchor where we are
@@ -92,7 +94,9 @@ class FollowPath(Behaviour):
         goal = path[end]
         self.segment = path[: end + 1]
         self.state = f"{anchor}→{goal}"
-        targets, done = straight_line(ctx.pose, ctx.centre(anchor), ctx.centre(goal), ctx.config.motion)
+        targets, done = straight_line(
+            ctx.pose, ctx.centre(anchor), ctx.centre(goal), ctx.config.motion
+        )
         if done:
             self.anchor = goal
             del path[: end + 1]

@@ -25,14 +25,22 @@ from pathfinder.runtime.agent_config import AgentConfig, Strategy
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
-    p = subparsers.add_parser("bench", help="run many mazes and seeds; print a results table",
-                              description=__doc__)
-    p.add_argument("mazes", nargs="*", metavar="DIR|FILE",
-                   help="maze files, folders of them, or built-in names (default: all built-in)")
+    p = subparsers.add_parser(
+        "bench", help="run many mazes and seeds; print a results table", description=__doc__
+    )
+    p.add_argument(
+        "mazes",
+        nargs="*",
+        metavar="DIR|FILE",
+        help="maze files, folders of them, or built-in names (default: all built-in)",
+    )
     p.add_argument("--seeds", type=int, default=3, help="seeds 1…N per maze (default 3)")
     p.add_argument("--noise", choices=[n.value for n in NoisePreset], default="default")
-    p.add_argument("--strategy", default="proven",
-                   help="comma-separated strategies to compare: proven, paper (default proven)")
+    p.add_argument(
+        "--strategy",
+        default="proven",
+        help="comma-separated strategies to compare: proven, paper (default proven)",
+    )
     p.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="parallel processes")
     p.add_argument("--max-sim-time", type=float, default=None, metavar="SECONDS")
     p.add_argument("--out", metavar="FILE", help="write every run's summary to this JSON report")
@@ -47,8 +55,11 @@ def expand(specs: list[str]) -> list[str]:
     for spec in specs:
         path = Path(spec)
         if path.is_dir():
-            files = sorted(p for p in path.iterdir() if p.suffix == ".txt" or
-                           (p.suffix == ".xml" and not p.stem.endswith("-grid")))
+            files = sorted(
+                p
+                for p in path.iterdir()
+                if p.suffix == ".txt" or (p.suffix == ".xml" and not p.stem.endswith("-grid"))
+            )
             if not files:
                 raise UsageError(f"{spec}: no maze files (.txt or lab .xml) in this folder")
             out.extend(str(f) for f in files)
@@ -57,15 +68,21 @@ def expand(specs: list[str]) -> list[str]:
     return out
 
 
-def one_run(maze_spec: str, seed: int, noise: str, strategy: str, max_sim_time: float | None) -> dict[str, Any]:
+def one_run(
+    maze_spec: str, seed: int, noise: str, strategy: str, max_sim_time: float | None
+) -> dict[str, Any]:
     from pathfinder.commands.run import headless_run
     from pathfinder.runtime.source import SimSource
 
     maze = resolve_maze(maze_spec)
     config = AgentConfig(strategy=Strategy(strategy))
     if max_sim_time:
-        config = config.model_copy(update={"runtime": config.runtime.model_copy(update={"max_sim_time_s": max_sim_time})})
-    summary = asyncio.run(headless_run(SimSource(maze, seed=seed, noise=NoisePreset(noise)), config))
+        config = config.model_copy(
+            update={"runtime": config.runtime.model_copy(update={"max_sim_time_s": max_sim_time})}
+        )
+    summary = asyncio.run(
+        headless_run(SimSource(maze, seed=seed, noise=NoisePreset(noise)), config)
+    )
     summary.pop("ascii_map", None)
     summary.pop("map", None)
     summary["maze"] = maze.name
@@ -80,11 +97,17 @@ def handle(args: argparse.Namespace) -> int:
     strategies = [s.strip() for s in args.strategy.split(",") if s.strip()]
     for s in strategies:
         if s not in Strategy.__members__:
-            raise UsageError(f"unknown strategy {s!r}; choose from {', '.join(Strategy.__members__)}")
+            raise UsageError(
+                f"unknown strategy {s!r}; choose from {', '.join(Strategy.__members__)}"
+            )
     if args.seeds < 1 or args.jobs < 1:
         raise UsageError("--seeds and --jobs must be at least 1")
-    jobs = [(m, seed, args.noise, s, args.max_sim_time)
-            for s in strategies for m in mazes for seed in range(1, args.seeds + 1)]
+    jobs = [
+        (m, seed, args.noise, s, args.max_sim_time)
+        for s in strategies
+        for m in mazes
+        for seed in range(1, args.seeds + 1)
+    ]
     results = run_jobs(jobs, args.jobs)
     print(format_table(results))
     if args.out:
@@ -114,7 +137,11 @@ def _progress(done: int, total: int) -> None:
 
 def aggregate(rows: list[dict[str, Any]]) -> dict[str, Any]:
     home = [r for r in rows if r["outcome"] == "home"]
-    ratios = [r["return_cells"] / r["shortest_return_cells"] for r in home if r.get("shortest_return_cells")]
+    ratios = [
+        r["return_cells"] / r["shortest_return_cells"]
+        for r in home
+        if r.get("shortest_return_cells")
+    ]
     return {
         "runs": len(rows),
         "success": len(home) / len(rows),
@@ -133,10 +160,14 @@ def format_table(results: list[dict[str, Any]]) -> str:
     for r in results:
         groups[(r["strategy"], r["maze"])].append(r)
         groups[(r["strategy"], "ALL")].append(r)
-    head = f"{'strategy':8} {'maze':16} {'runs':>4} {'home':>6} {'ret/short':>9} {'worst':>6} " \
-           f"{'explore':>8} {'prove':>6} {'sim s':>7} {'map err':>7} {'speed':>7}"
+    head = (
+        f"{'strategy':8} {'maze':16} {'runs':>4} {'home':>6} {'ret/short':>9} {'worst':>6} "
+        f"{'explore':>8} {'prove':>6} {'sim s':>7} {'map err':>7} {'speed':>7}"
+    )
     lines = [head, "-" * len(head)]
-    for (strategy, maze), rows in sorted(groups.items(), key=lambda kv: (kv[0][0], kv[0][1] == "ALL", kv[0][1])):
+    for (strategy, maze), rows in sorted(
+        groups.items(), key=lambda kv: (kv[0][0], kv[0][1] == "ALL", kv[0][1])
+    ):
         a = aggregate(rows)
         lines.append(
             f"{strategy:8} {maze:16} {a['runs']:>4} {a['success']:>6.0%} {a['return_ratio']:>9.3f} "

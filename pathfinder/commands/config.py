@@ -17,9 +17,12 @@ from pathfinder.runtime.config_file import load_agent_config
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
-    p = subparsers.add_parser("config", help="print the agent configuration as commented TOML",
-                              description=__doc__)
-    p.add_argument("--config", metavar="FILE", help="show this file's configuration instead of the defaults")
+    p = subparsers.add_parser(
+        "config", help="print the agent configuration as commented TOML", description=__doc__
+    )
+    p.add_argument(
+        "--config", metavar="FILE", help="show this file's configuration instead of the defaults"
+    )
     p.add_argument("--json", action="store_true", help="print JSON instead of TOML")
     p.set_defaults(handler=handle)
 

@@ -28,15 +28,21 @@ from pathfinder.summary import run_summary
 
 
 def add_sim_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--maze", metavar="FILE", help="maze file or built-in name (default 8x8-loops-a)")
+    p.add_argument(
+        "--maze", metavar="FILE", help="maze file or built-in name (default 8x8-loops-a)"
+    )
     p.add_argument("--grid", metavar="GRIDFILE", help="CiberRato grid file for a lab XML maze")
     p.add_argument("--seed", type=int, default=1, help="random seed of the simulated world")
     p.add_argument("--noise", choices=[n.value for n in NoisePreset], default="default")
 
 
 def add_agent_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--strategy", choices=[s.value for s in Strategy], default=None,
-                   help="proven (default): come home by a route proven shortest; paper: known map only")
+    p.add_argument(
+        "--strategy",
+        choices=[s.value for s in Strategy],
+        default=None,
+        help="proven (default): come home by a route proven shortest; paper: known map only",
+    )
     p.add_argument("--config", metavar="FILE", help="agent configuration, TOML or JSON")
 
 
@@ -51,20 +57,29 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser("run", help="one headless run in the simulator", description=__doc__)
     add_sim_arguments(p)
     add_agent_arguments(p)
-    p.add_argument("--max-sim-time", type=float, default=None, metavar="SECONDS",
-                   help="give up after this much robot time (default 1800)")
+    p.add_argument(
+        "--max-sim-time",
+        type=float,
+        default=None,
+        metavar="SECONDS",
+        help="give up after this much robot time (default 1800)",
+    )
     p.add_argument("--json", action="store_true", help="end with one JSON summary line")
     add_serial_arguments(p)
     p.set_defaults(handler=handle)
 
 
 def add_serial_arguments(p: argparse.ArgumentParser) -> None:
-    g = p.add_argument_group("real robot", "drive the robot over a serial port instead of simulating")
+    g = p.add_argument_group(
+        "real robot", "drive the robot over a serial port instead of simulating"
+    )
     g.add_argument("--serial", metavar="PORT", help="serial device of the robot, e.g. /dev/ttyUSB0")
     g.add_argument("--baud", type=int, default=115200)
     g.add_argument("--arena", default="8x8", metavar="WxH", help="labyrinth size in cells (8x8)")
     g.add_argument("--start", default="0,0", metavar="X,Y", help="start cell, (0,0) is south-west")
-    g.add_argument("--heading", default="N", metavar="N|E|S|W", help="the robot's heading at the start")
+    g.add_argument(
+        "--heading", default="N", metavar="N|E|S|W", help="the robot's heading at the start"
+    )
 
 
 def handle(args: argparse.Namespace) -> int:
@@ -73,7 +88,9 @@ def handle(args: argparse.Namespace) -> int:
         if not args.max_sim_time > 0:
             raise _usage("--max-sim-time must be positive")
         config = config.model_copy(
-            update={"runtime": config.runtime.model_copy(update={"max_sim_time_s": args.max_sim_time})}
+            update={
+                "runtime": config.runtime.model_copy(update={"max_sim_time_s": args.max_sim_time})
+            }
         )
     if args.serial:
         if args.maze:
@@ -81,8 +98,9 @@ def handle(args: argparse.Namespace) -> int:
         source: RobotSource = SerialSource(
             args.serial, parse_arena(args.arena, args.start, args.heading), baud=args.baud
         )
-        summary = asyncio.run(headless_run(source, config, clock=MonotonicClock(),
-                                           on_link_lost=_ask_to_resume))
+        summary = asyncio.run(
+            headless_run(source, config, clock=MonotonicClock(), on_link_lost=_ask_to_resume)
+        )
     else:
         maze = resolve_maze(args.maze, args.grid, require_target=True)
         source = SimSource(maze, seed=args.seed, noise=NoisePreset(args.noise), mode="lockstep")
@@ -126,13 +144,22 @@ def print_summary(summary: dict[str, Any], *, as_json: bool) -> None:
     print(ascii_text, end="")
     src = summary["source"]
     lines = [
-        f"outcome: {summary['outcome']}" + (f" ({summary['error']})" if summary.get("error") else ""),
-        (f"maze: {src['maze']}  seed: {src['seed']}  noise: {src['noise']}" if "maze" in src
-         else f"robot on {src.get('port')}  arena: {src['arena']['width']}x{src['arena']['height']}")
+        f"outcome: {summary['outcome']}"
+        + (f" ({summary['error']})" if summary.get("error") else ""),
+        (
+            f"maze: {src['maze']}  seed: {src['seed']}  noise: {src['noise']}"
+            if "maze" in src
+            else f"robot on {src.get('port')}  "
+            f"arena: {src['arena']['width']}x{src['arena']['height']}"
+        )
         + f"  strategy: {summary['strategy']}",
         f"explore cells: {summary['explore_cells']}  prove cells: {summary['prove_cells']}  "
         f"return cells: {summary['return_cells']}"
-        + (f" (true shortest {summary['shortest_return_cells']})" if "shortest_return_cells" in summary else ""),
+        + (
+            f" (true shortest {summary['shortest_return_cells']})"
+            if "shortest_return_cells" in summary
+            else ""
+        ),
         f"robot time: {summary['sim_time_s']:.1f} s  wall time: {summary['wall_time_s']:.2f} s  "
         f"speed: {summary['speed_factor']}x  collisions: {summary['collisions']}"
         + (f"  map errors: {len(summary['map_errors'])}" if "map_errors" in summary else ""),
@@ -162,7 +189,9 @@ async def _ask_to_resume(reason: str) -> bool:
     print(f"link lost ({reason}): paused with the motors at zero.", file=sys.stderr)
     if not sys.stdin.isatty():
         return False
-    answer = await asyncio.to_thread(input, "press Enter to resume once the robot is back, q to stop: ")
+    answer = await asyncio.to_thread(
+        input, "press Enter to resume once the robot is back, q to stop: "
+    )
     return answer.strip().lower() != "q"
 
 

@@ -7,7 +7,7 @@ compares them in (cm for IR readings, metres for poses).
 
 from __future__ import annotations
 
-from enum import Enum
+from enum import StrEnum
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
@@ -18,7 +18,7 @@ class _Model(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
 
 
-class Strategy(str, Enum):
+class Strategy(StrEnum):
     """How the robot decides it may go home."""
 
     proven = "proven"  # explore until the known route home is provably the shortest
@@ -48,7 +48,9 @@ class MotionConfig(_Model):
     rotate_max: float = Field(28.0, description="wheel speed of an in-place rotation")
     rotate_gain: float = Field(60.0, description="rotation command per radian left")
     rotate_min: float = Field(6.0, description="smallest rotation command that still turns")
-    rotate_first_rad: float = Field(0.35, description="turn in place first beyond this heading error")
+    rotate_first_rad: float = Field(
+        0.35, description="turn in place first beyond this heading error"
+    )
     arrive_m: float = Field(0.02, description="a waypoint is reached within this distance")
     align_rad: float = Field(0.03, description="a rotation is done within this heading error")
     reverse_speed: float = Field(15.0, description="backing-off speed of AvoidCollision")
@@ -57,7 +59,9 @@ class MotionConfig(_Model):
 class SurveyConfig(_Model):
     """How wall sightings are turned into map connections."""
 
-    front_wall_cm: float = Field(25.0, description="stopped at a centre: a front wall reads ≈11.5 cm")
+    front_wall_cm: float = Field(
+        25.0, description="stopped at a centre: a front wall reads ≈11.5 cm"
+    )
     front_free_cm: float = Field(35.0, description="…and an open side reads ≥ 56 cm")
     approach_window_m: tuple[float, float] = Field(
         (0.05, 0.16), description="along-track distance before a centre where approach looks count"
@@ -86,7 +90,9 @@ class LocaliserConfig(_Model):
     ir_sigma_m: float = Field(0.006, description="σ of one IR range at short distance")
     ir_sigma_rel: float = Field(0.03, description="extra σ per metre of range")
     max_range_m: float = Field(0.42, description="only walls nearer than this are used")
-    gate_m: float = Field(0.10, description="readings further than this from the prediction are ignored")
+    gate_m: float = Field(
+        0.10, description="readings further than this from the prediction are ignored"
+    )
     post_margin_m: float = Field(0.03, description="ignore hits this near a cell corner")
     min_incidence_cos: float = Field(0.35, description="ignore rays more grazing than ~70°")
     reacquire_after: int = Field(
@@ -99,26 +105,36 @@ class BehaviourConfig(_Model):
     avoid_front_cm: float = Field(10.0, description="front reading at or below this is too close")
     avoid_side_cm: float = Field(11.0, description="side reading at or below this is too close")
     correct_threshold_m: float = Field(0.05, description="CorrectPosition: off by more than 5 cm")
-    home_tolerance_m: float = Field(0.06, description="StopAtStartingPosition: this near the centre")
+    home_tolerance_m: float = Field(
+        0.06, description="StopAtStartingPosition: this near the centre"
+    )
     turn_cost: float = Field(0.0, ge=0, description="extra path cost per 90° turn, in cells")
-    searching: tuple[str, ...] = Field(default=(
-        "StopAtBeaconArea",
-        "AvoidCollision",
-        "CorrectPosition",
-        "FollowPath",
-        "ExploreLabyrinth",
-    ), description="priority list until the target is found, highest first")
-    returning: tuple[str, ...] = Field(default=(
-        "StopAtStartingPosition",
-        "AvoidCollision",
-        "CorrectPosition",
-        "FollowPath",
-        "ReturnHome",
-    ), description="priority list on the way home, highest first")
+    searching: tuple[str, ...] = Field(
+        default=(
+            "StopAtBeaconArea",
+            "AvoidCollision",
+            "CorrectPosition",
+            "FollowPath",
+            "ExploreLabyrinth",
+        ),
+        description="priority list until the target is found, highest first",
+    )
+    returning: tuple[str, ...] = Field(
+        default=(
+            "StopAtStartingPosition",
+            "AvoidCollision",
+            "CorrectPosition",
+            "FollowPath",
+            "ReturnHome",
+        ),
+        description="priority list on the way home, highest first",
+    )
 
 
 class RuntimeConfig(_Model):
-    queue_size: int = Field(2, ge=1, description="bounded actor queues; the oldest frame is dropped")
+    queue_size: int = Field(
+        2, ge=1, description="bounded actor queues; the oldest frame is dropped"
+    )
     stale_after_s: float = Field(0.2, description="older sensor data makes the robot stand still")
     motors_ttl_ms: int = Field(200, ge=1, le=1000, description="MOTORS ttl (the link's rule)")
     max_sim_time_s: float = Field(1800.0, gt=0, description="a run gives up after this robot time")
@@ -127,7 +143,8 @@ class RuntimeConfig(_Model):
 
 class AgentConfig(_Model):
     strategy: Strategy = Field(
-        Strategy.proven, description="proven: come home by a route proven shortest; paper: known map only"
+        Strategy.proven,
+        description="proven: come home by a route proven shortest; paper: known map only",
     )
     robot: RobotConfig = RobotConfig()
     ir: IRModelConfig = IRModelConfig()

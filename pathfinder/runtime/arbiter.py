@@ -77,7 +77,9 @@ class ArbiterActor:
                 self._publish(decision, p.t)
             if self.outcome is None:
                 if self.agent.phase.finished:
-                    self.outcome = "home" if self.agent.phase.value == "home" else "target_not_found"
+                    self.outcome = (
+                        "home" if self.agent.phase.value == "home" else "target_not_found"
+                    )
                 elif p.t - self.t0 >= self.config.max_sim_time_s:
                     self.outcome = "timeout"
                 if self.outcome is not None:
@@ -99,8 +101,12 @@ class ArbiterActor:
                 **decision.snapshot.to_json(),
                 "pose": {"x": pose.x, "y": pose.y, "theta": pose.theta},
                 "cell": list(self.agent.ctx.cell),
-                "true_pose": None if true is None else {"x": true.x, "y": true.y, "theta": true.theta},
+                "true_pose": None
+                if true is None
+                else {"x": true.x, "y": true.y, "theta": true.theta},
             }
         )
         for line in decision.logs:
-            self.hub.publish({"type": "log", "run_id": self.run_id, "t": t, "level": "info", "message": line})
+            self.hub.publish(
+                {"type": "log", "run_id": self.run_id, "t": t, "level": "info", "message": line}
+            )

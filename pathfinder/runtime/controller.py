@@ -13,7 +13,7 @@ import asyncio
 import contextlib
 import itertools
 import logging
-from enum import Enum
+from enum import StrEnum
 from typing import Any, Literal
 
 from pathfinder.clock import Clock, MonotonicClock
@@ -26,7 +26,7 @@ from pathfinder.runtime.telemetry import TelemetryHub
 log = logging.getLogger(__name__)
 
 
-class RunState(str, Enum):
+class RunState(StrEnum):
     IDLE = "idle"  # ready; nothing has moved since the last reset
     RUNNING = "running"
     STOPPED = "stopped"  # stopped by the user; start resumes, reset starts over

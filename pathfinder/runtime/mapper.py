@@ -28,7 +28,9 @@ def map_message(agent: Agent, run_id: int, t: float) -> dict[str, object]:
 
 
 class MapperActor:
-    def __init__(self, agent: Agent, inbox: Mailbox[int], hub: TelemetryHub, run_id: int, clock_t) -> None:
+    def __init__(
+        self, agent: Agent, inbox: Mailbox[int], hub: TelemetryHub, run_id: int, clock_t
+    ) -> None:
         self.agent = agent
         self.inbox = inbox
         self.hub = hub

@@ -16,7 +16,9 @@ from pathfinder.runtime.telemetry import TelemetryHub
 
 
 class SensorPoller:
-    def __init__(self, connection: RobotConnection, out: Mailbox[Reading], hub: TelemetryHub) -> None:
+    def __init__(
+        self, connection: RobotConnection, out: Mailbox[Reading], hub: TelemetryHub
+    ) -> None:
         self.connection = connection
         self.out = out
         self.hub = hub

@@ -99,8 +99,15 @@ class Session:
             self.filter.rebase(self.agent.ctx.pose)
             self.agent.rebase()
             self.connection.clear_boot_changed()  # type: ignore[attr-defined]
-            self.hub.publish({"type": "log", "run_id": self.run_id, "t": self.arbiter.t if self.arbiter else 0.0,
-                              "level": "warning", "message": "the robot rebooted: odometry re-based"})
+            self.hub.publish(
+                {
+                    "type": "log",
+                    "run_id": self.run_id,
+                    "t": self.arbiter.t if self.arbiter else 0.0,
+                    "level": "warning",
+                    "message": "the robot rebooted: odometry re-based",
+                }
+            )
         await self._arm()
 
     async def _arm(self) -> None:
@@ -114,18 +121,35 @@ class Session:
         truth = getattr(self.connection, "world", None)
         self.poller = SensorPoller(self.connection, self.readings, self.hub)
         self.slewer = MotorSlewer(
-            self.slew, self.requests, self.connection, self.hub, self.run_id,
+            self.slew,
+            self.requests,
+            self.connection,
+            self.hub,
+            self.run_id,
             self.config.runtime.motors_ttl_ms,
         )
         self.arbiter = ArbiterActor(
-            self.agent, self.perceptions, self.requests, self.offsets, self.map_events,
-            self.hub, self.clock, self.config.runtime, self.run_id,
+            self.agent,
+            self.perceptions,
+            self.requests,
+            self.offsets,
+            self.map_events,
+            self.hub,
+            self.clock,
+            self.config.runtime,
+            self.run_id,
             truth_pose=(lambda: truth.true_pose) if truth is not None else None,
         )
         self.filter_actor = FilterActor(
             self.filter, self.readings, self.offsets, self.perceptions, self.hub, self.run_id
         )
-        self.mapper = MapperActor(self.agent, self.map_events, self.hub, self.run_id, lambda: self.agent.ctx.perception.t if self.agent.ctx.perception else 0.0)
+        self.mapper = MapperActor(
+            self.agent,
+            self.map_events,
+            self.hub,
+            self.run_id,
+            lambda: self.agent.ctx.perception.t if self.agent.ctx.perception else 0.0,
+        )
 
     async def run(self) -> str:
         """Drive the robot until the agent is done; returns the outcome."""
@@ -243,12 +267,18 @@ class Session:
             return self.agent.map.to_json()
         path = [ctx.cell, *ctx.path] if ctx.path else []
         return map_svg(
-            self.agent.map, pose=ctx.pose, cell_m=self.config.cell_m, path=path,
-            visited=self.agent.trail, truth=self.source.truth if truth else None,
+            self.agent.map,
+            pose=ctx.pose,
+            cell_m=self.config.cell_m,
+            path=path,
+            visited=self.agent.trail,
+            truth=self.source.truth if truth else None,
         )
 
     @staticmethod
-    def render_blank(source: RobotSource, fmt: Literal["ascii", "svg", "json"], *, truth: bool = False) -> Any:
+    def render_blank(
+        source: RobotSource, fmt: Literal["ascii", "svg", "json"], *, truth: bool = False
+    ) -> Any:
         a = source.arena
         gmap = GridMap(a.width, a.height, a.start)
         if fmt == "ascii":
