@@ -15,6 +15,9 @@ from pathfinder.runtime.messages import Reading
 from pathfinder.runtime.telemetry import TelemetryHub
 
 
+_LINK_EVERY = 25  # frames: once a second at the 40 ms cycle
+
+
 class SensorPoller:
     def __init__(
         self, connection: RobotConnection, out: Mailbox[Reading], hub: TelemetryHub
@@ -34,7 +37,10 @@ class SensorPoller:
             self._publish_link()
 
     def _publish_link(self) -> None:
+        """On every change of link state, and once every ``_LINK_EVERY`` frames for the counters."""
+        if not self.hub.subscriber_count:
+            return
         status = self.connection.status()
-        if status.state is not self._link_state:
+        if status.state is not self._link_state or self.frames % _LINK_EVERY == 0:
             self._link_state = status.state
             self.hub.publish({"type": "link", "status": status.to_json()})
