@@ -339,3 +339,20 @@ def test_openapi_lists_every_endpoint(setup: tuple[TestClient, Controller]) -> N
     }
     assert expected <= set(paths)
     assert "put" in paths["/api/sim"] and "get" in paths["/api/sim"]
+
+
+def test_a_real_robot_has_no_simulation_setup(tmp_path: Path) -> None:
+    from pathfinder.runtime.source import SerialSource, parse_arena
+
+    source = SerialSource("/dev/does-not-exist", parse_arena("4x4", "0,0", "N"))
+    controller = Controller(source)
+    with TestClient(create_app(controller, runs_dir=tmp_path)) as client:  # never started
+        state = client.get("/api/state").json()
+        assert state["source"]["kind"] == "serial" and state["state"] == "idle"
+        for path in ("/api/sim", "/api/sim/truth", "/api/map?format=svg&truth=true"):
+            response = client.get(path)
+            assert response.status_code == 409, path
+            assert "not" in response.json()["detail"]
+        response = client.put("/api/sim", json=GOOD)
+        assert response.status_code == 409 and controller.source is source
+        assert client.get("/api/map?format=json").json()["width"] == 4

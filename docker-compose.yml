@@ -1,0 +1,35 @@
+# Pathfinder dashboard in simulation mode: docker compose up --build, then http://localhost:8000/
+# The token is generated on first start; print it with:
+#   docker compose exec pathfinder cat /data/token.txt
+services:
+  pathfinder:
+    build: .
+    image: pathfinder:latest
+    command:
+      - pathfinder
+      - serve
+      - --host
+      - 0.0.0.0
+      - --port
+      - "8000"
+      - --token-file
+      - /data/token.txt
+      - --make-token
+      - --runs-dir
+      - /data/runs
+      - --speed
+      - "1"
+      # A real robot instead of the simulator (and map the device below):
+      # - --serial
+      # - /dev/ttyUSB0
+    ports:
+      - "8000:8000"
+    volumes:
+      - pathfinder-data:/data
+    # Serial robot: pass the USB serial adapter into the container.
+    # devices:
+    #   - /dev/ttyUSB0:/dev/ttyUSB0
+    restart: unless-stopped
+
+volumes:
+  pathfinder-data:

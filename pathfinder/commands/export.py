@@ -1,0 +1,47 @@
+"""``pathfinder export RUN --mcap``: a recorded run as an MCAP file for Foxglove or Lichtblick.
+
+RUN is a recording file, or a recording id / run number looked up in
+``--runs-dir``.  A truncated last line (the server was killed mid-write) is
+skipped with a warning; damage anywhere else is an error naming the line.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from pathfinder.errors import UsageError
+from pathfinder.recording import RecordingError, find_run, read_recording
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    p = subparsers.add_parser("export", help="convert a recorded run (MCAP)", description=__doc__)
+    p.add_argument("run", metavar="RUN", help="recording file, recording id, or run number")
+    p.add_argument("--mcap", action="store_true", required=True, help="write MCAP (the format)")
+    p.add_argument("--out", type=Path, metavar="FILE", help="output file (default RUN.mcap)")
+    p.add_argument("--runs-dir", type=Path, default=Path("runs"), metavar="DIR",
+                   help="where to look up a recording id (default runs/)")
+    p.set_defaults(handler=handle)
+
+
+def handle(args: argparse.Namespace) -> int:
+    from pathfinder.web.mcap_export import export_file
+
+    candidate = Path(args.run)
+    try:
+        path = candidate if candidate.is_file() else find_run(args.runs_dir, args.run)
+        recording = read_recording(path)
+    except RecordingError as exc:
+        raise UsageError(str(exc)) from None
+    for warning in recording.warnings:
+        print(f"pathfinder: warning: {warning}", file=sys.stderr)
+    if not recording.records:
+        raise UsageError(f"{path}: no records to export")
+    out = args.out or path.with_suffix(".mcap")
+    try:
+        count = export_file(recording, out)
+    except OSError as exc:
+        raise UsageError(f"{out}: cannot write: {exc.strerror or exc}") from None
+    print(f"pathfinder: wrote {count} messages to {out}", file=sys.stderr)
+    return 0

@@ -1,0 +1,148 @@
+"""``pathfinder serve``: the live dashboard and REST control, on uvicorn.
+
+Without ``--serial`` it drives the built-in simulator in real time x SPEED.
+It binds 127.0.0.1 unless told otherwise, and refuses any other address
+without a token file: on a competition hall's Wi-Fi, anyone who can reach the
+port could otherwise drive the robot.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib.util
+import math
+import os
+import secrets
+import sys
+from pathlib import Path
+
+from pathfinder.commands.run import (
+    add_agent_arguments,
+    add_serial_arguments,
+    add_sim_arguments,
+    agent_config,
+)
+from pathfinder.config import NoisePreset
+from pathfinder.errors import UsageError
+from pathfinder.maze_files import resolve_maze
+from pathfinder.runtime.source import RobotSource, SimSource
+from pathfinder.web.auth import (
+    HOW_TO_MAKE_A_TOKEN,
+    LOOPBACK_NAMES,
+    TokenError,
+    is_loopback,
+    load_token,
+)
+from pathfinder.web.schemas import SPEED_MAX, SPEED_MIN
+
+DEFAULT_PORT = 8000
+TOKEN_BYTES = 32
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    p = subparsers.add_parser("serve", help="the live dashboard (simulator or serial robot)",
+                              description=__doc__)
+    add_sim_arguments(p)
+    add_agent_arguments(p)
+    p.add_argument("--speed", type=float, default=1.0, metavar="FACTOR",
+                   help="simulated seconds per wall second (default 1)")
+    add_serial_arguments(p)
+    p.add_argument("--host", default="127.0.0.1", help="address to bind (default 127.0.0.1)")
+    p.add_argument("--port", type=int, default=DEFAULT_PORT,
+                   help=f"TCP port (default {DEFAULT_PORT})")
+    p.add_argument("--token-file", type=Path, metavar="FILE",
+                   help="file holding the access token for control requests and the stream")
+    p.add_argument("--make-token", action="store_true",
+                   help="create --token-file with a fresh token if it does not exist (containers)")
+    p.add_argument("--runs-dir", type=Path, default=Path("runs"), metavar="DIR",
+                   help="where every run is recorded (default runs/)")
+    p.set_defaults(handler=handle)
+
+
+def _token(args: argparse.Namespace) -> str | None:
+    path: Path | None = args.token_file
+    if path is None:
+        if args.make_token:
+            raise UsageError("--make-token needs --token-file FILE")
+        if not is_loopback(args.host):
+            raise UsageError(
+                f"refusing to serve on {args.host} without a token: anyone who can reach the "
+                f"port could drive the robot; {HOW_TO_MAKE_A_TOKEN}"
+            )
+        return None
+    if args.make_token and not path.exists():
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
+        with os.fdopen(fd, "w") as fh:
+            fh.write(secrets.token_urlsafe(TOKEN_BYTES) + "\n")
+        print(f"pathfinder: wrote a new token to {path}", file=sys.stderr)
+    try:
+        return load_token(path)
+    except TokenError as exc:
+        raise UsageError(str(exc)) from None
+
+
+def _source(args: argparse.Namespace) -> RobotSource:
+    if args.serial:
+        from pathfinder.runtime import source as sources
+
+        if not hasattr(sources, "SerialSource"):
+            raise UsageError(
+                "--serial is not available in this build (no pathfinder.runtime.source."
+                "SerialSource); run without --serial to use the simulator"
+            )
+        if args.maze:
+            raise UsageError("--maze is for the simulator; a real robot finds its walls "
+                             "(give --arena, --start and --heading)")
+        arena = sources.parse_arena(args.arena, args.start, args.heading)
+        serial: RobotSource = sources.SerialSource(args.serial, arena, baud=args.baud)
+        return serial
+    if not (math.isfinite(args.speed) and SPEED_MIN <= args.speed <= SPEED_MAX):
+        raise UsageError(f"--speed must be between {SPEED_MIN} and {SPEED_MAX}, not {args.speed}")
+    maze = resolve_maze(args.maze, args.grid, require_target=True)
+    return SimSource(maze, seed=args.seed, noise=NoisePreset(args.noise), mode="realtime",
+                     speed=args.speed)
+
+
+def _check_websocket_support() -> None:
+    if not any(importlib.util.find_spec(m) for m in ("websockets", "wsproto")):
+        raise UsageError(
+            "the live stream needs a WebSocket implementation for uvicorn: pip install websockets"
+        )
+
+
+def handle(args: argparse.Namespace) -> int:
+    import uvicorn
+
+    from pathfinder.runtime.controller import Controller
+    from pathfinder.web.app import create_app
+    from pathfinder.web.mazes import MazeLibrary
+
+    if not 0 < args.port < 65536:
+        raise UsageError(f"--port must be 1…65535, not {args.port}")
+    token = _token(args)
+    _check_websocket_support()
+    source = _source(args)
+    library = MazeLibrary()
+    if isinstance(source, SimSource):
+        library.adopt(source.maze)
+    loopback = is_loopback(args.host)
+    app = create_app(
+        Controller(source, agent_config(args)),
+        runs_dir=args.runs_dir,
+        library=library,
+        token=token,
+        protect_reads=not loopback,
+        allowed_hosts={*LOOPBACK_NAMES, args.host.strip("[]").lower()} if loopback else None,
+    )
+    shown = f"[{args.host}]" if ":" in args.host else args.host
+    what = f"serial {args.serial}" if args.serial else (
+        f"simulator: {source.describe().get('maze')}, seed {args.seed}, noise {args.noise}, "
+        f"x{args.speed:g}"
+    )
+    print(f"pathfinder: dashboard on http://{shown}:{args.port}/ ({what})", file=sys.stderr)
+    if token is not None:
+        print(f"pathfinder: control needs the token in {args.token_file}", file=sys.stderr)
+    config = uvicorn.Config(app, host=args.host, port=args.port, log_level="warning")
+    uvicorn.Server(config).run()
+    return 0

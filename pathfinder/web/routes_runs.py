@@ -1,0 +1,71 @@
+"""Recorded runs: the list, and each one as JSON Lines or MCAP.
+
+The file being written is served up to its last complete line, so a download
+during a run is always a valid recording (just a shorter one).
+"""
+
+from __future__ import annotations
+
+import asyncio
+import io
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+from fastapi import APIRouter, Depends, Query
+from fastapi.responses import JSONResponse, Response
+
+from pathfinder.recording import RecordingError, find_run, list_runs, read_recording
+from pathfinder.web.context import WebContext, context
+from pathfinder.web.mcap_export import write_mcap
+from pathfinder.web.schemas import Problem, RunView
+
+router = APIRouter(prefix="/api")
+Ctx = Annotated[WebContext, Depends(context)]
+
+
+@router.get("/runs", response_model=list[RunView])
+async def get_runs(ctx: Ctx) -> list[dict[str, Any]]:
+    infos = await asyncio.to_thread(list_runs, ctx.runs_dir)
+    active = ctx.recorder.active_id
+    return [{**info.to_json(), "active": info.id == active} for info in infos]
+
+
+def _complete_lines(path: Path) -> bytes:
+    data = path.read_bytes()
+    return data[: data.rfind(b"\n") + 1]
+
+
+def _mcap(path: Path) -> bytes:
+    out = io.BytesIO()
+    write_mcap(read_recording(path), out)
+    return out.getvalue()
+
+
+@router.get(
+    "/runs/{run}",
+    responses={
+        200: {"content": {"application/x-ndjson": {}, "application/octet-stream": {}}},
+        404: {"model": Problem},
+    },
+)
+async def get_run(
+    run: str,
+    ctx: Ctx,
+    format: Annotated[Literal["jsonl", "mcap"], Query()] = "jsonl",
+) -> Response:
+    """Download a recording by id (or by run number: the newest run with it)."""
+    try:
+        path = find_run(ctx.runs_dir, run)
+    except RecordingError as exc:
+        return JSONResponse({"detail": str(exc)}, 404)
+    if format == "jsonl":
+        body = await asyncio.to_thread(_complete_lines, path)
+        media, name = "application/x-ndjson", path.name
+    else:
+        try:
+            body = await asyncio.to_thread(_mcap, path)
+        except RecordingError as exc:
+            return JSONResponse({"detail": str(exc)}, 422)
+        media, name = "application/octet-stream", f"{path.stem}.mcap"
+    disposition = f'attachment; filename="{name}"'
+    return Response(body, media_type=media, headers={"Content-Disposition": disposition})

@@ -1,0 +1,225 @@
+// Dashboard entry point: routes stream messages to the views, and buttons to the REST API.
+
+import { download, request, takeTokenFromHash, token } from "./api.js";
+import { MapView } from "./mapview.js";
+import { Behaviours, Log, clearSummary, fmt, showMotors, showSensors, showSummary } from "./panels.js";
+import { Plots } from "./plots.js";
+import { SimForm } from "./simform.js";
+import { Stream } from "./stream.js";
+
+const $ = (id) => document.getElementById(id);
+const ALLOWED = {
+  start: ["idle", "stopped", "paused"],
+  stop: ["running", "paused"],
+  reset: ["idle", "stopped", "paused", "finished", "estopped", "failed"],
+};
+
+const ui = {
+  runId: null, state: null, cellM: 0.45, arena: null, truthAvailable: false, truth: null,
+  latest: { arbiter: null, sensors: null, motors: null, map: null }, skipped: 0, asciiAt: 0,
+};
+const mapView = new MapView($("map-svg"));
+const plots = new Plots();
+const behaviours = new Behaviours();
+const log = new Log();
+const simForm = new SimForm(() => { refreshState(); loadTruth(true); });
+
+function setState(state, runId, reason) {
+  if (runId !== undefined && runId !== ui.runId) newRun(runId);
+  ui.state = state;
+  const badge = $("run-state");
+  badge.textContent = state;
+  badge.dataset.state = state;
+  for (const [action, states] of Object.entries(ALLOWED)) $(`btn-${action}`).disabled = !states.includes(state);
+  simForm.setEditable(state === "idle");
+  if (state !== "running") { // halted: the robot was sent zero, whatever the last trace says
+    ui.drawnMotors = ui.latest.motors;
+    showMotors({ command: [0, 0] });
+  }
+  const banner = $("banner");
+  const text = { estopped: "EMERGENCY STOP latched — reset to clear it", failed: `Run failed: ${reason || ""}`,
+                 paused: `Paused: ${reason || "robot link lost"}` }[state];
+  banner.hidden = !text;
+  banner.textContent = text || "";
+  banner.dataset.state = state;
+}
+
+function newRun(runId) {
+  ui.runId = runId;
+  $("run-id").textContent = runId;
+  plots.clear();
+  behaviours.clear();
+  clearSummary();
+  ui.latest = { arbiter: null, sensors: null, motors: null, map: null };
+  if (ui.arena) mapView.setArena(ui.arena);
+}
+
+function setArena(source) {
+  if (!source || !source.arena) return;
+  const a = source.arena;
+  ui.arena = { width: a.width, height: a.height, start: a.start, targets: [] };
+  $("truth-toggle-label").hidden = source.kind !== "sim";
+}
+
+async function loadTruth(force = false) {
+  if (!ui.truthAvailable || (ui.truth && !force)) return;
+  try {
+    ui.truth = await request("GET", "/api/sim/truth");
+    mapView.setTruth(ui.truth);
+  } catch (err) { /* not a simulation */ }
+}
+
+async function refreshState() {
+  try {
+    const snap = await request("GET", "/api/state");
+    setArena(snap.source);
+    if (snap.run_id !== ui.runId) newRun(snap.run_id);
+    else if (!ui.latest.map && ui.arena) mapView.setArena(ui.arena);
+    setState(snap.state, snap.run_id, snap.error);
+    $("recording-id").textContent = snap.recording || "—";
+    return snap;
+  } catch (err) { return null; }
+}
+
+function onMessage(msg) {
+  switch (msg.type) {
+    case "hello": {
+      ui.cellM = msg.cell_m || ui.cellM;
+      ui.truthAvailable = Boolean(msg.truth_available);
+      const snap = msg.snapshot || {};
+      setArena(snap.source);
+      if (snap.run_id !== ui.runId) newRun(snap.run_id);
+      else if (!ui.latest.map && ui.arena) mapView.setArena(ui.arena);
+      setState(snap.state, snap.run_id, snap.error);
+      $("recording-id").textContent = msg.recording || "—";
+      loadTruth();
+      break;
+    }
+    case "state":
+      setState(msg.state, msg.run_id, msg.reason);
+      log.add("state", `${msg.state}${msg.reason ? ` — ${msg.reason}` : ""}`);
+      if (msg.state === "running") setTimeout(refreshState, 300);
+      break;
+    case "sensors": ui.latest.sensors = msg; plots.sensors(msg); break;
+    case "motors": ui.latest.motors = msg; plots.motors(msg); break;
+    case "arbiter": ui.latest.arbiter = msg; break;
+    case "map": ui.latest.map = msg; ui.mapDirty = true; break;
+    case "log": log.add(msg.level, msg.message, msg.t); break;
+    case "link": showLink(msg.status || {}); break;
+    case "summary": showSummary(msg); log.add("info", `summary: ${JSON.stringify(msg)}`); break;
+    case "skipped":
+      ui.skipped += msg.count;
+      $("skipped").textContent = ui.skipped;
+      log.add("warning", `this tab fell behind: ${msg.count} messages skipped`);
+      break;
+    default: break;
+  }
+}
+
+function showLink(status) {
+  const pill = $("link-pill");
+  pill.dataset.state = status.state || "disconnected";
+  pill.textContent = `robot: ${status.state || "—"}`;
+  pill.title = `${status.kind || ""} ${status.detail || ""}`.trim();
+}
+
+function render() {
+  const { arbiter, sensors, motors, map } = ui.latest;
+  if (map && ui.mapDirty) {
+    ui.mapDirty = false;
+    mapView.setMap(map);
+    if (!$("ascii-map").hidden && performance.now() - ui.asciiAt > 500) refreshAscii();
+  }
+  if (arbiter && arbiter !== ui.drawnArbiter) {
+    ui.drawnArbiter = arbiter;
+    behaviours.update(arbiter);
+    mapView.setPose(arbiter.pose, ui.cellM, arbiter.true_pose);
+    $("phase").textContent = arbiter.phase || "—";
+    $("cell").textContent = arbiter.cell ? `(${arbiter.cell[0]}, ${arbiter.cell[1]})` : "—";
+    const p = arbiter.pose || {};
+    $("pose").textContent = `${fmt(p.x)} ${fmt(p.y)} ${fmt(p.theta)}`;
+    $("robot-time").textContent = fmt(arbiter.t, 1);
+  }
+  if (sensors && sensors !== ui.drawnSensors) { ui.drawnSensors = sensors; showSensors(sensors); }
+  if (motors && motors !== ui.drawnMotors) { ui.drawnMotors = motors; showMotors(motors); }
+  requestAnimationFrame(render);
+}
+
+async function refreshAscii() {
+  ui.asciiAt = performance.now();
+  try { $("ascii-map").textContent = await request("GET", "/api/map?format=ascii"); } catch (err) { /* keep last */ }
+}
+
+async function act(action, path) {
+  try {
+    const result = await request("POST", path);
+    setState(result.state, result.run_id);
+  } catch (err) {
+    log.add("error", `${action}: ${err.message}`);
+  }
+}
+
+async function saveRecording(format) {
+  const snap = await refreshState();
+  const id = snap && snap.recording;
+  if (!id) { log.add("warning", "no recording yet: start a run first"); return; }
+  try { await download(`/api/runs/${encodeURIComponent(id)}?format=${format}`, `${id}.${format}`); } catch (err) {
+    log.add("error", `download: ${err.message}`);
+  }
+}
+
+function wire() {
+  $("btn-start").onclick = () => act("start", "/api/run/start");
+  $("btn-stop").onclick = () => act("stop", "/api/run/stop");
+  $("btn-reset").onclick = () => act("reset", "/api/run/reset");
+  $("btn-estop").onclick = () => act("e-stop", "/api/estop");
+  document.addEventListener("keydown", (ev) => {
+    if (ev.key === "Escape" && !ev.repeat && !$("token-dialog").open) act("e-stop", "/api/estop");
+  });
+  $("toggle-truth").onchange = (ev) => { mapView.setShowTruth(ev.target.checked); loadTruth(); };
+  $("btn-ascii").onclick = (ev) => {
+    const pre = $("ascii-map");
+    pre.hidden = !pre.hidden;
+    ev.target.setAttribute("aria-pressed", String(!pre.hidden));
+    if (!pre.hidden) refreshAscii();
+  };
+  $("btn-pause-plots").onclick = (ev) => {
+    plots.setPaused(!plots.paused);
+    ev.target.setAttribute("aria-pressed", String(plots.paused));
+    ev.target.textContent = plots.paused ? "Resume" : "Pause";
+  };
+  $("btn-follow").onclick = () => plots.follow();
+  $("plot-window").onchange = (ev) => { plots.windowS = Number(ev.target.value); plots.follow(); };
+  $("btn-download-jsonl").onclick = () => saveRecording("jsonl");
+  $("btn-download-mcap").onclick = () => saveRecording("mcap");
+  document.addEventListener("pf-auth-needed", askToken);
+  $("token-form").addEventListener("submit", () => {
+    token.set($("token-input").value.trim());
+    stream.reconnectNow();
+    boot();
+  });
+}
+
+function askToken() { if (!$("token-dialog").open) $("token-dialog").showModal(); }
+
+const stream = new Stream(onMessage, (state) => {
+  const pill = $("conn-pill");
+  pill.dataset.state = state;
+  pill.textContent = state;
+});
+
+async function boot() {
+  try {
+    const auth = await request("GET", "/api/auth");
+    if (auth.token_required && !token.get()) askToken();
+  } catch (err) {
+    if (err.status === 401) return; // the dialog is open; boot again after it
+  }
+  await refreshState();
+  await simForm.load();
+}
+
+takeTokenFromHash();
+wire();
+boot().then(() => stream.connect());
+requestAnimationFrame(render);

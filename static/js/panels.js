@@ -1,0 +1,87 @@
+// The non-graphical panels: behaviours, sensor readouts, the log console, the run summary.
+
+const $ = (id) => document.getElementById(id);
+const LOG_LINES = 600;
+
+export function fmt(v, digits = 2) {
+  return typeof v === "number" && Number.isFinite(v) ? v.toFixed(digits) : "—";
+}
+
+export class Behaviours {
+  constructor() { this.list = $("behaviours"); this.names = ""; }
+
+  update(msg) {
+    const names = (msg.list || []).join("|");
+    if (names !== this.names) {
+      this.names = names;
+      this.list.replaceChildren(...(msg.list || []).map((name) => {
+        const li = document.createElement("li");
+        li.dataset.behaviour = name;
+        li.setAttribute("data-testid", `behaviour-${name}`);
+        li.innerHTML = '<span class="name"></span><span class="test"></span>';
+        li.querySelector(".name").textContent = name;
+        return li;
+      }));
+    }
+    for (const li of this.list.children) {
+      const name = li.dataset.behaviour;
+      const test = Boolean(msg.tests && msg.tests[name]);
+      li.dataset.test = String(test);
+      li.dataset.active = String(name === msg.active);
+      li.querySelector(".test").textContent = test ? "ready" : "—";
+    }
+    $("active-behaviour").textContent = msg.active || "none";
+    $("behaviour-state").textContent = msg.behaviour_state || "—";
+  }
+
+  clear() { this.names = ""; this.list.replaceChildren(); $("active-behaviour").textContent = "—"; }
+}
+
+export function showSensors(msg) {
+  const raw = msg.raw || {}, cm = (msg.filtered || {}).ir_cm || {};
+  for (const side of ["left", "front", "right"]) {
+    $(`ir-raw-${side}`).textContent = raw[`ir_${side}`] ?? "—";
+    $(`ir-cm-${side}`).textContent = fmt(cm[side], 1);
+  }
+  const g = (msg.filtered || {}).ground || [];
+  const bits = $("ground-bits");
+  if (bits.childElementCount !== g.length) bits.replaceChildren(...g.map(() => document.createElement("i")));
+  g.forEach((on, i) => bits.children[i].classList.toggle("on", Boolean(on)));
+}
+
+export function showMotors(msg) {
+  const [cl, cr] = msg.command || [];
+  $("wheel-left").textContent = fmt(cl, 0);
+  $("wheel-right").textContent = fmt(cr, 0);
+}
+
+export class Log {
+  constructor() { this.el = $("log"); $("btn-clear-log").onclick = () => this.el.replaceChildren(); }
+
+  add(level, text, t) {
+    const atBottom = this.el.scrollHeight - this.el.scrollTop - this.el.clientHeight < 20;
+    const line = document.createElement("div");
+    line.className = String(level || "info").toLowerCase();
+    const stamp = document.createElement("span");
+    stamp.className = "t";
+    stamp.textContent = typeof t === "number" ? t.toFixed(2).padStart(7) : new Date().toLocaleTimeString();
+    line.append(stamp, `${String(level || "info").toUpperCase().padEnd(7)} ${text}`);
+    this.el.appendChild(line);
+    while (this.el.childElementCount > LOG_LINES) this.el.firstChild.remove();
+    if (atBottom) this.el.scrollTop = this.el.scrollHeight;
+  }
+}
+
+export function showSummary(msg) {
+  const dl = $("summary");
+  const rows = Object.entries(msg).filter(([k]) => k !== "type");
+  dl.replaceChildren(...rows.flatMap(([k, v]) => {
+    const dt = document.createElement("dt"), dd = document.createElement("dd");
+    dt.textContent = k;
+    dd.textContent = typeof v === "object" ? JSON.stringify(v) : String(v);
+    return [dt, dd];
+  }));
+  dl.hidden = rows.length === 0;
+}
+
+export function clearSummary() { $("summary").replaceChildren(); $("summary").hidden = true; }

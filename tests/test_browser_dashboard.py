@@ -1,0 +1,266 @@
+"""The dashboard in real headless Chromium against a real server and the real-time simulator.
+
+Screenshots of each stage land in ``test-artifacts/`` for a human to look at.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import importlib.util
+import json
+import socket
+import threading
+import time
+from collections.abc import Iterator
+from pathlib import Path
+
+import httpx
+import pytest
+
+from pathfinder.maze_files import load_builtin
+from pathfinder.runtime.controller import Controller, RunState
+from pathfinder.runtime.source import SimSource
+from pathfinder.web.app import create_app
+
+CHROMIUM = Path("/usr/bin/chromium")
+ARGS = [
+    "--no-sandbox", "--disable-gpu", "--disable-background-networking",
+    "--disable-component-update", "--disable-sync", "--no-first-run", "--disable-quic",
+]
+ARTIFACTS = Path(__file__).resolve().parent.parent / "test-artifacts"
+SPEED = 15.0
+TIMEOUT_MS = 15_000
+
+pytestmark = [
+    pytest.mark.browser,
+    pytest.mark.skipif(
+        not CHROMIUM.exists(), reason="needs /usr/bin/chromium (apt-get install chromium)"
+    ),
+]
+
+
+class Served:
+    def __init__(self, controller: Controller, base: str) -> None:
+        self.controller = controller
+        self.base = base
+
+    def fresh(self) -> None:
+        """Every test starts from an idle, never-started run."""
+        httpx.post(f"{self.base}/api/estop")
+        assert httpx.post(f"{self.base}/api/run/reset").json()["state"] == "idle"
+
+
+@contextlib.contextmanager
+def uvicorn_thread(app: object) -> Iterator[str]:
+    """A real uvicorn server on a free loopback port, in a background thread."""
+    import uvicorn
+
+    if not any(importlib.util.find_spec(m) for m in ("websockets", "wsproto")):
+        pytest.fail("uvicorn needs the 'websockets' package for the live stream")
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    server = uvicorn.Server(uvicorn.Config(app, host="127.0.0.1", port=port, log_level="warning"))
+    thread = threading.Thread(target=server.run, daemon=True)
+    thread.start()
+    try:
+        deadline = time.monotonic() + 15
+        while not server.started:
+            assert thread.is_alive() and time.monotonic() < deadline, "uvicorn did not start"
+            time.sleep(0.02)
+        yield f"http://127.0.0.1:{port}"
+    finally:
+        server.should_exit = True
+        thread.join(timeout=10)
+
+
+def sim_controller(maze: str = "8x8-loops-a") -> Controller:
+    return Controller(SimSource(load_builtin(maze), seed=4, mode="realtime", speed=SPEED))
+
+
+@pytest.fixture(scope="module")
+def served(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Served]:
+    controller = sim_controller()
+    app = create_app(controller, runs_dir=tmp_path_factory.mktemp("runs"))
+    with uvicorn_thread(app) as base:
+        yield Served(controller, base)
+
+
+@pytest.fixture(scope="module")
+def browser() -> Iterator[object]:
+    from playwright.sync_api import sync_playwright
+
+    with sync_playwright() as p:
+        b = p.chromium.launch(executable_path=str(CHROMIUM), args=ARGS)
+        yield b
+        b.close()
+
+
+@pytest.fixture
+def page(browser, served: Served):  # type: ignore[no-untyped-def]
+    served.fresh()
+    context = browser.new_context(viewport={"width": 1480, "height": 1100}, accept_downloads=True)
+    pg = context.new_page()
+    pg.set_default_timeout(TIMEOUT_MS)
+    errors: list[str] = []
+    pg.on("pageerror", lambda exc: errors.append(str(exc)))
+    pg.goto(served.base + "/")
+    pg.wait_for_selector("#conn-pill[data-state=live]")
+    pg.wait_for_selector("#run-state[data-state=idle]")
+    yield pg
+    context.close()
+    assert errors == [], f"JavaScript errors on the page: {errors}"
+
+
+def shot(pg, name: str) -> None:  # type: ignore[no-untyped-def]
+    ARTIFACTS.mkdir(exist_ok=True)
+    pg.screenshot(path=str(ARTIFACTS / f"dashboard-{name}.png"), full_page=True)
+
+
+def settle(pg) -> None:  # type: ignore[no-untyped-def]
+    """Let the page draw what it has received (it draws once per animation frame)."""
+    pg.evaluate("() => new Promise(r => requestAnimationFrame(() => requestAnimationFrame(r)))")
+
+
+def robot_xy(pg) -> tuple[float, float]:  # type: ignore[no-untyped-def]
+    xy = pg.eval_on_selector("#robot", "e => [Number(e.dataset.x), Number(e.dataset.y)]")
+    return float(xy[0]), float(xy[1])
+
+
+def start_and_wait_for_motion(pg) -> tuple[float, float]:  # type: ignore[no-untyped-def]
+    pg.click("#btn-start")
+    pg.wait_for_selector("#run-state[data-state=running]")
+    pg.wait_for_selector("#robot[visibility=visible]")
+    first = robot_xy(pg)
+    pg.wait_for_function(
+        "([x, y]) => { const r = document.getElementById('robot');"
+        " return Math.hypot(r.dataset.x - x, r.dataset.y - y) > 0.5; }",
+        arg=list(first),
+    )
+    return first
+
+
+def test_run_map_behaviours_plots_stop_and_reset(page, served: Served) -> None:  # type: ignore[no-untyped-def]
+    shot(page, "1-idle")
+    assert page.text_content("#run-id") == str(served.controller.run_id)
+    assert page.locator("#map-unknown line").count() > 0  # the blank map before any run
+    page.evaluate(
+        "() => { window.__active = new Set();"
+        " const el = document.getElementById('active-behaviour');"
+        " new MutationObserver(() => window.__active.add(el.textContent))"
+        ".observe(el, {childList: true, characterData: true, subtree: true}); }"
+    )
+    start_and_wait_for_motion(page)
+    page.wait_for_function("() => window.__active.size >= 2")  # control changed hands
+    assert page.locator("#behaviours li[data-active=true]").count() == 1
+    for plot in ("ir-raw", "ir-cm", "wheels", "odometry", "ground"):
+        page.wait_for_function(
+            f"() => Number(document.getElementById('plot-{plot}').dataset.points) > 20"
+        )
+    page.wait_for_function("() => Number(document.getElementById('map-svg').dataset.walls) > 8")
+    page.check("#toggle-truth")
+    assert page.locator("#map-truth line").count() > 20
+    page.click("#btn-ascii")
+    page.wait_for_function("() => /[SR]/.test(document.getElementById('ascii-map').textContent)")
+    shot(page, "2-running")
+
+    page.click("#btn-stop")
+    page.wait_for_selector("#run-state[data-state=stopped]")
+    assert served.controller.state is RunState.STOPPED
+    settle(page)
+    held = robot_xy(page)
+    page.wait_for_timeout(500)  # 7.5 s of robot time at this speed: it would have moved
+    assert robot_xy(page) == held
+    shot(page, "3-stopped")
+
+    run_id = served.controller.run_id
+    page.click("#btn-reset")
+    page.wait_for_selector("#run-state[data-state=idle]")
+    assert page.text_content("#run-id") == str(run_id + 1)
+    assert page.locator("#robot").get_attribute("visibility") == "hidden"
+    assert page.get_attribute("#plot-wheels", "data-points") == "0"
+
+
+def test_estop_stops_the_robot(page, served: Served) -> None:  # type: ignore[no-untyped-def]
+    start_and_wait_for_motion(page)
+    page.click("#btn-estop")
+    page.wait_for_selector("#run-state[data-state=estopped]")
+    assert served.controller.state is RunState.ESTOPPED
+    assert page.is_visible("#banner") and "EMERGENCY STOP" in page.text_content("#banner")
+    assert page.is_disabled("#btn-start") and page.is_enabled("#btn-reset")
+    settle(page)
+    held, t_held = robot_xy(page), page.text_content("#robot-time")
+    page.wait_for_timeout(500)
+    assert robot_xy(page) == held and page.text_content("#robot-time") == t_held
+    shot(page, "4-estopped")
+    page.click("#btn-reset")
+    page.wait_for_selector("#run-state[data-state=idle]")
+    assert page.is_hidden("#banner")
+
+
+def test_estop_key(page, served: Served) -> None:  # type: ignore[no-untyped-def]
+    start_and_wait_for_motion(page)
+    page.keyboard.press("Escape")
+    page.wait_for_selector("#run-state[data-state=estopped]")
+    assert served.controller.state is RunState.ESTOPPED
+
+
+def test_sim_setup_and_recording_download(page, served: Served) -> None:  # type: ignore[no-untyped-def]
+    page.fill("#sim-speed", "0")
+    page.click("#sim-apply")
+    page.wait_for_function("() => /speed/.test(document.getElementById('sim-error').textContent)")
+    page.fill("#sim-speed", str(SPEED))
+    page.fill("#sim-seed", "7")
+    page.select_option("#sim-maze", "8x8-open")
+    page.click("#sim-apply")
+    page.wait_for_function("() => document.getElementById('sim-error').textContent === ''")
+    sim = httpx.get(f"{served.base}/api/sim").json()
+    assert (sim["maze"], sim["seed"]) == ("8x8-open", 7)
+    start_and_wait_for_motion(page)
+    assert page.is_disabled("#sim-apply")  # a run exists: the setup is locked
+    page.click("#btn-stop")
+    page.wait_for_selector("#run-state[data-state=stopped]")
+    with page.expect_download() as jsonl:
+        page.click("#btn-download-jsonl")
+    path = ARTIFACTS / "download.jsonl"
+    ARTIFACTS.mkdir(exist_ok=True)
+    jsonl.value.save_as(path)
+    records = [json.loads(line) for line in path.read_text().splitlines()]
+    assert records[0]["msg"]["type"] == "recording"
+    assert records[0]["msg"]["source"]["maze"] == "8x8-open"
+    assert {"sensors", "arbiter", "motors", "map"} <= {r["msg"]["type"] for r in records}
+    with page.expect_download() as mcap:
+        page.click("#btn-download-mcap")
+    assert Path(mcap.value.path()).read_bytes().startswith(b"\x89MCAP")
+    shot(page, "5-setup-and-download")
+
+
+def test_token_protected_server_in_the_browser(browser, tmp_path: Path) -> None:  # type: ignore[no-untyped-def]
+    token = "browser-test-token-0123456789"
+    controller = sim_controller("5x5-small")
+    app = create_app(controller, runs_dir=tmp_path, token=token, protect_reads=True)
+    with uvicorn_thread(app) as base:
+        context = browser.new_context()
+        pg = context.new_page()
+        pg.set_default_timeout(TIMEOUT_MS)
+        pg.goto(base + "/")
+        pg.wait_for_selector("#token-dialog[open]")  # no token yet: the page asks for it
+        assert pg.get_attribute("#conn-pill", "data-state") != "live"
+        pg.fill("#token-input", token)
+        pg.click("#token-form button")
+        pg.wait_for_selector("#conn-pill[data-state=live]")  # token as a WebSocket subprotocol
+        pg.wait_for_selector("#run-state[data-state=idle]")
+        pg.click("#btn-start")
+        pg.wait_for_selector("#run-state[data-state=running]")
+        assert controller.state is RunState.RUNNING
+        pg.click("#btn-estop")
+        pg.wait_for_selector("#run-state[data-state=estopped]")
+        shot(pg, "6-token")
+        context.close()
+        assert controller.state is RunState.ESTOPPED
+        fresh = browser.new_context()  # a link with #token=... hands the token over too
+        pg = fresh.new_page()
+        pg.goto(f"{base}/#token={token}")
+        pg.wait_for_selector("#conn-pill[data-state=live]", timeout=TIMEOUT_MS)
+        assert "token" not in pg.url  # removed from the address bar at once
+        fresh.close()
