@@ -21,6 +21,9 @@ from pathfinder.types import EdgeState, Heading, Pose
 
 Matrix = list[list[float]]
 
+_INITIAL_P: Matrix = [[1e-4, 0.0, 0.0], [0.0, 1e-4, 0.0], [0.0, 0.0, 4e-4]]  # 1 cm, 1 cm, 1.1°
+_MAX_POSITION_VAR = 0.15**2  # beyond 15 cm the walls cannot be told apart any more
+
 
 @dataclass(frozen=True, slots=True)
 class RayHit:
@@ -95,7 +98,7 @@ class Localiser:
         self.sensors = sensors
         self.cell_m = cell_m
         self.half_t = wall_half_thickness
-        self.P: Matrix = [[1e-4, 0, 0], [0, 1e-4, 0], [0, 0, 4e-4]]
+        self.P: Matrix = [row[:] for row in _INITIAL_P]
         self.used = 0
         self.rejected = 0
         self.reacquired = 0
@@ -171,7 +174,8 @@ class Localiser:
             x += K[0] * innovation
             y += K[1] * innovation
             th += K[2] * innovation
-            self.P = [[P[i][j] - K[i] * PH[j] for j in range(3)] for i in range(3)]
+            new = [[P[i][j] - K[i] * PH[j] for j in range(3)] for i in range(3)]
+            self.P = [[(new[i][j] + new[j][i]) / 2 for j in range(3)] for i in range(3)]  # symmetric
             used += 1
         self.used += used
         self.rejected += rejected
@@ -180,9 +184,13 @@ class Localiser:
             # The walls keep disagreeing with a confident filter: it is the
             # filter that is wrong (an unmodelled slip, a bump).  Widen it so
             # the next ranges can pull the pose back.
-            self.P = [[v * cfg.reacquire_inflation for v in row] for row in self.P]
-            self.reacquired += 1
+            if self.P[0][0] + self.P[1][1] < 2 * _MAX_POSITION_VAR:  # never past doubt itself
+                self.P = [[v * cfg.reacquire_inflation for v in row] for row in self.P]
+                self.reacquired += 1
             self._doubt = 0
+        if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(th)):
+            self.P = [row[:] for row in _INITIAL_P]  # numerical trouble: forget, keep odometry
+            return pose
         if (x, y, th) == (pose.x, pose.y, pose.theta):
             return pose
         return Pose(x, y, math.remainder(th, math.tau))

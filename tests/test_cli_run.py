@@ -104,3 +104,24 @@ def test_real_robot_options_are_checked(capsys):
     ):
         assert main(["run", "--serial", "/dev/null-robot", *args]) == 2
         assert message in capsys.readouterr().err
+
+
+def test_arena_from_the_config_file_unless_the_command_line_says_otherwise(tmp_path):
+    import argparse
+
+    from pathfinder.commands.run import serial_source
+    from pathfinder.runtime.config_file import load_agent_config
+    from pathfinder.types import Heading
+
+    cfg = tmp_path / "robot.toml"
+    cfg.write_text('[arena]\nwidth = 6\nheight = 5\nstart = [2, 1]\nheading = "W"\n')
+    config = load_agent_config(cfg)
+    ns = argparse.Namespace(serial="/dev/ttyUSB0", baud=115200, maze=None, arena=None, start=None,
+                            heading=None)
+    arena = serial_source(ns, config).arena
+    assert (arena.width, arena.height, arena.start, arena.heading) == (6, 5, (2, 1), Heading.W)
+    ns.heading = "N"
+    assert serial_source(ns, config).arena.heading is Heading.N
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[arena]\nwidth = 4\nstart = [7, 0]\n")
+    assert main(["run", "--serial", "/dev/x", "--config", str(bad)]) == 2

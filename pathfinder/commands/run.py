@@ -75,11 +75,24 @@ def add_serial_arguments(p: argparse.ArgumentParser) -> None:
     )
     g.add_argument("--serial", metavar="PORT", help="serial device of the robot, e.g. /dev/ttyUSB0")
     g.add_argument("--baud", type=int, default=115200)
-    g.add_argument("--arena", default="8x8", metavar="WxH", help="labyrinth size in cells (8x8)")
-    g.add_argument("--start", default="0,0", metavar="X,Y", help="start cell, (0,0) is south-west")
+    g.add_argument("--arena", metavar="WxH", help="labyrinth size in cells (default 8x8)")
+    g.add_argument("--start", metavar="X,Y", help="start cell, (0,0) is south-west (default 0,0)")
     g.add_argument(
-        "--heading", default="N", metavar="N|E|S|W", help="the robot's heading at the start"
+        "--heading", metavar="N|E|S|W", help="the robot's heading at the start (default N)"
     )
+
+
+def serial_source(args: argparse.Namespace, config: AgentConfig) -> SerialSource:
+    """The real robot: options on the command line win over the config file's [arena]."""
+    if args.maze:
+        raise _usage("--maze is for the simulator; a real robot finds its walls (give --arena)")
+    a = config.arena
+    arena = parse_arena(
+        args.arena or f"{a.width}x{a.height}",
+        args.start or f"{a.start[0]},{a.start[1]}",
+        args.heading or a.heading,
+    )
+    return SerialSource(args.serial, arena, baud=args.baud)
 
 
 def handle(args: argparse.Namespace) -> int:
@@ -93,11 +106,7 @@ def handle(args: argparse.Namespace) -> int:
             }
         )
     if args.serial:
-        if args.maze:
-            raise _usage("--maze is for the simulator; a real robot finds its walls (give --arena)")
-        source: RobotSource = SerialSource(
-            args.serial, parse_arena(args.arena, args.start, args.heading), baud=args.baud
-        )
+        source: RobotSource = serial_source(args, config)
         summary = asyncio.run(
             headless_run(source, config, clock=MonotonicClock(), on_link_lost=_ask_to_resume)
         )

@@ -21,10 +21,12 @@ from pathfinder.commands.run import (
     add_serial_arguments,
     add_sim_arguments,
     agent_config,
+    serial_source,
 )
 from pathfinder.config import NoisePreset
 from pathfinder.errors import UsageError
 from pathfinder.maze_files import resolve_maze
+from pathfinder.runtime.agent_config import AgentConfig
 from pathfinder.runtime.source import RobotSource, SimSource
 from pathfinder.web.auth import (
     HOW_TO_MAKE_A_TOKEN,
@@ -82,21 +84,9 @@ def _token(args: argparse.Namespace) -> str | None:
         raise UsageError(str(exc)) from None
 
 
-def _source(args: argparse.Namespace) -> RobotSource:
+def _source(args: argparse.Namespace, config: AgentConfig) -> RobotSource:
     if args.serial:
-        from pathfinder.runtime import source as sources
-
-        if not hasattr(sources, "SerialSource"):
-            raise UsageError(
-                "--serial is not available in this build (no pathfinder.runtime.source."
-                "SerialSource); run without --serial to use the simulator"
-            )
-        if args.maze:
-            raise UsageError("--maze is for the simulator; a real robot finds its walls "
-                             "(give --arena, --start and --heading)")
-        arena = sources.parse_arena(args.arena, args.start, args.heading)
-        serial: RobotSource = sources.SerialSource(args.serial, arena, baud=args.baud)
-        return serial
+        return serial_source(args, config)
     if not (math.isfinite(args.speed) and SPEED_MIN <= args.speed <= SPEED_MAX):
         raise UsageError(f"--speed must be between {SPEED_MIN} and {SPEED_MAX}, not {args.speed}")
     maze = resolve_maze(args.maze, args.grid, require_target=True)
@@ -122,13 +112,14 @@ def handle(args: argparse.Namespace) -> int:
         raise UsageError(f"--port must be 1…65535, not {args.port}")
     token = _token(args)
     _check_websocket_support()
-    source = _source(args)
+    config = agent_config(args)
+    source = _source(args, config)
     library = MazeLibrary()
     if isinstance(source, SimSource):
         library.adopt(source.maze)
     loopback = is_loopback(args.host)
     app = create_app(
-        Controller(source, agent_config(args)),
+        Controller(source, config),
         runs_dir=args.runs_dir,
         library=library,
         token=token,

@@ -8,6 +8,7 @@ compares them in (cm for IR readings, metres for poses).
 from __future__ import annotations
 
 from enum import StrEnum
+from typing import Literal
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
@@ -49,7 +50,7 @@ class MotionConfig(_Model):
     rotate_gain: float = Field(60.0, description="rotation command per radian left")
     rotate_min: float = Field(6.0, description="smallest rotation command that still turns")
     rotate_first_rad: float = Field(
-        0.35, description="turn in place first beyond this heading error"
+        0.15, description="turn in place first beyond this heading error"
     )
     arrive_m: float = Field(0.02, description="a waypoint is reached within this distance")
     align_rad: float = Field(0.03, description="a rotation is done within this heading error")
@@ -71,7 +72,7 @@ class SurveyConfig(_Model):
     side_window_m: tuple[float, float] = Field(
         (0.06, 0.16), description="the 45° rays hit the next cell's side walls from here"
     )
-    side_wall_cm: float = Field(26.0, description="a side wall reads ≈20 cm from the window")
+    side_wall_cm: float = Field(24.0, description="a side wall reads ≈20 cm from the window")
     side_free_cm: float = Field(31.0, description="an open side reads ≥ 32 cm from the window")
     min_samples: int = Field(3, ge=1, description="side/approach samples needed for a verdict")
     on_line_m: float = Field(0.05, description="largest lateral offset for side looks")
@@ -85,8 +86,8 @@ class LocaliserConfig(_Model):
 
     enabled: bool = True
     sigma_per_m: float = Field(0.01, description="position drift σ added per metre travelled")
-    sigma_theta_per_rad: float = Field(0.035, description="heading drift σ per radian turned")
-    sigma_theta_per_m: float = Field(0.015, description="heading drift σ per metre travelled")
+    sigma_theta_per_rad: float = Field(0.06, description="heading drift σ per radian turned")
+    sigma_theta_per_m: float = Field(0.03, description="heading drift σ per metre travelled")
     ir_sigma_m: float = Field(0.006, description="σ of one IR range at short distance")
     ir_sigma_rel: float = Field(0.03, description="extra σ per metre of range")
     max_range_m: float = Field(0.42, description="only walls nearer than this are used")
@@ -141,6 +142,22 @@ class RuntimeConfig(_Model):
     map_publish_every: int = Field(1, ge=1, description="publish the map every N changes")
 
 
+class RobotArenaConfig(_Model):
+    """A real robot's arena: the grid and where it starts (in simulation the maze says)."""
+
+    width: int = Field(8, ge=1, le=64, description="cells west to east (the competition's 8)")
+    height: int = Field(8, ge=1, le=64, description="cells south to north")
+    start: tuple[int, int] = Field((0, 0), description="start cell; (0, 0) is south-west")
+    heading: Literal["N", "E", "S", "W"] = Field("N", description="the robot's heading at the start")
+
+    @model_validator(mode="after")
+    def _start_inside(self) -> RobotArenaConfig:
+        x, y = self.start
+        if not (0 <= x < self.width and 0 <= y < self.height):
+            raise ValueError(f"start {self.start} lies outside the {self.width}x{self.height} arena")
+        return self
+
+
 class AgentConfig(_Model):
     strategy: Strategy = Field(
         Strategy.proven,
@@ -155,6 +172,7 @@ class AgentConfig(_Model):
     localiser: LocaliserConfig = LocaliserConfig()
     behaviours: BehaviourConfig = BehaviourConfig()
     runtime: RuntimeConfig = RuntimeConfig()
+    arena: RobotArenaConfig = RobotArenaConfig()
 
     @model_validator(mode="after")
     def _known_behaviours(self) -> AgentConfig:
