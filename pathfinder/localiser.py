@@ -175,7 +175,9 @@ class Localiser:
             y += K[1] * innovation
             th += K[2] * innovation
             new = [[P[i][j] - K[i] * PH[j] for j in range(3)] for i in range(3)]
-            self.P = [[(new[i][j] + new[j][i]) / 2 for j in range(3)] for i in range(3)]  # symmetric
+            self.P = [
+                [(new[i][j] + new[j][i]) / 2 for j in range(3)] for i in range(3)
+            ]  # symmetric
             used += 1
         self.used += used
         self.rejected += rejected

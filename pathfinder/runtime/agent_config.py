@@ -148,13 +148,17 @@ class RobotArenaConfig(_Model):
     width: int = Field(8, ge=1, le=64, description="cells west to east (the competition's 8)")
     height: int = Field(8, ge=1, le=64, description="cells south to north")
     start: tuple[int, int] = Field((0, 0), description="start cell; (0, 0) is south-west")
-    heading: Literal["N", "E", "S", "W"] = Field("N", description="the robot's heading at the start")
+    heading: Literal["N", "E", "S", "W"] = Field(
+        "N", description="the robot's heading at the start"
+    )
 
     @model_validator(mode="after")
     def _start_inside(self) -> RobotArenaConfig:
         x, y = self.start
         if not (0 <= x < self.width and 0 <= y < self.height):
-            raise ValueError(f"start {self.start} lies outside the {self.width}x{self.height} arena")
+            raise ValueError(
+                f"start {self.start} lies outside the {self.width}x{self.height} arena"
+            )
         return self
 
 

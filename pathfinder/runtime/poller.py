@@ -14,7 +14,6 @@ from pathfinder.runtime.mailbox import Mailbox
 from pathfinder.runtime.messages import Reading
 from pathfinder.runtime.telemetry import TelemetryHub
 
-
 _LINK_EVERY = 25  # frames: once a second at the 40 ms cycle
 
 
