@@ -138,7 +138,9 @@ class RuntimeConfig(_Model):
     )
     stale_after_s: float = Field(0.2, description="older sensor data makes the robot stand still")
     motors_ttl_ms: int = Field(200, ge=1, le=1000, description="MOTORS ttl (the link's rule)")
-    max_sim_time_s: float = Field(1800.0, gt=0, description="a run gives up after this robot time")
+    max_sim_time_s: float = Field(
+        3600.0, gt=0, description="a run gives up after this robot time (16x16 mazes need ~20 min)"
+    )
     map_publish_every: int = Field(1, ge=1, description="publish the map every N changes")
 
 
