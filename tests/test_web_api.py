@@ -159,7 +159,10 @@ def test_sim_setup_round_trip(setup: tuple[TestClient, Controller]) -> None:
     source = controller.source
     assert isinstance(source, SpySource) and source.mode == "realtime"
     assert (source.maze.name, source.seed, source.noise.value, source.speed) == (
-        "5x5-small", 9, "high", 2.5,
+        "5x5-small",
+        9,
+        "high",
+        2.5,
     )
     truth = client.get("/api/sim/truth").json()
     assert (truth["width"], truth["height"]) == (5, 5)
@@ -334,8 +337,17 @@ def test_openapi_lists_every_endpoint(setup: tuple[TestClient, Controller]) -> N
     client, _ = setup
     paths = client.get("/openapi.json").json()["paths"]
     expected = {
-        "/api/state", "/api/run/start", "/api/run/stop", "/api/run/reset", "/api/estop",
-        "/api/map", "/api/sim", "/api/sim/truth", "/api/mazes", "/api/runs", "/api/runs/{run}",
+        "/api/state",
+        "/api/run/start",
+        "/api/run/stop",
+        "/api/run/reset",
+        "/api/estop",
+        "/api/map",
+        "/api/sim",
+        "/api/sim/truth",
+        "/api/mazes",
+        "/api/runs",
+        "/api/runs/{run}",
     }
     assert expected <= set(paths)
     assert "put" in paths["/api/sim"] and "get" in paths["/api/sim"]
@@ -356,3 +368,36 @@ def test_a_real_robot_has_no_simulation_setup(tmp_path: Path) -> None:
         response = client.put("/api/sim", json=GOOD)
         assert response.status_code == 409 and controller.source is source
         assert client.get("/api/map?format=json").json()["width"] == 4
+
+
+def test_an_unreachable_robot_is_a_503_not_a_crash() -> None:
+    from fastapi.testclient import TestClient
+
+    from pathfinder.clock import ManualClock
+    from pathfinder.connection import ConnectionError_
+    from pathfinder.runtime.controller import Controller, RunState
+    from pathfinder.runtime.source import Arena, RobotSource
+    from pathfinder.types import Heading
+    from pathfinder.web.app import create_app
+
+    class Unplugged(RobotSource):
+        kind = "serial"
+        arena = Arena(3, 2, (0, 0), Heading.N)
+
+        def connect(self, clock):
+            from pathfinder.mock import MockConnection, blank_frame
+
+            conn = MockConnection(lambda c: blank_frame())
+
+            async def refuse() -> None:
+                raise ConnectionError_("no robot answers on /dev/ttyUSB0")
+
+            conn.connect = refuse  # type: ignore[method-assign]
+            return conn
+
+    controller = Controller(Unplugged(), clock=ManualClock())
+    with TestClient(create_app(controller), base_url="http://127.0.0.1") as client:
+        response = client.post("/api/run/start")
+        assert response.status_code == 503
+        assert "no robot answers" in response.json()["detail"]
+        assert controller.state is RunState.IDLE and controller.session is None

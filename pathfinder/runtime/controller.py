@@ -100,8 +100,13 @@ class Controller:
         async with self._lock:
             self._require("start")
             if self._session is None:
-                self._session = Session(self.source, self.config, self.clock, self.hub, self.run_id)
-                await self._session.open()
+                session = Session(self.source, self.config, self.clock, self.hub, self.run_id)
+                try:
+                    await session.open()
+                except BaseException:
+                    await session.close()  # a robot that cannot be reached leaves nothing open
+                    raise
+                self._session = session
             else:
                 await self._session.resume()
             self.error = None

@@ -20,6 +20,7 @@ from fastapi.responses import FileResponse, JSONResponse
 from fastapi.staticfiles import StaticFiles
 
 import pathfinder
+from pathfinder.connection import ConnectionError_
 from pathfinder.runtime.controller import Controller, IllegalTransition
 from pathfinder.web import routes_control, routes_runs, routes_sim
 from pathfinder.web.auth import Policy, SecurityMiddleware
@@ -66,9 +67,7 @@ def create_app(
     async def lifespan(app: FastAPI) -> AsyncIterator[None]:
         recorder = Recorder(controller.hub, runs_dir, stamp=stamp, config=config.recording)
         stream = StreamServer(controller.hub, config.stream)
-        ctx = WebContext(
-            controller, library, recorder, stream, runs_dir, config, token is not None
-        )
+        ctx = WebContext(controller, library, recorder, stream, runs_dir, config, token is not None)
         recorder.header = ctx.recording_header
         app.state.ctx = ctx
         recorder.start()
@@ -92,6 +91,11 @@ def create_app(
     @app.exception_handler(IllegalTransition)
     async def _conflict(_request: Request, exc: IllegalTransition) -> JSONResponse:
         return StrictJSONResponse({"detail": str(exc)}, 409)
+
+    @app.exception_handler(ConnectionError_)
+    async def _unavailable(_request: Request, exc: ConnectionError_) -> JSONResponse:
+        # The robot cannot be reached or refused (link down, e-stop latched): say so, 503.
+        return StrictJSONResponse({"detail": f"robot unavailable: {exc}"}, 503)
 
     @app.exception_handler(RequestValidationError)
     async def _invalid(_request: Request, exc: RequestValidationError) -> JSONResponse:
