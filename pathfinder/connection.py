@@ -64,6 +64,25 @@ class SensorFrame:
     received_s: float = 0.0
     boot_id: int = 0
 
+    def stamped(self, received_s: float) -> SensorFrame:
+        """This frame as received at ``received_s`` (cheaper than dataclasses.replace)."""
+        return SensorFrame(
+            self.t_ms,
+            self.ir_left,
+            self.ir_front,
+            self.ir_right,
+            self.ground,
+            self.x_mm,
+            self.y_mm,
+            self.theta_mrad,
+            self.ticks_left,
+            self.ticks_right,
+            self.status,
+            self.battery_dv,
+            received_s,
+            self.boot_id,
+        )
+
     @property
     def ground_bits(self) -> tuple[bool, ...]:
         """The five line sensors, left to right; True is black floor."""

@@ -11,7 +11,6 @@ Neither mode needs a background task.
 from __future__ import annotations
 
 import asyncio
-import dataclasses
 import math
 from typing import Literal
 
@@ -92,7 +91,7 @@ class SimConnection(RobotConnection):
         else:
             frame = await self._next_realtime()
         self._frames += 1
-        return dataclasses.replace(frame, received_s=self.clock.now())
+        return frame.stamped(self.clock.now())
 
     async def _next_lockstep(self) -> SensorFrame:
         if self._frames:
