@@ -23,11 +23,6 @@ from pathfinder.runtime.source import Arena
 from pathfinder.survey import Surveyor
 from pathfinder.types import Cell, Pose
 
-_STILL_M = 0.0008  # per cycle: below this the robot counts as standing still
-_STILL_RAD = 0.004
-_ENTER_MARGIN_M = 0.035  # a cell is entered once the centre is this far inside it
-_FRESH_LOOKS = 5  # wall ranges used for correction after stopping (one buffer's worth)
-
 
 @dataclass
 class Decision:
@@ -79,12 +74,16 @@ class Agent:
         previous = self._previous or pose
         moved = math.hypot(pose.x - previous.x, pose.y - previous.y)
         turned = abs(math.remainder(pose.theta - previous.theta, math.tau))
-        ctx.still_cycles = ctx.still_cycles + 1 if moved < _STILL_M and turned < _STILL_RAD else 0
-        ctx.resting_cycles = ctx.resting_cycles + 1 if moved < _STILL_M else 0
+        tracking = self.config.tracking
+        still = moved < tracking.still_m
+        ctx.still_cycles = ctx.still_cycles + 1 if still and turned < tracking.still_rad else 0
+        ctx.resting_cycles = ctx.resting_cycles + 1 if still else 0
         self.localiser.predict(previous, pose)
         ctx.pose = pose
         ctx.perception = p
-        if ctx.still_cycles <= _FRESH_LOOKS:  # standing still, the walls say nothing new
+        # Ranges correct the pose while moving and just after stopping; long
+        # stood still, the same walls would only make the filter overconfident.
+        if ctx.still_cycles <= tracking.fresh_looks:
             corrected = self.localiser.correct(self.map, pose, p.ir_latest_cm)
             if corrected is not pose:
                 ctx.report_offset(corrected)
@@ -107,7 +106,7 @@ class Agent:
         cell = ctx.cell
         if cell == self.trail[-1] or not self.map.contains(cell):
             return
-        half = ctx.cell_m / 2 - _ENTER_MARGIN_M
+        half = ctx.cell_m / 2 - self.config.tracking.enter_margin_m
         cx, cy = ctx.centre(cell)
         if abs(ctx.pose.x - cx) > half or abs(ctx.pose.y - cy) > half:
             return

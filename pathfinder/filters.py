@@ -91,7 +91,7 @@ class Perception:
     t: float  # robot time, s
     received_s: float  # local clock time the frame arrived
     pose: Pose  # arena pose from the newest odometry, offsets included
-    pose_avg: Pose  # weighted average of the buffered poses
+    pose_avg: Pose  # the paper's weighted average of the buffered poses (what the traces plot)
     ir_cm: tuple[float, float, float]  # median, left / front / right
     ir_latest_cm: tuple[float, float, float]  # newest reading only, for moving looks
     ground: tuple[float, ...]  # weighted share of black per line sensor

@@ -22,7 +22,6 @@ from pathfinder.types import EdgeState, Heading, Pose
 Matrix = list[list[float]]
 
 _INITIAL_P: Matrix = [[1e-4, 0.0, 0.0], [0.0, 1e-4, 0.0], [0.0, 0.0, 4e-4]]  # 1 cm, 1 cm, 1.1°
-_MAX_POSITION_VAR = 0.15**2  # beyond 15 cm the walls cannot be told apart any more
 
 
 @dataclass(frozen=True, slots=True)
@@ -167,7 +166,7 @@ class Localiser:
             P = self.P
             PH = [P[i][0] * H[0] + P[i][1] * H[1] + P[i][2] * H[2] for i in range(3)]
             S = H[0] * PH[0] + H[1] * PH[1] + H[2] * PH[2] + r
-            if abs(innovation) > cfg.gate_m or innovation * innovation > 9.0 * S:
+            if abs(innovation) > cfg.gate_m or innovation * innovation > cfg.gate_sigmas**2 * S:
                 rejected += 1
                 continue
             K = [PH[i] / S for i in range(3)]
@@ -186,7 +185,7 @@ class Localiser:
             # The walls keep disagreeing with a confident filter: it is the
             # filter that is wrong (an unmodelled slip, a bump).  Widen it so
             # the next ranges can pull the pose back.
-            if self.P[0][0] + self.P[1][1] < 2 * _MAX_POSITION_VAR:  # never past doubt itself
+            if self.P[0][0] + self.P[1][1] < 2 * cfg.max_doubt_m**2:  # never past doubt itself
                 self.P = [[v * cfg.reacquire_inflation for v in row] for row in self.P]
                 self.reacquired += 1
             self._doubt = 0

@@ -65,14 +65,15 @@ def _load(
                 f"{label}: a grid file ({grid}) only goes with a CiberRato lab XML file, "
                 f"and this is a text maze"
             )
-        return parse_text(text, source=label, name=name, require_target=require_target)
+        maze = parse_text(text, source=label, name=name, require_target=require_target)
+        return _check_runnable(maze, label, require_target)
     if grid is not None:
         grid_text: str | None = _read(grid, str(grid))
         grid_label = str(grid)
     else:
         grid_label = sibling_label
         grid_text = _read(sibling_grid, sibling_label) if sibling_grid.is_file() else None
-    return parse_lab(
+    maze = parse_lab(
         text,
         grid_text,
         source=label,
@@ -80,6 +81,17 @@ def _load(
         name=name,
         require_target=require_target,
     )
+    return _check_runnable(maze, label, require_target)
+
+
+def _check_runnable(maze: Maze, label: str, require_target: bool) -> Maze:
+    """A run needs a target the robot can find: one cell at least that is not the start."""
+    if require_target and set(maze.targets) <= {maze.start}:
+        raise MazeError(
+            f"{label}: the target area is only the start cell {maze.start}; a run needs "
+            f"a target elsewhere (mark it G)"
+        )
+    return maze
 
 
 def load_maze(
@@ -88,9 +100,7 @@ def load_maze(
     """Load a maze file; a lab XML takes ``grid`` or else its sibling ``NAME-grid.xml``."""
     path = Path(path)
     sibling = path.with_name(grid_name(path.name))
-    return _load(
-        path, str(path), sibling, str(sibling), _path_or_none(grid), require_target
-    )
+    return _load(path, str(path), sibling, str(sibling), _path_or_none(grid), require_target)
 
 
 def builtin_names() -> list[str]:
@@ -105,15 +115,12 @@ def builtin_names() -> list[str]:
     return sorted(names)
 
 
-def load_builtin(
-    name: str, grid: str | Path | None = None, *, require_target: bool = True
-) -> Maze:
+def load_builtin(name: str, grid: str | Path | None = None, *, require_target: bool = True) -> Maze:
     """Load a built-in maze by name (``8x8-loops-a``, ``8x8-loops-a.txt``, ``lab-8x8.xml``)."""
     file_name = _builtin_file(name)
     if file_name is None:
         raise MazeError(
-            f"{name!r} is not a built-in maze; the built-in mazes are: "
-            f"{', '.join(builtin_names())}"
+            f"{name!r} is not a built-in maze; the built-in mazes are: {', '.join(builtin_names())}"
         )
     folder = _builtin_dir()
     sibling = grid_name(file_name)

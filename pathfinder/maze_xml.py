@@ -202,9 +202,7 @@ def _row_pos(element: Element, source: str, height: int, rows: dict[int, Element
     return pos
 
 
-def _row_walls(
-    element: Element, pos: int, source: str, width: int
-) -> list[tuple[Cell, Heading]]:
+def _row_walls(element: Element, pos: int, source: str, width: int) -> list[tuple[Cell, Heading]]:
     """The walls a ``<Row>`` pattern draws; wall marks off their columns are refused."""
     pattern = element.attrs.get("Pattern")
     if pattern is None:
@@ -243,8 +241,8 @@ def _row_walls(
 def to_lab_xml(maze: Maze) -> tuple[str, str]:
     """``(lab_xml, grid_xml)`` describing ``maze``, in the layout CiberRato writes."""
     lines = [
-        f"<Lab Name={quoteattr(maze.name)} Width=\"{UNITS_PER_CELL * maze.width}\" "
-        f"Height=\"{UNITS_PER_CELL * maze.height}\">"
+        f'<Lab Name={quoteattr(maze.name)} Width="{UNITS_PER_CELL * maze.width}" '
+        f'Height="{UNITS_PER_CELL * maze.height}">'
     ]
     for x, y in maze.targets:
         lines.append(f'  <Target X="{2 * x + 1}" Y="{2 * y + 1}" Radius="1.0"/>')

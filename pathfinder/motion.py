@@ -75,10 +75,10 @@ def straight_line(
     if along <= cfg.arrive_m and abs(cross) <= 2 * cfg.arrive_m:
         return STOP, True
     if along < -cfg.arrive_m:  # overshot: back up along the line
-        speed = -cfg.min_drive - cfg.approach_gain * 0.3 * min(0.1, -along)
+        speed = -cfg.min_drive - cfg.back_gain * min(cfg.back_max_m, -along)
         return WheelTargets(speed, speed), False
     desired = wrap_angle(seg + math.atan(cfg.cross_track_gain * cross))
-    if along < 0.05:  # too close for the aim-point to mean anything: hold the line
+    if along < cfg.hold_line_m:  # too close for the aim-point to mean anything: hold the line
         desired = seg
     error = wrap_angle(desired - pose.theta)
     if abs(error) > cfg.rotate_first_rad:

@@ -116,8 +116,9 @@ def test_arena_from_the_config_file_unless_the_command_line_says_otherwise(tmp_p
     cfg = tmp_path / "robot.toml"
     cfg.write_text('[arena]\nwidth = 6\nheight = 5\nstart = [2, 1]\nheading = "W"\n')
     config = load_agent_config(cfg)
-    ns = argparse.Namespace(serial="/dev/ttyUSB0", baud=115200, maze=None, arena=None, start=None,
-                            heading=None)
+    ns = argparse.Namespace(
+        serial="/dev/ttyUSB0", baud=115200, maze=None, arena=None, start=None, heading=None
+    )
     arena = serial_source(ns, config).arena
     assert (arena.width, arena.height, arena.start, arena.heading) == (6, 5, (2, 1), Heading.W)
     ns.heading = "N"

@@ -100,3 +100,13 @@ def test_binary_file_is_refused(tmp_path: Path) -> None:
 def test_grid_with_a_text_maze_is_refused() -> None:
     with pytest.raises(MazeError, match="only goes with a CiberRato lab XML file"):
         load_maze(MAZES / "tiny-3x2.txt", MAZES / "lab-8x8-grid.xml")
+
+
+def test_a_run_needs_a_target_other_than_the_start(tmp_path) -> None:
+    from pathfinder.maze_files import load_maze
+
+    path = tmp_path / "only-start.txt"
+    path.write_text("o---o---o\n| G     |\no---o---o\n")
+    with pytest.raises(MazeError, match="only the start cell"):
+        load_maze(path)
+    assert load_maze(path, require_target=False).targets == ((0, 0),)  # still viewable

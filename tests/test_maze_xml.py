@@ -37,7 +37,7 @@ def write_lab(folder: Path, name: str, lab: str, grid: str | None) -> Path:
 
 def through_xml(maze: Maze, folder: Path) -> Maze:
     lab, grid = to_lab_xml(maze)
-    return load_maze(write_lab(folder, maze.name, lab, grid))
+    return load_maze(write_lab(folder, maze.name, lab, grid), require_target=False)
 
 
 def test_lab_8x8_xml_is_the_same_maze_as_its_text_version() -> None:
@@ -72,8 +72,15 @@ def test_generated_sizes_round_trip_through_xml(size: tuple[int, int], tmp_path:
 
 @pytest.mark.parametrize(
     ("degrees", "heading"),
-    [("0", Heading.E), ("90", Heading.N), ("180.0", Heading.W), ("-90", Heading.S),
-     ("270", Heading.S), ("-180", Heading.W), ("450", Heading.N)],
+    [
+        ("0", Heading.E),
+        ("90", Heading.N),
+        ("180.0", Heading.W),
+        ("-90", Heading.S),
+        ("270", Heading.S),
+        ("-180", Heading.W),
+        ("450", Heading.N),
+    ],
 )
 def test_grid_dir_is_degrees_counter_clockwise_from_east(degrees: str, heading: Heading) -> None:
     grid = f'<Grid><Position X="3.0" Y="1" Dir="{degrees}"/></Grid>'

@@ -51,8 +51,11 @@ def test_loops_remove_the_requested_share_of_walls() -> None:
         open_connections(generate_maze(width, height, seed=1, loop_fraction=f))
         for f in (0.0, 0.25, 1.0)
     ]
-    assert counts == [width * height - 1, width * height - 1 + round(0.25 * spare),
-                      interior_walls(width, height)]
+    assert counts == [
+        width * height - 1,
+        width * height - 1 + round(0.25 * spare),
+        interior_walls(width, height),
+    ]
 
 
 def test_loops_shorten_the_way_home() -> None:

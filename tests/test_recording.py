@@ -29,8 +29,13 @@ RUN_1 = [
 
 def recorder(hub: TelemetryHub, runs: Path) -> Recorder:
     clock = iter(range(1_000, 10**9, 1_000))
-    return Recorder(hub, runs, stamp="S", header=lambda: {"source": {"kind": "sim"}},
-                    wall_ns=lambda: next(clock))
+    return Recorder(
+        hub,
+        runs,
+        stamp="S",
+        header=lambda: {"source": {"kind": "sim"}},
+        wall_ns=lambda: next(clock),
+    )
 
 
 async def record(messages: list[dict[str, object]], runs: Path) -> Recorder:
@@ -145,8 +150,13 @@ def test_mcap_has_a_json_channel_per_type(tmp_path: Path) -> None:
     assert summary is not None
     topics = {c.topic: c for c in summary.channels.values()}
     assert set(topics) == {
-        "/pathfinder/link", "/pathfinder/map", "/pathfinder/state", "/pathfinder/sensors",
-        "/pathfinder/motors", "/pathfinder/log", "/log",
+        "/pathfinder/link",
+        "/pathfinder/map",
+        "/pathfinder/state",
+        "/pathfinder/sensors",
+        "/pathfinder/motors",
+        "/pathfinder/log",
+        "/log",
     }
     assert all(c.message_encoding == "json" for c in topics.values())
     schemas = {s.id: s for s in summary.schemas.values()}

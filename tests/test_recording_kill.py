@@ -38,12 +38,23 @@ def test_sigkill_mid_run_loses_at_most_the_last_second(tmp_path: Path) -> None:
     port = free_port()
     runs = tmp_path / "runs"
     command = [
-        sys.executable, "-m", "pathfinder", "serve", "--port", str(port), "--speed", str(SPEED),
-        "--maze", "16x16-loops", "--runs-dir", str(runs),
+        sys.executable,
+        "-m",
+        "pathfinder",
+        "serve",
+        "--port",
+        str(port),
+        "--speed",
+        str(SPEED),
+        "--maze",
+        "16x16-loops",
+        "--runs-dir",
+        str(runs),
     ]
     proc = subprocess.Popen(command, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     base = f"http://127.0.0.1:{port}"
     try:
+
         def ready() -> bool:
             try:
                 return httpx.get(f"{base}/api/state", timeout=1).status_code == 200

@@ -32,16 +32,25 @@ def tiny_controller() -> Controller:
 
 async def test_start_stop_reset_any_number_of_times():
     c = tiny_controller()
+    outcomes = []
     for _ in range(3):
+        for _ in range(4):  # stop and resume the same run a few times on the way
+            await c.start()
+            assert c.state is RunState.RUNNING
+            for _ in range(200):
+                await asyncio.sleep(0)
+            await c.stop()
+            assert c.state is RunState.STOPPED
+            robot = c.session.connection.robot
+            assert robot.motors == (0, 0)  # stopped means the wheels are commanded to zero
         await c.start()
-        assert c.state is RunState.RUNNING
-        await asyncio.sleep(0)
-        await c.stop()
-        assert c.state is RunState.STOPPED
-        await c.start()  # resumes the same run
-        await c.stop()
+        await c.wait_finished()
+        assert c.state is RunState.FINISHED
+        outcomes.append((c.snapshot()["phase"], c.session.agent.return_trail))
         await c.reset()
         assert c.state is RunState.IDLE and c.session is None
+    assert outcomes[0][0] == "home"
+    assert outcomes[0] == outcomes[1] == outcomes[2]  # the same run each time
     await c.aclose()
 
 
@@ -163,4 +172,79 @@ async def test_refused_arm_is_reported():
     source.connect = refusing
     with pytest.raises(ConnectionError_, match="refused to arm"):
         await c.start()
+    await c.aclose()
+
+
+class SlowSource(MockSource):
+    """A robot whose connection takes a while, like a serial handshake."""
+
+    def __init__(self, clock_gate: asyncio.Event) -> None:
+        super().__init__(lambda conn: blank_frame(t_ms=conn.frames_sent * 40))
+        self.gate = clock_gate
+
+    def connect(self, clock):
+        conn = super().connect(clock)
+        original = conn.connect
+
+        async def slow_connect() -> None:
+            await self.gate.wait()
+            await original()
+
+        conn.connect = slow_connect
+        return conn
+
+
+async def test_estop_while_starting_wins():
+    gate = asyncio.Event()
+    source = SlowSource(gate)
+    c = Controller(source, clock=ManualClock())
+    starting = asyncio.create_task(c.start())
+    await asyncio.sleep(0)
+    await c.estop()
+    gate.set()
+    with pytest.raises(IllegalTransition, match="estopped"):
+        await starting
+    assert c.state is RunState.ESTOPPED
+    from pathfinder.connection import Command
+
+    assert Command.ESTOP in source.connections[0].commands
+    assert all(m[:2] == (0, 0) for m in source.connections[0].motors)
+    await c.reset()
+    assert c.state is RunState.IDLE
+    await c.aclose()
+
+
+async def test_estop_while_stopping_stays_estopped():
+    c = tiny_controller()
+    await c.start()
+    stopping = asyncio.create_task(c.stop())
+    await asyncio.sleep(0)
+    await c.estop()
+    await stopping
+    assert c.state is RunState.ESTOPPED
+    with pytest.raises(IllegalTransition):
+        await c.start()
+    await c.aclose()
+
+
+async def test_stale_data_stops_a_moving_robot_at_once():
+    clock = ManualClock(10.0)
+
+    def frames(conn):
+        n = conn.frames_sent
+        if n >= 160:
+            return None
+        # an open corridor ahead; from frame 120 on, every frame arrives 0.5 s late
+        late = 0.5 if n >= 120 else 0.0
+        return blank_frame(
+            t_ms=n * 40, x_mm=n * 4, ir_left=390, ir_right=390, received_s=clock.now() - late
+        )
+
+    source = MockSource(frames)
+    c = Controller(source, clock=clock)
+    await c.start()
+    await c.wait_finished()
+    motors = source.connections[0].motors
+    assert any(abs(m[0]) + abs(m[1]) > 10 for m in motors[100:120])  # it was moving
+    assert all(m[:2] == (0, 0) for m in motors[120:160])  # the first stale frame stops it
     await c.aclose()

@@ -11,8 +11,6 @@ from pathfinder.behaviours.base import Behaviour
 from pathfinder.behaviours.context import Context
 from pathfinder.motion import STOP, WheelTargets
 
-_RELEASE_MARGIN_CM = 2.0  # hysteresis: how much clearer than the trigger before letting go
-
 
 class AvoidCollision(Behaviour):
     name = "AvoidCollision"
@@ -31,18 +29,19 @@ class AvoidCollision(Behaviour):
         return None
 
     def test(self, ctx: Context) -> bool:
-        margin = _RELEASE_MARGIN_CM if self.state != "idle" else 0.0
+        margin = ctx.config.behaviours.avoid_release_cm if self.state != "idle" else 0.0
         return self._too_close(ctx, margin) is not None
 
     def execute(self, ctx: Context) -> WheelTargets:
-        side = self._too_close(ctx, _RELEASE_MARGIN_CM) or "front"
+        side = self._too_close(ctx, ctx.config.behaviours.avoid_release_cm) or "front"
         speed = ctx.config.motion.reverse_speed
         self.state = f"clearing {side}"
         if side == "front":
             return WheelTargets(-speed, -speed)
+        turn = speed * ctx.config.behaviours.avoid_turn_share
         if side == "left":  # turn right, away from the left wall
-            return WheelTargets(speed * 0.6, -speed * 0.6)
-        return WheelTargets(-speed * 0.6, speed * 0.6)
+            return WheelTargets(turn, -turn)
+        return WheelTargets(-turn, turn)
 
     def terminate(self, ctx: Context) -> None:
         self.state = "idle"

@@ -41,8 +41,9 @@ class Context:
     path: list[Cell] = field(default_factory=list)  # FollowPath's waypoints, next first
     path_purpose: str = ""
     target_cell: Cell | None = None
-    still_cycles: int = 0  # consecutive cycles with both wheels commanded to ~0
-    resting_cycles: int = 0  # consecutive cycles without forward motion (turning allowed)
+    still_cycles: int = 0  # consecutive cycles the odometry shows neither moving nor turning
+    resting_cycles: int = 0  # consecutive cycles without moving (turning allowed)
+    path_version: int = 0  # bumped by set_path, so FollowPath knows a new path from an old one
     log_lines: list[str] = field(default_factory=list)
     _offsets: list[Pose] = field(default_factory=list)
 
@@ -81,3 +82,4 @@ class Context:
     def set_path(self, cells: list[Cell], purpose: str) -> None:
         self.path = list(cells)
         self.path_purpose = purpose
+        self.path_version += 1

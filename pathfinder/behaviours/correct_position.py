@@ -26,7 +26,8 @@ class CorrectPosition(Behaviour):
         if self.state != "idle":
             return True
         return (
-            ctx.resting_cycles >= 2 and ctx.off_centre() > ctx.config.behaviours.correct_threshold_m
+            ctx.resting_cycles >= ctx.config.behaviours.correct_rest_cycles
+            and ctx.off_centre() > ctx.config.behaviours.correct_threshold_m
         )
 
     def initialise(self, ctx: Context) -> None:

@@ -24,9 +24,8 @@ from pathfinder.behaviours.base import Behaviour
 from pathfinder.behaviours.context import Context, Phase
 from pathfinder.motion import STOP, WheelTargets, rotate_in_place, straight_line
 from pathfinder.planner import path_between, prove_route, shortest_path
+from pathfinder.survey import FRONT
 from pathfinder.types import Cell, EdgeState, Heading
-
-_MAX_LOOKS = 3  # front looks at one side before an undecided reading is settled by its midpoint
 
 
 class ExploreLabyrinth(Behaviour):
@@ -83,14 +82,14 @@ class ExploreLabyrinth(Behaviour):
             return targets
         self.settled += 1
         survey = ctx.config.survey
-        if self.settled > survey.settle_cycles + 2:
+        if self.settled > survey.look_cycles:
             self.looks += 1
             self.settled = 0
-            if self.looks >= _MAX_LOOKS and ctx.perception is not None:
+            if self.looks >= survey.max_front_looks and ctx.perception is not None:
                 front = ctx.perception.ir_cm[1]
                 mid = (survey.front_wall_cm + survey.front_free_cm) / 2
                 state = EdgeState.OCCUPIED if front < mid else EdgeState.FREE
-                ctx.map.set_connection(cell, self.side, state, 3)
+                ctx.map.set_connection(cell, self.side, state, FRONT)
                 ctx.log(
                     f"ExploreLabyrinth: undecided look at {cell} {self.side.name} "
                     f"({front:.0f} cm) settled as {state.value}"

@@ -70,7 +70,7 @@ class FollowPath(Behaviour):
                 path.pop(0)
                 return self._finish(ctx) if not path else STOP
             return targets
-        key = (anchor, id(path), len(path), ctx.map.version)
+        key = (anchor, ctx.path_version, len(path), ctx.map.version)
         if (
             key != self._checked
         ):  # the path, the anchor or the map changed: check the straight again

@@ -68,6 +68,14 @@ def expand(specs: list[str]) -> list[str]:
     return out
 
 
+def label(spec: str) -> str:
+    """How a maze is named in the table: a built-in name, or the file's name with extension.
+
+    ``lab-8x8.txt`` and ``lab-8x8.xml`` share a stem but are two rows.
+    """
+    return Path(spec).name
+
+
 def one_run(
     maze_spec: str, seed: int, noise: str, strategy: str, max_sim_time: float | None
 ) -> dict[str, Any]:
@@ -76,7 +84,7 @@ def one_run(
 
     maze = resolve_maze(maze_spec)
     config = AgentConfig(strategy=Strategy(strategy))
-    if max_sim_time:
+    if max_sim_time is not None:
         config = config.model_copy(
             update={"runtime": config.runtime.model_copy(update={"max_sim_time_s": max_sim_time})}
         )
@@ -85,7 +93,7 @@ def one_run(
     )
     summary.pop("ascii_map", None)
     summary.pop("map", None)
-    summary["maze"] = maze.name
+    summary["maze"] = label(maze_spec)
     summary["seed"] = seed
     return summary
 
@@ -102,6 +110,8 @@ def handle(args: argparse.Namespace) -> int:
             )
     if args.seeds < 1 or args.jobs < 1:
         raise UsageError("--seeds and --jobs must be at least 1")
+    if args.max_sim_time is not None and not args.max_sim_time > 0:
+        raise UsageError("--max-sim-time must be positive")
     jobs = [
         (m, seed, args.noise, s, args.max_sim_time)
         for s in strategies

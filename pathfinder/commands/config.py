@@ -63,5 +63,6 @@ def to_toml(model: BaseModel, prefix: str = "") -> str:
         else:
             if field.description:
                 lines.append(f"# {field.description}")
-            lines.append(f"{name} = {_value(value)}")
+            # TOML has no null: an unset option is shown commented out
+            lines.append(f"# {name} = (unset)" if value is None else f"{name} = {_value(value)}")
     return "\n".join(lines) + ("\n" if lines else "") + "".join(tables)

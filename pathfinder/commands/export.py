@@ -20,8 +20,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("run", metavar="RUN", help="recording file, recording id, or run number")
     p.add_argument("--mcap", action="store_true", required=True, help="write MCAP (the format)")
     p.add_argument("--out", type=Path, metavar="FILE", help="output file (default RUN.mcap)")
-    p.add_argument("--runs-dir", type=Path, default=Path("runs"), metavar="DIR",
-                   help="where to look up a recording id (default runs/)")
+    p.add_argument(
+        "--runs-dir",
+        type=Path,
+        default=Path("runs"),
+        metavar="DIR",
+        help="where to look up a recording id (default runs/)",
+    )
     p.set_defaults(handler=handle)
 
 

@@ -62,7 +62,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         type=float,
         default=None,
         metavar="SECONDS",
-        help="give up after this much robot time (default 3600)",
+        help="give up after this much robot time (default 8 s per cell, at least 1800)",
     )
     p.add_argument("--json", action="store_true", help="end with one JSON summary line")
     add_serial_arguments(p)

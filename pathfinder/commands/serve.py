@@ -42,22 +42,41 @@ TOKEN_BYTES = 32
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
-    p = subparsers.add_parser("serve", help="the live dashboard (simulator or serial robot)",
-                              description=__doc__)
+    p = subparsers.add_parser(
+        "serve", help="the live dashboard (simulator or serial robot)", description=__doc__
+    )
     add_sim_arguments(p)
     add_agent_arguments(p)
-    p.add_argument("--speed", type=float, default=1.0, metavar="FACTOR",
-                   help="simulated seconds per wall second (default 1)")
+    p.add_argument(
+        "--speed",
+        type=float,
+        default=1.0,
+        metavar="FACTOR",
+        help="simulated seconds per wall second (default 1)",
+    )
     add_serial_arguments(p)
     p.add_argument("--host", default="127.0.0.1", help="address to bind (default 127.0.0.1)")
-    p.add_argument("--port", type=int, default=DEFAULT_PORT,
-                   help=f"TCP port (default {DEFAULT_PORT})")
-    p.add_argument("--token-file", type=Path, metavar="FILE",
-                   help="file holding the access token for control requests and the stream")
-    p.add_argument("--make-token", action="store_true",
-                   help="create --token-file with a fresh token if it does not exist (containers)")
-    p.add_argument("--runs-dir", type=Path, default=Path("runs"), metavar="DIR",
-                   help="where every run is recorded (default runs/)")
+    p.add_argument(
+        "--port", type=int, default=DEFAULT_PORT, help=f"TCP port (default {DEFAULT_PORT})"
+    )
+    p.add_argument(
+        "--token-file",
+        type=Path,
+        metavar="FILE",
+        help="file holding the access token for control requests and the stream",
+    )
+    p.add_argument(
+        "--make-token",
+        action="store_true",
+        help="create --token-file with a fresh token if it does not exist (containers)",
+    )
+    p.add_argument(
+        "--runs-dir",
+        type=Path,
+        default=Path("runs"),
+        metavar="DIR",
+        help="where every run is recorded (default runs/)",
+    )
     p.set_defaults(handler=handle)
 
 
@@ -90,8 +109,9 @@ def _source(args: argparse.Namespace, config: AgentConfig) -> RobotSource:
     if not (math.isfinite(args.speed) and SPEED_MIN <= args.speed <= SPEED_MAX):
         raise UsageError(f"--speed must be between {SPEED_MIN} and {SPEED_MAX}, not {args.speed}")
     maze = resolve_maze(args.maze, args.grid, require_target=True)
-    return SimSource(maze, seed=args.seed, noise=NoisePreset(args.noise), mode="realtime",
-                     speed=args.speed)
+    return SimSource(
+        maze, seed=args.seed, noise=NoisePreset(args.noise), mode="realtime", speed=args.speed
+    )
 
 
 def _check_websocket_support() -> None:
@@ -127,9 +147,13 @@ def handle(args: argparse.Namespace) -> int:
         allowed_hosts={*LOOPBACK_NAMES, args.host.strip("[]").lower()} if loopback else None,
     )
     shown = f"[{args.host}]" if ":" in args.host else args.host
-    what = f"serial {args.serial}" if args.serial else (
-        f"simulator: {source.describe().get('maze')}, seed {args.seed}, noise {args.noise}, "
-        f"x{args.speed:g}"
+    what = (
+        f"serial {args.serial}"
+        if args.serial
+        else (
+            f"simulator: {source.describe().get('maze')}, seed {args.seed}, noise {args.noise}, "
+            f"x{args.speed:g}"
+        )
     )
     print(f"pathfinder: dashboard on http://{shown}:{args.port}/ ({what})", file=sys.stderr)
     if token is not None:

@@ -55,6 +55,9 @@ class MotionConfig(_Model):
     arrive_m: float = Field(0.02, description="a waypoint is reached within this distance")
     align_rad: float = Field(0.03, description="a rotation is done within this heading error")
     reverse_speed: float = Field(15.0, description="backing-off speed of AvoidCollision")
+    back_gain: float = Field(66.0, description="reverse command per metre past a waypoint")
+    back_max_m: float = Field(0.1, description="overshoot beyond which reversing speeds up no more")
+    hold_line_m: float = Field(0.05, description="this near a waypoint, steer by the segment only")
 
 
 class SurveyConfig(_Model):
@@ -79,6 +82,12 @@ class SurveyConfig(_Model):
     on_axis_rad: float = Field(0.12, description="largest heading error for any look")
     centre_m: float = Field(0.035, description="a front look needs the robot this near a centre")
     settle_cycles: int = Field(5, description="cycles stopped before a front look (buffer refresh)")
+    look_cycles: int = Field(
+        7, ge=1, description="cycles facing a side before a look counts as undecided"
+    )
+    max_front_looks: int = Field(
+        3, ge=1, description="undecided looks at one side before its midpoint decides (never stuck)"
+    )
 
 
 class LocaliserConfig(_Model):
@@ -94,6 +103,10 @@ class LocaliserConfig(_Model):
     gate_m: float = Field(
         0.10, description="readings further than this from the prediction are ignored"
     )
+    gate_sigmas: float = Field(3.0, gt=0, description="…and readings beyond this many σ of it")
+    max_doubt_m: float = Field(
+        0.15, gt=0, description="never widen past this: walls 45 cm apart blur"
+    )
     post_margin_m: float = Field(0.03, description="ignore hits this near a cell corner")
     min_incidence_cos: float = Field(0.35, description="ignore rays more grazing than ~70°")
     reacquire_after: int = Field(
@@ -102,10 +115,26 @@ class LocaliserConfig(_Model):
     reacquire_inflation: float = Field(4.0, ge=1, description="covariance growth when it does")
 
 
+class TrackingConfig(_Model):
+    """How the agent tells moving from standing still, and when a cell is entered."""
+
+    still_m: float = Field(0.0008, description="per cycle: moving less is standing still")
+    still_rad: float = Field(0.004, description="per cycle: turning less is not turning")
+    enter_margin_m: float = Field(0.035, description="a cell is entered this far inside it")
+    fresh_looks: int = Field(
+        5, description="cycles after stopping that ranges still correct the pose"
+    )
+
+
 class BehaviourConfig(_Model):
     avoid_front_cm: float = Field(10.0, description="front reading at or below this is too close")
     avoid_side_cm: float = Field(11.0, description="side reading at or below this is too close")
+    avoid_release_cm: float = Field(2.0, description="let go only this much clearer (no flicker)")
+    avoid_turn_share: float = Field(
+        0.6, description="turning away runs at this share of reverse_speed"
+    )
     correct_threshold_m: float = Field(0.05, description="CorrectPosition: off by more than 5 cm")
+    correct_rest_cycles: int = Field(2, ge=1, description="…while at rest this many cycles")
     home_tolerance_m: float = Field(
         0.06, description="StopAtStartingPosition: this near the centre"
     )
@@ -132,16 +161,29 @@ class BehaviourConfig(_Model):
     )
 
 
+_MIN_TIME_LIMIT_S = 1800.0  # even a tiny maze gets half an hour
+
+
 class RuntimeConfig(_Model):
     queue_size: int = Field(
         2, ge=1, description="bounded actor queues; the oldest frame is dropped"
     )
     stale_after_s: float = Field(0.2, description="older sensor data makes the robot stand still")
     motors_ttl_ms: int = Field(200, ge=1, le=1000, description="MOTORS ttl (the link's rule)")
-    max_sim_time_s: float = Field(
-        3600.0, gt=0, description="a run gives up after this robot time (16x16 mazes need ~20 min)"
+    max_sim_time_s: float | None = Field(
+        None,
+        gt=0,
+        description="a run gives up after this robot time; unset: time_per_cell_s per cell",
     )
-    map_publish_every: int = Field(1, ge=1, description="publish the map every N changes")
+    time_per_cell_s: float = Field(
+        8.0, gt=0, description="default limit per cell, at least 1800 s (a 32x32 run needs ~1 h)"
+    )
+
+    def time_limit(self, cells: int) -> float:
+        """Robot seconds before a run on ``cells`` cells gives up."""
+        if self.max_sim_time_s is not None:
+            return self.max_sim_time_s
+        return max(_MIN_TIME_LIMIT_S, self.time_per_cell_s * cells)
 
 
 class RobotArenaConfig(_Model):
@@ -172,11 +214,15 @@ class AgentConfig(_Model):
     robot: RobotConfig = RobotConfig()
     ir: IRModelConfig = IRModelConfig()
     cell_m: float = Field(0.45, gt=0, description="labyrinth cell pitch")
+    wall_thickness_m: float = Field(
+        0.02, gt=0, description="a real arena's walls (in simulation the simulator's own)"
+    )
     filter: FilterConfig = FilterConfig()
     motion: MotionConfig = MotionConfig()
     survey: SurveyConfig = SurveyConfig()
     localiser: LocaliserConfig = LocaliserConfig()
     behaviours: BehaviourConfig = BehaviourConfig()
+    tracking: TrackingConfig = TrackingConfig()
     runtime: RuntimeConfig = RuntimeConfig()
     arena: RobotArenaConfig = RobotArenaConfig()
 

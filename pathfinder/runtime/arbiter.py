@@ -50,6 +50,8 @@ class ArbiterActor:
         self.t0: float | None = None
         self.outcome: str | None = None
         self.done = asyncio.Event()
+        arena = agent.arena
+        self.time_limit = config.time_limit(arena.width * arena.height)
         self._path_key: tuple[int, int] = (0, 0)
 
     async def run(self) -> None:
@@ -61,15 +63,15 @@ class ArbiterActor:
             self.t = p.t
             if self.clock.now() - p.received_s > self.config.stale_after_s:
                 self.stale_cycles += 1
-                self.out.put(MotorRequest(STOP, p.t, item.wall))
+                self.out.put(MotorRequest(STOP, p.t, item.wall, immediate=True))
                 continue
             decision = self.agent.step(p)
             self.cycles += 1
             for offset in decision.offsets:
                 self.offsets.put(offset)
             self.out.put(MotorRequest(decision.targets, p.t, item.wall))
-            path = self.agent.ctx.path
-            path_key = (id(path), len(path))
+            ctx = self.agent.ctx
+            path_key = (ctx.path_version, len(ctx.path))
             if decision.map_changed or path_key != self._path_key:
                 self._path_key = path_key
                 self.map_events.put(self.agent.map.version)
@@ -80,7 +82,7 @@ class ArbiterActor:
                     self.outcome = (
                         "home" if self.agent.phase.value == "home" else "target_not_found"
                     )
-                elif p.t - self.t0 >= self.config.max_sim_time_s:
+                elif p.t - self.t0 >= self.time_limit:
                     self.outcome = "timeout"
                 if self.outcome is not None:
                     self.done.set()

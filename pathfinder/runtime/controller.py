@@ -81,6 +81,7 @@ class Controller:
         self._run_ids = itertools.count(1)
         self.run_id = next(self._run_ids)
         self._session: Session | None = None
+        self._opening: Session | None = None  # being connected by start()
         self._task: asyncio.Task[None] | None = None
         self._lock = asyncio.Lock()
 
@@ -91,6 +92,8 @@ class Controller:
             raise IllegalTransition(action, self.state)
 
     def _set(self, state: RunState, reason: str = "") -> None:
+        if self.state is RunState.ESTOPPED and state is not RunState.ESTOPPED and reason != "reset":
+            return  # only a reset leaves the e-stop, whatever finished in the meantime
         self.state = state
         self.hub.publish(
             {"type": "state", "state": state.value, "run_id": self.run_id, "reason": reason}
@@ -101,14 +104,20 @@ class Controller:
             self._require("start")
             if self._session is None:
                 session = Session(self.source, self.config, self.clock, self.hub, self.run_id)
+                self._opening = session
                 try:
                     await session.open()
                 except BaseException:
                     await session.close()  # a robot that cannot be reached leaves nothing open
                     raise
+                finally:
+                    self._opening = None
                 self._session = session
             else:
                 await self._session.resume()
+            if self.state is RunState.ESTOPPED:  # pressed while we were connecting or arming
+                await self._session.estop()
+                raise IllegalTransition("start", self.state)
             self.error = None
             self._task = asyncio.create_task(self._drive(self._session), name="session")
             self._set(RunState.RUNNING)
@@ -135,11 +144,16 @@ class Controller:
             self._set(RunState.IDLE, "reset")
 
     async def estop(self) -> None:
-        """Always allowed and idempotent: motors stop at once and stay stopped."""
-        if self._session is not None:
-            await self._session.estop()
-        await self._cancel_task()
+        """Always allowed and idempotent: motors stop at once and stay stopped.
+
+        The state changes before anything is awaited, so a start or stop that
+        is half-way through sees it and cannot undo it.
+        """
         self._set(RunState.ESTOPPED, "emergency stop")
+        for session in (self._session, self._opening):
+            if session is not None:
+                await session.estop()
+        await self._cancel_task()
 
     def configure(self, source: RobotSource) -> None:
         """Swap the robot source (e.g. a new simulated maze); only while not moving."""

@@ -59,7 +59,11 @@ class FilterActor:
                         "filtered": {
                             "ir_cm": dict(zip(("left", "front", "right"), p.ir_cm, strict=True)),
                             "ground": [g >= 0.5 for g in p.ground],
-                            "odometry": {"x": p.pose.x, "y": p.pose.y, "theta": p.pose.theta},
+                            "odometry": {
+                                "x": p.pose_avg.x,
+                                "y": p.pose_avg.y,
+                                "theta": p.pose_avg.theta,
+                            },
                         },
                     }
                 )

@@ -28,3 +28,4 @@ class MotorRequest:
     targets: WheelTargets
     t: float  # robot time of the perception it answers
     wall: float
+    immediate: bool = False  # stop now, past the slew limiter (stale data)

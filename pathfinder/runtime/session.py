@@ -53,7 +53,7 @@ class Session:
         self.clock = clock
         self.hub = hub
         self.run_id = run_id
-        thickness = 0.02
+        thickness = config.wall_thickness_m
         sim_config = getattr(source, "config", None)
         if callable(sim_config):
             thickness = sim_config().arena.wall_thickness_m
@@ -96,6 +96,7 @@ class Session:
         if status.state is not LinkState.LIVE:
             raise ConnectionError_(f"the link is {status.state.value}; start again once it is live")
         if getattr(self.connection, "boot_changed", False):
+            self.offsets.drain()  # corrections of the old odometry: the pose already holds them
             self.filter.rebase(self.agent.ctx.pose)
             self.agent.rebase()
             self.connection.clear_boot_changed()  # type: ignore[attr-defined]

@@ -39,6 +39,8 @@ class MotorSlewer:
     async def run(self) -> None:
         while True:
             req = await self.inbox.get()
+            if req.immediate:  # acting on old data is worse than a hard stop
+                self.slew.reset()
             left, right = self.slew.update(req.targets)
             await self.connection.send_motors(left, right, self.ttl_ms)
             self.sent += 1

@@ -103,7 +103,7 @@ def _subprotocol_token(headers: dict[str, str]) -> str | None:
     for item in headers.get("sec-websocket-protocol", "").split(","):
         item = item.strip()
         if item.startswith(TOKEN_PREFIX):
-            return item[len(TOKEN_PREFIX):]
+            return item[len(TOKEN_PREFIX) :]
     return None
 
 

@@ -32,8 +32,16 @@ SCHEMAS: dict[str, dict[str, Any]] = {
                 {
                     k: _INT
                     for k in (
-                        "ir_left", "ir_front", "ir_right", "ground", "x_mm", "y_mm",
-                        "theta_mrad", "ticks_left", "ticks_right", "status",
+                        "ir_left",
+                        "ir_front",
+                        "ir_right",
+                        "ground",
+                        "x_mm",
+                        "y_mm",
+                        "theta_mrad",
+                        "ticks_left",
+                        "ticks_right",
+                        "status",
                     )
                 }
             ),

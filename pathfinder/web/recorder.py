@@ -95,9 +95,7 @@ class Recorder:
                     self._waiting = True
                     self._wake_waiters()
                 try:
-                    message = await asyncio.wait_for(
-                        self._sub.get(), self.config.fsync_interval_s
-                    )
+                    message = await asyncio.wait_for(self._sub.get(), self.config.fsync_interval_s)
                 except TimeoutError:
                     self._maybe_sync(force=True)
                     continue
