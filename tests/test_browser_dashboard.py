@@ -191,6 +191,8 @@ def test_estop_stops_the_robot(page, served: Served) -> None:  # type: ignore[no
     page.click("#btn-estop")
     page.wait_for_selector("#run-state[data-state=estopped]")
     assert served.controller.state is RunState.ESTOPPED
+    robot = served.controller.session.connection.robot  # the simulated robot itself
+    assert robot.estopped and not robot.armed and robot.motors == (0, 0)
     assert page.is_visible("#banner") and "EMERGENCY STOP" in page.text_content("#banner")
     assert page.is_disabled("#btn-start") and page.is_enabled("#btn-reset")
     settle(page)

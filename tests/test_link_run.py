@@ -89,3 +89,34 @@ async def test_a_run_over_the_pty_is_repeatable() -> None:
     second, _ = await run_over_pty("tiny-3x2", 4)
     keys = ("outcome", "cycles", "explore_cells", "return_path", "sim_time_s", "map")
     assert {k: first[k] for k in keys} == {k: second[k] for k in keys}
+
+
+async def test_a_robot_reboot_mid_run_pauses_re_bases_odometry_and_still_comes_home() -> None:
+    """Fault 11 end to end: the new boot restarts odometry at 0 where the robot stands."""
+    import asyncio
+
+    source = EmulatedSerialSource(load_builtin("5x5-small"), 1)
+    losses: list[str] = []
+
+    async def resume(reason: str) -> bool:
+        losses.append(reason)
+        return True  # the user presses Enter
+
+    clock = ManualClock()
+
+    async def reboot_later() -> None:
+        while not source.emulators:
+            await asyncio.sleep(0)
+        await clock.sleep(40.0)  # robot time, while exploring
+        source.emulators[0].reboot()
+
+    rebooter = asyncio.create_task(reboot_later())
+    try:
+        summary = await headless_run(source, AgentConfig(), clock=clock, on_link_lost=resume)
+    finally:
+        rebooter.cancel()
+        await source.aclose()
+    assert len(losses) == 1 and "reboot" in losses[0], losses  # detected, paused once
+    assert summary["outcome"] == "home", summary.get("error")
+    assert summary["map_errors"] == []
+    assert summary["return_cells"] == source.maze.shortest_return_length()

@@ -248,3 +248,30 @@ async def test_stale_data_stops_a_moving_robot_at_once():
     assert any(abs(m[0]) + abs(m[1]) > 10 for m in motors[100:120])  # it was moving
     assert all(m[:2] == (0, 0) for m in motors[120:160])  # the first stale frame stops it
     await c.aclose()
+
+
+async def test_estop_zeroes_motors_first_and_says_when_the_robot_did_not_confirm():
+    from pathfinder.connection import Command, LinkLost
+
+    source = MockSource(lambda conn: blank_frame(t_ms=conn.frames_sent * 40))
+    c = Controller(source, clock=ManualClock())
+    await c.start()
+    for _ in range(100):
+        await asyncio.sleep(0)
+    conn = source.connections[0]
+    sent_before = len(conn.motors)
+    original = conn.command
+
+    async def flaky(command):
+        if command is Command.ESTOP:
+            assert conn.motors[-1][:2] == (0, 0), "motors must be zero before ESTOP is even sent"
+            raise LinkLost("no COMMAND_ACK for ESTOP after 6 tries")
+        return await original(command)
+
+    conn.command = flaky
+    await c.estop()
+    assert c.state is RunState.ESTOPPED
+    assert "NOT confirmed" in c.error and "disarmed instead" in c.error
+    assert conn.commands[-1] is Command.DISARM
+    assert all(m[:2] == (0, 0) for m in conn.motors[sent_before:])
+    await c.aclose()

@@ -401,3 +401,12 @@ def test_an_unreachable_robot_is_a_503_not_a_crash() -> None:
         assert response.status_code == 503
         assert "no robot answers" in response.json()["detail"]
         assert controller.state is RunState.IDLE and controller.session is None
+
+
+def test_state_shows_the_link_and_its_counters(setup: tuple[TestClient, Controller]) -> None:
+    client, _ = setup
+    assert client.get("/api/state").json()["link"] is None  # no robot connected yet
+    post(client, "/api/run/start")
+    link = client.get("/api/state").json()["link"]
+    assert link["kind"] == "sim" and link["state"] == "live"
+    assert link["counters"]["frames"] >= 1

@@ -49,7 +49,7 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
 def run(args: argparse.Namespace) -> int:
     maze = resolve_maze(args.maze, args.grid)
     sim_config = SimConfig(noise=NoiseConfig.preset(args.noise))
-    emulator = Emulator(maze, sim_config, args.seed)
+    emulator = Emulator(maze, sim_config, args.seed, random_boot_id=True)
     try:
         asyncio.run(_serve(emulator, args))
     except KeyboardInterrupt:

@@ -107,9 +107,12 @@ def handle(args: argparse.Namespace) -> int:
         )
     if args.serial:
         source: RobotSource = serial_source(args, config)
-        summary = asyncio.run(
-            headless_run(source, config, clock=MonotonicClock(), on_link_lost=_ask_to_resume)
-        )
+        try:
+            summary = asyncio.run(
+                headless_run(source, config, clock=MonotonicClock(), on_link_lost=_ask_to_resume)
+            )
+        except ConnectionError_ as exc:  # wrong port, no robot answering, wrong protocol
+            raise _usage(f"the robot on {args.serial} cannot be reached: {exc}") from None
     else:
         maze = resolve_maze(args.maze, args.grid, require_target=True)
         source = SimSource(maze, seed=args.seed, noise=NoisePreset(args.noise), mode="lockstep")
@@ -179,6 +182,9 @@ def print_summary(summary: dict[str, Any], *, as_json: bool) -> None:
     sys.stdout.flush()
 
 
+_RELINK_WAIT_S = 10.0  # after the user says go on, how long to wait for the link to come back
+
+
 async def _pause_until_resumed(
     session: Session, reason: str, ask: Callable[[str], Awaitable[bool]] | None
 ) -> None:
@@ -186,6 +192,9 @@ async def _pause_until_resumed(
     while True:
         if ask is None or not await ask(reason):
             raise LinkLost(reason)
+        if not await session.wait_live(_RELINK_WAIT_S):
+            reason = "the robot is still not answering"
+            continue
         try:
             await session.resume()
             return

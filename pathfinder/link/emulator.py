@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
+import os
 
 from pathfinder.clock import Clock, ManualClock, MonotonicClock
 from pathfinder.config import SimConfig
@@ -36,8 +37,10 @@ class Emulator:
         *,
         clock: Clock | None = None,
         config: FirmwareConfig | None = None,
+        random_boot_id: bool = False,
     ) -> None:
         self.maze = maze
+        self.random_boot_id = random_boot_id
         self.sim_config = sim_config or SimConfig()
         self.seed = seed
         self.clock = clock or MonotonicClock()
@@ -52,8 +55,13 @@ class Emulator:
         return self.firmware.robot
 
     def _new_robot(self, boots: int) -> SimRobot:
-        # Each boot draws from its own seed, so boot ids differ yet stay reproducible.
-        return SimRobot(self.maze, self.sim_config, self.seed + boots)
+        # Each boot draws from its own seed, so boot ids differ yet stay reproducible;
+        # a user's emulator takes a truly random one (the protocol: "random per boot"),
+        # so restarting the program is seen as the reboot it is.
+        robot = SimRobot(self.maze, self.sim_config, self.seed + boots)
+        if self.random_boot_id:
+            robot.boot_id = int.from_bytes(os.urandom(4), "little") or 1
+        return robot
 
     def _write(self, data: bytes) -> None:
         if self.endpoint is not None:
@@ -70,6 +78,7 @@ class Emulator:
     def open_pty(self) -> str:
         """Create a pseudo-terminal; returns the path a client opens (``/dev/pts/N``)."""
         self.endpoint = PtyEndpoint(self._on_data, self.config.tx_buffer_bytes)
+        self.endpoint.write(b"\x00")  # the protocol: one delimiter right after opening
         return self.endpoint.path
 
     async def open_port(self, path: str, baud: int) -> None:
@@ -77,6 +86,7 @@ class Emulator:
         self.endpoint = await SerialEndpoint.open(
             path, baud, self._on_data, self.config.tx_buffer_bytes
         )
+        self.endpoint.write(b"\x00")  # the protocol: one delimiter right after opening
 
     def unplug(self) -> None:
         """Pull the cable: the port vanishes (the PC sees a hang-up), the robot keeps running."""
@@ -127,3 +137,4 @@ class Emulator:
         robot = self._new_robot(self.firmware.boots)
         robot.world.teleport(pose)
         self.firmware.reboot(robot)
+        self._write(b"\x00")  # a rebooted sender starts its stream with a delimiter too

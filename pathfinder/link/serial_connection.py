@@ -113,6 +113,18 @@ class SerialConnection(Session, RobotConnection):
             self._frame_ready.clear()
             await self._frame_ready.wait()
 
+    def discard_pending_loss(self) -> bool:
+        """Forget a loss nobody read, and the frames from before it.
+
+        A loss while no run was driving (stopped, paused) is queued for the
+        next ``read_frame``; once the user has seen the link live again and
+        pressed start, that old news must not pause the new start.
+        """
+        if not any(isinstance(item, LinkLost) for item in self._frames):
+            return False
+        self._frames.clear()
+        return True
+
     async def send_motors(self, left: float, right: float, ttl_ms: int | None = None) -> None:
         """Write MOTORS now; floats are rounded, out-of-range values raise ValueError.
 

@@ -150,10 +150,13 @@ class Controller:
         is half-way through sees it and cannot undo it.
         """
         self._set(RunState.ESTOPPED, "emergency stop")
+        await self._cancel_task()  # no control cycle may send another MOTORS
         for session in (self._session, self._opening):
             if session is not None:
-                await session.estop()
-        await self._cancel_task()
+                reason = await session.estop()
+                if reason != "emergency stop":
+                    self.error = reason
+                    self._set(RunState.ESTOPPED, reason)
 
     def configure(self, source: RobotSource) -> None:
         """Swap the robot source (e.g. a new simulated maze); only while not moving."""

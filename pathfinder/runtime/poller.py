@@ -9,12 +9,10 @@ from __future__ import annotations
 
 import time
 
-from pathfinder.connection import LinkState, RobotConnection
+from pathfinder.connection import RobotConnection
 from pathfinder.runtime.mailbox import Mailbox
 from pathfinder.runtime.messages import Reading
 from pathfinder.runtime.telemetry import TelemetryHub
-
-_LINK_EVERY = 25  # frames: once a second at the 40 ms cycle
 
 
 class SensorPoller:
@@ -25,21 +23,9 @@ class SensorPoller:
         self.out = out
         self.hub = hub
         self.frames = 0
-        self.boot_id: int | None = None
-        self._link_state: LinkState | None = None
 
     async def run(self) -> None:
         while True:
             frame = await self.connection.read_frame()
             self.frames += 1
             self.out.put(Reading(frame, time.perf_counter()))
-            self._publish_link()
-
-    def _publish_link(self) -> None:
-        """On every change of link state, and once every ``_LINK_EVERY`` frames for the counters."""
-        if not self.hub.subscriber_count:
-            return
-        status = self.connection.status()
-        if status.state is not self._link_state or self.frames % _LINK_EVERY == 0:
-            self._link_state = status.state
-            self.hub.publish({"type": "link", "status": status.to_json()})

@@ -39,6 +39,9 @@ from pathfinder.runtime.slewer import MotorSlewer
 from pathfinder.runtime.source import RobotSource
 from pathfinder.runtime.telemetry import TelemetryHub
 
+_LINK_POLL_S = 0.1  # how soon a change of link state reaches the viewers
+_LINK_EVERY = 10  # polls: counters once a second
+
 
 class _RunComplete(Exception):
     """Raised inside the task group to end it once the agent is done."""
@@ -71,6 +74,7 @@ class Session:
         self.slewer: MotorSlewer | None = None
         self.arbiter: ArbiterActor | None = None
         self.mapper: MapperActor | None = None
+        self._link_watch: asyncio.Task[None] | None = None
         self.wall_time = 0.0
         self.cpu_time = 0.0  # this process's CPU time: a steadier speed measure on a busy machine
         self.outcome: str | None = None
@@ -82,7 +86,7 @@ class Session:
         await self.connection.connect()
         await self._arm()
         self._build_actors()
-        self.hub.publish({"type": "link", "status": self.connection.status().to_json()})
+        self._link_watch = asyncio.create_task(self._watch_link(), name="link watch")
         self.hub.publish(map_message(self.agent, self.run_id, 0.0))
 
     async def resume(self) -> None:
@@ -95,6 +99,9 @@ class Session:
         status = self.connection.status()
         if status.state is not LinkState.LIVE:
             raise ConnectionError_(f"the link is {status.state.value}; start again once it is live")
+        discard = getattr(self.connection, "discard_pending_loss", None)
+        if discard is not None:
+            discard()  # a loss from while we were not driving: the user has seen it live again
         if getattr(self.connection, "boot_changed", False):
             self.offsets.drain()  # corrections of the old odometry: the pose already holds them
             self.filter.rebase(self.agent.ctx.pose)
@@ -110,6 +117,16 @@ class Session:
                 }
             )
         await self._arm()
+
+    async def wait_live(self, timeout_s: float) -> bool:
+        """Wait (on the run's clock) until the link is live again; False on timeout."""
+        assert self.connection is not None
+        deadline = self.clock.now() + timeout_s
+        while self.connection.status().state is not LinkState.LIVE:
+            if self.clock.now() >= deadline:
+                return False
+            await self.clock.sleep(_LINK_POLL_S)
+        return True
 
     async def _arm(self) -> None:
         assert self.connection is not None
@@ -191,12 +208,41 @@ class Session:
             with contextlib.suppress(Exception):
                 await self.connection.send_motors(0, 0, self.config.runtime.motors_ttl_ms)
 
-    async def estop(self) -> None:
-        self.slew.reset()
-        if self.connection is not None:
-            with contextlib.suppress(Exception):
-                await self.connection.command(Command.ESTOP)
-            await self.halt()
+    async def estop(self) -> str:
+        """Zero the motors first, then latch the robot's e-stop; say how it went.
+
+        The robot must stop even if the ESTOP command is never acknowledged
+        (a flaky cable): then DISARM is tried, and the answer says so.
+        """
+        await self.halt()
+        if self.connection is None:
+            return "emergency stop"
+        try:
+            result = await self.connection.command(Command.ESTOP)
+        except Exception as exc:
+            result, why = None, str(exc)
+        else:
+            why = f"the robot answered {result.name.lower()}"
+        if result is CommandResult.DONE:
+            return "emergency stop"
+        await self.halt()
+        try:
+            disarmed = await self.connection.command(Command.DISARM) is CommandResult.DONE
+        except Exception:
+            disarmed = False
+        message = f"emergency stop NOT confirmed by the robot ({why}); " + (
+            "it was disarmed instead" if disarmed else "it did not confirm DISARM either: cut power"
+        )
+        self.hub.publish(
+            {
+                "type": "log",
+                "run_id": self.run_id,
+                "t": self.arbiter.t if self.arbiter else 0.0,
+                "level": "error",
+                "message": message,
+            }
+        )
+        return message
 
     async def clear_estop(self) -> None:
         """Release the robot's e-stop latch (it stays disarmed until the next start)."""
@@ -204,7 +250,31 @@ class Session:
             with contextlib.suppress(Exception):
                 await self.connection.command(Command.CLEAR_ESTOP)
 
+    async def _watch_link(self) -> None:
+        """Publish the link's state on every change and its counters once a second.
+
+        It runs for the session's whole life, not only while a run is driven:
+        a link lost while stopped or paused must reach the connection pill too.
+        """
+        assert self.connection is not None
+        last = None
+        ticks = 0
+        while True:
+            status = self.connection.status()
+            if status.state is not last or ticks % _LINK_EVERY == 0:
+                last = status.state
+                self.hub.publish(
+                    {"type": "link", "run_id": self.run_id, "status": status.to_json()}
+                )
+            ticks += 1
+            await self.clock.sleep(_LINK_POLL_S)
+
     async def close(self) -> None:
+        task, self._link_watch = self._link_watch, None
+        if task is not None:
+            task.cancel()
+            with contextlib.suppress(asyncio.CancelledError):
+                await task
         if self.connection is not None:
             await self.halt()
             with contextlib.suppress(Exception):

@@ -76,6 +76,7 @@ async function refreshState() {
     if (snap.run_id !== ui.runId) newRun(snap.run_id);
     else if (!ui.latest.map && ui.arena) mapView.setArena(ui.arena);
     setState(snap.state, snap.run_id, snap.error);
+    if (snap.link) showLink(snap.link);
     $("recording-id").textContent = snap.recording || "—";
     return snap;
   } catch (err) { return null; }
