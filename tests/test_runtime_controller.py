@@ -275,3 +275,46 @@ async def test_estop_zeroes_motors_first_and_says_when_the_robot_did_not_confirm
     assert conn.commands[-1] is Command.DISARM
     assert all(m[:2] == (0, 0) for m in conn.motors[sent_before:])
     await c.aclose()
+
+
+async def test_prepare_connects_without_arming_so_the_link_shows_before_start():
+    from pathfinder.connection import Command
+
+    source = MockSource(lambda conn: blank_frame(t_ms=conn.frames_sent * 40))
+    c = Controller(source, clock=ManualClock())
+    await c.prepare()
+    assert c.state is RunState.IDLE
+    assert c.snapshot()["link"]["state"] == "live"
+    assert source.connections[0].commands == []  # not armed: nothing may move yet
+    await c.start()
+    assert c.state is RunState.RUNNING and source.connections[0].commands == [Command.ARM]
+    await c.stop()
+    await c.reset()
+    assert len(source.connections) == 2 and c.snapshot()["link"]["state"] == "live"  # again
+    await c.aclose()
+
+
+async def test_prepare_reports_an_unreachable_robot_and_start_tries_again():
+    from pathfinder.connection import ConnectionError_
+
+    tries = []
+
+    class Unplugged(MockSource):
+        def connect(self, clock):
+            conn = super().connect(clock)
+
+            async def refuse() -> None:
+                tries.append(1)
+                raise ConnectionError_("nothing on /dev/ttyUSB0")
+
+            conn.connect = refuse
+            return conn
+
+    c = Controller(Unplugged(lambda conn: blank_frame()), clock=ManualClock())
+    logs = c.hub.subscribe(types={"log"})
+    await c.prepare()
+    assert c.session is None and "cannot be reached" in logs.get_nowait()["message"]
+    with pytest.raises(ConnectionError_):
+        await c.start()
+    assert len(tries) == 2
+    await c.aclose()

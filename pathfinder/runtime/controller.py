@@ -17,7 +17,7 @@ from enum import StrEnum
 from typing import Any, Literal
 
 from pathfinder.clock import Clock, MonotonicClock
-from pathfinder.connection import LinkLost
+from pathfinder.connection import ConnectionError_, LinkLost
 from pathfinder.runtime.agent_config import AgentConfig
 from pathfinder.runtime.session import Session
 from pathfinder.runtime.source import RobotSource
@@ -82,6 +82,7 @@ class Controller:
         self.run_id = next(self._run_ids)
         self._session: Session | None = None
         self._opening: Session | None = None  # being connected by start()
+        self._keep_connected = False  # prepare() was asked for: reconnect after every reset
         self._task: asyncio.Task[None] | None = None
         self._lock = asyncio.Lock()
 
@@ -122,6 +123,37 @@ class Controller:
             self._task = asyncio.create_task(self._drive(self._session), name="session")
             self._set(RunState.RUNNING)
 
+    async def prepare(self) -> None:
+        """Connect to the robot now, without arming it, so its link shows before start.
+
+        For a real robot at the arena: the pill says *live* before anyone
+        presses start.  A robot that cannot be reached yet is logged, not
+        raised; start tries again.
+        """
+        async with self._lock:
+            self._keep_connected = True
+            await self._prepare_locked()
+
+    async def _prepare_locked(self) -> None:
+        if self._session is not None or self.state is not RunState.IDLE:
+            return
+        session = Session(self.source, self.config, self.clock, self.hub, self.run_id)
+        try:
+            await session.connect()
+        except ConnectionError_ as exc:
+            await session.close()
+            self.hub.publish(
+                {
+                    "type": "log",
+                    "run_id": self.run_id,
+                    "t": 0.0,
+                    "level": "warning",
+                    "message": f"the robot cannot be reached yet: {exc}",
+                }
+            )
+            return
+        self._session = session
+
     async def stop(self) -> None:
         async with self._lock:
             self._require("stop")
@@ -142,6 +174,8 @@ class Controller:
             self.error = None
             self.run_id = next(self._run_ids)
             self._set(RunState.IDLE, "reset")
+            if self._keep_connected:
+                await self._prepare_locked()
 
     async def estop(self) -> None:
         """Always allowed and idempotent: motors stop at once and stay stopped.

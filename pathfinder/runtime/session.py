@@ -81,13 +81,17 @@ class Session:
 
     # -- lifecycle --------------------------------------------------------------
 
-    async def open(self) -> None:
+    async def connect(self) -> None:
+        """Reach the robot (the handshake) without arming it, so its link shows before start."""
         self.connection = self.source.connect(self.clock)
         await self.connection.connect()
-        await self._arm()
         self._build_actors()
         self._link_watch = asyncio.create_task(self._watch_link(), name="link watch")
         self.hub.publish(map_message(self.agent, self.run_id, 0.0))
+
+    async def open(self) -> None:
+        await self.connect()
+        await self._arm()
 
     async def resume(self) -> None:
         """Start again after a stop or a lost link: re-arm, keep the map.

@@ -72,6 +72,8 @@ def create_app(
         app.state.ctx = ctx
         recorder.start()
         stream.retainer.start()
+        if controller.source.kind == "serial":
+            await controller.prepare()  # the robot's link shows on the page before start
         try:
             yield
         finally:
