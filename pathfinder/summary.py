@@ -23,6 +23,11 @@ def run_summary(session: Session, outcome: str) -> dict[str, Any]:
         "return_cells": agent.return_cells,
         "return_path": [list(c) for c in agent.return_trail],
         "sim_time_s": round(sim_time, 3),
+        "found_target_s": (
+            round(agent.found_target_at - arb.t0, 3)
+            if agent.found_target_at is not None and arb is not None and arb.t0 is not None
+            else None
+        ),
         "wall_time_s": round(session.wall_time, 3),
         "speed_factor": round(sim_time / session.wall_time, 1) if session.wall_time else None,
         "cpu_speed_factor": round(sim_time / session.cpu_time, 1) if session.cpu_time else None,

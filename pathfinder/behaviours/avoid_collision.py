@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from pathfinder.behaviours.base import Behaviour
 from pathfinder.behaviours.context import Context
-from pathfinder.motion import STOP, WheelTargets
+from pathfinder.motion import WheelTargets
 
 
 class AvoidCollision(Behaviour):
@@ -49,7 +49,3 @@ class AvoidCollision(Behaviour):
     def initialise(self, ctx: Context) -> None:
         ctx.log("AvoidCollision: too close to a wall")
         self.state = "clearing"
-
-    @staticmethod
-    def brake() -> WheelTargets:
-        return STOP

@@ -297,7 +297,10 @@ class Session:
             "prove_cells": self.agent.prove_cells,
             "return_cells": self.agent.return_cells,
             "collisions": world.collisions if world is not None else None,
+            "wall_looks": self.agent.surveyor.looks,
             "pose_corrections": self.agent.localiser.used,
+            "ranges_rejected": self.agent.localiser.rejected,
+            "localiser_reacquired": self.agent.localiser.reacquired,
             "dropped": {
                 m.name: m.dropped for m in (self.readings, self.perceptions, self.requests)
             },
@@ -315,6 +318,7 @@ class Session:
             "active_behaviour": arb.active,
             "behaviour_state": active.state if active else "",
             "target": list(ctx.target_cell) if ctx.target_cell else None,
+            "path": {"purpose": ctx.path_purpose, "cells": [list(c) for c in ctx.path]},
             "counters": self.counters(),
             "link": self.connection.status().to_json() if self.connection else None,
         }
