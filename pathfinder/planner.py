@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import heapq
 import itertools
+from collections import deque
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 
@@ -140,6 +141,41 @@ def prove_route(gmap: GridMap, targets: Iterable[Cell], *, turn_cost: float = 0.
     """Compare the route home from the target area with unknowns closed and open."""
     sources = list(targets)
     home = gmap.start.__eq__
-    known = shortest_path(gmap, sources, home, turn_cost=turn_cost)
-    optimistic = shortest_path(gmap, sources, home, optimistic=True, turn_cost=turn_cost)
+    search = shortest_path if turn_cost else _breadth_first  # cells only: a plain BFS suffices
+    known = search(gmap, sources, home)
+    optimistic = search(gmap, sources, home, optimistic=True)
     return Proof(known, optimistic)
+
+
+def _breadth_first(
+    gmap: GridMap,
+    sources: Iterable[Cell],
+    is_goal: Callable[[Cell], bool],
+    *,
+    optimistic: bool = False,
+) -> Path | None:
+    """Fewest moves, no turn tie-break: what a proof compares, at a quarter of the states."""
+    parent: dict[Cell, Cell | None] = {}
+    queue: deque[Cell] = deque()
+    for s in sources:
+        parent[s] = None
+        queue.append(s)
+    while queue:
+        cell = queue.popleft()
+        if is_goal(cell):
+            cells = [cell]
+            while (prev := parent[cells[-1]]) is not None:
+                cells.append(prev)
+            cells.reverse()
+            return Path(tuple(cells), float(len(cells) - 1), _turns(cells))
+        for side in Heading:
+            nxt = side.step(cell)
+            if nxt not in parent and gmap.passable(cell, side, optimistic) and gmap.contains(nxt):
+                parent[nxt] = cell
+                queue.append(nxt)
+    return None
+
+
+def _turns(cells: list[Cell]) -> int:
+    headings = [Heading.between(a, b) for a, b in itertools.pairwise(cells)]
+    return sum(1 for a, b in itertools.pairwise(headings) if a is not b)

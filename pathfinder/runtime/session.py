@@ -39,8 +39,8 @@ from pathfinder.runtime.slewer import MotorSlewer
 from pathfinder.runtime.source import RobotSource
 from pathfinder.runtime.telemetry import TelemetryHub
 
-_LINK_POLL_S = 0.1  # how soon a change of link state reaches the viewers
-_LINK_EVERY = 10  # polls: counters once a second
+_LINK_POLL_S = 0.25  # how soon a change of link state reaches the viewers
+_LINK_EVERY = 4  # polls: counters once a second
 
 
 class _RunComplete(Exception):
@@ -264,12 +264,13 @@ class Session:
         last = None
         ticks = 0
         while True:
-            status = self.connection.status()
-            if status.state is not last or ticks % _LINK_EVERY == 0:
-                last = status.state
-                self.hub.publish(
-                    {"type": "link", "run_id": self.run_id, "status": status.to_json()}
-                )
+            if self.hub.subscriber_count:  # nobody listening (a headless run): nothing to do
+                status = self.connection.status()
+                if status.state is not last or ticks % _LINK_EVERY == 0:
+                    last = status.state
+                    self.hub.publish(
+                        {"type": "link", "run_id": self.run_id, "status": status.to_json()}
+                    )
             ticks += 1
             await self.clock.sleep(_LINK_POLL_S)
 
