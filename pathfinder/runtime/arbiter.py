@@ -9,6 +9,7 @@ configured limit (200 ms) is not acted on: the robot is told to stand still.
 from __future__ import annotations
 
 import asyncio
+from collections.abc import Callable
 
 from pathfinder.agent import Agent
 from pathfinder.clock import Clock
@@ -32,7 +33,7 @@ class ArbiterActor:
         clock: Clock,
         config: RuntimeConfig,
         run_id: int,
-        truth_pose=None,
+        truth_pose: Callable[[], Pose] | None = None,
     ) -> None:
         self.agent = agent
         self.inbox = inbox

@@ -37,7 +37,6 @@ class MapperActor:
         self.run_id = run_id
         self.clock_t = clock_t
         self.published = 0
-        self._last_path: list[object] | None = None
 
     async def run(self) -> None:
         while True:
