@@ -11,7 +11,7 @@ from link_support import settle, wait_until
 from pathfinder.clock import ManualClock, MonotonicClock
 from pathfinder.config import NoiseConfig, SimConfig
 from pathfinder.connection import Command, CommandResult, LinkLost, LinkState
-from pathfinder.link.config import LinkConfig
+from pathfinder.link.config import FirmwareConfig, LinkConfig
 from pathfinder.link.emulator import Emulator
 from pathfinder.link.messages import Message, Sensors
 from pathfinder.link.port import open_serial
@@ -31,7 +31,12 @@ async def test_a_noisy_cable_loses_frames_but_never_delivers_a_corrupt_one() -> 
         to_robot=FaultConfig(drop=0.004, insert=0.002, duplicate=0.002, flip=0.004),
         seed=11,
     )
-    emulator = Emulator(MAZE, QUIET, seed=2, clock=MonotonicClock())
+    # This test is about corruption, not link loss: on a loaded CI machine a
+    # one-second scheduling stall must not count as a lost link on either side.
+    patient = 10.0
+    emulator = Emulator(
+        MAZE, QUIET, seed=2, clock=MonotonicClock(), config=FirmwareConfig(link_loss_s=patient)
+    )
     sent: dict[int, Sensors] = {}
 
     def tap(msg: Message) -> None:
@@ -41,7 +46,7 @@ async def test_a_noisy_cable_loses_frames_but_never_delivers_a_corrupt_one() -> 
     emulator.firmware.on_send = tap
     await emulator.open_port(relay.robot_path, 115200)
     emulator.start()
-    conn = SerialConnection(relay.pc_path)
+    conn = SerialConnection(relay.pc_path, LinkConfig(link_loss_s=patient))
     try:
         await asyncio.wait_for(conn.connect(), 5)
         assert await conn.command(Command.ARM) is CommandResult.DONE

@@ -16,6 +16,7 @@ from pathfinder.clock import Clock, ManualClock
 from pathfinder.commands.run import headless_run
 from pathfinder.config import SimConfig
 from pathfinder.connection import RobotConnection
+from pathfinder.link.config import FirmwareConfig
 from pathfinder.link.emulator import Emulator
 from pathfinder.link.serial_connection import SerialConnection
 from pathfinder.maze import Maze
@@ -43,7 +44,16 @@ class EmulatedSerialSource(RobotSource):
 
     def connect(self, clock: Clock) -> RobotConnection:
         assert isinstance(clock, ManualClock)
-        emulator = Emulator(self.maze, self.config(), self.seed, clock=clock)
+        # Generous idle wait: a loaded CI machine answering late must not make the
+        # emulator tick without the runtime's MOTORS (the run would still work,
+        # but would no longer repeat exactly).
+        emulator = Emulator(
+            self.maze,
+            self.config(),
+            self.seed,
+            clock=clock,
+            config=FirmwareConfig(lockstep_idle_s=0.5),
+        )
         path = emulator.open_pty()
         emulator.start(lockstep=True)
         self.emulators.append(emulator)
