@@ -54,6 +54,7 @@ class Agent:
         self._pending: list[tuple[int, Pose]] = []  # offsets sent, maybe not yet applied
         self._sent = 0
         self._previous: Pose | None = None
+        self._previous_t: float | None = None
 
     @property
     def phase(self) -> Phase:
@@ -63,6 +64,7 @@ class Agent:
         """The robot's odometry started over: forget offsets still in flight."""
         self._pending.clear()
         self._previous = None
+        self._previous_t = None
 
     def step(self, p: Perception) -> Decision:
         ctx = self.ctx
@@ -78,6 +80,11 @@ class Agent:
         still = moved < tracking.still_m
         ctx.still_cycles = ctx.still_cycles + 1 if still and turned < tracking.still_rad else 0
         ctx.resting_cycles = ctx.resting_cycles + 1 if still else 0
+        dt = p.t - self._previous_t if self._previous_t is not None else 0.0
+        if dt > 0:
+            ctx.speed = moved / dt
+            ctx.omega = math.remainder(pose.theta - previous.theta, math.tau) / dt
+        self._previous_t = p.t
         self.localiser.predict(previous, pose)
         ctx.pose = pose
         ctx.perception = p

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from enum import StrEnum
 
 from pathfinder.runtime.agent_config import MotionConfig
 from pathfinder.types import Pose, wrap_angle
@@ -41,13 +42,48 @@ def _at_least(value: float, floor: float) -> float:
     return math.copysign(max(abs(value), floor), value)
 
 
-def rotate_in_place(theta: float, target: float, cfg: MotionConfig) -> tuple[WheelTargets, bool]:
+@dataclass(frozen=True, slots=True)
+class Motion:
+    """The motion settings plus the braking the robot's geometry and slew limit allow.
+
+    The slew limiter changes a wheel command by at most ``slew_step`` per
+    cycle, so the robot can stop from speed ``v`` only within ``v²/2a``.  A
+    primitive that knows the distance (or angle) left therefore caps its speed
+    at what can still stop there — ``linear_brake·√d`` — and runs flat out
+    until then, instead of slowing with a fixed gain from far away.  Only
+    ``brake_share`` of the slew limit is planned with, leaving room for the
+    motor lag and steering.
+    """
+
+    config: MotionConfig
+    linear_brake: float  # command units per √metre
+    turn_brake: float  # wheel command units per √radian of rotation left
+
+    @classmethod
+    def for_robot(
+        cls, config: MotionConfig, *, cycle_s: float, max_speed_mps: float, wheel_base_m: float
+    ) -> Motion:
+        units_per_mps = 100.0 / max_speed_mps
+        decel_mps2 = config.brake_share * config.slew_step / cycle_s / units_per_mps
+        linear = math.sqrt(2.0 * decel_mps2) * units_per_mps
+        # A wheel of an in-place rotation travels θ·b/2 for θ of turn.
+        turn = math.sqrt(2.0 * decel_mps2 * wheel_base_m / 2.0) * units_per_mps
+        return cls(config, linear, turn)
+
+    def stopping_speed(self, distance_m: float, end_speed: float = 0.0) -> float:
+        """The fastest command that can still slow to ``end_speed`` within ``distance_m``."""
+        return math.sqrt(end_speed * end_speed + self.linear_brake**2 * max(0.0, distance_m))
+
+
+def rotate_in_place(theta: float, target: float, motion: Motion) -> tuple[WheelTargets, bool]:
     """Spin towards ``target`` (radians); done when within ``align_rad``."""
+    cfg = motion.config
     error = wrap_angle(target - theta)
     if abs(error) <= cfg.align_rad:
         return STOP, True
-    speed = max(-cfg.rotate_max, min(cfg.rotate_max, cfg.rotate_gain * error))
-    speed = _at_least(speed, cfg.rotate_min)
+    speed = min(cfg.rotate_max, motion.turn_brake * math.sqrt(abs(error) - cfg.align_rad))
+    speed = max(speed, cfg.rotate_min)
+    speed = math.copysign(speed, error)
     return WheelTargets(-speed, speed), False
 
 
@@ -55,16 +91,24 @@ def straight_line(
     pose: Pose,
     start: tuple[float, float],
     goal: tuple[float, float],
-    cfg: MotionConfig,
+    motion: Motion,
     *,
     stop_at_goal: bool = True,
+    cruise: float | None = None,
+    moving: bool = False,
+    omega: float = 0.0,
+    speed_mps: float = 0.0,
 ) -> tuple[WheelTargets, bool]:
     """Follow the segment ``start → goal``, steering back onto it; done at ``goal``.
 
     The robot aims at the segment direction corrected by its cross-track
-    error, so it drives *along the line* rather than curving to the point.
-    With ``stop_at_goal`` the speed falls with the distance left.
+    error, so it drives *along the line* rather than curving to the point; it
+    turns in place only when it faces far off the line (the start of a leg),
+    never for the small corrections of a long straight, which it steers out on
+    the move (``moving``: the robot is rolling, not standing).  With
+    ``stop_at_goal`` the speed is capped by what can still stop at the goal.
     """
+    cfg = motion.config
     sx, sy = start
     gx, gy = goal
     seg = math.atan2(gy - sy, gx - sx) if (gx, gy) != (sx, sy) else pose.theta
@@ -77,17 +121,108 @@ def straight_line(
     if along < -cfg.arrive_m:  # overshot: back up along the line
         speed = -cfg.min_drive - cfg.back_gain * min(cfg.back_max_m, -along)
         return WheelTargets(speed, speed), False
-    desired = wrap_angle(seg + math.atan(cfg.cross_track_gain * cross))
+    correction = math.atan(cfg.cross_track_gain * cross)
+    correction = max(-cfg.max_correction_rad, min(cfg.max_correction_rad, correction))
+    desired = wrap_angle(seg + correction)
     if along < cfg.hold_line_m:  # too close for the aim-point to mean anything: hold the line
         desired = seg
     error = wrap_angle(desired - pose.theta)
-    if abs(error) > cfg.rotate_first_rad:
-        return rotate_in_place(pose.theta, desired, cfg)[0], False
-    speed = cfg.cruise
+    # Hysteresis: from rest, square up first; once rolling, steer out anything
+    # short of a real change of direction (turning in place mid-straight and
+    # then driving off again is what made the robot weave).
+    if abs(error) > (cfg.steer_max_rad if moving else cfg.rotate_first_rad):
+        return rotate_in_place(pose.theta, desired, motion)[0], False
+    speed = cfg.cruise if cruise is None else cruise
     if stop_at_goal:
-        speed = min(speed, cfg.min_drive + cfg.approach_gain * max(0.0, along))
-    steer = cfg.heading_gain * error
+        # what the motors' lag will still carry the robot is already spent
+        left = along - cfg.arrive_m - speed_mps * cfg.brake_lead_s
+        speed = min(speed, cfg.min_drive + motion.stopping_speed(left))
+    # Far off the line's heading, slow down so the turn happens near the line.
+    speed *= max(0.0, math.cos(error))
+    # PD on the heading: the turn rate ``omega`` (rad/s) damps the motor lag's overshoot.
+    steer = cfg.heading_gain * error - cfg.heading_damping * omega
     return WheelTargets(speed - steer, speed + steer).clamped(), False
+
+
+class LegPhase(StrEnum):
+    TURNING = "turning"  # squaring up in place to the leg's direction
+    DRIVING = "driving"  # rolling along the line, steering, braking for the end
+    ARRIVED = "arrived"
+
+
+@dataclass
+class Leg:
+    """One straight leg, start to goal: turn in place once, then drive it in one go.
+
+    Holding the phase is what a stateless primitive cannot do: it squares up
+    fully from rest (so the robot does not set off diagonally), and once
+    rolling it steers out errors instead of stopping to turn.  ``extend``
+    moves the goal further along the same line while the robot is driving,
+    which is how exploration runs through cells without stopping.
+    """
+
+    start: tuple[float, float]
+    goal: tuple[float, float]
+    phase: LegPhase = LegPhase.TURNING
+
+    def continues(self, goal: tuple[float, float]) -> bool:
+        """Whether ``goal`` lies ahead on this leg's line (so the leg can run on to it)."""
+        (sx, sy), (gx, gy) = self.start, self.goal
+        nx, ny = goal
+        a = (gx - sx, gy - sy)
+        b = (nx - sx, ny - sy)
+        cross = a[0] * b[1] - a[1] * b[0]
+        dot = a[0] * b[0] + a[1] * b[1]
+        return abs(cross) <= 1e-9 and dot > 0
+
+    def extend(self, goal: tuple[float, float]) -> None:
+        self.goal = goal
+        if self.phase is LegPhase.ARRIVED:
+            self.phase = LegPhase.DRIVING
+
+    def heading(self, pose: Pose) -> float:
+        (sx, sy), (gx, gy) = self.start, self.goal
+        return math.atan2(gy - sy, gx - sx) if (gx, gy) != (sx, sy) else pose.theta
+
+    def step(
+        self, pose: Pose, motion: Motion, omega: float = 0.0, speed_mps: float = 0.0
+    ) -> WheelTargets:
+        if self.phase is LegPhase.ARRIVED:
+            return STOP
+        cfg = motion.config
+        if self.phase is LegPhase.TURNING:
+            if speed_mps > cfg.turn_below_mps:
+                return STOP  # still rolling from the last leg: a turn now would swerve
+            gx, gy = self.goal
+            if math.hypot(gx - pose.x, gy - pose.y) <= cfg.arrive_m:
+                self.phase = LegPhase.ARRIVED
+                return STOP
+            # aim along the line, or straight at the goal when the line is behind us
+            targets, done = rotate_in_place(pose.theta, self._aim(pose, motion), motion)
+            if not done:
+                return targets
+            self.phase = LegPhase.DRIVING
+        targets, done = straight_line(pose, self.start, self.goal, motion, moving=True, omega=omega)
+        if done:
+            self.phase = LegPhase.ARRIVED
+        elif targets.left * targets.right < 0:  # straight_line chose to turn: square up again
+            self.phase = LegPhase.TURNING
+        return targets
+
+    def _aim(self, pose: Pose, motion: Motion) -> float:
+        cfg = motion.config
+        seg = self.heading(pose)
+        ux, uy = math.cos(seg), math.sin(seg)
+        gx, gy = self.goal
+        dx, dy = gx - pose.x, gy - pose.y
+        along = dx * ux + dy * uy
+        if along < cfg.hold_line_m:  # the goal is beside or behind: face it directly
+            return math.atan2(dy, dx)
+        cross = -dx * uy + dy * ux
+        correction = math.atan(cfg.cross_track_gain * cross)
+        return wrap_angle(
+            seg + max(-cfg.max_correction_rad, min(cfg.max_correction_rad, correction))
+        )
 
 
 def curve(linear: float, radius_m: float, wheel_base_m: float) -> WheelTargets:

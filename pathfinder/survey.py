@@ -46,6 +46,7 @@ class Surveyor:
         self.cell_m = cell_m
         self._samples: dict[tuple[Cell, Heading, int], list[float]] = defaultdict(list)
         self._approaching: tuple[Cell, Heading] | None = None
+        self._decided: set[tuple[Cell, Heading, int]] = set()
         self.looks = 0
 
     def centre(self, cell: Cell) -> tuple[float, float]:
@@ -74,16 +75,37 @@ class Surveyor:
         if gmap.contains(target) and lateral <= cfg.on_line_m:
             lo, hi = cfg.side_window_m
             if lo <= ahead <= hi:
-                self._samples[(target, facing.left, SIDE)].append(left)
-                self._samples[(target, facing.right, SIDE)].append(right)
+                changed |= self._sample(gmap, (target, facing.left, SIDE), left)
+                changed |= self._sample(gmap, (target, facing.right, SIDE), right)
             lo, hi = cfg.approach_window_m
             if lo <= ahead <= hi:
-                self._samples[(target, facing, APPROACH)].append(front - ahead * 100.0)
+                changed |= self._sample(gmap, (target, facing, APPROACH), front - ahead * 100.0)
         if ahead < min(cfg.side_window_m[0], cfg.approach_window_m[0]):
             changed |= self._flush(gmap)  # past the windows: decide before the robot stops
         near_centre = math.hypot(cx - pose.x, cy - pose.y) <= cfg.centre_m
         if near_centre and still_cycles >= cfg.settle_cycles:
             changed |= self._verdict(gmap, here, facing, p.ir_cm[1], FRONT)
+        return changed
+
+    def _sample(self, gmap: GridMap, key: tuple[Cell, Heading, int], cm: float) -> bool:
+        """Add one reading; decide as soon as enough of them agree.
+
+        Deciding early (rather than when the windows are passed) is what lets
+        the robot know a cell's walls while it is still a stopping distance
+        away from its centre, so it can drive on without stopping there.
+        """
+        if key in self._decided:
+            return False
+        values = self._samples[key]
+        values.append(cm)
+        if len(values) < self.config.min_samples:
+            return False
+        cell, side, kind = key
+        before = self.looks
+        changed = self._verdict(gmap, cell, side, median(values), kind)
+        if self.looks != before or gmap.confidence(cell, side) >= kind:
+            self._decided.add(key)
+            del self._samples[key]
         return changed
 
     def _flush(self, gmap: GridMap) -> bool:
@@ -93,6 +115,7 @@ class Surveyor:
             if len(values) >= self.config.min_samples:
                 changed |= self._verdict(gmap, cell, side, median(values), kind)
         self._samples.clear()
+        self._decided.clear()
         self._approaching = None
         return changed
 

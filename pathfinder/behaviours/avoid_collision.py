@@ -21,6 +21,8 @@ class AvoidCollision(Behaviour):
         if p is None:
             return None
         cfg = ctx.config.behaviours
+        if ctx.speed < cfg.avoid_min_speed_mps and ctx.resting_cycles:
+            return None  # turning in place: the round body sweeps no wall
         left, front, right = p.ir_cm
         if front <= cfg.avoid_front_cm + margin:
             return "front"

@@ -15,6 +15,7 @@ from enum import StrEnum
 
 from pathfinder.filters import Perception
 from pathfinder.gridmap import GridMap
+from pathfinder.motion import Motion
 from pathfinder.runtime.agent_config import AgentConfig
 from pathfinder.types import Cell, Heading, Pose
 
@@ -43,9 +44,21 @@ class Context:
     target_cell: Cell | None = None
     still_cycles: int = 0  # consecutive cycles the odometry shows neither moving nor turning
     resting_cycles: int = 0  # consecutive cycles without moving (turning allowed)
+    speed: float = 0.0  # m/s along the ground, from the last two poses
+    omega: float = 0.0  # rad/s, counter-clockwise, from the last two poses
     path_version: int = 0  # bumped by set_path, so FollowPath knows a new path from an old one
     log_lines: list[str] = field(default_factory=list)
     _offsets: list[Pose] = field(default_factory=list)
+    motion: Motion = field(init=False)
+
+    def __post_init__(self) -> None:
+        robot = self.config.robot
+        self.motion = Motion.for_robot(
+            self.config.motion,
+            cycle_s=robot.cycle_ms / 1000.0,
+            max_speed_mps=robot.max_speed_mps,
+            wheel_base_m=robot.wheel_base_m,
+        )
 
     @property
     def cell_m(self) -> float:

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from pathfinder.behaviours.base import Behaviour
 from pathfinder.behaviours.context import Context
-from pathfinder.motion import STOP, WheelTargets, rotate_in_place, straight_line
+from pathfinder.motion import STOP, Leg, LegPhase, WheelTargets, rotate_in_place, straight_line
 from pathfinder.types import Cell
 
 
@@ -21,6 +21,7 @@ class CorrectPosition(Behaviour):
     def __init__(self) -> None:
         super().__init__()
         self.cell: Cell | None = None
+        self.leg: Leg | None = None
 
     def test(self, ctx: Context) -> bool:
         if self.state != "idle":
@@ -41,18 +42,44 @@ class CorrectPosition(Behaviour):
     def reset(self) -> None:
         super().reset()
         self.cell = None
+        self.leg = None
 
     def execute(self, ctx: Context) -> WheelTargets:
         cell = self.cell or ctx.cell
         if self.state == "centring":
-            targets, done = straight_line(
-                ctx.pose, (ctx.pose.x, ctx.pose.y), ctx.centre(cell), ctx.config.motion
-            )
+            targets, done = self._centre(ctx, cell)
             if not done:
                 return targets
+            self.leg = None
             self.state = "squaring"
-        targets, done = rotate_in_place(ctx.pose.theta, ctx.heading.angle, ctx.config.motion)
+        targets, done = rotate_in_place(ctx.pose.theta, ctx.heading.angle, ctx.motion)
         if done:
             self.reset()
             return STOP
         return targets
+
+    def _centre(self, ctx: Context, cell: Cell) -> tuple[WheelTargets, bool]:
+        """Back to the centre: along the axis the robot faces if it is only off along it.
+
+        Most offsets are along the corridor (a front wall said the odometry
+        ran long or short); those are driven out forwards or backwards
+        without turning round, which is two rotations cheaper.
+        """
+        cx, cy = ctx.centre(cell)
+        h = ctx.heading
+        lateral = (cx - ctx.pose.x) * -h.dy + (cy - ctx.pose.y) * h.dx
+        if self.leg is None and abs(lateral) <= ctx.config.behaviours.correct_lateral_m:
+            behind = (cx - h.dx * ctx.cell_m, cy - h.dy * ctx.cell_m)
+            return straight_line(
+                ctx.pose,
+                behind,
+                (cx, cy),
+                ctx.motion,
+                moving=True,
+                omega=ctx.omega,
+                speed_mps=ctx.speed,
+            )
+        if self.leg is None:
+            self.leg = Leg((ctx.pose.x, ctx.pose.y), (cx, cy))
+        targets = self.leg.step(ctx.pose, ctx.motion, ctx.omega, ctx.speed)
+        return targets, self.leg.phase is LegPhase.ARRIVED

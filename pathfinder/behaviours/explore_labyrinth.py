@@ -22,7 +22,7 @@ from collections.abc import Callable
 
 from pathfinder.behaviours.base import Behaviour
 from pathfinder.behaviours.context import Context, Phase
-from pathfinder.motion import STOP, WheelTargets, rotate_in_place, straight_line
+from pathfinder.motion import STOP, Leg, LegPhase, WheelTargets, rotate_in_place
 from pathfinder.planner import path_between, prove_route, shortest_path
 from pathfinder.survey import FRONT
 from pathfinder.types import Cell, EdgeState, Heading
@@ -40,6 +40,8 @@ class ExploreLabyrinth(Behaviour):
         self.side: Heading | None = None
         self.looks = 0
         self.settled = 0
+        self.leg: Leg | None = None
+        self.direction: Heading | None = None
 
     def reset(self) -> None:
         self.__init__()  # type: ignore[misc]
@@ -48,6 +50,7 @@ class ExploreLabyrinth(Behaviour):
         return not ctx.phase.finished
 
     def terminate(self, ctx: Context) -> None:
+        self.leg = None
         if self.state != "finding":
             self.state = "finding"  # whatever interrupted us moved the robot: decide afresh
 
@@ -62,13 +65,40 @@ class ExploreLabyrinth(Behaviour):
 
     def _moving(self, ctx: Context) -> WheelTargets:
         assert self.next_cell is not None and self.from_cell is not None
-        targets, done = straight_line(
-            ctx.pose, ctx.centre(self.from_cell), ctx.centre(self.next_cell), ctx.config.motion
-        )
-        if done:
+        if self.leg is None:
+            self.leg = Leg(ctx.centre(self.from_cell), ctx.centre(self.next_cell))
+        elif ctx.phase is Phase.SEARCHING:
+            self._look_ahead(ctx)
+        targets = self.leg.step(ctx.pose, ctx.motion, ctx.omega, ctx.speed)
+        if self.leg.phase is LegPhase.ARRIVED:
+            self.leg = None
             self.state = "finding"
             return STOP
         return targets
+
+    def _look_ahead(self, ctx: Context) -> None:
+        """Drive on through the cell being entered when a stop there would only say "straight on".
+
+        Stopped at ``next_cell``, finding would first look at its unknown
+        sides and then step into an unvisited neighbour, straight on first.
+        Once the looks on the approach have decided every side, and straight
+        on is open into an unvisited cell, that decision is already known:
+        the leg is extended and the robot keeps its speed.
+        """
+        assert self.next_cell is not None and self.from_cell is not None and self.leg is not None
+        gmap, nxt = ctx.map, self.next_cell
+        if gmap.undefined_sides(nxt) or nxt == self.from_cell:
+            return
+        direction = self.direction
+        assert direction is not None
+        ahead = direction.step(nxt)
+        if (
+            gmap.passable(nxt, direction)
+            and gmap.contains(ahead)
+            and gmap.cell_state(ahead) is EdgeState.UNDEFINED
+        ):
+            self.next_cell = ahead
+            self.leg.extend(ctx.centre(ahead))
 
     def _discovering(self, ctx: Context) -> WheelTargets:
         assert self.side is not None
@@ -76,7 +106,7 @@ class ExploreLabyrinth(Behaviour):
         if ctx.map.connection(cell, self.side) is not EdgeState.UNDEFINED:
             self.state = "finding"
             return STOP
-        targets, aligned = rotate_in_place(ctx.pose.theta, self.side.angle, ctx.config.motion)
+        targets, aligned = rotate_in_place(ctx.pose.theta, self.side.angle, ctx.motion)
         if not aligned:
             self.settled = 0
             return targets
@@ -184,6 +214,7 @@ class ExploreLabyrinth(Behaviour):
     def _move(self, ctx: Context, here: Cell, nxt: Cell) -> WheelTargets:
         self.state = "moving"
         self.from_cell, self.next_cell = here, nxt
+        self.direction = Heading.between(here, nxt)
         return self._moving(ctx)
 
     def _unvisited_neighbour(self, ctx: Context, here: Cell) -> Cell | None:

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from pathfinder.behaviours.base import Behaviour
 from pathfinder.behaviours.context import Context
-from pathfinder.motion import STOP, WheelTargets, straight_line
+from pathfinder.motion import STOP, Leg, LegPhase, WheelTargets
 from pathfinder.types import Cell, Heading
 
 
@@ -24,6 +24,7 @@ class FollowPath(Behaviour):
         self.segment: list[Cell] = []  # the straight being driven, for resuming after a push
         self._checked: tuple | None = None  # what the cached segment end was computed for
         self._end = 0
+        self.leg: Leg | None = None
 
     def test(self, ctx: Context) -> bool:
         return bool(ctx.path)
@@ -39,12 +40,14 @@ class FollowPath(Behaviour):
 
     def terminate(self, ctx: Context) -> None:
         self.anchor = None
+        self.leg = None
 
     def reset(self) -> None:
         super().reset()
         self.anchor = None
         self.segment = []
         self._checked = None
+        self.leg = None
 
     def _segment_end(self, anchor: Cell, path: list[Cell]) -> int:
         """Index of the last waypoint on the straight line that starts at ``anchor``."""
@@ -63,10 +66,9 @@ class FollowPath(Behaviour):
             path.pop(0)
         if path[0] == anchor:  # first reach the centre of the cell we are in
             self.state = f"centring in {anchor}"
-            targets, done = straight_line(
-                ctx.pose, (ctx.pose.x, ctx.pose.y), ctx.centre(anchor), ctx.config.motion
-            )
+            targets, done = self._drive(ctx, None, ctx.centre(anchor))
             if done:
+                self.leg = None
                 path.pop(0)
                 return self._finish(ctx) if not path else STOP
             return targets
@@ -94,15 +96,30 @@ class FollowPath(Behaviour):
         goal = path[end]
         self.segment = path[: end + 1]
         self.state = f"{anchor}→{goal}"
-        targets, done = straight_line(
-            ctx.pose, ctx.centre(anchor), ctx.centre(goal), ctx.config.motion
-        )
+        targets, done = self._drive(ctx, ctx.centre(anchor), ctx.centre(goal))
         if done:
+            self.leg = None
             self.anchor = goal
             del path[: end + 1]
             if not path:
                 return self._finish(ctx)
         return targets
+
+    def _drive(
+        self, ctx: Context, start: tuple[float, float] | None, goal: tuple[float, float]
+    ) -> tuple[WheelTargets, bool]:
+        """One leg to ``goal`` (from where the robot is, if ``start`` is None).
+
+        The leg is kept while its goal stays, so it turns once and then drives;
+        a goal further along the same line (a longer straight) extends it.
+        """
+        leg = self.leg
+        if leg is None or (start is not None and leg.start != start) or not leg.continues(goal):
+            leg = self.leg = Leg(start or (ctx.pose.x, ctx.pose.y), goal)
+        elif leg.goal != goal:
+            leg.extend(goal)
+        targets = leg.step(ctx.pose, ctx.motion, ctx.omega, ctx.speed)
+        return targets, leg.phase is LegPhase.ARRIVED
 
     def _finish(self, ctx: Context) -> WheelTargets:
         self.state = "done"

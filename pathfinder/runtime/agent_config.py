@@ -41,16 +41,37 @@ class MotionConfig(_Model):
     """Motion primitives and the slew limiter (units: wheel command −100…100)."""
 
     slew_step: float = Field(5.0, gt=0, description="largest change of a wheel command per cycle")
-    cruise: float = Field(45.0, description="straight-line speed between cells (≈0.28 m/s)")
-    approach_gain: float = Field(220.0, description="speed per metre left to the waypoint")
+    cruise: float = Field(
+        90.0, description="straight-line speed through known cells (≈0.57 m/s); braking caps it"
+    )
+    brake_share: float = Field(
+        0.6,
+        gt=0,
+        le=1,
+        description="share of the slew limit's deceleration that braking profiles plan with",
+    )
+    brake_lead_s: float = Field(
+        0.1, ge=0, description="motor lag: braking starts this much travel time early"
+    )
+    turn_below_mps: float = Field(
+        0.04, ge=0, description="a turn in place waits until the robot rolls slower than this"
+    )
     min_drive: float = Field(8.0, description="smallest forward command that still moves")
-    heading_gain: float = Field(90.0, description="steering command per radian of heading error")
+    heading_gain: float = Field(60.0, description="steering command per radian of heading error")
+    heading_damping: float = Field(
+        12.0, ge=0, description="steering command per rad/s of turn rate (damps the motor lag)"
+    )
     cross_track_gain: float = Field(4.0, description="rad of heading correction per metre off line")
-    rotate_max: float = Field(28.0, description="wheel speed of an in-place rotation")
-    rotate_gain: float = Field(60.0, description="rotation command per radian left")
+    max_correction_rad: float = Field(
+        0.12, gt=0, description="largest heading correction steered for being off the line"
+    )
+    rotate_max: float = Field(60.0, description="fastest wheel speed of an in-place rotation")
     rotate_min: float = Field(6.0, description="smallest rotation command that still turns")
     rotate_first_rad: float = Field(
-        0.15, description="turn in place first beyond this heading error"
+        0.15, description="from rest, turn in place first beyond this heading error"
+    )
+    steer_max_rad: float = Field(
+        0.6, gt=0, description="while rolling, steer out heading errors up to this; turn beyond"
     )
     arrive_m: float = Field(0.02, description="a waypoint is reached within this distance")
     align_rad: float = Field(0.03, description="a rotation is done within this heading error")
@@ -68,12 +89,15 @@ class SurveyConfig(_Model):
     )
     front_free_cm: float = Field(35.0, description="…and an open side reads ≥ 56 cm")
     approach_window_m: tuple[float, float] = Field(
-        (0.05, 0.16), description="along-track distance before a centre where approach looks count"
+        (0.05, 0.30),
+        description="along-track distance before a centre where approach looks count "
+        "(up to where an opening still reads past the 70 cm clamp)",
     )
     approach_wall_cm: float = Field(20.0, description="front reading minus distance left, wall")
     approach_free_cm: float = Field(35.0, description="front reading minus distance left, open")
     side_window_m: tuple[float, float] = Field(
-        (0.06, 0.16), description="the 45° rays hit the next cell's side walls from here"
+        (0.06, 0.30),
+        description="the 45° rays hit the next cell's side walls, clear of its posts, from here",
     )
     side_wall_cm: float = Field(24.0, description="a side wall reads ≈20 cm from the window")
     side_free_cm: float = Field(31.0, description="an open side reads ≥ 32 cm from the window")
@@ -129,11 +153,17 @@ class TrackingConfig(_Model):
 class BehaviourConfig(_Model):
     avoid_front_cm: float = Field(10.0, description="front reading at or below this is too close")
     avoid_side_cm: float = Field(11.0, description="side reading at or below this is too close")
+    avoid_min_speed_mps: float = Field(
+        0.02, ge=0, description="AvoidCollision ignores a robot slower than this turning in place"
+    )
     avoid_release_cm: float = Field(2.0, description="let go only this much clearer (no flicker)")
     avoid_turn_share: float = Field(
         0.6, description="turning away runs at this share of reverse_speed"
     )
     correct_threshold_m: float = Field(0.05, description="CorrectPosition: off by more than 5 cm")
+    correct_lateral_m: float = Field(
+        0.03, ge=0, description="CorrectPosition: this little sideways, drive along the axis only"
+    )
     correct_rest_cycles: int = Field(2, ge=1, description="…while at rest this many cycles")
     home_tolerance_m: float = Field(
         0.06, description="StopAtStartingPosition: this near the centre"
