@@ -18,6 +18,7 @@ from pathfinder.filters import Perception
 from pathfinder.gridmap import GridMap
 from pathfinder.localiser import Localiser
 from pathfinder.motion import WheelTargets
+from pathfinder.planner import path_home
 from pathfinder.runtime.agent_config import AgentConfig
 from pathfinder.runtime.source import Arena
 from pathfinder.survey import Surveyor
@@ -51,6 +52,14 @@ class Agent:
         self.prove_cells = 0
         self.return_trail: list[Cell] = []
         self.found_target_at: float | None = None
+        self.return_started_at: float | None = None
+        self.finished_at: float | None = None
+        self.return_estimate_s: float | None = None
+        self.recoveries = 0
+        self.t0: float | None = None
+        self._progress: tuple[int, str, int] | None = None
+        self._path_key: tuple[int, int] | None = None
+        self._progress_at = 0.0
         self._pending: list[tuple[int, Pose]] = []  # offsets sent, maybe not yet applied
         self._sent = 0
         self._previous: Pose | None = None
@@ -69,6 +78,9 @@ class Agent:
     def step(self, p: Perception) -> Decision:
         ctx = self.ctx
         version = self.map.version
+        if self.t0 is None:
+            self.t0 = p.t
+        ctx.elapsed = p.t - self.t0
         pose = p.pose
         self._pending = [(n, off) for n, off in self._pending if n > p.offset_seq]
         for _n, off in self._pending:
@@ -96,6 +108,7 @@ class Agent:
                 ctx.report_offset(corrected)
         self._track_cells()
         self.surveyor.observe(self.map, p, ctx.pose, ctx.still_cycles)
+        self._watch(p.t)
         phase_before = ctx.phase
         targets, snapshot = self.arbiter.tick(ctx)
         if ctx.phase is not phase_before:
@@ -126,6 +139,33 @@ class Agent:
         elif ctx.phase is Phase.RETURNING and self.return_trail and self.return_trail[-1] != cell:
             self.return_trail.append(cell)
 
+    def _watch(self, t: float) -> None:
+        """The progress watchdog: no new cell, phase or path step for ``stall_s`` → recover."""
+        ctx, cfg = self.ctx, self.config.watchdog
+        if not cfg.enabled or ctx.phase.finished:
+            return
+        # Progress: a new cell, a phase change, something new on the map, or a
+        # step along the current path.  Re-planning the same path is not.
+        key = (ctx.path_version, len(ctx.path))
+        stepped = self._path_key is not None and (
+            key[0] == self._path_key[0] and key[1] < self._path_key[1]
+        )
+        self._path_key = key
+        progress = (len(self.trail), ctx.phase.value, self.map.version)
+        if progress != self._progress or stepped or ctx.recovering:
+            self._progress, self._progress_at = progress, t
+            return
+        if t - self._progress_at < cfg.stall_s:
+            return
+        self.recoveries += 1
+        ctx.recovering = True
+        self._progress_at = t
+        self.localiser.doubt()  # let the walls pull a wrong pose back
+        ctx.log(
+            f"watchdog: no progress for {cfg.stall_s:.0f} s at {ctx.cell}; "
+            f"recovery {self.recoveries}"
+        )
+
     def _phase_changed(self, before: Phase, t: float) -> None:
         ctx = self.ctx
         if before is Phase.SEARCHING and ctx.target_cell is not None:
@@ -133,6 +173,46 @@ class Agent:
         if ctx.phase is Phase.RETURNING:
             assert ctx.target_cell is not None
             self.return_trail = [ctx.target_cell]
+            self.return_started_at = t
+            route = path_home(self.map, ctx.cell, heading=ctx.heading)
+            self.return_estimate_s = (
+                ctx.timer.route_s(route.cells, ctx.heading) if route is not None else None
+            )
+        if ctx.phase.finished:
+            self.finished_at = t
+
+    def phase_times(self) -> dict[str, float | None]:
+        """Robot seconds per phase: what competitors are ranked by."""
+        t0 = self.t0
+        if t0 is None:
+            return {"to_target_s": None, "proving_s": None, "return_s": None}
+
+        def span(a: float | None, b: float | None) -> float | None:
+            return None if a is None or b is None else round(b - a, 3)
+
+        end = self.finished_at
+        return {
+            "to_target_s": span(t0, self.found_target_at),
+            "proving_s": span(self.found_target_at, self.return_started_at),
+            "return_s": span(self.return_started_at, end),
+        }
+
+    def budget_status(self) -> dict[str, object]:
+        """The clock as a competitor reads it: elapsed, left, per phase, does the proof fit."""
+        ctx = self.ctx
+        left = ctx.time_left
+        home = path_home(self.map, ctx.cell, heading=ctx.heading)
+        home_s = ctx.timer.route_s(home.cells, ctx.heading) if home is not None else None
+        return {
+            "elapsed_s": round(ctx.elapsed, 2),
+            "limit_s": self.config.budget.time_limit_s,
+            "left_s": None if left is None else round(left, 2),
+            "home_estimate_s": None if home_s is None else round(home_s, 1),
+            "fits": None if left is None or home_s is None else ctx.fits(home_s),
+            "proof": ctx.proof.value if ctx.proof is not None else None,
+            "recoveries": self.recoveries,
+            **self.phase_times(),
+        }
 
     @property
     def return_cells(self) -> int:

@@ -196,6 +196,15 @@ class Localiser:
             return pose
         return Pose(x, y, math.remainder(th, math.tau))
 
+    def doubt(self) -> None:
+        """Forget most of the confidence: the next wall ranges weigh far more than odometry."""
+        cfg = self.config
+        self.P = [[v * cfg.reacquire_inflation for v in row] for row in self.P]
+        limit = cfg.max_doubt_m**2
+        for i in (0, 1):
+            self.P[i][i] = max(self.P[i][i], min(limit, 4 * self.P[i][i]))
+        self.reacquired += 1
+
     @property
     def sigma(self) -> tuple[float, float, float]:
         return tuple(math.sqrt(max(0.0, self.P[i][i])) for i in range(3))  # type: ignore[return-value]

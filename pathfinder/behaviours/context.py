@@ -16,6 +16,7 @@ from enum import StrEnum
 from pathfinder.filters import Perception
 from pathfinder.gridmap import GridMap
 from pathfinder.motion import Motion
+from pathfinder.route_timing import RouteTimer
 from pathfinder.runtime.agent_config import AgentConfig
 from pathfinder.types import Cell, Heading, Pose
 
@@ -32,6 +33,14 @@ class Phase(StrEnum):
         return self in (Phase.HOME, Phase.EXHAUSTED)
 
 
+class ProofStatus(StrEnum):
+    """How the route home was chosen (the summary's ``proof``)."""
+
+    COMPLETE = "complete"  # explored until the known route was provably the shortest
+    NOT_NEEDED = "not needed"  # proven the moment the target was found
+    CUT_SHORT = "cut short"  # the time budget ran short: home by the best known route
+
+
 @dataclass
 class Context:
     config: AgentConfig
@@ -44,12 +53,16 @@ class Context:
     target_cell: Cell | None = None
     still_cycles: int = 0  # consecutive cycles the odometry shows neither moving nor turning
     resting_cycles: int = 0  # consecutive cycles without moving (turning allowed)
+    elapsed: float = 0.0  # robot seconds since the run's first perception
+    proof: ProofStatus | None = None
+    recovering: bool = False  # the watchdog saw no progress: Recover takes over
     speed: float = 0.0  # m/s along the ground, from the last two poses
     omega: float = 0.0  # rad/s, counter-clockwise, from the last two poses
     path_version: int = 0  # bumped by set_path, so FollowPath knows a new path from an old one
     log_lines: list[str] = field(default_factory=list)
     _offsets: list[Pose] = field(default_factory=list)
     motion: Motion = field(init=False)
+    timer: RouteTimer = field(init=False)
 
     def __post_init__(self) -> None:
         robot = self.config.robot
@@ -59,6 +72,20 @@ class Context:
             max_speed_mps=robot.max_speed_mps,
             wheel_base_m=robot.wheel_base_m,
         )
+        self.timer = RouteTimer.for_robot(
+            self.config.motion, robot, self.config.budget, self.config.cell_m
+        )
+
+    @property
+    def time_left(self) -> float | None:
+        """Robot seconds left before the competition's limit (None: no limit)."""
+        limit = self.config.budget.time_limit_s
+        return None if limit is None else limit - self.elapsed
+
+    def fits(self, seconds: float) -> bool:
+        """Whether ``seconds`` more of driving still leave the budget's margin."""
+        left = self.time_left
+        return left is None or seconds + self.config.budget.margin_s <= left
 
     @property
     def cell_m(self) -> float:

@@ -22,16 +22,23 @@ class CorrectPosition(Behaviour):
         super().__init__()
         self.cell: Cell | None = None
         self.leg: Leg | None = None
+        self.done_in: Cell | None = None  # corrected here already: not again until we leave
 
     def test(self, ctx: Context) -> bool:
         if self.state != "idle":
             return True
+        if self.done_in is not None and self.done_in != ctx.cell:
+            self.done_in = None
         return (
-            ctx.resting_cycles >= ctx.config.behaviours.correct_rest_cycles
+            self.done_in is None
+            and ctx.still_cycles >= ctx.config.behaviours.correct_rest_cycles
             and ctx.off_centre() > ctx.config.behaviours.correct_threshold_m
         )
 
     def initialise(self, ctx: Context) -> None:
+        self._begin(ctx)
+
+    def _begin(self, ctx: Context) -> None:
         self.cell = ctx.cell
         self.state = "centring"
         ctx.log(f"CorrectPosition: {ctx.off_centre() * 100:.1f} cm off the centre of {self.cell}")
@@ -43,8 +50,11 @@ class CorrectPosition(Behaviour):
         super().reset()
         self.cell = None
         self.leg = None
+        self.done_in = None
 
     def execute(self, ctx: Context) -> WheelTargets:
+        if self.state == "idle":  # finished last cycle and wanted again at once
+            self._begin(ctx)
         cell = self.cell or ctx.cell
         if self.state == "centring":
             targets, done = self._centre(ctx, cell)
@@ -54,7 +64,9 @@ class CorrectPosition(Behaviour):
             self.state = "squaring"
         targets, done = rotate_in_place(ctx.pose.theta, ctx.heading.angle, ctx.motion)
         if done:
+            done_in = self.cell
             self.reset()
+            self.done_in = done_in
             return STOP
         return targets
 

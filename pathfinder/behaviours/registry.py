@@ -7,6 +7,7 @@ from pathfinder.behaviours.base import Behaviour
 from pathfinder.behaviours.correct_position import CorrectPosition
 from pathfinder.behaviours.explore_labyrinth import ExploreLabyrinth
 from pathfinder.behaviours.follow_path import FollowPath
+from pathfinder.behaviours.recover import Recover
 from pathfinder.behaviours.return_home import ReturnHome
 from pathfinder.behaviours.stop_at_beacon_area import StopAtBeaconArea
 from pathfinder.behaviours.stop_at_starting_position import StopAtStartingPosition
@@ -16,6 +17,7 @@ BEHAVIOURS: dict[str, type[Behaviour]] = {
     for cls in (
         StopAtBeaconArea,
         StopAtStartingPosition,
+        Recover,
         AvoidCollision,
         CorrectPosition,
         FollowPath,

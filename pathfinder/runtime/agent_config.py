@@ -172,6 +172,7 @@ class BehaviourConfig(_Model):
     searching: tuple[str, ...] = Field(
         default=(
             "StopAtBeaconArea",
+            "Recover",
             "AvoidCollision",
             "CorrectPosition",
             "FollowPath",
@@ -182,12 +183,44 @@ class BehaviourConfig(_Model):
     returning: tuple[str, ...] = Field(
         default=(
             "StopAtStartingPosition",
+            "Recover",
             "AvoidCollision",
             "CorrectPosition",
             "FollowPath",
             "ReturnHome",
         ),
         description="priority list on the way home, highest first",
+    )
+
+
+class BudgetConfig(_Model):
+    """The competition's clock: plan every leg to be home before it."""
+
+    time_limit_s: float | None = Field(
+        None,
+        gt=0,
+        description="robot seconds the run may take (CiberRato: its SimTime); the robot plans "
+        "to be home before it, cutting the proof short if it must; unset: no limit to plan for",
+    )
+    margin_s: float = Field(5.0, ge=0, description="kept in reserve beyond the estimates")
+    estimate_factor: float = Field(
+        1.3, ge=1, description="route time estimates are stretched by this (err on the slow side)"
+    )
+
+
+class WatchdogConfig(_Model):
+    """Progress watchdog: a robot that makes no progress recovers instead of waiting."""
+
+    enabled: bool = True
+    stall_s: float = Field(
+        20.0, gt=0, description="no new cell, phase change or path step for this long is a stall"
+    )
+    settle_cycles: int = Field(
+        8, ge=1, description="cycles standing still while walls re-localise the pose"
+    )
+    backoff_m: float = Field(0.06, ge=0, description="reverse this far when a wall is in front")
+    backoff_front_cm: float = Field(
+        16.0, description="back off only when the front reading is below this"
     )
 
 
@@ -253,6 +286,8 @@ class AgentConfig(_Model):
     localiser: LocaliserConfig = LocaliserConfig()
     behaviours: BehaviourConfig = BehaviourConfig()
     tracking: TrackingConfig = TrackingConfig()
+    budget: BudgetConfig = BudgetConfig()
+    watchdog: WatchdogConfig = WatchdogConfig()
     runtime: RuntimeConfig = RuntimeConfig()
     arena: RobotArenaConfig = RobotArenaConfig()
 

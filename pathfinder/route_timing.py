@@ -1,0 +1,89 @@
+"""How long a route will take the robot: the time budget's estimates.
+
+A competitor's question before every leg is "can I still do this and be home
+in time?".  The answer needs a time per route, not a cell count: the robot
+runs a straight at cruise speed but pays for every start, stop and turn.  The
+estimate follows the motion module's own model — straights accelerate at the
+slew limit, brake with ``brake_share`` of it, turns in place spin up and down
+the same way — and is then stretched by ``BudgetConfig.estimate_factor``, so
+it errs on the slow side (it is a promise to be home, not a forecast).
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+from pathfinder.config import RobotConfig
+from pathfinder.runtime.agent_config import BudgetConfig, MotionConfig
+from pathfinder.types import Cell, Heading
+
+
+@dataclass(frozen=True, slots=True)
+class RouteTimer:
+    cell_m: float
+    cruise_mps: float
+    accel_mps2: float  # what the slew limiter allows
+    brake_mps2: float  # what the braking profiles plan with
+    half_base_m: float
+    turn_max_mps: float  # wheel speed of a fast in-place turn
+    factor: float
+
+    @classmethod
+    def for_robot(
+        cls, motion: MotionConfig, robot: RobotConfig, budget: BudgetConfig, cell_m: float
+    ) -> RouteTimer:
+        units_per_mps = 100.0 / robot.max_speed_mps
+        accel = motion.slew_step / (robot.cycle_ms / 1000.0) / units_per_mps
+        return cls(
+            cell_m=cell_m,
+            cruise_mps=motion.cruise / units_per_mps,
+            accel_mps2=accel,
+            brake_mps2=accel * motion.brake_share,
+            half_base_m=robot.wheel_base_m / 2,
+            turn_max_mps=motion.rotate_max / units_per_mps,
+            factor=budget.estimate_factor,
+        )
+
+    def straight_s(self, distance_m: float) -> float:
+        """Rest to rest over ``distance_m``: accelerate, cruise if there is room, brake."""
+        if distance_m <= 0:
+            return 0.0
+        a, b, v = self.accel_mps2, self.brake_mps2, self.cruise_mps
+        ramps = v * v / (2 * a) + v * v / (2 * b)
+        if ramps >= distance_m:  # never reaches cruise: a triangle
+            peak = math.sqrt(2 * distance_m / (1 / a + 1 / b))
+            return peak / a + peak / b
+        return v / a + v / b + (distance_m - ramps) / v
+
+    def turn_s(self, quarter_turns: int) -> float:
+        """An in-place turn of ``quarter_turns`` × 90°, rest to rest."""
+        if quarter_turns == 0:
+            return 0.0
+        wheel_m = abs(quarter_turns) * math.pi / 2 * self.half_base_m
+        a, b, v = self.accel_mps2, self.brake_mps2, self.turn_max_mps
+        ramps = v * v / (2 * a) + v * v / (2 * b)
+        if ramps >= wheel_m:
+            peak = math.sqrt(2 * wheel_m / (1 / a + 1 / b))
+            return peak / a + peak / b
+        return v / a + v / b + (wheel_m - ramps) / v
+
+    def route_s(self, cells: Sequence[Cell], heading: Heading | None = None) -> float:
+        """Seconds to drive ``cells`` (first = where the robot is) facing ``heading`` at the start."""
+        if len(cells) < 2:
+            return 0.0
+        total = 0.0
+        facing = heading
+        run = 0
+        for a, b in itertools.pairwise(cells):
+            step = Heading.between(a, b)
+            if facing is not None and step is not facing:
+                total += self.straight_s(run * self.cell_m)
+                run = 0
+                total += self.turn_s(2 if step is facing.opposite else 1)
+            facing = step
+            run += 1
+        total += self.straight_s(run * self.cell_m)
+        return total * self.factor
