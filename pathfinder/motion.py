@@ -9,6 +9,7 @@ pace, the other follows in proportion), which keeps the odometry honest.
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass
 from enum import StrEnum
@@ -257,3 +258,111 @@ class SlewLimiter:
         self.left += dl * scale
         self.right += dr * scale
         return round(self.left), round(self.right)
+
+
+class PathDriver:
+    """Drive a polyline of cell centres without stopping at its corners (pure pursuit).
+
+    The robot steers towards a point ``lookahead_m`` ahead along the path, so at a
+    corner it swings round in a short arc instead of braking to a stop, turning
+    on the spot and accelerating again, which costs well over a second a turn.
+    Speed is capped three ways: cruise, what can still stop at the path's end,
+    and what can still slow to ``corner_speed`` at the next corner.  From rest
+    and facing far off the path (the start of a route, a U-turn), it turns in
+    place first.
+    """
+
+    def __init__(self, points: list[tuple[float, float]]) -> None:
+        if len(points) < 2:
+            raise ValueError("a path needs at least two points")
+        self.points = points
+        self.index = 0  # the segment points[index] → points[index + 1] being driven
+        self.arrived = False
+        self.turning = True  # from rest: square up first if facing far off
+
+    @property
+    def goal(self) -> tuple[float, float]:
+        return self.points[-1]
+
+    def replace_tail(self, points: list[tuple[float, float]]) -> None:
+        """A new path from the same start: keep the progress along the common part."""
+        self.points = points
+        self.index = min(self.index, len(points) - 2)
+        self.arrived = False
+
+    def _project(self, x: float, y: float) -> tuple[float, float, float]:
+        """Along-distance on the current segment, its length, and the signed cross error."""
+        (ax, ay), (bx, by) = self.points[self.index], self.points[self.index + 1]
+        length = math.hypot(bx - ax, by - ay)
+        ux, uy = (bx - ax) / length, (by - ay) / length
+        along = (x - ax) * ux + (y - ay) * uy
+        cross = -(x - ax) * uy + (y - ay) * ux
+        return along, length, cross
+
+    def _point_ahead(self, along: float, distance: float) -> tuple[float, float]:
+        i, s = self.index, along + distance
+        while True:
+            (ax, ay), (bx, by) = self.points[i], self.points[i + 1]
+            length = math.hypot(bx - ax, by - ay)
+            if s <= length or i + 2 >= len(self.points):
+                s = min(s, length)
+                return ax + (bx - ax) * s / length, ay + (by - ay) * s / length
+            s -= length
+            i += 1
+
+    def _remaining(self, along: float) -> tuple[float, float]:
+        """Distance left to the next corner and to the end of the path."""
+        to_corner = math.hypot(
+            self.points[self.index + 1][0] - self.points[self.index][0],
+            self.points[self.index + 1][1] - self.points[self.index][1],
+        ) - along
+        total = to_corner
+        for (ax, ay), (bx, by) in itertools.pairwise(self.points[self.index + 1 :]):
+            total += math.hypot(bx - ax, by - ay)
+        corner = to_corner if self.index + 2 < len(self.points) else math.inf
+        return corner, total
+
+    def step(
+        self,
+        pose: Pose,
+        motion: Motion,
+        *,
+        wheel_base_m: float,
+        omega: float = 0.0,
+        speed_mps: float = 0.0,
+    ) -> WheelTargets:
+        cfg = motion.config
+        if self.arrived:
+            return STOP
+        along, length, _cross = self._project(pose.x, pose.y)
+        while self.index + 2 < len(self.points) and along >= length - cfg.corner_switch_m:
+            self.index += 1
+            along, length, _cross = self._project(pose.x, pose.y)
+        to_corner, to_end = self._remaining(along)
+        gx, gy = self.goal
+        if to_end <= cfg.arrive_m or math.hypot(gx - pose.x, gy - pose.y) <= cfg.arrive_m:
+            self.arrived = True
+            return STOP
+        px, py = self._point_ahead(along, cfg.lookahead_m)
+        alpha = wrap_angle(math.atan2(py - pose.y, px - pose.x) - pose.theta)
+        if self.turning or abs(alpha) > cfg.pursuit_turn_rad:
+            self.turning = True
+            if speed_mps > cfg.turn_below_mps:
+                return STOP
+            targets, done = rotate_in_place(pose.theta, pose.theta + alpha, motion)
+            if not done and abs(alpha) > cfg.rotate_first_rad:
+                return targets
+            self.turning = False
+        lead = speed_mps * cfg.brake_lead_s
+        speed = min(
+            cfg.cruise,
+            cfg.min_drive + motion.stopping_speed(to_end - cfg.arrive_m - lead),
+            cfg.corner_speed + motion.stopping_speed(to_corner - cfg.corner_switch_m - lead),
+        )
+        lookahead = math.hypot(px - pose.x, py - pose.y)
+        curvature = 2.0 * math.sin(alpha) / max(lookahead, 1e-3)
+        spread = curvature * wheel_base_m / 2.0
+        # the outer wheel must stay within cruise; the inner slows down instead
+        speed = min(speed, cfg.cruise / (1.0 + abs(spread)))
+        left, right = speed * (1.0 - spread), speed * (1.0 + spread)
+        return WheelTargets(left, right).clamped()

@@ -71,7 +71,7 @@ class RouteTimer:
         return v / a + v / b + (wheel_m - ramps) / v
 
     def route_s(self, cells: Sequence[Cell], heading: Heading | None = None) -> float:
-        """Seconds to drive ``cells`` (first = where the robot is) facing ``heading`` at the start."""
+        """Seconds to drive ``cells`` (the first is where the robot is, facing ``heading``)."""
         if len(cells) < 2:
             return 0.0
         total = 0.0

@@ -28,6 +28,13 @@ def run_summary(session: Session, outcome: str) -> dict[str, Any]:
             if agent.found_target_at is not None and arb is not None and arb.t0 is not None
             else None
         ),
+        "phase_times": agent.phase_times(),
+        "proof": agent.ctx.proof.value if agent.ctx.proof is not None else None,
+        "return_estimate_s": (
+            round(agent.return_estimate_s, 1) if agent.return_estimate_s is not None else None
+        ),
+        "time_limit_s": arb.time_limit if arb else None,
+        "recoveries": agent.recoveries,
         "wall_time_s": round(session.wall_time, 3),
         "speed_factor": round(sim_time / session.wall_time, 1) if session.wall_time else None,
         "cpu_speed_factor": round(sim_time / session.cpu_time, 1) if session.cpu_time else None,

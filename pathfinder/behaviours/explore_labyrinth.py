@@ -21,9 +21,9 @@ import itertools
 from collections.abc import Callable
 
 from pathfinder.behaviours.base import Behaviour
-from pathfinder.behaviours.context import Context, Phase
+from pathfinder.behaviours.context import Context, Phase, ProofStatus
 from pathfinder.motion import STOP, Leg, LegPhase, WheelTargets, rotate_in_place
-from pathfinder.planner import path_between, prove_route, shortest_path
+from pathfinder.planner import Path, path_between, prove_route, shortest_path
 from pathfinder.survey import FRONT
 from pathfinder.types import Cell, EdgeState, Heading
 
@@ -42,6 +42,7 @@ class ExploreLabyrinth(Behaviour):
         self.settled = 0
         self.leg: Leg | None = None
         self.direction: Heading | None = None
+        self._proof_started = False
 
     def reset(self) -> None:
         self.__init__()  # type: ignore[misc]
@@ -159,10 +160,13 @@ class ExploreLabyrinth(Behaviour):
         assert target is not None
         turn_cost = ctx.config.behaviours.turn_cost
         proof = prove_route(gmap, [target], turn_cost=turn_cost)
-        if proof.proven:
+        if ctx.proof is None and proof.proven:
+            ctx.proof = ProofStatus.COMPLETE if self._proof_started else ProofStatus.NOT_NEEDED
+        self._proof_started = True
+        if ctx.proof is not None:
             if here == target and ctx.off_centre() <= ctx.config.behaviours.home_tolerance_m:
                 assert proof.known is not None
-                ctx.log(f"route home proven shortest: {proof.known.moves} cells")
+                ctx.log(f"route home {ctx.proof.value}: {proof.known.moves} cells")
                 ctx.phase = Phase.RETURNING
                 return STOP
             route = path_between(gmap, here, target, heading=ctx.heading, turn_cost=turn_cost)
@@ -190,17 +194,44 @@ class ExploreLabyrinth(Behaviour):
             return any(cc == c for (cc, _h) in wanted)
 
         route = shortest_path(gmap, [here], goal, heading=ctx.heading, turn_cost=turn_cost)
+        if route is not None and not self._fits(ctx, route.cells, proof.known):
+            ctx.proof = ProofStatus.CUT_SHORT
+            ctx.log(
+                f"proof cut short at {ctx.elapsed:.0f} s: exploring {route.cells[-1]} would not "
+                f"leave time to be home; returning by the best known route"
+            )
+            return STOP
         if route is None or route.moves == 0:
             # nothing on the optimistic route is reachable yet: explore anything
             route = shortest_path(
                 gmap, [here], self._frontier(ctx, lambda _c: True), heading=ctx.heading
             )
             if route is None:
-                ctx.log("ExploreLabyrinth: cannot prove the route; returning by the known one")
-                ctx.phase = Phase.RETURNING
+                # Nothing left to explore that the robot can reach: no route it
+                # could ever drive is shorter than the known one.
+                ctx.log("ExploreLabyrinth: everything reachable explored; the known route stands")
+                ctx.proof = ProofStatus.COMPLETE
                 return STOP
         ctx.set_path(list(route.cells[1:]) or [here], "prove")
         return STOP
+
+    @staticmethod
+    def _fits(ctx: Context, leg: tuple[Cell, ...], home: Path | None) -> bool:
+        """Whether driving ``leg``, back to the target and then home still beats the limit."""
+        if ctx.time_left is None:
+            return True
+        target = ctx.target_cell
+        assert target is not None
+        timer = ctx.timer
+        seconds = timer.route_s(leg, ctx.heading)
+        back = path_between(ctx.map, leg[-1], target)
+        if back is not None:
+            seconds += timer.route_s(
+                back.cells, Heading.between(leg[-2], leg[-1]) if len(leg) > 1 else None
+            )
+        if home is not None:
+            seconds += timer.route_s(home.cells)
+        return ctx.fits(seconds)
 
     # -- helpers ----------------------------------------------------------------------
 

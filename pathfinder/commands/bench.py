@@ -18,6 +18,7 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 from typing import Any
 
+from pathfinder.commands.run import add_agent_arguments, agent_config
 from pathfinder.config import NoisePreset
 from pathfinder.errors import UsageError
 from pathfinder.maze_files import builtin_names, resolve_maze
@@ -41,6 +42,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         default="proven",
         help="comma-separated strategies to compare: proven, paper (default proven)",
     )
+    add_agent_arguments(p, strategy=False)
     p.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="parallel processes")
     p.add_argument("--max-sim-time", type=float, default=None, metavar="SECONDS")
     p.add_argument("--out", metavar="FILE", help="write every run's summary to this JSON report")
@@ -77,13 +79,20 @@ def label(spec: str) -> str:
 
 
 def one_run(
-    maze_spec: str, seed: int, noise: str, strategy: str, max_sim_time: float | None
+    maze_spec: str,
+    seed: int,
+    noise: str,
+    strategy: str,
+    max_sim_time: float | None,
+    base: dict[str, Any] | None = None,
 ) -> dict[str, Any]:
     from pathfinder.commands.run import headless_run
     from pathfinder.runtime.source import SimSource
 
     maze = resolve_maze(maze_spec)
-    config = AgentConfig(strategy=Strategy(strategy))
+    config = AgentConfig.model_validate(base or {}).model_copy(
+        update={"strategy": Strategy(strategy)}
+    )
     if max_sim_time is not None:
         config = config.model_copy(
             update={"runtime": config.runtime.model_copy(update={"max_sim_time_s": max_sim_time})}
@@ -112,8 +121,11 @@ def handle(args: argparse.Namespace) -> int:
         raise UsageError("--seeds and --jobs must be at least 1")
     if args.max_sim_time is not None and not args.max_sim_time > 0:
         raise UsageError("--max-sim-time must be positive")
+    # the bench's --strategy is a list to compare; the rest configures every run alike
+    shared = argparse.Namespace(config=args.config, time_limit=args.time_limit)
+    base = agent_config(shared).model_dump(mode="json")
     jobs = [
-        (m, seed, args.noise, s, args.max_sim_time)
+        (m, seed, args.noise, s, args.max_sim_time, base)
         for s in strategies
         for m in mazes
         for seed in range(1, args.seeds + 1)
@@ -145,12 +157,26 @@ def _progress(done: int, total: int) -> None:
     sys.stderr.flush()
 
 
+def _median(values: list[float]) -> float:
+    return statistics.median(values) if values else float("nan")
+
+
+def _phase(rows: list[dict[str, Any]], key: str) -> float:
+    return _median([v for r in rows if (v := (r.get("phase_times") or {}).get(key)) is not None])
+
+
 def aggregate(rows: list[dict[str, Any]]) -> dict[str, Any]:
+    """One table row: what a competitor tuning the agent compares, robot time first."""
     home = [r for r in rows if r["outcome"] == "home"]
     ratios = [
         r["return_cells"] / r["shortest_return_cells"]
         for r in home
         if r.get("shortest_return_cells")
+    ]
+    per_cell = [
+        r["sim_time_s"] / moved
+        for r in home
+        if (moved := r["explore_cells"] + r["prove_cells"] + r["return_cells"])
     ]
     return {
         "runs": len(rows),
@@ -160,19 +186,30 @@ def aggregate(rows: list[dict[str, Any]]) -> dict[str, Any]:
         "explore_cells": statistics.fmean(r["explore_cells"] for r in rows),
         "prove_cells": statistics.fmean(r["prove_cells"] for r in rows),
         "sim_time_s": statistics.fmean(r["sim_time_s"] for r in rows),
+        "median_s": _median([r["sim_time_s"] for r in rows]),
+        "to_target_s": _phase(rows, "to_target_s"),
+        "proving_s": _phase(rows, "proving_s"),
+        "return_s": _phase(rows, "return_s"),
+        "s_per_cell": _median(per_cell),
+        "collisions": sum(r.get("collisions", 0) for r in rows),
+        "recoveries": sum(r.get("recoveries", 0) for r in rows),
+        "cut_short": sum(1 for r in rows if r.get("proof") == "cut short"),
         "map_errors": sum(len(r.get("map_errors", [])) for r in rows),
         "speed": statistics.fmean(r["speed_factor"] or 0 for r in rows),
     }
 
 
 def format_table(results: list[dict[str, Any]]) -> str:
+    """Medians of robot time (seconds), in total and per phase, beside home rate and accuracy."""
     groups: dict[tuple[str, str], list[dict[str, Any]]] = defaultdict(list)
     for r in results:
         groups[(r["strategy"], r["maze"])].append(r)
         groups[(r["strategy"], "ALL")].append(r)
     head = (
-        f"{'strategy':8} {'maze':16} {'runs':>4} {'home':>6} {'ret/short':>9} {'worst':>6} "
-        f"{'explore':>8} {'prove':>6} {'sim s':>7} {'map err':>7} {'speed':>7}"
+        f"{'strategy':8} {'maze':16} {'runs':>4} {'home':>5} {'ret/short':>9} {'worst':>5} "
+        f"{'explore':>7} {'prove':>6} {'robot s':>7} {'target':>6} {'proving':>7} "
+        f"{'return':>6} {'s/cell':>6} {'coll':>4} {'recov':>5} {'cut':>3} {'map err':>7} "
+        f"{'speed':>6}"
     )
     lines = [head, "-" * len(head)]
     for (strategy, maze), rows in sorted(
@@ -180,8 +217,16 @@ def format_table(results: list[dict[str, Any]]) -> str:
     ):
         a = aggregate(rows)
         lines.append(
-            f"{strategy:8} {maze:16} {a['runs']:>4} {a['success']:>6.0%} {a['return_ratio']:>9.3f} "
-            f"{a['return_ratio_max']:>6.2f} {a['explore_cells']:>8.1f} {a['prove_cells']:>6.1f} "
-            f"{a['sim_time_s']:>7.0f} {a['map_errors']:>7} {a['speed']:>6.0f}x"
+            f"{strategy:8} {maze:16} {a['runs']:>4} {a['success']:>5.0%} "
+            f"{a['return_ratio']:>9.3f} {a['return_ratio_max']:>5.2f} "
+            f"{a['explore_cells']:>7.1f} {a['prove_cells']:>6.1f} {a['median_s']:>7.1f} "
+            f"{a['to_target_s']:>6.1f} {a['proving_s']:>7.1f} {a['return_s']:>6.1f} "
+            f"{a['s_per_cell']:>6.2f} {a['collisions']:>4} {a['recoveries']:>5} "
+            f"{a['cut_short']:>3} {a['map_errors']:>7} {a['speed']:>5.0f}x"
         )
+    lines.append(
+        "robot s, target, proving, return, s/cell: medians of robot time (s/cell over the "
+        "cells moved, home runs); coll, recov, cut: totals (collisions, watchdog recoveries, "
+        "proofs cut short by the time limit)"
+    )
     return "\n".join(lines)

@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import asyncio
 import json
+import math
 import sys
 from collections.abc import Awaitable, Callable
 from typing import Any
@@ -36,20 +37,33 @@ def add_sim_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--noise", choices=[n.value for n in NoisePreset], default="default")
 
 
-def add_agent_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument(
-        "--strategy",
-        choices=[s.value for s in Strategy],
-        default=None,
-        help="proven (default): come home by a route proven shortest; paper: known map only",
-    )
+def add_agent_arguments(p: argparse.ArgumentParser, *, strategy: bool = True) -> None:
+    if strategy:
+        p.add_argument(
+            "--strategy",
+            choices=[s.value for s in Strategy],
+            default=None,
+            help="proven (default): come home by a route proven shortest; paper: known map only",
+        )
     p.add_argument("--config", metavar="FILE", help="agent configuration, TOML or JSON")
+    p.add_argument(
+        "--time-limit",
+        type=float,
+        metavar="SECONDS",
+        help="the competition's time: be home before it, cutting the proof short if needed "
+        "(budget.time_limit_s)",
+    )
 
 
 def agent_config(args: argparse.Namespace, **overrides: Any) -> AgentConfig:
     config = load_agent_config(args.config) if getattr(args, "config", None) else AgentConfig()
     if getattr(args, "strategy", None):
         overrides["strategy"] = Strategy(args.strategy)
+    limit = getattr(args, "time_limit", None)
+    if limit is not None:
+        if not (math.isfinite(limit) and limit > 0):
+            raise _usage("--time-limit must be a positive number of seconds")
+        overrides["budget"] = config.budget.model_copy(update={"time_limit_s": limit})
     return config.model_copy(update=overrides) if overrides else config
 
 

@@ -73,6 +73,18 @@ class MotionConfig(_Model):
     steer_max_rad: float = Field(
         0.6, gt=0, description="while rolling, steer out heading errors up to this; turn beyond"
     )
+    corner_speed: float = Field(
+        40.0, gt=0, description="speed through a corner of a known path (pure pursuit arc)"
+    )
+    lookahead_m: float = Field(
+        0.16, gt=0, description="pure pursuit aims this far ahead along the path"
+    )
+    corner_switch_m: float = Field(
+        0.12, ge=0, description="start the next segment of a path this far before its corner"
+    )
+    pursuit_turn_rad: float = Field(
+        1.6, gt=0, description="facing further than this off the path, turn in place first"
+    )
     arrive_m: float = Field(0.02, description="a waypoint is reached within this distance")
     align_rad: float = Field(0.03, description="a rotation is done within this heading error")
     reverse_speed: float = Field(15.0, description="backing-off speed of AvoidCollision")

@@ -52,7 +52,11 @@ class ArbiterActor:
         self.outcome: str | None = None
         self.done = asyncio.Event()
         arena = agent.arena
-        self.time_limit = config.time_limit(arena.width * arena.height)
+        # The competition's limit, when there is one, is also when the run ends.
+        budget = agent.config.budget.time_limit_s
+        self.time_limit = (
+            budget if budget is not None else config.time_limit(arena.width * arena.height)
+        )
         self._path_key: tuple[int, int] = (0, 0)
 
     async def run(self) -> None:
@@ -104,6 +108,7 @@ class ArbiterActor:
                 **decision.snapshot.to_json(),
                 "pose": {"x": pose.x, "y": pose.y, "theta": pose.theta},
                 "cell": list(self.agent.ctx.cell),
+                "budget": self.agent.budget_status(),
                 "true_pose": None
                 if true is None
                 else {"x": true.x, "y": true.y, "theta": true.theta},
