@@ -26,9 +26,9 @@ from pathfinder.config import NoiseConfig, SimConfig
 from pathfinder.link.codec import Decoder, encode
 from pathfinder.link.endpoints import PtyEndpoint
 from pathfinder.link.firmware import Firmware
-from pathfinder.link.messages import CommandAck, CommandMsg, Hello, HelloAck, Sensors
 from pathfinder.link.serial_connection import SerialConnection
-from pathfinder.maze_files import resolve_maze
+from pathfinder.link.wire_messages import CommandAck, CommandMsg, Hello, HelloAck, Sensors
+from pathfinder.maze.files import resolve_maze
 from pathfinder.sim.connection import SimConnection
 from pathfinder.sim.robot import SimRobot
 

@@ -17,13 +17,13 @@ import statistics
 import sys
 import timeit
 
+from pathfinder.agent.gridmap import GridMap
+from pathfinder.agent.planner import nearest_unexplored, path_home, prove_route
 from pathfinder.commands.bench import aggregate, run_jobs
-from pathfinder.commands.run import headless_run
-from pathfinder.gridmap import GridMap
-from pathfinder.maze_files import builtin_names, load_builtin
-from pathfinder.mazegen import generate_maze
-from pathfinder.planner import nearest_unexplored, path_home, prove_route
-from pathfinder.runtime.agent_config import AgentConfig
+from pathfinder.maze.files import builtin_names, load_builtin
+from pathfinder.maze.generate import generate_maze
+from pathfinder.runtime.headless import headless_run
+from pathfinder.runtime.run_config import RunConfig
 from pathfinder.runtime.source import SimSource
 from pathfinder.types import EdgeState, Heading
 
@@ -44,7 +44,7 @@ def speed_and_latency(seeds: int) -> None:
     speeds, cpu_speeds, p50s, p99s = [], [], [], []
     for name in ("8x8-loops-a", "8x8-open", "lab-8x8", "16x16-loops"):
         for seed in range(1, seeds + 1):
-            s = asyncio.run(headless_run(SimSource(load_builtin(name), seed=seed), AgentConfig()))
+            s = asyncio.run(headless_run(SimSource(load_builtin(name), seed=seed), RunConfig()))
             lat = s["latency"]
             speeds.append(s["speed_factor"])
             cpu_speeds.append(s["cpu_speed_factor"])

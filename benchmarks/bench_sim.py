@@ -20,9 +20,9 @@ import sys
 import time
 
 from pathfinder.config import SimConfig
-from pathfinder.maze import Maze
-from pathfinder.maze_files import load_builtin
-from pathfinder.mazegen import generate_maze
+from pathfinder.maze.files import load_builtin
+from pathfinder.maze.generate import generate_maze
+from pathfinder.maze.model import Maze
 from pathfinder.sim.world import World
 from pathfinder.types import wrap_angle
 
@@ -39,17 +39,16 @@ def record_commands(maze: Maze, config: SimConfig, cycles: int) -> list[tuple[in
     generator only: it may peek at the truth), turning on the spot at corners."""
     world = World(maze, config, SEED)
     rng = random.Random(SEED)
-    cell_m = config.arena.cell_m
     commands: list[tuple[int, int]] = []
     here, goal = maze.start, maze.start
     for _ in range(cycles):
         world.read_sensors()  # unused, but it draws noise: replays must call it too
         pose = world.true_pose
-        gx, gy = (goal[0] + 0.5) * cell_m, (goal[1] + 0.5) * cell_m
+        gx, gy = config.arena.centre(goal)
         if math.hypot(gx - pose.x, gy - pose.y) < ARRIVED_M:
             options = [c for c in maze.open_neighbours(goal) if c != here] or [here]
             here, goal = goal, rng.choice(options)
-            gx, gy = (goal[0] + 0.5) * cell_m, (goal[1] + 0.5) * cell_m
+            gx, gy = config.arena.centre(goal)
         error = wrap_angle(math.atan2(gy - pose.y, gx - pose.x) - pose.theta)
         if abs(error) > TURN_RAD:
             turn = TURN_CMD if error > 0 else -TURN_CMD

@@ -35,7 +35,7 @@ from typing import Any
 
 import httpx
 
-from pathfinder.maze_files import load_builtin
+from pathfinder.maze.files import load_builtin
 from pathfinder.runtime.controller import Controller
 from pathfinder.runtime.source import SimSource
 from pathfinder.web.app import create_app
@@ -79,8 +79,9 @@ def period_stats(times: list[float]) -> dict[str, float]:
 # -- the client process --------------------------------------------------------
 
 
-async def _live_client(url: str, seconds: float, ready: asyncio.Event, go: asyncio.Event,
-                       counts: dict[str, float]) -> None:
+async def _live_client(
+    url: str, seconds: float, ready: asyncio.Event, go: asyncio.Event, counts: dict[str, float]
+) -> None:
     from websockets.asyncio.client import connect
 
     async with connect(url, subprotocols=["pathfinder.v1"], max_size=None) as ws:  # type: ignore[list-item]
@@ -143,8 +144,13 @@ def client_process(host: str, port: int, live: int, seconds: float, conn: Any) -
 def serve(args: argparse.Namespace) -> tuple[Controller, str, int, Any]:
     import uvicorn
 
-    source = SimSource(load_builtin(args.maze), seed=1, noise="default", mode="realtime",  # type: ignore[arg-type]
-                       speed=args.speed)
+    source = SimSource(
+        load_builtin(args.maze),
+        seed=1,
+        noise="default",
+        mode="realtime",  # type: ignore[arg-type]
+        speed=args.speed,
+    )
     controller = Controller(source)
     probe = PublishProbe(controller)
     app = create_app(controller, runs_dir=args.runs_dir)
@@ -164,8 +170,10 @@ def machine() -> str:
             model = next(ln.split(":", 1)[1].strip() for ln in fh if ln.startswith("model name"))
     except (OSError, StopIteration):
         model = platform.processor() or "unknown CPU"
-    return (f"{model}, {os.cpu_count()} logical CPUs, {platform.system()} {platform.release()}, "
-            f"Python {platform.python_version()}")
+    return (
+        f"{model}, {os.cpu_count()} logical CPUs, {platform.system()} {platform.release()}, "
+        f"Python {platform.python_version()}"
+    )
 
 
 def run(args: argparse.Namespace) -> int:
@@ -198,23 +206,35 @@ def run(args: argparse.Namespace) -> int:
     httpx.post(f"{base}/api/run/stop")
 
     print(f"machine: {machine()}")
-    print(f"run: {args.maze}, speed x{args.speed:g}, nominal cycle {40 / args.speed:.1f} ms, "
-          f"{args.seconds:g} s per phase, run state at the end: {state}")
-    print(f"{'':24}{'cycles':>8}{'mean ms':>9}{'p50 ms':>8}{'p99 ms':>8}{'max ms':>8}"
-          f"{'lat p99 ms':>11}")
-    for name, stats, lats in (("0 clients", alone, lat_alone),
-                              (f"{args.clients} clients (1 frozen)", watched, lat_watched)):
-        print(f"{name:24}{stats['cycles']:>8}{stats['mean_ms']:>9.2f}{stats['p50_ms']:>8.2f}"
-              f"{stats['p99_ms']:>8.2f}{stats['max_ms']:>8.2f}{quantile(lats, 0.99) * 1e3:>11.2f}")
+    print(
+        f"run: {args.maze}, speed x{args.speed:g}, nominal cycle {40 / args.speed:.1f} ms, "
+        f"{args.seconds:g} s per phase, run state at the end: {state}"
+    )
+    print(
+        f"{'':24}{'cycles':>8}{'mean ms':>9}{'p50 ms':>8}{'p99 ms':>8}{'max ms':>8}"
+        f"{'lat p99 ms':>11}"
+    )
+    for name, stats, lats in (
+        ("0 clients", alone, lat_alone),
+        (f"{args.clients} clients (1 frozen)", watched, lat_watched),
+    ):
+        print(
+            f"{name:24}{stats['cycles']:>8}{stats['mean_ms']:>9.2f}{stats['p50_ms']:>8.2f}"
+            f"{stats['p99_ms']:>8.2f}{stats['max_ms']:>8.2f}{quantile(lats, 0.99) * 1e3:>11.2f}"
+        )
     rates = [c["sensors_hz"] for c in clients]
-    print(f"live clients: {len(clients)}, sensors rate per client min {min(rates):.1f} Hz, "
-          f"mean {statistics.fmean(rates):.1f} Hz; all messages per client mean "
-          f"{statistics.fmean(c['msgs_hz'] for c in clients):.0f}/s; skipped notices "
-          f"{sum(int(c['skipped']) for c in clients)}")
+    print(
+        f"live clients: {len(clients)}, sensors rate per client min {min(rates):.1f} Hz, "
+        f"mean {statistics.fmean(rates):.1f} Hz; all messages per client mean "
+        f"{statistics.fmean(c['msgs_hz'] for c in clients):.0f}/s; skipped notices "
+        f"{sum(int(c['skipped']) for c in clients)}"
+    )
     change = (watched["p99_ms"] - alone["p99_ms"]) / alone["p99_ms"] * 100
     ok_p99, ok_rate = abs(change) < 10, min(rates) >= 20
-    print(f"p99 change {change:+.1f} % ({'ok' if ok_p99 else 'over'} the 10 % aim); "
-          f"every live client >= 20 Hz: {'yes' if ok_rate else 'no'}")
+    print(
+        f"p99 change {change:+.1f} % ({'ok' if ok_p99 else 'over'} the 10 % aim); "
+        f"every live client >= 20 Hz: {'yes' if ok_rate else 'no'}"
+    )
     return 0 if (ok_p99 and ok_rate) or not args.strict else 1
 
 

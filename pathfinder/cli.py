@@ -14,7 +14,7 @@ from pydantic import ValidationError
 
 from pathfinder.commands import COMMANDS
 from pathfinder.errors import UsageError
-from pathfinder.maze import MazeError
+from pathfinder.maze.model import MazeError
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -7,17 +7,22 @@ never carry literals of their own, so a user can tune a run from one file.
 
 from __future__ import annotations
 
+import math
 from enum import StrEnum
 from typing import Literal
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
+from pathfinder.types import Cell
 
-class _Model(BaseModel):
+
+class ConfigModel(BaseModel):
+    """The base of every configuration model: unknown keys are errors, values never change."""
+
     model_config = ConfigDict(extra="forbid", frozen=True)
 
 
-class IRSensorConfig(_Model):
+class IRSensorConfig(ConfigModel):
     """One Sharp IR obstacle sensor on the body edge, pointing outwards."""
 
     name: Literal["left", "front", "right"]
@@ -25,7 +30,7 @@ class IRSensorConfig(_Model):
     radius_m: float = Field(0.1, description="distance of the sensor from the body centre")
 
 
-class RobotConfig(_Model):
+class RobotConfig(ConfigModel):
     """The MR32 differential-drive robot."""
 
     wheel_base_m: float = Field(0.165, gt=0, description="wheel-to-wheel distance")
@@ -71,7 +76,7 @@ class RobotConfig(_Model):
         return self
 
 
-class IRModelConfig(_Model):
+class IRModelConfig(ConfigModel):
     """The Sharp sensor's response: ``ADC = gain / d_cm + offset``.
 
     That is the inverse of the paper's law ``d_cm = 6200 / (ADC - 80)``.
@@ -94,7 +99,7 @@ class IRModelConfig(_Model):
         return self
 
 
-class ArenaConfig(_Model):
+class ArenaConfig(ConfigModel):
     """The labyrinth's geometry (walls centred on the grid lines, posts at the corners)."""
 
     cell_m: float = Field(0.45, gt=0, description="cell pitch of the labyrinth grid")
@@ -103,6 +108,16 @@ class ArenaConfig(_Model):
     )
     area_size_m: float = Field(0.35, gt=0, description="side of the black start / target squares")
 
+    def cell_of(self, x: float, y: float) -> Cell:
+        """The cell that contains the point ``(x, y)`` (metres, origin at the south-west corner)."""
+        cell = self.cell_m
+        return (math.floor(x / cell), math.floor(y / cell))
+
+    def centre(self, cell: Cell) -> tuple[float, float]:
+        """The centre of ``cell`` in metres."""
+        pitch = self.cell_m
+        return ((cell[0] + 0.5) * pitch, (cell[1] + 0.5) * pitch)
+
 
 class NoisePreset(StrEnum):
     none = "none"
@@ -110,7 +125,7 @@ class NoisePreset(StrEnum):
     high = "high"
 
 
-class NoiseConfig(_Model):
+class NoiseConfig(ConfigModel):
     """Every random effect of the simulator; each draw comes from one seeded generator."""
 
     motor_sigma: float = Field(
@@ -160,7 +175,7 @@ class NoiseConfig(_Model):
         return cls()
 
 
-class SimConfig(_Model):
+class SimConfig(ConfigModel):
     """Everything the simulated world needs besides the maze and the seed."""
 
     robot: RobotConfig = RobotConfig()

@@ -11,6 +11,9 @@ from __future__ import annotations
 import abc
 from dataclasses import dataclass, field
 from enum import IntEnum, IntFlag, StrEnum
+from typing import Protocol
+
+from pathfinder.types import Pose
 
 
 class Command(IntEnum):
@@ -126,12 +129,22 @@ class LinkStatus:
         }
 
 
-class ConnectionError_(RuntimeError):
+class RobotConnectionError(RuntimeError):
     """The robot cannot be reached or refused the session (message says why)."""
 
 
-class LinkLost(ConnectionError_):
+class LinkLost(RobotConnectionError):
     """The link went down while in use; the run must pause with motors at zero."""
+
+
+class GroundTruth(Protocol):
+    """What only a simulator knows: where the robot really is, and how often it hit a wall."""
+
+    @property
+    def true_pose(self) -> Pose: ...
+
+    @property
+    def collisions(self) -> int: ...
 
 
 class RobotConnection(abc.ABC):
@@ -140,11 +153,16 @@ class RobotConnection(abc.ABC):
     ``read_frame`` yields SENSORS frames in order.  ``send_motors`` is called
     from the control cycle once per frame (the link protocol's rule), so a
     lockstep simulator may use it as the signal that the runtime has answered.
+
+    The non-abstract methods are the parts of the contract that only some
+    robots have (a reboot, a loss noticed while idle, a simulator's truth);
+    their defaults say "never happens", so the runtime calls them on any
+    connection without asking what it is.
     """
 
     @abc.abstractmethod
     async def connect(self) -> None:
-        """Open the link and complete the handshake; raise ConnectionError_ if impossible."""
+        """Open the link and complete the handshake; raise RobotConnectionError if impossible."""
 
     @abc.abstractmethod
     async def close(self) -> None:
@@ -165,3 +183,19 @@ class RobotConnection(abc.ABC):
     @abc.abstractmethod
     def status(self) -> LinkStatus:
         """Current link health; cheap, never blocks."""
+
+    @property
+    def boot_changed(self) -> bool:
+        """True once the robot rebooted since connect: its odometry started over at 0."""
+        return False
+
+    def clear_boot_changed(self) -> None:  # noqa: B027 - nothing to clear by default
+        """The runtime re-based its odometry after a reboot."""
+
+    def discard_pending_loss(self) -> bool:
+        """Forget a link loss queued while nobody was driving; True if there was one."""
+        return False
+
+    def ground_truth(self) -> GroundTruth | None:
+        """The simulated world behind this connection; None for a real robot."""
+        return None

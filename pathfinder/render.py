@@ -9,8 +9,8 @@ from __future__ import annotations
 import math
 from collections.abc import Iterable, Sequence
 
-from pathfinder.gridmap import GridMap
-from pathfinder.maze import Maze
+from pathfinder.agent.gridmap import GridMap
+from pathfinder.maze.model import Maze
 from pathfinder.render_ascii import ascii_map
 from pathfinder.types import Cell, EdgeState, Heading, Pose
 

@@ -2,18 +2,20 @@
 
 from __future__ import annotations
 
-from pathfinder.behaviours.context import Context, Phase
-from pathfinder.filters import Perception
-from pathfinder.gridmap import GridMap
+from pathfinder.agent.behaviours.blackboard import Context, Phase
+from pathfinder.agent.config import AgentConfig
+from pathfinder.agent.gridmap import GridMap
+from pathfinder.agent.sensor_filters import Perception
+from pathfinder.config import ArenaConfig
 from pathfinder.mock import blank_frame
-from pathfinder.runtime.agent_config import AgentConfig
 from pathfinder.types import Cell, EdgeState, Heading, Pose
 
-CELL = 0.45
+GEOMETRY = ArenaConfig()
+CELL = GEOMETRY.cell_m
 
 
 def centre(cell: Cell) -> tuple[float, float]:
-    return ((cell[0] + 0.5) * CELL, (cell[1] + 0.5) * CELL)
+    return GEOMETRY.centre(cell)
 
 
 def perception(

@@ -16,7 +16,7 @@ from cobs import cobs
 from pathfinder.connection import CommandResult
 from pathfinder.link.codec import Decoder, crc16, encode
 from pathfinder.link.endpoints import PtyEndpoint
-from pathfinder.link.messages import CommandAck, CommandMsg, Hello, HelloAck, Message, Sensors
+from pathfinder.link.wire_messages import CommandAck, CommandMsg, Hello, HelloAck, Message, Sensors
 
 WAIT_S = 3.0
 M = TypeVar("M")

@@ -1,8 +1,8 @@
 from agent_helpers import at, context
 
-from pathfinder.behaviours.arbiter import Arbiter
-from pathfinder.behaviours.context import Phase
-from pathfinder.runtime.agent_config import AgentConfig, BehaviourConfig
+from pathfinder.agent.behaviours.blackboard import Phase
+from pathfinder.agent.behaviours.priority_arbiter import Arbiter
+from pathfinder.agent.config import AgentConfig, BehaviourConfig
 from pathfinder.types import Heading
 
 CFG = AgentConfig()

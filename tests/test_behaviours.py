@@ -3,16 +3,16 @@
 import pytest
 from agent_helpers import at, context, open_all
 
-from pathfinder.behaviours.avoid_collision import AvoidCollision
-from pathfinder.behaviours.context import Phase
-from pathfinder.behaviours.correct_position import CorrectPosition
-from pathfinder.behaviours.explore_labyrinth import ExploreLabyrinth
-from pathfinder.behaviours.follow_path import FollowPath
-from pathfinder.behaviours.return_home import ReturnHome
-from pathfinder.behaviours.stop_at_beacon_area import StopAtBeaconArea
-from pathfinder.behaviours.stop_at_starting_position import StopAtStartingPosition
-from pathfinder.motion import STOP
-from pathfinder.runtime.agent_config import AgentConfig, Strategy
+from pathfinder.agent.behaviours.avoid_collision import AvoidCollision
+from pathfinder.agent.behaviours.blackboard import Phase
+from pathfinder.agent.behaviours.correct_position import CorrectPosition
+from pathfinder.agent.behaviours.explore_labyrinth import ExploreLabyrinth
+from pathfinder.agent.behaviours.follow_path import FollowPath
+from pathfinder.agent.behaviours.return_home import ReturnHome
+from pathfinder.agent.behaviours.stop_at_beacon_area import StopAtBeaconArea
+from pathfinder.agent.behaviours.stop_at_starting_position import StopAtStartingPosition
+from pathfinder.agent.config import AgentConfig, Strategy
+from pathfinder.agent.motion import STOP
 from pathfinder.types import EdgeState, Heading
 
 

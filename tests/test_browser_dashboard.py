@@ -17,7 +17,7 @@ from pathlib import Path
 import httpx
 import pytest
 
-from pathfinder.maze_files import load_builtin
+from pathfinder.maze.files import load_builtin
 from pathfinder.runtime.controller import Controller, RunState
 from pathfinder.runtime.source import SimSource
 from pathfinder.web.app import create_app

@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 
 from pathfinder.cli import main
-from pathfinder.maze_files import builtin_names, load_builtin
+from pathfinder.maze.files import builtin_names, load_builtin
 
 BAD = Path(__file__).parent / "data" / "bad_mazes"
 MAZES = Path(__file__).parent.parent / "pathfinder" / "mazes"

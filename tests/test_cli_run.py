@@ -110,12 +110,12 @@ def test_arena_from_the_config_file_unless_the_command_line_says_otherwise(tmp_p
     import argparse
 
     from pathfinder.commands.run import serial_source
-    from pathfinder.runtime.config_file import load_agent_config
+    from pathfinder.runtime.config_file import load_run_config
     from pathfinder.types import Heading
 
     cfg = tmp_path / "robot.toml"
     cfg.write_text('[arena]\nwidth = 6\nheight = 5\nstart = [2, 1]\nheading = "W"\n')
-    config = load_agent_config(cfg)
+    config = load_run_config(cfg)
     ns = argparse.Namespace(
         serial="/dev/ttyUSB0", baud=115200, maze=None, arena=None, start=None, heading=None
     )

@@ -8,11 +8,12 @@ import itertools
 
 import pytest
 
-from pathfinder.commands.run import headless_run
-from pathfinder.maze_files import builtin_names, load_builtin
-from pathfinder.runtime.agent_config import AgentConfig, Strategy
+from pathfinder.agent.config import Strategy
+from pathfinder.maze.files import builtin_names, load_builtin
+from pathfinder.runtime.headless import headless_run
+from pathfinder.runtime.run_config import RunConfig
 from pathfinder.runtime.source import SimSource
-from pathfinder.runtime.telemetry import TelemetryHub
+from pathfinder.telemetry.hub import TelemetryHub
 from pathfinder.types import Heading
 
 MAZES = [n for n in builtin_names() if not n.endswith(".xml")] + ["lab-8x8.xml"]
@@ -23,7 +24,7 @@ SEEDS = (1, 2, 3)
 @pytest.mark.parametrize("name", MAZES)
 async def test_comes_home_by_the_true_shortest_path(name, seed):
     maze = load_builtin(name)
-    summary = await headless_run(SimSource(maze, seed=seed), AgentConfig())
+    summary = await headless_run(SimSource(maze, seed=seed), RunConfig())
     assert summary["outcome"] == "home", summary.get("error")
     assert summary["found_target"] and summary["returned_home"]
     assert summary["map_errors"] == []
@@ -37,10 +38,10 @@ async def test_comes_home_by_the_true_shortest_path(name, seed):
 
 async def test_same_seed_same_run_and_telemetry_changes_nothing():
     maze = load_builtin("8x8-loops-a")
-    plain = await headless_run(SimSource(maze, seed=5), AgentConfig())
+    plain = await headless_run(SimSource(maze, seed=5), RunConfig())
     hub = TelemetryHub()
     frozen = hub.subscribe(maxsize=8)  # a listener that never reads
-    watched = await headless_run(SimSource(maze, seed=5), AgentConfig(), hub=hub)
+    watched = await headless_run(SimSource(maze, seed=5), RunConfig(), hub=hub)
     for key in (
         "outcome",
         "explore_cells",
@@ -52,26 +53,26 @@ async def test_same_seed_same_run_and_telemetry_changes_nothing():
     ):
         assert plain[key] == watched[key], key
     assert frozen.dropped > 0 and frozen.pending() <= 8
-    other = await headless_run(SimSource(maze, seed=6), AgentConfig())
+    other = await headless_run(SimSource(maze, seed=6), RunConfig())
     assert other["sim_time_s"] != plain["sim_time_s"]
 
 
 async def test_the_paper_strategy_still_comes_home():
     maze = load_builtin("16x16-loops")
-    summary = await headless_run(SimSource(maze, seed=1), AgentConfig(strategy=Strategy.paper))
+    summary = await headless_run(SimSource(maze, seed=1), RunConfig(strategy=Strategy.paper))
     assert summary["outcome"] == "home" and summary["prove_cells"] == 0
     assert summary["return_cells"] >= maze.shortest_return_length()
 
 
 async def test_high_noise_still_maps_correctly():
     maze = load_builtin("8x8-loops-b")
-    summary = await headless_run(SimSource(maze, seed=2, noise="high"), AgentConfig())
+    summary = await headless_run(SimSource(maze, seed=2, noise="high"), RunConfig())
     assert summary["outcome"] == "home" and summary["map_errors"] == []
 
 
 async def test_timeout_outcome():
     maze = load_builtin("16x16-loops")
-    config = AgentConfig()
+    config = RunConfig()
     config = config.model_copy(
         update={"runtime": config.runtime.model_copy(update={"max_sim_time_s": 20.0})}
     )

@@ -2,8 +2,8 @@ import math
 
 import pytest
 
-from pathfinder.config import IRModelConfig
-from pathfinder.filters import (
+from pathfinder.agent.config import FilterConfig
+from pathfinder.agent.sensor_filters import (
     CircularBuffer,
     SensorFilter,
     adc_to_cm,
@@ -11,8 +11,8 @@ from pathfinder.filters import (
     median,
     weighted_average,
 )
+from pathfinder.config import IRModelConfig
 from pathfinder.mock import blank_frame
-from pathfinder.runtime.agent_config import FilterConfig
 from pathfinder.types import Pose
 
 IR = IRModelConfig()
@@ -39,11 +39,11 @@ def test_median_odd_and_even():
 
 
 def test_adc_law_and_clamp():
-    assert adc_to_cm(390, IR, 10, 70) == pytest.approx(20.0)
-    assert adc_to_cm(80 + 6200 / 35, IR, 10, 70) == pytest.approx(35.0)
-    assert adc_to_cm(1000, IR, 10, 70) == 10  # 6.7 cm clamps to 10
-    assert adc_to_cm(100, IR, 10, 70) == 70  # 310 cm clamps to 70
-    assert adc_to_cm(50, IR, 10, 70) == 70  # at or below the offset: nothing seen
+    assert adc_to_cm(390, IR, 70) == pytest.approx(20.0)
+    assert adc_to_cm(80 + 6200 / 35, IR, 70) == pytest.approx(35.0)
+    assert adc_to_cm(1000, IR, 70) == 10  # 6.7 cm clamps to 10
+    assert adc_to_cm(100, IR, 70) == 70  # 310 cm clamps to 70
+    assert adc_to_cm(50, IR, 70) == 70  # at or below the offset: nothing seen
 
 
 def test_circular_buffer_keeps_newest():

@@ -10,7 +10,7 @@ from link_support import raw_frame
 
 from pathfinder.connection import SensorFrame
 from pathfinder.link.codec import MAX_SEGMENT, Decoder, crc16, encode, encode_body
-from pathfinder.link.messages import (
+from pathfinder.link.wire_messages import (
     MESSAGE_TYPES,
     CommandAck,
     CommandMsg,

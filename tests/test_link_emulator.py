@@ -25,7 +25,8 @@ from pathfinder.connection import (
 from pathfinder.link.codec import Decoder, encode
 from pathfinder.link.emulator import Emulator
 from pathfinder.link.firmware import Firmware
-from pathfinder.link.messages import (
+from pathfinder.link.serial_connection import SerialConnection
+from pathfinder.link.wire_messages import (
     CommandAck,
     CommandMsg,
     Hello,
@@ -35,8 +36,7 @@ from pathfinder.link.messages import (
     Motors,
     Sensors,
 )
-from pathfinder.link.serial_connection import SerialConnection
-from pathfinder.maze_files import resolve_maze
+from pathfinder.maze.files import resolve_maze
 from pathfinder.sim.robot import SimRobot
 
 MAZE = resolve_maze("8x8-loops-a")

@@ -13,12 +13,12 @@ from pathfinder.config import NoiseConfig, SimConfig
 from pathfinder.connection import Command, CommandResult, LinkLost, LinkState
 from pathfinder.link.config import FirmwareConfig, LinkConfig
 from pathfinder.link.emulator import Emulator
-from pathfinder.link.messages import Message, Sensors
 from pathfinder.link.port import open_serial
 from pathfinder.link.relay import Direction, FaultConfig, Relay
 from pathfinder.link.serial_connection import SerialConnection
 from pathfinder.link.timing import Backoff
-from pathfinder.maze_files import resolve_maze
+from pathfinder.link.wire_messages import Message, Sensors
+from pathfinder.maze.files import resolve_maze
 
 MAZE = resolve_maze("8x8-loops-a")
 QUIET = SimConfig(noise=NoiseConfig.preset("none"))

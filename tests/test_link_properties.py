@@ -8,7 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from pathfinder.link.codec import MAX_SEGMENT, Decoder, encode
-from pathfinder.link.messages import (
+from pathfinder.link.wire_messages import (
     CommandAck,
     CommandMsg,
     Hello,

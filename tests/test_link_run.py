@@ -13,15 +13,15 @@ from typing import Any
 import pytest
 
 from pathfinder.clock import Clock, ManualClock
-from pathfinder.commands.run import headless_run
 from pathfinder.config import SimConfig
 from pathfinder.connection import RobotConnection
 from pathfinder.link.config import FirmwareConfig
 from pathfinder.link.emulator import Emulator
 from pathfinder.link.serial_connection import SerialConnection
-from pathfinder.maze import Maze
-from pathfinder.maze_files import load_builtin
-from pathfinder.runtime.agent_config import AgentConfig
+from pathfinder.maze.files import load_builtin
+from pathfinder.maze.model import Maze
+from pathfinder.runtime.headless import headless_run
+from pathfinder.runtime.run_config import RunConfig
 from pathfinder.runtime.source import Arena, RobotSource
 from pathfinder.types import Heading
 
@@ -68,7 +68,7 @@ class EmulatedSerialSource(RobotSource):
 async def run_over_pty(name: str, seed: int) -> tuple[dict[str, Any], EmulatedSerialSource]:
     source = EmulatedSerialSource(load_builtin(name), seed)
     try:
-        return await headless_run(source, AgentConfig()), source  # type: ignore[arg-type]
+        return await headless_run(source, RunConfig()), source  # type: ignore[arg-type]
     finally:
         await source.aclose()
 
@@ -122,7 +122,7 @@ async def test_a_robot_reboot_mid_run_pauses_re_bases_odometry_and_still_comes_h
 
     rebooter = asyncio.create_task(reboot_later())
     try:
-        summary = await headless_run(source, AgentConfig(), clock=clock, on_link_lost=resume)
+        summary = await headless_run(source, RunConfig(), clock=clock, on_link_lost=resume)
     finally:
         rebooter.cancel()
         await source.aclose()

@@ -13,16 +13,16 @@ from pathfinder.clock import ManualClock
 from pathfinder.connection import (
     Command,
     CommandResult,
-    ConnectionError_,
     LinkLost,
     LinkState,
+    RobotConnectionError,
 )
 from pathfinder.link.codec import encode
 from pathfinder.link.config import LinkConfig
-from pathfinder.link.messages import CommandMsg, Hello, HelloAck, Motors, Sensors
 from pathfinder.link.port import open_serial
 from pathfinder.link.serial_connection import SerialConnection
 from pathfinder.link.timing import Backoff
+from pathfinder.link.wire_messages import CommandMsg, Hello, HelloAck, Motors, Sensors
 
 
 @pytest.fixture
@@ -67,7 +67,7 @@ async def test_another_protocol_version_is_an_error_naming_both(clock: ManualClo
     conn = SerialConnection(robot.path, clock=clock)
     try:
         with pytest.raises(
-            ConnectionError_, match=r"speaks link protocol v2, this runtime speaks v1"
+            RobotConnectionError, match=r"speaks link protocol v2, this runtime speaks v1"
         ):
             await asyncio.wait_for(conn.connect(), 3)
         assert conn.status().state is LinkState.DISCONNECTED
@@ -84,7 +84,7 @@ async def test_a_silent_robot_gets_three_hellos_half_a_second_apart(clock: Manua
         for n in (1, 2, 3):
             await wait_until(lambda n=n: len(robot.of(Hello)) == n)
             clock.advance(0.5)
-        with pytest.raises(ConnectionError_, match=r"no HELLO_ACK .* after 3 tries of 0.5 s"):
+        with pytest.raises(RobotConnectionError, match=r"no HELLO_ACK .* after 3 tries of 0.5 s"):
             await asyncio.wait_for(task, 3)
         assert len(robot.of(Hello)) == 3
     finally:
@@ -94,7 +94,7 @@ async def test_a_silent_robot_gets_three_hellos_half_a_second_apart(clock: Manua
 
 async def test_a_missing_port_is_a_clear_error() -> None:
     conn = SerialConnection("/dev/no-such-robot")
-    with pytest.raises(ConnectionError_, match="cannot open /dev/no-such-robot"):
+    with pytest.raises(RobotConnectionError, match="cannot open /dev/no-such-robot"):
         await conn.connect()
 
 
@@ -115,7 +115,7 @@ async def test_commands_are_resent_every_100_ms_at_most_five_times(
     for n in range(1, 7):
         await wait_until(lambda n=n: len([m for m in robot.of(CommandMsg) if m.cmd_id == 3]) == n)
         clock.advance(0.1)
-    with pytest.raises(ConnectionError_, match=r"did not acknowledge ESTOP .* after 6 sends"):
+    with pytest.raises(RobotConnectionError, match=r"did not acknowledge ESTOP .* after 6 sends"):
         await asyncio.wait_for(task, 3)
     counters = conn.status().counters
     assert (counters["commands_resent"], counters["commands_failed"]) == (2 + 5, 1)
@@ -302,7 +302,7 @@ async def test_close_stops_the_robot_and_ends_reads(
     await connected(conn)
     reader = asyncio.create_task(conn.read_frame())
     await conn.close()
-    with pytest.raises(ConnectionError_, match="closed"):
+    with pytest.raises(RobotConnectionError, match="closed"):
         await asyncio.wait_for(reader, 3)
     await wait_until(
         lambda: robot.of(Motors) and robot.of(CommandMsg)[-1].command == Command.DISARM
@@ -310,7 +310,7 @@ async def test_close_stops_the_robot_and_ends_reads(
     assert robot.of(Motors)[-1] == Motors(0, 0, 200)
     assert conn.status().state is LinkState.CLOSED
     await conn.close()  # twice is fine
-    with pytest.raises(ConnectionError_):
+    with pytest.raises(RobotConnectionError):
         await conn.connect()
 
 

@@ -3,9 +3,10 @@ import math
 import pytest
 from agent_helpers import at, centre
 
-from pathfinder.gridmap import GridMap
-from pathfinder.localiser import Localiser, cast_known
-from pathfinder.runtime.agent_config import AgentConfig
+from pathfinder.agent.config import AgentConfig
+from pathfinder.agent.gridmap import GridMap
+from pathfinder.agent.localiser import Localiser, cast_known
+from pathfinder.config import ArenaConfig
 from pathfinder.types import EdgeState, Heading, Pose
 
 CFG = AgentConfig()
@@ -57,7 +58,7 @@ def test_cast_known_hits_known_walls_and_stops_at_unknowns():
 
 def test_side_walls_pull_a_lateral_error_back():
     m = corridor()
-    loc = Localiser(CFG.localiser, CFG.robot.ir_sensors, 0.45, HALF_T)
+    loc = Localiser(CFG.localiser, CFG.robot.ir_sensors, ArenaConfig(wall_thickness_m=2 * HALF_T))
     truth = at((1, 1), Heading.N, dx=0.015, dy=-0.12)
     believed = at((1, 1), Heading.N, dy=-0.12)
     for _ in range(20):
@@ -69,7 +70,7 @@ def test_side_walls_pull_a_lateral_error_back():
 
 def test_uncertainty_grows_with_distance_so_larger_drift_is_accepted():
     m = corridor()
-    loc = Localiser(CFG.localiser, CFG.robot.ir_sensors, 0.45, HALF_T)
+    loc = Localiser(CFG.localiser, CFG.robot.ir_sensors, ArenaConfig(wall_thickness_m=2 * HALF_T))
     start = at((1, 0), Heading.N)
     loc.predict(start, Pose(start.x, start.y + 3.0, start.theta))  # 3 m of driving
     truth = at((1, 1), Heading.N, dx=0.03, dy=-0.12)
@@ -81,7 +82,7 @@ def test_uncertainty_grows_with_distance_so_larger_drift_is_accepted():
 
 def test_readings_far_from_the_prediction_are_ignored():
     m = corridor()
-    loc = Localiser(CFG.localiser, CFG.robot.ir_sensors, 0.45, HALF_T)
+    loc = Localiser(CFG.localiser, CFG.robot.ir_sensors, ArenaConfig(wall_thickness_m=2 * HALF_T))
     pose = at((1, 1), Heading.N, dy=-0.12)
     left, front, right = ranges(m, pose)
     out = loc.correct(m, pose, (left + 15, front, right))  # 15 cm off: an outlier

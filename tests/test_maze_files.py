@@ -7,8 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from pathfinder.maze import MazeError
-from pathfinder.maze_files import (
+from pathfinder.maze.files import (
     DEFAULT_MAZE,
     builtin_names,
     grid_name,
@@ -16,6 +15,7 @@ from pathfinder.maze_files import (
     load_maze,
     resolve_maze,
 )
+from pathfinder.maze.model import MazeError
 
 MAZES = Path(__file__).parent.parent / "pathfinder" / "mazes"
 
@@ -103,7 +103,7 @@ def test_grid_with_a_text_maze_is_refused() -> None:
 
 
 def test_a_run_needs_a_target_other_than_the_start(tmp_path) -> None:
-    from pathfinder.maze_files import load_maze
+    from pathfinder.maze.files import load_maze
 
     path = tmp_path / "only-start.txt"
     path.write_text("o---o---o\n| G     |\no---o---o\n")

@@ -6,10 +6,10 @@ from pathlib import Path
 
 import pytest
 
-from pathfinder.maze import Maze, MazeError
-from pathfinder.maze_files import builtin_names, load_builtin, load_maze
-from pathfinder.maze_text import parse_text
-from pathfinder.mazegen import generate_maze
+from pathfinder.maze.files import builtin_names, load_builtin, load_maze
+from pathfinder.maze.generate import generate_maze
+from pathfinder.maze.model import Maze, MazeError
+from pathfinder.maze.text import parse_text
 from pathfinder.types import Heading
 
 BAD = Path(__file__).parent / "data" / "bad_mazes"

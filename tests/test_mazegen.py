@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-from pathfinder.maze import Maze, MazeError
-from pathfinder.mazegen import generate_maze
+from pathfinder.maze.generate import generate_maze
+from pathfinder.maze.model import Maze, MazeError
 from pathfinder.types import Heading
 
 

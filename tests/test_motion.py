@@ -2,8 +2,8 @@ import math
 
 import pytest
 
-from pathfinder.motion import SlewLimiter, WheelTargets, curve, rotate_in_place, straight_line
-from pathfinder.runtime.agent_config import MotionConfig
+from pathfinder.agent.config import MotionConfig
+from pathfinder.agent.motion import SlewLimiter, WheelTargets, curve, rotate_in_place, straight_line
 from pathfinder.types import Pose
 
 CFG = MotionConfig()

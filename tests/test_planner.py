@@ -1,7 +1,7 @@
-from pathfinder.gridmap import GridMap
-from pathfinder.maze import Maze
-from pathfinder.maze_files import load_builtin
-from pathfinder.planner import nearest_unexplored, path_between, path_home, prove_route
+from pathfinder.agent.gridmap import GridMap
+from pathfinder.agent.planner import nearest_unexplored, path_between, path_home, prove_route
+from pathfinder.maze.files import load_builtin
+from pathfinder.maze.model import Maze
 from pathfinder.types import EdgeState, Heading
 
 F, OCC = EdgeState.FREE, EdgeState.OCCUPIED

@@ -10,11 +10,11 @@ import pytest
 from mcap.reader import make_reader
 
 from pathfinder.cli import main
-from pathfinder.recording import RecordingError, find_run, list_runs, read_recording
-from pathfinder.runtime.telemetry import TelemetryHub
-from pathfinder.web.mcap_export import write_mcap
-from pathfinder.web.recorder import Recorder
-from pathfinder.web.settings import RecordingConfig
+from pathfinder.recording.config import RecordingConfig
+from pathfinder.recording.mcap_export import write_mcap
+from pathfinder.recording.reader import RecordingError, find_run, list_runs, read_recording
+from pathfinder.recording.writer import Recorder
+from pathfinder.telemetry.hub import TelemetryHub
 
 RUN_1 = [
     {"type": "link", "status": {"state": "live"}},  # before the run's first message: kept
@@ -75,7 +75,7 @@ async def test_records_are_fsynced_in_a_worker_thread(
         threads.append(threading.current_thread() is threading.main_thread())
         loop.call_soon_threadsafe(synced.set)
 
-    monkeypatch.setattr("pathfinder.web.recorder.os.fsync", fake_fsync)
+    monkeypatch.setattr("pathfinder.recording.writer.os.fsync", fake_fsync)
     hub = TelemetryHub()
     rec = Recorder(hub, tmp_path, stamp="S", config=RecordingConfig(fsync_interval_s=0.01))
     rec.start()

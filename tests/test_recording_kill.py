@@ -12,7 +12,7 @@ from pathlib import Path
 
 import httpx
 
-from pathfinder.recording import list_runs, read_recording
+from pathfinder.recording.reader import list_runs, read_recording
 
 SPEED = 20.0
 STARTUP_S = 20.0

@@ -1,5 +1,5 @@
-from pathfinder.gridmap import GridMap
-from pathfinder.maze_files import load_builtin
+from pathfinder.agent.gridmap import GridMap
+from pathfinder.maze.files import load_builtin
 from pathfinder.render import map_ascii, map_svg, maze_ascii
 from pathfinder.types import EdgeState, Heading, Pose
 

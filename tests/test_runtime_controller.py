@@ -5,7 +5,7 @@ import asyncio
 import pytest
 
 from pathfinder.clock import ManualClock
-from pathfinder.maze_files import load_builtin
+from pathfinder.maze.files import load_builtin
 from pathfinder.mock import MockConnection, blank_frame
 from pathfinder.runtime.controller import Controller, IllegalTransition, RunState
 from pathfinder.runtime.source import Arena, RobotSource, SimSource
@@ -160,7 +160,7 @@ async def test_stale_sensor_data_makes_the_robot_stand_still():
 async def test_refused_arm_is_reported():
     source = MockSource(lambda conn: blank_frame())
     c = Controller(source, clock=ManualClock())
-    from pathfinder.connection import Command, ConnectionError_
+    from pathfinder.connection import Command, RobotConnectionError
 
     orig = source.connect
 
@@ -170,7 +170,7 @@ async def test_refused_arm_is_reported():
         return conn
 
     source.connect = refusing
-    with pytest.raises(ConnectionError_, match="refused to arm"):
+    with pytest.raises(RobotConnectionError, match="refused to arm"):
         await c.start()
     await c.aclose()
 
@@ -295,7 +295,7 @@ async def test_prepare_connects_without_arming_so_the_link_shows_before_start():
 
 
 async def test_prepare_reports_an_unreachable_robot_and_start_tries_again():
-    from pathfinder.connection import ConnectionError_
+    from pathfinder.connection import RobotConnectionError
 
     tries = []
 
@@ -305,7 +305,7 @@ async def test_prepare_reports_an_unreachable_robot_and_start_tries_again():
 
             async def refuse() -> None:
                 tries.append(1)
-                raise ConnectionError_("nothing on /dev/ttyUSB0")
+                raise RobotConnectionError("nothing on /dev/ttyUSB0")
 
             conn.connect = refuse
             return conn
@@ -314,7 +314,7 @@ async def test_prepare_reports_an_unreachable_robot_and_start_tries_again():
     logs = c.hub.subscribe(types={"log"})
     await c.prepare()
     assert c.session is None and "cannot be reached" in logs.get_nowait()["message"]
-    with pytest.raises(ConnectionError_):
+    with pytest.raises(RobotConnectionError):
         await c.start()
     assert len(tries) == 2
     await c.aclose()

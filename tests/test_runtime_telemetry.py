@@ -3,7 +3,7 @@ import asyncio
 import pytest
 
 from pathfinder.runtime.mailbox import Mailbox
-from pathfinder.runtime.telemetry import TelemetryHub
+from pathfinder.telemetry.hub import TelemetryHub
 
 
 def test_a_slow_subscriber_loses_the_oldest_and_is_told():

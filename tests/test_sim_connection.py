@@ -11,12 +11,12 @@ from pathfinder.config import SimConfig
 from pathfinder.connection import (
     Command,
     CommandResult,
-    ConnectionError_,
     LinkLost,
     LinkState,
+    RobotConnectionError,
     RobotStatus,
 )
-from pathfinder.maze import Maze
+from pathfinder.maze.model import Maze
 from pathfinder.sim.connection import SimConnection
 from pathfinder.sim.robot import SimRobot
 
@@ -38,7 +38,7 @@ async def spin(times: int = 5) -> None:
 async def test_lockstep_first_frame_is_t0_and_reads_block_until_the_runtime_answers() -> None:
     conn = make(start=10.0)
     assert conn.status().state is LinkState.DISCONNECTED
-    with pytest.raises(ConnectionError_, match="before connect"):
+    with pytest.raises(RobotConnectionError, match="before connect"):
         await conn.read_frame()
     await conn.connect()
     await conn.connect()  # idempotent

@@ -8,8 +8,8 @@ import random
 import pytest
 
 from pathfinder.config import ArenaConfig
-from pathfinder.maze import Maze
-from pathfinder.mazegen import generate_maze
+from pathfinder.maze.generate import generate_maze
+from pathfinder.maze.model import Maze
 from pathfinder.sim.raycast import Rect, WallGrid, distance_to_rect
 from pathfinder.types import Heading
 

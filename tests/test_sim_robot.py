@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathfinder.config import NoiseConfig, SimConfig
 from pathfinder.connection import Command, CommandResult, RobotStatus, SensorFrame
-from pathfinder.maze import Maze
+from pathfinder.maze.model import Maze
 from pathfinder.sim.robot import SimRobot
 
 CONFIG = SimConfig(noise=NoiseConfig.preset("none"))

@@ -8,8 +8,8 @@ import statistics
 import pytest
 
 from pathfinder.config import IRModelConfig, NoiseConfig, SimConfig
-from pathfinder.maze import Maze
-from pathfinder.maze_files import load_builtin
+from pathfinder.maze.files import load_builtin
+from pathfinder.maze.model import Maze
 from pathfinder.sim.raycast import distance_to_rect
 from pathfinder.sim.world import World
 from pathfinder.types import Heading, Pose, wrap_angle

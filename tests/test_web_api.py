@@ -18,7 +18,7 @@ from fastapi.testclient import TestClient
 
 from pathfinder.clock import Clock
 from pathfinder.connection import RobotConnection
-from pathfinder.maze_files import load_builtin
+from pathfinder.maze.files import load_builtin
 from pathfinder.runtime.controller import Controller, RunState
 from pathfinder.runtime.source import SimSource
 from pathfinder.web.app import create_app
@@ -374,7 +374,7 @@ def test_an_unreachable_robot_is_a_503_not_a_crash() -> None:
     from fastapi.testclient import TestClient
 
     from pathfinder.clock import ManualClock
-    from pathfinder.connection import ConnectionError_
+    from pathfinder.connection import RobotConnectionError
     from pathfinder.runtime.controller import Controller, RunState
     from pathfinder.runtime.source import Arena, RobotSource
     from pathfinder.types import Heading
@@ -390,7 +390,7 @@ def test_an_unreachable_robot_is_a_503_not_a_crash() -> None:
             conn = MockConnection(lambda c: blank_frame())
 
             async def refuse() -> None:
-                raise ConnectionError_("no robot answers on /dev/ttyUSB0")
+                raise RobotConnectionError("no robot answers on /dev/ttyUSB0")
 
             conn.connect = refuse  # type: ignore[method-assign]
             return conn

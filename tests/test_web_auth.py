@@ -10,7 +10,7 @@ from fastapi.testclient import TestClient
 from starlette.websockets import WebSocketDisconnect
 
 from pathfinder.cli import main
-from pathfinder.maze_files import load_builtin
+from pathfinder.maze.files import load_builtin
 from pathfinder.runtime.controller import Controller, RunState
 from pathfinder.runtime.source import SimSource
 from pathfinder.web.app import create_app

@@ -13,13 +13,13 @@ from typing import Any
 import pytest
 from fastapi.testclient import TestClient
 
-from pathfinder.maze_files import load_builtin
+from pathfinder.maze.files import load_builtin
 from pathfinder.runtime.controller import Controller
 from pathfinder.runtime.source import SimSource
-from pathfinder.runtime.telemetry import TelemetryHub
+from pathfinder.telemetry.encoding import EncodeCache, encode
+from pathfinder.telemetry.hub import TelemetryHub
 from pathfinder.web.app import create_app
 from pathfinder.web.auth import SUBPROTOCOL
-from pathfinder.web.encoding import EncodeCache, encode
 from pathfinder.web.settings import StreamConfig, WebConfig
 from pathfinder.web.stream import StreamServer
 

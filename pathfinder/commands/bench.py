@@ -18,10 +18,11 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 from typing import Any
 
+from pathfinder.agent.config import Strategy
 from pathfinder.config import NoisePreset
 from pathfinder.errors import UsageError
-from pathfinder.maze_files import builtin_names, resolve_maze
-from pathfinder.runtime.agent_config import AgentConfig, Strategy
+from pathfinder.maze.files import builtin_names, resolve_maze
+from pathfinder.runtime.run_config import RunConfig
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -79,11 +80,11 @@ def label(spec: str) -> str:
 def one_run(
     maze_spec: str, seed: int, noise: str, strategy: str, max_sim_time: float | None
 ) -> dict[str, Any]:
-    from pathfinder.commands.run import headless_run
+    from pathfinder.runtime.headless import headless_run
     from pathfinder.runtime.source import SimSource
 
     maze = resolve_maze(maze_spec)
-    config = AgentConfig(strategy=Strategy(strategy))
+    config = RunConfig(strategy=Strategy(strategy))
     if max_sim_time is not None:
         config = config.model_copy(
             update={"runtime": config.runtime.model_copy(update={"max_sim_time_s": max_sim_time})}

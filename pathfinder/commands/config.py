@@ -12,8 +12,8 @@ from enum import Enum
 
 from pydantic import BaseModel
 
-from pathfinder.runtime.agent_config import AgentConfig
-from pathfinder.runtime.config_file import load_agent_config
+from pathfinder.runtime.config_file import load_run_config
+from pathfinder.runtime.run_config import RunConfig
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -28,7 +28,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def handle(args: argparse.Namespace) -> int:
-    config = load_agent_config(args.config) if args.config else AgentConfig()
+    config = load_run_config(args.config) if args.config else RunConfig()
     if args.json:
         print(json.dumps(config.model_dump(mode="json"), indent=2))
     else:

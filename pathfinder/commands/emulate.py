@@ -14,7 +14,7 @@ import sys
 from pathfinder.config import NoiseConfig, NoisePreset, SimConfig
 from pathfinder.link.config import LinkConfig
 from pathfinder.link.emulator import Emulator
-from pathfinder.maze_files import DEFAULT_MAZE, resolve_maze
+from pathfinder.maze.files import DEFAULT_MAZE, resolve_maze
 
 
 def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:

@@ -12,7 +12,7 @@ import sys
 from pathlib import Path
 
 from pathfinder.errors import UsageError
-from pathfinder.recording import RecordingError, find_run, read_recording
+from pathfinder.recording.reader import RecordingError, find_run, read_recording
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -31,7 +31,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def handle(args: argparse.Namespace) -> int:
-    from pathfinder.web.mcap_export import export_file
+    from pathfinder.recording.mcap_export import export_file
 
     candidate = Path(args.run)
     try:

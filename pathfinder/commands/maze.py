@@ -11,8 +11,8 @@ import argparse
 import json
 import sys
 
-from pathfinder.maze import Maze
-from pathfinder.maze_files import DEFAULT_MAZE, builtin_names, resolve_maze
+from pathfinder.maze.files import DEFAULT_MAZE, builtin_names, resolve_maze
+from pathfinder.maze.model import Maze
 from pathfinder.render_ascii import ascii_map
 from pathfinder.types import Cell, EdgeState, Heading
 

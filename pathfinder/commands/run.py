@@ -11,20 +11,17 @@ import argparse
 import asyncio
 import json
 import sys
-from collections.abc import Awaitable, Callable
 from typing import Any
 
-from pathfinder.clock import Clock, ManualClock, MonotonicClock
+from pathfinder.agent.config import Strategy
+from pathfinder.clock import MonotonicClock
 from pathfinder.config import NoisePreset
-from pathfinder.connection import ConnectionError_, LinkLost
-from pathfinder.maze_files import resolve_maze
-from pathfinder.render import map_ascii
-from pathfinder.runtime.agent_config import AgentConfig, Strategy
-from pathfinder.runtime.config_file import load_agent_config
-from pathfinder.runtime.session import Session
+from pathfinder.connection import RobotConnectionError
+from pathfinder.maze.files import resolve_maze
+from pathfinder.runtime.config_file import load_run_config
+from pathfinder.runtime.headless import headless_run
+from pathfinder.runtime.run_config import RunConfig
 from pathfinder.runtime.source import RobotSource, SerialSource, SimSource, parse_arena
-from pathfinder.runtime.telemetry import TelemetryHub
-from pathfinder.summary import run_summary
 
 
 def add_sim_arguments(p: argparse.ArgumentParser) -> None:
@@ -46,8 +43,8 @@ def add_agent_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--config", metavar="FILE", help="agent configuration, TOML or JSON")
 
 
-def agent_config(args: argparse.Namespace, **overrides: Any) -> AgentConfig:
-    config = load_agent_config(args.config) if getattr(args, "config", None) else AgentConfig()
+def agent_config(args: argparse.Namespace, **overrides: Any) -> RunConfig:
+    config = load_run_config(args.config) if getattr(args, "config", None) else RunConfig()
     if getattr(args, "strategy", None):
         overrides["strategy"] = Strategy(args.strategy)
     return config.model_copy(update=overrides) if overrides else config
@@ -82,7 +79,7 @@ def add_serial_arguments(p: argparse.ArgumentParser) -> None:
     )
 
 
-def serial_source(args: argparse.Namespace, config: AgentConfig) -> SerialSource:
+def serial_source(args: argparse.Namespace, config: RunConfig) -> SerialSource:
     """The real robot: options on the command line win over the config file's [arena]."""
     if args.maze:
         raise _usage("--maze is for the simulator; a real robot finds its walls (give --arena)")
@@ -91,6 +88,7 @@ def serial_source(args: argparse.Namespace, config: AgentConfig) -> SerialSource
         args.arena or f"{a.width}x{a.height}",
         args.start or f"{a.start[0]},{a.start[1]}",
         args.heading or a.heading,
+        a.geometry(),
     )
     return SerialSource(args.serial, arena, baud=args.baud)
 
@@ -111,7 +109,7 @@ def handle(args: argparse.Namespace) -> int:
             summary = asyncio.run(
                 headless_run(source, config, clock=MonotonicClock(), on_link_lost=_ask_to_resume)
             )
-        except ConnectionError_ as exc:  # wrong port, no robot answering, wrong protocol
+        except RobotConnectionError as exc:  # wrong port, no robot answering, wrong protocol
             raise _usage(f"the robot on {args.serial} cannot be reached: {exc}") from None
     else:
         maze = resolve_maze(args.maze, args.grid, require_target=True)
@@ -119,36 +117,6 @@ def handle(args: argparse.Namespace) -> int:
         summary = asyncio.run(headless_run(source, config))
     print_summary(summary, as_json=args.json)
     return 0 if summary["outcome"] == "home" else 1
-
-
-async def headless_run(
-    source: RobotSource,
-    config: AgentConfig,
-    hub: TelemetryHub | None = None,
-    *,
-    clock: Clock | None = None,
-    on_link_lost: Callable[[str], Awaitable[bool]] | None = None,
-) -> dict[str, Any]:
-    """One run to its end; a lost link pauses it until ``on_link_lost`` says go on."""
-    session = Session(source, config, clock or ManualClock(), hub or TelemetryHub(), run_id=1)
-    try:
-        await session.open()
-        try:
-            while True:
-                try:
-                    outcome = await session.run()
-                    break
-                except LinkLost as lost:
-                    await _pause_until_resumed(session, str(lost), on_link_lost)
-        except Exception as exc:  # an actor failed or the link is gone: report it
-            summary = run_summary(session, "error")
-            summary["error"] = f"{type(exc).__name__}: {exc}"
-            return summary
-        summary = run_summary(session, outcome)
-        summary["ascii_map"] = map_ascii(session.agent.map, session.agent.ctx.cell)
-        return summary
-    finally:
-        await session.close()
 
 
 def print_summary(summary: dict[str, Any], *, as_json: bool) -> None:
@@ -180,26 +148,6 @@ def print_summary(summary: dict[str, Any], *, as_json: bool) -> None:
     if as_json:
         print(json.dumps(summary))
     sys.stdout.flush()
-
-
-_RELINK_WAIT_S = 10.0  # after the user says go on, how long to wait for the link to come back
-
-
-async def _pause_until_resumed(
-    session: Session, reason: str, ask: Callable[[str], Awaitable[bool]] | None
-) -> None:
-    """Ask until the run may go on and the link is live again; re-raise LinkLost if not."""
-    while True:
-        if ask is None or not await ask(reason):
-            raise LinkLost(reason)
-        if not await session.wait_live(_RELINK_WAIT_S):
-            reason = "the robot is still not answering"
-            continue
-        try:
-            await session.resume()
-            return
-        except ConnectionError_ as exc:
-            reason = str(exc)
 
 
 async def _ask_to_resume(reason: str) -> bool:

@@ -25,8 +25,8 @@ from pathfinder.commands.run import (
 )
 from pathfinder.config import NoisePreset
 from pathfinder.errors import UsageError
-from pathfinder.maze_files import resolve_maze
-from pathfinder.runtime.agent_config import AgentConfig
+from pathfinder.maze.files import resolve_maze
+from pathfinder.runtime.run_config import RunConfig
 from pathfinder.runtime.source import RobotSource, SimSource
 from pathfinder.web.auth import (
     HOW_TO_MAKE_A_TOKEN,
@@ -103,7 +103,7 @@ def _token(args: argparse.Namespace) -> str | None:
         raise UsageError(str(exc)) from None
 
 
-def _source(args: argparse.Namespace, config: AgentConfig) -> RobotSource:
+def _source(args: argparse.Namespace, config: RunConfig) -> RobotSource:
     if args.serial:
         return serial_source(args, config)
     if not (math.isfinite(args.speed) and SPEED_MIN <= args.speed <= SPEED_MAX):

@@ -7,7 +7,8 @@ cable for tests.
 
 from pathfinder.link.codec import Decoder, crc16, encode
 from pathfinder.link.config import FirmwareConfig, LinkConfig
-from pathfinder.link.messages import (
+from pathfinder.link.serial_connection import SerialConnection
+from pathfinder.link.wire_messages import (
     CommandAck,
     CommandMsg,
     Hello,
@@ -17,7 +18,6 @@ from pathfinder.link.messages import (
     Motors,
     Sensors,
 )
-from pathfinder.link.serial_connection import SerialConnection
 
 __all__ = [
     "CommandAck",

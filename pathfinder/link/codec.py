@@ -25,7 +25,7 @@ from dataclasses import dataclass, fields
 
 from cobs import cobs
 
-from pathfinder.link.messages import MESSAGE_TYPES, Message
+from pathfinder.link.wire_messages import MESSAGE_TYPES, Message
 
 DELIMITER = 0x00
 MAX_SEGMENT = 64

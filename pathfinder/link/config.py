@@ -6,14 +6,12 @@ change them only to talk to a robot that is known to differ, or in tests.
 
 from __future__ import annotations
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import Field
+
+from pathfinder.config import ConfigModel
 
 
-class _Model(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
-
-
-class LinkConfig(_Model):
+class LinkConfig(ConfigModel):
     """The PC (runtime) side of the link."""
 
     baud: int = Field(115200, gt=0, description="serial speed, 8N1")
@@ -40,7 +38,7 @@ class LinkConfig(_Model):
     )
 
 
-class FirmwareConfig(_Model):
+class FirmwareConfig(ConfigModel):
     """The robot side, as the emulated firmware implements it."""
 
     firmware: int = Field(1, ge=0, le=0xFFFF, description="HELLO_ACK.firmware reported")

@@ -24,7 +24,7 @@ from pathfinder.config import SimConfig
 from pathfinder.link.config import FirmwareConfig
 from pathfinder.link.endpoints import PtyEndpoint, SerialEndpoint
 from pathfinder.link.firmware import Firmware
-from pathfinder.maze import Maze
+from pathfinder.maze.model import Maze
 from pathfinder.sim.robot import SimRobot
 
 

@@ -26,7 +26,7 @@ from pathfinder.clock import Clock
 from pathfinder.connection import CommandResult
 from pathfinder.link.codec import Decoder, encode
 from pathfinder.link.config import FirmwareConfig
-from pathfinder.link.messages import (
+from pathfinder.link.wire_messages import (
     PROTOCOL_VERSION,
     CommandAck,
     CommandMsg,

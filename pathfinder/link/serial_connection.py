@@ -23,23 +23,23 @@ from pathfinder.clock import Clock, MonotonicClock
 from pathfinder.connection import (
     Command,
     CommandResult,
-    ConnectionError_,
     LinkLost,
     LinkState,
     LinkStatus,
     RobotConnection,
+    RobotConnectionError,
     SensorFrame,
 )
 from pathfinder.link.config import LinkConfig
-from pathfinder.link.messages import CommandMsg, Motors
 from pathfinder.link.port import Opener, open_serial
-from pathfinder.link.session import Session
+from pathfinder.link.port_session import PortSession
 from pathfinder.link.timing import Backoff, first_or_timeout
+from pathfinder.link.wire_messages import CommandMsg, Motors
 
 _LIVE = (LinkState.LIVE, LinkState.STALE)
 
 
-class SerialConnection(Session, RobotConnection):
+class SerialConnection(PortSession, RobotConnection):
     """A robot on ``port`` (``/dev/ttyUSB0``, ``/dev/ttyACM0``, a pty slave path, …)."""
 
     def __init__(
@@ -72,7 +72,7 @@ class SerialConnection(Session, RobotConnection):
 
     async def connect(self) -> None:
         if self._state is LinkState.CLOSED:
-            raise ConnectionError_(f"the connection to {self.port} was closed; make a new one")
+            raise RobotConnectionError(f"the connection to {self.port} was closed; make a new one")
         if self._supervisor is not None:
             return
         try:
@@ -97,7 +97,7 @@ class SerialConnection(Session, RobotConnection):
             self._send(Motors(0, 0, self.config.motors_ttl_ms))
             self._send(CommandMsg(self._next_cmd_id(), Command.DISARM))
         self._state = LinkState.CLOSED
-        self._fail_pending(ConnectionError_(f"the connection to {self.port} was closed"))
+        self._fail_pending(RobotConnectionError(f"the connection to {self.port} was closed"))
         await self._close_port()
         self._frame_ready.set()
 
@@ -109,7 +109,7 @@ class SerialConnection(Session, RobotConnection):
                     raise item
                 return item
             if self._state in (LinkState.CLOSED, LinkState.DISCONNECTED):
-                raise ConnectionError_(f"the connection to {self.port} is {self._state.value}")
+                raise RobotConnectionError(f"the connection to {self.port} is {self._state.value}")
             self._frame_ready.clear()
             await self._frame_ready.wait()
 
@@ -209,7 +209,7 @@ class SerialConnection(Session, RobotConnection):
             await self.clock.sleep(due - self.clock.now())
             try:
                 await self._open()
-            except ConnectionError_ as exc:
+            except RobotConnectionError as exc:
                 due = self._schedule_retry(str(exc))
                 continue
             if await self._try(self._handshake()):
@@ -228,7 +228,7 @@ class SerialConnection(Session, RobotConnection):
         try:
             await handshake
             await self._disarm()
-        except ConnectionError_ as exc:
+        except RobotConnectionError as exc:
             self._state = LinkState.LOST
             self._detail = str(exc)
             return False

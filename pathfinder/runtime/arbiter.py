@@ -11,13 +11,13 @@ from __future__ import annotations
 import asyncio
 from collections.abc import Callable
 
-from pathfinder.agent import Agent
+from pathfinder.agent.motion import STOP
+from pathfinder.agent.step import Agent
 from pathfinder.clock import Clock
-from pathfinder.motion import STOP
-from pathfinder.runtime.agent_config import RuntimeConfig
+from pathfinder.runtime.actor_messages import Filtered, MotorRequest
 from pathfinder.runtime.mailbox import Mailbox
-from pathfinder.runtime.messages import Filtered, MotorRequest
-from pathfinder.runtime.telemetry import TelemetryHub
+from pathfinder.runtime.run_config import RuntimeConfig
+from pathfinder.telemetry.hub import TelemetryHub
 from pathfinder.types import Pose
 
 
@@ -32,6 +32,7 @@ class ArbiterActor:
         hub: TelemetryHub,
         clock: Clock,
         config: RuntimeConfig,
+        stale_after_s: float,
         run_id: int,
         truth_pose: Callable[[], Pose] | None = None,
     ) -> None:
@@ -43,6 +44,7 @@ class ArbiterActor:
         self.hub = hub
         self.clock = clock
         self.config = config
+        self.stale_after_s = stale_after_s
         self.run_id = run_id
         self.truth_pose = truth_pose
         self.cycles = 0
@@ -62,7 +64,7 @@ class ArbiterActor:
             if self.t0 is None:
                 self.t0 = p.t  # a real robot's clock counts from its boot, not from our start
             self.t = p.t
-            if self.clock.now() - p.received_s > self.config.stale_after_s:
+            if self.clock.now() - p.received_s > self.stale_after_s:
                 self.stale_cycles += 1
                 self.out.put(MotorRequest(STOP, p.t, item.wall, immediate=True))
                 continue

@@ -1,4 +1,4 @@
-"""Loading an AgentConfig from a TOML or JSON file, with errors that name the file."""
+"""Loading a RunConfig from a TOML or JSON file, with errors that name the file."""
 
 from __future__ import annotations
 
@@ -9,10 +9,10 @@ from pathlib import Path
 from pydantic import ValidationError
 
 from pathfinder.errors import UsageError
-from pathfinder.runtime.agent_config import AgentConfig
+from pathfinder.runtime.run_config import RunConfig
 
 
-def load_agent_config(path: str | Path) -> AgentConfig:
+def load_run_config(path: str | Path) -> RunConfig:
     path = Path(path)
     try:
         text = path.read_text(encoding="utf-8")
@@ -25,7 +25,7 @@ def load_agent_config(path: str | Path) -> AgentConfig:
             f"{path}: not valid {'JSON' if path.suffix == '.json' else 'TOML'}: {exc}"
         ) from None
     try:
-        return AgentConfig.model_validate(data)
+        return RunConfig.model_validate(data)
     except ValidationError as exc:
         first = exc.errors()[0]
         where = ".".join(str(p) for p in first["loc"])

@@ -3,7 +3,7 @@
 The controller is what the REST API and the CLI drive.  Like starlette's
 ``WebSocketState`` it refuses illegal transitions with a reason instead of
 guessing (start while running, reset while running), which the API answers
-with 409.  Each run is a ``Session``; the controller owns the one task that
+with 409.  Each run is a ``RunSession``; the controller owns the one task that
 drives it, and cancels it on stop.
 """
 
@@ -17,11 +17,11 @@ from enum import StrEnum
 from typing import Any, Literal
 
 from pathfinder.clock import Clock, MonotonicClock
-from pathfinder.connection import ConnectionError_, LinkLost
-from pathfinder.runtime.agent_config import AgentConfig
-from pathfinder.runtime.session import Session
+from pathfinder.connection import LinkLost, RobotConnectionError
+from pathfinder.runtime.run_config import RunConfig
+from pathfinder.runtime.run_session import RunSession
 from pathfinder.runtime.source import RobotSource
-from pathfinder.runtime.telemetry import TelemetryHub
+from pathfinder.telemetry.hub import TelemetryHub
 
 log = logging.getLogger(__name__)
 
@@ -67,21 +67,21 @@ class Controller:
     def __init__(
         self,
         source: RobotSource,
-        config: AgentConfig | None = None,
+        config: RunConfig | None = None,
         *,
         clock: Clock | None = None,
         hub: TelemetryHub | None = None,
     ) -> None:
         self.source = source
-        self.config = config or AgentConfig()
+        self.config = config or RunConfig()
         self.clock = clock or MonotonicClock()
         self.hub = hub or TelemetryHub()
         self.state = RunState.IDLE
         self.error: str | None = None
         self._run_ids = itertools.count(1)
         self.run_id = next(self._run_ids)
-        self._session: Session | None = None
-        self._opening: Session | None = None  # being connected by start()
+        self._session: RunSession | None = None
+        self._opening: RunSession | None = None  # being connected by start()
         self._keep_connected = False  # prepare() was asked for: reconnect after every reset
         self._task: asyncio.Task[None] | None = None
         self._lock = asyncio.Lock()
@@ -104,7 +104,7 @@ class Controller:
         async with self._lock:
             self._require("start")
             if self._session is None:
-                session = Session(self.source, self.config, self.clock, self.hub, self.run_id)
+                session = RunSession(self.source, self.config, self.clock, self.hub, self.run_id)
                 self._opening = session
                 try:
                     await session.open()
@@ -137,10 +137,10 @@ class Controller:
     async def _prepare_locked(self) -> None:
         if self._session is not None or self.state is not RunState.IDLE:
             return
-        session = Session(self.source, self.config, self.clock, self.hub, self.run_id)
+        session = RunSession(self.source, self.config, self.clock, self.hub, self.run_id)
         try:
             await session.connect()
-        except ConnectionError_ as exc:
+        except RobotConnectionError as exc:
             await session.close()
             self.hub.publish(
                 {
@@ -213,7 +213,7 @@ class Controller:
 
     # -- the driving task ---------------------------------------------------
 
-    async def _drive(self, session: Session) -> None:
+    async def _drive(self, session: RunSession) -> None:
         try:
             outcome = await session.run()
         except asyncio.CancelledError:
@@ -240,7 +240,7 @@ class Controller:
     # -- views --------------------------------------------------------------
 
     @property
-    def session(self) -> Session | None:
+    def session(self) -> RunSession | None:
         return self._session
 
     def snapshot(self) -> dict[str, Any]:
@@ -254,10 +254,10 @@ class Controller:
         if self._session is not None:
             base.update(self._session.snapshot())
         else:
-            base.update(Session.idle_snapshot(self.source))
+            base.update(RunSession.idle_snapshot(self.source))
         return base
 
     def render_map(self, fmt: Literal["ascii", "svg", "json"], truth: bool = False) -> Any:
         if self._session is not None:
             return self._session.render_map(fmt, truth=truth)
-        return Session.render_blank(self.source, fmt, truth=truth)
+        return RunSession.render_blank(self.source, fmt, truth=truth)

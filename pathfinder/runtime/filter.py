@@ -6,10 +6,10 @@ applied before the next frame, so every later reading includes them.
 
 from __future__ import annotations
 
-from pathfinder.filters import SensorFilter
+from pathfinder.agent.sensor_filters import SensorFilter
+from pathfinder.runtime.actor_messages import Filtered, Reading
 from pathfinder.runtime.mailbox import Mailbox
-from pathfinder.runtime.messages import Filtered, Reading
-from pathfinder.runtime.telemetry import TelemetryHub
+from pathfinder.telemetry.hub import TelemetryHub
 from pathfinder.types import Pose
 
 

@@ -7,9 +7,9 @@ keeps only the newest version).
 
 from __future__ import annotations
 
-from pathfinder.agent import Agent
+from pathfinder.agent.step import Agent
 from pathfinder.runtime.mailbox import Mailbox
-from pathfinder.runtime.telemetry import TelemetryHub
+from pathfinder.telemetry.hub import TelemetryHub
 
 
 def map_message(agent: Agent, run_id: int, t: float) -> dict[str, object]:

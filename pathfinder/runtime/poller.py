@@ -10,9 +10,9 @@ from __future__ import annotations
 import time
 
 from pathfinder.connection import RobotConnection
+from pathfinder.runtime.actor_messages import Reading
 from pathfinder.runtime.mailbox import Mailbox
-from pathfinder.runtime.messages import Reading
-from pathfinder.runtime.telemetry import TelemetryHub
+from pathfinder.telemetry.hub import TelemetryHub
 
 
 class SensorPoller:

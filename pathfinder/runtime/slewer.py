@@ -9,11 +9,11 @@ from __future__ import annotations
 
 import time
 
+from pathfinder.agent.motion import SlewLimiter
 from pathfinder.connection import RobotConnection
-from pathfinder.motion import SlewLimiter
+from pathfinder.runtime.actor_messages import MotorRequest
 from pathfinder.runtime.mailbox import Mailbox
-from pathfinder.runtime.messages import MotorRequest
-from pathfinder.runtime.telemetry import TelemetryHub
+from pathfinder.telemetry.hub import TelemetryHub
 
 
 class MotorSlewer:

@@ -12,29 +12,13 @@ import abc
 from dataclasses import dataclass, field
 from typing import Literal
 
+from pathfinder.arena import Arena
 from pathfinder.clock import Clock
-from pathfinder.config import NoiseConfig, NoisePreset, SimConfig
+from pathfinder.config import ArenaConfig, NoiseConfig, NoisePreset, SimConfig
 from pathfinder.connection import RobotConnection
-from pathfinder.maze import Maze
-from pathfinder.types import Cell, Heading
-
-
-@dataclass(frozen=True)
-class Arena:
-    """What the agent is told before it starts: the grid, not the walls."""
-
-    width: int
-    height: int
-    start: Cell
-    heading: Heading
-
-    def to_json(self) -> dict[str, object]:
-        return {
-            "width": self.width,
-            "height": self.height,
-            "start": list(self.start),
-            "heading": self.heading.name,
-        }
+from pathfinder.link.config import LinkConfig
+from pathfinder.maze.model import Maze
+from pathfinder.types import Heading
 
 
 class RobotSource(abc.ABC):
@@ -49,6 +33,11 @@ class RobotSource(abc.ABC):
     def truth(self) -> Maze | None:
         """The true maze, when this source knows it (simulation only)."""
         return None
+
+    @property
+    def link_config(self) -> LinkConfig:
+        """The link's timing (MOTORS ttl, staleness), which the runtime keeps to as well."""
+        return LinkConfig()
 
     def describe(self) -> dict[str, object]:
         return {"kind": self.kind, "arena": self.arena.to_json()}
@@ -68,7 +57,8 @@ class SimSource(RobotSource):
 
     def __post_init__(self) -> None:
         self.noise = NoisePreset(self.noise)
-        self.arena = Arena(self.maze.width, self.maze.height, self.maze.start, self.maze.heading)
+        m = self.maze
+        self.arena = Arena(m.width, m.height, m.start, m.heading, self.config().arena)
 
     @property
     def truth(self) -> Maze:
@@ -109,17 +99,20 @@ class SerialSource(RobotSource):
     baud: int = 115200
     kind: str = field(default="serial", init=False)
 
+    @property
+    def link_config(self) -> LinkConfig:
+        return LinkConfig(baud=self.baud)
+
     def connect(self, clock: Clock) -> RobotConnection:
-        from pathfinder.link.config import LinkConfig
         from pathfinder.link.serial_connection import SerialConnection
 
-        return SerialConnection(self.port, LinkConfig(baud=self.baud), clock)
+        return SerialConnection(self.port, self.link_config, clock)
 
     def describe(self) -> dict[str, object]:
         return {**super().describe(), "port": self.port, "baud": self.baud}
 
 
-def parse_arena(size: str, start: str, heading: str) -> Arena:
+def parse_arena(size: str, start: str, heading: str, geometry: ArenaConfig | None = None) -> Arena:
     """``--arena 8x8 --start 0,0 --heading N`` → Arena, with errors that name the option."""
     from pathfinder.errors import UsageError
 
@@ -139,4 +132,4 @@ def parse_arena(size: str, start: str, heading: str) -> Arena:
         raise UsageError(f"--arena {size}: each side must be 1…64 cells")
     if not (0 <= x < w and 0 <= y < h):
         raise UsageError(f"--start {start} lies outside the {w}x{h} arena")
-    return Arena(w, h, (x, y), facing)
+    return Arena(w, h, (x, y), facing, geometry or ArenaConfig())

@@ -18,11 +18,11 @@ from pathfinder.clock import Clock, ManualClock
 from pathfinder.connection import (
     Command,
     CommandResult,
-    ConnectionError_,
     LinkLost,
     LinkState,
     LinkStatus,
     RobotConnection,
+    RobotConnectionError,
     SensorFrame,
 )
 from pathfinder.sim.robot import SimRobot
@@ -62,9 +62,12 @@ class SimConnection(RobotConnection):
     def world(self) -> World:
         return self.robot.world
 
+    def ground_truth(self) -> World:
+        return self.robot.world
+
     async def connect(self) -> None:
         if self._state is LinkState.CLOSED:
-            raise ConnectionError_("this SimConnection was closed; make a new one")
+            raise RobotConnectionError("this SimConnection was closed; make a new one")
         if self._state is LinkState.LIVE:
             return  # already connected: keep the time line
         self._state = LinkState.LIVE
@@ -82,7 +85,7 @@ class SimConnection(RobotConnection):
         if self._state is LinkState.CLOSED:
             raise LinkLost("the simulator connection is closed")
         if self._state is not LinkState.LIVE:
-            raise ConnectionError_("SimConnection used before connect()")
+            raise RobotConnectionError("SimConnection used before connect()")
 
     async def read_frame(self) -> SensorFrame:
         self._check_live()

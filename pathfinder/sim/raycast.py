@@ -20,7 +20,7 @@ from __future__ import annotations
 import math
 
 from pathfinder.config import ArenaConfig
-from pathfinder.maze import Maze
+from pathfinder.maze.model import Maze
 
 Rect = tuple[float, float, float, float]
 """An axis-aligned rectangle ``(x0, y0, x1, y1)`` in arena metres."""

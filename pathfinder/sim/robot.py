@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from pathfinder.config import SimConfig
 from pathfinder.connection import Command, CommandResult, RobotStatus, SensorFrame
-from pathfinder.maze import Maze
+from pathfinder.maze.model import Maze
 from pathfinder.sim.world import World
 
 

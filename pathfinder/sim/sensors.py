@@ -13,7 +13,7 @@ from statistics import NormalDist
 from typing import Protocol
 
 from pathfinder.config import SimConfig
-from pathfinder.maze import Maze
+from pathfinder.maze.model import Maze
 from pathfinder.sim.raycast import WallGrid
 
 
@@ -86,7 +86,7 @@ class GroundSensors:
     def __init__(self, maze: Maze, config: SimConfig, normals: Normals) -> None:
         rc = config.robot
         self._normals = normals
-        self._cell = config.arena.cell_m
+        self._geometry = config.arena
         self._half = config.arena.area_size_m / 2
         self._black = {maze.start, *maze.targets}
         spacing = rc.ground_sensor_spacing_m
@@ -98,11 +98,12 @@ class GroundSensors:
         )
 
     def is_black(self, x: float, y: float) -> bool:
-        cell, half = self._cell, self._half
-        cx, cy = math.floor(x / cell), math.floor(y / cell)
-        if (cx, cy) not in self._black:
+        cell = self._geometry.cell_of(x, y)
+        if cell not in self._black:
             return False
-        return abs(x - (cx + 0.5) * cell) <= half and abs(y - (cy + 0.5) * cell) <= half
+        cx, cy = self._geometry.centre(cell)
+        half = self._half
+        return abs(x - cx) <= half and abs(y - cy) <= half
 
     def read(self, x: float, y: float, c: float, s: float) -> int:
         bits = 0

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from pathfinder.config import SimConfig
-from pathfinder.maze import Maze
+from pathfinder.maze.model import Maze
 from pathfinder.sim.raycast import WallGrid
 from pathfinder.sim.sensors import GroundSensors, IRSensors
 from pathfinder.types import Cell, Pose, wrap_angle
@@ -98,8 +98,7 @@ class World:
         self.ground = GroundSensors(maze, config, self.normals)
 
         cell = config.arena.cell_m
-        self._x = (maze.start[0] + 0.5) * cell
-        self._y = (maze.start[1] + 0.5) * cell
+        self._x, self._y = config.arena.centre(maze.start)
         self._theta = maze.heading.angle
         if self.grid.overlaps_circle(self._x, self._y, self._radius):
             raise ValueError(
@@ -124,10 +123,8 @@ class World:
 
     @property
     def true_cell(self) -> Cell:
-        cell = self.config.arena.cell_m
-        cx = min(max(math.floor(self._x / cell), 0), self.maze.width - 1)
-        cy = min(max(math.floor(self._y / cell), 0), self.maze.height - 1)
-        return (cx, cy)
+        cx, cy = self.config.arena.cell_of(self._x, self._y)
+        return (min(max(cx, 0), self.maze.width - 1), min(max(cy, 0), self.maze.height - 1))
 
     @property
     def odometry_pose(self) -> Pose:

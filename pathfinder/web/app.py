@@ -20,14 +20,14 @@ from fastapi.responses import FileResponse, JSONResponse
 from fastapi.staticfiles import StaticFiles
 
 import pathfinder
-from pathfinder.connection import ConnectionError_
+from pathfinder.connection import RobotConnectionError
+from pathfinder.recording.writer import Recorder
 from pathfinder.runtime.controller import Controller, IllegalTransition
+from pathfinder.telemetry.encoding import encode
 from pathfinder.web import routes_control, routes_runs, routes_sim
 from pathfinder.web.auth import Policy, SecurityMiddleware
 from pathfinder.web.context import WebContext
-from pathfinder.web.encoding import encode
 from pathfinder.web.mazes import MazeLibrary
-from pathfinder.web.recorder import Recorder
 from pathfinder.web.settings import WebConfig
 from pathfinder.web.stream import StreamServer
 
@@ -94,8 +94,8 @@ def create_app(
     async def _conflict(_request: Request, exc: IllegalTransition) -> JSONResponse:
         return StrictJSONResponse({"detail": str(exc)}, 409)
 
-    @app.exception_handler(ConnectionError_)
-    async def _unavailable(_request: Request, exc: ConnectionError_) -> JSONResponse:
+    @app.exception_handler(RobotConnectionError)
+    async def _unavailable(_request: Request, exc: RobotConnectionError) -> JSONResponse:
         # The robot cannot be reached or refused (link down, e-stop latched): say so, 503.
         return StrictJSONResponse({"detail": f"robot unavailable: {exc}"}, 503)
 

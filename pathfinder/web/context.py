@@ -8,10 +8,10 @@ from typing import Any
 
 from starlette.requests import HTTPConnection
 
+from pathfinder.recording.writer import Recorder
 from pathfinder.runtime.controller import Controller, RunState
 from pathfinder.runtime.source import SimSource
 from pathfinder.web.mazes import MazeLibrary
-from pathfinder.web.recorder import Recorder
 from pathfinder.web.settings import WebConfig
 from pathfinder.web.stream import PROTOCOL_VERSION, StreamServer
 
@@ -41,7 +41,7 @@ class WebContext:
         sim = self.sim
         return {
             "source": self.controller.source.describe(),
-            "cell_m": self.controller.config.cell_m,
+            "cell_m": self.controller.source.arena.geometry.cell_m,
             "truth": sim.truth.to_json() if sim is not None else None,
         }
 
@@ -50,7 +50,7 @@ class WebContext:
             "type": "hello",
             "protocol": PROTOCOL_VERSION,
             "snapshot": self.controller.snapshot(),
-            "cell_m": self.controller.config.cell_m,
+            "cell_m": self.controller.source.arena.geometry.cell_m,
             "truth_available": self.sim is not None,
             "recording": self.recorder.current_id,
         }

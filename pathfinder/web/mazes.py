@@ -7,10 +7,10 @@ its maze always means one thing within a server's life.
 
 from __future__ import annotations
 
-from pathfinder.maze import Maze, MazeError
-from pathfinder.maze_files import builtin_names, load_builtin
-from pathfinder.maze_text import parse_text
-from pathfinder.maze_xml import parse_lab
+from pathfinder.maze.files import builtin_names, load_builtin
+from pathfinder.maze.lab_xml import parse_lab
+from pathfinder.maze.model import Maze, MazeError
+from pathfinder.maze.text import parse_text
 from pathfinder.web.schemas import MazeInfo, MazeUpload
 
 

@@ -14,9 +14,9 @@ from typing import Annotated, Any, Literal
 from fastapi import APIRouter, Depends, Query
 from fastapi.responses import JSONResponse, Response
 
-from pathfinder.recording import RecordingError, find_run, list_runs, read_recording
+from pathfinder.recording.mcap_export import write_mcap
+from pathfinder.recording.reader import RecordingError, find_run, list_runs, read_recording
 from pathfinder.web.context import WebContext, context
-from pathfinder.web.mcap_export import write_mcap
 from pathfinder.web.schemas import Problem, RunView
 
 router = APIRouter(prefix="/api")

@@ -14,7 +14,7 @@ from fastapi import APIRouter, Depends
 from fastapi.responses import JSONResponse
 
 from pathfinder.config import NoisePreset
-from pathfinder.maze import MazeError
+from pathfinder.maze.model import MazeError
 from pathfinder.runtime.controller import IllegalTransition
 from pathfinder.runtime.source import SimSource
 from pathfinder.web.context import WebContext, context

@@ -7,14 +7,13 @@ literals in the code that uses them.
 
 from __future__ import annotations
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import Field
+
+from pathfinder.config import ConfigModel
+from pathfinder.recording.config import RecordingConfig
 
 
-class _Model(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
-
-
-class StreamConfig(_Model):
+class StreamConfig(ConfigModel):
     """The live stream to each browser tab."""
 
     client_buffer: int = Field(
@@ -46,28 +45,6 @@ class StreamConfig(_Model):
     )
 
 
-class RecordingConfig(_Model):
-    """The JSON Lines recorder that writes every run to disk as it happens."""
-
-    buffer: int = Field(
-        100_000,
-        ge=1,
-        description="messages the recorder may fall behind before it too drops (and says so)",
-    )
-    fsync_interval_s: float = Field(
-        1.0,
-        gt=0,
-        description="at most this much of a run is lost if the machine (not just the "
-        "process) dies; each record is flushed to the OS at once",
-    )
-    pending_unassigned: int = Field(
-        64,
-        ge=0,
-        description="messages without a run id (link, log) kept while no run is recording, "
-        "so the link handshake before a run's first state change lands in its file",
-    )
-
-
-class WebConfig(_Model):
+class WebConfig(ConfigModel):
     stream: StreamConfig = StreamConfig()
     recording: RecordingConfig = RecordingConfig()

@@ -26,9 +26,9 @@ from typing import Any
 
 from starlette.websockets import WebSocket, WebSocketDisconnect
 
-from pathfinder.runtime.telemetry import Message, TelemetryHub
+from pathfinder.telemetry.encoding import EncodeCache
+from pathfinder.telemetry.hub import Message, TelemetryHub
 from pathfinder.web.auth import SUBPROTOCOL
-from pathfinder.web.encoding import EncodeCache
 from pathfinder.web.settings import StreamConfig
 
 PROTOCOL_VERSION = 1

@@ -1,0 +1,51 @@
+"""AvoidCollision: the reflex that keeps the body off the walls.
+
+Active when an IR sensor says a wall is very close; it stops, backs off from a
+front wall or turns away from the nearer side wall, and lets go only once
+there is room again (with a margin, so it does not flicker on and off).
+"""
+
+from __future__ import annotations
+
+from pathfinder.agent.behaviours.base import Behaviour
+from pathfinder.agent.behaviours.blackboard import Context
+from pathfinder.agent.motion import WheelTargets
+
+
+class AvoidCollision(Behaviour):
+    name = "AvoidCollision"
+    description = "Obstacle avoidance"
+
+    def _too_close(self, ctx: Context, margin: float) -> str | None:
+        p = ctx.perception
+        if p is None:
+            return None
+        cfg = ctx.config.behaviours
+        left, front, right = p.ir_cm
+        if front <= cfg.avoid_front_cm + margin:
+            return "front"
+        if left <= cfg.avoid_side_cm + margin or right <= cfg.avoid_side_cm + margin:
+            return "left" if left <= right else "right"
+        return None
+
+    def test(self, ctx: Context) -> bool:
+        margin = ctx.config.behaviours.avoid_release_cm if self.state != "idle" else 0.0
+        return self._too_close(ctx, margin) is not None
+
+    def execute(self, ctx: Context) -> WheelTargets:
+        side = self._too_close(ctx, ctx.config.behaviours.avoid_release_cm) or "front"
+        speed = ctx.config.motion.reverse_speed
+        self.state = f"clearing {side}"
+        if side == "front":
+            return WheelTargets(-speed, -speed)
+        turn = speed * ctx.config.behaviours.avoid_turn_share
+        if side == "left":  # turn right, away from the left wall
+            return WheelTargets(turn, -turn)
+        return WheelTargets(-turn, turn)
+
+    def terminate(self, ctx: Context) -> None:
+        self.state = "idle"
+
+    def initialise(self, ctx: Context) -> None:
+        ctx.log("AvoidCollision: too close to a wall")
+        self.state = "clearing"

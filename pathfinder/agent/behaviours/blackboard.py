@@ -1,0 +1,83 @@
+"""What every behaviour can see and change: the agent's blackboard for one run.
+
+Behaviours never talk to each other directly.  One sets ``path`` and
+FollowPath (a higher priority) picks it up; one changes ``phase`` and the
+arbiter switches priority lists; CorrectPosition reports an offset and the
+agent forwards it to the filter.  Keeping all of that here makes each
+behaviour's test and execute a pure function of this object.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from enum import StrEnum
+
+from pathfinder.agent.config import AgentConfig
+from pathfinder.agent.gridmap import GridMap
+from pathfinder.agent.sensor_filters import Perception
+from pathfinder.config import ArenaConfig
+from pathfinder.types import Cell, Heading, Pose
+
+
+class Phase(StrEnum):
+    SEARCHING = "searching"  # looking for the target area
+    PROVING = "proving"  # target found; making sure the known way home is the shortest
+    RETURNING = "returning"  # on the way home from the target
+    HOME = "home"  # stopped at the start: the run is over
+    EXHAUSTED = "exhausted"  # everything reachable explored, no target: the run is over
+
+    @property
+    def finished(self) -> bool:
+        return self in (Phase.HOME, Phase.EXHAUSTED)
+
+
+@dataclass
+class Context:
+    config: AgentConfig
+    map: GridMap
+    pose: Pose
+    perception: Perception | None = None
+    phase: Phase = Phase.SEARCHING
+    path: list[Cell] = field(default_factory=list)  # FollowPath's waypoints, next first
+    path_purpose: str = ""
+    target_cell: Cell | None = None
+    still_cycles: int = 0  # consecutive cycles the odometry shows neither moving nor turning
+    resting_cycles: int = 0  # consecutive cycles without moving (turning allowed)
+    path_version: int = 0  # bumped by set_path, so FollowPath knows a new path from an old one
+    log_lines: list[str] = field(default_factory=list)
+    geometry: ArenaConfig = field(default_factory=ArenaConfig)  # cell pitch, wall thickness
+    _offsets: list[Pose] = field(default_factory=list)
+
+    @property
+    def cell(self) -> Cell:
+        return self.geometry.cell_of(self.pose.x, self.pose.y)
+
+    def centre(self, cell: Cell) -> tuple[float, float]:
+        return self.geometry.centre(cell)
+
+    def off_centre(self, cell: Cell | None = None) -> float:
+        cx, cy = self.centre(cell or self.cell)
+        return math.hypot(self.pose.x - cx, self.pose.y - cy)
+
+    @property
+    def heading(self) -> Heading:
+        return Heading.from_angle(self.pose.theta)
+
+    def log(self, message: str) -> None:
+        self.log_lines.append(message)
+
+    def report_offset(self, corrected: Pose) -> None:
+        """The robot is really at ``corrected``: tell the filter, and believe it now."""
+        offset = corrected.compose(self.pose.inverse())
+        self._offsets.append(offset)
+        self.pose = corrected
+
+    def take_offsets(self) -> list[Pose]:
+        offsets, self._offsets = self._offsets, []
+        return offsets
+
+    def set_path(self, cells: list[Cell], purpose: str) -> None:
+        self.path = list(cells)
+        self.path_purpose = purpose
+        self.path_version += 1

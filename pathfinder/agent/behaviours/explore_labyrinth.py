@@ -1,0 +1,215 @@
+"""ExploreLabyrinth: the paper's explorer, with its three internal states.
+
+* ``moving`` — to the next field, one cell ahead through a known opening;
+  the surveyor reads its side walls and far wall on the way in.
+* ``finding`` — the next unexplored field: look at an unknown side of this
+  cell if it has one, step into an unvisited neighbour, or hand FollowPath
+  the way to the nearest field with something left to explore.
+* ``discovering`` — turn to face an unknown side, stand still until the
+  buffer is fresh, and let the front look decide it.
+
+While *searching*, anything unexplored is worth a look.  While *proving*
+(the default strategy, once the target is found) only what lies on the
+optimistic route between target and start is: once the route with unknowns
+open costs no less than the known one, the known route is the shortest there
+is, and the explorer heads back to the target to start the return.
+"""
+
+from __future__ import annotations
+
+import itertools
+from collections.abc import Callable
+
+from pathfinder.agent.behaviours.base import Behaviour
+from pathfinder.agent.behaviours.blackboard import Context, Phase
+from pathfinder.agent.motion import STOP, WheelTargets, rotate_in_place, straight_line
+from pathfinder.agent.planner import path_between, prove_route, shortest_path
+from pathfinder.agent.survey import FRONT
+from pathfinder.types import Cell, EdgeState, Heading
+
+
+class ExploreLabyrinth(Behaviour):
+    name = "ExploreLabyrinth"
+    description = "Explores and maps the robot's surroundings"
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.state = "finding"
+        self.next_cell: Cell | None = None
+        self.from_cell: Cell | None = None
+        self.side: Heading | None = None
+        self.looks = 0
+        self.settled = 0
+
+    def reset(self) -> None:
+        self.__init__()  # type: ignore[misc]
+
+    def test(self, ctx: Context) -> bool:
+        return not ctx.phase.finished
+
+    def terminate(self, ctx: Context) -> None:
+        if self.state != "finding":
+            self.state = "finding"  # whatever interrupted us moved the robot: decide afresh
+
+    # -- the three states ---------------------------------------------------------
+
+    def execute(self, ctx: Context) -> WheelTargets:
+        if self.state == "moving":
+            return self._moving(ctx)
+        if self.state == "discovering":
+            return self._discovering(ctx)
+        return self._finding(ctx)
+
+    def _moving(self, ctx: Context) -> WheelTargets:
+        assert self.next_cell is not None and self.from_cell is not None
+        targets, done = straight_line(
+            ctx.pose, ctx.centre(self.from_cell), ctx.centre(self.next_cell), ctx.config.motion
+        )
+        if done:
+            self.state = "finding"
+            return STOP
+        return targets
+
+    def _discovering(self, ctx: Context) -> WheelTargets:
+        assert self.side is not None
+        cell = ctx.cell
+        if ctx.map.connection(cell, self.side) is not EdgeState.UNDEFINED:
+            self.state = "finding"
+            return STOP
+        targets, aligned = rotate_in_place(ctx.pose.theta, self.side.angle, ctx.config.motion)
+        if not aligned:
+            self.settled = 0
+            return targets
+        self.settled += 1
+        survey = ctx.config.survey
+        if self.settled > survey.look_cycles:
+            self.looks += 1
+            self.settled = 0
+            if self.looks >= survey.max_front_looks and ctx.perception is not None:
+                front = ctx.perception.ir_cm[1]
+                mid = (survey.front_wall_cm + survey.front_free_cm) / 2
+                state = EdgeState.OCCUPIED if front < mid else EdgeState.FREE
+                ctx.map.set_connection(cell, self.side, state, FRONT)
+                ctx.log(
+                    f"ExploreLabyrinth: undecided look at {cell} {self.side.name} "
+                    f"({front:.0f} cm) settled as {state.value}"
+                )
+        return STOP
+
+    def _finding(self, ctx: Context) -> WheelTargets:
+        gmap = ctx.map
+        here = ctx.cell
+        if ctx.phase is Phase.PROVING:
+            return self._proving(ctx)
+        unknown = gmap.undefined_sides(here)
+        if unknown:
+            return self._discover(ctx, _prefer(ctx.heading, unknown))
+        step = self._unvisited_neighbour(ctx, here)
+        if step is not None:
+            return self._move(ctx, here, step)
+        route = shortest_path(
+            gmap,
+            [here],
+            self._frontier(ctx, lambda _c: True),
+            heading=ctx.heading,
+            turn_cost=ctx.config.behaviours.turn_cost,
+        )
+        if route is None:
+            ctx.phase = Phase.EXHAUSTED
+            ctx.log("ExploreLabyrinth: everything reachable is explored and no target was found")
+            self.state = "exhausted"
+            return STOP
+        ctx.set_path(list(route.cells[1:]), "explore")
+        return STOP
+
+    def _proving(self, ctx: Context) -> WheelTargets:
+        gmap = ctx.map
+        here = ctx.cell
+        target = ctx.target_cell
+        assert target is not None
+        turn_cost = ctx.config.behaviours.turn_cost
+        proof = prove_route(gmap, [target], turn_cost=turn_cost)
+        if proof.proven:
+            if here == target and ctx.off_centre() <= ctx.config.behaviours.home_tolerance_m:
+                assert proof.known is not None
+                ctx.log(f"route home proven shortest: {proof.known.moves} cells")
+                ctx.phase = Phase.RETURNING
+                return STOP
+            route = path_between(gmap, here, target, heading=ctx.heading, turn_cost=turn_cost)
+            if route is not None:
+                ctx.set_path(list(route.cells[1:]) or [target], "to target")
+            return STOP
+        assert proof.optimistic is not None
+        on_route = proof.optimistic.cells
+        wanted = {
+            (a, Heading.between(a, b))
+            for a, b in itertools.pairwise(on_route)
+            if gmap.connection(a, Heading.between(a, b)) is EdgeState.UNDEFINED
+        }
+        wanted |= {(b, h.opposite) for (a, h) in list(wanted) for b in [h.step(a)]}
+        here_unknown = [
+            h for (c, h) in wanted if c == here and gmap.cell_state(c) is EdgeState.FREE
+        ]
+        if here_unknown:
+            return self._discover(ctx, _prefer(ctx.heading, here_unknown))
+        cells = set(on_route)
+
+        def goal(c: Cell) -> bool:
+            if gmap.cell_state(c) is not EdgeState.FREE:
+                return c in cells
+            return any(cc == c for (cc, _h) in wanted)
+
+        route = shortest_path(gmap, [here], goal, heading=ctx.heading, turn_cost=turn_cost)
+        if route is None or route.moves == 0:
+            # nothing on the optimistic route is reachable yet: explore anything
+            route = shortest_path(
+                gmap, [here], self._frontier(ctx, lambda _c: True), heading=ctx.heading
+            )
+            if route is None:
+                ctx.log("ExploreLabyrinth: cannot prove the route; returning by the known one")
+                ctx.phase = Phase.RETURNING
+                return STOP
+        ctx.set_path(list(route.cells[1:]) or [here], "prove")
+        return STOP
+
+    # -- helpers ----------------------------------------------------------------------
+
+    def _discover(self, ctx: Context, side: Heading) -> WheelTargets:
+        self.state = "discovering"
+        self.side = side
+        self.looks = 0
+        self.settled = 0
+        return self._discovering(ctx)
+
+    def _move(self, ctx: Context, here: Cell, nxt: Cell) -> WheelTargets:
+        self.state = "moving"
+        self.from_cell, self.next_cell = here, nxt
+        return self._moving(ctx)
+
+    def _unvisited_neighbour(self, ctx: Context, here: Cell) -> Cell | None:
+        for side in _prefer_order(ctx.heading):
+            nxt = side.step(here)
+            if ctx.map.passable(here, side) and ctx.map.cell_state(nxt) is EdgeState.UNDEFINED:
+                return nxt
+        return None
+
+    @staticmethod
+    def _frontier(ctx: Context, allowed: Callable[[Cell], bool]) -> Callable[[Cell], bool]:
+        gmap = ctx.map
+
+        def is_frontier(c: Cell) -> bool:
+            if not allowed(c):
+                return False
+            return gmap.cell_state(c) is EdgeState.UNDEFINED or bool(gmap.undefined_sides(c))
+
+        return is_frontier
+
+
+def _prefer_order(heading: Heading) -> list[Heading]:
+    """Straight on first, then left, right, back: fewest turns."""
+    return [heading, heading.left, heading.right, heading.opposite]
+
+
+def _prefer(heading: Heading, sides: list[Heading]) -> Heading:
+    order = _prefer_order(heading)
+    return min(sides, key=order.index)

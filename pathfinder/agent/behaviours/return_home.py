@@ -1,0 +1,41 @@
+"""ReturnHome: always ready on the way home; it hands FollowPath the route.
+
+The route starts at the target cell (the robot may have stopped at the edge of
+the target's black square, still in the cell before it) and is the shortest
+the map knows.  With the default strategy the map has by then proved it is
+the shortest there is.
+"""
+
+from __future__ import annotations
+
+from pathfinder.agent.behaviours.base import Behaviour
+from pathfinder.agent.behaviours.blackboard import Context
+from pathfinder.agent.motion import STOP, WheelTargets
+from pathfinder.agent.planner import path_home
+
+
+class ReturnHome(Behaviour):
+    name = "ReturnHome"
+    description = "Returns the robot to the starting position field"
+
+    def test(self, ctx: Context) -> bool:
+        return True
+
+    def execute(self, ctx: Context) -> WheelTargets:
+        origin = ctx.target_cell if ctx.target_cell is not None else ctx.cell
+        if self.state == "routed":
+            origin = ctx.cell  # the route was taken and interrupted: go on from here
+        route = path_home(
+            ctx.map, origin, heading=ctx.heading, turn_cost=ctx.config.behaviours.turn_cost
+        )
+        if route is None:
+            self.state = "no known way home"
+            ctx.log("ReturnHome: no known way home")
+            return STOP
+        cells = list(route.cells)
+        if origin == ctx.cell:
+            cells = cells[1:] or [origin]
+        ctx.set_path(cells, "home")
+        self.state = "routed"
+        ctx.log(f"ReturnHome: {route.moves} cells home from {origin}")
+        return STOP

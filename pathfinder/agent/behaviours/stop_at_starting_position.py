@@ -1,0 +1,30 @@
+"""StopAtStartingPosition: back at the start cell's centre on the way home; the run is done."""
+
+from __future__ import annotations
+
+from pathfinder.agent.behaviours.base import Behaviour
+from pathfinder.agent.behaviours.blackboard import Context, Phase
+from pathfinder.agent.motion import STOP, WheelTargets
+
+
+class StopAtStartingPosition(Behaviour):
+    name = "StopAtStartingPosition"
+    description = "Stop when the robot is at the starting position"
+
+    def test(self, ctx: Context) -> bool:
+        if ctx.phase is Phase.HOME:
+            return True
+        if ctx.phase is not Phase.RETURNING or ctx.cell != ctx.map.start:
+            return False
+        if ctx.path and ctx.path[-1] == ctx.map.start and len(ctx.path) > 1:
+            return False  # only passing through the start cell on a longer path
+        return ctx.off_centre() <= ctx.config.behaviours.home_tolerance_m
+
+    def execute(self, ctx: Context) -> WheelTargets:
+        self.state = "stopping"
+        if ctx.still_cycles >= 1 and ctx.phase is not Phase.HOME:
+            ctx.set_path([], "")
+            ctx.phase = Phase.HOME
+            ctx.log("home: stopped at the starting position")
+            self.state = "home"
+        return STOP

@@ -1,0 +1,181 @@
+"""Shortest paths over the agent's map: home, to the nearest unexplored field, optimistic.
+
+Dijkstra over (cell, heading) states, so a path's cost can include turns; with
+no turn cost, turns still break ties, so among equally short routes the robot
+takes the straightest.  ``optimistic`` counts UNDEFINED connections as open:
+the micromouse proof that a route is the shortest is that its cost with
+unknowns open equals its cost with unknowns closed.
+"""
+
+from __future__ import annotations
+
+import heapq
+import itertools
+from collections import deque
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass
+
+from pathfinder.agent.gridmap import GridMap
+from pathfinder.types import Cell, Heading
+
+
+@dataclass(frozen=True)
+class Path:
+    cells: tuple[Cell, ...]  # from the source to the goal, both included
+    cost: float
+    turns: int
+
+    @property
+    def moves(self) -> int:
+        return len(self.cells) - 1
+
+
+def shortest_path(
+    gmap: GridMap,
+    sources: Iterable[Cell],
+    is_goal: Callable[[Cell], bool],
+    *,
+    heading: Heading | None = None,
+    optimistic: bool = False,
+    turn_cost: float = 0.0,
+) -> Path | None:
+    """Cheapest path from any source to any goal cell, or None if there is none."""
+    counter = itertools.count()
+    best: dict[tuple[Cell, Heading | None], tuple[float, int]] = {}
+    parent: dict[tuple[Cell, Heading | None], tuple[Cell, Heading | None] | None] = {}
+    queue: list[tuple[float, int, int, Cell, Heading | None]] = []
+    for s in sources:
+        key = (s, heading)
+        best[key] = (0.0, 0)
+        parent[key] = None
+        heapq.heappush(queue, (0.0, 0, next(counter), s, heading))
+    while queue:
+        cost, turns, _, cell, h = heapq.heappop(queue)
+        if best.get((cell, h), (float("inf"), 0)) < (cost, turns):
+            continue
+        if is_goal(cell):
+            return _unwind(parent, (cell, h), cost, turns)
+        for side in Heading:
+            if not gmap.passable(cell, side, optimistic):
+                continue
+            nxt = side.step(cell)
+            if not gmap.contains(nxt):
+                continue
+            turned = 0 if h is None or h is side else (2 if h.opposite is side else 1)
+            new = (cost + 1.0 + turn_cost * turned, turns + turned)
+            key = (nxt, side)
+            if new < best.get(key, (float("inf"), 0)):
+                best[key] = new
+                parent[key] = (cell, h)
+                heapq.heappush(queue, (new[0], new[1], next(counter), nxt, side))
+    return None
+
+
+def _unwind(parent: dict, key: tuple, cost: float, turns: int) -> Path:
+    cells: list[Cell] = []
+    node = key
+    while node is not None:
+        cells.append(node[0])
+        node = parent[node]
+    cells.reverse()
+    return Path(tuple(cells), cost, turns)
+
+
+def path_between(
+    gmap: GridMap,
+    a: Cell,
+    b: Cell | Iterable[Cell],
+    *,
+    heading: Heading | None = None,
+    optimistic: bool = False,
+    turn_cost: float = 0.0,
+) -> Path | None:
+    goals = {b} if isinstance(b, tuple) else set(b)
+    return shortest_path(
+        gmap, [a], goals.__contains__, heading=heading, optimistic=optimistic, turn_cost=turn_cost
+    )
+
+
+def path_home(
+    gmap: GridMap, cell: Cell, *, heading: Heading | None = None, turn_cost: float = 0.0
+) -> Path | None:
+    """The shortest *known* way back to the start."""
+    return path_between(gmap, cell, gmap.start, heading=heading, turn_cost=turn_cost)
+
+
+def nearest_unexplored(
+    gmap: GridMap,
+    cell: Cell,
+    *,
+    heading: Heading | None = None,
+    turn_cost: float = 0.0,
+    exclude: Callable[[Cell], bool] | None = None,
+) -> Path | None:
+    """Path to the nearest visited field that still has an UNDEFINED connection."""
+
+    def frontier(c: Cell) -> bool:
+        if exclude is not None and exclude(c):
+            return False
+        return gmap.cell_state(c).value == "free" and bool(gmap.undefined_sides(c))
+
+    return shortest_path(gmap, [cell], frontier, heading=heading, turn_cost=turn_cost)
+
+
+@dataclass(frozen=True)
+class Proof:
+    """How far the known route between target and start is from provably shortest."""
+
+    known: Path | None
+    optimistic: Path | None
+
+    @property
+    def proven(self) -> bool:
+        return (
+            self.known is not None
+            and self.optimistic is not None
+            and self.known.cost <= self.optimistic.cost + 1e-9
+        )
+
+
+def prove_route(gmap: GridMap, targets: Iterable[Cell], *, turn_cost: float = 0.0) -> Proof:
+    """Compare the route home from the target area with unknowns closed and open."""
+    sources = list(targets)
+    home = gmap.start.__eq__
+    search = shortest_path if turn_cost else _breadth_first  # cells only: a plain BFS suffices
+    known = search(gmap, sources, home)
+    optimistic = search(gmap, sources, home, optimistic=True)
+    return Proof(known, optimistic)
+
+
+def _breadth_first(
+    gmap: GridMap,
+    sources: Iterable[Cell],
+    is_goal: Callable[[Cell], bool],
+    *,
+    optimistic: bool = False,
+) -> Path | None:
+    """Fewest moves, no turn tie-break: what a proof compares, at a quarter of the states."""
+    parent: dict[Cell, Cell | None] = {}
+    queue: deque[Cell] = deque()
+    for s in sources:
+        parent[s] = None
+        queue.append(s)
+    while queue:
+        cell = queue.popleft()
+        if is_goal(cell):
+            cells = [cell]
+            while (prev := parent[cells[-1]]) is not None:
+                cells.append(prev)
+            cells.reverse()
+            return Path(tuple(cells), float(len(cells) - 1), _turns(cells))
+        for side in Heading:
+            nxt = side.step(cell)
+            if nxt not in parent and gmap.passable(cell, side, optimistic) and gmap.contains(nxt):
+                parent[nxt] = cell
+                queue.append(nxt)
+    return None
+
+
+def _turns(cells: list[Cell]) -> int:
+    headings = [Heading.between(a, b) for a, b in itertools.pairwise(cells)]
+    return sum(1 for a, b in itertools.pairwise(headings) if a is not b)

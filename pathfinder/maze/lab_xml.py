@@ -1,0 +1,268 @@
+"""Reader and writer for CiberRato lab XML plus its grid file (see docs/maze-formats.md).
+
+The XML is parsed with the standard library's expat directly rather than
+ElementTree because expat reports the line of every element, so an error can
+say "line 7, <Row Pos="3">".  Expat resolves no external entities unless a
+handler is installed (none is), and expat >= 2.4 (Python 3.11 ships 2.5) caps
+entity expansion, so local lab files need no defusedxml.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from xml.parsers import expat
+from xml.sax.saxutils import quoteattr
+
+from pathfinder.maze.model import Maze, MazeError
+from pathfinder.types import Cell, Heading
+
+UNITS_PER_CELL = 2
+GROUP = 3  # pattern characters per cell
+_DIR_DEGREES = {0: Heading.E, 90: Heading.N, 180: Heading.W, 270: Heading.S}
+_WRITE_DEGREES = {Heading.E: "0", Heading.N: "90", Heading.W: "180", Heading.S: "-90"}
+_LAB_CHILDREN = frozenset({"Target", "Row", "Beacon"})
+
+
+@dataclass(frozen=True)
+class Element:
+    """One XML element with the line it started on, for error messages."""
+
+    tag: str
+    attrs: dict[str, str]
+    line: int
+    depth: int
+
+    def label(self, source: str, *names: str) -> str:
+        shown = "".join(f" {n}={quoteattr(self.attrs[n])}" for n in names if n in self.attrs)
+        return f"{source}, line {self.line}, <{self.tag}{shown}>"
+
+
+def read_elements(text: str, source: str) -> list[Element]:
+    """Every element in document order; raises MazeError for malformed XML."""
+    elements: list[Element] = []
+    depth = 0
+    parser = expat.ParserCreate()
+
+    def start(tag: str, attrs: dict[str, str]) -> None:
+        nonlocal depth
+        elements.append(Element(tag, attrs, parser.CurrentLineNumber, depth))
+        depth += 1
+
+    def end(tag: str) -> None:
+        nonlocal depth
+        depth -= 1
+
+    parser.StartElementHandler = start
+    parser.EndElementHandler = end
+    try:
+        parser.Parse(text, True)
+    except expat.ExpatError as exc:
+        raise MazeError(
+            f"{source}, line {exc.lineno}, column {exc.offset + 1}: malformed XML: "
+            f"{expat.ErrorString(exc.code)}"
+        ) from None
+    return elements
+
+
+def number(element: Element, attr: str, source: str) -> float:
+    raw = element.attrs.get(attr)
+    if raw is None:
+        raise MazeError(f"{element.label(source)}: missing attribute {attr}")
+    try:
+        value = float(raw)
+    except ValueError:
+        value = math.nan
+    if not math.isfinite(value):
+        raise MazeError(f"{element.label(source, attr)}: {attr} is not a number")
+    return value
+
+
+def whole(element: Element, attr: str, source: str, *, per: int = 1) -> int:
+    """An attribute that must be a whole multiple of ``per`` (returned divided by it)."""
+    value = number(element, attr, source) / per
+    if value != int(value) or value < 0:
+        need = "a whole number ≥ 0" if per == 1 else f"a multiple of {per} (a cell is {per} units)"
+        raise MazeError(f"{element.label(source, attr)}: {attr} must be {need}")
+    return int(value)
+
+
+def unit_cell(element: Element, source: str, width: int, height: int) -> Cell:
+    """The cell containing an element's ``X``/``Y`` point in simulator units."""
+    x = number(element, "X", source)
+    y = number(element, "Y", source)
+    cell = (math.floor(x / UNITS_PER_CELL), math.floor(y / UNITS_PER_CELL))
+    if not (0 <= cell[0] < width and 0 <= cell[1] < height):
+        raise MazeError(
+            f"{element.label(source, 'X', 'Y')}: the point lies outside the "
+            f"{width} x {height} cell lab"
+        )
+    return cell
+
+
+def parse_grid(text: str, source: str, width: int, height: int) -> tuple[Cell, Heading]:
+    """The start cell and heading from a grid file (its first ``<Position>``)."""
+    elements = read_elements(text, source)
+    if elements[0].tag != "Grid":
+        raise MazeError(f"{elements[0].label(source)}: a grid file's root element is <Grid>")
+    positions = [e for e in elements if e.tag == "Position" and e.depth == 1]
+    if not positions:
+        raise MazeError(f"{elements[0].label(source)}: no <Position> (the start) in the grid")
+    position = positions[0]
+    cell = unit_cell(position, source, width, height)
+    degrees = number(position, "Dir", source)
+    if degrees % 90:
+        raise MazeError(
+            f"{position.label(source, 'Dir')}: Dir must be a multiple of 90 degrees "
+            f"(0 = east, 90 = north, 180 = west, -90 = south)"
+        )
+    return cell, _DIR_DEGREES[int(degrees) % 360]
+
+
+def parse_lab(
+    lab_text: str,
+    grid_text: str | None,
+    *,
+    source: str,
+    grid_source: str,
+    name: str,
+    require_target: bool = True,
+) -> Maze:
+    """Build a ``Maze`` from a lab file and its grid file (``None`` when it is missing).
+
+    The lab is checked before the grid is demanded, so a file that is not a grid
+    maze at all says so instead of complaining about a missing grid.
+    """
+    elements = read_elements(lab_text, source)
+    root = elements[0]
+    if root.tag == "Grid":
+        raise MazeError(
+            f"{root.label(source)}: this is a grid file, not a lab; give the lab file as the "
+            f"maze and this one with --grid"
+        )
+    if root.tag != "Lab":
+        raise MazeError(f"{root.label(source)}: a CiberRato lab's root element is <Lab>")
+    width = whole(root, "Width", source, per=UNITS_PER_CELL)
+    height = whole(root, "Height", source, per=UNITS_PER_CELL)
+    if width < 1 or height < 1:
+        raise MazeError(f"{root.label(source, 'Width', 'Height')}: a lab is at least one cell")
+    walls: list[tuple[Cell, Heading]] = []
+    targets: list[Cell] = []
+    rows: dict[int, Element] = {}
+    for element in elements[1:]:
+        if element.depth != 1:
+            continue
+        if element.tag == "Wall":
+            raise MazeError(
+                f"{element.label(source)}: free-form <Wall> polygons are not a grid maze; "
+                f"only labs drawn with <Row> patterns can be loaded"
+            )
+        if element.tag not in _LAB_CHILDREN:
+            raise MazeError(
+                f"{element.label(source)}: unexpected element in a <Lab> "
+                f"(expected <Row>, <Target> or <Beacon>)"
+            )
+        if element.tag == "Target":
+            targets.append(unit_cell(element, source, width, height))
+        elif element.tag == "Row":
+            pos = _row_pos(element, source, height, rows)
+            walls.extend(_row_walls(element, pos, source, width))
+    missing = [pos for pos in range(2 * height - 1) if pos not in rows]
+    if missing:
+        raise MazeError(
+            f'{root.label(source)}: no <Row Pos="{missing[0]}">; a {width} x {height} cell '
+            f"lab has rows Pos=0 … {2 * height - 2}"
+        )
+    if require_target and not targets:
+        raise MazeError(f"{root.label(source)}: no <Target>; a run needs a target area")
+    if grid_text is None:
+        raise MazeError(
+            f"{source}: missing grid file {grid_source}; the start cell and heading of a "
+            f"CiberRato lab come from its grid file (give one with --grid GRIDFILE)"
+        )
+    start, heading = parse_grid(grid_text, grid_source, width, height)
+    return Maze.from_walls(
+        width, height, walls, start=start, heading=heading, targets=targets, name=name
+    )
+
+
+def _row_pos(element: Element, source: str, height: int, rows: dict[int, Element]) -> int:
+    pos = whole(element, "Pos", source)
+    if pos > 2 * height - 2:
+        raise MazeError(
+            f"{element.label(source, 'Pos')}: Pos must be 0 … {2 * height - 2} "
+            f"in a lab {height} cells high"
+        )
+    if pos in rows:
+        raise MazeError(
+            f"{element.label(source, 'Pos')}: a second row with this Pos "
+            f"(the first is on line {rows[pos].line})"
+        )
+    rows[pos] = element
+    return pos
+
+
+def _row_walls(element: Element, pos: int, source: str, width: int) -> list[tuple[Cell, Heading]]:
+    """The walls a ``<Row>`` pattern draws; wall marks off their columns are refused."""
+    pattern = element.attrs.get("Pattern")
+    if pattern is None:
+        raise MazeError(f"{element.label(source, 'Pos')}: missing attribute Pattern")
+    y = pos // 2
+    cells_row = pos % 2 == 0
+    walls: list[tuple[Cell, Heading]] = []
+    for column, char in enumerate(pattern):
+        x, offset = divmod(column, GROUP)
+        problem = None
+        if column >= GROUP * width:
+            if char != " ":
+                problem = f"lies beyond the lab's {width} cells ({GROUP * width} columns)"
+        elif cells_row and char == "|":
+            if offset != GROUP - 1:
+                problem = "is not on a cell's east side (columns 3, 6, 9, …)"
+            elif x < width - 1:
+                walls.append(((x, y), Heading.E))
+        elif cells_row and char == "-":
+            problem = "is in a row of cells (even Pos); horizontal walls go in odd rows"
+        elif not cells_row and char == "-":
+            if offset == 0:
+                walls.append(((x, y), Heading.N))
+            elif offset == 1 and pattern[column - 1] != "-":
+                problem = f"is half a wall: column {column} (the wall's column) has no '-'"
+        elif not cells_row and char == "|" and offset != GROUP - 1:
+            problem = "is between two cells' corners; odd rows hold only '-' walls"
+        if problem:
+            raise MazeError(
+                f"{element.label(source, 'Pos')}: {char!r} at column {column + 1} of the "
+                f"Pattern {problem}"
+            )
+    return walls
+
+
+def to_lab_xml(maze: Maze) -> tuple[str, str]:
+    """``(lab_xml, grid_xml)`` describing ``maze``, in the layout CiberRato writes."""
+    lines = [
+        f'<Lab Name={quoteattr(maze.name)} Width="{UNITS_PER_CELL * maze.width}" '
+        f'Height="{UNITS_PER_CELL * maze.height}">'
+    ]
+    for x, y in maze.targets:
+        lines.append(f'  <Target X="{2 * x + 1}" Y="{2 * y + 1}" Radius="1.0"/>')
+    for pos in range(2 * maze.height - 2, -1, -1):
+        y = pos // 2
+        if pos % 2 == 0:
+            groups = [
+                "  |" if x < maze.width - 1 and maze.has_wall((x, y), Heading.E) else "   "
+                for x in range(maze.width)
+            ]
+        else:
+            groups = [
+                "--+" if maze.has_wall((x, y), Heading.N) else "   " for x in range(maze.width)
+            ]
+        lines.append(f'  <Row Pos="{pos}" Pattern="{"".join(groups)}"/>')
+    lines.append("</Lab>")
+    sx, sy = maze.start
+    grid = (
+        "<Grid>\n"
+        f'  <Position X="{2 * sx + 1}" Y="{2 * sy + 1}" Dir="{_WRITE_DEGREES[maze.heading]}"/>\n'
+        "</Grid>\n"
+    )
+    return "\n".join(lines) + "\n", grid

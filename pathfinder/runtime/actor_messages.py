@@ -1,0 +1,31 @@
+"""What travels between the actors, in the direction robot → poller → filter → arbiter → slewer."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from pathfinder.agent.motion import WheelTargets
+from pathfinder.agent.sensor_filters import Perception
+from pathfinder.connection import SensorFrame
+
+
+@dataclass(frozen=True, slots=True)
+class Reading:
+    """A frame as the poller received it; ``wall`` is perf_counter time, for latency only."""
+
+    frame: SensorFrame
+    wall: float
+
+
+@dataclass(frozen=True, slots=True)
+class Filtered:
+    perception: Perception
+    wall: float
+
+
+@dataclass(frozen=True, slots=True)
+class MotorRequest:
+    targets: WheelTargets
+    t: float  # robot time of the perception it answers
+    wall: float
+    immediate: bool = False  # stop now, past the slew limiter (stale data)

@@ -1,0 +1,69 @@
+"""One run from start to its end without a dashboard: the library's "run one episode".
+
+``pathfinder run``, ``pathfinder bench``, the benchmarks and the end-to-end
+tests all drive a run through here, so they see exactly the same runtime.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Awaitable, Callable
+from typing import Any
+
+from pathfinder.clock import Clock, ManualClock
+from pathfinder.connection import LinkLost, RobotConnectionError
+from pathfinder.render import map_ascii
+from pathfinder.runtime.run_config import RunConfig
+from pathfinder.runtime.run_session import RunSession
+from pathfinder.runtime.source import RobotSource
+from pathfinder.runtime.summary import run_summary
+from pathfinder.telemetry.hub import TelemetryHub
+
+
+async def headless_run(
+    source: RobotSource,
+    config: RunConfig,
+    hub: TelemetryHub | None = None,
+    *,
+    clock: Clock | None = None,
+    on_link_lost: Callable[[str], Awaitable[bool]] | None = None,
+) -> dict[str, Any]:
+    """One run to its end; a lost link pauses it until ``on_link_lost`` says go on."""
+    session = RunSession(source, config, clock or ManualClock(), hub or TelemetryHub(), run_id=1)
+    try:
+        await session.open()
+        try:
+            while True:
+                try:
+                    outcome = await session.run()
+                    break
+                except LinkLost as lost:
+                    await _pause_until_resumed(session, str(lost), on_link_lost)
+        except Exception as exc:  # an actor failed or the link is gone: report it
+            summary = run_summary(session, "error")
+            summary["error"] = f"{type(exc).__name__}: {exc}"
+            return summary
+        summary = run_summary(session, outcome)
+        summary["ascii_map"] = map_ascii(session.agent.map, session.agent.ctx.cell)
+        return summary
+    finally:
+        await session.close()
+
+
+_RELINK_WAIT_S = 10.0  # after the user says go on, how long to wait for the link to come back
+
+
+async def _pause_until_resumed(
+    session: RunSession, reason: str, ask: Callable[[str], Awaitable[bool]] | None
+) -> None:
+    """Ask until the run may go on and the link is live again; re-raise LinkLost if not."""
+    while True:
+        if ask is None or not await ask(reason):
+            raise LinkLost(reason)
+        if not await session.wait_live(_RELINK_WAIT_S):
+            reason = "the robot is still not answering"
+            continue
+        try:
+            await session.resume()
+            return
+        except RobotConnectionError as exc:
+            reason = str(exc)

@@ -1,0 +1,44 @@
+"""The end-of-run summary: what ``pathfinder run --json`` prints and benches aggregate."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from pathfinder.runtime.run_session import RunSession
+
+
+def run_summary(session: RunSession, outcome: str) -> dict[str, Any]:
+    agent = session.agent
+    truth = session.source.truth
+    world = session.connection.ground_truth() if session.connection else None
+    arb = session.arbiter
+    sim_time = arb.elapsed if arb else 0.0
+    summary: dict[str, Any] = {
+        "outcome": outcome,
+        "found_target": agent.ctx.target_cell is not None,
+        "returned_home": outcome == "home",
+        "strategy": session.config.strategy.value,
+        "explore_cells": agent.explore_cells,
+        "prove_cells": agent.prove_cells,
+        "return_cells": agent.return_cells,
+        "return_path": [list(c) for c in agent.return_trail],
+        "sim_time_s": round(sim_time, 3),
+        "found_target_s": (
+            round(agent.found_target_at - arb.t0, 3)
+            if agent.found_target_at is not None and arb is not None and arb.t0 is not None
+            else None
+        ),
+        "wall_time_s": round(session.wall_time, 3),
+        "speed_factor": round(sim_time / session.wall_time, 1) if session.wall_time else None,
+        "cpu_speed_factor": round(sim_time / session.cpu_time, 1) if session.cpu_time else None,
+        "cycles": arb.cycles if arb else 0,
+        "collisions": world.collisions if world is not None else 0,
+        "target": list(agent.ctx.target_cell) if agent.ctx.target_cell else None,
+        "source": session.source.describe(),
+        "latency": session.latency_stats(),
+        "map": agent.map.to_json(),
+    }
+    if truth is not None:
+        summary["shortest_return_cells"] = truth.shortest_return_length()
+        summary["map_errors"] = agent.map.errors_against(truth)
+    return summary
