@@ -1,5 +1,6 @@
 from agent_helpers import at, context
 
+from pathfinder.agent.behaviours.avoid_collision import AvoidCollision
 from pathfinder.agent.behaviours.blackboard import Phase
 from pathfinder.agent.behaviours.priority_arbiter import Arbiter
 from pathfinder.agent.config import AgentConfig, BehaviourConfig
@@ -46,11 +47,11 @@ def test_losing_control_terminates_the_behaviour():
     arb = Arbiter(CFG.behaviours)
     ctx = context(at((1, 1), Heading.N), ir_cm=(20, 9.0, 20))
     arb.tick(ctx)
-    assert arb.behaviours["AvoidCollision"].state != "idle"
+    assert arb.behaviours["AvoidCollision"].state is AvoidCollision.State.CLEARING
     ctx.perception = context(at((1, 1), Heading.N), ir_cm=(20, 40, 20)).perception
     _, snap = arb.tick(ctx)
     assert snap.active == "ExploreLabyrinth"
-    assert arb.behaviours["AvoidCollision"].state == "idle"
+    assert arb.behaviours["AvoidCollision"].state is AvoidCollision.State.IDLE
 
 
 def test_unknown_behaviour_names_are_refused():

@@ -114,7 +114,9 @@ class TestFollowPath:
         ctx.set_path([(0, 1), (0, 2), (1, 2)], "test")
         b.initialise(ctx)
         b.execute(ctx)
-        assert b.state == "(0, 0)→(0, 2)"  # one straight to (0,2), not a stop at (0,1)
+        # one straight to (0,2), not a stop at (0,1)
+        assert b.state is FollowPath.State.DRIVING and b.segment == [(0, 1), (0, 2)]
+        assert b.shown == "(0, 0)→(0, 2)"  # what the dashboard says about it
 
     def test_arriving_pops_the_straight(self):
         b = FollowPath()
@@ -184,7 +186,7 @@ class TestCorrectPosition:
         assert t.left > 0 and t.right > 0  # the centre is straight ahead
         ctx.pose = at((1, 1), Heading.N)
         assert b.execute(ctx) == STOP
-        assert b.state == "idle"
+        assert b.state is CorrectPosition.State.IDLE
 
 
 class TestExploreLabyrinth:
@@ -193,7 +195,9 @@ class TestExploreLabyrinth:
         ctx = context(at((0, 0), Heading.N))
         assert b.test(ctx)
         b.execute(ctx)
-        assert b.state == "discovering" and b.side is Heading.N  # straight ahead first
+        assert (
+            b.state is ExploreLabyrinth.State.DISCOVERING and b.side is Heading.N
+        )  # straight ahead first
 
     def test_discovering_turns_to_face_the_side(self):
         b = ExploreLabyrinth()
@@ -210,7 +214,7 @@ class TestExploreLabyrinth:
         ctx.map.set_connection((0, 0), Heading.N, EdgeState.FREE)
         ctx.map.set_connection((0, 0), Heading.E, EdgeState.OCCUPIED)
         b.execute(ctx)
-        assert b.state == "moving" and b.next_cell == (0, 1)
+        assert b.state is ExploreLabyrinth.State.MOVING and b.next_cell == (0, 1)
 
     def test_hands_a_path_to_the_nearest_unexplored_field(self):
         b = ExploreLabyrinth()
@@ -239,7 +243,7 @@ class TestExploreLabyrinth:
         m.set_connection((1, 1), Heading.S, EdgeState.FREE)
         ctx.target_cell = (1, 0)
         b.execute(ctx)
-        assert b.state == "discovering" and b.side is Heading.W
+        assert b.state is ExploreLabyrinth.State.DISCOVERING and b.side is Heading.W
 
     def test_proven_route_starts_the_return_at_the_target(self):
         b = ExploreLabyrinth()
@@ -266,6 +270,7 @@ class TestExploreLabyrinth:
 def test_reset_returns_to_a_fresh_state(cls):
     b = cls()
     initial = b.state
-    b.state = "something"
+    assert initial is cls.initial and isinstance(initial, cls.State)
+    b.state, b.detail = list(cls.State)[-1], "something"
     b.reset()
-    assert b.state == initial
+    assert b.state is initial and b.detail == ""

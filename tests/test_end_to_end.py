@@ -20,6 +20,7 @@ MAZES = [n for n in builtin_names() if not n.endswith(".xml")] + ["lab-8x8.xml"]
 SEEDS = (1, 2, 3)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("seed", SEEDS)
 @pytest.mark.parametrize("name", MAZES)
 async def test_comes_home_by_the_true_shortest_path(name, seed):
@@ -36,6 +37,7 @@ async def test_comes_home_by_the_true_shortest_path(name, seed):
     assert summary["return_cells"] == len(path) - 1 == maze.shortest_return_length()
 
 
+@pytest.mark.slow
 async def test_same_seed_same_run_and_telemetry_changes_nothing():
     maze = load_builtin("8x8-loops-a")
     plain = await headless_run(SimSource(maze, seed=5), RunConfig())
@@ -57,6 +59,7 @@ async def test_same_seed_same_run_and_telemetry_changes_nothing():
     assert other["sim_time_s"] != plain["sim_time_s"]
 
 
+@pytest.mark.slow
 async def test_the_paper_strategy_still_comes_home():
     maze = load_builtin("16x16-loops")
     summary = await headless_run(SimSource(maze, seed=1), RunConfig(strategy=Strategy.paper))
@@ -64,6 +67,7 @@ async def test_the_paper_strategy_still_comes_home():
     assert summary["return_cells"] >= maze.shortest_return_length()
 
 
+@pytest.mark.slow
 async def test_high_noise_still_maps_correctly():
     maze = load_builtin("8x8-loops-b")
     summary = await headless_run(SimSource(maze, seed=2, noise="high"), RunConfig())

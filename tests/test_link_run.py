@@ -73,6 +73,7 @@ async def run_over_pty(name: str, seed: int) -> tuple[dict[str, Any], EmulatedSe
         await source.aclose()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("name", "seed"), [("5x5-small", 1), ("tiny-3x2", 2)])
 async def test_a_full_run_over_the_pty_comes_home_by_the_shortest_path(
     name: str, seed: int
@@ -94,6 +95,7 @@ async def test_a_full_run_over_the_pty_comes_home_by_the_shortest_path(
     assert emulator.firmware.received["Motors"] >= summary["cycles"] - 1
 
 
+@pytest.mark.slow
 async def test_a_run_over_the_pty_is_repeatable() -> None:
     first, _ = await run_over_pty("tiny-3x2", 4)
     second, _ = await run_over_pty("tiny-3x2", 4)
@@ -101,6 +103,7 @@ async def test_a_run_over_the_pty_is_repeatable() -> None:
     assert {k: first[k] for k in keys} == {k: second[k] for k in keys}
 
 
+@pytest.mark.slow
 async def test_a_robot_reboot_mid_run_pauses_re_bases_odometry_and_still_comes_home() -> None:
     """Fault 11 end to end: the new boot restarts odometry at 0 where the robot stands."""
     import asyncio

@@ -18,6 +18,7 @@ from pathfinder.runtime.actor_messages import Filtered, MotorRequest
 from pathfinder.runtime.mailbox import Mailbox
 from pathfinder.runtime.run_config import RuntimeConfig
 from pathfinder.telemetry.hub import TelemetryHub
+from pathfinder.telemetry.messages import ArbiterMessage, log_message
 from pathfinder.types import Pose
 
 
@@ -98,20 +99,15 @@ class ArbiterActor:
     def _publish(self, decision, t: float) -> None:
         pose = self.agent.ctx.pose
         true = self.truth_pose() if self.truth_pose else None
-        self.hub.publish(
-            {
-                "type": "arbiter",
-                "run_id": self.run_id,
-                "t": t,
-                **decision.snapshot.to_json(),
-                "pose": {"x": pose.x, "y": pose.y, "theta": pose.theta},
-                "cell": list(self.agent.ctx.cell),
-                "true_pose": None
-                if true is None
-                else {"x": true.x, "y": true.y, "theta": true.theta},
-            }
-        )
+        message: ArbiterMessage = {  # type: ignore[typeddict-item]  # the snapshot's keys
+            "type": "arbiter",
+            "run_id": self.run_id,
+            "t": t,
+            **decision.snapshot.to_json(),
+            "pose": {"x": pose.x, "y": pose.y, "theta": pose.theta},
+            "cell": list(self.agent.ctx.cell),
+            "true_pose": None if true is None else {"x": true.x, "y": true.y, "theta": true.theta},
+        }
+        self.hub.publish(message)
         for line in decision.logs:
-            self.hub.publish(
-                {"type": "log", "run_id": self.run_id, "t": t, "level": "info", "message": line}
-            )
+            self.hub.publish(log_message(self.run_id, t, line))

@@ -22,6 +22,7 @@ from pathfinder.runtime.run_config import RunConfig
 from pathfinder.runtime.run_session import RunSession
 from pathfinder.runtime.source import RobotSource
 from pathfinder.telemetry.hub import TelemetryHub
+from pathfinder.telemetry.messages import StateMessage, log_message
 
 log = logging.getLogger(__name__)
 
@@ -96,9 +97,13 @@ class Controller:
         if self.state is RunState.ESTOPPED and state is not RunState.ESTOPPED and reason != "reset":
             return  # only a reset leaves the e-stop, whatever finished in the meantime
         self.state = state
-        self.hub.publish(
-            {"type": "state", "state": state.value, "run_id": self.run_id, "reason": reason}
-        )
+        message: StateMessage = {
+            "type": "state",
+            "state": state.value,
+            "run_id": self.run_id,
+            "reason": reason,
+        }
+        self.hub.publish(message)
 
     async def start(self) -> None:
         async with self._lock:
@@ -142,15 +147,8 @@ class Controller:
             await session.connect()
         except RobotConnectionError as exc:
             await session.close()
-            self.hub.publish(
-                {
-                    "type": "log",
-                    "run_id": self.run_id,
-                    "t": 0.0,
-                    "level": "warning",
-                    "message": f"the robot cannot be reached yet: {exc}",
-                }
-            )
+            reason = f"the robot cannot be reached yet: {exc}"
+            self.hub.publish(log_message(self.run_id, 0.0, reason, "warning"))
             return
         self._session = session
 

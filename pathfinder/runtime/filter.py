@@ -10,6 +10,7 @@ from pathfinder.agent.sensor_filters import SensorFilter
 from pathfinder.runtime.actor_messages import Filtered, Reading
 from pathfinder.runtime.mailbox import Mailbox
 from pathfinder.telemetry.hub import TelemetryHub
+from pathfinder.telemetry.messages import RAW_SENSOR_FIELDS, SensorsMessage
 from pathfinder.types import Pose
 
 
@@ -39,31 +40,20 @@ class FilterActor:
             self.out.put(Filtered(p, reading.wall))
             if self.hub.subscriber_count:
                 f = reading.frame
-                self.hub.publish(
-                    {
-                        "type": "sensors",
-                        "run_id": self.run_id,
-                        "t": p.t,
-                        "raw": {
-                            "ir_left": f.ir_left,
-                            "ir_front": f.ir_front,
-                            "ir_right": f.ir_right,
-                            "ground": f.ground,
-                            "x_mm": f.x_mm,
-                            "y_mm": f.y_mm,
-                            "theta_mrad": f.theta_mrad,
-                            "ticks_left": f.ticks_left,
-                            "ticks_right": f.ticks_right,
-                            "status": f.status,
+                left, front, right = p.ir_cm
+                message: SensorsMessage = {
+                    "type": "sensors",
+                    "run_id": self.run_id,
+                    "t": p.t,
+                    "raw": {k: getattr(f, k) for k in RAW_SENSOR_FIELDS},  # type: ignore[typeddict-item]
+                    "filtered": {
+                        "ir_cm": {"left": left, "front": front, "right": right},
+                        "ground": [g >= 0.5 for g in p.ground],
+                        "odometry": {
+                            "x": p.pose_avg.x,
+                            "y": p.pose_avg.y,
+                            "theta": p.pose_avg.theta,
                         },
-                        "filtered": {
-                            "ir_cm": dict(zip(("left", "front", "right"), p.ir_cm, strict=True)),
-                            "ground": [g >= 0.5 for g in p.ground],
-                            "odometry": {
-                                "x": p.pose_avg.x,
-                                "y": p.pose_avg.y,
-                                "theta": p.pose_avg.theta,
-                            },
-                        },
-                    }
-                )
+                    },
+                }
+                self.hub.publish(message)

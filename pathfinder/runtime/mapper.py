@@ -10,9 +10,10 @@ from __future__ import annotations
 from pathfinder.agent.step import Agent
 from pathfinder.runtime.mailbox import Mailbox
 from pathfinder.telemetry.hub import TelemetryHub
+from pathfinder.telemetry.messages import MapMessage
 
 
-def map_message(agent: Agent, run_id: int, t: float) -> dict[str, object]:
+def map_message(agent: Agent, run_id: int, t: float) -> MapMessage:
     ctx = agent.ctx
     path = [list(ctx.cell), *[list(c) for c in ctx.path]] if ctx.path else []
     return {

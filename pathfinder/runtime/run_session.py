@@ -38,6 +38,7 @@ from pathfinder.runtime.run_config import RunConfig
 from pathfinder.runtime.slewer import MotorSlewer
 from pathfinder.runtime.source import RobotSource
 from pathfinder.telemetry.hub import TelemetryHub
+from pathfinder.telemetry.messages import LinkMessage, log_message
 
 _LINK_POLL_S = 0.25  # how soon a change of link state reaches the viewers
 _LINK_EVERY = 4  # polls: counters once a second
@@ -109,14 +110,9 @@ class RunSession:
             self.filter.rebase(self.agent.ctx.pose)
             self.agent.rebase()
             self.connection.clear_boot_changed()
+            t = self.arbiter.t if self.arbiter else 0.0
             self.hub.publish(
-                {
-                    "type": "log",
-                    "run_id": self.run_id,
-                    "t": self.arbiter.t if self.arbiter else 0.0,
-                    "level": "warning",
-                    "message": "the robot rebooted: odometry re-based",
-                }
+                log_message(self.run_id, t, "the robot rebooted: odometry re-based", "warning")
             )
         await self._arm()
 
@@ -236,15 +232,8 @@ class RunSession:
         message = f"emergency stop NOT confirmed by the robot ({why}); " + (
             "it was disarmed instead" if disarmed else "it did not confirm DISARM either: cut power"
         )
-        self.hub.publish(
-            {
-                "type": "log",
-                "run_id": self.run_id,
-                "t": self.arbiter.t if self.arbiter else 0.0,
-                "level": "error",
-                "message": message,
-            }
-        )
+        t = self.arbiter.t if self.arbiter else 0.0
+        self.hub.publish(log_message(self.run_id, t, message, "error"))
         return message
 
     async def clear_estop(self) -> None:
@@ -267,9 +256,12 @@ class RunSession:
                 status = self.connection.status()
                 if status.state is not last or ticks % _LINK_EVERY == 0:
                     last = status.state
-                    self.hub.publish(
-                        {"type": "link", "run_id": self.run_id, "status": status.to_json()}
-                    )
+                    link: LinkMessage = {
+                        "type": "link",
+                        "run_id": self.run_id,
+                        "status": status.to_json(),
+                    }
+                    self.hub.publish(link)
             ticks += 1
             await self.clock.sleep(_LINK_POLL_S)
 
@@ -316,7 +308,7 @@ class RunSession:
             "pose": {"x": ctx.pose.x, "y": ctx.pose.y, "theta": ctx.pose.theta},
             "cell": list(ctx.cell),
             "active_behaviour": arb.active,
-            "behaviour_state": active.state if active else "",
+            "behaviour_state": active.shown if active else "",
             "target": list(ctx.target_cell) if ctx.target_cell else None,
             "path": {"purpose": ctx.path_purpose, "cells": [list(c) for c in ctx.path]},
             "counters": self.counters(),

@@ -14,6 +14,7 @@ from pathfinder.connection import RobotConnection
 from pathfinder.runtime.actor_messages import MotorRequest
 from pathfinder.runtime.mailbox import Mailbox
 from pathfinder.telemetry.hub import TelemetryHub
+from pathfinder.telemetry.messages import MotorsMessage
 
 
 class MotorSlewer:
@@ -48,12 +49,11 @@ class MotorSlewer:
             if len(self.latencies) < 200_000:
                 self.latencies.append(time.perf_counter() - req.wall)
             if self.hub.subscriber_count:
-                self.hub.publish(
-                    {
-                        "type": "motors",
-                        "run_id": self.run_id,
-                        "t": req.t,
-                        "target": [req.targets.left, req.targets.right],
-                        "command": [left, right],
-                    }
-                )
+                message: MotorsMessage = {
+                    "type": "motors",
+                    "run_id": self.run_id,
+                    "t": req.t,
+                    "target": [req.targets.left, req.targets.right],
+                    "command": [left, right],
+                }
+                self.hub.publish(message)

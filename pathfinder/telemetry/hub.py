@@ -13,6 +13,8 @@ from collections import deque
 from collections.abc import AsyncIterator
 from typing import Any
 
+from pathfinder.telemetry.messages import SkippedMessage
+
 Message = dict[str, Any]
 
 
@@ -43,7 +45,8 @@ class Subscription:
     def get_nowait(self) -> Message | None:
         if self._unreported:
             count, self._unreported = self._unreported, 0
-            return {"type": "skipped", "count": count}
+            skipped: SkippedMessage = {"type": "skipped", "count": count}
+            return skipped  # type: ignore[return-value]
         if not self._queue:
             self._ready.clear()
             return None

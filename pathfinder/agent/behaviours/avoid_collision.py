@@ -7,6 +7,8 @@ there is room again (with a margin, so it does not flicker on and off).
 
 from __future__ import annotations
 
+from enum import StrEnum
+
 from pathfinder.agent.behaviours.base import Behaviour
 from pathfinder.agent.behaviours.blackboard import Context
 from pathfinder.agent.motion import WheelTargets
@@ -15,6 +17,12 @@ from pathfinder.agent.motion import WheelTargets
 class AvoidCollision(Behaviour):
     name = "AvoidCollision"
     description = "Obstacle avoidance"
+
+    class State(StrEnum):
+        IDLE = "idle"
+        CLEARING = "clearing"
+
+    initial = State.IDLE
 
     def _too_close(self, ctx: Context, margin: float) -> str | None:
         p = ctx.perception
@@ -29,13 +37,15 @@ class AvoidCollision(Behaviour):
         return None
 
     def test(self, ctx: Context) -> bool:
-        margin = ctx.config.behaviours.avoid_release_cm if self.state != "idle" else 0.0
+        margin = (
+            ctx.config.behaviours.avoid_release_cm if self.state is not self.State.IDLE else 0.0
+        )
         return self._too_close(ctx, margin) is not None
 
     def execute(self, ctx: Context) -> WheelTargets:
         side = self._too_close(ctx, ctx.config.behaviours.avoid_release_cm) or "front"
         speed = ctx.config.motion.reverse_speed
-        self.state = f"clearing {side}"
+        self.detail = f"clearing {side}"
         if side == "front":
             return WheelTargets(-speed, -speed)
         turn = speed * ctx.config.behaviours.avoid_turn_share
@@ -44,8 +54,8 @@ class AvoidCollision(Behaviour):
         return WheelTargets(-turn, turn)
 
     def terminate(self, ctx: Context) -> None:
-        self.state = "idle"
+        self.reset()
 
     def initialise(self, ctx: Context) -> None:
         ctx.log("AvoidCollision: too close to a wall")
-        self.state = "clearing"
+        self.state, self.detail = self.State.CLEARING, ""

@@ -8,6 +8,8 @@ anywhere, drives back to the centre, and squares up with the grid.
 
 from __future__ import annotations
 
+from enum import StrEnum
+
 from pathfinder.agent.behaviours.base import Behaviour
 from pathfinder.agent.behaviours.blackboard import Context
 from pathfinder.agent.motion import STOP, WheelTargets, rotate_in_place, straight_line
@@ -18,12 +20,19 @@ class CorrectPosition(Behaviour):
     name = "CorrectPosition"
     description = "Centres the robot in its field when odometry has drifted"
 
+    class State(StrEnum):
+        IDLE = "idle"
+        CENTRING = "centring"  # driving back to the centre of the cell
+        SQUARING = "squaring"  # turning to face the grid
+
+    initial = State.IDLE
+
     def __init__(self) -> None:
         super().__init__()
         self.cell: Cell | None = None
 
     def test(self, ctx: Context) -> bool:
-        if self.state != "idle":
+        if self.state is not self.State.IDLE:
             return True
         return (
             ctx.resting_cycles >= ctx.config.behaviours.correct_rest_cycles
@@ -32,7 +41,7 @@ class CorrectPosition(Behaviour):
 
     def initialise(self, ctx: Context) -> None:
         self.cell = ctx.cell
-        self.state = "centring"
+        self.state = self.State.CENTRING
         ctx.log(f"CorrectPosition: {ctx.off_centre() * 100:.1f} cm off the centre of {self.cell}")
 
     def terminate(self, ctx: Context) -> None:
@@ -44,13 +53,13 @@ class CorrectPosition(Behaviour):
 
     def execute(self, ctx: Context) -> WheelTargets:
         cell = self.cell or ctx.cell
-        if self.state == "centring":
+        if self.state is self.State.CENTRING:
             targets, done = straight_line(
                 ctx.pose, (ctx.pose.x, ctx.pose.y), ctx.centre(cell), ctx.config.motion
             )
             if not done:
                 return targets
-            self.state = "squaring"
+            self.state = self.State.SQUARING
         targets, done = rotate_in_place(ctx.pose.theta, ctx.heading.angle, ctx.config.motion)
         if done:
             self.reset()

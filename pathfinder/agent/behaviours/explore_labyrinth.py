@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import itertools
 from collections.abc import Callable
+from enum import StrEnum
 
 from pathfinder.agent.behaviours.base import Behaviour
 from pathfinder.agent.behaviours.blackboard import Context, Phase
@@ -32,9 +33,16 @@ class ExploreLabyrinth(Behaviour):
     name = "ExploreLabyrinth"
     description = "Explores and maps the robot's surroundings"
 
+    class State(StrEnum):
+        FINDING = "finding"  # choosing the next field, side or route
+        MOVING = "moving"  # one cell ahead through a known opening
+        DISCOVERING = "discovering"  # facing an unknown side until a look decides it
+        EXHAUSTED = "exhausted"  # nothing reachable left to explore
+
+    initial = State.FINDING
+
     def __init__(self) -> None:
         super().__init__()
-        self.state = "finding"
         self.next_cell: Cell | None = None
         self.from_cell: Cell | None = None
         self.side: Heading | None = None
@@ -48,15 +56,15 @@ class ExploreLabyrinth(Behaviour):
         return not ctx.phase.finished
 
     def terminate(self, ctx: Context) -> None:
-        if self.state != "finding":
-            self.state = "finding"  # whatever interrupted us moved the robot: decide afresh
+        # whatever interrupted us moved the robot: decide afresh
+        self.state = self.State.FINDING
 
     # -- the three states ---------------------------------------------------------
 
     def execute(self, ctx: Context) -> WheelTargets:
-        if self.state == "moving":
+        if self.state is self.State.MOVING:
             return self._moving(ctx)
-        if self.state == "discovering":
+        if self.state is self.State.DISCOVERING:
             return self._discovering(ctx)
         return self._finding(ctx)
 
@@ -66,7 +74,7 @@ class ExploreLabyrinth(Behaviour):
             ctx.pose, ctx.centre(self.from_cell), ctx.centre(self.next_cell), ctx.config.motion
         )
         if done:
-            self.state = "finding"
+            self.state = self.State.FINDING
             return STOP
         return targets
 
@@ -74,7 +82,7 @@ class ExploreLabyrinth(Behaviour):
         assert self.side is not None
         cell = ctx.cell
         if ctx.map.connection(cell, self.side) is not EdgeState.UNDEFINED:
-            self.state = "finding"
+            self.state = self.State.FINDING
             return STOP
         targets, aligned = rotate_in_place(ctx.pose.theta, self.side.angle, ctx.config.motion)
         if not aligned:
@@ -117,7 +125,7 @@ class ExploreLabyrinth(Behaviour):
         if route is None:
             ctx.phase = Phase.EXHAUSTED
             ctx.log("ExploreLabyrinth: everything reachable is explored and no target was found")
-            self.state = "exhausted"
+            self.state = self.State.EXHAUSTED
             return STOP
         ctx.set_path(list(route.cells[1:]), "explore")
         return STOP
@@ -175,14 +183,14 @@ class ExploreLabyrinth(Behaviour):
     # -- helpers ----------------------------------------------------------------------
 
     def _discover(self, ctx: Context, side: Heading) -> WheelTargets:
-        self.state = "discovering"
+        self.state = self.State.DISCOVERING
         self.side = side
         self.looks = 0
         self.settled = 0
         return self._discovering(ctx)
 
     def _move(self, ctx: Context, here: Cell, nxt: Cell) -> WheelTargets:
-        self.state = "moving"
+        self.state = self.State.MOVING
         self.from_cell, self.next_cell = here, nxt
         return self._moving(ctx)
 

@@ -8,6 +8,8 @@ and the behaviour that set it plans again.
 
 from __future__ import annotations
 
+from enum import StrEnum
+
 from pathfinder.agent.behaviours.base import Behaviour
 from pathfinder.agent.behaviours.blackboard import Context
 from pathfinder.agent.motion import STOP, WheelTargets, straight_line
@@ -17,6 +19,14 @@ from pathfinder.types import Cell, Heading
 class FollowPath(Behaviour):
     name = "FollowPath"
     description = "Moves along a given path"
+
+    class State(StrEnum):
+        IDLE = "idle"
+        CENTRING = "centring"  # first to the centre of the cell it is in
+        DRIVING = "driving"  # along one straight of the path
+        DONE = "done"  # the path's last cell reached
+
+    initial = State.IDLE
 
     def __init__(self) -> None:
         super().__init__()
@@ -62,7 +72,7 @@ class FollowPath(Behaviour):
         while len(path) > 1 and path[0] == anchor:
             path.pop(0)
         if path[0] == anchor:  # first reach the centre of the cell we are in
-            self.state = f"centring in {anchor}"
+            self.state, self.detail = self.State.CENTRING, f"centring in {anchor}"
             targets, done = straight_line(
                 ctx.pose, (ctx.pose.x, ctx.pose.y), ctx.centre(anchor), ctx.config.motion
             )
@@ -93,7 +103,7 @@ class FollowPath(Behaviour):
         end = self._end
         goal = path[end]
         self.segment = path[: end + 1]
-        self.state = f"{anchor}→{goal}"
+        self.state, self.detail = self.State.DRIVING, f"{anchor}→{goal}"
         targets, done = straight_line(
             ctx.pose, ctx.centre(anchor), ctx.centre(goal), ctx.config.motion
         )
@@ -105,6 +115,6 @@ class FollowPath(Behaviour):
         return targets
 
     def _finish(self, ctx: Context) -> WheelTargets:
-        self.state = "done"
+        self.state, self.detail = self.State.DONE, ""
         ctx.set_path([], "")
         return STOP

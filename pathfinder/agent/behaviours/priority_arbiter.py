@@ -79,8 +79,8 @@ class Arbiter:
             priorities=tuple(priorities),
             tests=tests,
             active=winner,
-            behaviour_state=active.state if active else "",
-            states={n: self.behaviours[n].state for n in priorities},
+            behaviour_state=active.shown if active else "",
+            states={n: self.behaviours[n].shown for n in priorities},
         )
         return targets, snapshot
 

@@ -8,6 +8,8 @@ the shortest there is.
 
 from __future__ import annotations
 
+from enum import StrEnum
+
 from pathfinder.agent.behaviours.base import Behaviour
 from pathfinder.agent.behaviours.blackboard import Context
 from pathfinder.agent.motion import STOP, WheelTargets
@@ -18,24 +20,31 @@ class ReturnHome(Behaviour):
     name = "ReturnHome"
     description = "Returns the robot to the starting position field"
 
+    class State(StrEnum):
+        IDLE = "idle"
+        ROUTED = "routed"  # FollowPath has the route
+        NO_WAY_HOME = "no known way home"
+
+    initial = State.IDLE
+
     def test(self, ctx: Context) -> bool:
         return True
 
     def execute(self, ctx: Context) -> WheelTargets:
         origin = ctx.target_cell if ctx.target_cell is not None else ctx.cell
-        if self.state == "routed":
+        if self.state is self.State.ROUTED:
             origin = ctx.cell  # the route was taken and interrupted: go on from here
         route = path_home(
             ctx.map, origin, heading=ctx.heading, turn_cost=ctx.config.behaviours.turn_cost
         )
         if route is None:
-            self.state = "no known way home"
+            self.state = self.State.NO_WAY_HOME
             ctx.log("ReturnHome: no known way home")
             return STOP
         cells = list(route.cells)
         if origin == ctx.cell:
             cells = cells[1:] or [origin]
         ctx.set_path(cells, "home")
-        self.state = "routed"
+        self.state = self.State.ROUTED
         ctx.log(f"ReturnHome: {route.moves} cells home from {origin}")
         return STOP

@@ -8,6 +8,7 @@ centre), which is where the target is even before the body gets there.
 from __future__ import annotations
 
 import math
+from enum import StrEnum
 
 from pathfinder.agent.behaviours.base import Behaviour
 from pathfinder.agent.behaviours.blackboard import Context, Phase
@@ -28,10 +29,16 @@ class StopAtBeaconArea(Behaviour):
     name = "StopAtBeaconArea"
     description = "Stop at the beacon (target) area"
 
+    class State(StrEnum):
+        IDLE = "idle"
+        STOPPING = "stopping"  # target seen: standing still before the phase changes
+
+    initial = State.IDLE
+
     def test(self, ctx: Context) -> bool:
         if ctx.phase is not Phase.SEARCHING or ctx.perception is None:
             return False
-        if self.state == "stopping":
+        if self.state is self.State.STOPPING:
             return True
         if not ctx.perception.black:
             return False
@@ -39,16 +46,16 @@ class StopAtBeaconArea(Behaviour):
         return cell != ctx.map.start and ctx.map.contains(cell)
 
     def execute(self, ctx: Context) -> WheelTargets:
-        if self.state != "stopping":
+        if self.state is not self.State.STOPPING:
             cell = ground_cell(ctx, ctx.config.robot)
             ctx.target_cell = cell
             ctx.map.mark_target(cell)
             ctx.map.visit(cell)
             ctx.log(f"target area found at {cell}")
-            self.state = "stopping"
+            self.state = self.State.STOPPING
         if ctx.still_cycles >= 1:
             ctx.set_path([], "")
             ctx.phase = Phase.PROVING if ctx.config.strategy is Strategy.proven else Phase.RETURNING
             ctx.log(f"phase: {ctx.phase.value}")
-            self.state = "idle"
+            self.state = self.State.IDLE
         return STOP

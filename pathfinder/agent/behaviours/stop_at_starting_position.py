@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from enum import StrEnum
+
 from pathfinder.agent.behaviours.base import Behaviour
 from pathfinder.agent.behaviours.blackboard import Context, Phase
 from pathfinder.agent.motion import STOP, WheelTargets
@@ -10,6 +12,13 @@ from pathfinder.agent.motion import STOP, WheelTargets
 class StopAtStartingPosition(Behaviour):
     name = "StopAtStartingPosition"
     description = "Stop when the robot is at the starting position"
+
+    class State(StrEnum):
+        IDLE = "idle"
+        STOPPING = "stopping"
+        HOME = "home"
+
+    initial = State.IDLE
 
     def test(self, ctx: Context) -> bool:
         if ctx.phase is Phase.HOME:
@@ -21,10 +30,10 @@ class StopAtStartingPosition(Behaviour):
         return ctx.off_centre() <= ctx.config.behaviours.home_tolerance_m
 
     def execute(self, ctx: Context) -> WheelTargets:
-        self.state = "stopping"
+        self.state = self.State.STOPPING
         if ctx.still_cycles >= 1 and ctx.phase is not Phase.HOME:
             ctx.set_path([], "")
             ctx.phase = Phase.HOME
             ctx.log("home: stopped at the starting position")
-            self.state = "home"
+            self.state = self.State.HOME
         return STOP

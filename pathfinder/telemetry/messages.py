@@ -1,0 +1,169 @@
+"""Every telemetry message type, declared once: what the actors publish and the viewers read.
+
+Messages travel as plain dicts (the hub hands the same object to every
+subscriber and the stream encodes it once), so the types are ``TypedDict``s:
+a producer writes a dict literal annotated with its type and pays nothing at
+run time, a type checker sees a missing or misspelt field, and the MCAP
+schemas (``pathfinder.recording.mcap_schemas``) are derived from these
+declarations instead of being a second copy.  The dashboard's field lists
+(``static/js``) read the same names; ``docs/dashboard.md`` lists them.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Literal, TypedDict
+
+
+class PoseJSON(TypedDict):
+    x: float  # metres
+    y: float
+    theta: float  # radians, CCW from east
+
+
+class RawSensors(TypedDict):
+    """The SENSORS frame as it arrived (``pathfinder.connection.SensorFrame``)."""
+
+    ir_left: int
+    ir_front: int
+    ir_right: int
+    ground: int
+    x_mm: int
+    y_mm: int
+    theta_mrad: int
+    ticks_left: int
+    ticks_right: int
+    status: int
+
+
+RAW_SENSOR_FIELDS: tuple[str, ...] = tuple(RawSensors.__annotations__)
+"""The ``raw`` fields in order: the filter actor copies exactly these from the frame."""
+
+
+class IRDistances(TypedDict):
+    left: float  # cm, median of the buffer
+    front: float
+    right: float
+
+
+class FilteredSensors(TypedDict):
+    ir_cm: IRDistances
+    ground: list[bool]  # per line sensor, left to right: black floor
+    odometry: PoseJSON  # the paper's weighted average of the buffered poses
+
+
+class SensorsMessage(TypedDict):
+    """Filter actor, every cycle: the raw frame and what the filter made of it."""
+
+    type: Literal["sensors"]
+    run_id: int
+    t: float  # robot time, s
+    raw: RawSensors
+    filtered: FilteredSensors
+
+
+class ArbiterSnapshotJSON(TypedDict):
+    """``ArbiterSnapshot.to_json()``: the whole priority list, not just the winner."""
+
+    phase: str
+    list_name: str  # "searching" or "returning"
+    list: list[str]  # the priority list, highest first
+    tests: dict[str, bool]  # every behaviour's test this cycle
+    active: str | None
+    behaviour_state: str  # the active behaviour's state (or its detail)
+    states: dict[str, str]  # each listed behaviour's state (or its detail)
+
+
+class ArbiterMessage(ArbiterSnapshotJSON):
+    """Arbiter actor, every cycle: who is in control, and the believed (and true) pose."""
+
+    type: Literal["arbiter"]
+    run_id: int
+    t: float
+    pose: PoseJSON
+    cell: list[int]
+    true_pose: PoseJSON | None  # simulation only
+
+
+class MotorsMessage(TypedDict):
+    """Slewer, every cycle: the wheel targets and the slew-limited command sent."""
+
+    type: Literal["motors"]
+    run_id: int
+    t: float
+    target: list[float]  # left, right before slew limiting
+    command: list[int]  # left, right as sent in MOTORS
+
+
+class MapMessage(TypedDict):
+    """Mapper (and the session at start and end): the map when it or the path changed."""
+
+    type: Literal["map"]
+    run_id: int
+    t: float
+    version: int
+    map: dict[str, Any]  # GridMap.to_json()
+    path: list[list[int]]  # the current cell, then the planned path; empty when none
+    visited: list[list[int]]
+    phase: str
+
+
+class StateMessage(TypedDict):
+    """Controller: the run's state changed (idle, running, …) and why."""
+
+    type: Literal["state"]
+    state: str
+    run_id: int
+    reason: str
+
+
+class LinkMessage(TypedDict):
+    """Session: the connection's health (on every change, and its counters once a second)."""
+
+    type: Literal["link"]
+    run_id: int
+    status: dict[str, Any]  # LinkStatus.to_json()
+
+
+class LogMessage(TypedDict):
+    """Anyone: one line for the dashboard's log."""
+
+    type: Literal["log"]
+    run_id: int
+    t: float
+    level: str  # info, warning or error
+    message: str
+
+
+class SkippedMessage(TypedDict):
+    """The hub, to one slow subscriber: this many messages were dropped before the next."""
+
+    type: Literal["skipped"]
+    count: int
+
+
+class RecordingHeader(TypedDict, total=False):
+    """The first record of a run file (the recorder adds the source and the truth)."""
+
+    type: Literal["recording"]
+    format: int
+    recording_id: str
+    run_id: int
+
+
+MESSAGES: dict[str, type] = {
+    "sensors": SensorsMessage,
+    "arbiter": ArbiterMessage,
+    "motors": MotorsMessage,
+    "map": MapMessage,
+    "state": StateMessage,
+    "link": LinkMessage,
+    "log": LogMessage,
+    "skipped": SkippedMessage,
+    "recording": RecordingHeader,
+}
+"""Message ``type`` → its declaration."""
+
+
+def log_message(run_id: int, t: float, message: str, level: str = "info") -> LogMessage:
+    """A log line for the dashboard (the one shape every producer uses)."""
+    return {"type": "log", "run_id": run_id, "t": t, "level": level, "message": message}
