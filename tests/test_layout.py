@@ -99,6 +99,34 @@ def test_the_agent_imports_nothing_above_it():
     )
 
 
+# The table of docs/agent.md: which subpackages each may import (top-level modules are free).
+MAY_IMPORT = {
+    "agent": {"maze"},
+    "maze": set(),
+    "sim": {"maze"},
+    "link": {"maze", "sim"},
+    "telemetry": set(),
+    "recording": {"telemetry"},
+    "runtime": {"agent", "maze", "sim", "link", "telemetry"},
+    "web": {"agent", "maze", "sim", "link", "telemetry", "runtime", "recording"},
+}
+
+
+def test_each_subpackage_imports_only_what_the_layout_table_allows():
+    packages = {p.name for p in ROOT.iterdir() if (p / "__init__.py").is_file()}
+    assert set(MAY_IMPORT) <= packages
+    bad = [
+        f"{MODULES[name].relative_to(ROOT.parent)}:{line} imports {imported}"
+        for name, imports in IMPORTS.items()
+        if _part(name) in MAY_IMPORT
+        for imported, line in imports
+        if _part(imported) in packages
+        and _part(imported) != _part(name)
+        and _part(imported) not in MAY_IMPORT[_part(name)]
+    ]
+    assert not bad, "imports the layout (docs/agent.md) does not allow:\n" + "\n".join(bad)
+
+
 def test_no_import_cycle_between_subpackages():
     graph: dict[str, set[str]] = {}
     for name, imports in IMPORTS.items():

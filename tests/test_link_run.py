@@ -12,6 +12,7 @@ from typing import Any
 
 import pytest
 
+from pathfinder.arena import Arena
 from pathfinder.clock import Clock, ManualClock
 from pathfinder.config import SimConfig
 from pathfinder.connection import RobotConnection
@@ -22,7 +23,7 @@ from pathfinder.maze.files import load_builtin
 from pathfinder.maze.model import Maze
 from pathfinder.runtime.headless import headless_run
 from pathfinder.runtime.run_config import RunConfig
-from pathfinder.runtime.source import Arena, RobotSource
+from pathfinder.runtime.source import RobotSource
 from pathfinder.types import Heading
 
 

@@ -4,11 +4,12 @@ import asyncio
 
 import pytest
 
+from pathfinder.arena import Arena
 from pathfinder.clock import ManualClock
 from pathfinder.maze.files import load_builtin
 from pathfinder.mock import MockConnection, blank_frame
 from pathfinder.runtime.controller import Controller, IllegalTransition, RunState
-from pathfinder.runtime.source import Arena, RobotSource, SimSource
+from pathfinder.runtime.source import RobotSource, SimSource
 from pathfinder.types import Heading
 
 

@@ -373,10 +373,11 @@ def test_a_real_robot_has_no_simulation_setup(tmp_path: Path) -> None:
 def test_an_unreachable_robot_is_a_503_not_a_crash() -> None:
     from fastapi.testclient import TestClient
 
+    from pathfinder.arena import Arena
     from pathfinder.clock import ManualClock
     from pathfinder.connection import RobotConnectionError
     from pathfinder.runtime.controller import Controller, RunState
-    from pathfinder.runtime.source import Arena, RobotSource
+    from pathfinder.runtime.source import RobotSource
     from pathfinder.types import Heading
     from pathfinder.web.app import create_app
 

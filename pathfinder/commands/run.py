@@ -43,7 +43,7 @@ def add_agent_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--config", metavar="FILE", help="agent configuration, TOML or JSON")
 
 
-def agent_config(args: argparse.Namespace, **overrides: Any) -> RunConfig:
+def run_config(args: argparse.Namespace, **overrides: Any) -> RunConfig:
     config = load_run_config(args.config) if getattr(args, "config", None) else RunConfig()
     if getattr(args, "strategy", None):
         overrides["strategy"] = Strategy(args.strategy)
@@ -94,7 +94,7 @@ def serial_source(args: argparse.Namespace, config: RunConfig) -> SerialSource:
 
 
 def handle(args: argparse.Namespace) -> int:
-    config = agent_config(args)
+    config = run_config(args)
     if args.max_sim_time is not None:
         if not args.max_sim_time > 0:
             raise _usage("--max-sim-time must be positive")

@@ -20,7 +20,7 @@ from pathfinder.commands.run import (
     add_agent_arguments,
     add_serial_arguments,
     add_sim_arguments,
-    agent_config,
+    run_config,
     serial_source,
 )
 from pathfinder.config import NoisePreset
@@ -132,7 +132,7 @@ def handle(args: argparse.Namespace) -> int:
         raise UsageError(f"--port must be 1…65535, not {args.port}")
     token = _token(args)
     _check_websocket_support()
-    config = agent_config(args)
+    config = run_config(args)
     source = _source(args, config)
     library = MazeLibrary()
     if isinstance(source, SimSource):

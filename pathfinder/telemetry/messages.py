@@ -11,7 +11,10 @@ declarations instead of being a second copy.  The dashboard's field lists
 
 from __future__ import annotations
 
+from dataclasses import fields
 from typing import Any, Literal, TypedDict
+
+from pathfinder.connection import SensorFrame
 
 
 class PoseJSON(TypedDict):
@@ -20,23 +23,15 @@ class PoseJSON(TypedDict):
     theta: float  # radians, CCW from east
 
 
-class RawSensors(TypedDict):
-    """The SENSORS frame as it arrived (``pathfinder.connection.SensorFrame``)."""
+RAW_SENSOR_FIELDS: tuple[str, ...] = tuple(
+    f.name
+    for f in fields(SensorFrame)
+    if f.name not in ("t_ms", "battery_dv", "received_s", "boot_id")
+)
+"""The ``raw`` fields, in the frame's order: the filter actor copies exactly these."""
 
-    ir_left: int
-    ir_front: int
-    ir_right: int
-    ground: int
-    x_mm: int
-    y_mm: int
-    theta_mrad: int
-    ticks_left: int
-    ticks_right: int
-    status: int
-
-
-RAW_SENSOR_FIELDS: tuple[str, ...] = tuple(RawSensors.__annotations__)
-"""The ``raw`` fields in order: the filter actor copies exactly these from the frame."""
+# The SENSORS frame as it arrived: integers named as in ``SensorFrame`` (their one owner).
+RawSensors = TypedDict("RawSensors", {name: int for name in RAW_SENSOR_FIELDS})  # type: ignore[misc]
 
 
 class IRDistances(TypedDict):
