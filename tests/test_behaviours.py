@@ -3,16 +3,16 @@
 import pytest
 from agent_helpers import at, context, open_all
 
-from pathfinder.behaviours.avoid_collision import AvoidCollision
-from pathfinder.behaviours.context import Phase
-from pathfinder.behaviours.correct_position import CorrectPosition
-from pathfinder.behaviours.explore_labyrinth import ExploreLabyrinth
-from pathfinder.behaviours.follow_path import FollowPath
-from pathfinder.behaviours.return_home import ReturnHome
-from pathfinder.behaviours.stop_at_beacon_area import StopAtBeaconArea
-from pathfinder.behaviours.stop_at_starting_position import StopAtStartingPosition
-from pathfinder.motion import STOP
-from pathfinder.runtime.agent_config import AgentConfig, Strategy
+from pathfinder.agent.behaviours.avoid_collision import AvoidCollision
+from pathfinder.agent.behaviours.blackboard import Phase
+from pathfinder.agent.behaviours.correct_position import CorrectPosition
+from pathfinder.agent.behaviours.explore_labyrinth import ExploreLabyrinth
+from pathfinder.agent.behaviours.follow_path import FollowPath
+from pathfinder.agent.behaviours.return_home import ReturnHome
+from pathfinder.agent.behaviours.stop_at_beacon_area import StopAtBeaconArea
+from pathfinder.agent.behaviours.stop_at_starting_position import StopAtStartingPosition
+from pathfinder.agent.config import AgentConfig, Strategy
+from pathfinder.agent.motion import STOP
 from pathfinder.types import EdgeState, Heading
 
 
@@ -114,7 +114,11 @@ class TestFollowPath:
         ctx.set_path([(0, 1), (0, 2), (1, 2)], "test")
         b.initialise(ctx)
         b.execute(ctx)
-        assert b.state == "(0, 0)→(0, 2)"  # one straight to (0,2), not a stop at (0,1)
+        # one straight to (0,2) and a corner there, no point (so no stop) at (0,1)
+        assert b.state is FollowPath.State.DRIVING
+        assert b.driver is not None
+        assert b.driver.points == [ctx.centre((0, 0)), ctx.centre((0, 2)), ctx.centre((1, 2))]
+        assert b.shown == "(0, 0)→(1, 2)"  # what the dashboard says about it
 
     def test_arriving_pops_the_straight(self):
         b = FollowPath()
@@ -170,21 +174,38 @@ class TestCorrectPosition:
         ctx = context(at((1, 1), Heading.N, dx=0.06))
         assert not b.test(ctx)  # moving: no
         ctx.resting_cycles = 3
+        assert not b.test(ctx)  # turning on the spot (another behaviour's turn): no
+        ctx.still_cycles = 3
         assert b.test(ctx)
         near = context(at((1, 1), Heading.N, dx=0.04))
-        near.resting_cycles = 3
+        near.still_cycles = near.resting_cycles = 3
         assert not b.test(near)
+
+    def test_corrects_once_per_cell_visit(self):
+        b = CorrectPosition()
+        ctx = context(at((1, 1), Heading.N, dy=-0.07))
+        ctx.still_cycles = 3
+        b.initialise(ctx)
+        ctx.pose = at((1, 1), Heading.N, dy=-0.06)  # the walls still say 6 cm off after it
+        b.state = CorrectPosition.State.SQUARING
+        b.execute(ctx)
+        assert b.state is CorrectPosition.State.IDLE
+        assert not b.test(ctx)  # not again in this cell: back and forth would not help
+        b.terminate(ctx)  # losing control does not forget it either
+        assert not b.test(ctx)
+        ctx.pose = at((1, 2), Heading.N, dy=-0.07)
+        assert b.test(ctx)  # a new cell: yes
 
     def test_drives_back_to_the_centre_then_squares_up(self):
         b = CorrectPosition()
         ctx = context(at((1, 1), Heading.N, dy=-0.07))
-        ctx.resting_cycles = 3
+        ctx.still_cycles = 3
         b.initialise(ctx)
         t = b.execute(ctx)
         assert t.left > 0 and t.right > 0  # the centre is straight ahead
         ctx.pose = at((1, 1), Heading.N)
         assert b.execute(ctx) == STOP
-        assert b.state == "idle"
+        assert b.state is CorrectPosition.State.IDLE
 
 
 class TestExploreLabyrinth:
@@ -193,7 +214,9 @@ class TestExploreLabyrinth:
         ctx = context(at((0, 0), Heading.N))
         assert b.test(ctx)
         b.execute(ctx)
-        assert b.state == "discovering" and b.side is Heading.N  # straight ahead first
+        assert (
+            b.state is ExploreLabyrinth.State.DISCOVERING and b.side is Heading.N
+        )  # straight ahead first
 
     def test_discovering_turns_to_face_the_side(self):
         b = ExploreLabyrinth()
@@ -210,7 +233,7 @@ class TestExploreLabyrinth:
         ctx.map.set_connection((0, 0), Heading.N, EdgeState.FREE)
         ctx.map.set_connection((0, 0), Heading.E, EdgeState.OCCUPIED)
         b.execute(ctx)
-        assert b.state == "moving" and b.next_cell == (0, 1)
+        assert b.state is ExploreLabyrinth.State.MOVING and b.next_cell == (0, 1)
 
     def test_hands_a_path_to_the_nearest_unexplored_field(self):
         b = ExploreLabyrinth()
@@ -239,7 +262,7 @@ class TestExploreLabyrinth:
         m.set_connection((1, 1), Heading.S, EdgeState.FREE)
         ctx.target_cell = (1, 0)
         b.execute(ctx)
-        assert b.state == "discovering" and b.side is Heading.W
+        assert b.state is ExploreLabyrinth.State.DISCOVERING and b.side is Heading.W
 
     def test_proven_route_starts_the_return_at_the_target(self):
         b = ExploreLabyrinth()
@@ -266,6 +289,7 @@ class TestExploreLabyrinth:
 def test_reset_returns_to_a_fresh_state(cls):
     b = cls()
     initial = b.state
-    b.state = "something"
+    assert initial is cls.initial and isinstance(initial, cls.State)
+    b.state, b.detail = list(cls.State)[-1], "something"
     b.reset()
-    assert b.state == initial
+    assert b.state is initial and b.detail == ""

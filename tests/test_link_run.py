@@ -12,17 +12,18 @@ from typing import Any
 
 import pytest
 
+from pathfinder.arena import Arena
 from pathfinder.clock import Clock, ManualClock
-from pathfinder.commands.run import headless_run
 from pathfinder.config import SimConfig
 from pathfinder.connection import RobotConnection
 from pathfinder.link.config import FirmwareConfig
 from pathfinder.link.emulator import Emulator
 from pathfinder.link.serial_connection import SerialConnection
-from pathfinder.maze import Maze
-from pathfinder.maze_files import load_builtin
-from pathfinder.runtime.agent_config import AgentConfig
-from pathfinder.runtime.source import Arena, RobotSource
+from pathfinder.maze.files import load_builtin
+from pathfinder.maze.model import Maze
+from pathfinder.runtime.headless import headless_run
+from pathfinder.runtime.run_config import RunConfig
+from pathfinder.runtime.source import RobotSource
 from pathfinder.types import Heading
 
 
@@ -68,11 +69,12 @@ class EmulatedSerialSource(RobotSource):
 async def run_over_pty(name: str, seed: int) -> tuple[dict[str, Any], EmulatedSerialSource]:
     source = EmulatedSerialSource(load_builtin(name), seed)
     try:
-        return await headless_run(source, AgentConfig()), source  # type: ignore[arg-type]
+        return await headless_run(source, RunConfig()), source  # type: ignore[arg-type]
     finally:
         await source.aclose()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("name", "seed"), [("5x5-small", 1), ("tiny-3x2", 2)])
 async def test_a_full_run_over_the_pty_comes_home_by_the_shortest_path(
     name: str, seed: int
@@ -94,6 +96,7 @@ async def test_a_full_run_over_the_pty_comes_home_by_the_shortest_path(
     assert emulator.firmware.received["Motors"] >= summary["cycles"] - 1
 
 
+@pytest.mark.slow
 async def test_a_run_over_the_pty_is_repeatable() -> None:
     first, _ = await run_over_pty("tiny-3x2", 4)
     second, _ = await run_over_pty("tiny-3x2", 4)
@@ -101,6 +104,7 @@ async def test_a_run_over_the_pty_is_repeatable() -> None:
     assert {k: first[k] for k in keys} == {k: second[k] for k in keys}
 
 
+@pytest.mark.slow
 async def test_a_robot_reboot_mid_run_pauses_re_bases_odometry_and_still_comes_home() -> None:
     """Fault 11 end to end: the new boot restarts odometry at 0 where the robot stands."""
     import asyncio
@@ -122,7 +126,7 @@ async def test_a_robot_reboot_mid_run_pauses_re_bases_odometry_and_still_comes_h
 
     rebooter = asyncio.create_task(reboot_later())
     try:
-        summary = await headless_run(source, AgentConfig(), clock=clock, on_link_lost=resume)
+        summary = await headless_run(source, RunConfig(), clock=clock, on_link_lost=resume)
     finally:
         rebooter.cancel()
         await source.aclose()

@@ -2,11 +2,28 @@ import math
 
 import pytest
 
-from pathfinder.motion import SlewLimiter, WheelTargets, curve, rotate_in_place, straight_line
-from pathfinder.runtime.agent_config import MotionConfig
+from pathfinder.agent.config import AgentConfig, MotionConfig
+from pathfinder.agent.motion import (
+    Leg,
+    LegPhase,
+    Motion,
+    PathDriver,
+    SlewLimiter,
+    WheelTargets,
+    curve,
+    rotate_in_place,
+    straight_line,
+)
 from pathfinder.types import Pose
 
 CFG = MotionConfig()
+ROBOT = AgentConfig().robot
+MOTION = Motion.for_robot(
+    CFG,
+    cycle_s=ROBOT.cycle_ms / 1000,
+    max_speed_mps=ROBOT.max_speed_mps,
+    wheel_base_m=ROBOT.wheel_base_m,
+)
 
 
 def test_slew_limits_change_to_five_per_cycle():
@@ -39,17 +56,17 @@ def test_slew_reverses_through_zero_and_clamps():
 
 
 def test_rotate_in_place_turns_the_short_way():
-    targets, done = rotate_in_place(0.0, math.pi / 2, CFG)  # turn left
+    targets, done = rotate_in_place(0.0, math.pi / 2, MOTION)  # turn left
     assert not done and targets.left < 0 < targets.right
-    targets, done = rotate_in_place(0.1, -3.0, CFG)  # −171° is shorter the right way
+    targets, done = rotate_in_place(0.1, -3.0, MOTION)  # −171° is shorter the right way
     assert targets.left > 0 > targets.right
-    assert rotate_in_place(0.0, 0.01, CFG) == (WheelTargets(0, 0), True)
+    assert rotate_in_place(0.0, 0.01, MOTION) == (WheelTargets(0, 0), True)
 
 
 def test_straight_line_steers_back_onto_the_line():
     # the line runs north along x = 0.225; the robot is 3 cm east of it, facing north
     targets, done = straight_line(
-        Pose(0.255, 0.3, math.pi / 2), (0.225, 0.225), (0.225, 0.675), CFG
+        Pose(0.255, 0.3, math.pi / 2), (0.225, 0.225), (0.225, 0.675), MOTION
     )
     assert not done
     assert targets.right > targets.left  # steer left, towards the line
@@ -57,11 +74,11 @@ def test_straight_line_steers_back_onto_the_line():
 
 
 def test_straight_line_slows_near_the_goal_and_stops_there():
-    far, _ = straight_line(Pose(0.225, 0.3, math.pi / 2), (0.225, 0.225), (0.225, 1.125), CFG)
-    near, _ = straight_line(Pose(0.225, 1.05, math.pi / 2), (0.225, 0.225), (0.225, 1.125), CFG)
+    far, _ = straight_line(Pose(0.225, 0.3, math.pi / 2), (0.225, 0.225), (0.225, 1.125), MOTION)
+    near, _ = straight_line(Pose(0.225, 1.05, math.pi / 2), (0.225, 0.225), (0.225, 1.125), MOTION)
     assert far.left == pytest.approx(CFG.cruise)
     assert near.left < far.left
-    assert straight_line(Pose(0.225, 1.12, math.pi / 2), (0.225, 0.225), (0.225, 1.125), CFG)[1]
+    assert straight_line(Pose(0.225, 1.12, math.pi / 2), (0.225, 0.225), (0.225, 1.125), MOTION)[1]
 
 
 def test_curve_wheel_ratio():
@@ -70,3 +87,80 @@ def test_curve_wheel_ratio():
     assert c.right > c.left
     assert (c.left + c.right) / 2 == pytest.approx(40)
     assert c.right / c.left == pytest.approx((0.5 + 0.0825) / (0.5 - 0.0825))
+
+
+def _drive_point_mass(goal_m: float, start_speed: float) -> float:
+    """Where a robot that obeys the slew limiter exactly comes to rest, braking by the profile."""
+    slew = SlewLimiter(CFG.slew_step)
+    slew.left = slew.right = start_speed
+    mps_per_unit = ROBOT.max_speed_mps / 100
+    x, speed = 0.0, start_speed
+    for _ in range(2000):
+        pose = Pose(x, 0.0, 0.0)
+        targets, done = straight_line(
+            pose, (0.0, 0.0), (goal_m, 0.0), MOTION, speed_mps=speed * mps_per_unit
+        )
+        left, _right = slew.update(targets)
+        speed = left
+        x += speed * mps_per_unit * ROBOT.cycle_ms / 1000
+        if done and speed == 0:
+            break
+    return x
+
+
+def test_braking_profile_runs_at_cruise_and_still_stops_at_the_goal():
+    far, _ = straight_line(Pose(0.0, 0.0, 0.0), (0.0, 0.0), (1.8, 0.0), MOTION)
+    assert far.left == pytest.approx(CFG.cruise)  # 1.8 m out: no braking yet
+    # from full cruise the slew limiter alone decides the stop: it must not overshoot
+    for goal in (0.45, 0.9, 1.8):
+        rest = _drive_point_mass(goal, CFG.cruise)
+        assert goal - 0.03 <= rest <= goal + CFG.arrive_m
+
+
+def test_a_leg_turns_on_the_spot_first_then_drives_and_arrives():
+    leg = Leg((0.225, 0.225), (0.225, 1.125))  # due north
+    t = leg.step(Pose(0.225, 0.225, 0.0), MOTION)  # facing east, at rest
+    assert leg.phase is LegPhase.TURNING and t.left < 0 < t.right
+    t = leg.step(Pose(0.225, 0.3, math.pi / 2), MOTION)
+    assert leg.phase is LegPhase.DRIVING and t.left > 0 and t.right > 0
+    leg.extend((0.225, 1.575))  # on along the same line: no new turn
+    assert leg.continues((0.225, 2.0)) and not leg.continues((0.6, 1.575))
+    t = leg.step(Pose(0.225, 1.574, math.pi / 2), MOTION)
+    assert leg.phase is LegPhase.ARRIVED and t == WheelTargets(0, 0)
+
+
+def test_a_rolling_leg_steers_out_a_small_error_instead_of_turning_on_the_spot():
+    leg = Leg((0.225, 0.225), (0.225, 1.125), phase=LegPhase.DRIVING)
+    t = leg.step(Pose(0.225, 0.5, math.pi / 2 + 0.3), MOTION, speed_mps=0.4)
+    assert t.left > 0 and t.right > 0 and t.left > t.right  # steering right, still rolling
+
+
+def test_path_driver_takes_a_corner_without_stopping():
+    c = 0.45
+    driver = PathDriver([(0.225, 0.225), (0.225, 0.225 + 2 * c), (0.225 + 2 * c, 0.225 + 2 * c)])
+    start = driver.step(Pose(0.225, 0.225, math.pi / 2), MOTION, wheel_base_m=ROBOT.wheel_base_m)
+    assert start.left > 0 and start.right > 0  # facing the way already: off it goes
+    # rolling north, 10 cm before the corner cell's centre: it turns right on the move
+    t = driver.step(
+        Pose(0.225, 0.225 + 2 * c - 0.1, math.pi / 2),
+        MOTION,
+        wheel_base_m=ROBOT.wheel_base_m,
+        speed_mps=0.3,
+    )
+    assert driver.turning is False
+    assert t.left > t.right > 0
+    assert max(t.left, t.right) <= CFG.cruise
+    # and the corner speed caps it, though the path's end is far
+    assert (t.left + t.right) / 2 <= CFG.corner_speed + 1e-9
+    driver.step(
+        Pose(0.225 + 2 * c, 0.225 + 2 * c, 0.0), MOTION, wheel_base_m=ROBOT.wheel_base_m
+    )
+    assert driver.arrived
+
+
+def test_path_driver_append_extends_a_straight_or_adds_a_corner():
+    driver = PathDriver([(0.0, 0.0), (0.45, 0.0)])
+    driver.append((0.9, 0.0))
+    assert driver.points == [(0.0, 0.0), (0.9, 0.0)]
+    driver.append((0.9, 0.45))
+    assert driver.points == [(0.0, 0.0), (0.9, 0.0), (0.9, 0.45)]

@@ -4,11 +4,12 @@ import asyncio
 
 import pytest
 
+from pathfinder.arena import Arena
 from pathfinder.clock import ManualClock
-from pathfinder.maze_files import load_builtin
+from pathfinder.maze.files import load_builtin
 from pathfinder.mock import MockConnection, blank_frame
 from pathfinder.runtime.controller import Controller, IllegalTransition, RunState
-from pathfinder.runtime.source import Arena, RobotSource, SimSource
+from pathfinder.runtime.source import RobotSource, SimSource
 from pathfinder.types import Heading
 
 
@@ -160,7 +161,7 @@ async def test_stale_sensor_data_makes_the_robot_stand_still():
 async def test_refused_arm_is_reported():
     source = MockSource(lambda conn: blank_frame())
     c = Controller(source, clock=ManualClock())
-    from pathfinder.connection import Command, ConnectionError_
+    from pathfinder.connection import Command, RobotConnectionError
 
     orig = source.connect
 
@@ -170,7 +171,7 @@ async def test_refused_arm_is_reported():
         return conn
 
     source.connect = refusing
-    with pytest.raises(ConnectionError_, match="refused to arm"):
+    with pytest.raises(RobotConnectionError, match="refused to arm"):
         await c.start()
     await c.aclose()
 
@@ -234,10 +235,12 @@ async def test_stale_data_stops_a_moving_robot_at_once():
         n = conn.frames_sent
         if n >= 160:
             return None
-        # an open corridor ahead; from frame 120 on, every frame arrives 0.5 s late
+        # an open corridor ahead; from frame 120 on, every frame arrives 0.5 s late.  The
+        # odometry stands still, so the robot is commanded to turn (and turn) towards its
+        # first look: wheels moving until the data goes stale.
         late = 0.5 if n >= 120 else 0.0
         return blank_frame(
-            t_ms=n * 40, x_mm=n * 4, ir_left=390, ir_right=390, received_s=clock.now() - late
+            t_ms=n * 40, x_mm=0, ir_left=390, ir_right=390, received_s=clock.now() - late
         )
 
     source = MockSource(frames)
@@ -295,7 +298,7 @@ async def test_prepare_connects_without_arming_so_the_link_shows_before_start():
 
 
 async def test_prepare_reports_an_unreachable_robot_and_start_tries_again():
-    from pathfinder.connection import ConnectionError_
+    from pathfinder.connection import RobotConnectionError
 
     tries = []
 
@@ -305,7 +308,7 @@ async def test_prepare_reports_an_unreachable_robot_and_start_tries_again():
 
             async def refuse() -> None:
                 tries.append(1)
-                raise ConnectionError_("nothing on /dev/ttyUSB0")
+                raise RobotConnectionError("nothing on /dev/ttyUSB0")
 
             conn.connect = refuse
             return conn
@@ -314,7 +317,7 @@ async def test_prepare_reports_an_unreachable_robot_and_start_tries_again():
     logs = c.hub.subscribe(types={"log"})
     await c.prepare()
     assert c.session is None and "cannot be reached" in logs.get_nowait()["message"]
-    with pytest.raises(ConnectionError_):
+    with pytest.raises(RobotConnectionError):
         await c.start()
     assert len(tries) == 2
     await c.aclose()

@@ -18,11 +18,12 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 from typing import Any
 
-from pathfinder.commands.run import add_agent_arguments, agent_config
+from pathfinder.agent.config import Strategy
+from pathfinder.commands.run import add_agent_arguments, run_config
 from pathfinder.config import NoisePreset
 from pathfinder.errors import UsageError
-from pathfinder.maze_files import builtin_names, resolve_maze
-from pathfinder.runtime.agent_config import AgentConfig, Strategy
+from pathfinder.maze.files import builtin_names, resolve_maze
+from pathfinder.runtime.run_config import RunConfig
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -86,11 +87,11 @@ def one_run(
     max_sim_time: float | None,
     base: dict[str, Any] | None = None,
 ) -> dict[str, Any]:
-    from pathfinder.commands.run import headless_run
+    from pathfinder.runtime.headless import headless_run
     from pathfinder.runtime.source import SimSource
 
     maze = resolve_maze(maze_spec)
-    config = AgentConfig.model_validate(base or {}).model_copy(
+    config = RunConfig.model_validate(base or {}).model_copy(
         update={"strategy": Strategy(strategy)}
     )
     if max_sim_time is not None:
@@ -123,7 +124,7 @@ def handle(args: argparse.Namespace) -> int:
         raise UsageError("--max-sim-time must be positive")
     # the bench's --strategy is a list to compare; the rest configures every run alike
     shared = argparse.Namespace(config=args.config, time_limit=args.time_limit)
-    base = agent_config(shared).model_dump(mode="json")
+    base = run_config(shared).model_dump(mode="json")
     jobs = [
         (m, seed, args.noise, s, args.max_sim_time, base)
         for s in strategies

@@ -20,13 +20,13 @@ from pathfinder.commands.run import (
     add_agent_arguments,
     add_serial_arguments,
     add_sim_arguments,
-    agent_config,
+    run_config,
     serial_source,
 )
 from pathfinder.config import NoisePreset
 from pathfinder.errors import UsageError
-from pathfinder.maze_files import resolve_maze
-from pathfinder.runtime.agent_config import AgentConfig
+from pathfinder.maze.files import resolve_maze
+from pathfinder.runtime.run_config import RunConfig
 from pathfinder.runtime.source import RobotSource, SimSource
 from pathfinder.web.auth import (
     HOW_TO_MAKE_A_TOKEN,
@@ -103,7 +103,7 @@ def _token(args: argparse.Namespace) -> str | None:
         raise UsageError(str(exc)) from None
 
 
-def _source(args: argparse.Namespace, config: AgentConfig) -> RobotSource:
+def _source(args: argparse.Namespace, config: RunConfig) -> RobotSource:
     if args.serial:
         return serial_source(args, config)
     if not (math.isfinite(args.speed) and SPEED_MIN <= args.speed <= SPEED_MAX):
@@ -132,7 +132,7 @@ def handle(args: argparse.Namespace) -> int:
         raise UsageError(f"--port must be 1…65535, not {args.port}")
     token = _token(args)
     _check_websocket_support()
-    config = agent_config(args)
+    config = run_config(args)
     source = _source(args, config)
     library = MazeLibrary()
     if isinstance(source, SimSource):

@@ -11,13 +11,14 @@ from __future__ import annotations
 import asyncio
 from collections.abc import Callable
 
-from pathfinder.agent import Agent
+from pathfinder.agent.motion import STOP
+from pathfinder.agent.step import Agent
 from pathfinder.clock import Clock
-from pathfinder.motion import STOP
-from pathfinder.runtime.agent_config import RuntimeConfig
+from pathfinder.runtime.actor_messages import Filtered, MotorRequest
 from pathfinder.runtime.mailbox import Mailbox
-from pathfinder.runtime.messages import Filtered, MotorRequest
-from pathfinder.runtime.telemetry import TelemetryHub
+from pathfinder.runtime.run_config import RuntimeConfig
+from pathfinder.telemetry.hub import TelemetryHub
+from pathfinder.telemetry.messages import ArbiterMessage, log_message
 from pathfinder.types import Pose
 
 
@@ -32,6 +33,7 @@ class ArbiterActor:
         hub: TelemetryHub,
         clock: Clock,
         config: RuntimeConfig,
+        stale_after_s: float,
         run_id: int,
         truth_pose: Callable[[], Pose] | None = None,
     ) -> None:
@@ -43,6 +45,7 @@ class ArbiterActor:
         self.hub = hub
         self.clock = clock
         self.config = config
+        self.stale_after_s = stale_after_s
         self.run_id = run_id
         self.truth_pose = truth_pose
         self.cycles = 0
@@ -66,7 +69,7 @@ class ArbiterActor:
             if self.t0 is None:
                 self.t0 = p.t  # a real robot's clock counts from its boot, not from our start
             self.t = p.t
-            if self.clock.now() - p.received_s > self.config.stale_after_s:
+            if self.clock.now() - p.received_s > self.stale_after_s:
                 self.stale_cycles += 1
                 self.out.put(MotorRequest(STOP, p.t, item.wall, immediate=True))
                 continue
@@ -100,21 +103,16 @@ class ArbiterActor:
     def _publish(self, decision, t: float) -> None:
         pose = self.agent.ctx.pose
         true = self.truth_pose() if self.truth_pose else None
-        self.hub.publish(
-            {
-                "type": "arbiter",
-                "run_id": self.run_id,
-                "t": t,
-                **decision.snapshot.to_json(),
-                "pose": {"x": pose.x, "y": pose.y, "theta": pose.theta},
-                "cell": list(self.agent.ctx.cell),
-                "budget": self.agent.budget_status(),
-                "true_pose": None
-                if true is None
-                else {"x": true.x, "y": true.y, "theta": true.theta},
-            }
-        )
+        message: ArbiterMessage = {  # type: ignore[typeddict-item]  # the snapshot's keys
+            "type": "arbiter",
+            "run_id": self.run_id,
+            "t": t,
+            **decision.snapshot.to_json(),
+            "pose": {"x": pose.x, "y": pose.y, "theta": pose.theta},
+            "cell": list(self.agent.ctx.cell),
+            "budget": self.agent.budget_status(),
+            "true_pose": None if true is None else {"x": true.x, "y": true.y, "theta": true.theta},
+        }
+        self.hub.publish(message)
         for line in decision.logs:
-            self.hub.publish(
-                {"type": "log", "run_id": self.run_id, "t": t, "level": "info", "message": line}
-            )
+            self.hub.publish(log_message(self.run_id, t, line))

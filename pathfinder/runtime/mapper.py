@@ -7,12 +7,13 @@ keeps only the newest version).
 
 from __future__ import annotations
 
-from pathfinder.agent import Agent
+from pathfinder.agent.step import Agent
 from pathfinder.runtime.mailbox import Mailbox
-from pathfinder.runtime.telemetry import TelemetryHub
+from pathfinder.telemetry.hub import TelemetryHub
+from pathfinder.telemetry.messages import MapMessage
 
 
-def map_message(agent: Agent, run_id: int, t: float) -> dict[str, object]:
+def map_message(agent: Agent, run_id: int, t: float) -> MapMessage:
     ctx = agent.ctx
     path = [list(ctx.cell), *[list(c) for c in ctx.path]] if ctx.path else []
     return {

@@ -9,11 +9,12 @@ from __future__ import annotations
 
 import time
 
+from pathfinder.agent.motion import SlewLimiter
 from pathfinder.connection import RobotConnection
-from pathfinder.motion import SlewLimiter
+from pathfinder.runtime.actor_messages import MotorRequest
 from pathfinder.runtime.mailbox import Mailbox
-from pathfinder.runtime.messages import MotorRequest
-from pathfinder.runtime.telemetry import TelemetryHub
+from pathfinder.telemetry.hub import TelemetryHub
+from pathfinder.telemetry.messages import MotorsMessage
 
 
 class MotorSlewer:
@@ -48,12 +49,11 @@ class MotorSlewer:
             if len(self.latencies) < 200_000:
                 self.latencies.append(time.perf_counter() - req.wall)
             if self.hub.subscriber_count:
-                self.hub.publish(
-                    {
-                        "type": "motors",
-                        "run_id": self.run_id,
-                        "t": req.t,
-                        "target": [req.targets.left, req.targets.right],
-                        "command": [left, right],
-                    }
-                )
+                message: MotorsMessage = {
+                    "type": "motors",
+                    "run_id": self.run_id,
+                    "t": req.t,
+                    "target": [req.targets.left, req.targets.right],
+                    "command": [left, right],
+                }
+                self.hub.publish(message)

@@ -1,0 +1,135 @@
+"""FollowPath: drive along a path of cells set by another behaviour.
+
+The path is driven as one polyline through the centres of its corner cells
+(the paper's merged straights, taken further): straights at cruise speed, and
+at a corner a short pure-pursuit arc at ``motion.corner_speed`` instead of a
+stop, a turn on the spot and a new start.  Cells are taken off the front of
+``ctx.path`` as the robot enters them, so the path always says what is left.
+A path whose next steps the map now shows blocked is dropped, and the
+behaviour that set it plans again.
+"""
+
+from __future__ import annotations
+
+import itertools
+from enum import StrEnum
+
+from pathfinder.agent.behaviours.base import Behaviour
+from pathfinder.agent.behaviours.blackboard import Context
+from pathfinder.agent.motion import STOP, PathDriver, WheelTargets
+from pathfinder.types import Cell, Heading
+
+
+class FollowPath(Behaviour):
+    name = "FollowPath"
+    description = "Moves along a given path"
+
+    class State(StrEnum):
+        IDLE = "idle"
+        CENTRING = "centring"  # the path is only the cell it is in: to its centre
+        DRIVING = "driving"  # along the path
+        DONE = "done"  # the path's last cell reached
+
+    initial = State.IDLE
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.driver: PathDriver | None = None
+        self._built_for: tuple[int, Cell] | None = None  # path version and start cell
+        self._checked: tuple[int, int, int] | None = None  # path and map versions checked
+
+    def test(self, ctx: Context) -> bool:
+        return bool(ctx.path)
+
+    def initialise(self, ctx: Context) -> None:
+        self.driver = None  # whatever ran before moved us: set off afresh from here
+
+    def terminate(self, ctx: Context) -> None:
+        self.driver = None
+
+    def reset(self) -> None:
+        super().reset()
+        self.driver = None
+        self._built_for = None
+        self._checked = None
+
+    def execute(self, ctx: Context) -> WheelTargets:
+        path = ctx.path
+        here = ctx.cell
+        if here in path[:-1]:  # entered a cell of the path: what is left starts after it
+            del path[: path.index(here) + 1]
+        stale = self._built_for is None or self._built_for[0] != ctx.path_version
+        if (self.driver is None or stale) and not self._build(ctx, here):
+            return STOP
+        assert self.driver is not None
+        if not self._still_open(ctx):
+            return STOP
+        targets = self.driver.step(
+            ctx.pose,
+            ctx.motion,
+            wheel_base_m=ctx.config.robot.wheel_base_m,
+            omega=ctx.omega,
+            speed_mps=ctx.speed,
+        )
+        if self.driver.arrived:
+            return self._finish(ctx)
+        return targets
+
+    def _build(self, ctx: Context, here: Cell) -> bool:
+        """The polyline from this cell's centre through the path's corners to its end."""
+        path = ctx.path
+        cells = [here, *path] if path[0] != here else list(path)
+        try:
+            headings = [Heading.between(a, b) for a, b in itertools.pairwise(cells)]
+        except ValueError:
+            ctx.log(f"FollowPath: path {path[:3]}… does not start next to {here}; dropped")
+            ctx.set_path([], "")
+            return False
+        corners = [cells[0]]
+        for i in range(1, len(cells) - 1):
+            if headings[i - 1] is not headings[i]:
+                corners.append(cells[i])
+        if len(cells) > 1:
+            corners.append(cells[-1])
+        points = [ctx.centre(c) for c in corners]
+        if len(points) == 1:  # only the centre of this cell
+            if ctx.off_centre(here) <= ctx.config.motion.arrive_m:
+                self._finish(ctx)
+                return False
+            points = [(ctx.pose.x, ctx.pose.y), points[0]]
+            self.state, self.detail = self.State.CENTRING, f"centring in {here}"
+        else:
+            self.state, self.detail = self.State.DRIVING, f"{here}→{cells[-1]}"
+        self.driver = PathDriver(points)
+        self._built_for = (ctx.path_version, here)
+        self._checked = None
+        return True
+
+    def _still_open(self, ctx: Context) -> bool:
+        """Drop the path if the map now shows one of its steps blocked."""
+        key = (ctx.path_version, len(ctx.path), ctx.map.version)
+        if key == self._checked:
+            return True
+        assert self._built_for is not None
+        prev = ctx.cell
+        for cell in ctx.path:
+            if cell == prev:
+                continue
+            try:
+                side = Heading.between(prev, cell)
+            except ValueError:
+                break  # pushed off the path: the driver steers back to it
+            if not ctx.map.passable(prev, side):
+                ctx.log(f"FollowPath: {prev}→{cell} is blocked; path dropped")
+                ctx.set_path([], "")
+                self.driver = None
+                return False
+            prev = cell
+        self._checked = key
+        return True
+
+    def _finish(self, ctx: Context) -> WheelTargets:
+        self.state, self.detail = self.State.DONE, ""
+        self.driver = None
+        ctx.set_path([], "")
+        return STOP

@@ -1,0 +1,380 @@
+"""The paper's movement module: motion primitives and the slew limiter.
+
+Primitives turn a goal (a heading, a waypoint, a curve) into wheel-speed
+*targets*; every target then passes the one slew limiter before it reaches the
+motors, so speed changes by at most 5 units per cycle and the two wheels
+arrive at their targets together (the side that must change more sets the
+pace, the other follows in proportion), which keeps the odometry honest.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from dataclasses import dataclass
+from enum import StrEnum
+
+from pathfinder.agent.config import MotionConfig
+from pathfinder.types import Pose, wrap_angle
+
+
+@dataclass(frozen=True, slots=True)
+class WheelTargets:
+    """Wheel-speed targets −100…100, before slew limiting."""
+
+    left: float
+    right: float
+
+    @classmethod
+    def stop(cls) -> WheelTargets:
+        return cls(0.0, 0.0)
+
+    def clamped(self, limit: float = 100.0) -> WheelTargets:
+        return WheelTargets(max(-limit, min(limit, self.left)), max(-limit, min(limit, self.right)))
+
+
+STOP = WheelTargets(0.0, 0.0)
+
+
+def _at_least(value: float, floor: float) -> float:
+    """Keep a small command from falling below what still moves the wheels."""
+    if value == 0:
+        return 0.0
+    return math.copysign(max(abs(value), floor), value)
+
+
+@dataclass(frozen=True, slots=True)
+class Motion:
+    """The motion settings plus the braking the robot's geometry and slew limit allow.
+
+    The slew limiter changes a wheel command by at most ``slew_step`` per
+    cycle, so the robot can stop from speed ``v`` only within ``v²/2a``.  A
+    primitive that knows the distance (or angle) left therefore caps its speed
+    at what can still stop there — ``linear_brake·√d`` — and runs flat out
+    until then, instead of slowing with a fixed gain from far away.  Only
+    ``brake_share`` of the slew limit is planned with, leaving room for the
+    motor lag and steering.
+    """
+
+    config: MotionConfig
+    linear_brake: float  # command units per √metre
+    turn_brake: float  # wheel command units per √radian of rotation left
+    cycle_s: float
+    max_speed_mps: float
+
+    @classmethod
+    def for_robot(
+        cls, config: MotionConfig, *, cycle_s: float, max_speed_mps: float, wheel_base_m: float
+    ) -> Motion:
+        units_per_mps = 100.0 / max_speed_mps
+        decel_mps2 = config.brake_share * config.slew_step / cycle_s / units_per_mps
+        linear = math.sqrt(2.0 * decel_mps2) * units_per_mps
+        # A wheel of an in-place rotation travels θ·b/2 for θ of turn.
+        turn = math.sqrt(2.0 * decel_mps2 * wheel_base_m / 2.0) * units_per_mps
+        return cls(config, linear, turn, cycle_s, max_speed_mps)
+
+    def stopping_speed(self, distance_m: float, end_speed: float = 0.0) -> float:
+        """The fastest command that can still slow to ``end_speed`` within ``distance_m``."""
+        return math.sqrt(end_speed * end_speed + self.linear_brake**2 * max(0.0, distance_m))
+
+
+def rotate_in_place(theta: float, target: float, motion: Motion) -> tuple[WheelTargets, bool]:
+    """Spin towards ``target`` (radians); done when within ``align_rad``."""
+    cfg = motion.config
+    error = wrap_angle(target - theta)
+    if abs(error) <= cfg.align_rad:
+        return STOP, True
+    speed = min(cfg.rotate_max, motion.turn_brake * math.sqrt(abs(error) - cfg.align_rad))
+    speed = max(speed, cfg.rotate_min)
+    speed = math.copysign(speed, error)
+    return WheelTargets(-speed, speed), False
+
+
+def straight_line(
+    pose: Pose,
+    start: tuple[float, float],
+    goal: tuple[float, float],
+    motion: Motion,
+    *,
+    stop_at_goal: bool = True,
+    cruise: float | None = None,
+    moving: bool = False,
+    omega: float = 0.0,
+    speed_mps: float = 0.0,
+) -> tuple[WheelTargets, bool]:
+    """Follow the segment ``start → goal``, steering back onto it; done at ``goal``.
+
+    The robot aims at the segment direction corrected by its cross-track
+    error, so it drives *along the line* rather than curving to the point; it
+    turns in place only when it faces far off the line (the start of a leg),
+    never for the small corrections of a long straight, which it steers out on
+    the move (``moving``: the robot is rolling, not standing).  With
+    ``stop_at_goal`` the speed is capped by what can still stop at the goal.
+    """
+    cfg = motion.config
+    sx, sy = start
+    gx, gy = goal
+    seg = math.atan2(gy - sy, gx - sx) if (gx, gy) != (sx, sy) else pose.theta
+    ux, uy = math.cos(seg), math.sin(seg)
+    dx, dy = gx - pose.x, gy - pose.y
+    along = dx * ux + dy * uy  # distance left along the segment
+    cross = -dx * uy + dy * ux  # positive: the line is to the robot's left
+    if along <= cfg.arrive_m and abs(cross) <= 2 * cfg.arrive_m:
+        return STOP, True
+    if along < -cfg.arrive_m:  # overshot: back up along the line
+        speed = -cfg.min_drive - cfg.back_gain * min(cfg.back_max_m, -along)
+        return WheelTargets(speed, speed), False
+    correction = math.atan(cfg.cross_track_gain * cross)
+    correction = max(-cfg.max_correction_rad, min(cfg.max_correction_rad, correction))
+    desired = wrap_angle(seg + correction)
+    if along < cfg.hold_line_m:  # too close for the aim-point to mean anything: hold the line
+        desired = seg
+    error = wrap_angle(desired - pose.theta)
+    # Hysteresis: from rest, square up first; once rolling, steer out anything
+    # short of a real change of direction (turning in place mid-straight and
+    # then driving off again is what made the robot weave).
+    if abs(error) > (cfg.steer_max_rad if moving else cfg.rotate_first_rad):
+        return rotate_in_place(pose.theta, desired, motion)[0], False
+    speed = cfg.cruise if cruise is None else cruise
+    if stop_at_goal:
+        # what the motors' lag will still carry the robot is already spent
+        left = along - cfg.arrive_m - speed_mps * cfg.brake_lead_s
+        speed = min(speed, cfg.min_drive + motion.stopping_speed(left))
+    # Far off the line's heading, slow down so the turn happens near the line.
+    speed *= max(0.0, math.cos(error))
+    # PD on the heading: the turn rate ``omega`` (rad/s) damps the motor lag's overshoot.
+    steer = cfg.heading_gain * error - cfg.heading_damping * omega
+    return WheelTargets(speed - steer, speed + steer).clamped(), False
+
+
+class LegPhase(StrEnum):
+    TURNING = "turning"  # squaring up in place to the leg's direction
+    DRIVING = "driving"  # rolling along the line, steering, braking for the end
+    ARRIVED = "arrived"
+
+
+@dataclass
+class Leg:
+    """One straight leg, start to goal: turn in place once, then drive it in one go.
+
+    Holding the phase is what a stateless primitive cannot do: it squares up
+    fully from rest (so the robot does not set off diagonally), and once
+    rolling it steers out errors instead of stopping to turn.  ``extend``
+    moves the goal further along the same line while the robot is driving,
+    which is how exploration runs through cells without stopping.
+    """
+
+    start: tuple[float, float]
+    goal: tuple[float, float]
+    phase: LegPhase = LegPhase.TURNING
+
+    def continues(self, goal: tuple[float, float]) -> bool:
+        """Whether ``goal`` lies ahead on this leg's line (so the leg can run on to it)."""
+        (sx, sy), (gx, gy) = self.start, self.goal
+        nx, ny = goal
+        a = (gx - sx, gy - sy)
+        b = (nx - sx, ny - sy)
+        cross = a[0] * b[1] - a[1] * b[0]
+        dot = a[0] * b[0] + a[1] * b[1]
+        return abs(cross) <= 1e-9 and dot > 0
+
+    def extend(self, goal: tuple[float, float]) -> None:
+        self.goal = goal
+        if self.phase is LegPhase.ARRIVED:
+            self.phase = LegPhase.DRIVING
+
+    def heading(self, pose: Pose) -> float:
+        (sx, sy), (gx, gy) = self.start, self.goal
+        return math.atan2(gy - sy, gx - sx) if (gx, gy) != (sx, sy) else pose.theta
+
+    def step(
+        self, pose: Pose, motion: Motion, omega: float = 0.0, speed_mps: float = 0.0
+    ) -> WheelTargets:
+        if self.phase is LegPhase.ARRIVED:
+            return STOP
+        cfg = motion.config
+        if self.phase is LegPhase.TURNING:
+            if speed_mps > cfg.turn_below_mps:
+                return STOP  # still rolling from the last leg: a turn now would swerve
+            gx, gy = self.goal
+            if math.hypot(gx - pose.x, gy - pose.y) <= cfg.arrive_m:
+                self.phase = LegPhase.ARRIVED
+                return STOP
+            # aim along the line, or straight at the goal when the line is behind us
+            targets, done = rotate_in_place(pose.theta, self._aim(pose, motion), motion)
+            if not done:
+                return targets
+            self.phase = LegPhase.DRIVING
+        targets, done = straight_line(pose, self.start, self.goal, motion, moving=True, omega=omega)
+        if done:
+            self.phase = LegPhase.ARRIVED
+        elif targets.left * targets.right < 0:  # straight_line chose to turn: square up again
+            self.phase = LegPhase.TURNING
+        return targets
+
+    def _aim(self, pose: Pose, motion: Motion) -> float:
+        cfg = motion.config
+        seg = self.heading(pose)
+        ux, uy = math.cos(seg), math.sin(seg)
+        gx, gy = self.goal
+        dx, dy = gx - pose.x, gy - pose.y
+        along = dx * ux + dy * uy
+        if along < cfg.hold_line_m:  # the goal is beside or behind: face it directly
+            return math.atan2(dy, dx)
+        cross = -dx * uy + dy * ux
+        correction = math.atan(cfg.cross_track_gain * cross)
+        return wrap_angle(
+            seg + max(-cfg.max_correction_rad, min(cfg.max_correction_rad, correction))
+        )
+
+
+def curve(linear: float, radius_m: float, wheel_base_m: float) -> WheelTargets:
+    """Wheel targets for an arc of ``radius_m`` (positive: to the left) at ``linear``."""
+    if math.isinf(radius_m):
+        return WheelTargets(linear, linear)
+    half = wheel_base_m / 2
+    return WheelTargets(
+        linear * (radius_m - half) / radius_m, linear * (radius_m + half) / radius_m
+    )
+
+
+class SlewLimiter:
+    """At most ``step`` units of change per cycle; both wheels arrive together."""
+
+    def __init__(self, step: float) -> None:
+        if step <= 0:
+            raise ValueError("slew step must be positive")
+        self.step = step
+        self.left = 0.0
+        self.right = 0.0
+
+    def reset(self) -> None:
+        self.left = self.right = 0.0
+
+    def update(self, target: WheelTargets) -> tuple[int, int]:
+        """Move the held command towards ``target``; the integer command to send."""
+        target = target.clamped()
+        dl, dr = target.left - self.left, target.right - self.right
+        largest = max(abs(dl), abs(dr))
+        scale = 1.0 if largest <= self.step else self.step / largest
+        self.left += dl * scale
+        self.right += dr * scale
+        return round(self.left), round(self.right)
+
+
+class PathDriver:
+    """Drive a polyline of cell centres without stopping at its corners (pure pursuit).
+
+    The robot steers towards a point ``lookahead_m`` ahead along the path, so at a
+    corner it swings round in a short arc instead of braking to a stop, turning
+    on the spot and accelerating again, which costs well over a second a turn.
+    Speed is capped three ways: cruise, what can still stop at the path's end,
+    and what can still slow to ``corner_speed`` at the next corner.  From rest
+    and facing far off the path (the start of a route, a U-turn), it turns in
+    place first.
+    """
+
+    def __init__(self, points: list[tuple[float, float]]) -> None:
+        points = [p for i, p in enumerate(points) if i == 0 or math.dist(p, points[i - 1]) > 1e-6]
+        if len(points) < 2:
+            raise ValueError("a path needs two distinct points")
+        self.points = points
+        self.index = 0  # the segment points[index] → points[index + 1] being driven
+        self.arrived = False
+        self.turning = True  # from rest: square up first if facing far off
+
+    @property
+    def goal(self) -> tuple[float, float]:
+        return self.points[-1]
+
+    def append(self, point: tuple[float, float]) -> None:
+        """Drive on to ``point``: a longer last straight if it lies ahead on it, else a corner."""
+        (ax, ay), (bx, by) = self.points[-2], self.points[-1]
+        cross = (bx - ax) * (point[1] - ay) - (by - ay) * (point[0] - ax)
+        ahead = (bx - ax) * (point[0] - bx) + (by - ay) * (point[1] - by) > 0
+        if abs(cross) <= 1e-9 and ahead:
+            self.points[-1] = point
+        else:
+            self.points.append(point)
+        self.arrived = False
+
+    def _project(self, x: float, y: float) -> tuple[float, float, float]:
+        """Along-distance on the current segment, its length, and the signed cross error."""
+        (ax, ay), (bx, by) = self.points[self.index], self.points[self.index + 1]
+        length = math.hypot(bx - ax, by - ay)
+        ux, uy = (bx - ax) / length, (by - ay) / length
+        along = (x - ax) * ux + (y - ay) * uy
+        cross = -(x - ax) * uy + (y - ay) * ux
+        return along, length, cross
+
+    def _point_ahead(self, along: float, distance: float) -> tuple[float, float]:
+        i, s = self.index, along + distance
+        while True:
+            (ax, ay), (bx, by) = self.points[i], self.points[i + 1]
+            length = math.hypot(bx - ax, by - ay)
+            if s <= length or i + 2 >= len(self.points):
+                s = min(s, length)
+                return ax + (bx - ax) * s / length, ay + (by - ay) * s / length
+            s -= length
+            i += 1
+
+    def _remaining(self, along: float) -> tuple[float, float]:
+        """Distance left to the next corner and to the end of the path."""
+        to_corner = math.hypot(
+            self.points[self.index + 1][0] - self.points[self.index][0],
+            self.points[self.index + 1][1] - self.points[self.index][1],
+        ) - along
+        total = to_corner
+        for (ax, ay), (bx, by) in itertools.pairwise(self.points[self.index + 1 :]):
+            total += math.hypot(bx - ax, by - ay)
+        corner = to_corner if self.index + 2 < len(self.points) else math.inf
+        return corner, total
+
+    def step(
+        self,
+        pose: Pose,
+        motion: Motion,
+        *,
+        wheel_base_m: float,
+        omega: float = 0.0,
+        speed_mps: float = 0.0,
+    ) -> WheelTargets:
+        cfg = motion.config
+        if self.arrived:
+            return STOP
+        along, length, _cross = self._project(pose.x, pose.y)
+        while self.index + 2 < len(self.points) and along >= length - cfg.corner_switch_m:
+            self.index += 1
+            along, length, _cross = self._project(pose.x, pose.y)
+        to_corner, to_end = self._remaining(along)
+        gx, gy = self.goal
+        if to_end <= cfg.arrive_m or math.hypot(gx - pose.x, gy - pose.y) <= cfg.arrive_m:
+            self.arrived = True
+            return STOP
+        px, py = self._point_ahead(along, cfg.lookahead_m + cfg.lookahead_s * speed_mps)
+        alpha = wrap_angle(math.atan2(py - pose.y, px - pose.x) - pose.theta)
+        if self.turning and abs(alpha) <= cfg.rotate_first_rad:
+            self.turning = False  # already facing the way: no need to stop and square up
+        if self.turning or abs(alpha) > cfg.pursuit_turn_rad:
+            self.turning = True
+            if speed_mps > cfg.turn_below_mps:
+                return STOP
+            targets, done = rotate_in_place(pose.theta, pose.theta + alpha, motion)
+            if not done and abs(alpha) > cfg.rotate_first_rad:
+                return targets
+            self.turning = False
+        lead = speed_mps * cfg.brake_lead_s
+        speed = min(
+            cfg.cruise,
+            cfg.min_drive + motion.stopping_speed(to_end - cfg.arrive_m - lead),
+            cfg.corner_speed + motion.stopping_speed(to_corner - cfg.corner_switch_m - lead),
+        )
+        if self.index > 0 and along < cfg.corner_exit_m:  # still coming out of the corner
+            speed = min(speed, cfg.corner_speed)
+        lookahead = math.hypot(px - pose.x, py - pose.y)
+        curvature = 2.0 * math.sin(alpha) / max(lookahead, 1e-3)
+        spread = curvature * wheel_base_m / 2.0
+        # the outer wheel must stay within cruise; the inner slows down instead
+        speed = min(speed, cfg.cruise / (1.0 + abs(spread)))
+        left, right = speed * (1.0 - spread), speed * (1.0 + spread)
+        return WheelTargets(left, right).clamped()

@@ -1,0 +1,218 @@
+"""The agent: one control cycle from a Perception to wheel targets.
+
+Per cycle it (1) applies the pose offsets the filter has not applied yet,
+(2) lets the localiser correct the pose from known walls, (3) lets the
+surveyor turn readings into map connections, (4) keeps the trail of cells and
+the run's counters, and (5) asks the arbiter for the wheel targets.  It does
+no I/O, so the same code runs in the actor runtime and in unit tests.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+from pathfinder.agent.behaviours.blackboard import Context, Phase
+from pathfinder.agent.behaviours.priority_arbiter import Arbiter, ArbiterSnapshot
+from pathfinder.agent.config import AgentConfig
+from pathfinder.agent.gridmap import GridMap
+from pathfinder.agent.localiser import Localiser
+from pathfinder.agent.motion import WheelTargets
+from pathfinder.agent.planner import path_home
+from pathfinder.agent.sensor_filters import Perception
+from pathfinder.agent.survey import Surveyor
+from pathfinder.arena import Arena
+from pathfinder.types import Cell, Pose
+
+
+@dataclass
+class Decision:
+    targets: WheelTargets
+    snapshot: ArbiterSnapshot
+    offsets: list[Pose]
+    map_changed: bool
+    logs: list[str] = field(default_factory=list)
+
+
+class Agent:
+    def __init__(self, config: AgentConfig, arena: Arena) -> None:
+        self.config = config
+        self.arena = arena
+        geometry = arena.geometry
+        self.map = GridMap(arena.width, arena.height, arena.start)
+        cx, cy = geometry.centre(arena.start)
+        self.origin = Pose(cx, cy, arena.heading.angle)
+        self.ctx = Context(config, self.map, pose=self.origin, geometry=geometry)
+        self.localiser = Localiser(config.localiser, config.robot.ir_sensors, geometry)
+        self.surveyor = Surveyor(config.survey, geometry)
+        self.arbiter = Arbiter(config.behaviours)
+        self.trail: list[Cell] = [arena.start]
+        self.explore_cells = 0
+        self.prove_cells = 0
+        self.return_trail: list[Cell] = []
+        self.found_target_at: float | None = None
+        self.return_started_at: float | None = None
+        self.finished_at: float | None = None
+        self.return_estimate_s: float | None = None
+        self.recoveries = 0
+        self.t0: float | None = None
+        self._progress: tuple[int, str, int] | None = None
+        self._path_key: tuple[int, int] | None = None
+        self._progress_at = 0.0
+        self._pending: list[tuple[int, Pose]] = []  # offsets sent, maybe not yet applied
+        self._sent = 0
+        self._previous: Pose | None = None
+        self._previous_t: float | None = None
+
+    @property
+    def phase(self) -> Phase:
+        return self.ctx.phase
+
+    def rebase(self) -> None:
+        """The robot's odometry started over: forget offsets still in flight."""
+        self._pending.clear()
+        self._previous = None
+        self._previous_t = None
+
+    def step(self, p: Perception) -> Decision:
+        ctx = self.ctx
+        version = self.map.version
+        if self.t0 is None:
+            self.t0 = p.t
+        ctx.elapsed = p.t - self.t0
+        pose = p.pose
+        self._pending = [(n, off) for n, off in self._pending if n > p.offset_seq]
+        for _n, off in self._pending:
+            pose = off.compose(pose)
+        previous = self._previous or pose
+        moved = math.hypot(pose.x - previous.x, pose.y - previous.y)
+        turned = abs(math.remainder(pose.theta - previous.theta, math.tau))
+        tracking = self.config.tracking
+        still = moved < tracking.still_m
+        ctx.still_cycles = ctx.still_cycles + 1 if still and turned < tracking.still_rad else 0
+        ctx.resting_cycles = ctx.resting_cycles + 1 if still else 0
+        dt = p.t - self._previous_t if self._previous_t is not None else 0.0
+        if dt > 0:
+            ctx.speed = moved / dt
+            ctx.omega = math.remainder(pose.theta - previous.theta, math.tau) / dt
+        self._previous_t = p.t
+        self.localiser.predict(previous, pose)
+        ctx.pose = pose
+        ctx.perception = p
+        # Ranges correct the pose while moving and just after stopping; long
+        # stood still, the same walls would only make the filter overconfident.
+        if ctx.still_cycles <= tracking.fresh_looks:
+            corrected = self.localiser.correct(self.map, pose, p.ir_latest_cm)
+            if corrected is not pose:
+                ctx.report_offset(corrected)
+        self._track_cells()
+        self.surveyor.observe(self.map, p, ctx.pose, ctx.still_cycles)
+        self._watch(p.t)
+        phase_before = ctx.phase
+        targets, snapshot = self.arbiter.tick(ctx)
+        if ctx.phase is not phase_before:
+            self._phase_changed(phase_before, p.t)
+        offsets = ctx.take_offsets()
+        for off in offsets:
+            self._sent += 1
+            self._pending.append((self._sent, off))
+        self._previous = ctx.pose
+        logs, ctx.log_lines = ctx.log_lines, []
+        return Decision(targets, snapshot, offsets, self.map.version != version, logs)
+
+    def _track_cells(self) -> None:
+        ctx = self.ctx
+        cell = ctx.cell
+        if cell == self.trail[-1] or not self.map.contains(cell):
+            return
+        half = ctx.geometry.cell_m / 2 - self.config.tracking.enter_margin_m
+        cx, cy = ctx.centre(cell)
+        if abs(ctx.pose.x - cx) > half or abs(ctx.pose.y - cy) > half:
+            return
+        self.trail.append(cell)
+        self.map.visit(cell)
+        if ctx.phase is Phase.SEARCHING:
+            self.explore_cells += 1
+        elif ctx.phase is Phase.PROVING:
+            self.prove_cells += 1
+        elif ctx.phase is Phase.RETURNING and self.return_trail and self.return_trail[-1] != cell:
+            self.return_trail.append(cell)
+
+    def _watch(self, t: float) -> None:
+        """The progress watchdog: no new cell, phase or path step for ``stall_s`` → recover."""
+        ctx, cfg = self.ctx, self.config.watchdog
+        if not cfg.enabled or ctx.phase.finished:
+            return
+        # Progress: a new cell, a phase change, something new on the map, or a
+        # step along the current path.  Re-planning the same path is not.
+        key = (ctx.path_version, len(ctx.path))
+        stepped = self._path_key is not None and (
+            key[0] == self._path_key[0] and key[1] < self._path_key[1]
+        )
+        self._path_key = key
+        progress = (len(self.trail), ctx.phase.value, self.map.version)
+        if progress != self._progress or stepped or ctx.recovering:
+            self._progress, self._progress_at = progress, t
+            return
+        if t - self._progress_at < cfg.stall_s:
+            return
+        self.recoveries += 1
+        ctx.recovering = True
+        self._progress_at = t
+        self.localiser.doubt()  # let the walls pull a wrong pose back
+        ctx.log(
+            f"watchdog: no progress for {cfg.stall_s:.0f} s at {ctx.cell}; "
+            f"recovery {self.recoveries}"
+        )
+
+    def _phase_changed(self, before: Phase, t: float) -> None:
+        ctx = self.ctx
+        if before is Phase.SEARCHING and ctx.target_cell is not None:
+            self.found_target_at = t
+        if ctx.phase is Phase.RETURNING:
+            assert ctx.target_cell is not None
+            self.return_trail = [ctx.target_cell]
+            self.return_started_at = t
+            route = path_home(self.map, ctx.cell, heading=ctx.heading)
+            self.return_estimate_s = (
+                ctx.timer.route_s(route.cells, ctx.heading) if route is not None else None
+            )
+        if ctx.phase.finished:
+            self.finished_at = t
+
+    def phase_times(self) -> dict[str, float | None]:
+        """Robot seconds per phase: what competitors are ranked by."""
+        t0 = self.t0
+        if t0 is None:
+            return {"to_target_s": None, "proving_s": None, "return_s": None}
+
+        def span(a: float | None, b: float | None) -> float | None:
+            return None if a is None or b is None else round(b - a, 3)
+
+        end = self.finished_at
+        return {
+            "to_target_s": span(t0, self.found_target_at),
+            "proving_s": span(self.found_target_at, self.return_started_at),
+            "return_s": span(self.return_started_at, end),
+        }
+
+    def budget_status(self) -> dict[str, object]:
+        """The clock as a competitor reads it: elapsed, left, per phase, does the proof fit."""
+        ctx = self.ctx
+        left = ctx.time_left
+        home = path_home(self.map, ctx.cell, heading=ctx.heading)
+        home_s = ctx.timer.route_s(home.cells, ctx.heading) if home is not None else None
+        return {
+            "elapsed_s": round(ctx.elapsed, 2),
+            "limit_s": self.config.budget.time_limit_s,
+            "left_s": None if left is None else round(left, 2),
+            "home_estimate_s": None if home_s is None else round(home_s, 1),
+            "fits": None if left is None or home_s is None else ctx.fits(home_s),
+            "proof": ctx.proof.value if ctx.proof is not None else None,
+            "recoveries": self.recoveries,
+            **self.phase_times(),
+        }
+
+    @property
+    def return_cells(self) -> int:
+        return max(0, len(self.return_trail) - 1)
