@@ -80,9 +80,10 @@ Run = dict[str, Any]
 
 
 def git(repo: Path, *args: str) -> str:
-    return subprocess.run(
-        ["git", "-C", str(repo), *args], check=True, capture_output=True, text=True
-    ).stdout.strip()
+    done = subprocess.run(["git", "-C", str(repo), *args], capture_output=True, text=True)
+    if done.returncode:
+        raise SystemExit(f"git {' '.join(args)} in {repo}: {done.stderr.strip()}")
+    return done.stdout.strip()
 
 
 @dataclass
@@ -119,6 +120,7 @@ def candidate_checkout(path: Path) -> Checkout:
 
 
 def checkout_env(checkout: Checkout) -> dict[str, str]:
+    """Processes also start in the checkout: ``-m`` and ``-c`` put it ahead of PYTHONPATH."""
     return {**os.environ, "PYTHONPATH": str(checkout.path)}
 
 
@@ -126,6 +128,7 @@ def pathfinder_cli(checkout: Checkout, *args: str) -> subprocess.CompletedProces
     return subprocess.run(
         [sys.executable, "-m", "pathfinder", *args],
         env=checkout_env(checkout),
+        cwd=checkout.path,
         capture_output=True,
         text=True,
     )
@@ -136,6 +139,7 @@ def check_imports_from(checkout: Checkout) -> None:
     out = subprocess.run(
         [sys.executable, "-c", "import pathfinder; print(pathfinder.__file__)"],
         env=checkout_env(checkout),
+        cwd=checkout.path,
         capture_output=True,
         text=True,
         check=True,
@@ -261,7 +265,9 @@ def run_bench(
     ]  # fmt: skip
     sys.stderr.write(f"{checkout.role} {checkout.sha[:10]}, noise {noise}: ")
     sys.stderr.flush()
-    done = subprocess.run(cmd, env=checkout_env(checkout), stdout=subprocess.PIPE, text=True)
+    done = subprocess.run(
+        cmd, env=checkout_env(checkout), cwd=checkout.path, stdout=subprocess.PIPE, text=True
+    )
     # bench exits 1 when a run did not come home: that is a result, not a failure to measure
     if done.returncode not in (0, 1) or not out.exists():
         raise SystemExit(f"{checkout.role}: pathfinder bench exited {done.returncode}")
@@ -489,7 +495,10 @@ def report(
                 for c in checkouts
             ]
             mazes = len({r["maze"] for _, rows in columns for r in rows})
-            lines += block(f"{GROUPS[group]} · noise {noise} · {mazes} mazes", columns)
+            lines += block(
+                f"{GROUPS[group]} · noise {noise} · {mazes} maze{'s' if mazes != 1 else ''}",
+                columns,
+            )
             lines.append("")
     lines.append(
         "Runs that were not home by the true shortest route, or with map errors or collisions:"
