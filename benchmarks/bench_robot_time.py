@@ -55,10 +55,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-try:  # the maze modules are moving into pathfinder/maze/ (issue 8)
-    from pathfinder.maze.mazegen import generate_maze
-except ImportError:
-    from pathfinder.mazegen import generate_maze
+from pathfinder.maze.generate import generate_maze
 
 DEFAULT_BASELINE = "8db30d8"
 GROUPS = {
