@@ -114,11 +114,9 @@ class TestFollowPath:
         ctx.set_path([(0, 1), (0, 2), (1, 2)], "test")
         b.initialise(ctx)
         b.execute(ctx)
-        # one straight to (0,2) and a corner there, no point (so no stop) at (0,1)
-        assert b.state is FollowPath.State.DRIVING
-        assert b.driver is not None
-        assert b.driver.points == [ctx.centre((0, 0)), ctx.centre((0, 2)), ctx.centre((1, 2))]
-        assert b.shown == "(0, 0)→(1, 2)"  # what the dashboard says about it
+        # one straight to (0,2), not a stop at (0,1)
+        assert b.state is FollowPath.State.DRIVING and b.segment == [(0, 1), (0, 2)]
+        assert b.shown == "(0, 0)→(0, 2)"  # what the dashboard says about it
 
     def test_arriving_pops_the_straight(self):
         b = FollowPath()

@@ -163,6 +163,12 @@ def test_run_map_behaviours_plots_stop_and_reset(page, served: Served) -> None: 
             f"() => Number(document.getElementById('plot-{plot}').dataset.points) > 20"
         )
     page.wait_for_function("() => Number(document.getElementById('map-svg').dataset.walls) > 8")
+    # the competition clock runs with the robot's time, and says how long home would take
+    page.wait_for_function(
+        "() => parseFloat(document.getElementById('clock-elapsed').textContent) > 1"
+    )
+    assert page.text_content("#clock-left") == "no limit"  # none was set for this run
+    assert page.text_content("#clock-home").endswith(" s")
     page.check("#toggle-truth")
     assert page.locator("#map-truth line").count() > 20
     page.click("#btn-ascii")

@@ -5,11 +5,12 @@ route exactly as short as the true shortest path.
 """
 
 import itertools
+from pathlib import Path
 
 import pytest
 
 from pathfinder.agent.config import Strategy
-from pathfinder.maze.files import builtin_names, load_builtin
+from pathfinder.maze.files import builtin_names, load_builtin, load_maze
 from pathfinder.runtime.headless import headless_run
 from pathfinder.runtime.run_config import RunConfig
 from pathfinder.runtime.source import SimSource
@@ -83,3 +84,38 @@ async def test_timeout_outcome():
     summary = await headless_run(SimSource(maze, seed=1), config)
     assert summary["outcome"] == "timeout" and not summary["returned_home"]
     assert 20.0 <= summary["sim_time_s"] < 20.5
+
+
+DATA = Path(__file__).parent / "data"
+
+
+@pytest.mark.slow
+async def test_the_stall_regression_maze_comes_home_by_its_13_cells():
+    """Issue 10's maze: on main 8db30d8 the robot found the target and then sat until 1800 s."""
+    maze = load_maze(DATA / "stall-8x8.txt")
+    summary = await headless_run(SimSource(maze, seed=1, noise="default"), RunConfig())
+    assert summary["outcome"] == "home", summary.get("error")
+    assert summary["return_cells"] == maze.shortest_return_length() == 13
+    assert summary["proof"] in ("complete", "not needed")
+    assert summary["sim_time_s"] < 300  # not sitting anywhere
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("limit", [170.0, 130.0])
+async def test_a_time_limit_is_met_and_the_summary_says_how_the_route_was_chosen(limit):
+    maze = load_builtin("8x8-loops-a")
+    config = RunConfig()
+    config = config.model_copy(
+        update={"budget": config.budget.model_copy(update={"time_limit_s": limit})}
+    )
+    summary = await headless_run(SimSource(maze, seed=1), config)
+    assert summary["outcome"] == "home", summary.get("error")
+    assert summary["sim_time_s"] < limit
+    assert summary["time_limit_s"] == limit
+    times = summary["phase_times"]
+    assert sum(times.values()) == pytest.approx(summary["sim_time_s"], abs=0.2)
+    if summary["proof"] == "cut short":
+        assert summary["return_cells"] >= maze.shortest_return_length()
+    else:
+        assert summary["return_cells"] == maze.shortest_return_length()
+    assert summary["return_estimate_s"] >= times["return_s"] * 0.8  # an honest estimate

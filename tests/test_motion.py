@@ -7,7 +7,6 @@ from pathfinder.agent.motion import (
     Leg,
     LegPhase,
     Motion,
-    PathDriver,
     SlewLimiter,
     WheelTargets,
     curve,
@@ -133,34 +132,3 @@ def test_a_rolling_leg_steers_out_a_small_error_instead_of_turning_on_the_spot()
     leg = Leg((0.225, 0.225), (0.225, 1.125), phase=LegPhase.DRIVING)
     t = leg.step(Pose(0.225, 0.5, math.pi / 2 + 0.3), MOTION, speed_mps=0.4)
     assert t.left > 0 and t.right > 0 and t.left > t.right  # steering right, still rolling
-
-
-def test_path_driver_takes_a_corner_without_stopping():
-    c = 0.45
-    driver = PathDriver([(0.225, 0.225), (0.225, 0.225 + 2 * c), (0.225 + 2 * c, 0.225 + 2 * c)])
-    start = driver.step(Pose(0.225, 0.225, math.pi / 2), MOTION, wheel_base_m=ROBOT.wheel_base_m)
-    assert start.left > 0 and start.right > 0  # facing the way already: off it goes
-    # rolling north, 10 cm before the corner cell's centre: it turns right on the move
-    t = driver.step(
-        Pose(0.225, 0.225 + 2 * c - 0.1, math.pi / 2),
-        MOTION,
-        wheel_base_m=ROBOT.wheel_base_m,
-        speed_mps=0.3,
-    )
-    assert driver.turning is False
-    assert t.left > t.right > 0
-    assert max(t.left, t.right) <= CFG.cruise
-    # and the corner speed caps it, though the path's end is far
-    assert (t.left + t.right) / 2 <= CFG.corner_speed + 1e-9
-    driver.step(
-        Pose(0.225 + 2 * c, 0.225 + 2 * c, 0.0), MOTION, wheel_base_m=ROBOT.wheel_base_m
-    )
-    assert driver.arrived
-
-
-def test_path_driver_append_extends_a_straight_or_adds_a_corner():
-    driver = PathDriver([(0.0, 0.0), (0.45, 0.0)])
-    driver.append((0.9, 0.0))
-    assert driver.points == [(0.0, 0.0), (0.9, 0.0)]
-    driver.append((0.9, 0.45))
-    assert driver.points == [(0.0, 0.0), (0.9, 0.0), (0.9, 0.45)]

@@ -82,24 +82,6 @@ class MotionConfig(ConfigModel):
     steer_max_rad: float = Field(
         0.6, gt=0, description="while rolling, steer out heading errors up to this; turn beyond"
     )
-    corner_speed: float = Field(
-        55.0, gt=0, description="speed through a corner of a known path (pure pursuit arc)"
-    )
-    lookahead_m: float = Field(
-        0.2, gt=0, description="pure pursuit aims this far ahead along the path…"
-    )
-    lookahead_s: float = Field(
-        0.35, ge=0, description="…plus this many seconds of travel at the current speed"
-    )
-    corner_exit_m: float = Field(
-        0.08, ge=0, description="corner speed holds until this far past a corner's centre"
-    )
-    corner_switch_m: float = Field(
-        0.12, ge=0, description="start the next segment of a path this far before its corner"
-    )
-    pursuit_turn_rad: float = Field(
-        1.6, gt=0, description="facing further than this off the path, turn in place first"
-    )
     arrive_m: float = Field(0.02, description="a waypoint is reached within this distance")
     align_rad: float = Field(0.03, description="a rotation is done within this heading error")
     reverse_speed: float = Field(15.0, description="backing-off speed of AvoidCollision")
@@ -239,7 +221,7 @@ class BudgetConfig(ConfigModel):
     )
     margin_s: float = Field(5.0, ge=0, description="kept in reserve beyond the estimates")
     estimate_factor: float = Field(
-        1.3, ge=1, description="route time estimates are stretched by this (err on the slow side)"
+        1.15, ge=1, description="route time estimates are stretched by this (err on the slow side)"
     )
 
 

@@ -47,16 +47,17 @@ class RouteTimer:
             factor=budget.estimate_factor,
         )
 
-    def straight_s(self, distance_m: float) -> float:
-        """Rest to rest over ``distance_m``: accelerate, cruise if there is room, brake."""
+    def straight_s(self, distance_m: float, v_in: float = 0.0, v_out: float = 0.0) -> float:
+        """Over ``distance_m`` from speed ``v_in`` to ``v_out``: accelerate, cruise, brake."""
         if distance_m <= 0:
             return 0.0
         a, b, v = self.accel_mps2, self.brake_mps2, self.cruise_mps
-        ramps = v * v / (2 * a) + v * v / (2 * b)
-        if ramps >= distance_m:  # never reaches cruise: a triangle
-            peak = math.sqrt(2 * distance_m / (1 / a + 1 / b))
-            return peak / a + peak / b
-        return v / a + v / b + (distance_m - ramps) / v
+        ramps = (v * v - v_in * v_in) / (2 * a) + (v * v - v_out * v_out) / (2 * b)
+        if ramps >= distance_m:  # never reaches cruise
+            peak = math.sqrt((2 * a * b * distance_m + b * v_in**2 + a * v_out**2) / (a + b))
+            peak = max(peak, v_in, v_out)
+            return (peak - v_in) / a + (peak - v_out) / b
+        return (v - v_in) / a + (v - v_out) / b + (distance_m - ramps) / v
 
     def turn_s(self, quarter_turns: int) -> float:
         """An in-place turn of ``quarter_turns`` × 90°, rest to rest."""
@@ -71,7 +72,12 @@ class RouteTimer:
         return v / a + v / b + (wheel_m - ramps) / v
 
     def route_s(self, cells: Sequence[Cell], heading: Heading | None = None) -> float:
-        """Seconds to drive ``cells`` (the first is where the robot is, facing ``heading``)."""
+        """Seconds to drive ``cells`` (the first is where the robot is, facing ``heading``).
+
+        A route is driven as FollowPath drives it: each straight in one go,
+        rest to rest, with a turn on the spot before it when the robot faces
+        another way.
+        """
         if len(cells) < 2:
             return 0.0
         total = 0.0
@@ -79,10 +85,11 @@ class RouteTimer:
         run = 0
         for a, b in itertools.pairwise(cells):
             step = Heading.between(a, b)
-            if facing is not None and step is not facing:
+            if step is not facing:
                 total += self.straight_s(run * self.cell_m)
                 run = 0
-                total += self.turn_s(2 if step is facing.opposite else 1)
+                if facing is not None:
+                    total += self.turn_s(2 if step is facing.opposite else 1)
             facing = step
             run += 1
         total += self.straight_s(run * self.cell_m)

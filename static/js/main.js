@@ -1,6 +1,7 @@
 // Dashboard entry point: routes stream messages to the views, and buttons to the REST API.
 
 import { download, request, takeTokenFromHash, token } from "./api.js";
+import { showClock } from "./clock.js";
 import { MapView } from "./mapview.js";
 import { Behaviours, Log, clearSummary, fmt, showMotors, showSensors, showSummary } from "./panels.js";
 import { Plots } from "./plots.js";
@@ -134,6 +135,7 @@ function render() {
   if (arbiter && arbiter !== ui.drawnArbiter) {
     ui.drawnArbiter = arbiter;
     behaviours.update(arbiter);
+    showClock(arbiter.budget);
     mapView.setPose(arbiter.pose, ui.cellM, arbiter.true_pose);
     $("phase").textContent = arbiter.phase || "—";
     $("cell").textContent = arbiter.cell ? `(${arbiter.cell[0]}, ${arbiter.cell[1]})` : "—";

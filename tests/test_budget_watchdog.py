@@ -1,0 +1,169 @@
+"""The time budget (route estimates, a proof cut short) and the progress watchdog."""
+
+from __future__ import annotations
+
+import dataclasses
+import itertools
+
+import pytest
+from agent_helpers import at, context, open_all, perception
+
+from pathfinder.agent.behaviours.blackboard import Phase, ProofStatus
+from pathfinder.agent.behaviours.explore_labyrinth import ExploreLabyrinth
+from pathfinder.agent.behaviours.recover import Recover
+from pathfinder.agent.config import AgentConfig, BudgetConfig, WatchdogConfig
+from pathfinder.agent.step import Agent
+from pathfinder.arena import Arena
+from pathfinder.types import EdgeState, Heading
+
+
+def timer():
+    return context(at((0, 0), Heading.N)).timer
+
+
+class TestRouteTimer:
+    def test_a_long_straight_costs_less_per_cell_than_a_short_one(self):
+        t = timer()
+        one, four = (
+            t.route_s([(0, 0), (0, 1)], Heading.N),
+            t.route_s([(0, 0), (0, 1), (0, 2), (0, 3), (0, 4)], Heading.N),
+        )
+        assert 0 < one < four < 4 * one  # driven in one go, not stop by stop
+
+    def test_turns_cost_time_and_a_u_turn_more(self):
+        t = timer()
+        straight = t.route_s([(0, 0), (0, 1), (0, 2)], Heading.N)
+        corner = t.route_s([(0, 0), (0, 1), (1, 1)], Heading.N)
+        assert corner > straight
+        facing_away = t.route_s([(0, 0), (0, 1), (0, 2)], Heading.S)
+        facing_side = t.route_s([(0, 0), (0, 1), (0, 2)], Heading.E)
+        assert facing_away > facing_side > straight
+
+    def test_estimates_err_on_the_slow_side(self):
+        route = [(0, 0), (0, 1), (0, 2)]
+        cfg = AgentConfig(budget=BudgetConfig(estimate_factor=1.0))
+        raw = context(at((0, 0), Heading.N), config=cfg).timer
+        assert timer().route_s(route, Heading.N) == pytest.approx(
+            raw.route_s(route, Heading.N) * BudgetConfig().estimate_factor
+        )
+
+
+def proving_context(limit: float | None, elapsed: float):
+    """3x3, home (0, 0), target (2, 2).  Known: the 6-move way round the west; unknown:
+    (2, 1)-(2, 0), which would make the 4-move east side open."""
+    cfg = AgentConfig(budget=BudgetConfig(time_limit_s=limit))
+    ctx = context(at((2, 2), Heading.S), phase=Phase.PROVING, config=cfg)
+    gmap = ctx.map
+    for cell in gmap.cells():
+        gmap.visit(cell)
+    known = [(2, 2), (1, 2), (0, 2), (0, 1), (1, 1), (1, 0), (0, 0)]
+    for a, b in itertools.pairwise(known):
+        gmap.set_connection(a, Heading.between(a, b), EdgeState.FREE, 3)
+    gmap.set_connection((2, 2), Heading.S, EdgeState.FREE, 3)
+    for cell, side in [
+        ((0, 1), Heading.S),
+        ((1, 2), Heading.S),
+        ((1, 1), Heading.E),
+    ]:
+        gmap.set_connection(cell, side, EdgeState.OCCUPIED, 3)
+    ctx.target_cell = (2, 2)
+    ctx.elapsed = elapsed
+    return ctx
+
+
+class TestProofAndBudget:
+    def test_with_time_to_spare_the_proof_goes_on(self):
+        ctx = proving_context(limit=None, elapsed=50.0)
+        ExploreLabyrinth().execute(ctx)
+        assert ctx.proof is None
+        assert ctx.path_purpose == "prove" and ctx.path == [(2, 1)]
+        ctx = proving_context(limit=600.0, elapsed=50.0)  # a limit, but plenty of time
+        ExploreLabyrinth().execute(ctx)
+        assert ctx.proof is None and ctx.path_purpose == "prove"
+
+    def test_a_proof_that_would_not_leave_time_to_get_home_is_cut_short(self):
+        ctx = proving_context(limit=60.0, elapsed=50.0)  # 10 s left: not enough for anything
+        b = ExploreLabyrinth()
+        b.execute(ctx)
+        assert ctx.proof is ProofStatus.CUT_SHORT
+        assert ctx.path_purpose != "prove"
+        # and the robot, at the target, now starts the return by the known route
+        b.execute(ctx)
+        assert ctx.phase is Phase.RETURNING
+
+    def test_a_route_proven_at_once_needs_no_proof(self):
+        ctx = context(at((2, 2), Heading.S), phase=Phase.PROVING)
+        open_all(ctx.map)
+        ctx.target_cell = (2, 2)
+        ExploreLabyrinth().execute(ctx)
+        assert ctx.proof is ProofStatus.NOT_NEEDED and ctx.phase is Phase.RETURNING
+
+
+def stuck_agent(stall_s: float = 5.0) -> Agent:
+    cfg = AgentConfig(watchdog=WatchdogConfig(stall_s=stall_s))
+    return Agent(cfg, Arena(3, 3, (0, 0), Heading.N))
+
+
+class TestWatchdog:
+    def test_no_progress_for_stall_s_raises_a_recovery_once(self):
+        a = stuck_agent(stall_s=5.0)
+        pose = at((0, 0), Heading.N)
+        for n in range(400):  # 16 s standing still with nothing new to learn
+            a.step(dataclasses.replace(perception(pose, (11.5, 11.5, 11.5)), t=n * 0.04))
+            if a.ctx.recovering:
+                break
+        assert a.recoveries == 1 and a.ctx.recovering
+        assert 5.0 <= n * 0.04 < 6.5
+
+    def test_moving_into_new_cells_is_progress(self):
+        a = stuck_agent(stall_s=1.0)
+        cells = [(0, 0), (0, 1), (0, 2), (1, 2), (2, 2)]
+        t = 0.0
+        for cell in cells:
+            for _ in range(20):  # 0.8 s in each cell
+                a.step(dataclasses.replace(perception(at(cell, Heading.N)), t=t))
+                t += 0.04
+        assert a.recoveries == 0
+
+    def test_recover_stops_relocalises_squares_up_and_replans(self):
+        ctx = context(at((1, 1), Heading.N))
+        ctx.pose = dataclasses.replace(ctx.pose, theta=ctx.pose.theta + 0.4)
+        ctx.set_path([(1, 2)], "home")
+        ctx.recovering = True
+        b = Recover()
+        assert b.test(ctx)
+        b.initialise(ctx)
+        ctx.still_cycles = 1
+        for _ in range(ctx.config.watchdog.settle_cycles):
+            b.execute(ctx)
+        assert b.state is Recover.State.SQUARING
+        t = b.execute(ctx)
+        assert t.left > 0 > t.right  # turning back onto the grid heading (north)
+        ctx.pose = at((1, 1), Heading.N)
+        b.execute(ctx)
+        assert not ctx.recovering and ctx.path == []  # the path's owner plans again
+
+    def test_recover_backs_off_a_wall_in_front(self):
+        ctx = context(at((1, 1), Heading.N), ir_cm=(20.0, 9.0, 20.0))
+        ctx.recovering = True
+        b = Recover()
+        b.initialise(ctx)
+        ctx.still_cycles = 1
+        for _ in range(ctx.config.watchdog.settle_cycles):
+            b.execute(ctx)
+        assert b.state is Recover.State.BACKING_OFF
+        t = b.execute(ctx)
+        assert t.left < 0 and t.right < 0
+
+
+@pytest.mark.parametrize("limit", [None, 30.0])
+def test_budget_status_says_what_a_competitor_wants_to_know(limit):
+    cfg = AgentConfig(budget=BudgetConfig(time_limit_s=limit))
+    a = Agent(cfg, Arena(3, 3, (0, 0), Heading.N))
+    a.step(dataclasses.replace(perception(at((0, 0), Heading.N)), t=0.0))
+    a.step(dataclasses.replace(perception(at((0, 0), Heading.N)), t=4.0))
+    status = a.budget_status()
+    assert status["elapsed_s"] == 4.0
+    assert status["limit_s"] == limit
+    assert status["left_s"] == (None if limit is None else 26.0)
+    assert status["recoveries"] == 0 and status["proof"] is None
