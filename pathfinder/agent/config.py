@@ -82,6 +82,9 @@ class MotionConfig(ConfigModel):
     steer_max_rad: float = Field(
         0.6, gt=0, description="while rolling, steer out heading errors up to this; turn beyond"
     )
+    corner_speed: float = Field(
+        55.0, gt=0, description="speed round the half-cell arc at a corner of a known path"
+    )
     arrive_m: float = Field(0.02, description="a waypoint is reached within this distance")
     align_rad: float = Field(0.03, description="a rotation is done within this heading error")
     reverse_speed: float = Field(15.0, description="backing-off speed of AvoidCollision")

@@ -9,6 +9,7 @@ pace, the other follows in proportion), which keeps the odometry honest.
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass
 from enum import StrEnum
@@ -71,6 +72,10 @@ class Motion:
         # A wheel of an in-place rotation travels θ·b/2 for θ of turn.
         turn = math.sqrt(2.0 * decel_mps2 * wheel_base_m / 2.0) * units_per_mps
         return cls(config, linear, turn, cycle_s, max_speed_mps)
+
+    @property
+    def mps_per_unit(self) -> float:
+        return self.max_speed_mps / 100.0
 
     def stopping_speed(self, distance_m: float, end_speed: float = 0.0) -> float:
         """The fastest command that can still slow to ``end_speed`` within ``distance_m``."""
@@ -259,3 +264,174 @@ class SlewLimiter:
         self.left += dl * scale
         self.right += dr * scale
         return round(self.left), round(self.right)
+
+
+@dataclass(frozen=True, slots=True)
+class _Straight:
+    start: tuple[float, float]
+    end: tuple[float, float]
+    last: bool  # the route ends here (stop); otherwise an arc follows
+
+
+@dataclass(frozen=True, slots=True)
+class _Arc:
+    centre: tuple[float, float]  # the corner cell's inner corner
+    radius: float
+    sign: int  # +1 turning left (counter-clockwise), -1 right
+    entry_angle: float  # bearing of the entry point from the centre
+
+
+class RouteDriver:
+    """Drive a route of cell centres in one go: straights joined by quarter-circle arcs.
+
+    A corner is taken on the arc of radius half a cell that runs from the middle
+    of the corner cell's entry edge to the middle of its exit edge.  Its centre
+    is the cell's inner corner, so the body keeps the same clearance from the
+    inner post and the outer walls all the way round, and it leaves the arc on
+    the grid line of the next straight, where the wall looks and the localiser
+    expect it.  Straights are tracked like a leg (heading PD plus cross-track
+    correction) and brake only to the arc speed; arcs are tracked on their
+    radius with the curvature fed forward.  Compared with braking to a stop,
+    turning on the spot and starting again, a corner costs about a second less.
+    The route must not reverse (a U-turn is a stop and a turn on the spot: the
+    caller splits routes there).  From rest it first squares up to the first
+    straight, like a leg.
+    """
+
+    def __init__(self, points: list[tuple[float, float]], radius: float) -> None:
+        points = [p for i, p in enumerate(points) if i == 0 or math.dist(p, points[i - 1]) > 1e-6]
+        if len(points) < 2:
+            raise ValueError("a route needs two distinct points")
+        self.points = points
+        self.radius = radius
+        self.pieces: list[_Straight | _Arc] = []
+        self.index = 0
+        self.turning = True  # from rest: square up to the first straight
+        self.arrived = False
+        self._build()
+
+    def _build(self) -> None:
+        pts, r = self.points, self.radius
+        units = [_unit(a, b) for a, b in itertools.pairwise(pts)]
+        start = pts[0]
+        for i in range(1, len(pts) - 1):
+            (ux, uy), (vx, vy) = units[i - 1], units[i]
+            turn = ux * vy - uy * vx
+            if abs(turn) < 0.5:
+                raise ValueError("a route's corners must be quarter turns")
+            cx, cy = pts[i]
+            entry = (cx - ux * r, cy - uy * r)
+            centre = (entry[0] + vx * r, entry[1] + vy * r)
+            if math.dist(start, entry) > 1e-6:  # two corners a cell apart: arc into arc
+                self.pieces.append(_Straight(start, entry, False))
+            bearing = math.atan2(entry[1] - centre[1], entry[0] - centre[0])
+            self.pieces.append(_Arc(centre, r, 1 if turn > 0 else -1, bearing))
+            start = (cx + vx * r, cy + vy * r)
+        self.pieces.append(_Straight(start, pts[-1], True))
+
+    @property
+    def goal(self) -> tuple[float, float]:
+        return self.points[-1]
+
+    def step(
+        self,
+        pose: Pose,
+        motion: Motion,
+        *,
+        wheel_base_m: float,
+        omega: float = 0.0,
+        speed_mps: float = 0.0,
+    ) -> WheelTargets:
+        if self.arrived:
+            return STOP
+        for _ in range(len(self.pieces)):  # a finished piece hands over within the cycle
+            piece = self.pieces[self.index]
+            if isinstance(piece, _Arc):
+                targets = self._arc(piece, pose, motion, wheel_base_m / 2, omega)
+            else:
+                targets = self._straight(piece, pose, motion, wheel_base_m / 2, omega, speed_mps)
+            if targets is not None:
+                return targets
+            self.index += 1
+            if self.index >= len(self.pieces):
+                self.arrived = True
+                return STOP
+        return STOP  # pragma: no cover - every piece either drives or hands over
+
+    def _ramp_m(self, motion: Motion, half_base: float) -> float:
+        """How far the robot rolls while the slew limiter swings its wheels into an arc."""
+        cfg = motion.config
+        change = cfg.corner_speed * half_base / self.radius
+        return change / cfg.slew_step * motion.cycle_s * cfg.corner_speed * motion.mps_per_unit
+
+    def _straight(
+        self,
+        piece: _Straight,
+        pose: Pose,
+        motion: Motion,
+        half_base: float,
+        omega: float,
+        speed_mps: float,
+    ) -> WheelTargets | None:
+        cfg = motion.config
+        last = piece.last
+        if self.turning:
+            if last and math.dist((pose.x, pose.y), piece.end) <= cfg.arrive_m:
+                return None
+            seg = math.atan2(piece.end[1] - piece.start[1], piece.end[0] - piece.start[0])
+            if speed_mps > cfg.turn_below_mps and abs(wrap_angle(seg - pose.theta)) > (
+                cfg.rotate_first_rad
+            ):
+                return STOP  # still rolling: a turn now would swerve
+            targets, done = rotate_in_place(pose.theta, seg, motion)
+            if not done and abs(wrap_angle(seg - pose.theta)) > cfg.rotate_first_rad:
+                return targets
+            self.turning = False
+        if last:
+            targets, done = straight_line(
+                pose, piece.start, piece.end, motion, moving=True, omega=omega, speed_mps=speed_mps
+            )
+            return None if done else targets
+        # run on into the arc: brake only to its speed, and hand over early by half
+        # the distance the wheels need to swing round
+        ex, ey = piece.end
+        ux, uy = _unit(piece.start, piece.end)
+        left = (ex - pose.x) * ux + (ey - pose.y) * uy
+        if left <= self._ramp_m(motion, half_base) / 2:
+            return None
+        cross = -(ex - pose.x) * uy + (ey - pose.y) * ux
+        correction = math.atan(cfg.cross_track_gain * cross)
+        correction = max(-cfg.max_correction_rad, min(cfg.max_correction_rad, correction))
+        error = wrap_angle(math.atan2(uy, ux) + correction - pose.theta)
+        lead = speed_mps * cfg.brake_lead_s
+        speed = min(cfg.cruise, motion.stopping_speed(left - lead, cfg.corner_speed))
+        speed = max(speed, cfg.min_drive) * max(0.0, math.cos(error))
+        steer = cfg.heading_gain * error - cfg.heading_damping * omega
+        return WheelTargets(speed - steer, speed + steer).clamped()
+
+    def _arc(
+        self, arc: _Arc, pose: Pose, motion: Motion, half_base: float, omega: float
+    ) -> WheelTargets | None:
+        cfg = motion.config
+        ox, oy = arc.centre
+        rho = math.hypot(pose.x - ox, pose.y - oy)
+        bearing = math.atan2(pose.y - oy, pose.x - ox)
+        swept = arc.sign * wrap_angle(bearing - arc.entry_angle)
+        exit_early = self._ramp_m(motion, half_base) / 2 / arc.radius
+        if swept >= math.pi / 2 - exit_early:
+            return None
+        tangent = bearing + arc.sign * math.pi / 2
+        outside = rho - arc.radius  # positive: wide of the arc, steer in towards its centre
+        correction = math.atan(cfg.cross_track_gain * outside)
+        correction = max(-cfg.max_correction_rad, min(cfg.max_correction_rad, correction))
+        error = wrap_angle(tangent + arc.sign * correction - pose.theta)
+        v = cfg.corner_speed
+        feed = arc.sign * v * half_base / arc.radius
+        expected_omega = arc.sign * v * motion.mps_per_unit / arc.radius
+        steer = cfg.heading_gain * error - cfg.heading_damping * (omega - expected_omega)
+        return WheelTargets(v - feed - steer, v + feed + steer).clamped()
+
+
+def _unit(a: tuple[float, float], b: tuple[float, float]) -> tuple[float, float]:
+    length = math.dist(a, b)
+    return (b[0] - a[0]) / length, (b[1] - a[1]) / length

@@ -1,22 +1,23 @@
 """FollowPath: drive along a path of cells set by another behaviour.
 
-Consecutive waypoints on one straight line are skipped (the paper's long
-straights), so the robot drives each straight in one go — at cruise speed,
-braking only as late as the slew limiter allows — and stops only where it
-must turn.  (Corners taken on the move by pure pursuit were tried: they saved
-about a second a turn but cut corners into posts and confused the wall-based
-localiser, giving collisions and map errors; see docs/agent.md.)  A path
-whose next step the map now shows blocked is dropped, and the behaviour that
-set it plans again.
+The path is driven in one go (the paper's merged straights, taken further):
+straights at cruise speed, braking only as late as the slew limiter allows,
+and each corner on the half-cell arc through the corner cell at
+``motion.corner_speed`` instead of a stop, a turn on the spot and a new
+start (see ``RouteDriver``).  Only a U-turn stops the robot.  Cells are taken off the front of
+``ctx.path`` as the robot enters them, so the path always says what is left.
+A path whose next steps the map now shows blocked is dropped, and the
+behaviour that set it plans again.
 """
 
 from __future__ import annotations
 
+import itertools
 from enum import StrEnum
 
 from pathfinder.agent.behaviours.base import Behaviour
 from pathfinder.agent.behaviours.blackboard import Context
-from pathfinder.agent.motion import STOP, Leg, LegPhase, WheelTargets
+from pathfinder.agent.motion import STOP, RouteDriver, WheelTargets
 from pathfinder.types import Cell, Heading
 
 
@@ -26,117 +27,116 @@ class FollowPath(Behaviour):
 
     class State(StrEnum):
         IDLE = "idle"
-        CENTRING = "centring"  # first to the centre of the cell it is in
-        DRIVING = "driving"  # along one straight of the path
+        CENTRING = "centring"  # the path is only the cell it is in: to its centre
+        DRIVING = "driving"  # along the path
         DONE = "done"  # the path's last cell reached
 
     initial = State.IDLE
 
     def __init__(self) -> None:
         super().__init__()
-        self.anchor: Cell | None = None
-        self.segment: list[Cell] = []  # the straight being driven, for resuming after a push
-        self._checked: tuple | None = None  # what the cached segment end was computed for
-        self._end = 0
-        self.leg: Leg | None = None
+        self.driver: RouteDriver | None = None
+        self._built_for: tuple[int, Cell] | None = None  # path version and start cell
+        self._checked: tuple[int, int, int] | None = None  # path and map versions checked
 
     def test(self, ctx: Context) -> bool:
         return bool(ctx.path)
 
     def initialise(self, ctx: Context) -> None:
-        cell = ctx.cell
-        seg = self.segment
-        if seg and ctx.path[: len(seg)] == seg and cell in seg:
-            # Interrupted mid-straight (a reflex pushed us along it): go on from
-            # here instead of driving back to where the straight began.
-            del ctx.path[: seg.index(cell)]
-        self.anchor = cell
+        self.driver = None  # whatever ran before moved us: set off afresh from here
 
     def terminate(self, ctx: Context) -> None:
-        self.anchor = None
-        self.leg = None
+        self.driver = None
 
     def reset(self) -> None:
         super().reset()
-        self.anchor = None
-        self.segment = []
+        self.driver = None
+        self._built_for = None
         self._checked = None
-        self.leg = None
-
-    def _segment_end(self, anchor: Cell, path: list[Cell]) -> int:
-        """Index of the last waypoint on the straight line that starts at ``anchor``."""
-        direction = Heading.between(anchor, path[0])
-        end = 0
-        while end + 1 < len(path) and Heading.between(path[end], path[end + 1]) is direction:
-            end += 1
-        return end
 
     def execute(self, ctx: Context) -> WheelTargets:
         path = ctx.path
-        if self.anchor is None:
-            self.anchor = ctx.cell
-        anchor = self.anchor
-        while len(path) > 1 and path[0] == anchor:
+        here = ctx.cell
+        while len(path) > 1 and path[0] == here:  # entered the next cell: the rest starts after it
             path.pop(0)
-        if path[0] == anchor:  # first reach the centre of the cell we are in
-            self.state, self.detail = self.State.CENTRING, f"centring in {anchor}"
-            targets, done = self._drive(ctx, None, ctx.centre(anchor))
-            if done:
-                self.leg = None
-                path.pop(0)
-                return self._finish(ctx) if not path else STOP
-            return targets
-        key = (anchor, ctx.path_version, len(path), ctx.map.version)
-        if (
-            key != self._checked
-        ):  # the path, the anchor or the map changed: check the straight again
-            try:
-                end = self._segment_end(anchor, path)
-            except ValueError:  # the path does not start next to us: re-anchor where we are
-                self.anchor = ctx.cell
-                if self.anchor == anchor:
-                    ctx.log(f"FollowPath: path {path[:3]}… does not start at {anchor}; dropped")
-                    ctx.set_path([], "")
+        stale = self._built_for is None or self._built_for[0] != ctx.path_version
+        if (self.driver is None or stale) and not self._build(ctx, here):
+            return STOP
+        assert self.driver is not None
+        if not self._still_open(ctx):
+            return STOP
+        targets = self.driver.step(
+            ctx.pose,
+            ctx.motion,
+            wheel_base_m=ctx.config.robot.wheel_base_m,
+            omega=ctx.omega,
+            speed_mps=ctx.speed,
+        )
+        if self.driver.arrived:
+            if len(path) > 1 or path[0] != ctx.cell:  # stopped for a U-turn: the rest next
+                self.driver = None
                 return STOP
-            prev = anchor
-            for cell in path[: end + 1]:
-                if not ctx.map.passable(prev, Heading.between(prev, cell)):
-                    ctx.log(f"FollowPath: {prev}→{cell} is blocked; path dropped")
-                    ctx.set_path([], "")
-                    return STOP
-                prev = cell
-            self._checked, self._end = key, end
-        end = self._end
-        goal = path[end]
-        self.segment = path[: end + 1]
-        self.state, self.detail = self.State.DRIVING, f"{anchor}→{goal}"
-        targets, done = self._drive(ctx, ctx.centre(anchor), ctx.centre(goal))
-        if done:
-            self.leg = None
-            self.anchor = goal
-            del path[: end + 1]
-            if not path:
-                return self._finish(ctx)
+            return self._finish(ctx)
         return targets
 
-    def _drive(
-        self, ctx: Context, start: tuple[float, float] | None, goal: tuple[float, float]
-    ) -> tuple[WheelTargets, bool]:
-        """One leg to ``goal`` (from where the robot is, if ``start`` is None).
+    def _build(self, ctx: Context, here: Cell) -> bool:
+        """The polyline from this cell's centre through the path's corners to its end."""
+        path = ctx.path
+        cells = [here, *path] if path[0] != here else list(path)
+        try:
+            headings = [Heading.between(a, b) for a, b in itertools.pairwise(cells)]
+        except ValueError:
+            ctx.log(f"FollowPath: path {path[:3]}… does not start next to {here}; dropped")
+            ctx.set_path([], "")
+            return False
+        corners = [cells[0]]
+        for i in range(1, len(cells) - 1):
+            if headings[i] is headings[i - 1].opposite:  # a U-turn: this route ends here
+                cells = cells[: i + 1]
+                break
+            if headings[i - 1] is not headings[i]:
+                corners.append(cells[i])
+        if len(cells) > 1:
+            corners.append(cells[-1])
+        points = [ctx.centre(c) for c in corners]
+        if len(points) == 1:  # only the centre of this cell
+            if ctx.off_centre(here) <= ctx.config.motion.arrive_m:
+                self._finish(ctx)
+                return False
+            points = [(ctx.pose.x, ctx.pose.y), points[0]]
+            self.state, self.detail = self.State.CENTRING, f"centring in {here}"
+        else:
+            self.state, self.detail = self.State.DRIVING, f"{here}→{cells[-1]}"
+        self.driver = RouteDriver(points, ctx.geometry.cell_m / 2)
+        self._built_for = (ctx.path_version, here)
+        self._checked = None
+        return True
 
-        The leg is kept while its goal stays, so it turns once and then drives;
-        a goal further along the same line (a longer straight) extends it.
-        """
-        leg = self.leg
-        if leg is None or (start is not None and leg.start != start) or not leg.continues(goal):
-            leg = self.leg = Leg(start or (ctx.pose.x, ctx.pose.y), goal)
-        elif leg.goal != goal:
-            leg.extend(goal)
-        targets = leg.step(ctx.pose, ctx.motion, ctx.omega, ctx.speed)
-        return targets, leg.phase is LegPhase.ARRIVED
+    def _still_open(self, ctx: Context) -> bool:
+        """Drop the path if the map now shows one of its steps blocked."""
+        key = (ctx.path_version, len(ctx.path), ctx.map.version)
+        if key == self._checked:
+            return True
+        assert self._built_for is not None
+        prev = ctx.cell
+        for cell in ctx.path:
+            if cell == prev:
+                continue
+            try:
+                side = Heading.between(prev, cell)
+            except ValueError:
+                break  # pushed off the path: the driver steers back to it
+            if not ctx.map.passable(prev, side):
+                ctx.log(f"FollowPath: {prev}→{cell} is blocked; path dropped")
+                ctx.set_path([], "")
+                self.driver = None
+                return False
+            prev = cell
+        self._checked = key
+        return True
 
     def _finish(self, ctx: Context) -> WheelTargets:
         self.state, self.detail = self.State.DONE, ""
-        self.leg = None
+        self.driver = None
         ctx.set_path([], "")
         return STOP
