@@ -114,19 +114,33 @@ class TestFollowPath:
         ctx.set_path([(0, 1), (0, 2), (1, 2)], "test")
         b.initialise(ctx)
         b.execute(ctx)
-        # one straight to (0,2), not a stop at (0,1)
-        assert b.state is FollowPath.State.DRIVING and b.segment == [(0, 1), (0, 2)]
-        assert b.shown == "(0, 0)→(0, 2)"  # what the dashboard says about it
+        # one straight to (0,2) and its corner there: no point (so no stop) at (0,1)
+        assert b.state is FollowPath.State.DRIVING
+        assert b.driver is not None
+        assert b.driver.points == [ctx.centre((0, 0)), ctx.centre((0, 2)), ctx.centre((1, 2))]
+        assert b.shown == "(0, 0)→(1, 2)"  # what the dashboard says about it
 
-    def test_arriving_pops_the_straight(self):
+    def test_entering_cells_pops_them_off_the_path(self):
         b = FollowPath()
         ctx = context(at((0, 0), Heading.N), size=(3, 3))
         open_all(ctx.map)
         ctx.set_path([(0, 1), (0, 2), (1, 2)], "test")
         b.initialise(ctx)
-        ctx.pose = at((0, 2), Heading.N)
         b.execute(ctx)
-        assert ctx.path == [(1, 2)]
+        for cell, left in (((0, 1), [(0, 2), (1, 2)]), ((0, 2), [(1, 2)])):
+            ctx.pose = at(cell, Heading.N)
+            b.execute(ctx)
+            assert ctx.path == left
+        assert b.state is FollowPath.State.DRIVING  # the same route: no new start
+
+    def test_a_u_turn_ends_the_route_there(self):
+        b = FollowPath()
+        ctx = context(at((0, 0), Heading.N), size=(3, 3))
+        open_all(ctx.map)
+        ctx.set_path([(0, 1), (0, 0), (1, 0)], "test")
+        b.initialise(ctx)
+        b.execute(ctx)
+        assert b.driver is not None and b.driver.goal == ctx.centre((0, 1))
 
     def test_drops_a_blocked_path(self):
         b = FollowPath()

@@ -7,6 +7,7 @@ from pathfinder.agent.motion import (
     Leg,
     LegPhase,
     Motion,
+    RouteDriver,
     SlewLimiter,
     WheelTargets,
     curve,
@@ -132,3 +133,51 @@ def test_a_rolling_leg_steers_out_a_small_error_instead_of_turning_on_the_spot()
     leg = Leg((0.225, 0.225), (0.225, 1.125), phase=LegPhase.DRIVING)
     t = leg.step(Pose(0.225, 0.5, math.pi / 2 + 0.3), MOTION, speed_mps=0.4)
     assert t.left > 0 and t.right > 0 and t.left > t.right  # steering right, still rolling
+
+
+def test_a_route_turns_its_corners_on_half_cell_arcs_round_the_inner_post():
+    c = 0.45
+    route = RouteDriver([(0.225, 0.225), (0.225, 0.225 + 2 * c), (0.225 + c, 0.225 + 2 * c)], c / 2)
+    kinds = [type(p).__name__ for p in route.pieces]
+    assert kinds == ["_Straight", "_Arc", "_Straight"]
+    arc = route.pieces[1]
+    assert arc.centre == pytest.approx((0.45, 0.9))  # the corner cell's inner corner
+    assert arc.sign == -1  # north, then east: a right turn
+
+
+def test_a_route_runs_into_its_corner_without_stopping():
+    c = 0.45
+    route = RouteDriver([(0.225, 0.225), (0.225, 0.225 + 2 * c), (0.225 + c, 0.225 + 2 * c)], c / 2)
+    kw = {"wheel_base_m": ROBOT.wheel_base_m}
+    start = route.step(Pose(0.225, 0.225, math.pi / 2), MOTION, **kw)
+    assert start.left > 0 and start.right > 0  # facing the way already: off it goes
+    # rolling north, on the arc's entry: it swings right at the corner speed, not stopping
+    t = route.step(Pose(0.225, 0.225 + 2 * c - c / 2, math.pi / 2), MOTION, speed_mps=0.35, **kw)
+    assert t.left > t.right > 0
+    assert (t.left + t.right) / 2 == pytest.approx(CFG.corner_speed, rel=0.1)
+    route.step(Pose(0.225 + c, 0.225 + 2 * c, 0.0), MOTION, **kw)
+    assert route.arrived
+
+
+def test_a_route_set_off_from_beside_its_line_first_goes_to_its_start():
+    c = 0.45
+    # pushed 10 cm east of the centre of the first cell by a reflex
+    route = RouteDriver(
+        [(0.225, 0.225), (0.225, 0.225 + c)], c / 2, start=Pose(0.325, 0.225, math.pi / 2)
+    )
+    assert route.rejoin is not None and route.rejoin.end == (0.225, 0.225)
+    t = route.step(Pose(0.325, 0.225, math.pi / 2), MOTION, wheel_base_m=ROBOT.wheel_base_m)
+    assert t.left > 0 > t.right or t.left < 0 < t.right  # turning to face the centre first
+
+
+def test_route_append_extends_a_straight_or_adds_a_corner():
+    c = 0.45
+    route = RouteDriver([(0.225, 0.225), (0.225, 0.675)], c / 2)
+    route.append((0.225, 1.125))
+    assert route.points == [(0.225, 0.225), (0.225, 1.125)]
+    route.append((0.675, 1.125))
+    assert len(route.points) == 3 and [type(p).__name__ for p in route.pieces] == [
+        "_Straight",
+        "_Arc",
+        "_Straight",
+    ]

@@ -1,39 +1,91 @@
+"""Moving looks (predicted from the pose, voted on) and the front look."""
+
+import pytest
 from agent_helpers import at, perception
 
-from pathfinder.agent.config import SurveyConfig
+from pathfinder.agent.config import AgentConfig, SurveyConfig
 from pathfinder.agent.gridmap import GridMap
-from pathfinder.agent.survey import Surveyor
+from pathfinder.agent.survey import APPROACH, Surveyor
 from pathfinder.config import ArenaConfig
 from pathfinder.types import EdgeState, Heading
+
+CONFIG = AgentConfig()
+
+
+def surveyor(config: SurveyConfig | None = None) -> Surveyor:
+    return Surveyor(
+        config or SurveyConfig(),
+        ArenaConfig(),
+        CONFIG.robot.ir_sensors,
+        (CONFIG.ir.min_range_cm, CONFIG.filter.ir_max_cm),
+    )
+
+
+def test_the_prediction_is_the_wall_geometry():
+    s = surveyor()
+    left = s.sensors["left"]
+    # 15 cm before the centre of (1, 1), facing north: the +45° sensor sits 7.1 cm left
+    # and ahead of the centre and meets the west wall's face (x = 0.46) after 20.4 cm
+    p = s.predict(at((1, 1), Heading.N, dy=-0.15), left, (1, 1), Heading.W)
+    assert p is not None
+    assert p.wall_cm == pytest.approx(20.41, abs=0.01)
+    # open, the ray crosses the west neighbour and leaves it through its north side
+    assert p.open_cm == pytest.approx(100 * (0.9 - 0.5957) / 0.7071 - 1.0, abs=0.1)
 
 
 def test_side_and_approach_looks_while_driving_into_a_cell():
     m = GridMap(3, 3, (1, 0))
-    s = Surveyor(SurveyConfig(), ArenaConfig())
-    for ahead in (0.15, 0.12, 0.10, 0.08):
+    s = surveyor()
+    for ahead in (0.15, 0.12, 0.10):
         pose = at((1, 1), Heading.N, dy=-ahead)
         # left wall ≈20 cm, right open, far (north) wall 11.5 cm beyond the centre
         s.observe(m, perception(pose, (20.0, 11.5 + ahead * 100, 45.0)), pose, 0)
-    pose = at((1, 1), Heading.N, dy=-0.03)
-    s.observe(m, perception(pose, (20.0, 14.5, 45.0)), pose, 0)  # past the windows: verdicts
     assert m.connection((1, 1), Heading.W) is EdgeState.OCCUPIED
     assert m.connection((1, 1), Heading.E) is EdgeState.FREE
     assert m.connection((1, 1), Heading.N) is EdgeState.OCCUPIED
+    assert m.confidence((1, 1), Heading.N) == APPROACH
+
+
+def test_an_off_centre_robot_still_reads_its_walls():
+    """4 cm east of the line the west wall reads 26 cm: the prediction moves with the pose."""
+    m = GridMap(3, 3, (1, 0))
+    s = surveyor()
+    for ahead in (0.20, 0.17, 0.14):
+        pose = at((1, 1), Heading.N, dx=0.04, dy=-ahead)
+        s.observe(m, perception(pose, (26.1, 70.0, 14.7)), pose, 0)
+    assert m.connection((1, 1), Heading.W) is EdgeState.OCCUPIED
+    assert m.connection((1, 1), Heading.E) is EdgeState.OCCUPIED
 
 
 def test_ambiguous_readings_decide_nothing():
     m = GridMap(3, 3, (1, 0))
-    s = Surveyor(SurveyConfig(), ArenaConfig())
+    s = surveyor()
     for ahead in (0.15, 0.12, 0.10, 0.08, 0.03):
         pose = at((1, 1), Heading.N, dy=-ahead)
-        s.observe(m, perception(pose, (28.5, 70.0, 28.5)), pose, 0)
+        s.observe(m, perception(pose, (30.0, 70.0, 30.0)), pose, 0)
     assert m.connection((1, 1), Heading.W) is EdgeState.UNDEFINED
     assert m.connection((1, 1), Heading.E) is EdgeState.UNDEFINED
 
 
+def test_votes_must_agree():
+    m = GridMap(3, 3, (1, 0))
+    s = surveyor()
+    for ahead, left in ((0.2, 20.0), (0.17, 45.0), (0.14, 20.0), (0.11, 45.0)):
+        pose = at((1, 1), Heading.N, dy=-ahead)
+        s.observe(m, perception(pose, (left, 70.0, 45.0)), pose, 0)
+    assert m.connection((1, 1), Heading.W) is EdgeState.UNDEFINED  # two against two
+
+
+def test_a_ray_at_a_post_is_not_a_look():
+    s = surveyor()
+    # 42 cm before the centre the left ray meets the west side 2 cm from its south post
+    pose = at((1, 1), Heading.N, dy=-0.42)
+    assert s.predict(pose, s.sensors["left"], (1, 1), Heading.W) is None
+
+
 def test_front_look_needs_the_robot_settled_at_the_centre():
     m = GridMap(3, 3, (1, 1))
-    s = Surveyor(SurveyConfig(), ArenaConfig())
+    s = surveyor()
     pose = at((1, 1), Heading.E)
     s.observe(m, perception(pose, (70, 11.5, 70)), pose, still_cycles=1)
     assert m.connection((1, 1), Heading.E) is EdgeState.UNDEFINED
@@ -44,7 +96,7 @@ def test_front_look_needs_the_robot_settled_at_the_centre():
 
 def test_no_looks_while_turning():
     m = GridMap(3, 3, (1, 1))
-    s = Surveyor(SurveyConfig(), ArenaConfig())
+    s = surveyor()
     pose = at((1, 1), Heading.E)
     turning = type(pose)(pose.x, pose.y, pose.theta + 0.5)
     s.observe(m, perception(turning, (70, 11.5, 70)), turning, still_cycles=9)

@@ -85,6 +85,11 @@ class MotionConfig(ConfigModel):
     corner_speed: float = Field(
         55.0, gt=0, description="speed round the half-cell arc at a corner of a known path"
     )
+    rejoin_m: float = Field(
+        0.05,
+        gt=0,
+        description="setting off this far off a route's first line, go to its start first",
+    )
     arrive_m: float = Field(0.02, description="a waypoint is reached within this distance")
     align_rad: float = Field(0.03, description="a rotation is done within this heading error")
     reverse_speed: float = Field(15.0, description="backing-off speed of AvoidCollision")
@@ -100,22 +105,31 @@ class SurveyConfig(ConfigModel):
         25.0, description="stopped at a centre: a front wall reads ≈11.5 cm"
     )
     front_free_cm: float = Field(35.0, description="…and an open side reads ≥ 56 cm")
-    approach_window_m: tuple[float, float] = Field(
-        (0.05, 0.30),
-        description="along-track distance before a centre where approach looks count "
-        "(up to where an opening still reads past the 70 cm clamp)",
+    look_window_m: tuple[float, float] = Field(
+        (0.02, 0.40),
+        description="moving looks at a cell count from this far before its centre to this near",
     )
-    approach_wall_cm: float = Field(20.0, description="front reading minus distance left, wall")
-    approach_free_cm: float = Field(35.0, description="front reading minus distance left, open")
-    side_window_m: tuple[float, float] = Field(
-        (0.06, 0.30),
-        description="the 45° rays hit the next cell's side walls, clear of its posts, from here",
+    wall_tolerance_cm: float = Field(
+        3.0, gt=0, description="a reading this near the predicted wall (or nearer) votes wall"
     )
-    side_wall_cm: float = Field(24.0, description="a side wall reads ≈20 cm from the window")
-    side_free_cm: float = Field(31.0, description="an open side reads ≥ 32 cm from the window")
-    min_samples: int = Field(3, ge=1, description="side/approach samples needed for a verdict")
-    on_line_m: float = Field(0.05, description="largest lateral offset for side looks")
-    on_axis_rad: float = Field(0.12, description="largest heading error for any look")
+    wall_tolerance_rel: float = Field(
+        0.06, ge=0, description="…plus this share of the predicted distance (beam width, noise)"
+    )
+    min_separation_cm: float = Field(
+        8.0, gt=0, description="a look is taken only where wall and opening read this far apart"
+    )
+    post_margin_m: float = Field(
+        0.04, ge=0, description="rays meeting a side this near one of its posts are not used"
+    )
+    min_incidence: float = Field(
+        0.3, gt=0, le=1, description="rays more grazing than this (cosine to the wall) are not used"
+    )
+    min_samples: int = Field(3, ge=1, description="votes needed for a moving look's verdict")
+    agreement: float = Field(
+        0.8, gt=0.5, le=1, description="share of the votes that must agree for a verdict"
+    )
+    on_line_m: float = Field(0.08, description="largest lateral offset for moving looks")
+    on_axis_rad: float = Field(0.2, description="largest heading error for any look")
     centre_m: float = Field(0.035, description="a front look needs the robot this near a centre")
     settle_cycles: int = Field(5, description="cycles stopped before a front look (buffer refresh)")
     look_cycles: int = Field(
@@ -179,6 +193,10 @@ class BehaviourConfig(ConfigModel):
     correct_rest_cycles: int = Field(2, ge=1, description="…while at rest this many cycles")
     home_tolerance_m: float = Field(
         0.06, description="StopAtStartingPosition: this near the centre"
+    )
+    explore_corners: bool = Field(
+        True,
+        description="exploring, turn into a side cell on the move when its walls are known",
     )
     turn_cost: float = Field(0.0, ge=0, description="extra path cost per 90° turn, in cells")
     searching: tuple[str, ...] = Field(

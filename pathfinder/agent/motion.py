@@ -298,7 +298,14 @@ class RouteDriver:
     straight, like a leg.
     """
 
-    def __init__(self, points: list[tuple[float, float]], radius: float) -> None:
+    def __init__(
+        self,
+        points: list[tuple[float, float]],
+        radius: float,
+        *,
+        start: Pose | None = None,
+        rejoin_m: float = 0.05,
+    ) -> None:
         points = [p for i, p in enumerate(points) if i == 0 or math.dist(p, points[i - 1]) > 1e-6]
         if len(points) < 2:
             raise ValueError("a route needs two distinct points")
@@ -308,9 +315,17 @@ class RouteDriver:
         self.index = 0
         self.turning = True  # from rest: square up to the first straight
         self.arrived = False
+        # Set off from well away from the first straight's line (pushed there by a reflex,
+        # or stopped short of a centre): first drive to its start, stop, then square up.
+        # (The piece stays first in ``pieces`` once done, so indices never shift.)
+        self.rejoin: _Straight | None = None
+        if start is not None and _off_line(start, points[0], points[1]) > rejoin_m:
+            self.rejoin = _Straight((start.x, start.y), points[0], True)
         self._build()
 
     def _build(self) -> None:
+        if self.rejoin is not None:
+            self.pieces.append(self.rejoin)
         pts, r = self.points, self.radius
         units = [_unit(a, b) for a, b in itertools.pairwise(pts)]
         start = pts[0]
@@ -333,6 +348,26 @@ class RouteDriver:
     def goal(self) -> tuple[float, float]:
         return self.points[-1]
 
+    def room_for_corner(self, pose: Pose, motion: Motion, wheel_base_m: float) -> bool:
+        """Whether the robot is still far enough before the route's end to turn there on an arc."""
+        if not isinstance(self.pieces[self.index], _Straight) or self.index != len(self.pieces) - 1:
+            return False
+        ux, uy = _unit(self.points[-2], self.points[-1])
+        left = (self.points[-1][0] - pose.x) * ux + (self.points[-1][1] - pose.y) * uy
+        return left >= self.radius + self._ramp_m(motion, wheel_base_m / 2) / 2 + 0.02
+
+    def append(self, point: tuple[float, float]) -> None:
+        """Drive on to ``point``: a longer last straight if it lies ahead on it, else a corner."""
+        ux, uy = _unit(self.points[-2], self.points[-1])
+        vx, vy = _unit(self.points[-1], point)
+        if abs(ux * vy - uy * vx) < 1e-9 and ux * vx + uy * vy > 0:
+            self.points[-1] = point
+        else:
+            self.points.append(point)
+        self.pieces = []
+        self._build()
+        self.arrived = False
+
     def step(
         self,
         pose: Pose,
@@ -352,6 +387,8 @@ class RouteDriver:
                 targets = self._straight(piece, pose, motion, wheel_base_m / 2, omega, speed_mps)
             if targets is not None:
                 return targets
+            if piece is self.rejoin:  # at the route's start now: square up to it
+                self.turning = True
             self.index += 1
             if self.index >= len(self.pieces):
                 self.arrived = True
@@ -379,13 +416,14 @@ class RouteDriver:
             if last and math.dist((pose.x, pose.y), piece.end) <= cfg.arrive_m:
                 return None
             seg = math.atan2(piece.end[1] - piece.start[1], piece.end[0] - piece.start[0])
-            if speed_mps > cfg.turn_below_mps and abs(wrap_angle(seg - pose.theta)) > (
-                cfg.rotate_first_rad
-            ):
-                return STOP  # still rolling: a turn now would swerve
-            targets, done = rotate_in_place(pose.theta, seg, motion)
-            if not done and abs(wrap_angle(seg - pose.theta)) > cfg.rotate_first_rad:
-                return targets
+            off = abs(wrap_angle(seg - pose.theta))
+            if speed_mps > cfg.turn_below_mps:
+                if off > cfg.rotate_first_rad:
+                    return STOP  # still rolling: a turn now would swerve
+            else:  # at rest: square up fully, so the looks on the way see the grid squarely
+                targets, done = rotate_in_place(pose.theta, seg, motion)
+                if not done:
+                    return targets
             self.turning = False
         if last:
             targets, done = straight_line(
@@ -430,6 +468,14 @@ class RouteDriver:
         expected_omega = arc.sign * v * motion.mps_per_unit / arc.radius
         steer = cfg.heading_gain * error - cfg.heading_damping * (omega - expected_omega)
         return WheelTargets(v - feed - steer, v + feed + steer).clamped()
+
+
+def _off_line(pose: Pose, a: tuple[float, float], b: tuple[float, float]) -> float:
+    """How far ``pose`` is from the line a→b, counting being behind ``a`` as off it too."""
+    ux, uy = _unit(a, b)
+    dx, dy = pose.x - a[0], pose.y - a[1]
+    along = dx * ux + dy * uy
+    return max(abs(-dx * uy + dy * ux), -along)
 
 
 def _unit(a: tuple[float, float], b: tuple[float, float]) -> tuple[float, float]:

@@ -44,7 +44,12 @@ class Agent:
         self.origin = Pose(cx, cy, arena.heading.angle)
         self.ctx = Context(config, self.map, pose=self.origin, geometry=geometry)
         self.localiser = Localiser(config.localiser, config.robot.ir_sensors, geometry)
-        self.surveyor = Surveyor(config.survey, geometry)
+        self.surveyor = Surveyor(
+            config.survey,
+            geometry,
+            config.robot.ir_sensors,
+            (config.ir.min_range_cm, config.filter.ir_max_cm),
+        )
         self.arbiter = Arbiter(config.behaviours)
         self.trail: list[Cell] = [arena.start]
         self.explore_cells = 0

@@ -1,29 +1,34 @@
 """Turning IR readings into connections of the map: where the robot looks, and when.
 
-Three kinds of look, each only taken when the geometry makes it unambiguous:
+Two kinds of look:
 
+* **moving looks** — while the robot drives towards a cell (squarely enough on
+  a grid direction), each IR ray that meets one of that cell's unknown sides
+  is a look at it.  The pose says where the ray would hit the wall if there is
+  one (``wall``) and how far it would at least run on through the neighbour
+  cell if there is none (``open``), so each reading votes *wall*, *open* or
+  nothing, whatever the robot's offset or heading.  A look decides once enough
+  votes agree.  The side sensors read the side walls, the front sensor the far
+  wall; a look that the geometry cannot make clear (the two predictions too
+  close, the ray too near a post, outside the sensor's range) is not taken.
 * **front look** — standing still at a cell centre, facing a grid direction,
   with the buffer refreshed since it stopped: a front wall reads ≈11.5 cm, an
   open side at least 56 cm.  The most certain look; it overrides the others.
-* **approach look** — driving towards a centre, the front reading minus the
-  distance left tells the wall at the far side of the cell.
-* **side look** — driving towards a centre, the ±45° sensors hit the side
-  walls of that cell from 6 to 16 cm before it; a wall reads ≈20 cm, an
-  opening 32 cm or more.
 
-Readings in between the two thresholds decide nothing: the robot turns and
-takes a front look instead (ExploreLabyrinth's discovering state).
+Deciding while still a stopping distance from the cell is what lets the robot
+drive on through it (ExploreLabyrinth's look-ahead).  A side that stays
+undecided is left to a front look (ExploreLabyrinth's discovering state).
 """
 
 from __future__ import annotations
 
 import math
-from collections import defaultdict
+from dataclasses import dataclass
 
 from pathfinder.agent.config import SurveyConfig
 from pathfinder.agent.gridmap import GridMap
-from pathfinder.agent.sensor_filters import Perception, median
-from pathfinder.config import ArenaConfig
+from pathfinder.agent.sensor_filters import Perception
+from pathfinder.config import ArenaConfig, IRSensorConfig
 from pathfinder.types import Cell, EdgeState, Heading, Pose, wrap_angle
 
 FRONT, APPROACH, SIDE = 3, 2, 1  # confidences: a front look overrides the others
@@ -35,102 +40,188 @@ def grid_heading(pose: Pose, tolerance: float) -> Heading | None:
     return h if abs(wrap_angle(pose.theta - h.angle)) <= tolerance else None
 
 
+@dataclass(frozen=True, slots=True)
+class Prediction:
+    """What one ray should read (cm) if ``side`` of ``cell`` is a wall, and at least if open."""
+
+    wall_cm: float
+    open_cm: float
+
+
+@dataclass
+class _Votes:
+    wall: int = 0
+    open: int = 0
+
+    @property
+    def total(self) -> int:
+        return self.wall + self.open
+
+
 class Surveyor:
     """Collects looks while the robot moves and writes verdicts into the map."""
 
-    def __init__(self, config: SurveyConfig, geometry: ArenaConfig) -> None:
+    def __init__(
+        self,
+        config: SurveyConfig,
+        geometry: ArenaConfig,
+        sensors: tuple[IRSensorConfig, ...],
+        range_cm: tuple[float, float],
+    ) -> None:
         self.config = config
         self.geometry = geometry
         self.cell_m = geometry.cell_m
-        self._samples: dict[tuple[Cell, Heading, int], list[float]] = defaultdict(list)
+        self.half_t = geometry.wall_thickness_m / 2
+        self.sensors = {s.name: s for s in sensors}
+        self.range_cm = range_cm
+        self._votes: dict[tuple[Cell, Heading], _Votes] = {}
         self._approaching: tuple[Cell, Heading] | None = None
-        self._decided: set[tuple[Cell, Heading, int]] = set()
         self.looks = 0
 
     def observe(self, gmap: GridMap, p: Perception, pose: Pose, still_cycles: int) -> bool:
         """Take whatever looks this perception allows; True if the map changed."""
         cfg = self.config
         facing = grid_heading(pose, cfg.on_axis_rad)
-        changed = False
         if facing is None:
-            return self._flush(gmap)
+            return False
         here = self.geometry.cell_of(pose.x, pose.y)
         if not gmap.contains(here):
             return False
         cx, cy = self.geometry.centre(here)
         along_to_centre = (cx - pose.x) * facing.dx + (cy - pose.y) * facing.dy
         lateral = abs((cx - pose.x) * facing.dy - (cy - pose.y) * facing.dx)
-        left, front, right = p.ir_latest_cm
         # The cell being approached is this one if its centre is ahead, else the next one.
         target = here if along_to_centre > 0 else facing.step(here)
         ahead = along_to_centre if along_to_centre > 0 else along_to_centre + self.cell_m
         if (target, facing) != self._approaching:
-            changed |= self._flush(gmap)
+            self._votes.clear()
             self._approaching = (target, facing)
-        if gmap.contains(target) and lateral <= cfg.on_line_m:
-            lo, hi = cfg.side_window_m
-            if lo <= ahead <= hi:
-                changed |= self._sample(gmap, (target, facing.left, SIDE), left)
-                changed |= self._sample(gmap, (target, facing.right, SIDE), right)
-            lo, hi = cfg.approach_window_m
-            if lo <= ahead <= hi:
-                changed |= self._sample(gmap, (target, facing, APPROACH), front - ahead * 100.0)
-        if ahead < min(cfg.side_window_m[0], cfg.approach_window_m[0]):
-            changed |= self._flush(gmap)  # past the windows: decide before the robot stops
+        changed = False
+        lo, hi = cfg.look_window_m
+        if gmap.contains(target) and lateral <= cfg.on_line_m and lo <= ahead <= hi:
+            left, front, right = p.ir_latest_cm
+            for name, side, kind, reading in (
+                ("left", facing.left, SIDE, left),
+                ("right", facing.right, SIDE, right),
+                ("front", facing, APPROACH, front),
+            ):
+                changed |= self._moving_look(gmap, pose, name, target, side, kind, reading)
         near_centre = math.hypot(cx - pose.x, cy - pose.y) <= cfg.centre_m
         if near_centre and still_cycles >= cfg.settle_cycles:
-            changed |= self._verdict(gmap, here, facing, p.ir_cm[1], FRONT)
+            changed |= self._front_look(gmap, here, facing, p.ir_cm[1])
         return changed
 
-    def _sample(self, gmap: GridMap, key: tuple[Cell, Heading, int], cm: float) -> bool:
-        """Add one reading; decide as soon as enough of them agree.
+    # -- moving looks ---------------------------------------------------------------
 
-        Deciding early (rather than when the windows are passed) is what lets
-        the robot know a cell's walls while it is still a stopping distance
-        away from its centre, so it can drive on without stopping there.
-        """
-        if key in self._decided:
-            return False
-        values = self._samples[key]
-        values.append(cm)
-        if len(values) < self.config.min_samples:
-            return False
-        cell, side, kind = key
-        before = self.looks
-        changed = self._verdict(gmap, cell, side, median(values), kind)
-        if self.looks != before or gmap.confidence(cell, side) >= kind:
-            self._decided.add(key)
-            del self._samples[key]
-        return changed
-
-    def _flush(self, gmap: GridMap) -> bool:
-        """Decide every look collected for the cell just reached or passed."""
-        changed = False
-        for (cell, side, kind), values in self._samples.items():
-            if len(values) >= self.config.min_samples:
-                changed |= self._verdict(gmap, cell, side, median(values), kind)
-        self._samples.clear()
-        self._decided.clear()
-        self._approaching = None
-        return changed
-
-    def _verdict(self, gmap: GridMap, cell: Cell, side: Heading, cm: float, kind: int) -> bool:
+    def predict(
+        self, pose: Pose, sensor: IRSensorConfig, cell: Cell, side: Heading
+    ) -> Prediction | None:
+        """Where this sensor's ray meets ``side`` of ``cell``, if it does so clearly."""
         cfg = self.config
-        wall, free = {
-            FRONT: (cfg.front_wall_cm, cfg.front_free_cm),
-            APPROACH: (cfg.approach_wall_cm, cfg.approach_free_cm),
-            SIDE: (cfg.side_wall_cm, cfg.side_free_cm),
-        }[kind]
-        if (
+        angle = pose.theta + math.radians(sensor.angle_deg)
+        dx, dy = math.cos(angle), math.sin(angle)
+        sx = pose.x + sensor.radius_m * dx
+        sy = pose.y + sensor.radius_m * dy
+        c = self.cell_m
+        x0, y0 = cell[0] * c, cell[1] * c
+        # the side's line, the ray's component towards it, and the span along it
+        if side in (Heading.E, Heading.W):
+            line = x0 + c if side is Heading.E else x0
+            towards = dx if side is Heading.E else -dx
+            pos, step, span_lo = sx, dx, y0
+            other, other_step = sy, dy
+        else:
+            line = y0 + c if side is Heading.N else y0
+            towards = dy if side is Heading.N else -dy
+            pos, step, span_lo = sy, dy, x0
+            other, other_step = sx, dx
+        if towards < cfg.min_incidence:
+            return None  # grazing, or pointing away
+        face = line - self.half_t if step > 0 else line + self.half_t
+        t_wall = (face - pos) / step
+        if t_wall <= 0:
+            return None
+        hit = other + other_step * t_wall - span_lo
+        if not cfg.post_margin_m <= hit <= c - cfg.post_margin_m:
+            return None  # too near a post to tell it from a wall
+        # open: the ray runs on through the neighbour until it leaves that cell's box
+        nx0, ny0 = x0 + side.dx * c, y0 + side.dy * c
+        t_exit = _exit_distance(sx, sy, dx, dy, nx0, ny0, c) - self.half_t
+        lo_cm, hi_cm = self.range_cm
+        wall_cm = t_wall * 100.0
+        open_cm = min(t_exit * 100.0, hi_cm)
+        if wall_cm < lo_cm + cfg.wall_tolerance_cm or open_cm - wall_cm < cfg.min_separation_cm:
+            return None
+        return Prediction(wall_cm, open_cm)
+
+    def _moving_look(
+        self,
+        gmap: GridMap,
+        pose: Pose,
+        sensor_name: str,
+        cell: Cell,
+        side: Heading,
+        kind: int,
+        reading_cm: float,
+    ) -> bool:
+        if gmap.connection(cell, side) is not EdgeState.UNDEFINED and (
             gmap.confidence(cell, side) >= kind
-            and gmap.connection(cell, side) is not EdgeState.UNDEFINED
+        ):
+            return False  # known as surely already
+        sensor = self.sensors.get(sensor_name)
+        if sensor is None:
+            return False
+        prediction = self.predict(pose, sensor, cell, side)
+        if prediction is None:
+            return False
+        cfg = self.config
+        tolerance = cfg.wall_tolerance_cm + cfg.wall_tolerance_rel * prediction.wall_cm
+        votes = self._votes.setdefault((cell, side), _Votes())
+        if reading_cm <= prediction.wall_cm + tolerance:
+            votes.wall += 1
+        elif reading_cm >= prediction.open_cm - tolerance:
+            votes.open += 1
+        else:
+            return False  # between the two: this reading says nothing
+        if votes.total < cfg.min_samples:
+            return False
+        share = max(votes.wall, votes.open) / votes.total
+        if share < cfg.agreement:
+            return False
+        state = EdgeState.OCCUPIED if votes.wall > votes.open else EdgeState.FREE
+        del self._votes[(cell, side)]
+        self.looks += 1
+        return gmap.set_connection(cell, side, state, kind)
+
+    # -- the front look -------------------------------------------------------------
+
+    def _front_look(self, gmap: GridMap, cell: Cell, side: Heading, cm: float) -> bool:
+        cfg = self.config
+        if gmap.confidence(cell, side) >= FRONT and gmap.connection(cell, side) is not (
+            EdgeState.UNDEFINED
         ):
             return False
-        if cm <= wall:
+        if cm <= cfg.front_wall_cm:
             state = EdgeState.OCCUPIED
-        elif cm >= free:
+        elif cm >= cfg.front_free_cm:
             state = EdgeState.FREE
         else:
             return False
         self.looks += 1
-        return gmap.set_connection(cell, side, state, kind)
+        return gmap.set_connection(cell, side, state, FRONT)
+
+
+def _exit_distance(
+    x: float, y: float, dx: float, dy: float, x0: float, y0: float, size: float
+) -> float:
+    """How far a ray from (x, y) runs until it leaves the square [x0, x0+size]×[y0, y0+size]."""
+    ts = []
+    if dx > 1e-12:
+        ts.append((x0 + size - x) / dx)
+    elif dx < -1e-12:
+        ts.append((x0 - x) / dx)
+    if dy > 1e-12:
+        ts.append((y0 + size - y) / dy)
+    elif dy < -1e-12:
+        ts.append((y0 - y) / dy)
+    return min(ts) if ts else math.inf

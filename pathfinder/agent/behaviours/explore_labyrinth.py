@@ -23,7 +23,7 @@ from enum import StrEnum
 
 from pathfinder.agent.behaviours.base import Behaviour
 from pathfinder.agent.behaviours.blackboard import Context, Phase, ProofStatus
-from pathfinder.agent.motion import STOP, Leg, LegPhase, WheelTargets, rotate_in_place
+from pathfinder.agent.motion import STOP, RouteDriver, WheelTargets, rotate_in_place
 from pathfinder.agent.planner import Path, path_between, prove_route, shortest_path
 from pathfinder.agent.survey import FRONT
 from pathfinder.types import Cell, EdgeState, Heading
@@ -48,7 +48,7 @@ class ExploreLabyrinth(Behaviour):
         self.side: Heading | None = None
         self.looks = 0
         self.settled = 0
-        self.leg: Leg | None = None
+        self.route: RouteDriver | None = None
         self.direction: Heading | None = None
         self._proof_started = False
 
@@ -59,7 +59,7 @@ class ExploreLabyrinth(Behaviour):
         return not ctx.phase.finished
 
     def terminate(self, ctx: Context) -> None:
-        self.leg = None
+        self.route = None
         # whatever interrupted us moved the robot: decide afresh
         self.state = self.State.FINDING
 
@@ -74,43 +74,58 @@ class ExploreLabyrinth(Behaviour):
 
     def _moving(self, ctx: Context) -> WheelTargets:
         assert self.next_cell is not None and self.from_cell is not None
-        if self.leg is None:
-            self.leg = Leg(ctx.centre(self.from_cell), ctx.centre(self.next_cell))
+        if self.route is None:
+            self.route = RouteDriver(
+                [ctx.centre(self.from_cell), ctx.centre(self.next_cell)],
+                ctx.geometry.cell_m / 2,
+                start=ctx.pose,
+                rejoin_m=ctx.config.motion.rejoin_m,
+            )
         elif ctx.phase is Phase.SEARCHING:
             self._look_ahead(ctx)
-        targets = self.leg.step(ctx.pose, ctx.motion, ctx.omega, ctx.speed)
-        if self.leg.phase is LegPhase.ARRIVED:
-            self.leg = None
+        targets = self.route.step(
+            ctx.pose,
+            ctx.motion,
+            wheel_base_m=ctx.config.robot.wheel_base_m,
+            omega=ctx.omega,
+            speed_mps=ctx.speed,
+        )
+        if self.route.arrived:
+            self.route = None
             self.state = self.State.FINDING
             return STOP
         return targets
 
     def _look_ahead(self, ctx: Context) -> None:
-        """Drive on through the cell being entered when a stop there would only say "straight on".
+        """Drive on from the cell being entered when a stop there would only pick the next cell.
 
         Stopped at ``next_cell``, finding would first look at its unknown
-        sides and then step into an unvisited neighbour, straight on first.
-        Once the looks on the approach have decided every side, and straight
-        on is open into an unvisited cell, that decision is already known:
-        the leg is extended and the robot keeps its speed.  (Turning into a
-        side cell on the move was tried and lost more than it gained: the
-        side looks of the next cell need the robot squarely on the grid line,
-        which it is not yet just after a corner.)
+        sides and then step into an unvisited neighbour: straight on first,
+        then left, then right.  Once the looks on the approach have decided
+        every side, that choice is already known, so the route is extended
+        (straight on) or given a corner, taken on the half-cell arc
+        (``behaviours.explore_corners``), while the robot still has room for
+        it.  A dead end, a U-turn or a route elsewhere still stops there.
         """
-        assert self.next_cell is not None and self.leg is not None
+        assert self.next_cell is not None and self.route is not None
         gmap, nxt = ctx.map, self.next_cell
         direction = self.direction
         assert direction is not None
         if gmap.undefined_sides(nxt) or ctx.cell == nxt:
             return  # a look is needed there, or we are already in it: decide when stopped
-        ahead = direction.step(nxt)
-        if (
-            gmap.passable(nxt, direction)
-            and gmap.contains(ahead)
-            and gmap.cell_state(ahead) is EdgeState.UNDEFINED
-        ):
-            self.next_cell = ahead
-            self.leg.extend(ctx.centre(ahead))
+        turns = ctx.config.behaviours.explore_corners and self.route.room_for_corner(
+            ctx.pose, ctx.motion, ctx.config.robot.wheel_base_m
+        )
+        for side in (direction, direction.left, direction.right) if turns else (direction,):
+            step = side.step(nxt)
+            if (
+                gmap.passable(nxt, side)
+                and gmap.contains(step)
+                and gmap.cell_state(step) is EdgeState.UNDEFINED
+            ):
+                self.route.append(ctx.centre(step))
+                self.next_cell, self.direction = step, side
+                return
 
     def _discovering(self, ctx: Context) -> WheelTargets:
         assert self.side is not None

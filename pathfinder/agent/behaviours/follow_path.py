@@ -107,7 +107,9 @@ class FollowPath(Behaviour):
             self.state, self.detail = self.State.CENTRING, f"centring in {here}"
         else:
             self.state, self.detail = self.State.DRIVING, f"{here}→{cells[-1]}"
-        self.driver = RouteDriver(points, ctx.geometry.cell_m / 2)
+        self.driver = RouteDriver(
+            points, ctx.geometry.cell_m / 2, start=ctx.pose, rejoin_m=ctx.config.motion.rejoin_m
+        )
         self._built_for = (ctx.path_version, here)
         self._checked = None
         return True
