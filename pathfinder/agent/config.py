@@ -198,6 +198,12 @@ class BehaviourConfig(ConfigModel):
         True,
         description="exploring, turn into a side cell on the move when its walls are known",
     )
+    explore_turn_cost: float = Field(
+        1.0,
+        ge=0,
+        description="choosing where to explore or prove next, a 90° turn costs this many cells "
+        "(the next frontier is the nearest in travel time, not in cells)",
+    )
     turn_cost: float = Field(0.0, ge=0, description="extra path cost per 90° turn, in cells")
     searching: tuple[str, ...] = Field(
         default=(

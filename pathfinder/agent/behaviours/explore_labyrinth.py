@@ -169,7 +169,7 @@ class ExploreLabyrinth(Behaviour):
             [here],
             self._frontier(ctx, lambda _c: True),
             heading=ctx.heading,
-            turn_cost=ctx.config.behaviours.turn_cost,
+            turn_cost=ctx.config.behaviours.explore_turn_cost,  # nearest in time, not in cells
         )
         if route is None:
             ctx.phase = Phase.EXHAUSTED
@@ -184,7 +184,8 @@ class ExploreLabyrinth(Behaviour):
         here = ctx.cell
         target = ctx.target_cell
         assert target is not None
-        turn_cost = ctx.config.behaviours.turn_cost
+        turn_cost = ctx.config.behaviours.turn_cost  # the proof compares routes home by length
+        travel = ctx.config.behaviours.explore_turn_cost  # legs the robot drives: by time
         proof = prove_route(gmap, [target], turn_cost=turn_cost)
         if ctx.proof is None and proof.proven:
             ctx.proof = ProofStatus.COMPLETE if self._proof_started else ProofStatus.NOT_NEEDED
@@ -195,7 +196,7 @@ class ExploreLabyrinth(Behaviour):
                 ctx.log(f"route home {ctx.proof.value}: {proof.known.moves} cells")
                 ctx.phase = Phase.RETURNING
                 return STOP
-            route = path_between(gmap, here, target, heading=ctx.heading, turn_cost=turn_cost)
+            route = path_between(gmap, here, target, heading=ctx.heading, turn_cost=travel)
             if route is not None:
                 ctx.set_path(list(route.cells[1:]) or [target], "to target")
             return STOP
@@ -219,7 +220,7 @@ class ExploreLabyrinth(Behaviour):
                 return c in cells
             return any(cc == c for (cc, _h) in wanted)
 
-        route = shortest_path(gmap, [here], goal, heading=ctx.heading, turn_cost=turn_cost)
+        route = shortest_path(gmap, [here], goal, heading=ctx.heading, turn_cost=travel)
         if route is not None and not self._fits(ctx, route.cells, proof.known):
             ctx.proof = ProofStatus.CUT_SHORT
             ctx.log(
@@ -230,7 +231,11 @@ class ExploreLabyrinth(Behaviour):
         if route is None or route.moves == 0:
             # nothing on the optimistic route is reachable yet: explore anything
             route = shortest_path(
-                gmap, [here], self._frontier(ctx, lambda _c: True), heading=ctx.heading
+                gmap,
+                [here],
+                self._frontier(ctx, lambda _c: True),
+                heading=ctx.heading,
+                turn_cost=travel,
             )
             if route is None:
                 # Nothing left to explore that the robot can reach: no route it
