@@ -341,8 +341,11 @@ def is_shortest(r: Run) -> bool:
 def phase_time(r: Run, phase: str) -> float | None:
     """Robot seconds spent in one phase, from whichever fields the checkout reports."""
     times = r.get("phase_times_s") or r.get("phase_times") or {}
+    aliases = {"searching": "to_target_s", "proving": "proving_s", "returning": "return_s"}
     if phase in times:
         return times[phase]
+    if aliases.get(phase) in times:
+        return times[aliases[phase]]
     if f"{phase}_s" in r:
         return r[f"{phase}_s"]
     if phase == "searching":

@@ -144,9 +144,15 @@ class LocaliserConfig(ConfigModel):
     """The wall-based pose corrector that feeds CorrectPosition and the filter offsets."""
 
     enabled: bool = True
-    sigma_per_m: float = Field(0.01, description="position drift σ added per metre travelled")
+    sigma_per_m: float = Field(
+        0.02, description="position drift σ added per metre travelled (slip at speed)"
+    )
     sigma_theta_per_rad: float = Field(0.06, description="heading drift σ per radian turned")
-    sigma_theta_per_m: float = Field(0.03, description="heading drift σ per metre travelled")
+    sigma_theta_per_m: float = Field(
+        0.06,
+        description="heading drift σ per metre travelled: a 0.5 % wheel mismatch alone turns "
+        "the heading 1.6° a metre, and long straights at speed must not outrun the walls",
+    )
     ir_sigma_m: float = Field(0.006, description="σ of one IR range at short distance")
     ir_sigma_rel: float = Field(0.03, description="extra σ per metre of range")
     max_range_m: float = Field(0.42, description="only walls nearer than this are used")
