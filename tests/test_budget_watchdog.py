@@ -12,7 +12,9 @@ from pathfinder.agent.behaviours.blackboard import Phase, ProofStatus
 from pathfinder.agent.behaviours.explore_labyrinth import ExploreLabyrinth
 from pathfinder.agent.behaviours.recover import Recover
 from pathfinder.agent.config import AgentConfig, BudgetConfig, WatchdogConfig
+from pathfinder.agent.planner import prove_route
 from pathfinder.agent.step import Agent
+from pathfinder.agent.survey import FRONT, SIDE
 from pathfinder.arena import Arena
 from pathfinder.types import EdgeState, Heading
 
@@ -167,3 +169,38 @@ def test_budget_status_says_what_a_competitor_wants_to_know(limit):
     assert status["limit_s"] == limit
     assert status["left_s"] == (None if limit is None else 26.0)
     assert status["recoveries"] == 0 and status["proof"] is None
+
+
+class TestGlancedWalls:
+    def test_a_wall_only_glanced_at_is_looked_at_again_before_giving_up(self):
+        """The only way on is a wall the moving looks decided: look at it, do not give up."""
+        ctx = context(at((0, 0), Heading.N), size=(2, 1))
+        gmap = ctx.map
+        gmap.set_connection((0, 0), Heading.E, EdgeState.OCCUPIED, SIDE)  # a glance
+        b = ExploreLabyrinth()
+        b.execute(ctx)
+        assert ctx.phase is not Phase.EXHAUSTED
+        assert b.state is ExploreLabyrinth.State.DISCOVERING and b.side is Heading.E
+        # a front look confirms it: now, and only now, the search is over
+        gmap.set_connection((0, 0), Heading.E, EdgeState.OCCUPIED, FRONT)
+        b.execute(ctx)
+        b.execute(ctx)
+        assert ctx.phase is Phase.EXHAUSTED
+
+    def test_a_careful_proof_counts_glanced_walls_as_possibly_open(self):
+        # 2x2, home (0, 0), target (1, 0): the way round is open, the direct side a wall
+        def maze(direct_confidence: int):
+            ctx = context(at((0, 0), Heading.N), size=(2, 2))
+            for cell in ctx.map.cells():
+                ctx.map.visit(cell)
+            for cell, side in (((0, 0), Heading.N), ((0, 1), Heading.E), ((1, 1), Heading.S)):
+                ctx.map.set_connection(cell, side, EdgeState.FREE, FRONT)
+            ctx.map.set_connection((0, 0), Heading.E, EdgeState.OCCUPIED, direct_confidence)
+            return ctx.map
+
+        looked = maze(FRONT)
+        assert prove_route(looked, [(1, 0)], doubt_below=FRONT).proven  # seen squarely: a wall
+        glanced = maze(SIDE)
+        assert prove_route(glanced, [(1, 0)]).proven  # the quick proof believes the glance
+        careful = prove_route(glanced, [(1, 0)], doubt_below=FRONT)
+        assert not careful.proven and careful.optimistic.moves == 1  # the careful one looks

@@ -210,6 +210,11 @@ class BehaviourConfig(ConfigModel):
         description="choosing where to explore or prove next, a 90° turn costs this many cells "
         "(the next frontier is the nearest in travel time, not in cells)",
     )
+    proof_checks_glances: bool = Field(
+        False,
+        description="the proof front-looks at every wall seen only on the move that would "
+        "otherwise allow a shorter route (safer, much slower)",
+    )
     turn_cost: float = Field(0.0, ge=0, description="extra path cost per 90° turn, in cells")
     searching: tuple[str, ...] = Field(
         default=(

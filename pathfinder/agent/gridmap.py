@@ -65,9 +65,19 @@ class GridMap:
     def undefined_sides(self, cell: Cell) -> list[Heading]:
         return [h for h in Heading if self.connection(cell, h) is _U]
 
-    def passable(self, cell: Cell, side: Heading, optimistic: bool = False) -> bool:
+    def passable(
+        self, cell: Cell, side: Heading, optimistic: bool = False, doubt_below: int = 0
+    ) -> bool:
+        """Open as known; or, ``optimistic``, possibly open: unknown, or a wall seen with a
+        confidence below ``doubt_below`` (a glance that might have been wrong)."""
         state = self.connection(cell, side)
-        return state is _F or (optimistic and state is _U)
+        if state is _F or (optimistic and state is _U):
+            return True
+        return optimistic and state is _O and self.confidence(cell, side) < doubt_below
+
+    def doubtful(self, cell: Cell, side: Heading, below: int) -> bool:
+        """A wall, but seen only with a confidence below ``below``."""
+        return self.connection(cell, side) is _O and self.confidence(cell, side) < below
 
     def visited(self) -> list[Cell]:
         return [c for c in self.cells() if self.cell_state(c) is _F]

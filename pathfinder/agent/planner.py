@@ -38,6 +38,7 @@ def shortest_path(
     heading: Heading | None = None,
     optimistic: bool = False,
     turn_cost: float = 0.0,
+    doubt_below: int = 0,
 ) -> Path | None:
     """Cheapest path from any source to any goal cell, or None if there is none."""
     counter = itertools.count()
@@ -56,7 +57,7 @@ def shortest_path(
         if is_goal(cell):
             return _unwind(parent, (cell, h), cost, turns)
         for side in Heading:
-            if not gmap.passable(cell, side, optimistic):
+            if not gmap.passable(cell, side, optimistic, doubt_below):
                 continue
             nxt = side.step(cell)
             if not gmap.contains(nxt):
@@ -137,13 +138,19 @@ class Proof:
         )
 
 
-def prove_route(gmap: GridMap, targets: Iterable[Cell], *, turn_cost: float = 0.0) -> Proof:
-    """Compare the route home from the target area with unknowns closed and open."""
+def prove_route(
+    gmap: GridMap, targets: Iterable[Cell], *, turn_cost: float = 0.0, doubt_below: int = 0
+) -> Proof:
+    """Compare the route home from the target area with unknowns closed and open.
+
+    With ``doubt_below``, walls seen with less confidence count as possibly
+    open too, so a proof never rests on a glance that might have been wrong.
+    """
     sources = list(targets)
     home = gmap.start.__eq__
     search = shortest_path if turn_cost else _breadth_first  # cells only: a plain BFS suffices
     known = search(gmap, sources, home)
-    optimistic = search(gmap, sources, home, optimistic=True)
+    optimistic = search(gmap, sources, home, optimistic=True, doubt_below=doubt_below)
     return Proof(known, optimistic)
 
 
@@ -153,6 +160,7 @@ def _breadth_first(
     is_goal: Callable[[Cell], bool],
     *,
     optimistic: bool = False,
+    doubt_below: int = 0,
 ) -> Path | None:
     """Fewest moves, no turn tie-break: what a proof compares, at a quarter of the states."""
     parent: dict[Cell, Cell | None] = {}
@@ -170,7 +178,11 @@ def _breadth_first(
             return Path(tuple(cells), float(len(cells) - 1), _turns(cells))
         for side in Heading:
             nxt = side.step(cell)
-            if nxt not in parent and gmap.passable(cell, side, optimistic) and gmap.contains(nxt):
+            if (
+                nxt not in parent
+                and gmap.passable(cell, side, optimistic, doubt_below)
+                and gmap.contains(nxt)
+            ):
                 parent[nxt] = cell
                 queue.append(nxt)
     return None

@@ -130,8 +130,11 @@ class ExploreLabyrinth(Behaviour):
     def _discovering(self, ctx: Context) -> WheelTargets:
         assert self.side is not None
         cell = ctx.cell
-        if ctx.map.connection(cell, self.side) is not EdgeState.UNDEFINED:
-            self.state = self.State.FINDING
+        state = ctx.map.connection(cell, self.side)
+        if state is EdgeState.FREE or (
+            state is EdgeState.OCCUPIED and not ctx.map.doubtful(cell, self.side, FRONT)
+        ):
+            self.state = self.State.FINDING  # known for sure now (a glanced-at wall is looked at)
             return STOP
         targets, aligned = rotate_in_place(ctx.pose.theta, self.side.angle, ctx.motion)
         if not aligned:
@@ -172,6 +175,19 @@ class ExploreLabyrinth(Behaviour):
             turn_cost=ctx.config.behaviours.explore_turn_cost,  # nearest in time, not in cells
         )
         if route is None:
+            # Before giving up, look again at every wall only glanced at on the move that
+            # shuts off cells never visited: one misread wall must not end the search.
+            doubt = self._doubtful_walls(ctx)
+            if doubt:
+                mine = [h for (c, h) in doubt if c == here]
+                if mine:
+                    return self._discover(ctx, _prefer(ctx.heading, mine))
+                cells = {c for (c, _h) in doubt}
+                route = shortest_path(gmap, [here], cells.__contains__, heading=ctx.heading)
+                if route is not None:
+                    ctx.set_path(list(route.cells[1:]), "verify")
+                    return STOP
+        if route is None:
             ctx.phase = Phase.EXHAUSTED
             ctx.log("ExploreLabyrinth: everything reachable is explored and no target was found")
             self.state = self.State.EXHAUSTED
@@ -186,7 +202,12 @@ class ExploreLabyrinth(Behaviour):
         assert target is not None
         turn_cost = ctx.config.behaviours.turn_cost  # the proof compares routes home by length
         travel = ctx.config.behaviours.explore_turn_cost  # legs the robot drives: by time
-        proof = prove_route(gmap, [target], turn_cost=turn_cost)
+        # With ``behaviours.proof_checks_glances`` a proof never rests on a wall only
+        # glanced at on the move: it looks at each such wall that would otherwise allow a
+        # shorter route.  Off by default: on the example mazes it more than doubled the
+        # robot time, and the moving looks' voting keeps those walls right.
+        certain = FRONT if ctx.config.behaviours.proof_checks_glances else 0
+        proof = prove_route(gmap, [target], turn_cost=turn_cost, doubt_below=certain)
         if ctx.proof is None and proof.proven:
             ctx.proof = ProofStatus.COMPLETE if self._proof_started else ProofStatus.NOT_NEEDED
         self._proof_started = True
@@ -206,6 +227,7 @@ class ExploreLabyrinth(Behaviour):
             (a, Heading.between(a, b))
             for a, b in itertools.pairwise(on_route)
             if gmap.connection(a, Heading.between(a, b)) is EdgeState.UNDEFINED
+            or gmap.doubtful(a, Heading.between(a, b), certain)
         }
         wanted |= {(b, h.opposite) for (a, h) in list(wanted) for b in [h.step(a)]}
         here_unknown = [
@@ -245,6 +267,20 @@ class ExploreLabyrinth(Behaviour):
                 return STOP
         ctx.set_path(list(route.cells[1:]) or [here], "prove")
         return STOP
+
+    @staticmethod
+    def _doubtful_walls(ctx: Context) -> list[tuple[Cell, Heading]]:
+        """Walls seen only on the move between a visited cell and one never visited."""
+        gmap = ctx.map
+        return [
+            (c, h)
+            for c in gmap.cells()
+            if gmap.cell_state(c) is EdgeState.FREE
+            for h in Heading
+            if gmap.contains(h.step(c))
+            and gmap.cell_state(h.step(c)) is EdgeState.UNDEFINED
+            and gmap.doubtful(c, h, FRONT)
+        ]
 
     @staticmethod
     def _fits(ctx: Context, leg: tuple[Cell, ...], home: Path | None) -> bool:
