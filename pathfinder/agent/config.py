@@ -259,7 +259,7 @@ class BudgetConfig(ConfigModel):
     )
     margin_s: float = Field(5.0, ge=0, description="kept in reserve beyond the estimates")
     estimate_factor: float = Field(
-        1.15, ge=1, description="route time estimates are stretched by this (err on the slow side)"
+        1.4, ge=1, description="route time estimates are stretched by this (err on the slow side)"
     )
 
 

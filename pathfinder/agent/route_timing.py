@@ -29,6 +29,7 @@ class RouteTimer:
     brake_mps2: float  # what the braking profiles plan with
     half_base_m: float
     turn_max_mps: float  # wheel speed of a fast in-place turn
+    corner_mps: float  # round a corner's half-cell arc
     factor: float
 
     @classmethod
@@ -44,6 +45,7 @@ class RouteTimer:
             brake_mps2=accel * motion.brake_share,
             half_base_m=robot.wheel_base_m / 2,
             turn_max_mps=motion.rotate_max / units_per_mps,
+            corner_mps=motion.corner_speed / units_per_mps,
             factor=budget.estimate_factor,
         )
 
@@ -74,23 +76,36 @@ class RouteTimer:
     def route_s(self, cells: Sequence[Cell], heading: Heading | None = None) -> float:
         """Seconds to drive ``cells`` (the first is where the robot is, facing ``heading``).
 
-        A route is driven as FollowPath drives it: each straight in one go,
-        rest to rest, with a turn on the spot before it when the robot faces
-        another way.
+        A route is driven as FollowPath drives it: a turn on the spot first if
+        the robot faces another way, then straights that brake only to the
+        corner speed, joined by quarter circles of half a cell taken at that
+        speed; a U-turn stops and turns on the spot.
         """
         if len(cells) < 2:
             return 0.0
+        steps = [Heading.between(a, b) for a, b in itertools.pairwise(cells)]
         total = 0.0
-        facing = heading
-        run = 0
-        for a, b in itertools.pairwise(cells):
-            step = Heading.between(a, b)
-            if step is not facing:
-                total += self.straight_s(run * self.cell_m)
-                run = 0
-                if facing is not None:
-                    total += self.turn_s(2 if step is facing.opposite else 1)
-            facing = step
-            run += 1
-        total += self.straight_s(run * self.cell_m)
+        if heading is not None and steps[0] is not heading:
+            total += self.turn_s(2 if steps[0] is heading.opposite else 1)
+        runs: list[list] = []  # [cells, heading]
+        for step in steps:
+            if runs and runs[-1][1] is step:
+                runs[-1][0] += 1
+            else:
+                runs.append([1, step])
+        half = self.cell_m / 2
+        v_in = 0.0
+        for i, (length, step) in enumerate(runs):
+            last = i == len(runs) - 1
+            u_turn = not last and runs[i + 1][1] is step.opposite
+            corner_after = not last and not u_turn
+            corner_before = v_in > 0
+            distance = length * self.cell_m - half * (corner_before + corner_after)
+            v_out = self.corner_mps if corner_after else 0.0
+            total += self.straight_s(max(0.0, distance), v_in, v_out)
+            if u_turn:
+                total += self.turn_s(2)
+            elif corner_after:
+                total += (math.pi / 2 * half) / self.corner_mps
+            v_in = v_out
         return total * self.factor
