@@ -1,0 +1,336 @@
+"""The robot's side of a CiberRato simulator: an asyncio UDP client.
+
+The simulator never waits for its robots: it sends ``Measures`` every cycle
+and applies whatever ``Actions`` arrived before the next one.  So the client
+answers each ``Measures`` with exactly one ``Actions`` as soon as the agent has
+decided (``run``), keeps no backlog (a slow agent loses the oldest Measures,
+counted), and treats a second without ``Measures`` as a lost link, the same
+way the serial transport treats a silent robot.
+
+Time-outs (registration retries, silence) are measured on an injected
+``Clock`` so tests can move time instead of waiting for it.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import collections
+import time
+from collections.abc import Awaitable, Callable
+from dataclasses import dataclass, replace
+from typing import cast
+
+from pathfinder.ciberrato.config import ClientConfig
+from pathfinder.ciberrato.protocol import (
+    START,
+    VIEW,
+    Actions,
+    Measures,
+    ProtocolError,
+    Reply,
+    ReplyStatus,
+    RobotStatus,
+    SimParameters,
+    parse_message,
+    registration,
+)
+from pathfinder.clock import Clock, MonotonicClock
+
+Address = tuple[str, int]
+
+
+class CiberRatoError(Exception):
+    """The simulator at ``host:port`` cannot be used; the CLI exits 2 with this text."""
+
+
+class RegistrationRefused(CiberRatoError):
+    pass
+
+
+class NoSimulator(CiberRatoError):
+    pass
+
+
+class LinkLost(CiberRatoError):
+    """No Measures for ``lost_after_s``: the run pauses with the motors at zero."""
+
+
+@dataclass(slots=True)
+class ClientStats:
+    """Counters a run's summary shows; every dropped datagram lands in one of them."""
+
+    registrations_sent: int = 0
+    measures: int = 0
+    actions: int = 0
+    garbage: int = 0
+    unexpected: int = 0
+    oversize: int = 0
+    dropped_measures: int = 0
+    auto_answered: int = 0
+    missed_cycles: int = 0
+    repeated_cycles: int = 0
+    viewer_messages: int = 0
+    lost: int = 0
+
+
+class _Endpoint(asyncio.DatagramProtocol):
+    """Hands every datagram to its owner with its arrival stamp; parsing happens there."""
+
+    def __init__(self, on_datagram: Callable[[bytes, Address, int], None]) -> None:
+        self._on_datagram = on_datagram
+        self.transport: asyncio.DatagramTransport | None = None
+
+    def connection_made(self, transport: asyncio.BaseTransport) -> None:
+        # The selector loop's datagram transport does not subclass DatagramTransport.
+        self.transport = cast(asyncio.DatagramTransport, transport)
+
+    def datagram_received(self, data: bytes, addr: Address) -> None:
+        self._on_datagram(data, addr, time.perf_counter_ns())
+
+    def error_received(self, exc: Exception) -> None:
+        # Port-unreachable before the simulator binds: the registration retry covers it.
+        pass
+
+
+class CiberRatoClient:
+    """One registered robot (and optionally a viewer that starts the simulation).
+
+    ``latency_sink`` receives, for each Actions sent, the nanoseconds from the
+    arrival of the Measures it answers to the moment it left the socket.
+    """
+
+    def __init__(
+        self,
+        config: ClientConfig | None = None,
+        *,
+        clock: Clock | None = None,
+        latency_sink: Callable[[int], None] | None = None,
+    ) -> None:
+        self.config = config or ClientConfig()
+        self.clock = clock or MonotonicClock()
+        self.latency_sink = latency_sink
+        self.stats = ClientStats()
+        self.parameters: SimParameters | None = None
+        self.robot_address: Address | None = None
+        self.viewer_address: Address | None = None
+        self.status: RobotStatus | None = None
+        self.last_time: int | None = None
+        self._robot: _Endpoint | None = None
+        self._viewer: _Endpoint | None = None
+        self._replies: asyncio.Queue[tuple[Reply, Address]] = asyncio.Queue()
+        self._viewer_replies: asyncio.Queue[tuple[Reply, Address]] = asyncio.Queue()
+        self._measures: collections.deque[Measures] = collections.deque()
+        self._arrived = asyncio.Event()
+        self._unanswered: Measures | None = None
+
+    @property
+    def where(self) -> str:
+        return f"{self.config.host}:{self.config.port}"
+
+    # -- life -------------------------------------------------------------------------------
+
+    async def __aenter__(self) -> CiberRatoClient:
+        await self.open()
+        return self
+
+    async def __aexit__(self, *exc: object) -> None:
+        self.close()
+
+    async def open(self) -> SimParameters:
+        """Register the robot; with ``start_sim`` also a viewer, then send Start."""
+        parameters = await self.register()
+        if self.config.start_sim:
+            await self.register_viewer()
+            self.start_simulation()
+        return parameters
+
+    def close(self) -> None:
+        for endpoint in (self._robot, self._viewer):
+            if endpoint is not None and endpoint.transport is not None:
+                endpoint.transport.close()
+        self._robot = self._viewer = None
+
+    async def _endpoint(self, on_datagram: Callable[[bytes, Address, int], None]) -> _Endpoint:
+        loop = asyncio.get_running_loop()
+        _, protocol = await loop.create_datagram_endpoint(
+            lambda: _Endpoint(on_datagram), local_addr=("0.0.0.0", 0)
+        )
+        return protocol
+
+    async def _register(
+        self, endpoint: _Endpoint, message: bytes, replies: asyncio.Queue[tuple[Reply, Address]]
+    ) -> tuple[Reply, Address]:
+        """Send ``message`` every ``register_retry_s`` until a reply or the time-out."""
+        assert endpoint.transport is not None
+        target = (self.config.host, self.config.port)
+        deadline = self.clock.now() + self.config.register_timeout_s
+        while True:
+            endpoint.transport.sendto(message, target)
+            self.stats.registrations_sent += 1
+            wait = min(self.config.register_retry_s, deadline - self.clock.now())
+            got = asyncio.ensure_future(replies.get())
+            tick = asyncio.ensure_future(self.clock.sleep(wait))
+            try:
+                await asyncio.wait({got, tick}, return_when=asyncio.FIRST_COMPLETED)
+            finally:
+                tick.cancel()
+                if not got.done():
+                    got.cancel()
+            if got.done() and not got.cancelled():
+                return got.result()
+            if self.clock.now() >= deadline:
+                raise NoSimulator(
+                    f"no CiberRato simulator answered at {self.where} within "
+                    f"{self.config.register_timeout_s:g} s ({self.stats.registrations_sent} "
+                    f"registrations sent); is it running on that port?"
+                )
+
+    async def register(self) -> SimParameters:
+        if self._robot is None:
+            self._robot = await self._endpoint(self._on_robot_datagram)
+        message = registration(self.config.robot_id, self.config.robot_name, self.config.ir_angles)
+        reply, address = await self._register(self._robot, message, self._replies)
+        if reply.status is ReplyStatus.REFUSED or reply.parameters is None:
+            raise RegistrationRefused(
+                f"the CiberRato simulator at {self.where} refused robot Id "
+                f"{self.config.robot_id} ({self.config.robot_name!r}): the grid position is "
+                f"taken or does not exist"
+            )
+        self.robot_address = address
+        self.parameters = reply.parameters
+        return reply.parameters
+
+    async def register_viewer(self) -> None:
+        if self._viewer is None:
+            self._viewer = await self._endpoint(self._on_viewer_datagram)
+        reply, address = await self._register(self._viewer, VIEW, self._viewer_replies)
+        if reply.status is not ReplyStatus.OK:
+            raise RegistrationRefused(f"the CiberRato simulator at {self.where} refused a viewer")
+        self.viewer_address = address
+
+    def start_simulation(self) -> None:
+        """Send Start to the viewer port; it takes effect at the end of the next cycle."""
+        if self._viewer is None or self._viewer.transport is None or not self.viewer_address:
+            raise CiberRatoError("Start goes through a viewer: call register_viewer first")
+        self._viewer.transport.sendto(START, self.viewer_address)
+
+    # -- inbound ----------------------------------------------------------------------------
+
+    def _parse(self, data: bytes) -> Reply | Measures | RobotStatus | None:
+        if len(data) > self.config.max_datagram_bytes:
+            self.stats.oversize += 1
+            return None
+        try:
+            return parse_message(data)
+        except ProtocolError:
+            self.stats.garbage += 1
+            return None
+
+    def _on_robot_datagram(self, data: bytes, addr: Address, stamp_ns: int) -> None:
+        message = self._parse(data)
+        if message is None:
+            return
+        if isinstance(message, Reply):
+            if self.robot_address is None:
+                self._replies.put_nowait((message, addr))
+            else:
+                self.stats.unexpected += 1
+            return
+        if not isinstance(message, Measures) or self.robot_address is None:
+            self.stats.unexpected += 1
+            return
+        if addr[1] != self.robot_address[1]:
+            self.stats.unexpected += 1  # only our port on the simulator speaks for our robot
+            return
+        self.stats.measures += 1
+        if self.last_time is not None:
+            if message.time > self.last_time + 1:
+                self.stats.missed_cycles += message.time - self.last_time - 1
+            elif message.time == self.last_time and message.time > 0:
+                self.stats.repeated_cycles += 1
+        self.last_time = message.time
+        if len(self._measures) >= self.config.measures_queue:
+            self._measures.popleft()
+            self.stats.dropped_measures += 1
+        self._measures.append(_stamped(message, stamp_ns))
+        self._arrived.set()
+
+    def _on_viewer_datagram(self, data: bytes, addr: Address, stamp_ns: int) -> None:
+        message = self._parse(data)
+        if message is None:
+            return
+        if isinstance(message, Reply) and self.viewer_address is None:
+            self._viewer_replies.put_nowait((message, addr))
+        elif isinstance(message, RobotStatus):
+            self.stats.viewer_messages += 1
+            if message.robot_id == self.config.robot_id or self.config.robot_id == 0:
+                self.status = message
+        else:
+            self.stats.unexpected += 1
+
+    # -- the cycle --------------------------------------------------------------------------
+
+    async def next_measures(self) -> Measures:
+        """The oldest waiting Measures; ``LinkLost`` after ``lost_after_s`` of silence.
+
+        A Measures the caller never answered gets an empty ``<Actions/>`` (the
+        simulator keeps its last inputs), so there is still one Actions per Measures.
+        """
+        if self._unanswered is not None:
+            self.stats.auto_answered += 1
+            self.send_actions(Actions())
+        if not self._measures:
+            self._arrived.clear()
+            got = asyncio.ensure_future(self._arrived.wait())
+            tick = asyncio.ensure_future(self.clock.sleep(self.config.lost_after_s))
+            try:
+                await asyncio.wait({got, tick}, return_when=asyncio.FIRST_COMPLETED)
+            finally:
+                tick.cancel()
+                got.cancel()
+            if not self._measures:
+                self.stats.lost += 1
+                raise LinkLost(
+                    f"no Measures from the CiberRato simulator at {self.where} for "
+                    f"{self.config.lost_after_s:g} s"
+                )
+        measures = self._measures.popleft()
+        self._unanswered = measures
+        return measures
+
+    def send_actions(self, actions: Actions) -> None:
+        """Answer the Measures last returned by ``next_measures``; once per Measures."""
+        answered = self._unanswered
+        if answered is None:
+            raise CiberRatoError("one Actions per Measures: this one is already answered")
+        if self._robot is None or self._robot.transport is None or self.robot_address is None:
+            raise CiberRatoError(f"not registered with the CiberRato simulator at {self.where}")
+        self._unanswered = None
+        self._robot.transport.sendto(actions.encode(), self.robot_address)
+        self.stats.actions += 1
+        if self.latency_sink is not None and answered.received_ns:
+            self.latency_sink(time.perf_counter_ns() - answered.received_ns)
+
+    async def run(
+        self,
+        decide: Callable[[Measures], Awaitable[Actions] | Actions],
+        *,
+        until: Callable[[Measures], bool] | None = None,
+    ) -> Measures:
+        """Answer each Measures with ``decide``'s Actions until ``until`` holds; return it."""
+        while True:
+            measures = await self.next_measures()
+            decision = decide(measures)
+            if not isinstance(decision, Actions):
+                decision = await decision
+            self.send_actions(decision)
+            if until is not None and until(measures):
+                return measures
+
+    async def wait_for_start(self) -> Measures:
+        """Hold the motors still until a Measures shows the Start button (the run has begun)."""
+        return await self.run(lambda _m: Actions(0.0, 0.0), until=lambda m: m.start_button)
+
+
+def _stamped(measures: Measures, stamp_ns: int) -> Measures:
+    return replace(measures, received_ns=stamp_ns)

@@ -1,0 +1,94 @@
+"""Settings of the CiberRato client and of our CiberRato-compatible emulator.
+
+Defaults are the PathFinder competition's (Labs/PathFinder/PathFinderDefaultConfig.xml
+of the CiberRato tools), so an emulator started with no options behaves like the
+official simulator on a PathFinder lab.
+"""
+
+from __future__ import annotations
+
+from pydantic import BaseModel, ConfigDict, Field, field_validator
+
+from pathfinder.ciberrato.protocol import DEFAULT_IR_ANGLES, IR_SENSOR_COUNT, MAX_DATAGRAM_BYTES
+
+
+class ClientConfig(BaseModel):
+    """How the client finds, registers with and watches a simulator."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    host: str = Field("127.0.0.1", description="simulator address")
+    port: int = Field(6000, ge=1, le=65535, description="simulator main port")
+    robot_id: int = Field(1, ge=0, description="grid position; 0 = first free")
+    robot_name: str = Field("pathfinder", min_length=1, description="shown by viewers only")
+    ir_angles: tuple[float, ...] = Field(
+        DEFAULT_IR_ANGLES, description="IR mount angles, degrees from the heading, Ids 0…3"
+    )
+    start_sim: bool = Field(
+        False, description="register as a viewer too and send Start (headless runs)"
+    )
+    register_retry_s: float = Field(
+        0.25, gt=0, description="resend the registration this often: the simulator binds late"
+    )
+    register_timeout_s: float = Field(
+        10.0, gt=0, description="give up registering after this long (the bind takes 1–3 s)"
+    )
+    lost_after_s: float = Field(
+        1.0, gt=0, description="no Measures for this long = the link is lost"
+    )
+    max_datagram_bytes: int = Field(
+        MAX_DATAGRAM_BYTES, ge=512, description="bigger datagrams are counted and dropped"
+    )
+    measures_queue: int = Field(
+        4, ge=1, description="Measures waiting for the agent; older ones are dropped and counted"
+    )
+
+    @field_validator("ir_angles")
+    @classmethod
+    def _four_at_most(cls, value: tuple[float, ...]) -> tuple[float, ...]:
+        if not 1 <= len(value) <= IR_SENSOR_COUNT:
+            raise ValueError(f"give 1 to {IR_SENSOR_COUNT} IR angles, not {len(value)}")
+        return value
+
+
+class EmulatorConfig(BaseModel):
+    """The emulated simulator's parameters (the CiberRato ``Parameters`` it announces)."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    host: str = Field("127.0.0.1", description="address to listen on")
+    port: int = Field(6000, ge=0, le=65535, description="main port; 0 picks a free one")
+    sim_time: int = Field(5000, ge=1, description="run length in cycles")
+    cycle_ms: float = Field(50.0, ge=0, description="timer period when not in lockstep")
+    lockstep: bool = Field(
+        False, description="next cycle as soon as every robot has answered the last Measures"
+    )
+    lockstep_idle_s: float = Field(
+        1.0, gt=0, description="in lockstep, run a cycle anyway after this long without answers"
+    )
+    motors_noise: float = Field(1.5, ge=0, description="σ of the motor gain, percent")
+    obstacle_noise: float = Field(0.1, ge=0, description="σ added to an IR value")
+    compass_noise: float = Field(2.0, ge=0, description="σ of the compass, degrees")
+    line_sensor_true_prob: float = Field(
+        0.98, ge=0, le=1, description="chance a line-sensor bit is right"
+    )
+    gps: bool = Field(False, description="send GPS (off in PathFinder)")
+    gps_lin_noise: float = Field(0.5, ge=0, description="σ of GPS X and Y")
+    score_sensor: bool = Field(False, description="send <Score> in Measures")
+    collision_wall_penalty: float = Field(2.0, ge=0)
+    collision_robot_penalty: float = Field(2.0, ge=0)
+    start_on_register: bool = Field(
+        False, description="start when the first robot registers (no viewer Start needed)"
+    )
+    seed: int = Field(1, description="noise seed: same maze, seed, config → same run")
+
+    def without_noise(self) -> EmulatorConfig:
+        return self.model_copy(
+            update={
+                "motors_noise": 0.0,
+                "obstacle_noise": 0.0,
+                "compass_noise": 0.0,
+                "gps_lin_noise": 0.0,
+                "line_sensor_true_prob": 1.0,
+            }
+        )

@@ -1,0 +1,589 @@
+"""A CiberRato-compatible simulator of our own, so tests and CI need no GPL binary.
+
+It speaks the protocol of the real simulator (UDP, one XML document per
+datagram, a socket per client whose port is the reply's source port) and runs
+the CiberRato robot's published models (``physics``) and default scoring
+(``scoring``) on any lab our maze reader loads.  It is written from the
+protocol description in docs/ciberrato.md, not from the simulator's code.
+
+A cycle does what the real one does, in the same order: actions that arrived
+since the last cycle are already applied (the last value of each attribute
+wins), then, if running, Time += 1, motors, moves, collisions, sensors and
+scores; then Measures to every robot and one ``<Robot>`` status per robot to
+every viewer; Start/Stop and the end of the run take effect last.
+
+Two clocks drive it: every ``cycle_ms`` on a ``Clock`` (the real simulator's
+timer), or ``lockstep``, where a cycle runs as soon as every robot has
+answered the last Measures (or after ``lockstep_idle_s`` without answers,
+or at once when a registration or a viewer command arrives), so a whole run
+takes as long as its round trips.
+
+Not emulated: requestable sensors and latencies (PathFinder uses neither),
+the beacon sensor, ``Say`` relay, the viewer's LabReq/GridReq/Reset, and the
+real simulator's habit of stopping reading a robot's queue at a bad datagram.
+"""
+
+from __future__ import annotations
+
+import argparse
+import asyncio
+import contextlib
+import math
+import random
+import sys
+from collections.abc import Sequence
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import cast
+
+from defusedxml.ElementTree import ParseError
+from defusedxml.ElementTree import parse as parse_xml_file
+
+from pathfinder.ciberrato.config import EmulatorConfig
+from pathfinder.ciberrato.physics import Body, Lab, Physics
+from pathfinder.ciberrato.protocol import (
+    DEFAULT_IR_ANGLES,
+    IR_SENSOR_COUNT,
+    Leds,
+    Measures,
+    ProtocolError,
+    RobotRegistration,
+    RobotState,
+    RobotStatus,
+    SimParameters,
+    ViewerCommand,
+    encode_measures,
+    encode_reply,
+    encode_robot_status,
+    parse_actions,
+    parse_client_message,
+    parse_viewer_command,
+)
+from pathfinder.ciberrato.scoring import LedInputs, Scorer
+from pathfinder.clock import Clock, MonotonicClock
+from pathfinder.maze import Maze, MazeError
+from pathfinder.maze_files import load_maze
+from pathfinder.maze_xml import number, read_elements
+
+Address = tuple[str, int]
+
+
+@dataclass(frozen=True)
+class StartPose:
+    """A grid ``<Position>``: centre in units and heading in radians."""
+
+    x: float
+    y: float
+    theta: float
+
+
+def start_poses(maze: Maze, grid: Path | None) -> list[StartPose]:
+    """Every ``<Position>`` of a grid file (robot Id k starts at the k-th), else the maze's start.
+
+    The maze reader keeps only the first position; the emulator needs them all
+    because their count is the number of robots it accepts.
+    """
+    if grid is not None:
+        text = grid.read_text(encoding="utf-8")
+        source = str(grid)
+        poses = [
+            StartPose(
+                number(e, "X", source),
+                number(e, "Y", source),
+                math.radians(number(e, "Dir", source)),
+            )
+            for e in read_elements(text, source)
+            if e.tag == "Position" and e.depth == 1
+        ]
+        if poses:
+            return poses
+    x, y = maze.start
+    return [StartPose(2.0 * x + 1.0, 2.0 * y + 1.0, maze.heading.angle)]
+
+
+class _Socket(asyncio.DatagramProtocol):
+    def __init__(self, owner: Emulator, on_datagram: _Handler) -> None:
+        self.owner = owner
+        self.on_datagram = on_datagram
+        self.transport: asyncio.DatagramTransport | None = None
+
+    def connection_made(self, transport: asyncio.BaseTransport) -> None:
+        # The selector loop's datagram transport does not subclass DatagramTransport.
+        self.transport = cast(asyncio.DatagramTransport, transport)
+
+    def datagram_received(self, data: bytes, addr: Address) -> None:
+        self.on_datagram(data, addr)
+
+    def error_received(self, exc: Exception) -> None:
+        self.owner.stats.send_errors += 1
+
+    def send(self, data: bytes, addr: Address) -> None:
+        if self.transport is not None:
+            self.transport.sendto(data, addr)
+
+
+class _Handler:
+    def __call__(self, data: bytes, addr: Address) -> None: ...
+
+
+@dataclass
+class Robot:
+    """A registered robot: its body, latched inputs, score and the socket it talks on."""
+
+    robot_id: int
+    name: str
+    ir_angles: list[float]
+    body: Body
+    scorer: Scorer
+    address: Address
+    socket: _Socket | None = None
+    visiting: bool = False
+    returning: bool = False
+    end: bool = False
+    returning_sent: bool = False
+    answered: bool = False
+    removed: bool = False
+    wall_hit: bool = False
+    robot_hit: bool = False
+    actions: int = 0
+
+
+@dataclass
+class EmulatorStats:
+    registrations: int = 0
+    refusals: int = 0
+    garbage: int = 0
+    unsupported: int = 0
+    cycles: int = 0
+    measures_sent: int = 0
+    send_errors: int = 0
+
+
+@dataclass
+class Viewer:
+    address: Address
+    socket: _Socket
+
+
+@dataclass
+class _Pending:
+    start: bool = False
+    stop: bool = False
+    commands: list[ViewerCommand] = field(default_factory=list)
+
+
+class Emulator:
+    """The simulator: ``await open()`` binds the main port, ``run()`` drives the cycles."""
+
+    def __init__(
+        self,
+        maze: Maze,
+        config: EmulatorConfig | None = None,
+        *,
+        poses: Sequence[StartPose] | None = None,
+        clock: Clock | None = None,
+        lab_name: str | None = None,
+        grid_name: str | None = None,
+    ) -> None:
+        self.maze = maze
+        self.config = config or EmulatorConfig()
+        self.clock = clock or MonotonicClock()
+        self.lab = Lab.from_maze(maze)
+        self.poses = list(poses) if poses else start_poses(maze, None)
+        self.rng = random.Random(self.config.seed)
+        self.physics = Physics(
+            self.lab,
+            self.rng,
+            motors_noise=self.config.motors_noise,
+            obstacle_noise=self.config.obstacle_noise,
+            compass_noise=self.config.compass_noise,
+            line_true_prob=self.config.line_sensor_true_prob,
+        )
+        self.home_cells = maze.distances_from([maze.start])
+        self.gps_offset = (self.rng.uniform(0, 1000), self.rng.uniform(0, 1000))
+        self.parameters = SimParameters(
+            SimTime=self.config.sim_time,
+            CycleTime=round(self.config.cycle_ms),
+            CompassNoise=self.config.compass_noise,
+            ObstacleNoise=self.config.obstacle_noise,
+            MotorsNoise=self.config.motors_noise,
+            GPS=self.config.gps,
+            GPSLinNoise=self.config.gps_lin_noise,
+            ScoreSensor=self.config.score_sensor,
+            NBeacons=1,
+            CollisionWallPenalty=self.config.collision_wall_penalty,
+            CollisionRobotPenalty=self.config.collision_robot_penalty,
+            Lab=lab_name,
+            Grid=grid_name,
+        )
+        self.robots: dict[int, Robot] = {}
+        self.viewers: list[Viewer] = []
+        self.stats = EmulatorStats()
+        self.time = 0
+        self.running = False
+        self.started = False
+        self.stopped = True
+        self.finished = False
+        self._pending = _Pending()
+        self._main: _Socket | None = None
+        self._wake = asyncio.Event()
+        self._spare: list[_Socket] = []
+
+    # -- sockets ----------------------------------------------------------------------------
+
+    @property
+    def port(self) -> int:
+        if self._main is None or self._main.transport is None:
+            raise RuntimeError("the emulator is not open")
+        return int(self._main.transport.get_extra_info("sockname")[1])
+
+    async def _socket(self, handler: _Handler, port: int = 0) -> _Socket:
+        loop = asyncio.get_running_loop()
+        _, sock = await loop.create_datagram_endpoint(
+            lambda: _Socket(self, handler), local_addr=(self.config.host, port)
+        )
+        return sock
+
+    async def open(self) -> int:
+        """Bind the main port (``config.port``, 0 = any free one); returns the port."""
+        self._main = await self._socket(self._on_main, self.config.port)
+        return self.port
+
+    def close(self) -> None:
+        sockets = [self._main, *(r.socket for r in self.robots.values())]
+        sockets += [v.socket for v in self.viewers] + self._spare
+        for sock in sockets:
+            if sock is not None and sock.transport is not None:
+                sock.transport.close()
+        self._main = None
+
+    # -- registration -----------------------------------------------------------------------
+
+    def _on_main(self, data: bytes, addr: Address) -> None:
+        try:
+            message = parse_client_message(data)
+        except ProtocolError:
+            self.stats.garbage += 1  # the real simulator answers these with silence too
+            return
+        asyncio.get_running_loop().create_task(self._register(message, addr))
+
+    async def _register(self, message: object, addr: Address) -> None:
+        if isinstance(message, RobotRegistration):
+            robot_id = self._free_position(message)
+            if robot_id is None:
+                self.stats.refusals += 1
+                sock = await self._socket(self._ignore)
+                sock.send(encode_reply(None), addr)
+                self._spare.append(sock)
+                return
+            angles = [math.radians(a) for a in DEFAULT_IR_ANGLES]
+            for k, degrees in message.ir_angles.items():
+                if 0 <= k < IR_SENSOR_COUNT:
+                    angles[k] = math.radians(degrees)
+            pose = self.poses[robot_id - 1]
+            robot = Robot(
+                robot_id,
+                message.name,
+                angles,
+                Body(pose.x, pose.y, pose.theta),
+                Scorer(
+                    wall_penalty=self.config.collision_wall_penalty,
+                    robot_penalty=self.config.collision_robot_penalty,
+                ),
+                addr,
+            )
+            self.robots[robot_id] = robot
+            robot.socket = await self._socket(lambda d, a: self._on_actions(robot, d))
+            robot.socket.send(encode_reply(self.parameters), addr)
+            self.stats.registrations += 1
+            if self.config.start_on_register and not self.started:
+                self._pending.start = True
+        else:
+            viewer = Viewer(addr, await self._socket(self._on_viewer))
+            self.viewers.append(viewer)
+            viewer.socket.send(encode_reply(self.parameters), addr)
+        self._wake.set()
+
+    def _free_position(self, message: RobotRegistration) -> int | None:
+        if message.beacon:
+            return None  # our labs keep their beacon on the target, as PathFinder labs do
+        if message.robot_id == 0:
+            free = [k for k in range(1, len(self.poses) + 1) if k not in self.robots]
+            return free[0] if free else None
+        if message.robot_id > len(self.poses) or message.robot_id in self.robots:
+            return None
+        return message.robot_id
+
+    def _ignore(self, data: bytes, addr: Address) -> None:
+        pass
+
+    # -- inbound during the run -------------------------------------------------------------
+
+    def _on_actions(self, robot: Robot, data: bytes) -> None:
+        try:
+            request = parse_actions(data)
+        except ProtocolError:
+            self.stats.garbage += 1
+            return
+        body = robot.body
+        if request.left is not None:
+            body.in_left = request.left
+        if request.right is not None:
+            body.in_right = request.right
+        if request.visiting_led is not None:
+            robot.visiting = request.visiting_led
+        if request.returning_led is not None:
+            robot.returning = request.returning_led
+            robot.returning_sent = robot.returning_sent or request.returning_led
+        if request.end_led is not None:
+            robot.end = request.end_led
+        robot.actions += 1
+        robot.answered = True
+        if all(r.answered for r in self.robots.values() if not r.removed):
+            self._wake.set()
+
+    def _on_viewer(self, data: bytes, addr: Address) -> None:
+        try:
+            command = parse_viewer_command(data)
+        except ProtocolError:
+            self.stats.garbage += 1
+            return
+        if command is ViewerCommand.START:
+            self._pending.start = True
+        elif command is ViewerCommand.STOP:
+            self._pending.stop = True
+        else:
+            self.stats.unsupported += 1
+        self._wake.set()
+
+    # -- the cycle --------------------------------------------------------------------------
+
+    def step(self) -> None:
+        """One simulator cycle (see the module docstring for the order)."""
+        self.stats.cycles += 1
+        if self._pending.start and not self.finished:
+            # Start shows on the buttons in this cycle and moves the clock from the next one.
+            self.started, self.stopped = True, False
+        robots = [r for r in self.robots.values() if not r.removed]
+        if self.running:
+            self.time += 1
+            flags = self.physics.move([r.body for r in robots])
+            for robot, (wall, other) in zip(robots, flags, strict=True):
+                robot.wall_hit, robot.robot_hit = wall, other
+        measures = [self._measure(r, robots) for r in robots]
+        if self.running:
+            for robot in robots:
+                self._score(robot)
+        for robot, m in zip(robots, measures, strict=True):
+            if self.config.score_sensor:
+                m = _with_score(m, robot)
+            robot.answered = False
+            robot.returning_sent = False
+            if robot.socket is not None:
+                robot.socket.send(encode_measures(m), robot.address)
+                self.stats.measures_sent += 1
+        for viewer in self.viewers:
+            for robot in self.robots.values():
+                viewer.socket.send(encode_robot_status(self._status(robot)), viewer.address)
+        self._state_changes(robots)
+
+    def _state_changes(self, robots: list[Robot]) -> None:
+        pending, self._pending = self._pending, _Pending()
+        if self.running and self.time >= self.config.sim_time:
+            self.running, self.finished = False, True
+            for robot in robots:
+                robot.scorer.end_of_time(self._home_distance(robot.body))
+            return
+        if self.finished:
+            return
+        if pending.stop:
+            self.running, self.stopped = False, True
+        elif pending.start:
+            self.running = True
+
+    def _measure(self, robot: Robot, robots: list[Robot]) -> Measures:
+        body = robot.body
+        others = [r.body for r in robots if r is not robot]
+        ir = [self.physics.ir_value(body, a, others) for a in robot.ir_angles]
+        gps = None
+        if self.config.gps:
+            n = self.config.gps_lin_noise
+            gx = body.x + (self.rng.gauss(0, n) if n > 0 else 0.0) + self.gps_offset[0]
+            gy = body.y + (self.rng.gauss(0, n) if n > 0 else 0.0) + self.gps_offset[1]
+            gps = (round(gx, 1), round(gy, 1))
+        return Measures(
+            time=self.time,
+            collision=robot.wall_hit or robot.robot_hit,
+            compass=float(self.physics.compass(body)),
+            ground=self.lab.target_index(body.x, body.y),
+            ir=(ir[0], ir[1], ir[2], ir[3]),
+            line=self.physics.line(body),
+            leds=Leds(end=robot.end, returning=robot.returning, visiting=robot.visiting),
+            start_button=self.started and not self.finished,
+            stop_button=self.stopped and not self.finished,
+            gps=gps,
+        )
+
+    def _score(self, robot: Robot) -> None:
+        body = robot.body
+        leds = LedInputs(robot.visiting, robot.returning, robot.end, robot.returning_sent)
+        robot.scorer.cycle(
+            self.time,
+            leds,
+            on_target=self.lab.target_index(body.x, body.y) >= 0,
+            home_distance=self._home_distance(body),
+            wall_hit=robot.wall_hit,
+            robot_hit=robot.robot_hit,
+        )
+
+    def _home_distance(self, body: Body) -> float:
+        cell = (
+            min(self.maze.width - 1, max(0, int(body.x // 2))),
+            min(self.maze.height - 1, max(0, int(body.y // 2))),
+        )
+        return 2.0 * self.home_cells.get(cell, len(self.home_cells))
+
+    def _status(self, robot: Robot) -> RobotStatus:
+        scorer = robot.scorer
+        state = RobotState.STOPPED if self.stopped and not self.finished else scorer.state
+        return RobotStatus(
+            robot_id=robot.robot_id,
+            name=robot.name,
+            time=self.time,
+            score=scorer.snapshot(),
+            state=state,
+            x=robot.body.x,
+            y=robot.body.y,
+            dir_deg=math.degrees(robot.body.theta),
+        )
+
+    # -- driving ----------------------------------------------------------------------------
+
+    async def run(self) -> None:
+        """Cycle until cancelled."""
+        if self.config.lockstep:
+            while True:
+                with contextlib.suppress(TimeoutError):
+                    await asyncio.wait_for(self._wake.wait(), self.config.lockstep_idle_s)
+                self._wake.clear()
+                if self.robots or self.viewers:
+                    self.step()
+        else:
+            period = self.config.cycle_ms / 1000.0
+            while True:
+                await self.clock.sleep(period)
+                self.step()
+
+    async def serve(self) -> None:
+        await self.open()
+        try:
+            await self.run()
+        finally:
+            self.close()
+
+
+def _with_score(m: Measures, robot: Robot) -> Measures:
+    return replace(m, score=robot.scorer.snapshot())
+
+
+# -- command line -------------------------------------------------------------------------
+
+_PARAM_FIELDS = {
+    "SimTime": "sim_time",
+    "CycleTime": "cycle_ms",
+    "MotorsNoise": "motors_noise",
+    "ObstacleNoise": "obstacle_noise",
+    "CompassNoise": "compass_noise",
+    "LineSensorTrueProb": "line_sensor_true_prob",
+    "GPS": "gps",
+    "GPSLinNoise": "gps_lin_noise",
+    "ScoreSensor": "score_sensor",
+    "CollisionWallPenalty": "collision_wall_penalty",
+    "CollisionRobotPenalty": "collision_robot_penalty",
+}
+
+
+def read_param_file(path: Path) -> dict[str, object]:
+    """The settings a CiberRato ``<Parameters>`` file gives, as ``EmulatorConfig`` fields."""
+    try:
+        root = parse_xml_file(str(path), forbid_dtd=True).getroot()
+    except (OSError, ParseError) as exc:
+        raise MazeError(f"{path}: cannot read the parameter file: {exc}") from None
+    if root.tag != "Parameters":
+        raise MazeError(f"{path}: the root element of a parameter file is <Parameters>")
+    values: dict[str, object] = {}
+    for wire, name in _PARAM_FIELDS.items():
+        raw = root.get(wire)
+        if raw is not None:
+            values[name] = raw.strip()  # pydantic reads On/Off as booleans
+    return values
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="python -m pathfinder.ciberrato.emulator",
+        description="A CiberRato-compatible simulator of our own (UDP) on a lab our reader loads.",
+    )
+    p.add_argument("--host", default=EmulatorConfig.model_fields["host"].default)
+    p.add_argument("--port", type=int, default=EmulatorConfig.model_fields["port"].default)
+    p.add_argument("--maze", required=True, help="lab XML (or a text maze)")
+    p.add_argument("--grid", help="grid XML with the start positions")
+    p.add_argument("--param", help="a CiberRato <Parameters> file (noises, SimTime, …)")
+    timing = p.add_mutually_exclusive_group()
+    timing.add_argument("--cycle-ms", type=float, help="cycle period (default 50)")
+    timing.add_argument("--lockstep", action="store_true", help="next cycle once all answered")
+    p.add_argument("--seed", type=int, default=EmulatorConfig.model_fields["seed"].default)
+    p.add_argument("--sim-time", type=int, help="run length in cycles (default 5000)")
+    p.add_argument("--no-noise", action="store_true", help="all noises 0")
+    p.add_argument("--score-sensor", action="store_true", help="send <Score> in Measures")
+    p.add_argument(
+        "--start-on-register", action="store_true", help="start without a viewer's Start"
+    )
+    return p
+
+
+def config_from_args(args: argparse.Namespace) -> EmulatorConfig:
+    values: dict[str, object] = {}
+    if args.param:
+        values.update(read_param_file(Path(args.param)))
+    values.update(host=args.host, port=args.port, seed=args.seed, lockstep=args.lockstep)
+    if args.cycle_ms is not None:
+        values["cycle_ms"] = args.cycle_ms
+    if args.sim_time is not None:
+        values["sim_time"] = args.sim_time
+    if args.score_sensor:
+        values["score_sensor"] = True
+    if args.start_on_register:
+        values["start_on_register"] = True
+    config = EmulatorConfig.model_validate(values)
+    return config.without_noise() if args.no_noise else config
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = _parser().parse_args(argv)
+    try:
+        config = config_from_args(args)
+        grid = Path(args.grid) if args.grid else None
+        maze = load_maze(args.maze, grid)
+        poses = start_poses(maze, grid)
+    except (MazeError, OSError, ValueError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    emulator = Emulator(maze, config, poses=poses, lab_name=args.maze, grid_name=args.grid)
+
+    async def serve() -> None:
+        await emulator.open()
+        mode = "lockstep" if config.lockstep else f"{config.cycle_ms:g} ms cycles"
+        print(f"CiberRato emulator on {config.host}:{emulator.port} ({mode})", flush=True)
+        try:
+            await emulator.run()
+        finally:
+            emulator.close()
+
+    with contextlib.suppress(KeyboardInterrupt):
+        asyncio.run(serve())
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
