@@ -1,0 +1,77 @@
+"""Helpers for the CiberRato tests: a scriptable fake simulator and small mazes."""
+
+from __future__ import annotations
+
+import asyncio
+from typing import cast
+
+from pathfinder.ciberrato.protocol import Leds, Measures, SimParameters, encode_measures
+from pathfinder.maze import Maze
+from pathfinder.types import Heading
+
+Address = tuple[str, int]
+
+
+class FakeSocket(asyncio.DatagramProtocol):
+    """A UDP socket on a free port that queues what it receives, for scripted servers."""
+
+    def __init__(self) -> None:
+        self.received: asyncio.Queue[tuple[bytes, Address]] = asyncio.Queue()
+        self.transport: asyncio.DatagramTransport | None = None
+
+    def connection_made(self, transport: asyncio.BaseTransport) -> None:
+        self.transport = cast(asyncio.DatagramTransport, transport)
+
+    def datagram_received(self, data: bytes, addr: Address) -> None:
+        self.received.put_nowait((data, addr))
+
+    @property
+    def port(self) -> int:
+        assert self.transport is not None
+        return int(self.transport.get_extra_info("sockname")[1])
+
+    def send(self, data: bytes, addr: Address) -> None:
+        assert self.transport is not None
+        self.transport.sendto(data, addr)
+
+    def close(self) -> None:
+        if self.transport is not None:
+            self.transport.close()
+
+
+async def fake_socket() -> FakeSocket:
+    loop = asyncio.get_running_loop()
+    _, sock = await loop.create_datagram_endpoint(FakeSocket, local_addr=("127.0.0.1", 0))
+    return sock
+
+
+def measures(time: int, *, start: bool = True) -> bytes:
+    return encode_measures(
+        Measures(
+            time=time,
+            collision=False,
+            compass=0.0,
+            ground=-1,
+            ir=(1.0, 1.0, 1.0, 1.0),
+            line="0000000",
+            leds=Leds(),
+            start_button=start,
+            stop_button=not start,
+        )
+    )
+
+
+PARAMETERS = SimParameters(SimTime=5000, CycleTime=50)
+
+
+def corridor(length: int = 3) -> Maze:
+    """``length`` cells in a row, start at the west end facing east, target at the east end."""
+    return Maze.from_walls(
+        length, 1, [], start=(0, 0), heading=Heading.E, targets=[(length - 1, 0)], name="corridor"
+    )
+
+
+def open_room(width: int = 4, height: int = 4) -> Maze:
+    return Maze.from_walls(
+        width, height, [], start=(1, 1), heading=Heading.E, targets=[(width - 1, height - 1)]
+    )
