@@ -3,9 +3,18 @@
 from __future__ import annotations
 
 import asyncio
+from dataclasses import dataclass, field
 from typing import cast
 
-from pathfinder.ciberrato.protocol import Leds, Measures, SimParameters, encode_measures
+from pathfinder.ciberrato.client import CiberRatoClient
+from pathfinder.ciberrato.protocol import (
+    Actions,
+    Leds,
+    Measures,
+    RobotStatus,
+    SimParameters,
+    encode_measures,
+)
 from pathfinder.maze import Maze
 from pathfinder.types import Heading
 
@@ -75,3 +84,43 @@ def open_room(width: int = 4, height: int = 4) -> Maze:
     return Maze.from_walls(
         width, height, [], start=(1, 1), heading=Heading.E, targets=[(width - 1, height - 1)]
     )
+
+
+Command = tuple[float, float]
+
+
+def open_loop_commands(t: int) -> Command:
+    """A fixed drive: ahead, a slow left turn, slowly ahead, a fast right spin, full speed."""
+    if t < 40:
+        return (0.1, 0.1)
+    if t < 55:
+        return (-0.03, 0.03)
+    if t < 80:
+        return (0.05, 0.05)
+    if t < 110:
+        return (0.15, -0.15)
+    return (0.15, 0.15)
+
+
+async def open_loop(client: CiberRatoClient, cycles: int, run: OpenLoopRun) -> None:
+    """Drive ``open_loop_commands`` by Measures Time (zero before Start) for ``cycles`` cycles.
+
+    ``run`` collects the Measures; give the client ``status_sink=run.record`` for the poses.
+    """
+
+    def decide(m: Measures) -> Actions:
+        if m.start_button:
+            run.measures.setdefault(m.time, m)
+            return Actions(*open_loop_commands(m.time))
+        return Actions(0.0, 0.0)
+
+    await client.run(decide, until=lambda m: m.time >= cycles)
+
+
+@dataclass
+class OpenLoopRun:
+    measures: dict[int, Measures] = field(default_factory=dict)
+    statuses: dict[int, RobotStatus] = field(default_factory=dict)
+
+    def record(self, status: RobotStatus) -> None:
+        self.statuses[status.time] = status

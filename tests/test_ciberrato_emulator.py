@@ -9,7 +9,7 @@ from collections.abc import AsyncIterator
 from pathlib import Path
 
 import pytest
-from ciberrato_support import corridor, fake_socket, open_room
+from ciberrato_support import OpenLoopRun, corridor, fake_socket, open_room
 
 from pathfinder.ciberrato.client import CiberRatoClient
 from pathfinder.ciberrato.config import ClientConfig, EmulatorConfig
@@ -405,3 +405,26 @@ def test_start_poses_come_from_every_grid_position(tmp_path: Path) -> None:
 def test_main_rejects_a_missing_lab(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
     assert main(["--maze", str(tmp_path / "nope.xml"), "--port", "0", "--lockstep"]) == 2
     assert "nope.xml" in capsys.readouterr().err
+
+
+async def test_in_lockstep_an_answer_drives_the_very_next_cycle(emulator: Emulator) -> None:
+    run = OpenLoopRun()
+    config = ClientConfig(port=emulator.port, start_sim=True)
+    client = CiberRatoClient(config, status_sink=run.record)
+    await client.open()
+    backlog = []
+
+    def kick(m: Measures) -> Actions:
+        backlog.append(client.stats.measures - client.stats.actions)
+        return Actions(0.1, 0.1) if m.time == 3 else Actions(0.0, 0.0)
+
+    await client.run(kick, until=lambda m: m.time >= 6)
+    for _ in range(50):
+        if 6 in run.statuses:
+            break
+        await asyncio.sleep(0)
+    assert set(backlog) == {1}  # never a Measures waiting behind the one being answered
+    xs = [run.statuses[t].x for t in range(7)]
+    assert xs[:4] == [1.0] * 4  # the answer to Measures(3) moves the robot in cycle 4
+    assert xs[4] == pytest.approx(1.05)
+    client.close()

@@ -96,7 +96,9 @@ class CiberRatoClient:
     """One registered robot (and optionally a viewer that starts the simulation).
 
     ``latency_sink`` receives, for each Actions sent, the nanoseconds from the
-    arrival of the Measures it answers to the moment it left the socket.
+    arrival of the Measures it answers to the moment it left the socket;
+    ``status_sink`` every viewer ``<Robot>`` status of our robot (the true pose
+    and score, for a dashboard or a dead-reckoning check).
     """
 
     def __init__(
@@ -105,10 +107,12 @@ class CiberRatoClient:
         *,
         clock: Clock | None = None,
         latency_sink: Callable[[int], None] | None = None,
+        status_sink: Callable[[RobotStatus], None] | None = None,
     ) -> None:
         self.config = config or ClientConfig()
         self.clock = clock or MonotonicClock()
         self.latency_sink = latency_sink
+        self.status_sink = status_sink
         self.stats = ClientStats()
         self.parameters: SimParameters | None = None
         self.robot_address: Address | None = None
@@ -265,6 +269,8 @@ class CiberRatoClient:
             self.stats.viewer_messages += 1
             if message.robot_id == self.config.robot_id or self.config.robot_id == 0:
                 self.status = message
+                if self.status_sink is not None:
+                    self.status_sink(message)
         else:
             self.stats.unexpected += 1
 

@@ -14,9 +14,10 @@ every viewer; Start/Stop and the end of the run take effect last.
 
 Two clocks drive it: every ``cycle_ms`` on a ``Clock`` (the real simulator's
 timer), or ``lockstep``, where a cycle runs as soon as every robot has
-answered the last Measures (or after ``lockstep_idle_s`` without answers,
-or at once when a registration or a viewer command arrives), so a whole run
-takes as long as its round trips.
+answered the last Measures (or after ``lockstep_idle_s`` without answers),
+so a whole run takes as long as its round trips.  A registration or a viewer
+command runs a cycle at once only when no robot owes an answer, so that no
+robot is left a Measures behind for the rest of the run.
 
 Not emulated: requestable sensors and latencies (PathFinder uses neither),
 the beacon sensor, ``Say`` relay, the viewer's LabReq/GridReq/Reset, and the
@@ -292,6 +293,7 @@ class Emulator:
                 ),
                 addr,
             )
+            robot.answered = True  # owes nothing: in lockstep its first Measures may go out
             self.robots[robot_id] = robot
             robot.socket = await self._socket(lambda d, a: self._on_actions(robot, d))
             robot.socket.send(encode_reply(self.parameters), addr)
@@ -302,7 +304,16 @@ class Emulator:
             viewer = Viewer(addr, await self._socket(self._on_viewer))
             self.viewers.append(viewer)
             viewer.socket.send(encode_reply(self.parameters), addr)
-        self._wake.set()
+        self._wake_if_answered()
+
+    def _wake_if_answered(self) -> None:
+        """In lockstep a cycle runs only once no robot owes an answer.
+
+        Running one for a registration or a viewer command while a robot is
+        still thinking would leave it a Measures behind for the rest of the run.
+        """
+        if all(r.answered for r in self.robots.values() if not r.removed):
+            self._wake.set()
 
     def _free_position(self, message: RobotRegistration) -> int | None:
         if message.beacon:
@@ -339,8 +350,7 @@ class Emulator:
             robot.end = request.end_led
         robot.actions += 1
         robot.answered = True
-        if all(r.answered for r in self.robots.values() if not r.removed):
-            self._wake.set()
+        self._wake_if_answered()
 
     def _on_viewer(self, data: bytes, addr: Address) -> None:
         try:
@@ -354,7 +364,7 @@ class Emulator:
             self._pending.stop = True
         else:
             self.stats.unsupported += 1
-        self._wake.set()
+        self._wake_if_answered()
 
     # -- the cycle --------------------------------------------------------------------------
 
