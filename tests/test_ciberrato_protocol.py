@@ -310,6 +310,21 @@ async def test_a_silent_simulator_is_a_lost_link_after_one_second(server: FakeSo
     robot_port.close()
 
 
+async def test_the_first_measures_get_more_patience(server: FakeSocket) -> None:
+    client, robot_port, _, clock = await registered(server, lost_after_s=1.0, first_measures_s=5.0)
+    clock.advance(1.0)  # wakes the registration's cancelled retry timer
+    waiting = asyncio.create_task(client.next_measures())
+    await settle(lambda: clock.next_deadline() == clock.now() + 5.0)
+    clock.advance(1.5)  # a simulator setting a new robot up may be this slow
+    await asyncio.sleep(0)
+    assert not waiting.done()
+    clock.advance(3.6)
+    with pytest.raises(LinkLost, match="for 5 s"):
+        await waiting
+    client.close()
+    robot_port.close()
+
+
 async def test_a_missing_cycle_is_counted(server: FakeSocket) -> None:
     client, robot_port, addr, _ = await registered(server)
     seen = []

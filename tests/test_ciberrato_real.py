@@ -101,7 +101,16 @@ async def drive(port: int, run: OpenLoopRun) -> CiberRatoClient:
     config = ClientConfig(port=port, start_sim=True, register_timeout_s=15.0)
     client = CiberRatoClient(config, status_sink=run.record)
     await client.open()
-    await open_loop(client, CYCLES, run)
+    assert client.parameters is not None
+    budget = 20.0 + 3 * CYCLES * client.parameters.cycle_time / 1000.0
+    try:
+        async with asyncio.timeout(budget):
+            await open_loop(client, CYCLES, run)
+    except TimeoutError:
+        pytest.fail(
+            f"{CYCLES} cycles did not pass in {budget:.0f} s: last Time {client.last_time}, "
+            f"{client.stats}, viewer status {client.status}"
+        )
     for _ in range(100):  # the viewer's status for the last cycle follows its Measures
         if CYCLES in run.statuses:
             break

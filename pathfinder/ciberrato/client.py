@@ -279,6 +279,9 @@ class CiberRatoClient:
     async def next_measures(self) -> Measures:
         """The oldest waiting Measures; ``LinkLost`` after ``lost_after_s`` of silence.
 
+        Before the first Measures the patience is ``first_measures_s`` instead: a
+        link that never started is not lost after the usual second.
+
         A Measures the caller never answered gets an empty ``<Actions/>`` (the
         simulator keeps its last inputs), so there is still one Actions per Measures.
         """
@@ -288,7 +291,10 @@ class CiberRatoClient:
         if not self._measures:
             self._arrived.clear()
             got = asyncio.ensure_future(self._arrived.wait())
-            tick = asyncio.ensure_future(self.clock.sleep(self.config.lost_after_s))
+            patience = (
+                self.config.lost_after_s if self.stats.measures else self.config.first_measures_s
+            )
+            tick = asyncio.ensure_future(self.clock.sleep(patience))
             try:
                 await asyncio.wait({got, tick}, return_when=asyncio.FIRST_COMPLETED)
             finally:
@@ -297,8 +303,7 @@ class CiberRatoClient:
             if not self._measures:
                 self.stats.lost += 1
                 raise LinkLost(
-                    f"no Measures from the CiberRato simulator at {self.where} for "
-                    f"{self.config.lost_after_s:g} s"
+                    f"no Measures from the CiberRato simulator at {self.where} for {patience:g} s"
                 )
         measures = self._measures.popleft()
         self._unanswered = measures

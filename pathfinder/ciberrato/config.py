@@ -36,6 +36,12 @@ class ClientConfig(BaseModel):
     lost_after_s: float = Field(
         1.0, gt=0, description="no Measures for this long = the link is lost"
     )
+    first_measures_s: float = Field(
+        5.0,
+        gt=0,
+        description="patience for the first Measures after registering (a busy simulator "
+        "can take over a second to set a new robot up); after that, lost_after_s applies",
+    )
     max_datagram_bytes: int = Field(
         MAX_DATAGRAM_BYTES, ge=512, description="bigger datagrams are counted and dropped"
     )
