@@ -13,6 +13,7 @@ from pathfinder.maze.files import (
     grid_name,
     load_builtin,
     load_maze,
+    resolve_grid,
     resolve_maze,
 )
 from pathfinder.maze.model import MazeError
@@ -74,6 +75,18 @@ def test_sibling_grid_is_found_automatically(tmp_path: Path) -> None:
     shutil.copy(MAZES / "lab-8x8.xml", tmp_path / "lab-8x8.xml")
     shutil.copy(MAZES / "lab-8x8-grid.xml", tmp_path / "lab-8x8-grid.xml")
     assert load_maze(tmp_path / "lab-8x8.xml") == load_builtin("lab-8x8")
+
+
+def test_the_grid_a_maze_was_read_with_can_be_found_again(tmp_path: Path) -> None:
+    builtin = resolve_grid("lab-8x8.xml")
+    assert builtin is not None and builtin.name == "lab-8x8-grid.xml"
+    assert builtin.read_text(encoding="utf-8") == (MAZES / "lab-8x8-grid.xml").read_text()
+    shutil.copy(MAZES / "lab-8x8.xml", tmp_path / "a.xml")
+    assert resolve_grid(tmp_path / "a.xml") is None  # no sibling: the maze has its own start
+    shutil.copy(MAZES / "lab-8x8-grid.xml", tmp_path / "a-grid.xml")
+    assert resolve_grid(tmp_path / "a.xml") == tmp_path / "a-grid.xml"
+    assert resolve_grid(tmp_path / "a.xml", tmp_path / "other.xml") == tmp_path / "other.xml"
+    assert resolve_grid("8x8-loops-a") is None and resolve_grid("no-such-maze") is None
 
 
 def test_grid_name_convention() -> None:

@@ -159,5 +159,24 @@ def resolve_maze(
     )
 
 
+def resolve_grid(spec: str | Path | None, grid: str | Path | None = None) -> Traversable | None:
+    """The grid file ``resolve_maze(spec, grid)`` takes the start from, or None if it takes none.
+
+    A CiberRato server needs every start position of the grid, not only the
+    first one the maze keeps, so it reads the same file again.
+    """
+    if grid is not None:
+        return Path(grid)
+    if spec is None:
+        spec = DEFAULT_MAZE
+    if Path(spec).exists():
+        sibling: Traversable = Path(spec).with_name(grid_name(Path(spec).name))
+    elif (file_name := _builtin_file(str(spec))) is not None:
+        sibling = _builtin_dir() / grid_name(file_name)
+    else:
+        return None
+    return sibling if sibling.is_file() else None
+
+
 def _path_or_none(path: str | Path | None) -> Path | None:
     return None if path is None else Path(path)
