@@ -1,6 +1,8 @@
 import math
 
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 
 from pathfinder.agent.config import FilterConfig
 from pathfinder.agent.sensor_filters import (
@@ -96,3 +98,57 @@ def test_ground_black_needs_most_recent_readings():
         p = f.update(blank_frame(ground=0))
     assert not p.black
     assert p.ground[0] == pytest.approx(1 / 10)  # weight 1 of 1+2+3+4
+
+
+_frames = st.lists(
+    st.builds(
+        blank_frame,
+        t_ms=st.integers(0, 10**6),
+        ir_left=st.integers(-50, 1100),  # past both ends of the ADC: the law still applies
+        ir_front=st.integers(0, 1023),
+        ir_right=st.integers(0, 1023),
+        ground=st.integers(0, 31),
+        x_mm=st.integers(-5000, 5000),
+        y_mm=st.integers(-5000, 5000),
+        theta_mrad=st.integers(-3142, 3142),
+    ),
+    min_size=1,
+    max_size=30,
+)
+
+
+def _recomputed(frames, size: int, transform: Pose) -> tuple:
+    """What the filter must report after ``frames``: every buffer recomputed from scratch."""
+    window = frames[-size:]
+    cm = [[adc_to_cm(getattr(f, k), IR, 70.0) for f in window] for k in _IR_FIELDS]
+    shares = [sum(w for w, f in enumerate(window, 1) if f.ground >> b & 1) for b in range(5)]
+    total = len(window) * (len(window) + 1) / 2
+    avg = transform.compose(
+        Pose(
+            weighted_average([f.x_mm / 1000.0 for f in window]),
+            weighted_average([f.y_mm / 1000.0 for f in window]),
+            angle_average([f.theta_mrad / 1000.0 for f in window]),
+        )
+    )
+    return (
+        tuple(median(c) for c in cm),
+        tuple(c[-1] for c in cm),
+        tuple(s / total for s in shares),
+        avg,
+    )
+
+
+_IR_FIELDS = ("ir_left", "ir_front", "ir_right")
+
+
+@given(frames=_frames, size=st.integers(1, 8))
+def test_incremental_filter_equals_recomputing_every_buffer(frames, size: int) -> None:
+    """The per-frame shortcuts (ADC table, running ground sums) change no bit of a Perception."""
+    f = _filter(size)
+    for i, frame in enumerate(frames):
+        p = f.update(frame)
+        ir_cm, latest, ground, avg = _recomputed(frames[: i + 1], size, f.transform)
+        assert p.ir_cm == ir_cm
+        assert p.ir_latest_cm == latest
+        assert p.ground == ground
+        assert p.pose_avg == avg

@@ -16,6 +16,7 @@ from pathfinder.maze.model import Maze
 from pathfinder.types import Cell, EdgeState, Heading, JSONDict
 
 _F, _U, _O = EdgeState.FREE, EdgeState.UNDEFINED, EdgeState.OCCUPIED
+_N, _S, _E = Heading.N, Heading.S, Heading.E
 
 
 class GridMap:
@@ -55,8 +56,15 @@ class GridMap:
         return self._cells[cell[1]][cell[0]]
 
     def connection(self, cell: Cell, side: Heading) -> EdgeState:
-        grid, (i, j) = self._slot(cell, side)
-        return (self._h if grid == "h" else self._v)[i][j]
+        # The hottest query of the agent (rays, planner, survey): _slot inlined.
+        x, y = cell
+        if side is _N:
+            return self._h[y + 1][x]
+        if side is _S:
+            return self._h[y][x]
+        if side is _E:
+            return self._v[y][x + 1]
+        return self._v[y][x]
 
     def confidence(self, cell: Cell, side: Heading) -> int:
         grid, (i, j) = self._slot(cell, side)

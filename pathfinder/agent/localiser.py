@@ -20,6 +20,7 @@ from pathfinder.config import ArenaConfig, IRSensorConfig
 from pathfinder.types import EdgeState, Heading, Pose
 
 Matrix = list[list[float]]
+_U, _O = EdgeState.UNDEFINED, EdgeState.OCCUPIED
 
 _INITIAL_P: Matrix = [[1e-4, 0.0, 0.0], [0.0, 1e-4, 0.0], [0.0, 0.0, 4e-4]]  # 1 cm, 1 cm, 1.1°
 
@@ -41,30 +42,54 @@ def cast_known(
     post_margin: float,
 ) -> RayHit | None:
     """First known wall along the ray, or None (nothing known in range, or an unknown crossed)."""
-    dx, dy = math.cos(angle), math.sin(angle)
+    hit = _cast(
+        gmap, cell_m, half_t, x, y, math.cos(angle), math.sin(angle), max_range, post_margin
+    )
+    return None if hit is None else RayHit(*hit)
+
+
+def _cast(
+    gmap: GridMap,
+    cell_m: float,
+    half_t: float,
+    x: float,
+    y: float,
+    dx: float,
+    dy: float,
+    max_range: float,
+    post_margin: float,
+) -> tuple[float, bool] | None:
+    """``cast_known`` along the unit direction ``(dx, dy)``: (distance, vertical) or None.
+
+    The hot loop of every correction; what does not change along the ray
+    (directions, steps, the sides crossed) is settled once before it.
+    """
     cx, cy = math.floor(x / cell_m), math.floor(y / cell_m)  # the cell, unpacked: hot loop
-    if not gmap.contains((cx, cy)):
+    if not (0 <= cx < gmap.width and 0 <= cy < gmap.height):
         return None
-    step_x = 1 if dx > 0 else -1
-    step_y = 1 if dy > 0 else -1
+    if dx > 0:
+        step_x, next_x, side_x = 1, 1, Heading.E
+    else:
+        step_x, next_x, side_x = -1, 0, Heading.W
+    if dy > 0:
+        step_y, next_y, side_y = 1, 1, Heading.N
+    else:
+        step_y, next_y, side_y = -1, 0, Heading.S
+    moves_x, moves_y = abs(dx) > 1e-12, abs(dy) > 1e-12
+    connection = gmap.connection
     while True:
-        bx = (cx + (1 if dx > 0 else 0)) * cell_m
-        by = (cy + (1 if dy > 0 else 0)) * cell_m
-        tx = (bx - x) / dx if abs(dx) > 1e-12 else math.inf
-        ty = (by - y) / dy if abs(dy) > 1e-12 else math.inf
+        bx = (cx + next_x) * cell_m
+        by = (cy + next_y) * cell_m
+        tx = (bx - x) / dx if moves_x else math.inf
+        ty = (by - y) / dy if moves_y else math.inf
         vertical = tx < ty
         t = tx if vertical else ty
         if t - half_t > max_range:
             return None
-        side = (
-            (Heading.E if dx > 0 else Heading.W)
-            if vertical
-            else (Heading.N if dy > 0 else Heading.S)
-        )
-        state = gmap.connection((cx, cy), side)
-        if state is EdgeState.UNDEFINED:
+        state = connection((cx, cy), side_x if vertical else side_y)
+        if state is _U:
             return None
-        if state is EdgeState.OCCUPIED:
+        if state is _O:
             if vertical:
                 face = bx - step_x * half_t
                 dist = (face - x) / dx
@@ -76,7 +101,7 @@ def cast_known(
             offset = along - round(along / cell_m) * cell_m
             if abs(offset) < post_margin or dist <= 0:
                 return None
-            return RayHit(dist, vertical)
+            return dist, vertical
         if vertical:
             cx += step_x
         else:
@@ -101,6 +126,7 @@ class Localiser:
         self.rejected = 0
         self.reacquired = 0
         self._doubt = 0  # consecutive cycles whose usable ranges were all rejected
+        self._sensor_geometry = tuple((math.radians(s.angle_deg), s.radius_m) for s in sensors)
 
     def predict(self, before: Pose, after: Pose) -> None:
         """Grow the uncertainty with the odometry increment between two poses."""
@@ -130,52 +156,76 @@ class Localiser:
         self.P = new
 
     def correct(self, gmap: GridMap, pose: Pose, ranges_cm: tuple[float, ...]) -> Pose:
-        """The pose corrected by every usable IR range (returns ``pose`` if none is)."""
+        """The pose corrected by every usable IR range (returns ``pose`` if none is).
+
+        A range is dropped as early as it is known to change nothing (too
+        far for a known wall, no known wall on its ray, too grazing, or an
+        innovation beyond the gate), before the work the next test needs.
+        """
         cfg = self.config
         if not cfg.enabled:
             return pose
         x, y, th = pose.x, pose.y, pose.theta
         used = rejected = 0
-        for sensor, z_cm in zip(self.sensors, ranges_cm, strict=True):
+        reach = cfg.max_range_m + cfg.gate_m
+        cell_m, half_t = self.cell_m, self.half_t
+        max_range, post_margin = cfg.max_range_m, cfg.post_margin_m
+        min_cos, gate, gate2 = cfg.min_incidence_cos, cfg.gate_m, cfg.gate_sigmas**2
+        cos, sin = math.cos, math.sin
+        for (beta, radius), z_cm in zip(self._sensor_geometry, ranges_cm, strict=True):
             z = z_cm / 100.0
-            if z > cfg.max_range_m + cfg.gate_m:
+            if z > reach:
                 continue  # nothing near enough to be a known wall
-            beta = math.radians(sensor.angle_deg)
             alpha = th + beta
-            sx = x + sensor.radius_m * math.cos(alpha)
-            sy = y + sensor.radius_m * math.sin(alpha)
-            hit = cast_known(
-                gmap, self.cell_m, self.half_t, sx, sy, alpha, cfg.max_range_m, cfg.post_margin_m
+            ca, sa = cos(alpha), sin(alpha)
+            hit = _cast(
+                gmap,
+                cell_m,
+                half_t,
+                x + radius * ca,
+                y + radius * sa,
+                ca,
+                sa,
+                max_range,
+                post_margin,
             )
             if hit is None:
                 continue
-            h = hit.distance
-            if hit.vertical:
-                c = math.cos(alpha)
-                if abs(c) < cfg.min_incidence_cos:
+            h, vertical = hit
+            if vertical:
+                if abs(ca) < min_cos:
                     continue
-                H = (-1.0 / c, 0.0, (sensor.radius_m + h) * math.tan(alpha))
-            else:
-                s = math.sin(alpha)
-                if abs(s) < cfg.min_incidence_cos:
-                    continue
-                H = (0.0, -1.0 / s, -(sensor.radius_m + h) / math.tan(alpha))
+            elif abs(sa) < min_cos:
+                continue
             innovation = z - h
-            r = (cfg.ir_sigma_m + cfg.ir_sigma_rel * h) ** 2
-            P = self.P
-            PH = [P[i][0] * H[0] + P[i][1] * H[1] + P[i][2] * H[2] for i in range(3)]
-            S = H[0] * PH[0] + H[1] * PH[1] + H[2] * PH[2] + r
-            if abs(innovation) > cfg.gate_m or innovation * innovation > cfg.gate_sigmas**2 * S:
+            if abs(innovation) > gate:
                 rejected += 1
                 continue
-            K = [PH[i] / S for i in range(3)]
-            x += K[0] * innovation
-            y += K[1] * innovation
-            th += K[2] * innovation
-            new = [[P[i][j] - K[i] * PH[j] for j in range(3)] for i in range(3)]
-            self.P = [
-                [(new[i][j] + new[j][i]) / 2 for j in range(3)] for i in range(3)
-            ]  # symmetric
+            if vertical:
+                H0, H1, H2 = -1.0 / ca, 0.0, (radius + h) * math.tan(alpha)
+            else:
+                H0, H1, H2 = 0.0, -1.0 / sa, -(radius + h) / math.tan(alpha)
+            r = (cfg.ir_sigma_m + cfg.ir_sigma_rel * h) ** 2
+            (P00, P01, P02), (P10, P11, P12), (P20, P21, P22) = self.P
+            PH0 = P00 * H0 + P01 * H1 + P02 * H2
+            PH1 = P10 * H0 + P11 * H1 + P12 * H2
+            PH2 = P20 * H0 + P21 * H1 + P22 * H2
+            S = H0 * PH0 + H1 * PH1 + H2 * PH2 + r
+            if innovation * innovation > gate2 * S:
+                rejected += 1
+                continue
+            K0, K1, K2 = PH0 / S, PH1 / S, PH2 / S
+            x += K0 * innovation
+            y += K1 * innovation
+            th += K2 * innovation
+            n00, n01, n02 = P00 - K0 * PH0, P01 - K0 * PH1, P02 - K0 * PH2
+            n10, n11, n12 = P10 - K1 * PH0, P11 - K1 * PH1, P12 - K1 * PH2
+            n20, n21, n22 = P20 - K2 * PH0, P21 - K2 * PH1, P22 - K2 * PH2
+            self.P = [  # symmetric
+                [(n00 + n00) / 2, (n01 + n10) / 2, (n02 + n20) / 2],
+                [(n10 + n01) / 2, (n11 + n11) / 2, (n12 + n21) / 2],
+                [(n20 + n02) / 2, (n21 + n12) / 2, (n22 + n22) / 2],
+            ]
             used += 1
         self.used += used
         self.rejected += rejected

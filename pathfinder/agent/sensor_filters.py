@@ -43,6 +43,8 @@ class CircularBuffer:
 
 
 _WEIGHTS = tuple(range(1, 65))
+_ADC_VALUES = 1024  # the IR sensors' 10-bit ADC
+_GROUND_BITS = 5  # line sensors
 
 
 def weighted_average(values: Sequence[float]) -> float:
@@ -102,22 +104,37 @@ class Perception:
 
 
 class SensorFilter:
-    """Turns SENSORS frames into Perceptions; one instance per run."""
+    """Turns SENSORS frames into Perceptions; one instance per run.
+
+    Each frame does only the work its own values need: an IR reading is
+    converted once (through a table of every ADC value), a heading's sin/cos
+    once, and the ground shares are kept as running integer sums.  The
+    averages and medians then combine the buffered per-frame results in the
+    same order as recomputing them from scratch would, so a Perception is the
+    same, bit for bit, as the plain recomputation (see tests/test_filters.py).
+    """
 
     def __init__(self, config: FilterConfig, ir: IRModelConfig, origin: Pose) -> None:
         self.config = config
         self.ir = ir
         self.transform = origin  # odometry frame → arena frame
         self.offset_seq = 0
-        size = config.buffer_size
+        size = self._size = config.buffer_size
         self._ir = [CircularBuffer(size) for _ in range(3)]
+        self._ir_values = [buf.values() for buf in self._ir]
         self._ground: deque[int] = deque(maxlen=size)
+        # Per line sensor: plain and 1…N-weighted counts of black over the buffer.
+        self._ground_count = [0] * _GROUND_BITS
+        self._ground_weighted = [0] * _GROUND_BITS
         # Poses are buffered in the odometry frame: the transform is rigid, so
         # averaging then transforming equals transforming then averaging, and
         # an offset never has to rewrite the buffer.
-        self._x = CircularBuffer(size)
-        self._y = CircularBuffer(size)
-        self._theta = CircularBuffer(size)
+        self._x: deque[float] = deque(maxlen=size)
+        self._y: deque[float] = deque(maxlen=size)
+        self._sin: deque[float] = deque(maxlen=size)  # of the buffered headings
+        self._cos: deque[float] = deque(maxlen=size)
+        hi = config.ir_max_cm
+        self._cm_of_adc = tuple(adc_to_cm(adc, ir, hi) for adc in range(_ADC_VALUES))
 
     def report_offset(self, correction: Pose) -> None:
         """Apply a pose correction reported by a behaviour to every later reading.
@@ -131,49 +148,73 @@ class SensorFilter:
     def rebase(self, origin: Pose) -> None:
         """The robot's odometry started over (reboot, RESET_ODOMETRY): map it to ``origin``."""
         self.transform = origin
-        for buf in (self._x, self._y, self._theta):
+        for buf in (self._x, self._y, self._sin, self._cos):
             buf.clear()
+
+    def _cm(self, adc: int) -> float:
+        table = self._cm_of_adc
+        if adc.__class__ is int and 0 <= adc < _ADC_VALUES:
+            return table[adc]
+        return adc_to_cm(adc, self.ir, self.config.ir_max_cm)
+
+    def _push_ground(self, bits: int) -> tuple[float, ...]:
+        """Add one frame's line-sensor bits; the weighted share of black per sensor."""
+        buf, count, weighted = self._ground, self._ground_count, self._ground_weighted
+        full = len(buf) == self._size
+        oldest = buf[0] if full else 0
+        buf.append(bits)
+        n = len(buf)
+        if bits or oldest or any(count):
+            for bit in range(_GROUND_BITS):
+                new = bits >> bit & 1
+                if full:  # every weight drops by one; the oldest's (1) drops to nothing
+                    weighted[bit] += n * new - count[bit]
+                    count[bit] += new - (oldest >> bit & 1)
+                else:
+                    weighted[bit] += n * new
+                    count[bit] += new
+        total = n * (n + 1) / 2
+        return tuple(share / total for share in weighted)
 
     def update(self, frame: SensorFrame) -> Perception:
         cfg = self.config
         ox, oy, oth = frame.x_mm / 1000.0, frame.y_mm / 1000.0, frame.theta_mrad / 1000.0
-        pose = self.transform.compose(Pose(ox, oy, oth))
-        self._x.push(ox)
-        self._y.push(oy)
-        self._theta.push(oth)
-        latest = []
-        for buf, adc in zip(self._ir, (frame.ir_left, frame.ir_front, frame.ir_right), strict=True):
-            cm = adc_to_cm(adc, self.ir, cfg.ir_max_cm)
-            buf.push(cm)
-            latest.append(cm)
-        self._ground.append(frame.ground)
-        shares = [0, 0, 0, 0, 0]
-        for weight, bits in enumerate(self._ground, 1):
-            if bits:
-                for bit in range(5):
-                    if bits >> bit & 1:
-                        shares[bit] += weight
-        total = len(self._ground) * (len(self._ground) + 1) / 2
-        ground = tuple(share / total for share in shares)
-        pose_avg = self.transform.compose(
-            Pose(
-                weighted_average(self._x.values()),
-                weighted_average(self._y.values()),
-                angle_average(self._theta.values()),
+        transform = self.transform
+        pose = transform.compose(Pose(ox, oy, oth))
+        xs, ys, sins, coss = self._x, self._y, self._sin, self._cos
+        xs.append(ox)
+        ys.append(oy)
+        sins.append(math.sin(oth))
+        coss.append(math.cos(oth))
+        cm = self._cm
+        latest = (cm(frame.ir_left), cm(frame.ir_front), cm(frame.ir_right))
+        ir_values = self._ir_values
+        ir_cm = []
+        for values, value in zip(ir_values, latest, strict=True):
+            values.append(value)
+            ordered = sorted(values)
+            mid = len(ordered) // 2
+            ir_cm.append(
+                ordered[mid] if len(ordered) % 2 else (ordered[mid - 1] + ordered[mid]) / 2
             )
-        )
-        ir_cm = (
-            median(self._ir[0].values()),
-            median(self._ir[1].values()),
-            median(self._ir[2].values()),
+        ground = self._push_ground(frame.ground)
+        n = len(xs)
+        weights = _WEIGHTS[:n] if n <= len(_WEIGHTS) else range(1, n + 1)
+        total = n * (n + 1) / 2
+        pose_avg = transform.compose(
+            Pose(
+                sum(map(mul, weights, xs)) / total,
+                sum(map(mul, weights, ys)) / total,
+                math.atan2(sum(map(mul, weights, sins)), sum(map(mul, weights, coss))),
+            )
         )
         return Perception(
             t=frame.t_ms / 1000.0,
             received_s=frame.received_s,
             pose=pose,
             pose_avg=pose_avg,
-            ir_cm=ir_cm,
-            ir_latest_cm=(latest[0], latest[1], latest[2]),
+            ir_cm=(ir_cm[0], ir_cm[1], ir_cm[2]),
+            ir_latest_cm=latest,
             ground=ground,
             black=sum(ground) / len(ground) >= cfg.ground_black_fraction,
             status=frame.status,
