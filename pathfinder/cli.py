@@ -12,24 +12,33 @@ from collections.abc import Sequence
 
 from pydantic import ValidationError
 
-from pathfinder.commands import COMMANDS
+from pathfinder import commands
 from pathfinder.errors import UsageError
 from pathfinder.maze.model import MazeError
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(argv: Sequence[str] | None = None) -> argparse.ArgumentParser:
+    """The parser; given the arguments, only the command they name is loaded (start-up time)."""
     parser = argparse.ArgumentParser(
         prog="pathfinder",
         description="Explore a labyrinth, find the target, come home by the shortest path.",
     )
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND")
-    for module in COMMANDS:
-        module.register(subparsers)
+    named = _command_named(argv)
+    module = commands.load(named) if named else None
+    for m in [module] if module is not None else commands.load_all():
+        m.register(subparsers)
     return parser
 
 
+def _command_named(argv: Sequence[str] | None) -> str | None:
+    """The sub-command the arguments name (the first of them, as argparse reads it), or None."""
+    args = sys.argv[1:] if argv is None else list(argv)
+    return args[0] if args and args[0] in commands.NAMES else None
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = build_parser()
+    parser = build_parser(argv)
     args = parser.parse_args(argv)
     if not getattr(args, "handler", None):
         parser.print_help()

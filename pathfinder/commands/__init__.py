@@ -1,25 +1,35 @@
 """Sub-commands of the ``pathfinder`` CLI; each module exposes ``register(subparsers)``.
 
 A module's ``register`` adds its parser and sets ``handler`` (``args -> exit status``).
+Modules are imported only when needed: ``pathfinder run`` loads the run
+command alone, not the dashboard, the link emulator or the recording tools
+(start-up time is part of every short headless run).
 """
 
 from __future__ import annotations
 
 import importlib
 from types import ModuleType
+from typing import Any
 
-_NAMES = ("run", "bench", "maze", "config", "serve", "export", "emulate")
-
-
-def _load() -> list[ModuleType]:
-    modules = []
-    for name in _NAMES:
-        try:
-            modules.append(importlib.import_module(f"pathfinder.commands.{name}"))
-        except ModuleNotFoundError as exc:  # a command still being built
-            if exc.name != f"pathfinder.commands.{name}":
-                raise
-    return modules
+NAMES = ("run", "bench", "maze", "config", "serve", "export", "emulate")
 
 
-COMMANDS = _load()
+def load(name: str) -> ModuleType | None:
+    """The command module ``name``, or None while it is still being built."""
+    try:
+        return importlib.import_module(f"pathfinder.commands.{name}")
+    except ModuleNotFoundError as exc:  # a command still being built
+        if exc.name != f"pathfinder.commands.{name}":
+            raise
+        return None
+
+
+def load_all() -> list[ModuleType]:
+    return [m for m in map(load, NAMES) if m is not None]
+
+
+def __getattr__(name: str) -> Any:
+    if name == "COMMANDS":  # every command module, loaded on first use
+        return load_all()
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -5,19 +5,42 @@
 cable for tests.
 """
 
-from pathfinder.link.codec import Decoder, crc16, encode
-from pathfinder.link.config import FirmwareConfig, LinkConfig
-from pathfinder.link.serial_connection import SerialConnection
-from pathfinder.link.wire_messages import (
-    CommandAck,
-    CommandMsg,
-    Hello,
-    HelloAck,
-    LinkStats,
-    Message,
-    Motors,
-    Sensors,
-)
+from __future__ import annotations
+
+import importlib
+from typing import Any
+
+# Loaded on first use: ``pathfinder.link.config`` alone (every run's timing)
+# must not pull in the serial stack, which only a run on a real robot needs.
+_HOMES = {
+    "Decoder": "codec",
+    "crc16": "codec",
+    "encode": "codec",
+    "FirmwareConfig": "config",
+    "LinkConfig": "config",
+    "SerialConnection": "serial_connection",
+    **{
+        name: "wire_messages"
+        for name in (
+            "CommandAck",
+            "CommandMsg",
+            "Hello",
+            "HelloAck",
+            "LinkStats",
+            "Message",
+            "Motors",
+            "Sensors",
+        )
+    },
+}
+
+
+def __getattr__(name: str) -> Any:
+    home = _HOMES.get(name)
+    if home is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    return getattr(importlib.import_module(f"{__name__}.{home}"), name)
+
 
 __all__ = [
     "CommandAck",

@@ -52,7 +52,10 @@ class SimConnection(RobotConnection):
         self.mode = mode
         self.speed = speed
         self._state = LinkState.DISCONNECTED
-        self._answered = asyncio.Event()
+        # Lockstep hand-over: set by send_motors, awaited by the next read_frame.
+        # A flag and at most one future (one reader), lighter than asyncio.Event.
+        self._answered = False
+        self._answer_waiter: asyncio.Future[None] | None = None
         self._frames = 0  # frames returned
         self._steps = 0  # cycles simulated since connect
         self._t0 = 0.0
@@ -72,14 +75,14 @@ class SimConnection(RobotConnection):
             return  # already connected: keep the time line
         self._state = LinkState.LIVE
         self._t0 = self.clock.now()
-        self._answered.clear()
+        self._answered = False
 
     async def close(self) -> None:
         if self._state is LinkState.CLOSED:
             return
         self.robot.disarm()
         self._state = LinkState.CLOSED
-        self._answered.set()  # wake a reader blocked in lockstep, so it sees the close
+        self._answer()  # wake a reader blocked in lockstep, so it sees the close
 
     def _check_live(self) -> None:
         if self._state is LinkState.CLOSED:
@@ -92,22 +95,33 @@ class SimConnection(RobotConnection):
         if self.mode == "lockstep":
             frame = await self._next_lockstep()
         else:
-            frame = await self._next_realtime()
+            frame = (await self._next_realtime()).stamped(self.clock.now())
         self._frames += 1
-        return frame.stamped(self.clock.now())
+        return frame
+
+    def _answer(self) -> None:
+        self._answered = True
+        waiter, self._answer_waiter = self._answer_waiter, None
+        if waiter is not None and not waiter.done():
+            waiter.set_result(None)
 
     async def _next_lockstep(self) -> SensorFrame:
+        """The next frame, stamped: time moves one cycle once the last frame was answered."""
         if self._frames:
-            await self._answered.wait()
+            if not self._answered:
+                waiter = asyncio.get_running_loop().create_future()
+                self._answer_waiter = waiter
+                try:
+                    await waiter
+                finally:
+                    self._answer_waiter = None
             self._check_live()
-            frame = self.robot.step()
+            self.robot.step_motion()
             self._steps += 1
             assert isinstance(self.clock, ManualClock)
             self.clock.advance(self.robot.cycle_ms / 1000.0)
-        else:
-            frame = self.robot.frame()
-        self._answered.clear()
-        return frame
+        self._answered = False
+        return self.robot.frame(self.clock.now())
 
     async def _next_realtime(self) -> SensorFrame:
         wanted = self._steps + 1 if self._frames else 0
@@ -125,7 +139,7 @@ class SimConnection(RobotConnection):
     async def send_motors(self, left: int, right: int, ttl_ms: int = 200) -> None:
         self._check_live()
         self.robot.set_motors(left, right, ttl_ms)
-        self._answered.set()
+        self._answer()
 
     async def command(self, command: Command) -> CommandResult:
         self._check_live()

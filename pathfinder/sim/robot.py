@@ -76,8 +76,13 @@ class SimRobot:
 
     # -- time ---------------------------------------------------------------------
 
-    def step(self) -> SensorFrame:
+    def step(self, received_s: float = 0.0) -> SensorFrame:
         """One cycle: the watchdog (checked every physics step), physics, then SENSORS."""
+        self.step_motion()
+        return self.frame(received_s)
+
+    def step_motion(self) -> None:
+        """One cycle of the watchdog and physics, without reading the sensors."""
         world = self.world
         physics_ms = self.config.robot.physics_ms
         remaining = self.cycle_ms // physics_ms
@@ -92,7 +97,6 @@ class SimRobot:
             self._trip()
         if remaining:
             world.advance(*self.motors, remaining)
-        return self.frame()
 
     def _trip(self) -> None:
         self._deadline_ms = None
@@ -100,22 +104,26 @@ class SimRobot:
         self.watchdog_tripped = True
         self.watchdog_trips += 1
 
-    def frame(self) -> SensorFrame:
-        """The SENSORS message for the current instant (no time passes)."""
+    def frame(self, received_s: float = 0.0) -> SensorFrame:
+        """The SENSORS message for the current instant (no time passes).
+
+        ``received_s`` stamps it as it will arrive, so a connection need not
+        build a second frame to stamp it (this runs once per cycle).
+        """
         r = self.world.read_sensors()
-        return SensorFrame(
-            t_ms=r.t_ms,
-            ir_left=r.ir_left,
-            ir_front=r.ir_front,
-            ir_right=r.ir_right,
-            ground=r.ground,
-            x_mm=r.x_mm,
-            y_mm=r.y_mm,
-            theta_mrad=r.theta_mrad,
-            ticks_left=r.ticks_left,
-            ticks_right=r.ticks_right,
-            status=self.status_bits(),
-            battery_dv=self.config.battery_dv,
-            received_s=0.0,
-            boot_id=self.boot_id,
+        return SensorFrame(  # positional: the field order of SensorFrame
+            r.t_ms,
+            r.ir_left,
+            r.ir_front,
+            r.ir_right,
+            r.ground,
+            r.x_mm,
+            r.y_mm,
+            r.theta_mrad,
+            r.ticks_left,
+            r.ticks_right,
+            self.status_bits(),
+            self.config.battery_dv,
+            received_s,
+            self.boot_id,
         )

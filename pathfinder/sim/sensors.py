@@ -16,6 +16,8 @@ from pathfinder.config import SimConfig
 from pathfinder.maze.model import Maze
 from pathfinder.sim.raycast import WallGrid
 
+_BOX_SLACK_M = 1e-6  # far above float rounding, far below a sensor's spacing
+
 
 class Normals(Protocol):
     def take(self, n: int) -> list[float]: ...
@@ -89,6 +91,14 @@ class GroundSensors:
         self._geometry = config.arena
         self._half = config.arena.area_size_m / 2
         self._black = {maze.start, *maze.targets}
+        # The black squares as boxes, a little wider than they are: a point outside
+        # every box is surely not black, without finding its cell (is_black decides
+        # the rest, so rounding at a box's edge changes nothing).
+        wide = self._half + _BOX_SLACK_M
+        self._boxes = tuple(
+            (cx - wide, cx + wide, cy - wide, cy + wide)
+            for cx, cy in map(self._geometry.centre, self._black)
+        )
         spacing = rc.ground_sensor_spacing_m
         # bit i sits (2 - i) spacings to the left (+y in the body frame): bit0 is leftmost.
         self._points = [(rc.ground_sensor_forward_m, (2 - i) * spacing) for i in range(5)]
@@ -107,9 +117,14 @@ class GroundSensors:
 
     def read(self, x: float, y: float, c: float, s: float) -> int:
         bits = 0
+        boxes = self._boxes
         for i, (fx, ly) in enumerate(self._points):
-            if self.is_black(x + c * fx - s * ly, y + s * fx + c * ly):
-                bits |= 1 << i
+            px, py = x + c * fx - s * ly, y + s * fx + c * ly
+            for x0, x1, y0, y1 in boxes:
+                if x0 <= px <= x1 and y0 <= py <= y1:
+                    if self.is_black(px, py):
+                        bits |= 1 << i
+                    break  # is_black looked at the point's own cell: no other box matters
         if self._flip_z != math.inf:
             for i, z in enumerate(self._normals.take(5)):
                 if z > self._flip_z:

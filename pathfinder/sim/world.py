@@ -166,9 +166,8 @@ class World:
         ox, oy, oth = self._ox, self._oy, self._oth
         wl, wr, tl, tr = self._wheel_l, self._wheel_r, self._ticks_l, self._ticks_r
         cos, sin, floor = math.cos, math.sin, math.floor
-        noise = self.normals.take(4 * substeps)
-        for i in range(0, 4 * substeps, 4):
-            n1, n2, n3, n4 = noise[i : i + 4]
+        noise = iter(self.normals.take(4 * substeps))
+        for n1, n2, n3, n4 in zip(noise, noise, noise, noise, strict=True):
             out_l = (in_l + lag * out_l) * (1.0 + sig * n1)
             out_r = (in_r + lag * out_r) * (1.0 + sig * n2)
             # Encoders: the wheels turn whatever the body does.
