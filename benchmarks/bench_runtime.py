@@ -1,21 +1,37 @@
-"""Whole-runtime figures: speed factor, sensor-to-motor latency, replan time, strategies.
+"""Whole-runtime figures: before/after per stage, speed factor, latency, replan, strategies.
 
-    python benchmarks/bench_runtime.py [--seeds N] [--jobs N]
+    python benchmarks/bench_runtime.py [--baseline REF] [--rounds N] [--seeds N] [--jobs N]
 
-Every figure comes from this one run, side by side, on the machine printed at
-the top (the development machine is shared and noisy: compare ratios within
-one run, not across runs).
+The first table runs an older commit (``--baseline``, default the commit
+before the headless speed-ups, checked out as a git worktree in the temp
+folder) and this tree side by side, interleaved round by round, and prints
+medians: µs per control cycle of each stage, the in-process speed factor
+(robot time / wall time of the run) with asyncio and uvloop, the
+whole-process one (robot time / wall time of the ``pathfinder run``
+process) and the start-up time.  Stage times come from a separate,
+instrumented run (wrappers around each stage's function; the event-loop
+share is wall time outside every callback), so they add up to more than the
+plain run's total.  Every figure comes from this one run, on the machine
+printed at the top (the development machine is shared and noisy: compare
+within one run, not across runs).
 """
 
 from __future__ import annotations
 
 import argparse
 import asyncio
+import importlib.util
+import json
 import os
 import platform
+import re
 import statistics
+import subprocess
 import sys
+import tempfile
+import time
 import timeit
+from pathlib import Path
 
 from pathfinder.agent.gridmap import GridMap
 from pathfinder.agent.planner import nearest_unexplored, path_home, prove_route
@@ -26,6 +42,12 @@ from pathfinder.runtime.headless import headless_run
 from pathfinder.runtime.run_config import RunConfig
 from pathfinder.runtime.source import SimSource
 from pathfinder.types import EdgeState, Heading
+
+REPO = Path(__file__).resolve().parent.parent
+BASELINE = "12a2bae"  # main before the headless speed-ups (issue 12)
+PROBE_MAZE = "8x8-loops-a"
+STAGES = ("world advance", "ray casts", "filter", "localiser", "arbiter", "event loop")
+_PROBE = Path(__file__).resolve().parent / "runtime_probe.py"
 
 
 def machine() -> str:
@@ -146,12 +168,129 @@ def strategies(seeds: int, jobs: int) -> None:
         )
 
 
+def baseline_tree(ref: str) -> Path:
+    """A worktree of ``ref`` in the temp folder (made once, reused by later runs)."""
+    sha = subprocess.run(
+        ["git", "-C", str(REPO), "rev-parse", "--short=12", ref],
+        check=True,
+        capture_output=True,
+        text=True,
+    ).stdout.strip()
+    tree = Path(tempfile.gettempdir()) / f"pf-bench-baseline-{sha}"
+    if not (tree / "pathfinder").is_dir():
+        subprocess.run(
+            ["git", "-C", str(REPO), "worktree", "add", "--detach", str(tree), sha],
+            check=True,
+            capture_output=True,
+        )
+    return tree
+
+
+def _probe(tree: Path, what: str, loop: str = "asyncio") -> dict[str, float]:
+    """One probe run in a fresh process that imports ``tree``'s pathfinder."""
+    env = {**os.environ, "PYTHONPATH": str(tree)}
+    out = subprocess.run(
+        [sys.executable, str(_PROBE), what, loop, PROBE_MAZE],
+        check=True,
+        capture_output=True,
+        text=True,
+        env=env,
+        cwd=tempfile.gettempdir(),  # never the repo: ``-m``/cwd would shadow PYTHONPATH
+    ).stdout
+    return json.loads(out.splitlines()[-1])
+
+
+def _process(tree: Path, args: list[str], loop: str) -> tuple[float, str]:
+    """Wall time of one ``pathfinder`` process on ``tree`` and what it printed."""
+    env = {**os.environ, "PYTHONPATH": str(tree), "PATHFINDER_EVENT_LOOP": loop}
+    started = time.perf_counter()
+    out = subprocess.run(
+        [sys.executable, "-m", "pathfinder", *args],
+        capture_output=True,
+        text=True,
+        env=env,
+        cwd=tempfile.gettempdir(),
+    ).stdout
+    return time.perf_counter() - started, out
+
+
+def _whole_process(tree: Path, loop: str) -> dict[str, float]:
+    wall, out = _process(tree, ["run", "--maze", PROBE_MAZE], loop)
+    m = re.search(r"robot time: ([0-9.]+) s\s+wall time: ([0-9.]+) s", out)
+    if m is None:
+        raise RuntimeError(f"pathfinder run printed no robot/wall time:\n{out}")
+    robot, run_wall = float(m.group(1)), float(m.group(2))
+    startup, _ = _process(tree, ["run", "--help"], loop)
+    return {
+        "process speed": robot / wall,
+        "process overhead s": wall - run_wall,
+        "start-up s": startup,
+    }
+
+
+def before_after(ref: str, rounds: int) -> None:
+    """Baseline and this tree side by side, interleaved round by round; medians."""
+    trees = {"before": baseline_tree(ref), "after": REPO}
+    have_uvloop = importlib.util.find_spec("uvloop") is not None
+    print(
+        f"\n## Before ({ref}) / after (this tree), {PROBE_MAZE} seed 1, default noise: "
+        f"medians of {rounds} interleaved rounds"
+    )
+    samples: dict[str, dict[str, list[float]]] = {k: {} for k in trees}
+    for _ in range(rounds):
+        for label, tree in trees.items():
+            got: dict[str, float] = {}
+            got.update(_probe(tree, "stages"))
+            plain = _probe(tree, "speed", "asyncio")
+            got["in-process speed, asyncio"] = plain["speed"]
+            got["µs/cycle, asyncio"] = plain["us_per_cycle"]
+            if have_uvloop:
+                fast = _probe(tree, "speed", "uvloop")
+                got["in-process speed, uvloop"] = fast["speed"]
+                got["µs/cycle, uvloop"] = fast["us_per_cycle"]
+            got.update(_whole_process(tree, "auto"))
+            for key, value in got.items():
+                samples[label].setdefault(key, []).append(value)
+    rows = [
+        *(f"{s} µs/cycle" for s in STAGES),
+        "µs/cycle, asyncio",
+        "µs/cycle, uvloop",
+        "in-process speed, asyncio",
+        "in-process speed, uvloop",
+        "process speed",
+        "process overhead s",
+        "start-up s",
+    ]
+    print(f"{'figure':34} {'before':>10} {'after':>10} {'after/before':>13}")
+    for row in rows:
+        key = row.removesuffix(" µs/cycle") if row.endswith(" µs/cycle") else row
+        values = [statistics.median(samples[k][key]) for k in trees if key in samples[k]]
+        if len(values) != 2:
+            continue
+        before, after = values
+        unit = "x" if "speed" in row else ""
+        print(
+            f"{row:34} {before:>9.1f}{unit or ' '} {after:>9.1f}{unit or ' '} "
+            f"{after / before:>12.2f}x"
+        )
+    print(
+        "stages: instrumented run with asyncio; uvloop rows only when uvloop is installed "
+        "(pathfinder[fast]); whole process = `pathfinder run` with the loop it picks itself"
+    )
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, default=3)
     parser.add_argument("--jobs", type=int, default=os.cpu_count() or 1)
+    parser.add_argument("--baseline", default=BASELINE, help="git ref to compare with")
+    parser.add_argument("--rounds", type=int, default=5, help="interleaved before/after rounds")
+    parser.add_argument("--compare-only", action="store_true", help="only the before/after table")
     args = parser.parse_args()
     print(f"# Pathfinder runtime benchmark\nmachine: {machine()}")
+    before_after(args.baseline, args.rounds)
+    if args.compare_only:
+        return 0
     speed_and_latency(args.seeds)
     replan()
     strategies(args.seeds, args.jobs)

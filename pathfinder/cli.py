@@ -16,6 +16,8 @@ from pathfinder import commands
 from pathfinder.errors import UsageError
 from pathfinder.maze.model import MazeError
 
+_HEADLESS_COMMANDS = ("run", "bench")  # they take the faster event loop where installed
+
 
 def build_parser(argv: Sequence[str] | None = None) -> argparse.ArgumentParser:
     """The parser; given the arguments, only the command they name is loaded (start-up time)."""
@@ -44,6 +46,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.print_help()
         return 2
     try:
+        if args.command in _HEADLESS_COMMANDS:
+            from pathfinder.runtime.event_loop import use_fast_loop
+
+            use_fast_loop()
         return int(args.handler(args) or 0)
     except (MazeError, UsageError, ValidationError) as exc:
         print(f"pathfinder: error: {exc}", file=sys.stderr)

@@ -128,15 +128,35 @@ def handle(args: argparse.Namespace) -> int:
 
 
 def run_jobs(jobs: list[tuple], workers: int) -> list[dict[str, Any]]:
+    """Every job, on ``workers`` processes; the results in a fixed order.
+
+    The biggest mazes go first, so that the last jobs are short and no core
+    idles while one long run finishes (longest-first scheduling); one worker
+    runs in this process, without a pool to start and feed.
+    """
     results: list[dict[str, Any]] = []
-    with ProcessPoolExecutor(max_workers=workers) as pool:
-        futures = [pool.submit(one_run, *job) for job in jobs]
-        for done, future in enumerate(as_completed(futures), 1):
-            results.append(future.result())
+    if workers == 1:
+        for done, job in enumerate(jobs, 1):
+            results.append(one_run(*job))
             _progress(done, len(jobs))
+    else:
+        with ProcessPoolExecutor(max_workers=workers) as pool:
+            futures = [pool.submit(one_run, *job) for job in _longest_first(jobs)]
+            for done, future in enumerate(as_completed(futures), 1):
+                results.append(future.result())
+                _progress(done, len(jobs))
     sys.stderr.write("\n")
     results.sort(key=lambda r: (r["strategy"], r["maze"], r["seed"]))
     return results
+
+
+def _longest_first(jobs: list[tuple]) -> list[tuple]:
+    """Jobs by their maze's cell count, biggest first (a run's length grows with it)."""
+    cells: dict[str, int] = {}
+    for spec in {job[0] for job in jobs}:
+        maze = resolve_maze(spec)
+        cells[spec] = maze.width * maze.height
+    return sorted(jobs, key=lambda job: -cells[job[0]])
 
 
 def _progress(done: int, total: int) -> None:

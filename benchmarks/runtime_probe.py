@@ -1,0 +1,97 @@
+"""One measured headless run, for bench_runtime.py's before/after table (prints one JSON line).
+
+    PYTHONPATH=<tree> python benchmarks/runtime_probe.py stages|speed asyncio|uvloop MAZE
+
+It runs in its own process against whichever tree PYTHONPATH names, so it
+uses only names that the baseline commit has too.  ``stages`` wraps each
+stage's function with a timer and counts the time the event loop spends
+outside every callback; ``speed`` is a plain run.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import json
+import sys
+import time
+from asyncio import events
+from collections.abc import Callable
+from typing import Any
+
+from pathfinder.agent.behaviours.priority_arbiter import Arbiter
+from pathfinder.agent.localiser import Localiser
+from pathfinder.agent.sensor_filters import SensorFilter
+from pathfinder.maze.files import load_builtin
+from pathfinder.runtime.headless import headless_run
+from pathfinder.runtime.run_config import RunConfig
+from pathfinder.runtime.source import SimSource
+from pathfinder.sim.sensors import IRSensors
+from pathfinder.sim.world import World
+
+
+def _timed(cls: type, name: str, stage: str, acc: dict[str, float]) -> None:
+    inner: Callable[..., Any] = getattr(cls, name)
+    clock = time.perf_counter
+    acc.setdefault(stage, 0.0)
+
+    def wrapper(*args: Any, **kwargs: Any) -> Any:
+        started = clock()
+        try:
+            return inner(*args, **kwargs)
+        finally:
+            acc[stage] += clock() - started
+
+    setattr(cls, name, wrapper)
+
+
+def _run(maze: str, loop: str) -> dict[str, Any]:
+    coro = headless_run(SimSource(load_builtin(maze), seed=1), RunConfig())
+    if loop == "uvloop":
+        import uvloop
+
+        return uvloop.run(coro)
+    return asyncio.run(coro)
+
+
+def stages(maze: str) -> dict[str, float]:
+    acc: dict[str, float] = {}
+    _timed(World, "advance", "world advance", acc)
+    _timed(IRSensors, "distances", "ray casts", acc)
+    _timed(SensorFilter, "update", "filter", acc)
+    _timed(Localiser, "correct", "localiser", acc)
+    _timed(Localiser, "predict", "localiser", acc)
+    _timed(Arbiter, "tick", "arbiter", acc)
+    inside = [0.0]
+    handle_run = events.Handle._run
+    clock = time.perf_counter
+
+    def timed_handle(self: events.Handle) -> None:
+        started = clock()
+        try:
+            handle_run(self)
+        finally:
+            inside[0] += clock() - started
+
+    events.Handle._run = timed_handle  # type: ignore[method-assign]
+    summary = _run(maze, "asyncio")
+    cycles = summary["cycles"]
+    out = {stage: total / cycles * 1e6 for stage, total in acc.items()}
+    out["event loop"] = (summary["wall_time_s"] - inside[0]) / cycles * 1e6
+    return out
+
+
+def speed(maze: str, loop: str) -> dict[str, float]:
+    summary = _run(maze, loop)
+    return {
+        "speed": summary["sim_time_s"] / summary["wall_time_s"],
+        "us_per_cycle": summary["wall_time_s"] / summary["cycles"] * 1e6,
+    }
+
+
+def main() -> None:
+    what, loop, maze = sys.argv[1:4]
+    print(json.dumps(stages(maze) if what == "stages" else speed(maze, loop)))
+
+
+if __name__ == "__main__":
+    main()
