@@ -268,9 +268,10 @@ def before_after(ref: str, rounds: int) -> None:
         if len(values) != 2:
             continue
         before, after = values
-        unit = "x" if "speed" in row else ""
+        unit = "x" if "speed" in row else " "
+        digits = 2 if row.endswith(" s") else 1
         print(
-            f"{row:34} {before:>9.1f}{unit or ' '} {after:>9.1f}{unit or ' '} "
+            f"{row:34} {before:>9.{digits}f}{unit} {after:>9.{digits}f}{unit} "
             f"{after / before:>12.2f}x"
         )
     print(
