@@ -11,6 +11,7 @@ from collections import deque
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
 
+from pathfinder.limits import maze_size_problem
 from pathfinder.types import Cell, Heading, JSONDict
 
 
@@ -73,6 +74,9 @@ class Maze:
         name: str = "maze",
     ) -> Maze:
         """Build a maze from cell sides; the outer boundary is always closed."""
+        problem = maze_size_problem(width, height, name)
+        if problem:
+            raise MazeError(problem)
         horizontal = [[y in (0, height) for _ in range(width)] for y in range(height + 1)]
         vertical = [[x in (0, width) for x in range(width + 1)] for _ in range(height)]
         for (x, y), side in walls:

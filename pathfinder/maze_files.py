@@ -12,6 +12,7 @@ from importlib import resources
 from importlib.resources.abc import Traversable
 from pathlib import Path
 
+from pathfinder.limits import MAX_MAZE_FILE_BYTES, TooLarge, read_capped
 from pathfinder.maze import Maze, MazeError
 from pathfinder.maze_text import parse_text
 from pathfinder.maze_xml import parse_lab
@@ -35,7 +36,13 @@ def grid_name(lab_name: str) -> str:
 
 def _read(source: Traversable, label: str) -> str:
     try:
+        if isinstance(source, Path):  # a user's file: capped, so /dev/zero is an error
+            return read_capped(source, MAX_MAZE_FILE_BYTES).decode("utf-8")
         return source.read_text(encoding="utf-8")
+    except TooLarge:
+        raise MazeError(
+            f"{label}: larger than the maximum maze file of {MAX_MAZE_FILE_BYTES} bytes"
+        ) from None
     except UnicodeDecodeError as exc:
         raise MazeError(f"{label}: not a text file (byte {exc.start} is not UTF-8)") from None
     except FileNotFoundError:
@@ -149,6 +156,10 @@ def resolve_maze(
     """A maze from a command-line argument: an existing path wins over a built-in name."""
     if spec is None:
         return load_builtin(DEFAULT_MAZE, grid, require_target=require_target)
+    if not str(spec).strip():
+        raise MazeError("the maze name is empty; give a maze file or a built-in maze name")
+    if grid is not None and not str(grid).strip():
+        raise MazeError("the grid file name is empty; give a grid file or leave --grid out")
     if Path(spec).exists():
         return load_maze(spec, grid, require_target=require_target)
     if _builtin_file(str(spec)) is not None:

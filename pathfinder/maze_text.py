@@ -8,6 +8,7 @@ an error names the file, the 1-based line and column, and what was expected.
 
 from __future__ import annotations
 
+from pathfinder.limits import maze_size_problem
 from pathfinder.maze import Maze, MazeError
 from pathfinder.types import Cell, Heading
 
@@ -28,6 +29,9 @@ def parse_text(text: str, *, source: str, name: str, require_target: bool = True
     lines = _lines(text, source)
     width = _width(lines[0], source)
     height = (len(lines) - 1) // 2
+    problem = maze_size_problem(width, height, source)
+    if problem:
+        raise MazeError(problem)
     size = CELL_PITCH * width + 1
     walls: list[tuple[Cell, Heading]] = []
     starts: list[tuple[Cell, int]] = []

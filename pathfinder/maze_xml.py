@@ -14,6 +14,7 @@ from dataclasses import dataclass
 from xml.parsers import expat
 from xml.sax.saxutils import quoteattr
 
+from pathfinder.limits import maze_size_problem
 from pathfinder.maze import Maze, MazeError
 from pathfinder.types import Cell, Heading
 
@@ -34,8 +35,15 @@ class Element:
     depth: int
 
     def label(self, source: str, *names: str) -> str:
-        shown = "".join(f" {n}={quoteattr(self.attrs[n])}" for n in names if n in self.attrs)
+        shown = "".join(
+            f" {n}={quoteattr(_short(self.attrs[n]))}" for n in names if n in self.attrs
+        )
         return f"{source}, line {self.line}, <{self.tag}{shown}>"
+
+
+def _short(value: str, limit: int = 40) -> str:
+    """An attribute as an error message shows it: a long one cut, never echoed whole."""
+    return value if len(value) <= limit else f"{value[:limit]}… ({len(value)} characters)"
 
 
 def read_elements(text: str, source: str) -> list[Element]:
@@ -146,6 +154,9 @@ def parse_lab(
     height = whole(root, "Height", source, per=UNITS_PER_CELL)
     if width < 1 or height < 1:
         raise MazeError(f"{root.label(source, 'Width', 'Height')}: a lab is at least one cell")
+    problem = maze_size_problem(width, height, root.label(source, "Width", "Height"))
+    if problem:
+        raise MazeError(problem)
     walls: list[tuple[Cell, Heading]] = []
     targets: list[Cell] = []
     rows: dict[int, Element] = {}

@@ -14,6 +14,7 @@ import sys
 from pathfinder.config import NoiseConfig, NoisePreset, SimConfig
 from pathfinder.link.config import LinkConfig
 from pathfinder.link.emulator import Emulator
+from pathfinder.limits import seed_argument
 from pathfinder.maze_files import DEFAULT_MAZE, resolve_maze
 
 
@@ -33,7 +34,7 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
         "--maze", metavar="FILE", help=f"maze file or built-in name (default {DEFAULT_MAZE})"
     )
     parser.add_argument("--grid", metavar="GRIDFILE", help="CiberRato grid file with the start")
-    parser.add_argument("--seed", type=int, default=1, help="simulator seed (default 1)")
+    parser.add_argument("--seed", type=seed_argument, default=1, help="simulator seed (default 1)")
     parser.add_argument(
         "--noise",
         choices=[p.value for p in NoisePreset],

@@ -17,6 +17,7 @@ from typing import Any
 from pathfinder.clock import Clock, ManualClock, MonotonicClock
 from pathfinder.config import NoisePreset
 from pathfinder.connection import ConnectionError_, LinkLost
+from pathfinder.limits import seed_argument
 from pathfinder.maze_files import resolve_maze
 from pathfinder.render import map_ascii
 from pathfinder.runtime.agent_config import AgentConfig, Strategy
@@ -32,7 +33,7 @@ def add_sim_arguments(p: argparse.ArgumentParser) -> None:
         "--maze", metavar="FILE", help="maze file or built-in name (default 8x8-loops-a)"
     )
     p.add_argument("--grid", metavar="GRIDFILE", help="CiberRato grid file for a lab XML maze")
-    p.add_argument("--seed", type=int, default=1, help="random seed of the simulated world")
+    p.add_argument("--seed", type=seed_argument, default=1, help="random seed of the simulated world")
     p.add_argument("--noise", choices=[n.value for n in NoisePreset], default="default")
 
 

@@ -92,10 +92,16 @@ def _token(args: argparse.Namespace) -> str | None:
             )
         return None
     if args.make_token and not path.exists():
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
-        with os.fdopen(fd, "w") as fh:
-            fh.write(secrets.token_urlsafe(TOKEN_BYTES) + "\n")
+        try:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
+            with os.fdopen(fd, "w") as fh:
+                fh.write(secrets.token_urlsafe(TOKEN_BYTES) + "\n")
+        except OSError as exc:
+            raise UsageError(
+                f"--make-token: cannot create {path}: {exc.strerror or exc}"
+                + (f" ({exc.filename})" if exc.filename else "")
+            ) from None
         print(f"pathfinder: wrote a new token to {path}", file=sys.stderr)
     try:
         return load_token(path)

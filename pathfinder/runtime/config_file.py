@@ -9,21 +9,35 @@ from pathlib import Path
 from pydantic import ValidationError
 
 from pathfinder.errors import UsageError
+from pathfinder.limits import MAX_CONFIG_FILE_BYTES, TooLarge, read_capped
 from pathfinder.runtime.agent_config import AgentConfig
 
 
 def load_agent_config(path: str | Path) -> AgentConfig:
     path = Path(path)
+    kind = "JSON" if path.suffix == ".json" else "TOML"
     try:
-        text = path.read_text(encoding="utf-8")
+        raw = read_capped(path, MAX_CONFIG_FILE_BYTES)
+    except TooLarge:
+        raise UsageError(
+            f"{path}: larger than the maximum configuration file of {MAX_CONFIG_FILE_BYTES} bytes"
+        ) from None
     except OSError as exc:
         raise UsageError(f"{path}: cannot read the configuration: {exc.strerror}") from None
     try:
+        text = raw.decode("utf-8").removeprefix("\ufeff")  # editors on Windows add a BOM
+    except UnicodeDecodeError as exc:
+        raise UsageError(
+            f"{path}: not a text file (byte {exc.start} is not UTF-8); expected {kind}"
+        ) from None
+    try:
         data = json.loads(text) if path.suffix == ".json" else tomllib.loads(text)
     except (json.JSONDecodeError, tomllib.TOMLDecodeError) as exc:
-        raise UsageError(
-            f"{path}: not valid {'JSON' if path.suffix == '.json' else 'TOML'}: {exc}"
-        ) from None
+        raise UsageError(f"{path}: not valid {kind}: {exc}") from None
+    except RecursionError:
+        raise UsageError(f"{path}: not valid {kind}: nested too deeply") from None
+    if not isinstance(data, dict):
+        raise UsageError(f"{path}: the configuration must be a {kind} object of sections")
     try:
         return AgentConfig.model_validate(data)
     except ValidationError as exc:

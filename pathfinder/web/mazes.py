@@ -8,14 +8,22 @@ its maze always means one thing within a server's life.
 from __future__ import annotations
 
 from pathfinder.maze import Maze, MazeError
-from pathfinder.maze_files import builtin_names, load_builtin
+from pathfinder.maze_files import _check_runnable, builtin_names, load_builtin
 from pathfinder.maze_text import parse_text
 from pathfinder.maze_xml import parse_lab
 from pathfinder.web.schemas import MazeInfo, MazeUpload
 
 
+MAX_UPLOADS = 32
+"""Uploaded mazes kept at once; each is at most a 64 x 64 maze, so this bounds their memory."""
+
+
 class UnknownMaze(LookupError):
     pass
+
+
+class LibraryFull(RuntimeError):
+    """No room for another upload (HTTP 409); re-uploading an existing name replaces it."""
 
 
 class MazeLibrary:
@@ -52,8 +60,27 @@ class MazeLibrary:
 
     def add(self, upload: MazeUpload) -> Maze:
         """Parse an upload; raises MazeError naming the line, or ValueError for the name."""
-        if upload.name in self._builtin:
-            raise ValueError(f"{upload.name!r} is a built-in maze; choose another name")
+        maze = self.parse(upload)
+        self.store(upload.name, maze)
+        return maze
+
+    def check_name(self, name: str) -> None:
+        """Refuse a name before the (costlier) parse: a built-in's, or one past the count."""
+        if name in self._builtin:
+            raise ValueError(f"{name!r} is a built-in maze; choose another name")
+        if name not in self._uploads and len(self._uploads) >= MAX_UPLOADS:
+            raise LibraryFull(
+                f"{len(self._uploads)} mazes are uploaded, the most this server keeps; "
+                f"re-upload under an existing name to replace one, or restart the server"
+            )
+
+    def store(self, name: str, maze: Maze) -> None:
+        self.check_name(name)
+        self._uploads[name] = maze
+
+    def parse(self, upload: MazeUpload) -> Maze:
+        """Parse an upload without touching the library, so it can run in a worker thread."""
+        self.check_name(upload.name)
         label = f"uploaded maze {upload.name!r}"
         if upload.format == "text":
             if upload.grid is not None:
@@ -67,8 +94,7 @@ class MazeLibrary:
                 grid_source=f"uploaded grid of {upload.name!r}",
                 name=upload.name,
             )
-        self._uploads[upload.name] = maze
-        return maze
+        return _check_runnable(maze, label, require_target=True)
 
     def adopt(self, maze: Maze) -> str:
         """List a maze loaded elsewhere (``serve --maze FILE``) and return its name."""

@@ -7,6 +7,7 @@ or malformed request leaves the current source untouched.
 
 from __future__ import annotations
 
+import asyncio
 import dataclasses
 from typing import Annotated, Any
 
@@ -18,7 +19,7 @@ from pathfinder.maze import MazeError
 from pathfinder.runtime.controller import IllegalTransition
 from pathfinder.runtime.source import SimSource
 from pathfinder.web.context import WebContext, context
-from pathfinder.web.mazes import UnknownMaze
+from pathfinder.web.mazes import LibraryFull, UnknownMaze
 from pathfinder.web.schemas import MazeInfo, MazeUpload, Problem, SimSetup, SimView, field_error
 
 router = APIRouter(prefix="/api")
@@ -81,11 +82,18 @@ async def get_truth(ctx: Ctx) -> JSONResponse:
     return JSONResponse(sim.truth.to_json())
 
 
-@router.post("/mazes", response_model=MazeInfo, status_code=201)
+@router.post("/mazes", response_model=MazeInfo, status_code=201, responses=_ERRORS)
 async def upload_maze(upload: MazeUpload, ctx: Ctx) -> MazeInfo | JSONResponse:
-    """Add a maze file to the list; a parse error names the line (422)."""
+    """Add a maze file to the list; a parse error names the line (422).
+
+    The parse runs in a worker thread: the event loop also runs the control
+    loop and the e-stop, and even a bounded maze file takes milliseconds.
+    """
     try:
-        maze = ctx.library.add(upload)
+        maze = await asyncio.to_thread(ctx.library.parse, upload)
+        ctx.library.store(upload.name, maze)
+    except LibraryFull as exc:
+        return JSONResponse({"detail": str(exc)}, 409)
     except MazeError as exc:
         where = "grid" if "grid" in str(exc).split(":", 1)[0] else "text"
         return _unprocessable(["body", where], str(exc), "maze_error")

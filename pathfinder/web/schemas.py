@@ -12,12 +12,13 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
-SEED_MAX = 2**32 - 1
+from pathfinder.limits import MAX_MAZE_FILE_BYTES, SEED_MAX
+
 SPEED_MIN = 0.05
 SPEED_MAX = 100.0
 NAME_PATTERN = r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,63}$"
-MAX_UPLOAD_CHARS = 1_000_000
-"""Largest maze file accepted (a 32 x 32 text maze is about 8 kB)."""
+MAX_UPLOAD_CHARS = MAX_MAZE_FILE_BYTES
+"""Largest maze file accepted, as on the command line (a 64 x 64 text maze is about 33 kB)."""
 
 Noise = Literal["none", "default", "high"]
 
