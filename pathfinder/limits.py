@@ -23,6 +23,7 @@ MAX_MAZE_FILE_BYTES = 256 * 1024
 MAX_CONFIG_FILE_BYTES = 256 * 1024
 """Largest agent configuration file read (the full default configuration is about 6 kB)."""
 
+
 class TooLarge(ValueError):
     """An input is beyond one of the documented maximums; the message says which."""
 
@@ -54,6 +55,7 @@ def read_capped(path: Path, limit: int) -> bytes:
     if len(data) > limit:
         raise TooLarge(f"{path}: more than the maximum of {limit} bytes (not a regular file?)")
     return data
+
 
 SEED_MAX = 2**32 - 1
 """Largest simulator seed (numpy's generators take any non-negative integer; this keeps

@@ -14,7 +14,9 @@ from __future__ import annotations
 
 import json
 import logging
+import os
 import re
+import stat
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -25,6 +27,8 @@ log = logging.getLogger(__name__)
 FORMAT_VERSION = 1
 SUFFIX = ".jsonl"
 RECORDING_ID = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,127}$")
+WALL_NS_MAX = 2**64 - 1
+"""Record times are unsigned 64-bit nanoseconds (MCAP's log time)."""
 
 
 class RecordingError(ValueError):
@@ -79,7 +83,7 @@ def recording_id(stamp: str, run_id: int) -> str:
 def read_recording(path: Path) -> Recording:
     """All records of ``path``; a truncated last line becomes a warning, not an error."""
     try:
-        data = path.read_bytes()
+        data = read_regular(path)
     except OSError as exc:
         raise RecordingError(f"{path}: cannot read: {exc.strerror or exc}") from None
     recording = Recording(path)
@@ -103,16 +107,33 @@ def read_recording(path: Path) -> Recording:
     return recording
 
 
+def read_regular(path: Path) -> bytes:
+    """A recording's bytes; a symlink or anything but a regular file is refused.
+
+    The runs directory is served to the network, so a link placed there (to
+    /etc/passwd, say) must never be followed.
+    """
+    fd = os.open(path, os.O_RDONLY | os.O_NOFOLLOW | getattr(os, "O_NONBLOCK", 0))
+    with os.fdopen(fd, "rb") as fh:
+        if not stat.S_ISREG(os.fstat(fd).st_mode):
+            raise IsADirectoryError(21, "not a regular file", str(path))
+        return fh.read()
+
+
 def _parse(raw: bytes) -> Record:
     try:
         obj = json.loads(raw)
     except (json.JSONDecodeError, UnicodeDecodeError) as exc:
         raise ValueError(f"not JSON: {exc}") from None
+    except RecursionError:
+        raise ValueError("not a record: nested too deeply") from None
     if not isinstance(obj, dict) or not isinstance(obj.get("msg"), dict):
         raise ValueError('not a record: expected {"wall_ns": int, "msg": {...}}')
     wall = obj.get("wall_ns")
     if not isinstance(wall, int) or isinstance(wall, bool):
         raise ValueError("record has no integer wall_ns")
+    if not 0 <= wall <= WALL_NS_MAX:
+        raise ValueError(f"wall_ns {wall:.3g} is outside 0…2^64-1 ns")
     return Record(wall, obj["msg"])
 
 
@@ -120,24 +141,40 @@ def list_runs(runs_dir: Path) -> list[RunInfo]:
     """Recordings in ``runs_dir``, newest first."""
     if not runs_dir.is_dir():
         return []
-    infos = [_info(p) for p in runs_dir.glob(f"*{SUFFIX}") if RECORDING_ID.match(p.stem)]
+    infos = []
+    for path in runs_dir.glob(f"*{SUFFIX}"):
+        if not RECORDING_ID.match(path.stem) or not _is_regular(path):
+            continue  # a symlink, a directory named *.jsonl: never listed, never served
+        try:
+            infos.append(_info(path))
+        except OSError:
+            continue  # removed or replaced while listing
     return sorted(infos, key=lambda i: (i.modified_ns, i.id), reverse=True)
 
 
+def _is_regular(path: Path) -> bool:
+    try:
+        return stat.S_ISREG(path.lstat().st_mode)
+    except OSError:
+        return False
+
+
 def _info(path: Path) -> RunInfo:
-    stat = path.stat()
+    info = path.lstat()
     run_id = started = None
-    with path.open("rb") as fh:
-        first = fh.readline()
+    fd = os.open(path, os.O_RDONLY | os.O_NOFOLLOW | getattr(os, "O_NONBLOCK", 0))
+    with os.fdopen(fd, "rb") as fh:
+        first = fh.readline(1 << 20)
     try:
         record = _parse(first)
     except ValueError:
         pass
     else:
         if record.msg.get("type") == "recording":
-            run_id = record.msg.get("run_id")
+            number = record.msg.get("run_id")
+            run_id = number if type(number) is int and 0 <= number < 2**63 else None
             started = record.wall_ns
-    return RunInfo(path.stem, path, stat.st_size, stat.st_mtime_ns, run_id, started)
+    return RunInfo(path.stem, path, info.st_size, info.st_mtime_ns, run_id, started)
 
 
 def find_run(runs_dir: Path, ident: str) -> Path:
@@ -145,7 +182,7 @@ def find_run(runs_dir: Path, ident: str) -> Path:
     if not RECORDING_ID.match(ident):
         raise RecordingError(f"{ident!r} is not a recording id")
     path = runs_dir / f"{ident}{SUFFIX}"
-    if path.is_file():
+    if _is_regular(path):
         return path
     if ident.isdigit():
         for info in list_runs(runs_dir):

@@ -12,9 +12,9 @@ import asyncio
 import sys
 
 from pathfinder.config import NoiseConfig, NoisePreset, SimConfig
+from pathfinder.limits import seed_argument
 from pathfinder.link.config import LinkConfig
 from pathfinder.link.emulator import Emulator
-from pathfinder.limits import seed_argument
 from pathfinder.maze_files import DEFAULT_MAZE, resolve_maze
 
 

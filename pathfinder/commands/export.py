@@ -30,6 +30,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.set_defaults(handler=handle)
 
 
+def _same_file(a: Path, b: Path) -> bool:
+    try:
+        return a.resolve() == b.resolve() or (a.exists() and a.samefile(b))
+    except OSError:
+        return False
+
+
 def handle(args: argparse.Namespace) -> int:
     from pathfinder.web.mcap_export import export_file
 
@@ -44,6 +51,8 @@ def handle(args: argparse.Namespace) -> int:
     if not recording.records:
         raise UsageError(f"{path}: no records to export")
     out = args.out or path.with_suffix(".mcap")
+    if _same_file(out, path):
+        raise UsageError(f"{out}: is the recording being exported; choose another --out")
     try:
         count = export_file(recording, out)
     except OSError as exc:

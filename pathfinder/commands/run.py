@@ -33,7 +33,9 @@ def add_sim_arguments(p: argparse.ArgumentParser) -> None:
         "--maze", metavar="FILE", help="maze file or built-in name (default 8x8-loops-a)"
     )
     p.add_argument("--grid", metavar="GRIDFILE", help="CiberRato grid file for a lab XML maze")
-    p.add_argument("--seed", type=seed_argument, default=1, help="random seed of the simulated world")
+    p.add_argument(
+        "--seed", type=seed_argument, default=1, help="random seed of the simulated world"
+    )
     p.add_argument("--noise", choices=[n.value for n in NoisePreset], default="default")
 
 

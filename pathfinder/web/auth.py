@@ -91,7 +91,17 @@ def _headers(scope: Scope) -> dict[str, str]:
 
 
 def _host_name(host: str) -> str:
-    return urlsplit(f"//{host}").hostname or ""
+    try:
+        return urlsplit(f"//{host}").hostname or ""
+    except ValueError:  # "Host: [" is no host name at all
+        return ""
+
+
+def _netloc(origin: str) -> str | None:
+    try:
+        return urlsplit(origin).netloc.lower()
+    except ValueError:  # "Origin: http://[" names no host, so it matches none
+        return None
 
 
 def _bearer(headers: dict[str, str]) -> str | None:
@@ -105,6 +115,11 @@ def _subprotocol_token(headers: dict[str, str]) -> str | None:
         if item.startswith(TOKEN_PREFIX):
             return item[len(TOKEN_PREFIX) :]
     return None
+
+
+def _shown(header: str, limit: int = 80) -> str:
+    """A header as an error shows it: never echoed at length."""
+    return repr(header) if len(header) <= limit else f"{header[:limit]!r}… ({len(header)} chars)"
 
 
 class SecurityMiddleware:
@@ -129,12 +144,12 @@ class SecurityMiddleware:
         host = headers.get("host", "")
         allowed = self.policy.allowed_hosts
         if allowed is not None and _host_name(host) not in allowed:
-            return 403, f"Host {host!r} is not allowed on a loopback-only server"
+            return 403, f"Host {_shown(host)} is not allowed on a loopback-only server"
         is_ws = scope["type"] == "websocket"
         unsafe = is_ws or scope.get("method", "GET") in _UNSAFE
         origin = headers.get("origin")
-        if unsafe and origin is not None and urlsplit(origin).netloc.lower() != host.lower():
-            return 403, f"Origin {origin!r} does not match the server's host {host!r}"
+        if unsafe and origin is not None and _netloc(origin) != host.lower():
+            return 403, f"Origin {_shown(origin)} does not match the server's host {_shown(host)}"
         path = scope["path"]
         if unsafe or path == AUTH_PROBE or (self.policy.protect_reads and path.startswith("/api")):
             presented = _bearer(headers)

@@ -13,7 +13,6 @@ from pathfinder.maze_text import parse_text
 from pathfinder.maze_xml import parse_lab
 from pathfinder.web.schemas import MazeInfo, MazeUpload
 
-
 MAX_UPLOADS = 32
 """Uploaded mazes kept at once; each is at most a 64 x 64 maze, so this bounds their memory."""
 

@@ -9,6 +9,7 @@ is the wall time the recorder wrote the record.
 from __future__ import annotations
 
 import json
+from collections.abc import Iterable
 from pathlib import Path
 from typing import IO, Any
 
@@ -41,13 +42,14 @@ class _Channels:
         return channel
 
 
-def write_mcap(recording: Recording, out: IO[bytes]) -> int:
-    """Write ``recording`` to ``out``; returns the number of MCAP messages."""
+def write_mcap(recording: Recording | Iterable[Record], out: IO[bytes]) -> int:
+    """Write ``recording`` (or records read lazily) to ``out``; returns the MCAP message count."""
     writer = Writer(out)
     writer.start(profile="", library=LIBRARY)
     channels = _Channels(writer)
     sequence = 0
-    for record in recording.records:
+    records = recording.records if isinstance(recording, Recording) else recording
+    for record in records:
         for topic, name, schema, payload in _messages(record):
             channel = channels.get(topic, name, schema)
             writer.add_message(

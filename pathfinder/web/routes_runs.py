@@ -7,16 +7,14 @@ during a run is always a valid recording (just a shorter one).
 from __future__ import annotations
 
 import asyncio
-import io
-from pathlib import Path
 from typing import Annotated, Any, Literal
 
 from fastapi import APIRouter, Depends, Query
 from fastapi.responses import JSONResponse, Response
 
-from pathfinder.recording import RecordingError, find_run, list_runs, read_recording
+from pathfinder.recording import RecordingError, find_run, list_runs
 from pathfinder.web.context import WebContext, context
-from pathfinder.web.mcap_export import write_mcap
+from pathfinder.web.mcap_download import jsonl_response, mcap_response
 from pathfinder.web.schemas import Problem, RunView
 
 router = APIRouter(prefix="/api")
@@ -28,17 +26,6 @@ async def get_runs(ctx: Ctx) -> list[dict[str, Any]]:
     infos = await asyncio.to_thread(list_runs, ctx.runs_dir)
     active = ctx.recorder.active_id
     return [{**info.to_json(), "active": info.id == active} for info in infos]
-
-
-def _complete_lines(path: Path) -> bytes:
-    data = path.read_bytes()
-    return data[: data.rfind(b"\n") + 1]
-
-
-def _mcap(path: Path) -> bytes:
-    out = io.BytesIO()
-    write_mcap(read_recording(path), out)
-    return out.getvalue()
 
 
 @router.get(
@@ -59,13 +46,11 @@ async def get_run(
     except RecordingError as exc:
         return JSONResponse({"detail": str(exc)}, 404)
     if format == "jsonl":
-        body = await asyncio.to_thread(_complete_lines, path)
-        media, name = "application/x-ndjson", path.name
-    else:
         try:
-            body = await asyncio.to_thread(_mcap, path)
-        except RecordingError as exc:
-            return JSONResponse({"detail": str(exc)}, 422)
-        media, name = "application/octet-stream", f"{path.stem}.mcap"
-    disposition = f'attachment; filename="{name}"'
-    return Response(body, media_type=media, headers={"Content-Disposition": disposition})
+            return await asyncio.to_thread(jsonl_response, path)
+        except OSError as exc:
+            return JSONResponse({"detail": f"{run}: cannot read: {exc.strerror or exc}"}, 404)
+    try:
+        return await mcap_response(path, f"{path.stem}.mcap")
+    except RecordingError as exc:
+        return JSONResponse({"detail": str(exc)}, 422)

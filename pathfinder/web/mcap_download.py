@@ -1,0 +1,126 @@
+"""Recording downloads in constant memory: read a line or a chunk at a time, MCAP spooled.
+
+A recording of a long run is a hundred megabytes; reading it whole, converting
+it in memory and sending one body cost about nine times its size and stalled
+the event loop that also runs the robot.  Here a worker thread reads the file
+line by line into the MCAP writer (which holds one chunk at a time), the result
+goes to a temporary file, and the response streams that file; the temporary
+file is removed once it has been sent.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import os
+import tempfile
+from collections.abc import Iterator
+from pathlib import Path
+from typing import IO
+
+from starlette.background import BackgroundTask
+from starlette.responses import FileResponse, StreamingResponse
+
+from pathfinder.recording import Record, RecordingError, _parse
+from pathfinder.web.mcap_export import write_mcap
+
+MAX_LINE_BYTES = 16 * 1024 * 1024
+"""A longer line is no record the recorder wrote (a 64 x 64 full map is about 400 kB)."""
+
+
+def stream_records(path: Path) -> Iterator[Record]:
+    """The records of ``path`` in order, as ``read_recording`` reads them, one line at a time.
+
+    A damaged line raises ``RecordingError`` naming it, except a truncated last
+    line (a killed server), which is skipped like ``read_recording`` does.
+    """
+    try:
+        fd = os.open(path, os.O_RDONLY | os.O_NOFOLLOW)
+    except OSError as exc:
+        raise RecordingError(f"{path}: cannot read: {exc.strerror or exc}") from None
+    with os.fdopen(fd, "rb") as fh:
+        number = 0
+        while True:
+            raw = fh.readline(MAX_LINE_BYTES + 1)
+            if not raw:
+                return
+            number += 1
+            if len(raw) > MAX_LINE_BYTES:
+                raise RecordingError(f"{path}, line {number}: longer than {MAX_LINE_BYTES} bytes")
+            if not raw.strip():
+                continue
+            try:
+                yield _parse(raw)
+            except ValueError as exc:
+                if not raw.endswith(b"\n") and not fh.peek(1):
+                    return  # the truncated last line of a killed server
+                raise RecordingError(f"{path}, line {number}: {exc}") from None
+
+
+def _write_spooled(path: Path, directory: str | None) -> str:
+    fd, name = tempfile.mkstemp(prefix="pathfinder-", suffix=".mcap", dir=directory)
+    try:
+        with os.fdopen(fd, "wb") as out:
+            write_mcap(stream_records(path), out)
+    except BaseException:
+        os.unlink(name)
+        raise
+    return name
+
+
+async def mcap_response(path: Path, filename: str, directory: str | None = None) -> FileResponse:
+    """The MCAP of ``path`` as a streamed file response; RecordingError before any byte is sent."""
+    name = await asyncio.to_thread(_write_spooled, path, directory)
+    return FileResponse(
+        name,
+        media_type="application/octet-stream",
+        filename=filename,
+        background=BackgroundTask(os.unlink, name),
+    )
+
+
+CHUNK_BYTES = 256 * 1024
+
+
+def _complete_length(fh: IO[bytes], size: int) -> int:
+    """Bytes up to and including the last newline (the file may be mid-write)."""
+    end = size
+    while end > 0:
+        start = max(0, end - CHUNK_BYTES)
+        fh.seek(start)
+        block = fh.read(end - start)
+        cut = block.rfind(b"\n")
+        if cut >= 0:
+            return start + cut + 1
+        end = start
+    return 0
+
+
+def _chunks(fh: IO[bytes], length: int) -> Iterator[bytes]:
+    with fh:
+        fh.seek(0)
+        left = length
+        while left > 0:
+            block = fh.read(min(CHUNK_BYTES, left))
+            if not block:
+                return
+            left -= len(block)
+            yield block
+
+
+def jsonl_response(path: Path) -> StreamingResponse:
+    """The recording up to its last complete line, streamed (a run may still be writing it)."""
+    fd = os.open(path, os.O_RDONLY | os.O_NOFOLLOW)
+    fh = os.fdopen(fd, "rb")
+    try:
+        length = _complete_length(fh, os.fstat(fd).st_size)
+    except BaseException:
+        fh.close()
+        raise
+    return StreamingResponse(
+        _chunks(fh, length),
+        media_type="application/x-ndjson",
+        headers={
+            "Content-Disposition": f'attachment; filename="{path.name}"',
+            "Content-Length": str(length),
+        },
+    )
