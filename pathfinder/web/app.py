@@ -14,7 +14,6 @@ from pathlib import Path
 from typing import Any
 
 from fastapi import FastAPI, Request
-from fastapi.encoders import jsonable_encoder
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import FileResponse, JSONResponse
 from fastapi.staticfiles import StaticFiles
@@ -24,8 +23,10 @@ from pathfinder.connection import ConnectionError_
 from pathfinder.runtime.controller import Controller, IllegalTransition
 from pathfinder.web import routes_control, routes_runs, routes_sim
 from pathfinder.web.auth import Policy, SecurityMiddleware
+from pathfinder.web.body_limit import BodyLimitMiddleware
 from pathfinder.web.context import WebContext
 from pathfinder.web.encoding import encode
+from pathfinder.web.errors import validation_errors
 from pathfinder.web.mazes import MazeLibrary
 from pathfinder.web.recorder import Recorder
 from pathfinder.web.settings import WebConfig
@@ -102,7 +103,7 @@ def create_app(
     @app.exception_handler(RequestValidationError)
     async def _invalid(_request: Request, exc: RequestValidationError) -> JSONResponse:
         # FastAPI's own handler echoes the input, and json.dumps refuses an echoed NaN.
-        return StrictJSONResponse({"detail": jsonable_encoder(exc.errors())}, 422)
+        return StrictJSONResponse({"detail": validation_errors(exc.errors())}, 422)
 
     for module in (routes_control, routes_sim, routes_runs):
         app.include_router(module.router)
@@ -114,6 +115,7 @@ def create_app(
     async def index() -> FileResponse:
         return FileResponse(static / "index.html", headers={"Cache-Control": "no-cache"})
 
+    app.add_middleware(BodyLimitMiddleware, config=config.body)
     app.add_middleware(
         SecurityMiddleware,
         policy=Policy(token=token, protect_reads=protect_reads, allowed_hosts=allowed_hosts),

@@ -9,6 +9,8 @@ from __future__ import annotations
 
 from pydantic import BaseModel, ConfigDict, Field
 
+from pathfinder.web.body_limit import BodyLimitConfig
+
 
 class _Model(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
@@ -71,3 +73,4 @@ class RecordingConfig(_Model):
 class WebConfig(_Model):
     stream: StreamConfig = StreamConfig()
     recording: RecordingConfig = RecordingConfig()
+    body: BodyLimitConfig = BodyLimitConfig()
