@@ -133,11 +133,15 @@ def handle(args: argparse.Namespace) -> int:
     from pathfinder.runtime.controller import Controller
     from pathfinder.web.app import create_app
     from pathfinder.web.mazes import MazeLibrary
+    from pathfinder.web.recorder import runs_dir_problem
 
     if not 0 < args.port < 65536:
         raise UsageError(f"--port must be 1…65535, not {args.port}")
     token = _token(args)
     _check_websocket_support()
+    problem = runs_dir_problem(args.runs_dir)
+    if problem is not None:
+        raise UsageError(f"--runs-dir: {problem}; choose a writable directory")
     config = agent_config(args)
     source = _source(args, config)
     library = MazeLibrary()

@@ -53,6 +53,7 @@ class WebContext:
             "cell_m": self.controller.config.cell_m,
             "truth_available": self.sim is not None,
             "recording": self.recorder.current_id,
+            "recording_error": self.recorder.error,
         }
 
 

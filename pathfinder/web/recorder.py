@@ -9,13 +9,21 @@ recorder, not the event loop.
 
 A file opens at the first message of a run that is not the ``idle`` state
 (resetting without starting records nothing), and closes when the controller
-moves to another run id or the server stops.
+moves to another run id or the server stops.  Files are created exclusively
+(never appended to, never through a symlink): a second server started in the
+same second on the same directory gets ``<stamp>-2-run<n>``.
+
+A write that fails (read-only or full disk, the directory removed) is loud:
+``error`` says why (``/api/state`` and the hello show it), an error ``log``
+message goes to the stream and the Python log, the rest of that run is read and
+dropped (the queue never grows), and the next run tries to record again.
 """
 
 from __future__ import annotations
 
 import asyncio
 import contextlib
+import logging
 import os
 import time
 from collections import deque
@@ -27,6 +35,26 @@ from pathfinder.recording import FORMAT_VERSION, SUFFIX, recording_id
 from pathfinder.runtime.telemetry import Message, TelemetryHub
 from pathfinder.web.encoding import encode
 from pathfinder.web.settings import RecordingConfig
+
+log = logging.getLogger(__name__)
+_CREATE = os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_APPEND | getattr(os, "O_NOFOLLOW", 0)
+_MAX_STAMP_SUFFIX = 100
+
+
+def runs_dir_problem(runs_dir: Path) -> str | None:
+    """Why runs cannot be recorded in ``runs_dir``, or None; asked once at server start."""
+    try:
+        runs_dir.mkdir(parents=True, exist_ok=True)
+        probe = runs_dir / f".pathfinder-probe-{os.getpid()}"
+        fd = os.open(probe, _CREATE, 0o644)
+        try:
+            os.write(fd, b"\n")
+        finally:
+            os.close(fd)
+            probe.unlink(missing_ok=True)
+    except OSError as exc:
+        return f"cannot record runs in {runs_dir}: {exc.strerror or exc}"
+    return None
 
 
 class Recorder:
@@ -45,6 +73,7 @@ class Recorder:
         self._stamp = stamp
         self.header = header or dict
         self._wall_ns = wall_ns
+        self._hub = hub
         self._sub = hub.subscribe(self.config.buffer)
         self._pending: deque[Message] = deque(maxlen=self.config.pending_unassigned)
         self._file: IO[bytes] | None = None
@@ -58,6 +87,7 @@ class Recorder:
         self._waiters: list[asyncio.Future[None]] = []
         self.current_id: str | None = None
         self.records = 0
+        self.error: str | None = None  # why the last recording stopped; cleared by the next
 
     @property
     def active_id(self) -> str | None:
@@ -65,6 +95,10 @@ class Recorder:
         return self.current_id if self._file is not None else None
 
     def start(self) -> None:
+        problem = runs_dir_problem(self.runs_dir)
+        if problem is not None:  # runs go on, and every view says they are not recorded
+            self.error = f"recording is off: {problem}"
+            log.error("recorder: %s", self.error)
         self._task = asyncio.create_task(self._run(), name="recorder")
 
     async def aclose(self) -> None:
@@ -72,7 +106,10 @@ class Recorder:
         self._sub.close()
         if self._task is not None:
             await self._task
-        await self._close_file()
+        try:
+            await self._close_file()
+        except OSError as exc:
+            log.error("recorder: closing %s failed: %s", self.current_id, exc)
 
     async def flushed(self) -> None:
         """Wait until every message published so far has been written."""
@@ -97,25 +134,32 @@ class Recorder:
                 try:
                     message = await asyncio.wait_for(self._sub.get(), self.config.fsync_interval_s)
                 except TimeoutError:
-                    self._maybe_sync(force=True)
+                    await self._sync_checked(force=True)
                     continue
                 except StopAsyncIteration:
                     return
                 finally:
                     self._waiting = False
                 await self._handle(message)
-                self._maybe_sync()
+                await self._sync_checked()
         finally:
             self._wake_waiters()
 
     async def _handle(self, message: Message) -> None:
+        try:
+            await self._handle_unsafe(message)
+        except OSError as exc:
+            await self._fail(exc)
+
+    async def _handle_unsafe(self, message: Message) -> None:
         run_id = message.get("run_id")
         if isinstance(run_id, int) and run_id != self._run_id:
             if run_id in self._done:
-                return  # a straggler from a run whose file is already closed
+                return  # a straggler from a run whose file is closed (or failed)
             await self._close_file()
             if message.get("type") == "state" and message.get("state") == "idle":
                 return
+            self._done.add(run_id)  # from now on this run's file opens at most once
             self._open(run_id)
             while self._pending:
                 self._write(self._pending.popleft())
@@ -124,11 +168,45 @@ class Recorder:
             return
         self._write(message)
 
+    async def _fail(self, exc: OSError) -> None:
+        """Stop this run's recording loudly; its remaining messages are read and dropped."""
+        run_id = self._run_id
+        what = self.current_id or "the recording"
+        self.error = f"{what}: write failed: {exc.strerror or exc}; this run is not recorded"
+        log.error("recorder: %s", self.error)
+        if self._file is not None:
+            with contextlib.suppress(OSError):
+                self._file.close()
+        self._file, self._run_id, self._dirty, self.current_id = None, None, False, None
+        self._sync_task = None
+        self._pending.clear()
+        self._hub.publish(
+            {
+                "type": "log",
+                "run_id": run_id,
+                "t": 0.0,
+                "level": "error",
+                "message": f"recording stopped: {self.error}",
+                "logger": "recorder",
+            }
+        )
+
     def _open(self, run_id: int) -> None:
         self.runs_dir.mkdir(parents=True, exist_ok=True)
-        ident = recording_id(self._stamp, run_id)
-        self._file = (self.runs_dir / f"{ident}{SUFFIX}").open("ab")
+        for attempt in range(_MAX_STAMP_SUFFIX):
+            stamp = self._stamp if attempt == 0 else f"{self._stamp}-{attempt + 1}"
+            ident = recording_id(stamp, run_id)
+            try:
+                fd = os.open(self.runs_dir / f"{ident}{SUFFIX}", _CREATE, 0o644)
+            except FileExistsError:
+                continue  # another server of the same second: take the next stamp
+            self._stamp = stamp  # later runs of this server keep it
+            break
+        else:
+            raise FileExistsError(17, f"recordings {self._stamp}-N-run{run_id} all exist")
+        self._file = os.fdopen(fd, "ab")
         self._run_id, self.current_id = run_id, ident
+        self.error = None
         header = {
             "type": "recording",
             "format": FORMAT_VERSION,
@@ -146,11 +224,20 @@ class Recorder:
         self._dirty = True
         self.records += 1
 
+    async def _sync_checked(self, force: bool = False) -> None:
+        try:
+            self._maybe_sync(force)
+        except OSError as exc:
+            await self._fail(exc)
+
     def _maybe_sync(self, force: bool = False) -> None:
         if not self._dirty or self._file is None:
             return
         if self._sync_task is not None and not self._sync_task.done():
             return
+        task = self._sync_task
+        if task is not None and not task.cancelled() and task.exception() is not None:
+            raise task.exception()  # type: ignore[misc]  # a full disk often shows only here
         now = time.monotonic()
         if force or now - self._last_sync >= self.config.fsync_interval_s:
             self._last_sync, self._dirty = now, False

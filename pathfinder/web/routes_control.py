@@ -35,6 +35,7 @@ async def get_state(ctx: Ctx) -> dict[str, Any]:
     return {
         **ctx.controller.snapshot(),
         "recording": ctx.recorder.current_id,
+        "recording_error": ctx.recorder.error,
         "stream_clients": ctx.stream.clients,
     }
 

@@ -89,6 +89,9 @@ class StateView(_Response):
     state: str
     run_id: int
     recording: str | None = None
+    recording_error: str | None = Field(
+        None, description="why runs are not being recorded (disk full, read-only, ...)"
+    )
 
 
 class RunView(_Response):

@@ -77,7 +77,7 @@ async function refreshState() {
     else if (!ui.latest.map && ui.arena) mapView.setArena(ui.arena);
     setState(snap.state, snap.run_id, snap.error);
     if (snap.link) showLink(snap.link);
-    $("recording-id").textContent = snap.recording || "—";
+    showRecording(snap.recording, snap.recording_error);
     return snap;
   } catch (err) { return null; }
 }
@@ -92,7 +92,7 @@ function onMessage(msg) {
       if (snap.run_id !== ui.runId) newRun(snap.run_id);
       else if (!ui.latest.map && ui.arena) mapView.setArena(ui.arena);
       setState(snap.state, snap.run_id, snap.error);
-      $("recording-id").textContent = msg.recording || "—";
+      showRecording(msg.recording, msg.recording_error);
       loadTruth();
       break;
     }
@@ -105,7 +105,10 @@ function onMessage(msg) {
     case "motors": ui.latest.motors = msg; plots.motors(msg); break;
     case "arbiter": ui.latest.arbiter = msg; break;
     case "map": ui.latest.map = msg; ui.mapDirty = true; break;
-    case "log": log.add(msg.level, msg.message, msg.t); break;
+    case "log":
+      log.add(msg.level, msg.message, msg.t);
+      if (msg.logger === "recorder") showRecording(null, msg.message);
+      break;
     case "link": showLink(msg.status || {}); break;
     case "summary": showSummary(msg); log.add("info", `summary: ${JSON.stringify(msg)}`); break;
     case "skipped":
@@ -115,6 +118,14 @@ function onMessage(msg) {
       break;
     default: break;
   }
+}
+
+function showRecording(id, error) {
+  // A recording that failed must be impossible to miss: the card says so in red.
+  const node = $("recording-id");
+  node.textContent = error ? "NOT RECORDING" : (id || "—");
+  node.classList.toggle("alarm", Boolean(error));
+  node.title = error || "";
 }
 
 function showLink(status) {
