@@ -14,29 +14,33 @@ from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 
 class _Model(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
 
 class IRSensorConfig(_Model):
     """One Sharp IR obstacle sensor on the body edge, pointing outwards."""
 
     name: Literal["left", "front", "right"]
-    angle_deg: float = Field(description="mounting angle, CCW from straight ahead")
-    radius_m: float = Field(0.1, description="distance of the sensor from the body centre")
+    angle_deg: float = Field(ge=-180, le=180, description="mounting angle, CCW from straight ahead")
+    radius_m: float = Field(
+        0.1, ge=0, le=1, description="distance of the sensor from the body centre"
+    )
 
 
 class RobotConfig(_Model):
     """The MR32 differential-drive robot."""
 
-    wheel_base_m: float = Field(0.165, gt=0, description="wheel-to-wheel distance")
-    wheel_diameter_m: float = Field(0.0806, gt=0, description="nominal wheel diameter")
+    wheel_base_m: float = Field(0.165, le=2, gt=0, description="wheel-to-wheel distance")
+    wheel_diameter_m: float = Field(0.0806, le=1, gt=0, description="nominal wheel diameter")
     ticks_per_rev: int = Field(
-        1000, gt=0, description="encoder pulses per wheel turn (100 x gear 10)"
+        1000, le=1_000_000, gt=0, description="encoder pulses per wheel turn (100 x gear 10)"
     )
-    body_radius_m: float = Field(0.1, gt=0, description="the body is about 20 cm wide")
-    max_speed_mps: float = Field(0.63, gt=0, description="wheel speed at command 100")
-    cycle_ms: int = Field(40, gt=0, description="application loop period (SENSORS frame period)")
-    physics_ms: int = Field(10, gt=0, description="odometry / physics sub-step period")
+    body_radius_m: float = Field(0.1, le=1, gt=0, description="the body is about 20 cm wide")
+    max_speed_mps: float = Field(0.63, le=10, gt=0, description="wheel speed at command 100")
+    cycle_ms: int = Field(
+        40, le=1000, gt=0, description="application loop period (SENSORS frame period)"
+    )
+    physics_ms: int = Field(10, le=1000, gt=0, description="odometry / physics sub-step period")
     motor_lag: float = Field(
         0.5,
         ge=0,
@@ -44,16 +48,21 @@ class RobotConfig(_Model):
         description="first-order lag per motor_model_ms: out = (1-lag)*in + lag*prev",
     )
     motor_model_ms: int = Field(
-        50, gt=0, description="period motor_lag and motor_sigma are stated for (CiberRato's cycle)"
+        50,
+        le=1000,
+        gt=0,
+        description="period motor_lag and motor_sigma are stated for (CiberRato's cycle)",
     )
     ir_sensors: tuple[IRSensorConfig, ...] = (
         IRSensorConfig(name="left", angle_deg=45.0),
         IRSensorConfig(name="front", angle_deg=0.0),
         IRSensorConfig(name="right", angle_deg=-45.0),
     )
-    ground_sensor_forward_m: float = Field(0.06, description="line sensors sit ahead of the centre")
+    ground_sensor_forward_m: float = Field(
+        0.06, ge=-1, le=1, description="line sensors sit ahead of the centre"
+    )
     ground_sensor_spacing_m: float = Field(
-        0.012, description="lateral spacing of the 5 line sensors"
+        0.012, ge=0, le=0.1, description="lateral spacing of the 5 line sensors"
     )
 
     @model_validator(mode="after")
@@ -77,12 +86,16 @@ class IRModelConfig(_Model):
     That is the inverse of the paper's law ``d_cm = 6200 / (ADC - 80)``.
     """
 
-    gain: float = Field(6200.0, description="the paper's numerator")
-    offset: float = Field(80.0, description="ADC at infinite distance")
-    min_range_cm: float = Field(10.0, description="closer objects read as this distance")
-    max_range_cm: float = Field(80.0, description="beyond this the sensor sees nothing")
-    cone_half_angle_deg: float = Field(4.0, ge=0, description="half-width of the narrow beam")
-    cone_rays: int = Field(3, ge=1, description="rays cast across the beam; the nearest hit wins")
+    gain: float = Field(6200.0, gt=0, le=1e6, description="the paper's numerator")
+    offset: float = Field(80.0, ge=0, le=4095, description="ADC at infinite distance")
+    min_range_cm: float = Field(10.0, le=500, description="closer objects read as this distance")
+    max_range_cm: float = Field(80.0, le=500, description="beyond this the sensor sees nothing")
+    cone_half_angle_deg: float = Field(
+        4.0, le=45, ge=0, description="half-width of the narrow beam"
+    )
+    cone_rays: int = Field(
+        3, le=64, ge=1, description="rays cast across the beam; the nearest hit wins"
+    )
 
     @model_validator(mode="after")
     def _check(self) -> IRModelConfig:

@@ -28,7 +28,18 @@ class WheelTargets:
         return cls(0.0, 0.0)
 
     def clamped(self, limit: float = 100.0) -> WheelTargets:
-        return WheelTargets(max(-limit, min(limit, self.left)), max(-limit, min(limit, self.right)))
+        """Within ±limit; a non-finite side becomes 0 (``max(-100, min(100, nan))`` is +100)."""
+        return WheelTargets(_clamp(self.left, limit), _clamp(self.right, limit))
+
+    @property
+    def finite(self) -> bool:
+        return math.isfinite(self.left) and math.isfinite(self.right)
+
+
+def _clamp(value: float, limit: float) -> float:
+    if not math.isfinite(value):
+        return 0.0
+    return max(-limit, min(limit, value))
 
 
 STOP = WheelTargets(0.0, 0.0)
@@ -109,12 +120,15 @@ class SlewLimiter:
         self.step = step
         self.left = 0.0
         self.right = 0.0
+        self.non_finite = 0  # targets that were NaN or infinite: each became 0, and is counted
 
     def reset(self) -> None:
         self.left = self.right = 0.0
 
     def update(self, target: WheelTargets) -> tuple[int, int]:
         """Move the held command towards ``target``; the integer command to send."""
+        if not target.finite:
+            self.non_finite += 1
         target = target.clamped()
         dl, dr = target.left - self.left, target.right - self.right
         largest = max(abs(dl), abs(dr))

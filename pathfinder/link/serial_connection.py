@@ -15,6 +15,7 @@ watchdog stop the motors.
 from __future__ import annotations
 
 import asyncio
+import math
 import random
 from collections.abc import Coroutine
 from typing import Any
@@ -132,6 +133,10 @@ class SerialConnection(Session, RobotConnection):
         the runtime has been told by ``LinkLost`` and is writing zeros anyway.
         """
         ttl = self.config.motors_ttl_ms if ttl_ms is None else ttl_ms
+        if not (math.isfinite(left) and math.isfinite(right)):
+            self.tx["tx_nonfinite"] += 1  # never a command: a NaN would otherwise raise or drive
+            left = left if math.isfinite(left) else 0.0
+            right = right if math.isfinite(right) else 0.0
         msg = Motors(round(left), round(right), ttl)
         msg.check()
         if self._state not in _LIVE:

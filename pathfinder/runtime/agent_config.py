@@ -16,7 +16,15 @@ from pathfinder.config import IRModelConfig, RobotConfig
 
 
 class _Model(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+
+
+def _less(section: str, model: BaseModel, low: str, high: str, *, strict: bool = True) -> None:
+    """A cross-field check naming both fields: a bound that is inverted drives into walls."""
+    a, b = getattr(model, low), getattr(model, high)
+    if a > b or (strict and a == b):
+        sign = "<" if strict else "<="
+        raise ValueError(f"{section}.{low} ({a}) must be {sign} {section}.{high} ({b})")
 
 
 class Strategy(StrEnum):
@@ -30,115 +38,225 @@ class FilterConfig(_Model):
     """The paper's sensor module."""
 
     buffer_size: int = Field(5, ge=1, le=50, description="circular buffer length (the paper's 5)")
-    ir_min_cm: float = Field(10.0, description="IR distances are clamped to 10…70 cm (the paper)")
-    ir_max_cm: float = Field(70.0)
-    ground_black_fraction: float = Field(
-        0.5, description="weighted share of black line sensors that counts as black floor"
+    ir_min_cm: float = Field(
+        10.0, gt=0, le=200, description="IR distances are clamped to 10…70 cm (the paper)"
     )
+    ir_max_cm: float = Field(70.0, gt=0, le=200)
+    ground_black_fraction: float = Field(
+        0.5,
+        ge=0,
+        le=1,
+        description="weighted share of black line sensors that counts as black floor",
+    )
+
+    @model_validator(mode="after")
+    def _ordered(self) -> FilterConfig:
+        _less("filter", self, "ir_min_cm", "ir_max_cm")
+        return self
 
 
 class MotionConfig(_Model):
     """Motion primitives and the slew limiter (units: wheel command −100…100)."""
 
-    slew_step: float = Field(5.0, gt=0, description="largest change of a wheel command per cycle")
-    cruise: float = Field(45.0, description="straight-line speed between cells (≈0.28 m/s)")
-    approach_gain: float = Field(220.0, description="speed per metre left to the waypoint")
-    min_drive: float = Field(8.0, description="smallest forward command that still moves")
-    heading_gain: float = Field(90.0, description="steering command per radian of heading error")
-    cross_track_gain: float = Field(4.0, description="rad of heading correction per metre off line")
-    rotate_max: float = Field(28.0, description="wheel speed of an in-place rotation")
-    rotate_gain: float = Field(60.0, description="rotation command per radian left")
-    rotate_min: float = Field(6.0, description="smallest rotation command that still turns")
-    rotate_first_rad: float = Field(
-        0.15, description="turn in place first beyond this heading error"
+    slew_step: float = Field(
+        5.0, le=100, gt=0, description="largest change of a wheel command per cycle"
     )
-    arrive_m: float = Field(0.02, description="a waypoint is reached within this distance")
-    align_rad: float = Field(0.03, description="a rotation is done within this heading error")
-    reverse_speed: float = Field(15.0, description="backing-off speed of AvoidCollision")
-    back_gain: float = Field(66.0, description="reverse command per metre past a waypoint")
-    back_max_m: float = Field(0.1, description="overshoot beyond which reversing speeds up no more")
-    hold_line_m: float = Field(0.05, description="this near a waypoint, steer by the segment only")
+    cruise: float = Field(
+        45.0, gt=0, le=100, description="straight-line speed between cells (≈0.28 m/s)"
+    )
+    approach_gain: float = Field(
+        220.0, ge=0, le=10_000, description="speed per metre left to the waypoint"
+    )
+    min_drive: float = Field(
+        8.0, ge=0, le=100, description="smallest forward command that still moves"
+    )
+    heading_gain: float = Field(
+        90.0, ge=0, le=10_000, description="steering command per radian of heading error"
+    )
+    cross_track_gain: float = Field(
+        4.0, ge=0, le=1000, description="rad of heading correction per metre off line"
+    )
+    rotate_max: float = Field(28.0, gt=0, le=100, description="wheel speed of an in-place rotation")
+    rotate_gain: float = Field(
+        60.0, ge=0, le=10_000, description="rotation command per radian left"
+    )
+    rotate_min: float = Field(
+        6.0, ge=0, le=100, description="smallest rotation command that still turns"
+    )
+    rotate_first_rad: float = Field(
+        0.15, gt=0, le=3.15, description="turn in place first beyond this heading error"
+    )
+    arrive_m: float = Field(
+        0.02, gt=0, le=0.5, description="a waypoint is reached within this distance"
+    )
+    align_rad: float = Field(
+        0.03, gt=0, le=1, description="a rotation is done within this heading error"
+    )
+    reverse_speed: float = Field(
+        15.0, gt=0, le=100, description="backing-off speed of AvoidCollision"
+    )
+    back_gain: float = Field(
+        66.0, ge=0, le=10_000, description="reverse command per metre past a waypoint"
+    )
+    back_max_m: float = Field(
+        0.1, ge=0, le=1, description="overshoot beyond which reversing speeds up no more"
+    )
+    hold_line_m: float = Field(
+        0.05, ge=0, le=1, description="this near a waypoint, steer by the segment only"
+    )
+
+    @model_validator(mode="after")
+    def _ordered(self) -> MotionConfig:
+        _less("motion", self, "min_drive", "cruise", strict=False)
+        _less("motion", self, "rotate_min", "rotate_max", strict=False)
+        _less("motion", self, "align_rad", "rotate_first_rad")
+        return self
 
 
 class SurveyConfig(_Model):
     """How wall sightings are turned into map connections."""
 
     front_wall_cm: float = Field(
-        25.0, description="stopped at a centre: a front wall reads ≈11.5 cm"
+        25.0, gt=0, le=200, description="stopped at a centre: a front wall reads ≈11.5 cm"
     )
-    front_free_cm: float = Field(35.0, description="…and an open side reads ≥ 56 cm")
+    front_free_cm: float = Field(35.0, gt=0, le=200, description="…and an open side reads ≥ 56 cm")
     approach_window_m: tuple[float, float] = Field(
         (0.05, 0.16), description="along-track distance before a centre where approach looks count"
     )
-    approach_wall_cm: float = Field(20.0, description="front reading minus distance left, wall")
-    approach_free_cm: float = Field(35.0, description="front reading minus distance left, open")
+    approach_wall_cm: float = Field(
+        20.0, gt=0, le=200, description="front reading minus distance left, wall"
+    )
+    approach_free_cm: float = Field(
+        35.0, gt=0, le=200, description="front reading minus distance left, open"
+    )
     side_window_m: tuple[float, float] = Field(
         (0.06, 0.16), description="the 45° rays hit the next cell's side walls from here"
     )
-    side_wall_cm: float = Field(24.0, description="a side wall reads ≈20 cm from the window")
-    side_free_cm: float = Field(31.0, description="an open side reads ≥ 32 cm from the window")
-    min_samples: int = Field(3, ge=1, description="side/approach samples needed for a verdict")
-    on_line_m: float = Field(0.05, description="largest lateral offset for side looks")
-    on_axis_rad: float = Field(0.12, description="largest heading error for any look")
-    centre_m: float = Field(0.035, description="a front look needs the robot this near a centre")
-    settle_cycles: int = Field(5, description="cycles stopped before a front look (buffer refresh)")
+    side_wall_cm: float = Field(
+        24.0, gt=0, le=200, description="a side wall reads ≈20 cm from the window"
+    )
+    side_free_cm: float = Field(
+        31.0, gt=0, le=200, description="an open side reads ≥ 32 cm from the window"
+    )
+    min_samples: int = Field(
+        3, le=100, ge=1, description="side/approach samples needed for a verdict"
+    )
+    on_line_m: float = Field(
+        0.05, gt=0, le=0.5, description="largest lateral offset for side looks"
+    )
+    on_axis_rad: float = Field(0.12, gt=0, le=1.6, description="largest heading error for any look")
+    centre_m: float = Field(
+        0.035, gt=0, le=0.5, description="a front look needs the robot this near a centre"
+    )
+    settle_cycles: int = Field(
+        5, ge=0, le=100, description="cycles stopped before a front look (buffer refresh)"
+    )
     look_cycles: int = Field(
-        7, ge=1, description="cycles facing a side before a look counts as undecided"
+        7, le=100, ge=1, description="cycles facing a side before a look counts as undecided"
     )
     max_front_looks: int = Field(
-        3, ge=1, description="undecided looks at one side before its midpoint decides (never stuck)"
+        3,
+        le=100,
+        ge=1,
+        description="undecided looks at one side before its midpoint decides (never stuck)",
     )
+
+    @model_validator(mode="after")
+    def _ordered(self) -> SurveyConfig:
+        _less("survey", self, "front_wall_cm", "front_free_cm", strict=False)
+        _less("survey", self, "approach_wall_cm", "approach_free_cm", strict=False)
+        _less("survey", self, "side_wall_cm", "side_free_cm", strict=False)
+        for name in ("approach_window_m", "side_window_m"):
+            lo, hi = getattr(self, name)
+            if not 0 <= lo < hi <= 1:
+                raise ValueError(f"survey.{name}: need 0 <= start ({lo}) < end ({hi}) <= 1 m")
+        return self
 
 
 class LocaliserConfig(_Model):
     """The wall-based pose corrector that feeds CorrectPosition and the filter offsets."""
 
     enabled: bool = True
-    sigma_per_m: float = Field(0.01, description="position drift σ added per metre travelled")
-    sigma_theta_per_rad: float = Field(0.06, description="heading drift σ per radian turned")
-    sigma_theta_per_m: float = Field(0.03, description="heading drift σ per metre travelled")
-    ir_sigma_m: float = Field(0.006, description="σ of one IR range at short distance")
-    ir_sigma_rel: float = Field(0.03, description="extra σ per metre of range")
-    max_range_m: float = Field(0.42, description="only walls nearer than this are used")
+    sigma_per_m: float = Field(
+        0.01, ge=0, le=1, description="position drift σ added per metre travelled"
+    )
+    sigma_theta_per_rad: float = Field(
+        0.06, ge=0, le=1, description="heading drift σ per radian turned"
+    )
+    sigma_theta_per_m: float = Field(
+        0.03, ge=0, le=1, description="heading drift σ per metre travelled"
+    )
+    ir_sigma_m: float = Field(0.006, gt=0, le=1, description="σ of one IR range at short distance")
+    ir_sigma_rel: float = Field(0.03, ge=0, le=1, description="extra σ per metre of range")
+    max_range_m: float = Field(0.42, gt=0, le=2, description="only walls nearer than this are used")
     gate_m: float = Field(
-        0.10, description="readings further than this from the prediction are ignored"
+        0.10, gt=0, le=1, description="readings further than this from the prediction are ignored"
     )
-    gate_sigmas: float = Field(3.0, gt=0, description="…and readings beyond this many σ of it")
+    gate_sigmas: float = Field(
+        3.0, le=100, gt=0, description="…and readings beyond this many σ of it"
+    )
     max_doubt_m: float = Field(
-        0.15, gt=0, description="never widen past this: walls 45 cm apart blur"
+        0.15, le=1, gt=0, description="never widen past this: walls 45 cm apart blur"
     )
-    post_margin_m: float = Field(0.03, description="ignore hits this near a cell corner")
-    min_incidence_cos: float = Field(0.35, description="ignore rays more grazing than ~70°")
+    post_margin_m: float = Field(
+        0.03, ge=0, le=0.5, description="ignore hits this near a cell corner"
+    )
+    min_incidence_cos: float = Field(
+        0.35, ge=0, le=1, description="ignore rays more grazing than ~70°"
+    )
     reacquire_after: int = Field(
-        4, ge=1, description="cycles of only-rejected ranges before the filter doubts itself"
+        4,
+        le=1000,
+        ge=1,
+        description="cycles of only-rejected ranges before the filter doubts itself",
     )
-    reacquire_inflation: float = Field(4.0, ge=1, description="covariance growth when it does")
+    reacquire_inflation: float = Field(
+        4.0, le=1000, ge=1, description="covariance growth when it does"
+    )
 
 
 class TrackingConfig(_Model):
     """How the agent tells moving from standing still, and when a cell is entered."""
 
-    still_m: float = Field(0.0008, description="per cycle: moving less is standing still")
-    still_rad: float = Field(0.004, description="per cycle: turning less is not turning")
-    enter_margin_m: float = Field(0.035, description="a cell is entered this far inside it")
+    still_m: float = Field(
+        0.0008, gt=0, le=0.1, description="per cycle: moving less is standing still"
+    )
+    still_rad: float = Field(
+        0.004, gt=0, le=0.5, description="per cycle: turning less is not turning"
+    )
+    enter_margin_m: float = Field(
+        0.035, ge=0, le=0.5, description="a cell is entered this far inside it"
+    )
     fresh_looks: int = Field(
-        5, description="cycles after stopping that ranges still correct the pose"
+        5, ge=0, le=100, description="cycles after stopping that ranges still correct the pose"
     )
 
 
 class BehaviourConfig(_Model):
-    avoid_front_cm: float = Field(10.0, description="front reading at or below this is too close")
-    avoid_side_cm: float = Field(11.0, description="side reading at or below this is too close")
-    avoid_release_cm: float = Field(2.0, description="let go only this much clearer (no flicker)")
+    avoid_front_cm: float = Field(
+        10.0, ge=0, le=200, description="front reading at or below this is too close"
+    )
+    avoid_side_cm: float = Field(
+        11.0, ge=0, le=200, description="side reading at or below this is too close"
+    )
+    avoid_release_cm: float = Field(
+        2.0, ge=0, le=100, description="let go only this much clearer (no flicker)"
+    )
     avoid_turn_share: float = Field(
-        0.6, description="turning away runs at this share of reverse_speed"
+        0.6, ge=0, le=1, description="turning away runs at this share of reverse_speed"
     )
-    correct_threshold_m: float = Field(0.05, description="CorrectPosition: off by more than 5 cm")
-    correct_rest_cycles: int = Field(2, ge=1, description="…while at rest this many cycles")
+    correct_threshold_m: float = Field(
+        0.05, gt=0, le=1, description="CorrectPosition: off by more than 5 cm"
+    )
+    correct_rest_cycles: int = Field(
+        2, le=1000, ge=1, description="…while at rest this many cycles"
+    )
     home_tolerance_m: float = Field(
-        0.06, description="StopAtStartingPosition: this near the centre"
+        0.06, gt=0, le=1, description="StopAtStartingPosition: this near the centre"
     )
-    turn_cost: float = Field(0.0, ge=0, description="extra path cost per 90° turn, in cells")
+    turn_cost: float = Field(
+        0.0, le=100, ge=0, description="extra path cost per 90° turn, in cells"
+    )
     searching: tuple[str, ...] = Field(
         default=(
             "StopAtBeaconArea",
@@ -166,17 +284,23 @@ _MIN_TIME_LIMIT_S = 1800.0  # even a tiny maze gets half an hour
 
 class RuntimeConfig(_Model):
     queue_size: int = Field(
-        2, ge=1, description="bounded actor queues; the oldest frame is dropped"
+        2, le=1000, ge=1, description="bounded actor queues; the oldest frame is dropped"
     )
-    stale_after_s: float = Field(0.2, description="older sensor data makes the robot stand still")
+    stale_after_s: float = Field(
+        0.2, gt=0, le=10, description="older sensor data makes the robot stand still"
+    )
     motors_ttl_ms: int = Field(200, ge=1, le=1000, description="MOTORS ttl (the link's rule)")
     max_sim_time_s: float | None = Field(
         None,
+        le=1e7,
         gt=0,
         description="a run gives up after this robot time; unset: time_per_cell_s per cell",
     )
     time_per_cell_s: float = Field(
-        8.0, gt=0, description="default limit per cell, at least 1800 s (a 32x32 run needs ~1 h)"
+        8.0,
+        le=3600,
+        gt=0,
+        description="default limit per cell, at least 1800 s (a 32x32 run needs ~1 h)",
     )
 
     def time_limit(self, cells: int) -> float:
@@ -213,9 +337,9 @@ class AgentConfig(_Model):
     )
     robot: RobotConfig = RobotConfig()
     ir: IRModelConfig = IRModelConfig()
-    cell_m: float = Field(0.45, gt=0, description="labyrinth cell pitch")
+    cell_m: float = Field(0.45, le=10, gt=0, description="labyrinth cell pitch")
     wall_thickness_m: float = Field(
-        0.02, gt=0, description="a real arena's walls (in simulation the simulator's own)"
+        0.02, le=1, gt=0, description="a real arena's walls (in simulation the simulator's own)"
     )
     filter: FilterConfig = FilterConfig()
     motion: MotionConfig = MotionConfig()
@@ -225,6 +349,11 @@ class AgentConfig(_Model):
     tracking: TrackingConfig = TrackingConfig()
     runtime: RuntimeConfig = RuntimeConfig()
     arena: RobotArenaConfig = RobotArenaConfig()
+
+    @model_validator(mode="after")
+    def _walls_fit(self) -> AgentConfig:
+        _less("agent", self, "wall_thickness_m", "cell_m")
+        return self
 
     @model_validator(mode="after")
     def _known_behaviours(self) -> AgentConfig:

@@ -85,6 +85,7 @@ class Controller:
         self._keep_connected = False  # prepare() was asked for: reconnect after every reset
         self._task: asyncio.Task[None] | None = None
         self._lock = asyncio.Lock()
+        self._estops = 0  # e-stops so far: a reset that saw one arrive while it ran keeps it
 
     # -- transitions --------------------------------------------------------
 
@@ -165,12 +166,15 @@ class Controller:
     async def reset(self) -> None:
         async with self._lock:
             self._require("reset")
+            estops = self._estops
             await self._cancel_task()
             if self._session is not None:
                 if self.state is RunState.ESTOPPED:
                     await self._session.clear_estop()
                 await self._session.close()
                 self._session = None
+            if self._estops != estops:  # pressed while this reset was under way: it holds
+                return
             self.error = None
             self.run_id = next(self._run_ids)
             self._set(RunState.IDLE, "reset")
@@ -181,8 +185,10 @@ class Controller:
         """Always allowed and idempotent: motors stop at once and stay stopped.
 
         The state changes before anything is awaited, so a start or stop that
-        is half-way through sees it and cannot undo it.
+        is half-way through sees it and cannot undo it; a reset half-way
+        through keeps it too (only a reset that starts after it clears it).
         """
+        self._estops += 1
         self._set(RunState.ESTOPPED, "emergency stop")
         await self._cancel_task()  # no control cycle may send another MOTORS
         for session in (self._session, self._opening):

@@ -302,6 +302,7 @@ class Session:
             "pose_corrections": self.agent.localiser.used,
             "ranges_rejected": self.agent.localiser.rejected,
             "localiser_reacquired": self.agent.localiser.reacquired,
+            "non_finite_targets": self.slew.non_finite,
             "dropped": {
                 m.name: m.dropped for m in (self.readings, self.perceptions, self.requests)
             },
