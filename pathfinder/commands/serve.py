@@ -134,6 +134,12 @@ def handle(args: argparse.Namespace) -> int:
     from pathfinder.web.app import create_app
     from pathfinder.web.mazes import MazeLibrary
     from pathfinder.web.recorder import runs_dir_problem
+    from pathfinder.web.server_limits import (
+        ServerLimits,
+        install_accept_log_filter,
+        raise_open_file_limit,
+        uvicorn_options,
+    )
 
     if not 0 < args.port < 65536:
         raise UsageError(f"--port must be 1…65535, not {args.port}")
@@ -168,6 +174,13 @@ def handle(args: argparse.Namespace) -> int:
     print(f"pathfinder: dashboard on http://{shown}:{args.port}/ ({what})", file=sys.stderr)
     if token is not None:
         print(f"pathfinder: control needs the token in {args.token_file}", file=sys.stderr)
-    config = uvicorn.Config(app, host=args.host, port=args.port, log_level="warning")
+    limits = ServerLimits()
+    soft, _hard = raise_open_file_limit()
+    install_accept_log_filter(limits)
+    if soft < 4 * limits.max_connections:
+        print(f"pathfinder: warning: only {soft} open files allowed", file=sys.stderr)
+    config = uvicorn.Config(
+        app, host=args.host, port=args.port, log_level="warning", **uvicorn_options(limits)
+    )
     uvicorn.Server(config).run()
     return 0

@@ -1,0 +1,188 @@
+"""Connection limits of ``pathfinder serve``: the e-stop must answer while strangers hold sockets.
+
+Requests that never finish their headers cost nothing to send, and the token
+cannot help against them (it is in the headers that never complete).  With
+1,100 of them a 1024-file process could not accept the e-stop at all and wrote
+98 MB of "Too many open files" log in 20 s.  Hence, without any timed loop of
+our own:
+
+* the process's open-file limit is raised to its hard limit at start;
+* a connection must complete its request headers within ``header_timeout_s``
+  (and again after each response), else it is closed;
+* at most ``max_connections`` are open: a new one beyond that evicts the oldest
+  connection that is not serving a request (half-open or idle keep-alive), so
+  an attacker's pile of stale sockets never crowds out a fresh e-stop;
+* the event loop's accept-error log is rate-limited.
+
+uvicorn's own ``limit_concurrency`` answers 503 once the count is reached,
+which would refuse the e-stop too; it is therefore not used.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import logging
+import resource
+import time
+from typing import Any
+
+from pydantic import BaseModel, ConfigDict, Field
+from uvicorn.protocols.http.h11_impl import H11Protocol
+
+log = logging.getLogger(__name__)
+
+
+class ServerLimits(BaseModel):
+    """Connection and header limits of the HTTP server."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    max_connections: int = Field(
+        256,
+        ge=2,
+        description="open connections at most (20 dashboard tabs use about 40); beyond it "
+        "the oldest connection not serving a request is closed",
+    )
+    header_timeout_s: float = Field(
+        5.0, gt=0, description="a connection must send complete request headers this soon"
+    )
+    keep_alive_s: float = Field(5.0, gt=0, description="idle keep-alive connections close after")
+    max_header_bytes: int = Field(
+        16 * 1024, ge=1024, description="largest request head (h11's incomplete-event limit)"
+    )
+    ws_max_message_bytes: int = Field(
+        64 * 1024, ge=1024, description="the stream is one-way; clients send almost nothing"
+    )
+    accept_log_interval_s: float = Field(
+        10.0, gt=0, description="at most one accept-error log line per interval"
+    )
+
+
+def raise_open_file_limit() -> tuple[int, int]:
+    """Soft RLIMIT_NOFILE up to the hard limit; returns ``(soft, hard)`` afterwards."""
+    soft, hard = resource.getrlimit(resource.RLIMIT_NOFILE)
+    if hard == resource.RLIM_INFINITY or soft < hard:
+        target = hard if hard != resource.RLIM_INFINITY else max(soft, 1 << 20)
+        try:
+            resource.setrlimit(resource.RLIMIT_NOFILE, (target, hard))
+        except (ValueError, OSError) as exc:  # e.g. macOS caps at OPEN_MAX
+            log.warning("cannot raise the open-file limit from %d: %s", soft, exc)
+    return resource.getrlimit(resource.RLIMIT_NOFILE)
+
+
+class RateLimitedAcceptLog(logging.Filter):
+    """Lets one accept-error record through per interval and counts the rest into it."""
+
+    def __init__(self, interval_s: float, clock: Any = time.monotonic) -> None:
+        super().__init__()
+        self.interval_s = interval_s
+        self._clock = clock
+        self._last: float | None = None
+        self.suppressed = 0
+
+    @staticmethod
+    def _is_accept_error(record: logging.LogRecord) -> bool:
+        text = str(record.msg)
+        if "accept" in text:
+            return True
+        exc = record.exc_info[1] if record.exc_info else None
+        return isinstance(exc, OSError) and exc.errno in (23, 24)  # ENFILE, EMFILE
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        if not self._is_accept_error(record):
+            return True
+        now = self._clock()
+        if self._last is not None and now - self._last < self.interval_s:
+            self.suppressed += 1
+            return False
+        self._last = now
+        if self.suppressed:
+            record.msg = f"{record.msg} ({self.suppressed} similar messages suppressed)"
+            self.suppressed = 0
+        record.exc_info = None  # one line, not a traceback per refused socket
+        record.exc_text = None
+        return True
+
+
+def install_accept_log_filter(limits: ServerLimits) -> RateLimitedAcceptLog:
+    flt = RateLimitedAcceptLog(limits.accept_log_interval_s)
+    logging.getLogger("asyncio").addFilter(flt)
+    return flt
+
+
+class GuardedH11Protocol(H11Protocol):
+    """uvicorn's h11 protocol with a header deadline and a connection cap that evicts."""
+
+    limits = ServerLimits()
+
+    def connection_made(self, transport: asyncio.Transport) -> None:  # type: ignore[override]
+        super().connection_made(transport)
+        self._made_at = time.monotonic()
+        self._header_timer: asyncio.TimerHandle | None = None
+        self._arm_header_timer()
+        if len(self.connections) > self.limits.max_connections:
+            self._evict()
+
+    def _serving(self) -> bool:
+        cycle = self.cycle
+        return cycle is not None and not cycle.response_complete
+
+    def _evict(self) -> None:
+        idle = [
+            c
+            for c in self.connections
+            if isinstance(c, GuardedH11Protocol) and c is not self and not c._serving()
+        ]
+        victim: GuardedH11Protocol = min(idle, key=lambda c: c._made_at) if idle else self
+        victim._close("too many connections")
+
+    def _arm_header_timer(self) -> None:
+        if self._header_timer is None:
+            self._header_timer = self.loop.call_later(
+                self.limits.header_timeout_s, self._close, "request headers too slow"
+            )
+
+    def _cancel_header_timer(self) -> None:
+        if self._header_timer is not None:
+            self._header_timer.cancel()
+            self._header_timer = None
+
+    def _close(self, why: str) -> None:
+        self._cancel_header_timer()
+        if not self.transport.is_closing():
+            log.debug("closing a connection from %s: %s", self.client, why)
+            self.transport.close()
+
+    def data_received(self, data: bytes) -> None:
+        if not self._serving():
+            self._arm_header_timer()  # bytes of a next request: its headers are on the clock
+        super().data_received(data)
+
+    def handle_events(self) -> None:
+        before = self.cycle
+        super().handle_events()
+        if self.cycle is not before and self.cycle is not None:
+            self._cancel_header_timer()  # a request's headers are complete
+
+    def handle_websocket_upgrade(self, event: Any) -> None:
+        self._cancel_header_timer()  # the stream lives on in the WebSocket protocol
+        super().handle_websocket_upgrade(event)
+
+    def connection_lost(self, exc: Exception | None) -> None:
+        self._cancel_header_timer()
+        super().connection_lost(exc)
+
+
+def guarded_protocol(limits: ServerLimits) -> type[GuardedH11Protocol]:
+    """A protocol class bound to ``limits`` (uvicorn instantiates it per connection)."""
+    return type("GuardedH11Protocol", (GuardedH11Protocol,), {"limits": limits})
+
+
+def uvicorn_options(limits: ServerLimits) -> dict[str, Any]:
+    """The ``uvicorn.Config`` keyword arguments that apply ``limits``."""
+    return {
+        "http": guarded_protocol(limits),
+        "timeout_keep_alive": limits.keep_alive_s,
+        "h11_max_incomplete_event_size": limits.max_header_bytes,
+        "ws_max_size": limits.ws_max_message_bytes,
+    }
