@@ -29,6 +29,7 @@ class GridMap:
         self.start = start
         self.targets: set[Cell] = set()
         self.version = 0
+        self.changed: set[Cell] = set()  # cells whose JSON changed; the viewer's delta drains it
         self._cells = [[_U] * width for _ in range(height)]
         # horizontal[y][x]: grid line y, below cell (x, y); vertical[y][x]: line x, left of (x, y)
         self._h = [
@@ -80,6 +81,7 @@ class GridMap:
             return False
         self._cells[cell[1]][cell[0]] = _F
         self.version += 1
+        self.changed.add(cell)
         return True
 
     def set_connection(
@@ -99,12 +101,17 @@ class GridMap:
         confs[i][j] = confidence
         if changed:
             self.version += 1
+            self.changed.add(cell)
+            neighbour = side.step(cell)
+            if self.contains(neighbour):
+                self.changed.add(neighbour)
         return changed
 
     def mark_target(self, cell: Cell) -> None:
         if cell not in self.targets:
             self.targets.add(cell)
             self.version += 1
+            self.changed.add(cell)
 
     def _slot(self, cell: Cell, side: Heading) -> tuple[str, tuple[int, int]]:
         x, y = cell
@@ -135,6 +142,15 @@ class GridMap:
                     )
                     errors.append(f"{cell} {side.name}: {what}")
         return errors
+
+    def cell_json(self, cell: Cell) -> JSONDict:
+        x, y = cell
+        return {
+            "x": x,
+            "y": y,
+            "state": self.cell_state(cell).value,
+            **{h.name: self.connection(cell, h).value for h in Heading},
+        }
 
     def to_json(self) -> JSONDict:
         return {

@@ -303,6 +303,13 @@ class RuntimeConfig(_Model):
         description="default limit per cell, at least 1800 s (a 32x32 run needs ~1 h)",
     )
 
+    map_full_every_s: float = Field(
+        30.0,
+        gt=0,
+        le=3600,
+        description="robot seconds between full map messages; the ones between carry changes",
+    )
+
     def time_limit(self, cells: int) -> float:
         """Robot seconds before a run on ``cells`` cells gives up."""
         if self.max_sim_time_s is not None:

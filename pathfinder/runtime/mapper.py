@@ -2,17 +2,20 @@
 
 Rendering the map is the costly part of telemetry, so it happens here, off the
 control loop, and a burst of changes collapses into one update (its mailbox
-keeps only the newest version).
+keeps only the newest version); updates carry only what changed.
 """
 
 from __future__ import annotations
 
 from pathfinder.agent import Agent
+from pathfinder.runtime.agent_config import RuntimeConfig
 from pathfinder.runtime.mailbox import Mailbox
+from pathfinder.runtime.map_delta import MapDeltas
 from pathfinder.runtime.telemetry import TelemetryHub
 
 
 def map_message(agent: Agent, run_id: int, t: float) -> dict[str, object]:
+    """A full map message (see runtime/map_delta.py for the deltas between them)."""
     ctx = agent.ctx
     path = [list(ctx.cell), *[list(c) for c in ctx.path]] if ctx.path else []
     return {
@@ -20,6 +23,7 @@ def map_message(agent: Agent, run_id: int, t: float) -> dict[str, object]:
         "run_id": run_id,
         "t": t,
         "version": agent.map.version,
+        "full": True,
         "map": agent.map.to_json(),
         "path": path,
         "visited": [list(c) for c in dict.fromkeys(agent.trail)],
@@ -29,9 +33,16 @@ def map_message(agent: Agent, run_id: int, t: float) -> dict[str, object]:
 
 class MapperActor:
     def __init__(
-        self, agent: Agent, inbox: Mailbox[int], hub: TelemetryHub, run_id: int, clock_t
+        self,
+        agent: Agent,
+        inbox: Mailbox[int],
+        hub: TelemetryHub,
+        run_id: int,
+        clock_t,
+        full_every_s: float = RuntimeConfig().map_full_every_s,
     ) -> None:
         self.agent = agent
+        self.deltas = MapDeltas(agent, run_id, full_every_s)
         self.inbox = inbox
         self.hub = hub
         self.run_id = run_id
@@ -42,5 +53,7 @@ class MapperActor:
         while True:
             await self.inbox.get()
             if self.hub.subscriber_count:
-                self.hub.publish(map_message(self.agent, self.run_id, self.clock_t()))
+                self.hub.publish(self.deltas.message(self.clock_t()))
                 self.published += 1
+            else:
+                self.deltas.invalidate()  # whoever subscribes next needs the whole map

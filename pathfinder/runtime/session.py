@@ -171,6 +171,7 @@ class Session:
             self.hub,
             self.run_id,
             lambda: self.agent.ctx.perception.t if self.agent.ctx.perception else 0.0,
+            self.config.runtime.map_full_every_s,
         )
 
     async def run(self) -> str:

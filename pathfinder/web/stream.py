@@ -14,7 +14,8 @@ Each client gets its own bounded hub subscription, so a slow or frozen tab
 only ever loses its *own* oldest messages (and is told so by ``skipped``);
 the control loop publishes without waiting for anyone.  A client that connects
 mid-run first receives ``hello`` (the state snapshot) and the retained last
-``link``, ``map``, ``arbiter`` and ``summary`` messages of the current run.
+``link``, ``map``, ``arbiter`` and ``summary`` messages of the current run; the
+retained map is the full map with every delta since merged into it.
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ from typing import Any
 
 from starlette.websockets import WebSocket, WebSocketDisconnect
 
+from pathfinder.runtime.map_delta import merge_map
 from pathfinder.runtime.telemetry import Message, TelemetryHub
 from pathfinder.web.auth import SUBPROTOCOL
 from pathfinder.web.encoding import EncodeCache
@@ -61,6 +63,12 @@ class Retainer:
                     held = self._latest.get(key)
                     if held is not None and held.get("run_id") != run_id:
                         del self._latest[key]
+            elif kind == "map":  # deltas are merged, so a late joiner gets the whole map
+                merged = merge_map(self._latest.get("map"), message)
+                if merged is None:
+                    self._latest.pop("map", None)  # lost a delta: wait for the next full map
+                else:
+                    self._latest["map"] = merged
             elif kind in RETAINED:
                 self._latest[kind] = message
 

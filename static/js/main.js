@@ -2,6 +2,7 @@
 
 import { download, request, takeTokenFromHash, token } from "./api.js";
 import { MapView } from "./mapview.js";
+import { fromRest, mergeMap } from "./mapdelta.js";
 import { Behaviours, Log, clearSummary, fmt, showMotors, showSensors, showSummary } from "./panels.js";
 import { Plots } from "./plots.js";
 import { SimForm } from "./simform.js";
@@ -104,7 +105,7 @@ function onMessage(msg) {
     case "sensors": ui.latest.sensors = msg; plots.sensors(msg); break;
     case "motors": ui.latest.motors = msg; plots.motors(msg); break;
     case "arbiter": ui.latest.arbiter = msg; break;
-    case "map": ui.latest.map = msg; ui.mapDirty = true; break;
+    case "map": applyMap(msg); break;
     case "log":
       log.add(msg.level, msg.message, msg.t);
       if (msg.logger === "recorder") showRecording(null, msg.message);
@@ -118,6 +119,22 @@ function onMessage(msg) {
       break;
     default: break;
   }
+}
+
+function applyMap(msg) {
+  const merged = mergeMap(ui.latest.map, msg);
+  if (merged) { ui.latest.map = merged; ui.mapDirty = true; return; }
+  const held = ui.latest.map || ui.heldMap;
+  ui.latest.map = null; // until the whole map is back, deltas do not apply
+  ui.heldMap = held;
+  if (ui.mapFetching) return;
+  ui.mapFetching = true;
+  request("GET", "/api/map?format=json").then((map) => {
+    if (ui.latest.map || ui.runId !== msg.run_id) return; // a full map came first
+    ui.latest.map = fromRest(map, msg, held);
+    ui.mapDirty = true;
+  }).catch(() => { /* the next full map message repairs it */ })
+    .finally(() => { ui.mapFetching = false; ui.heldMap = null; });
 }
 
 function showRecording(id, error) {

@@ -1,0 +1,128 @@
+"""``map`` messages that carry what changed, and the merge that turns them back into a map.
+
+A full 64 x 64 map is about 400 kB of JSON; sent on every change it streamed
+megabytes a second to each tab and recorded about 10 MB a second.  The mapper
+therefore sends a *full* map first, then *deltas* (only the cells whose state
+or sides changed since its previous message, the newly visited cells, and the
+small fields whole), and a full map again every ``map_full_every_s`` of robot
+time so a reader that lost a message (a skipped stream batch, a recording
+opened mid-way) is whole again soon.  Each delta names the ``base`` version it
+applies to; a reader whose map is not at that version waits for the next full
+one (or, in the browser, fetches ``/api/map``).
+
+Message fields: ``full`` (bool), ``version``, ``base`` (deltas only), ``map``
+(``width``, ``height``, ``start``, ``targets`` always; ``cells``: every cell, or
+the changed ones), ``visited`` (every visited cell, or the new ones), ``path``
+and ``phase`` (always whole).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from pathfinder.agent import Agent
+from pathfinder.types import Cell
+
+
+def _path(agent: Agent) -> list[list[int]]:
+    ctx = agent.ctx
+    return [list(ctx.cell), *[list(c) for c in ctx.path]] if ctx.path else []
+
+
+class MapDeltas:
+    """Makes the mapper's messages for one run: full first, then deltas, full periodically."""
+
+    def __init__(self, agent: Agent, run_id: int, full_every_s: float) -> None:
+        self.agent = agent
+        self.run_id = run_id
+        self.full_every_s = full_every_s
+        self._last_full_t: float | None = None
+        self._version: int | None = None
+        self._visited_sent: set[Cell] = set()
+        self._trail_seen = 0
+
+    def invalidate(self) -> None:
+        """The next message is full (nobody heard the last ones)."""
+        self._last_full_t = None
+
+    def message(self, t: float) -> dict[str, Any]:
+        agent = self.agent
+        gmap = agent.map
+        full = self._last_full_t is None or t - self._last_full_t >= self.full_every_s
+        changed, gmap.changed = gmap.changed, set()
+        trail = agent.trail
+        new_visited = []
+        for cell in trail[self._trail_seen :]:
+            if cell not in self._visited_sent:
+                self._visited_sent.add(cell)
+                new_visited.append(cell)
+        self._trail_seen = len(trail)
+        if full:
+            self._last_full_t = t
+            cells = [gmap.cell_json(c) for c in gmap.cells()]
+            visited = [list(c) for c in dict.fromkeys(trail)]
+        else:
+            cells = [gmap.cell_json(c) for c in sorted(changed, key=lambda c: (c[1], c[0]))]
+            visited = [list(c) for c in new_visited]
+        message: dict[str, Any] = {
+            "type": "map",
+            "run_id": self.run_id,
+            "t": t,
+            "version": gmap.version,
+            "full": full,
+            "map": {
+                "width": gmap.width,
+                "height": gmap.height,
+                "start": list(gmap.start),
+                "targets": [list(c) for c in sorted(gmap.targets)],
+                "cells": cells,
+            },
+            "path": _path(agent),
+            "visited": visited,
+            "phase": agent.ctx.phase.value,
+        }
+        if not full:
+            message["base"] = self._version
+        self._version = gmap.version
+        return message
+
+
+def merge_map(held: dict[str, Any] | None, message: dict[str, Any]) -> dict[str, Any] | None:
+    """``held`` (a full map message) updated by ``message``; None when it cannot be.
+
+    A full message replaces what is held; a delta applies only on top of its
+    ``base`` version of the same run, else the result is None (wait for a full).
+    """
+    if message.get("full", True):
+        return message
+    if (
+        held is None
+        or held.get("run_id") != message.get("run_id")
+        or held.get("version") != message.get("base")
+    ):
+        return None
+    merged = dict(held)
+    merged_map = dict(held["map"])
+    width = merged_map["width"]
+    cells = list(merged_map["cells"])  # a full map lists cells row by row, south to north
+    if len(cells) != width * merged_map["height"]:
+        return None
+    for cell in message["map"]["cells"]:
+        cells[cell["y"] * width + cell["x"]] = cell
+    merged_map["cells"] = cells
+    merged_map["targets"] = message["map"]["targets"]
+    visited = list(held.get("visited", []))
+    visited.extend(message.get("visited", []))
+    merged.update(
+        {
+            "t": message["t"],
+            "version": message["version"],
+            "map": merged_map,
+            "path": message["path"],
+            "visited": visited,
+            "phase": message["phase"],
+            "full": True,
+        }
+    )
+    merged.pop("base", None)
+    return merged
