@@ -304,10 +304,11 @@ class RuntimeConfig(_Model):
     )
 
     map_full_every_s: float = Field(
-        30.0,
+        300.0,
         gt=0,
         le=3600,
-        description="robot seconds between full map messages; the ones between carry changes",
+        description="robot seconds between full map messages (a 64x64 one is ~400 kB); the "
+        "ones between carry only changes, and a viewer that lost one fetches the map",
     )
 
     def time_limit(self, cells: int) -> float:
