@@ -120,17 +120,18 @@ class GuardedH11Protocol(H11Protocol):
         self._made_at = time.monotonic()
         self._header_timer: asyncio.TimerHandle | None = None
         self._arm_header_timer()
-        if len(self.connections) > self.limits.max_connections:
-            self._evict()
+        open_now = [c for c in self.connections if not _closing(c)]
+        if len(open_now) > self.limits.max_connections:
+            self._evict(open_now)
 
     def _serving(self) -> bool:
         cycle = self.cycle
         return cycle is not None and not cycle.response_complete
 
-    def _evict(self) -> None:
+    def _evict(self, open_now: list[Any]) -> None:
         idle = [
             c
-            for c in self.connections
+            for c in open_now
             if isinstance(c, GuardedH11Protocol) and c is not self and not c._serving()
         ]
         victim: GuardedH11Protocol = min(idle, key=lambda c: c._made_at) if idle else self
@@ -171,6 +172,11 @@ class GuardedH11Protocol(H11Protocol):
     def connection_lost(self, exc: Exception | None) -> None:
         self._cancel_header_timer()
         super().connection_lost(exc)
+
+
+def _closing(connection: Any) -> bool:
+    transport = getattr(connection, "transport", None)
+    return transport is None or transport.is_closing()
 
 
 def guarded_protocol(limits: ServerLimits) -> type[GuardedH11Protocol]:
