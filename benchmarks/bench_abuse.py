@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import itertools
 import json
 import os
 import platform
@@ -147,22 +148,24 @@ class CycleWatch:
 
     def _run(self) -> None:
         uri = f"ws://{HOST}:{self.server.port}/api/stream"
-        with contextlib.suppress(Exception):
-            with ws_connect(uri, subprotocols=["pathfinder.v1"], open_timeout=10) as ws:
-                while not self._stop.is_set():
-                    try:
-                        frame = ws.recv(timeout=0.5)
-                    except TimeoutError:
-                        continue
-                    now = time.monotonic()
-                    for message in json.loads(frame):
-                        if message.get("type") == "arbiter":
-                            self.arrivals.append(now)
+        with (
+            contextlib.suppress(Exception),
+            ws_connect(uri, subprotocols=["pathfinder.v1"], open_timeout=10) as ws,
+        ):
+            while not self._stop.is_set():
+                try:
+                    frame = ws.recv(timeout=0.5)
+                except TimeoutError:
+                    continue
+                now = time.monotonic()
+                for message in json.loads(frame):
+                    if message.get("type") == "arbiter":
+                        self.arrivals.append(now)
 
     def largest_gap_ms(self, start: float, end: float) -> float:
         times = [t for t in self.arrivals if start <= t <= end]
         edges = [start, *times, end]
-        return max(b - a for a, b in zip(edges, edges[1:], strict=False)) * 1000
+        return max(b - a for a, b in itertools.pairwise(edges)) * 1000
 
 
 def timed_estop(server: Server, timeout: float) -> float | None:
@@ -311,7 +314,10 @@ def main() -> int:
         f"speed x{args.speed:g}, server soft NOFILE {NOFILE_SOFT}"
     )
     results = {(r, n): run_attack(r, n, args) for n in names for r in repos}
-    head = f"{'attack':<22} {'server':<16} {'status':<40} {'RSS MB':>7} {'gap ms':>8} {'e-stop ms':>9}"
+    head = (
+        f"{'attack':<22} {'server':<16} {'status':<40} {'RSS MB':>7} {'gap ms':>8} "
+        f"{'e-stop ms':>9}"
+    )
     print(head)
     print("-" * len(head))
     for name in names:
