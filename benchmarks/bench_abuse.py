@@ -315,8 +315,7 @@ def main() -> int:
     )
     results = {(r, n): run_attack(r, n, args) for n in names for r in repos}
     head = (
-        f"{'attack':<22} {'server':<16} {'status':<40} {'RSS MB':>7} {'gap ms':>8} "
-        f"{'e-stop ms':>9}"
+        f"{'attack':<22} {'server':<16} {'status':<40} {'RSS MB':>7} {'gap ms':>8} {'e-stop ms':>9}"
     )
     print(head)
     print("-" * len(head))
