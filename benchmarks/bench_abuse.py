@@ -5,13 +5,16 @@ fresh server is started on a free loopback port with a simulated run going at
 ``--speed``; its soft open-file limit is set to 1024 first, as on a default
 Linux login, so the connection attack means the same on every machine.  While
 the attack runs a WebSocket client timestamps every ``arbiter`` message (one
-per control cycle), and an e-stop is sent part-way through.  Printed per attack:
+per control cycle); a second pass on a fresh server repeats the attack while
+e-stops are pressed every ``--estop-every`` seconds (the first one ends the
+run, which is why the gap is measured in a pass of its own).  Printed per attack:
 
 * status   - the HTTP status of the attack request (or what the server did)
 * RSS MB   - the server's peak resident memory (VmHWM) over the attack
-* gap ms   - the largest wall-clock gap between two control cycles seen on the stream,
-             from the attack's start until the e-stop is answered (which ends the run)
-* e-stop ms - how long ``POST /api/estop`` took to answer while the attack ran
+* gap ms   - the largest wall-clock gap between two control cycles seen on the stream
+             while the attack ran
+* e-stop ms - the slowest answer to ``POST /api/estop`` while the attack ran
+             ("timeout": at least one went unanswered for ``--attack-timeout``)
 
 Every loop is bounded and every wait has a timeout; a server that does not
 answer within ``--attack-timeout`` is killed and reported as such.  Compare
@@ -129,6 +132,34 @@ def request(
         return exc.code, exc.read()[:200]
 
 
+def raw_request(
+    server: Server, method: str, path: str, body: bytes, timeout: float
+) -> tuple[str, int]:
+    """Send a request over a plain socket and read the answer even if the server answers
+    before the body is sent (a 413 with ``Connection: close``); returns (status, bytes)."""
+    head = (
+        f"{method} {path} HTTP/1.1\r\nHost: {HOST}:{server.port}\r\n"
+        f"Content-Type: application/json\r\nContent-Length: {len(body)}\r\n"
+        "Connection: close\r\n\r\n"
+    ).encode()
+    answer = b""
+    with socket.create_connection((HOST, server.port), timeout=timeout) as sock:
+        with contextlib.suppress(OSError):  # refused mid-body: the answer is already waiting
+            sock.sendall(head + body)
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            try:
+                chunk = sock.recv(1 << 20)
+            except OSError:  # a timeout or a reset ends the answer
+                break
+            if not chunk:
+                break
+            answer += chunk
+    if not answer:
+        return "no answer", 0
+    return answer.split(b" ", 2)[1].decode(), len(answer)
+
+
 class CycleWatch:
     """Timestamps every arbiter message on the stream; the largest gap is the loop's stall."""
 
@@ -196,15 +227,19 @@ def _in_thread(fn: Callable[[], str]) -> tuple[threading.Thread, list[str]]:
 
 def body_attack(path: str, method: str, body: Callable[[], bytes]) -> Callable[..., str]:
     def attack(server: Server, timeout: float) -> Iterator[str]:
-        data = body()
+        data = body()  # built before the measurement starts: it would stall the watcher
 
         def send() -> str:
-            return str(request(method, server.url(path), data, timeout=timeout)[0])
+            status, size = raw_request(server, method, path, data, timeout)
+            return f"{status} ({size / 1024:.0f} kB answer)"
 
-        thread, out = _in_thread(send)
-        yield "running"
-        thread.join(timeout)
-        yield out[0] if out else f"no answer in {timeout:g} s"
+        def steps() -> Iterator[str]:
+            thread, out = _in_thread(send)
+            yield "running"
+            thread.join(timeout)
+            yield out[0] if out else f"no answer in {timeout:g} s"
+
+        return steps()
 
     return attack
 
@@ -259,39 +294,80 @@ def half_open(count: int, hold_s: float) -> Callable[..., Iterator[str]]:
     return attack
 
 
+def idle(seconds: float) -> Iterator[str]:
+    yield "running"
+    time.sleep(seconds)
+    yield "-"
+
+
 ATTACKS: dict[str, Callable[..., Iterator[str]]] = {
-    "idle (no attack)": lambda server, timeout: iter(["running", "-"]),
+    "idle (no attack)": lambda server, timeout: idle(2.0),
     "lab Height=4e7": body_attack("/api/mazes", "POST", lambda: lab("4e7")),
     "lab Height=1e308": body_attack("/api/mazes", "POST", lambda: lab("1e308")),
     "349x349 text maze": body_attack("/api/mazes", "POST", lambda: text_maze(349)),
-    "50 MB PUT /api/sim": body_attack("/api/sim", "PUT", lambda: big_sim_body(50)),
+    "100 MB PUT /api/sim": body_attack("/api/sim", "PUT", lambda: big_sim_body(100)),
     "1100 half-open conns": half_open(1100, 3.0),
 }
 
 
-def run_attack(repo: Path, name: str, args: argparse.Namespace) -> Result:
+def _fresh(repo: Path, args: argparse.Namespace) -> Server:
     server = Server(repo, args.speed)
-    result = Result()
+    server.start()
+    request("POST", server.url("/api/run/start"))
+    return server
+
+
+def measure_gap(repo: Path, name: str, args: argparse.Namespace, result: Result) -> None:
+    """Pass 1: the attack alone; the stream shows every control cycle until it is over."""
+    server = _fresh(repo, args)
     try:
-        server.start()
-        request("POST", server.url("/api/run/start"))
         with CycleWatch(server) as watch:
+            steps = ATTACKS[name](server, args.attack_timeout)
             time.sleep(1.0)  # the stream is live and the run has settled
             start = time.monotonic()
-            steps = ATTACKS[name](server, args.attack_timeout)
             next(steps)
-            time.sleep(0.3)
-            result.estop_ms = timed_estop(server, args.attack_timeout)
-            end = time.monotonic()  # the e-stop ends the run: cycles after it do not count
-            result.gap_ms = watch.largest_gap_ms(start, end)
             result.status = next(steps)
+            result.gap_ms = watch.largest_gap_ms(start, time.monotonic())
         result.rss_mb = server.peak_rss_mb()
         if server.proc is not None and server.proc.poll() is not None:
             result.note = f"server exited {server.proc.returncode}"
-    except Exception as exc:
-        result.note = f"{type(exc).__name__}: {exc}"
     finally:
         server.stop()
+
+
+def measure_estop(repo: Path, name: str, args: argparse.Namespace, result: Result) -> None:
+    """Pass 2: the same attack with an e-stop every ``--estop-every`` s; the slowest answer."""
+    server = _fresh(repo, args)
+    latencies: list[float | None] = []
+    done = threading.Event()
+
+    def press() -> None:
+        while not done.is_set() and len(latencies) < 100:
+            latencies.append(timed_estop(server, args.attack_timeout))
+            done.wait(args.estop_every)
+
+    try:
+        steps = ATTACKS[name](server, args.attack_timeout)
+        time.sleep(0.5)
+        next(steps)
+        presser = threading.Thread(target=press, daemon=True)
+        presser.start()
+        next(steps)
+        done.set()
+        presser.join(args.attack_timeout + 1)
+    finally:
+        server.stop()
+    answered = [x for x in latencies if x is not None]
+    result.estop_ms = None if len(answered) < len(latencies) or not answered else max(answered)
+
+
+def run_attack(repo: Path, name: str, args: argparse.Namespace) -> Result:
+    result = Result()
+    try:
+        measure_gap(repo, name, args, result)
+        measure_estop(repo, name, args, result)
+    except Exception as exc:
+        result.note = f"{type(exc).__name__}: {exc}"
     return result
 
 
@@ -306,6 +382,9 @@ def main() -> int:
     parser.add_argument("--speed", type=float, default=2.0, help="simulated run speed")
     parser.add_argument("--attack-timeout", type=float, default=12.0, help="seconds per attack")
     parser.add_argument("--only", action="append", help="run only attacks containing this text")
+    parser.add_argument(
+        "--estop-every", type=float, default=0.2, help="seconds between e-stops in pass 2"
+    )
     args = parser.parse_args()
     repos = [r.resolve() for r in (args.repo or [Path(__file__).resolve().parent.parent])]
     names = [n for n in ATTACKS if not args.only or any(o in n for o in args.only)]

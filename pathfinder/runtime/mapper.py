@@ -14,23 +14,6 @@ from pathfinder.runtime.map_delta import MapDeltas
 from pathfinder.runtime.telemetry import TelemetryHub
 
 
-def map_message(agent: Agent, run_id: int, t: float) -> dict[str, object]:
-    """A full map message (see runtime/map_delta.py for the deltas between them)."""
-    ctx = agent.ctx
-    path = [list(ctx.cell), *[list(c) for c in ctx.path]] if ctx.path else []
-    return {
-        "type": "map",
-        "run_id": run_id,
-        "t": t,
-        "version": agent.map.version,
-        "full": True,
-        "map": agent.map.to_json(),
-        "path": path,
-        "visited": [list(c) for c in dict.fromkeys(agent.trail)],
-        "phase": ctx.phase.value,
-    }
-
-
 class MapperActor:
     def __init__(
         self,
@@ -52,8 +35,12 @@ class MapperActor:
     async def run(self) -> None:
         while True:
             await self.inbox.get()
-            if self.hub.subscriber_count:
-                self.hub.publish(self.deltas.message(self.clock_t()))
-                self.published += 1
-            else:
-                self.deltas.invalidate()  # whoever subscribes next needs the whole map
+            self.publish_now(self.clock_t())
+
+    def publish_now(self, t: float) -> None:
+        """The map as it is now (full or the changes); also at connect and at the end of a run."""
+        if self.hub.subscriber_count:
+            self.hub.publish(self.deltas.message(t))
+            self.published += 1
+        else:
+            self.deltas.invalidate()  # whoever subscribes next needs the whole map

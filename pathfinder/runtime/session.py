@@ -33,7 +33,7 @@ from pathfinder.runtime.agent_config import AgentConfig
 from pathfinder.runtime.arbiter import ArbiterActor
 from pathfinder.runtime.filter import FilterActor
 from pathfinder.runtime.mailbox import Mailbox
-from pathfinder.runtime.mapper import MapperActor, map_message
+from pathfinder.runtime.mapper import MapperActor
 from pathfinder.runtime.poller import SensorPoller
 from pathfinder.runtime.slewer import MotorSlewer
 from pathfinder.runtime.source import RobotSource
@@ -87,7 +87,8 @@ class Session:
         await self.connection.connect()
         self._build_actors()
         self._link_watch = asyncio.create_task(self._watch_link(), name="link watch")
-        self.hub.publish(map_message(self.agent, self.run_id, 0.0))
+        assert self.mapper is not None
+        self.mapper.publish_now(0.0)
 
     async def open(self) -> None:
         await self.connect()
@@ -198,7 +199,7 @@ class Session:
             self.cpu_time += time.process_time() - cpu_started
             await self.halt()
         self.outcome = self.arbiter.outcome or "error"
-        self.hub.publish(map_message(self.agent, self.run_id, self.arbiter.t))
+        self.mapper.publish_now(self.arbiter.t)
         return self.outcome
 
     async def _supervise(self) -> None:
