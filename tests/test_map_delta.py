@@ -1,0 +1,100 @@
+"""Issue 11, Major 1: ``map`` messages carry what changed, so a 64 x 64 run records well under
+1 MB of map a minute, and the merged deltas (Python retainer and dashboard JS) are the map."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import subprocess
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from pathfinder.commands.run import headless_run
+from pathfinder.maze_files import load_builtin
+from pathfinder.mazegen import generate_maze
+from pathfinder.runtime.agent_config import AgentConfig
+from pathfinder.runtime.map_delta import merge_map
+from pathfinder.runtime.source import SimSource
+from pathfinder.runtime.telemetry import TelemetryHub
+from pathfinder.web.encoding import encode
+
+STATIC = Path(__file__).resolve().parent.parent / "static" / "js"
+
+
+async def map_messages(source: SimSource, sim_time_s: float | None = None) -> list[dict[str, Any]]:
+    config = AgentConfig()
+    if sim_time_s is not None:
+        runtime = config.runtime.model_copy(update={"max_sim_time_s": sim_time_s})
+        config = config.model_copy(update={"runtime": runtime})
+    hub = TelemetryHub()
+    maps = hub.subscribe(10**6, types={"map"})
+    summary = await headless_run(source, config, hub)
+    out = []
+    while (m := maps.get_nowait()) is not None:
+        out.append(m)
+    out.append({"final": summary["map"]})
+    return out
+
+
+def merged(messages: list[dict[str, Any]]) -> dict[str, Any] | None:
+    held = None
+    for m in messages:
+        held = merge_map(held, m)
+        assert held is not None, "a delta did not apply to the map before it"
+    return held
+
+
+async def test_deltas_merge_into_the_final_map() -> None:
+    *messages, final = await map_messages(SimSource(load_builtin("8x8-loops-a"), seed=1))
+    assert messages[0]["full"] and not all(m["full"] for m in messages)
+    deltas = [m for m in messages if not m["full"]]
+    assert all(len(m["map"]["cells"]) < 64 for m in deltas)
+    held = merged(messages)
+    assert held is not None
+    assert held["map"]["cells"] == final["final"]["cells"]
+    assert held["map"]["targets"] == final["final"]["targets"]
+
+
+async def test_a_64_by_64_run_records_well_under_a_megabyte_of_map_a_minute() -> None:
+    maze = generate_maze(64, 64, seed=3, loop_fraction=0.1, name="big")
+    *messages, _ = await map_messages(SimSource(maze, seed=1, mode="lockstep"), sim_time_s=60.0)
+    size = sum(len(encode(m)) for m in messages)
+    assert size < 600_000, f"{size} bytes of map messages in one robot minute"
+
+
+def test_a_lost_delta_is_not_applied() -> None:
+    full = {"type": "map", "run_id": 1, "version": 3, "full": True, "t": 0.0,
+            "map": {"width": 1, "height": 1, "start": [0, 0], "targets": [], "cells": [{}]},
+            "path": [], "visited": [], "phase": "searching"}  # fmt: skip
+    delta = {**full, "full": False, "base": 4, "version": 5}
+    assert merge_map(full, delta) is None  # version 4 never arrived
+    assert merge_map(full, {**delta, "run_id": 2, "base": 3}) is None  # another run
+
+
+@pytest.mark.skipif(shutil.which("node") is None, reason="needs node to run the dashboard JS")
+async def test_the_dashboard_merges_the_deltas_like_the_server() -> None:
+    *messages, _ = await map_messages(SimSource(load_builtin("8x8-loops-a"), seed=2))
+    script = (
+        f"import {{ mergeMap }} from {json.dumps((STATIC / 'mapdelta.js').as_uri())};\n"
+        "let held = null, data = '';\n"
+        "process.stdin.on('data', (c) => { data += c; });\n"
+        "process.stdin.on('end', () => {\n"
+        "  for (const m of JSON.parse(data)) { held = mergeMap(held, m);"
+        "    if (!held) { console.log('null'); return; } }\n"
+        "  console.log(JSON.stringify(held));\n"
+        "});\n"
+    )
+    result = subprocess.run(
+        ["node", "--input-type=module", "-e", script],
+        input=json.dumps(messages),
+        capture_output=True,
+        text=True,
+        timeout=60,
+        check=True,
+    )
+    from_js = json.loads(result.stdout)
+    from_py = merged(messages)
+    assert from_py is not None and from_js is not None
+    assert from_js["map"] == from_py["map"] and from_js["visited"] == from_py["visited"]
