@@ -32,17 +32,17 @@ async def hello_app(scope, receive, send):  # type: ignore[no-untyped-def]
     await send({"type": "http.response.body", "body": b"ok"})
 
 
+OPEN: dict[int, dict[object, None]] = {}  # port -> that server's open-connection registry
+
+
 def serve(limits: ServerLimits) -> Iterator[int]:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         port = s.getsockname()[1]
+    options = uvicorn_options(limits)
+    OPEN[port] = options["http"]._open
     config = uvicorn.Config(
-        hello_app,
-        host="127.0.0.1",
-        port=port,
-        log_level="warning",
-        lifespan="off",
-        **uvicorn_options(limits),
+        hello_app, host="127.0.0.1", port=port, log_level="warning", lifespan="off", **options
     )
     server = uvicorn.Server(config)
     thread = threading.Thread(target=server.run, daemon=True)
@@ -104,6 +104,17 @@ def test_beyond_the_cap_the_oldest_half_open_connections_are_closed(capped: int)
 @pytest.fixture
 def impatient() -> Iterator[int]:
     yield from serve(ServerLimits(header_timeout_s=0.2))
+
+
+def test_a_finished_request_leaves_the_count(capped: int) -> None:
+    for _ in range(60):  # three times the cap, one after the other
+        assert get(capped).startswith(b"HTTP/1.1 200")
+    until(lambda: not OPEN[capped])  # each closed connection left the registry
+    socks = half_open(capped, 19)
+    assert get(capped).startswith(b"HTTP/1.1 200")  # 19 + 1 fit: nothing stale is counted
+    assert not any(closed_by_server(s) for s in socks)
+    for s in socks:
+        s.close()
 
 
 def test_headers_that_never_complete_are_dropped(impatient: int) -> None:

@@ -24,7 +24,7 @@ import asyncio
 import logging
 import resource
 import time
-from typing import Any
+from typing import Any, ClassVar
 
 from pydantic import BaseModel, ConfigDict, Field
 from uvicorn.protocols.http.h11_impl import H11Protocol
@@ -111,30 +111,34 @@ def install_accept_log_filter(limits: ServerLimits) -> RateLimitedAcceptLog:
 
 
 class GuardedH11Protocol(H11Protocol):
-    """uvicorn's h11 protocol with a header deadline and a connection cap that evicts."""
+    """uvicorn's h11 protocol with a header deadline and a connection cap that evicts.
 
-    limits = ServerLimits()
+    ``_open`` holds this server's connections oldest first (a dict keeps insertion
+    order), so the cap costs O(1) per connection even during a flood.
+    """
+
+    limits: ClassVar[ServerLimits] = ServerLimits()
+    _open: ClassVar[dict[GuardedH11Protocol, None]] = {}
 
     def connection_made(self, transport: asyncio.Transport) -> None:  # type: ignore[override]
         super().connection_made(transport)
-        self._made_at = time.monotonic()
         self._header_timer: asyncio.TimerHandle | None = None
+        self._upgraded = False
         self._arm_header_timer()
-        open_now = [c for c in self.connections if not _closing(c)]
-        if len(open_now) > self.limits.max_connections:
-            self._evict(open_now)
+        self._open[self] = None
+        if len(self._open) > self.limits.max_connections:
+            self._evict()
 
     def _serving(self) -> bool:
         cycle = self.cycle
-        return cycle is not None and not cycle.response_complete
+        return self._upgraded or (cycle is not None and not cycle.response_complete)
 
-    def _evict(self, open_now: list[Any]) -> None:
-        idle = [
-            c
-            for c in open_now
-            if isinstance(c, GuardedH11Protocol) and c is not self and not c._serving()
-        ]
-        victim: GuardedH11Protocol = min(idle, key=lambda c: c._made_at) if idle else self
+    def _evict(self) -> None:
+        victim = self
+        for connection in self._open:  # oldest first; usually the first one will do
+            if connection is not self and not connection._serving():
+                victim = connection
+                break
         victim._close("too many connections")
 
     def _arm_header_timer(self) -> None:
@@ -150,6 +154,7 @@ class GuardedH11Protocol(H11Protocol):
 
     def _close(self, why: str) -> None:
         self._cancel_header_timer()
+        self._open.pop(self, None)
         if not self.transport.is_closing():
             log.debug("closing a connection from %s: %s", self.client, why)
             self.transport.close()
@@ -166,22 +171,22 @@ class GuardedH11Protocol(H11Protocol):
             self._cancel_header_timer()  # a request's headers are complete
 
     def handle_websocket_upgrade(self, event: Any) -> None:
-        self._cancel_header_timer()  # the stream lives on in the WebSocket protocol
+        # The stream lives on in uvicorn's WebSocket protocol, which takes over the
+        # transport (this object never sees connection_lost): it leaves the count here.
+        self._cancel_header_timer()
+        self._upgraded = True
+        self._open.pop(self, None)
         super().handle_websocket_upgrade(event)
 
     def connection_lost(self, exc: Exception | None) -> None:
         self._cancel_header_timer()
+        self._open.pop(self, None)
         super().connection_lost(exc)
-
-
-def _closing(connection: Any) -> bool:
-    transport = getattr(connection, "transport", None)
-    return transport is None or transport.is_closing()
 
 
 def guarded_protocol(limits: ServerLimits) -> type[GuardedH11Protocol]:
     """A protocol class bound to ``limits`` (uvicorn instantiates it per connection)."""
-    return type("GuardedH11Protocol", (GuardedH11Protocol,), {"limits": limits})
+    return type("GuardedH11Protocol", (GuardedH11Protocol,), {"limits": limits, "_open": {}})
 
 
 def uvicorn_options(limits: ServerLimits) -> dict[str, Any]:
