@@ -88,8 +88,12 @@ class IRModelConfig(_Model):
 
     gain: float = Field(6200.0, gt=0, le=1e6, description="the paper's numerator")
     offset: float = Field(80.0, ge=0, le=4095, description="ADC at infinite distance")
-    min_range_cm: float = Field(10.0, le=500, description="closer objects read as this distance")
-    max_range_cm: float = Field(80.0, le=500, description="beyond this the sensor sees nothing")
+    min_range_cm: float = Field(
+        10.0, gt=0, le=500, description="closer objects read as this distance"
+    )
+    max_range_cm: float = Field(
+        80.0, gt=0, le=500, description="beyond this the sensor sees nothing"
+    )
     cone_half_angle_deg: float = Field(
         4.0, le=45, ge=0, description="half-width of the narrow beam"
     )

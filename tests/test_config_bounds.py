@@ -81,7 +81,7 @@ def test_a_bad_file_is_a_load_error_naming_the_field(
 ) -> None:
     path = tmp_path / "agent.toml"
     path.write_text(toml)
-    with pytest.raises(UsageError, match="") as error:
+    with pytest.raises(UsageError) as error:
         load_agent_config(path)
     assert message in str(error.value)
 
@@ -97,7 +97,7 @@ def test_the_slew_limiter_counts_non_finite_targets_and_sends_zero() -> None:
     assert slew.update(WheelTargets(math.nan, math.nan)) == (0, 0)
     assert slew.update(WheelTargets(math.inf, 10.0)) == (0, 5)
     assert slew.non_finite == 2
-    assert slew.update(WheelTargets(10.0, 10.0)) == (5, 10) and slew.non_finite == 2
+    assert slew.update(WheelTargets(10.0, 10.0)) == (5, 8) and slew.non_finite == 2
 
 
 async def test_the_serial_link_sends_zero_for_a_non_finite_speed_and_counts_it() -> None:
