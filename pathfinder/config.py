@@ -19,29 +19,33 @@ from pathfinder.types import Cell
 class ConfigModel(BaseModel):
     """The base of every configuration model: unknown keys are errors, values never change."""
 
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
 
 class IRSensorConfig(ConfigModel):
     """One Sharp IR obstacle sensor on the body edge, pointing outwards."""
 
     name: Literal["left", "front", "right"]
-    angle_deg: float = Field(description="mounting angle, CCW from straight ahead")
-    radius_m: float = Field(0.1, description="distance of the sensor from the body centre")
+    angle_deg: float = Field(ge=-180, le=180, description="mounting angle, CCW from straight ahead")
+    radius_m: float = Field(
+        0.1, ge=0, le=1, description="distance of the sensor from the body centre"
+    )
 
 
 class RobotConfig(ConfigModel):
     """The MR32 differential-drive robot."""
 
-    wheel_base_m: float = Field(0.165, gt=0, description="wheel-to-wheel distance")
-    wheel_diameter_m: float = Field(0.0806, gt=0, description="nominal wheel diameter")
+    wheel_base_m: float = Field(0.165, le=2, gt=0, description="wheel-to-wheel distance")
+    wheel_diameter_m: float = Field(0.0806, le=1, gt=0, description="nominal wheel diameter")
     ticks_per_rev: int = Field(
-        1000, gt=0, description="encoder pulses per wheel turn (100 x gear 10)"
+        1000, le=1_000_000, gt=0, description="encoder pulses per wheel turn (100 x gear 10)"
     )
-    body_radius_m: float = Field(0.1, gt=0, description="the body is about 20 cm wide")
-    max_speed_mps: float = Field(0.63, gt=0, description="wheel speed at command 100")
-    cycle_ms: int = Field(40, gt=0, description="application loop period (SENSORS frame period)")
-    physics_ms: int = Field(10, gt=0, description="odometry / physics sub-step period")
+    body_radius_m: float = Field(0.1, le=1, gt=0, description="the body is about 20 cm wide")
+    max_speed_mps: float = Field(0.63, le=10, gt=0, description="wheel speed at command 100")
+    cycle_ms: int = Field(
+        40, le=1000, gt=0, description="application loop period (SENSORS frame period)"
+    )
+    physics_ms: int = Field(10, le=1000, gt=0, description="odometry / physics sub-step period")
     motor_lag: float = Field(
         0.5,
         ge=0,
@@ -49,16 +53,21 @@ class RobotConfig(ConfigModel):
         description="first-order lag per motor_model_ms: out = (1-lag)*in + lag*prev",
     )
     motor_model_ms: int = Field(
-        50, gt=0, description="period motor_lag and motor_sigma are stated for (CiberRato's cycle)"
+        50,
+        le=1000,
+        gt=0,
+        description="period motor_lag and motor_sigma are stated for (CiberRato's cycle)",
     )
     ir_sensors: tuple[IRSensorConfig, ...] = (
         IRSensorConfig(name="left", angle_deg=45.0),
         IRSensorConfig(name="front", angle_deg=0.0),
         IRSensorConfig(name="right", angle_deg=-45.0),
     )
-    ground_sensor_forward_m: float = Field(0.06, description="line sensors sit ahead of the centre")
+    ground_sensor_forward_m: float = Field(
+        0.06, ge=-1, le=1, description="line sensors sit ahead of the centre"
+    )
     ground_sensor_spacing_m: float = Field(
-        0.012, description="lateral spacing of the 5 line sensors"
+        0.012, ge=0, le=0.1, description="lateral spacing of the 5 line sensors"
     )
 
     @model_validator(mode="after")
@@ -82,12 +91,20 @@ class IRModelConfig(ConfigModel):
     That is the inverse of the paper's law ``d_cm = 6200 / (ADC - 80)``.
     """
 
-    gain: float = Field(6200.0, description="the paper's numerator")
-    offset: float = Field(80.0, description="ADC at infinite distance")
-    min_range_cm: float = Field(10.0, description="closer objects read as this distance")
-    max_range_cm: float = Field(80.0, description="beyond this the sensor sees nothing")
-    cone_half_angle_deg: float = Field(4.0, ge=0, description="half-width of the narrow beam")
-    cone_rays: int = Field(3, ge=1, description="rays cast across the beam; the nearest hit wins")
+    gain: float = Field(6200.0, gt=0, le=1e6, description="the paper's numerator")
+    offset: float = Field(80.0, ge=0, le=4095, description="ADC at infinite distance")
+    min_range_cm: float = Field(
+        10.0, gt=0, le=500, description="closer objects read as this distance"
+    )
+    max_range_cm: float = Field(
+        80.0, gt=0, le=500, description="beyond this the sensor sees nothing"
+    )
+    cone_half_angle_deg: float = Field(
+        4.0, le=45, ge=0, description="half-width of the narrow beam"
+    )
+    cone_rays: int = Field(
+        3, le=64, ge=1, description="rays cast across the beam; the nearest hit wins"
+    )
 
     @model_validator(mode="after")
     def _check(self) -> IRModelConfig:
@@ -102,11 +119,28 @@ class IRModelConfig(ConfigModel):
 class ArenaConfig(ConfigModel):
     """The labyrinth's geometry (walls centred on the grid lines, posts at the corners)."""
 
-    cell_m: float = Field(0.45, gt=0, description="cell pitch of the labyrinth grid")
+    cell_m: float = Field(0.45, gt=0, le=10, description="cell pitch of the labyrinth grid")
     wall_thickness_m: float = Field(
         0.02, gt=0, lt=0.2, description="walls and corner posts, centred on the grid lines"
     )
-    area_size_m: float = Field(0.35, gt=0, description="side of the black start / target squares")
+    area_size_m: float = Field(
+        0.35, gt=0, le=10, description="side of the black start / target squares"
+    )
+
+    @model_validator(mode="after")
+    def _fits(self) -> ArenaConfig:
+        # an inverted geometry puts walls where the agent believes there is floor
+        if not self.wall_thickness_m < self.cell_m:
+            raise ValueError(
+                f"arena.wall_thickness_m ({self.wall_thickness_m}) must be < "
+                f"arena.cell_m ({self.cell_m})"
+            )
+        if not self.area_size_m <= self.cell_m - self.wall_thickness_m:
+            raise ValueError(
+                f"arena.area_size_m ({self.area_size_m}) must fit inside a cell: at most "
+                f"arena.cell_m - arena.wall_thickness_m ({self.cell_m - self.wall_thickness_m:g})"
+            )
+        return self
 
     def cell_of(self, x: float, y: float) -> Cell:
         """The cell that contains the point ``(x, y)`` (metres, origin at the south-west corner)."""

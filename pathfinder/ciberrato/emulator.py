@@ -38,7 +38,7 @@ from typing import cast
 
 from defusedxml import DefusedXmlException
 from defusedxml.ElementTree import ParseError
-from defusedxml.ElementTree import parse as parse_xml_file
+from defusedxml.ElementTree import fromstring as parse_xml_text
 
 from pathfinder.ciberrato.config import EmulatorConfig
 from pathfinder.ciberrato.physics import Body, Lab, Physics
@@ -62,6 +62,7 @@ from pathfinder.ciberrato.protocol import (
 )
 from pathfinder.ciberrato.scoring import LedInputs, Scorer
 from pathfinder.clock import Clock, MonotonicClock
+from pathfinder.limits import MAX_MAZE_FILE_BYTES, TooLarge, read_capped
 from pathfinder.maze.lab_xml import number, read_elements, unit_cell
 from pathfinder.maze.model import Maze, MazeError
 
@@ -87,8 +88,11 @@ def start_poses(maze: Maze, grid: Traversable | None) -> list[StartPose]:
     if grid is not None:
         source = str(grid)
         try:
-            text = grid.read_text(encoding="utf-8")
-        except (OSError, UnicodeDecodeError) as exc:
+            if isinstance(grid, Path):  # a user's file: capped like every maze reader's
+                text = read_capped(grid, MAX_MAZE_FILE_BYTES).decode("utf-8")
+            else:
+                text = grid.read_text(encoding="utf-8")
+        except (OSError, UnicodeDecodeError, TooLarge) as exc:
             raise MazeError(f"{source}: cannot read the grid file: {exc}") from None
         positions = [e for e in read_elements(text, source) if e.tag == "Position" and e.depth == 1]
         for e in positions:
@@ -525,8 +529,9 @@ _PARAM_FIELDS = {
 def read_param_file(path: Path) -> dict[str, object]:
     """The settings a CiberRato ``<Parameters>`` file gives, as ``EmulatorConfig`` fields."""
     try:
-        root = parse_xml_file(str(path), forbid_dtd=True).getroot()
-    except (OSError, ParseError, DefusedXmlException) as exc:
+        data = read_capped(path, MAX_MAZE_FILE_BYTES)  # /dev/zero is an error, not a hang
+        root = parse_xml_text(data, forbid_dtd=True)
+    except (OSError, TooLarge, ParseError, DefusedXmlException) as exc:
         raise MazeError(f"{path}: cannot read the parameter file: {exc!s}") from None
     if root.tag != "Parameters":
         raise MazeError(f"{path}: the root element of a parameter file is <Parameters>")

@@ -19,6 +19,7 @@ from pathfinder.ciberrato import emulator as ciberrato
 from pathfinder.ciberrato.config import EmulatorConfig
 from pathfinder.config import NoiseConfig, NoisePreset, SimConfig
 from pathfinder.errors import UsageError
+from pathfinder.limits import seed_argument
 from pathfinder.link.config import LinkConfig
 from pathfinder.link.emulator import Emulator
 from pathfinder.maze.files import DEFAULT_MAZE, resolve_grid, resolve_maze
@@ -47,7 +48,7 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
         "--maze", metavar="FILE", help=f"maze file or built-in name (default {DEFAULT_MAZE})"
     )
     parser.add_argument("--grid", metavar="GRIDFILE", help="CiberRato grid file with the start")
-    parser.add_argument("--seed", type=int, default=1, help="simulator seed (default 1)")
+    parser.add_argument("--seed", type=seed_argument, default=1, help="simulator seed (default 1)")
     parser.add_argument(
         "--noise",
         choices=[p.value for p in NoisePreset],

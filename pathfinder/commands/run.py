@@ -17,6 +17,7 @@ from pathfinder.agent.config import Strategy
 from pathfinder.clock import MonotonicClock
 from pathfinder.config import NoisePreset
 from pathfinder.connection import RobotConnectionError
+from pathfinder.limits import seed_argument
 from pathfinder.maze.files import resolve_maze
 from pathfinder.runtime.config_file import load_run_config
 from pathfinder.runtime.headless import headless_run
@@ -29,7 +30,9 @@ def add_sim_arguments(p: argparse.ArgumentParser) -> None:
         "--maze", metavar="FILE", help="maze file or built-in name (default 8x8-loops-a)"
     )
     p.add_argument("--grid", metavar="GRIDFILE", help="CiberRato grid file for a lab XML maze")
-    p.add_argument("--seed", type=int, default=1, help="random seed of the simulated world")
+    p.add_argument(
+        "--seed", type=seed_argument, default=1, help="random seed of the simulated world"
+    )
     p.add_argument("--noise", choices=[n.value for n in NoisePreset], default="default")
 
 

@@ -92,10 +92,16 @@ def _token(args: argparse.Namespace) -> str | None:
             )
         return None
     if args.make_token and not path.exists():
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
-        with os.fdopen(fd, "w") as fh:
-            fh.write(secrets.token_urlsafe(TOKEN_BYTES) + "\n")
+        try:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
+            with os.fdopen(fd, "w") as fh:
+                fh.write(secrets.token_urlsafe(TOKEN_BYTES) + "\n")
+        except OSError as exc:
+            raise UsageError(
+                f"--make-token: cannot create {path}: {exc.strerror or exc}"
+                + (f" ({exc.filename})" if exc.filename else "")
+            ) from None
         print(f"pathfinder: wrote a new token to {path}", file=sys.stderr)
     try:
         return load_token(path)
@@ -124,14 +130,24 @@ def _check_websocket_support() -> None:
 def handle(args: argparse.Namespace) -> int:
     import uvicorn
 
+    from pathfinder.recording.writer import runs_dir_problem
     from pathfinder.runtime.controller import Controller
     from pathfinder.web.app import create_app
     from pathfinder.web.mazes import MazeLibrary
+    from pathfinder.web.server_limits import (
+        ServerLimits,
+        install_accept_log_filter,
+        raise_open_file_limit,
+        uvicorn_options,
+    )
 
     if not 0 < args.port < 65536:
         raise UsageError(f"--port must be 1…65535, not {args.port}")
     token = _token(args)
     _check_websocket_support()
+    problem = runs_dir_problem(args.runs_dir)
+    if problem is not None:
+        raise UsageError(f"--runs-dir: {problem}; choose a writable directory")
     config = run_config(args)
     source = _source(args, config)
     library = MazeLibrary()
@@ -158,6 +174,13 @@ def handle(args: argparse.Namespace) -> int:
     print(f"pathfinder: dashboard on http://{shown}:{args.port}/ ({what})", file=sys.stderr)
     if token is not None:
         print(f"pathfinder: control needs the token in {args.token_file}", file=sys.stderr)
-    config = uvicorn.Config(app, host=args.host, port=args.port, log_level="warning")
+    limits = ServerLimits()
+    soft, _hard = raise_open_file_limit()
+    install_accept_log_filter(limits)
+    if soft < 4 * limits.max_connections:
+        print(f"pathfinder: warning: only {soft} open files allowed", file=sys.stderr)
+    config = uvicorn.Config(
+        app, host=args.host, port=args.port, log_level="warning", **uvicorn_options(limits)
+    )
     uvicorn.Server(config).run()
     return 0

@@ -2,37 +2,30 @@
 
 Rendering the map is the costly part of telemetry, so it happens here, off the
 control loop, and a burst of changes collapses into one update (its mailbox
-keeps only the newest version).
+keeps only the newest version); updates carry only what changed.
 """
 
 from __future__ import annotations
 
 from pathfinder.agent.step import Agent
 from pathfinder.runtime.mailbox import Mailbox
+from pathfinder.runtime.map_delta import MapDeltas
+from pathfinder.runtime.run_config import RuntimeConfig
 from pathfinder.telemetry.hub import TelemetryHub
-from pathfinder.telemetry.messages import MapMessage
-
-
-def map_message(agent: Agent, run_id: int, t: float) -> MapMessage:
-    ctx = agent.ctx
-    path = [list(ctx.cell), *[list(c) for c in ctx.path]] if ctx.path else []
-    return {
-        "type": "map",
-        "run_id": run_id,
-        "t": t,
-        "version": agent.map.version,
-        "map": agent.map.to_json(),
-        "path": path,
-        "visited": [list(c) for c in dict.fromkeys(agent.trail)],
-        "phase": ctx.phase.value,
-    }
 
 
 class MapperActor:
     def __init__(
-        self, agent: Agent, inbox: Mailbox[int], hub: TelemetryHub, run_id: int, clock_t
+        self,
+        agent: Agent,
+        inbox: Mailbox[int],
+        hub: TelemetryHub,
+        run_id: int,
+        clock_t,
+        full_every_s: float = RuntimeConfig().map_full_every_s,
     ) -> None:
         self.agent = agent
+        self.deltas = MapDeltas(agent, run_id, full_every_s)
         self.inbox = inbox
         self.hub = hub
         self.run_id = run_id
@@ -42,6 +35,12 @@ class MapperActor:
     async def run(self) -> None:
         while True:
             await self.inbox.get()
-            if self.hub.subscriber_count:
-                self.hub.publish(map_message(self.agent, self.run_id, self.clock_t()))
-                self.published += 1
+            self.publish_now(self.clock_t())
+
+    def publish_now(self, t: float) -> None:
+        """The map as it is now (full or the changes); also at connect and at the end of a run."""
+        if self.hub.subscriber_count:
+            self.hub.publish(self.deltas.message(t))
+            self.published += 1
+        else:
+            self.deltas.invalidate()  # whoever subscribes next needs the whole map

@@ -32,7 +32,7 @@ from pathfinder.render import map_ascii, map_svg
 from pathfinder.runtime.arbiter import ArbiterActor
 from pathfinder.runtime.filter import FilterActor
 from pathfinder.runtime.mailbox import Mailbox
-from pathfinder.runtime.mapper import MapperActor, map_message
+from pathfinder.runtime.mapper import MapperActor
 from pathfinder.runtime.poller import SensorPoller
 from pathfinder.runtime.run_config import RunConfig
 from pathfinder.runtime.slewer import MotorSlewer
@@ -85,7 +85,8 @@ class RunSession:
         await self.connection.connect()
         self._build_actors()
         self._link_watch = asyncio.create_task(self._watch_link(), name="link watch")
-        self.hub.publish(map_message(self.agent, self.run_id, 0.0))
+        assert self.mapper is not None
+        self.mapper.publish_now(0.0)
 
     async def open(self) -> None:
         await self.connect()
@@ -166,6 +167,7 @@ class RunSession:
             self.hub,
             self.run_id,
             lambda: self.agent.ctx.perception.t if self.agent.ctx.perception else 0.0,
+            self.config.runtime.map_full_every_s,
         )
 
     async def run(self) -> str:
@@ -192,7 +194,7 @@ class RunSession:
             self.cpu_time += time.process_time() - cpu_started
             await self.halt()
         self.outcome = self.arbiter.outcome or "error"
-        self.hub.publish(map_message(self.agent, self.run_id, self.arbiter.t))
+        self.mapper.publish_now(self.arbiter.t)
         return self.outcome
 
     async def _supervise(self) -> None:
@@ -293,6 +295,7 @@ class RunSession:
             "pose_corrections": self.agent.localiser.used,
             "ranges_rejected": self.agent.localiser.rejected,
             "localiser_reacquired": self.agent.localiser.reacquired,
+            "non_finite_targets": self.slew.non_finite,
             "dropped": {
                 m.name: m.dropped for m in (self.readings, self.perceptions, self.requests)
             },

@@ -89,16 +89,36 @@ class MotorsMessage(TypedDict):
     command: list[int]  # left, right as sent in MOTORS
 
 
-class MapMessage(TypedDict):
-    """Mapper (and the session at start and end): the map when it or the path changed."""
+class MapJSON(TypedDict):
+    """``GridMap.to_json()``: in a delta ``cells`` holds only the cells that changed."""
+
+    width: int
+    height: int
+    start: list[int]
+    targets: list[list[int]]  # always whole
+    cells: list[dict[str, Any]]  # GridMap.cell_json(): x, y, state and one entry per side
+
+
+class _MapDeltaBase(TypedDict, total=False):
+    base: int | None  # deltas only: the version this one applies to
+
+
+class MapMessage(_MapDeltaBase):
+    """Mapper: the map when it or the path changed, and at the start and end of a run.
+
+    A full message (``full``) carries every cell and every visited cell; the
+    ones between carry only what changed since the message of version
+    ``base`` (``runtime/map_delta.py`` makes them, ``merge_map`` applies them).
+    """
 
     type: Literal["map"]
     run_id: int
     t: float
     version: int
-    map: dict[str, Any]  # GridMap.to_json()
+    full: bool  # True: cells and visited are whole; False: a delta on top of base
+    map: MapJSON
     path: list[list[int]]  # the current cell, then the planned path; empty when none
-    visited: list[list[int]]
+    visited: list[list[int]]  # full: every visited cell; delta: the newly visited ones
     phase: str
 
 
