@@ -2,7 +2,7 @@
 
 The agent (``pathfinder/agent``) is the robot's brain: it does no I/O and
 must run unchanged wherever its perceptions come from, so it imports nothing
-from the runtime, the simulator, the link, the dashboard or the commands.
+from the runtime, the simulators, the transports, the dashboard or the commands.
 And no two parts of the package may need each other: the subpackage graph,
 and below it the module graph, has no cycle.
 """
@@ -15,7 +15,7 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).parent.parent / "pathfinder"
-AGENT_MAY_NOT_IMPORT = ("runtime", "sim", "link", "web", "commands")
+AGENT_MAY_NOT_IMPORT = ("runtime", "sim", "link", "ciberrato", "web", "commands")
 
 
 def _module_name(path: Path) -> str:
@@ -105,16 +105,18 @@ MAY_IMPORT = {
     "maze": set(),
     "sim": {"maze"},
     "link": {"maze", "sim"},
+    "ciberrato": {"maze"},
     "telemetry": set(),
     "recording": {"telemetry"},
     "runtime": {"agent", "maze", "sim", "link", "telemetry"},
-    "web": {"agent", "maze", "sim", "link", "telemetry", "runtime", "recording"},
+    "web": {"agent", "maze", "sim", "link", "ciberrato", "telemetry", "runtime", "recording"},
 }
 
 
 def test_each_subpackage_imports_only_what_the_layout_table_allows():
     packages = {p.name for p in ROOT.iterdir() if (p / "__init__.py").is_file()}
-    assert set(MAY_IMPORT) <= packages
+    # every subpackage has a row (``commands`` may import everything)
+    assert set(MAY_IMPORT) == packages - {"commands"}, "add the new folder to the layout table"
     bad = [
         f"{MODULES[name].relative_to(ROOT.parent)}:{line} imports {imported}"
         for name, imports in IMPORTS.items()

@@ -23,7 +23,15 @@ BEHAVIOUR_NAMES: tuple[str, ...] = (
     "ReturnHome",
     "ExploreLabyrinth",
 )
-"""What a priority list may name; the behaviour registry holds exactly these classes."""
+"What a priority list may name; the behaviour registry holds exactly these classes."
+
+
+def _less(section: str, model: ConfigModel, low: str, high: str, *, strict: bool = True) -> None:
+    """A cross-field check naming both fields: a bound that is inverted drives into walls."""
+    a, b = getattr(model, low), getattr(model, high)
+    if a > b or (strict and a == b):
+        sign = "<" if strict else "<="
+        raise ValueError(f"{section}.{low} ({a}) must be {sign} {section}.{high} ({b})")
 
 
 class Strategy(StrEnum):
@@ -40,18 +48,28 @@ class FilterConfig(ConfigModel):
     ir_max_cm: float = Field(
         70.0,
         description="IR distances are clamped to ir.min_range_cm…this (the paper's 10…70 cm)",
+        gt=0,
+        le=200,
     )
     ground_black_fraction: float = Field(
-        0.5, description="weighted share of black line sensors that counts as black floor"
+        0.5,
+        description="weighted share of black line sensors that counts as black floor",
+        ge=0,
+        le=1,
     )
 
 
 class MotionConfig(ConfigModel):
     """Motion primitives and the slew limiter (units: wheel command −100…100)."""
 
-    slew_step: float = Field(5.0, gt=0, description="largest change of a wheel command per cycle")
+    slew_step: float = Field(
+        5.0, gt=0, description="largest change of a wheel command per cycle", le=100
+    )
     cruise: float = Field(
-        90.0, description="straight-line speed through known cells (≈0.57 m/s); braking caps it"
+        90.0,
+        description="straight-line speed through known cells (≈0.57 m/s); braking caps it",
+        gt=0,
+        le=100,
     )
     brake_share: float = Field(
         0.6,
@@ -60,84 +78,153 @@ class MotionConfig(ConfigModel):
         description="share of the slew limit's deceleration that braking profiles plan with",
     )
     brake_lead_s: float = Field(
-        0.1, ge=0, description="motor lag: braking starts this much travel time early"
+        0.1, ge=0, description="motor lag: braking starts this much travel time early", le=1
     )
     turn_below_mps: float = Field(
-        0.04, ge=0, description="a turn in place waits until the robot rolls slower than this"
+        0.04, ge=0, description="a turn in place waits until the robot rolls slower than this", le=1
     )
-    min_drive: float = Field(8.0, description="smallest forward command that still moves")
-    heading_gain: float = Field(60.0, description="steering command per radian of heading error")
+    min_drive: float = Field(
+        8.0, description="smallest forward command that still moves", ge=0, le=100
+    )
+    heading_gain: float = Field(
+        60.0, description="steering command per radian of heading error", ge=0, le=10000
+    )
     heading_damping: float = Field(
-        12.0, ge=0, description="steering command per rad/s of turn rate (damps the motor lag)"
+        12.0,
+        ge=0,
+        description="steering command per rad/s of turn rate (damps the motor lag)",
+        le=1000,
     )
-    cross_track_gain: float = Field(4.0, description="rad of heading correction per metre off line")
+    cross_track_gain: float = Field(
+        4.0, description="rad of heading correction per metre off line", ge=0, le=1000
+    )
     max_correction_rad: float = Field(
-        0.12, gt=0, description="largest heading correction steered for being off the line"
+        0.12, gt=0, description="largest heading correction steered for being off the line", le=1.5
     )
-    rotate_max: float = Field(60.0, description="fastest wheel speed of an in-place rotation")
-    rotate_min: float = Field(6.0, description="smallest rotation command that still turns")
+    rotate_max: float = Field(
+        60.0, description="fastest wheel speed of an in-place rotation", gt=0, le=100
+    )
+    rotate_min: float = Field(
+        6.0, description="smallest rotation command that still turns", ge=0, le=100
+    )
     rotate_first_rad: float = Field(
-        0.15, description="from rest, turn in place first beyond this heading error"
+        0.15, description="from rest, turn in place first beyond this heading error", gt=0, le=3.15
     )
     steer_max_rad: float = Field(
-        0.6, gt=0, description="while rolling, steer out heading errors up to this; turn beyond"
+        0.6,
+        gt=0,
+        description="while rolling, steer out heading errors up to this; turn beyond",
+        le=3.2,
     )
     corner_speed: float = Field(
-        55.0, gt=0, description="speed round the half-cell arc at a corner of a known path"
+        55.0, gt=0, description="speed round the half-cell arc at a corner of a known path", le=100
     )
     rejoin_m: float = Field(
         0.05,
         gt=0,
         description="setting off this far off a route's first line, go to its start first",
+        le=1,
     )
-    arrive_m: float = Field(0.02, description="a waypoint is reached within this distance")
-    align_rad: float = Field(0.03, description="a rotation is done within this heading error")
-    reverse_speed: float = Field(15.0, description="backing-off speed of AvoidCollision")
-    back_gain: float = Field(66.0, description="reverse command per metre past a waypoint")
-    back_max_m: float = Field(0.1, description="overshoot beyond which reversing speeds up no more")
-    hold_line_m: float = Field(0.05, description="this near a waypoint, steer by the segment only")
+    arrive_m: float = Field(
+        0.02, description="a waypoint is reached within this distance", gt=0, le=0.5
+    )
+    align_rad: float = Field(
+        0.03, description="a rotation is done within this heading error", gt=0, le=1
+    )
+    reverse_speed: float = Field(
+        15.0, description="backing-off speed of AvoidCollision", gt=0, le=100
+    )
+    back_gain: float = Field(
+        66.0, description="reverse command per metre past a waypoint", ge=0, le=10000
+    )
+    back_max_m: float = Field(
+        0.1, description="overshoot beyond which reversing speeds up no more", ge=0, le=1
+    )
+    hold_line_m: float = Field(
+        0.05, description="this near a waypoint, steer by the segment only", ge=0, le=1
+    )
+
+    @model_validator(mode="after")
+    def _ordered(self) -> MotionConfig:
+        _less("motion", self, "min_drive", "cruise", strict=False)
+        _less("motion", self, "rotate_min", "rotate_max", strict=False)
+        _less("motion", self, "align_rad", "rotate_first_rad")
+        _less("motion", self, "rotate_first_rad", "steer_max_rad", strict=False)
+        _less("motion", self, "corner_speed", "cruise", strict=False)
+        return self
 
 
 class SurveyConfig(ConfigModel):
     """How wall sightings are turned into map connections."""
 
     front_wall_cm: float = Field(
-        25.0, description="stopped at a centre: a front wall reads ≈11.5 cm"
+        25.0, description="stopped at a centre: a front wall reads ≈11.5 cm", gt=0, le=200
     )
-    front_free_cm: float = Field(35.0, description="…and an open side reads ≥ 56 cm")
+    front_free_cm: float = Field(35.0, description="…and an open side reads ≥ 56 cm", gt=0, le=200)
     look_window_m: tuple[float, float] = Field(
-        (0.02, 0.40),
+        (0.02, 0.4),
         description="moving looks at a cell count from this far before its centre to this near",
     )
     wall_tolerance_cm: float = Field(
-        3.0, gt=0, description="a reading this near the predicted wall (or nearer) votes wall"
+        3.0,
+        gt=0,
+        description="a reading this near the predicted wall (or nearer) votes wall",
+        le=50,
     )
     wall_tolerance_rel: float = Field(
-        0.06, ge=0, description="…plus this share of the predicted distance (beam width, noise)"
+        0.06,
+        ge=0,
+        description="…plus this share of the predicted distance (beam width, noise)",
+        le=1,
     )
     min_separation_cm: float = Field(
-        8.0, gt=0, description="a look is taken only where wall and opening read this far apart"
+        8.0,
+        gt=0,
+        description="a look is taken only where wall and opening read this far apart",
+        le=100,
     )
     post_margin_m: float = Field(
-        0.04, ge=0, description="rays meeting a side this near one of its posts are not used"
+        0.04,
+        ge=0,
+        description="rays meeting a side this near one of its posts are not used",
+        le=0.2,
     )
     min_incidence: float = Field(
         0.3, gt=0, le=1, description="rays more grazing than this (cosine to the wall) are not used"
     )
-    min_samples: int = Field(3, ge=1, description="votes needed for a moving look's verdict")
+    min_samples: int = Field(
+        3, ge=1, description="votes needed for a moving look's verdict", le=100
+    )
     agreement: float = Field(
         0.8, gt=0.5, le=1, description="share of the votes that must agree for a verdict"
     )
-    on_line_m: float = Field(0.08, description="largest lateral offset for moving looks")
-    on_axis_rad: float = Field(0.2, description="largest heading error for any look")
-    centre_m: float = Field(0.035, description="a front look needs the robot this near a centre")
-    settle_cycles: int = Field(5, description="cycles stopped before a front look (buffer refresh)")
+    on_line_m: float = Field(
+        0.08, description="largest lateral offset for moving looks", gt=0, le=0.5
+    )
+    on_axis_rad: float = Field(0.2, description="largest heading error for any look", gt=0, le=1.6)
+    centre_m: float = Field(
+        0.035, description="a front look needs the robot this near a centre", gt=0, le=0.5
+    )
+    settle_cycles: int = Field(
+        5, description="cycles stopped before a front look (buffer refresh)", ge=0, le=100
+    )
     look_cycles: int = Field(
-        7, ge=1, description="cycles facing a side before a look counts as undecided"
+        7, ge=1, description="cycles facing a side before a look counts as undecided", le=100
     )
     max_front_looks: int = Field(
-        3, ge=1, description="undecided looks at one side before its midpoint decides (never stuck)"
+        3,
+        ge=1,
+        description="undecided looks at one side before its midpoint decides (never stuck)",
+        le=100,
     )
+
+    @model_validator(mode="after")
+    def _ordered(self) -> SurveyConfig:
+        _less("survey", self, "front_wall_cm", "front_free_cm", strict=False)
+        lo, hi = self.look_window_m
+        if not 0 <= lo < hi <= 1:
+            raise ValueError(f"survey.look_window_m: need 0 <= start ({lo}) < end ({hi}) <= 1 m")
+        return self
 
 
 class LocaliserConfig(ConfigModel):
@@ -145,77 +232,116 @@ class LocaliserConfig(ConfigModel):
 
     enabled: bool = True
     sigma_per_m: float = Field(
-        0.02, description="position drift σ added per metre travelled (slip at speed)"
+        0.02, description="position drift σ added per metre travelled (slip at speed)", ge=0, le=1
     )
-    sigma_theta_per_rad: float = Field(0.06, description="heading drift σ per radian turned")
+    sigma_theta_per_rad: float = Field(
+        0.06, description="heading drift σ per radian turned", ge=0, le=1
+    )
     sigma_theta_per_m: float = Field(
         0.06,
-        description="heading drift σ per metre travelled: a 0.5 % wheel mismatch alone turns "
-        "the heading 1.6° a metre, and long straights at speed must not outrun the walls",
+        description="heading drift σ per metre travelled: a 0.5 % wheel mismatch alone turns the "
+        "heading 1.6° a metre, and long straights at speed must not outrun the walls",
+        ge=0,
+        le=1,
     )
-    ir_sigma_m: float = Field(0.006, description="σ of one IR range at short distance")
-    ir_sigma_rel: float = Field(0.03, description="extra σ per metre of range")
-    max_range_m: float = Field(0.42, description="only walls nearer than this are used")
+    ir_sigma_m: float = Field(0.006, description="σ of one IR range at short distance", gt=0, le=1)
+    ir_sigma_rel: float = Field(0.03, description="extra σ per metre of range", ge=0, le=1)
+    max_range_m: float = Field(0.42, description="only walls nearer than this are used", gt=0, le=2)
     gate_m: float = Field(
-        0.10, description="readings further than this from the prediction are ignored"
+        0.1, description="readings further than this from the prediction are ignored", gt=0, le=1
     )
-    gate_sigmas: float = Field(3.0, gt=0, description="…and readings beyond this many σ of it")
+    gate_sigmas: float = Field(
+        3.0, gt=0, description="…and readings beyond this many σ of it", le=100
+    )
     max_doubt_m: float = Field(
-        0.15, gt=0, description="never widen past this: walls 45 cm apart blur"
+        0.15, gt=0, description="never widen past this: walls 45 cm apart blur", le=1
     )
-    post_margin_m: float = Field(0.03, description="ignore hits this near a cell corner")
-    min_incidence_cos: float = Field(0.35, description="ignore rays more grazing than ~70°")
+    post_margin_m: float = Field(
+        0.03, description="ignore hits this near a cell corner", ge=0, le=0.5
+    )
+    min_incidence_cos: float = Field(
+        0.35, description="ignore rays more grazing than ~70°", ge=0, le=1
+    )
     reacquire_after: int = Field(
-        4, ge=1, description="cycles of only-rejected ranges before the filter doubts itself"
+        4,
+        ge=1,
+        description="cycles of only-rejected ranges before the filter doubts itself",
+        le=1000,
     )
-    reacquire_inflation: float = Field(4.0, ge=1, description="covariance growth when it does")
+    reacquire_inflation: float = Field(
+        4.0, ge=1, description="covariance growth when it does", le=1000
+    )
 
 
 class TrackingConfig(ConfigModel):
     """How the agent tells moving from standing still, and when a cell is entered."""
 
-    still_m: float = Field(0.0008, description="per cycle: moving less is standing still")
-    still_rad: float = Field(0.004, description="per cycle: turning less is not turning")
-    enter_margin_m: float = Field(0.035, description="a cell is entered this far inside it")
+    still_m: float = Field(
+        0.0008, description="per cycle: moving less is standing still", gt=0, le=0.1
+    )
+    still_rad: float = Field(
+        0.004, description="per cycle: turning less is not turning", gt=0, le=0.5
+    )
+    enter_margin_m: float = Field(
+        0.035, description="a cell is entered this far inside it", ge=0, le=0.5
+    )
     fresh_looks: int = Field(
-        5, description="cycles after stopping that ranges still correct the pose"
+        5, description="cycles after stopping that ranges still correct the pose", ge=0, le=100
     )
 
 
 class BehaviourConfig(ConfigModel):
-    avoid_front_cm: float = Field(10.0, description="front reading at or below this is too close")
-    avoid_side_cm: float = Field(11.0, description="side reading at or below this is too close")
+    avoid_front_cm: float = Field(
+        10.0, description="front reading at or below this is too close", ge=0, le=200
+    )
+    avoid_side_cm: float = Field(
+        11.0, description="side reading at or below this is too close", ge=0, le=200
+    )
     avoid_min_speed_mps: float = Field(
-        0.02, ge=0, description="AvoidCollision ignores a robot slower than this turning in place"
+        0.02,
+        ge=0,
+        description="AvoidCollision ignores a robot slower than this turning in place",
+        le=1,
     )
-    avoid_release_cm: float = Field(2.0, description="let go only this much clearer (no flicker)")
+    avoid_release_cm: float = Field(
+        2.0, description="let go only this much clearer (no flicker)", ge=0, le=100
+    )
     avoid_turn_share: float = Field(
-        0.6, description="turning away runs at this share of reverse_speed"
+        0.6, description="turning away runs at this share of reverse_speed", ge=0, le=1
     )
-    correct_threshold_m: float = Field(0.05, description="CorrectPosition: off by more than 5 cm")
+    correct_threshold_m: float = Field(
+        0.05, description="CorrectPosition: off by more than 5 cm", gt=0, le=1
+    )
     correct_lateral_m: float = Field(
-        0.03, ge=0, description="CorrectPosition: this little sideways, drive along the axis only"
+        0.03,
+        ge=0,
+        description="CorrectPosition: this little sideways, drive along the axis only",
+        le=0.2,
     )
-    correct_rest_cycles: int = Field(2, ge=1, description="…while at rest this many cycles")
+    correct_rest_cycles: int = Field(
+        2, ge=1, description="…while at rest this many cycles", le=1000
+    )
     home_tolerance_m: float = Field(
-        0.06, description="StopAtStartingPosition: this near the centre"
+        0.06, description="StopAtStartingPosition: this near the centre", gt=0, le=1
     )
     explore_corners: bool = Field(
-        True,
-        description="exploring, turn into a side cell on the move when its walls are known",
+        True, description="exploring, turn into a side cell on the move when its walls are known"
     )
     explore_turn_cost: float = Field(
         1.0,
         ge=0,
-        description="choosing where to explore or prove next, a 90° turn costs this many cells "
-        "(the next frontier is the nearest in travel time, not in cells)",
+        description="choosing where to explore or prove next, a 90° turn costs this many "
+        "cells (the next frontier is the nearest in travel time, not in cells)",
+        le=100,
     )
     proof_checks_glances: bool = Field(
         False,
         description="the proof front-looks at every wall seen only on the move that would "
         "otherwise allow a shorter route (safer, much slower)",
     )
-    turn_cost: float = Field(0.0, ge=0, description="extra path cost per 90° turn, in cells")
+    turn_cost: float = Field(
+        0.0, ge=0, description="extra path cost per 90° turn, in cells", le=100
+    )
     searching: tuple[str, ...] = Field(
         default=(
             "StopAtBeaconArea",
@@ -255,11 +381,15 @@ class BudgetConfig(ConfigModel):
         None,
         gt=0,
         description="robot seconds the run may take (CiberRato: its SimTime); the robot plans "
-        "to be home before it, cutting the proof short if it must; unset: no limit to plan for",
+        "to be home before it, cutting the proof short if it must; unset: no limit",
+        le=1000000.0,
     )
-    margin_s: float = Field(5.0, ge=0, description="kept in reserve beyond the estimates")
+    margin_s: float = Field(5.0, ge=0, description="kept in reserve beyond the estimates", le=3600)
     estimate_factor: float = Field(
-        1.4, ge=1, description="route time estimates are stretched by this (err on the slow side)"
+        1.4,
+        ge=1,
+        description="route time estimates are stretched by this (err on the slow side)",
+        le=10,
     )
 
 
@@ -268,14 +398,19 @@ class WatchdogConfig(ConfigModel):
 
     enabled: bool = True
     stall_s: float = Field(
-        20.0, gt=0, description="no new cell, phase change or path step for this long is a stall"
+        20.0,
+        gt=0,
+        description="no new cell, phase change or path step for this long is a stall",
+        le=3600,
     )
     settle_cycles: int = Field(
-        8, ge=1, description="cycles standing still while walls re-localise the pose"
+        8, ge=1, description="cycles standing still while walls re-localise the pose", le=1000
     )
-    backoff_m: float = Field(0.06, ge=0, description="reverse this far when a wall is in front")
+    backoff_m: float = Field(
+        0.06, ge=0, description="reverse this far when a wall is in front", le=0.5
+    )
     backoff_front_cm: float = Field(
-        16.0, description="back off only when the front reading is below this"
+        16.0, description="back off only when the front reading is below this", ge=0, le=100
     )
 
 
@@ -299,7 +434,7 @@ class AgentConfig(ConfigModel):
     def _clamp_within_sensor(self) -> AgentConfig:
         if not self.ir.min_range_cm < self.filter.ir_max_cm:
             raise ValueError(
-                f"filter.ir_max_cm ({self.filter.ir_max_cm}) must exceed "
-                f"ir.min_range_cm ({self.ir.min_range_cm})"
+                f"filter.ir_max_cm ({self.filter.ir_max_cm}) must exceed ir.min_range_cm "
+                f"({self.ir.min_range_cm})"
             )
         return self

@@ -16,6 +16,7 @@ from pathfinder.maze.model import Maze
 from pathfinder.types import Cell, EdgeState, Heading, JSONDict
 
 _F, _U, _O = EdgeState.FREE, EdgeState.UNDEFINED, EdgeState.OCCUPIED
+_N, _S, _E = Heading.N, Heading.S, Heading.E
 
 
 class GridMap:
@@ -29,6 +30,7 @@ class GridMap:
         self.start = start
         self.targets: set[Cell] = set()
         self.version = 0
+        self.changed: set[Cell] = set()  # cells whose JSON changed; the viewer's delta drains it
         self._cells = [[_U] * width for _ in range(height)]
         # horizontal[y][x]: grid line y, below cell (x, y); vertical[y][x]: line x, left of (x, y)
         self._h = [
@@ -55,8 +57,15 @@ class GridMap:
         return self._cells[cell[1]][cell[0]]
 
     def connection(self, cell: Cell, side: Heading) -> EdgeState:
-        grid, (i, j) = self._slot(cell, side)
-        return (self._h if grid == "h" else self._v)[i][j]
+        # The hottest query of the agent (rays, planner, survey): _slot inlined.
+        x, y = cell
+        if side is _N:
+            return self._h[y + 1][x]
+        if side is _S:
+            return self._h[y][x]
+        if side is _E:
+            return self._v[y][x + 1]
+        return self._v[y][x]
 
     def confidence(self, cell: Cell, side: Heading) -> int:
         grid, (i, j) = self._slot(cell, side)
@@ -90,6 +99,7 @@ class GridMap:
             return False
         self._cells[cell[1]][cell[0]] = _F
         self.version += 1
+        self.changed.add(cell)
         return True
 
     def set_connection(
@@ -109,12 +119,17 @@ class GridMap:
         confs[i][j] = confidence
         if changed:
             self.version += 1
+            self.changed.add(cell)
+            neighbour = side.step(cell)
+            if self.contains(neighbour):
+                self.changed.add(neighbour)
         return changed
 
     def mark_target(self, cell: Cell) -> None:
         if cell not in self.targets:
             self.targets.add(cell)
             self.version += 1
+            self.changed.add(cell)
 
     def _slot(self, cell: Cell, side: Heading) -> tuple[str, tuple[int, int]]:
         x, y = cell
@@ -145,6 +160,15 @@ class GridMap:
                     )
                     errors.append(f"{cell} {side.name}: {what}")
         return errors
+
+    def cell_json(self, cell: Cell) -> JSONDict:
+        x, y = cell
+        return {
+            "x": x,
+            "y": y,
+            "state": self.cell_state(cell).value,
+            **{h.name: self.connection(cell, h).value for h in Heading},
+        }
 
     def to_json(self) -> JSONDict:
         return {

@@ -12,6 +12,7 @@ from importlib import resources
 from importlib.resources.abc import Traversable
 from pathlib import Path
 
+from pathfinder.limits import MAX_MAZE_FILE_BYTES, TooLarge, read_capped
 from pathfinder.maze.lab_xml import parse_lab
 from pathfinder.maze.model import Maze, MazeError
 from pathfinder.maze.text import parse_text
@@ -35,7 +36,13 @@ def grid_name(lab_name: str) -> str:
 
 def _read(source: Traversable, label: str) -> str:
     try:
+        if isinstance(source, Path):  # a user's file: capped, so /dev/zero is an error
+            return read_capped(source, MAX_MAZE_FILE_BYTES).decode("utf-8")
         return source.read_text(encoding="utf-8")
+    except TooLarge:
+        raise MazeError(
+            f"{label}: larger than the maximum maze file of {MAX_MAZE_FILE_BYTES} bytes"
+        ) from None
     except UnicodeDecodeError as exc:
         raise MazeError(f"{label}: not a text file (byte {exc.start} is not UTF-8)") from None
     except FileNotFoundError:
@@ -149,6 +156,10 @@ def resolve_maze(
     """A maze from a command-line argument: an existing path wins over a built-in name."""
     if spec is None:
         return load_builtin(DEFAULT_MAZE, grid, require_target=require_target)
+    if not str(spec).strip():
+        raise MazeError("the maze name is empty; give a maze file or a built-in maze name")
+    if grid is not None and not str(grid).strip():
+        raise MazeError("the grid file name is empty; give a grid file or leave --grid out")
     if Path(spec).exists():
         return load_maze(spec, grid, require_target=require_target)
     if _builtin_file(str(spec)) is not None:
@@ -157,6 +168,25 @@ def resolve_maze(
         f"{spec}: no such file, and not a built-in maze name; the built-in mazes are: "
         f"{', '.join(builtin_names())}"
     )
+
+
+def resolve_grid(spec: str | Path | None, grid: str | Path | None = None) -> Traversable | None:
+    """The grid file ``resolve_maze(spec, grid)`` takes the start from, or None if it takes none.
+
+    A CiberRato server needs every start position of the grid, not only the
+    first one the maze keeps, so it reads the same file again.
+    """
+    if grid is not None:
+        return Path(grid)
+    if spec is None:
+        spec = DEFAULT_MAZE
+    if Path(spec).exists():
+        sibling: Traversable = Path(spec).with_name(grid_name(Path(spec).name))
+    elif (file_name := _builtin_file(str(spec))) is not None:
+        sibling = _builtin_dir() / grid_name(file_name)
+    else:
+        return None
+    return sibling if sibling.is_file() else None
 
 
 def _path_or_none(path: str | Path | None) -> Path | None:

@@ -21,15 +21,26 @@ _MIN_TIME_LIMIT_S = 1800.0  # even a tiny maze gets half an hour
 
 class RuntimeConfig(ConfigModel):
     queue_size: int = Field(
-        2, ge=1, description="bounded actor queues; the oldest frame is dropped"
+        2, ge=1, le=1000, description="bounded actor queues; the oldest frame is dropped"
     )
     max_sim_time_s: float | None = Field(
         None,
         gt=0,
+        le=1e7,
         description="a run gives up after this robot time; unset: time_per_cell_s per cell",
     )
     time_per_cell_s: float = Field(
-        8.0, gt=0, description="default limit per cell, at least 1800 s (a 32x32 run needs ~1 h)"
+        8.0,
+        gt=0,
+        le=3600,
+        description="default limit per cell, at least 1800 s (a 32x32 run needs ~1 h)",
+    )
+    map_full_every_s: float = Field(
+        300.0,
+        gt=0,
+        le=3600,
+        description="robot seconds between full map messages (a 64x64 one is ~400 kB); the "
+        "ones between carry only changes, and a viewer that lost one fetches the map",
     )
 
     def time_limit(self, cells: int) -> float:

@@ -11,6 +11,7 @@ from pydantic import Field
 
 from pathfinder.config import ConfigModel
 from pathfinder.recording.config import RecordingConfig
+from pathfinder.web.body_limit import BodyLimitConfig
 
 
 class StreamConfig(ConfigModel):
@@ -48,3 +49,4 @@ class StreamConfig(ConfigModel):
 class WebConfig(ConfigModel):
     stream: StreamConfig = StreamConfig()
     recording: RecordingConfig = RecordingConfig()
+    body: BodyLimitConfig = BodyLimitConfig()

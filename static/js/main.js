@@ -3,6 +3,7 @@
 import { download, request, takeTokenFromHash, token } from "./api.js";
 import { showClock } from "./clock.js";
 import { MapView } from "./mapview.js";
+import { fromRest, mergeMap } from "./mapdelta.js";
 import { Behaviours, Log, clearSummary, fmt, showMotors, showSensors, showSummary } from "./panels.js";
 import { Plots } from "./plots.js";
 import { SimForm } from "./simform.js";
@@ -78,7 +79,7 @@ async function refreshState() {
     else if (!ui.latest.map && ui.arena) mapView.setArena(ui.arena);
     setState(snap.state, snap.run_id, snap.error);
     if (snap.link) showLink(snap.link);
-    $("recording-id").textContent = snap.recording || "—";
+    showRecording(snap.recording, snap.recording_error);
     return snap;
   } catch (err) { return null; }
 }
@@ -93,7 +94,7 @@ function onMessage(msg) {
       if (snap.run_id !== ui.runId) newRun(snap.run_id);
       else if (!ui.latest.map && ui.arena) mapView.setArena(ui.arena);
       setState(snap.state, snap.run_id, snap.error);
-      $("recording-id").textContent = msg.recording || "—";
+      showRecording(msg.recording, msg.recording_error);
       loadTruth();
       break;
     }
@@ -105,8 +106,11 @@ function onMessage(msg) {
     case "sensors": ui.latest.sensors = msg; plots.sensors(msg); break;
     case "motors": ui.latest.motors = msg; plots.motors(msg); break;
     case "arbiter": ui.latest.arbiter = msg; break;
-    case "map": ui.latest.map = msg; ui.mapDirty = true; break;
-    case "log": log.add(msg.level, msg.message, msg.t); break;
+    case "map": applyMap(msg); break;
+    case "log":
+      log.add(msg.level, msg.message, msg.t);
+      if (msg.logger === "recorder") showRecording(null, msg.message);
+      break;
     case "link": showLink(msg.status || {}); break;
     case "summary": showSummary(msg); log.add("info", `summary: ${JSON.stringify(msg)}`); break;
     case "skipped":
@@ -116,6 +120,30 @@ function onMessage(msg) {
       break;
     default: break;
   }
+}
+
+function applyMap(msg) {
+  const merged = mergeMap(ui.latest.map, msg);
+  if (merged) { ui.latest.map = merged; ui.mapDirty = true; return; }
+  const held = ui.latest.map || ui.heldMap;
+  ui.latest.map = null; // until the whole map is back, deltas do not apply
+  ui.heldMap = held;
+  if (ui.mapFetching) return;
+  ui.mapFetching = true;
+  request("GET", "/api/map?format=json").then((map) => {
+    if (ui.latest.map || ui.runId !== msg.run_id) return; // a full map came first
+    ui.latest.map = fromRest(map, msg, held);
+    ui.mapDirty = true;
+  }).catch(() => { /* the next full map message repairs it */ })
+    .finally(() => { ui.mapFetching = false; ui.heldMap = null; });
+}
+
+function showRecording(id, error) {
+  // A recording that failed must be impossible to miss: the card says so in red.
+  const node = $("recording-id");
+  node.textContent = error ? "NOT RECORDING" : (id || "—");
+  node.classList.toggle("alarm", Boolean(error));
+  node.title = error || "";
 }
 
 function showLink(status) {
