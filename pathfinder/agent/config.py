@@ -150,7 +150,6 @@ class MotionConfig(ConfigModel):
         _less("motion", self, "rotate_min", "rotate_max", strict=False)
         _less("motion", self, "align_rad", "rotate_first_rad")
         _less("motion", self, "rotate_first_rad", "steer_max_rad", strict=False)
-        _less("motion", self, "corner_speed", "cruise", strict=False)
         return self
 
 

@@ -85,6 +85,11 @@ class Motion:
         return cls(config, linear, turn, cycle_s, max_speed_mps)
 
     @property
+    def corner_speed(self) -> float:
+        """Round a corner's arc: the configured speed, never more than cruise."""
+        return min(self.config.corner_speed, self.config.cruise)
+
+    @property
     def mps_per_unit(self) -> float:
         return self.max_speed_mps / 100.0
 
@@ -412,8 +417,8 @@ class RouteDriver:
     def _ramp_m(self, motion: Motion, half_base: float) -> float:
         """How far the robot rolls while the slew limiter swings its wheels into an arc."""
         cfg = motion.config
-        change = cfg.corner_speed * half_base / self.radius
-        return change / cfg.slew_step * motion.cycle_s * cfg.corner_speed * motion.mps_per_unit
+        change = motion.corner_speed * half_base / self.radius
+        return change / cfg.slew_step * motion.cycle_s * motion.corner_speed * motion.mps_per_unit
 
     def _straight(
         self,
@@ -456,7 +461,7 @@ class RouteDriver:
         correction = max(-cfg.max_correction_rad, min(cfg.max_correction_rad, correction))
         error = wrap_angle(math.atan2(uy, ux) + correction - pose.theta)
         lead = speed_mps * cfg.brake_lead_s
-        speed = min(cfg.cruise, motion.stopping_speed(left - lead, cfg.corner_speed))
+        speed = min(cfg.cruise, motion.stopping_speed(left - lead, motion.corner_speed))
         speed = max(speed, cfg.min_drive) * max(0.0, math.cos(error))
         steer = cfg.heading_gain * error - cfg.heading_damping * omega
         return WheelTargets(speed - steer, speed + steer).clamped()
@@ -477,7 +482,7 @@ class RouteDriver:
         correction = math.atan(cfg.cross_track_gain * outside)
         correction = max(-cfg.max_correction_rad, min(cfg.max_correction_rad, correction))
         error = wrap_angle(tangent + arc.sign * correction - pose.theta)
-        v = cfg.corner_speed
+        v = motion.corner_speed
         feed = arc.sign * v * half_base / arc.radius
         expected_omega = arc.sign * v * motion.mps_per_unit / arc.radius
         steer = cfg.heading_gain * error - cfg.heading_damping * (omega - expected_omega)

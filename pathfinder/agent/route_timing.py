@@ -45,7 +45,7 @@ class RouteTimer:
             brake_mps2=accel * motion.brake_share,
             half_base_m=robot.wheel_base_m / 2,
             turn_max_mps=motion.rotate_max / units_per_mps,
-            corner_mps=motion.corner_speed / units_per_mps,
+            corner_mps=min(motion.corner_speed, motion.cruise) / units_per_mps,
             factor=budget.estimate_factor,
         )
 
