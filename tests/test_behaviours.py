@@ -305,3 +305,10 @@ def test_reset_returns_to_a_fresh_state(cls):
     b.state, b.detail = list(cls.State)[-1], "something"
     b.reset()
     assert b.state is initial and b.detail == ""
+
+
+def test_a_pose_outside_the_arena_still_names_a_cell_of_the_map():
+    """Odometry can drift past the outer wall; behaviours must not ask for a cell not there."""
+    ctx = context(at((2, 2), Heading.N, dx=0.40, dy=0.40))  # beyond the 3x3 map's corner
+    assert ctx.cell == (2, 2)
+    ExploreLabyrinth().execute(ctx)  # plans from the nearest cell instead of failing

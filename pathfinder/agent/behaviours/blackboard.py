@@ -91,7 +91,11 @@ class Context:
 
     @property
     def cell(self) -> Cell:
-        return self.geometry.cell_of(self.pose.x, self.pose.y)
+        """The cell the robot is in; a pose that odometry put outside the arena counts as
+        the nearest cell inside it (the robot cannot be out there, and no behaviour may
+        ask the map about a cell it does not have)."""
+        x, y = self.geometry.cell_of(self.pose.x, self.pose.y)
+        return (min(max(x, 0), self.map.width - 1), min(max(y, 0), self.map.height - 1))
 
     def centre(self, cell: Cell) -> tuple[float, float]:
         return self.geometry.centre(cell)
