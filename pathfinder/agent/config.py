@@ -231,16 +231,15 @@ class LocaliserConfig(ConfigModel):
 
     enabled: bool = True
     sigma_per_m: float = Field(
-        0.03, description="position drift σ added per metre travelled (slip at speed)", ge=0, le=1
+        0.02, description="position drift σ added per metre travelled (slip at speed)", ge=0, le=1
     )
     sigma_theta_per_rad: float = Field(
         0.06, description="heading drift σ per radian turned", ge=0, le=1
     )
     sigma_theta_per_m: float = Field(
-        0.1,
-        description="heading drift σ per metre travelled: a 1.4 % wheel mismatch (the high "
-        "noise preset's worst) turns the heading 5° a metre, and long straights at speed "
-        "must not outrun the walls",
+        0.06,
+        description="heading drift σ per metre travelled: a 0.5 % wheel mismatch alone turns the "
+        "heading 1.6° a metre, and long straights at speed must not outrun the walls",
         ge=0,
         le=1,
     )
