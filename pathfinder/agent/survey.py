@@ -31,13 +31,19 @@ from pathfinder.agent.sensor_filters import Perception
 from pathfinder.config import ArenaConfig, IRSensorConfig
 from pathfinder.types import Cell, EdgeState, Heading, Pose, wrap_angle
 
+_ANGLE = {h: h.angle for h in Heading}
+
 FRONT, APPROACH, SIDE = 3, 2, 1  # confidences: a front look overrides the others
+_UNDEFINED = EdgeState.UNDEFINED
+_LEFT = {h: h.left for h in Heading}  # per cycle: a dict lookup, not a property and a new enum
+_RIGHT = {h: h.right for h in Heading}
 
 
 def grid_heading(pose: Pose, tolerance: float) -> Heading | None:
     """The grid direction the robot faces, if it faces one squarely enough."""
-    h = Heading.from_angle(pose.theta)
-    return h if abs(wrap_angle(pose.theta - h.angle)) <= tolerance else None
+    theta = pose.theta
+    h = Heading.from_angle(theta)
+    return h if abs(wrap_angle(theta - _ANGLE[h])) <= tolerance else None
 
 
 @dataclass(frozen=True, slots=True)
@@ -73,6 +79,7 @@ class Surveyor:
         self.cell_m = geometry.cell_m
         self.half_t = geometry.wall_thickness_m / 2
         self.sensors = {s.name: s for s in sensors}
+        self._radians = {s.name: (s, math.radians(s.angle_deg)) for s in sensors}
         self.range_cm = range_cm
         self._votes: dict[tuple[Cell, Heading], _Votes] = {}
         self._approaching: tuple[Cell, Heading] | None = None
@@ -101,10 +108,15 @@ class Surveyor:
         if gmap.contains(target) and lateral <= cfg.on_line_m and lo <= ahead <= hi:
             left, front, right = p.ir_latest_cm
             for name, side, kind, reading in (
-                ("left", facing.left, SIDE, left),
-                ("right", facing.right, SIDE, right),
+                ("left", _LEFT[facing], SIDE, left),
+                ("right", _RIGHT[facing], SIDE, right),
                 ("front", facing, APPROACH, front),
             ):
+                # A side known as surely already takes no look: skip the prediction too.
+                if gmap.connection(target, side) is not _UNDEFINED and (
+                    gmap.confidence(target, side) >= kind
+                ):
+                    continue
                 changed |= self._moving_look(gmap, pose, name, target, side, kind, reading)
         near_centre = math.hypot(cx - pose.x, cy - pose.y) <= cfg.centre_m
         if near_centre and still_cycles >= cfg.settle_cycles:
@@ -118,7 +130,10 @@ class Surveyor:
     ) -> Prediction | None:
         """Where this sensor's ray meets ``side`` of ``cell``, if it does so clearly."""
         cfg = self.config
-        angle = pose.theta + math.radians(sensor.angle_deg)
+        known = self._radians.get(sensor.name)
+        angle = pose.theta + (
+            known[1] if known is not None and known[0] is sensor else math.radians(sensor.angle_deg)
+        )
         dx, dy = math.cos(angle), math.sin(angle)
         sx = pose.x + sensor.radius_m * dx
         sy = pose.y + sensor.radius_m * dy

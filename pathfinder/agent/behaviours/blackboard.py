@@ -77,6 +77,8 @@ class Context:
         self.timer = RouteTimer.for_robot(
             self.config.motion, robot, self.config.budget, self.geometry.cell_m
         )
+        # ``cell`` is asked several times a cycle of the same (immutable) pose: remember it.
+        self._cell_of: tuple[Pose, Cell] | None = None
 
     @property
     def time_left(self) -> float | None:
@@ -94,8 +96,16 @@ class Context:
         """The cell the robot is in; a pose that odometry put outside the arena counts as
         the nearest cell inside it (the robot cannot be out there, and no behaviour may
         ask the map about a cell it does not have)."""
-        x, y = self.geometry.cell_of(self.pose.x, self.pose.y)
-        return (min(max(x, 0), self.map.width - 1), min(max(y, 0), self.map.height - 1))
+        pose = self.pose
+        known = self._cell_of
+        if known is not None and known[0] is pose:
+            return known[1]
+        pitch = self.geometry.cell_m
+        gmap = self.map
+        x, y = math.floor(pose.x / pitch), math.floor(pose.y / pitch)  # geometry.cell_of
+        cell = (min(max(x, 0), gmap.width - 1), min(max(y, 0), gmap.height - 1))
+        self._cell_of = (pose, cell)
+        return cell
 
     def centre(self, cell: Cell) -> tuple[float, float]:
         return self.geometry.centre(cell)

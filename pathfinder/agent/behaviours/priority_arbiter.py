@@ -16,6 +16,8 @@ from pathfinder.agent.behaviours.registry import BEHAVIOURS
 from pathfinder.agent.config import BehaviourConfig
 from pathfinder.agent.motion import STOP, WheelTargets
 
+_SEARCHING, _PROVING = Phase.SEARCHING, Phase.PROVING
+
 
 @dataclass(frozen=True)
 class ArbiterSnapshot:
@@ -44,12 +46,17 @@ class Arbiter:
         self.lists = {"searching": config.searching, "returning": config.returning}
         names = dict.fromkeys((*config.searching, *config.returning))
         self.behaviours: dict[str, Behaviour] = {n: BEHAVIOURS[n]() for n in names}
+        # Settled once, not per tick: each list's (name, behaviour) pairs and its names.
+        self._lists = {
+            key: (tuple(names), tuple((n, self.behaviours[n]) for n in names))
+            for key, names in self.lists.items()
+        }
         self.active: str | None = None
         self.list_name = "searching"
 
     @staticmethod
     def list_for(phase: Phase) -> str:
-        return "searching" if phase in (Phase.SEARCHING, Phase.PROVING) else "returning"
+        return "searching" if phase is _SEARCHING or phase is _PROVING else "returning"
 
     def reset(self) -> None:
         for b in self.behaviours.values():
@@ -62,25 +69,28 @@ class Arbiter:
         if list_name != self.list_name:
             self._hand_over(ctx, None)
             self.list_name = list_name
-        priorities = self.lists[list_name]
+        priorities, entries = self._lists[list_name]
         tests: dict[str, bool] = {}
         winner: str | None = None
-        for name in priorities:
-            passed = self.behaviours[name].test(ctx)
+        active: Behaviour | None = None
+        for name, behaviour in entries:  # every test runs: the snapshot shows them all
+            passed = behaviour.test(ctx)
             tests[name] = passed
-            if passed and winner is None:
-                winner = name
-        self._hand_over(ctx, winner)
-        targets = self.behaviours[winner].execute(ctx) if winner else STOP
-        active = self.behaviours[winner] if winner else None
+            if passed and active is None:
+                winner, active = name, behaviour
+        if winner != self.active:
+            self._hand_over(ctx, winner)
+        targets = active.execute(ctx) if active is not None else STOP
+        # ``shown`` inlined; ``_value_`` is what Enum's ``value`` property returns, read directly
+        states = {name: b.detail or b.state._value_ for name, b in entries}
         snapshot = ArbiterSnapshot(
-            phase=ctx.phase.value,
+            phase=ctx.phase._value_,
             list_name=list_name,
-            priorities=tuple(priorities),
+            priorities=priorities,
             tests=tests,
             active=winner,
-            behaviour_state=active.shown if active else "",
-            states={n: self.behaviours[n].shown for n in priorities},
+            behaviour_state=states[winner] if winner is not None else "",
+            states=states,
         )
         return targets, snapshot
 
