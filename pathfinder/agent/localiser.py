@@ -137,23 +137,17 @@ class Localiser:
             return
         # F = [[1,0,-ds sin],[0,1,ds cos],[0,0,1]]: heading error becomes lateral error
         a, b = -ds * math.sin(after.theta), ds * math.cos(after.theta)
-        P = self.P
-        FP = [
-            [P[0][0] + a * P[2][0], P[0][1] + a * P[2][1], P[0][2] + a * P[2][2]],
-            [P[1][0] + b * P[2][0], P[1][1] + b * P[2][1], P[1][2] + b * P[2][2]],
-            [P[2][0], P[2][1], P[2][2]],
-        ]
-        new = [
-            [FP[0][0] + FP[0][2] * a, FP[0][1] + FP[0][2] * b, FP[0][2]],
-            [FP[1][0] + FP[1][2] * a, FP[1][1] + FP[1][2] * b, FP[1][2]],
-            [FP[2][0] + FP[2][2] * a, FP[2][1] + FP[2][2] * b, FP[2][2]],
-        ]
+        # F·P·Fᵀ + Q, unrolled into scalars (every cycle the robot moves: no temporary rows)
+        (P00, P01, P02), (P10, P11, P12), (P20, P21, P22) = self.P
+        f00, f01, f02 = P00 + a * P20, P01 + a * P21, P02 + a * P22  # F·P
+        f10, f11, f12 = P10 + b * P20, P11 + b * P21, P12 + b * P22
         q_pos = (cfg.sigma_per_m * ds) ** 2
         q_th = (cfg.sigma_theta_per_rad * dth) ** 2 + (cfg.sigma_theta_per_m * ds) ** 2
-        new[0][0] += q_pos
-        new[1][1] += q_pos
-        new[2][2] += q_th
-        self.P = new
+        self.P = [
+            [f00 + f02 * a + q_pos, f01 + f02 * b, f02],
+            [f10 + f12 * a, f11 + f12 * b + q_pos, f12],
+            [P20 + P22 * a, P21 + P22 * b, P22 + q_th],
+        ]
 
     def correct(self, gmap: GridMap, pose: Pose, ranges_cm: tuple[float, ...]) -> Pose:
         """The pose corrected by every usable IR range (returns ``pose`` if none is).

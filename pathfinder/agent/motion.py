@@ -338,6 +338,7 @@ class RouteDriver:
         # or stopped short of a centre): first drive to its start, stop, then square up.
         # (The piece stays first in ``pieces`` once done, so indices never shift.)
         self.rejoin: _Straight | None = None
+        self._ramp: tuple[Motion, float, float] | None = None  # _ramp_m's last answer
         if start is not None and _off_line(start, points[0], points[1]) > rejoin_m:
             self.rejoin = _Straight((start.x, start.y), points[0], True)
         self._build()
@@ -416,9 +417,14 @@ class RouteDriver:
 
     def _ramp_m(self, motion: Motion, half_base: float) -> float:
         """How far the robot rolls while the slew limiter swings its wheels into an arc."""
+        known = self._ramp
+        if known is not None and known[0] is motion and known[1] == half_base:
+            return known[2]  # asked every cycle of the same (frozen) motion settings
         cfg = motion.config
         change = motion.corner_speed * half_base / self.radius
-        return change / cfg.slew_step * motion.cycle_s * motion.corner_speed * motion.mps_per_unit
+        ramp = change / cfg.slew_step * motion.cycle_s * motion.corner_speed * motion.mps_per_unit
+        self._ramp = (motion, half_base, ramp)
+        return ramp
 
     def _straight(
         self,

@@ -86,12 +86,15 @@ class Agent:
             self.t0 = p.t
         ctx.elapsed = p.t - self.t0
         pose = p.pose
-        self._pending = [(n, off) for n, off in self._pending if n > p.offset_seq]
-        for _n, off in self._pending:
-            pose = off.compose(pose)
+        if self._pending:
+            seq = p.offset_seq
+            self._pending = [(n, off) for n, off in self._pending if n > seq]
+            for _n, off in self._pending:
+                pose = off.compose(pose)
         previous = self._previous or pose
         moved = math.hypot(pose.x - previous.x, pose.y - previous.y)
-        turned = abs(math.remainder(pose.theta - previous.theta, math.tau))
+        turn = math.remainder(pose.theta - previous.theta, math.tau)
+        turned = abs(turn)
         tracking = self.config.tracking
         still = moved < tracking.still_m
         ctx.still_cycles = ctx.still_cycles + 1 if still and turned < tracking.still_rad else 0
@@ -99,7 +102,7 @@ class Agent:
         dt = p.t - self._previous_t if self._previous_t is not None else 0.0
         if dt > 0:
             ctx.speed = moved / dt
-            ctx.omega = math.remainder(pose.theta - previous.theta, math.tau) / dt
+            ctx.omega = turn / dt
         self._previous_t = p.t
         self.localiser.predict(previous, pose)
         ctx.pose = pose
@@ -146,7 +149,8 @@ class Agent:
     def _watch(self, t: float) -> None:
         """The progress watchdog: no new cell, phase or path step for ``stall_s`` → recover."""
         ctx, cfg = self.ctx, self.config.watchdog
-        if not cfg.enabled or ctx.phase.finished:
+        phase = ctx.phase
+        if not cfg.enabled or phase is Phase.HOME or phase is Phase.EXHAUSTED:  # phase.finished
             return
         # Progress: a new cell, a phase change, something new on the map, or a
         # step along the current path.  Re-planning the same path is not.
@@ -155,7 +159,7 @@ class Agent:
             key[0] == self._path_key[0] and key[1] < self._path_key[1]
         )
         self._path_key = key
-        progress = (len(self.trail), ctx.phase.value, self.map.version)
+        progress = (len(self.trail), phase, self.map.version)
         if progress != self._progress or stepped or ctx.recovering:
             self._progress, self._progress_at = progress, t
             return
