@@ -46,7 +46,16 @@ from pathfinder.types import EdgeState, Heading
 REPO = Path(__file__).resolve().parent.parent
 BASELINE = "12a2bae"  # main before the headless speed-ups (issue 12)
 PROBE_MAZE = "8x8-loops-a"
-STAGES = ("world advance", "ray casts", "filter", "localiser", "arbiter", "event loop")
+# "agent step" is the whole Agent.step, so it includes the localiser and arbiter rows
+STAGES = (
+    "world advance",
+    "ray casts",
+    "filter",
+    "localiser",
+    "arbiter",
+    "agent step",
+    "event loop",
+)
 _PROBE = Path(__file__).resolve().parent / "runtime_probe.py"
 
 

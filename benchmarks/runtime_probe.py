@@ -21,6 +21,7 @@ from typing import Any
 from pathfinder.agent.behaviours.priority_arbiter import Arbiter
 from pathfinder.agent.localiser import Localiser
 from pathfinder.agent.sensor_filters import SensorFilter
+from pathfinder.agent.step import Agent
 from pathfinder.maze.files import load_builtin
 from pathfinder.runtime.headless import headless_run
 from pathfinder.runtime.run_config import RunConfig
@@ -61,6 +62,7 @@ def stages(maze: str) -> dict[str, float]:
     _timed(Localiser, "correct", "localiser", acc)
     _timed(Localiser, "predict", "localiser", acc)
     _timed(Arbiter, "tick", "arbiter", acc)
+    _timed(Agent, "step", "agent step", acc)  # the whole step: localiser and arbiter included
     inside = [0.0]
     handle_run = events.Handle._run
     clock = time.perf_counter
