@@ -40,15 +40,15 @@ class Heading(IntEnum):
 
     @property
     def opposite(self) -> Heading:
-        return Heading((self + 2) % 4)
+        return _OPPOSITE[self]
 
     @property
     def left(self) -> Heading:
-        return Heading((self + 3) % 4)
+        return _LEFT[self]
 
     @property
     def right(self) -> Heading:
-        return Heading((self + 1) % 4)
+        return _RIGHT[self]
 
     def step(self, cell: Cell) -> Cell:
         return (cell[0] + _DX[self], cell[1] + _DY[self])
@@ -77,6 +77,10 @@ class Heading(IntEnum):
 
 _DX = {Heading.N: 0, Heading.E: 1, Heading.S: 0, Heading.W: -1}
 _DY = {Heading.N: 1, Heading.E: 0, Heading.S: -1, Heading.W: 0}
+# Turns as tables: ``Heading(n)`` is an enum call, and the agent turns headings every cycle.
+_OPPOSITE = {h: Heading((h + 2) % 4) for h in Heading}
+_LEFT = {h: Heading((h + 3) % 4) for h in Heading}
+_RIGHT = {h: Heading((h + 1) % 4) for h in Heading}
 _BY_DELTA = {(0, 1): Heading.N, (1, 0): Heading.E, (0, -1): Heading.S, (-1, 0): Heading.W}
 _ANGLE = {
     Heading.N: math.pi / 2,

@@ -17,6 +17,7 @@ from pathfinder.types import Cell, EdgeState, Heading, JSONDict
 
 _F, _U, _O = EdgeState.FREE, EdgeState.UNDEFINED, EdgeState.OCCUPIED
 _N, _S, _E = Heading.N, Heading.S, Heading.E
+_HEADINGS = tuple(Heading)  # N, E, S, W: iterating the enum class itself is slower
 
 
 class GridMap:
@@ -68,11 +69,18 @@ class GridMap:
         return self._v[y][x]
 
     def confidence(self, cell: Cell, side: Heading) -> int:
-        grid, (i, j) = self._slot(cell, side)
-        return (self._hc if grid == "h" else self._vc)[i][j]
+        x, y = cell  # _slot inlined, as in ``connection`` (the survey asks every cycle)
+        if side is _N:
+            return self._hc[y + 1][x]
+        if side is _S:
+            return self._hc[y][x]
+        if side is _E:
+            return self._vc[y][x + 1]
+        return self._vc[y][x]
 
     def undefined_sides(self, cell: Cell) -> list[Heading]:
-        return [h for h in Heading if self.connection(cell, h) is _U]
+        connection = self.connection
+        return [h for h in _HEADINGS if connection(cell, h) is _U]
 
     def passable(
         self, cell: Cell, side: Heading, optimistic: bool = False, doubt_below: int = 0

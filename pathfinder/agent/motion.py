@@ -31,7 +31,10 @@ class WheelTargets:
 
     def clamped(self, limit: float = 100.0) -> WheelTargets:
         """Within ±limit; a non-finite side becomes 0 (``max(-100, min(100, nan))`` is +100)."""
-        return WheelTargets(_clamp(self.left, limit), _clamp(self.right, limit))
+        left, right = self.left, self.right
+        if -limit <= left <= limit and -limit <= right <= limit:  # NaN fails: clamped below
+            return self  # already within: the same values, no new object (twice a cycle)
+        return WheelTargets(_clamp(left, limit), _clamp(right, limit))
 
     @property
     def finite(self) -> bool:
