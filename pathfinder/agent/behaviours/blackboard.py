@@ -100,9 +100,8 @@ class Context:
         known = self._cell_of
         if known is not None and known[0] is pose:
             return known[1]
-        pitch = self.geometry.cell_m
         gmap = self.map
-        x, y = math.floor(pose.x / pitch), math.floor(pose.y / pitch)  # geometry.cell_of
+        x, y = self.geometry.cell_of(pose.x, pose.y)
         cell = (min(max(x, 0), gmap.width - 1), min(max(y, 0), gmap.height - 1))
         self._cell_of = (pose, cell)
         return cell
