@@ -1,4 +1,6 @@
 import json
+
+import pytest
 import subprocess
 import sys
 
@@ -21,12 +23,21 @@ def test_run_json_summary_is_the_last_line(capsys):
         "cycles",
         "collisions",
         "map",
+        "phase_times",
+        "proof",
+        "return_estimate_s",
+        "time_limit_s",
+        "recoveries",
     ):
         assert key in summary
     assert summary["outcome"] == "home"
     assert summary["return_path"][0] == [2, 1] and summary["return_path"][-1] == [0, 0]
     assert set(summary["map"]) == {"width", "height", "start", "targets", "cells"}
     assert "S" in "\n".join(out[:-1])  # the ASCII map comes first
+    phases = summary["phase_times"]
+    assert sum(phases.values()) == pytest.approx(summary["sim_time_s"], abs=0.2)
+    # and the human summary says it too, phase by phase
+    assert any(line.startswith("phases: to target") for line in out[:-1])
 
 
 def test_timeout_exits_1(capsys):

@@ -136,6 +136,26 @@ def handle(args: argparse.Namespace) -> int:
     return 0 if summary["outcome"] == "home" else 1
 
 
+def _phase_line(summary: dict[str, Any]) -> str:
+    """Robot time per phase, the proof and the limit: what a competitor is ranked by."""
+    times = summary.get("phase_times") or {}
+
+    def seconds(key: str) -> str:
+        value = times.get(key)
+        return "—" if value is None else f"{value:.1f} s"
+
+    parts = [
+        f"to target {seconds('to_target_s')}",
+        f"proving {seconds('proving_s')}",
+        f"return {seconds('return_s')}",
+    ]
+    if summary.get("proof"):
+        parts.append(f"proof: {summary['proof']}")
+    if summary.get("recoveries"):
+        parts.append(f"recoveries: {summary['recoveries']}")
+    return "phases: " + ", ".join(parts) if times else ""
+
+
 def print_summary(summary: dict[str, Any], *, as_json: bool) -> None:
     ascii_text = summary.pop("ascii_map", "")
     print(ascii_text, end="")
@@ -160,8 +180,9 @@ def print_summary(summary: dict[str, Any], *, as_json: bool) -> None:
         f"robot time: {summary['sim_time_s']:.1f} s  wall time: {summary['wall_time_s']:.2f} s  "
         f"speed: {summary['speed_factor']}x  collisions: {summary['collisions']}"
         + (f"  map errors: {len(summary['map_errors'])}" if "map_errors" in summary else ""),
+        _phase_line(summary),
     ]
-    print("\n".join(lines))
+    print("\n".join(line for line in lines if line))
     if as_json:
         print(json.dumps(summary))
     sys.stdout.flush()
