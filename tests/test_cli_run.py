@@ -1,8 +1,8 @@
 import json
-
-import pytest
 import subprocess
 import sys
+
+import pytest
 
 from pathfinder.cli import main
 
