@@ -252,6 +252,9 @@ class LocaliserConfig(ConfigModel):
     gate_sigmas: float = Field(
         3.0, gt=0, description="…and readings beyond this many σ of it", le=100
     )
+    gate_follows_doubt: bool = Field(
+        True, description="widen the distance gate with the filter's doubt (up to max_doubt_m)"
+    )
     max_doubt_m: float = Field(
         0.15, gt=0, description="never widen past this: walls 45 cm apart blur", le=1
     )

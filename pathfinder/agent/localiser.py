@@ -165,6 +165,12 @@ class Localiser:
         cell_m, half_t = self.cell_m, self.half_t
         max_range, post_margin = cfg.max_range_m, cfg.post_margin_m
         min_cos, gate, gate2 = cfg.min_incidence_cos, cfg.gate_m, cfg.gate_sigmas**2
+        if cfg.gate_follows_doubt:
+            # A filter that has widened its doubt (walls kept disagreeing) must be able to
+            # take a range further off than the usual gate, or a pose more than that wrong
+            # is never pulled back; never past max_doubt_m (walls 45 cm apart blur).
+            spread = math.sqrt(max(0.0, self.P[0][0] + self.P[1][1]))
+            gate = max(gate, min(cfg.max_doubt_m, cfg.gate_sigmas * spread))
         cos, sin = math.cos, math.sin
         for (beta, radius), z_cm in zip(self._sensor_geometry, ranges_cm, strict=True):
             z = z_cm / 100.0
