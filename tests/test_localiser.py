@@ -88,3 +88,21 @@ def test_readings_far_from_the_prediction_are_ignored():
     out = loc.correct(m, pose, (left + 15, front, right))  # 15 cm off: an outlier
     assert out.x == pytest.approx(pose.x, abs=0.003)
     assert loc.rejected >= 1
+
+
+@pytest.mark.parametrize("follows", [True, False])
+def test_a_filter_that_doubts_itself_can_be_pulled_back_from_beyond_the_gate(follows):
+    """9 cm off sideways: the 45° rays read 12.7 cm off, past the 10 cm gate.  Once the walls
+    have disagreed long enough the filter widens its doubt; the gate must widen with it, or
+    the pose is never corrected (how a run at speed lost itself for good)."""
+    m = corridor()
+    config = CFG.localiser.model_copy(update={"gate_follows_doubt": follows})
+    loc = Localiser(config, CFG.robot.ir_sensors, ArenaConfig(wall_thickness_m=2 * HALF_T))
+    truth = at((1, 1), Heading.N, dx=0.09, dy=-0.12)
+    believed = at((1, 1), Heading.N, dy=-0.12)
+    for _ in range(60):
+        believed = loc.correct(m, believed, ranges(m, truth))
+    if follows:
+        assert believed.x == pytest.approx(truth.x, abs=0.01)
+    else:
+        assert believed.x == pytest.approx(at((1, 1), Heading.N).x, abs=0.001)
