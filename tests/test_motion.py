@@ -123,9 +123,7 @@ def test_a_leg_turns_on_the_spot_first_then_drives_and_arrives():
     assert leg.phase is LegPhase.TURNING and t.left < 0 < t.right
     t = leg.step(Pose(0.225, 0.3, math.pi / 2), MOTION)
     assert leg.phase is LegPhase.DRIVING and t.left > 0 and t.right > 0
-    leg.extend((0.225, 1.575))  # on along the same line: no new turn
-    assert leg.continues((0.225, 2.0)) and not leg.continues((0.6, 1.575))
-    t = leg.step(Pose(0.225, 1.574, math.pi / 2), MOTION)
+    t = leg.step(Pose(0.225, 1.124, math.pi / 2), MOTION)
     assert leg.phase is LegPhase.ARRIVED and t == WheelTargets(0, 0)
 
 

@@ -120,7 +120,6 @@ def straight_line(
     motion: Motion,
     *,
     stop_at_goal: bool = True,
-    cruise: float | None = None,
     moving: bool = False,
     omega: float = 0.0,
     speed_mps: float = 0.0,
@@ -158,7 +157,7 @@ def straight_line(
     # then driving off again is what made the robot weave).
     if abs(error) > (cfg.steer_max_rad if moving else cfg.rotate_first_rad):
         return rotate_in_place(pose.theta, desired, motion)[0], False
-    speed = cfg.cruise if cruise is None else cruise
+    speed = cfg.cruise
     if stop_at_goal:
         # what the motors' lag will still carry the robot is already spent
         left = along - cfg.arrive_m - speed_mps * cfg.brake_lead_s
@@ -182,29 +181,14 @@ class Leg:
 
     Holding the phase is what a stateless primitive cannot do: it squares up
     fully from rest (so the robot does not set off diagonally), and once
-    rolling it steers out errors instead of stopping to turn.  ``extend``
-    moves the goal further along the same line while the robot is driving,
-    which is how exploration runs through cells without stopping.
+    rolling it steers out errors instead of stopping to turn.  (Whole
+    routes, with corners, are RouteDriver's; a leg is what CorrectPosition
+    drives back to a centre with.)
     """
 
     start: tuple[float, float]
     goal: tuple[float, float]
     phase: LegPhase = LegPhase.TURNING
-
-    def continues(self, goal: tuple[float, float]) -> bool:
-        """Whether ``goal`` lies ahead on this leg's line (so the leg can run on to it)."""
-        (sx, sy), (gx, gy) = self.start, self.goal
-        nx, ny = goal
-        a = (gx - sx, gy - sy)
-        b = (nx - sx, ny - sy)
-        cross = a[0] * b[1] - a[1] * b[0]
-        dot = a[0] * b[0] + a[1] * b[1]
-        return abs(cross) <= 1e-9 and dot > 0
-
-    def extend(self, goal: tuple[float, float]) -> None:
-        self.goal = goal
-        if self.phase is LegPhase.ARRIVED:
-            self.phase = LegPhase.DRIVING
 
     def heading(self, pose: Pose) -> float:
         (sx, sy), (gx, gy) = self.start, self.goal

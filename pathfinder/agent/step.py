@@ -68,6 +68,8 @@ class Agent:
         self._sent = 0
         self._previous: Pose | None = None
         self._previous_t: float | None = None
+        self._home_key: tuple[object, ...] | None = None  # what _home_s was worked out for
+        self._home_s: float | None = None
 
     @property
     def phase(self) -> Phase:
@@ -209,8 +211,14 @@ class Agent:
         """The clock as a competitor reads it: elapsed, left, per phase, does the proof fit."""
         ctx = self.ctx
         left = ctx.time_left
-        home = path_home(self.map, ctx.cell, heading=ctx.heading)
-        home_s = ctx.timer.route_s(home.cells, ctx.heading) if home is not None else None
+        # The dashboard asks every cycle; the way home only changes with the map, the
+        # cell or the heading (a search per cycle on a 64x64 map would load the loop).
+        key = (self.map.version, ctx.cell, ctx.heading)
+        if key != self._home_key:
+            home = path_home(self.map, ctx.cell, heading=ctx.heading)
+            self._home_s = ctx.timer.route_s(home.cells, ctx.heading) if home else None
+            self._home_key = key
+        home_s = self._home_s
         return {
             "elapsed_s": round(ctx.elapsed, 2),
             "limit_s": self.config.budget.time_limit_s,
