@@ -9,7 +9,7 @@ one to one, so the serial link fits without translation.
 from __future__ import annotations
 
 import abc
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from enum import IntEnum, IntFlag, StrEnum
 from typing import Protocol
 
@@ -90,6 +90,13 @@ class SensorFrame:
     def ground_bits(self) -> tuple[bool, ...]:
         """The five line sensors, left to right; True is black floor."""
         return tuple(bool(self.ground >> i & 1) for i in range(5))
+
+
+SENSOR_RECORD: tuple[str, ...] = tuple(
+    f.name for f in fields(SensorFrame) if f.name not in ("received_s", "boot_id")
+)
+"""The SENSORS record's fields in wire order: spelled out once, in ``SensorFrame``; the
+link's message and the simulator's readings are built from it."""
 
 
 class LinkState(StrEnum):

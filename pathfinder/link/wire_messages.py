@@ -10,10 +10,10 @@ receives (MOTORS beyond ±100), so decoding keeps the raw numbers.
 from __future__ import annotations
 
 import struct
-from dataclasses import dataclass
+from dataclasses import dataclass, make_dataclass
 from typing import ClassVar
 
-from pathfinder.connection import SensorFrame
+from pathfinder.connection import SENSOR_RECORD, SensorFrame
 
 PROTOCOL_VERSION = 1
 """The ``HELLO.version`` / ``HELLO_ACK.version`` this code speaks."""
@@ -103,37 +103,38 @@ class HelloAck(_Message):
     cycle_ms: int
 
 
-@dataclass(frozen=True, slots=True)
-class Sensors(_Message):
-    TYPE: ClassVar[int] = 0x82
-    FORMAT: ClassVar[str] = "<IHHHBiihiiBB"
-    LIMITS: ClassVar[dict[str, tuple[int, int]]] = {
-        "ir_left": (0, 1023),
-        "ir_front": (0, 1023),
-        "ir_right": (0, 1023),
-        "ground": (0, 0x1F),
-        "theta_mrad": (-3142, 3142),
-        "status": (0, 0x1F),
-    }
-    t_ms: int
-    ir_left: int
-    ir_front: int
-    ir_right: int
-    ground: int
-    x_mm: int
-    y_mm: int
-    theta_mrad: int
-    ticks_left: int
-    ticks_right: int
-    status: int
-    battery_dv: int
+def _to_frame(self: Sensors, received_s: float = 0.0, boot_id: int = 0) -> SensorFrame:
+    return SensorFrame(*self.values(), received_s=received_s, boot_id=boot_id)
 
-    def to_frame(self, received_s: float = 0.0, boot_id: int = 0) -> SensorFrame:
-        return SensorFrame(*self.values(), received_s=received_s, boot_id=boot_id)
 
-    @classmethod
-    def from_frame(cls, frame: SensorFrame) -> Sensors:
-        return cls(*(getattr(frame, name) for name in cls.__slots__))
+def _from_frame(cls: type[Sensors], frame: SensorFrame) -> Sensors:
+    return cls(*(getattr(frame, name) for name in cls.__slots__))
+
+
+# SENSORS carries exactly the fields of ``SensorFrame``'s record, in its order: the class
+# is built from that one list rather than spelling the twelve fields out again.
+Sensors = make_dataclass(
+    "Sensors",
+    [(name, int) for name in SENSOR_RECORD],
+    bases=(_Message,),
+    frozen=True,
+    slots=True,
+    namespace={
+        "__doc__": "SENSORS: one cycle of the robot's readings, odometry and status.",
+        "TYPE": 0x82,
+        "FORMAT": "<IHHHBiihiiBB",
+        "LIMITS": {
+            "ir_left": (0, 1023),
+            "ir_front": (0, 1023),
+            "ir_right": (0, 1023),
+            "ground": (0, 0x1F),
+            "theta_mrad": (-3142, 3142),
+            "status": (0, 0x1F),
+        },
+        "to_frame": _to_frame,
+        "from_frame": classmethod(_from_frame),
+    },
+)
 
 
 @dataclass(frozen=True, slots=True)

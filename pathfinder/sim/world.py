@@ -11,11 +11,12 @@ from one ``PCG64(seed)`` stream, so a run is repeatable from its seed.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import make_dataclass
 
 import numpy as np
 
 from pathfinder.config import SimConfig
+from pathfinder.connection import SENSOR_RECORD
 from pathfinder.maze.model import Maze
 from pathfinder.sim.raycast import WallGrid
 from pathfinder.sim.sensors import GroundSensors, IRSensors
@@ -26,20 +27,14 @@ _PI = math.pi
 _TAU = math.tau
 
 
-@dataclass(frozen=True, slots=True)
-class SensorReadings:
-    """One cycle's raw sensor values, in the units of the link's SENSORS message."""
-
-    ir_left: int
-    ir_front: int
-    ir_right: int
-    ground: int
-    x_mm: int
-    y_mm: int
-    theta_mrad: int
-    ticks_left: int
-    ticks_right: int
-    t_ms: int
+# One cycle's raw sensor values, in the units and order of the link's SENSORS record
+# (status and battery are the board's, not the world's, so the robot adds them).
+SensorReadings = make_dataclass(
+    "SensorReadings",
+    [(name, int) for name in SENSOR_RECORD if name not in ("status", "battery_dv")],
+    frozen=True,
+    slots=True,
+)
 
 
 class NormalStream:
@@ -224,6 +219,7 @@ class World:
         c, s = math.cos(th), math.sin(th)
         left, front, right = self.ir.read(x, y, c, s)
         return SensorReadings(
+            self.t_ms,
             left,
             front,
             right,
@@ -233,5 +229,4 @@ class World:
             round(self._oth * 1000.0),
             self._ticks_l,
             self._ticks_r,
-            self.t_ms,
         )
