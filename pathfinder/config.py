@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import math
 from enum import StrEnum
-from typing import Literal
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
@@ -22,10 +21,24 @@ class ConfigModel(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
 
-class IRSensorConfig(ConfigModel):
-    """One Sharp IR obstacle sensor on the body edge, pointing outwards."""
+class PoseSource(StrEnum):
+    """Where the robot's pose between wall fixes comes from."""
 
-    name: Literal["left", "front", "right"]
+    odometry = "odometry"  # wheel encoders, reported by the robot (MR32)
+    commands_and_compass = "commands_and_compass"  # dead reckoning from the powers sent (CiberRato)
+
+
+ROLES = ("left", "front", "right")
+"""The range sensors every profile names: behaviours and the survey ask for them by role."""
+
+
+class IRSensorConfig(ConfigModel):
+    """One range sensor on the body edge, pointing outwards; behaviours find it by ``name``."""
+
+    name: str = Field(
+        pattern=r"^[a-z][a-z0-9_]{0,19}$",
+        description="left, front and right are required roles; others (e.g. back) are extra looks",
+    )
     angle_deg: float = Field(ge=-180, le=180, description="mounting angle, CCW from straight ahead")
     radius_m: float = Field(
         0.1, ge=0, le=1, description="distance of the sensor from the body centre"
@@ -33,7 +46,24 @@ class IRSensorConfig(ConfigModel):
 
 
 class RobotConfig(ConfigModel):
-    """The MR32 differential-drive robot."""
+    """The robot profile: everything the agent assumes about the robot it drives.
+
+    The defaults are the MR32 (``mr32``); ``pathfinder.profiles`` holds the
+    others (``ciberrato``).  Our simulator also builds its MR32 from this model.
+    """
+
+    name: str = Field(
+        "mr32", pattern=r"^[a-z][a-z0-9_-]{0,39}$", description="the profile's name"
+    )
+    pose_source: PoseSource = Field(
+        PoseSource.odometry,
+        description="odometry: the robot reports its pose; commands_and_compass: dead-reckon "
+        "it from the motor commands sent, through the motor model, with the compass",
+    )
+    command_max: float = Field(
+        100.0, gt=0, le=1e4, description="the robot's native motor command at full speed"
+    )
+    ground_sensors: int = Field(5, ge=1, le=16, description="black-floor sensors")
 
     wheel_base_m: float = Field(0.165, le=2, gt=0, description="wheel-to-wheel distance")
     wheel_diameter_m: float = Field(0.0806, le=1, gt=0, description="nominal wheel diameter")
@@ -77,10 +107,12 @@ class RobotConfig(ConfigModel):
                 f"robot.cycle_ms ({self.cycle_ms}) must be a multiple of "
                 f"robot.physics_ms ({self.physics_ms})"
             )
-        names = sorted(s.name for s in self.ir_sensors)
-        if names != ["front", "left", "right"]:
+        names = [s.name for s in self.ir_sensors]
+        missing = [role for role in ROLES if role not in names]
+        if missing or len(set(names)) != len(names):
             raise ValueError(
-                f"robot.ir_sensors must name left, front and right once each, not {names}"
+                "robot.ir_sensors must name left, front and right once each "
+                f"(other names may follow, each once), not {sorted(names)}"
             )
         return self
 

@@ -99,6 +99,87 @@ SENSOR_RECORD: tuple[str, ...] = tuple(
 link's message and the simulator's readings are built from it."""
 
 
+@dataclass(frozen=True, slots=True)
+class Observation:
+    """One cycle of what the robot sensed, robot-agnostic, in SI units.
+
+    Every connection converts its own raw record at its boundary (the MR32's
+    ADC counts and millimetres, CiberRato's 1/distance in robot diameters), so
+    the agent never learns which robot it drives.  ``ranges_m`` and ``ground``
+    follow the order of the profile's sensors (``RobotConfig.ir_sensors``).
+    """
+
+    t: float  # robot clock, s
+    ranges_m: tuple[float, ...]  # from each range sensor to the obstacle; inf: nothing in range
+    ground: tuple[bool, ...]  # per ground sensor: True on black floor (the target area)
+    odometry: Pose | None  # the robot's own pose estimate (its boot frame); None: dead-reckon
+    compass: float | None  # absolute heading, rad CCW from east; None: the robot has none
+    status: int  # RobotStatus bits
+    received_s: float = 0.0  # local clock time it arrived
+    boot_id: int = 0
+    collision: bool = False  # the robot says it hit something this cycle
+    raw: object = None  # the source's own record, for the dashboard's raw view and recordings
+
+    def stamped(self, received_s: float) -> Observation:
+        """This observation as received at ``received_s`` (cheaper than dataclasses.replace)."""
+        return Observation(
+            self.t,
+            self.ranges_m,
+            self.ground,
+            self.odometry,
+            self.compass,
+            self.status,
+            received_s,
+            self.boot_id,
+            self.collision,
+            self.raw,
+        )
+
+
+@dataclass(frozen=True, slots=True)
+class Indicators:
+    """What the robot shows the judges: the competition's three signals."""
+
+    visiting: bool = False  # the target was reached
+    returning: bool = False  # the return started (on the target)
+    end: bool = False  # home, run over
+
+
+@dataclass(frozen=True, slots=True)
+class CompetitionStatus:
+    """What a scoring simulator said about the run; None where it did not say."""
+
+    time: int  # cycles simulated
+    sim_time: int | None  # cycles the run may take
+    score: float | None
+    collisions: int | None
+    arrival_time: int | None
+    returning_time: int | None
+    indicators: Indicators = Indicators()
+    state: str | None = None  # the simulator's robot state (Running, Returning, Finished)
+
+    @property
+    def cycles_left(self) -> int | None:
+        return None if self.sim_time is None else max(0, self.sim_time - self.time)
+
+    def to_json(self) -> dict[str, object]:
+        return {
+            "time": self.time,
+            "sim_time": self.sim_time,
+            "cycles_left": self.cycles_left,
+            "score": self.score,
+            "collisions": self.collisions,
+            "arrival_time": self.arrival_time,
+            "returning_time": self.returning_time,
+            "leds": {
+                "visiting": self.indicators.visiting,
+                "returning": self.indicators.returning,
+                "end": self.indicators.end,
+            },
+            "state": self.state,
+        }
+
+
 class LinkState(StrEnum):
     """Where a connection is in its life; the dashboard's connection pill shows it."""
 
@@ -205,4 +286,15 @@ class RobotConnection(abc.ABC):
 
     def ground_truth(self) -> GroundTruth | None:
         """The simulated world behind this connection; None for a real robot."""
+        return None
+
+    def indicate(self, indicators: Indicators) -> None:  # noqa: B027 - no lights by default
+        """Show the run's progress signals (CiberRato's LEDs); sent with the next motors."""
+
+    def competition(self) -> CompetitionStatus | None:
+        """What a scoring simulator reports (score, LEDs, cycles); None for other robots."""
+        return None
+
+    def time_limit_s(self) -> float | None:
+        """Robot seconds the run may take, when the robot's world sets it (CiberRato's SimTime)."""
         return None
