@@ -43,6 +43,12 @@ class IRSensorConfig(ConfigModel):
     radius_m: float = Field(
         0.1, ge=0, le=1, description="distance of the sensor from the body centre"
     )
+    beam_half_angle_deg: float = Field(
+        4.0,
+        ge=0,
+        le=90,
+        description="half-width of the beam; the reading is the nearest obstacle inside it",
+    )
 
 
 class RobotConfig(ConfigModel):
@@ -52,9 +58,7 @@ class RobotConfig(ConfigModel):
     others (``ciberrato``).  Our simulator also builds its MR32 from this model.
     """
 
-    name: str = Field(
-        "mr32", pattern=r"^[a-z][a-z0-9_-]{0,39}$", description="the profile's name"
-    )
+    name: str = Field("mr32", pattern=r"^[a-z][a-z0-9_-]{0,39}$", description="the profile's name")
     pose_source: PoseSource = Field(
         PoseSource.odometry,
         description="odometry: the robot reports its pose; commands_and_compass: dead-reckon "

@@ -1,18 +1,21 @@
 """The one interface every robot source implements: simulator, serial link, mocks.
 
 Like httpx's transports, the caller picks the implementation; the runtime only
-ever sees ``RobotConnection``.  The frame and command types mirror the
-``SENSORS`` and ``COMMAND`` messages of link protocol v1 (docs/robot-link-v1.md)
-one to one, so the serial link fits without translation.
+ever sees ``RobotConnection``.  What it reads is an ``Observation``: SI units, one range
+per profile sensor, whatever the robot (each connection converts its own raw
+record).  The command types mirror the ``COMMAND`` message of link protocol v1
+(docs/robot-link-v1.md); ``SensorFrame`` is that protocol's ``SENSORS`` record,
+which our simulator and the serial link deliver.
 """
 
 from __future__ import annotations
 
 import abc
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
 from enum import IntEnum, IntFlag, StrEnum
 from typing import Protocol
 
+from pathfinder.config import IRModelConfig, RobotConfig
 from pathfinder.types import Pose
 
 
@@ -42,61 +45,6 @@ class RobotStatus(IntFlag):
     WATCHDOG = 4
     START_BUTTON = 8
     STOP_BUTTON = 16
-
-
-@dataclass(frozen=True, slots=True)
-class SensorFrame:
-    """One ``SENSORS`` message plus the local time it arrived (``received_s``).
-
-    Odometry (``x_mm``, ``y_mm``, ``theta_mrad``) is in the robot's own frame:
-    its pose at boot or at the last RESET_ODOMETRY, +x ahead, +y to the left.
-    """
-
-    t_ms: int
-    ir_left: int
-    ir_front: int
-    ir_right: int
-    ground: int
-    x_mm: int
-    y_mm: int
-    theta_mrad: int
-    ticks_left: int
-    ticks_right: int
-    status: int
-    battery_dv: int
-    received_s: float = 0.0
-    boot_id: int = 0
-
-    def stamped(self, received_s: float) -> SensorFrame:
-        """This frame as received at ``received_s`` (cheaper than dataclasses.replace)."""
-        return SensorFrame(
-            self.t_ms,
-            self.ir_left,
-            self.ir_front,
-            self.ir_right,
-            self.ground,
-            self.x_mm,
-            self.y_mm,
-            self.theta_mrad,
-            self.ticks_left,
-            self.ticks_right,
-            self.status,
-            self.battery_dv,
-            received_s,
-            self.boot_id,
-        )
-
-    @property
-    def ground_bits(self) -> tuple[bool, ...]:
-        """The five line sensors, left to right; True is black floor."""
-        return tuple(bool(self.ground >> i & 1) for i in range(5))
-
-
-SENSOR_RECORD: tuple[str, ...] = tuple(
-    f.name for f in fields(SensorFrame) if f.name not in ("received_s", "boot_id")
-)
-"""The SENSORS record's fields in wire order: spelled out once, in ``SensorFrame``; the
-link's message and the simulator's readings are built from it."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -238,7 +186,7 @@ class GroundTruth(Protocol):
 class RobotConnection(abc.ABC):
     """A robot the runtime can drive.
 
-    ``read_frame`` yields SENSORS frames in order.  ``send_motors`` is called
+    ``read_observation`` yields observations in order.  ``send_motors`` is called
     from the control cycle once per frame (the link protocol's rule), so a
     lockstep simulator may use it as the signal that the runtime has answered.
 
@@ -257,8 +205,15 @@ class RobotConnection(abc.ABC):
         """Stop the motors where possible and release the link; safe to call twice."""
 
     @abc.abstractmethod
-    async def read_frame(self) -> SensorFrame:
-        """The next SENSORS frame; raises LinkLost if the link went down."""
+    async def read_observation(self) -> Observation:
+        """The next observation, in the profile's units; raises LinkLost if the link went down."""
+
+    def use_profile(self, robot: RobotConfig, ir: IRModelConfig) -> None:  # noqa: B027
+        """The agent's robot profile, before ``connect``: its sensors, their order, their law.
+
+        A connection converts its raw readings into ``Observation``s through it
+        (and CiberRato registers the profile's sensor angles).
+        """
 
     @abc.abstractmethod
     async def send_motors(self, left: int, right: int, ttl_ms: int = 200) -> None:

@@ -17,8 +17,8 @@ from pathfinder.connection import (
     LinkState,
     LinkStatus,
     RobotConnection,
-    SensorFrame,
 )
+from pathfinder.mr32 import MR32Readings, SensorFrame
 
 FrameFactory = Callable[["MockConnection"], SensorFrame | None]
 
@@ -43,7 +43,7 @@ def blank_frame(t_ms: int = 0, **fields: int) -> SensorFrame:
     return SensorFrame(**base)  # type: ignore[arg-type]
 
 
-class MockConnection(RobotConnection):
+class MockConnection(MR32Readings, RobotConnection):
     def __init__(self, frames: FrameFactory, *, lockstep: bool = True) -> None:
         self._factory = frames
         self.lockstep = lockstep

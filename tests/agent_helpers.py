@@ -6,12 +6,14 @@ from pathfinder.agent.behaviours.blackboard import Context, Phase
 from pathfinder.agent.config import AgentConfig
 from pathfinder.agent.gridmap import GridMap
 from pathfinder.agent.sensor_filters import Perception
-from pathfinder.config import ArenaConfig
+from pathfinder.config import ArenaConfig, IRModelConfig, RobotConfig
 from pathfinder.mock import blank_frame
+from pathfinder.mr32 import MR32Observer
 from pathfinder.types import Cell, EdgeState, Heading, Pose
 
 GEOMETRY = ArenaConfig()
 CELL = GEOMETRY.cell_m
+_BLANK = MR32Observer(RobotConfig(), IRModelConfig())(blank_frame())
 
 
 def centre(cell: Cell) -> tuple[float, float]:
@@ -32,7 +34,10 @@ def perception(
         black=black,
         status=1,
         offset_seq=0,
-        frame=blank_frame(),
+        observation=_BLANK,
+        left_cm=ir_cm[0],
+        front_cm=ir_cm[1],
+        right_cm=ir_cm[2],
     )
 
 

@@ -8,13 +8,13 @@ from pathfinder.agent.config import FilterConfig
 from pathfinder.agent.sensor_filters import (
     CircularBuffer,
     SensorFilter,
-    adc_to_cm,
     angle_average,
     median,
     weighted_average,
 )
-from pathfinder.config import IRModelConfig
+from pathfinder.config import IRModelConfig, RobotConfig
 from pathfinder.mock import blank_frame
+from pathfinder.mr32 import MR32Observer, adc_to_cm, adc_to_m
 from pathfinder.types import Pose
 
 IR = IRModelConfig()
@@ -55,8 +55,28 @@ def test_circular_buffer_keeps_newest():
     assert list(buf.values()) == [3, 4, 5, 6, 7]
 
 
-def _filter(size: int = 5) -> SensorFilter:
-    return SensorFilter(FilterConfig(buffer_size=size), IR, Pose(1.0, 2.0, math.pi / 2))
+class _MR32Filter:
+    """The filter as a run drives it: SENSORS frames through the MR32 adapter."""
+
+    def __init__(self, size: int) -> None:
+        self.inner = SensorFilter(
+            FilterConfig(buffer_size=size), RobotConfig(), IR, Pose(1.0, 2.0, math.pi / 2)
+        )
+        self.observe = MR32Observer(RobotConfig(), IR)
+
+    def update(self, frame):
+        return self.inner.update(self.observe(frame))
+
+    def report_offset(self, offset):
+        self.inner.report_offset(offset)
+
+    @property
+    def transform(self):
+        return self.inner.transform
+
+
+def _filter(size: int = 5) -> _MR32Filter:
+    return _MR32Filter(size)
 
 
 def test_odometry_maps_into_the_arena_from_the_start_pose():
@@ -120,7 +140,7 @@ _frames = st.lists(
 def _recomputed(frames, size: int, transform: Pose) -> tuple:
     """What the filter must report after ``frames``: every buffer recomputed from scratch."""
     window = frames[-size:]
-    cm = [[adc_to_cm(getattr(f, k), IR, 70.0) for f in window] for k in _IR_FIELDS]
+    cm = [[_clamped_cm(adc_to_m(getattr(f, k), IR)) for f in window] for k in _IR_FIELDS]
     shares = [sum(w for w, f in enumerate(window, 1) if f.ground >> b & 1) for b in range(5)]
     total = len(window) * (len(window) + 1) / 2
     avg = transform.compose(
@@ -139,6 +159,16 @@ def _recomputed(frames, size: int, transform: Pose) -> tuple:
 
 
 _IR_FIELDS = ("ir_left", "ir_front", "ir_right")
+
+
+def _clamped_cm(m: float) -> float:
+    return min(70.0, max(IR.min_range_cm, m * 100.0))
+
+
+def test_mr32_ranges_reach_the_agent_as_the_papers_law_says():
+    """ADC → metres at the link, → cm in the filter: the paper's law to within rounding."""
+    for adc in range(1024):
+        assert _clamped_cm(adc_to_m(adc, IR)) == pytest.approx(adc_to_cm(adc, IR, 70.0), rel=1e-12)
 
 
 @given(frames=_frames, size=st.integers(1, 8))

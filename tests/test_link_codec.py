@@ -8,7 +8,6 @@ import pytest
 from cobs import cobs
 from link_support import raw_frame
 
-from pathfinder.connection import SensorFrame
 from pathfinder.link.codec import MAX_SEGMENT, Decoder, crc16, encode, encode_body
 from pathfinder.link.wire_messages import (
     MESSAGE_TYPES,
@@ -21,6 +20,7 @@ from pathfinder.link.wire_messages import (
     Motors,
     Sensors,
 )
+from pathfinder.mr32 import SensorFrame
 
 SAMPLES: list[Message] = [
     Hello(1),

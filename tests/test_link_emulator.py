@@ -14,14 +14,7 @@ from link_support import wait_until
 
 from pathfinder.clock import ManualClock
 from pathfinder.config import NoiseConfig, SimConfig
-from pathfinder.connection import (
-    Command,
-    CommandResult,
-    LinkLost,
-    LinkState,
-    RobotStatus,
-    SensorFrame,
-)
+from pathfinder.connection import Command, CommandResult, LinkLost, LinkState, RobotStatus
 from pathfinder.link.codec import Decoder, encode
 from pathfinder.link.emulator import Emulator
 from pathfinder.link.firmware import Firmware
@@ -37,6 +30,7 @@ from pathfinder.link.wire_messages import (
     Sensors,
 )
 from pathfinder.maze.files import resolve_maze
+from pathfinder.mr32 import SensorFrame
 from pathfinder.sim.robot import SimRobot
 
 MAZE = resolve_maze("8x8-loops-a")

@@ -3,8 +3,9 @@
 from __future__ import annotations
 
 from pathfinder.config import NoiseConfig, SimConfig
-from pathfinder.connection import Command, CommandResult, RobotStatus, SensorFrame
+from pathfinder.connection import Command, CommandResult, RobotStatus
 from pathfinder.maze.model import Maze
+from pathfinder.mr32 import SensorFrame
 from pathfinder.sim.robot import SimRobot
 
 CONFIG = SimConfig(noise=NoiseConfig.preset("none"))

@@ -156,6 +156,14 @@ class MotionConfig(ConfigModel):
 class SurveyConfig(ConfigModel):
     """How wall sightings are turned into map connections."""
 
+    max_beam_deg: float = Field(
+        10.0,
+        ge=0,
+        le=90,
+        description="moving looks use only range sensors whose beam half-width is at most this: "
+        "a wide cone reads the nearest post, not the wall where the ray would meet it",
+    )
+
     front_wall_cm: float = Field(
         25.0, description="stopped at a centre: a front wall reads ≈11.5 cm", gt=0, le=200
     )
@@ -228,6 +236,14 @@ class SurveyConfig(ConfigModel):
 
 class LocaliserConfig(ConfigModel):
     """The wall-based pose corrector that feeds CorrectPosition and the filter offsets."""
+
+    max_beam_deg: float = Field(
+        10.0,
+        ge=0,
+        le=90,
+        description="pose corrections use only range sensors whose beam half-width is at most "
+        "this: a wide cone reads the nearest post, not the wall where the ray would meet it",
+    )
 
     enabled: bool = True
     sigma_per_m: float = Field(
@@ -416,6 +432,18 @@ class WatchdogConfig(ConfigModel):
     )
 
 
+class DeadReckoningConfig(ConfigModel):
+    """The pose of a robot without encoders (profile pose source ``commands_and_compass``)."""
+
+    compass_gain: float = Field(
+        0.2,
+        gt=0,
+        le=1,
+        description="share of the gap between the motor model's heading and the compass "
+        "closed each cycle (1: the compass alone; small: smoother, slower to correct)",
+    )
+
+
 class AgentConfig(ConfigModel):
     strategy: Strategy = Field(
         Strategy.proven,
@@ -431,6 +459,7 @@ class AgentConfig(ConfigModel):
     tracking: TrackingConfig = TrackingConfig()
     budget: BudgetConfig = BudgetConfig()
     watchdog: WatchdogConfig = WatchdogConfig()
+    dead_reckoning: DeadReckoningConfig = DeadReckoningConfig()
 
     @model_validator(mode="after")
     def _clamp_within_sensor(self) -> AgentConfig:

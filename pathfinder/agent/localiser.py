@@ -126,7 +126,10 @@ class Localiser:
         self.rejected = 0
         self.reacquired = 0
         self._doubt = 0  # consecutive cycles whose usable ranges were all rejected
-        self._sensor_geometry = tuple((math.radians(s.angle_deg), s.radius_m) for s in sensors)
+        self._sensor_geometry = tuple(
+            (math.radians(s.angle_deg), s.radius_m, s.beam_half_angle_deg <= config.max_beam_deg)
+            for s in sensors
+        )
 
     def predict(self, before: Pose, after: Pose) -> None:
         """Grow the uncertainty with the odometry increment between two poses."""
@@ -172,9 +175,9 @@ class Localiser:
             spread = math.sqrt(max(0.0, self.P[0][0] + self.P[1][1]))
             gate = max(gate, min(cfg.max_doubt_m, cfg.gate_sigmas * spread))
         cos, sin = math.cos, math.sin
-        for (beta, radius), z_cm in zip(self._sensor_geometry, ranges_cm, strict=True):
+        for (beta, radius, narrow), z_cm in zip(self._sensor_geometry, ranges_cm, strict=True):
             z = z_cm / 100.0
-            if z > reach:
+            if z > reach or not narrow:
                 continue  # nothing near enough to be a known wall
             alpha = th + beta
             ca, sa = cos(alpha), sin(alpha)

@@ -3,7 +3,9 @@
 Obstacle distances are median-filtered (the IR sensors' outliers are spikes);
 everything else gets a weighted average with weights 1…N, newest heaviest, and
 the heading is averaged through sin/cos so that 355° and 5° average to 0°.
-Odometry arrives in the robot's boot frame; the filter maps it into the arena
+Observations arrive in SI units, ranges per profile sensor (the connection
+converted the robot's raw values); ranges are clamped to the agent's window
+and kept in cm.  Odometry arrives in the robot's boot frame; the filter maps it into the arena
 through a transform that starts at the start cell and absorbs every position
 offset the behaviours report, so all later readings include it.
 """
@@ -16,9 +18,10 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from operator import mul
 
-from pathfinder.agent.config import FilterConfig
-from pathfinder.config import IRModelConfig
-from pathfinder.connection import SensorFrame
+from pathfinder.agent.config import DeadReckoningConfig, FilterConfig
+from pathfinder.agent.dead_reckoning import DeadReckoner
+from pathfinder.config import IRModelConfig, PoseSource, RobotConfig
+from pathfinder.connection import Observation
 from pathfinder.types import Pose
 
 
@@ -43,8 +46,6 @@ class CircularBuffer:
 
 
 _WEIGHTS = tuple(range(1, 65))
-_ADC_VALUES = 1024  # the IR sensors' 10-bit ADC
-_GROUND_BITS = 5  # line sensors
 
 
 def weighted_average(values: Sequence[float]) -> float:
@@ -78,54 +79,68 @@ def median(values: Sequence[float]) -> float:
     return (ordered[mid - 1] + ordered[mid]) / 2
 
 
-def adc_to_cm(adc: float, ir: IRModelConfig, hi: float) -> float:
-    """The paper's law ``d = 6200 / (ADC − 80)``, clamped to the sensor's minimum…``hi`` cm."""
-    excess = adc - ir.offset
-    if excess <= 0:
-        return hi
-    return min(hi, max(ir.min_range_cm, ir.gain / excess))
-
-
 @dataclass(frozen=True, slots=True)
 class Perception:
-    """One filtered view of the robot, what behaviours decide on."""
+    """One filtered view of the robot, what behaviours decide on.
+
+    Ranges are in cm, one per range sensor in the profile's order; behaviours
+    read the three roles by name (``left_cm``, ``front_cm``, ``right_cm``),
+    the survey and the localiser iterate over all of them with their mounts.
+    """
 
     t: float  # robot time, s
-    received_s: float  # local clock time the frame arrived
+    received_s: float  # local clock time the observation arrived
     pose: Pose  # arena pose from the newest odometry, offsets included
     pose_avg: Pose  # the paper's weighted average of the buffered poses (what the traces plot)
-    ir_cm: tuple[float, float, float]  # median, left / front / right
-    ir_latest_cm: tuple[float, float, float]  # newest reading only, for moving looks
-    ground: tuple[float, ...]  # weighted share of black per line sensor
+    ir_cm: tuple[float, ...]  # median per range sensor, profile order
+    ir_latest_cm: tuple[float, ...]  # newest reading only, for moving looks
+    ground: tuple[float, ...]  # weighted share of black per ground sensor
     black: bool
     status: int
     offset_seq: int  # how many reported offsets this perception includes
-    frame: SensorFrame
+    observation: Observation
+    left_cm: float = 0.0  # medians of the three roles
+    front_cm: float = 0.0
+    right_cm: float = 0.0
 
 
 class SensorFilter:
-    """Turns SENSORS frames into Perceptions; one instance per run.
+    """Turns Observations into Perceptions; one instance per run.
 
-    Each frame does only the work its own values need: an IR reading is
-    converted once (through a table of every ADC value), a heading's sin/cos
-    once, and the ground shares are kept as running integer sums.  The
-    averages and medians then combine the buffered per-frame results in the
-    same order as recomputing them from scratch would, so a Perception is the
-    same, bit for bit, as the plain recomputation (see tests/test_filters.py).
+    Each observation does only the work its own values need: a heading's
+    sin/cos once, and the ground shares are kept as running integer sums.
+    The averages and medians then combine the buffered per-frame results in
+    the same order as recomputing them from scratch would, so a Perception is
+    the same, bit for bit, as the plain recomputation (see tests/test_filters.py).
+
+    A robot without odometry (pose source ``commands_and_compass``) gets its
+    odometry from a ``DeadReckoner`` fed with the commands the slewer sent.
     """
 
-    def __init__(self, config: FilterConfig, ir: IRModelConfig, origin: Pose) -> None:
+    def __init__(
+        self,
+        config: FilterConfig,
+        robot: RobotConfig,
+        ir: IRModelConfig,
+        origin: Pose,
+        dead_reckoning: DeadReckoningConfig | None = None,
+    ) -> None:
         self.config = config
-        self.ir = ir
+        self.robot = robot
         self.transform = origin  # odometry frame → arena frame
         self.offset_seq = 0
         size = self._size = config.buffer_size
-        self._ir = [CircularBuffer(size) for _ in range(3)]
+        names = [s.name for s in robot.ir_sensors]
+        self._roles = (names.index("left"), names.index("front"), names.index("right"))
+        self._ir = [CircularBuffer(size) for _ in names]
         self._ir_values = [buf.values() for buf in self._ir]
+        self._lo_cm, self._hi_cm = ir.min_range_cm, config.ir_max_cm
+        self._ground_n = robot.ground_sensors
         self._ground: deque[int] = deque(maxlen=size)
-        # Per line sensor: plain and 1…N-weighted counts of black over the buffer.
-        self._ground_count = [0] * _GROUND_BITS
-        self._ground_weighted = [0] * _GROUND_BITS
+        # Per ground sensor: plain and 1…N-weighted counts of black over the buffer.
+        self._ground_count = [0] * self._ground_n
+        self._ground_weighted = [0] * self._ground_n
+        self._bits: dict[tuple[bool, ...], int] = {}
         # Poses are buffered in the odometry frame: the transform is rigid, so
         # averaging then transforming equals transforming then averaging, and
         # an offset never has to rewrite the buffer.
@@ -133,8 +148,16 @@ class SensorFilter:
         self._y: deque[float] = deque(maxlen=size)
         self._sin: deque[float] = deque(maxlen=size)  # of the buffered headings
         self._cos: deque[float] = deque(maxlen=size)
-        hi = config.ir_max_cm
-        self._cm_of_adc = tuple(adc_to_cm(adc, ir, hi) for adc in range(_ADC_VALUES))
+        self.reckoner: DeadReckoner | None = None
+        if robot.pose_source is PoseSource.commands_and_compass:
+            self.reckoner = DeadReckoner(
+                robot, dead_reckoning or DeadReckoningConfig(), origin.theta
+            )
+
+    def commanded(self, left: float, right: float) -> None:
+        """The wheel commands sent after the last observation (dead reckoning needs them)."""
+        if self.reckoner is not None:
+            self.reckoner.commanded(left, right)
 
     def report_offset(self, correction: Pose) -> None:
         """Apply a pose correction reported by a behaviour to every later reading.
@@ -151,21 +174,30 @@ class SensorFilter:
         for buf in (self._x, self._y, self._sin, self._cos):
             buf.clear()
 
-    def _cm(self, adc: int) -> float:
-        table = self._cm_of_adc
-        if adc.__class__ is int and 0 <= adc < _ADC_VALUES:
-            return table[adc]
-        return adc_to_cm(adc, self.ir, self.config.ir_max_cm)
+    def _cm(self, m: float) -> float:
+        cm = m * 100.0
+        return self._hi_cm if cm >= self._hi_cm else (cm if cm > self._lo_cm else self._lo_cm)
+
+    def _ground_bits(self, ground: tuple[bool, ...]) -> int:
+        bits = self._bits.get(ground)
+        if bits is None:
+            if len(ground) != self._ground_n:
+                raise ValueError(
+                    f"profile {self.robot.name!r} has {self._ground_n} ground sensors, "
+                    f"the observation {len(ground)}"
+                )
+            bits = self._bits[ground] = sum(1 << i for i, black in enumerate(ground) if black)
+        return bits
 
     def _push_ground(self, bits: int) -> tuple[float, ...]:
-        """Add one frame's line-sensor bits; the weighted share of black per sensor."""
+        """Add one frame's ground bits; the weighted share of black per sensor."""
         buf, count, weighted = self._ground, self._ground_count, self._ground_weighted
         full = len(buf) == self._size
         oldest = buf[0] if full else 0
         buf.append(bits)
         n = len(buf)
         if bits or oldest or any(count):
-            for bit in range(_GROUND_BITS):
+            for bit in range(self._ground_n):
                 new = bits >> bit & 1
                 if full:  # every weight drops by one; the oldest's (1) drops to nothing
                     weighted[bit] += n * new - count[bit]
@@ -176,18 +208,26 @@ class SensorFilter:
         total = n * (n + 1) / 2
         return tuple(share / total for share in weighted)
 
-    def update(self, frame: SensorFrame) -> Perception:
+    def update(self, obs: Observation) -> Perception:
         cfg = self.config
-        ox, oy, oth = frame.x_mm / 1000.0, frame.y_mm / 1000.0, frame.theta_mrad / 1000.0
+        odometry = obs.odometry
+        if odometry is None:
+            if self.reckoner is None:
+                raise ValueError(
+                    f"profile {self.robot.name!r} expects odometry from the robot, "
+                    "and this observation has none"
+                )
+            odometry = self.reckoner.advance(obs.compass, obs.collision)
+        ox, oy, oth = odometry.x, odometry.y, odometry.theta
         transform = self.transform
-        pose = transform.compose(Pose(ox, oy, oth))
+        pose = transform.compose(odometry)
         xs, ys, sins, coss = self._x, self._y, self._sin, self._cos
         xs.append(ox)
         ys.append(oy)
         sins.append(math.sin(oth))
         coss.append(math.cos(oth))
         cm = self._cm
-        latest = (cm(frame.ir_left), cm(frame.ir_front), cm(frame.ir_right))
+        latest = tuple(map(cm, obs.ranges_m))
         ir_values = self._ir_values
         ir_cm = []
         for values, value in zip(ir_values, latest, strict=True):
@@ -197,7 +237,7 @@ class SensorFilter:
             ir_cm.append(
                 ordered[mid] if len(ordered) % 2 else (ordered[mid - 1] + ordered[mid]) / 2
             )
-        ground = self._push_ground(frame.ground)
+        ground = self._push_ground(self._ground_bits(obs.ground))
         n = len(xs)
         weights = _WEIGHTS[:n] if n <= len(_WEIGHTS) else range(1, n + 1)
         total = n * (n + 1) / 2
@@ -208,16 +248,20 @@ class SensorFilter:
                 math.atan2(sum(map(mul, weights, sins)), sum(map(mul, weights, coss))),
             )
         )
+        left, front, right = self._roles
         return Perception(
-            t=frame.t_ms / 1000.0,
-            received_s=frame.received_s,
+            t=obs.t,
+            received_s=obs.received_s,
             pose=pose,
             pose_avg=pose_avg,
-            ir_cm=(ir_cm[0], ir_cm[1], ir_cm[2]),
+            ir_cm=tuple(ir_cm),
             ir_latest_cm=latest,
             ground=ground,
             black=sum(ground) / len(ground) >= cfg.ground_black_fraction,
-            status=frame.status,
+            status=obs.status,
             offset_seq=self.offset_seq,
-            frame=frame,
+            observation=obs,
+            left_cm=ir_cm[left],
+            front_cm=ir_cm[front],
+            right_cm=ir_cm[right],
         )

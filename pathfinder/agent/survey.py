@@ -37,6 +37,8 @@ FRONT, APPROACH, SIDE = 3, 2, 1  # confidences: a front look overrides the other
 _UNDEFINED = EdgeState.UNDEFINED
 _LEFT = {h: h.left for h in Heading}  # per cycle: a dict lookup, not a property and a new enum
 _RIGHT = {h: h.right for h in Heading}
+_TURNED = {h: (h, h.left, h.left.left, h.right) for h in Heading}  # by quarter turns CCW
+_ON_GRID_DEG = 1.0  # a sensor this near a multiple of 90° looks straight at a side
 
 
 def grid_heading(pose: Pose, tolerance: float) -> Heading | None:
@@ -80,6 +82,21 @@ class Surveyor:
         self.half_t = geometry.wall_thickness_m / 2
         self.sensors = {s.name: s for s in sensors}
         self._radians = {s.name: (s, math.radians(s.angle_deg)) for s in sensors}
+        index = {s.name: i for i, s in enumerate(sensors)}
+        narrow = {s.name for s in sensors if s.beam_half_angle_deg <= config.max_beam_deg}
+        # Moving looks: the side sensors read the side walls, the front one the far wall.
+        self._moving = tuple(
+            (name, turn, kind, index[name])
+            for name, turn, kind in (("left", 1, SIDE), ("right", -1, SIDE), ("front", 0, APPROACH))
+            if name in narrow
+        )
+        # Stopped looks: every sensor mounted along a grid direction (the front one at
+        # least; a robot with side and back sensors sees its whole cell at once).
+        self._stopped = tuple(
+            (i, round(s.angle_deg / 90.0) % 4)
+            for i, s in enumerate(sensors)
+            if abs(s.angle_deg - 90.0 * round(s.angle_deg / 90.0)) <= _ON_GRID_DEG
+        )
         self.range_cm = range_cm
         self._votes: dict[tuple[Cell, Heading], _Votes] = {}
         self._approaching: tuple[Cell, Heading] | None = None
@@ -106,12 +123,10 @@ class Surveyor:
         changed = False
         lo, hi = cfg.look_window_m
         if gmap.contains(target) and lateral <= cfg.on_line_m and lo <= ahead <= hi:
-            left, front, right = p.ir_latest_cm
-            for name, side, kind, reading in (
-                ("left", _LEFT[facing], SIDE, left),
-                ("right", _RIGHT[facing], SIDE, right),
-                ("front", facing, APPROACH, front),
-            ):
+            latest = p.ir_latest_cm
+            for name, turn, kind, i in self._moving:
+                side = _LEFT[facing] if turn == 1 else _RIGHT[facing] if turn == -1 else facing
+                reading = latest[i]
                 # A side known as surely already takes no look: skip the prediction too.
                 if gmap.connection(target, side) is not _UNDEFINED and (
                     gmap.confidence(target, side) >= kind
@@ -120,7 +135,9 @@ class Surveyor:
                 changed |= self._moving_look(gmap, pose, name, target, side, kind, reading)
         near_centre = math.hypot(cx - pose.x, cy - pose.y) <= cfg.centre_m
         if near_centre and still_cycles >= cfg.settle_cycles:
-            changed |= self._front_look(gmap, here, facing, p.ir_cm[1])
+            ranges = p.ir_cm
+            for i, quarter in self._stopped:
+                changed |= self._front_look(gmap, here, _TURNED[facing][quarter], ranges[i])
         return changed
 
     # -- moving looks ---------------------------------------------------------------

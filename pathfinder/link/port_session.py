@@ -19,7 +19,6 @@ from pathfinder.connection import (
     LinkLost,
     LinkState,
     RobotConnectionError,
-    SensorFrame,
 )
 from pathfinder.link.codec import Decoder, encode
 from pathfinder.link.config import LinkConfig
@@ -35,6 +34,7 @@ from pathfinder.link.wire_messages import (
     Message,
     Sensors,
 )
+from pathfinder.mr32 import SensorFrame
 
 
 class PortSession:

@@ -29,18 +29,18 @@ from pathfinder.connection import (
     LinkStatus,
     RobotConnection,
     RobotConnectionError,
-    SensorFrame,
 )
 from pathfinder.link.config import LinkConfig
 from pathfinder.link.port import Opener, open_serial
 from pathfinder.link.port_session import PortSession
 from pathfinder.link.timing import Backoff, first_or_timeout
 from pathfinder.link.wire_messages import CommandMsg, Motors
+from pathfinder.mr32 import MR32Readings, SensorFrame
 
 _LIVE = (LinkState.LIVE, LinkState.STALE)
 
 
-class SerialConnection(PortSession, RobotConnection):
+class SerialConnection(MR32Readings, PortSession, RobotConnection):
     """A robot on ``port`` (``/dev/ttyUSB0``, ``/dev/ttyACM0``, a pty slave path, …)."""
 
     def __init__(

@@ -6,14 +6,14 @@ from dataclasses import dataclass
 
 from pathfinder.agent.motion import WheelTargets
 from pathfinder.agent.sensor_filters import Perception
-from pathfinder.connection import SensorFrame
+from pathfinder.connection import Observation
 
 
 @dataclass(frozen=True, slots=True)
 class Reading:
-    """A frame as the poller received it; ``wall`` is perf_counter time, for latency only."""
+    """An observation as the poller received it; ``wall`` is perf_counter time, for latency only."""
 
-    frame: SensorFrame
+    observation: Observation
     wall: float
 
 

@@ -1,6 +1,6 @@
 """The sensor poller: the one reader of the robot connection.
 
-It stamps each frame with the wall clock (for latency figures only: control
+It stamps each observation with the wall clock (for latency figures only: control
 decisions use the injected clock) and hands it to the filter.  A lost link
 surfaces here as ``LinkLost`` and ends the run's task group.
 """
@@ -26,6 +26,6 @@ class SensorPoller:
 
     async def run(self) -> None:
         while True:
-            frame = await self.connection.read_frame()
+            observation = await self.connection.read_observation()
             self.frames += 1
-            self.out.put(Reading(frame, time.perf_counter()))
+            self.out.put(Reading(observation, time.perf_counter()))

@@ -59,13 +59,19 @@ class RunSession:
         self.run_id = run_id
         self.link = source.link_config  # MOTORS ttl and staleness: the link's rule
         self.agent = Agent(config, source.arena)
-        self.filter = SensorFilter(config.filter, config.ir, self.agent.origin)
+        self.filter = SensorFilter(
+            config.filter, config.robot, config.ir, self.agent.origin, config.dead_reckoning
+        )
         self.slew = SlewLimiter(config.motion.slew_step)
         rc = config.runtime
         self.readings = Mailbox(rc.queue_size, "readings")
         self.perceptions = Mailbox(rc.queue_size, "perceptions")
         self.requests = Mailbox(rc.queue_size, "motor requests")
         self.offsets = Mailbox(64, "offsets")
+        # Dead reckoning: the commands sent reach the filter (only for robots without odometry).
+        self.commands: Mailbox[tuple[int, int]] | None = (
+            Mailbox(rc.queue_size, "commands sent") if self.filter.reckoner is not None else None
+        )
         self.map_events = Mailbox(1, "map events")
         self.connection: RobotConnection | None = None
         self.poller: SensorPoller | None = None
@@ -82,6 +88,7 @@ class RunSession:
     async def connect(self) -> None:
         """Reach the robot (the handshake) without arming it, so its link shows before start."""
         self.connection = self.source.connect(self.clock)
+        self.connection.use_profile(self.config.robot, self.config.ir)
         await self.connection.connect()
         self._build_actors()
         self._link_watch = asyncio.create_task(self._watch_link(), name="link watch")
@@ -144,6 +151,7 @@ class RunSession:
             self.hub,
             self.run_id,
             self.link.motors_ttl_ms,
+            self.commands,
         )
         self.arbiter = ArbiterActor(
             self.agent,
@@ -159,7 +167,13 @@ class RunSession:
             truth_pose=(lambda: truth.true_pose) if truth is not None else None,
         )
         self.filter_actor = FilterActor(
-            self.filter, self.readings, self.offsets, self.perceptions, self.hub, self.run_id
+            self.filter,
+            self.readings,
+            self.offsets,
+            self.perceptions,
+            self.hub,
+            self.run_id,
+            self.commands,
         )
         self.mapper = MapperActor(
             self.agent,
@@ -206,6 +220,8 @@ class RunSession:
         """Motors to zero now, skipping the slew limiter; best effort on a dead link."""
         self.slew.reset()
         if self.connection is not None:
+            if self.commands is not None:
+                self.commands.put((0, 0))
             with contextlib.suppress(Exception):
                 await self.connection.send_motors(0, 0, self.link.motors_ttl_ms)
 

@@ -26,7 +26,9 @@ class MotorSlewer:
         hub: TelemetryHub,
         run_id: int,
         ttl_ms: int,
+        commands: Mailbox[tuple[int, int]] | None = None,
     ) -> None:
+        self.commands = commands  # dead reckoning's copy of what was sent
         self.slew = slew
         self.inbox = inbox
         self.connection = connection
@@ -43,6 +45,8 @@ class MotorSlewer:
             if req.immediate:  # acting on old data is worse than a hard stop
                 self.slew.reset()
             left, right = self.slew.update(req.targets)
+            if self.commands is not None:  # before sending: the next observation follows it
+                self.commands.put((left, right))
             await self.connection.send_motors(left, right, self.ttl_ms)
             self.sent += 1
             self.command = (left, right)

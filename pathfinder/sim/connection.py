@@ -23,8 +23,8 @@ from pathfinder.connection import (
     LinkStatus,
     RobotConnection,
     RobotConnectionError,
-    SensorFrame,
 )
+from pathfinder.mr32 import MR32Readings, SensorFrame
 from pathfinder.sim.robot import SimRobot
 from pathfinder.sim.world import World
 
@@ -32,7 +32,7 @@ Mode = Literal["lockstep", "realtime"]
 _EPS = 1e-9  # slack for float cycle deadlines
 
 
-class SimConnection(RobotConnection):
+class SimConnection(MR32Readings, RobotConnection):
     def __init__(
         self,
         robot: SimRobot,

@@ -8,8 +8,9 @@ either path (link protocol v1, "Robot side").
 from __future__ import annotations
 
 from pathfinder.config import SimConfig
-from pathfinder.connection import Command, CommandResult, RobotStatus, SensorFrame
+from pathfinder.connection import Command, CommandResult, RobotStatus
 from pathfinder.maze.model import Maze
+from pathfinder.mr32 import SensorFrame
 from pathfinder.sim.world import World
 
 

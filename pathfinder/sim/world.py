@@ -16,8 +16,8 @@ from dataclasses import make_dataclass
 import numpy as np
 
 from pathfinder.config import SimConfig
-from pathfinder.connection import SENSOR_RECORD
 from pathfinder.maze.model import Maze
+from pathfinder.mr32 import SENSOR_RECORD
 from pathfinder.sim.raycast import WallGrid
 from pathfinder.sim.sensors import GroundSensors, IRSensors
 from pathfinder.types import Cell, Pose, wrap_angle

@@ -14,7 +14,7 @@ from __future__ import annotations
 from dataclasses import fields
 from typing import Any, Literal, TypedDict
 
-from pathfinder.connection import SensorFrame
+from pathfinder.mr32 import SensorFrame
 
 
 class PoseJSON(TypedDict):

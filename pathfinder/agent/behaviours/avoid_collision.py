@@ -31,7 +31,7 @@ class AvoidCollision(Behaviour):
         cfg = ctx.config.behaviours
         if ctx.speed < cfg.avoid_min_speed_mps and ctx.resting_cycles:
             return None  # turning in place: the round body sweeps no wall
-        left, front, right = p.ir_cm
+        left, front, right = p.left_cm, p.front_cm, p.right_cm
         if front <= cfg.avoid_front_cm + margin:
             return "front"
         if left <= cfg.avoid_side_cm + margin or right <= cfg.avoid_side_cm + margin:

@@ -146,7 +146,7 @@ class ExploreLabyrinth(Behaviour):
             self.looks += 1
             self.settled = 0
             if self.looks >= survey.max_front_looks and ctx.perception is not None:
-                front = ctx.perception.ir_cm[1]
+                front = ctx.perception.front_cm
                 mid = (survey.front_wall_cm + survey.front_free_cm) / 2
                 state = EdgeState.OCCUPIED if front < mid else EdgeState.FREE
                 ctx.map.set_connection(cell, self.side, state, FRONT)

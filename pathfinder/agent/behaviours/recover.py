@@ -64,7 +64,7 @@ class Recover(Behaviour):
             if self._still < cfg.settle_cycles:
                 return STOP
             p = ctx.perception
-            close = p is not None and p.ir_cm[1] < cfg.backoff_front_cm
+            close = p is not None and p.front_cm < cfg.backoff_front_cm
             self.state = self.State.BACKING_OFF if close else self.State.SQUARING
         if self.state is self.State.BACKING_OFF:
             self._backed += ctx.speed * ctx.config.robot.cycle_ms / 1000.0
