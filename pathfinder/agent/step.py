@@ -22,6 +22,7 @@ from pathfinder.agent.planner import path_home
 from pathfinder.agent.sensor_filters import Perception
 from pathfinder.agent.survey import Surveyor
 from pathfinder.arena import Arena
+from pathfinder.connection import Indicators
 from pathfinder.types import Cell, Pose
 
 
@@ -32,6 +33,7 @@ class Decision:
     offsets: list[Pose]
     map_changed: bool
     logs: list[str] = field(default_factory=list)
+    indicators: Indicators = Indicators()
 
 
 class Agent:
@@ -70,6 +72,7 @@ class Agent:
         self._previous_t: float | None = None
         self._home_key: tuple[object, ...] | None = None  # what _home_s was worked out for
         self._home_s: float | None = None
+        self._indicators = Indicators()  # the competition's signals, from the phase
 
     @property
     def phase(self) -> Phase:
@@ -128,7 +131,9 @@ class Agent:
             self._pending.append((self._sent, off))
         self._previous = ctx.pose
         logs, ctx.log_lines = ctx.log_lines, []
-        return Decision(targets, snapshot, offsets, self.map.version != version, logs)
+        return Decision(
+            targets, snapshot, offsets, self.map.version != version, logs, self._indicators
+        )
 
     def _track_cells(self) -> None:
         ctx = self.ctx
@@ -190,6 +195,20 @@ class Agent:
             )
         if ctx.phase.finished:
             self.finished_at = t
+        self._indicators = Indicators(
+            visiting=self.found_target_at is not None or ctx.target_cell is not None,
+            returning=self.return_started_at is not None,
+            end=ctx.phase is Phase.HOME,
+        )
+
+    def set_time_limit(self, seconds: float) -> None:
+        """The robot's world sets the competition's clock (CiberRato's SimTime)."""
+        current = self.config.budget.time_limit_s
+        if current is not None and current <= seconds:
+            return  # the user's own limit is the tighter one
+        budget = self.config.budget.model_copy(update={"time_limit_s": seconds})
+        self.config = self.config.model_copy(update={"budget": budget})
+        self.ctx.config = self.config
 
     def phase_times(self) -> dict[str, float | None]:
         """Robot seconds per phase: what competitors are ranked by."""

@@ -71,6 +71,7 @@ class ClientStats:
     repeated_cycles: int = 0
     viewer_messages: int = 0
     lost: int = 0
+    extra_actions: int = 0
 
 
 class _Endpoint(asyncio.DatagramProtocol):
@@ -321,6 +322,18 @@ class CiberRatoClient:
         self.stats.actions += 1
         if self.latency_sink is not None and answered.received_ns:
             self.latency_sink(time.perf_counter_ns() - answered.received_ns)
+
+    def send_out_of_cycle(self, actions: Actions) -> None:
+        """An extra Actions outside the one-per-Measures rhythm: only to stop the robot now.
+
+        The simulator applies every Actions that arrives before its next cycle
+        (the last value wins), so this stops the wheels even when the Measures
+        in hand was answered already.
+        """
+        if self._robot is None or self._robot.transport is None or self.robot_address is None:
+            return
+        self._robot.transport.sendto(actions.encode(), self.robot_address)
+        self.stats.extra_actions += 1
 
     async def run(
         self,

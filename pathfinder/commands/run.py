@@ -23,7 +23,13 @@ from pathfinder.maze.files import resolve_maze
 from pathfinder.runtime.config_file import load_run_config
 from pathfinder.runtime.headless import headless_run
 from pathfinder.runtime.run_config import RunConfig
-from pathfinder.runtime.source import RobotSource, SerialSource, SimSource, parse_arena
+from pathfinder.runtime.source import (
+    CiberRatoSource,
+    RobotSource,
+    SerialSource,
+    SimSource,
+    parse_arena,
+)
 
 
 def add_sim_arguments(p: argparse.ArgumentParser) -> None:
@@ -80,7 +86,62 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--json", action="store_true", help="end with one JSON summary line")
     add_serial_arguments(p)
+    add_ciberrato_arguments(p)
     p.set_defaults(handler=handle)
+
+
+def add_ciberrato_arguments(p: argparse.ArgumentParser) -> None:
+    g = p.add_argument_group(
+        "CiberRato",
+        "drive a robot in a CiberRato simulator (UDP); --arena, --start and --heading apply "
+        "(default arena 14x7, heading E)",
+    )
+    g.add_argument(
+        "--ciberrato",
+        nargs="?",
+        const="127.0.0.1:6000",
+        metavar="HOST:PORT",
+        help="the simulator's address (default 127.0.0.1:6000)",
+    )
+    g.add_argument("--robot-id", type=int, default=1, help="grid position to register at")
+    g.add_argument("--robot-name", default="pathfinder", help="the name viewers show")
+    g.add_argument(
+        "--start-sim",
+        action="store_true",
+        help="register as a viewer too and start the simulation (no viewer needed)",
+    )
+
+
+def ciberrato_source(args: argparse.Namespace, config: RunConfig) -> CiberRatoSource:
+    """A robot in a CiberRato simulator: the arena from the options, not the config file."""
+    from pydantic import ValidationError
+
+    from pathfinder.ciberrato.config import ClientConfig
+    from pathfinder.profiles import ciberrato_arena
+
+    if args.maze or args.serial:
+        raise _usage("--ciberrato drives the simulator's robot: no --maze or --serial with it")
+    host, _, port_text = args.ciberrato.rpartition(":")
+    if not host or not port_text.isdigit():
+        raise _usage(f"--ciberrato must look like HOST:PORT, not {args.ciberrato!r}")
+    try:
+        client = ClientConfig(
+            host=host,
+            port=int(port_text),
+            robot_id=args.robot_id,
+            robot_name=args.robot_name,
+            start_sim=args.start_sim,
+        )
+    except ValidationError as exc:
+        field_name = exc.errors()[0]["loc"][0]
+        option = {"robot_id": "--robot-id", "robot_name": "--robot-name"}.get(
+            str(field_name), "--ciberrato"
+        )
+        raise _usage(f"{option}: {exc.errors()[0]['msg']}") from None
+    arena = parse_arena(
+        args.arena or "14x7", args.start or None, args.heading or "E", ciberrato_arena()
+    )
+    return CiberRatoSource(client, arena)
 
 
 def add_serial_arguments(p: argparse.ArgumentParser) -> None:
@@ -120,8 +181,17 @@ def handle(args: argparse.Namespace) -> int:
                 "runtime": config.runtime.model_copy(update={"max_sim_time_s": args.max_sim_time})
             }
         )
-    if args.serial:
-        source: RobotSource = serial_source(args, config)
+    if args.ciberrato:
+        from pathfinder.profiles import agent_config
+
+        config = agent_config("ciberrato", config)  # type: ignore[assignment]
+        source: RobotSource = ciberrato_source(args, config)
+        try:
+            summary = asyncio.run(headless_run(source, config, clock=MonotonicClock()))
+        except RobotConnectionError as exc:  # no simulator, refused, no Measures
+            raise _usage(str(exc)) from None
+    elif args.serial:
+        source = serial_source(args, config)
         try:
             summary = asyncio.run(
                 headless_run(source, config, clock=MonotonicClock(), on_link_lost=_ask_to_resume)
@@ -166,6 +236,9 @@ def print_summary(summary: dict[str, Any], *, as_json: bool) -> None:
         (
             f"maze: {src['maze']}  seed: {src['seed']}  noise: {src['noise']}"
             if "maze" in src
+            else f"CiberRato at {src['host']}:{src['port']}  "
+            f"arena: {src['arena']['width']}x{src['arena']['height']}"
+            if src.get("kind") == "ciberrato"
             else f"robot on {src.get('port')}  "
             f"arena: {src['arena']['width']}x{src['arena']['height']}"
         )

@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 from pathfinder.agent.motion import WheelTargets
 from pathfinder.agent.sensor_filters import Perception
-from pathfinder.connection import Observation
+from pathfinder.connection import Indicators, Observation
 
 
 @dataclass(frozen=True, slots=True)
@@ -29,3 +29,4 @@ class MotorRequest:
     t: float  # robot time of the perception it answers
     wall: float
     immediate: bool = False  # stop now, past the slew limiter (stale data)
+    indicators: Indicators | None = None  # the run's signals (LEDs), None: unchanged

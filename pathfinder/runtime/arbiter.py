@@ -77,7 +77,9 @@ class ArbiterActor:
             self.cycles += 1
             for offset in decision.offsets:
                 self.offsets.put(offset)
-            self.out.put(MotorRequest(decision.targets, p.t, item.wall))
+            self.out.put(
+                MotorRequest(decision.targets, p.t, item.wall, indicators=decision.indicators)
+            )
             ctx = self.agent.ctx
             path_key = (ctx.path_version, len(ctx.path))
             if decision.map_changed or path_key != self._path_key:

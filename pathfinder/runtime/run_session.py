@@ -90,6 +90,9 @@ class RunSession:
         self.connection = self.source.connect(self.clock)
         self.connection.use_profile(self.config.robot, self.config.ir)
         await self.connection.connect()
+        limit = self.connection.time_limit_s()
+        if limit is not None:  # the robot's world sets the competition's clock
+            self.agent.set_time_limit(limit)
         self._build_actors()
         self._link_watch = asyncio.create_task(self._watch_link(), name="link watch")
         assert self.mapper is not None

@@ -10,7 +10,7 @@ from __future__ import annotations
 import time
 
 from pathfinder.agent.motion import SlewLimiter
-from pathfinder.connection import RobotConnection
+from pathfinder.connection import Indicators, RobotConnection
 from pathfinder.runtime.actor_messages import MotorRequest
 from pathfinder.runtime.mailbox import Mailbox
 from pathfinder.telemetry.hub import TelemetryHub
@@ -38,6 +38,7 @@ class MotorSlewer:
         self.sent = 0
         self.latencies: list[float] = []  # seconds from frame received to MOTORS written
         self.command = (0, 0)
+        self.indicators: Indicators | None = None
 
     async def run(self) -> None:
         while True:
@@ -45,6 +46,9 @@ class MotorSlewer:
             if req.immediate:  # acting on old data is worse than a hard stop
                 self.slew.reset()
             left, right = self.slew.update(req.targets)
+            if req.indicators is not None and req.indicators != self.indicators:
+                self.indicators = req.indicators
+                self.connection.indicate(req.indicators)  # goes out with these motors
             if self.commands is not None:  # before sending: the next observation follows it
                 self.commands.put((left, right))
             await self.connection.send_motors(left, right, self.ttl_ms)

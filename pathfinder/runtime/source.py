@@ -13,11 +13,13 @@ from dataclasses import dataclass, field
 from typing import Literal
 
 from pathfinder.arena import Arena
+from pathfinder.ciberrato.config import ClientConfig
 from pathfinder.clock import Clock
 from pathfinder.config import ArenaConfig, NoiseConfig, NoisePreset, SimConfig
 from pathfinder.connection import RobotConnection
 from pathfinder.link.config import LinkConfig
 from pathfinder.maze.model import Maze
+from pathfinder.profiles import ciberrato_arena
 from pathfinder.types import Heading
 
 
@@ -133,3 +135,35 @@ def parse_arena(size: str, start: str, heading: str, geometry: ArenaConfig | Non
     if not (0 <= x < w and 0 <= y < h):
         raise UsageError(f"--start {start} lies outside the {w}x{h} arena")
     return Arena(w, h, (x, y), facing, geometry or ArenaConfig())
+
+
+@dataclass
+class CiberRatoSource(RobotSource):
+    """A robot in a CiberRato simulator (its UDP protocol).
+
+    The arena is what the user says it is (the PathFinder labs are 14 × 7
+    cells); the simulator sets the competition's time (its SimTime) when the
+    robot registers.
+    """
+
+    client: ClientConfig = field(default_factory=ClientConfig)
+    arena: Arena = field(
+        default_factory=lambda: Arena(14, 7, (0, 0), Heading.E, ciberrato_arena())
+    )
+    kind: str = field(default="ciberrato", init=False)
+
+    def connect(self, clock: Clock) -> RobotConnection:
+        from pathfinder.ciberrato.connection import CiberRatoConnection
+
+        return CiberRatoConnection(self.client, clock)
+
+    def describe(self) -> dict[str, object]:
+        c = self.client
+        return {
+            **super().describe(),
+            "host": c.host,
+            "port": c.port,
+            "robot_id": c.robot_id,
+            "robot_name": c.robot_name,
+            "start_sim": c.start_sim,
+        }

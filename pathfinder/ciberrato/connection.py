@@ -1,0 +1,317 @@
+"""``RobotConnection`` to a robot in a CiberRato simulator: the agent drives it like any other.
+
+The client (``client.py``) speaks the protocol; this adapter makes the robot
+look like every other robot to the runtime:
+
+* each ``Measures`` becomes an ``Observation`` in SI units: IR values
+  (≈ 1 / distance in lab units) become metres through the lab's scale, the
+  compass radians, the target sensor one ground sensor; there is no odometry
+  (the filter dead-reckons from the commands this connection was sent);
+* ``send_motors`` answers the Measures in hand with exactly one ``Actions``:
+  the agent's −100…100 scaled to the profile's motor range, and the LEDs;
+* the simulator's clock is the robot clock (its ``Time`` × the profile's
+  cycle), so a run does not depend on the simulator's ``CycleTime``;
+* nothing moves before the simulator starts (a viewer's Start, or ours with
+  ``start_sim``): until then each Measures is answered with the motors at 0.
+
+The LEDs follow the simulator's scoring rules, which only credit a signal
+given on the target: ``VisitingLed`` goes on the first cycle the target sensor
+fires, ``ReturningLed`` a later cycle while it still fires (the robot stops
+there when it finds the target), and ``EndLed`` when the agent says it is
+home.  The simulator scores the return by the distance left at ``EndLed``, so
+the proof walk after the visit costs time, not points.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import math
+from dataclasses import asdict
+
+from pathfinder.ciberrato.client import CiberRatoClient, CiberRatoError
+from pathfinder.ciberrato.client import LinkLost as ClientLinkLost
+from pathfinder.ciberrato.config import ClientConfig
+from pathfinder.ciberrato.protocol import Actions, Measures, RobotStatus, SimParameters
+from pathfinder.clock import Clock
+from pathfinder.config import IRModelConfig, RobotConfig
+from pathfinder.connection import (
+    Command,
+    CommandResult,
+    CompetitionStatus,
+    Indicators,
+    LinkLost,
+    LinkState,
+    LinkStatus,
+    Observation,
+    RobotConnection,
+    RobotConnectionError,
+)
+from pathfinder.connection import RobotStatus as StatusBits
+from pathfinder.profiles import CIBERRATO_UNIT_M, ciberrato
+
+
+class CiberRatoConnection(RobotConnection):
+    def __init__(
+        self, config: ClientConfig, clock: Clock, *, unit_m: float = CIBERRATO_UNIT_M
+    ) -> None:
+        self.config = config
+        self.clock = clock
+        self.unit_m = unit_m
+        self.robot = ciberrato()
+        self.client: CiberRatoClient | None = None
+        self.parameters: SimParameters | None = None
+        self.latencies_ns: list[int] = []  # Measures arrival → its Actions leaving
+        self.truth: RobotStatus | None = None  # the viewer's true pose and score (start_sim)
+        self._state = LinkState.DISCONNECTED
+        self._detail = ""
+        self._armed = False
+        self._estopped = False
+        self._started = False
+        self._in_hand: Measures | None = None  # the Measures the next Actions answers
+        self._last: Measures | None = None
+        self._wanted = Indicators()  # what the agent signals
+        self._leds = Indicators()  # what we have lit
+        self._visited_at: int | None = None  # Time we lit VisitingLed
+        self._cycle_s = self.robot.cycle_ms / 1000.0
+        self._answered = asyncio.Event()
+        self.late_answers = 0  # Measures the runtime did not answer within a cycle
+
+    # -- set-up ---------------------------------------------------------------------
+
+    def use_profile(self, robot: RobotConfig, ir: IRModelConfig) -> None:
+        if len(robot.ir_sensors) > 4:
+            raise RobotConnectionError(
+                f"a CiberRato robot has 4 IR sensors; profile {robot.name!r} names "
+                f"{len(robot.ir_sensors)}"
+            )
+        if robot.ground_sensors != 1:
+            raise RobotConnectionError(
+                f"a CiberRato robot has one target sensor; profile {robot.name!r} "
+                f"expects {robot.ground_sensors}"
+            )
+        self.robot = robot
+        self._cycle_s = robot.cycle_ms / 1000.0
+
+    async def connect(self) -> None:
+        if self._state is LinkState.CLOSED:
+            raise RobotConnectionError("this CiberRato connection was closed; make a new one")
+        if self.client is not None:
+            return
+        angles = tuple(s.angle_deg for s in self.robot.ir_sensors)
+        config = self.config.model_copy(update={"ir_angles": angles})
+        client = CiberRatoClient(
+            config,
+            clock=self.clock,
+            latency_sink=self._latency,
+            status_sink=self._status,
+        )
+        self._state = LinkState.CONNECTING
+        self._detail = f"registering with {client.where}"
+        try:
+            self.parameters = await client.open()
+        except CiberRatoError as exc:
+            client.close()
+            self._state = LinkState.DISCONNECTED
+            raise RobotConnectionError(str(exc)) from None
+        self.client = client
+        self._state = LinkState.LIVE
+        self._detail = "waiting for the simulator's Start"
+
+    async def close(self) -> None:
+        if self._state is LinkState.CLOSED:
+            return
+        if self.client is not None:
+            self.client.send_out_of_cycle(Actions(0.0, 0.0))
+            self.client.close()
+        self._state = LinkState.CLOSED
+
+    def _latency(self, ns: int) -> None:
+        if len(self.latencies_ns) < 200_000:
+            self.latencies_ns.append(ns)
+
+    def _status(self, status: RobotStatus) -> None:
+        self.truth = status
+
+    # -- the cycle ----------------------------------------------------------------------
+
+    async def _answer_in_hand(self) -> None:
+        """Let the runtime answer the Measures in hand before reading on (one cycle at most).
+
+        The poller reads ahead; the client would otherwise answer the Measures in
+        hand with an empty Actions the moment the next read starts.
+        """
+        if self._in_hand is None or self.parameters is None:
+            return
+        self._answered.clear()
+        got = asyncio.ensure_future(self._answered.wait())
+        tick = asyncio.ensure_future(self.clock.sleep(self.parameters.cycle_time / 1000.0))
+        try:
+            await asyncio.wait({got, tick}, return_when=asyncio.FIRST_COMPLETED)
+        finally:
+            got.cancel()
+            tick.cancel()
+        if self._in_hand is not None:
+            self.late_answers += 1  # the client answers it (motors unchanged)
+            self._in_hand = None
+
+    async def _next(self) -> Measures:
+        client = self.client
+        if client is None or self._state is LinkState.CLOSED:
+            raise LinkLost("the CiberRato connection is closed")
+        await self._answer_in_hand()
+        try:
+            return await client.next_measures()
+        except ClientLinkLost as exc:
+            self._state = LinkState.LOST
+            raise LinkLost(str(exc)) from None
+
+    async def read_observation(self) -> Observation:
+        m = await self._next()
+        while not self._started:
+            if m.start_button or m.time > 0:
+                self._started = True
+                self._detail = ""
+                break
+            assert self.client is not None
+            self.client.send_actions(Actions(0.0, 0.0))  # nothing moves before Start anyway
+            m = await self._next()
+        self._in_hand = self._last = m
+        unit = self.unit_m
+        ranges = tuple(
+            _distance_m(m.ir[i] if i < len(m.ir) else None, unit)
+            for i in range(len(self.robot.ir_sensors))
+        )
+        on_target = m.ground is not None and m.ground >= 0
+        status = StatusBits.ARMED if self._armed else 0
+        if self._estopped:
+            status |= StatusBits.ESTOP
+        return Observation(
+            m.time * self._cycle_s,
+            ranges,
+            (on_target,),
+            None,
+            None if m.compass is None else math.radians(m.compass),
+            int(status),
+            self.clock.now(),
+            0,
+            bool(m.collision),
+            {
+                "time": m.time,
+                "compass": m.compass,
+                "ground": m.ground,
+                "collision": int(bool(m.collision)),
+                **{f"ir{i}": v for i, v in enumerate(m.ir)},
+            },
+        )
+
+    def indicate(self, indicators: Indicators) -> None:
+        self._wanted = indicators
+
+    def _leds_now(self) -> Indicators:
+        """The LEDs this cycle: the signals, given where the simulator credits them."""
+        m = self._last
+        leds = self._leds
+        on_target = m is not None and m.ground is not None and m.ground >= 0
+        visiting, returning, end = leds.visiting, leds.returning, leds.end
+        if not visiting and on_target and m is not None:
+            visiting, self._visited_at = True, m.time
+        elif (
+            visiting
+            and not returning
+            and on_target
+            and m is not None
+            and self._visited_at is not None
+            and m.time > self._visited_at
+        ):
+            returning = True
+        if self._wanted.end:
+            end = True
+        self._leds = Indicators(visiting, returning, end)
+        return self._leds
+
+    async def send_motors(self, left: int, right: int, ttl_ms: int = 200) -> None:
+        client = self.client
+        if client is None or self._state is LinkState.CLOSED:
+            raise LinkLost("the CiberRato connection is closed")
+        if not self._armed or self._estopped:
+            left = right = 0
+        scale = self.robot.command_max / 100.0
+        leds = self._leds_now()
+        actions = Actions(
+            left * scale,
+            right * scale,
+            visiting_led=leds.visiting,
+            returning_led=leds.returning,
+            end_led=leds.end,
+        )
+        if self._in_hand is None:
+            client.send_out_of_cycle(actions)  # a stop between cycles (halt, e-stop)
+            return
+        self._in_hand = None
+        client.send_actions(actions)
+        self._answered.set()
+
+    async def command(self, command: Command) -> CommandResult:
+        if command is Command.ARM:
+            if self._estopped:
+                return CommandResult.REFUSED
+            self._armed = True
+        elif command is Command.DISARM:
+            self._armed = False
+        elif command is Command.ESTOP:
+            self._estopped = True
+            self._armed = False
+            if self.client is not None:
+                self.client.send_out_of_cycle(Actions(0.0, 0.0))
+        elif command is Command.CLEAR_ESTOP:
+            self._estopped = False
+        return CommandResult.DONE  # RESET_ODOMETRY: there is none to reset
+
+    def status(self) -> LinkStatus:
+        client = self.client
+        detail = self._detail
+        if not detail and self._last is not None and self.parameters is not None:
+            detail = f"cycle {self._last.time} of {self.parameters.sim_time}"
+        return LinkStatus(
+            kind="ciberrato",
+            state=self._state,
+            cycle_ms=self.parameters.cycle_time if self.parameters else None,
+            counters=(
+                {**asdict(client.stats), "late_answers": self.late_answers}
+                if client is not None
+                else {}
+            ),
+            detail=detail,
+        )
+
+    # -- the competition ------------------------------------------------------------------
+
+    def time_limit_s(self) -> float | None:
+        if self.parameters is None:
+            return None
+        return self.parameters.sim_time * self._cycle_s
+
+    def competition(self) -> CompetitionStatus | None:
+        m = self._last
+        if m is None or self.parameters is None:
+            return None
+        score = m.score
+        truth = self.truth
+        source = score if score is not None else (truth.score if truth is not None else None)
+        return CompetitionStatus(
+            time=m.time,
+            sim_time=self.parameters.sim_time,
+            score=None if source is None else source.score,
+            collisions=None if source is None else source.collisions,
+            arrival_time=None if source is None else source.arrival_time,
+            returning_time=None if source is None else source.returning_time,
+            indicators=Indicators(m.leds.visiting, m.leds.returning, m.leds.end),
+            state=None if truth is None else truth.state.value,
+        )
+
+
+def _distance_m(value: float | None, unit_m: float) -> float:
+    """An IR value (≈ 1 / distance in lab units, 0.1 steps, noisy) as metres; inf: nothing."""
+    if value is None or not math.isfinite(value) or value <= 0:
+        return math.inf  # far from every wall the noise can push a value to 0 or below
+    return unit_m / value

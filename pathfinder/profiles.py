@@ -1,0 +1,111 @@
+"""The robot profiles that ship, and the agent settings each one needs.
+
+A profile (``RobotConfig``) is what the agent assumes about the robot it
+drives; ``agent_config`` puts one into an ``AgentConfig`` together with the
+few agent thresholds that depend on the robot's build (where its sensors sit
+decides what a wall at the cell's side reads).
+
+* ``mr32`` — the MR32 of the paper: three narrow Sharp IR sensors (left and
+  right at ±45°), five line sensors, wheel odometry, 40 ms cycles.
+* ``ciberrato`` — the CiberRato simulator's robot in its PathFinder labs:
+  four IR sensors (we register them at 0°, +90°, −90° and 180°, so a stop
+  sees every side of its cell), each the nearest obstacle in a ±30° cone; one
+  target sensor; no encoders (pose from the commands sent and the compass);
+  motor powers ±0.15; 50 ms cycles.  Its lab is a scale model of the Path
+  Finder arena: a cell is 2 lab units, which we take as the competition's
+  45 cm, so one unit (a robot diameter) is 22.5 cm.
+"""
+
+from __future__ import annotations
+
+from pathfinder.config import (
+    ArenaConfig,
+    IRModelConfig,
+    IRSensorConfig,
+    PoseSource,
+    RobotConfig,
+)
+
+CIBERRATO_UNITS_PER_CELL = 2.0  # lab units per labyrinth cell
+CIBERRATO_UNIT_M = 0.45 / CIBERRATO_UNITS_PER_CELL  # metres per lab unit
+CIBERRATO_ROBOT_RADIUS = 0.5  # units: the robot is one unit across
+CIBERRATO_MOTOR_LIMIT = 0.15  # units per cycle at full power, per wheel
+CIBERRATO_CYCLE_MS = 50  # the simulator's cycle: its physics is per cycle
+CIBERRATO_WALL_HALF = 0.1  # units: walls are 0.2 thick about the grid lines
+CIBERRATO_IR_CONE_DEG = 30.0  # each IR value is the nearest obstacle within ±30°
+CIBERRATO_IR_ANGLES = (("front", 0.0), ("left", 90.0), ("right", -90.0), ("back", 180.0))
+
+
+def mr32() -> RobotConfig:
+    return RobotConfig()
+
+
+def ciberrato() -> RobotConfig:
+    u = CIBERRATO_UNIT_M
+    radius = CIBERRATO_ROBOT_RADIUS * u
+    return RobotConfig(
+        name="ciberrato",
+        pose_source=PoseSource.commands_and_compass,
+        command_max=CIBERRATO_MOTOR_LIMIT,
+        ground_sensors=1,
+        wheel_base_m=2 * radius,
+        body_radius_m=radius,
+        max_speed_mps=CIBERRATO_MOTOR_LIMIT * u / (CIBERRATO_CYCLE_MS / 1000.0),
+        cycle_ms=CIBERRATO_CYCLE_MS,
+        physics_ms=CIBERRATO_CYCLE_MS,
+        motor_lag=0.5,  # each cycle an output goes halfway to its input
+        motor_model_ms=CIBERRATO_CYCLE_MS,
+        ir_sensors=tuple(
+            IRSensorConfig(
+                name=name,
+                angle_deg=angle,
+                radius_m=radius,
+                beam_half_angle_deg=CIBERRATO_IR_CONE_DEG,
+            )
+            for name, angle in CIBERRATO_IR_ANGLES
+        ),
+        ground_sensor_forward_m=0.0,  # the target sensor looks at the centre
+        ground_sensor_spacing_m=0.0,
+    )
+
+
+def ciberrato_arena() -> ArenaConfig:
+    u = CIBERRATO_UNIT_M
+    reach = 1.0 - CIBERRATO_ROBOT_RADIUS  # the target sensor fires within this of its centre
+    return ArenaConfig(
+        cell_m=CIBERRATO_UNITS_PER_CELL * u,
+        wall_thickness_m=2 * CIBERRATO_WALL_HALF * u,
+        area_size_m=2 * reach * u,
+    )
+
+
+PROFILES = {"mr32": mr32, "ciberrato": ciberrato}
+
+
+def agent_config(profile: str, base: object) -> object:
+    """``base`` (an AgentConfig or a RunConfig) set up for ``profile``.
+
+    Only what the build changes is touched; everything else (speeds, strategy,
+    budget) stays the user's.
+    """
+    from pydantic import BaseModel
+
+    assert isinstance(base, BaseModel)
+    if profile not in PROFILES:
+        raise ValueError(f"unknown robot profile {profile!r}; known: {', '.join(PROFILES)}")
+    robot = PROFILES[profile]()
+    if profile == "mr32":
+        return base.model_copy(update={"robot": robot})
+    cfg = base
+    # Side sensors at ±90° read the side walls 9 cm off at a cell centre: the reflex
+    # must not take that for a crash, and the stopped look's thresholds sit lower.
+    behaviours = cfg.behaviours.model_copy(  # type: ignore[attr-defined]
+        update={"avoid_front_cm": 3.0, "avoid_side_cm": 2.5, "avoid_release_cm": 1.0}
+    )
+    survey = cfg.survey.model_copy(  # type: ignore[attr-defined]
+        update={"front_wall_cm": 20.0, "front_free_cm": 28.0}
+    )
+    ir = IRModelConfig(min_range_cm=1.0, max_range_cm=80.0)
+    return base.model_copy(
+        update={"robot": robot, "ir": ir, "behaviours": behaviours, "survey": survey}
+    )
