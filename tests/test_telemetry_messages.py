@@ -30,6 +30,7 @@ async def test_every_published_message_has_exactly_the_declared_fields():
     sub = hub.subscribe(maxsize=1_000_000)
     summary = await headless_run(SimSource(load_builtin("tiny-3x2"), seed=1), RunConfig(), hub)
     assert summary["outcome"] == "home"
+    assert summary["ciberrato"] is None  # no scoring simulator behind our own
     seen: dict[str, int] = {}
     problems: list[str] = []
     while (message := sub.get_nowait()) is not None:
@@ -38,13 +39,21 @@ async def test_every_published_message_has_exactly_the_declared_fields():
         assert kind in MESSAGES, f"undeclared message type {kind!r}"
         problems += mismatches(message, MESSAGES[kind], kind)
     assert not problems, "\n".join(sorted(set(problems)))
-    assert {"sensors", "arbiter", "motors", "map", "log", "link"} <= seen.keys()
+    assert {"robot", "sensors", "arbiter", "motors", "map", "log", "link"} <= seen.keys()
+    assert seen["robot"] == 1 and "competition" not in seen
 
 
 def test_the_mcap_schemas_follow_the_declarations():
     assert SCHEMAS.keys() == MESSAGES.keys()
     sensors = SCHEMAS["sensors"]["properties"]
-    assert sensors["raw"]["properties"]["ticks_left"] == {"type": "integer"}
+    # the raw record is the source's own (the MR32's frame, CiberRato's Measures): open
+    assert sensors["raw"] == {"type": "object", "additionalProperties": {}}
+    ir_cm = sensors["filtered"]["properties"]["ir_cm"]  # keyed by the profile's sensor names
+    assert ir_cm["additionalProperties"] == {"anyOf": [{"type": "number"}, {"type": "null"}]}
+    robot = SCHEMAS["robot"]["properties"]
+    assert robot["sensors"]["items"]["properties"].keys() == {"name", "angle_deg", "unit"}
+    leds = SCHEMAS["competition"]["properties"]["leds"]["properties"]
+    assert leds.keys() == {"visiting", "returning", "end"}
     assert sensors["filtered"]["properties"]["odometry"]["properties"].keys() == {"x", "y", "theta"}
     arbiter = SCHEMAS["arbiter"]["properties"]
     assert arbiter["true_pose"]["anyOf"][1] == {"type": "null"}

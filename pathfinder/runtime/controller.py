@@ -258,7 +258,7 @@ class Controller:
         if self._session is not None:
             base.update(self._session.snapshot())
         else:
-            base.update(RunSession.idle_snapshot(self.source))
+            base.update(RunSession.idle_snapshot(self.source, self.config, self.run_id))
         return base
 
     def render_map(self, fmt: Literal["ascii", "svg", "json"], truth: bool = False) -> Any:

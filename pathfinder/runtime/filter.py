@@ -10,7 +10,7 @@ from pathfinder.agent.sensor_filters import SensorFilter
 from pathfinder.runtime.actor_messages import Filtered, Reading
 from pathfinder.runtime.mailbox import Mailbox
 from pathfinder.telemetry.hub import TelemetryHub
-from pathfinder.telemetry.messages import RAW_SENSOR_FIELDS, SensorsMessage
+from pathfinder.telemetry.messages import sensors_message
 from pathfinder.types import Pose
 
 
@@ -23,6 +23,7 @@ class FilterActor:
         out: Mailbox[Filtered],
         hub: TelemetryHub,
         run_id: int,
+        sensor_names: tuple[str, ...],
     ) -> None:
         self.filter = sensor_filter
         self.inbox = inbox
@@ -30,6 +31,7 @@ class FilterActor:
         self.out = out
         self.hub = hub
         self.run_id = run_id
+        self.sensor_names = sensor_names  # the profile's, in its order: how ir_cm is keyed
 
     async def run(self) -> None:
         while True:
@@ -39,21 +41,14 @@ class FilterActor:
             p = self.filter.update(reading.frame)
             self.out.put(Filtered(p, reading.wall))
             if self.hub.subscriber_count:
-                f = reading.frame
-                left, front, right = p.ir_cm
-                message: SensorsMessage = {
-                    "type": "sensors",
-                    "run_id": self.run_id,
-                    "t": p.t,
-                    "raw": {k: getattr(f, k) for k in RAW_SENSOR_FIELDS},  # type: ignore[typeddict-item]
-                    "filtered": {
-                        "ir_cm": {"left": left, "front": front, "right": right},
-                        "ground": [g >= 0.5 for g in p.ground],
-                        "odometry": {
-                            "x": p.pose_avg.x,
-                            "y": p.pose_avg.y,
-                            "theta": p.pose_avg.theta,
-                        },
-                    },
-                }
-                self.hub.publish(message)
+                self.hub.publish(
+                    sensors_message(
+                        self.run_id,
+                        p.t,
+                        self.sensor_names,
+                        p.ir_cm,
+                        p.ground,
+                        p.pose_avg,
+                        reading.frame,
+                    )
+                )

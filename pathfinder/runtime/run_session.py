@@ -23,6 +23,7 @@ from pathfinder.clock import Clock
 from pathfinder.connection import (
     Command,
     CommandResult,
+    CompetitionStatus,
     LinkLost,
     LinkState,
     RobotConnection,
@@ -38,7 +39,12 @@ from pathfinder.runtime.run_config import RunConfig
 from pathfinder.runtime.slewer import MotorSlewer
 from pathfinder.runtime.source import RobotSource
 from pathfinder.telemetry.hub import TelemetryHub
-from pathfinder.telemetry.messages import LinkMessage, log_message
+from pathfinder.telemetry.messages import (
+    LinkMessage,
+    competition_message,
+    log_message,
+    robot_message,
+)
 
 _LINK_POLL_S = 0.25  # how soon a change of link state reaches the viewers
 _LINK_EVERY = 4  # polls: counters once a second
@@ -73,6 +79,7 @@ class RunSession:
         self.arbiter: ArbiterActor | None = None
         self.mapper: MapperActor | None = None
         self._link_watch: asyncio.Task[None] | None = None
+        self._competition_shown: CompetitionStatus | None = None  # the last one published
         self.wall_time = 0.0
         self.cpu_time = 0.0  # this process's CPU time: a steadier speed measure on a busy machine
         self.outcome: str | None = None
@@ -86,6 +93,7 @@ class RunSession:
         self._build_actors()
         self._link_watch = asyncio.create_task(self._watch_link(), name="link watch")
         assert self.mapper is not None
+        self.hub.publish(robot_message(self.config.robot, self.run_id))  # before any sensors
         self.mapper.publish_now(0.0)
 
     async def open(self) -> None:
@@ -159,7 +167,13 @@ class RunSession:
             truth_pose=(lambda: truth.true_pose) if truth is not None else None,
         )
         self.filter_actor = FilterActor(
-            self.filter, self.readings, self.offsets, self.perceptions, self.hub, self.run_id
+            self.filter,
+            self.readings,
+            self.offsets,
+            self.perceptions,
+            self.hub,
+            self.run_id,
+            tuple(s.name for s in self.config.robot.ir_sensors),
         )
         self.mapper = MapperActor(
             self.agent,
@@ -195,6 +209,7 @@ class RunSession:
             await self.halt()
         self.outcome = self.arbiter.outcome or "error"
         self.mapper.publish_now(self.arbiter.t)
+        self._publish_competition()  # the final score, without waiting for the next watch
         return self.outcome
 
     async def _supervise(self) -> None:
@@ -249,6 +264,8 @@ class RunSession:
 
         It runs for the session's whole life, not only while a run is driven:
         a link lost while stopped or paused must reach the connection pill too.
+        A scoring simulator's status (score, LEDs, cycles) is watched here as
+        well, so the control cycle does no work for the competition panel.
         """
         assert self.connection is not None
         last = None
@@ -264,8 +281,24 @@ class RunSession:
                         "status": status.to_json(),
                     }
                     self.hub.publish(link)
+                self._publish_competition()
             ticks += 1
             await self.clock.sleep(_LINK_POLL_S)
+
+    def _publish_competition(self) -> None:
+        """Publish the simulator's competition status if it changed since the last one shown.
+
+        Nothing is marked shown while nobody listens, so the first viewer to
+        subscribe gets the current status at the next poll.
+        """
+        if self.connection is None or not self.hub.subscriber_count:
+            return
+        status = self.connection.competition()
+        if status is None or status == self._competition_shown:
+            return
+        self._competition_shown = status
+        t = self.arbiter.t if self.arbiter else 0.0
+        self.hub.publish(competition_message(self.run_id, t, status))
 
     async def close(self) -> None:
         task, self._link_watch = self._link_watch, None
@@ -316,12 +349,24 @@ class RunSession:
             "path": {"purpose": ctx.path_purpose, "cells": [list(c) for c in ctx.path]},
             "counters": self.counters(),
             "link": self.connection.status().to_json() if self.connection else None,
+            "robot": robot_message(self.config.robot, self.run_id),
+            "competition": self.competition_json(),
         }
 
+    def competition_json(self) -> dict[str, Any] | None:
+        """The scoring simulator's status now (``/api/state``); None without one."""
+        status = self.connection.competition() if self.connection else None
+        if status is None:
+            return None
+        t = self.arbiter.t if self.arbiter else 0.0
+        return dict(competition_message(self.run_id, t, status))
+
     @staticmethod
-    def idle_snapshot(source: RobotSource) -> dict[str, Any]:
+    def idle_snapshot(source: RobotSource, config: RunConfig, run_id: int) -> dict[str, Any]:
         a = source.arena
         return {
+            "robot": robot_message(config.robot, run_id),  # the profile the next run drives
+            "competition": None,
             "phase": "idle",
             "t": 0.0,
             "pose": None,

@@ -4,7 +4,23 @@ from __future__ import annotations
 
 from typing import Any
 
+from pathfinder.connection import CompetitionStatus
 from pathfinder.runtime.run_session import RunSession
+
+
+def ciberrato_summary(status: CompetitionStatus | None) -> dict[str, Any] | None:
+    """What the scoring simulator said at the end (None where it did not say); None: no such."""
+    if status is None:
+        return None
+    return {
+        "score": status.score,
+        "collisions": status.collisions,
+        "arrival_time": status.arrival_time,
+        "returning_time": status.returning_time,
+        "leds": status.to_json()["leds"],
+        "cycles": status.time,  # cycles simulated when the run ended
+        "sim_time": status.sim_time,  # the cycles it was allowed
+    }
 
 
 def run_summary(session: RunSession, outcome: str) -> dict[str, Any]:
@@ -44,6 +60,9 @@ def run_summary(session: RunSession, outcome: str) -> dict[str, Any]:
         "source": session.source.describe(),
         "latency": session.latency_stats(),
         "map": agent.map.to_json(),
+        "ciberrato": ciberrato_summary(session.connection.competition())
+        if session.connection
+        else None,
     }
     if truth is not None:
         summary["shortest_return_cells"] = truth.shortest_return_length()

@@ -11,10 +11,15 @@ declarations instead of being a second copy.  The dashboard's field lists
 
 from __future__ import annotations
 
-from dataclasses import fields
-from typing import Any, Literal, TypedDict
+import dataclasses
+import enum
+from collections.abc import Sequence
+from typing import TYPE_CHECKING, Any, Literal, TypedDict
 
-from pathfinder.connection import SensorFrame
+if TYPE_CHECKING:
+    from pathfinder.config import RobotConfig
+    from pathfinder.connection import CompetitionStatus
+    from pathfinder.types import Pose
 
 
 class PoseJSON(TypedDict):
@@ -23,37 +28,62 @@ class PoseJSON(TypedDict):
     theta: float  # radians, CCW from east
 
 
-RAW_SENSOR_FIELDS: tuple[str, ...] = tuple(
-    f.name
-    for f in fields(SensorFrame)
-    if f.name not in ("t_ms", "battery_dv", "received_s", "boot_id")
-)
-"""The ``raw`` fields, in the frame's order: the filter actor copies exactly these."""
-
-# The SENSORS frame as it arrived: integers named as in ``SensorFrame`` (their one owner).
-RawSensors = TypedDict("RawSensors", {name: int for name in RAW_SENSOR_FIELDS})  # type: ignore[misc]
-
-
-class IRDistances(TypedDict):
-    left: float  # cm, median of the buffer
-    front: float
-    right: float
-
-
 class FilteredSensors(TypedDict):
-    ir_cm: IRDistances
+    # Keyed by the profile's sensor names, in its order (mr32: left, front, right; ciberrato
+    # adds back); cm, median of the buffer; null (a non-finite value) when nothing is in range.
+    ir_cm: dict[str, float | None]
     ground: list[bool]  # per line sensor, left to right: black floor
     odometry: PoseJSON  # the paper's weighted average of the buffered poses
 
 
 class SensorsMessage(TypedDict):
-    """Filter actor, every cycle: the raw frame and what the filter made of it."""
+    """Filter actor, every cycle: the source's raw record and what the filter made of it."""
 
     type: Literal["sensors"]
     run_id: int
     t: float  # robot time, s
-    raw: RawSensors
+    raw: dict[str, Any]  # the source's own record, field by field (``raw_json``)
     filtered: FilteredSensors
+
+
+class SensorJSON(TypedDict):
+    name: str  # the profile's name for it: left, front, right, and extras such as back
+    angle_deg: float  # mounting angle, CCW from straight ahead
+    unit: str  # of ``sensors.filtered.ir_cm``
+
+
+class RobotMessage(TypedDict):
+    """Run session, once at the start of every run: the profile the dashboard plots by."""
+
+    type: Literal["robot"]
+    run_id: int
+    name: str  # the profile's name (mr32, ciberrato, ...)
+    sensors: list[SensorJSON]  # range sensors, in profile order (the order of ``ir_cm``)
+    ground_sensors: int
+    pose_source: str  # odometry | commands_and_compass
+
+
+class LedsJSON(TypedDict):
+    visiting: bool  # the target was reached
+    returning: bool  # the return started, on the target
+    end: bool  # home, run over
+
+
+class CompetitionMessage(TypedDict):
+    """Run session, on every change: what a scoring simulator says (``CompetitionStatus``)."""
+
+    type: Literal["competition"]
+    run_id: int
+    t: float  # robot time, s, when it was seen
+    time: int  # cycles simulated
+    sim_time: int | None  # cycles the run may take
+    cycles_left: int | None
+    score: float | None
+    collisions: int | None
+    arrival_time: int | None  # cycle the target was reached (VisitingLed credited)
+    returning_time: int | None  # cycle the return was credited
+    leds: LedsJSON
+    state: str | None  # the simulator's robot state (Running, Returning, Finished, ...)
 
 
 class ArbiterSnapshotJSON(TypedDict):
@@ -186,6 +216,8 @@ MESSAGES: dict[str, type] = {
     "arbiter": ArbiterMessage,
     "motors": MotorsMessage,
     "map": MapMessage,
+    "robot": RobotMessage,
+    "competition": CompetitionMessage,
     "state": StateMessage,
     "link": LinkMessage,
     "log": LogMessage,
@@ -198,3 +230,104 @@ MESSAGES: dict[str, type] = {
 def log_message(run_id: int, t: float, message: str, level: str = "info") -> LogMessage:
     """A log line for the dashboard (the one shape every producer uses)."""
     return {"type": "log", "run_id": run_id, "t": t, "level": level, "message": message}
+
+
+IR_UNIT = "cm"
+"""The unit of ``sensors.filtered.ir_cm``, whichever robot: the filter works in centimetres."""
+
+_BLACK_SHARE = 0.5  # a line sensor shows black when most of its buffer (weighted) saw black
+_LOCAL_STAMPS = frozenset({"received_s", "received_ns", "boot_id"})  # ours, not the robot's
+_SCALARS = (int, float, str, bool)
+_RECORD_FIELDS: dict[type, tuple[str, ...]] = {}
+
+
+def sensors_message(
+    run_id: int,
+    t: float,
+    names: Sequence[str],
+    ir_cm: Sequence[float],
+    ground: Sequence[float],
+    odometry: Pose,
+    raw: object,
+) -> SensorsMessage:
+    """The per-cycle sensors message: ``ir_cm`` named by the profile's sensors, in its order.
+
+    The filter actor calls this and nothing else, so the message's shape is
+    owned here whatever the filter's internals become.  A filter that returns
+    a different number of ranges than the profile names is a bug: it raises
+    rather than mislabel a trace.
+    """
+    return {
+        "type": "sensors",
+        "run_id": run_id,
+        "t": t,
+        "raw": raw_json(raw),
+        "filtered": {
+            "ir_cm": dict(zip(names, ir_cm, strict=True)),
+            "ground": [g >= _BLACK_SHARE for g in ground],
+            "odometry": {"x": odometry.x, "y": odometry.y, "theta": odometry.theta},
+        },
+    }
+
+
+def raw_json(record: object) -> dict[str, Any]:
+    """The source's own record as a JSON object, field by field, whatever the robot.
+
+    A dataclass (the MR32's SensorFrame, CiberRato's Measures) or named tuple
+    gives its fields (nested records become objects, tuples arrays, enums their
+    value); a mapping is copied.  The stamps our side adds (arrival time, boot
+    id) are left out: they are not what the robot sent.  The field list is
+    worked out once per record type, so the per-cycle cost stays one getattr
+    per field.
+    """
+    if record is None:
+        return {}
+    if isinstance(record, dict):
+        return {str(k): _json_value(v) for k, v in record.items()}
+    kind = type(record)
+    names = _RECORD_FIELDS.get(kind)
+    if names is None:
+        if dataclasses.is_dataclass(record):
+            names = tuple(f.name for f in dataclasses.fields(record))
+        elif isinstance(record, tuple) and hasattr(record, "_fields"):
+            names = tuple(record._fields)
+        else:
+            return {"value": _json_value(record)}
+        names = tuple(n for n in names if n not in _LOCAL_STAMPS)
+        _RECORD_FIELDS[kind] = names
+    return {k: _json_value(getattr(record, k)) for k in names}
+
+
+def _json_value(value: Any) -> Any:
+    if value is None or value.__class__ in _SCALARS:
+        return value
+    if isinstance(value, enum.Enum):
+        return value.value
+    if isinstance(value, _SCALARS):
+        return value
+    if isinstance(value, dict) or (dataclasses.is_dataclass(value) and not isinstance(value, type)):
+        return raw_json(value)
+    if isinstance(value, list | tuple):
+        if hasattr(value, "_fields"):
+            return raw_json(value)
+        return [_json_value(v) for v in value]
+    return str(value)
+
+
+def robot_message(robot: RobotConfig, run_id: int) -> RobotMessage:
+    """What the dashboard needs to know of the profile to label and plot the sensors."""
+    return {
+        "type": "robot",
+        "run_id": run_id,
+        "name": robot.name,
+        "sensors": [
+            {"name": s.name, "angle_deg": s.angle_deg, "unit": IR_UNIT} for s in robot.ir_sensors
+        ],
+        "ground_sensors": robot.ground_sensors,
+        "pose_source": robot.pose_source.value,
+    }
+
+
+def competition_message(run_id: int, t: float, status: CompetitionStatus) -> CompetitionMessage:
+    """A scoring simulator's view of the run, as the dashboard's competition panel shows it."""
+    return {"type": "competition", "run_id": run_id, "t": t, **status.to_json()}  # type: ignore[typeddict-item]

@@ -14,8 +14,9 @@ Each client gets its own bounded hub subscription, so a slow or frozen tab
 only ever loses its *own* oldest messages (and is told so by ``skipped``);
 the control loop publishes without waiting for anyone.  A client that connects
 mid-run first receives ``hello`` (the state snapshot) and the retained last
-``link``, ``map``, ``arbiter`` and ``summary`` messages of the current run; the
-retained map is the full map with every delta since merged into it.
+``robot``, ``link``, ``map``, ``arbiter``, ``competition`` and ``summary``
+messages of the current run (``robot`` first: it says which sensors to plot);
+the retained map is the full map with every delta since merged into it.
 """
 
 from __future__ import annotations
@@ -34,8 +35,8 @@ from pathfinder.web.auth import SUBPROTOCOL
 from pathfinder.web.settings import StreamConfig
 
 PROTOCOL_VERSION = 1
-RETAINED = ("link", "map", "arbiter", "summary")
-_RUN_SCOPED = frozenset({"map", "arbiter", "summary"})
+RETAINED = ("robot", "link", "map", "arbiter", "competition", "summary")
+_RUN_SCOPED = frozenset({"robot", "map", "arbiter", "competition", "summary"})
 
 
 class Retainer:
