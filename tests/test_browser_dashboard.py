@@ -17,9 +17,15 @@ from pathlib import Path
 import httpx
 import pytest
 
+from pathfinder.clock import Clock
+from pathfinder.config import IRSensorConfig, RobotConfig
+from pathfinder.connection import CompetitionStatus, Indicators
 from pathfinder.maze.files import load_builtin
 from pathfinder.runtime.controller import Controller, RunState
+from pathfinder.runtime.run_config import RunConfig
 from pathfinder.runtime.source import SimSource
+from pathfinder.sim.connection import SimConnection
+from pathfinder.sim.robot import SimRobot
 from pathfinder.web.app import create_app
 
 CHROMIUM = Path("/usr/bin/chromium")
@@ -277,3 +283,107 @@ def test_token_protected_server_in_the_browser(browser, tmp_path: Path) -> None:
         pg.wait_for_selector("#conn-pill[data-state=live]", timeout=TIMEOUT_MS)
         assert "token" not in pg.url  # removed from the address bar at once
         fresh.close()
+
+
+SIM_CYCLES = 5000  # a CiberRato-like cycle budget
+VISITED_AT_MS = 2000  # robot time the scripted simulator lights VisitingLed
+
+
+class ScoredSimConnection(SimConnection):
+    """Our simulator, scored as a CiberRato simulator would report it (by robot time)."""
+
+    def competition(self) -> CompetitionStatus:
+        world = self.robot.world
+        visited = world.t_ms >= VISITED_AT_MS
+        return CompetitionStatus(
+            time=world.t_ms // self.robot.cycle_ms,
+            sim_time=SIM_CYCLES,
+            score=100.0 if visited else 0.0,
+            collisions=world.collisions,
+            arrival_time=VISITED_AT_MS // self.robot.cycle_ms if visited else None,
+            returning_time=None,
+            indicators=Indicators(visiting=visited),
+            state="Running",
+        )
+
+
+class ScoredSimSource(SimSource):
+    def connect(self, clock: Clock) -> SimConnection:
+        robot = SimRobot(self.maze, self.config(), self.seed)
+        return ScoredSimConnection(robot, clock, mode=self.mode, speed=self.speed)
+
+
+def open_page(browser, base: str):  # type: ignore[no-untyped-def]
+    context = browser.new_context(viewport={"width": 1480, "height": 1100})
+    pg = context.new_page()
+    pg.set_default_timeout(TIMEOUT_MS)
+    errors: list[str] = []
+    pg.on("pageerror", lambda exc: errors.append(str(exc)))
+    pg.goto(base + "/")
+    pg.wait_for_selector("#conn-pill[data-state=live]")
+    return context, pg, errors
+
+
+def legend(pg, plot: str) -> list[str]:  # type: ignore[no-untyped-def]
+    return pg.eval_on_selector_all(
+        f"#{plot} .u-legend .u-series:not(:first-child) th", "els => els.map(e => e.textContent)"
+    )
+
+
+def test_competition_panel_and_the_profiles_sensors(browser, tmp_path: Path) -> None:  # type: ignore[no-untyped-def]
+    source = ScoredSimSource(load_builtin("8x8-loops-a"), seed=4, mode="realtime", speed=SPEED)
+    app = create_app(Controller(source), runs_dir=tmp_path / "scored")
+    with uvicorn_thread(app) as base:
+        context, pg, errors = open_page(browser, base)
+        assert pg.is_hidden("#competition")  # nothing scored before the run
+        assert pg.text_content("#robot-name") == "mr32"
+        pg.click("#btn-start")
+        pg.wait_for_selector("#competition", state="visible")
+        pg.wait_for_selector("#led-visiting[data-on=true]")
+        pg.wait_for_function(
+            "() => Number(document.getElementById('comp-cycles').textContent) > 60"
+        )
+        assert pg.text_content("#comp-score") == "100"
+        assert pg.get_attribute("#led-returning", "data-on") == "false"
+        assert pg.get_attribute("#led-end", "data-on") == "false"
+        assert pg.text_content("#comp-state") == "Running"
+        cycles, left = (int(pg.text_content(f"#comp-{k}")) for k in ("cycles", "left"))
+        assert 0 < left < SIM_CYCLES and cycles + left <= SIM_CYCLES  # left trails the cycles
+        # the mr32 profile: three range sensors, plotted and tabled by name, with data
+        pg.wait_for_function(
+            "() => Number(document.getElementById('plot-ir-cm').dataset.points) > 20"
+        )
+        assert pg.get_attribute("#plot-ir-cm", "data-series") == "left,front,right"
+        assert legend(pg, "plot-ir-cm") == ["left", "front", "right"]
+        assert "(cm)" in pg.text_content("#plot-ir-cm .u-title")
+        assert pg.get_attribute("#sensor-table", "data-sensors") == "left,front,right"
+        assert pg.text_content("#ir-cm-front") not in ("", "—")
+        shot(pg, "7-competition")
+        pg.click("#btn-estop")
+        pg.wait_for_selector("#run-state[data-state=estopped]")
+        context.close()
+        assert errors == [], f"JavaScript errors on the page: {errors}"
+
+    four = RobotConfig(
+        name="four-eyed",
+        ir_sensors=(
+            IRSensorConfig(name="left", angle_deg=45.0),
+            IRSensorConfig(name="front", angle_deg=0.0),
+            IRSensorConfig(name="right", angle_deg=-45.0),
+            IRSensorConfig(name="back", angle_deg=180.0),
+        ),
+    )
+    plain = SimSource(load_builtin("5x5-small"), seed=1, mode="realtime", speed=SPEED)
+    app = create_app(Controller(plain, RunConfig(robot=four)), runs_dir=tmp_path / "four")
+    with uvicorn_thread(app) as base:
+        context, pg, errors = open_page(browser, base)
+        pg.wait_for_selector("#plot-ir-cm[data-series='left,front,right,back']")
+        assert legend(pg, "plot-ir-cm") == ["left", "front", "right", "back"]
+        assert legend(pg, "plot-ir-raw") == ["left", "front", "right", "back"]
+        assert pg.get_attribute("#sensor-table", "data-sensors") == "left,front,right,back"
+        assert pg.locator("#ir-cm-back").count() == 1
+        assert pg.text_content("#robot-name") == "four-eyed"
+        assert pg.is_hidden("#competition")  # our own simulator scores nothing
+        shot(pg, "8-four-sensors")
+        context.close()
+        assert errors == [], f"JavaScript errors on the page: {errors}"

@@ -4,8 +4,8 @@ import { download, request, takeTokenFromHash, token } from "./api.js";
 import { showClock } from "./clock.js";
 import { MapView } from "./mapview.js";
 import { fromRest, mergeMap } from "./mapdelta.js";
-import { Behaviours, Log, clearSummary, fmt, showMotors, showSensors, showSummary } from "./panels.js";
-import { Plots } from "./plots.js";
+import { Behaviours, Log, SensorTable, clearSummary, fmt, showCompetition, showMotors, showSummary } from "./panels.js";
+import { MR32, Plots, rawValue } from "./plots.js";
 import { SimForm } from "./simform.js";
 import { Stream } from "./stream.js";
 
@@ -23,6 +23,8 @@ const ui = {
 const mapView = new MapView($("map-svg"));
 const plots = new Plots();
 const behaviours = new Behaviours();
+const sensorTable = new SensorTable();
+sensorTable.setSensors(MR32.sensors, false); // until the server says which robot it drives
 const log = new Log();
 const simForm = new SimForm(() => { refreshState(); loadTruth(true); });
 
@@ -52,6 +54,7 @@ function newRun(runId) {
   plots.clear();
   behaviours.clear();
   clearSummary();
+  showCompetition(null);
   ui.latest = { arbiter: null, sensors: null, motors: null, map: null };
   if (ui.arena) mapView.setArena(ui.arena);
 }
@@ -78,6 +81,7 @@ async function refreshState() {
     if (snap.run_id !== ui.runId) newRun(snap.run_id);
     else if (!ui.latest.map && ui.arena) mapView.setArena(ui.arena);
     setState(snap.state, snap.run_id, snap.error);
+    applySnapshot(snap);
     if (snap.link) showLink(snap.link);
     showRecording(snap.recording, snap.recording_error);
     return snap;
@@ -94,6 +98,7 @@ function onMessage(msg) {
       if (snap.run_id !== ui.runId) newRun(snap.run_id);
       else if (!ui.latest.map && ui.arena) mapView.setArena(ui.arena);
       setState(snap.state, snap.run_id, snap.error);
+      applySnapshot(snap);
       showRecording(msg.recording, msg.recording_error);
       loadTruth();
       break;
@@ -102,6 +107,13 @@ function onMessage(msg) {
       setState(msg.state, msg.run_id, msg.reason);
       log.add("state", `${msg.state}${msg.reason ? ` — ${msg.reason}` : ""}`);
       if (msg.state === "running") setTimeout(refreshState, 300);
+      break;
+    case "robot":
+      if (msg.run_id !== ui.runId) newRun(msg.run_id);
+      showRobot(msg);
+      break;
+    case "competition":
+      if (msg.run_id === ui.runId) showCompetition(msg);
       break;
     case "sensors": ui.latest.sensors = msg; plots.sensors(msg); break;
     case "motors": ui.latest.motors = msg; plots.motors(msg); break;
@@ -120,6 +132,19 @@ function onMessage(msg) {
       break;
     default: break;
   }
+}
+
+// The robot profile (``robot`` message or ``/api/state``) says which sensors to plot.
+function showRobot(robot) {
+  if (!robot || !Array.isArray(robot.sensors)) return;
+  plots.setRobot(robot);
+  sensorTable.setSensors(robot.sensors);
+  $("robot-name").textContent = robot.name || "—";
+}
+
+function applySnapshot(snap) {
+  if (snap.robot) showRobot(snap.robot);
+  if ("competition" in snap) showCompetition(snap.competition);
 }
 
 function applyMap(msg) {
@@ -171,7 +196,7 @@ function render() {
     $("pose").textContent = `${fmt(p.x)} ${fmt(p.y)} ${fmt(p.theta)}`;
     $("robot-time").textContent = fmt(arbiter.t, 1);
   }
-  if (sensors && sensors !== ui.drawnSensors) { ui.drawnSensors = sensors; showSensors(sensors); }
+  if (sensors && sensors !== ui.drawnSensors) { ui.drawnSensors = sensors; sensorTable.show(sensors, rawValue); }
   if (motors && motors !== ui.drawnMotors) { ui.drawnMotors = motors; showMotors(motors); }
   requestAnimationFrame(render);
 }

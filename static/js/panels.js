@@ -37,16 +37,61 @@ export class Behaviours {
   clear() { this.names = ""; this.list.replaceChildren(); $("active-behaviour").textContent = "—"; }
 }
 
-export function showSensors(msg) {
-  const raw = msg.raw || {}, cm = (msg.filtered || {}).ir_cm || {};
-  for (const side of ["left", "front", "right"]) {
-    $(`ir-raw-${side}`).textContent = raw[`ir_${side}`] ?? "—";
-    $(`ir-cm-${side}`).textContent = fmt(cm[side], 1);
+// The latest-values table: one column per range sensor the robot profile names.
+export class SensorTable {
+  constructor() { this.names = ""; this.sensors = []; this.announced = false; }
+
+  setSensors(sensors, announced = true) {
+    this.announced = announced;
+    const names = sensors.map((s) => s.name).join("|");
+    if (names === this.names) return;
+    this.names = names;
+    this.sensors = sensors;
+    const head = $("sensor-head"), raw = $("sensor-raw"), cm = $("sensor-cm");
+    const cell = (tag, text, id) => { const c = document.createElement(tag); c.textContent = text; if (id) c.id = id; return c; };
+    head.replaceChildren(cell("th", ""), ...sensors.map((s) => cell("th", s.name)));
+    raw.replaceChildren(cell("th", "raw"), ...sensors.map((s) => cell("td", "—", `ir-raw-${s.name}`)));
+    const unit = [...new Set(sensors.map((s) => s.unit))].join(", ");
+    cm.replaceChildren(cell("th", `filtered ${unit}`), ...sensors.map((s) => cell("td", "—", `ir-cm-${s.name}`)));
+    $("sensor-table").dataset.sensors = sensors.map((s) => s.name).join(",");
   }
-  const g = (msg.filtered || {}).ground || [];
-  const bits = $("ground-bits");
-  if (bits.childElementCount !== g.length) bits.replaceChildren(...g.map(() => document.createElement("i")));
-  g.forEach((on, i) => bits.children[i].classList.toggle("on", Boolean(on)));
+
+  show(msg, rawValue) {
+    const raw = msg.raw || {}, cm = (msg.filtered || {}).ir_cm || {};
+    const keys = Object.keys(cm);
+    if (!this.announced && keys.join("|") !== this.names) { // no robot message: what is there
+      this.setSensors(keys.map((name) => ({ name, unit: "cm" })), false);
+    }
+    this.sensors.forEach((s, i) => {
+      const rawCell = $(`ir-raw-${s.name}`), cmCell = $(`ir-cm-${s.name}`);
+      const v = rawValue(raw, s.name, i);
+      if (rawCell) rawCell.textContent = typeof v === "number" ? fmt(v, Number.isInteger(v) ? 0 : 2) : "—";
+      if (cmCell) cmCell.textContent = fmt(cm[s.name], 1);
+    });
+    const g = (msg.filtered || {}).ground || [];
+    const bits = $("ground-bits");
+    if (bits.childElementCount !== g.length) bits.replaceChildren(...g.map(() => document.createElement("i")));
+    g.forEach((on, i) => bits.children[i].classList.toggle("on", Boolean(on)));
+  }
+}
+
+// A scoring simulator's view of the run (CiberRato): hidden when the robot has none.
+export function showCompetition(msg) {
+  const panel = $("competition");
+  panel.hidden = !msg;
+  if (!msg) return;
+  const leds = msg.leds || {};
+  for (const led of ["visiting", "returning", "end"]) {
+    const el = $(`led-${led}`);
+    el.dataset.on = String(Boolean(leds[led]));
+    el.title = `${led} LED ${leds[led] ? "on" : "off"}`;
+  }
+  const num = (v) => (typeof v === "number" && Number.isFinite(v) ? String(v) : "—");
+  $("comp-score").textContent = num(msg.score);
+  $("comp-cycles").textContent = num(msg.time);
+  $("comp-left").textContent = msg.sim_time === null || msg.sim_time === undefined ? "no limit" : num(msg.cycles_left);
+  $("comp-collisions").textContent = num(msg.collisions);
+  $("comp-state").textContent = msg.state || "—";
 }
 
 export function showMotors(msg) {

@@ -2,13 +2,43 @@
 // per animation frame, and not at all while paused. Dragging zooms (and stops following).
 
 const MAX_POINTS = 4000;
-const C = { left: "#2563eb", front: "#16a34a", right: "#dc2626", x: "#7c3aed", y: "#0891b2", th: "#ea580c" };
+const C = { left: "#2563eb", front: "#16a34a", right: "#dc2626", back: "#9333ea", x: "#7c3aed", y: "#0891b2", th: "#ea580c" };
+const PALETTE = ["#0d9488", "#ca8a04", "#db2777", "#4f46e5", "#65a30d", "#0284c7"]; // sensors beyond the named ones
+const GREYS = ["#111827", "#374151", "#4b5563", "#6b7280", "#9ca3af", "#d1d5db"];
+export const MR32 = { sensors: ["left", "front", "right"].map((name) => ({ name, unit: "cm" })), ground_sensors: 5 };
 
 function series(label, stroke, extra = {}) { return { label, stroke, width: 1.5, points: { show: false }, ...extra }; }
 
+function colour(name, i) { return C[name] || PALETTE[i % PALETTE.length]; }
+
+// A sensor's raw value in the source's own record: the MR32 frame names it ir_<name>, a
+// record may name it <name>, or hold one array "ir" in the profile's order (CiberRato).
+export function rawValue(raw, name, i) {
+  if (raw[`ir_${name}`] !== undefined) return raw[`ir_${name}`];
+  if (typeof raw[name] === "number") return raw[name];
+  return Array.isArray(raw.ir) ? raw.ir[i] : undefined;
+}
+
+function unitOf(sensors) {
+  const units = [...new Set(sensors.map((s) => s.unit).filter(Boolean))];
+  return units.length === 1 ? units[0] : units.join(", ");
+}
+
+// The traces whose series depend on the robot: one per range sensor, one per ground sensor.
+function robotSpecs(robot) {
+  const sensors = robot.sensors, unit = unitOf(sensors);
+  const mixed = unit.includes(","); // different units: each label says its own
+  const perSensor = (units) => sensors.map((s, i) => series(units && mixed ? `${s.name} (${s.unit})` : s.name, colour(s.name, i)));
+  const ground = Array.from({ length: robot.ground_sensors }, (_, i) => series(`g${i}`, GREYS[i % GREYS.length]));
+  return {
+    "plot-ir-raw": { title: "Range sensors, raw (as the robot reports them)", series: perSensor(false) },
+    "plot-ir-cm": { title: `Range sensors, filtered${unit && !mixed ? ` (${unit})` : ""}`, series: perSensor(true) },
+    "plot-ground": { title: "Ground sensors (black = high)", series: ground },
+  };
+}
+
 const SPECS = {
-  "plot-ir-raw": { title: "IR raw (ADC)", series: [series("left", C.left), series("front", C.front), series("right", C.right)] },
-  "plot-ir-cm": { title: "IR filtered (cm)", series: [series("left", C.left), series("front", C.front), series("right", C.right)] },
+  ...robotSpecs(MR32),
   "plot-wheels": {
     title: "Wheels: target (dashed) vs slewed command",
     series: [series("target L", C.left, { dash: [5, 4] }), series("target R", C.right, { dash: [5, 4] }),
@@ -19,15 +49,13 @@ const SPECS = {
     series: [series("x", C.x), series("y", C.y), series("θ", C.th, { scale: "rad" })],
     axes: [{}, { label: "m" }, { side: 1, scale: "rad", label: "rad", grid: { show: false } }],
   },
-  "plot-ground": {
-    title: "Ground sensors (black = high)",
-    series: [0, 1, 2, 3, 4].map((i) => series(`g${i}`, ["#111827", "#374151", "#4b5563", "#6b7280", "#9ca3af"][i])),
-  },
 };
 
 class Trace {
   constructor(el, spec) {
     this.el = el;
+    el.dataset.series = spec.series.map((sr) => sr.label).join(",");
+    el.dataset.points = 0;
     this.data = [[], ...spec.series.map(() => [])];
     const width = Math.max(300, el.clientWidth || 400);
     const opts = {
@@ -67,16 +95,17 @@ class Trace {
   }
 
   resize() { this.plot.setSize({ width: Math.max(300, this.el.clientWidth), height: 180 }); }
+
+  destroy() { this.plot.destroy(); this.el.replaceChildren(); }
 }
 
 export class Plots {
   constructor() {
     this.traces = {};
-    for (const [id, spec] of Object.entries(SPECS)) {
-      const trace = new Trace(document.getElementById(id), spec);
-      trace.owner = this;
-      this.traces[id] = trace;
-    }
+    for (const [id, spec] of Object.entries(SPECS)) this.build(id, spec);
+    this.robot = MR32;
+    this.names = MR32.sensors.map((s) => s.name);
+    this.announced = false; // a robot message said which sensors there are
     this.paused = false;
     this.zoomed = false;
     this.windowS = 30;
@@ -90,13 +119,40 @@ export class Plots {
     });
   }
 
+  build(id, spec) {
+    if (this.traces[id]) this.traces[id].destroy();
+    const trace = new Trace(document.getElementById(id), spec);
+    trace.owner = this;
+    this.traces[id] = trace;
+  }
+
+  // The robot profile of the run (the "robot" message): one trace per sensor it names.
+  setRobot(robot, announced = true) {
+    if (!robot || !Array.isArray(robot.sensors)) return;
+    this.announced = announced;
+    const names = robot.sensors.map((s) => s.name);
+    const same = names.join("|") === this.names.join("|") && robot.ground_sensors === this.robot.ground_sensors
+      && unitOf(robot.sensors) === unitOf(this.robot.sensors);
+    this.robot = { sensors: robot.sensors, ground_sensors: robot.ground_sensors ?? this.robot.ground_sensors };
+    this.names = names;
+    if (same) return;
+    for (const [id, spec] of Object.entries(robotSpecs(this.robot))) this.build(id, spec);
+    this.dirty = true;
+  }
+
   sensors(msg) {
     const raw = msg.raw || {}, f = msg.filtered || {}, cm = f.ir_cm || {}, od = f.odometry || {};
-    this.traces["plot-ir-raw"].push(msg.t, [raw.ir_left, raw.ir_front, raw.ir_right]);
-    this.traces["plot-ir-cm"].push(msg.t, [cm.left, cm.front, cm.right]);
+    const keys = Object.keys(cm);
+    if (!this.announced && keys.join("|") !== this.names.join("|")) { // no robot message: what is there
+      this.setRobot({ sensors: keys.map((name) => ({ name, unit: "cm" })), ground_sensors: (f.ground || []).length
+        || this.robot.ground_sensors }, false);
+    }
+    const names = this.names;
+    this.traces["plot-ir-raw"].push(msg.t, names.map((name, i) => rawValue(raw, name, i) ?? null));
+    this.traces["plot-ir-cm"].push(msg.t, names.map((name) => cm[name] ?? null));
     this.traces["plot-odometry"].push(msg.t, [od.x, od.y, od.theta]);
-    const g = f.ground || [];
-    this.traces["plot-ground"].push(msg.t, [0, 1, 2, 3, 4].map((i) => i * 1.2 + (g[i] ? 1 : 0)));
+    const g = f.ground || [], n = this.robot.ground_sensors;
+    this.traces["plot-ground"].push(msg.t, Array.from({ length: n }, (_, i) => i * 1.2 + (g[i] ? 1 : 0)));
     this.dirty = true;
   }
 
