@@ -237,7 +237,7 @@ IR_UNIT = "cm"
 
 _BLACK_SHARE = 0.5  # a line sensor shows black when most of its buffer (weighted) saw black
 _LOCAL_STAMPS = frozenset({"received_s", "received_ns", "boot_id"})  # ours, not the robot's
-_SCALARS = (int, float, str, bool)
+_SCALARS = frozenset({int, float, str, bool, type(None)})
 _RECORD_FIELDS: dict[type, tuple[str, ...]] = {}
 
 
@@ -295,15 +295,19 @@ def raw_json(record: object) -> dict[str, Any]:
             return {"value": _json_value(record)}
         names = tuple(n for n in names if n not in _LOCAL_STAMPS)
         _RECORD_FIELDS[kind] = names
-    return {k: _json_value(getattr(record, k)) for k in names}
+    out: dict[str, Any] = {}
+    for k in names:  # the robot's own numbers go as they are; only the rest is converted
+        v = getattr(record, k)
+        out[k] = v if v.__class__ in _SCALARS else _json_value(v)
+    return out
 
 
 def _json_value(value: Any) -> Any:
-    if value is None or value.__class__ in _SCALARS:
+    if value.__class__ in _SCALARS:
         return value
     if isinstance(value, enum.Enum):
         return value.value
-    if isinstance(value, _SCALARS):
+    if isinstance(value, int | float | str):  # bool is an int
         return value
     if isinstance(value, dict) or (dataclasses.is_dataclass(value) and not isinstance(value, type)):
         return raw_json(value)
