@@ -10,17 +10,19 @@ from __future__ import annotations
 import asyncio
 from collections.abc import Callable
 
+from pathfinder.config import IRModelConfig, RobotConfig
 from pathfinder.connection import (
     Command,
     CommandResult,
     LinkLost,
     LinkState,
     LinkStatus,
+    Observation,
     RobotConnection,
 )
-from pathfinder.mr32 import MR32Readings, SensorFrame
+from pathfinder.mr32 import MR32Observer, MR32Readings, SensorFrame
 
-FrameFactory = Callable[["MockConnection"], SensorFrame | None]
+FrameFactory = Callable[["MockConnection"], SensorFrame | Observation | None]
 
 
 def blank_frame(t_ms: int = 0, **fields: int) -> SensorFrame:
@@ -54,6 +56,7 @@ class MockConnection(MR32Readings, RobotConnection):
         self._answered = asyncio.Event()
         self._answered.set()
         self.frames_sent = 0
+        self._profile = (RobotConfig(), IRModelConfig())
 
     async def connect(self) -> None:
         self.state = LinkState.LIVE
@@ -61,7 +64,24 @@ class MockConnection(MR32Readings, RobotConnection):
     async def close(self) -> None:
         self.state = LinkState.CLOSED
 
+    def use_profile(self, robot: RobotConfig, ir: IRModelConfig) -> None:
+        self._profile = (robot, ir)  # MR32 frames are converted only if the script sends any
+
+    async def read_observation(self) -> Observation:
+        item = await self._next()
+        if isinstance(item, Observation):
+            return item  # a script for any robot: observations as they are
+        if self._observer is None:
+            self._observer = MR32Observer(*self._profile)
+        return self._observer(item)
+
     async def read_frame(self) -> SensorFrame:
+        item = await self._next()
+        if not isinstance(item, SensorFrame):
+            raise TypeError("this scripted robot sends observations, not SENSORS frames")
+        return item
+
+    async def _next(self) -> SensorFrame | Observation:
         if self.lockstep:
             await self._answered.wait()
             self._answered.clear()

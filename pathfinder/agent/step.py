@@ -33,7 +33,7 @@ class Decision:
     offsets: list[Pose]
     map_changed: bool
     logs: list[str] = field(default_factory=list)
-    indicators: Indicators = Indicators()
+    indicators: Indicators = field(default_factory=Indicators)
 
 
 class Agent:

@@ -147,9 +147,7 @@ class CiberRatoSource(RobotSource):
     """
 
     client: ClientConfig = field(default_factory=ClientConfig)
-    arena: Arena = field(
-        default_factory=lambda: Arena(14, 7, (0, 0), Heading.E, ciberrato_arena())
-    )
+    arena: Arena = field(default_factory=lambda: Arena(14, 7, (0, 0), Heading.E, ciberrato_arena()))
     kind: str = field(default="ciberrato", init=False)
 
     def connect(self, clock: Clock) -> RobotConnection:
