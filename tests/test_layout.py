@@ -108,7 +108,7 @@ MAY_IMPORT = {
     "ciberrato": {"maze"},
     "telemetry": set(),
     "recording": {"telemetry"},
-    "runtime": {"agent", "maze", "sim", "link", "telemetry"},
+    "runtime": {"agent", "maze", "sim", "link", "ciberrato", "telemetry"},
     "web": {"agent", "maze", "sim", "link", "ciberrato", "telemetry", "runtime", "recording"},
 }
 
