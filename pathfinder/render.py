@@ -2,12 +2,17 @@
 
 The SVG is drawn in maze coordinates scaled to pixels with north up, so it can
 be overlaid by the dashboard's own live drawing at the same scale.
+
+A start-frame map (``pathfinder.arena``) lies somewhere on a grid four times
+the arena; both pictures show only its known extent (the visited cells'
+bounding box), with the start marked as usual.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
+from dataclasses import dataclass
 
 from pathfinder.agent.gridmap import GridMap
 from pathfinder.maze.model import Maze
@@ -18,9 +23,57 @@ PX = 40  # pixels per cell
 _MARGIN = 10
 
 
+@dataclass(frozen=True)
+class _View:
+    """The block of grid cells a picture shows: all of an arena-frame map, the known extent
+    of a start-frame one."""
+
+    x0: int
+    y0: int
+    width: int
+    height: int
+
+    @classmethod
+    def of(cls, gmap: GridMap) -> _View:
+        if gmap.extent is None:
+            return cls(0, 0, gmap.width, gmap.height)
+        (x0, y0), (x1, y1) = gmap.known_extent
+        return cls(x0, y0, x1 - x0 + 1, y1 - y0 + 1)
+
+    def cells(self) -> Iterator[Cell]:
+        for y in range(self.y0, self.y0 + self.height):
+            for x in range(self.x0, self.x0 + self.width):
+                yield (x, y)
+
+
 def map_ascii(gmap: GridMap, robot: Cell | None = None) -> str:
+    if gmap.extent is None:
+        return ascii_map(
+            gmap.width,
+            gmap.height,
+            gmap.connection,
+            gmap.cell_state,
+            gmap.start,
+            gmap.targets,
+            robot,
+        )
+    view = _View.of(gmap)
+    x0, y0 = view.x0, view.y0
+
+    def on_grid(cell: Cell) -> Cell:
+        return (cell[0] + x0, cell[1] + y0)
+
+    def local(cell: Cell) -> Cell:
+        return (cell[0] - x0, cell[1] - y0)
+
     return ascii_map(
-        gmap.width, gmap.height, gmap.connection, gmap.cell_state, gmap.start, gmap.targets, robot
+        view.width,
+        view.height,
+        lambda c, s: gmap.connection(on_grid(c), s),
+        lambda c: gmap.cell_state(on_grid(c)),
+        local(gmap.start),
+        {local(t) for t in gmap.targets},
+        None if robot is None else local(robot),
     )
 
 
@@ -37,9 +90,9 @@ def map_json(gmap: GridMap) -> dict[str, object]:
     return gmap.to_json()
 
 
-def _xy(gmap: GridMap, x: float, y: float) -> tuple[float, float]:
-    """Cell units (0…W, 0…H, north up) to SVG pixels."""
-    return (_MARGIN + x * PX, _MARGIN + (gmap.height - y) * PX)
+def _xy(view: _View, x: float, y: float) -> tuple[float, float]:
+    """Grid cell units (north up) to SVG pixels."""
+    return (_MARGIN + (x - view.x0) * PX, _MARGIN + (view.y0 + view.height - y) * PX)
 
 
 def map_svg(
@@ -50,16 +103,19 @@ def map_svg(
     path: Sequence[Cell] = (),
     visited: Iterable[Cell] = (),
     truth: Maze | None = None,
+    truth_shift: Cell = (0, 0),
 ) -> str:
-    w = 2 * _MARGIN + gmap.width * PX
-    h = 2 * _MARGIN + gmap.height * PX
+    """``truth_shift``: the map's grid cell minus the maze's (non-zero in the start frame)."""
+    view = _View.of(gmap)
+    w = 2 * _MARGIN + view.width * PX
+    h = 2 * _MARGIN + view.height * PX
     out = [
         f'<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 {w} {h}" width="{w}" height="{h}">',
         f'<rect width="{w}" height="{h}" fill="#fff"/>',
     ]
     visited_set = set(visited)
-    for cell in gmap.cells():
-        x0, y0 = _xy(gmap, cell[0], cell[1] + 1)
+    for cell in view.cells():
+        x0, y0 = _xy(view, cell[0], cell[1] + 1)
         fill = None
         if cell == gmap.start:
             fill = "#cfe3ff"
@@ -73,23 +129,23 @@ def map_svg(
             )
     if truth is not None:
         out.append('<g class="truth" stroke="#f4a6a6" stroke-width="6" stroke-linecap="square">')
-        out.extend(_walls(gmap, lambda c, s: truth.has_wall(c, s)))
+        out.extend(_walls(view, _true_wall(truth, truth_shift)))
         out.append("</g>")
     out.append('<g class="unknown" stroke="#c8c8c8" stroke-width="1" stroke-dasharray="3,3">')
-    out.extend(_walls(gmap, lambda c, s: gmap.connection(c, s) is EdgeState.UNDEFINED))
+    out.extend(_walls(view, lambda c, s: gmap.connection(c, s) is EdgeState.UNDEFINED))
     out.append("</g>")
     out.append('<g class="walls" stroke="#222" stroke-width="3" stroke-linecap="square">')
-    out.extend(_walls(gmap, lambda c, s: gmap.connection(c, s) is EdgeState.OCCUPIED))
+    out.extend(_walls(view, lambda c, s: gmap.connection(c, s) is EdgeState.OCCUPIED))
     out.append("</g>")
     if len(path) > 1:
         pts = " ".join(
-            f"{px:.1f},{py:.1f}" for px, py in (_xy(gmap, c[0] + 0.5, c[1] + 0.5) for c in path)
+            f"{px:.1f},{py:.1f}" for px, py in (_xy(view, c[0] + 0.5, c[1] + 0.5) for c in path)
         )
         out.append(
             f'<polyline class="path" points="{pts}" fill="none" stroke="#2b7bff" stroke-width="3"/>'
         )
     if pose is not None:
-        cx, cy = _xy(gmap, pose.x / cell_m, pose.y / cell_m)
+        cx, cy = _xy(view, pose.x / cell_m, pose.y / cell_m)
         r = PX * 0.22
         hx, hy = cx + r * 1.6 * math.cos(pose.theta), cy - r * 1.6 * math.sin(pose.theta)
         out.append(
@@ -101,14 +157,24 @@ def map_svg(
     return "\n".join(out)
 
 
-def _walls(gmap: GridMap, show) -> list[str]:
+def _true_wall(truth: Maze, shift: Cell) -> Callable[[Cell, Heading], bool]:
+    dx, dy = shift
+
+    def wall(cell: Cell, side: Heading) -> bool:
+        x, y = cell[0] - dx, cell[1] - dy
+        return 0 <= x < truth.width and 0 <= y < truth.height and truth.has_wall((x, y), side)
+
+    return wall
+
+
+def _walls(view: _View, show: Callable[[Cell, Heading], bool]) -> list[str]:
     lines = []
-    for cell in gmap.cells():
+    for cell in view.cells():
         x, y = cell
         sides = [Heading.N, Heading.E]
-        if y == 0:
+        if y == view.y0:
             sides.append(Heading.S)
-        if x == 0:
+        if x == view.x0:
             sides.append(Heading.W)
         for side in sides:
             if not show(cell, side):
@@ -121,6 +187,6 @@ def _walls(gmap: GridMap, show) -> list[str]:
                 a, b = (x + 1, y), (x + 1, y + 1)
             else:
                 a, b = (x, y), (x, y + 1)
-            (x1, y1), (x2, y2) = _xy(gmap, *a), _xy(gmap, *b)
+            (x1, y1), (x2, y2) = _xy(view, *a), _xy(view, *b)
             lines.append(f'<line x1="{x1}" y1="{y1}" x2="{x2}" y2="{y2}"/>')
     return lines

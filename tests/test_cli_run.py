@@ -32,7 +32,17 @@ def test_run_json_summary_is_the_last_line(capsys):
         assert key in summary
     assert summary["outcome"] == "home"
     assert summary["return_path"][0] == [2, 1] and summary["return_path"][-1] == [0, 0]
-    assert set(summary["map"]) == {"width", "height", "start", "targets", "cells"}
+    assert summary["frame"] == "arena" and summary["map"]["frame"] == "arena"
+    assert set(summary["map"]) == {
+        "frame",
+        "origin",
+        "width",
+        "height",
+        "start",
+        "targets",
+        "cells",
+    }
+    assert summary["map"]["origin"] == [0, 0]
     assert "S" in "\n".join(out[:-1])  # the ASCII map comes first
     phases = summary["phase_times"]
     assert sum(phases.values()) == pytest.approx(summary["sim_time_s"], abs=0.2)

@@ -6,29 +6,46 @@ once per grid line, so the two cells on either side of a wall always agree.
 Each connection remembers how it was seen (its confidence): a direct look
 with the front sensor overrides a glance from the side sensors, never the
 other way round.
+
+A map in the start frame (see ``pathfinder.arena``) is the (2W-1) x (2H-1)
+grid around the start and knows the arena is only W x H: a cell that no
+placement of a W x H arena around the visited cells could contain is outside
+(``contains`` is false), and the line between such a cell and a possible one
+is the arena's outer wall.  So the planner, the proof and exploration all stop
+at what the arena can still be, exactly as they stop at the known outer walls
+of an arena-frame map.  Only visited cells pin the extent: the robot stood
+there, while a sighting of an opening could be wrong.
 """
 
 from __future__ import annotations
 
 from collections.abc import Iterator
 
+from pathfinder.arena import Arena
 from pathfinder.maze.model import Maze
 from pathfinder.types import Cell, EdgeState, Heading, JSONDict
 
 _F, _U, _O = EdgeState.FREE, EdgeState.UNDEFINED, EdgeState.OCCUPIED
 _N, _S, _E = Heading.N, Heading.S, Heading.E
 _HEADINGS = tuple(Heading)  # N, E, S, W: iterating the enum class itself is slower
+_OUTER = 99  # the confidence of an outer wall: certain, no sighting overrides it
 
 
 class GridMap:
     """What the robot knows.  ``version`` increases on every change."""
 
-    def __init__(self, width: int, height: int, start: Cell) -> None:
+    def __init__(
+        self, width: int, height: int, start: Cell, extent: tuple[int, int] | None = None
+    ) -> None:
         if width < 1 or height < 1:
             raise ValueError("a map needs at least one cell")
         self.width = width
         self.height = height
         self.start = start
+        self.extent = extent  # the arena's W x H when it may lie anywhere on this grid
+        # The cells the arena can still cover, inclusive: all of the grid until visits pin it.
+        self._x0, self._y0, self._x1, self._y1 = 0, 0, width - 1, height - 1
+        self._seen = (start[0], start[1], start[0], start[1])  # visited cells' bounding box
         self.targets: set[Cell] = set()
         self.version = 0
         self.changed: set[Cell] = set()  # cells whose JSON changed; the viewer's delta drains it
@@ -39,20 +56,41 @@ class GridMap:
         ]
         self._v = [[_O if x in (0, width) else _U for x in range(width + 1)] for _ in range(height)]
         self._hc = [
-            [99 if y in (0, height) else 0 for _ in range(width)] for y in range(height + 1)
+            [_OUTER if y in (0, height) else 0 for _ in range(width)] for y in range(height + 1)
         ]
-        self._vc = [[99 if x in (0, width) else 0 for x in range(width + 1)] for _ in range(height)]
+        self._vc = [
+            [_OUTER if x in (0, width) else 0 for x in range(width + 1)] for _ in range(height)
+        ]
         self.visit(start)
 
     # -- queries -------------------------------------------------------------
 
     def contains(self, cell: Cell) -> bool:
-        return 0 <= cell[0] < self.width and 0 <= cell[1] < self.height
+        """On the grid and, in the start frame, inside some placement the arena can still have."""
+        return self._x0 <= cell[0] <= self._x1 and self._y0 <= cell[1] <= self._y1
 
     def cells(self) -> Iterator[Cell]:
+        """Every cell the arena can still cover (the whole grid in the arena frame)."""
+        for y in range(self._y0, self._y1 + 1):
+            for x in range(self._x0, self._x1 + 1):
+                yield (x, y)
+
+    def grid_cells(self) -> Iterator[Cell]:
+        """Every cell of the grid, possible or not."""
         for y in range(self.height):
             for x in range(self.width):
                 yield (x, y)
+
+    @property
+    def possible(self) -> tuple[Cell, Cell]:
+        """South-west and north-east cells of what the arena can still cover."""
+        return (self._x0, self._y0), (self._x1, self._y1)
+
+    @property
+    def known_extent(self) -> tuple[Cell, Cell]:
+        """South-west and north-east cells of the visited cells' bounding box."""
+        x0, y0, x1, y1 = self._seen
+        return (x0, y0), (x1, y1)
 
     def cell_state(self, cell: Cell) -> EdgeState:
         return self._cells[cell[1]][cell[0]]
@@ -108,7 +146,49 @@ class GridMap:
         self._cells[cell[1]][cell[0]] = _F
         self.version += 1
         self.changed.add(cell)
+        if self.extent is not None:
+            self._pin(cell)
         return True
+
+    def _pin(self, cell: Cell) -> None:
+        """A visit may narrow where the arena can lie; the lines it narrows to are outer walls.
+
+        A visit to a cell already ruled out (a pose gone wrong: the agent only
+        enters cells the map contains) narrows nothing, so the map stays whole.
+        """
+        if not self.contains(cell):
+            return
+        x, y = cell
+        sx0, sy0, sx1, sy1 = self._seen
+        sx0, sy0, sx1, sy1 = min(sx0, x), min(sy0, y), max(sx1, x), max(sy1, y)
+        self._seen = (sx0, sy0, sx1, sy1)
+        w, h = self.extent  # type: ignore[misc]  # only called with an extent
+        bounds = (
+            max(self._x0, sx1 - w + 1),
+            max(self._y0, sy1 - h + 1),
+            min(self._x1, sx0 + w - 1),
+            min(self._y1, sy0 + h - 1),
+        )
+        if bounds == (self._x0, self._y0, self._x1, self._y1):
+            return
+        self._x0, self._y0, self._x1, self._y1 = bounds
+        x0, y0, x1, y1 = bounds
+        for yy in range(y0, y1 + 1):
+            self._seal((x0, yy), Heading.W)
+            self._seal((x1, yy), Heading.E)
+        for xx in range(x0, x1 + 1):
+            self._seal((xx, y0), Heading.S)
+            self._seal((xx, y1), Heading.N)
+
+    def _seal(self, cell: Cell, side: Heading) -> None:
+        grid, (i, j) = self._slot(cell, side)
+        states, confs = (self._h, self._hc) if grid == "h" else (self._v, self._vc)
+        if states[i][j] is _O and confs[i][j] >= _OUTER:
+            return
+        states[i][j] = _O
+        confs[i][j] = _OUTER
+        self.version += 1
+        self.changed.add(cell)
 
     def set_connection(
         self, cell: Cell, side: Heading, state: EdgeState, confidence: int = 1
@@ -149,28 +229,59 @@ class GridMap:
             return "v", (y, x + 1)
         return "v", (y, x)
 
+    # -- frames ----------------------------------------------------------------
+
+    @classmethod
+    def for_arena(cls, arena: Arena) -> GridMap:
+        """The empty map the agent starts an ``arena`` with."""
+        return cls(arena.width, arena.height, arena.start, arena.extent)
+
+    @property
+    def frame(self) -> str:
+        return "arena" if self.extent is None else "start"
+
+    def report(self, cell: Cell) -> Cell:
+        """A grid cell in the frame's coordinates (the start frame: relative to the start)."""
+        if self.extent is None:
+            return cell
+        return (cell[0] - self.start[0], cell[1] - self.start[1])
+
     # -- comparison with the truth --------------------------------------------
 
-    def errors_against(self, maze: Maze) -> list[str]:
-        """Every known connection that disagrees with the true maze (for tests and benches)."""
+    def errors_against(self, maze: Maze, shift: Cell = (0, 0)) -> list[str]:
+        """Every known connection that disagrees with the true maze (for tests and benches).
+
+        ``shift`` is this grid's cell minus the maze's (a start-frame map's start
+        minus the maze's start).  Each true cell is checked north and east, and
+        the outer row and column south and west too: a start-frame map does not
+        know where the outer walls are.
+        """
         errors = []
-        for cell in self.cells():
-            for side in (Heading.N, Heading.E):
-                state = self.connection(cell, side)
-                if state is _U:
-                    continue
-                wall = maze.has_wall(cell, side)
-                if (state is _O) != wall:
-                    what = (
-                        "a wall where there is none"
-                        if state is _O
-                        else "an opening where there is a wall"
-                    )
-                    errors.append(f"{cell} {side.name}: {what}")
+        dx, dy = shift
+        for y in range(maze.height):
+            for x in range(maze.width):
+                cell = (x + dx, y + dy)
+                sides = [Heading.N, Heading.E]
+                if y == 0:
+                    sides.append(Heading.S)
+                if x == 0:
+                    sides.append(Heading.W)
+                for side in sides:
+                    state = self.connection(cell, side)
+                    if state is _U:
+                        continue
+                    wall = maze.has_wall((x, y), side)
+                    if (state is _O) != wall:
+                        what = (
+                            "a wall where there is none"
+                            if state is _O
+                            else "an opening where there is a wall"
+                        )
+                        errors.append(f"{self.report(cell)} {side.name}: {what}")
         return errors
 
     def cell_json(self, cell: Cell) -> JSONDict:
-        x, y = cell
+        x, y = self.report(cell)
         return {
             "x": x,
             "y": y,
@@ -179,18 +290,30 @@ class GridMap:
         }
 
     def to_json(self) -> JSONDict:
-        return {
-            "width": self.width,
-            "height": self.height,
-            "start": list(self.start),
-            "targets": [list(t) for t in sorted(self.targets)],
-            "cells": [
-                {
-                    "x": x,
-                    "y": y,
-                    "state": self.cell_state((x, y)).value,
-                    **{h.name: self.connection((x, y), h).value for h in Heading},
-                }
-                for (x, y) in self.cells()
-            ],
+        """The map in its frame's coordinates.
+
+        An arena-frame map lists every cell; a start-frame one the visited
+        cells' bounding box (what is known), from ``origin`` (its south-west
+        cell, relative to the start) row by row, with the arena's ``extent``
+        and the cells it can still cover (``possible``).
+        """
+        if self.extent is None:
+            (x0, y0), (x1, y1) = (0, 0), (self.width - 1, self.height - 1)
+        else:
+            (x0, y0), (x1, y1) = self.known_extent
+        doc: JSONDict = {
+            "frame": self.frame,
+            "width": x1 - x0 + 1,
+            "height": y1 - y0 + 1,
+            "origin": list(self.report((x0, y0))),
+            "start": list(self.report(self.start)),
+            "targets": [list(self.report(t)) for t in sorted(self.targets)],
         }
+        if self.extent is not None:
+            low, high = self.possible
+            doc["extent"] = list(self.extent)
+            doc["possible"] = [list(self.report(low)), list(self.report(high))]
+        doc["cells"] = [
+            self.cell_json((x, y)) for y in range(y0, y1 + 1) for x in range(x0, x1 + 1)
+        ]
+        return doc

@@ -39,7 +39,7 @@ class Agent:
         self.config = config
         self.arena = arena
         geometry = arena.geometry
-        self.map = GridMap(arena.width, arena.height, arena.start)
+        self.map = GridMap.for_arena(arena)
         cx, cy = geometry.centre(arena.start)
         self.origin = Pose(cx, cy, arena.heading.angle)
         self.ctx = Context(config, self.map, pose=self.origin, geometry=geometry)

@@ -35,6 +35,13 @@ def add_sim_arguments(p: argparse.ArgumentParser) -> None:
         "--seed", type=seed_argument, default=1, help="random seed of the simulated world"
     )
     p.add_argument("--noise", choices=[n.value for n in NoisePreset], default="default")
+    p.add_argument(
+        "--frame",
+        choices=["arena", "start"],
+        default="arena",
+        help="arena (default): the agent is told its start cell; start: only the maze's size, "
+        "as a robot placed anywhere, and the map is relative to its start",
+    )
 
 
 def add_agent_arguments(p: argparse.ArgumentParser, *, strategy: bool = True) -> None:
@@ -90,7 +97,12 @@ def add_serial_arguments(p: argparse.ArgumentParser) -> None:
     g.add_argument("--serial", metavar="PORT", help="serial device of the robot, e.g. /dev/ttyUSB0")
     g.add_argument("--baud", type=int, default=115200)
     g.add_argument("--arena", metavar="WxH", help="labyrinth size in cells (default 8x8)")
-    g.add_argument("--start", metavar="X,Y", help="start cell, (0,0) is south-west (default 0,0)")
+    g.add_argument(
+        "--start",
+        metavar="X,Y",
+        help="start cell, (0,0) is south-west; without it the map is relative to the start "
+        "cell (the start frame)",
+    )
     g.add_argument(
         "--heading", metavar="N|E|S|W", help="the robot's heading at the start (default N)"
     )
@@ -101,9 +113,10 @@ def serial_source(args: argparse.Namespace, config: RunConfig) -> SerialSource:
     if args.maze:
         raise _usage("--maze is for the simulator; a real robot finds its walls (give --arena)")
     a = config.arena
+    start = args.start or (f"{a.start[0]},{a.start[1]}" if a.start is not None else None)
     arena = parse_arena(
         args.arena or f"{a.width}x{a.height}",
-        args.start or f"{a.start[0]},{a.start[1]}",
+        start,
         args.heading or a.heading,
         a.geometry(),
     )
@@ -130,7 +143,9 @@ def handle(args: argparse.Namespace) -> int:
             raise _usage(f"the robot on {args.serial} cannot be reached: {exc}") from None
     else:
         maze = resolve_maze(args.maze, args.grid, require_target=True)
-        source = SimSource(maze, seed=args.seed, noise=NoisePreset(args.noise), mode="lockstep")
+        source = SimSource(
+            maze, seed=args.seed, noise=NoisePreset(args.noise), mode="lockstep", frame=args.frame
+        )
         summary = asyncio.run(headless_run(source, config))
     print_summary(summary, as_json=args.json)
     return 0 if summary["outcome"] == "home" else 1

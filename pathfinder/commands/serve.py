@@ -116,7 +116,12 @@ def _source(args: argparse.Namespace, config: RunConfig) -> RobotSource:
         raise UsageError(f"--speed must be between {SPEED_MIN} and {SPEED_MAX}, not {args.speed}")
     maze = resolve_maze(args.maze, args.grid, require_target=True)
     return SimSource(
-        maze, seed=args.seed, noise=NoisePreset(args.noise), mode="realtime", speed=args.speed
+        maze,
+        seed=args.seed,
+        noise=NoisePreset(args.noise),
+        mode="realtime",
+        speed=args.speed,
+        frame=args.frame,
     )
 
 

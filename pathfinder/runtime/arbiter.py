@@ -57,9 +57,7 @@ class ArbiterActor:
         arena = agent.arena
         # The competition's limit, when there is one, is also when the run ends.
         budget = agent.config.budget.time_limit_s
-        self.time_limit = (
-            budget if budget is not None else config.time_limit(arena.width * arena.height)
-        )
+        self.time_limit = budget if budget is not None else config.time_limit(arena.area_cells)
         self._path_key: tuple[int, int] = (0, 0)
 
     async def run(self) -> None:
@@ -101,15 +99,18 @@ class ArbiterActor:
         return 0.0 if self.t0 is None else self.t - self.t0
 
     def _publish(self, decision, t: float) -> None:
-        pose = self.agent.ctx.pose
+        agent = self.agent
+        pose = agent.arena.report_pose(agent.ctx.pose)  # the map's frame, as the map messages
         true = self.truth_pose() if self.truth_pose else None
+        if true is not None:
+            true = agent.arena.report_pose(true)
         message: ArbiterMessage = {  # type: ignore[typeddict-item]  # the snapshot's keys
             "type": "arbiter",
             "run_id": self.run_id,
             "t": t,
             **decision.snapshot.to_json(),
             "pose": {"x": pose.x, "y": pose.y, "theta": pose.theta},
-            "cell": list(self.agent.ctx.cell),
+            "cell": list(agent.map.report(agent.ctx.cell)),
             "budget": self.agent.budget_status(),
             "true_pose": None if true is None else {"x": true.x, "y": true.y, "theta": true.theta},
         }

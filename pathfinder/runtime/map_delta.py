@@ -11,9 +11,15 @@ applies to; a reader whose map is not at that version waits for the next full
 one (or, in the browser, fetches ``/api/map``).
 
 Message fields: ``full`` (bool), ``version``, ``base`` (deltas only), ``map``
-(``width``, ``height``, ``start``, ``targets`` always; ``cells``: every cell, or
-the changed ones), ``visited`` (every visited cell, or the new ones), ``path``
-and ``phase`` (always whole).
+(``frame``, ``origin``, ``width``, ``height``, ``start``, ``targets`` always;
+``cells``: every cell, or the changed ones), ``visited`` (every visited cell, or
+the new ones), ``path`` and ``phase`` (always whole).
+
+Cells are in the map's frame.  A full message lists the agent's whole grid,
+``width`` x ``height`` cells from ``origin`` (its south-west cell) row by row:
+(0, 0) in the arena frame; in the start frame the grid is the (2W-1) x (2H-1)
+cells around the start, so ``origin`` is (1-W, 1-H) and stays put while the
+known extent grows, and a delta's cells always have a place in it.
 """
 
 from __future__ import annotations
@@ -27,7 +33,8 @@ from pathfinder.types import Cell
 
 def _path(agent: Agent) -> list[list[int]]:
     ctx = agent.ctx
-    return [list(ctx.cell), *[list(c) for c in ctx.path]] if ctx.path else []
+    report = agent.map.report
+    return [list(report(ctx.cell)), *[list(report(c)) for c in ctx.path]] if ctx.path else []
 
 
 class MapDeltas:
@@ -58,13 +65,14 @@ class MapDeltas:
                 self._visited_sent.add(cell)
                 new_visited.append(cell)
         self._trail_seen = len(trail)
+        report = gmap.report
         if full:
             self._last_full_t = t
-            cells = [gmap.cell_json(c) for c in gmap.cells()]
-            visited = [list(c) for c in dict.fromkeys(trail)]
+            cells = [gmap.cell_json(c) for c in gmap.grid_cells()]
+            visited = [list(report(c)) for c in dict.fromkeys(trail)]
         else:
             cells = [gmap.cell_json(c) for c in sorted(changed, key=lambda c: (c[1], c[0]))]
-            visited = [list(c) for c in new_visited]
+            visited = [list(report(c)) for c in new_visited]
         message: MapMessage = {
             "type": "map",
             "run_id": self.run_id,
@@ -72,10 +80,12 @@ class MapDeltas:
             "version": gmap.version,
             "full": full,
             "map": {
+                "frame": gmap.frame,
+                "origin": list(report((0, 0))),
                 "width": gmap.width,
                 "height": gmap.height,
-                "start": list(gmap.start),
-                "targets": [list(c) for c in sorted(gmap.targets)],
+                "start": list(report(gmap.start)),
+                "targets": [list(report(c)) for c in sorted(gmap.targets)],
                 "cells": cells,
             },
             "path": _path(agent),
@@ -104,12 +114,16 @@ def merge_map(held: dict[str, Any] | None, message: dict[str, Any]) -> dict[str,
         return None
     merged = dict(held)
     merged_map = dict(held["map"])
-    width = merged_map["width"]
+    width, height = merged_map["width"], merged_map["height"]
+    ox, oy = merged_map.get("origin", (0, 0))
     cells = list(merged_map["cells"])  # a full map lists cells row by row, south to north
-    if len(cells) != width * merged_map["height"]:
+    if len(cells) != width * height:
         return None
     for cell in message["map"]["cells"]:
-        cells[cell["y"] * width + cell["x"]] = cell
+        x, y = cell["x"] - ox, cell["y"] - oy
+        if not (0 <= x < width and 0 <= y < height):
+            return None
+        cells[y * width + x] = cell
     merged_map["cells"] = cells
     merged_map["targets"] = message["map"]["targets"]
     visited = list(held.get("visited", []))

@@ -59,13 +59,20 @@ class RobotArenaConfig(ArenaConfig):
 
     width: int = Field(8, ge=1, le=64, description="cells west to east (the competition's 8)")
     height: int = Field(8, ge=1, le=64, description="cells south to north")
-    start: tuple[int, int] = Field((0, 0), description="start cell; (0, 0) is south-west")
+    start: tuple[int, int] | None = Field(
+        None,
+        description="start cell, (0, 0) south-west: the map is in arena coordinates; "
+        "none (the default): the robot may start anywhere and the map is relative to "
+        "its start cell (the start frame)",
+    )
     heading: Literal["N", "E", "S", "W"] = Field(
         "N", description="the robot's heading at the start"
     )
 
     @model_validator(mode="after")
     def _start_inside(self) -> RobotArenaConfig:
+        if self.start is None:
+            return self
         x, y = self.start
         if not (0 <= x < self.width and 0 <= y < self.height):
             raise ValueError(

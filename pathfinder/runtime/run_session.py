@@ -136,6 +136,7 @@ class RunSession:
     def _build_actors(self) -> None:
         assert self.connection is not None
         truth = self.connection.ground_truth()
+        on_grid = self.source.true_pose_on_grid
         self.poller = SensorPoller(self.connection, self.readings, self.hub)
         self.slewer = MotorSlewer(
             self.slew,
@@ -156,7 +157,7 @@ class RunSession:
             self.config.runtime,
             self.link.stale_s,
             self.run_id,
-            truth_pose=(lambda: truth.true_pose) if truth is not None else None,
+            truth_pose=(lambda: on_grid(truth.true_pose)) if truth is not None else None,
         )
         self.filter_actor = FilterActor(
             self.filter, self.readings, self.offsets, self.perceptions, self.hub, self.run_id
@@ -302,18 +303,21 @@ class RunSession:
         }
 
     def snapshot(self) -> dict[str, Any]:
+        """The run as the dashboard shows it, cells and pose in the map's frame."""
         ctx = self.agent.ctx
         arb = self.agent.arbiter
         active = arb.behaviours[arb.active] if arb.active else None
+        report = self.agent.map.report
+        pose = self.agent.arena.report_pose(ctx.pose)
         return {
             "phase": ctx.phase.value,
             "t": self.arbiter.t if self.arbiter else 0.0,
-            "pose": {"x": ctx.pose.x, "y": ctx.pose.y, "theta": ctx.pose.theta},
-            "cell": list(ctx.cell),
+            "pose": {"x": pose.x, "y": pose.y, "theta": pose.theta},
+            "cell": list(report(ctx.cell)),
             "active_behaviour": arb.active,
             "behaviour_state": active.shown if active else "",
-            "target": list(ctx.target_cell) if ctx.target_cell else None,
-            "path": {"purpose": ctx.path_purpose, "cells": [list(c) for c in ctx.path]},
+            "target": list(report(ctx.target_cell)) if ctx.target_cell else None,
+            "path": {"purpose": ctx.path_purpose, "cells": [list(report(c)) for c in ctx.path]},
             "counters": self.counters(),
             "link": self.connection.status().to_json() if self.connection else None,
         }
@@ -325,7 +329,7 @@ class RunSession:
             "phase": "idle",
             "t": 0.0,
             "pose": None,
-            "cell": list(a.start),
+            "cell": list(a.report(a.start)),
             "active_behaviour": None,
             "behaviour_state": "",
             "target": None,
@@ -347,6 +351,7 @@ class RunSession:
             path=path,
             visited=self.agent.trail,
             truth=self.source.truth if truth else None,
+            truth_shift=self.source.truth_shift,
         )
 
     @staticmethod
@@ -354,12 +359,12 @@ class RunSession:
         source: RobotSource, fmt: Literal["ascii", "svg", "json"], *, truth: bool = False
     ) -> Any:
         a = source.arena
-        gmap = GridMap(a.width, a.height, a.start)
+        gmap = GridMap.for_arena(a)
         if fmt == "ascii":
             return map_ascii(gmap)
         if fmt == "json":
             return gmap.to_json()
-        return map_svg(gmap, truth=source.truth if truth else None)
+        return map_svg(gmap, truth=source.truth if truth else None, truth_shift=source.truth_shift)
 
     def latency_stats(self) -> dict[str, float]:
         lat = self.slewer.latencies if self.slewer else []

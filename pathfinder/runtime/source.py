@@ -1,9 +1,10 @@
 """Where a run's robot comes from: the built-in simulator or a serial port.
 
 A source is what the controller re-creates a connection from on every reset,
-and what tells the agent the arena (size, start cell and heading).  Only the
-simulator knows the true maze; the dashboard's "show the truth" toggle and the
-end-of-run map check use it.
+and what tells the agent the arena (size, start cell and heading; or, in the
+start frame, only size and heading).  Only the simulator knows the true maze;
+the dashboard's "show the truth" toggle and the end-of-run map check use it,
+through ``truth_shift`` when the agent's grid is not the maze's.
 """
 
 from __future__ import annotations
@@ -12,13 +13,13 @@ import abc
 from dataclasses import dataclass, field
 from typing import Literal
 
-from pathfinder.arena import Arena
+from pathfinder.arena import Arena, Frame
 from pathfinder.clock import Clock
 from pathfinder.config import ArenaConfig, NoiseConfig, NoisePreset, SimConfig
 from pathfinder.connection import RobotConnection
 from pathfinder.link.config import LinkConfig
 from pathfinder.maze.model import Maze
-from pathfinder.types import Heading
+from pathfinder.types import Cell, Heading, Pose
 
 
 class RobotSource(abc.ABC):
@@ -35,6 +36,20 @@ class RobotSource(abc.ABC):
         return None
 
     @property
+    def truth_shift(self) -> Cell:
+        """The agent's grid cell minus the true maze's cell: (0, 0) unless the agent runs in
+        the start frame on a maze that this source knows."""
+        return (0, 0)
+
+    def true_pose_on_grid(self, pose: Pose) -> Pose:
+        """A true (maze) pose on the agent's grid, so it compares with the agent's estimate."""
+        dx, dy = self.truth_shift
+        if not (dx or dy):
+            return pose
+        cell_m = self.arena.geometry.cell_m
+        return Pose(pose.x + dx * cell_m, pose.y + dy * cell_m, pose.theta)
+
+    @property
     def link_config(self) -> LinkConfig:
         """The link's timing (MOTORS ttl, staleness), which the runtime keeps to as well."""
         return LinkConfig()
@@ -45,7 +60,11 @@ class RobotSource(abc.ABC):
 
 @dataclass
 class SimSource(RobotSource):
-    """The built-in physics simulator, lockstep (headless) or real time × speed."""
+    """The built-in physics simulator, lockstep (headless) or real time × speed.
+
+    ``frame="start"`` tells the agent only the maze's size and the start heading,
+    as a robot placed anywhere knows it; the world keeps the true maze.
+    """
 
     maze: Maze
     seed: int = 1
@@ -53,16 +72,28 @@ class SimSource(RobotSource):
     mode: Literal["lockstep", "realtime"] = "lockstep"
     speed: float = 1.0
     sim_config: SimConfig | None = None
+    frame: Frame = "arena"
     kind: str = field(default="sim", init=False)
 
     def __post_init__(self) -> None:
         self.noise = NoisePreset(self.noise)
         m = self.maze
-        self.arena = Arena(m.width, m.height, m.start, m.heading, self.config().arena)
+        geometry = self.config().arena
+        if self.frame == "start":
+            self.arena = Arena.start_frame(m.width, m.height, m.heading, geometry)
+        elif self.frame == "arena":
+            self.arena = Arena(m.width, m.height, m.start, m.heading, geometry)
+        else:
+            raise ValueError(f"frame must be 'arena' or 'start', not {self.frame!r}")
 
     @property
     def truth(self) -> Maze:
         return self.maze
+
+    @property
+    def truth_shift(self) -> Cell:
+        (ax, ay), (mx, my) = self.arena.start, self.maze.start
+        return (ax - mx, ay - my)
 
     def config(self) -> SimConfig:
         base = self.sim_config or SimConfig()
@@ -112,8 +143,13 @@ class SerialSource(RobotSource):
         return {**super().describe(), "port": self.port, "baud": self.baud}
 
 
-def parse_arena(size: str, start: str, heading: str, geometry: ArenaConfig | None = None) -> Arena:
-    """``--arena 8x8 --start 0,0 --heading N`` → Arena, with errors that name the option."""
+def parse_arena(
+    size: str, start: str | None, heading: str, geometry: ArenaConfig | None = None
+) -> Arena:
+    """``--arena 8x8 --start 0,0 --heading N`` → Arena, with errors that name the option.
+
+    With no start the arena is in the start frame: the robot may be anywhere in it.
+    """
     from pathfinder.errors import UsageError
 
     try:
@@ -121,15 +157,17 @@ def parse_arena(size: str, start: str, heading: str, geometry: ArenaConfig | Non
     except ValueError:
         raise UsageError(f"--arena must look like 8x8, not {size!r}") from None
     try:
-        x, y = (int(v) for v in start.split(","))
-    except ValueError:
-        raise UsageError(f"--start must look like 0,0, not {start!r}") from None
-    try:
         facing = Heading.parse(heading)
     except ValueError as exc:
         raise UsageError(f"--heading: {exc}") from None
     if not (1 <= w <= 64 and 1 <= h <= 64):
         raise UsageError(f"--arena {size}: each side must be 1…64 cells")
+    if start is None:
+        return Arena.start_frame(w, h, facing, geometry or ArenaConfig())
+    try:
+        x, y = (int(v) for v in start.split(","))
+    except ValueError:
+        raise UsageError(f"--start must look like 0,0, not {start!r}") from None
     if not (0 <= x < w and 0 <= y < h):
         raise UsageError(f"--start {start} lies outside the {w}x{h} arena")
     return Arena(w, h, (x, y), facing, geometry or ArenaConfig())

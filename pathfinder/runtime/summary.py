@@ -12,6 +12,7 @@ def run_summary(session: RunSession, outcome: str) -> dict[str, Any]:
     truth = session.source.truth
     world = session.connection.ground_truth() if session.connection else None
     arb = session.arbiter
+    report = agent.map.report  # every cell below in the map's frame
     sim_time = arb.elapsed if arb else 0.0
     summary: dict[str, Any] = {
         "outcome": outcome,
@@ -21,7 +22,8 @@ def run_summary(session: RunSession, outcome: str) -> dict[str, Any]:
         "explore_cells": agent.explore_cells,
         "prove_cells": agent.prove_cells,
         "return_cells": agent.return_cells,
-        "return_path": [list(c) for c in agent.return_trail],
+        "frame": agent.map.frame,
+        "return_path": [list(report(c)) for c in agent.return_trail],
         "sim_time_s": round(sim_time, 3),
         "found_target_s": (
             round(agent.found_target_at - arb.t0, 3)
@@ -40,12 +42,12 @@ def run_summary(session: RunSession, outcome: str) -> dict[str, Any]:
         "cpu_speed_factor": round(sim_time / session.cpu_time, 1) if session.cpu_time else None,
         "cycles": arb.cycles if arb else 0,
         "collisions": world.collisions if world is not None else 0,
-        "target": list(agent.ctx.target_cell) if agent.ctx.target_cell else None,
+        "target": list(report(agent.ctx.target_cell)) if agent.ctx.target_cell else None,
         "source": session.source.describe(),
         "latency": session.latency_stats(),
         "map": agent.map.to_json(),
     }
     if truth is not None:
         summary["shortest_return_cells"] = truth.shortest_return_length()
-        summary["map_errors"] = agent.map.errors_against(truth)
+        summary["map_errors"] = agent.map.errors_against(truth, session.source.truth_shift)
     return summary

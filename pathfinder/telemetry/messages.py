@@ -106,8 +106,11 @@ class MotorsMessage(TypedDict):
 
 
 class MapJSON(TypedDict):
-    """``GridMap.to_json()``: in a delta ``cells`` holds only the cells that changed."""
+    """The mapper's map (``runtime/map_delta.py``): in a delta ``cells`` holds only the cells
+    that changed.  Cells are in the map's frame, the grid's south-west cell at ``origin``."""
 
+    frame: str  # "arena" or "start"
+    origin: list[int]
     width: int
     height: int
     start: list[int]

@@ -59,7 +59,10 @@ class CorrectPosition(Behaviour):
     def _begin(self, ctx: Context) -> None:
         self.cell = ctx.cell
         self.state = self.State.CENTRING
-        ctx.log(f"CorrectPosition: {ctx.off_centre() * 100:.1f} cm off the centre of {self.cell}")
+        ctx.log(
+            f"CorrectPosition: {ctx.off_centre() * 100:.1f} cm off the centre of "
+            f"{ctx.map.report(self.cell)}"
+        )
 
     def terminate(self, ctx: Context) -> None:
         done_in = self.done_in  # an interruption does not undo a correction already made

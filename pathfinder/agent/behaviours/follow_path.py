@@ -129,7 +129,8 @@ class FollowPath(Behaviour):
             except ValueError:
                 break  # pushed off the path: the driver steers back to it
             if not ctx.map.passable(prev, side):
-                ctx.log(f"FollowPath: {prev}→{cell} is blocked; path dropped")
+                report = ctx.map.report
+                ctx.log(f"FollowPath: {report(prev)}→{report(cell)} is blocked; path dropped")
                 ctx.set_path([], "")
                 self.driver = None
                 return False

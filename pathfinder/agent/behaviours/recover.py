@@ -77,6 +77,6 @@ class Recover(Behaviour):
             return targets
         ctx.set_path([], "")
         ctx.recovering = False
-        ctx.log(f"Recover: re-planning from {ctx.cell}")
+        ctx.log(f"Recover: re-planning from {ctx.map.report(ctx.cell)}")
         self.state = self.State.IDLE
         return STOP

@@ -46,5 +46,5 @@ class ReturnHome(Behaviour):
             cells = cells[1:] or [origin]
         ctx.set_path(cells, "home")
         self.state = self.State.ROUTED
-        ctx.log(f"ReturnHome: {route.moves} cells home from {origin}")
+        ctx.log(f"ReturnHome: {route.moves} cells home from {ctx.map.report(origin)}")
         return STOP

@@ -51,7 +51,7 @@ class StopAtBeaconArea(Behaviour):
             ctx.target_cell = cell
             ctx.map.mark_target(cell)
             ctx.map.visit(cell)
-            ctx.log(f"target area found at {cell}")
+            ctx.log(f"target area found at {ctx.map.report(cell)}")
             self.state = self.State.STOPPING
         if ctx.still_cycles >= 1:
             ctx.set_path([], "")
