@@ -74,7 +74,7 @@ async def test_a_write_error_is_loud_releases_the_queue_and_the_next_run_records
     await rec.flushed()
     assert rec.error is None and rec.current_id == "S-run2"
     await rec.aclose()
-    assert [r.msg["type"] for r in read_recording(tmp_path / "S-run2.jsonl").records] == [
+    assert [r.msg["type"] for r in read_recording(tmp_path / "S-run2.jsonl.gz").records] == [
         "recording",
         "state",
         "sensors",
@@ -95,7 +95,7 @@ async def test_two_servers_of_the_same_second_write_separate_files(tmp_path: Pat
     for rec in recorders:
         await rec.aclose()
     for name in ("S-run1", "S-2-run1"):
-        records = read_recording(tmp_path / f"{name}.jsonl").records
+        records = read_recording(tmp_path / f"{name}.jsonl.gz").records
         assert [r.msg["type"] for r in records] == ["recording", "state", "sensors"]
 
 

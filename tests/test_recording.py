@@ -51,10 +51,10 @@ async def record(messages: list[dict[str, object]], runs: Path) -> Recorder:
 async def test_a_run_is_recorded_message_by_message(tmp_path: Path) -> None:
     rec = await record(RUN_1, tmp_path)
     assert rec.active_id == "S-run1"
-    recording = read_recording(tmp_path / "S-run1.jsonl")  # readable while still open
+    recording = read_recording(tmp_path / "S-run1.jsonl.gz")  # readable while still open
     header, *rest = [r.msg for r in recording.records]
     assert header["type"] == "recording" and header["run_id"] == 1
-    assert header["source"] == {"kind": "sim"} and header["format"] == 1
+    assert header["source"] == {"kind": "sim"} and header["format"] == 2
     assert rest == RUN_1
     assert [r.wall_ns for r in recording.records] == sorted(r.wall_ns for r in recording.records)
     await rec.aclose()
@@ -91,8 +91,8 @@ async def test_reset_closes_the_file_and_an_unstarted_run_records_nothing(tmp_pa
     straggler = {"type": "summary", "run_id": 1, "outcome": "stopped"}
     rec = await record([*RUN_1, reset, straggler, {"type": "link", "status": {}}], tmp_path)
     await rec.aclose()
-    assert [p.name for p in tmp_path.iterdir()] == ["S-run1.jsonl"]
-    types = [r.msg["type"] for r in read_recording(tmp_path / "S-run1.jsonl").records]
+    assert [p.name for p in tmp_path.iterdir()] == ["S-run1.jsonl.gz"]
+    types = [r.msg["type"] for r in read_recording(tmp_path / "S-run1.jsonl.gz").records]
     assert "summary" not in types and types[-1] == "state"  # nothing after the file closed
 
 
@@ -103,8 +103,8 @@ async def test_runs_are_listed_and_found_by_id_or_number(tmp_path: Path) -> None
     infos = list_runs(tmp_path)
     assert sorted(i.id for i in infos) == ["S-run1", "S-run2"]
     assert {i.run_id for i in infos} == {1, 2}
-    assert find_run(tmp_path, "S-run2").name == "S-run2.jsonl"
-    assert find_run(tmp_path, "1").name == "S-run1.jsonl"
+    assert find_run(tmp_path, "S-run2").name == "S-run2.jsonl.gz"
+    assert find_run(tmp_path, "1").name == "S-run1.jsonl.gz"
     for bad in ("../etc/passwd", "nope"):
         with pytest.raises(RecordingError):
             find_run(tmp_path, bad)

@@ -77,7 +77,8 @@ def test_sigkill_mid_run_loses_at_most_the_last_second(tmp_path: Path) -> None:
     recording = read_recording(info.path)  # a torn last line would be a warning, not an error
     assert recording.header is not None and recording.header["run_id"] == 1
     times = [r.msg["t"] for r in recording.records if r.msg["type"] == "sensors"]
-    assert len(times) > 100 and times == sorted(times)
+    hz = recording.header["cycle_streams_hz"]  # the sensors series is sampled at this rate
+    assert len(times) > 0.4 * hz * times[-1] and times == sorted(times)
     lost_wall_s = (t_kill - times[-1]) / SPEED
     assert lost_wall_s < 1.0, f"lost {lost_wall_s:.2f} s of the run"
     assert {"state", "map", "arbiter", "motors"} <= {r.msg["type"] for r in recording.records}

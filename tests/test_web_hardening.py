@@ -197,7 +197,6 @@ def test_the_mcap_download_streams_instead_of_reading_the_file_whole(
 
     monkeypatch.setattr("pathfinder.recording.reader.read_recording", whole)
     monkeypatch.setattr("pathfinder.web.routes_runs.read_recording", whole, raising=False)
-    monkeypatch.setattr("pathfinder.recording.reader.read_regular", whole)
     spooled = set(os.listdir("/tmp"))
     response = client.get("/api/runs/long", params={"format": "mcap"})
     assert response.status_code == 200 and response.content.startswith(b"\x89MCAP")

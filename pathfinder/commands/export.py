@@ -12,7 +12,12 @@ import sys
 from pathlib import Path
 
 from pathfinder.errors import UsageError
-from pathfinder.recording.reader import RecordingError, find_run, read_recording
+from pathfinder.recording.reader import (
+    RecordingError,
+    find_run,
+    read_recording,
+    recording_stem,
+)
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -50,7 +55,7 @@ def handle(args: argparse.Namespace) -> int:
         print(f"pathfinder: warning: {warning}", file=sys.stderr)
     if not recording.records:
         raise UsageError(f"{path}: no records to export")
-    out = args.out or path.with_suffix(".mcap")
+    out = args.out or path.with_name(f"{recording_stem(path)}.mcap")
     if _same_file(out, path):
         raise UsageError(f"{out}: is the recording being exported; choose another --out")
     try:

@@ -1,4 +1,4 @@
-"""Writes every run to its own JSON Lines file while it happens.
+"""Writes every run to its own JSON Lines file (gzip'd by default) while it happens.
 
 The recorder is one more hub subscriber with a large buffer, so it can never
 slow the control loop; if it ever falls that far behind, the hub's ``skipped``
@@ -17,6 +17,12 @@ A write that fails (read-only or full disk, the directory removed) is loud:
 ``error`` says why (``/api/state`` and the hello show it), an error ``log``
 message goes to the stream and the Python log, the rest of that run is read and
 dropped (the queue never grows), and the next run tries to record again.
+
+Size: the per-cycle streams are thinned and rounded on the way in
+(``decimation.py``; the header says how), and the file is one gzip stream
+that is sync-flushed after every record.  A sync flush ends the deflate data
+on a byte boundary, so whatever the OS holds is decodable up to the last
+record however the process dies; the trailer is written only on a clean close.
 """
 
 from __future__ import annotations
@@ -26,13 +32,15 @@ import contextlib
 import logging
 import os
 import time
-from collections import deque
+import zlib
+from collections import Counter, deque
 from collections.abc import Callable
 from pathlib import Path
 from typing import IO, Any
 
 from pathfinder.recording.config import RecordingConfig
-from pathfinder.recording.reader import FORMAT_VERSION, SUFFIX, recording_id
+from pathfinder.recording.decimation import CycleDecimator
+from pathfinder.recording.reader import FORMAT_VERSION, GZIP_SUFFIX, SUFFIX, recording_id
 from pathfinder.telemetry.encoding import encode
 from pathfinder.telemetry.hub import Message, TelemetryHub
 
@@ -57,6 +65,34 @@ def runs_dir_problem(runs_dir: Path) -> str | None:
     return None
 
 
+class _GzipLines:
+    """A gzip stream written a record at a time, each one decodable the moment it is written."""
+
+    def __init__(self, fh: IO[bytes], level: int) -> None:
+        self._fh = fh
+        self._deflate = zlib.compressobj(level, zlib.DEFLATED, zlib.MAX_WBITS | 16)
+
+    def write(self, data: bytes) -> int:
+        out = self._deflate.compress(data) + self._deflate.flush(zlib.Z_SYNC_FLUSH)
+        self._fh.write(out)
+        return len(out)
+
+    def finish(self) -> None:
+        self._fh.write(self._deflate.flush(zlib.Z_FINISH))
+
+
+class _PlainLines:
+    def __init__(self, fh: IO[bytes]) -> None:
+        self._fh = fh
+
+    def write(self, data: bytes) -> int:
+        self._fh.write(data)
+        return len(data)
+
+    def finish(self) -> None:
+        pass
+
+
 class Recorder:
     def __init__(
         self,
@@ -77,6 +113,8 @@ class Recorder:
         self._sub = hub.subscribe(self.config.buffer)
         self._pending: deque[Message] = deque(maxlen=self.config.pending_unassigned)
         self._file: IO[bytes] | None = None
+        self._lines: _GzipLines | _PlainLines | None = None
+        self._decimator = self._new_decimator()
         self._run_id: int | None = None
         self._done: set[int] = set()
         self._dirty = False
@@ -87,6 +125,8 @@ class Recorder:
         self._waiters: list[asyncio.Future[None]] = []
         self.current_id: str | None = None
         self.records = 0
+        self.bytes_by_type: Counter[str] = Counter()  # file bytes per message type, all runs
+        self.left_out = 0  # per-cycle messages thinned out of the files, all runs
         self.error: str | None = None  # why the last recording stopped; cleared by the next
 
     @property
@@ -177,7 +217,8 @@ class Recorder:
         if self._file is not None:
             with contextlib.suppress(OSError):
                 self._file.close()
-        self._file, self._run_id, self._dirty, self.current_id = None, None, False, None
+        self._file, self._lines, self._run_id, self._dirty = None, None, None, False
+        self.current_id = None
         self._sync_task = None
         self._pending.clear()
         self._hub.publish(
@@ -191,13 +232,17 @@ class Recorder:
             }
         )
 
+    def _new_decimator(self) -> CycleDecimator:
+        return CycleDecimator(self.config.cycle_streams_hz, self.config.float_digits)
+
     def _open(self, run_id: int) -> None:
         self.runs_dir.mkdir(parents=True, exist_ok=True)
+        suffix = GZIP_SUFFIX if self.config.compress else SUFFIX
         for attempt in range(_MAX_STAMP_SUFFIX):
             stamp = self._stamp if attempt == 0 else f"{self._stamp}-{attempt + 1}"
             ident = recording_id(stamp, run_id)
             try:
-                fd = os.open(self.runs_dir / f"{ident}{SUFFIX}", _CREATE, 0o644)
+                fd = os.open(self.runs_dir / f"{ident}{suffix}", _CREATE, 0o644)
             except FileExistsError:
                 continue  # another server of the same second: take the next stamp
             self._stamp = stamp  # later runs of this server keep it
@@ -205,6 +250,12 @@ class Recorder:
         else:
             raise FileExistsError(17, f"recordings {self._stamp}-N-run{run_id} all exist")
         self._file = os.fdopen(fd, "ab")
+        config = self.config
+        if config.compress:
+            self._lines = _GzipLines(self._file, config.compress_level)
+        else:
+            self._lines = _PlainLines(self._file)
+        self._decimator = self._new_decimator()
         self._run_id, self.current_id = run_id, ident
         self.error = None
         header = {
@@ -212,17 +263,28 @@ class Recorder:
             "format": FORMAT_VERSION,
             "recording_id": ident,
             "run_id": run_id,
+            "compression": "gzip" if config.compress else None,
+            "cycle_streams_hz": config.cycle_streams_hz,
+            "float_digits": config.float_digits,
             **self.header(),
         }
-        self._write(header)
+        self._write_record(header)
 
     def _write(self, message: Message) -> None:
-        assert self._file is not None
+        """``message`` as this run's file takes it: per-cycle streams thinned and rounded."""
+        before = self._decimator.left_out
+        for admitted in self._decimator.admit(message):
+            self._write_record(admitted)
+        self.left_out += self._decimator.left_out - before
+
+    def _write_record(self, message: Message) -> None:
+        assert self._file is not None and self._lines is not None
         line = encode({"wall_ns": self._wall_ns(), "msg": message}) + "\n"
-        self._file.write(line.encode())
+        written = self._lines.write(line.encode())
         self._file.flush()
         self._dirty = True
         self.records += 1
+        self.bytes_by_type[str(message.get("type"))] += written
 
     async def _sync_checked(self, force: bool = False) -> None:
         try:
@@ -250,10 +312,15 @@ class Recorder:
                 await self._sync_task
             self._sync_task = None
         if self._file is not None:
+            before = self._decimator.left_out
+            self._decimator.finish()
+            self.left_out += self._decimator.left_out - before
+            if self._lines is not None:
+                self._lines.finish()  # the gzip trailer: the file is complete
             self._file.flush()
             with contextlib.suppress(OSError):
                 await asyncio.to_thread(os.fsync, self._file.fileno())
             self._file.close()
         if self._run_id is not None:
             self._done.add(self._run_id)
-        self._file, self._run_id, self._dirty = None, None, False
+        self._file, self._lines, self._run_id, self._dirty = None, None, None, False

@@ -21,10 +21,16 @@ from starlette.background import BackgroundTask
 from starlette.responses import FileResponse, StreamingResponse
 
 from pathfinder.recording.mcap_export import write_mcap
-from pathfinder.recording.reader import Record, RecordingError, _parse
+from pathfinder.recording.reader import (
+    MAX_LINE_BYTES,
+    Record,
+    is_compressed,
+    iter_complete_lines,
+    iter_records,
+    recording_stem,
+)
 
-MAX_LINE_BYTES = 16 * 1024 * 1024
-"""A longer line is no record the recorder wrote (a 64 x 64 full map is about 400 kB)."""
+__all__ = ["MAX_LINE_BYTES", "jsonl_response", "mcap_response", "stream_records"]
 
 
 def stream_records(path: Path) -> Iterator[Record]:
@@ -33,27 +39,7 @@ def stream_records(path: Path) -> Iterator[Record]:
     A damaged line raises ``RecordingError`` naming it, except a truncated last
     line (a killed server), which is skipped like ``read_recording`` does.
     """
-    try:
-        fd = os.open(path, os.O_RDONLY | os.O_NOFOLLOW)
-    except OSError as exc:
-        raise RecordingError(f"{path}: cannot read: {exc.strerror or exc}") from None
-    with os.fdopen(fd, "rb") as fh:
-        number = 0
-        while True:
-            raw = fh.readline(MAX_LINE_BYTES + 1)
-            if not raw:
-                return
-            number += 1
-            if len(raw) > MAX_LINE_BYTES:
-                raise RecordingError(f"{path}, line {number}: longer than {MAX_LINE_BYTES} bytes")
-            if not raw.strip():
-                continue
-            try:
-                yield _parse(raw)
-            except ValueError as exc:
-                if not raw.endswith(b"\n") and not fh.peek(1):
-                    return  # the truncated last line of a killed server
-                raise RecordingError(f"{path}, line {number}: {exc}") from None
+    return iter_records(path)
 
 
 def _write_spooled(path: Path, directory: str | None) -> str:
@@ -108,19 +94,45 @@ def _chunks(fh: IO[bytes], length: int) -> Iterator[bytes]:
 
 
 def jsonl_response(path: Path) -> StreamingResponse:
-    """The recording up to its last complete line, streamed (a run may still be writing it)."""
+    """The recording as JSON Lines up to its last complete line (a run may still be writing it).
+
+    A gzip'd recording is decompressed as it is sent, so the download is the
+    same JSON Lines whichever way the file was written.
+    """
     fd = os.open(path, os.O_RDONLY | os.O_NOFOLLOW)
     fh = os.fdopen(fd, "rb")
+    name = f"{recording_stem(path)}.jsonl"
+    disposition = {"Content-Disposition": f'attachment; filename="{name}"'}
     try:
-        length = _complete_length(fh, os.fstat(fd).st_size)
+        compressed = is_compressed(fh)
+        if not compressed:
+            length = _complete_length(fh, os.fstat(fd).st_size)
     except BaseException:
         fh.close()
         raise
+    if compressed:
+        fh.close()
+        return StreamingResponse(
+            _batched(iter_complete_lines(path)),
+            media_type="application/x-ndjson",
+            headers=disposition,
+        )
     return StreamingResponse(
         _chunks(fh, length),
         media_type="application/x-ndjson",
-        headers={
-            "Content-Disposition": f'attachment; filename="{path.name}"',
-            "Content-Length": str(length),
-        },
+        headers={**disposition, "Content-Length": str(length)},
     )
+
+
+def _batched(lines: Iterator[bytes]) -> Iterator[bytes]:
+    """Lines joined into blocks of about ``CHUNK_BYTES`` (one send per line would be slow)."""
+    block: list[bytes] = []
+    size = 0
+    for line in lines:
+        block.append(line)
+        size += len(line)
+        if size >= CHUNK_BYTES:
+            yield b"".join(block)
+            block, size = [], 0
+    if block:
+        yield b"".join(block)

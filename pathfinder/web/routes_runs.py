@@ -1,7 +1,8 @@
 """Recorded runs: the list, and each one as JSON Lines or MCAP.
 
 The file being written is served up to its last complete line, so a download
-during a run is always a valid recording (just a shorter one).
+during a run is always a valid recording (just a shorter one).  A gzip'd
+recording downloads as plain JSON Lines, like one written uncompressed.
 """
 
 from __future__ import annotations
@@ -12,7 +13,7 @@ from typing import Annotated, Any, Literal
 from fastapi import APIRouter, Depends, Query
 from fastapi.responses import JSONResponse, Response
 
-from pathfinder.recording.reader import RecordingError, find_run, list_runs
+from pathfinder.recording.reader import RecordingError, find_run, list_runs, recording_stem
 from pathfinder.web.context import WebContext, context
 from pathfinder.web.mcap_download import jsonl_response, mcap_response
 from pathfinder.web.schemas import Problem, RunView
@@ -51,6 +52,6 @@ async def get_run(
         except OSError as exc:
             return JSONResponse({"detail": f"{run}: cannot read: {exc.strerror or exc}"}, 404)
     try:
-        return await mcap_response(path, f"{path.stem}.mcap")
+        return await mcap_response(path, f"{recording_stem(path)}.mcap")
     except RecordingError as exc:
         return JSONResponse({"detail": str(exc)}, 422)
