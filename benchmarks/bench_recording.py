@@ -93,6 +93,7 @@ async def record(args: argparse.Namespace, out: Path) -> tuple[dict[str, Recorde
         for name, settings in VARIANTS.items()
     }
     for rec in recorders.values():
+        _time_writes(rec)
         rec.start()
     started = time.perf_counter()
     summary = await headless_run(source, config, hub)
@@ -100,6 +101,23 @@ async def record(args: argparse.Namespace, out: Path) -> tuple[dict[str, Recorde
         await rec.flushed()
         await rec.aclose()
     return recorders, float(summary["sim_time_s"]) / 60.0, time.perf_counter() - started
+
+
+WRITE_S: dict[int, list[float]] = {}
+"""Per recorder: the seconds each message's write took (thinning, encoding, compressing,
+the OS write) -- time the event loop spends on the recording."""
+
+
+def _time_writes(rec: Recorder) -> None:
+    write = rec._write
+    spent = WRITE_S.setdefault(id(rec), [])
+
+    def timed(message: dict[str, object]) -> None:
+        start = time.perf_counter()
+        write(message)
+        spent.append(time.perf_counter() - start)
+
+    rec._write = timed  # type: ignore[method-assign]
 
 
 def report(recorders: dict[str, Recorder], minutes: float, wall_s: float, size: int) -> None:
@@ -134,6 +152,15 @@ def report(recorders: dict[str, Recorder], minutes: float, wall_s: float, size: 
     )
     a_total = totals[-1]
     print()
+    spent = {n: WRITE_S[id(recorders[n])] for n in names}
+    print(
+        "event-loop time writing, ms per robot minute: "
+        + ", ".join(f"{n} {sum(v) * 1e3 / minutes:.0f}" for n, v in spent.items())
+    )
+    print(
+        "slowest single write, ms: "
+        + ", ".join(f"{n} {max(v) * 1e3:.1f}" for n, v in spent.items())
+    )
     print(
         f"records written: before {before.records:,}, after {after.records:,} "
         f"({after.left_out:,} per-cycle messages thinned out)"

@@ -249,3 +249,15 @@ async def test_gzip_and_plain_recordings_download_as_json_lines_and_mcap(
             assert f'filename="{ident}.mcap"' in mcap.headers["content-disposition"]
     assert main(["export", str(path), "--mcap"]) == 0  # default --out: the id, not .jsonl.mcap
     assert (runs / "S-run1.mcap").read_bytes().startswith(b"\x89MCAP")
+
+
+async def test_an_id_taken_in_the_other_layout_is_not_reused(tmp_path: Path) -> None:
+    (tmp_path / "S-run1.jsonl").write_text('{"wall_ns": 1, "msg": {"type": "recording"}}\n')
+    hub = TelemetryHub()
+    rec = Recorder(hub, tmp_path, stamp="S")
+    rec.start()
+    hub.publish({"type": "state", "state": "running", "run_id": 1, "reason": ""})
+    await rec.flushed()
+    await rec.aclose()
+    assert rec.current_id == "S-2-run1" and (tmp_path / "S-2-run1.jsonl.gz").is_file()
+    assert find_run(tmp_path, "S-run1").name == "S-run1.jsonl"  # the old file, untouched

@@ -40,7 +40,13 @@ from typing import IO, Any
 
 from pathfinder.recording.config import RecordingConfig
 from pathfinder.recording.decimation import CycleDecimator
-from pathfinder.recording.reader import FORMAT_VERSION, GZIP_SUFFIX, SUFFIX, recording_id
+from pathfinder.recording.reader import (
+    FORMAT_VERSION,
+    GZIP_SUFFIX,
+    SUFFIX,
+    SUFFIXES,
+    recording_id,
+)
 from pathfinder.telemetry.encoding import encode
 from pathfinder.telemetry.hub import Message, TelemetryHub
 
@@ -241,6 +247,8 @@ class Recorder:
         for attempt in range(_MAX_STAMP_SUFFIX):
             stamp = self._stamp if attempt == 0 else f"{self._stamp}-{attempt + 1}"
             ident = recording_id(stamp, run_id)
+            if any(os.path.lexists(self.runs_dir / f"{ident}{s}") for s in SUFFIXES):
+                continue  # the id is taken, in either layout
             try:
                 fd = os.open(self.runs_dir / f"{ident}{suffix}", _CREATE, 0o644)
             except FileExistsError:
