@@ -433,14 +433,31 @@ class WatchdogConfig(ConfigModel):
 
 
 class DeadReckoningConfig(ConfigModel):
-    """The pose of a robot without encoders (profile pose source ``commands_and_compass``)."""
+    """The pose of a robot without encoders (profile pose source ``commands_and_compass``).
 
-    compass_gain: float = Field(
-        0.2,
-        gt=0,
+    The heading is a one-state Kalman filter: the motor model predicts it, with
+    an uncertainty that grows with how hard the wheels turn; the compass
+    corrects it.  Defaults are CiberRato's PathFinder noise levels.
+    """
+
+    compass_sigma_deg: float = Field(
+        2.0, gt=0, le=90, description="compass noise σ (CiberRato's CompassNoise)"
+    )
+    compass_step_deg: float = Field(
+        1.0, ge=0, le=10, description="the compass reports whole steps of this"
+    )
+    motor_sigma: float = Field(
+        0.015,
+        ge=0,
         le=1,
-        description="share of the gap between the motor model's heading and the compass "
-        "closed each cycle (1: the compass alone; small: smoother, slower to correct)",
+        description="relative noise of each wheel's output per cycle (CiberRato's MotorsNoise)",
+    )
+    at_rest_share: float = Field(
+        0.01,
+        ge=0,
+        le=1,
+        description="wheel outputs below this share of full speed: the robot stands, its "
+        "heading is held (the compass's noise would only make it look as if it turned)",
     )
 
 

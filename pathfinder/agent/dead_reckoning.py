@@ -9,7 +9,8 @@ the compass bounds the heading, which the model alone would let drift.
 When the robot reports a collision it did not move, only turned, so the
 position is held.  The result is an odometry-like pose in the robot's own
 frame (start = origin, +x the start heading), so the filter treats it
-exactly as it treats the MR32's odometry.
+exactly as it treats the MR32's odometry.  Standing still, the heading is
+held: the compass's noise would otherwise look like turning.
 """
 
 from __future__ import annotations
@@ -29,10 +30,13 @@ class DeadReckoner:
         cycle_s = robot.cycle_ms / 1000.0
         self.step_m = robot.max_speed_mps * cycle_s  # per cycle at full output
         self.turn_rad = self.step_m / robot.wheel_base_m  # per cycle per unit of output difference
+        step = math.radians(config.compass_step_deg)
+        self.compass_var = math.radians(config.compass_sigma_deg) ** 2 + step**2 / 12
         self.out = (0.0, 0.0)  # the model's wheel outputs, a share of full speed
         self.command = (0.0, 0.0)  # the last command sent, a share of full speed
         self.x = self.y = 0.0
         self.theta: float | None = None  # set by the first compass reading (or 0)
+        self.theta_var = self.compass_var
         self.cycles = 0
 
     def commanded(self, left: float, right: float) -> None:
@@ -46,6 +50,7 @@ class DeadReckoner:
                 0.0 if compass is None else math.remainder(compass - self.heading, math.tau)
             )
             return Pose(self.x, self.y, self.theta)
+        cfg = self.config
         lag = self.lag
         (ol, orr), (cl, cr) = self.out, self.command
         ol = (1.0 - lag) * cl + lag * ol
@@ -56,9 +61,15 @@ class DeadReckoner:
             self.x += ds * math.cos(self.theta)
             self.y += ds * math.sin(self.theta)
         theta = self.theta + (orr - ol) * self.turn_rad
-        if compass is not None:
-            seen = compass - self.heading
-            theta += self.config.compass_gain * math.remainder(seen - theta, math.tau)
+        moving = abs(ol) > cfg.at_rest_share or abs(orr) > cfg.at_rest_share
+        if moving:
+            # each wheel's output is off by motor_sigma of itself: the turn by their difference
+            noise = cfg.motor_sigma * self.turn_rad
+            self.theta_var += noise * noise * (ol * ol + orr * orr)
+            if compass is not None:
+                gain = self.theta_var / (self.theta_var + self.compass_var)
+                theta += gain * math.remainder(compass - self.heading - theta, math.tau)
+                self.theta_var *= 1.0 - gain
         self.theta = math.remainder(theta, math.tau)
         self.cycles += 1
         return Pose(self.x, self.y, self.theta)

@@ -151,6 +151,10 @@ def straight_line(
     desired = wrap_angle(seg + correction)
     if along < cfg.hold_line_m:  # too close for the aim-point to mean anything: hold the line
         desired = seg
+        if abs(cross) > 2 * cfg.arrive_m:
+            # Beside the goal: no drive along the line reaches it (forward and back
+            # would take turns for ever).  Face the goal itself and creep onto it.
+            desired = math.atan2(dy, dx)
     error = wrap_angle(desired - pose.theta)
     # Hysteresis: from rest, square up first; once rolling, steer out anything
     # short of a real change of direction (turning in place mid-straight and

@@ -72,6 +72,10 @@ class CiberRatoConnection(RobotConnection):
         self._wanted = Indicators()  # what the agent signals
         self._leds = Indicators()  # what we have lit
         self._visited_at: int | None = None  # Time we lit VisitingLed
+        self._returned_at: int | None = None  # …ReturningLed
+        self._ended_at: int | None = None  # …EndLed
+        self.collisions = 0  # collision events: a flagged cycle after an unflagged one
+        self._colliding = False
         self._cycle_s = self.robot.cycle_ms / 1000.0
         self._answered = asyncio.Event()
         self.late_answers = 0  # Measures the runtime did not answer within a cycle
@@ -125,6 +129,15 @@ class CiberRatoConnection(RobotConnection):
             self.client.close()
         self._state = LinkState.CLOSED
 
+    @property
+    def leds_sent(self) -> dict[str, int | None]:
+        """The cycle each signal went out (None: not yet), for the summary."""
+        return {
+            "visiting": self._visited_at,
+            "returning": self._returned_at,
+            "end": self._ended_at,
+        }
+
     def _latency(self, ns: int) -> None:
         if len(self.latencies_ns) < 200_000:
             self.latencies_ns.append(ns)
@@ -176,6 +189,9 @@ class CiberRatoConnection(RobotConnection):
             self.client.send_actions(Actions(0.0, 0.0))  # nothing moves before Start anyway
             m = await self._next()
         self._in_hand = self._last = m
+        if m.collision and not self._colliding:
+            self.collisions += 1
+        self._colliding = bool(m.collision)
         unit = self.unit_m
         ranges = tuple(
             _distance_m(m.ir[i] if i < len(m.ir) else None, unit)
@@ -208,24 +224,27 @@ class CiberRatoConnection(RobotConnection):
         self._wanted = indicators
 
     def _leds_now(self) -> Indicators:
-        """The LEDs this cycle: the signals, given where the simulator credits them."""
+        """The LEDs this cycle: each signal given once, where and when the simulator credits it.
+
+        The simulator reads the LEDs every cycle and penalises VisitingLed left on
+        off the target, so each one is a pulse: VisitingLed the first cycle the
+        target sensor fires, ReturningLed a later cycle still on the target (not
+        together: then the return is not credited), EndLed once home.
+        """
         m = self._last
-        leds = self._leds
         on_target = m is not None and m.ground is not None and m.ground >= 0
-        visiting, returning, end = leds.visiting, leds.returning, leds.end
-        if not visiting and on_target and m is not None:
-            visiting, self._visited_at = True, m.time
-        elif (
-            visiting
-            and not returning
-            and on_target
-            and m is not None
-            and self._visited_at is not None
-            and m.time > self._visited_at
-        ):
-            returning = True
-        if self._wanted.end:
-            end = True
+        visiting = returning = end = False
+        if m is not None:
+            if self._visited_at is None:
+                if on_target:
+                    visiting, self._visited_at = True, m.time
+            elif self._returned_at is None:
+                if on_target and m.time > self._visited_at:
+                    returning, self._returned_at = True, m.time
+            if self._wanted.end and self._ended_at is None:
+                end, self._ended_at = True, m.time
+            elif self._ended_at is not None:
+                end = True  # home: the run is over, the signal may stay
         self._leds = Indicators(visiting, returning, end)
         return self._leds
 
@@ -302,7 +321,7 @@ class CiberRatoConnection(RobotConnection):
             time=m.time,
             sim_time=self.parameters.sim_time,
             score=None if source is None else source.score,
-            collisions=None if source is None else source.collisions,
+            collisions=self.collisions if source is None else source.collisions,
             arrival_time=None if source is None else source.arrival_time,
             returning_time=None if source is None else source.returning_time,
             indicators=Indicators(m.leds.visiting, m.leds.returning, m.leds.end),

@@ -30,6 +30,14 @@ def run_summary(session: RunSession, outcome: str) -> dict[str, Any]:
     arb = session.arbiter
     report = agent.map.report  # every cell below in the map's frame
     sim_time = arb.elapsed if arb else 0.0
+    competition = session.connection.competition() if session.connection else None
+    collisions = (
+        world.collisions
+        if world is not None
+        else (competition.collisions or 0)
+        if competition is not None
+        else 0
+    )
     summary: dict[str, Any] = {
         "outcome": outcome,
         "found_target": agent.ctx.target_cell is not None,
@@ -57,14 +65,12 @@ def run_summary(session: RunSession, outcome: str) -> dict[str, Any]:
         "speed_factor": round(sim_time / session.wall_time, 1) if session.wall_time else None,
         "cpu_speed_factor": round(sim_time / session.cpu_time, 1) if session.cpu_time else None,
         "cycles": arb.cycles if arb else 0,
-        "collisions": world.collisions if world is not None else 0,
+        "collisions": collisions,
         "target": list(report(agent.ctx.target_cell)) if agent.ctx.target_cell else None,
         "source": session.source.describe(),
         "latency": session.latency_stats(),
         "map": agent.map.to_json(),
-        "ciberrato": ciberrato_summary(session.connection.competition())
-        if session.connection
-        else None,
+        "ciberrato": ciberrato_summary(competition),
     }
     if truth is not None:
         summary["shortest_return_cells"] = truth.shortest_return_length()
