@@ -155,6 +155,9 @@ def test_run_map_behaviours_plots_stop_and_reset(page, served: Served) -> None: 
     shot(page, "1-idle")
     assert page.text_content("#run-id") == str(served.controller.run_id)
     assert page.locator("#map-unknown line").count() > 0  # the blank map before any run
+    assert page.text_content("#map-frame") == "arena"  # told the start: the arena's cells
+    assert page.get_attribute("#map-svg", "viewBox") == "-0.35 -0.35 8.7 8.7"
+    assert page.is_hidden("#legend-known")
     page.evaluate(
         "() => { window.__active = new Set();"
         " const el = document.getElementById('active-behaviour');"
@@ -385,5 +388,95 @@ def test_competition_panel_and_the_profiles_sensors(browser, tmp_path: Path) -> 
         assert pg.text_content("#robot-name") == "four-eyed"
         assert pg.is_hidden("#competition")  # our own simulator scores nothing
         shot(pg, "8-four-sensors")
+        context.close()
+        assert errors == [], f"JavaScript errors on the page: {errors}"
+
+
+START_FRAME_MAZE = "8x8-tree-b"  # starts in its north-east corner (7, 7)
+
+
+def cell_boxes(pg) -> dict[str, dict[str, float]]:  # type: ignore[no-untyped-def]
+    """Every drawn cell's rectangle on the screen, by its frame coordinates "x,y"."""
+    return pg.eval_on_selector_all(
+        "#map-cells rect",
+        "els => Object.fromEntries(els.map(e => { const b = e.getBoundingClientRect();"
+        " return [e.dataset.cell, {x: b.x, y: b.y, w: b.width, h: b.height}]; }))",
+    )
+
+
+def test_a_start_frame_run_is_drawn_relative_to_the_start(browser, tmp_path: Path) -> None:  # type: ignore[no-untyped-def]
+    maze = load_builtin(START_FRAME_MAZE)
+    source = SimSource(maze, seed=4, mode="realtime", speed=SPEED, frame="start")
+    app = create_app(Controller(source), runs_dir=tmp_path)
+    with uvicorn_thread(app) as base:
+        context, pg, errors = open_page(browser, base)
+        pg.wait_for_selector("#run-state[data-state=idle]")
+        assert pg.text_content("#map-frame") == "map relative to the start"
+        assert pg.is_visible("#legend-known")
+        # Before any visit the 8 x 8 arena may lie anywhere around the start: 15 x 15 cells.
+        assert pg.get_attribute("#map-svg", "data-extent") == "-7,-7,7,7"
+        assert pg.text_content("#map-labels text") == "S"
+        assert list(cell_boxes(pg)) == ["0,0"]  # only the start is marked so far
+        # Where the robot is first drawn, and the start cell's rectangle at that moment.
+        pg.evaluate(
+            "() => { const robot = document.getElementById('robot');"
+            " new MutationObserver((_, obs) => {"
+            "  if (robot.getAttribute('visibility') !== 'visible') return;"
+            "  const b = robot.querySelector('circle').getBoundingClientRect();"
+            "  const s = document.querySelector('#map-cells rect[data-cell=\"0,0\"]')"
+            ".getBoundingClientRect();"
+            "  window.__first = {x: b.x + b.width / 2, y: b.y + b.height / 2,"
+            "   cx: Number(robot.dataset.x), cy: Number(robot.dataset.y),"
+            "   start: {x: s.x, y: s.y, w: s.width, h: s.height}};"
+            "  obs.disconnect(); }).observe(robot, {attributes: true}); }"
+        )
+        shot(pg, "9-start-frame-idle")
+        pg.click("#btn-start")
+        pg.wait_for_function("() => window.__first !== undefined")
+        first = pg.evaluate("() => window.__first")
+        assert 0 <= first["cx"] < 1 and 0 <= first["cy"] < 1  # the start cell, in cells
+        box = first["start"]
+        assert box["x"] < first["x"] < box["x"] + box["w"]  # and drawn inside its rectangle
+        assert box["y"] < first["y"] < box["y"] + box["h"]
+
+        # West and south of the start the cells are negative; once the robot has been two
+        # cells each way, the arena can no longer reach as far east or north.
+        pg.wait_for_function(
+            "() => [...document.querySelectorAll('#map-cells rect')].some(e => {"
+            " const [x, y] = e.dataset.cell.split(',').map(Number); return x <= -2; })"
+            " && [...document.querySelectorAll('#map-cells rect')].some(e =>"
+            " Number(e.dataset.cell.split(',')[1]) <= -2)",
+            timeout=60_000,
+        )
+        settle(pg)
+        boxes = cell_boxes(pg)
+        start = boxes["0,0"]
+        negative = [k for k in boxes if any(int(v) < 0 for v in k.split(","))]
+        assert len(negative) >= 3
+        for key, b in boxes.items():  # each cell one cell east per x and one cell up per y
+            x, y = (int(v) for v in key.split(","))
+            assert abs(b["x"] - (start["x"] + x * start["w"])) < 1.0, key
+            assert abs(b["y"] - (start["y"] - y * start["h"])) < 1.0, key
+        x0, y0, x1, y1 = (int(v) for v in pg.get_attribute("#map-svg", "data-extent").split(","))
+        assert (x0, y0) == (-7, -7) and x1 <= 5 and y1 <= 5  # narrowed by the visits
+        drawn = [tuple(int(v) for v in k.split(",")) for k in boxes]
+        assert all(x0 <= x <= x1 and y0 <= y <= y1 for x, y in drawn)  # nothing outside it
+        known = pg.get_attribute("#map-known-extent", "data-cells")
+        kx0, ky0, kx1, ky1 = (int(v) for v in known.split(","))
+        assert kx0 <= -2 and ky0 <= -2 and (kx1, ky1) == (0, 0)
+
+        # The true maze lies where its start is the map's: (7, 7) true is (0, 0) here, so its
+        # walls span x -7 … 1 and, in SVG rows counted down from the top row 8, 7 … 15.
+        pg.check("#toggle-truth")
+        lines = pg.eval_on_selector_all(
+            "#map-truth line",
+            "els => els.map(e => ['x1', 'y1', 'x2', 'y2'].map(a => Number(e.getAttribute(a))))",
+        )
+        xs = [v for line in lines for v in (line[0], line[2])]
+        ys = [v for line in lines for v in (line[1], line[3])]
+        assert (min(xs), max(xs), min(ys), max(ys)) == (-7, 1, 7, 15)
+        shot(pg, "10-start-frame-running")
+        pg.click("#btn-estop")
+        pg.wait_for_selector("#run-state[data-state=estopped]")
         context.close()
         assert errors == [], f"JavaScript errors on the page: {errors}"

@@ -98,3 +98,83 @@ async def test_the_dashboard_merges_the_deltas_like_the_server() -> None:
     from_py = merged(messages)
     assert from_py is not None and from_js is not None
     assert from_js["map"] == from_py["map"] and from_js["visited"] == from_py["visited"]
+
+
+def run_js(script: str, data: object) -> Any:
+    """``script`` reads JSON ``data`` from stdin as ``data`` and prints its answer as JSON."""
+    result = subprocess.run(
+        ["node", "--input-type=module", "-e", script],
+        input=json.dumps(data),
+        capture_output=True,
+        text=True,
+        timeout=60,
+        check=True,
+    )
+    return json.loads(result.stdout)
+
+
+def js_import(names: str, module: str) -> str:
+    return f"import {{ {names} }} from {json.dumps((STATIC / module).as_uri())};\n"
+
+
+READ_STDIN = (
+    "let raw = '';\n"
+    "process.stdin.on('data', (c) => { raw += c; });\n"
+    "process.stdin.on('end', () => { const data = JSON.parse(raw); main(data); });\n"
+)
+
+
+@pytest.mark.skipif(shutil.which("node") is None, reason="needs node to run the dashboard JS")
+async def test_the_dashboard_merges_a_start_frame_run_and_knows_where_the_arena_can_be() -> None:
+    # 8x8-tree-b starts in its north-east corner: every cell the robot visits is west or
+    # south of the start, at negative coordinates of the start frame.  After 20 s the
+    # visits have not yet pinned where the 8 x 8 arena lies.
+    maze = load_builtin("8x8-tree-b")
+    source = SimSource(maze, seed=2, frame="start")
+    *messages, final = await map_messages(source, sim_time_s=20.0)
+    rest = final["final"]
+    assert rest["frame"] == "start" and rest["origin"] != [0, 0]
+    (px0, py0), (px1, py1) = rest["possible"]
+    assert (px1 - px0 + 1, py1 - py0 + 1) != (8, 8)
+    script = (
+        js_import("mergeMap, fromRest", "mapdelta.js")
+        + js_import("possibleOf", "mapframe.js")
+        + "function main({ messages, rest }) {\n"
+        "  let held = null;\n"
+        "  for (const m of messages) { held = mergeMap(held, m); if (!held) break; }\n"
+        "  const last = messages[messages.length - 1];\n"
+        "  const repaired = fromRest(rest, { ...last, full: false }, held);\n"
+        "  const possible = held && possibleOf(held.map, held.visited);\n"
+        "  const repairedPossible = possibleOf(repaired.map, []);\n"
+        "  console.log(JSON.stringify({ held, possible, repaired, repairedPossible }));\n"
+        "}\n" + READ_STDIN
+    )
+    out = run_js(script, {"messages": messages, "rest": rest})
+    from_py = merged(messages)
+    assert from_py is not None and out["held"] is not None
+    assert out["held"]["map"] == from_py["map"] and out["held"]["visited"] == from_py["visited"]
+    # what the arena can still cover, worked out from the visits as the agent's map does
+    assert out["possible"] == rest["possible"]
+    visited = out["held"]["visited"]
+    assert min(x for x, _ in visited) < 0 and min(y for _, y in visited) < 0
+
+    # A tab that lost a delta fetches the REST map (only the known extent) and lays it into
+    # the whole grid again, so later deltas apply; the known cells are the agent's.
+    w, h = rest["extent"]
+    repaired = out["repaired"]["map"]
+    assert repaired["origin"] == [1 - w, 1 - h]
+    assert (repaired["width"], repaired["height"]) == (2 * w - 1, 2 * h - 1)
+    live = {(c["x"], c["y"]): c for c in from_py["map"]["cells"]}
+    sealed = 0
+    known = {(c["x"], c["y"]): c for c in rest["cells"]}
+    for cell in repaired["cells"]:
+        key = (cell["x"], cell["y"])
+        if key in known:
+            assert cell == known[key] == live[key]
+        elif px0 <= key[0] <= px1 and py0 <= key[1] <= py1:  # drawn: unknown, but the
+            assert cell["state"] == "undefined"  # arena's known limits stay walls
+            walls = {side for side in "NESW" if cell[side] == "occupied"}
+            assert walls <= {side for side in "NESW" if live[key][side] == "occupied"}, key
+            sealed += len(walls)
+    assert sealed > 0
+    assert out["repairedPossible"] == rest["possible"]

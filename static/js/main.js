@@ -56,13 +56,31 @@ function newRun(runId) {
   clearSummary();
   showCompetition(null);
   ui.latest = { arbiter: null, sensors: null, motors: null, map: null };
-  if (ui.arena) mapView.setArena(ui.arena);
+  if (ui.arena) { mapView.setArena(ui.arena); showFrame(); }
+}
+
+// Which frame the map is drawn in: relative to the start cell, or the arena's own cells.
+function showFrame() {
+  const view = mapView.view;
+  if (!view) return;
+  const node = $("map-frame");
+  node.dataset.frame = view.frame;
+  $("legend-known").hidden = view.frame !== "start";
+  if (view.frame === "start") {
+    const [w, h] = view.extent;
+    node.textContent = "map relative to the start";
+    node.title = `cells relative to the start cell S (0, 0); the ${w} × ${h} arena can still lie `
+      + `within x ${view.x0}…${view.x1}, y ${view.y0}…${view.y1}`;
+  } else {
+    node.textContent = "arena";
+    node.title = "the arena's own cells, (0, 0) south-west";
+  }
 }
 
 function setArena(source) {
   if (!source || !source.arena) return;
   const a = source.arena;
-  ui.arena = { width: a.width, height: a.height, start: a.start, targets: [] };
+  ui.arena = { width: a.width, height: a.height, start: a.start, targets: [], frame: a.frame, extent: a.extent };
   $("truth-toggle-label").hidden = source.kind !== "sim";
 }
 
@@ -79,7 +97,7 @@ async function refreshState() {
     const snap = await request("GET", "/api/state");
     setArena(snap.source);
     if (snap.run_id !== ui.runId) newRun(snap.run_id);
-    else if (!ui.latest.map && ui.arena) mapView.setArena(ui.arena);
+    else if (!ui.latest.map && ui.arena) { mapView.setArena(ui.arena); showFrame(); }
     setState(snap.state, snap.run_id, snap.error);
     applySnapshot(snap);
     if (snap.link) showLink(snap.link);
@@ -96,7 +114,7 @@ function onMessage(msg) {
       const snap = msg.snapshot || {};
       setArena(snap.source);
       if (snap.run_id !== ui.runId) newRun(snap.run_id);
-      else if (!ui.latest.map && ui.arena) mapView.setArena(ui.arena);
+      else if (!ui.latest.map && ui.arena) { mapView.setArena(ui.arena); showFrame(); }
       setState(snap.state, snap.run_id, snap.error);
       applySnapshot(snap);
       showRecording(msg.recording, msg.recording_error);
@@ -183,6 +201,7 @@ function render() {
   if (map && ui.mapDirty) {
     ui.mapDirty = false;
     mapView.setMap(map);
+    showFrame();
     if (!$("ascii-map").hidden && performance.now() - ui.asciiAt > 500) refreshAscii();
   }
   if (arbiter && arbiter !== ui.drawnArbiter) {

@@ -1,6 +1,11 @@
 // The live map, drawn in the browser from the JSON map (walls) and arbiter poses (robot),
 // so the robot marker can move at stream rate without re-rendering the maze.
-// SVG user units are cells; world y points north, SVG y points down: svgY = height - y.
+// SVG user units are cells of the map's frame (mapframe.js); world y points north, SVG y
+// points down: svgX = x, svgY = top - y, top the row above the northmost cell the map can
+// reach (the arena frame's height). A start-frame map draws what the arena can still cover,
+// its cells at negative coordinates where they lie west or south of the start.
+
+import { extentOf, knownOf, possibleOf, startGrid, topOf } from "./mapframe.js";
 
 const NS = "http://www.w3.org/2000/svg";
 const MARGIN = 0.35;
@@ -13,16 +18,16 @@ function el(name, attrs = {}, parent = null) {
   return node;
 }
 
-function edgeLines(width, height, cells, wanted) {
-  // Each edge once: north and east of every cell, plus the south and west boundary.
+function edgeLines(top, x0, y0, cells, wanted) {
+  // Each edge once: north and east of every cell, plus the south and west edge (x0, y0).
   const out = [];
   for (const c of cells) {
     const sides = ["N", "E"];
-    if (c.y === 0) sides.push("S");
-    if (c.x === 0) sides.push("W");
+    if (c.y === y0) sides.push("S");
+    if (c.x === x0) sides.push("W");
     for (const s of sides) {
       if (!wanted(c[s])) continue;
-      const x = c.x, y = height - c.y; // svg coords of the cell's south-west corner
+      const x = c.x, y = top - c.y; // svg coords of the cell's south-west corner
       if (s === "N") out.push([x, y - 1, x + 1, y - 1]);
       else if (s === "S") out.push([x, y, x + 1, y]);
       else if (s === "E") out.push([x + 1, y - 1, x + 1, y]);
@@ -35,10 +40,10 @@ function edgeLines(width, height, cells, wanted) {
 export class MapView {
   constructor(svg) {
     this.svg = svg;
-    this.width = 0;
-    this.height = 0;
+    // What is drawn: the frame, the cells shown (x0, y0)…(x1, y1) and the SVG's top row.
+    this.view = null;
     this.layers = {};
-    for (const name of ["cells", "truth", "grid", "unknown", "walls", "labels", "path", "ghost", "robot"]) {
+    for (const name of ["cells", "truth", "grid", "unknown", "walls", "labels", "known", "path", "ghost", "robot"]) {
       this.layers[name] = el("g", { class: `m-${name}`, id: `map-${name}`, "data-testid": `map-${name}` }, svg);
     }
     this.robot = el("g", { id: "robot", class: "m-robot", "data-testid": "robot", visibility: "hidden" }, this.layers.robot);
@@ -50,37 +55,53 @@ export class MapView {
     this.showTruth = false;
   }
 
-  resize(width, height) {
-    if (width === this.width && height === this.height) return;
-    this.width = width;
-    this.height = height;
-    this.svg.setAttribute("viewBox", `${-MARGIN} ${-MARGIN} ${width + 2 * MARGIN} ${height + 2 * MARGIN}`);
+  get frame() { return this.view ? this.view.frame : null; }
+
+  setView(view) {
+    const old = this.view;
+    this.view = view;
+    const { x0, y0, x1, y1, top } = view;
+    this.svg.dataset.frame = view.frame;
+    this.svg.dataset.extent = `${x0},${y0},${x1},${y1}`;
+    if (old && old.x0 === x0 && old.y0 === y0 && old.x1 === x1 && old.y1 === y1 && old.top === top && old.frame === view.frame) return;
+    const w = x1 - x0 + 1, h = y1 - y0 + 1;
+    this.svg.setAttribute("viewBox", `${x0 - MARGIN} ${top - y1 - 1 - MARGIN} ${w + 2 * MARGIN} ${h + 2 * MARGIN}`);
     this.drawTruth();
   }
 
   clearLayer(name) { this.layers[name].replaceChildren(); }
 
+  // Nothing known yet: every inner edge undefined, the outer boundary drawn as unknown too.
+  // arena: the source's arena (width, height, start; frame and extent in the start frame).
   setArena(arena) {
-    // Nothing known yet: every inner edge undefined, the outer boundary drawn as unknown too.
+    const start = arena.frame === "start";
+    const grid = start ? startGrid(arena.extent) : { origin: [0, 0], width: arena.width, height: arena.height };
+    const [ox, oy] = grid.origin;
     const cells = [];
-    for (let y = 0; y < arena.height; y++) {
-      for (let x = 0; x < arena.width; x++) cells.push({ x, y, state: "undefined", N: "undefined", E: "undefined", S: "undefined", W: "undefined" });
+    for (let y = oy; y < oy + grid.height; y++) {
+      for (let x = ox; x < ox + grid.width; x++) cells.push({ x, y, state: "undefined", N: "undefined", E: "undefined", S: "undefined", W: "undefined" });
     }
-    this.setMap({ map: { width: arena.width, height: arena.height, start: arena.start, targets: arena.targets || [], cells }, path: [], visited: [] });
+    const map = { ...grid, frame: start ? "start" : "arena", start: start ? [0, 0] : arena.start, targets: arena.targets || [], cells };
+    if (start) map.extent = arena.extent;
+    this.setMap({ map, path: [], visited: [] });
     this.robot.setAttribute("visibility", "hidden");
     this.ghost.setAttribute("visibility", "hidden");
   }
 
   setMap(message) {
     const map = message.map;
-    this.resize(map.width, map.height);
-    const H = map.height;
+    const frame = map.frame === "start" ? "start" : "arena";
+    const [[x0, y0], [x1, y1]] = possibleOf(map, message.visited);
+    const top = topOf(map);
+    this.setView({ frame, x0, y0, x1, y1, top, extent: extentOf(map) });
+    const shown = (c) => c.x >= x0 && c.x <= x1 && c.y >= y0 && c.y <= y1;
+    const cellsShown = frame === "start" ? map.cells.filter(shown) : map.cells;
     const visited = new Set((message.visited || []).map(([x, y]) => `${x},${y}`));
     const targets = new Set((map.targets || []).map(([x, y]) => `${x},${y}`));
     const start = map.start ? `${map.start[0]},${map.start[1]}` : null;
     this.clearLayer("cells");
     this.clearLayer("labels");
-    for (const c of map.cells) {
+    for (const c of cellsShown) {
       const key = `${c.x},${c.y}`;
       let fill = null;
       if (key === start) fill = "#cfe3ff";
@@ -88,21 +109,30 @@ export class MapView {
       else if (visited.has(key)) fill = "#e3f1de";
       else if (c.state === "free") fill = "#f4f8f2";
       else if (c.state === "occupied") fill = "#d9dde3";
-      if (fill) el("rect", { class: "m-cell", x: c.x, y: H - c.y - 1, width: 1, height: 1, fill, "data-cell": key }, this.layers.cells);
-      if (key === start) el("text", { class: "m-label", x: c.x + 0.5, y: H - c.y - 0.5 }, this.layers.labels).textContent = "S";
-      else if (targets.has(key)) el("text", { class: "m-label", x: c.x + 0.5, y: H - c.y - 0.5 }, this.layers.labels).textContent = "T";
+      if (fill) el("rect", { class: "m-cell", x: c.x, y: top - c.y - 1, width: 1, height: 1, fill, "data-cell": key }, this.layers.cells);
+      if (key === start) el("text", { class: "m-label", x: c.x + 0.5, y: top - c.y - 0.5 }, this.layers.labels).textContent = "S";
+      else if (targets.has(key)) el("text", { class: "m-label", x: c.x + 0.5, y: top - c.y - 0.5 }, this.layers.labels).textContent = "T";
     }
-    this.drawLines("grid", edgeLines(map.width, H, map.cells, () => true));
-    this.drawLines("unknown", edgeLines(map.width, H, map.cells, (s) => s === "undefined"));
-    this.drawLines("walls", edgeLines(map.width, H, map.cells, (s) => s === "occupied"));
+    this.drawLines("grid", edgeLines(top, x0, y0, cellsShown, () => true));
+    this.drawLines("unknown", edgeLines(top, x0, y0, cellsShown, (s) => s === "undefined"));
+    this.drawLines("walls", edgeLines(top, x0, y0, cellsShown, (s) => s === "occupied"));
+    this.drawKnown(frame, message.visited, top);
     this.svg.dataset.walls = this.layers.walls.childElementCount;
     this.svg.dataset.version = message.version ?? "";
     this.clearLayer("path");
     const path = message.path || [];
     if (path.length > 1) {
-      const pts = path.map(([x, y]) => `${x + 0.5},${H - y - 0.5}`).join(" ");
+      const pts = path.map(([x, y]) => `${x + 0.5},${top - y - 0.5}`).join(" ");
       el("polyline", { id: "map-path-line", class: "m-path", points: pts, "data-testid": "map-path-line" }, this.layers.path);
     }
+  }
+
+  // In the start frame, the visited cells' bounding box: what is known of where the arena is.
+  drawKnown(frame, visited, top) {
+    this.clearLayer("known");
+    if (frame !== "start") return;
+    const [[x0, y0], [x1, y1]] = knownOf(visited);
+    el("rect", { id: "map-known-extent", x: x0, y: top - y1 - 1, width: x1 - x0 + 1, height: y1 - y0 + 1, "data-cells": `${x0},${y0},${x1},${y1}` }, this.layers.known);
   }
 
   drawLines(layer, lines) {
@@ -116,15 +146,26 @@ export class MapView {
 
   setShowTruth(show) { this.showTruth = show; this.drawTruth(); }
 
+  // The true maze is in its own cells, (0, 0) south-west; in the start frame its start is
+  // the map's (0, 0), so it is drawn shifted by its start.
   drawTruth() {
     this.clearLayer("truth");
     this.layers.truth.setAttribute("data-shown", String(Boolean(this.showTruth && this.truth)));
-    if (!this.showTruth || !this.truth || this.truth.width !== this.width || this.truth.height !== this.height) return;
-    this.drawLines("truth", edgeLines(this.truth.width, this.truth.height, this.truth.cells, (s) => s === "occupied"));
+    const view = this.view, maze = this.truth;
+    if (!this.showTruth || !maze || !view) return;
+    const [w, h] = view.extent;
+    if (maze.width !== w || maze.height !== h) return;
+    if (view.frame !== "start") {
+      this.drawLines("truth", edgeLines(view.top, 0, 0, maze.cells, (s) => s === "occupied"));
+      return;
+    }
+    const [sx, sy] = maze.start;
+    const cells = maze.cells.map((c) => ({ ...c, x: c.x - sx, y: c.y - sy }));
+    this.drawLines("truth", edgeLines(view.top, -sx, -sy, cells, (s) => s === "occupied"));
   }
 
   place(node, pose, cellM) {
-    const x = pose.x / cellM, y = this.height - pose.y / cellM;
+    const x = pose.x / cellM, y = this.view.top - pose.y / cellM;
     const deg = -pose.theta * 180 / Math.PI;
     node.setAttribute("transform", `translate(${x.toFixed(3)} ${y.toFixed(3)}) rotate(${deg.toFixed(1)})`);
     node.setAttribute("visibility", "visible");
@@ -134,7 +175,7 @@ export class MapView {
   }
 
   setPose(pose, cellM, truePose) {
-    if (!pose || !this.width) return;
+    if (!pose || !this.view) return;
     const r = ROBOT_RADIUS_M / cellM;
     this.robot.firstChild.setAttribute("r", r.toFixed(3));
     this.place(this.robot, pose, cellM);
