@@ -91,6 +91,13 @@ def agent_config(profile: str, base: object) -> object:
     from pydantic import BaseModel
 
     assert isinstance(base, BaseModel)
+
+    def tuned(section: BaseModel, **values: float) -> BaseModel:
+        """``values`` where the user kept the default (their own settings win)."""
+        defaults = type(section)()
+        keep = {k: v for k, v in values.items() if getattr(section, k) == getattr(defaults, k)}
+        return section.model_copy(update=keep)
+
     if profile not in PROFILES:
         raise ValueError(f"unknown robot profile {profile!r}; known: {', '.join(PROFILES)}")
     robot = PROFILES[profile]()
@@ -99,13 +106,24 @@ def agent_config(profile: str, base: object) -> object:
     cfg = base
     # Side sensors at ±90° read the side walls 9 cm off at a cell centre: the reflex
     # must not take that for a crash, and the stopped look's thresholds sit lower.
-    behaviours = cfg.behaviours.model_copy(  # type: ignore[attr-defined]
-        update={"avoid_front_cm": 3.0, "avoid_side_cm": 2.5, "avoid_release_cm": 1.0}
+    behaviours = tuned(
+        cfg.behaviours,  # type: ignore[attr-defined]
+        avoid_front_cm=3.0,
+        avoid_side_cm=2.5,
+        avoid_release_cm=1.0,
     )
-    survey = cfg.survey.model_copy(  # type: ignore[attr-defined]
-        update={"front_wall_cm": 20.0, "front_free_cm": 28.0}
-    )
+    survey = tuned(cfg.survey, front_wall_cm=20.0, front_free_cm=28.0)  # type: ignore[attr-defined]
+    # Corridors are 40.5 cm between faces for a 22.5 cm robot (MR32: 43 for 20): 9 cm a
+    # side.  Slower corners and straights keep the arcs inside that (0 collisions on our
+    # own labs, against 5 a run at the MR32's speeds).
+    motion = tuned(cfg.motion, corner_speed=40.0, cruise=75.0)  # type: ignore[attr-defined]
     ir = IRModelConfig(min_range_cm=1.0, max_range_cm=80.0)
     return base.model_copy(
-        update={"robot": robot, "ir": ir, "behaviours": behaviours, "survey": survey}
+        update={
+            "robot": robot,
+            "ir": ir,
+            "behaviours": behaviours,
+            "survey": survey,
+            "motion": motion,
+        }
     )

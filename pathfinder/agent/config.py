@@ -199,6 +199,13 @@ class SurveyConfig(ConfigModel):
     min_incidence: float = Field(
         0.3, gt=0, le=1, description="rays more grazing than this (cosine to the wall) are not used"
     )
+    cone_margin_m: float = Field(
+        0.1,
+        ge=0,
+        le=0.2,
+        description="a wide beam's cone must meet a side this far from its grid corners: "
+        "the post's half-width, the pose's error and a margin (a post in the cone reads short)",
+    )
     min_samples: int = Field(
         3, ge=1, description="votes needed for a moving look's verdict", le=100
     )

@@ -83,12 +83,17 @@ class Surveyor:
         self.sensors = {s.name: s for s in sensors}
         self._radians = {s.name: (s, math.radians(s.angle_deg)) for s in sensors}
         index = {s.name: i for i, s in enumerate(sensors)}
-        narrow = {s.name for s in sensors if s.beam_half_angle_deg <= config.max_beam_deg}
+        # A wide beam reads the nearest thing in its cone: its looks are predicted over
+        # the cone (half-width in radians), a narrow one's along its axis.
+        self._cone = {
+            s.name: math.radians(s.beam_half_angle_deg)
+            for s in sensors
+            if s.beam_half_angle_deg > config.max_beam_deg
+        }
         # Moving looks: the side sensors read the side walls, the front one the far wall.
         self._moving = tuple(
             (name, turn, kind, index[name])
             for name, turn, kind in (("left", 1, SIDE), ("right", -1, SIDE), ("front", 0, APPROACH))
-            if name in narrow
         )
         # Stopped looks: every sensor mounted along a grid direction (the front one at
         # least; a robot with side and back sensors sees its whole cell at once).
@@ -151,6 +156,9 @@ class Surveyor:
         angle = pose.theta + (
             known[1] if known is not None and known[0] is sensor else math.radians(sensor.angle_deg)
         )
+        cone = self._cone.get(sensor.name)
+        if cone is not None:
+            return self._predict_cone(pose, sensor, angle, cone, cell, side)
         dx, dy = math.cos(angle), math.sin(angle)
         sx = pose.x + sensor.radius_m * dx
         sy = pose.y + sensor.radius_m * dy
@@ -182,6 +190,68 @@ class Surveyor:
         lo_cm, hi_cm = self.range_cm
         wall_cm = t_wall * 100.0
         open_cm = min(t_exit * 100.0, hi_cm)
+        if wall_cm < lo_cm + cfg.wall_tolerance_cm or open_cm - wall_cm < cfg.min_separation_cm:
+            return None
+        return Prediction(wall_cm, open_cm)
+
+    def _predict_cone(
+        self,
+        pose: Pose,
+        sensor: IRSensorConfig,
+        axis: float,
+        cone: float,
+        cell: Cell,
+        side: Heading,
+    ) -> Prediction | None:
+        """``predict`` for a wide beam: what the nearest point in its cone should read.
+
+        The look is taken only when the whole cone meets the side between its
+        posts (a post inside the cone would be the nearest thing it sees).  A
+        wall then reads as the face's perpendicular distance if that direction
+        lies inside the cone, else as the nearer cone edge; an open side at
+        least as the nearest point where the cone leaves the neighbour cell.
+        """
+        cfg = self.config
+        c = self.cell_m
+        sx = pose.x + sensor.radius_m * math.cos(axis)
+        sy = pose.y + sensor.radius_m * math.sin(axis)
+        x0, y0 = cell[0] * c, cell[1] * c
+        vertical = side in (Heading.E, Heading.W)
+        if vertical:
+            line = x0 + c if side is Heading.E else x0
+            normal = 1.0 if side is Heading.E else -1.0
+            pos, span_lo, other = sx, y0, sy
+        else:
+            line = y0 + c if side is Heading.N else y0
+            normal = 1.0 if side is Heading.N else -1.0
+            pos, span_lo, other = sy, x0, sx
+        face = line - normal * self.half_t
+        perpendicular = (face - pos) * normal
+        if perpendicular <= 0:
+            return None
+        nx0, ny0 = x0 + side.dx * c, y0 + side.dy * c
+        walls: list[float] = []
+        opens: list[float] = []
+        centre_towards = 0.0
+        for offset in (-cone, 0.0, cone):
+            a = axis + offset
+            dx, dy = math.cos(a), math.sin(a)
+            step, other_step = (dx, dy) if vertical else (dy, dx)
+            towards = step * normal
+            if offset == 0.0:
+                centre_towards = towards
+            if towards < cfg.min_incidence:
+                return None  # part of the cone misses this side
+            t_wall = (face - pos) / step
+            hit = other + other_step * t_wall - span_lo
+            if not cfg.cone_margin_m <= hit <= c - cfg.cone_margin_m:
+                return None  # a post inside the cone: it, not the wall, would be read
+            walls.append(t_wall)
+            opens.append(_exit_distance(sx, sy, dx, dy, nx0, ny0, c) - self.half_t)
+        wall_m = perpendicular if centre_towards >= math.cos(cone) else min(walls)
+        lo_cm, hi_cm = self.range_cm
+        wall_cm = wall_m * 100.0
+        open_cm = min(min(opens) * 100.0, hi_cm)
         if wall_cm < lo_cm + cfg.wall_tolerance_cm or open_cm - wall_cm < cfg.min_separation_cm:
             return None
         return Prediction(wall_cm, open_cm)

@@ -486,8 +486,11 @@ class Emulator:
         """Cycle until cancelled."""
         if self.config.lockstep:
             while True:
+                # asyncio.timeout, not wait_for: on 3.11 wait_for can swallow a cancel that
+                # arrives as the wait completes, and the emulator would never stop.
                 with contextlib.suppress(TimeoutError):
-                    await asyncio.wait_for(self._wake.wait(), self.config.lockstep_idle_s)
+                    async with asyncio.timeout(self.config.lockstep_idle_s):
+                        await self._wake.wait()
                 self._wake.clear()
                 if self.robots or self.viewers:
                     self.step()

@@ -1,0 +1,81 @@
+"""The agent driving the CiberRato robot: whole runs on our emulator, and the parts they need."""
+
+from __future__ import annotations
+
+import math
+import random
+
+import pytest
+from ciberrato_runs import run_on_emulator
+
+from pathfinder.agent.config import DeadReckoningConfig
+from pathfinder.agent.dead_reckoning import DeadReckoner
+from pathfinder.ciberrato.physics import Body, motor_output, next_pose
+from pathfinder.maze.files import resolve_maze
+from pathfinder.maze.generate import generate_maze
+from pathfinder.profiles import CIBERRATO_UNIT_M, ciberrato
+
+LAB = "lab-8x8.xml"
+
+
+def _lab_14x7(seed: int):
+    return generate_maze(
+        14, 7, seed=seed, loop_fraction=0.05, start=(2, 3), target=(12, 3), name=f"lab-{seed}"
+    )
+
+
+def _check_competition_run(run, shortest: int) -> None:
+    s = run.summary
+    assert s["outcome"] == "home", s["outcome"]
+    assert s["frame"] == "start"
+    assert s["return_path"][-1] == [0, 0]
+    assert s["return_cells"] == shortest  # home by the true shortest route
+    assert s["proof"] in ("complete", "not needed")
+    c = s["ciberrato"]
+    assert c["collisions"] <= 1
+    sent = run.connection.leds_sent
+    # the visit, then the return started on the target a later cycle, then home
+    assert sent["visiting"] is not None and sent["returning"] is not None
+    assert sent["visiting"] < sent["returning"] < sent["end"]
+    assert c["score"] <= 2 * c["collisions"] + 1  # 200 − visit − return + what is left
+    assert c["cycles"] < c["sim_time"]
+    assert run.dead_reckoning_error_m < 0.1
+
+
+@pytest.mark.slow
+async def test_a_run_on_the_built_in_lab_finds_the_target_and_comes_home_shortest() -> None:
+    maze = resolve_maze(LAB, None, require_target=True)
+    run = await run_on_emulator(maze, seed=1)
+    _check_competition_run(run, maze.shortest_return_length())
+
+
+@pytest.mark.slow
+async def test_a_run_on_a_14x7_lab_of_our_own() -> None:
+    maze = _lab_14x7(5)
+    run = await run_on_emulator(maze, seed=2)
+    _check_competition_run(run, maze.shortest_return_length())
+
+
+def test_dead_reckoning_follows_the_simulators_motor_model_exactly_without_noise() -> None:
+    """The reckoner's pose is the emulator's true pose when nothing is noisy."""
+    robot = ciberrato()
+    body = Body(x=5.0, y=7.0, theta=0.3)
+    reckoner = DeadReckoner(robot, DeadReckoningConfig(), heading=0.0)
+    reckoner.advance(0.3, False)  # the first compass reading sets the heading
+    rng = random.Random(4)
+    for _ in range(400):
+        left, right = rng.uniform(-100, 100), rng.uniform(-100, 100)
+        reckoner.commanded(left, right)
+        body.in_left, body.in_right = left * 0.0015, right * 0.0015
+        body.out_left = motor_output(body.in_left, body.out_left, 1.0)
+        body.out_right = motor_output(body.in_right, body.out_right, 1.0)
+        body.x, body.y, body.theta = next_pose(body)
+        pose = reckoner.advance(body.theta, False)
+        assert math.isclose(pose.theta, math.remainder(body.theta, math.tau), abs_tol=1e-9)
+    # the frame starts at the start pose, +x along the compass's 0
+    assert (
+        math.hypot(
+            pose.x - (body.x - 5.0) * CIBERRATO_UNIT_M, pose.y - (body.y - 7.0) * CIBERRATO_UNIT_M
+        )
+        < 1e-9
+    )
