@@ -8,7 +8,9 @@ folder) and this tree side by side, interleaved round by round, and prints
 medians: µs per control cycle of each stage, the in-process speed factor
 (robot time / wall time of the run) with asyncio and uvloop, the
 whole-process one (robot time / wall time of the ``pathfinder run``
-process) and the start-up time.  Stage times come from a separate,
+process, byte code cached as in an installed copy), the overhead that
+process adds around the run (start-up and shut-down) and the start-up time
+alone (``pathfinder run --help``).  Stage times come from a separate,
 instrumented run (wrappers around each stage's function; the event-loop
 share is wall time outside every callback), so they add up to more than the
 plain run's total.  Every figure comes from this one run, on the machine
@@ -46,10 +48,13 @@ from pathfinder.types import EdgeState, Heading
 REPO = Path(__file__).resolve().parent.parent
 BASELINE = "12a2bae"  # main before the headless speed-ups (issue 12)
 PROBE_MAZE = "8x8-loops-a"
-# "agent step" is the whole Agent.step, so it includes the localiser and arbiter rows
+# "agent step" is the whole Agent.step, so it includes the localiser and arbiter rows;
+# "sensor frame" (the simulator's SENSORS record) includes the ray casts
 STAGES = (
     "world advance",
     "ray casts",
+    "sensor frame",
+    "observation",
     "filter",
     "localiser",
     "arbiter",
@@ -209,9 +214,21 @@ def _probe(tree: Path, what: str, loop: str = "asyncio") -> dict[str, float]:
     return json.loads(out.splitlines()[-1])
 
 
+# Whole-process figures are what an installed copy costs, which has its modules'
+# byte code cached: the processes write it here (never into the trees), even where
+# the environment says PYTHONDONTWRITEBYTECODE (it would add ≈ 50 ms of compiling).
+_PYCACHE = Path(tempfile.gettempdir()) / "pf-bench-pycache"
+
+
 def _process(tree: Path, args: list[str], loop: str) -> tuple[float, str]:
     """Wall time of one ``pathfinder`` process on ``tree`` and what it printed."""
-    env = {**os.environ, "PYTHONPATH": str(tree), "PATHFINDER_EVENT_LOOP": loop}
+    env = {
+        **os.environ,
+        "PYTHONPATH": str(tree),
+        "PATHFINDER_EVENT_LOOP": loop,
+        "PYTHONPYCACHEPREFIX": str(_PYCACHE),
+    }
+    env.pop("PYTHONDONTWRITEBYTECODE", None)
     started = time.perf_counter()
     out = subprocess.run(
         [sys.executable, "-m", "pathfinder", *args],
@@ -246,6 +263,8 @@ def before_after(ref: str, rounds: int) -> None:
         f"medians of {rounds} interleaved rounds"
     )
     samples: dict[str, dict[str, list[float]]] = {k: {} for k in trees}
+    for tree in trees.values():
+        _process(tree, ["run", "--help"], "auto")  # byte code cached before the first timing
     for _ in range(rounds):
         for label, tree in trees.items():
             got: dict[str, float] = {}

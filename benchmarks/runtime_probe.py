@@ -11,6 +11,7 @@ outside every callback; ``speed`` is a plain run.
 from __future__ import annotations
 
 import asyncio
+import importlib
 import json
 import sys
 import time
@@ -26,12 +27,16 @@ from pathfinder.maze.files import load_builtin
 from pathfinder.runtime.headless import headless_run
 from pathfinder.runtime.run_config import RunConfig
 from pathfinder.runtime.source import SimSource
+from pathfinder.sim.robot import SimRobot
 from pathfinder.sim.sensors import IRSensors
 from pathfinder.sim.world import World
 
 
-def _timed(cls: type, name: str, stage: str, acc: dict[str, float]) -> None:
-    inner: Callable[..., Any] = getattr(cls, name)
+def _timed(cls: type | None, name: str, stage: str, acc: dict[str, float]) -> None:
+    """Time ``cls.name`` as ``stage``; a stage the tree does not have is left out."""
+    inner: Callable[..., Any] | None = getattr(cls, name, None)
+    if inner is None:
+        return
     clock = time.perf_counter
     acc.setdefault(stage, 0.0)
 
@@ -54,10 +59,20 @@ def _run(maze: str, loop: str) -> dict[str, Any]:
     return asyncio.run(coro)
 
 
+def _class(module: str, name: str) -> type | None:
+    """A class only newer trees have, or None."""
+    try:
+        return getattr(importlib.import_module(module), name, None)
+    except ImportError:
+        return None
+
+
 def stages(maze: str) -> dict[str, float]:
     acc: dict[str, float] = {}
     _timed(World, "advance", "world advance", acc)
     _timed(IRSensors, "distances", "ray casts", acc)
+    _timed(SimRobot, "frame", "sensor frame", acc)  # the ray casts, noise and the record
+    _timed(_class("pathfinder.mr32", "MR32Observer"), "__call__", "observation", acc)
     _timed(SensorFilter, "update", "filter", acc)
     _timed(Localiser, "correct", "localiser", acc)
     _timed(Localiser, "predict", "localiser", acc)

@@ -1,5 +1,5 @@
 import sys
 
-from pathfinder.cli import main
+from pathfinder.cli import entry
 
-sys.exit(main())
+sys.exit(entry())

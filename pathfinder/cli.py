@@ -7,6 +7,7 @@ and a one-line message, never a traceback: users run this beside an arena.
 from __future__ import annotations
 
 import argparse
+import gc
 import sys
 from collections.abc import Sequence
 
@@ -58,5 +59,20 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 130
 
 
+def entry() -> int:
+    """``main`` for a process of its own: the console script and ``python -m pathfinder``.
+
+    The process ends right after, and the interpreter's last garbage collection
+    would walk every object still alive (pydantic's schemas, numpy: ≈ 40 ms of
+    a short run's shut-down).  Frozen objects are skipped by it; streams are
+    still flushed and atexit handlers still run.  Not in ``main``, which tests
+    call many times in one process.
+    """
+    try:
+        return main()
+    finally:
+        gc.freeze()
+
+
 if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())
+    sys.exit(entry())

@@ -75,6 +75,7 @@ link's message and the simulator's readings are built from it."""
 ADC_VALUES = 1024  # the IR sensors' 10-bit ADC
 GROUND_BITS = 5  # line sensors, left to right
 _IR_FIELD = {"left": "ir_left", "front": "ir_front", "right": "ir_right"}
+_USUAL_ORDER = ("ir_left", "ir_front", "ir_right")
 
 
 def adc_to_cm(adc: float, ir: IRModelConfig, hi: float) -> float:
@@ -121,8 +122,14 @@ class MR32Observer:
     def __call__(self, frame: SensorFrame) -> Observation:
         m = self._m
         fields = self._fields
-        if fields == ("ir_left", "ir_front", "ir_right"):  # the usual order: no getattr per cycle
-            ranges = (m(frame.ir_left), m(frame.ir_front), m(frame.ir_right))
+        if fields == _USUAL_ORDER:  # no getattr per cycle, and the table inlined
+            table = self._m_of_adc
+            a, b, c = frame.ir_left, frame.ir_front, frame.ir_right
+            ranges = (
+                table[a] if a.__class__ is int and 0 <= a < ADC_VALUES else m(a),
+                table[b] if b.__class__ is int and 0 <= b < ADC_VALUES else m(b),
+                table[c] if c.__class__ is int and 0 <= c < ADC_VALUES else m(c),
+            )
         else:
             ranges = tuple(m(getattr(frame, name)) for name in fields)
         bits = frame.ground

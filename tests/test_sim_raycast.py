@@ -121,3 +121,22 @@ def test_posts_close_wall_ends_only_where_a_wall_meets_the_corner() -> None:
 def test_too_thick_walls_are_refused() -> None:
     with pytest.raises(ValueError, match="wall_thickness_m"):
         WallGrid(Maze.from_walls(1, 1, []), ArenaConfig(cell_m=0.1, wall_thickness_m=0.15))
+
+
+def test_a_fan_reads_exactly_what_its_rays_read_one_by_one(maze: Maze) -> None:
+    # The IR cone: the same float as casting each ray capped at the best so far, from
+    # anywhere (inside walls and outside the arena too) and for axis-parallel rays.
+    grid = WallGrid(maze, ARENA)
+    rng = random.Random(4)
+    rays = tuple((math.cos(d), math.sin(d)) for d in (-0.2, 0.0, 0.2))
+    for i in range(3000):
+        x = rng.uniform(-0.01, maze.width * C + 0.01)
+        y = rng.uniform(-0.01, maze.height * C + 0.01)
+        a = rng.choice((0.0, math.pi / 2, math.pi)) if i < 100 else rng.uniform(-math.pi, math.pi)
+        c, s = math.cos(a), math.sin(a)
+        limit = rng.choice((0.3, 0.8, 5.0))
+        best = limit
+        for rx, ry in rays:
+            d = grid.cast(x, y, c * rx - s * ry, s * rx + c * ry, best)
+            best = min(best, d)
+        assert grid.cast_fan(x, y, c, s, rays, limit) == best, (x, y, a, limit)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import random
 import statistics
 
 import pytest
@@ -164,6 +165,28 @@ def test_ground_is_black_over_start_and_target_squares_only() -> None:
     assert world.read_sensors().ground == 0b00111
     world.teleport(Pose(edge, 0.5 * C, -math.pi / 2))  # facing south: mirrored
     assert world.read_sensors().ground == 0b11100
+
+
+def test_ground_bits_anywhere_are_the_black_squares_under_each_sensor() -> None:
+    # Every pose, near a black square or far from all of them, reads what each sensor's
+    # point has beneath it (read skips the points of a robot far from every square).
+    maze = Maze.from_walls(3, 3, [], start=(0, 0), heading=Heading.N, targets=[(2, 2), (1, 2)])
+    world = World(maze, NONE, seed=0)
+    rc, ground = NONE.robot, world.ground
+    rng = random.Random(5)
+    black_reads = 0
+    for _ in range(4000):
+        x, y = rng.uniform(0.05, 3 * C - 0.05), rng.uniform(0.05, 3 * C - 0.05)
+        th = rng.uniform(-math.pi, math.pi)
+        c, s = math.cos(th), math.sin(th)
+        expected = 0
+        for i in range(5):
+            fx, ly = rc.ground_sensor_forward_m, (2 - i) * rc.ground_sensor_spacing_m
+            if ground.is_black(x + c * fx - s * ly, y + s * fx + c * ly):
+                expected |= 1 << i
+        assert ground.read(x, y, c, s) == expected, (x, y, th)
+        black_reads += expected != 0
+    assert black_reads > 100  # the poses did reach the squares
 
 
 def test_ground_flip_probability_one_inverts_every_bit() -> None:

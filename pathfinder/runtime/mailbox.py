@@ -26,10 +26,11 @@ class Mailbox(Generic[T]):
         self.dropped = 0
 
     def put(self, item: T) -> None:
-        if len(self._items) >= self.maxsize:
-            self._items.popleft()
+        items = self._items
+        if len(items) >= self.maxsize:
+            items.popleft()
             self.dropped += 1
-        self._items.append(item)
+        items.append(item)
         waiter = self._waiter
         if waiter is not None:
             self._waiter = None
@@ -37,20 +38,26 @@ class Mailbox(Generic[T]):
                 waiter.set_result(None)
 
     async def get(self) -> T:
-        while not self._items:
+        items = self._items
+        if items:  # the hot path: no future, no suspension
+            return items.popleft()
+        while not items:
             if self._waiter is not None:
                 raise RuntimeError(f"mailbox {self.name!r} has a second reader")
-            self._waiter = asyncio.get_running_loop().create_future()
+            waiter = self._waiter = asyncio.get_running_loop().create_future()
             try:
-                await self._waiter
+                await waiter
             finally:
                 self._waiter = None
-        return self._items.popleft()
+        return items.popleft()
 
     def drain(self) -> list[T]:
-        items = list(self._items)
-        self._items.clear()
-        return items
+        items = self._items
+        if not items:  # most cycles: nothing to hand over
+            return []
+        out = list(items)
+        items.clear()
+        return out
 
     def __len__(self) -> int:
         return len(self._items)

@@ -25,7 +25,8 @@ class SensorPoller:
         self.frames = 0
 
     async def run(self) -> None:
+        read, put, wall = self.connection.read_observation, self.out.put, time.perf_counter
         while True:
-            observation = await self.connection.read_observation()
+            observation = await read()
             self.frames += 1
-            self.out.put(Reading(observation, time.perf_counter()))
+            put(Reading(observation, wall()))

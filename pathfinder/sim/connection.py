@@ -21,6 +21,7 @@ from pathfinder.connection import (
     LinkLost,
     LinkState,
     LinkStatus,
+    Observation,
     RobotConnection,
     RobotConnectionError,
 )
@@ -60,6 +61,7 @@ class SimConnection(MR32Readings, RobotConnection):
         self._steps = 0  # cycles simulated since connect
         self._t0 = 0.0
         self._period = robot.cycle_ms / 1000.0 / speed
+        self._cycle_s = robot.cycle_ms / 1000.0  # lockstep's clock step
 
     @property
     def world(self) -> World:
@@ -99,6 +101,17 @@ class SimConnection(MR32Readings, RobotConnection):
         self._frames += 1
         return frame
 
+    async def read_observation(self) -> Observation:
+        # MR32Readings' conversion with one coroutine less per cycle on the lockstep path.
+        observer = self._observer
+        if observer is None:
+            return await super().read_observation()
+        if self._state is not LinkState.LIVE or self.mode != "lockstep":
+            return observer(await self.read_frame())
+        frame = await self._next_lockstep()
+        self._frames += 1
+        return observer(frame)
+
     def _answer(self) -> None:
         self._answered = True
         waiter, self._answer_waiter = self._answer_waiter, None
@@ -119,7 +132,7 @@ class SimConnection(MR32Readings, RobotConnection):
             self.robot.step_motion()
             self._steps += 1
             assert isinstance(self.clock, ManualClock)
-            self.clock.advance(self.robot.cycle_ms / 1000.0)
+            self.clock.advance(self._cycle_s)
         self._answered = False
         return self.robot.frame(self.clock.now())
 

@@ -137,6 +137,79 @@ class WallGrid:
                     return tmy
                 tmy = (by[jy + oy] - y) * idy
 
+    def cast_fan(
+        self,
+        x: float,
+        y: float,
+        c: float,
+        s: float,
+        rays: tuple[tuple[float, float], ...],
+        limit: float,
+    ) -> float:
+        """The nearest wall over a fan of rays from one point, capped at ``limit``.
+
+        Each body-frame ray ``(rx, ry)`` is turned by the heading ``(c, s)``;
+        the result equals casting them one by one, each capped at the best so
+        far, but the start's sub-cell is found once for the whole fan (an IR
+        sensor's cone is three such rays).
+        """
+        ny, cell, half = self.ny, self.cell_m, self.half
+        u, v = x + half, y + half
+        kx, ky = math.floor(u / cell), math.floor(v / cell)
+        jx0 = 2 * kx + (u - kx * cell >= half + half)
+        jy0 = 2 * ky + (v - ky * cell >= half + half)
+        if jx0 < 0 or jy0 < 0 or jx0 >= self.nx or jy0 >= ny:
+            return 0.0
+        solid = self.solid
+        start = jx0 * ny + jy0
+        if solid[start]:
+            return 0.0
+        bx, by = self.bx, self.by
+        best = limit
+        for rx, ry in rays:
+            dx = c * rx - s * ry
+            dy = s * rx + c * ry
+            jx, jy, cur = jx0, jy0, start
+            if dx > 0.0:
+                sx, ox, idx = 1, 1, 1.0 / dx
+                tmx = (bx[jx + 1] - x) * idx
+            elif dx < 0.0:
+                sx, ox, idx = -1, 0, 1.0 / dx
+                tmx = (bx[jx] - x) * idx
+            else:
+                sx, ox, idx, tmx = 0, 0, 0.0, _INF
+            if dy > 0.0:
+                sy, oy, idy = 1, 1, 1.0 / dy
+                tmy = (by[jy + 1] - y) * idy
+            elif dy < 0.0:
+                sy, oy, idy = -1, 0, 1.0 / dy
+                tmy = (by[jy] - y) * idy
+            else:
+                sy, oy, idy, tmy = 0, 0, 0.0, _INF
+            stepx = sx * ny
+            # As in cast: the walk stops at a wall (always one, the outer ring is solid)
+            # or once it passes the best distance so far.
+            while True:
+                if tmx < tmy:
+                    if tmx >= best:
+                        break
+                    jx += sx
+                    cur += stepx
+                    if solid[cur]:
+                        best = tmx
+                        break
+                    tmx = (bx[jx + ox] - x) * idx
+                else:
+                    if tmy >= best:
+                        break
+                    jy += sy
+                    cur += sy
+                    if solid[cur]:
+                        best = tmy
+                        break
+                    tmy = (by[jy + oy] - y) * idy
+        return best
+
     def overlaps_circle(self, x: float, y: float, r: float) -> bool:
         """True when a disc of radius ``r`` at ``(x, y)`` overlaps a wall (touching is allowed)."""
         cell, t = self.cell_m, 2 * self.half

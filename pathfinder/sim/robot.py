@@ -13,6 +13,11 @@ from pathfinder.maze.model import Maze
 from pathfinder.mr32 import SensorFrame
 from pathfinder.sim.world import World
 
+# The status bits as plain ints: IntFlag arithmetic costs a microsecond per frame.
+_ARMED = int(RobotStatus.ARMED)
+_ESTOP = int(RobotStatus.ESTOP)
+_WATCHDOG = int(RobotStatus.WATCHDOG)
+
 
 class SimRobot:
     """A simulated MR32 board: boots disarmed with its motors at 0."""
@@ -32,12 +37,12 @@ class SimRobot:
     def status_bits(self) -> int:
         bits = 0
         if self.armed:
-            bits |= RobotStatus.ARMED
+            bits |= _ARMED
         if self.estopped:
-            bits |= RobotStatus.ESTOP
+            bits |= _ESTOP
         if self.watchdog_tripped:
-            bits |= RobotStatus.WATCHDOG
-        return int(bits)
+            bits |= _WATCHDOG
+        return bits
 
     # -- what the link delivers -------------------------------------------------
 
@@ -111,18 +116,8 @@ class SimRobot:
         ``received_s`` stamps it as it will arrive, so a connection need not
         build a second frame to stamp it (this runs once per cycle).
         """
-        r = self.world.read_sensors()
         return SensorFrame(  # positional: the field order of SensorFrame
-            r.t_ms,
-            r.ir_left,
-            r.ir_front,
-            r.ir_right,
-            r.ground,
-            r.x_mm,
-            r.y_mm,
-            r.theta_mrad,
-            r.ticks_left,
-            r.ticks_right,
+            *self.world.sensor_values(),
             self.status_bits(),
             self.config.battery_dv,
             received_s,

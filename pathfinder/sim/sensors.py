@@ -52,16 +52,10 @@ class IRSensors:
 
     def distances(self, x: float, y: float, c: float, s: float) -> list[float | None]:
         """True nearest-hit distance per sensor in metres, None when nothing is in range."""
-        cast, limit = self._grid.cast, self._max_m
+        fan, limit = self._grid.cast_fan, self._max_m
         out: list[float | None] = []
         for px, py, rays in self._sensors:
-            sx = x + c * px - s * py
-            sy = y + s * px + c * py
-            best = limit
-            for rx, ry in rays:
-                d = cast(sx, sy, c * rx - s * ry, s * rx + c * ry, best)
-                if d < best:
-                    best = d
+            best = fan(x + c * px - s * py, y + s * px + c * py, c, s, rays, limit)
             out.append(None if best >= limit else best)
         return out
 
@@ -70,7 +64,7 @@ class IRSensors:
         lo, hi, rel, sig = self._min_m, self._max_m, self._rel, self._adc
         gain, offset = self._gain_m, self._offset
         noise = self._normals.take(6)
-        adc = []
+        adc = [0, 0, 0]
         for i, d in enumerate(self.distances(x, y, c, s)):
             if d is None:
                 d = hi  # nothing seen: the sensor reports its far limit
@@ -78,7 +72,7 @@ class IRSensors:
                 d *= 1.0 + rel * noise[i]
                 d = lo if d < lo else hi if d > hi else d
             value = round(gain / d + offset + sig * noise[3 + i])
-            adc.append(0 if value < 0 else 1023 if value > 1023 else value)
+            adc[i] = 0 if value < 0 else 1023 if value > 1023 else value
         return adc[0], adc[1], adc[2]
 
 
@@ -102,6 +96,12 @@ class GroundSensors:
         spacing = rc.ground_sensor_spacing_m
         # bit i sits (2 - i) spacings to the left (+y in the body frame): bit0 is leftmost.
         self._points = [(rc.ground_sensor_forward_m, (2 - i) * spacing) for i in range(5)]
+        # No point lies farther than this from the centre along either axis (|fx| + |ly|
+        # bounds both), so a centre that far from every box has no point in any box.
+        reach = max(abs(fx) + abs(ly) for fx, ly in self._points) + _BOX_SLACK_M
+        self._near = tuple(
+            (x0 - reach, x1 + reach, y0 - reach, y1 + reach) for x0, x1, y0, y1 in self._boxes
+        )
         p = config.noise.ground_flip_prob
         self._flip_z = (
             math.inf if p <= 0 else -math.inf if p >= 1 else NormalDist().inv_cdf(1.0 - p)
@@ -117,6 +117,22 @@ class GroundSensors:
 
     def read(self, x: float, y: float, c: float, s: float) -> int:
         bits = 0
+        for x0, x1, y0, y1 in self._near:
+            if x0 <= x <= x1 and y0 <= y <= y1:
+                bits = self._black_bits(x, y, c, s)
+                break
+        flip_z = self._flip_z
+        if flip_z != math.inf:
+            noise = self._normals.take(5)
+            if max(noise) > flip_z:  # rare: flips are improbable by design
+                for i, z in enumerate(noise):
+                    if z > flip_z:
+                        bits ^= 1 << i
+        return bits
+
+    def _black_bits(self, x: float, y: float, c: float, s: float) -> int:
+        """The noiseless bits of a robot near a black square."""
+        bits = 0
         boxes = self._boxes
         for i, (fx, ly) in enumerate(self._points):
             px, py = x + c * fx - s * ly, y + s * fx + c * ly
@@ -125,8 +141,4 @@ class GroundSensors:
                     if self.is_black(px, py):
                         bits |= 1 << i
                     break  # is_black looked at the point's own cell: no other box matters
-        if self._flip_z != math.inf:
-            for i, z in enumerate(self._normals.take(5)):
-                if z > self._flip_z:
-                    bits ^= 1 << i
         return bits

@@ -155,6 +155,10 @@ class World:
         tpm, mpt = self._ticks_per_m, self._m_per_tick
         kl, kr = self._true_per_nominal
         base, radius, grid = self.true_wheel_base_m, self._radius, self.grid
+        overlaps, cell_m, half = grid.overlaps_circle, grid.cell_m, grid.half
+        # overlaps_circle's fast path, inlined: the body inside one cell's free interior.
+        wall_t = 2 * half
+        blocked, collisions, travelled = self._blocked, self.collisions, self.distance_travelled_m
         nominal_base = self.config.robot.wheel_base_m
         out_l, out_r = self._out_l, self._out_r
         x, y, th = self._x, self._y, self._theta
@@ -198,14 +202,24 @@ class World:
                 th -= _TAU
             elif th < -_PI:
                 th += _TAU
-            if grid.overlaps_circle(nx, ny, radius):
-                if not self._blocked:
-                    self.collisions += 1
-                    self._blocked = True
+            u = nx + half
+            lu = u - floor(u / cell_m) * cell_m
+            if lu - radius >= wall_t and lu + radius <= cell_m:
+                v = ny + half
+                lv = v - floor(v / cell_m) * cell_m
+                free = (lv - radius >= wall_t and lv + radius <= cell_m) or not overlaps(
+                    nx, ny, radius
+                )
             else:
+                free = not overlaps(nx, ny, radius)
+            if free:
                 x, y = nx, ny
-                self.distance_travelled_m += abs(lin)
-                self._blocked = False
+                travelled += abs(lin)
+                blocked = False
+            elif not blocked:
+                collisions += 1
+                blocked = True
+        self._blocked, self.collisions, self.distance_travelled_m = blocked, collisions, travelled
         self._out_l, self._out_r = out_l, out_r
         self._x, self._y, self._theta = x, y, th
         self._ox, self._oy, self._oth = ox, oy, oth
@@ -215,10 +229,14 @@ class World:
     # -- sensors -------------------------------------------------------------
 
     def read_sensors(self) -> SensorReadings:
+        return SensorReadings(*self.sensor_values())
+
+    def sensor_values(self) -> tuple[int, ...]:
+        """``read_sensors`` as a plain tuple in the record's order (no object per cycle)."""
         x, y, th = self._x, self._y, self._theta
         c, s = math.cos(th), math.sin(th)
         left, front, right = self.ir.read(x, y, c, s)
-        return SensorReadings(
+        return (
             self.t_ms,
             left,
             front,
