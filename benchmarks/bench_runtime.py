@@ -26,7 +26,6 @@ import importlib.util
 import json
 import os
 import platform
-import re
 import statistics
 import subprocess
 import sys
@@ -241,11 +240,12 @@ def _process(tree: Path, args: list[str], loop: str) -> tuple[float, str]:
 
 
 def _whole_process(tree: Path, loop: str) -> dict[str, float]:
-    wall, out = _process(tree, ["run", "--maze", PROBE_MAZE], loop)
-    m = re.search(r"robot time: ([0-9.]+) s\s+wall time: ([0-9.]+) s", out)
-    if m is None:
-        raise RuntimeError(f"pathfinder run printed no robot/wall time:\n{out}")
-    robot, run_wall = float(m.group(1)), float(m.group(2))
+    wall, out = _process(tree, ["run", "--maze", PROBE_MAZE, "--json"], loop)
+    try:
+        summary = json.loads(out.strip().splitlines()[-1])  # full precision, unlike the text
+        robot, run_wall = float(summary["sim_time_s"]), float(summary["wall_time_s"])
+    except (IndexError, ValueError, KeyError) as exc:
+        raise RuntimeError(f"pathfinder run --json printed no summary:\n{out}") from exc
     startup, _ = _process(tree, ["run", "--help"], loop)
     return {
         "process speed": robot / wall,
