@@ -8,7 +8,9 @@ folder) and this tree side by side, interleaved round by round, and prints
 medians: µs per control cycle of each stage, the in-process speed factor
 (robot time / wall time of the run) with asyncio and uvloop, the
 whole-process one (robot time / wall time of the ``pathfinder run``
-process) and the start-up time.  Stage times come from a separate,
+process, byte code cached as in an installed copy), the overhead that
+process adds around the run (start-up and shut-down) and the start-up time
+alone (``pathfinder run --help``).  Stage times come from a separate,
 instrumented run (wrappers around each stage's function; the event-loop
 share is wall time outside every callback), so they add up to more than the
 plain run's total.  Every figure comes from this one run, on the machine
@@ -24,7 +26,6 @@ import importlib.util
 import json
 import os
 import platform
-import re
 import statistics
 import subprocess
 import sys
@@ -46,10 +47,13 @@ from pathfinder.types import EdgeState, Heading
 REPO = Path(__file__).resolve().parent.parent
 BASELINE = "12a2bae"  # main before the headless speed-ups (issue 12)
 PROBE_MAZE = "8x8-loops-a"
-# "agent step" is the whole Agent.step, so it includes the localiser and arbiter rows
+# "agent step" is the whole Agent.step, so it includes the localiser and arbiter rows;
+# "sensor frame" (the simulator's SENSORS record) includes the ray casts
 STAGES = (
     "world advance",
     "ray casts",
+    "sensor frame",
+    "observation",
     "filter",
     "localiser",
     "arbiter",
@@ -209,9 +213,21 @@ def _probe(tree: Path, what: str, loop: str = "asyncio") -> dict[str, float]:
     return json.loads(out.splitlines()[-1])
 
 
+# Whole-process figures are what an installed copy costs, which has its modules'
+# byte code cached: the processes write it here (never into the trees), even where
+# the environment says PYTHONDONTWRITEBYTECODE (it would add ≈ 50 ms of compiling).
+_PYCACHE = Path(tempfile.gettempdir()) / "pf-bench-pycache"
+
+
 def _process(tree: Path, args: list[str], loop: str) -> tuple[float, str]:
     """Wall time of one ``pathfinder`` process on ``tree`` and what it printed."""
-    env = {**os.environ, "PYTHONPATH": str(tree), "PATHFINDER_EVENT_LOOP": loop}
+    env = {
+        **os.environ,
+        "PYTHONPATH": str(tree),
+        "PATHFINDER_EVENT_LOOP": loop,
+        "PYTHONPYCACHEPREFIX": str(_PYCACHE),
+    }
+    env.pop("PYTHONDONTWRITEBYTECODE", None)
     started = time.perf_counter()
     out = subprocess.run(
         [sys.executable, "-m", "pathfinder", *args],
@@ -224,11 +240,12 @@ def _process(tree: Path, args: list[str], loop: str) -> tuple[float, str]:
 
 
 def _whole_process(tree: Path, loop: str) -> dict[str, float]:
-    wall, out = _process(tree, ["run", "--maze", PROBE_MAZE], loop)
-    m = re.search(r"robot time: ([0-9.]+) s\s+wall time: ([0-9.]+) s", out)
-    if m is None:
-        raise RuntimeError(f"pathfinder run printed no robot/wall time:\n{out}")
-    robot, run_wall = float(m.group(1)), float(m.group(2))
+    wall, out = _process(tree, ["run", "--maze", PROBE_MAZE, "--json"], loop)
+    try:
+        summary = json.loads(out.strip().splitlines()[-1])  # full precision, unlike the text
+        robot, run_wall = float(summary["sim_time_s"]), float(summary["wall_time_s"])
+    except (IndexError, ValueError, KeyError) as exc:
+        raise RuntimeError(f"pathfinder run --json printed no summary:\n{out}") from exc
     startup, _ = _process(tree, ["run", "--help"], loop)
     return {
         "process speed": robot / wall,
@@ -246,6 +263,8 @@ def before_after(ref: str, rounds: int) -> None:
         f"medians of {rounds} interleaved rounds"
     )
     samples: dict[str, dict[str, list[float]]] = {k: {} for k in trees}
+    for tree in trees.values():
+        _process(tree, ["run", "--help"], "auto")  # byte code cached before the first timing
     for _ in range(rounds):
         for label, tree in trees.items():
             got: dict[str, float] = {}
