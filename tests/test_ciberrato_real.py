@@ -22,6 +22,7 @@ from collections.abc import AsyncIterator, Iterator
 from pathlib import Path
 
 import pytest
+from ciberrato_runs import run_against
 from ciberrato_support import OpenLoopRun, open_loop
 
 from pathfinder.ciberrato.client import CiberRatoClient
@@ -174,3 +175,23 @@ async def test_the_emulator_matches_the_real_simulator_without_noise(
     assert pose_diff < 1e-3
     assert ir_diff <= 0.1 + 1e-9  # at most one rounding step
     assert compass_diff <= 1
+
+
+async def test_the_agent_finds_the_target_and_comes_home_in_the_real_simulator(
+    simulator: int, files: dict[str, Path]
+) -> None:
+    """``pathfinder run --ciberrato --start-sim`` as a competitor runs it, start frame."""
+    maze = load_maze(files["lab"], files["grid"])
+    run = await asyncio.wait_for(run_against(simulator, maze), timeout=400)
+    s, c = run.summary, run.summary["ciberrato"]
+    print(
+        f"\nreal simulator: {s['outcome']}, {c['cycles']} of {c['sim_time']} cycles, score "
+        f"{c['score']}, collisions {c['collisions']}, return {s['return_cells']} cells, "
+        f"dead reckoning off by {run.dead_reckoning_error_m * 100:.1f} cm"
+    )
+    assert s["outcome"] == "home"
+    assert s["return_cells"] == maze.shortest_return_length()
+    sent = run.connection.leds_sent
+    assert sent["visiting"] is not None and sent["returning"] is not None
+    assert sent["visiting"] < sent["returning"] < sent["end"]
+    assert c["collisions"] <= 1 and c["cycles"] < c["sim_time"]

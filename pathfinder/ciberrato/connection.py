@@ -324,7 +324,12 @@ class CiberRatoConnection(RobotConnection):
             collisions=self.collisions if source is None else source.collisions,
             arrival_time=None if source is None else source.arrival_time,
             returning_time=None if source is None else source.returning_time,
-            indicators=Indicators(m.leds.visiting, m.leds.returning, m.leds.end),
+            # what this run has signalled (the LEDs themselves are one-cycle pulses)
+            indicators=Indicators(
+                self._visited_at is not None,
+                self._returned_at is not None,
+                self._ended_at is not None,
+            ),
             state=None if truth is None else truth.state.value,
         )
 

@@ -18,8 +18,10 @@ from pathlib import Path
 
 from pathfinder.commands.run import (
     add_agent_arguments,
+    add_ciberrato_arguments,
     add_serial_arguments,
     add_sim_arguments,
+    ciberrato_source,
     run_config,
     serial_source,
 )
@@ -55,6 +57,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="simulated seconds per wall second (default 1)",
     )
     add_serial_arguments(p)
+    add_ciberrato_arguments(p)
     p.add_argument("--host", default="127.0.0.1", help="address to bind (default 127.0.0.1)")
     p.add_argument(
         "--port", type=int, default=DEFAULT_PORT, help=f"TCP port (default {DEFAULT_PORT})"
@@ -110,6 +113,8 @@ def _token(args: argparse.Namespace) -> str | None:
 
 
 def _source(args: argparse.Namespace, config: RunConfig) -> RobotSource:
+    if args.ciberrato:
+        return ciberrato_source(args, config)
     if args.serial:
         return serial_source(args, config)
     if not (math.isfinite(args.speed) and SPEED_MIN <= args.speed <= SPEED_MAX):
@@ -154,6 +159,10 @@ def handle(args: argparse.Namespace) -> int:
     if problem is not None:
         raise UsageError(f"--runs-dir: {problem}; choose a writable directory")
     config = run_config(args)
+    if args.ciberrato:
+        from pathfinder.profiles import agent_config
+
+        config = agent_config("ciberrato", config)  # type: ignore[assignment]
     source = _source(args, config)
     library = MazeLibrary()
     if isinstance(source, SimSource):
@@ -169,7 +178,9 @@ def handle(args: argparse.Namespace) -> int:
     )
     shown = f"[{args.host}]" if ":" in args.host else args.host
     what = (
-        f"serial {args.serial}"
+        f"CiberRato at {args.ciberrato}"
+        if args.ciberrato
+        else f"serial {args.serial}"
         if args.serial
         else (
             f"simulator: {source.describe().get('maze')}, seed {args.seed}, noise {args.noise}, "

@@ -11,10 +11,9 @@ from __future__ import annotations
 
 import abc
 from dataclasses import dataclass, field
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
 
 from pathfinder.arena import Arena, Frame
-from pathfinder.ciberrato.config import ClientConfig
 from pathfinder.clock import Clock
 from pathfinder.config import ArenaConfig, NoiseConfig, NoisePreset, SimConfig
 from pathfinder.connection import RobotConnection
@@ -22,6 +21,15 @@ from pathfinder.link.config import LinkConfig
 from pathfinder.maze.model import Maze
 from pathfinder.profiles import ciberrato_arena
 from pathfinder.types import Cell, Heading, Pose
+
+if TYPE_CHECKING:
+    from pathfinder.ciberrato.config import ClientConfig
+
+
+def _client_config() -> ClientConfig:
+    from pathfinder.ciberrato.config import ClientConfig  # only a CiberRato run needs it
+
+    return ClientConfig()
 
 
 class RobotSource(abc.ABC):
@@ -184,7 +192,7 @@ class CiberRatoSource(RobotSource):
     robot registers.
     """
 
-    client: ClientConfig = field(default_factory=ClientConfig)
+    client: ClientConfig = field(default_factory=lambda: _client_config())
     arena: Arena = field(default_factory=lambda: Arena(14, 7, (0, 0), Heading.E, ciberrato_arena()))
     kind: str = field(default="ciberrato", init=False)
 
