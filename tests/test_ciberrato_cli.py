@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import asyncio
+import json
 import re
 import signal
 import sys
@@ -104,3 +105,57 @@ def test_a_grid_position_outside_the_lab_is_named(
 def test_the_ciberrato_options_need_ciberrato(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["emulate", "--lockstep", "--host", "0.0.0.0"]) == 2
     assert "--host, --lockstep only go with --ciberrato" in capsys.readouterr().err
+
+
+async def _emulator(*extra: str) -> tuple[asyncio.subprocess.Process, int]:
+    proc = await asyncio.create_subprocess_exec(
+        sys.executable, "-m", "pathfinder", "emulate", "--ciberrato", "--port", "0",
+        "--maze", "lab-8x8.xml", "--lockstep", *extra,
+        stdout=asyncio.subprocess.PIPE, stderr=asyncio.subprocess.PIPE,
+    )  # fmt: skip
+    line = (await asyncio.wait_for(proc.stdout.readline(), 20)).decode()  # type: ignore[union-attr]
+    match = re.search(r"on 127\.0\.0\.1:(\d+)", line)
+    assert match, line
+    return proc, int(match[1])
+
+
+async def _pathfinder(*argv: str) -> tuple[int, str, str]:
+    proc = await asyncio.create_subprocess_exec(
+        sys.executable, "-m", "pathfinder", *argv,
+        stdout=asyncio.subprocess.PIPE, stderr=asyncio.subprocess.PIPE,
+    )  # fmt: skip
+    out, err = await asyncio.wait_for(proc.communicate(), 120)
+    assert proc.returncode is not None
+    return proc.returncode, out.decode(), err.decode()
+
+
+@pytest.mark.slow
+async def test_run_ciberrato_drives_the_robot_home_and_reports_the_simulators_verdict() -> None:
+    emulator, port = await _emulator("--seed", "2")
+    try:
+        where = f"127.0.0.1:{port}"
+        code, out, err = await _pathfinder(
+            "run", "--ciberrato", where, "--start-sim", "--arena", "8x8", "--heading", "N",
+            "--json",
+        )  # fmt: skip
+        assert code == 0, err
+        summary = json.loads(out.strip().splitlines()[-1])
+        assert summary["outcome"] == "home" and summary["frame"] == "start"
+        assert summary["return_path"][-1] == [0, 0]
+        assert summary["return_cells"] == 13  # lab-8x8's shortest way home
+        c = summary["ciberrato"]
+        assert c["leds"] == {"visiting": True, "returning": True, "end": True}
+        assert c["score"] is not None and c["score"] <= 1 + 2 * c["collisions"]
+        assert c["cycles"] < c["sim_time"] == 5000
+        assert summary["time_limit_s"] == 250.0  # SimTime × 50 ms: the run's clock
+        # the grid has one start position, now taken: a second robot is refused, exit 2
+        code, _, err = await _pathfinder("run", "--ciberrato", where, "--arena", "8x8")
+        assert code == 2 and where in err and "refused" in err, err
+    finally:
+        emulator.kill()
+        await emulator.wait()
+
+
+def test_a_malformed_ciberrato_address_is_exit_2(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["run", "--ciberrato", "localhost"]) == 2
+    assert "HOST:PORT" in capsys.readouterr().err

@@ -101,3 +101,59 @@ def test_no_looks_while_turning():
     turning = type(pose)(pose.x, pose.y, pose.theta + 0.5)
     s.observe(m, perception(turning, (70, 11.5, 70)), turning, still_cycles=9)
     assert m.undefined_sides((1, 1)) == [Heading.N, Heading.E, Heading.S, Heading.W]
+
+
+# -- a robot with four wide-beam sensors (the CiberRato profile) ----------------------
+
+
+def _ciberrato_surveyor():
+    from pathfinder.profiles import agent_config, ciberrato_arena
+
+    cfg = agent_config("ciberrato", AgentConfig())
+    return (
+        Surveyor(
+            cfg.survey,
+            ciberrato_arena(),
+            cfg.robot.ir_sensors,
+            (cfg.ir.min_range_cm, cfg.filter.ir_max_cm),
+        ),
+        ciberrato_arena(),
+    )
+
+
+def _four(pose, front, left, right, back):
+    p = perception(pose, (front, left, right))
+    from dataclasses import replace
+
+    return replace(p, ir_cm=(front, left, right, back), ir_latest_cm=(front, left, right, back))
+
+
+def test_a_stop_with_four_sensors_sees_every_side_of_its_cell():
+    s, arena = _ciberrato_surveyor()
+    m = GridMap(3, 3, (1, 1))
+    x, y = arena.centre((1, 1))
+    from pathfinder.types import Pose
+
+    pose = Pose(x, y, Heading.E.angle)  # facing east: front E, left N, right S, back W
+    for _ in range(3):
+        s.observe(m, _four(pose, 9.0, 45.0, 9.0, 45.0), pose, still_cycles=5)
+    assert m.connection((1, 1), Heading.E) is EdgeState.OCCUPIED
+    assert m.connection((1, 1), Heading.N) is EdgeState.FREE
+    assert m.connection((1, 1), Heading.S) is EdgeState.OCCUPIED
+    assert m.connection((1, 1), Heading.W) is EdgeState.FREE
+
+
+def test_a_wide_cone_takes_no_look_where_it_would_see_a_post():
+    """A ±30° cone 23 cm from a side meets it ±13 cm wide: near the side's end, a post."""
+    s, arena = _ciberrato_surveyor()
+    x, y = arena.centre((1, 1))
+    from pathfinder.types import Pose
+
+    left = s.sensors["left"]
+    centred = s.predict(Pose(x, y, Heading.E.angle), left, (1, 1), Heading.N)
+    assert centred is not None  # at the centre the cone meets the north side between its posts
+    assert centred.wall_cm == pytest.approx(100 * (0.225 - 0.0225 - 0.1125), abs=0.1)
+    # …and an opening reads at least where the cone leaves the neighbour cell, not its far wall
+    assert centred.open_cm < 100 * (0.45 + 0.225 - 0.1125)
+    near_post = s.predict(Pose(x + 0.15, y, Heading.E.angle), left, (1, 1), Heading.N)
+    assert near_post is None
