@@ -74,6 +74,6 @@ async def run_on_emulator(
     try:
         return await run_against(port, maze, frame=frame)
     finally:
+        emulator.close()  # ends the cycle loop; the cancel is for a loop that is sleeping
         cycles.cancel()
         await asyncio.gather(cycles, return_exceptions=True)
-        emulator.close()

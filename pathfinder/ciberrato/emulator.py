@@ -237,6 +237,7 @@ class Emulator:
         self._pending = _Pending()
         self._main: _Socket | None = None
         self._wake = asyncio.Event()
+        self._closed = False
         self._spare: list[_Socket] = []
         self._registering: set[asyncio.Task[None]] = set()
 
@@ -261,6 +262,8 @@ class Emulator:
         return self.port
 
     def close(self) -> None:
+        self._closed = True
+        self._wake.set()  # a lockstep loop waiting for answers sees the close at once
         sockets = [self._main, *(r.socket for r in self.robots.values())]
         sockets += [v.socket for v in self.viewers] + self._spare
         for sock in sockets:
@@ -485,20 +488,22 @@ class Emulator:
     async def run(self) -> None:
         """Cycle until cancelled."""
         if self.config.lockstep:
-            while True:
-                # asyncio.timeout, not wait_for: on 3.11 wait_for can swallow a cancel that
-                # arrives as the wait completes, and the emulator would never stop.
+            # On 3.11 wait_for can swallow a cancel that arrives as the wait completes;
+            # close() ends the loop whatever happened to the cancel.
+            while not self._closed:
                 with contextlib.suppress(TimeoutError):
-                    async with asyncio.timeout(self.config.lockstep_idle_s):
-                        await self._wake.wait()
+                    await asyncio.wait_for(self._wake.wait(), self.config.lockstep_idle_s)
+                if self._closed:
+                    return
                 self._wake.clear()
                 if self.robots or self.viewers:
                     self.step()
         else:
             period = self.config.cycle_ms / 1000.0
-            while True:
+            while not self._closed:
                 await self.clock.sleep(period)
-                self.step()
+                if not self._closed:
+                    self.step()
 
     async def serve(self) -> None:
         await self.open()
