@@ -88,13 +88,18 @@ async def main(args: argparse.Namespace) -> None:
     shortest_ok = sum(r[0] == "home" and r[1] for r in rows)
     scores = [r[3] for r in rows if r[3] is not None]
     dr = [r[6].dead_reckoning_error_m * 100 for r in rows]
+    latencies = sorted(ns for r in rows for ns in r[6].connection.latencies_ns)
+    p50 = latencies[len(latencies) // 2] / 1e6
+    p99 = latencies[int(len(latencies) * 0.99)] / 1e6
     print(
         f"\n{len(rows)} runs: home {home}, home by the shortest route {shortest_ok}, "
         f"collisions {sum(r[2] for r in rows)} (runs with >1: {sum(r[2] > 1 for r in rows)}), "
         f"median score {statistics.median(scores):.0f}, median cycles "
         f"{statistics.median(r[4] for r in rows):.0f}, median robot time "
         f"{statistics.median(r[5] for r in rows):.1f} s, dead reckoning median "
-        f"{statistics.median(dr):.1f} cm / worst {max(dr):.1f} cm"
+        f"{statistics.median(dr):.1f} cm / worst {max(dr):.1f} cm\n"
+        f"Measures arrival → its Actions leaving, all {len(latencies)} cycles: "
+        f"p50 {p50:.2f} ms, p99 {p99:.2f} ms"
     )
 
 
