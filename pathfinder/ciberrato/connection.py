@@ -238,9 +238,8 @@ class CiberRatoConnection(RobotConnection):
             if self._visited_at is None:
                 if on_target:
                     visiting, self._visited_at = True, m.time
-            elif self._returned_at is None:
-                if on_target and m.time > self._visited_at:
-                    returning, self._returned_at = True, m.time
+            elif self._returned_at is None and on_target and m.time > self._visited_at:
+                returning, self._returned_at = True, m.time
             if self._wanted.end and self._ended_at is None:
                 end, self._ended_at = True, m.time
             elif self._ended_at is not None:

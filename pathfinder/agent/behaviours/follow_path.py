@@ -104,9 +104,10 @@ class FollowPath(Behaviour):
                 self._finish(ctx)
                 return False
             points = [(ctx.pose.x, ctx.pose.y), points[0]]
-            self.state, self.detail = self.State.CENTRING, f"centring in {here}"
+            self.state, self.detail = self.State.CENTRING, f"centring in {ctx.map.report(here)}"
         else:
-            self.state, self.detail = self.State.DRIVING, f"{here}→{cells[-1]}"
+            report = ctx.map.report  # the detail is shown: in the map's frame
+            self.state, self.detail = self.State.DRIVING, f"{report(here)}→{report(cells[-1])}"
         self.driver = RouteDriver(
             points, ctx.geometry.cell_m / 2, start=ctx.pose, rejoin_m=ctx.config.motion.rejoin_m
         )
