@@ -115,8 +115,15 @@ def agent_config(profile: str, base: object) -> object:
     survey = tuned(cfg.survey, front_wall_cm=20.0, front_free_cm=28.0)  # type: ignore[attr-defined]
     # Corridors are 40.5 cm between faces for a 22.5 cm robot (MR32: 43 for 20): 9 cm a
     # side.  Slower corners and straights keep the arcs inside that (0 collisions on our
-    # own labs, against 5 a run at the MR32's speeds).
-    motion = tuned(cfg.motion, corner_speed=40.0, cruise=75.0)  # type: ignore[attr-defined]
+    # own labs, against 5 a run at the MR32's speeds).  Its wheels never slip and the motor
+    # lag is the only limit on braking: a steeper slew stops from cruise in 13 cm, not 31,
+    # so the look-ahead can still use the cone looks, which decide only near a centre.
+    motion = tuned(
+        cfg.motion,  # type: ignore[attr-defined]
+        corner_speed=40.0,
+        cruise=75.0,
+        slew_step=12.0,
+    )
     ir = IRModelConfig(min_range_cm=1.0, max_range_cm=80.0)
     return base.model_copy(
         update={
