@@ -241,3 +241,13 @@ def test_pathfinder_run_frame_start_says_so(capsys):
     assert summary["frame"] == "start" and summary["return_path"][-1] == [0, 0]
     assert summary["map_errors"] == [] and summary["return_path"][0] == [2, 1]
     assert "S" in "\n".join(out[:-1])
+
+
+def test_a_sealed_outer_side_reaches_the_cell_beyond_too():
+    """Map deltas carry every cell whose side changed: the one outside the arena as well."""
+    gmap = GridMap.for_arena(Arena.start_frame(2, 1, Heading.N))
+    sx, sy = gmap.start
+    gmap.changed.clear()
+    gmap.visit((sx + 1, sy))  # two columns seen: the arena is these two, walls either side
+    assert (sx - 1, sy) in gmap.changed  # beyond the sealed west side of the start
+    assert gmap.connection((sx - 1, sy), Heading.E) is EdgeState.OCCUPIED

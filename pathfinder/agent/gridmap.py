@@ -189,6 +189,11 @@ class GridMap:
         confs[i][j] = _OUTER
         self.version += 1
         self.changed.add(cell)
+        # the cell beyond shares the side: a map delta must carry it too (it is on the
+        # grid, though no longer a cell the arena can have)
+        nx, ny = side.step(cell)
+        if 0 <= nx < self.width and 0 <= ny < self.height:
+            self.changed.add((nx, ny))
 
     def set_connection(
         self, cell: Cell, side: Heading, state: EdgeState, confidence: int = 1
