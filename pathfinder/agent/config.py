@@ -160,8 +160,8 @@ class SurveyConfig(ConfigModel):
         10.0,
         ge=0,
         le=90,
-        description="moving looks use only range sensors whose beam half-width is at most this: "
-        "a wide cone reads the nearest post, not the wall where the ray would meet it",
+        description="a beam wider than this (half-width) is predicted over its cone, "
+        "which reads the nearest thing inside it; a narrower one along its axis",
     )
 
     front_wall_cm: float = Field(

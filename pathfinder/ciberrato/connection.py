@@ -70,7 +70,6 @@ class CiberRatoConnection(RobotConnection):
         self._in_hand: Measures | None = None  # the Measures the next Actions answers
         self._last: Measures | None = None
         self._wanted = Indicators()  # what the agent signals
-        self._leds = Indicators()  # what we have lit
         self._visited_at: int | None = None  # Time we lit VisitingLed
         self._returned_at: int | None = None  # …ReturningLed
         self._ended_at: int | None = None  # …EndLed
@@ -211,13 +210,7 @@ class CiberRatoConnection(RobotConnection):
             self.clock.now(),
             0,
             bool(m.collision),
-            {
-                "time": m.time,
-                "compass": m.compass,
-                "ground": m.ground,
-                "collision": int(bool(m.collision)),
-                **{f"ir{i}": v for i, v in enumerate(m.ir)},
-            },
+            m,  # the Measures itself: the dashboard's raw view reads its ``ir`` in order
         )
 
     def indicate(self, indicators: Indicators) -> None:
@@ -244,8 +237,7 @@ class CiberRatoConnection(RobotConnection):
                 end, self._ended_at = True, m.time
             elif self._ended_at is not None:
                 end = True  # home: the run is over, the signal may stay
-        self._leds = Indicators(visiting, returning, end)
-        return self._leds
+        return Indicators(visiting, returning, end)
 
     async def send_motors(self, left: int, right: int, ttl_ms: int = 200) -> None:
         client = self.client

@@ -87,55 +87,10 @@ class WallGrid:
     def cast(self, x: float, y: float, dx: float, dy: float, limit: float) -> float:
         """Distance along the unit direction ``(dx, dy)`` to the first wall, capped at ``limit``.
 
-        A start inside a wall (or outside the arena) reads 0.
+        A start inside a wall (or outside the arena) reads 0.  One walk serves
+        both: this is a fan of one ray, unturned (``c, s = 1, 0`` leaves it exact).
         """
-        ny, cell, half = self.ny, self.cell_m, self.half
-        u, v = x + half, y + half
-        kx, ky = math.floor(u / cell), math.floor(v / cell)
-        jx = 2 * kx + (u - kx * cell >= half + half)
-        jy = 2 * ky + (v - ky * cell >= half + half)
-        if jx < 0 or jy < 0 or jx >= self.nx or jy >= ny:
-            return 0.0
-        solid = self.solid
-        cur = jx * ny + jy
-        if solid[cur]:
-            return 0.0
-        bx, by = self.bx, self.by
-        if dx > 0.0:
-            sx, ox, idx = 1, 1, 1.0 / dx
-            tmx = (bx[jx + 1] - x) * idx
-        elif dx < 0.0:
-            sx, ox, idx = -1, 0, 1.0 / dx
-            tmx = (bx[jx] - x) * idx
-        else:
-            sx, ox, idx, tmx = 0, 0, 0.0, _INF
-        if dy > 0.0:
-            sy, oy, idy = 1, 1, 1.0 / dy
-            tmy = (by[jy + 1] - y) * idy
-        elif dy < 0.0:
-            sy, oy, idy = -1, 0, 1.0 / dy
-            tmy = (by[jy] - y) * idy
-        else:
-            sy, oy, idy, tmy = 0, 0, 0.0, _INF
-        stepx = sx * ny
-        # The outer ring is solid, so the walk always stops inside the grid.
-        while True:
-            if tmx < tmy:
-                if tmx >= limit:
-                    return limit
-                jx += sx
-                cur += stepx
-                if solid[cur]:
-                    return tmx
-                tmx = (bx[jx + ox] - x) * idx
-            else:
-                if tmy >= limit:
-                    return limit
-                jy += sy
-                cur += sy
-                if solid[cur]:
-                    return tmy
-                tmy = (by[jy + oy] - y) * idy
+        return self.cast_fan(x, y, 1.0, 0.0, ((dx, dy),), limit)
 
     def cast_fan(
         self,
@@ -187,7 +142,7 @@ class WallGrid:
             else:
                 sy, oy, idy, tmy = 0, 0, 0.0, _INF
             stepx = sx * ny
-            # As in cast: the walk stops at a wall (always one, the outer ring is solid)
+            # The walk stops at a wall (there always is one: the outer ring is solid)
             # or once it passes the best distance so far.
             while True:
                 if tmx < tmy:
