@@ -30,7 +30,8 @@ class TestAvoidCollision:
 
     def test_turns_away_from_the_nearer_side(self):
         b = AvoidCollision()
-        ctx = context(at((1, 1), Heading.N), ir_cm=(10.5, 40, 25))
+        side = AgentConfig().behaviours.avoid_side_cm
+        ctx = context(at((1, 1), Heading.N), ir_cm=(side - 0.5, 40, 25))
         assert b.test(ctx)
         t = b.execute(ctx)
         assert t.left > t.right  # turning right, away from the left wall

@@ -417,6 +417,12 @@ class RouteDriver:
         self._ramp = (motion, half_base, ramp)
         return ramp
 
+    def _reverses(self, arc: _Arc) -> bool:
+        """Whether the piece after ``arc`` is an arc turning the other way (an S-bend)."""
+        i = self.index + 1
+        nxt = self.pieces[i] if i < len(self.pieces) else None
+        return isinstance(nxt, _Arc) and nxt.sign != arc.sign
+
     def _straight(
         self,
         piece: _Straight,
@@ -471,7 +477,10 @@ class RouteDriver:
         rho = math.hypot(pose.x - ox, pose.y - oy)
         bearing = math.atan2(pose.y - oy, pose.x - ox)
         swept = arc.sign * wrap_angle(bearing - arc.entry_angle)
-        exit_early = self._ramp_m(motion, half_base) / 2 / arc.radius
+        # hand over early by half the wheels' swing into what follows: an arc the other
+        # way round swings them twice as far as a straight does
+        swing = 2.0 if self._reverses(arc) else 1.0
+        exit_early = swing * self._ramp_m(motion, half_base) / 2 / arc.radius
         if swept >= math.pi / 2 - exit_early:
             return None
         tangent = bearing + arc.sign * math.pi / 2
