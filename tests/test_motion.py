@@ -179,3 +179,52 @@ def test_route_append_extends_a_straight_or_adds_a_corner():
         "_Arc",
         "_Straight",
     ]
+
+
+def _drive_route(route: RouteDriver, pose: Pose, cycles: int) -> list[Pose]:
+    """Close the loop on a kinematic robot: slew limiter, the profile's motor lag, unicycle."""
+    slew = SlewLimiter(CFG.slew_step)
+    dt = ROBOT.cycle_ms / 1000
+    units = ROBOT.max_speed_mps / 100.0
+    wl = wr = omega = speed = 0.0
+    poses = [pose]
+    for _ in range(cycles):
+        if route.arrived:
+            break
+        t = route.step(pose, MOTION, wheel_base_m=ROBOT.wheel_base_m, omega=omega, speed_mps=speed)
+        cl, cr = slew.update(t)
+        wl += (cl - wl) * ROBOT.motor_lag
+        wr += (cr - wr) * ROBOT.motor_lag
+        speed = (wl + wr) / 2 * units
+        omega = (wr - wl) * units / ROBOT.wheel_base_m
+        theta = pose.theta + omega * dt / 2
+        pose = Pose(
+            pose.x + speed * dt * math.cos(theta),
+            pose.y + speed * dt * math.sin(theta),
+            pose.theta + omega * dt,
+        )
+        poses.append(pose)
+    return poses
+
+
+def test_an_s_bend_stays_on_its_arcs():
+    """Two corners a cell apart turning opposite ways: the wheels swing twice as far.
+
+    The second arc must still run round its inner post at half a cell, so the
+    body keeps its clearance (the side sensors read the walls it expects, and
+    no reflex fires mid-route).
+    """
+    c = 0.45
+    h = c / 2
+    # north, right into the east at (0, 1), left back into the north at (1, 1)
+    points = [(h, h), (h, c + h), (c + h, c + h), (c + h, 3 * c + h)]
+    route = RouteDriver(points, h)
+    poses = _drive_route(route, Pose(h, h, math.pi / 2), 400)
+    assert route.arrived
+    second = route.pieces[2]
+    assert type(second).__name__ == "_Arc" and second.sign == 1
+    ox, oy = second.centre
+    # while in the second corner cell, how far from its arc's radius the robot runs
+    inside = [p for p in poses if c <= p.x <= 2 * c and c <= p.y <= 2 * c]
+    worst = max(abs(math.hypot(p.x - ox, p.y - oy) - h) for p in inside)
+    assert worst < 0.03
