@@ -122,8 +122,15 @@ class MotionConfig(ConfigModel):
     rejoin_m: float = Field(
         0.05,
         gt=0,
-        description="setting off this far off a route's first line, go to its start first",
+        description="setting off this far off a route's first line, drive back onto it first",
         le=1,
+    )
+    rejoin_lead: float = Field(
+        4.0,
+        ge=0,
+        le=100,
+        description="beside a route's first line, merge onto it this many offsets further on "
+        "(on the move); behind its start, or without room, go to the start and stop",
     )
     arrive_m: float = Field(
         0.02, description="a waypoint is reached within this distance", gt=0, le=0.5

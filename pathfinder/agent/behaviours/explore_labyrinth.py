@@ -80,6 +80,7 @@ class ExploreLabyrinth(Behaviour):
                 ctx.geometry.cell_m / 2,
                 start=ctx.pose,
                 rejoin_m=ctx.config.motion.rejoin_m,
+                rejoin_lead=ctx.config.motion.rejoin_lead,
             )
         elif ctx.phase is Phase.SEARCHING:
             self._look_ahead(ctx)

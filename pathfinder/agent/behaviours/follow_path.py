@@ -109,7 +109,11 @@ class FollowPath(Behaviour):
             report = ctx.map.report  # the detail is shown: in the map's frame
             self.state, self.detail = self.State.DRIVING, f"{report(here)}→{report(cells[-1])}"
         self.driver = RouteDriver(
-            points, ctx.geometry.cell_m / 2, start=ctx.pose, rejoin_m=ctx.config.motion.rejoin_m
+            points,
+            ctx.geometry.cell_m / 2,
+            start=ctx.pose,
+            rejoin_m=ctx.config.motion.rejoin_m,
+            rejoin_lead=ctx.config.motion.rejoin_lead,
         )
         self._built_for = (ctx.path_version, here)
         self._checked = None
