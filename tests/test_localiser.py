@@ -106,3 +106,60 @@ def test_a_filter_that_doubts_itself_can_be_pulled_back_from_beyond_the_gate(fol
         assert believed.x == pytest.approx(truth.x, abs=0.01)
     else:
         assert believed.x == pytest.approx(at((1, 1), Heading.N).x, abs=0.001)
+
+
+def cone_ranges(m: GridMap, pose: Pose, sensors) -> tuple[float, ...]:
+    """What wide cones read (cm): the nearest known wall anywhere inside each cone."""
+    out = []
+    for s in sensors:
+        axis = pose.theta + math.radians(s.angle_deg)
+        half = math.radians(s.beam_half_angle_deg)
+        sx, sy = pose.x + s.radius_m * math.cos(axis), pose.y + s.radius_m * math.sin(axis)
+        nearest = 0.8
+        for i in range(61):
+            hit = cast_known(m, 0.45, HALF_T, sx, sy, axis - half + i * half / 30, 0.8, 0.0)
+            if hit is not None:
+                nearest = min(nearest, hit.distance)
+        out.append(nearest * 100)
+    return tuple(out)
+
+
+def ciberrato_like():
+    from pathfinder.profiles import ciberrato
+
+    robot = ciberrato()
+    assert all(s.beam_half_angle_deg > CFG.localiser.max_beam_deg for s in robot.ir_sensors)
+    return robot.ir_sensors
+
+
+@pytest.mark.parametrize("wide_beams", [True, False])
+def test_wide_cones_pull_a_lateral_error_back_in_a_corridor(wide_beams):
+    """A cone reads the nearest wall point: with the wall's normal inside it, its foot."""
+    sensors = ciberrato_like()
+    config = CFG.localiser.model_copy(update={"wide_beams": wide_beams})
+    m = corridor()
+    loc = Localiser(config, sensors, ArenaConfig(wall_thickness_m=2 * HALF_T))
+    truth = at((1, 1), Heading.N, dx=0.03, dy=-0.05)
+    believed = at((1, 1), Heading.N, dy=-0.05)
+    for _ in range(20):
+        loc.predict(believed, Pose(believed.x, believed.y + 0.001, believed.theta))
+        believed = loc.correct(m, believed, cone_ranges(m, truth, sensors))
+    if wide_beams:
+        assert believed.x == pytest.approx(truth.x, abs=0.004)
+        assert loc.used > 0
+    else:  # dead reckoning alone: the error stays
+        assert believed.x == pytest.approx(truth.x - 0.03, abs=1e-9)
+        assert loc.used == 0
+
+
+def test_a_cone_that_sees_an_opening_corrects_nothing():
+    sensors = ciberrato_like()
+    m = corridor()
+    m.set_connection((1, 2), Heading.E, EdgeState.FREE, 3)  # an opening east, just ahead
+    loc = Localiser(CFG.localiser, sensors, ArenaConfig(wall_thickness_m=2 * HALF_T))
+    # 3.5 cm short of (1, 2), 3 cm east of the line: the east cone's footprint reaches the
+    # opening, the west one's (wider: that wall is further) stays on a wall past the post
+    pose = Pose(0.675 + 0.03, 0.865, math.pi / 2)
+    used = loc.used
+    loc.correct(m, pose, cone_ranges(m, pose, sensors))
+    assert loc.used - used == 1  # the west cone only

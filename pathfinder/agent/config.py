@@ -255,8 +255,20 @@ class LocaliserConfig(ConfigModel):
         10.0,
         ge=0,
         le=90,
-        description="pose corrections use only range sensors whose beam half-width is at most "
-        "this: a wide cone reads the nearest post, not the wall where the ray would meet it",
+        description="beams up to this half-width are corrected along their axis; a wider cone "
+        "reads the nearest point inside it, so it corrects only where that is a wall's foot",
+    )
+    cone_margin_deg: float = Field(
+        5.0,
+        ge=0,
+        le=45,
+        description="a wide cone's range corrects the pose only when the wall's normal lies "
+        "this far inside the cone (the nearest point it sees is then the wall's foot)",
+    )
+    wide_beams: bool = Field(
+        True,
+        description="use wide cones at all (their ranges fix the distance to a wall, the "
+        "lateral offset in a corridor, which dead reckoning alone lets drift)",
     )
 
     enabled: bool = True

@@ -108,6 +108,52 @@ def _cast(
             cy += step_y
 
 
+def _cone_foot(
+    gmap: GridMap,
+    cell_m: float,
+    half_t: float,
+    sx: float,
+    sy: float,
+    alpha: float,
+    cone: tuple[float, float],
+    max_range: float,
+    post_margin: float,
+) -> tuple[float, bool, float] | None:
+    """What a wide cone reads when the nearest thing in it is the foot of one known wall.
+
+    A cone reads the nearest obstacle inside it.  When its axis and both its
+    edges (``cone``: the half-width less a margin) all meet the same known
+    wall face, and that face's normal lies inside, the nearest point is the
+    foot of the perpendicular: the reading is the perpendicular distance, the
+    one figure the pose is sure to predict.  ``cone`` is (half-width, how far
+    inside it the normal must lie).  Returns (distance, vertical,
+    towards) with towards = ±1 the face's side of the sensor along its axis
+    (x for a vertical face, y otherwise), or None when the cone sees anything
+    else (an opening, an unknown side, a post, a second wall).
+    """
+    face: float | None = None
+    kind: bool | None = None
+    edge, inside = cone
+    for a in (alpha - edge, alpha, alpha + edge):
+        dx, dy = math.cos(a), math.sin(a)
+        hit = _cast(gmap, cell_m, half_t, sx, sy, dx, dy, max_range, post_margin)
+        if hit is None:
+            return None
+        dist, vertical = hit
+        at = sx + dx * dist if vertical else sy + dy * dist
+        if kind is None:
+            face, kind = at, vertical
+        elif vertical is not kind or abs(at - face) > 1e-6:  # type: ignore[operator]
+            return None  # the edges meet another wall than the axis does
+    assert face is not None and kind is not None
+    offset = face - (sx if kind else sy)
+    towards = 1.0 if offset > 0 else -1.0
+    normal = 0.0 if (kind and towards > 0) else math.pi if kind else towards * math.pi / 2
+    if abs(math.remainder(alpha - normal, math.tau)) > inside:
+        return None  # the foot lies outside the cone: it reads an edge ray instead
+    return abs(offset), kind, towards
+
+
 class Localiser:
     """Tracks the pose uncertainty and turns IR ranges into pose corrections."""
 
@@ -128,6 +174,16 @@ class Localiser:
         self._doubt = 0  # consecutive cycles whose usable ranges were all rejected
         self._sensor_geometry = tuple(
             (math.radians(s.angle_deg), s.radius_m, s.beam_half_angle_deg <= config.max_beam_deg)
+            for s in sensors
+        )
+        # A wide cone's half-width, and how far inside it a wall's normal must lie.
+        self._cones = tuple(
+            (
+                math.radians(s.beam_half_angle_deg),
+                math.radians(s.beam_half_angle_deg - config.cone_margin_deg),
+            )
+            if config.wide_beams and s.beam_half_angle_deg > config.max_beam_deg
+            else None
             for s in sensors
         )
 
@@ -175,39 +231,43 @@ class Localiser:
             spread = math.sqrt(max(0.0, self.P[0][0] + self.P[1][1]))
             gate = max(gate, min(cfg.max_doubt_m, cfg.gate_sigmas * spread))
         cos, sin = math.cos, math.sin
-        for (beta, radius, narrow), z_cm in zip(self._sensor_geometry, ranges_cm, strict=True):
+        for (beta, radius, narrow), cone, z_cm in zip(
+            self._sensor_geometry, self._cones, ranges_cm, strict=True
+        ):
             z = z_cm / 100.0
-            if z > reach or not narrow:
+            if z > reach or not (narrow or cone is not None):
                 continue  # nothing near enough to be a known wall
             alpha = th + beta
             ca, sa = cos(alpha), sin(alpha)
-            hit = _cast(
-                gmap,
-                cell_m,
-                half_t,
-                x + radius * ca,
-                y + radius * sa,
-                ca,
-                sa,
-                max_range,
-                post_margin,
-            )
-            if hit is None:
-                continue
-            h, vertical = hit
-            if vertical:
-                if abs(ca) < min_cos:
+            sx, sy = x + radius * ca, y + radius * sa
+            if cone is not None:
+                foot = _cone_foot(gmap, cell_m, half_t, sx, sy, alpha, cone, max_range, post_margin)
+                if foot is None:
                     continue
-            elif abs(sa) < min_cos:
-                continue
+                h, vertical, towards = foot
+                # h = towards·(face − sensor), the sensor radius·(cos α, sin α) off the centre
+                if vertical:
+                    H0, H1, H2 = -towards, 0.0, towards * radius * sa
+                else:
+                    H0, H1, H2 = 0.0, -towards, -towards * radius * ca
+            else:
+                hit = _cast(gmap, cell_m, half_t, sx, sy, ca, sa, max_range, post_margin)
+                if hit is None:
+                    continue
+                h, vertical = hit
+                if vertical:
+                    if abs(ca) < min_cos:
+                        continue
+                elif abs(sa) < min_cos:
+                    continue
+                if vertical:
+                    H0, H1, H2 = -1.0 / ca, 0.0, (radius + h) * math.tan(alpha)
+                else:
+                    H0, H1, H2 = 0.0, -1.0 / sa, -(radius + h) / math.tan(alpha)
             innovation = z - h
             if abs(innovation) > gate:
                 rejected += 1
                 continue
-            if vertical:
-                H0, H1, H2 = -1.0 / ca, 0.0, (radius + h) * math.tan(alpha)
-            else:
-                H0, H1, H2 = 0.0, -1.0 / sa, -(radius + h) / math.tan(alpha)
             r = (cfg.ir_sigma_m + cfg.ir_sigma_rel * h) ** 2
             (P00, P01, P02), (P10, P11, P12), (P20, P21, P22) = self.P
             PH0 = P00 * H0 + P01 * H1 + P02 * H2
