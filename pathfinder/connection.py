@@ -16,6 +16,7 @@ from enum import IntEnum, IntFlag, StrEnum
 from typing import Protocol
 
 from pathfinder.config import IRModelConfig, RobotConfig
+from pathfinder.records import quick_init
 from pathfinder.types import Pose
 
 
@@ -47,6 +48,7 @@ class RobotStatus(IntFlag):
     STOP_BUTTON = 16
 
 
+@quick_init
 @dataclass(frozen=True, slots=True)
 class Observation:
     """One cycle of what the robot sensed, robot-agnostic, in SI units.

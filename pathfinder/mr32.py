@@ -14,9 +14,11 @@ from dataclasses import dataclass, fields
 
 from pathfinder.config import IRModelConfig, RobotConfig
 from pathfinder.connection import Observation
+from pathfinder.records import quick_init
 from pathfinder.types import Pose
 
 
+@quick_init
 @dataclass(frozen=True, slots=True)
 class SensorFrame:
     """One ``SENSORS`` message plus the local time it arrived (``received_s``).

@@ -106,6 +106,16 @@ class GridMap:
             return self._v[y][x + 1]
         return self._v[y][x]
 
+    @property
+    def line_states(self) -> tuple[list[list[EdgeState]], list[list[EdgeState]]]:
+        """Every connection's state by grid line: ``(horizontal, vertical)``, read only.
+
+        ``horizontal[y][x]`` is line y below cell (x, y), ``vertical[y][x]`` line x
+        left of it (what ``connection`` reads).  For the localiser's ray walk,
+        which asks once per line it crosses: indexing beats a call per crossing.
+        """
+        return self._h, self._v
+
     def confidence(self, cell: Cell, side: Heading) -> int:
         x, y = cell  # _slot inlined, as in ``connection`` (the survey asks every cycle)
         if side is _N:

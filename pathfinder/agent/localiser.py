@@ -17,7 +17,7 @@ from dataclasses import dataclass
 from pathfinder.agent.config import LocaliserConfig
 from pathfinder.agent.gridmap import GridMap
 from pathfinder.config import ArenaConfig, IRSensorConfig
-from pathfinder.types import EdgeState, Heading, Pose
+from pathfinder.types import EdgeState, Pose
 
 Matrix = list[list[float]]
 _U, _O = EdgeState.UNDEFINED, EdgeState.OCCUPIED
@@ -62,50 +62,53 @@ def _cast(
     """``cast_known`` along the unit direction ``(dx, dy)``: (distance, vertical) or None.
 
     The hot loop of every correction; what does not change along the ray
-    (directions, steps, the sides crossed) is settled once before it.
+    (directions, steps, the lines' states) is settled once before it, and the
+    distance to the next line on one axis is worked out again only when the
+    walk crosses a line on that axis (the same expression on the same values:
+    the same float as recomputing it every step).
     """
     cx, cy = math.floor(x / cell_m), math.floor(y / cell_m)  # the cell, unpacked: hot loop
     if not (0 <= cx < gmap.width and 0 <= cy < gmap.height):
         return None
-    if dx > 0:
-        step_x, next_x, side_x = 1, 1, Heading.E
-    else:
-        step_x, next_x, side_x = -1, 0, Heading.W
-    if dy > 0:
-        step_y, next_y, side_y = 1, 1, Heading.N
-    else:
-        step_y, next_y, side_y = -1, 0, Heading.S
-    moves_x, moves_y = abs(dx) > 1e-12, abs(dy) > 1e-12
-    connection = gmap.connection
+    step_x, next_x = (1, 1) if dx > 0 else (-1, 0)
+    step_y, next_y = (1, 1) if dy > 0 else (-1, 0)
+    # The distance along the ray to the next vertical / horizontal line (inf: never met).
+    tx = ((cx + next_x) * cell_m - x) / dx if abs(dx) > 1e-12 else math.inf
+    ty = ((cy + next_y) * cell_m - y) / dy if abs(dy) > 1e-12 else math.inf
+    horizontal, vertical = gmap.line_states
     while True:
-        bx = (cx + next_x) * cell_m
-        by = (cy + next_y) * cell_m
-        tx = (bx - x) / dx if moves_x else math.inf
-        ty = (by - y) / dy if moves_y else math.inf
-        vertical = tx < ty
-        t = tx if vertical else ty
-        if t - half_t > max_range:
-            return None
-        state = connection((cx, cy), side_x if vertical else side_y)
-        if state is _U:
-            return None
-        if state is _O:
-            if vertical:
-                face = bx - step_x * half_t
+        if tx < ty:  # the next crossing is of a vertical line (x = const)
+            if tx - half_t > max_range:
+                return None
+            state = vertical[cy][cx + next_x]
+            if state is _U:
+                return None
+            if state is _O:
+                face = (cx + next_x) * cell_m - step_x * half_t
                 dist = (face - x) / dx
                 along = y + dy * dist
-            else:
-                face = by - step_y * half_t
+                offset = along - round(along / cell_m) * cell_m
+                if abs(offset) < post_margin or dist <= 0:
+                    return None
+                return dist, True
+            cx += step_x
+            tx = ((cx + next_x) * cell_m - x) / dx
+        else:
+            if ty - half_t > max_range:
+                return None
+            state = horizontal[cy + next_y][cx]
+            if state is _U:
+                return None
+            if state is _O:
+                face = (cy + next_y) * cell_m - step_y * half_t
                 dist = (face - y) / dy
                 along = x + dx * dist
-            offset = along - round(along / cell_m) * cell_m
-            if abs(offset) < post_margin or dist <= 0:
-                return None
-            return dist, vertical
-        if vertical:
-            cx += step_x
-        else:
+                offset = along - round(along / cell_m) * cell_m
+                if abs(offset) < post_margin or dist <= 0:
+                    return None
+                return dist, False
             cy += step_y
+            ty = ((cy + next_y) * cell_m - y) / dy
 
 
 class Localiser:
@@ -130,6 +133,26 @@ class Localiser:
             (math.radians(s.angle_deg), s.radius_m, s.beam_half_angle_deg <= config.max_beam_deg)
             for s in sensors
         )
+        self._settled: tuple[LocaliserConfig, tuple[float, ...]] | None = None
+
+    def _limits(self) -> tuple[float, ...]:
+        """What ``correct`` reads from the configuration every cycle, worked out once per
+        configuration (the models are frozen: a new configuration is a new object)."""
+        cfg = self.config
+        settled = self._settled
+        if settled is None or settled[0] is not cfg:
+            values = (
+                cfg.max_range_m + cfg.gate_m,
+                cfg.max_range_m,
+                cfg.post_margin_m,
+                cfg.min_incidence_cos,
+                cfg.gate_m,
+                cfg.gate_sigmas**2,
+                cfg.ir_sigma_m,
+                cfg.ir_sigma_rel,
+            )
+            settled = self._settled = (cfg, values)
+        return settled[1]
 
     def predict(self, before: Pose, after: Pose) -> None:
         """Grow the uncertainty with the odometry increment between two poses."""
@@ -164,10 +187,8 @@ class Localiser:
             return pose
         x, y, th = pose.x, pose.y, pose.theta
         used = rejected = 0
-        reach = cfg.max_range_m + cfg.gate_m
+        reach, max_range, post_margin, min_cos, gate, gate2, ir_sigma, ir_rel = self._limits()
         cell_m, half_t = self.cell_m, self.half_t
-        max_range, post_margin = cfg.max_range_m, cfg.post_margin_m
-        min_cos, gate, gate2 = cfg.min_incidence_cos, cfg.gate_m, cfg.gate_sigmas**2
         if cfg.gate_follows_doubt:
             # A filter that has widened its doubt (walls kept disagreeing) must be able to
             # take a range further off than the usual gate, or a pose more than that wrong
@@ -208,7 +229,7 @@ class Localiser:
                 H0, H1, H2 = -1.0 / ca, 0.0, (radius + h) * math.tan(alpha)
             else:
                 H0, H1, H2 = 0.0, -1.0 / sa, -(radius + h) / math.tan(alpha)
-            r = (cfg.ir_sigma_m + cfg.ir_sigma_rel * h) ** 2
+            r = (ir_sigma + ir_rel * h) ** 2
             (P00, P01, P02), (P10, P11, P12), (P20, P21, P22) = self.P
             PH0 = P00 * H0 + P01 * H1 + P02 * H2
             PH1 = P10 * H0 + P11 * H1 + P12 * H2

@@ -22,7 +22,8 @@ from pathfinder.agent.config import DeadReckoningConfig, FilterConfig
 from pathfinder.agent.dead_reckoning import DeadReckoner
 from pathfinder.config import IRModelConfig, PoseSource, RobotConfig
 from pathfinder.connection import Observation
-from pathfinder.types import Pose
+from pathfinder.records import quick_init
+from pathfinder.types import Pose, wrap_angle
 
 
 class CircularBuffer:
@@ -79,6 +80,7 @@ def median(values: Sequence[float]) -> float:
     return (ordered[mid - 1] + ordered[mid]) / 2
 
 
+@quick_init
 @dataclass(frozen=True, slots=True)
 class Perception:
     """One filtered view of the robot, what behaviours decide on.
@@ -141,6 +143,9 @@ class SensorFilter:
         self._ground_count = [0] * self._ground_n
         self._ground_weighted = [0] * self._ground_n
         self._bits: dict[tuple[bool, ...], int] = {}
+        self._no_black = (0.0,) * self._ground_n
+        self._turned_for: Pose | None = None  # the transform _turned belongs to
+        self._turned = (1.0, 0.0)
         # Poses are buffered in the odometry frame: the transform is rigid, so
         # averaging then transforming equals transforming then averaging, and
         # an offset never has to rewrite the buffer.
@@ -195,8 +200,8 @@ class SensorFilter:
         full = len(buf) == self._size
         oldest = buf[0] if full else 0
         buf.append(bits)
-        n = len(buf)
         if bits or oldest or any(count):
+            n = len(buf)
             for bit in range(self._ground_n):
                 new = bits >> bit & 1
                 if full:  # every weight drops by one; the oldest's (1) drops to nothing
@@ -205,11 +210,19 @@ class SensorFilter:
                 else:
                     weighted[bit] += n * new
                     count[bit] += new
-        total = n * (n + 1) / 2
-        return tuple(share / total for share in weighted)
+            total = n * (n + 1) / 2
+            return tuple([share / total for share in weighted])
+        return self._no_black  # nothing black in the buffer: what the division gives (0.0 each)
+
+    def _turn(self) -> tuple[float, float]:
+        """cos and sin of the transform's heading, worked out once per transform."""
+        transform = self.transform
+        if transform is not self._turned_for:
+            self._turned_for = transform
+            self._turned = (math.cos(transform.theta), math.sin(transform.theta))
+        return self._turned
 
     def update(self, obs: Observation) -> Perception:
-        cfg = self.config
         odometry = obs.odometry
         if odometry is None:
             if self.reckoner is None:
@@ -219,49 +232,56 @@ class SensorFilter:
                 )
             odometry = self.reckoner.advance(obs.compass, obs.collision)
         ox, oy, oth = odometry.x, odometry.y, odometry.theta
+        # Both poses are ``transform.compose(...)``, spelt out (the same expressions, so
+        # the same floats) with the transform's cos/sin worked out once, not per pose.
         transform = self.transform
-        pose = transform.compose(odometry)
+        tx, ty, tth = transform.x, transform.y, transform.theta
+        c, s = self._turn()
+        pose = Pose(tx + c * ox - s * oy, ty + s * ox + c * oy, wrap_angle(tth + oth))
         xs, ys, sins, coss = self._x, self._y, self._sin, self._cos
         xs.append(ox)
         ys.append(oy)
         sins.append(math.sin(oth))
         coss.append(math.cos(oth))
-        cm = self._cm
-        latest = tuple(map(cm, obs.ranges_m))
-        ir_values = self._ir_values
+        hi, lo = self._hi_cm, self._lo_cm
+        latest = tuple(
+            [
+                hi if cm >= hi else (cm if cm > lo else lo)  # _cm, inlined
+                for cm in [m * 100.0 for m in obs.ranges_m]
+            ]
+        )
         ir_cm = []
-        for values, value in zip(ir_values, latest, strict=True):
+        for values, value in zip(self._ir_values, latest, strict=True):
             values.append(value)
             ordered = sorted(values)
             mid = len(ordered) // 2
             ir_cm.append(
                 ordered[mid] if len(ordered) % 2 else (ordered[mid - 1] + ordered[mid]) / 2
             )
-        ground = self._push_ground(self._ground_bits(obs.ground))
+        g = obs.ground
+        bits = self._bits.get(g)
+        ground = self._push_ground(self._ground_bits(g) if bits is None else bits)
         n = len(xs)
         weights = _WEIGHTS[:n] if n <= len(_WEIGHTS) else range(1, n + 1)
         total = n * (n + 1) / 2
-        pose_avg = transform.compose(
-            Pose(
-                sum(map(mul, weights, xs)) / total,
-                sum(map(mul, weights, ys)) / total,
-                math.atan2(sum(map(mul, weights, sins)), sum(map(mul, weights, coss))),
-            )
-        )
+        ax = sum(map(mul, weights, xs)) / total
+        ay = sum(map(mul, weights, ys)) / total
+        ath = math.atan2(sum(map(mul, weights, sins)), sum(map(mul, weights, coss)))
+        pose_avg = Pose(tx + c * ax - s * ay, ty + s * ax + c * ay, wrap_angle(tth + ath))
         left, front, right = self._roles
         return Perception(
-            t=obs.t,
-            received_s=obs.received_s,
-            pose=pose,
-            pose_avg=pose_avg,
-            ir_cm=tuple(ir_cm),
-            ir_latest_cm=latest,
-            ground=ground,
-            black=sum(ground) / len(ground) >= cfg.ground_black_fraction,
-            status=obs.status,
-            offset_seq=self.offset_seq,
-            observation=obs,
-            left_cm=ir_cm[left],
-            front_cm=ir_cm[front],
-            right_cm=ir_cm[right],
+            obs.t,
+            obs.received_s,
+            pose,
+            pose_avg,
+            tuple(ir_cm),
+            latest,
+            ground,
+            sum(ground) / len(ground) >= self.config.ground_black_fraction,
+            obs.status,
+            self.offset_seq,
+            obs,
+            ir_cm[left],
+            ir_cm[front],
+            ir_cm[right],
         )

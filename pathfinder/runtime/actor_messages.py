@@ -7,8 +7,10 @@ from dataclasses import dataclass
 from pathfinder.agent.motion import WheelTargets
 from pathfinder.agent.sensor_filters import Perception
 from pathfinder.connection import Indicators, Observation
+from pathfinder.records import quick_init
 
 
+@quick_init
 @dataclass(frozen=True, slots=True)
 class Reading:
     """An observation as the poller received it; ``wall`` is perf_counter time, for latency only."""
@@ -17,12 +19,14 @@ class Reading:
     wall: float
 
 
+@quick_init
 @dataclass(frozen=True, slots=True)
 class Filtered:
     perception: Perception
     wall: float
 
 
+@quick_init
 @dataclass(frozen=True, slots=True)
 class MotorRequest:
     targets: WheelTargets

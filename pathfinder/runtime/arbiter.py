@@ -61,29 +61,30 @@ class ArbiterActor:
         self._path_key: tuple[int, int] = (0, 0)
 
     async def run(self) -> None:
+        get, put, now, hub = self.inbox.get, self.out.put, self.clock.now, self.hub
+        agent = self.agent
+        step = agent.step
         while True:
-            item = await self.inbox.get()
+            item = await get()
             p = item.perception
             if self.t0 is None:
                 self.t0 = p.t  # a real robot's clock counts from its boot, not from our start
             self.t = p.t
-            if self.clock.now() - p.received_s > self.stale_after_s:
+            if now() - p.received_s > self.stale_after_s:
                 self.stale_cycles += 1
-                self.out.put(MotorRequest(STOP, p.t, item.wall, immediate=True))
+                put(MotorRequest(STOP, p.t, item.wall, immediate=True))
                 continue
-            decision = self.agent.step(p)
+            decision = step(p)
             self.cycles += 1
             for offset in decision.offsets:
                 self.offsets.put(offset)
-            self.out.put(
-                MotorRequest(decision.targets, p.t, item.wall, indicators=decision.indicators)
-            )
-            ctx = self.agent.ctx
+            put(MotorRequest(decision.targets, p.t, item.wall, False, decision.indicators))
+            ctx = agent.ctx
             path_key = (ctx.path_version, len(ctx.path))
             if decision.map_changed or path_key != self._path_key:
                 self._path_key = path_key
-                self.map_events.put(self.agent.map.version)
-            if self.hub.subscriber_count:
+                self.map_events.put(agent.map.version)
+            if hub.subscriber_count:
                 self._publish(decision, p.t)
             if self.outcome is None:
                 if self.agent.phase.finished:

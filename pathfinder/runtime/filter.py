@@ -39,17 +39,27 @@ class FilterActor:
         self.commands = commands
 
     async def run(self) -> None:
+        get, offsets, commands, put, hub = (
+            self.inbox.get,
+            self.offsets,
+            self.commands,
+            self.out.put,
+            self.hub,
+        )
+        sensor_filter = self.filter
+        update = sensor_filter.update
         while True:
-            reading = await self.inbox.get()
-            for offset in self.offsets.drain():
-                self.filter.report_offset(offset)
-            if self.commands is not None:
-                for left, right in self.commands.drain():
-                    self.filter.commanded(left, right)
+            reading = await get()
+            if offsets:
+                for offset in offsets.drain():
+                    sensor_filter.report_offset(offset)
+            if commands is not None:
+                for left, right in commands.drain():
+                    sensor_filter.commanded(left, right)
             observation = reading.observation
-            p = self.filter.update(observation)
-            self.out.put(Filtered(p, reading.wall))
-            if self.hub.subscriber_count:
+            p = update(observation)
+            put(Filtered(p, reading.wall))
+            if hub.subscriber_count:
                 self.hub.publish(
                     sensors_message(
                         self.run_id,

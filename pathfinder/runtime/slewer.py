@@ -41,22 +41,30 @@ class MotorSlewer:
         self.indicators: Indicators | None = None
 
     async def run(self) -> None:
+        get, slew, connection, commands, hub = (
+            self.inbox.get,
+            self.slew,
+            self.connection,
+            self.commands,
+            self.hub,
+        )
+        send, latencies, wall = connection.send_motors, self.latencies, time.perf_counter
         while True:
-            req = await self.inbox.get()
+            req = await get()
             if req.immediate:  # acting on old data is worse than a hard stop
-                self.slew.reset()
-            left, right = self.slew.update(req.targets)
+                slew.reset()
+            left, right = slew.update(req.targets)
             if req.indicators is not None and req.indicators != self.indicators:
                 self.indicators = req.indicators
-                self.connection.indicate(req.indicators)  # goes out with these motors
-            if self.commands is not None:  # before sending: the next observation follows it
-                self.commands.put((left, right))
-            await self.connection.send_motors(left, right, self.ttl_ms)
+                connection.indicate(req.indicators)  # goes out with these motors
+            if commands is not None:  # before sending: the next observation follows it
+                commands.put((left, right))
+            await send(left, right, self.ttl_ms)
             self.sent += 1
             self.command = (left, right)
-            if len(self.latencies) < 200_000:
-                self.latencies.append(time.perf_counter() - req.wall)
-            if self.hub.subscriber_count:
+            if len(latencies) < 200_000:
+                latencies.append(wall() - req.wall)
+            if hub.subscriber_count:
                 message: MotorsMessage = {
                     "type": "motors",
                     "run_id": self.run_id,

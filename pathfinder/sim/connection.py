@@ -102,13 +102,28 @@ class SimConnection(MR32Readings, RobotConnection):
         return frame
 
     async def read_observation(self) -> Observation:
-        # MR32Readings' conversion with one coroutine less per cycle on the lockstep path.
+        # MR32Readings' conversion, with ``_next_lockstep`` inlined on the lockstep path: no
+        # coroutine below this one per cycle.
         observer = self._observer
         if observer is None:
             return await super().read_observation()
         if self._state is not LinkState.LIVE or self.mode != "lockstep":
             return observer(await self.read_frame())
-        frame = await self._next_lockstep()
+        if self._frames:
+            if not self._answered:
+                waiter = asyncio.get_running_loop().create_future()
+                self._answer_waiter = waiter
+                try:
+                    await waiter
+                finally:
+                    self._answer_waiter = None
+            self._check_live()
+            self.robot.step_motion()
+            self._steps += 1
+            assert isinstance(self.clock, ManualClock)
+            self.clock.advance(self._cycle_s)
+        self._answered = False
+        frame = self.robot.frame(self.clock.now())
         self._frames += 1
         return observer(frame)
 
