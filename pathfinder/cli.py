@@ -11,13 +11,16 @@ import gc
 import sys
 from collections.abc import Sequence
 
-from pydantic import ValidationError
-
 from pathfinder import commands
 from pathfinder.errors import UsageError
-from pathfinder.maze.model import MazeError
 
 _HEADLESS_COMMANDS = ("run", "bench")  # they take the faster event loop where installed
+# Start-up builds tens of thousands of objects that live as long as the process (modules,
+# pydantic's schemas, numpy) and next to no garbage, and a control cycle frees what it
+# allocates.  The default first threshold (700 allocations) makes the collector re-walk
+# those survivors again and again: ≈ 15 ms of a short run's start-up.  With a larger one
+# it still collects cyclic garbage, in rarer passes.
+_PROCESS_GC_THRESHOLDS = (100_000, 10, 10)
 
 
 def build_parser(argv: Sequence[str] | None = None) -> argparse.ArgumentParser:
@@ -41,6 +44,11 @@ def _command_named(argv: Sequence[str] | None) -> str | None:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    # Imported here, not above: ``entry`` sets up the collector before the heavy imports.
+    from pydantic import ValidationError
+
+    from pathfinder.maze.model import MazeError
+
     parser = build_parser(argv)
     args = parser.parse_args(argv)
     if not getattr(args, "handler", None):
@@ -62,12 +70,14 @@ def main(argv: Sequence[str] | None = None) -> int:
 def entry() -> int:
     """``main`` for a process of its own: the console script and ``python -m pathfinder``.
 
-    The process ends right after, and the interpreter's last garbage collection
+    Its collector runs less often (``_PROCESS_GC_THRESHOLDS``).  The process ends
+    right after, and the interpreter's last garbage collection
     would walk every object still alive (pydantic's schemas, numpy: ≈ 40 ms of
     a short run's shut-down).  Frozen objects are skipped by it; streams are
     still flushed and atexit handlers still run.  Not in ``main``, which tests
     call many times in one process.
     """
+    gc.set_threshold(*_PROCESS_GC_THRESHOLDS)
     try:
         return main()
     finally:

@@ -99,6 +99,18 @@ def adc_to_m(adc: float, ir: IRModelConfig) -> float:
     return max(ir.min_range_cm, cm) / 100.0
 
 
+def _m_table(ir: IRModelConfig) -> tuple[float, ...]:
+    """``adc_to_m`` of every ADC count: its expressions on the model's values, read once
+    (the table is built for every run, and a model's field costs more than a local)."""
+    offset, gain, lo, hi, inf = ir.offset, ir.gain, ir.min_range_cm, ir.max_range_cm, math.inf
+    table = []
+    for adc in range(ADC_VALUES):
+        excess = adc - offset
+        cm = inf if excess <= 0 else gain / excess
+        table.append(inf if cm > hi else max(lo, cm) / 100.0)
+    return tuple(table)
+
+
 class MR32Observer:
     """Converts SENSORS frames for one profile (its sensor order, its IR law)."""
 
@@ -111,7 +123,8 @@ class MR32Observer:
             )
         self.ir = ir
         self._fields = tuple(_IR_FIELD[s.name] for s in robot.ir_sensors)
-        self._m_of_adc = tuple(adc_to_m(adc, ir) for adc in range(ADC_VALUES))
+        self._usual = self._fields == _USUAL_ORDER
+        self._m_of_adc = _m_table(ir)
         self._ground = tuple(
             tuple(bool(bits >> i & 1) for i in range(GROUND_BITS)) for bits in range(32)
         )
@@ -123,8 +136,7 @@ class MR32Observer:
 
     def __call__(self, frame: SensorFrame) -> Observation:
         m = self._m
-        fields = self._fields
-        if fields == _USUAL_ORDER:  # no getattr per cycle, and the table inlined
+        if self._usual:  # no getattr per cycle, and the table inlined
             table = self._m_of_adc
             a, b, c = frame.ir_left, frame.ir_front, frame.ir_right
             ranges = (
@@ -133,7 +145,7 @@ class MR32Observer:
                 table[c] if c.__class__ is int and 0 <= c < ADC_VALUES else m(c),
             )
         else:
-            ranges = tuple(m(getattr(frame, name)) for name in fields)
+            ranges = tuple(m(getattr(frame, name)) for name in self._fields)
         bits = frame.ground
         ground = (
             self._ground[bits]

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import tomllib
 from pathlib import Path
 
 from pydantic import ValidationError
@@ -30,6 +29,8 @@ def load_run_config(path: str | Path) -> RunConfig:
         raise UsageError(
             f"{path}: not a text file (byte {exc.start} is not UTF-8); expected {kind}"
         ) from None
+    import tomllib  # here: a run without a configuration file never parses TOML (start-up)
+
     try:
         data = json.loads(text) if path.suffix == ".json" else tomllib.loads(text)
     except (json.JSONDecodeError, tomllib.TOMLDecodeError) as exc:

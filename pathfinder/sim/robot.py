@@ -27,6 +27,8 @@ class SimRobot:
         self.world = World(maze, config, seed)
         self.boot_id = int(self.world.rng.integers(1, 2**32))
         self.cycle_ms = config.robot.cycle_ms
+        self._physics_ms = config.robot.physics_ms  # read every cycle: the config is frozen
+        self._battery_dv = config.battery_dv
         self.armed = False
         self.estopped = False
         self.watchdog_tripped = False
@@ -90,7 +92,7 @@ class SimRobot:
     def step_motion(self) -> None:
         """One cycle of the watchdog and physics, without reading the sensors."""
         world = self.world
-        physics_ms = self.config.robot.physics_ms
+        physics_ms = self._physics_ms
         remaining = self.cycle_ms // physics_ms
         deadline = self._deadline_ms
         if deadline is not None:
@@ -119,7 +121,7 @@ class SimRobot:
         return SensorFrame(  # positional: the field order of SensorFrame
             *self.world.sensor_values(),
             self.status_bits(),
-            self.config.battery_dv,
+            self._battery_dv,
             received_s,
             self.boot_id,
         )

@@ -64,15 +64,17 @@ class IRSensors:
         lo, hi, rel, sig = self._min_m, self._max_m, self._rel, self._adc
         gain, offset = self._gain_m, self._offset
         noise = self._normals.take(6)
-        adc = [0, 0, 0]
-        for i, d in enumerate(self.distances(x, y, c, s)):
-            if d is None:
+        fan = self._grid.cast_fan
+        adc = []
+        for i, (px, py, rays) in enumerate(self._sensors):  # ``distances``, inlined
+            d = fan(x + c * px - s * py, y + s * px + c * py, c, s, rays, hi)
+            if d >= hi:
                 d = hi  # nothing seen: the sensor reports its far limit
             else:
                 d *= 1.0 + rel * noise[i]
                 d = lo if d < lo else hi if d > hi else d
             value = round(gain / d + offset + sig * noise[3 + i])
-            adc[i] = 0 if value < 0 else 1023 if value > 1023 else value
+            adc.append(0 if value < 0 else 1023 if value > 1023 else value)
         return adc[0], adc[1], adc[2]
 
 
