@@ -39,6 +39,10 @@ class IRSensors:
         half = math.radians(ir.cone_half_angle_deg)
         n = ir.cone_rays
         spread = [0.0] if n == 1 else [half * (2 * i / (n - 1) - 1) for i in range(n)]
+        # The ray nearest the axis first: a wall square to the sensor is nearest along it,
+        # so the others stop sooner at that distance.  The fan's nearest hit is the same
+        # in any order (each ray's hit is exact; only a nearer one replaces the best).
+        spread.sort(key=abs)
         by_name = {s.name: s for s in config.robot.ir_sensors}
         # Per sensor: position offset in the body frame and the body-frame ray directions.
         self._sensors = []
@@ -64,17 +68,15 @@ class IRSensors:
         lo, hi, rel, sig = self._min_m, self._max_m, self._rel, self._adc
         gain, offset = self._gain_m, self._offset
         noise = self._normals.take(6)
-        fan = self._grid.cast_fan
-        adc = []
-        for i, (px, py, rays) in enumerate(self._sensors):  # ``distances``, inlined
-            d = fan(x + c * px - s * py, y + s * px + c * py, c, s, rays, hi)
-            if d >= hi:
+        adc = [0, 0, 0]
+        for i, d in enumerate(self.distances(x, y, c, s)):
+            if d is None:
                 d = hi  # nothing seen: the sensor reports its far limit
             else:
                 d *= 1.0 + rel * noise[i]
                 d = lo if d < lo else hi if d > hi else d
             value = round(gain / d + offset + sig * noise[3 + i])
-            adc.append(0 if value < 0 else 1023 if value > 1023 else value)
+            adc[i] = 0 if value < 0 else 1023 if value > 1023 else value
         return adc[0], adc[1], adc[2]
 
 
