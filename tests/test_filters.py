@@ -171,6 +171,16 @@ def test_mr32_ranges_reach_the_agent_as_the_papers_law_says():
         assert _clamped_cm(adc_to_m(adc, IR)) == pytest.approx(adc_to_cm(adc, IR, 70.0), rel=1e-12)
 
 
+@pytest.mark.parametrize(
+    "ir",
+    [IR, IRModelConfig(gain=3000.0, offset=0.0, min_range_cm=4.0, max_range_cm=120.0)],
+)
+def test_mr32_adc_table_is_the_law_for_every_count(ir: IRModelConfig) -> None:
+    """The observer's per-run table gives every ADC count exactly what ``adc_to_m`` does."""
+    observe = MR32Observer(RobotConfig(), ir)
+    assert [observe._m(adc) for adc in range(1024)] == [adc_to_m(adc, ir) for adc in range(1024)]
+
+
 @given(frames=_frames, size=st.integers(1, 8))
 def test_incremental_filter_equals_recomputing_every_buffer(frames, size: int) -> None:
     """The per-frame shortcuts (ADC table, running ground sums) change no bit of a Perception."""

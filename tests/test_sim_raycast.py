@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import math
 import random
 
@@ -123,7 +124,7 @@ def test_too_thick_walls_are_refused() -> None:
         WallGrid(Maze.from_walls(1, 1, []), ArenaConfig(cell_m=0.1, wall_thickness_m=0.15))
 
 
-def test_a_fan_reads_exactly_what_its_rays_read_one_by_one(maze: Maze) -> None:
+def test_a_fan_reads_exactly_what_its_rays_read_one_by_one_in_any_order(maze: Maze) -> None:
     # The IR cone: the same float as casting each ray capped at the best so far, from
     # anywhere (inside walls and outside the arena too) and for axis-parallel rays.
     grid = WallGrid(maze, ARENA)
@@ -140,3 +141,6 @@ def test_a_fan_reads_exactly_what_its_rays_read_one_by_one(maze: Maze) -> None:
             d = grid.cast(x, y, c * rx - s * ry, s * rx + c * ry, best)
             best = min(best, d)
         assert grid.cast_fan(x, y, c, s, rays, limit) == best, (x, y, a, limit)
+        # and in any order of its rays (the simulator casts the one on the axis first)
+        for order in itertools.permutations(rays):
+            assert grid.cast_fan(x, y, c, s, order, limit) == best, (x, y, a, limit, order)

@@ -189,11 +189,13 @@ class Localiser:
         used = rejected = 0
         reach, max_range, post_margin, min_cos, gate, gate2, ir_sigma, ir_rel = self._limits()
         cell_m, half_t = self.cell_m, self.half_t
+        # The covariance in locals for the whole call, written back once after the loop.
+        (P00, P01, P02), (P10, P11, P12), (P20, P21, P22) = self.P
         if cfg.gate_follows_doubt:
             # A filter that has widened its doubt (walls kept disagreeing) must be able to
             # take a range further off than the usual gate, or a pose more than that wrong
             # is never pulled back; never past max_doubt_m (walls 45 cm apart blur).
-            spread = math.sqrt(max(0.0, self.P[0][0] + self.P[1][1]))
+            spread = math.sqrt(max(0.0, P00 + P11))
             gate = max(gate, min(cfg.max_doubt_m, cfg.gate_sigmas * spread))
         cos, sin = math.cos, math.sin
         for (beta, radius, narrow), z_cm in zip(self._sensor_geometry, ranges_cm, strict=True):
@@ -230,7 +232,6 @@ class Localiser:
             else:
                 H0, H1, H2 = 0.0, -1.0 / sa, -(radius + h) / math.tan(alpha)
             r = (ir_sigma + ir_rel * h) ** 2
-            (P00, P01, P02), (P10, P11, P12), (P20, P21, P22) = self.P
             PH0 = P00 * H0 + P01 * H1 + P02 * H2
             PH1 = P10 * H0 + P11 * H1 + P12 * H2
             PH2 = P20 * H0 + P21 * H1 + P22 * H2
@@ -245,12 +246,13 @@ class Localiser:
             n00, n01, n02 = P00 - K0 * PH0, P01 - K0 * PH1, P02 - K0 * PH2
             n10, n11, n12 = P10 - K1 * PH0, P11 - K1 * PH1, P12 - K1 * PH2
             n20, n21, n22 = P20 - K2 * PH0, P21 - K2 * PH1, P22 - K2 * PH2
-            self.P = [  # symmetric
-                [(n00 + n00) / 2, (n01 + n10) / 2, (n02 + n20) / 2],
-                [(n10 + n01) / 2, (n11 + n11) / 2, (n12 + n21) / 2],
-                [(n20 + n02) / 2, (n21 + n12) / 2, (n22 + n22) / 2],
-            ]
+            # symmetric
+            P00, P01, P02 = (n00 + n00) / 2, (n01 + n10) / 2, (n02 + n20) / 2
+            P10, P11, P12 = (n10 + n01) / 2, (n11 + n11) / 2, (n12 + n21) / 2
+            P20, P21, P22 = (n20 + n02) / 2, (n21 + n12) / 2, (n22 + n22) / 2
             used += 1
+        if used:
+            self.P = [[P00, P01, P02], [P10, P11, P12], [P20, P21, P22]]
         self.used += used
         self.rejected += rejected
         self._doubt = self._doubt + 1 if rejected and not used else 0
