@@ -19,8 +19,10 @@ _HEADLESS_COMMANDS = ("run", "bench")  # they take the faster event loop where i
 # pydantic's schemas, numpy) and next to no garbage, and a control cycle frees what it
 # allocates.  The default first threshold (700 allocations) makes the collector re-walk
 # those survivors again and again: ≈ 15 ms of a short run's start-up.  With a larger one
-# it still collects cyclic garbage, in rarer passes.
-_PROCESS_GC_THRESHOLDS = (100_000, 10, 10)
+# it still collects cyclic garbage, in rarer passes.  Only start-up and the headless
+# commands keep it; a long-lived server goes back to the interpreter's thresholds.
+_START_UP_GC_THRESHOLDS = (100_000, 10, 10)
+_usual_gc_thresholds: tuple[int, ...] | None = None  # set by ``entry``: what to go back to
 
 
 def build_parser(argv: Sequence[str] | None = None) -> argparse.ArgumentParser:
@@ -51,6 +53,8 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     parser = build_parser(argv)
     args = parser.parse_args(argv)
+    if _usual_gc_thresholds is not None and args.command not in _HEADLESS_COMMANDS:
+        gc.set_threshold(*_usual_gc_thresholds)
     if not getattr(args, "handler", None):
         parser.print_help()
         return 2
@@ -70,14 +74,16 @@ def main(argv: Sequence[str] | None = None) -> int:
 def entry() -> int:
     """``main`` for a process of its own: the console script and ``python -m pathfinder``.
 
-    Its collector runs less often (``_PROCESS_GC_THRESHOLDS``).  The process ends
-    right after, and the interpreter's last garbage collection
+    Its collector runs less often while it starts (``_START_UP_GC_THRESHOLDS``).
+    The process ends right after, and the interpreter's last garbage collection
     would walk every object still alive (pydantic's schemas, numpy: ≈ 40 ms of
     a short run's shut-down).  Frozen objects are skipped by it; streams are
     still flushed and atexit handlers still run.  Not in ``main``, which tests
     call many times in one process.
     """
-    gc.set_threshold(*_PROCESS_GC_THRESHOLDS)
+    global _usual_gc_thresholds
+    _usual_gc_thresholds = gc.get_threshold()
+    gc.set_threshold(*_START_UP_GC_THRESHOLDS)
     try:
         return main()
     finally:
