@@ -12,8 +12,10 @@ process, byte code cached as in an installed copy), the overhead that
 process adds around the run (start-up and shut-down) and the start-up time
 alone (``pathfinder run --help``).  Stage times come from a separate,
 instrumented run (wrappers around each stage's function; the event-loop
-share is wall time outside every callback), so they add up to more than the
-plain run's total.  Every figure comes from this one run, on the machine
+share is wall time outside every callback; "actors and hand-overs" is the rest
+of that run's cycle: the actors' own code, mailboxes, connection and the
+simulated robot around the world, and the wrappers' cost), so they add up to
+more than the plain run's total.  Every figure comes from this one run, on the machine
 printed at the top (the development machine is shared and noisy: compare
 within one run, not across runs).
 """
@@ -59,6 +61,7 @@ STAGES = (
     "arbiter",
     "agent step",
     "event loop",
+    "actors and hand-overs",
 )
 _PROBE = Path(__file__).resolve().parent / "runtime_probe.py"
 

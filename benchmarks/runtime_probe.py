@@ -94,6 +94,15 @@ def stages(maze: str) -> dict[str, float]:
     cycles = summary["cycles"]
     out = {stage: total / cycles * 1e6 for stage, total in acc.items()}
     out["event loop"] = (summary["wall_time_s"] - inside[0]) / cycles * 1e6
+    # What is left of the cycle: the actors' own code, the mailboxes, the connection and
+    # the simulated robot around the world (and the timers' own cost).  The outermost
+    # stages only: the others are inside them.
+    outermost = ("world advance", "sensor frame", "observation", "filter", "agent step")
+    out["actors and hand-overs"] = (
+        summary["wall_time_s"] / cycles * 1e6
+        - out["event loop"]
+        - sum(out.get(stage, 0.0) for stage in outermost)
+    )
     return out
 
 
