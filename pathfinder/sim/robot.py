@@ -72,10 +72,15 @@ class SimRobot:
 
     def set_motors(self, left: int, right: int, ttl_ms: int) -> None:
         """A valid MOTORS message: restarts the watchdog, moves the wheels only when armed."""
-        self._deadline_ms = self.world.t_ms + max(0, ttl_ms)
+        self._deadline_ms = self.world.t_ms + (ttl_ms if ttl_ms > 0 else 0)
         self.watchdog_tripped = False
         if self.armed and not self.estopped:
-            self.motors = (max(-100, min(100, int(left))), max(-100, min(100, int(right))))
+            # Clamped to ±100 with comparisons: once per cycle, cheaper than min/max calls.
+            left, right = int(left), int(right)
+            self.motors = (
+                100 if left > 100 else -100 if left < -100 else left,
+                100 if right > 100 else -100 if right < -100 else right,
+            )
 
     def disarm(self) -> None:
         """Motors to 0 and disarmed (DISARM, ESTOP, or the link-loss rule)."""
