@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import gc
+import os
 import sys
 from collections.abc import Sequence
 
@@ -23,6 +24,11 @@ _HEADLESS_COMMANDS = ("run", "bench")  # they take the faster event loop where i
 # commands keep it; a long-lived server goes back to the interpreter's thresholds.
 _START_UP_GC_THRESHOLDS = (100_000, 10, 10)
 _usual_gc_thresholds: tuple[int, ...] | None = None  # set by ``entry``: what to go back to
+# numpy's OpenBLAS starts a worker thread per core when numpy is imported, and each spins
+# for ≈ 0.1 s of CPU before it sleeps; nothing here multiplies matrices (the simulator
+# only draws random numbers), so a pathfinder process asks for none unless the user
+# said otherwise: that CPU goes to the other runs of ``bench --jobs`` and to other work.
+_BLAS_THREADS = {"OPENBLAS_NUM_THREADS": "1"}
 
 
 def build_parser(argv: Sequence[str] | None = None) -> argparse.ArgumentParser:
@@ -74,7 +80,8 @@ def main(argv: Sequence[str] | None = None) -> int:
 def entry() -> int:
     """``main`` for a process of its own: the console script and ``python -m pathfinder``.
 
-    Its collector runs less often while it starts (``_START_UP_GC_THRESHOLDS``).
+    Its collector runs less often while it starts (``_START_UP_GC_THRESHOLDS``),
+    and numpy starts no BLAS threads (``_BLAS_THREADS``).
     The process ends right after, and the interpreter's last garbage collection
     would walk every object still alive (pydantic's schemas, numpy: ≈ 40 ms of
     a short run's shut-down).  Frozen objects are skipped by it; streams are
@@ -82,6 +89,8 @@ def entry() -> int:
     call many times in one process.
     """
     global _usual_gc_thresholds
+    for name, value in _BLAS_THREADS.items():
+        os.environ.setdefault(name, value)  # before anything imports numpy
     _usual_gc_thresholds = gc.get_threshold()
     gc.set_threshold(*_START_UP_GC_THRESHOLDS)
     try:
