@@ -203,8 +203,13 @@ def baseline_tree(ref: str) -> Path:
 
 
 def _probe(tree: Path, what: str, loop: str = "asyncio") -> dict[str, float]:
-    """One probe run in a fresh process that imports ``tree``'s pathfinder."""
-    env = {**os.environ, "PYTHONPATH": str(tree)}
+    """One probe run in a fresh process that imports ``tree``'s pathfinder.
+
+    Without numpy's OpenBLAS worker threads (as the ``pathfinder`` command has
+    them), for either tree: after numpy's import each spins ≈ 0.1 s on another
+    core, which on a shared machine can slow the run being measured.
+    """
+    env = {**os.environ, "PYTHONPATH": str(tree), "OPENBLAS_NUM_THREADS": "1"}
     out = subprocess.run(
         [sys.executable, str(_PROBE), what, loop, PROBE_MAZE],
         check=True,
