@@ -12,8 +12,10 @@ process, byte code cached as in an installed copy), the overhead that
 process adds around the run (start-up and shut-down) and the start-up time
 alone (``pathfinder run --help``).  Stage times come from a separate,
 instrumented run (wrappers around each stage's function; the event-loop
-share is wall time outside every callback), so they add up to more than the
-plain run's total.  Every figure comes from this one run, on the machine
+share is wall time outside every callback; "actors and hand-overs" is the rest
+of that run's cycle: the actors' own code, mailboxes, connection and the
+simulated robot around the world, and the wrappers' cost), so they add up to
+more than the plain run's total.  Every figure comes from this one run, on the machine
 printed at the top (the development machine is shared and noisy: compare
 within one run, not across runs).
 """
@@ -59,6 +61,7 @@ STAGES = (
     "arbiter",
     "agent step",
     "event loop",
+    "actors and hand-overs",
 )
 _PROBE = Path(__file__).resolve().parent / "runtime_probe.py"
 
@@ -200,8 +203,13 @@ def baseline_tree(ref: str) -> Path:
 
 
 def _probe(tree: Path, what: str, loop: str = "asyncio") -> dict[str, float]:
-    """One probe run in a fresh process that imports ``tree``'s pathfinder."""
-    env = {**os.environ, "PYTHONPATH": str(tree)}
+    """One probe run in a fresh process that imports ``tree``'s pathfinder.
+
+    Without numpy's OpenBLAS worker threads (as the ``pathfinder`` command has
+    them), for either tree: after numpy's import each spins ≈ 0.1 s on another
+    core, which on a shared machine can slow the run being measured.
+    """
+    env = {**os.environ, "PYTHONPATH": str(tree), "OPENBLAS_NUM_THREADS": "1"}
     out = subprocess.run(
         [sys.executable, str(_PROBE), what, loop, PROBE_MAZE],
         check=True,

@@ -8,16 +8,27 @@ from __future__ import annotations
 
 import argparse
 import gc
+import os
 import sys
 from collections.abc import Sequence
 
-from pydantic import ValidationError
-
 from pathfinder import commands
 from pathfinder.errors import UsageError
-from pathfinder.maze.model import MazeError
 
 _HEADLESS_COMMANDS = ("run", "bench")  # they take the faster event loop where installed
+# Start-up builds tens of thousands of objects that live as long as the process (modules,
+# pydantic's schemas, numpy) and next to no garbage, and a control cycle frees what it
+# allocates.  The default first threshold (700 allocations) makes the collector re-walk
+# those survivors again and again: ≈ 15 ms of a short run's start-up.  With a larger one
+# it still collects cyclic garbage, in rarer passes.  Only start-up and the headless
+# commands keep it; a long-lived server goes back to the interpreter's thresholds.
+_START_UP_GC_THRESHOLDS = (100_000, 10, 10)
+_usual_gc_thresholds: tuple[int, ...] | None = None  # set by ``entry``: what to go back to
+# numpy's OpenBLAS starts a worker thread per core when numpy is imported, and each spins
+# for ≈ 0.1 s of CPU before it sleeps; nothing here multiplies matrices (the simulator
+# only draws random numbers), so a pathfinder process asks for none unless the user
+# said otherwise: that CPU goes to the other runs of ``bench --jobs`` and to other work.
+_BLAS_THREADS = {"OPENBLAS_NUM_THREADS": "1"}
 
 
 def build_parser(argv: Sequence[str] | None = None) -> argparse.ArgumentParser:
@@ -41,8 +52,15 @@ def _command_named(argv: Sequence[str] | None) -> str | None:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    # Imported here, not above: ``entry`` sets up the collector before the heavy imports.
+    from pydantic import ValidationError
+
+    from pathfinder.maze.model import MazeError
+
     parser = build_parser(argv)
     args = parser.parse_args(argv)
+    if _usual_gc_thresholds is not None and args.command not in _HEADLESS_COMMANDS:
+        gc.set_threshold(*_usual_gc_thresholds)
     if not getattr(args, "handler", None):
         parser.print_help()
         return 2
@@ -62,12 +80,19 @@ def main(argv: Sequence[str] | None = None) -> int:
 def entry() -> int:
     """``main`` for a process of its own: the console script and ``python -m pathfinder``.
 
+    Its collector runs less often while it starts (``_START_UP_GC_THRESHOLDS``),
+    and numpy starts no BLAS threads (``_BLAS_THREADS``).
     The process ends right after, and the interpreter's last garbage collection
     would walk every object still alive (pydantic's schemas, numpy: ≈ 40 ms of
     a short run's shut-down).  Frozen objects are skipped by it; streams are
     still flushed and atexit handlers still run.  Not in ``main``, which tests
     call many times in one process.
     """
+    global _usual_gc_thresholds
+    for name, value in _BLAS_THREADS.items():
+        os.environ.setdefault(name, value)  # before anything imports numpy
+    _usual_gc_thresholds = gc.get_threshold()
+    gc.set_threshold(*_START_UP_GC_THRESHOLDS)
     try:
         return main()
     finally:

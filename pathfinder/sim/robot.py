@@ -27,6 +27,8 @@ class SimRobot:
         self.world = World(maze, config, seed)
         self.boot_id = int(self.world.rng.integers(1, 2**32))
         self.cycle_ms = config.robot.cycle_ms
+        self._physics_ms = config.robot.physics_ms  # read every cycle: the config is frozen
+        self._battery_dv = config.battery_dv
         self.armed = False
         self.estopped = False
         self.watchdog_tripped = False
@@ -70,10 +72,15 @@ class SimRobot:
 
     def set_motors(self, left: int, right: int, ttl_ms: int) -> None:
         """A valid MOTORS message: restarts the watchdog, moves the wheels only when armed."""
-        self._deadline_ms = self.world.t_ms + max(0, ttl_ms)
+        self._deadline_ms = self.world.t_ms + (ttl_ms if ttl_ms > 0 else 0)
         self.watchdog_tripped = False
         if self.armed and not self.estopped:
-            self.motors = (max(-100, min(100, int(left))), max(-100, min(100, int(right))))
+            # Clamped to ±100 with comparisons: once per cycle, cheaper than min/max calls.
+            left, right = int(left), int(right)
+            self.motors = (
+                100 if left > 100 else -100 if left < -100 else left,
+                100 if right > 100 else -100 if right < -100 else right,
+            )
 
     def disarm(self) -> None:
         """Motors to 0 and disarmed (DISARM, ESTOP, or the link-loss rule)."""
@@ -90,7 +97,7 @@ class SimRobot:
     def step_motion(self) -> None:
         """One cycle of the watchdog and physics, without reading the sensors."""
         world = self.world
-        physics_ms = self.config.robot.physics_ms
+        physics_ms = self._physics_ms
         remaining = self.cycle_ms // physics_ms
         deadline = self._deadline_ms
         if deadline is not None:
@@ -119,7 +126,7 @@ class SimRobot:
         return SensorFrame(  # positional: the field order of SensorFrame
             *self.world.sensor_values(),
             self.status_bits(),
-            self.config.battery_dv,
+            self._battery_dv,
             received_s,
             self.boot_id,
         )
