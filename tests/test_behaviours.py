@@ -277,6 +277,32 @@ class TestExploreLabyrinth:
         b.execute(ctx)
         assert b.state is ExploreLabyrinth.State.DISCOVERING and b.side is Heading.W
 
+    def test_a_glance_that_shuts_the_target_off_is_looked_at_again(self):
+        b = ExploreLabyrinth()
+        # 2x1, target (1,0): the only wall between it and the start was glanced at on the
+        # move (confidence 1) as a wall, a map the robot's own drive contradicts
+        ctx = context(at((1, 0), Heading.E), size=(2, 1), phase=Phase.PROVING)
+        ctx.map.visit((0, 0))
+        ctx.map.visit((1, 0))
+        ctx.map.set_connection((1, 0), Heading.W, EdgeState.OCCUPIED, 1)
+        ctx.target_cell = (1, 0)
+        b.execute(ctx)  # no crash: it turns to look at that wall squarely
+        assert b.state is ExploreLabyrinth.State.DISCOVERING and b.side is Heading.W
+
+    def test_a_map_that_shuts_the_target_off_for_sure_explores_on(self):
+        b = ExploreLabyrinth()
+        ctx = context(at((1, 0), Heading.E), size=(2, 2), phase=Phase.PROVING)
+        m = ctx.map
+        m.visit((0, 0))
+        m.visit((1, 0))
+        m.set_connection((1, 0), Heading.W, EdgeState.OCCUPIED, 3)
+        m.set_connection((0, 0), Heading.N, EdgeState.OCCUPIED, 3)
+        m.set_connection((1, 0), Heading.N, EdgeState.FREE, 3)
+        ctx.target_cell = (1, 0)
+        b.execute(ctx)
+        assert ctx.path == [(1, 1)]  # on to the unexplored cell, not a crash
+        assert any("shuts the start off" in line for line in ctx.log_lines)
+
     def test_proven_route_starts_the_return_at_the_target(self):
         b = ExploreLabyrinth()
         ctx = context(at((1, 0), Heading.W), size=(2, 1), phase=Phase.PROVING)

@@ -209,6 +209,12 @@ class ExploreLabyrinth(Behaviour):
         # robot time, and the moving looks' voting keeps those walls right.
         certain = FRONT if ctx.config.behaviours.proof_checks_glances else 0
         proof = prove_route(gmap, [target], turn_cost=turn_cost, doubt_below=certain)
+        if proof.optimistic is None and certain < FRONT:
+            # Even with every unknown open the map shuts the target off from the start, yet
+            # the robot drove from one to the other: a wall only glanced at on the move is
+            # wrong.  Prove as if the glances were open, so the proof looks at them again.
+            certain = FRONT
+            proof = prove_route(gmap, [target], turn_cost=turn_cost, doubt_below=certain)
         if ctx.proof is None and proof.proven:
             ctx.proof = ProofStatus.COMPLETE if self._proof_started else ProofStatus.NOT_NEEDED
         self._proof_started = True
@@ -222,7 +228,11 @@ class ExploreLabyrinth(Behaviour):
             if route is not None:
                 ctx.set_path(list(route.cells[1:]) or [target], "to target")
             return STOP
-        assert proof.optimistic is not None
+        if proof.optimistic is None:
+            # Walls looked at squarely cut the way too: nothing the proof could look at would
+            # mend that.  Explore on (a look from elsewhere may), and say so.
+            ctx.log("ExploreLabyrinth: the map shuts the start off from the target; exploring on")
+            return self._explore_anything(ctx, travel)
         on_route = proof.optimistic.cells
         wanted = {
             (a, Heading.between(a, b))
@@ -253,19 +263,26 @@ class ExploreLabyrinth(Behaviour):
             return STOP
         if route is None or route.moves == 0:
             # nothing on the optimistic route is reachable yet: explore anything
-            route = shortest_path(
-                gmap,
-                [here],
-                self._frontier(ctx, lambda _c: True),
-                heading=ctx.heading,
-                turn_cost=travel,
-            )
-            if route is None:
-                # Nothing left to explore that the robot can reach: no route it
-                # could ever drive is shorter than the known one.
-                ctx.log("ExploreLabyrinth: everything reachable explored; the known route stands")
-                ctx.proof = ProofStatus.COMPLETE
-                return STOP
+            return self._explore_anything(ctx, travel)
+        ctx.set_path(list(route.cells[1:]) or [here], "prove")
+        return STOP
+
+    def _explore_anything(self, ctx: Context, travel: float) -> WheelTargets:
+        """While proving: head for the nearest frontier, or end the proof if none is left."""
+        here = ctx.cell
+        route = shortest_path(
+            ctx.map,
+            [here],
+            self._frontier(ctx, lambda _c: True),
+            heading=ctx.heading,
+            turn_cost=travel,
+        )
+        if route is None:
+            # Nothing left to explore that the robot can reach: no route it
+            # could ever drive is shorter than the known one.
+            ctx.log("ExploreLabyrinth: everything reachable explored; the known route stands")
+            ctx.proof = ProofStatus.COMPLETE
+            return STOP
         ctx.set_path(list(route.cells[1:]) or [here], "prove")
         return STOP
 
