@@ -132,6 +132,13 @@ class MotionConfig(ConfigModel):
         description="beside a route's first line, merge onto it this many offsets further on "
         "(on the move); behind its start, or without room, go to the start and stop",
     )
+    rejoin_merge_max_m: float = Field(
+        0.08,
+        ge=0,
+        le=1,
+        description="merge onto a route's line only from at most this far off it (further, "
+        "the diagonal would pass near the cell's posts: go to the start instead)",
+    )
     arrive_m: float = Field(
         0.02, description="a waypoint is reached within this distance", gt=0, le=0.5
     )

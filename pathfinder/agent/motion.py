@@ -316,6 +316,7 @@ class RouteDriver:
         start: Pose | None = None,
         rejoin_m: float = 0.05,
         rejoin_lead: float = 0.0,
+        rejoin_merge_max_m: float = 0.0,
     ) -> None:
         points = [p for i, p in enumerate(points) if i == 0 or math.dist(p, points[i - 1]) > 1e-6]
         if len(points) < 2:
@@ -332,18 +333,21 @@ class RouteDriver:
         self.rejoin: _Straight | None = None
         self._ramp: tuple[Motion, float, float] | None = None  # _ramp_m's last answer
         if start is not None:
-            self.rejoin = self._rejoin(start, rejoin_m, rejoin_lead)
+            self.rejoin = self._rejoin(start, rejoin_m, rejoin_lead, rejoin_merge_max_m)
         self._build()
 
-    def _rejoin(self, start: Pose, rejoin_m: float, lead: float) -> _Straight | None:
+    def _rejoin(
+        self, start: Pose, rejoin_m: float, lead: float, merge_max: float
+    ) -> _Straight | None:
         """The piece that takes a robot set off away from the first straight back onto it.
 
-        Beside the line and already past its start, the robot merges onto it on
-        the move, ``lead`` times its offset further on (a shallow diagonal the
-        straight's own steering takes out), as long as that point comes before
-        the first corner's arc.  Otherwise (behind the start, or no room before
-        the corner) it drives to the start, stops and squares up there: turning
-        back to a centre it has passed is what the merge saves.
+        Beside the line (at most ``merge_max`` off it) and already past its
+        start, the robot merges onto it on the move, ``lead`` times its offset
+        further on (a shallow diagonal the straight's own steering takes out),
+        as long as that point comes before the first corner's arc and inside
+        the cell.  Otherwise (behind the start, too far off, or no room) it
+        drives to the start, stops and squares up there: turning back to a
+        centre it has passed is what the merge saves.
         """
         (ax, ay), b = self.points[0], self.points[1]
         ux, uy = _unit((ax, ay), b)
@@ -352,11 +356,13 @@ class RouteDriver:
         cross = abs(-dx * uy + dy * ux)
         if max(cross, -along) <= rejoin_m:
             return None
+        # on the line again before the corner's arc and inside this cell (the posts of its
+        # exit edge stand half a cell either side of the line)
         room = math.dist((ax, ay), b) - (self.radius if len(self.points) > 2 else 0.0)
-        ahead = min(along + lead * cross, room)
-        if lead > 0 and along >= 0 and ahead - along >= cross:  # at most 45° onto the line
+        ahead = min(along + lead * cross, room, self.radius)
+        if lead > 0 and along >= 0 and cross <= merge_max and ahead - along >= cross:
             return _Straight((start.x, start.y), (ax + ux * ahead, ay + uy * ahead), False)
-        return _Straight((start.x, start.y), (ax, ay), True)
+        return _Straight((start.x, start.y), (ax, ay), True)  # at most 45° onto the line
 
     def _build(self) -> None:
         if self.rejoin is not None:

@@ -114,6 +114,7 @@ class FollowPath(Behaviour):
             start=ctx.pose,
             rejoin_m=ctx.config.motion.rejoin_m,
             rejoin_lead=ctx.config.motion.rejoin_lead,
+            rejoin_merge_max_m=ctx.config.motion.rejoin_merge_max_m,
         )
         self._built_for = (ctx.path_version, here)
         self._checked = None
