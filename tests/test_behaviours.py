@@ -4,7 +4,7 @@ import pytest
 from agent_helpers import at, context, open_all
 
 from pathfinder.agent.behaviours.avoid_collision import AvoidCollision
-from pathfinder.agent.behaviours.blackboard import Phase
+from pathfinder.agent.behaviours.blackboard import Phase, ProofStatus
 from pathfinder.agent.behaviours.correct_position import CorrectPosition
 from pathfinder.agent.behaviours.explore_labyrinth import ExploreLabyrinth
 from pathfinder.agent.behaviours.follow_path import FollowPath
@@ -302,6 +302,20 @@ class TestExploreLabyrinth:
         b.execute(ctx)
         assert ctx.path == [(1, 1)]  # on to the unexplored cell, not a crash
         assert any("shuts the start off" in line for line in ctx.log_lines)
+
+    def test_a_proof_whose_route_was_cut_since_proves_again(self):
+        b = ExploreLabyrinth()
+        ctx = context(at((1, 0), Heading.W), size=(2, 2), phase=Phase.PROVING)
+        m = ctx.map
+        for cell in m.cells():
+            m.visit(cell)
+        ctx.target_cell = (1, 0)
+        ctx.proof = ProofStatus.COMPLETE  # proven over the direct wall, since seen as a wall
+        m.set_connection((0, 0), Heading.E, EdgeState.OCCUPIED, 1)
+        m.set_connection((0, 0), Heading.N, EdgeState.FREE, 3)
+        b.execute(ctx)  # at the target, but no known route home: no crash, no return
+        assert ctx.phase is Phase.PROVING and ctx.proof is None
+        assert any("proving again" in line for line in ctx.log_lines)
 
     def test_proven_route_starts_the_return_at_the_target(self):
         b = ExploreLabyrinth()

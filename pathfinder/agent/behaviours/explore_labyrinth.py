@@ -216,6 +216,11 @@ class ExploreLabyrinth(Behaviour):
             # wrong.  Prove as if the glances were open, so the proof looks at them again.
             certain = FRONT
             proof = prove_route(gmap, [target], turn_cost=turn_cost, doubt_below=certain)
+        if ctx.proof is not None and proof.known is None:
+            # A wall seen since (a misread, or a glance corrected) cut the proven route:
+            # the proof no longer holds.  Prove again from what the map says now.
+            ctx.log("ExploreLabyrinth: the proven route home is blocked now; proving again")
+            ctx.proof = None
         if ctx.proof is None and proof.proven:
             ctx.proof = ProofStatus.COMPLETE if self._proof_started else ProofStatus.NOT_NEEDED
         self._proof_started = True
