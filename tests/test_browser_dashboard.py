@@ -257,6 +257,36 @@ def test_sim_setup_and_recording_download(page, served: Served) -> None:  # type
     shot(page, "5-setup-and-download")
 
 
+def test_sim_form_chooses_the_frame_of_the_next_run(page, served: Served) -> None:  # type: ignore[no-untyped-def]
+    assert page.input_value("#sim-frame") == "arena"
+    assert page.text_content("#map-frame") == "arena"
+    page.select_option("#sim-frame", "start")
+    page.click("#sim-apply")
+    page.wait_for_selector("#map-frame[data-frame=start]")
+    assert page.text_content("#sim-error") == ""
+    assert httpx.get(f"{served.base}/api/sim").json()["frame"] == "start"
+    assert served.controller.source.arena.frame == "start"
+    # The blank map is redrawn around the start: an 8 x 8 arena may lie anywhere around it.
+    assert page.text_content("#map-frame") == "map relative to the start"
+    assert page.get_attribute("#map-svg", "data-extent") == "-7,-7,7,7"
+    assert page.is_visible("#legend-known")
+    page.reload()  # the form shows the server's setup, as it does the noise
+    page.wait_for_selector("#run-state[data-state=idle]")
+    assert page.input_value("#sim-frame") == "start"
+    start_and_wait_for_motion(page)
+    assert page.is_disabled("#sim-frame")  # a run exists: the setup is locked
+    assert served.controller.snapshot()["source"]["arena"]["start"] == [0, 0]
+    shot(page, "6-frame-chosen")
+    page.click("#btn-stop")
+    page.wait_for_selector("#run-state[data-state=stopped]")
+    page.click("#btn-reset")
+    page.wait_for_selector("#run-state[data-state=idle]")
+    page.select_option("#sim-frame", "arena")
+    page.click("#sim-apply")
+    page.wait_for_selector("#map-frame[data-frame=arena]")
+    assert httpx.get(f"{served.base}/api/sim").json()["frame"] == "arena"
+
+
 def test_token_protected_server_in_the_browser(browser, tmp_path: Path) -> None:  # type: ignore[no-untyped-def]
     token = "browser-test-token-0123456789"
     controller = sim_controller("5x5-small")

@@ -184,7 +184,7 @@ def handle(args: argparse.Namespace) -> int:
         if args.serial
         else (
             f"simulator: {source.describe().get('maze')}, seed {args.seed}, noise {args.noise}, "
-            f"x{args.speed:g}"
+            f"x{args.speed:g}, {args.frame} frame"
         )
     )
     print(f"pathfinder: dashboard on http://{shown}:{args.port}/ ({what})", file=sys.stderr)

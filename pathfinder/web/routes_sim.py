@@ -1,4 +1,4 @@
-"""The simulation setup: maze, seed, noise and speed of the next run, and maze uploads.
+"""The simulation setup: maze, seed, noise, speed and frame of the next run, and maze uploads.
 
 A new setup is a new ``SimSource`` handed to ``Controller.configure``, which
 refuses while a run exists; the body is fully validated first, so a refused
@@ -38,6 +38,7 @@ def _view(ctx: WebContext, sim: SimSource) -> SimView:
         seed=sim.seed,
         noise=sim.noise.value,
         speed=sim.speed,
+        frame=sim.frame,
         editable=ctx.editable,
         mazes=ctx.library.info(),
     )
@@ -64,7 +65,12 @@ async def put_sim(setup: SimSetup, ctx: Ctx) -> SimView | JSONResponse:
     except MazeError as exc:
         return _unprocessable(["body", "maze"], str(exc), "maze_error")
     new = dataclasses.replace(
-        sim, maze=maze, seed=setup.seed, noise=NoisePreset(setup.noise), speed=setup.speed
+        sim,
+        maze=maze,
+        seed=setup.seed,
+        noise=NoisePreset(setup.noise),
+        speed=setup.speed,
+        frame=setup.frame or sim.frame,  # an older client that never heard of frames keeps it
     )
     try:
         ctx.controller.configure(new)

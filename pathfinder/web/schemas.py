@@ -12,6 +12,7 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
+from pathfinder.arena import Frame
 from pathfinder.limits import MAX_MAZE_FILE_BYTES, SEED_MAX
 
 SPEED_MIN = 0.05
@@ -39,6 +40,11 @@ class SimSetup(_Request):
     noise: Noise = Field(description="sensor and motor noise preset")
     speed: float = Field(
         ge=SPEED_MIN, le=SPEED_MAX, description="simulated seconds per wall second"
+    )
+    frame: Frame | None = Field(
+        None,
+        description="arena: the agent is told its start cell; start: only the maze's size, and "
+        "the map is relative to the start (start = (0, 0)); omitted or null keeps the current one",
     )
 
 
@@ -71,6 +77,7 @@ class SimView(_Response):
     seed: int
     noise: Noise
     speed: float
+    frame: Frame = Field(description="arena: told the start cell; start: map relative to it")
     editable: bool = Field(description="false while a run exists: reset first")
     mazes: list[MazeInfo]
     speed_range: tuple[float, float] = (SPEED_MIN, SPEED_MAX)

@@ -46,6 +46,7 @@ export class SimForm {
     select.value = sim.maze;
     $("sim-seed").value = sim.seed;
     $("sim-noise").value = sim.noise;
+    $("sim-frame").value = sim.frame;
     $("sim-speed").value = sim.speed;
     $("sim-speed").min = sim.speed_range[0];
     $("sim-speed").max = sim.speed_range[1];
@@ -64,6 +65,7 @@ export class SimForm {
       maze: $("sim-maze").value,
       seed: Number.parseInt($("sim-seed").value, 10),
       noise: $("sim-noise").value,
+      frame: $("sim-frame").value,
       speed: Number.parseFloat($("sim-speed").value),
     };
     if (!Number.isFinite(body.seed) || !Number.isFinite(body.speed)) {
