@@ -13,7 +13,6 @@ from importlib.resources.abc import Traversable
 from pathlib import Path
 
 from pathfinder.limits import MAX_MAZE_FILE_BYTES, TooLarge, read_capped
-from pathfinder.maze.lab_xml import parse_lab
 from pathfinder.maze.model import Maze, MazeError
 from pathfinder.maze.text import parse_text
 
@@ -80,6 +79,10 @@ def _load(
     else:
         grid_label = sibling_label
         grid_text = _read(sibling_grid, sibling_label) if sibling_grid.is_file() else None
+    # Imported here: the XML reader pulls in xml.sax, urllib, http and email (≈ 6 ms of
+    # every ``pathfinder run``'s start-up), and most runs load a text maze.
+    from pathfinder.maze.lab_xml import parse_lab
+
     maze = parse_lab(
         text,
         grid_text,

@@ -8,6 +8,7 @@ shows is the whole picture, not just the winner.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 from pathfinder.agent.behaviours.base import Behaviour
@@ -15,29 +16,51 @@ from pathfinder.agent.behaviours.blackboard import Context, Phase
 from pathfinder.agent.behaviours.registry import BEHAVIOURS
 from pathfinder.agent.config import BehaviourConfig
 from pathfinder.agent.motion import STOP, WheelTargets
+from pathfinder.records import quick_init
 
 _SEARCHING, _PROVING = Phase.SEARCHING, Phase.PROVING
 
 
-@dataclass(frozen=True)
+@quick_init
+@dataclass(frozen=True, slots=True)
 class ArbiterSnapshot:
+    """One tick's whole picture: every test's result and every behaviour's state.
+
+    A tick records the results and states as bare lists in list order (built
+    every cycle, 25 times a second of robot time); the name-keyed dicts the
+    dashboard, telemetry and recordings read (``tests``, ``states``,
+    ``to_json``) are made only when someone asks, from the same content.
+    """
+
     phase: str
     list_name: str
     priorities: tuple[str, ...]
-    tests: dict[str, bool]
+    results: Sequence[bool]  # each behaviour's test, in ``priorities`` order
     active: str | None
-    behaviour_state: str
-    states: dict[str, str]
+    shown: Sequence[str]  # each behaviour's detail or state, in ``priorities`` order
+
+    @property
+    def tests(self) -> dict[str, bool]:
+        return dict(zip(self.priorities, self.results, strict=True))
+
+    @property
+    def states(self) -> dict[str, str]:
+        return dict(zip(self.priorities, self.shown, strict=True))
+
+    @property
+    def behaviour_state(self) -> str:
+        active = self.active
+        return "" if active is None else self.shown[self.priorities.index(active)]
 
     def to_json(self) -> dict[str, object]:
         return {
             "phase": self.phase,
             "list_name": self.list_name,
             "list": list(self.priorities),
-            "tests": dict(self.tests),
+            "tests": self.tests,
             "active": self.active,
             "behaviour_state": self.behaviour_state,
-            "states": dict(self.states),
+            "states": self.states,
         }
 
 
@@ -46,9 +69,13 @@ class Arbiter:
         self.lists = {"searching": config.searching, "returning": config.returning}
         names = dict.fromkeys((*config.searching, *config.returning))
         self.behaviours: dict[str, Behaviour] = {n: BEHAVIOURS[n]() for n in names}
-        # Settled once, not per tick: each list's (name, behaviour) pairs and its names.
+        # Settled once, not per tick: each list's names, (name, behaviour) pairs and behaviours.
         self._lists = {
-            key: (tuple(names), tuple((n, self.behaviours[n]) for n in names))
+            key: (
+                tuple(names),
+                tuple((n, self.behaviours[n]) for n in names),
+                tuple(self.behaviours[n] for n in names),
+            )
             for key, names in self.lists.items()
         }
         self.active: str | None = None
@@ -69,29 +96,21 @@ class Arbiter:
         if list_name != self.list_name:
             self._hand_over(ctx, None)
             self.list_name = list_name
-        priorities, entries = self._lists[list_name]
-        tests: dict[str, bool] = {}
+        priorities, entries, behaviours = self._lists[list_name]
+        results: list[bool] = []
         winner: str | None = None
         active: Behaviour | None = None
         for name, behaviour in entries:  # every test runs: the snapshot shows them all
             passed = behaviour.test(ctx)
-            tests[name] = passed
+            results.append(passed)
             if passed and active is None:
                 winner, active = name, behaviour
         if winner != self.active:
             self._hand_over(ctx, winner)
         targets = active.execute(ctx) if active is not None else STOP
         # ``shown`` inlined; ``_value_`` is what Enum's ``value`` property returns, read directly
-        states = {name: b.detail or b.state._value_ for name, b in entries}
-        snapshot = ArbiterSnapshot(
-            phase=ctx.phase._value_,
-            list_name=list_name,
-            priorities=priorities,
-            tests=tests,
-            active=winner,
-            behaviour_state=states[winner] if winner is not None else "",
-            states=states,
-        )
+        shown = [b.detail or b.state._value_ for b in behaviours]
+        snapshot = ArbiterSnapshot(ctx.phase._value_, list_name, priorities, results, winner, shown)
         return targets, snapshot
 
     def _hand_over(self, ctx: Context, winner: str | None) -> None:
