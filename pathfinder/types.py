@@ -10,6 +10,8 @@ import math
 from dataclasses import dataclass
 from enum import IntEnum, StrEnum
 
+from pathfinder.records import quick_init
+
 Cell = tuple[int, int]
 """A maze cell ``(x, y)``: ``x`` to the east, ``y`` to the north, ``(0, 0)`` south-west."""
 
@@ -64,7 +66,7 @@ class Heading(IntEnum):
     def from_angle(cls, theta: float) -> Heading:
         """The grid heading nearest to a world angle (radians, CCW from east)."""
         quarter = round(theta / (math.pi / 2)) % 4  # 0 = E, 1 = N, 2 = W, 3 = S
-        return (Heading.E, Heading.N, Heading.W, Heading.S)[quarter]
+        return _BY_QUARTER[quarter]
 
     @classmethod
     def between(cls, a: Cell, b: Cell) -> Heading:
@@ -82,6 +84,7 @@ _OPPOSITE = {h: Heading((h + 2) % 4) for h in Heading}
 _LEFT = {h: Heading((h + 3) % 4) for h in Heading}
 _RIGHT = {h: Heading((h + 1) % 4) for h in Heading}
 _BY_DELTA = {(0, 1): Heading.N, (1, 0): Heading.E, (0, -1): Heading.S, (-1, 0): Heading.W}
+_BY_QUARTER = (Heading.E, Heading.N, Heading.W, Heading.S)  # from_angle's, built once
 _ANGLE = {
     Heading.N: math.pi / 2,
     Heading.E: 0.0,
@@ -98,6 +101,7 @@ class EdgeState(StrEnum):
     OCCUPIED = "occupied"
 
 
+@quick_init  # several poses are made every control cycle
 @dataclass(frozen=True, slots=True)
 class Pose:
     """A planar pose in metres and radians (theta CCW from the +x axis)."""

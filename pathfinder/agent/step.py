@@ -25,6 +25,11 @@ from pathfinder.arena import Arena
 from pathfinder.connection import Indicators
 from pathfinder.types import Cell, Pose
 
+# Bound once: an enum member read through its class is an attribute look-up, and the
+# step compares phases several times a cycle.
+_SEARCHING, _PROVING, _RETURNING = Phase.SEARCHING, Phase.PROVING, Phase.RETURNING
+_HOME, _EXHAUSTED = Phase.HOME, Phase.EXHAUSTED
+
 
 @dataclass
 class Decision:
@@ -146,18 +151,19 @@ class Agent:
             return
         self.trail.append(cell)
         self.map.visit(cell)
-        if ctx.phase is Phase.SEARCHING:
+        phase = ctx.phase
+        if phase is _SEARCHING:
             self.explore_cells += 1
-        elif ctx.phase is Phase.PROVING:
+        elif phase is _PROVING:
             self.prove_cells += 1
-        elif ctx.phase is Phase.RETURNING and self.return_trail and self.return_trail[-1] != cell:
+        elif phase is _RETURNING and self.return_trail and self.return_trail[-1] != cell:
             self.return_trail.append(cell)
 
     def _watch(self, t: float) -> None:
         """The progress watchdog: no new cell, phase or path step for ``stall_s`` → recover."""
         ctx, cfg = self.ctx, self.config.watchdog
         phase = ctx.phase
-        if not cfg.enabled or phase is Phase.HOME or phase is Phase.EXHAUSTED:  # phase.finished
+        if not cfg.enabled or phase is _HOME or phase is _EXHAUSTED:  # phase.finished
             return
         # Progress: a new cell, a phase change, something new on the map, or a
         # step along the current path.  Re-planning the same path is not.

@@ -87,10 +87,8 @@ class ArbiterActor:
             if hub.subscriber_count:
                 self._publish(decision, p.t)
             if self.outcome is None:
-                if self.agent.phase.finished:
-                    self.outcome = (
-                        "home" if self.agent.phase.value == "home" else "target_not_found"
-                    )
+                if ctx.phase.finished:
+                    self.outcome = "home" if ctx.phase.value == "home" else "target_not_found"
                 elif p.t - self.t0 >= self.time_limit:
                     self.outcome = "timeout"
                 if self.outcome is not None:

@@ -31,7 +31,10 @@ class Phase(StrEnum):
 
     @property
     def finished(self) -> bool:
-        return self in (Phase.HOME, Phase.EXHAUSTED)
+        return self is _HOME or self is _EXHAUSTED  # asked every cycle: no tuple, no lookups
+
+
+_HOME, _EXHAUSTED = Phase.HOME, Phase.EXHAUSTED
 
 
 class ProofStatus(StrEnum):

@@ -25,6 +25,9 @@ def ground_cell(ctx: Context, robot: RobotConfig) -> Cell:
     return ctx.geometry.cell_of(x, y)
 
 
+_SEARCHING = Phase.SEARCHING  # bound once: ``test`` runs every cycle of the search
+
+
 class StopAtBeaconArea(Behaviour):
     name = "StopAtBeaconArea"
     description = "Stop at the beacon (target) area"
@@ -36,7 +39,7 @@ class StopAtBeaconArea(Behaviour):
     initial = State.IDLE
 
     def test(self, ctx: Context) -> bool:
-        if ctx.phase is not Phase.SEARCHING or ctx.perception is None:
+        if ctx.phase is not _SEARCHING or ctx.perception is None:
             return False
         if self.state is self.State.STOPPING:
             return True

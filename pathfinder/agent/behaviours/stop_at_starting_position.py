@@ -8,6 +8,9 @@ from pathfinder.agent.behaviours.base import Behaviour
 from pathfinder.agent.behaviours.blackboard import Context, Phase
 from pathfinder.agent.motion import STOP, WheelTargets
 
+# Bound once: ``test`` runs every cycle of the way home.
+_HOME, _RETURNING = Phase.HOME, Phase.RETURNING
+
 
 class StopAtStartingPosition(Behaviour):
     name = "StopAtStartingPosition"
@@ -21,9 +24,10 @@ class StopAtStartingPosition(Behaviour):
     initial = State.IDLE
 
     def test(self, ctx: Context) -> bool:
-        if ctx.phase is Phase.HOME:
+        phase = ctx.phase
+        if phase is _HOME:
             return True
-        if ctx.phase is not Phase.RETURNING or ctx.cell != ctx.map.start:
+        if phase is not _RETURNING or ctx.cell != ctx.map.start:
             return False
         if ctx.path and ctx.path[-1] == ctx.map.start and len(ctx.path) > 1:
             return False  # only passing through the start cell on a longer path
