@@ -54,9 +54,16 @@ class MotorSlewer:
             if req.immediate:  # acting on old data is worse than a hard stop
                 slew.reset()
             left, right = slew.update(req.targets)
-            if req.indicators is not None and req.indicators != self.indicators:
-                self.indicators = req.indicators
-                connection.indicate(req.indicators)  # goes out with these motors
+            indicators = req.indicators
+            # The agent hands the same Indicators object on until the phase changes: the
+            # identity test spares the field-by-field comparison on almost every cycle.
+            if (
+                indicators is not None
+                and indicators is not self.indicators
+                and indicators != self.indicators
+            ):
+                self.indicators = indicators
+                connection.indicate(indicators)  # goes out with these motors
             if commands is not None:  # before sending: the next observation follows it
                 commands.put((left, right))
             await send(left, right, self.ttl_ms)

@@ -19,11 +19,16 @@ from pathfinder.config import ArenaConfig, NoiseConfig, NoisePreset, SimConfig
 from pathfinder.connection import RobotConnection
 from pathfinder.link.config import LinkConfig
 from pathfinder.maze.model import Maze
-from pathfinder.profiles import ciberrato_arena
 from pathfinder.types import Cell, Heading, Pose
 
 if TYPE_CHECKING:
     from pathfinder.ciberrato.config import ClientConfig
+
+
+def _ciberrato_arena() -> ArenaConfig:
+    from pathfinder.profiles import ciberrato_arena  # only a CiberRato run needs the profiles
+
+    return ciberrato_arena()
 
 
 def _client_config() -> ClientConfig:
@@ -193,7 +198,9 @@ class CiberRatoSource(RobotSource):
     """
 
     client: ClientConfig = field(default_factory=lambda: _client_config())
-    arena: Arena = field(default_factory=lambda: Arena(14, 7, (0, 0), Heading.E, ciberrato_arena()))
+    arena: Arena = field(
+        default_factory=lambda: Arena(14, 7, (0, 0), Heading.E, _ciberrato_arena())
+    )
     kind: str = field(default="ciberrato", init=False)
 
     def connect(self, clock: Clock) -> RobotConnection:
