@@ -109,6 +109,29 @@ class World:
         self.collisions = 0
         self.t_ms = 0
         self.distance_travelled_m = 0.0
+        grid = self.grid
+        # What ``advance`` reads every cycle and never changes, in one tuple: one unpacking
+        # instead of a score of attribute look-ups per cycle.  ``wall_t`` is for
+        # overlaps_circle's fast path, inlined there: the body inside one cell's interior.
+        self._constants = (
+            self._lag,
+            1.0 - self._lag,
+            self._motor_sigma,
+            self._slip,
+            self._dt,
+            self._vmax,
+            self._ticks_per_m,
+            self._m_per_tick,
+            *self._true_per_nominal,
+            self.true_wheel_base_m,
+            self._radius,
+            grid.overlaps_circle,
+            grid.cell_m,
+            grid.half,
+            2 * grid.half,
+            rc.wheel_base_m,
+            rc.physics_ms,
+        )
 
     # -- state ---------------------------------------------------------------
 
@@ -148,18 +171,16 @@ class World:
 
     def advance(self, left_cmd: float, right_cmd: float, substeps: int) -> None:
         """Advance ``substeps`` physics steps of ``physics_ms`` each."""
-        lag, keep = self._lag, 1.0 - self._lag
-        sig, slip, dt = self._motor_sigma, self._slip, self._dt
-        in_l = max(-100.0, min(100.0, left_cmd)) * self._vmax * keep
-        in_r = max(-100.0, min(100.0, right_cmd)) * self._vmax * keep
-        tpm, mpt = self._ticks_per_m, self._m_per_tick
-        kl, kr = self._true_per_nominal
-        base, radius, grid = self.true_wheel_base_m, self._radius, self.grid
-        overlaps, cell_m, half = grid.overlaps_circle, grid.cell_m, grid.half
-        # overlaps_circle's fast path, inlined: the body inside one cell's free interior.
-        wall_t = 2 * half
+        (
+            lag, keep, sig, slip, dt, vmax, tpm, mpt, kl, kr,
+            base, radius, overlaps, cell_m, half, wall_t, nominal_base, physics_ms,
+        ) = self._constants  # fmt: skip
+        # max(-100.0, min(100.0, cmd)) spelt as comparisons (the same result, NaN included)
+        left = left_cmd if left_cmd < 100.0 else 100.0
+        right = right_cmd if right_cmd < 100.0 else 100.0
+        in_l = (left if left > -100.0 else -100.0) * vmax * keep
+        in_r = (right if right > -100.0 else -100.0) * vmax * keep
         blocked, collisions, travelled = self._blocked, self.collisions, self.distance_travelled_m
-        nominal_base = self.config.robot.wheel_base_m
         out_l, out_r = self._out_l, self._out_r
         x, y, th = self._x, self._y, self._theta
         ox, oy, oth = self._ox, self._oy, self._oth
@@ -224,7 +245,7 @@ class World:
         self._x, self._y, self._theta = x, y, th
         self._ox, self._oy, self._oth = ox, oy, oth
         self._wheel_l, self._wheel_r, self._ticks_l, self._ticks_r = wl, wr, tl, tr
-        self.t_ms += substeps * self.config.robot.physics_ms
+        self.t_ms += substeps * physics_ms
 
     # -- sensors -------------------------------------------------------------
 
