@@ -31,6 +31,7 @@ from pathfinder.sim.world import World
 
 Mode = Literal["lockstep", "realtime"]
 _EPS = 1e-9  # slack for float cycle deadlines
+_LIVE, _CLOSED = LinkState.LIVE, LinkState.CLOSED  # read every cycle
 
 
 class SimConnection(MR32Readings, RobotConnection):
@@ -86,10 +87,11 @@ class SimConnection(MR32Readings, RobotConnection):
         self._state = LinkState.CLOSED
         self._answer()  # wake a reader blocked in lockstep, so it sees the close
 
-    def _check_live(self) -> None:
-        if self._state is LinkState.CLOSED:
+    def _check_live(self) -> None:  # twice a cycle: the states bound at module level
+        state = self._state
+        if state is _CLOSED:
             raise LinkLost("the simulator connection is closed")
-        if self._state is not LinkState.LIVE:
+        if state is not _LIVE:
             raise RobotConnectionError("SimConnection used before connect()")
 
     async def read_frame(self) -> SensorFrame:
@@ -107,7 +109,7 @@ class SimConnection(MR32Readings, RobotConnection):
         observer = self._observer
         if observer is None:
             return await super().read_observation()
-        if self._state is not LinkState.LIVE or self.mode != "lockstep":
+        if self._state is not _LIVE or self.mode != "lockstep":
             return observer(await self.read_frame())
         if self._frames:
             if not self._answered:
