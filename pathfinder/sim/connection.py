@@ -113,17 +113,8 @@ class SimConnection(MR32Readings, RobotConnection):
             return observer(await self.read_frame())
         if self._frames:
             if not self._answered:
-                waiter = asyncio.get_running_loop().create_future()
-                self._answer_waiter = waiter
-                try:
-                    await waiter
-                finally:
-                    self._answer_waiter = None
-            self._check_live()
-            self.robot.step_motion()
-            self._steps += 1
-            assert isinstance(self.clock, ManualClock)
-            self.clock.advance(self._cycle_s)
+                await self._answer_awaited()
+            self._advance()
         self._answered = False
         frame = self.robot.frame(self.clock.now())
         self._frames += 1
@@ -135,21 +126,31 @@ class SimConnection(MR32Readings, RobotConnection):
         if waiter is not None and not waiter.done():
             waiter.set_result(None)
 
+    def _answer_awaited(self) -> asyncio.Future[None]:
+        """A future the slewer's answer to the last frame resolves.
+
+        A plain future, awaited by the reader itself: no coroutine between. ``_answer``
+        takes it off before resolving it, and never resolves one that is already done
+        (a run cancelled while waiting).
+        """
+        waiter: asyncio.Future[None] = asyncio.get_running_loop().create_future()
+        self._answer_waiter = waiter
+        return waiter
+
+    def _advance(self) -> None:
+        """The last frame was answered: the world moves one cycle on."""
+        self._check_live()
+        self.robot.step_motion()
+        self._steps += 1
+        assert isinstance(self.clock, ManualClock)
+        self.clock.advance(self._cycle_s)
+
     async def _next_lockstep(self) -> SensorFrame:
         """The next frame, stamped: time moves one cycle once the last frame was answered."""
         if self._frames:
             if not self._answered:
-                waiter = asyncio.get_running_loop().create_future()
-                self._answer_waiter = waiter
-                try:
-                    await waiter
-                finally:
-                    self._answer_waiter = None
-            self._check_live()
-            self.robot.step_motion()
-            self._steps += 1
-            assert isinstance(self.clock, ManualClock)
-            self.clock.advance(self._cycle_s)
+                await self._answer_awaited()
+            self._advance()
         self._answered = False
         return self.robot.frame(self.clock.now())
 
