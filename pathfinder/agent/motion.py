@@ -360,9 +360,10 @@ class RouteDriver:
         # exit edge stand half a cell either side of the line)
         room = math.dist((ax, ay), b) - (self.radius if len(self.points) > 2 else 0.0)
         ahead = min(along + lead * cross, room, self.radius)
-        if lead > 0 and along >= 0 and cross <= merge_max and ahead - along >= cross:
+        merges = lead > 0 and along >= 0 and cross <= merge_max
+        if merges and ahead - along >= cross:  # onto the line at 45° at most
             return _Straight((start.x, start.y), (ax + ux * ahead, ay + uy * ahead), False)
-        return _Straight((start.x, start.y), (ax, ay), True)  # at most 45° onto the line
+        return _Straight((start.x, start.y), (ax, ay), True)
 
     def _build(self) -> None:
         if self.rejoin is not None:
