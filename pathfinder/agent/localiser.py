@@ -125,30 +125,26 @@ def _cone_foot(
     """What a wide cone reads when the nearest thing in it is the foot of one known wall.
 
     A cone reads the nearest obstacle inside it.  When its axis and both its
-    edges (``cone``: the half-width less a margin) all meet the same known
-    wall face, and that face's normal lies inside, the nearest point is the
-    foot of the perpendicular: the reading is the perpendicular distance, the
-    one figure the pose is sure to predict.  ``cone`` is (half-width, how far
-    inside it the normal must lie).  Returns (distance, vertical,
-    towards) with towards = ±1 the face's side of the sensor along its axis
-    (x for a vertical face, y otherwise), or None when the cone sees anything
-    else (an opening, an unknown side, a post, a second wall).
+    edges all meet the same known wall face, and that face's normal lies well
+    inside, the nearest point is the foot of the perpendicular: the reading is
+    the perpendicular distance, the one figure the pose is sure to predict.
+    ``cone`` is (half-width, how far inside it the normal must lie).  Returns
+    (distance, vertical, towards) with towards = ±1 the face's side of the
+    sensor (along x for a vertical face, y otherwise), or None when the cone
+    sees anything else (an opening, an unknown side, a post, a second wall).
     """
-    face: float | None = None
-    kind: bool | None = None
     edge, inside = cone
+    faces: list[tuple[bool, float]] = []
     for a in (alpha - edge, alpha, alpha + edge):
         dx, dy = math.cos(a), math.sin(a)
         hit = _cast(gmap, cell_m, half_t, sx, sy, dx, dy, max_range, post_margin)
         if hit is None:
             return None
         dist, vertical = hit
-        at = sx + dx * dist if vertical else sy + dy * dist
-        if kind is None:
-            face, kind = at, vertical
-        elif vertical is not kind or abs(at - face) > 1e-6:  # type: ignore[operator]
-            return None  # the edges meet another wall than the axis does
-    assert face is not None and kind is not None
+        faces.append((vertical, sx + dx * dist if vertical else sy + dy * dist))
+    kind, face = faces[1]
+    if any(v is not kind or abs(at - face) > 1e-6 for v, at in faces):
+        return None  # an edge meets another wall than the axis does
     offset = face - (sx if kind else sy)
     towards = 1.0 if offset > 0 else -1.0
     normal = 0.0 if (kind and towards > 0) else math.pi if kind else towards * math.pi / 2
