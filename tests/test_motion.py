@@ -168,44 +168,6 @@ def test_a_route_set_off_from_beside_its_line_first_goes_to_its_start():
     assert t.left > 0 > t.right or t.left < 0 < t.right  # turning to face the centre first
 
 
-def _rejoining(points, start):
-    return RouteDriver(
-        points,
-        0.225,
-        start=start,
-        rejoin_lead=CFG.rejoin_lead,
-        rejoin_merge_max_m=CFG.rejoin_merge_max_m,
-    )
-
-
-def test_a_route_set_off_beside_its_line_merges_onto_it_on_the_move():
-    c = 0.45
-    # pushed 6 cm east of the line, already 10 cm past the first cell's centre, facing north
-    start = Pose(0.285, 0.325, math.pi / 2)
-    route = _rejoining([(0.225, 0.225), (0.225, 0.225 + 2 * c)], start)
-    assert route.rejoin is not None and not route.rejoin.last
-    # back on the line ahead, by the cell's exit edge (its posts stand either side of it)
-    assert route.rejoin.end == pytest.approx((0.225, 0.45))
-    t = route.step(start, MOTION, wheel_base_m=ROBOT.wheel_base_m, speed_mps=0.3)
-    assert t.left > 0 and t.right > t.left  # rolling on, bearing left onto the line
-    poses = _drive_route(route, start, 300)
-    assert route.arrived
-    assert all(p.y >= 0.32 for p in poses)  # it never went back to the centre it had passed
-    assert abs(poses[-1].x - 0.225) < CFG.arrive_m * 2
-
-
-@pytest.mark.parametrize(
-    ("start", "why"),
-    [
-        (Pose(0.285, 0.125, math.pi / 2), "short of the first centre"),
-        (Pose(0.345, 0.245, math.pi / 2), "12 cm off: the diagonal would pass near the posts"),
-    ],
-)
-def test_a_route_set_off_behind_its_start_or_far_off_goes_there_first(start, why):
-    route = _rejoining([(0.225, 0.225), (0.225, 0.675)], start)
-    assert route.rejoin is not None and route.rejoin.last and route.rejoin.end == (0.225, 0.225)
-
-
 def test_route_append_extends_a_straight_or_adds_a_corner():
     c = 0.45
     route = RouteDriver([(0.225, 0.225), (0.225, 0.675)], c / 2)

@@ -122,22 +122,8 @@ class MotionConfig(ConfigModel):
     rejoin_m: float = Field(
         0.05,
         gt=0,
-        description="setting off this far off a route's first line, drive back onto it first",
+        description="setting off this far off a route's first line, go to its start first",
         le=1,
-    )
-    rejoin_lead: float = Field(
-        4.0,
-        ge=0,
-        le=100,
-        description="beside a route's first line, merge onto it this many offsets further on "
-        "(on the move); behind its start, or without room, go to the start and stop",
-    )
-    rejoin_merge_max_m: float = Field(
-        0.08,
-        ge=0,
-        le=1,
-        description="merge onto a route's line only from at most this far off it (further, "
-        "the diagonal would pass near the cell's posts: go to the start instead)",
     )
     arrive_m: float = Field(
         0.02, description="a waypoint is reached within this distance", gt=0, le=0.5

@@ -315,8 +315,6 @@ class RouteDriver:
         *,
         start: Pose | None = None,
         rejoin_m: float = 0.05,
-        rejoin_lead: float = 0.0,
-        rejoin_merge_max_m: float = 0.0,
     ) -> None:
         points = [p for i, p in enumerate(points) if i == 0 or math.dist(p, points[i - 1]) > 1e-6]
         if len(points) < 2:
@@ -328,42 +326,13 @@ class RouteDriver:
         self.turning = True  # from rest: square up to the first straight
         self.arrived = False
         # Set off from well away from the first straight's line (pushed there by a reflex,
-        # or stopped short of a centre): first drive back onto it (see ``_rejoin``).
+        # or stopped short of a centre): first drive to its start, stop, then square up.
         # (The piece stays first in ``pieces`` once done, so indices never shift.)
         self.rejoin: _Straight | None = None
         self._ramp: tuple[Motion, float, float] | None = None  # _ramp_m's last answer
-        if start is not None:
-            self.rejoin = self._rejoin(start, rejoin_m, rejoin_lead, rejoin_merge_max_m)
+        if start is not None and _off_line(start, points[0], points[1]) > rejoin_m:
+            self.rejoin = _Straight((start.x, start.y), points[0], True)
         self._build()
-
-    def _rejoin(
-        self, start: Pose, rejoin_m: float, lead: float, merge_max: float
-    ) -> _Straight | None:
-        """The piece that takes a robot set off away from the first straight back onto it.
-
-        Beside the line (at most ``merge_max`` off it) and already past its
-        start, the robot merges onto it on the move, ``lead`` times its offset
-        further on (a shallow diagonal the straight's own steering takes out),
-        as long as that point comes before the first corner's arc and inside
-        the cell.  Otherwise (behind the start, too far off, or no room) it
-        drives to the start, stops and squares up there: turning back to a
-        centre it has passed is what the merge saves.
-        """
-        (ax, ay), b = self.points[0], self.points[1]
-        ux, uy = _unit((ax, ay), b)
-        dx, dy = start.x - ax, start.y - ay
-        along = dx * ux + dy * uy
-        cross = abs(-dx * uy + dy * ux)
-        if max(cross, -along) <= rejoin_m:
-            return None
-        # on the line again before the corner's arc and inside this cell (the posts of its
-        # exit edge stand half a cell either side of the line)
-        room = math.dist((ax, ay), b) - (self.radius if len(self.points) > 2 else 0.0)
-        ahead = min(along + lead * cross, room, self.radius)
-        merges = lead > 0 and along >= 0 and cross <= merge_max
-        if merges and ahead - along >= cross:  # onto the line at 45° at most
-            return _Straight((start.x, start.y), (ax + ux * ahead, ay + uy * ahead), False)
-        return _Straight((start.x, start.y), (ax, ay), True)
 
     def _build(self) -> None:
         if self.rejoin is not None:
@@ -429,7 +398,7 @@ class RouteDriver:
                 targets = self._straight(piece, pose, motion, wheel_base_m / 2, omega, speed_mps)
             if targets is not None:
                 return targets
-            if piece is self.rejoin and piece.last:  # at the route's start now: square up
+            if piece is self.rejoin:  # at the route's start now: square up to it
                 self.turning = True
             self.index += 1
             if self.index >= len(self.pieces):
@@ -470,9 +439,7 @@ class RouteDriver:
                 return None
             seg = math.atan2(piece.end[1] - piece.start[1], piece.end[0] - piece.start[0])
             off = abs(wrap_angle(seg - pose.theta))
-            if piece is self.rejoin and not last and off <= cfg.steer_max_rad:
-                pass  # merging onto the line: steered on the move, like a rolling leg
-            elif speed_mps > cfg.turn_below_mps:
+            if speed_mps > cfg.turn_below_mps:
                 if off > cfg.rotate_first_rad:
                     return STOP  # still rolling: a turn now would swerve
             else:  # at rest: square up fully, so the looks on the way see the grid squarely
@@ -526,6 +493,14 @@ class RouteDriver:
         expected_omega = arc.sign * v * motion.mps_per_unit / arc.radius
         steer = cfg.heading_gain * error - cfg.heading_damping * (omega - expected_omega)
         return WheelTargets(v - feed - steer, v + feed + steer).clamped()
+
+
+def _off_line(pose: Pose, a: tuple[float, float], b: tuple[float, float]) -> float:
+    """How far ``pose`` is from the line a→b, counting being behind ``a`` as off it too."""
+    ux, uy = _unit(a, b)
+    dx, dy = pose.x - a[0], pose.y - a[1]
+    along = dx * ux + dy * uy
+    return max(abs(-dx * uy + dy * ux), -along)
 
 
 def _unit(a: tuple[float, float], b: tuple[float, float]) -> tuple[float, float]:

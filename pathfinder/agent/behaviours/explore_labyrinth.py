@@ -80,8 +80,6 @@ class ExploreLabyrinth(Behaviour):
                 ctx.geometry.cell_m / 2,
                 start=ctx.pose,
                 rejoin_m=ctx.config.motion.rejoin_m,
-                rejoin_lead=ctx.config.motion.rejoin_lead,
-                rejoin_merge_max_m=ctx.config.motion.rejoin_merge_max_m,
             )
         elif ctx.phase is Phase.SEARCHING:
             self._look_ahead(ctx)

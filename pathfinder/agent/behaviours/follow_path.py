@@ -109,12 +109,7 @@ class FollowPath(Behaviour):
             report = ctx.map.report  # the detail is shown: in the map's frame
             self.state, self.detail = self.State.DRIVING, f"{report(here)}→{report(cells[-1])}"
         self.driver = RouteDriver(
-            points,
-            ctx.geometry.cell_m / 2,
-            start=ctx.pose,
-            rejoin_m=ctx.config.motion.rejoin_m,
-            rejoin_lead=ctx.config.motion.rejoin_lead,
-            rejoin_merge_max_m=ctx.config.motion.rejoin_merge_max_m,
+            points, ctx.geometry.cell_m / 2, start=ctx.pose, rejoin_m=ctx.config.motion.rejoin_m
         )
         self._built_for = (ctx.path_version, here)
         self._checked = None
