@@ -21,7 +21,7 @@ from pathfinder.runtime.controller import Controller, RunState
 from pathfinder.runtime.source import SimSource
 from pathfinder.web.app import create_app
 
-FAST = 50.0  # x real time: a 3 x 2 maze takes well under a second of wall time
+FAST = 10.0  # x real time: a 3 x 2 maze in about 2 s of wall time, with room for a busy machine
 # Start (2, 0) in the south-east, target (0, 1) in the north-west: home is five cells away.
 EAST_START = "o---o---o---o\n| G |       |\no   o   o   o\n|       | S |\no---o---o---o\n"
 SETUP = {"maze": "east-start", "seed": 3, "noise": "default", "speed": FAST}
