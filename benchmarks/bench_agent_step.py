@@ -23,7 +23,8 @@ import tempfile
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from bench_runtime import REPO, baseline_tree, machine
+from bench_runtime import REPO, baseline_tree
+from bench_support import machine
 
 _PROBE = Path(__file__).resolve().parent / "agent_step_probe.py"
 MAZES = ["8x8-loops-a", "8x8-loops-b", "8x8-tree-a", "8x8-open", "lab-8x8"]

@@ -20,7 +20,6 @@ from __future__ import annotations
 import argparse
 import asyncio
 import os
-import platform
 import re
 import signal
 import socket
@@ -31,6 +30,8 @@ from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
 from pathlib import Path
 
+from bench_support import machine
+
 from pathfinder.ciberrato.client import CiberRatoClient
 from pathfinder.ciberrato.config import ClientConfig, EmulatorConfig
 from pathfinder.ciberrato.emulator import Emulator
@@ -40,17 +41,6 @@ from pathfinder.maze.files import resolve_maze
 TARGET_P99_MS = 5.0
 BUILTIN_LAB = "lab-8x8.xml"
 """The emulator's lab when none is given: the built-in copy, with its grid."""
-
-
-def machine() -> str:
-    cpu = platform.processor() or "?"
-    try:
-        with open("/proc/cpuinfo") as f:
-            cpu = next(line.split(":", 1)[1].strip() for line in f if line.startswith("model name"))
-    except (OSError, StopIteration):
-        pass
-    system = f"{platform.system()} {platform.release()}"
-    return f"{cpu}, {os.cpu_count()} cores, {system}, Python {platform.python_version()}"
 
 
 def percentile(samples: list[float], p: float) -> float:

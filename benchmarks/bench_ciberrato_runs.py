@@ -15,41 +15,28 @@ from __future__ import annotations
 
 import argparse
 import asyncio
-import platform
 import statistics
 import sys
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
 
+from bench_support import lab_14x7, machine
 from ciberrato_runs import run_on_emulator
 
 from pathfinder.maze.files import resolve_maze
-from pathfinder.maze.generate import generate_maze
 from pathfinder.maze.model import Maze
 
 LOOPS = (0.05, 0.15, 0.25)
 
 
 def labs(count: int) -> list[Maze]:
-    out = [resolve_maze("lab-8x8.xml", None, require_target=True)]
-    for seed in range(1, count + 1):
-        out.append(
-            generate_maze(
-                14,
-                7,
-                seed=seed,
-                loop_fraction=LOOPS[(seed - 1) % len(LOOPS)],
-                start=(2, 3),
-                target=(12, 3),
-                name=f"lab-14x7-seed{seed}",
-            )
-        )
-    return out
+    lab8 = resolve_maze("lab-8x8.xml", None, require_target=True)
+    return [lab8, *(lab_14x7(seed, LOOPS) for seed in range(1, count + 1))]
 
 
 async def main(args: argparse.Namespace) -> None:
-    print(f"machine: {platform.processor() or platform.machine()}, {platform.python_version()}")
+    print(f"machine: {machine()}")
     print(
         f"{'lab':16} {'seed':>4} {'outcome':9} {'cycles':>6} {'coll':>4} {'score':>6} "
         f"{'ret/short':>9} {'target s':>8} {'prove s':>7} {'return s':>8} {'DR cm':>6}"

@@ -15,11 +15,11 @@ from __future__ import annotations
 
 import argparse
 import asyncio
-import os
-import platform
 import statistics
 import time
 from collections.abc import Callable
+
+from bench_support import machine
 
 from pathfinder.clock import ManualClock, MonotonicClock
 from pathfinder.config import NoiseConfig, SimConfig
@@ -36,17 +36,6 @@ SAMPLE = Sensors(123456, 700, 698, 694, 31, 344, -1, -11, 1361, 1354, 1, 112)
 WIRE_BAUD = 115200
 MAZE = resolve_maze(None)
 SIM = SimConfig(noise=NoiseConfig.preset("none"))
-
-
-def machine() -> str:
-    cpu = platform.processor() or "?"
-    try:
-        with open("/proc/cpuinfo") as f:
-            cpu = next(line.split(":", 1)[1].strip() for line in f if line.startswith("model name"))
-    except (OSError, StopIteration):
-        pass
-    system = f"{platform.system()} {platform.release()}"
-    return f"{cpu}, {os.cpu_count()} cores, {system}, Python {platform.python_version()}"
 
 
 def bench_codec(seconds: float) -> tuple[float, float]:

@@ -28,11 +28,11 @@ from __future__ import annotations
 
 import argparse
 import asyncio
-import os
-import platform
 import tempfile
 import time
 from pathlib import Path
+
+from bench_support import machine
 
 from pathfinder.maze.generate import generate_maze
 from pathfinder.recording.config import RecordingConfig
@@ -53,18 +53,6 @@ VARIANTS = {
     "after": AFTER,
 }
 """The two middle columns show what each half of the change buys on its own."""
-
-
-def machine() -> str:
-    try:
-        with open("/proc/cpuinfo", encoding="utf-8") as fh:
-            model = next(ln.split(":", 1)[1].strip() for ln in fh if ln.startswith("model name"))
-    except (OSError, StopIteration):
-        model = platform.processor() or "unknown CPU"
-    return (
-        f"{model}, {os.cpu_count()} logical CPUs, {platform.system()} {platform.release()}, "
-        f"Python {platform.python_version()}"
-    )
 
 
 async def record(args: argparse.Namespace, out: Path) -> tuple[dict[str, Recorder], float, float]:

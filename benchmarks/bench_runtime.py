@@ -27,7 +27,6 @@ import asyncio
 import importlib.util
 import json
 import os
-import platform
 import statistics
 import subprocess
 import sys
@@ -35,6 +34,8 @@ import tempfile
 import time
 import timeit
 from pathlib import Path
+
+from bench_support import machine
 
 from pathfinder.agent.gridmap import GridMap
 from pathfinder.agent.planner import nearest_unexplored, path_home, prove_route
@@ -64,13 +65,6 @@ STAGES = (
     "actors and hand-overs",
 )
 _PROBE = Path(__file__).resolve().parent / "runtime_probe.py"
-
-
-def machine() -> str:
-    return (
-        f"{platform.machine()} {platform.processor() or ''} {os.cpu_count()} cpus, "
-        f"Python {platform.python_version()}, {platform.system()} {platform.release()}"
-    )
 
 
 def speed_and_latency(seeds: int) -> None:

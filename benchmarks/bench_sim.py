@@ -12,12 +12,11 @@ from __future__ import annotations
 
 import argparse
 import math
-import os
-import platform
 import random
 import statistics
-import sys
 import time
+
+from bench_support import machine
 
 from pathfinder.config import SimConfig
 from pathfinder.maze.files import load_builtin
@@ -80,11 +79,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--cycles", type=int, default=20000)
     parser.add_argument("--repeat", type=int, default=5)
     args = parser.parse_args(argv)
-    print(
-        f"machine: {platform.processor() or platform.machine()}, "
-        f"{platform.python_implementation()} {sys.version.split()[0]}, "
-        f"{os.cpu_count()} cpus, {platform.platform()}"
-    )
+    print(f"machine: {machine()}")
     config = SimConfig()
     mazes = {
         "8x8 (8x8-loops-a)": load_builtin("8x8-loops-a"),

@@ -24,8 +24,6 @@ import asyncio
 import itertools
 import json
 import multiprocessing as mp
-import os
-import platform
 import socket
 import statistics
 import sys
@@ -34,6 +32,7 @@ import time
 from typing import Any
 
 import httpx
+from bench_support import machine
 
 from pathfinder.maze.files import load_builtin
 from pathfinder.runtime.controller import Controller
@@ -162,18 +161,6 @@ def serve(args: argparse.Namespace) -> tuple[Controller, str, int, Any]:
     while not server.started:
         time.sleep(0.05)
     return controller, "127.0.0.1", port, probe
-
-
-def machine() -> str:
-    try:
-        with open("/proc/cpuinfo", encoding="utf-8") as fh:
-            model = next(ln.split(":", 1)[1].strip() for ln in fh if ln.startswith("model name"))
-    except (OSError, StopIteration):
-        model = platform.processor() or "unknown CPU"
-    return (
-        f"{model}, {os.cpu_count()} logical CPUs, {platform.system()} {platform.release()}, "
-        f"Python {platform.python_version()}"
-    )
 
 
 def run(args: argparse.Namespace) -> int:

@@ -17,7 +17,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import platform
 import statistics
 import subprocess
 import sys
@@ -25,7 +24,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from pathfinder.maze.generate import generate_maze
+from bench_support import lab_14x7, machine
 
 REPO = Path(__file__).resolve().parent.parent
 LOOPS = (0.1, 0.2, 0.3)
@@ -33,15 +32,7 @@ LOOPS = (0.1, 0.2, 0.3)
 
 def write_labs(folder: Path, count: int) -> None:
     for seed in range(1, count + 1):
-        maze = generate_maze(
-            14,
-            7,
-            seed=seed,
-            loop_fraction=LOOPS[(seed - 1) % len(LOOPS)],
-            start=(2, 3),
-            target=(12, 3),
-            name=f"lab-14x7-seed{seed}",
-        )
+        maze = lab_14x7(seed, LOOPS)
         (folder / f"{maze.name}.txt").write_text(maze.to_text())
 
 
@@ -116,10 +107,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--noise", default="default,high")
     args = p.parse_args(argv)
     started = time.monotonic()
-    print(
-        f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cpus, "
-        f"Python {platform.python_version()}, {platform.system()} {platform.release()}"
-    )
+    print(f"machine: {machine()}")
     ok = True
     with tempfile.TemporaryDirectory(prefix="pf-labs-") as tmp:
         folder = Path(tmp)
