@@ -7,9 +7,12 @@ and a one-line message, never a traceback: users run this beside an arena.
 from __future__ import annotations
 
 import argparse
+import atexit
 import gc
 import os
 import sys
+import threading
+import types
 from collections.abc import Sequence
 
 from pathfinder import commands
@@ -29,6 +32,13 @@ _usual_gc_thresholds: tuple[int, ...] | None = None  # set by ``entry``: what to
 # only draws random numbers), so a pathfinder process asks for none unless the user
 # said otherwise: that CPU goes to the other runs of ``bench --jobs`` and to other work.
 _BLAS_THREADS = {"OPENBLAS_NUM_THREADS": "1"}
+# pydantic looks for plugins the first time it builds a model: its loader imports
+# importlib.metadata (with email, zipfile, csv, ...) and reads every installed package's
+# entry points, ≈ 15 ms of a headless run's start-up.  The headless commands run without
+# pydantic plugins unless the user names them in PYDANTIC_DISABLE_PLUGINS (pydantic's own
+# setting; an empty value enables them all): then pydantic's loader runs as usual.
+_PYDANTIC_PLUGINS_VAR = "PYDANTIC_DISABLE_PLUGINS"
+_PYDANTIC_LOADER = "pydantic.plugin._loader"
 
 
 def build_parser(argv: Sequence[str] | None = None) -> argparse.ArgumentParser:
@@ -85,18 +95,69 @@ def entry() -> int:
     The process ends right after, and the interpreter's last garbage collection
     would walk every object still alive (pydantic's schemas, numpy: ≈ 40 ms of
     a short run's shut-down).  Frozen objects are skipped by it; streams are
-    still flushed and atexit handlers still run.  Not in ``main``, which tests
-    call many times in one process.
+    still flushed and atexit handlers still run.  The headless commands skip
+    pydantic's plugin search and end the process as soon as they are done
+    (``_end_process``).  Not in ``main``, which tests call many times in one process.
     """
     global _usual_gc_thresholds
     for name, value in _BLAS_THREADS.items():
         os.environ.setdefault(name, value)  # before anything imports numpy
+    headless = _command_named(None) in _HEADLESS_COMMANDS
+    if headless:
+        _without_pydantic_plugins()  # before pydantic builds its first model
     _usual_gc_thresholds = gc.get_threshold()
     gc.set_threshold(*_START_UP_GC_THRESHOLDS)
     try:
-        return main()
+        code = main()
+    except SystemExit as exc:  # --help, or argparse refusing an option
+        if not headless or not (exc.code is None or isinstance(exc.code, int)):
+            raise
+        code = 0 if exc.code is None else int(exc.code)
     finally:
         gc.freeze()
+    if headless:
+        _end_process(code)
+    return code
+
+
+def _without_pydantic_plugins() -> None:
+    """Let pydantic find no plugins without searching the installed packages for them.
+
+    What pydantic's loader does with ``PYDANTIC_DISABLE_PLUGINS=__all__``, minus
+    importing it: its ``get_plugins`` is the one name pydantic takes from it.
+    The variable is set too, for processes started from this one.  A user who
+    set the variable, or a loader already imported, is left alone.
+    """
+    if _PYDANTIC_PLUGINS_VAR in os.environ or _PYDANTIC_LOADER in sys.modules:
+        return
+    os.environ[_PYDANTIC_PLUGINS_VAR] = "__all__"
+    loader = types.ModuleType(_PYDANTIC_LOADER, "pydantic plugins: none (pathfinder.cli)")
+    loader.get_plugins = _no_plugins  # type: ignore[attr-defined]
+    sys.modules[_PYDANTIC_LOADER] = loader
+
+
+def _no_plugins() -> tuple[()]:
+    return ()
+
+
+def _end_process(code: int) -> None:
+    """End a headless command's process now: its output is out and its files are closed.
+
+    The interpreter's own shut-down (tearing down every module, the event
+    loop's leftovers, numpy's and pydantic's objects) costs ≈ 6–10 ms of a
+    short run and changes nothing a user sees.  The atexit handlers still run
+    and both streams are flushed first; with a thread still running, or a
+    stream that cannot be flushed (a closed pipe), the interpreter ends as usual.
+    """
+    if threading.active_count() > 1:
+        return
+    atexit._run_exitfuncs()
+    try:
+        sys.stdout.flush()
+        sys.stderr.flush()
+    except (OSError, ValueError):
+        return
+    os._exit(code)
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -1,4 +1,5 @@
 import json
+import os
 import subprocess
 import sys
 
@@ -147,3 +148,80 @@ def test_arena_from_the_config_file_unless_the_command_line_says_otherwise(tmp_p
     bad = tmp_path / "bad.toml"
     bad.write_text("[arena]\nwidth = 4\nstart = [7, 0]\n")
     assert main(["run", "--serial", "/dev/x", "--config", str(bad)]) == 2
+
+
+def _pathfinder(*args: str, stdout_file=None, code: str | None = None):
+    """``pathfinder`` in a process of its own, as a user starts it (``cli.entry``)."""
+    command = [sys.executable, "-c", code] if code else [sys.executable, "-m", "pathfinder"]
+    return subprocess.run(
+        [*command, *args],
+        stdout=stdout_file if stdout_file is not None else subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        timeout=120,
+    )
+
+
+def test_a_headless_process_ends_with_all_its_output_and_files(tmp_path):
+    # `run` and `bench` end their process as soon as they are done (no interpreter shut-down):
+    # the summary (to a file, so it is block-buffered), the exit status and the report are whole
+    out = tmp_path / "run.txt"
+    with out.open("w") as f:
+        proc = _pathfinder("run", "--maze", "tiny-3x2", "--json", stdout_file=f)
+    assert proc.returncode == 0, proc.stderr
+    lines = out.read_text().splitlines()
+    assert json.loads(lines[-1])["outcome"] == "home"
+    assert any(line.startswith("outcome: home") for line in lines)
+    timeout = _pathfinder("run", "--maze", "8x8-tree-b", "--max-sim-time", "5", "--json")
+    assert timeout.returncode == 1
+    assert json.loads(timeout.stdout.splitlines()[-1])["outcome"] == "timeout"
+    report = tmp_path / "report.json"
+    bench = _pathfinder("bench", "tiny-3x2", "--seeds", "2", "--jobs", "2", "--out", str(report))
+    assert bench.returncode == 0, bench.stderr
+    assert "tiny-3x2" in bench.stdout
+    assert [r["outcome"] for r in json.loads(report.read_text())] == ["home", "home"]
+    assert _pathfinder("run", "--no-such-option").returncode == 2
+    helped = _pathfinder("run", "--help")
+    assert helped.returncode == 0 and "--max-sim-time" in helped.stdout
+
+
+def test_a_headless_process_still_runs_atexit_handlers():
+    # a script that wraps the command keeps its clean-up, and what the handler prints is out
+    code = (
+        "import atexit, sys\n"
+        "atexit.register(print, 'clean-up ran')\n"
+        "sys.argv = ['pathfinder', 'run', '--maze', 'tiny-3x2']\n"
+        "from pathfinder.cli import entry\n"
+        "sys.exit(entry())\n"
+    )
+    proc = _pathfinder(code=code)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.splitlines()[-1] == "clean-up ran"
+    assert "outcome: home" in proc.stdout
+
+
+def test_headless_commands_run_pydantic_without_plugins_unless_the_user_names_them(
+    monkeypatch,
+):
+    from pydantic import BaseModel, ValidationError
+
+    from pathfinder import cli
+
+    loader = "pydantic.plugin._loader"
+    monkeypatch.delenv("PYDANTIC_DISABLE_PLUGINS", raising=False)
+    monkeypatch.delitem(sys.modules, loader, raising=False)
+    cli._without_pydantic_plugins()
+    assert os.environ["PYDANTIC_DISABLE_PLUGINS"] == "__all__"  # for processes started from it
+    assert list(sys.modules[loader].get_plugins()) == []
+
+    class Probe(BaseModel):  # pydantic builds and validates through the stand-in
+        speed: float
+
+    assert Probe(speed=1.5).speed == 1.5
+    with pytest.raises(ValidationError, match="speed"):
+        Probe(speed="fast")
+    # a user who chose the plugins (an empty value enables them all) gets pydantic's own loader
+    monkeypatch.delitem(sys.modules, loader)
+    monkeypatch.setenv("PYDANTIC_DISABLE_PLUGINS", "")
+    cli._without_pydantic_plugins()
+    assert loader not in sys.modules and os.environ["PYDANTIC_DISABLE_PLUGINS"] == ""

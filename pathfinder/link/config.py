@@ -6,7 +6,7 @@ change them only to talk to a robot that is known to differ, or in tests.
 
 from __future__ import annotations
 
-from pydantic import Field
+from pydantic import ConfigDict, Field
 
 from pathfinder.config import ConfigModel
 
@@ -40,6 +40,10 @@ class LinkConfig(ConfigModel):
 
 class FirmwareConfig(ConfigModel):
     """The robot side, as the emulated firmware implements it."""
+
+    # Built when first made: only the emulators make one, while every headless run imports
+    # this module for LinkConfig (≈ 1 ms of its start-up).
+    model_config = ConfigDict(defer_build=True)
 
     firmware: int = Field(1, ge=0, le=0xFFFF, description="HELLO_ACK.firmware reported")
     link_loss_s: float = Field(1.0, gt=0, description="no valid frame this long: disarm")
