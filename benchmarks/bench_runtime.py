@@ -299,7 +299,7 @@ def before_after(ref: str, rounds: int) -> None:
             continue
         before, after = values
         unit = "x" if "speed" in row else " "
-        digits = 2 if row.endswith(" s") else 1
+        digits = 3 if row.endswith(" s") else 1  # seconds to the ms: the overhead aim is 0.2 s
         print(
             f"{row:34} {before:>9.{digits}f}{unit} {after:>9.{digits}f}{unit} "
             f"{after / before:>12.2f}x"
