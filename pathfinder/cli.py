@@ -12,7 +12,6 @@ import gc
 import os
 import sys
 import threading
-import types
 from collections.abc import Sequence
 
 from pathfinder import commands
@@ -32,13 +31,11 @@ _usual_gc_thresholds: tuple[int, ...] | None = None  # set by ``entry``: what to
 # only draws random numbers), so a pathfinder process asks for none unless the user
 # said otherwise: that CPU goes to the other runs of ``bench --jobs`` and to other work.
 _BLAS_THREADS = {"OPENBLAS_NUM_THREADS": "1"}
-# pydantic looks for plugins the first time it builds a model: its loader imports
-# importlib.metadata (with email, zipfile, csv, ...) and reads every installed package's
-# entry points, ≈ 15 ms of a headless run's start-up.  The headless commands run without
-# pydantic plugins unless the user names them in PYDANTIC_DISABLE_PLUGINS (pydantic's own
-# setting; an empty value enables them all): then pydantic's loader runs as usual.
+# pydantic looks for plugins the first time it builds a model, reading every installed
+# package's entry points (≈ 6 ms of a headless run's start-up).  The headless commands run
+# without pydantic plugins unless the user set PYDANTIC_DISABLE_PLUGINS (pydantic's own,
+# documented setting; an empty value enables them all).
 _PYDANTIC_PLUGINS_VAR = "PYDANTIC_DISABLE_PLUGINS"
-_PYDANTIC_LOADER = "pydantic.plugin._loader"
 
 
 def build_parser(argv: Sequence[str] | None = None) -> argparse.ArgumentParser:
@@ -121,23 +118,13 @@ def entry() -> int:
 
 
 def _without_pydantic_plugins() -> None:
-    """Let pydantic find no plugins without searching the installed packages for them.
+    """Let pydantic skip its plugin search, unless the user chose which plugins to load.
 
-    What pydantic's loader does with ``PYDANTIC_DISABLE_PLUGINS=__all__``, minus
-    importing it: its ``get_plugins`` is the one name pydantic takes from it.
-    The variable is set too, for processes started from this one.  A user who
-    set the variable, or a loader already imported, is left alone.
+    Only pydantic's documented switch is used (its loader module is still
+    imported): a private stand-in would save ≈ 9 ms more, but would break every
+    run the day pydantic changes that module.
     """
-    if _PYDANTIC_PLUGINS_VAR in os.environ or _PYDANTIC_LOADER in sys.modules:
-        return
-    os.environ[_PYDANTIC_PLUGINS_VAR] = "__all__"
-    loader = types.ModuleType(_PYDANTIC_LOADER, "pydantic plugins: none (pathfinder.cli)")
-    loader.get_plugins = _no_plugins  # type: ignore[attr-defined]
-    sys.modules[_PYDANTIC_LOADER] = loader
-
-
-def _no_plugins() -> tuple[()]:
-    return ()
+    os.environ.setdefault(_PYDANTIC_PLUGINS_VAR, "__all__")
 
 
 def _end_process(code: int) -> None:

@@ -203,25 +203,12 @@ def test_a_headless_process_still_runs_atexit_handlers():
 def test_headless_commands_run_pydantic_without_plugins_unless_the_user_names_them(
     monkeypatch,
 ):
-    from pydantic import BaseModel, ValidationError
-
     from pathfinder import cli
 
-    loader = "pydantic.plugin._loader"
     monkeypatch.delenv("PYDANTIC_DISABLE_PLUGINS", raising=False)
-    monkeypatch.delitem(sys.modules, loader, raising=False)
     cli._without_pydantic_plugins()
-    assert os.environ["PYDANTIC_DISABLE_PLUGINS"] == "__all__"  # for processes started from it
-    assert list(sys.modules[loader].get_plugins()) == []
-
-    class Probe(BaseModel):  # pydantic builds and validates through the stand-in
-        speed: float
-
-    assert Probe(speed=1.5).speed == 1.5
-    with pytest.raises(ValidationError, match="speed"):
-        Probe(speed="fast")
-    # a user who chose the plugins (an empty value enables them all) gets pydantic's own loader
-    monkeypatch.delitem(sys.modules, loader)
+    assert os.environ["PYDANTIC_DISABLE_PLUGINS"] == "__all__"  # also for processes it starts
+    # a user who chose the plugins (an empty value enables them all) keeps that choice
     monkeypatch.setenv("PYDANTIC_DISABLE_PLUGINS", "")
     cli._without_pydantic_plugins()
-    assert loader not in sys.modules and os.environ["PYDANTIC_DISABLE_PLUGINS"] == ""
+    assert os.environ["PYDANTIC_DISABLE_PLUGINS"] == ""
