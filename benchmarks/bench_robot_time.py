@@ -44,17 +44,34 @@ import hashlib
 import json
 import os
 import shutil
-import statistics
 import subprocess
 import sys
 import tempfile
 import time
 from collections.abc import Callable, Iterable
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from bench_support import machine
+from bench_support import (
+    Checkout,
+    Metric,
+    Run,
+    baseline_checkout,
+    cache_file,
+    candidate_checkout,
+    cells_moved,
+    check_imports_from,
+    checkout_env,
+    is_shortest,
+    machine,
+    mean,
+    median,
+    metric_block,
+    over,
+    per_cell,
+    phase_time,
+    total,
+)
 
 from pathfinder.maze.generate import generate_maze
 
@@ -69,57 +86,9 @@ NOISE_LEVELS = ("default", "high")
 LOOP_FRACTIONS = (0.0, 0.1, 0.2, 0.3)
 SCRIPT_REPO = Path(__file__).resolve().parent.parent
 REGRESSION_DIR = Path(__file__).resolve().parent / "mazes"
-NO_VALUE = "—"
-
-Run = dict[str, Any]
 
 
 # -- checkouts -----------------------------------------------------------------
-
-
-def git(repo: Path, *args: str) -> str:
-    done = subprocess.run(["git", "-C", str(repo), *args], capture_output=True, text=True)
-    if done.returncode:
-        raise SystemExit(f"git {' '.join(args)} in {repo}: {done.stderr.strip()}")
-    return done.stdout.strip()
-
-
-@dataclass
-class Checkout:
-    role: str  # "baseline" | "candidate"
-    path: Path
-    sha: str
-    dirty: bool
-    source: str = "measured"  # or "loaded from cache"
-    runs: list[Run] = field(default_factory=list)
-    wall_s: float = 0.0
-
-    def describe(self) -> str:
-        state = " + uncommitted changes" if self.dirty else ""
-        return f"{self.role:9} {self.sha[:10]}{state}  {self.path}  ({self.source})"
-
-
-def baseline_checkout(repo: Path, ref: str) -> Checkout:
-    """A detached worktree of ``ref``, reused when one is already at that commit."""
-    sha = git(repo, "rev-parse", "--verify", f"{ref}^{{commit}}")
-    path = Path(tempfile.gettempdir()) / f"pf-baseline-{sha[:10]}"
-    if path.exists():
-        if git(path, "rev-parse", "HEAD") != sha:
-            raise SystemExit(f"{path} exists but is not at {sha}; remove it or pick another ref")
-    else:
-        git(repo, "worktree", "add", "--detach", str(path), sha)
-    return Checkout("baseline", path, sha, dirty=bool(git(path, "status", "--porcelain")))
-
-
-def candidate_checkout(path: Path) -> Checkout:
-    path = path.resolve()
-    dirty = bool(git(path, "status", "--porcelain"))
-    return Checkout("candidate", path, git(path, "rev-parse", "HEAD"), dirty)
-
-
-def checkout_env(checkout: Checkout) -> dict[str, str]:
-    """Processes also start in the checkout: ``-m`` and ``-c`` put it ahead of PYTHONPATH."""
-    return {**os.environ, "PYTHONPATH": str(checkout.path)}
 
 
 def pathfinder_cli(checkout: Checkout, *args: str) -> subprocess.CompletedProcess[str]:
@@ -130,20 +99,6 @@ def pathfinder_cli(checkout: Checkout, *args: str) -> subprocess.CompletedProces
         capture_output=True,
         text=True,
     )
-
-
-def check_imports_from(checkout: Checkout) -> None:
-    """An editable install elsewhere must not shadow the checkout under test."""
-    out = subprocess.run(
-        [sys.executable, "-c", "import pathfinder; print(pathfinder.__file__)"],
-        env=checkout_env(checkout),
-        cwd=checkout.path,
-        capture_output=True,
-        text=True,
-        check=True,
-    ).stdout.strip()
-    if not Path(out).resolve().is_relative_to(checkout.path):
-        raise SystemExit(f"{checkout.role}: PYTHONPATH={checkout.path} still imports {out}")
 
 
 # -- the maze set ----------------------------------------------------------------
@@ -244,11 +199,6 @@ def maze_set_hash(folder: Path) -> str:
 # -- measuring -----------------------------------------------------------------
 
 
-def cache_file(sha: str) -> Path:
-    base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
-    return base / "pathfinder-bench" / f"{sha}.json"
-
-
 def cache_key(group: str, noise: str, seeds: int, strategy: str, maze_hash: str) -> str:
     return f"{group}|{noise}|seeds{seeds}|{strategy}|{maze_hash}"
 
@@ -331,64 +281,15 @@ def measure(
 # -- the table ------------------------------------------------------------------
 
 
-def cells_moved(r: Run) -> int:
-    return r["explore_cells"] + r["prove_cells"] + r["return_cells"]
-
-
-def is_shortest(r: Run) -> bool:
-    return r["outcome"] == "home" and r["return_cells"] == r.get("shortest_return_cells")
-
-
-def phase_time(r: Run, phase: str) -> float | None:
-    """Robot seconds spent in one phase, from whichever fields the checkout reports."""
-    times = r.get("phase_times_s") or r.get("phase_times") or {}
-    aliases = {"searching": "to_target_s", "proving": "proving_s", "returning": "return_s"}
-    if phase in times:
-        return times[phase]
-    if aliases.get(phase) in times:
-        return times[aliases[phase]]
-    if f"{phase}_s" in r:
-        return r[f"{phase}_s"]
-    if phase == "searching":
-        return r.get("found_target_s")
-    return None
-
-
 def after_target(r: Run) -> float | None:
     found = r.get("found_target_s")
     return None if found is None else r["sim_time_s"] - found
-
-
-Aggregate = Callable[[list[Run]], float | None]
-
-
-def over(stat: Callable[[list[float]], float], value: Callable[[Run], float | None]) -> Aggregate:
-    """``stat`` of ``value`` over the runs that report it; None (printed as —) if none does."""
-
-    def aggregate(rows: list[Run]) -> float | None:
-        values = [float(v) for v in map(value, rows) if v is not None]
-        return stat(values) if values else None
-
-    return aggregate
-
-
-def per_cell(r: Run) -> float | None:
-    return r["sim_time_s"] / cells_moved(r) if cells_moved(r) else None
 
 
 def field_or_none(name: str, transform: Callable[[Any], float] = float) -> Callable[[Run], Any]:
     return lambda r: transform(r[name]) if name in r else None
 
 
-@dataclass(frozen=True)
-class Metric:
-    label: str
-    aggregate: Aggregate
-    pattern: str
-    ratio: bool = False  # whether candidate / baseline means something
-
-
-median, mean, total = statistics.median, statistics.fmean, sum
 METRICS = [
     Metric("runs", over(len, lambda r: 1), "{:.0f}"),
     Metric("home", over(mean, lambda r: r["outcome"] == "home"), "{:.1%}"),
@@ -417,26 +318,8 @@ METRICS = [
 ]
 
 
-def fmt(value: float | None, pattern: str) -> str:
-    return NO_VALUE if value is None else pattern.format(value)
-
-
 def block(title: str, columns: list[tuple[str, list[Run]]]) -> list[str]:
-    both = len(columns) == 2
-    head = (
-        f"{'':28}"
-        + "".join(f"{name:>14}" for name, _ in columns)
-        + (f"{'ratio':>8}" if both else "")
-    )
-    lines = [f"## {title}", head]
-    for m in METRICS:
-        values = [m.aggregate(rows) if rows else None for _, rows in columns]
-        line = f"{m.label:28}" + "".join(f"{fmt(v, m.pattern):>14}" for v in values)
-        if both:
-            b, c = values
-            line += f"{c / b:>7.2f}x" if m.ratio and b and c is not None else f"{'':>8}"
-        lines.append(line)
-    return lines
+    return metric_block(title, columns, METRICS)
 
 
 def failures(checkout: Checkout) -> list[str]:

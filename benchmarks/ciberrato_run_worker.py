@@ -1,0 +1,63 @@
+"""One whole CiberRato run on the emulator, for bench_ciberrato_runs.py (prints one JSON line).
+
+    PYTHONPATH=<tree>:<tree>/tests python benchmarks/ciberrato_run_worker.py < task.json
+
+The task (stdin) is ``{"maze": {width, height, horizontal, vertical, start,
+heading, targets, name}, "seed": N, "frame": "start" | "arena"}``: the maze's
+own fields, so both checkouts run the very same walls whatever their maze
+readers and generators do.  It runs in its own process against whichever tree
+PYTHONPATH names (one process per run, so no run sees state a previous run
+left behind and the figures cannot depend on how runs are spread over
+workers), and uses only names the baseline commits have too:
+``tests/ciberrato_runs.run_on_emulator`` and the ``Maze`` dataclass.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import json
+import sys
+from typing import Any
+
+import ciberrato_runs
+from ciberrato_runs import run_on_emulator
+
+import pathfinder
+from pathfinder.maze.model import Maze
+from pathfinder.types import Heading
+
+
+def maze_from(doc: dict[str, Any]) -> Maze:
+    return Maze(
+        doc["width"],
+        doc["height"],
+        tuple(tuple(row) for row in doc["horizontal"]),
+        tuple(tuple(row) for row in doc["vertical"]),
+        start=(doc["start"][0], doc["start"][1]),
+        heading=Heading[doc["heading"]],
+        targets=tuple((t[0], t[1]) for t in doc["targets"]),
+        name=doc["name"],
+    )
+
+
+def main() -> None:
+    task = json.loads(sys.stdin.read())
+    maze = maze_from(task["maze"])
+    run = asyncio.run(run_on_emulator(maze, task["seed"], frame=task["frame"]))
+    print(
+        json.dumps(
+            {
+                "summary": run.summary,
+                "dead_reckoning_error_m": run.dead_reckoning_error_m,
+                "latencies_ns": run.connection.latencies_ns,
+                "imported": {
+                    "pathfinder": pathfinder.__file__,
+                    "ciberrato_runs": ciberrato_runs.__file__,
+                },
+            }
+        )
+    )
+
+
+if __name__ == "__main__":
+    main()
