@@ -8,11 +8,12 @@ FROM python:3.11-slim
 
 ENV PYTHONDONTWRITEBYTECODE=1 PYTHONUNBUFFERED=1 PIP_NO_CACHE_DIR=1
 WORKDIR /src
-COPY pyproject.toml README.md ./
+COPY pyproject.toml README.md hatch_build.py ./
 COPY pathfinder ./pathfinder
 COPY static ./static
-# websockets: uvicorn's WebSocket implementation for the live stream.
-RUN pip install . websockets \
+# websockets: uvicorn's WebSocket implementation for the live stream.  The slim image has no
+# C compiler, and the dashboard runs in real time: pure Python, no mypyc attempt.
+RUN PATHFINDER_PURE=1 pip install . websockets \
     && useradd --create-home --uid 1000 --groups dialout pathfinder \
     && mkdir -p /data \
     && chown pathfinder /data

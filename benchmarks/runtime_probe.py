@@ -108,10 +108,14 @@ def stages(maze: str) -> dict[str, float]:
 
 def speed(maze: str, loop: str) -> dict[str, float]:
     summary = _run(maze, loop)
-    return {
+    out = {
         "speed": summary["sim_time_s"] / summary["wall_time_s"],
         "us_per_cycle": summary["wall_time_s"] / summary["cycles"] * 1e6,
     }
+    if summary.get("cpu_speed_factor"):  # CPU time: less sensitive to the other load on the machine
+        cpu_s = summary["sim_time_s"] / summary["cpu_speed_factor"]
+        out["cpu_us_per_cycle"] = cpu_s / summary["cycles"] * 1e6
+    return out
 
 
 def main() -> None:

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import make_dataclass
+from typing import Any
 
 import numpy as np
 
@@ -249,7 +250,7 @@ class World:
 
     # -- sensors -------------------------------------------------------------
 
-    def read_sensors(self) -> SensorReadings:
+    def read_sensors(self) -> Any:  # a SensorReadings (made at run time: no static type)
         return SensorReadings(*self.sensor_values())
 
     def sensor_values(self) -> tuple[int, ...]:
