@@ -111,18 +111,23 @@ def agent_config(profile: str, base: object) -> object:
         avoid_front_cm=3.0,
         avoid_side_cm=2.5,
         avoid_release_cm=1.0,
+        # Its side sensors see a cell's side walls only from inside it: drive on through
+        # and let them look in passing, rather than stop in every cell.
+        explore_past_sides=True,
     )
     survey = tuned(cfg.survey, front_wall_cm=20.0, front_free_cm=28.0)  # type: ignore[attr-defined]
     # Corridors are 40.5 cm between faces for a 22.5 cm robot (MR32: 43 for 20): 9 cm a
-    # side.  Slower corners and straights keep the arcs inside that (0 collisions on our
-    # own labs, against 5 a run at the MR32's speeds).  Its wheels never slip and the motor
-    # lag is the only limit on braking: a steeper slew stops from cruise in 13 cm, not 31,
-    # so the look-ahead can still use the cone looks, which decide only near a centre.
+    # side.  Its wheels never slip and the motor lag is the only limit on braking: a steep
+    # slew planned with nearly all of it stops from cruise in about 8 cm, so the robot
+    # brakes late enough for the cone looks, which decide only near a centre, to let it
+    # drive on.  Measured on 48 runs of our own labs (bench_ciberrato_runs): faster turns
+    # in place (rotate_max 80) or abrupt stops (slew 40) cost collisions and lost looks.
     motion = tuned(
         cfg.motion,  # type: ignore[attr-defined]
-        corner_speed=40.0,
-        cruise=75.0,
-        slew_step=12.0,
+        corner_speed=55.0,
+        cruise=85.0,
+        slew_step=25.0,
+        brake_share=0.9,
     )
     ir = IRModelConfig(min_range_cm=1.0, max_range_cm=80.0)
     return base.model_copy(

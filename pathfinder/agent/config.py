@@ -364,6 +364,12 @@ class BehaviourConfig(ConfigModel):
     explore_corners: bool = Field(
         True, description="exploring, turn into a side cell on the move when its walls are known"
     )
+    explore_past_sides: bool = Field(
+        False,
+        description="exploring, drive on straight through a cell whose side walls are still "
+        "unknown when straight on is where a stop there would go next; the side sensors "
+        "look at them in passing (for side sensors that see a cell's walls only from inside it)",
+    )
     explore_turn_cost: float = Field(
         1.0,
         ge=0,

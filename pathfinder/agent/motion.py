@@ -367,6 +367,13 @@ class RouteDriver:
         left = (self.points[-1][0] - pose.x) * ux + (self.points[-1][1] - pose.y) * uy
         return left >= self.radius + self._ramp_m(motion, wheel_base_m / 2) / 2 + 0.02
 
+    def before_end(self, pose: Pose) -> bool:
+        """Whether the robot is on the route's last straight and not yet past its end."""
+        if not isinstance(self.pieces[self.index], _Straight) or self.index != len(self.pieces) - 1:
+            return False
+        ux, uy = _unit(self.points[-2], self.points[-1])
+        return (self.points[-1][0] - pose.x) * ux + (self.points[-1][1] - pose.y) * uy > 0
+
     def append(self, point: tuple[float, float]) -> None:
         """Drive on to ``point``: a longer last straight if it lies ahead on it, else a corner."""
         ux, uy = _unit(self.points[-2], self.points[-1])

@@ -48,6 +48,30 @@ def grid_heading(pose: Pose, tolerance: float) -> Heading | None:
     return h if abs(wrap_angle(theta - _ANGLE[h])) <= tolerance else None
 
 
+def stopped_looks(sensors: tuple[IRSensorConfig, ...]) -> tuple[tuple[int, int], ...]:
+    """(sensor index, quarter turns CCW from the front) of every sensor along a grid direction.
+
+    These are the sensors whose readings a stop at a cell centre turns into
+    front looks: the front one at least; a robot with side and back sensors
+    sees its whole cell at once, without turning.
+    """
+    return tuple(
+        (i, round(s.angle_deg / 90.0) % 4)
+        for i, s in enumerate(sensors)
+        if abs(s.angle_deg - 90.0 * round(s.angle_deg / 90.0)) <= _ON_GRID_DEG
+    )
+
+
+def looking_at(
+    sensors: tuple[IRSensorConfig, ...], facing: Heading, side: Heading
+) -> int | None:
+    """The sensor that a robot facing ``facing`` squarely looks at ``side`` with, if any."""
+    for i, quarter in stopped_looks(sensors):
+        if _TURNED[facing][quarter] is side:
+            return i
+    return None
+
+
 @dataclass(frozen=True, slots=True)
 class Prediction:
     """What one ray should read (cm) if ``side`` of ``cell`` is a wall, and at least if open."""
@@ -97,11 +121,7 @@ class Surveyor:
         )
         # Stopped looks: every sensor mounted along a grid direction (the front one at
         # least; a robot with side and back sensors sees its whole cell at once).
-        self._stopped = tuple(
-            (i, round(s.angle_deg / 90.0) % 4)
-            for i, s in enumerate(sensors)
-            if abs(s.angle_deg - 90.0 * round(s.angle_deg / 90.0)) <= _ON_GRID_DEG
-        )
+        self._stopped = stopped_looks(sensors)
         self.range_cm = range_cm
         self._votes: dict[tuple[Cell, Heading], _Votes] = {}
         self._approaching: tuple[Cell, Heading] | None = None

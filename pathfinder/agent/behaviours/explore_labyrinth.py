@@ -25,7 +25,7 @@ from pathfinder.agent.behaviours.base import Behaviour
 from pathfinder.agent.behaviours.blackboard import Context, Phase, ProofStatus
 from pathfinder.agent.motion import STOP, RouteDriver, WheelTargets, rotate_in_place
 from pathfinder.agent.planner import Path, path_between, prove_route, shortest_path
-from pathfinder.agent.survey import FRONT
+from pathfinder.agent.survey import FRONT, grid_heading, looking_at
 from pathfinder.types import Cell, EdgeState, Heading
 
 
@@ -111,12 +111,27 @@ class ExploreLabyrinth(Behaviour):
         gmap, nxt = ctx.map, self.next_cell
         direction = self.direction
         assert direction is not None
-        if gmap.undefined_sides(nxt) or ctx.cell == nxt:
-            return  # a look is needed there, or we are already in it: decide when stopped
-        turns = ctx.config.behaviours.explore_corners and self.route.room_for_corner(
-            ctx.pose, ctx.motion, ctx.config.robot.wheel_base_m
-        )
-        for side in (direction, direction.left, direction.right) if turns else (direction,):
+        behaviours = ctx.config.behaviours
+        unknown = gmap.undefined_sides(nxt)
+        if unknown:
+            # Stopped there, finding would look at its sides and then still go straight on
+            # if it can: with side sensors that read those sides on the way through, go on.
+            if not behaviours.explore_past_sides or not set(unknown) <= {
+                direction.left,
+                direction.right,
+            }:
+                return  # a look is needed there: decide when stopped
+            if not self.route.before_end(ctx.pose):
+                return
+            sides: tuple[Heading, ...] = (direction,)
+        elif ctx.cell == nxt and not (behaviours.explore_past_sides and self.route.before_end(ctx.pose)):
+            return  # already in it: decide when stopped
+        else:
+            turns = behaviours.explore_corners and self.route.room_for_corner(
+                ctx.pose, ctx.motion, ctx.config.robot.wheel_base_m
+            )
+            sides = (direction, direction.left, direction.right) if turns else (direction,)
+        for side in sides:
             step = side.step(nxt)
             if (
                 gmap.passable(nxt, side)
@@ -136,17 +151,26 @@ class ExploreLabyrinth(Behaviour):
         ):
             self.state = self.State.FINDING  # known for sure now (a glanced-at wall is looked at)
             return STOP
-        targets, aligned = rotate_in_place(ctx.pose.theta, self.side.angle, ctx.motion)
-        if not aligned:
-            self.settled = 0
-            return targets
-        self.settled += 1
         survey = ctx.config.survey
+        # A side or back sensor that looks squarely at that side already: stand and look
+        # with it (a turn would cost time and change which way "straight on" is).
+        facing = grid_heading(ctx.pose, survey.on_axis_rad)
+        seeing = None
+        if facing is not None and facing is not self.side:
+            seeing = looking_at(ctx.config.robot.ir_sensors, facing, self.side)
+        if seeing is None:
+            targets, aligned = rotate_in_place(ctx.pose.theta, self.side.angle, ctx.motion)
+            if not aligned:
+                self.settled = 0
+                return targets
+        self.settled += 1
         if self.settled > survey.look_cycles:
             self.looks += 1
             self.settled = 0
             if self.looks >= survey.max_front_looks and ctx.perception is not None:
-                front = ctx.perception.front_cm
+                front = (
+                    ctx.perception.front_cm if seeing is None else ctx.perception.ir_cm[seeing]
+                )
                 mid = (survey.front_wall_cm + survey.front_free_cm) / 2
                 state = EdgeState.OCCUPIED if front < mid else EdgeState.FREE
                 ctx.map.set_connection(cell, self.side, state, FRONT)
