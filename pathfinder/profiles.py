@@ -128,6 +128,7 @@ def agent_config(profile: str, base: object) -> object:
         cruise=85.0,
         slew_step=25.0,
         brake_share=0.9,
+        turn_lead_s=0.05,  # the lag halves the output each 50 ms cycle: ω·50 ms still to turn
     )
     ir = IRModelConfig(min_range_cm=1.0, max_range_cm=80.0)
     return base.model_copy(

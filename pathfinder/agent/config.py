@@ -80,6 +80,13 @@ class MotionConfig(ConfigModel):
     brake_lead_s: float = Field(
         0.1, ge=0, description="motor lag: braking starts this much travel time early", le=1
     )
+    turn_lead_s: float = Field(
+        0.0,
+        ge=0,
+        le=1,
+        description="motor lag of a turn in place: braking plans with the turn the lag still "
+        "adds after a stop (turn rate × this)",
+    )
     turn_below_mps: float = Field(
         0.04, ge=0, description="a turn in place waits until the robot rolls slower than this", le=1
     )

@@ -101,15 +101,27 @@ class Motion:
         return math.sqrt(end_speed * end_speed + self.linear_brake**2 * max(0.0, distance_m))
 
 
-def rotate_in_place(theta: float, target: float, motion: Motion) -> tuple[WheelTargets, bool]:
-    """Spin towards ``target`` (radians); done when within ``align_rad``."""
+def rotate_in_place(
+    theta: float, target: float, motion: Motion, omega: float = 0.0
+) -> tuple[WheelTargets, bool]:
+    """Spin towards ``target`` (radians); done when within ``align_rad``.
+
+    ``omega`` (rad/s, counter-clockwise) is how fast the robot turns now: the
+    motors' lag still turns it ``omega·turn_lead_s`` after a stop, so the
+    braking plans with what is left after that, and it coasts once the lag
+    alone carries it into line.  Otherwise a fast spin that brakes late swings
+    through the target and the robot sets off askew.
+    """
     cfg = motion.config
     error = wrap_angle(target - theta)
     if abs(error) <= cfg.align_rad:
         return STOP, True
-    speed = min(cfg.rotate_max, motion.turn_brake * math.sqrt(abs(error) - cfg.align_rad))
+    ahead = error - omega * cfg.turn_lead_s
+    if abs(ahead) <= cfg.align_rad:
+        return STOP, False  # the lag carries it into line: coast
+    speed = min(cfg.rotate_max, motion.turn_brake * math.sqrt(abs(ahead) - cfg.align_rad))
     speed = max(speed, cfg.rotate_min)
-    speed = math.copysign(speed, error)
+    speed = math.copysign(speed, ahead)
     return WheelTargets(-speed, speed), False
 
 
@@ -160,7 +172,7 @@ def straight_line(
     # short of a real change of direction (turning in place mid-straight and
     # then driving off again is what made the robot weave).
     if abs(error) > (cfg.steer_max_rad if moving else cfg.rotate_first_rad):
-        return rotate_in_place(pose.theta, desired, motion)[0], False
+        return rotate_in_place(pose.theta, desired, motion, omega)[0], False
     speed = cfg.cruise
     if stop_at_goal:
         # what the motors' lag will still carry the robot is already spent
@@ -212,7 +224,7 @@ class Leg:
                 self.phase = LegPhase.ARRIVED
                 return STOP
             # aim along the line, or straight at the goal when the line is behind us
-            targets, done = rotate_in_place(pose.theta, self._aim(pose, motion), motion)
+            targets, done = rotate_in_place(pose.theta, self._aim(pose, motion), motion, omega)
             if not done:
                 return targets
             self.phase = LegPhase.DRIVING
@@ -450,7 +462,7 @@ class RouteDriver:
                 if off > cfg.rotate_first_rad:
                     return STOP  # still rolling: a turn now would swerve
             else:  # at rest: square up fully, so the looks on the way see the grid squarely
-                targets, done = rotate_in_place(pose.theta, seg, motion)
+                targets, done = rotate_in_place(pose.theta, seg, motion, omega)
                 if not done:
                     return targets
             self.turning = False

@@ -85,7 +85,7 @@ class CorrectPosition(Behaviour):
                 return targets
             self.leg = None
             self.state = self.State.SQUARING
-        targets, done = rotate_in_place(ctx.pose.theta, ctx.heading.angle, ctx.motion)
+        targets, done = rotate_in_place(ctx.pose.theta, ctx.heading.angle, ctx.motion, ctx.omega)
         if done:
             done_in = self.cell
             self.reset()

@@ -159,7 +159,7 @@ class ExploreLabyrinth(Behaviour):
         if facing is not None and facing is not self.side:
             seeing = looking_at(ctx.config.robot.ir_sensors, facing, self.side)
         if seeing is None:
-            targets, aligned = rotate_in_place(ctx.pose.theta, self.side.angle, ctx.motion)
+            targets, aligned = rotate_in_place(ctx.pose.theta, self.side.angle, ctx.motion, ctx.omega)
             if not aligned:
                 self.settled = 0
                 return targets

@@ -72,7 +72,7 @@ class Recover(Behaviour):
                 speed = ctx.config.motion.reverse_speed
                 return WheelTargets(-speed, -speed)
             self.state = self.State.SQUARING
-        targets, done = rotate_in_place(ctx.pose.theta, ctx.heading.angle, ctx.motion)
+        targets, done = rotate_in_place(ctx.pose.theta, ctx.heading.angle, ctx.motion, ctx.omega)
         if not done:
             return targets
         ctx.set_path([], "")
