@@ -13,6 +13,7 @@ from pathfinder.agent.behaviours.stop_at_beacon_area import StopAtBeaconArea
 from pathfinder.agent.behaviours.stop_at_starting_position import StopAtStartingPosition
 from pathfinder.agent.config import AgentConfig, Strategy
 from pathfinder.agent.motion import STOP
+from pathfinder.profiles import agent_config
 from pathfinder.types import EdgeState, Heading
 
 
@@ -239,6 +240,47 @@ class TestExploreLabyrinth:
         assert b.side is Heading.E
         t = b.execute(ctx)
         assert t.left > 0 > t.right  # turning right, to the east
+
+    def test_a_side_sensor_looks_at_a_side_without_turning(self):
+        # The CiberRato robot has sensors at ±90° and 180°: a stop sees every side.  A turn
+        # to face one would cost time and change which way "straight on" is.
+        config = agent_config("ciberrato", AgentConfig())
+        b = ExploreLabyrinth()
+        # front, left, right, back: the right sensor sees a wall 9 cm off, nothing else
+        ctx = context(at((0, 0), Heading.N), config=config, ir_cm=(70.0, 70.0, 9.0, 70.0))
+        ctx.map.set_connection((0, 0), Heading.N, EdgeState.OCCUPIED)
+        b.execute(ctx)
+        assert b.side is Heading.E
+        survey = config.survey
+        for _ in range((survey.look_cycles + 1) * survey.max_front_looks):
+            assert b.execute(ctx) == STOP  # standing still, looking with the right sensor
+        # settled by what the right sensor read (the front one sees 70 cm: it would say open)
+        assert ctx.map.connection((0, 0), Heading.E) is EdgeState.OCCUPIED
+
+    @pytest.mark.parametrize("past_sides", [False, True])
+    def test_drives_on_past_side_walls_its_side_sensors_will_read(self, past_sides):
+        # Heading north into (1, 1): its far side is seen open and (1, 2) is new, but its
+        # side walls can only be read from inside it.  Stopped there, the explorer would
+        # go straight on anyway; with ``explore_past_sides`` it does so without stopping.
+        config = AgentConfig()
+        config = config.model_copy(
+            update={
+                "behaviours": config.behaviours.model_copy(
+                    update={"explore_past_sides": past_sides}
+                )
+            }
+        )
+        b = ExploreLabyrinth()
+        ctx = context(at((1, 0), Heading.N), size=(3, 4), start=(1, 0), config=config)
+        for side in Heading:
+            state = EdgeState.FREE if side is Heading.N else EdgeState.OCCUPIED
+            ctx.map.set_connection((1, 0), side, state, 3)
+        b.execute(ctx)
+        assert b.state is ExploreLabyrinth.State.MOVING and b.next_cell == (1, 1)
+        ctx.map.set_connection((1, 1), Heading.N, EdgeState.FREE, 2)  # the approach look
+        ctx.pose = at((1, 1), Heading.N, dy=-0.12)
+        b.execute(ctx)
+        assert b.next_cell == ((1, 2) if past_sides else (1, 1))
 
     def test_moves_into_an_unvisited_open_neighbour(self):
         b = ExploreLabyrinth()

@@ -228,3 +228,67 @@ def test_an_s_bend_stays_on_its_arcs():
     inside = [p for p in poses if c <= p.x <= 2 * c and c <= p.y <= 2 * c]
     worst = max(abs(math.hypot(p.x - ox, p.y - oy) - h) for p in inside)
     assert worst < 0.03
+
+
+def _spin(motion: Motion, robot, target: float, cycles: int = 120) -> tuple[float, int]:
+    """Turn in place from rest towards ``target`` through the slew limiter and motor lag.
+
+    Returns the heading error once the robot has come to rest after the turn
+    said it was done, and the cycles that took.
+    """
+    slew = SlewLimiter(motion.config.slew_step)
+    dt = robot.cycle_ms / 1000
+    units = robot.max_speed_mps / 100.0
+    wl = wr = omega = theta = 0.0
+    done_at = None
+    for i in range(cycles):
+        targets, done = rotate_in_place(theta, target, motion, omega)
+        if done and done_at is None:
+            done_at = i
+        cl, cr = slew.update(STOP_TARGETS if done_at is not None else targets)
+        wl += (cl - wl) * robot.motor_lag
+        wr += (cr - wr) * robot.motor_lag
+        omega = (wr - wl) * units / robot.wheel_base_m
+        theta += omega * dt
+    assert done_at is not None
+    return math.degrees(abs(target - theta)), done_at
+
+
+STOP_TARGETS = WheelTargets(0.0, 0.0)
+
+
+def test_a_fast_turn_in_place_plans_for_the_motor_lag():
+    """The CiberRato robot's motors keep turning it for a cycle or two after a stop.
+
+    Braking that plans with the turn the lag still adds ends the turn in line;
+    without it the robot swings past and sets off askew (it drove into a wall
+    that way on one of our labs).
+    """
+    from pathfinder.agent.config import AgentConfig
+    from pathfinder.profiles import agent_config
+
+    config = agent_config("ciberrato", AgentConfig())
+    robot = config.robot
+    assert config.motion.turn_lead_s > 0
+
+    def motion_of(cfg: MotionConfig) -> Motion:
+        return Motion.for_robot(
+            cfg,
+            cycle_s=robot.cycle_ms / 1000,
+            max_speed_mps=robot.max_speed_mps,
+            wheel_base_m=robot.wheel_base_m,
+        )
+
+    planned, _ = _spin(motion_of(config.motion), robot, math.pi / 2)
+    unplanned, _ = _spin(
+        motion_of(config.motion.model_copy(update={"turn_lead_s": 0.0})), robot, math.pi / 2
+    )
+    assert planned < 2.0  # degrees: within about the alignment tolerance
+    assert unplanned > 2 * planned
+
+
+def test_no_turn_lead_leaves_a_turn_as_it_was():
+    # the MR32 has none configured: the same commands whatever the turn rate
+    assert CFG.turn_lead_s == 0
+    for omega in (-3.0, 0.0, 2.5):
+        assert rotate_in_place(0.0, 1.0, MOTION, omega) == rotate_in_place(0.0, 1.0, MOTION)
