@@ -62,9 +62,7 @@ def stopped_looks(sensors: tuple[IRSensorConfig, ...]) -> tuple[tuple[int, int],
     )
 
 
-def looking_at(
-    sensors: tuple[IRSensorConfig, ...], facing: Heading, side: Heading
-) -> int | None:
+def looking_at(sensors: tuple[IRSensorConfig, ...], facing: Heading, side: Heading) -> int | None:
     """The sensor that a robot facing ``facing`` squarely looks at ``side`` with, if any."""
     for i, quarter in stopped_looks(sensors):
         if _TURNED[facing][quarter] is side:

@@ -124,7 +124,9 @@ class ExploreLabyrinth(Behaviour):
             if not self.route.before_end(ctx.pose):
                 return
             sides: tuple[Heading, ...] = (direction,)
-        elif ctx.cell == nxt and not (behaviours.explore_past_sides and self.route.before_end(ctx.pose)):
+        elif ctx.cell == nxt and not (
+            behaviours.explore_past_sides and self.route.before_end(ctx.pose)
+        ):
             return  # already in it: decide when stopped
         else:
             turns = behaviours.explore_corners and self.route.room_for_corner(
@@ -159,7 +161,9 @@ class ExploreLabyrinth(Behaviour):
         if facing is not None and facing is not self.side:
             seeing = looking_at(ctx.config.robot.ir_sensors, facing, self.side)
         if seeing is None:
-            targets, aligned = rotate_in_place(ctx.pose.theta, self.side.angle, ctx.motion, ctx.omega)
+            targets, aligned = rotate_in_place(
+                ctx.pose.theta, self.side.angle, ctx.motion, ctx.omega
+            )
             if not aligned:
                 self.settled = 0
                 return targets
@@ -168,9 +172,7 @@ class ExploreLabyrinth(Behaviour):
             self.looks += 1
             self.settled = 0
             if self.looks >= survey.max_front_looks and ctx.perception is not None:
-                front = (
-                    ctx.perception.front_cm if seeing is None else ctx.perception.ir_cm[seeing]
-                )
+                front = ctx.perception.front_cm if seeing is None else ctx.perception.ir_cm[seeing]
                 mid = (survey.front_wall_cm + survey.front_free_cm) / 2
                 state = EdgeState.OCCUPIED if front < mid else EdgeState.FREE
                 ctx.map.set_connection(cell, self.side, state, FRONT)
