@@ -4,6 +4,7 @@ import pytest
 
 from pathfinder.agent.config import AgentConfig, MotionConfig
 from pathfinder.agent.motion import (
+    STOP,
     Leg,
     LegPhase,
     Motion,
@@ -245,16 +246,13 @@ def _spin(motion: Motion, robot, target: float, cycles: int = 120) -> tuple[floa
         targets, done = rotate_in_place(theta, target, motion, omega)
         if done and done_at is None:
             done_at = i
-        cl, cr = slew.update(STOP_TARGETS if done_at is not None else targets)
+        cl, cr = slew.update(STOP if done_at is not None else targets)
         wl += (cl - wl) * robot.motor_lag
         wr += (cr - wr) * robot.motor_lag
         omega = (wr - wl) * units / robot.wheel_base_m
         theta += omega * dt
     assert done_at is not None
     return math.degrees(abs(target - theta)), done_at
-
-
-STOP_TARGETS = WheelTargets(0.0, 0.0)
 
 
 def test_a_fast_turn_in_place_plans_for_the_motor_lag():
@@ -264,7 +262,6 @@ def test_a_fast_turn_in_place_plans_for_the_motor_lag():
     without it the robot swings past and sets off askew (it drove into a wall
     that way on one of our labs).
     """
-    from pathfinder.agent.config import AgentConfig
     from pathfinder.profiles import agent_config
 
     config = agent_config("ciberrato", AgentConfig())

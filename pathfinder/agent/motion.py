@@ -371,20 +371,24 @@ class RouteDriver:
     def goal(self) -> tuple[float, float]:
         return self.points[-1]
 
+    def _left_on_last(self, pose: Pose) -> float | None:
+        """How far the route's end is ahead along its last straight, if the robot is on it."""
+        if not isinstance(self.pieces[self.index], _Straight) or self.index != len(self.pieces) - 1:
+            return None
+        ux, uy = _unit(self.points[-2], self.points[-1])
+        return (self.points[-1][0] - pose.x) * ux + (self.points[-1][1] - pose.y) * uy
+
     def room_for_corner(self, pose: Pose, motion: Motion, wheel_base_m: float) -> bool:
         """Whether the robot is still far enough before the route's end to turn there on an arc."""
-        if not isinstance(self.pieces[self.index], _Straight) or self.index != len(self.pieces) - 1:
-            return False
-        ux, uy = _unit(self.points[-2], self.points[-1])
-        left = (self.points[-1][0] - pose.x) * ux + (self.points[-1][1] - pose.y) * uy
-        return left >= self.radius + self._ramp_m(motion, wheel_base_m / 2) / 2 + 0.02
+        left = self._left_on_last(pose)
+        return left is not None and left >= (
+            self.radius + self._ramp_m(motion, wheel_base_m / 2) / 2 + 0.02
+        )
 
     def before_end(self, pose: Pose) -> bool:
         """Whether the robot is on the route's last straight and not yet past its end."""
-        if not isinstance(self.pieces[self.index], _Straight) or self.index != len(self.pieces) - 1:
-            return False
-        ux, uy = _unit(self.points[-2], self.points[-1])
-        return (self.points[-1][0] - pose.x) * ux + (self.points[-1][1] - pose.y) * uy > 0
+        left = self._left_on_last(pose)
+        return left is not None and left > 0
 
     def append(self, point: tuple[float, float]) -> None:
         """Drive on to ``point``: a longer last straight if it lies ahead on it, else a corner."""

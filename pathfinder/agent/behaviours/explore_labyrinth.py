@@ -113,20 +113,15 @@ class ExploreLabyrinth(Behaviour):
         assert direction is not None
         behaviours = ctx.config.behaviours
         unknown = gmap.undefined_sides(nxt)
+        # Drive on past the cell's unknown sides, or decide once already in it (not past
+        # its centre): stopped there, finding would look at its sides and then still go
+        # straight on if it can, and side sensors read those sides on the way through.
+        past = behaviours.explore_past_sides and self.route.before_end(ctx.pose)
         if unknown:
-            # Stopped there, finding would look at its sides and then still go straight on
-            # if it can: with side sensors that read those sides on the way through, go on.
-            if not behaviours.explore_past_sides or not set(unknown) <= {
-                direction.left,
-                direction.right,
-            }:
+            if not past or not set(unknown) <= {direction.left, direction.right}:
                 return  # a look is needed there: decide when stopped
-            if not self.route.before_end(ctx.pose):
-                return
             sides: tuple[Heading, ...] = (direction,)
-        elif ctx.cell == nxt and not (
-            behaviours.explore_past_sides and self.route.before_end(ctx.pose)
-        ):
+        elif ctx.cell == nxt and not past:
             return  # already in it: decide when stopped
         else:
             turns = behaviours.explore_corners and self.route.room_for_corner(
