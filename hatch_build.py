@@ -12,6 +12,12 @@ construct differs: mypyc turns ``sum(<generator>)`` into a plain loop of
 additions, where CPython 3.12+ sums floats with compensated rounding, so float
 sums in these modules stay ``sum(map(...))`` or ``sum(a_list)``.
 
+The same build compiles the hand-written C extensions pyproject.toml lists
+(``c-extensions``): ``pathfinder/sim/_normals.c`` draws numpy's
+``Generator(PCG64(seed))`` normals bit for bit, so a compiled ``pathfinder run``
+need not import numpy (world.py falls back to numpy where it is not built).
+They get the same ``-ffp-contract=off``.
+
 Compiling is optional in every way: an editable install (``pip install -e``)
 stays pure Python, so edits to those files take effect; ``PATHFINDER_PURE=1``
 builds a pure wheel; and a machine without a C compiler or Python headers
@@ -20,6 +26,7 @@ gets a pure wheel with a warning instead of a failed install.
 
 from __future__ import annotations
 
+import json
 import os
 import shutil
 import subprocess
@@ -37,17 +44,23 @@ PURE_ENV = "PATHFINDER_PURE"
 MYPYC_REQUIREMENTS = ["mypy==2.4.1", "setuptools>=65"]
 _BUILD_TIMEOUT_S = 600
 
-# What the build runs in a scratch copy of the package: mypyc's own setuptools entry point.
+# What the build runs in a scratch copy of the package: mypyc's own setuptools entry point,
+# plus one setuptools Extension per C file (pathfinder/sim/_normals.c -> pathfinder.sim._normals).
 _SETUP = """\
-import sys
-from setuptools import setup
-from mypyc.build import mypycify
+import json
+from setuptools import Extension, setup
 
-modules = sys.argv[1:sys.argv.index("--")]
-sys.argv = [sys.argv[0], *sys.argv[sys.argv.index("--") + 1:]]
-extensions = mypycify(
-    ["--config-file", "mypy.ini", *modules], opt_level="3", group_name="pathfinder"
-)
+todo = json.loads(open("build.json").read())
+extensions = []
+if todo["modules"]:
+    from mypyc.build import mypycify
+
+    extensions += mypycify(
+        ["--config-file", "mypy.ini", *todo["modules"]], opt_level="3", group_name="pathfinder"
+    )
+for source in todo["c_extensions"]:
+    name = source.removesuffix(".c").replace("/", ".")
+    extensions.append(Extension(name, [source], libraries=["m"]))
 for ext in extensions:
     ext.extra_compile_args = [*ext.extra_compile_args, "-ffp-contract=off"]
 setup(name="pathfinder-compiled", py_modules=[], packages=[], ext_modules=extensions)
@@ -72,11 +85,13 @@ class CompiledHotPathHook(BuildHookInterface):
 
     PLUGIN_NAME = "custom"
 
-    def _modules(self) -> list[str]:
-        modules = self.config.get("compiled-modules", [])
-        if not isinstance(modules, list) or not all(isinstance(m, str) for m in modules):
-            raise TypeError("tool.hatch...hooks.custom.compiled-modules must be a list of paths")
-        return modules
+    def _paths(self, key: str, suffix: str) -> list[str]:
+        paths = self.config.get(key, [])
+        if not isinstance(paths, list) or not all(
+            isinstance(p, str) and p.endswith(suffix) for p in paths
+        ):
+            raise TypeError(f"tool.hatch...hooks.custom.{key} must be a list of {suffix} paths")
+        return paths
 
     def dependencies(self) -> list[str]:
         # pydantic for mypy's pydantic plugin: the config models' fields typed as declared.
@@ -86,29 +101,36 @@ class CompiledHotPathHook(BuildHookInterface):
         self._scratch: str | None = None
         if self.target_name != "wheel" or version == "editable" or _pure_requested():
             return
-        modules = self._modules()
-        if not modules:
+        modules = self._paths("compiled-modules", ".py")
+        c_sources = self._paths("c-extensions", ".c")
+        if not modules and not c_sources:
             return
         self._scratch = tempfile.mkdtemp(prefix="pathfinder-mypyc-")
         try:
-            built = self._compile(Path(self._scratch), modules)
+            built = self._compile(Path(self._scratch), modules, c_sources)
         except (OSError, subprocess.SubprocessError, RuntimeError) as exc:
             self.app.display_warning(
-                f"pathfinder: building the pure-Python wheel (compiling with mypyc failed: "
+                f"pathfinder: building the pure-Python wheel (compiling failed: "
                 f"{exc}); set {PURE_ENV}=1 to skip the attempt"
             )
             return
         build_data["pure_python"] = False
         build_data["infer_tag"] = True
         build_data["force_include"].update(built)
-        self.app.display_info(f"pathfinder: compiled {len(modules)} modules with mypyc")
+        self.app.display_info(
+            f"pathfinder: compiled {len(modules)} modules with mypyc and "
+            f"{len(c_sources)} C extensions"
+        )
 
     def finalize(self, version: str, build_data: dict[str, Any], artifact_path: str) -> None:
         if getattr(self, "_scratch", None):
             shutil.rmtree(self._scratch, ignore_errors=True)
 
-    def _compile(self, scratch: Path, modules: list[str]) -> dict[str, str]:
-        """Compile ``modules`` in a copy of the package; {built file: path in the wheel}."""
+    def _compile(self, scratch: Path, modules: list[str], c_sources: list[str]) -> dict[str, str]:
+        """Compile ``modules`` and ``c_sources`` in a copy of the package.
+
+        Returns {built file: its path in the wheel}.
+        """
         if not Path(sysconfig.get_paths()["include"], "Python.h").is_file():
             raise RuntimeError("no Python headers (Python.h): install python3-dev")
         compiler = (os.environ.get("CC") or sysconfig.get_config_var("CC") or "cc").split()[0]
@@ -121,8 +143,11 @@ class CompiledHotPathHook(BuildHookInterface):
         )
         (scratch / "setup.py").write_text(_SETUP)
         (scratch / "mypy.ini").write_text(_MYPY_INI)
+        (scratch / "build.json").write_text(
+            json.dumps({"modules": modules, "c_extensions": c_sources})
+        )
         done = subprocess.run(
-            [sys.executable, "setup.py", *modules, "--", "build_ext", "--inplace"],
+            [sys.executable, "setup.py", "build_ext", "--inplace"],
             cwd=scratch,
             capture_output=True,
             text=True,
@@ -130,17 +155,18 @@ class CompiledHotPathHook(BuildHookInterface):
         )
         if done.returncode:
             tail = "\n".join((done.stdout + done.stderr).strip().splitlines()[-15:])
-            raise RuntimeError(f"mypyc exited {done.returncode}:\n{tail}")
+            raise RuntimeError(f"the build exited {done.returncode}:\n{tail}")
         suffix = sysconfig.get_config_var("EXT_SUFFIX") or ".so"
         built = {}
-        for module in modules:
-            stem = module.removesuffix(".py")
+        for source in [*modules, *c_sources]:
+            stem = source.removesuffix(".py").removesuffix(".c")
             path = scratch / f"{stem}{suffix}"
             if not path.is_file():
-                raise RuntimeError(f"mypyc built no {path.name} for {module}")
+                raise RuntimeError(f"the build made no {path.name} for {source}")
             built[str(path)] = f"{stem}{suffix}"
-        shared = scratch / f"pathfinder__mypyc{suffix}"
-        if not shared.is_file():
-            raise RuntimeError(f"mypyc built no {shared.name}")
-        built[str(shared)] = shared.name
+        if modules:
+            shared = scratch / f"pathfinder__mypyc{suffix}"
+            if not shared.is_file():
+                raise RuntimeError(f"mypyc built no {shared.name}")
+            built[str(shared)] = shared.name
         return built

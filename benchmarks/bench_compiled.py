@@ -1,9 +1,10 @@
-"""Pure Python against the mypyc-compiled wheel: µs per control cycle, side by side.
+"""Pure Python against the compiled wheel: µs per control cycle, side by side.
 
     python benchmarks/bench_compiled.py [--rounds N]
 
 Builds this tree's standard wheel (hatch_build.py compiles the modules that
-pyproject.toml lists), unpacks it in the temp folder, and runs the same
+pyproject.toml lists with mypyc, and the C module that draws the simulator's
+normals without numpy), unpacks it in the temp folder, and runs the same
 headless run (runtime_probe.py, the probe maze, seed 1) on the source tree
 (pure) and on the unpacked wheel (compiled), interleaved round by round:
 medians of wall and CPU time per control cycle with asyncio and uvloop, the
@@ -54,7 +55,7 @@ def main() -> int:
     args = parser.parse_args()
     print(f"# Pathfinder: pure Python / mypyc-compiled\nmachine: {machine()}")
     tree, built = compiled_tree()
-    print(f"standard wheel built (mypyc included) in {built:.0f} s")
+    print(f"standard wheel built (mypyc and C extensions included) in {built:.0f} s")
     trees = {"pure": REPO, "compiled": tree}
     loops = ["asyncio", "uvloop"] if importlib.util.find_spec("uvloop") else ["asyncio"]
     samples: dict[str, dict[str, list[float]]] = {k: {} for k in trees}
@@ -75,7 +76,7 @@ def main() -> int:
     for key in samples["pure"]:
         pure, fast = (statistics.median(samples[k][key]) for k in trees)
         unit = "x" if "speed" in key else " "
-        digits = 2 if key.endswith(" s") else 1
+        digits = 3 if key.endswith(" s") else 1  # seconds to the ms: the overhead aim is 0.2 s
         print(
             f"{key:28} {pure:>9.{digits}f}{unit} {fast:>9.{digits}f}{unit} "
             f"{fast - pure:>+10.{digits}f}{unit} {fast / pure:>6.2f}x"

@@ -25,7 +25,7 @@ class SimRobot:
     def __init__(self, maze: Maze, config: SimConfig, seed: int) -> None:
         self.config = config
         self.world = World(maze, config, seed)
-        self.boot_id = int(self.world.rng.integers(1, 2**32))
+        self.boot_id = self.world.rng.integers(1, 2**32)
         self.cycle_ms = config.robot.cycle_ms
         self._physics_ms = config.robot.physics_ms  # read every cycle: the config is frozen
         self._battery_dv = config.battery_dv

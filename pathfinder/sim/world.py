@@ -5,16 +5,17 @@ The world keeps two poses on purpose: the *true* one, moved with the true
 *odometry*, integrated every ``physics_ms`` from encoder tick deltas with the
 nominal geometry, exactly as the real firmware does.  Their difference is
 the odometry drift the behaviours must live with.  Every random effect comes
-from one ``PCG64(seed)`` stream, so a run is repeatable from its seed.
+from one numpy ``Generator(PCG64(seed))`` stream, so a run is repeatable from its
+seed.  A compiled wheel draws that stream with ``pathfinder.sim._normals``, a C
+copy of numpy's PCG64 and ziggurat that gives the same numbers without importing
+numpy (≈ 45 ms of a ``pathfinder run`` process); without it, numpy draws them.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import make_dataclass
-from typing import Any
-
-import numpy as np
+from typing import Any, Protocol
 
 from pathfinder.config import SimConfig
 from pathfinder.maze.model import Maze
@@ -23,7 +24,12 @@ from pathfinder.sim.raycast import WallGrid
 from pathfinder.sim.sensors import GroundSensors, IRSensors
 from pathfinder.types import Cell, Pose, wrap_angle
 
-_BLOCK = 4096  # normals drawn per numpy call; only speed depends on it
+try:  # built into a compiled wheel by hatch_build.py from _normals.c
+    from pathfinder.sim._normals import PCG64Generator
+except ImportError:  # not built here: numpy draws the same numbers (NumpySource)
+    PCG64Generator = None
+
+_BLOCK = 4096  # normals drawn per call; only speed depends on it
 _PI = math.pi
 _TAU = math.tau
 
@@ -38,17 +44,116 @@ SensorReadings = make_dataclass(
 )
 
 
+class RandomSource(Protocol):
+    """The two draws the simulator makes from numpy's ``Generator(PCG64(seed))``."""
+
+    def standard_normal_block(self, n: int) -> list[float]: ...
+
+    def integers(self, low: int, high: int) -> int: ...
+
+
+class NumpySource:
+    """numpy's own generator: what every install without the C module draws from."""
+
+    def __init__(self, seed: int) -> None:
+        import numpy as np  # here, not at the top: a compiled run never needs it
+
+        self._rng = np.random.Generator(np.random.PCG64(seed))
+
+    def standard_normal_block(self, n: int) -> list[float]:
+        return self._rng.standard_normal(n).tolist()
+
+    def integers(self, low: int, high: int) -> int:
+        return int(self._rng.integers(low, high))
+
+
+# SeedSequence's and PCG64's constants (numpy/random/bit_generator.pyx, src/pcg64/pcg64.h).
+_M32 = 0xFFFFFFFF
+_M64 = 0xFFFFFFFFFFFFFFFF
+_M128 = (1 << 128) - 1
+_INIT_A, _MULT_A = 0x43B0D7E5, 0x931E8875
+_INIT_B, _MULT_B = 0x8B51F9DD, 0x58F38DED
+_MIX_MULT_L, _MIX_MULT_R = 0xCA01F9DD, 0x4973F715
+_POOL_SIZE = 4
+_PCG_MULTIPLIER = (2549297995355413924 << 64) + 4865540595714422341
+
+
+def _hashmix(value: int, hash_const: int) -> tuple[int, int]:
+    """SeedSequence's hashmix: the mixed word and the next hash constant."""
+    value ^= hash_const
+    hash_const = (hash_const * _MULT_A) & _M32
+    value = (value * hash_const) & _M32
+    return value ^ (value >> 16), hash_const
+
+
+def _mix(x: int, y: int) -> int:
+    result = (_MIX_MULT_L * x - _MIX_MULT_R * y) & _M32
+    return result ^ (result >> 16)
+
+
+def pcg64_state(seed: int) -> tuple[int, int]:
+    """The 128-bit LCG state and increment that numpy's ``PCG64(seed)`` starts from.
+
+    numpy turns an int seed into state through ``SeedSequence(seed)``: the seed's
+    32-bit words (lowest first) hashed into a 4-word pool, ``generate_state(4,
+    np.uint64)`` drawn from the pool, and PCG64's set-seed on the first two words
+    as the state and the last two as the stream.  This is that, step for step
+    (numpy/random/bit_generator.pyx and src/pcg64/pcg64.c, BSD-3); it equals
+    ``PCG64(seed).state["state"]``'s ``state`` and ``inc``.
+    """
+    if seed < 0:
+        raise ValueError(f"seed must be a non-negative integer, not {seed}")
+    entropy = [0] if seed == 0 else []
+    while seed:
+        entropy.append(seed & _M32)
+        seed >>= 32
+    pool = [0] * _POOL_SIZE
+    hash_const = _INIT_A
+    for i in range(_POOL_SIZE):
+        pool[i], hash_const = _hashmix(entropy[i] if i < len(entropy) else 0, hash_const)
+    for i_src in range(_POOL_SIZE):
+        for i_dst in range(_POOL_SIZE):
+            if i_src != i_dst:
+                mixed, hash_const = _hashmix(pool[i_src], hash_const)
+                pool[i_dst] = _mix(pool[i_dst], mixed)
+    for i_src in range(_POOL_SIZE, len(entropy)):
+        for i_dst in range(_POOL_SIZE):
+            mixed, hash_const = _hashmix(entropy[i_src], hash_const)
+            pool[i_dst] = _mix(pool[i_dst], mixed)
+    words: list[int] = []
+    hash_const = _INIT_B
+    for i in range(2 * 4):  # generate_state(4, uint64): 8 words, paired little-endian
+        value = pool[i % _POOL_SIZE] ^ hash_const
+        hash_const = (hash_const * _MULT_B) & _M32
+        value = (value * hash_const) & _M32
+        words.append(value ^ (value >> 16))
+    seed_words = [words[2 * k] | (words[2 * k + 1] << 32) for k in range(4)]
+    initstate = (seed_words[0] << 64) | seed_words[1]
+    inc = (((seed_words[2] << 64) | seed_words[3]) << 1 | 1) & _M128
+    # srandom: one LCG step from state 0 (which leaves ``inc``), add the seed, one more step
+    state = ((inc + initstate) * _PCG_MULTIPLIER + inc) & _M128
+    return state, inc
+
+
+def random_source(seed: int) -> RandomSource:
+    """numpy's ``Generator(PCG64(seed))``: the C copy where it was built, else numpy."""
+    if PCG64Generator is None:
+        return NumpySource(seed)
+    state, inc = pcg64_state(seed)
+    return PCG64Generator(state >> 64, state & _M64, inc >> 64, inc & _M64)
+
+
 class NormalStream:
     """Standard normals from one seeded generator, fetched a block at a time."""
 
-    def __init__(self, rng: np.random.Generator) -> None:
-        self.rng = rng
+    def __init__(self, source: RandomSource) -> None:
+        self.source = source
         self._buf: list[float] = []
         self._i = 0
 
     def take(self, n: int) -> list[float]:
         if self._i + n > len(self._buf):
-            self._buf = self._buf[self._i :] + self.rng.standard_normal(_BLOCK).tolist()
+            self._buf = self._buf[self._i :] + self.source.standard_normal_block(_BLOCK)
             self._i = 0
         i = self._i
         self._i = i + n
@@ -62,7 +167,7 @@ class World:
         self.maze = maze
         self.config = config
         self.seed = seed
-        self.rng = np.random.Generator(np.random.PCG64(seed))
+        self.rng = random_source(seed)
         self.normals = NormalStream(self.rng)
         self.grid = WallGrid(maze, config.arena)
         rc, nz = config.robot, config.noise
