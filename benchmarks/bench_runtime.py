@@ -306,7 +306,8 @@ def before_after(ref: str, rounds: int) -> None:
         )
     print(
         "stages: instrumented run with asyncio; uvloop rows only when uvloop is installed "
-        "(pathfinder[fast]); whole process = `pathfinder run` with the loop it picks itself"
+        "(a dependency except on Windows); whole process = `pathfinder run` with the loop "
+        "it picks itself"
     )
 
 

@@ -1,4 +1,4 @@
-"""The event loop headless runs use: uvloop where installed (``pip install pathfinder[fast]``).
+"""The event loop headless runs use: uvloop where installed (a dependency except on Windows).
 
 A headless run is a few hundred thousand hand-overs between actors; uvloop
 makes each loop turn cheaper (``benchmarks/bench_runtime.py`` measures both
@@ -25,7 +25,7 @@ def use_fast_loop() -> str:
         raise UsageError(f"{ENV_VAR} must be auto, uvloop or asyncio, not {wanted!r}")
     if wanted == "asyncio" or importlib.util.find_spec("uvloop") is None:
         if wanted == "uvloop":
-            raise UsageError(f"{ENV_VAR}=uvloop but uvloop is not installed (pathfinder[fast])")
+            raise UsageError(f"{ENV_VAR}=uvloop but uvloop is not installed (pip install uvloop)")
         return "asyncio"
     import uvloop
 
