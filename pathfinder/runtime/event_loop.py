@@ -26,6 +26,7 @@ def use_fast_loop() -> str:
     if wanted == "asyncio" or importlib.util.find_spec("uvloop") is None:
         if wanted == "uvloop":
             raise UsageError(f"{ENV_VAR}=uvloop but uvloop is not installed (pip install uvloop)")
+        asyncio.set_event_loop_policy(None)  # the standard loop, whatever was set before
         return "asyncio"
     import uvloop
 
