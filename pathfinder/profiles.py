@@ -130,6 +130,9 @@ def agent_config(profile: str, base: object) -> object:
         brake_share=0.9,
         turn_lead_s=0.05,  # the lag halves the output each 50 ms cycle: ω·50 ms still to turn
     )
+    # Its heading comes from the compass (the dead reckoner fuses it), so the odometry has
+    # no steady drift per metre to learn: wheels that never slip, motor noise that averages.
+    localiser = tuned(cfg.localiser, learn_drift=False)  # type: ignore[attr-defined]
     ir = IRModelConfig(min_range_cm=1.0, max_range_cm=80.0)
     return base.model_copy(
         update={
@@ -138,5 +141,6 @@ def agent_config(profile: str, base: object) -> object:
             "behaviours": behaviours,
             "survey": survey,
             "motion": motion,
+            "localiser": localiser,
         }
     )

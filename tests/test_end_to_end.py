@@ -5,15 +5,18 @@ route exactly as short as the true shortest path.
 """
 
 import itertools
+import math
 from pathlib import Path
 
 import pytest
 
 from pathfinder.agent.config import Strategy
 from pathfinder.maze.files import builtin_names, load_builtin, load_maze
+from pathfinder.maze.generate import generate_maze
 from pathfinder.runtime.headless import headless_run
 from pathfinder.runtime.run_config import RunConfig
 from pathfinder.runtime.source import SimSource
+from pathfinder.sim.world import World
 from pathfinder.telemetry.hub import TelemetryHub
 from pathfinder.types import Heading
 
@@ -119,3 +122,25 @@ async def test_a_time_limit_is_met_and_the_summary_says_how_the_route_was_chosen
     else:
         assert summary["return_cells"] == maze.shortest_return_length()
     assert summary["return_estimate_s"] >= times["return_s"] * 0.8  # an honest estimate
+
+
+@pytest.mark.slow
+async def test_wheels_of_unequal_size_are_learnt_and_the_map_stays_right():
+    """High noise, seed 3: wheels 1.4 % apart turn the odometry's heading ≈ 5° a metre.
+
+    Before the localiser learnt that drift, this run misread three walls and hit
+    two; the robot now comes home with its map right, and the summary reports
+    the drift it learnt, within a fifth of what the simulator's wheels give.
+    """
+    maze = generate_maze(8, 8, seed=23, loop_fraction=0.2)
+    source = SimSource(maze, seed=3, noise="high")
+    summary = await headless_run(source, RunConfig())
+    assert summary["outcome"] == "home", summary.get("error")
+    assert summary["map_errors"] == [] and summary["collisions"] == 0
+    assert summary["return_cells"] == maze.shortest_return_length()
+    world = World(maze, source.config(), 3)
+    left, right = world.true_wheel_diameters
+    nominal = source.config().robot.wheel_diameter_m
+    truth = math.degrees((right - left) / nominal / world.true_wheel_base_m)
+    assert abs(truth) > 4.0
+    assert summary["heading_drift_deg_per_m"] == pytest.approx(truth, rel=0.2)

@@ -163,3 +163,73 @@ def test_a_cone_that_sees_an_opening_corrects_nothing():
     used = loc.used
     loc.correct(m, pose, cone_ranges(m, pose, sensors))
     assert loc.used - used == 1  # the west cone only
+
+
+def long_corridor(known: int) -> GridMap:
+    """The middle one of three columns, 16 cells north; the side walls of its first
+    ``known`` cells known (the arena's own outer walls stand further out)."""
+    m = GridMap(3, 16, (1, 0))
+    for y in range(known):
+        m.visit((1, y))
+        m.set_connection((1, y), Heading.E, EdgeState.OCCUPIED, 3)
+        m.set_connection((1, y), Heading.W, EdgeState.OCCUPIED, 3)
+        m.set_connection((1, y), Heading.N, EdgeState.FREE, 3)
+    return m
+
+
+def drive_with_mismatched_wheels(
+    learn: bool, drift: float, metres: float
+) -> tuple[Localiser, Pose]:
+    """Drive due north up the corridor on odometry that turns ``drift`` rad a metre.
+
+    Walls are known for the first 3.6 m (8 cells) only: beyond them the heading
+    has nothing to be corrected by but what the filter has learnt.  Each cycle
+    is what Agent.step does: the odometry's step applied to the believed pose,
+    the learnt drift taken out, then the ranges of the true pose.
+    """
+    config = CFG.localiser.model_copy(update={"learn_drift": learn})
+    loc = Localiser(config, CFG.robot.ir_sensors, ArenaConfig(wall_thickness_m=2 * HALF_T))
+    walls = long_corridor(8)
+    x0, y0 = centre((1, 0))
+    step = 0.02
+    believed = Pose(x0, y0, math.pi / 2)
+    for i in range(1, round(metres / step) + 1):
+        truth = Pose(x0, y0 + i * step, math.pi / 2)
+        moved = Pose(
+            believed.x + step * math.cos(believed.theta),
+            believed.y + step * math.sin(believed.theta),
+            believed.theta + drift * step,
+        )
+        loc.predict(believed, moved)
+        believed = loc.correct(walls, loc.compensate(believed, moved), ranges(walls, truth))
+    return loc, believed
+
+
+def test_the_filter_learns_the_wheels_heading_drift_and_holds_the_heading_without_walls():
+    drift = 0.05  # rad a metre: wheels 0.8 % apart on the MR32's base
+    loc, believed = drive_with_mismatched_wheels(True, drift, 5.4)
+    assert loc.drift == pytest.approx(-drift, rel=0.25)  # what takes the drift out
+    # the believed pose is the odometry's; the truth runs up the corridor's centre line
+    x0 = centre((1, 0))[0]
+    assert abs(math.degrees(believed.theta - math.pi / 2)) < 2.0
+    assert abs(believed.x - x0) < 0.04
+    # without learning, the 1.8 m beyond the known walls turn the heading by their whole drift
+    blind, unlearnt = drive_with_mismatched_wheels(False, drift, 5.4)
+    assert blind.drift == 0.0
+    assert abs(math.degrees(unlearnt.theta - math.pi / 2)) > 5.0
+    assert abs(unlearnt.x - x0) > 0.12  # believed 12 cm off the line: a wall too near
+
+
+def test_learning_nothing_leaves_the_three_state_filter():
+    config = CFG.localiser.model_copy(update={"learn_drift": False})
+    loc = Localiser(config, CFG.robot.ir_sensors, ArenaConfig(wall_thickness_m=2 * HALF_T))
+    m = corridor()
+    truth = at((1, 1), Heading.N, dx=0.015)
+    believed = at((1, 1), Heading.N)
+    for _ in range(20):
+        moved = Pose(believed.x, believed.y + 0.01, believed.theta + 0.002)
+        loc.predict(believed, moved)
+        assert loc.compensate(believed, moved) is moved
+        believed = loc.correct(m, moved, ranges(m, truth))
+    assert loc.drift == 0.0
+    assert all(v == 0.0 for v in loc.P[3]) and all(row[3] == 0.0 for row in loc.P)

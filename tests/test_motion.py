@@ -1,3 +1,4 @@
+import itertools
 import math
 
 import pytest
@@ -289,3 +290,25 @@ def test_no_turn_lead_leaves_a_turn_as_it_was():
     assert CFG.turn_lead_s == 0
     for omega in (-3.0, 0.0, 2.5):
         assert rotate_in_place(0.0, 1.0, MOTION, omega) == rotate_in_place(0.0, 1.0, MOTION)
+
+
+def test_setting_off_from_rest_at_a_corner_does_not_spin_round_past_its_exit():
+    """A reflex can stop the robot right at a corner's arc; the route then starts there.
+
+    Driven from rest, the arc's wheel speeds only turn the robot on the spot, on
+    round past the exit.  The route sets off from the corner cell instead: to
+    its centre, a quarter turn, and on.
+    """
+    c = 0.45
+    h = c / 2
+    points = [(h, h), (h, c + h), (c + h, c + h)]  # north, then east at (0, 1)
+    start = Pose(h + 0.05, c - 0.01, math.pi / 2)  # at rest 1 cm before the arc, pushed aside
+    route = RouteDriver(points, h, start=start)
+    poses = _drive_route(route, start, 400)
+    assert route.arrived
+    turned = sum(
+        abs(math.remainder(b.theta - a.theta, math.tau)) for a, b in itertools.pairwise(poses)
+    )
+    assert turned < math.radians(150)  # a quarter turn and squaring up: not a spin (≈ 450°)
+    end = poses[-1]
+    assert math.dist((end.x, end.y), points[-1]) < 0.03

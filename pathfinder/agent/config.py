@@ -315,6 +315,27 @@ class LocaliserConfig(ConfigModel):
     reacquire_inflation: float = Field(
         4.0, ge=1, description="covariance growth when it does", le=1000
     )
+    learn_drift: bool = Field(
+        True,
+        description="estimate the heading drift per metre driven (wheels of slightly "
+        "different size) along with the pose, and take it out of the odometry as it goes",
+    )
+    drift_prior_rad_per_m: float = Field(
+        0.015,
+        ge=0,
+        le=1,
+        description="σ of that drift before any wall is seen (0.015 rad/m: wheels 0.25 % "
+        "apart on a 16.5 cm wheel base; walls soon teach a larger one)",
+    )
+    drift_walk_per_m: float = Field(
+        0.002,
+        ge=0,
+        le=1,
+        description="how far the drift may wander, σ in rad/m per √metre driven",
+    )
+    drift_max_rad_per_m: float = Field(
+        0.1, ge=0, le=1, description="largest drift believed (0.1 rad/m: wheels 1.65 % apart)"
+    )
 
 
 class TrackingConfig(ConfigModel):

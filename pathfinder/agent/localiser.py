@@ -7,6 +7,19 @@ predicts each range by casting a ray through the *known* map (a ray that
 crosses an unknown connection is not used), and corrects the pose by the
 innovation.  Side walls seen while driving fix the lateral offset and, over
 distance, the heading; front walls fix the position along the corridor.
+
+The filter also estimates a fourth number, the odometry's heading *drift*
+per metre driven, and the agent takes it out of the odometry as it goes
+(``compensate``).  Two wheels whose sizes differ by a fraction ``ε`` turn a
+robot that drives straight by ``ε / wheel_base`` radians a metre: 1.4 % on
+the MR32's 16.5 cm base is almost 5° a metre.  That error is the same all run,
+so walls seen in one corridor teach what the next will need; without it the
+heading runs away wherever no wall is known yet (a corridor entered for the
+first time, whose walls the surveyor is placing with that same heading), the
+new walls land in the wrong place and the robot can lose itself.  Modelled as
+a state, the drift learns only from what turns cannot explain: a turn grows
+the heading's own doubt, so the correction after it goes to the heading, while
+the same correction, metre after metre of straight driving, goes to the drift.
 """
 
 from __future__ import annotations
@@ -22,7 +35,7 @@ from pathfinder.types import EdgeState, Pose
 Matrix = list[list[float]]
 _U, _O = EdgeState.UNDEFINED, EdgeState.OCCUPIED
 
-_INITIAL_P: Matrix = [[1e-4, 0.0, 0.0], [0.0, 1e-4, 0.0], [0.0, 0.0, 4e-4]]  # 1 cm, 1 cm, 1.1°
+_INITIAL_POSE_VAR = (1e-4, 1e-4, 4e-4)  # 1 cm, 1 cm, 1.1°
 
 
 @dataclass(frozen=True, slots=True)
@@ -166,7 +179,9 @@ class Localiser:
         self.sensors = sensors
         self.cell_m = geometry.cell_m
         self.half_t = geometry.wall_thickness_m / 2
-        self.P: Matrix = [row[:] for row in _INITIAL_P]
+        # Error state: x, y, heading, and the heading's drift per metre driven forward.
+        self.P: Matrix = self._initial()
+        self.drift = 0.0  # rad per metre driven forward, counter-clockwise positive
         self.used = 0
         self.rejected = 0
         self.reacquired = 0
@@ -186,6 +201,25 @@ class Localiser:
             for s in sensors
         )
         self._settled: tuple[LocaliserConfig, tuple[float, ...]] | None = None
+
+    def _initial(self) -> Matrix:
+        """The covariance a run starts with: no drift at all unless it is to be learnt."""
+        cfg = self.config
+        prior = cfg.drift_prior_rad_per_m**2 if cfg.learn_drift else 0.0
+        vx, vy, vth = _INITIAL_POSE_VAR
+        return [[vx, 0.0, 0.0, 0.0], [0.0, vy, 0.0, 0.0], [0.0, 0.0, vth, 0.0], [0, 0, 0, prior]]
+
+    def compensate(self, before: Pose, after: Pose) -> Pose:
+        """``after`` with the heading the learnt drift adds over the step from ``before``."""
+        drift = self.drift
+        if drift == 0.0:
+            return after
+        theta = after.theta
+        forward = (after.x - before.x) * math.cos(theta) + (after.y - before.y) * math.sin(theta)
+        turn = drift * forward
+        if turn == 0.0:
+            return after
+        return Pose(after.x, after.y, math.remainder(theta + turn, math.tau))
 
     def _limits(self) -> tuple[float, ...]:
         """What ``correct`` reads from the configuration every cycle, worked out once per
@@ -209,22 +243,32 @@ class Localiser:
     def predict(self, before: Pose, after: Pose) -> None:
         """Grow the uncertainty with the odometry increment between two poses."""
         cfg = self.config
-        ds = math.hypot(after.x - before.x, after.y - before.y)
+        dx, dy = after.x - before.x, after.y - before.y
+        ds = math.hypot(dx, dy)
         dth = abs(math.remainder(after.theta - before.theta, math.tau))
         if ds == 0 and dth == 0:
             return
-        # F = [[1,0,-ds sin],[0,1,ds cos],[0,0,1]]: heading error becomes lateral error
-        a, b = -ds * math.sin(after.theta), ds * math.cos(after.theta)
-        # F·P·Fᵀ + Q, unrolled into scalars (every cycle the robot moves: no temporary rows)
-        (P00, P01, P02), (P10, P11, P12), (P20, P21, P22) = self.P
-        f00, f01, f02 = P00 + a * P20, P01 + a * P21, P02 + a * P22  # F·P
-        f10, f11, f12 = P10 + b * P20, P11 + b * P21, P12 + b * P22
+        cos, sin = math.cos(after.theta), math.sin(after.theta)
+        # F = I but for: heading error becomes lateral error (a, b), and the drift's error
+        # becomes heading error with every metre driven forward (c, signed: backing up
+        # turns the other way round)
+        a, b, c = -ds * sin, ds * cos, dx * cos + dy * sin
+        # F·P·Fᵀ + Q, unrolled into scalars (every cycle the robot moves: no temporary rows).
+        # With no drift to learn its row and column stay 0, and this is the 3-state filter.
+        (P00, P01, P02, P03), (P10, P11, P12, P13), (P20, P21, P22, P23), (P30, P31, P32, P33) = (
+            self.P
+        )
+        f00, f01, f02, f03 = P00 + a * P20, P01 + a * P21, P02 + a * P22, P03 + a * P23  # F·P
+        f10, f11, f12, f13 = P10 + b * P20, P11 + b * P21, P12 + b * P22, P13 + b * P23
+        f20, f21, f22, f23 = P20 + c * P30, P21 + c * P31, P22 + c * P32, P23 + c * P33
         q_pos = (cfg.sigma_per_m * ds) ** 2
         q_th = (cfg.sigma_theta_per_rad * dth) ** 2 + (cfg.sigma_theta_per_m * ds) ** 2
+        q_drift = cfg.drift_walk_per_m**2 * ds if P33 else 0.0
         self.P = [
-            [f00 + f02 * a + q_pos, f01 + f02 * b, f02],
-            [f10 + f12 * a, f11 + f12 * b + q_pos, f12],
-            [P20 + P22 * a, P21 + P22 * b, P22 + q_th],
+            [f00 + f02 * a + q_pos, f01 + f02 * b, f02 + f03 * c, f03],
+            [f10 + f12 * a, f11 + f12 * b + q_pos, f12 + f13 * c, f13],
+            [f20 + f22 * a, f21 + f22 * b, f22 + f23 * c + q_th, f23],
+            [P30 + P32 * a, P31 + P32 * b, P32 + P33 * c, P33 + q_drift],
         ]
 
     def correct(self, gmap: GridMap, pose: Pose, ranges_cm: tuple[float, ...]) -> Pose:
@@ -242,7 +286,10 @@ class Localiser:
         reach, max_range, post_margin, min_cos, gate, gate2, ir_sigma, ir_rel = self._limits()
         cell_m, half_t = self.cell_m, self.half_t
         # The covariance in locals for the whole call, written back once after the loop.
-        (P00, P01, P02), (P10, P11, P12), (P20, P21, P22) = self.P
+        (P00, P01, P02, P03), (P10, P11, P12, P13), (P20, P21, P22, P23), (P30, P31, P32, P33) = (
+            self.P
+        )
+        drift = self.drift
         if cfg.gate_follows_doubt:
             # A filter that has widened its doubt (walls kept disagreeing) must be able to
             # take a range further off than the usual gate, or a pose more than that wrong
@@ -291,24 +338,36 @@ class Localiser:
             PH0 = P00 * H0 + P01 * H1 + P02 * H2
             PH1 = P10 * H0 + P11 * H1 + P12 * H2
             PH2 = P20 * H0 + P21 * H1 + P22 * H2
+            PH3 = P30 * H0 + P31 * H1 + P32 * H2  # a range does not see the drift: H3 = 0
             S = H0 * PH0 + H1 * PH1 + H2 * PH2 + r
             if innovation * innovation > gate2 * S:
                 rejected += 1
                 continue
-            K0, K1, K2 = PH0 / S, PH1 / S, PH2 / S
+            K0, K1, K2, K3 = PH0 / S, PH1 / S, PH2 / S, PH3 / S
             x += K0 * innovation
             y += K1 * innovation
             th += K2 * innovation
-            n00, n01, n02 = P00 - K0 * PH0, P01 - K0 * PH1, P02 - K0 * PH2
-            n10, n11, n12 = P10 - K1 * PH0, P11 - K1 * PH1, P12 - K1 * PH2
-            n20, n21, n22 = P20 - K2 * PH0, P21 - K2 * PH1, P22 - K2 * PH2
+            drift += K3 * innovation
+            n00, n01, n02, n03 = P00 - K0 * PH0, P01 - K0 * PH1, P02 - K0 * PH2, P03 - K0 * PH3
+            n10, n11, n12, n13 = P10 - K1 * PH0, P11 - K1 * PH1, P12 - K1 * PH2, P13 - K1 * PH3
+            n20, n21, n22, n23 = P20 - K2 * PH0, P21 - K2 * PH1, P22 - K2 * PH2, P23 - K2 * PH3
+            n30, n31, n32, n33 = P30 - K3 * PH0, P31 - K3 * PH1, P32 - K3 * PH2, P33 - K3 * PH3
             # symmetric
             P00, P01, P02 = (n00 + n00) / 2, (n01 + n10) / 2, (n02 + n20) / 2
             P10, P11, P12 = (n10 + n01) / 2, (n11 + n11) / 2, (n12 + n21) / 2
             P20, P21, P22 = (n20 + n02) / 2, (n21 + n12) / 2, (n22 + n22) / 2
+            P03, P13, P23 = (n03 + n30) / 2, (n13 + n31) / 2, (n23 + n32) / 2
+            P30, P31, P32, P33 = P03, P13, P23, n33
             used += 1
         if used:
-            self.P = [[P00, P01, P02], [P10, P11, P12], [P20, P21, P22]]
+            self.P = [
+                [P00, P01, P02, P03],
+                [P10, P11, P12, P13],
+                [P20, P21, P22, P23],
+                [P30, P31, P32, P33],
+            ]
+            limit = cfg.drift_max_rad_per_m
+            self.drift = max(-limit, min(limit, drift))
         self.used += used
         self.rejected += rejected
         self._doubt = self._doubt + 1 if rejected and not used else 0
@@ -317,11 +376,12 @@ class Localiser:
             # filter that is wrong (an unmodelled slip, a bump).  Widen it so
             # the next ranges can pull the pose back.
             if self.P[0][0] + self.P[1][1] < 2 * cfg.max_doubt_m**2:  # never past doubt itself
-                self.P = [[v * cfg.reacquire_inflation for v in row] for row in self.P]
+                self._inflate(cfg.reacquire_inflation)
                 self.reacquired += 1
             self._doubt = 0
         if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(th)):
-            self.P = [row[:] for row in _INITIAL_P]  # numerical trouble: forget, keep odometry
+            self.P = self._initial()  # numerical trouble: forget, keep odometry
+            self.drift = 0.0
             return pose
         if (x, y, th) == (pose.x, pose.y, pose.theta):
             return pose
@@ -330,11 +390,23 @@ class Localiser:
     def doubt(self) -> None:
         """Forget most of the confidence: the next wall ranges weigh far more than odometry."""
         cfg = self.config
-        self.P = [[v * cfg.reacquire_inflation for v in row] for row in self.P]
+        self._inflate(cfg.reacquire_inflation)
         limit = cfg.max_doubt_m**2
         for i in (0, 1):
             self.P[i][i] = max(self.P[i][i], min(limit, 4 * self.P[i][i]))
         self.reacquired += 1
+
+    def _inflate(self, factor: float) -> None:
+        """Doubt the pose ``factor`` times more (variances), not the drift: D·P·D, with
+        D = diag(√factor, √factor, √factor, 1), which keeps P a covariance."""
+        root = math.sqrt(factor)
+        P = self.P
+        self.P = [
+            [v * (factor if j < 3 else root) for j, v in enumerate(row)]
+            if i < 3
+            else [v * root for v in row[:3]] + [row[3]]
+            for i, row in enumerate(P)
+        ]
 
     @property
     def sigma(self) -> tuple[float, float, float]:

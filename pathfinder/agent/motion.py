@@ -342,6 +342,11 @@ class RouteDriver:
         # (The piece stays first in ``pieces`` once done, so indices never shift.)
         self.rejoin: _Straight | None = None
         self._ramp: tuple[Motion, float, float] | None = None  # _ramp_m's last answer
+        if start is not None and len(points) > 2 and _late_for_arc(start, points, radius):
+            # Setting off (from rest: after a reflex, say) at the first corner's arc, the wheels
+            # cannot come up to the arc's speed, and an arc driven from rest only turns the
+            # robot on the spot, round past the exit.  Start from the corner cell instead.
+            self.points = points = points[1:]
         if start is not None and _off_line(start, points[0], points[1]) > rejoin_m:
             self.rejoin = _Straight((start.x, start.y), points[0], True)
         self._build()
@@ -516,6 +521,18 @@ class RouteDriver:
         expected_omega = arc.sign * v * motion.mps_per_unit / arc.radius
         steer = cfg.heading_gain * error - cfg.heading_damping * (omega - expected_omega)
         return WheelTargets(v - feed - steer, v + feed + steer).clamped()
+
+
+def _late_for_arc(pose: Pose, points: list[tuple[float, float]], radius: float) -> bool:
+    """Whether ``pose`` is less than half a radius before the first corner's arc (or past it).
+
+    From a cell's centre next to the corner the arc is a whole radius away, room
+    enough to come up to its speed; from much nearer there is none.
+    """
+    a, b = points[0], points[1]
+    ux, uy = _unit(a, b)
+    along = (pose.x - a[0]) * ux + (pose.y - a[1]) * uy
+    return math.dist(a, b) - radius - along < radius / 2
 
 
 def _off_line(pose: Pose, a: tuple[float, float], b: tuple[float, float]) -> float:

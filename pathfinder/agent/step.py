@@ -1,7 +1,8 @@
 """The agent: one control cycle from a Perception to wheel targets.
 
 Per cycle it (1) applies the pose offsets the filter has not applied yet,
-(2) lets the localiser correct the pose from known walls, (3) lets the
+(2) lets the localiser correct the pose from known walls (and from the
+heading drift it has learnt), (3) lets the
 surveyor turn readings into map connections, (4) keeps the trail of cells and
 the run's counters, and (5) asks the arbiter for the wheel targets.  It does
 no I/O, so the same code runs in the actor runtime and in unit tests.
@@ -120,7 +121,10 @@ class Agent:
         # Ranges correct the pose while moving and just after stopping; long
         # stood still, the same walls would only make the filter overconfident.
         if ctx.still_cycles <= tracking.fresh_looks:
-            corrected = self.localiser.correct(self.map, pose, p.ir_latest_cm)
+            # The drift the localiser has learnt is taken out first: the ranges then correct
+            # only what is left of it, and that refines the estimate.
+            looked = self.localiser.compensate(previous, pose)
+            corrected = self.localiser.correct(self.map, looked, p.ir_latest_cm)
             if corrected is not pose:
                 ctx.report_offset(corrected)
         self._track_cells()

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 from pathfinder.connection import CompetitionStatus
@@ -61,6 +62,8 @@ def run_summary(session: RunSession, outcome: str) -> dict[str, Any]:
         ),
         "time_limit_s": arb.time_limit if arb else None,
         "recoveries": agent.recoveries,
+        # what the localiser learnt of the odometry's heading drift (wheels of unequal size)
+        "heading_drift_deg_per_m": round(math.degrees(agent.localiser.drift), 2),
         "wall_time_s": round(session.wall_time, 3),
         "speed_factor": round(sim_time / session.wall_time, 1) if session.wall_time else None,
         "cpu_speed_factor": round(sim_time / session.cpu_time, 1) if session.cpu_time else None,
