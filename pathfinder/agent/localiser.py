@@ -207,7 +207,12 @@ class Localiser:
         cfg = self.config
         prior = cfg.drift_prior_rad_per_m**2 if cfg.learn_drift else 0.0
         vx, vy, vth = _INITIAL_POSE_VAR
-        return [[vx, 0.0, 0.0, 0.0], [0.0, vy, 0.0, 0.0], [0.0, 0.0, vth, 0.0], [0, 0, 0, prior]]
+        return [
+            [vx, 0.0, 0.0, 0.0],
+            [0.0, vy, 0.0, 0.0],
+            [0.0, 0.0, vth, 0.0],
+            [0.0, 0.0, 0.0, prior],
+        ]
 
     def compensate(self, before: Pose, after: Pose) -> Pose:
         """``after`` with the heading the learnt drift adds over the step from ``before``."""
