@@ -405,13 +405,9 @@ class Localiser:
         """Doubt the pose ``factor`` times more (variances), not the drift: D·P·D, with
         D = diag(√factor, √factor, √factor, 1), which keeps P a covariance."""
         root = math.sqrt(factor)
-        P = self.P
-        self.P = [
-            [v * (factor if j < 3 else root) for j, v in enumerate(row)]
-            if i < 3
-            else [v * root for v in row[:3]] + [row[3]]
-            for i, row in enumerate(P)
-        ]
+        *pose, drift = self.P
+        self.P = [[v * factor for v in row[:3]] + [row[3] * root] for row in pose]
+        self.P.append([v * root for v in drift[:3]] + [drift[3]])
 
     @property
     def sigma(self) -> tuple[float, float, float]:
