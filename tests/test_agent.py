@@ -101,3 +101,22 @@ def test_standing_still_is_counted_and_moving_resets_it():
     assert a.ctx.still_cycles == 3 and a.ctx.resting_cycles == 3  # the first: nothing before it
     a.step(seen(at((0, 0), Heading.N, dy=0.01)))
     assert a.ctx.still_cycles == 0 and a.ctx.resting_cycles == 0
+
+
+def test_a_connection_driven_through_is_open_as_surely_as_a_front_look():
+    """A glance that later reads a wall there (from afar, askew) must not shut the way back.
+
+    Only a front look can still say otherwise (the pose was wrong, pushed through a wall).
+    """
+    from pathfinder.agent.survey import APPROACH, FRONT
+    from pathfinder.types import EdgeState
+
+    a = agent()
+    a.map.set_connection((0, 0), Heading.N, EdgeState.FREE, 1)
+    a.step(seen(at((0, 0), Heading.N)))
+    a.step(seen(at((0, 1), Heading.N), t=1.0))
+    assert a.trail[-2:] == [(0, 0), (0, 1)]
+    assert a.map.confidence((0, 0), Heading.N) == FRONT
+    assert not a.map.set_connection((0, 0), Heading.N, EdgeState.OCCUPIED, APPROACH)
+    assert a.map.connection((0, 0), Heading.N) is EdgeState.FREE
+    assert a.map.set_connection((0, 0), Heading.N, EdgeState.OCCUPIED, FRONT)

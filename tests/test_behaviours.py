@@ -290,14 +290,28 @@ class TestExploreLabyrinth:
         b.execute(ctx)
         assert b.state is ExploreLabyrinth.State.MOVING and b.next_cell == (0, 1)
 
-    def test_hands_a_path_to_the_nearest_unexplored_field(self):
+    def test_drives_itself_to_the_nearest_unexplored_field(self):
+        # It drives the route itself (not FollowPath), so that at its end it can drive on.
         b = ExploreLabyrinth()
         ctx = context(at((0, 0), Heading.N), size=(3, 1))
         ctx.map.set_connection((0, 0), Heading.E, EdgeState.FREE)
         ctx.map.visit((1, 0))
         ctx.map.set_connection((1, 0), Heading.E, EdgeState.FREE)
         b.execute(ctx)
-        assert ctx.path == [(1, 0), (2, 0)]
+        assert b.state is ExploreLabyrinth.State.MOVING
+        assert b.cells == [(0, 0), (1, 0), (2, 0)] and b.next_cell == (2, 0)
+        assert ctx.path == []
+
+    def test_a_route_that_a_look_shuts_is_dropped(self):
+        b = ExploreLabyrinth()
+        ctx = context(at((0, 0), Heading.N), size=(3, 1))
+        ctx.map.set_connection((0, 0), Heading.E, EdgeState.FREE)
+        ctx.map.visit((1, 0))
+        ctx.map.set_connection((1, 0), Heading.E, EdgeState.FREE)
+        b.execute(ctx)
+        ctx.map.set_connection((1, 0), Heading.E, EdgeState.OCCUPIED, 2)
+        assert b.execute(ctx) == STOP
+        assert b.state is ExploreLabyrinth.State.FINDING and b.route is None
 
     def test_gives_up_when_everything_is_explored(self):
         b = ExploreLabyrinth()

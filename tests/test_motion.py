@@ -312,3 +312,100 @@ def test_setting_off_from_rest_at_a_corner_does_not_spin_round_past_its_exit():
     assert turned < math.radians(150)  # a quarter turn and squaring up: not a spin (≈ 450°)
     end = poses[-1]
     assert math.dist((end.x, end.y), points[-1]) < 0.03
+
+
+def _drive_until(
+    route: RouteDriver, pose: Pose, cycles: int, hook=None
+) -> list[tuple[Pose, float]]:
+    """``_drive_route``, calling ``hook(pose, speed, omega)`` every cycle; (pose, speed) each."""
+    slew = SlewLimiter(CFG.slew_step)
+    dt = ROBOT.cycle_ms / 1000
+    units = ROBOT.max_speed_mps / 100.0
+    wl = wr = omega = speed = 0.0
+    out = [(pose, 0.0)]
+    for _ in range(cycles):
+        if route.arrived:
+            break
+        if hook is not None:
+            hook(pose, speed, omega)
+        t = route.step(pose, MOTION, wheel_base_m=ROBOT.wheel_base_m, omega=omega, speed_mps=speed)
+        cl, cr = slew.update(t)
+        wl += (cl - wl) * ROBOT.motor_lag
+        wr += (cr - wr) * ROBOT.motor_lag
+        speed = (wl + wr) / 2 * units
+        omega = (wr - wl) * units / ROBOT.wheel_base_m
+        theta = pose.theta + omega * dt / 2
+        pose = Pose(
+            pose.x + speed * dt * math.cos(theta),
+            pose.y + speed * dt * math.sin(theta),
+            pose.theta + omega * dt,
+        )
+        out.append((pose, speed))
+    return out
+
+
+def test_a_corner_decided_too_late_for_the_half_cell_arc_is_taken_on_a_tighter_one():
+    """The explorer may learn a cell's sides only ~25 cm before its centre (just out of an arc).
+
+    Too late for the half-cell arc, the corner is taken on a tighter, slower one
+    instead of braking to a stop, turning on the spot and setting off again; the
+    robot keeps rolling and stays in the corridor.
+    """
+    c = 0.45
+    h = c / 2
+    route = RouteDriver([(h, h), (h, 2 * c + h)], h)  # north two cells, to (0, 2)
+    decided: list[float] = []
+
+    def decide(pose: Pose, speed: float, omega: float) -> None:
+        left = 2 * c + h - pose.y
+        if decided or left > 0.25:  # the half-cell arc needs 27 cm at this speed
+            return
+        r = route.corner_radius(pose, MOTION, ROBOT.wheel_base_m, speed, omega, turn=-1)
+        # the half-cell arc needs more room than is left; with tight corners off, no corner
+        off = CFG.model_copy(update={"tight_corner_m": h})
+        plain = Motion.for_robot(
+            off,
+            cycle_s=ROBOT.cycle_ms / 1000,
+            max_speed_mps=ROBOT.max_speed_mps,
+            wheel_base_m=ROBOT.wheel_base_m,
+        )
+        assert route.corner_radius(pose, plain, ROBOT.wheel_base_m, speed, omega, turn=-1) is None
+        assert r is not None and CFG.tight_corner_m <= r < h
+        route.append((c + h, 2 * c + h), r)  # right, into (1, 2)
+        decided.append(r)
+
+    trace = _drive_until(route, Pose(h, h, math.pi / 2), 400, decide)
+    assert decided and route.arrived
+    end, _ = trace[-1]
+    assert math.dist((end.x, end.y), (c + h, 2 * c + h)) < 0.05  # at the centre it stops at
+    # from the decision until it is in the next cell, it never comes to a stop
+    after = [(p, v) for p, v in trace if p.y > 2 * c + h - 0.25 and p.x < c + 0.05]
+    assert min(v for _p, v in after[1:]) > 0.1
+    # and it keeps clear of the corner cell's walls (body radius 10 cm in a 45 cm cell)
+    assert all(p.y < 3 * c - 0.1 and p.x > 0.1 for p, _v in trace)
+
+
+def test_a_straight_past_its_goal_facing_back_drives_to_it_instead_of_backing_away():
+    # Backing up along the line would take a robot facing the other way further off.
+    goal = (0.0, 0.0)
+    pose = Pose(0.1, 0.06, math.pi)  # 10 cm past the goal of a west→east line, 6 cm off it
+    targets, done = straight_line(pose, (-1.0, 0.0), goal, MOTION, moving=True)
+    assert not done
+    # facing west, the goal is ahead of it: it drives forward, not back (eastwards)
+    assert targets.left > 0 and targets.right > 0
+
+
+def test_pushed_aside_past_a_routes_start_it_does_not_drive_back_to_it():
+    """A reflex left the robot half-way into the next cell, a few cm off the line.
+
+    Driving back to the route's first point took it back into the cell it had
+    left (two cells more on the way home); it steers back onto the line instead.
+    """
+    c = 0.45
+    h = c / 2
+    points = [(h, h), (h + 2 * c, h)]  # east along the row, from (0, 0) to (2, 0)
+    start = Pose(h + 0.2, h + 0.06, 0.0)  # 20 cm along, 6 cm off the line, at rest
+    route = RouteDriver(points, h, start=start)
+    trace = _drive_until(route, start, 400)
+    assert route.arrived
+    assert min(p.x for p, _v in trace) > h + 0.15  # never back towards (0, 0)'s centre

@@ -157,3 +157,39 @@ def test_a_wide_cone_takes_no_look_where_it_would_see_a_post():
     assert centred.open_cm < 100 * (0.45 + 0.225 - 0.1125)
     near_post = s.predict(Pose(x + 0.15, y, Heading.E.angle), left, (1, 1), Heading.N)
     assert near_post is None
+
+
+def test_moving_looks_that_disagree_leave_the_side_to_a_front_look():
+    """A glance said open; the front sensor, from afar, says wall: neither decides it.
+
+    Taking the later, surer-looking verdict wrote false walls at high noise (a
+    robot askew after a turn on the spot reads the far side of the next cell
+    through the post); the side is unknown again, and only a front look settles it.
+    """
+    m = GridMap(3, 3, (1, 0))
+    m.set_connection((1, 1), Heading.N, EdgeState.FREE, 1)  # a glance from the side
+    s = surveyor()
+    for ahead in (0.15, 0.12, 0.10, 0.08, 0.05):
+        pose = at((1, 1), Heading.N, dy=-ahead)
+        s.observe(m, perception(pose, (20.0, 11.5 + ahead * 100, 45.0)), pose, 0)
+    assert m.connection((1, 1), Heading.N) is EdgeState.UNDEFINED
+    assert m.confidence((1, 1), Heading.N) == APPROACH  # disputed: no moving look decides it
+    pose = at((1, 1), Heading.N)
+    s.observe(m, perception(pose, (20.0, 11.5, 45.0)), pose, still_cycles=5)
+    assert m.connection((1, 1), Heading.N) is EdgeState.OCCUPIED
+
+
+def test_a_ray_the_poses_doubt_could_move_onto_a_post_is_not_a_look():
+    """Unsure where it is along the corridor, the robot does not trust rays near posts.
+
+    15 cm before the centre the left ray meets the west side 16 cm from its north
+    post: a clear look for a robot sure of its pose, not for one 7 cm unsure.
+    """
+    sure, unsure = GridMap(3, 3, (1, 0)), GridMap(3, 3, (1, 0))
+    for m, doubt in ((sure, (0.0, 0.0, 0.0)), (unsure, (0.0, 0.07, 0.0))):
+        s = surveyor()
+        for ahead in (0.15, 0.14, 0.13):
+            pose = at((1, 1), Heading.N, dy=-ahead)
+            s.observe(m, perception(pose, (20.0, 70.0, 45.0)), pose, 0, doubt)
+    assert sure.connection((1, 1), Heading.W) is EdgeState.OCCUPIED
+    assert unsure.connection((1, 1), Heading.W) is EdgeState.UNDEFINED

@@ -126,6 +126,13 @@ class MotionConfig(ConfigModel):
     corner_speed: float = Field(
         55.0, gt=0, description="speed round the half-cell arc at a corner of a known path", le=100
     )
+    tight_corner_m: float = Field(
+        0.12,
+        gt=0,
+        description="a corner decided too late for the half-cell arc is taken on an arc down "
+        "to this radius, slower by √(radius / half a cell); at half a cell or more, never",
+        le=1,
+    )
     rejoin_m: float = Field(
         0.05,
         gt=0,
@@ -202,6 +209,13 @@ class SurveyConfig(ConfigModel):
         ge=0,
         description="rays meeting a side this near one of its posts are not used",
         le=0.2,
+    )
+    post_sigmas: float = Field(
+        2.0,
+        ge=0,
+        le=10,
+        description="…nor where the pose's doubt (this many σ of the localiser, along the "
+        "side, plus heading σ × range) could move the hit onto a post",
     )
     min_incidence: float = Field(
         0.3, gt=0, le=1, description="rays more grazing than this (cosine to the wall) are not used"

@@ -29,6 +29,7 @@ _F, _U, _O = EdgeState.FREE, EdgeState.UNDEFINED, EdgeState.OCCUPIED
 _N, _S, _E = Heading.N, Heading.S, Heading.E
 _HEADINGS = tuple(Heading)  # N, E, S, W: iterating the enum class itself is slower
 _OUTER = 99  # the confidence of an outer wall: certain, no sighting overrides it
+DRIVEN = 3  # a connection the robot drove through: as sure as a front look, no glance undoes it
 
 
 class GridMap:

@@ -155,9 +155,16 @@ def straight_line(
     cross = -dx * uy + dy * ux  # positive: the line is to the robot's left
     if along <= cfg.arrive_m and abs(cross) <= 2 * cfg.arrive_m:
         return STOP, True
-    if along < -cfg.arrive_m:  # overshot: back up along the line
-        speed = -cfg.min_drive - cfg.back_gain * min(cfg.back_max_m, -along)
-        return WheelTargets(speed, speed), False
+    if along < -cfg.arrive_m:
+        if abs(wrap_angle(seg - pose.theta)) <= math.pi / 2:  # overshot: back up along the line
+            speed = -cfg.min_drive - cfg.back_gain * min(cfg.back_max_m, -along)
+            return WheelTargets(speed, speed), False
+        # Past the goal facing back towards it (turned round there, or set off from
+        # beyond it): backing up would only run away from it, into a wall.  The goal is
+        # ahead: make the line the one from here to it.
+        seg = math.atan2(dy, dx)
+        ux, uy = math.cos(seg), math.sin(seg)
+        along, cross = math.hypot(dx, dy), 0.0
     correction = math.atan(cfg.cross_track_gain * cross)
     correction = max(-cfg.max_correction_rad, min(cfg.max_correction_rad, correction))
     desired = wrap_angle(seg + correction)
@@ -301,6 +308,7 @@ class _Arc:
     radius: float
     sign: int  # +1 turning left (counter-clockwise), -1 right
     entry_angle: float  # bearing of the entry point from the centre
+    share: float  # of corner_speed round it: √(radius / half a cell), the same sideways pull
 
 
 class RouteDriver:
@@ -333,6 +341,7 @@ class RouteDriver:
             raise ValueError("a route needs two distinct points")
         self.points = points
         self.radius = radius
+        self.radii: dict[int, float] = {}  # point index → a corner tighter than ``radius``
         self.pieces: list[_Straight | _Arc] = []
         self.index = 0
         self.turning = True  # from rest: square up to the first straight
@@ -341,20 +350,21 @@ class RouteDriver:
         # or stopped short of a centre): first drive to its start, stop, then square up.
         # (The piece stays first in ``pieces`` once done, so indices never shift.)
         self.rejoin: _Straight | None = None
-        self._ramp: tuple[Motion, float, float] | None = None  # _ramp_m's last answer
+        self._ramps: dict[float, float] = {}  # _ramp_m's answers by radius
+        self._ramp_key: tuple[Motion, float] | None = None  # …for these settings
         if start is not None and len(points) > 2 and _late_for_arc(start, points, radius):
             # Setting off (from rest: after a reflex, say) at the first corner's arc, the wheels
             # cannot come up to the arc's speed, and an arc driven from rest only turns the
             # robot on the spot, round past the exit.  Start from the corner cell instead.
             self.points = points = points[1:]
-        if start is not None and _off_line(start, points[0], points[1]) > rejoin_m:
+        if start is not None and _off_line(start, points[0], points[1], radius / 2) > rejoin_m:
             self.rejoin = _Straight((start.x, start.y), points[0], True)
         self._build()
 
     def _build(self) -> None:
         if self.rejoin is not None:
             self.pieces.append(self.rejoin)
-        pts, r = self.points, self.radius
+        pts = self.points
         units = [_unit(a, b) for a, b in itertools.pairwise(pts)]
         start = pts[0]
         for i in range(1, len(pts) - 1):
@@ -362,13 +372,16 @@ class RouteDriver:
             turn = ux * vy - uy * vx
             if abs(turn) < 0.5:
                 raise ValueError("a route's corners must be quarter turns")
+            r = self.radii.get(i, self.radius)
             cx, cy = pts[i]
             entry = (cx - ux * r, cy - uy * r)
             centre = (entry[0] + vx * r, entry[1] + vy * r)
             if math.dist(start, entry) > 1e-6:  # two corners a cell apart: arc into arc
                 self.pieces.append(_Straight(start, entry, False))
             bearing = math.atan2(entry[1] - centre[1], entry[0] - centre[0])
-            self.pieces.append(_Arc(centre, r, 1 if turn > 0 else -1, bearing))
+            self.pieces.append(
+                _Arc(centre, r, 1 if turn > 0 else -1, bearing, math.sqrt(r / self.radius))
+            )
             start = (cx + vx * r, cy + vy * r)
         self.pieces.append(_Straight(start, pts[-1], True))
 
@@ -383,25 +396,73 @@ class RouteDriver:
         ux, uy = _unit(self.points[-2], self.points[-1])
         return (self.points[-1][0] - pose.x) * ux + (self.points[-1][1] - pose.y) * uy
 
-    def room_for_corner(self, pose: Pose, motion: Motion, wheel_base_m: float) -> bool:
-        """Whether the robot is still far enough before the route's end to turn there on an arc."""
+    def corner_radius(
+        self,
+        pose: Pose,
+        motion: Motion,
+        wheel_base_m: float,
+        speed_mps: float,
+        omega: float = 0.0,
+        turn: int = 1,
+    ) -> float | None:
+        """The widest arc a corner at the route's end can still be taken on from here, if any.
+
+        Half a cell (``radius``) needs the robot that radius, half the wheels' swing and
+        2 cm before the end.  A corner decided later (the cell's sides seen only once
+        the robot was in it, or just after an arc) is taken on a tighter arc down to
+        ``motion.tight_corner_m``, slower by √(r / radius) (the same sideways pull),
+        when the room left also holds the extra braking to that speed and the wheels'
+        swing from the turn the robot is still in (``omega``, counter-clockwise: just
+        out of an arc the other way, an S-bend) to the arc's (``turn`` +1 left, −1
+        right).  Stopping, turning on the spot and setting off again costs about a
+        second more.
+        """
         left = self._left_on_last(pose)
-        return left is not None and left >= (
-            self.radius + self._ramp_m(motion, wheel_base_m / 2) / 2 + 0.02
-        )
+        if left is None:
+            return None
+        half = wheel_base_m / 2
+        need = self.radius + self._ramp_m(motion, half, self.radius) / 2 + _CORNER_MARGIN_M
+        if left >= need:
+            return self.radius
+        cfg = motion.config
+        tightest = min(cfg.tight_corner_m, self.radius)
+        if tightest >= self.radius:
+            return None
+        # Braking beyond what the half-cell arc needs, at the full slew limit, from the
+        # speed the robot has now (wheel command units): the half-cell arc has always
+        # been entered with what braking to its speed leaves over.
+        full = motion.linear_brake**2 / cfg.brake_share  # units² per metre of braking
+        now = speed_mps / motion.mps_per_unit
+        usual = max(0.0, now * now - motion.corner_speed**2) / full
+        steps = _TIGHT_STEPS
+        for k in range(1, steps + 1):
+            r = self.radius - (self.radius - tightest) * k / steps
+            v = motion.corner_speed * math.sqrt(r / self.radius)
+            extra = max(0.0, max(0.0, now * now - v * v) / full - usual)
+            swing = abs(turn * v / r - omega / motion.mps_per_unit) * half  # units, per wheel
+            ramp = swing / cfg.slew_step * motion.cycle_s * max(now, v) * motion.mps_per_unit
+            if left >= r + ramp / 2 + _CORNER_MARGIN_M + extra:
+                return r
+        return None
 
     def before_end(self, pose: Pose) -> bool:
         """Whether the robot is on the route's last straight and not yet past its end."""
         left = self._left_on_last(pose)
         return left is not None and left > 0
 
-    def append(self, point: tuple[float, float]) -> None:
-        """Drive on to ``point``: a longer last straight if it lies ahead on it, else a corner."""
+    def append(self, point: tuple[float, float], radius: float | None = None) -> None:
+        """Drive on to ``point``: a longer last straight if it lies ahead on it, else a corner.
+
+        The corner is on the half-cell arc unless ``radius`` (from ``corner_radius``)
+        says a tighter one.
+        """
         ux, uy = _unit(self.points[-2], self.points[-1])
         vx, vy = _unit(self.points[-1], point)
         if abs(ux * vy - uy * vx) < 1e-9 and ux * vx + uy * vy > 0:
             self.points[-1] = point
         else:
+            if radius is not None and radius < self.radius:
+                self.radii[len(self.points) - 1] = radius
             self.points.append(point)
         self.pieces = []
         self._build()
@@ -434,15 +495,23 @@ class RouteDriver:
                 return STOP
         return STOP  # pragma: no cover - every piece either drives or hands over
 
-    def _ramp_m(self, motion: Motion, half_base: float) -> float:
+    def _ramp_m(self, motion: Motion, half_base: float, radius: float) -> float:
         """How far the robot rolls while the slew limiter swings its wheels into an arc."""
-        known = self._ramp
-        if known is not None and known[0] is motion and known[1] == half_base:
-            return known[2]  # asked every cycle of the same (frozen) motion settings
+        if (
+            self._ramp_key is None
+            or self._ramp_key[0] is not motion
+            or (self._ramp_key[1] != half_base)
+        ):
+            self._ramps = {}  # asked every cycle of the same (frozen) motion settings
+            self._ramp_key = (motion, half_base)
+        known = self._ramps.get(radius)
+        if known is not None:
+            return known
         cfg = motion.config
-        change = motion.corner_speed * half_base / self.radius
-        ramp = change / cfg.slew_step * motion.cycle_s * motion.corner_speed * motion.mps_per_unit
-        self._ramp = (motion, half_base, ramp)
+        speed = motion.corner_speed * math.sqrt(radius / self.radius)
+        change = speed * half_base / radius
+        ramp = change / cfg.slew_step * motion.cycle_s * speed * motion.mps_per_unit
+        self._ramps[radius] = ramp
         return ramp
 
     def _reverses(self, arc: _Arc) -> bool:
@@ -482,17 +551,19 @@ class RouteDriver:
             return None if done else targets
         # run on into the arc: brake only to its speed, and hand over early by half
         # the distance the wheels need to swing round
+        arc = self.pieces[self.index + 1]
+        assert isinstance(arc, _Arc)
         ex, ey = piece.end
         ux, uy = _unit(piece.start, piece.end)
         left = (ex - pose.x) * ux + (ey - pose.y) * uy
-        if left <= self._ramp_m(motion, half_base) / 2:
+        if left <= self._ramp_m(motion, half_base, arc.radius) / 2:
             return None
         cross = -(ex - pose.x) * uy + (ey - pose.y) * ux
         correction = math.atan(cfg.cross_track_gain * cross)
         correction = max(-cfg.max_correction_rad, min(cfg.max_correction_rad, correction))
         error = wrap_angle(math.atan2(uy, ux) + correction - pose.theta)
         lead = speed_mps * cfg.brake_lead_s
-        speed = min(cfg.cruise, motion.stopping_speed(left - lead, motion.corner_speed))
+        speed = min(cfg.cruise, motion.stopping_speed(left - lead, motion.corner_speed * arc.share))
         speed = max(speed, cfg.min_drive) * max(0.0, math.cos(error))
         steer = cfg.heading_gain * error - cfg.heading_damping * omega
         return WheelTargets(speed - steer, speed + steer).clamped()
@@ -508,7 +579,7 @@ class RouteDriver:
         # hand over early by half the wheels' swing into what follows: an arc the other
         # way round swings them twice as far as a straight does
         swing = 2.0 if self._reverses(arc) else 1.0
-        exit_early = swing * self._ramp_m(motion, half_base) / 2 / arc.radius
+        exit_early = swing * self._ramp_m(motion, half_base, arc.radius) / 2 / arc.radius
         if swept >= math.pi / 2 - exit_early:
             return None
         tangent = bearing + arc.sign * math.pi / 2
@@ -516,11 +587,15 @@ class RouteDriver:
         correction = math.atan(cfg.cross_track_gain * outside)
         correction = max(-cfg.max_correction_rad, min(cfg.max_correction_rad, correction))
         error = wrap_angle(tangent + arc.sign * correction - pose.theta)
-        v = motion.corner_speed
+        v = motion.corner_speed * arc.share
         feed = arc.sign * v * half_base / arc.radius
         expected_omega = arc.sign * v * motion.mps_per_unit / arc.radius
         steer = cfg.heading_gain * error - cfg.heading_damping * (omega - expected_omega)
         return WheelTargets(v - feed - steer, v + feed + steer).clamped()
+
+
+_CORNER_MARGIN_M = 0.02  # a corner is decided at least this far before its arc's hand-over
+_TIGHT_STEPS = 5  # arcs tried between half a cell and motion.tight_corner_m
 
 
 def _late_for_arc(pose: Pose, points: list[tuple[float, float]], radius: float) -> bool:
@@ -535,12 +610,23 @@ def _late_for_arc(pose: Pose, points: list[tuple[float, float]], radius: float) 
     return math.dist(a, b) - radius - along < radius / 2
 
 
-def _off_line(pose: Pose, a: tuple[float, float], b: tuple[float, float]) -> float:
-    """How far ``pose`` is from the line a→b, counting being behind ``a`` as off it too."""
+def _off_line(
+    pose: Pose, a: tuple[float, float], b: tuple[float, float], near: float = 0.0
+) -> float:
+    """How far ``pose`` is from the line a→b, counting being behind ``a`` as off it too.
+
+    A robot already past ``a`` and less than ``near`` off the line (pushed aside
+    by a reflex, half-way into the next cell) is on it: it squares up and steers
+    back onto the line as it drives.  Sending it back to ``a`` drove it into the
+    cell it had just left, which counted two cells more on the way home.
+    """
     ux, uy = _unit(a, b)
     dx, dy = pose.x - a[0], pose.y - a[1]
     along = dx * ux + dy * uy
-    return max(abs(-dx * uy + dy * ux), -along)
+    lateral = abs(-dx * uy + dy * ux)
+    if along > 0 and lateral < near:
+        return 0.0
+    return max(lateral, -along)
 
 
 def _unit(a: tuple[float, float], b: tuple[float, float]) -> tuple[float, float]:

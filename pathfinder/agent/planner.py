@@ -12,7 +12,7 @@ from __future__ import annotations
 import heapq
 import itertools
 from collections import deque
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 
 from pathfinder.agent.gridmap import GridMap
@@ -191,3 +191,25 @@ def _breadth_first(
 def _turns(cells: list[Cell]) -> int:
     headings = [Heading.between(a, b) for a, b in itertools.pairwise(cells)]
     return sum(1 for a, b in itertools.pairwise(headings) if a is not b)
+
+
+def turning_cells(cells: Sequence[Cell]) -> list[Cell]:
+    """A path's first cell, every cell it turns in, and its last: the points a route drives.
+
+    A path that doubles back ends at the cell it turns round in (a U-turn is a
+    stop and a turn on the spot; the rest is a route of its own).
+    """
+    if not cells:
+        return []
+    corners = [cells[0]]
+    headings = [Heading.between(a, b) for a, b in itertools.pairwise(cells)]
+    end = len(cells) - 1
+    for i in range(1, end):
+        if headings[i] is headings[i - 1].opposite:
+            end = i
+            break
+        if headings[i] is not headings[i - 1]:
+            corners.append(cells[i])
+    if end > 0:
+        corners.append(cells[end])
+    return corners

@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 from pathfinder.agent.behaviours.blackboard import Context, Phase
 from pathfinder.agent.behaviours.priority_arbiter import Arbiter, ArbiterSnapshot
 from pathfinder.agent.config import AgentConfig
-from pathfinder.agent.gridmap import GridMap
+from pathfinder.agent.gridmap import DRIVEN, GridMap
 from pathfinder.agent.localiser import Localiser
 from pathfinder.agent.motion import WheelTargets
 from pathfinder.agent.planner import path_home
@@ -24,7 +24,7 @@ from pathfinder.agent.sensor_filters import Perception
 from pathfinder.agent.survey import Surveyor
 from pathfinder.arena import Arena
 from pathfinder.connection import Indicators
-from pathfinder.types import Cell, Pose
+from pathfinder.types import Cell, EdgeState, Heading, Pose
 
 # Bound once: an enum member read through its class is an attribute look-up, and the
 # step compares phases several times a cycle.
@@ -128,7 +128,7 @@ class Agent:
             if corrected is not pose:
                 ctx.report_offset(corrected)
         self._track_cells()
-        self.surveyor.observe(self.map, p, ctx.pose, ctx.still_cycles)
+        self.surveyor.observe(self.map, p, ctx.pose, ctx.still_cycles, self.localiser.sigma)
         self._watch(p.t)
         phase_before = ctx.phase
         targets, snapshot = self.arbiter.tick(ctx)
@@ -153,8 +153,16 @@ class Agent:
         cx, cy = ctx.centre(cell)
         if abs(ctx.pose.x - cx) > half or abs(ctx.pose.y - cy) > half:
             return
+        came_from = self.trail[-1]
         self.trail.append(cell)
         self.map.visit(cell)
+        if abs(cell[0] - came_from[0]) + abs(cell[1] - came_from[1]) == 1:
+            # Driven through: open, as sure as a front look.  A moving look that later
+            # reads a wall there (from afar, askew) must not cut the way the robot came
+            # by; a front look still can (pushed through a wall, the pose was wrong).
+            self.map.set_connection(
+                came_from, Heading.between(came_from, cell), EdgeState.FREE, DRIVEN
+            )
         phase = ctx.phase
         if phase is _SEARCHING:
             self.explore_cells += 1

@@ -123,10 +123,23 @@ class Surveyor:
         self.range_cm = range_cm
         self._votes: dict[tuple[Cell, Heading], _Votes] = {}
         self._approaching: tuple[Cell, Heading] | None = None
+        self._doubt = (0.0, 0.0, 0.0)  # observe's: the pose's σ x, y, heading
         self.looks = 0
 
-    def observe(self, gmap: GridMap, p: Perception, pose: Pose, still_cycles: int) -> bool:
-        """Take whatever looks this perception allows; True if the map changed."""
+    def observe(
+        self,
+        gmap: GridMap,
+        p: Perception,
+        pose: Pose,
+        still_cycles: int,
+        doubt: tuple[float, float, float] = (0.0, 0.0, 0.0),
+    ) -> bool:
+        """Take whatever looks this perception allows; True if the map changed.
+
+        ``doubt`` is the localiser's σ of x, y (metres) and heading (radians): a ray
+        is not used where that much error could move its hit onto a post.
+        """
+        self._doubt = doubt
         cfg = self.config
         facing = grid_heading(pose, cfg.on_axis_rad)
         if facing is None:
@@ -151,9 +164,8 @@ class Surveyor:
                 side = _LEFT[facing] if turn == 1 else _RIGHT[facing] if turn == -1 else facing
                 reading = latest[i]
                 # A side known as surely already takes no look: skip the prediction too.
-                if gmap.connection(target, side) is not _UNDEFINED and (
-                    gmap.confidence(target, side) >= kind
-                ):
+                # (Nor does one that two moving looks disagreed on: a front look decides.)
+                if gmap.confidence(target, side) >= kind:
                     continue
                 changed |= self._moving_look(gmap, pose, name, target, side, kind, reading)
         near_centre = math.hypot(cx - pose.x, cy - pose.y) <= cfg.centre_m
@@ -200,7 +212,12 @@ class Surveyor:
         if t_wall <= 0:
             return None
         hit = other + other_step * t_wall - span_lo
-        if not cfg.post_margin_m <= hit <= c - cfg.post_margin_m:
+        # The hit moves along the side with the pose's error along it, and with the
+        # heading's error times the range.
+        sx_, sy_, st_ = self._doubt
+        along_doubt = (sy_ if side in (Heading.E, Heading.W) else sx_) + st_ * t_wall
+        margin = cfg.post_margin_m + cfg.post_sigmas * along_doubt
+        if not margin <= hit <= c - margin:
             return None  # too near a post to tell it from a wall
         # open: the ray runs on through the neighbour until it leaves that cell's box
         nx0, ny0 = x0 + side.dx * c, y0 + side.dy * c
@@ -284,10 +301,9 @@ class Surveyor:
         kind: int,
         reading_cm: float,
     ) -> bool:
-        if gmap.connection(cell, side) is not EdgeState.UNDEFINED and (
-            gmap.confidence(cell, side) >= kind
-        ):
-            return False  # known as surely already
+        if gmap.confidence(cell, side) >= kind:
+            return False  # known as surely already, or disputed
+        current = gmap.connection(cell, side)
         sensor = self.sensors.get(sensor_name)
         if sensor is None:
             return False
@@ -311,6 +327,11 @@ class Surveyor:
         state = EdgeState.OCCUPIED if votes.wall > votes.open else EdgeState.FREE
         del self._votes[(cell, side)]
         self.looks += 1
+        if current is not _UNDEFINED and current is not state:
+            # Two moving looks disagree (a glance from the side, then the front sensor
+            # from afar, say): neither is sure enough.  The side is disputed, unknown
+            # again, and only a front look decides it now.
+            return gmap.set_connection(cell, side, _UNDEFINED, kind)
         return gmap.set_connection(cell, side, state, kind)
 
     # -- the front look -------------------------------------------------------------

@@ -24,7 +24,13 @@ from enum import StrEnum
 from pathfinder.agent.behaviours.base import Behaviour
 from pathfinder.agent.behaviours.blackboard import Context, Phase, ProofStatus
 from pathfinder.agent.motion import STOP, RouteDriver, WheelTargets, rotate_in_place
-from pathfinder.agent.planner import Path, path_between, prove_route, shortest_path
+from pathfinder.agent.planner import (
+    Path,
+    path_between,
+    prove_route,
+    shortest_path,
+    turning_cells,
+)
 from pathfinder.agent.survey import FRONT, grid_heading, looking_at
 from pathfinder.types import Cell, EdgeState, Heading
 
@@ -49,6 +55,8 @@ class ExploreLabyrinth(Behaviour):
         self.looks = 0
         self.settled = 0
         self.route: RouteDriver | None = None
+        self.cells: list[Cell] = []  # the cells the route drives through, from_cell first
+        self._open_at = -1  # the map version the route was last checked open at
         self.direction: Heading | None = None
         self._proof_started = False
 
@@ -76,13 +84,18 @@ class ExploreLabyrinth(Behaviour):
         assert self.next_cell is not None and self.from_cell is not None
         if self.route is None:
             self.route = RouteDriver(
-                [ctx.centre(self.from_cell), ctx.centre(self.next_cell)],
+                [ctx.centre(c) for c in turning_cells(self.cells)],
                 ctx.geometry.cell_m / 2,
                 start=ctx.pose,
                 rejoin_m=ctx.config.motion.rejoin_m,
             )
-        elif ctx.phase is Phase.SEARCHING:
-            self._look_ahead(ctx)
+        else:
+            if not self._still_open(ctx):
+                self.route = None
+                self.state = self.State.FINDING
+                return STOP
+            if ctx.phase is Phase.SEARCHING:
+                self._look_ahead(ctx)
         targets = self.route.step(
             ctx.pose,
             ctx.motion,
@@ -121,23 +134,50 @@ class ExploreLabyrinth(Behaviour):
             if not past or not set(unknown) <= {direction.left, direction.right}:
                 return  # a look is needed there: decide when stopped
             sides: tuple[Heading, ...] = (direction,)
-        elif ctx.cell == nxt and not past:
-            return  # already in it: decide when stopped
+        elif ctx.cell == nxt and not self.route.before_end(ctx.pose):
+            return  # past its centre already: decide when stopped
+        elif behaviours.explore_corners:
+            sides = (direction, direction.left, direction.right)
         else:
-            turns = behaviours.explore_corners and self.route.room_for_corner(
-                ctx.pose, ctx.motion, ctx.config.robot.wheel_base_m
-            )
-            sides = (direction, direction.left, direction.right) if turns else (direction,)
+            sides = (direction,)
         for side in sides:
             step = side.step(nxt)
-            if (
+            if not (
                 gmap.passable(nxt, side)
                 and gmap.contains(step)
                 and gmap.cell_state(step) is EdgeState.UNDEFINED
             ):
-                self.route.append(ctx.centre(step))
-                self.next_cell, self.direction = step, side
-                return
+                continue
+            radius = None
+            if side is not direction:  # the corner, if there is still room to take it
+                radius = self.route.corner_radius(
+                    ctx.pose,
+                    ctx.motion,
+                    ctx.config.robot.wheel_base_m,
+                    ctx.speed,
+                    ctx.omega,
+                    turn=1 if side is direction.left else -1,
+                )
+                if radius is None:
+                    return  # too late for the way a stop would choose: decide when stopped
+            self.route.append(ctx.centre(step), radius)
+            self.cells.append(step)
+            self.next_cell, self.direction = step, side
+            return
+
+    def _still_open(self, ctx: Context) -> bool:
+        """Whether the rest of the route is still open (a look on the way may shut it)."""
+        gmap = ctx.map
+        if gmap.version == self._open_at:
+            return True
+        here = ctx.cell
+        rest = self.cells[self.cells.index(here) :] if here in self.cells else self.cells
+        for a, b in itertools.pairwise(rest):
+            if not gmap.passable(a, Heading.between(a, b)):
+                ctx.log(f"ExploreLabyrinth: {gmap.report(a)}→{gmap.report(b)} is blocked now")
+                return False
+        self._open_at = gmap.version
+        return True
 
     def _discovering(self, ctx: Context) -> WheelTargets:
         assert self.side is not None
@@ -213,8 +253,12 @@ class ExploreLabyrinth(Behaviour):
             ctx.log("ExploreLabyrinth: everything reachable is explored and no target was found")
             self.state = self.State.EXHAUSTED
             return STOP
-        ctx.set_path(list(route.cells[1:]), "explore")
-        return STOP
+        # The explorer drives to the frontier itself, so that once there it drives on
+        # (the look-ahead) instead of stopping at the end of another behaviour's path.
+        if route.moves == 0:  # in a cell not yet entered far enough to count: centre in it
+            ctx.set_path([here], "explore")
+            return STOP
+        return self._drive(ctx, list(route.cells))
 
     def _proving(self, ctx: Context) -> WheelTargets:
         gmap = ctx.map
@@ -353,9 +397,15 @@ class ExploreLabyrinth(Behaviour):
         return self._discovering(ctx)
 
     def _move(self, ctx: Context, here: Cell, nxt: Cell) -> WheelTargets:
+        return self._drive(ctx, [here, nxt])
+
+    def _drive(self, ctx: Context, cells: list[Cell]) -> WheelTargets:
+        """Drive the known way ``cells`` (from here) to its last cell, and explore from there."""
         self.state = self.State.MOVING
-        self.from_cell, self.next_cell = here, nxt
-        self.direction = Heading.between(here, nxt)
+        self.cells = cells
+        self._open_at = ctx.map.version
+        self.from_cell, self.next_cell = cells[0], cells[-1]
+        self.direction = Heading.between(cells[-2], cells[-1])
         return self._moving(ctx)
 
     def _unvisited_neighbour(self, ctx: Context, here: Cell) -> Cell | None:

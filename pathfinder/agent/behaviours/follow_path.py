@@ -12,12 +12,12 @@ behaviour that set it plans again.
 
 from __future__ import annotations
 
-import itertools
 from enum import StrEnum
 
 from pathfinder.agent.behaviours.base import Behaviour
 from pathfinder.agent.behaviours.blackboard import Context
 from pathfinder.agent.motion import STOP, RouteDriver, WheelTargets
+from pathfinder.agent.planner import turning_cells
 from pathfinder.types import Cell, Heading
 
 
@@ -84,20 +84,11 @@ class FollowPath(Behaviour):
         path = ctx.path
         cells = [here, *path] if path[0] != here else list(path)
         try:
-            headings = [Heading.between(a, b) for a, b in itertools.pairwise(cells)]
+            corners = turning_cells(cells)  # up to a U-turn, if any: the rest after it
         except ValueError:
             ctx.log(f"FollowPath: path {path[:3]}… does not start next to {here}; dropped")
             ctx.set_path([], "")
             return False
-        corners = [cells[0]]
-        for i in range(1, len(cells) - 1):
-            if headings[i] is headings[i - 1].opposite:  # a U-turn: this route ends here
-                cells = cells[: i + 1]
-                break
-            if headings[i - 1] is not headings[i]:
-                corners.append(cells[i])
-        if len(cells) > 1:
-            corners.append(cells[-1])
         points = [ctx.centre(c) for c in corners]
         if len(points) == 1:  # only the centre of this cell
             if ctx.off_centre(here) <= ctx.config.motion.arrive_m:
@@ -107,7 +98,7 @@ class FollowPath(Behaviour):
             self.state, self.detail = self.State.CENTRING, f"centring in {ctx.map.report(here)}"
         else:
             report = ctx.map.report  # the detail is shown: in the map's frame
-            self.state, self.detail = self.State.DRIVING, f"{report(here)}→{report(cells[-1])}"
+            self.state, self.detail = self.State.DRIVING, f"{report(here)}→{report(corners[-1])}"
         self.driver = RouteDriver(
             points, ctx.geometry.cell_m / 2, start=ctx.pose, rejoin_m=ctx.config.motion.rejoin_m
         )
