@@ -290,13 +290,19 @@ class TestExploreLabyrinth:
         b.execute(ctx)
         assert b.state is ExploreLabyrinth.State.MOVING and b.next_cell == (0, 1)
 
-    def test_drives_itself_to_the_nearest_unexplored_field(self):
-        # It drives the route itself (not FollowPath), so that at its end it can drive on.
-        b = ExploreLabyrinth()
+    @staticmethod
+    def _corridor():
+        """A 3 × 1 corridor: (0, 0) and (1, 0) known, (2, 0) the nearest unexplored field."""
         ctx = context(at((0, 0), Heading.N), size=(3, 1))
         ctx.map.set_connection((0, 0), Heading.E, EdgeState.FREE)
         ctx.map.visit((1, 0))
         ctx.map.set_connection((1, 0), Heading.E, EdgeState.FREE)
+        return ctx
+
+    def test_drives_itself_to_the_nearest_unexplored_field(self):
+        # It drives the route itself (not FollowPath), so that at its end it can drive on.
+        b = ExploreLabyrinth()
+        ctx = self._corridor()
         b.execute(ctx)
         assert b.state is ExploreLabyrinth.State.MOVING
         assert b.cells == [(0, 0), (1, 0), (2, 0)] and b.next_cell == (2, 0)
@@ -304,10 +310,7 @@ class TestExploreLabyrinth:
 
     def test_a_route_that_a_look_shuts_is_dropped(self):
         b = ExploreLabyrinth()
-        ctx = context(at((0, 0), Heading.N), size=(3, 1))
-        ctx.map.set_connection((0, 0), Heading.E, EdgeState.FREE)
-        ctx.map.visit((1, 0))
-        ctx.map.set_connection((1, 0), Heading.E, EdgeState.FREE)
+        ctx = self._corridor()
         b.execute(ctx)
         ctx.map.set_connection((1, 0), Heading.E, EdgeState.OCCUPIED, 2)
         assert b.execute(ctx) == STOP

@@ -185,28 +185,7 @@ def test_route_append_extends_a_straight_or_adds_a_corner():
 
 def _drive_route(route: RouteDriver, pose: Pose, cycles: int) -> list[Pose]:
     """Close the loop on a kinematic robot: slew limiter, the profile's motor lag, unicycle."""
-    slew = SlewLimiter(CFG.slew_step)
-    dt = ROBOT.cycle_ms / 1000
-    units = ROBOT.max_speed_mps / 100.0
-    wl = wr = omega = speed = 0.0
-    poses = [pose]
-    for _ in range(cycles):
-        if route.arrived:
-            break
-        t = route.step(pose, MOTION, wheel_base_m=ROBOT.wheel_base_m, omega=omega, speed_mps=speed)
-        cl, cr = slew.update(t)
-        wl += (cl - wl) * ROBOT.motor_lag
-        wr += (cr - wr) * ROBOT.motor_lag
-        speed = (wl + wr) / 2 * units
-        omega = (wr - wl) * units / ROBOT.wheel_base_m
-        theta = pose.theta + omega * dt / 2
-        pose = Pose(
-            pose.x + speed * dt * math.cos(theta),
-            pose.y + speed * dt * math.sin(theta),
-            pose.theta + omega * dt,
-        )
-        poses.append(pose)
-    return poses
+    return [p for p, _speed in _drive_until(route, pose, cycles)]
 
 
 def test_an_s_bend_stays_on_its_arcs():
@@ -317,7 +296,11 @@ def test_setting_off_from_rest_at_a_corner_does_not_spin_round_past_its_exit():
 def _drive_until(
     route: RouteDriver, pose: Pose, cycles: int, hook=None
 ) -> list[tuple[Pose, float]]:
-    """``_drive_route``, calling ``hook(pose, speed, omega)`` every cycle; (pose, speed) each."""
+    """Drive ``route`` in closed loop (slew limiter, the profile's motor lag, unicycle).
+
+    ``hook(pose, speed, omega)`` is called every cycle before the route steps (to
+    extend the route on the way, as the explorer does); returns (pose, speed) each cycle.
+    """
     slew = SlewLimiter(CFG.slew_step)
     dt = ROBOT.cycle_ms / 1000
     units = ROBOT.max_speed_mps / 100.0
