@@ -163,7 +163,6 @@ def straight_line(
         # beyond it): backing up would only run away from it, into a wall.  The goal is
         # ahead: make the line the one from here to it.
         seg = math.atan2(dy, dx)
-        ux, uy = math.cos(seg), math.sin(seg)
         along, cross = math.hypot(dx, dy), 0.0
     correction = math.atan(cfg.cross_track_gain * cross)
     correction = max(-cfg.max_correction_rad, min(cfg.max_correction_rad, correction))
@@ -379,9 +378,7 @@ class RouteDriver:
             if math.dist(start, entry) > 1e-6:  # two corners a cell apart: arc into arc
                 self.pieces.append(_Straight(start, entry, False))
             bearing = math.atan2(entry[1] - centre[1], entry[0] - centre[0])
-            self.pieces.append(
-                _Arc(centre, r, 1 if turn > 0 else -1, bearing, math.sqrt(r / self.radius))
-            )
+            self.pieces.append(_Arc(centre, r, 1 if turn > 0 else -1, bearing, self._share(r)))
             start = (cx + vx * r, cy + vy * r)
         self.pieces.append(_Straight(start, pts[-1], True))
 
@@ -437,7 +434,7 @@ class RouteDriver:
         steps = _TIGHT_STEPS
         for k in range(1, steps + 1):
             r = self.radius - (self.radius - tightest) * k / steps
-            v = motion.corner_speed * math.sqrt(r / self.radius)
+            v = motion.corner_speed * self._share(r)
             extra = max(0.0, max(0.0, now * now - v * v) / full - usual)
             swing = abs(turn * v / r - omega / motion.mps_per_unit) * half  # units, per wheel
             ramp = swing / cfg.slew_step * motion.cycle_s * max(now, v) * motion.mps_per_unit
@@ -495,20 +492,21 @@ class RouteDriver:
                 return STOP
         return STOP  # pragma: no cover - every piece either drives or hands over
 
+    def _share(self, radius: float) -> float:
+        """An arc's share of corner_speed: the half-cell arc's sideways pull on a tighter one."""
+        return math.sqrt(radius / self.radius)
+
     def _ramp_m(self, motion: Motion, half_base: float, radius: float) -> float:
         """How far the robot rolls while the slew limiter swings its wheels into an arc."""
-        if (
-            self._ramp_key is None
-            or self._ramp_key[0] is not motion
-            or (self._ramp_key[1] != half_base)
-        ):
+        key = self._ramp_key
+        if key is None or key[0] is not motion or key[1] != half_base:
             self._ramps = {}  # asked every cycle of the same (frozen) motion settings
             self._ramp_key = (motion, half_base)
         known = self._ramps.get(radius)
         if known is not None:
             return known
         cfg = motion.config
-        speed = motion.corner_speed * math.sqrt(radius / self.radius)
+        speed = motion.corner_speed * self._share(radius)
         change = speed * half_base / radius
         ramp = change / cfg.slew_step * motion.cycle_s * speed * motion.mps_per_unit
         self._ramps[radius] = ramp

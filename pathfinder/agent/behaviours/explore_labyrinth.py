@@ -50,12 +50,11 @@ class ExploreLabyrinth(Behaviour):
     def __init__(self) -> None:
         super().__init__()
         self.next_cell: Cell | None = None
-        self.from_cell: Cell | None = None
         self.side: Heading | None = None
         self.looks = 0
         self.settled = 0
         self.route: RouteDriver | None = None
-        self.cells: list[Cell] = []  # the cells the route drives through, from_cell first
+        self.cells: list[Cell] = []  # the cells the route drives through, from where it set off
         self._open_at = -1  # the map version the route was last checked open at
         self.direction: Heading | None = None
         self._proof_started = False
@@ -81,7 +80,7 @@ class ExploreLabyrinth(Behaviour):
         return self._finding(ctx)
 
     def _moving(self, ctx: Context) -> WheelTargets:
-        assert self.next_cell is not None and self.from_cell is not None
+        assert self.next_cell is not None and self.cells
         if self.route is None:
             self.route = RouteDriver(
                 [ctx.centre(c) for c in turning_cells(self.cells)],
@@ -404,7 +403,7 @@ class ExploreLabyrinth(Behaviour):
         self.state = self.State.MOVING
         self.cells = cells
         self._open_at = ctx.map.version
-        self.from_cell, self.next_cell = cells[0], cells[-1]
+        self.next_cell = cells[-1]
         self.direction = Heading.between(cells[-2], cells[-1])
         return self._moving(ctx)
 
