@@ -133,6 +133,13 @@ class MotionConfig(ConfigModel):
         "to this radius, slower by √(radius / half a cell); at half a cell or more, never",
         le=1,
     )
+    exit_swing_share: float = Field(
+        0.75,
+        ge=0,
+        le=2,
+        description="an arc hands over once its heading is within what the turn still runs "
+        "on: this share of the wheels' swing out of it, plus brake_lead_s",
+    )
     rejoin_m: float = Field(
         0.05,
         gt=0,

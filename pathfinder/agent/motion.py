@@ -580,6 +580,17 @@ class RouteDriver:
         exit_early = swing * self._ramp_m(motion, half_base, arc.radius) / 2 / arc.radius
         if swept >= math.pi / 2 - exit_early:
             return None
+        # ...or once the heading is as near the exit's as the turn still runs on: while the
+        # wheels swing out of the arc's turn (``exit_swing_share`` of that swing: the
+        # straight after it speeds up meanwhile) and the motors lag behind them.  Into an
+        # arc the other way it is the same: there the turn rate passes zero after that
+        # swing.  Waiting for the bearing alone swung the robot 14° past the next line
+        # (20° when wide of the arc, where the bearing lags the heading), out to a wall.
+        heading_left = arc.sign * wrap_angle(arc.entry_angle + arc.sign * math.pi - pose.theta)
+        swing_s = motion.corner_speed * arc.share * half_base / arc.radius
+        swing_s *= motion.cycle_s / cfg.slew_step
+        if heading_left <= abs(omega) * (cfg.exit_swing_share * swing_s + cfg.brake_lead_s):
+            return None
         tangent = bearing + arc.sign * math.pi / 2
         outside = rho - arc.radius  # positive: wide of the arc, steer in towards its centre
         correction = math.atan(cfg.cross_track_gain * outside)
