@@ -16,7 +16,7 @@ from pathfinder.agent.motion import (
     rotate_in_place,
     straight_line,
 )
-from pathfinder.types import Pose
+from pathfinder.types import Pose, wrap_angle
 
 CFG = MotionConfig()
 ROBOT = AgentConfig().robot
@@ -264,11 +264,57 @@ def test_a_fast_turn_in_place_plans_for_the_motor_lag():
     assert unplanned > 2 * planned
 
 
+def _spin_in_simulator(cfg: MotionConfig, target: float) -> float:
+    """A turn in place from rest in our simulator (no noise); degrees off ``target`` at rest."""
+    from pathfinder.config import NoiseConfig, SimConfig
+    from pathfinder.maze.model import Maze
+    from pathfinder.sim.world import World
+
+    motion = Motion.for_robot(
+        cfg,
+        cycle_s=ROBOT.cycle_ms / 1000,
+        max_speed_mps=ROBOT.max_speed_mps,
+        wheel_base_m=ROBOT.wheel_base_m,
+    )
+    world = World(Maze.from_walls(1, 1, []), SimConfig(noise=NoiseConfig.preset("none")), 0)
+    slew = SlewLimiter(cfg.slew_step)
+    theta, omega, done = world.true_pose.theta, 0.0, False
+    for _ in range(150):
+        targets, aligned = rotate_in_place(theta, target, motion, omega)
+        done = done or aligned
+        world.step(*slew.update(STOP if done else targets))
+        now = world.true_pose.theta
+        omega, theta = wrap_angle(now - theta) / (ROBOT.cycle_ms / 1000), now
+    assert done and abs(omega) < 1e-3
+    return abs(math.degrees(wrap_angle(target - theta)))
+
+
+def test_the_mr32_ends_a_quarter_turn_in_place_in_line():
+    """Its motors lag too: braking that did not plan for it swung the robot past.
+
+    In the simulator without noise a quarter turn ended 4.5° past (in the bench's
+    runs, setting off at once, a median 10°).
+
+    Set off that askew, a look far ahead met a side wall instead of the far wall
+    it predicted, and mapped a wall that is not there (16x16-loops, seed 2).
+    """
+    assert CFG.turn_lead_s > 0
+    planned = _spin_in_simulator(CFG, 0.0)
+    unplanned = _spin_in_simulator(CFG.model_copy(update={"turn_lead_s": 0.0}), 0.0)
+    assert planned < 1.5
+    assert unplanned > 3.0
+
+
 def test_no_turn_lead_leaves_a_turn_as_it_was():
-    # the MR32 has none configured: the same commands whatever the turn rate
-    assert CFG.turn_lead_s == 0
+    # none configured: the same commands whatever the turn rate
+    motion = Motion.for_robot(
+        CFG.model_copy(update={"turn_lead_s": 0.0}),
+        cycle_s=ROBOT.cycle_ms / 1000,
+        max_speed_mps=ROBOT.max_speed_mps,
+        wheel_base_m=ROBOT.wheel_base_m,
+    )
     for omega in (-3.0, 0.0, 2.5):
-        assert rotate_in_place(0.0, 1.0, MOTION, omega) == rotate_in_place(0.0, 1.0, MOTION)
+        assert rotate_in_place(0.0, 1.0, motion, omega) == rotate_in_place(0.0, 1.0, motion)
 
 
 def test_setting_off_from_rest_at_a_corner_does_not_spin_round_past_its_exit():
@@ -392,3 +438,25 @@ def test_pushed_aside_past_a_routes_start_it_does_not_drive_back_to_it():
     trace = _drive_until(route, start, 400)
     assert route.arrived
     assert min(p.x for p, _v in trace) > h + 0.15  # never back towards (0, 0)'s centre
+
+
+@pytest.mark.parametrize("wide_m", [0.0, 0.04])
+def test_out_of_a_corner_the_robot_turns_onto_the_next_line_not_past_it(wide_m: float) -> None:
+    """The turn runs on while the wheels swing out of the arc and the motors lag behind.
+
+    Handed over only once the arc's bearing was done, the robot swung 14° past the
+    next straight's heading (20° when it came in wide of the arc, pushed out by the
+    last corner), drifted across the corridor and set off the side reflex.
+    """
+    c = 0.45
+    h = c / 2
+    # north into the corner cell (0, 1), right, then east two cells; set off from (0, 0)
+    # `wide_m` west of the line: wide of a right-hand corner
+    points = [(h, h), (h, c + h), (3 * c + h, c + h)]
+    route = RouteDriver(points, h, start=Pose(h - wide_m, h, math.pi / 2), rejoin_m=0.05)
+    poses = _drive_route(route, Pose(h - wide_m, h, math.pi / 2), 400)
+    assert route.arrived
+    after = [p for p in poses if p.x > c]  # out of the corner cell, on the way east
+    past = max(-math.degrees(wrap_angle(p.theta)) for p in after)  # turned right of east
+    assert past < 8.0
+    assert max(abs(p.y - (c + h)) for p in after) < 0.03  # and stays on the line

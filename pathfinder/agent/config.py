@@ -81,7 +81,7 @@ class MotionConfig(ConfigModel):
         0.1, ge=0, description="motor lag: braking starts this much travel time early", le=1
     )
     turn_lead_s: float = Field(
-        0.0,
+        0.05,
         ge=0,
         le=1,
         description="motor lag of a turn in place: braking plans with the turn the lag still "
