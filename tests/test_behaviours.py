@@ -308,6 +308,18 @@ class TestExploreLabyrinth:
         assert b.cells == [(0, 0), (1, 0), (2, 0)] and b.next_cell == (2, 0)
         assert ctx.path == []
 
+    def test_the_route_it_drives_itself_is_shown_as_the_way_ahead(self):
+        # The dashboard draws shown_path(): FollowPath's path, else the explorer's route.
+        b = ExploreLabyrinth()
+        ctx = self._corridor()
+        b.execute(ctx)
+        assert ctx.shown_path() == ([(1, 0), (2, 0)], "explore")
+        ctx.pose = at((1, 0), Heading.E)  # on the way: the cells behind it are dropped
+        b.execute(ctx)
+        assert ctx.shown_path() == ([(2, 0)], "explore")
+        b.terminate(ctx)  # a reflex took over: no way ahead to show
+        assert ctx.shown_path() == ([], "")
+
     def test_a_route_that_a_look_shuts_is_dropped(self):
         b = ExploreLabyrinth()
         ctx = self._corridor()

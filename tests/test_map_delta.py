@@ -57,6 +57,17 @@ async def test_deltas_merge_into_the_final_map() -> None:
     assert held["map"]["targets"] == final["final"]["targets"]
 
 
+async def test_the_way_the_explorer_drives_itself_is_on_the_map_while_searching() -> None:
+    # It drives its own routes (FollowPath's path stays empty): the map shows them anyway,
+    # the robot's cell first, as it shows FollowPath's.
+    *messages, _ = await map_messages(SimSource(load_builtin("8x8-loops-a"), seed=1))
+    searching = [m for m in messages if m["phase"] == "searching"]
+    ways = [m["path"] for m in searching if m["path"]]
+    assert len(ways) > len(searching) / 3
+    assert all(len(w) >= 2 for w in ways)
+    assert any(len(w) >= 4 for w in ways)  # the look-ahead drives on: more than one cell
+
+
 async def test_a_64_by_64_run_records_well_under_a_megabyte_of_map_a_minute() -> None:
     maze = generate_maze(64, 64, seed=3, loop_fraction=0.1, name="big")
     *messages, _ = await map_messages(SimSource(maze, seed=1, mode="lockstep"), sim_time_s=60.0)

@@ -58,7 +58,7 @@ class ArbiterActor:
         # The competition's limit, when there is one, is also when the run ends.
         budget = agent.config.budget.time_limit_s
         self.time_limit = budget if budget is not None else config.time_limit(arena.area_cells)
-        self._path_key: tuple[int, int] = (0, 0)
+        self._path_key: tuple[int, int, int] = (0, 0, 0)
 
     async def run(self) -> None:
         get, put, now, hub = self.inbox.get, self.out.put, self.clock.now, self.hub
@@ -80,7 +80,7 @@ class ArbiterActor:
                 self.offsets.put(offset)
             put(MotorRequest(decision.targets, p.t, item.wall, False, decision.indicators))
             ctx = agent.ctx
-            path_key = (ctx.path_version, len(ctx.path))
+            path_key = (ctx.path_version, len(ctx.path), ctx.route_version)
             if decision.map_changed or path_key != self._path_key:
                 self._path_key = path_key
                 self.map_events.put(agent.map.version)

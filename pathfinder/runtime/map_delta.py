@@ -34,7 +34,8 @@ from pathfinder.types import Cell
 def _path(agent: Agent) -> list[list[int]]:
     ctx = agent.ctx
     report = agent.map.report
-    return [list(report(ctx.cell)), *[list(report(c)) for c in ctx.path]] if ctx.path else []
+    ahead, _purpose = ctx.shown_path()
+    return [list(report(ctx.cell)), *[list(report(c)) for c in ahead]] if ahead else []
 
 
 class MapDeltas:

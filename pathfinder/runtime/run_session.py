@@ -356,6 +356,7 @@ class RunSession:
         active = arb.behaviours[arb.active] if arb.active else None
         report = self.agent.map.report
         pose = self.agent.arena.report_pose(ctx.pose)
+        ahead, purpose = ctx.shown_path()
         return {
             "phase": ctx.phase.value,
             "t": self.arbiter.t if self.arbiter else 0.0,
@@ -364,7 +365,7 @@ class RunSession:
             "active_behaviour": arb.active,
             "behaviour_state": active.shown if active else "",
             "target": list(report(ctx.target_cell)) if ctx.target_cell else None,
-            "path": {"purpose": ctx.path_purpose, "cells": [list(report(c)) for c in ctx.path]},
+            "path": {"purpose": purpose, "cells": [list(report(c)) for c in ahead]},
             "counters": self.counters(),
             "link": self.connection.status().to_json() if self.connection else None,
             "robot": robot_message(self.config.robot, self.run_id),
@@ -402,7 +403,8 @@ class RunSession:
             return map_ascii(self.agent.map, ctx.cell)
         if fmt == "json":
             return self.agent.map.to_json()
-        path = [ctx.cell, *ctx.path] if ctx.path else []
+        ahead, _purpose = ctx.shown_path()
+        path = [ctx.cell, *ahead] if ahead else []
         return map_svg(
             self.agent.map,
             pose=ctx.pose,

@@ -67,6 +67,7 @@ class ExploreLabyrinth(Behaviour):
 
     def terminate(self, ctx: Context) -> None:
         self.route = None
+        ctx.show_route([])
         # whatever interrupted us moved the robot: decide afresh
         self.state = self.State.FINDING
 
@@ -92,6 +93,7 @@ class ExploreLabyrinth(Behaviour):
             if not self._still_open(ctx):
                 self.route = None
                 self.state = self.State.FINDING
+                ctx.show_route([])
                 return STOP
             if ctx.phase is Phase.SEARCHING:
                 self._look_ahead(ctx)
@@ -105,7 +107,10 @@ class ExploreLabyrinth(Behaviour):
         if self.route.arrived:
             self.route = None
             self.state = self.State.FINDING
+            ctx.show_route([])
             return STOP
+        cells, here = self.cells, ctx.cell
+        ctx.show_route(cells[cells.index(here) + 1 :] if here in cells else cells[1:])
         return targets
 
     def _look_ahead(self, ctx: Context) -> None:
