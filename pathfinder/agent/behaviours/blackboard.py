@@ -63,8 +63,8 @@ class Context:
     speed: float = 0.0  # m/s along the ground, from the last two poses
     omega: float = 0.0  # rad/s, counter-clockwise, from the last two poses
     path_version: int = 0  # bumped by set_path, so FollowPath knows a new path from an old one
-    route: list[Cell] = field(default_factory=list)  # the explorer's own way on, next first
-    route_version: int = 0  # bumped by show_route
+    route_ahead: list[Cell] = field(default_factory=list)  # the explorer's own way on, next first
+    route_ahead_version: int = 0  # bumped by show_route
     log_lines: list[str] = field(default_factory=list)
     geometry: ArenaConfig = field(default_factory=ArenaConfig)  # cell pitch, wall thickness
     _offsets: list[Pose] = field(default_factory=list)
@@ -147,12 +147,12 @@ class Context:
         that there is one), and the explorer drives its own routes so that it
         can drive on from their end without stopping.
         """
-        if cells != self.route:
-            self.route = cells
-            self.route_version += 1
+        if cells != self.route_ahead:
+            self.route_ahead = cells
+            self.route_ahead_version += 1
 
     def shown_path(self) -> tuple[list[Cell], str]:
         """The way ahead and what it is for: FollowPath's path, else the explorer's route."""
         if self.path:
             return self.path, self.path_purpose
-        return self.route, "explore" if self.route else ""
+        return self.route_ahead, "explore" if self.route_ahead else ""
