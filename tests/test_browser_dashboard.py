@@ -39,7 +39,10 @@ ARGS = [
     "--disable-quic",
 ]
 ARTIFACTS = Path(__file__).resolve().parent.parent / "test-artifacts"
-SPEED = 15.0
+# Robot seconds per wall second of the served runs.  The tests stop a run part-way: it
+# must outlast their steps on a slow, loaded machine: at 15x, 8x8-loops-a (128 s of robot
+# time) was over before the first test could press Stop.
+SPEED = 5.0
 TIMEOUT_MS = 15_000
 
 pytestmark = [
@@ -189,7 +192,7 @@ def test_run_map_behaviours_plots_stop_and_reset(page, served: Served) -> None: 
     assert served.controller.state is RunState.STOPPED
     settle(page)
     held = robot_xy(page)
-    page.wait_for_timeout(500)  # 7.5 s of robot time at this speed: it would have moved
+    page.wait_for_timeout(500)  # 2.5 s of robot time at this speed: it would have moved
     assert robot_xy(page) == held
     shot(page, "3-stopped")
 
