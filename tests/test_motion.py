@@ -16,6 +16,9 @@ from pathfinder.agent.motion import (
     rotate_in_place,
     straight_line,
 )
+from pathfinder.config import NoiseConfig, SimConfig
+from pathfinder.maze.model import Maze
+from pathfinder.sim.world import World
 from pathfinder.types import Pose, wrap_angle
 
 CFG = MotionConfig()
@@ -266,10 +269,6 @@ def test_a_fast_turn_in_place_plans_for_the_motor_lag():
 
 def _spin_in_simulator(cfg: MotionConfig, target: float) -> float:
     """A turn in place from rest in our simulator (no noise); degrees off ``target`` at rest."""
-    from pathfinder.config import NoiseConfig, SimConfig
-    from pathfinder.maze.model import Maze
-    from pathfinder.sim.world import World
-
     motion = Motion.for_robot(
         cfg,
         cycle_s=ROBOT.cycle_ms / 1000,

@@ -586,9 +586,10 @@ class RouteDriver:
         # arc the other way it is the same: there the turn rate passes zero after that
         # swing.  Waiting for the bearing alone swung the robot 14° past the next line
         # (20° when wide of the arc, where the bearing lags the heading), out to a wall.
+        v = motion.corner_speed * arc.share
+        change = v * half_base / arc.radius  # each wheel's command off v round the arc
         heading_left = arc.sign * wrap_angle(arc.entry_angle + arc.sign * math.pi - pose.theta)
-        swing_s = motion.corner_speed * arc.share * half_base / arc.radius
-        swing_s *= motion.cycle_s / cfg.slew_step
+        swing_s = change * (motion.cycle_s / cfg.slew_step)
         if heading_left <= abs(omega) * (cfg.exit_swing_share * swing_s + cfg.brake_lead_s):
             return None
         tangent = bearing + arc.sign * math.pi / 2
@@ -596,8 +597,7 @@ class RouteDriver:
         correction = math.atan(cfg.cross_track_gain * outside)
         correction = max(-cfg.max_correction_rad, min(cfg.max_correction_rad, correction))
         error = wrap_angle(tangent + arc.sign * correction - pose.theta)
-        v = motion.corner_speed * arc.share
-        feed = arc.sign * v * half_base / arc.radius
+        feed = arc.sign * change
         expected_omega = arc.sign * v * motion.mps_per_unit / arc.radius
         steer = cfg.heading_gain * error - cfg.heading_damping * (omega - expected_omega)
         return WheelTargets(v - feed - steer, v + feed + steer).clamped()
