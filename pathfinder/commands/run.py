@@ -50,7 +50,10 @@ def add_sim_arguments(p: argparse.ArgumentParser) -> None:
     )
 
 
-def add_agent_arguments(p: argparse.ArgumentParser, *, strategy: bool = True) -> None:
+def add_agent_arguments(
+    p: argparse.ArgumentParser, *, strategy: bool = True, configs: bool = False
+) -> None:
+    """The agent's options; ``configs``: ``--config`` may be repeated (a list to compare)."""
     if strategy:
         p.add_argument(
             "--strategy",
@@ -58,7 +61,16 @@ def add_agent_arguments(p: argparse.ArgumentParser, *, strategy: bool = True) ->
             default=None,
             help="proven (default): come home by a route proven shortest; paper: known map only",
         )
-    p.add_argument("--config", metavar="FILE", help="agent configuration, TOML or JSON")
+    if configs:
+        p.add_argument(
+            "--config",
+            metavar="FILE",
+            action="append",
+            help="agent configuration, TOML or JSON; repeat it to compare configurations "
+            "side by side (the first is the reference of the deltas)",
+        )
+    else:
+        p.add_argument("--config", metavar="FILE", help="agent configuration, TOML or JSON")
     p.add_argument(
         "--time-limit",
         type=float,

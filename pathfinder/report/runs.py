@@ -1,0 +1,62 @@
+"""What a run's summary says about its success, shared by the bench table, tune and reports.
+
+One owner for "a run that failed": ``pathfinder tune`` makes a trial with such
+a run infeasible, and the reports mark it, so both must agree on what it is.
+"""
+
+from __future__ import annotations
+
+import statistics
+from collections import defaultdict
+from collections.abc import Iterable, Sequence
+from typing import Any
+
+PHASES = (("to_target_s", "to target"), ("proving_s", "proving"), ("return_s", "return"))
+
+
+def failures(run: dict[str, Any]) -> list[str]:
+    """Why a run does not count as a success: the hard constraints of a tuning trial.
+
+    Home, by the true shortest route, without a collision, with a correct map.
+    """
+    out = []
+    if run.get("outcome") != "home":
+        out.append(f"not home ({run.get('outcome')})")
+    else:
+        shortest = run.get("shortest_return_cells")
+        if shortest is not None and run.get("return_cells", 0) > shortest:
+            out.append(f"return {run['return_cells']} cells, shortest {shortest}")
+    if run.get("collisions"):
+        out.append(f"{run['collisions']} collisions")
+    if run.get("map_errors"):
+        out.append(f"{len(run['map_errors'])} map errors")
+    return out
+
+
+def median(values: Iterable[float]) -> float | None:
+    values = list(values)
+    return statistics.median(values) if values else None
+
+
+def cells_moved(run: dict[str, Any]) -> int:
+    return run.get("explore_cells", 0) + run.get("prove_cells", 0) + run.get("return_cells", 0)
+
+
+def per_cell(run: dict[str, Any]) -> float | None:
+    moved = cells_moved(run)
+    return run["sim_time_s"] / moved if moved and run.get("outcome") == "home" else None
+
+
+def grouped(
+    runs: Sequence[dict[str, Any]], key: str = "variant"
+) -> dict[tuple[str, str], list[dict[str, Any]]]:
+    """Runs by (variant, maze), in the order they first appear."""
+    groups: dict[tuple[str, str], list[dict[str, Any]]] = defaultdict(list)
+    for r in runs:
+        groups[(str(r.get(key, "")), r["maze"])].append(r)
+    return groups
+
+
+def ordered(items: Iterable[str]) -> list[str]:
+    """Distinct items in first-seen order."""
+    return list(dict.fromkeys(items))
