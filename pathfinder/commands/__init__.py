@@ -12,7 +12,7 @@ import importlib
 from types import ModuleType
 from typing import Any
 
-NAMES = ("run", "bench", "maze", "config", "serve", "export", "emulate")
+NAMES = ("run", "bench", "tune", "maze", "config", "serve", "export", "emulate")
 
 
 def load(name: str) -> ModuleType | None:

@@ -371,7 +371,8 @@ def _legend(columns: list[tuple], what: str, width: int) -> list[str]:
     import textwrap
 
     parts = []
-    for kind, title in (("median", "medians"), ("mean", "means"), ("max", "maxima"), ("total", "totals")):
+    kinds = (("median", "medians"), ("mean", "means"), ("max", "maxima"), ("total", "totals"))
+    for kind, title in kinds:
         names = [
             f"{c[0]} ({_MEANINGS[c[0]].replace('{what}', what)})"
             for c in columns

@@ -14,22 +14,36 @@ from typing import Any
 PHASES = (("to_target_s", "to target"), ("proving_s", "proving"), ("return_s", "return"))
 
 
-def failures(run: dict[str, Any]) -> list[str]:
-    """Why a run does not count as a success: the hard constraints of a tuning trial.
+CONSTRAINTS = ("not home", "not shortest", "collisions", "map errors")
+"""The hard constraints of a tuning trial, each a count of what broke it (0: kept)."""
 
-    Home, by the true shortest route, without a collision, with a correct map.
-    """
+
+def violations(run: dict[str, Any]) -> dict[str, int]:
+    """How far a run breaks each constraint: home, by the true shortest route, no
+    collision, a correct map."""
+    home = run.get("outcome") == "home"
+    shortest = run.get("shortest_return_cells")
+    longer = home and shortest is not None and run.get("return_cells", 0) > shortest
+    return {
+        "not home": 0 if home else 1,
+        "not shortest": 1 if longer else 0,
+        "collisions": int(run.get("collisions") or 0),
+        "map errors": len(run.get("map_errors") or ()),
+    }
+
+
+def failures(run: dict[str, Any]) -> list[str]:
+    """Why a run does not count as a success (empty: it does): the constraints it broke."""
+    v = violations(run)
     out = []
-    if run.get("outcome") != "home":
+    if v["not home"]:
         out.append(f"not home ({run.get('outcome')})")
-    else:
-        shortest = run.get("shortest_return_cells")
-        if shortest is not None and run.get("return_cells", 0) > shortest:
-            out.append(f"return {run['return_cells']} cells, shortest {shortest}")
-    if run.get("collisions"):
-        out.append(f"{run['collisions']} collisions")
-    if run.get("map_errors"):
-        out.append(f"{len(run['map_errors'])} map errors")
+    if v["not shortest"]:
+        out.append(f"return {run['return_cells']} cells, shortest {run['shortest_return_cells']}")
+    if v["collisions"]:
+        out.append(f"{v['collisions']} collisions")
+    if v["map errors"]:
+        out.append(f"{v['map errors']} map errors")
     return out
 
 
