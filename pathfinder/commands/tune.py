@@ -411,6 +411,7 @@ def _finish(
 ) -> int:
     from optuna.trial import TrialState
 
+    fail_dead_workers_trials(study)  # a worker killed beside this one: its trial is over
     trials = study.get_trials(deepcopy=False)
     states = {s: sum(1 for t in trials if t.state == s) for s in TrialState}
     infeasible = sum(1 for t in trials if t.user_attrs.get("feasible") is False)

@@ -95,22 +95,27 @@ def _all_paths(model: type[BaseModel] = RunConfig, prefix: str = "") -> list[str
     return out
 
 
-def _bounds(path: str, info: FieldInfo, kind: str) -> tuple[float, float]:
-    """The declared range; an open end moves inward by the smallest step of its kind."""
+def _bounds(path: str, info: FieldInfo, kind: str) -> tuple[float, float, str]:
+    """The declared range, and how it reads; an open end moves inward by the smallest step."""
     low = high = None
+    said = []
     for m in info.metadata:
         name = type(m).__name__
         if name == "Ge":
             low = float(m.ge)
+            said.append(f">= {m.ge:g}")
         elif name == "Gt":
             low = float(m.gt) + 1 if kind == "int" else math.nextafter(float(m.gt), math.inf)
+            said.append(f"> {m.gt:g}")
         elif name == "Le":
             high = float(m.le)
+            said.append(f"<= {m.le:g}")
         elif name == "Lt":
             high = float(m.lt) - 1 if kind == "int" else math.nextafter(float(m.lt), -math.inf)
+            said.append(f"< {m.lt:g}")
     if low is None or high is None:
         raise UsageError(f"--params: {path} declares no range to search in")
-    return low, high
+    return low, high, " and ".join(said)
 
 
 def parse_param(spec: str) -> Param:
@@ -129,7 +134,7 @@ def parse_param(spec: str) -> Param:
         kind = "float"
     else:
         raise UsageError(f"--params: {path} is not a number or a switch; it cannot be searched")
-    low, high = _bounds(path, info, kind)
+    low, high, declared = _bounds(path, info, kind)
     if narrowed:
         lo_text, sep, hi_text = narrowed.partition("..")
         try:
@@ -142,7 +147,7 @@ def parse_param(spec: str) -> Param:
             )
         if lo < low or hi > high:
             raise UsageError(
-                f"--params: {spec!r} leaves the range {path} declares ({low:g}…{high:g})"
+                f"--params: {spec!r} leaves the range {path} declares ({declared})"
             )
         low, high = lo, hi
     return Param(path, kind, low, high)
