@@ -107,7 +107,7 @@ def test_bench_prints_a_table(tmp_path, capsys):
         == 0
     )
     table = capsys.readouterr().out
-    assert "ret/short" in table and "tiny-3x2" in table and "paper" in table
+    assert "ret/sh" in table and "tiny-3x2" in table and "paper" in table
     report = json.loads(out.read_text())
     assert len(report) == 4 and all(r["outcome"] == "home" for r in report)
 

@@ -110,6 +110,8 @@ MAY_IMPORT = {
     "recording": {"telemetry"},
     "runtime": {"agent", "maze", "sim", "link", "ciberrato", "telemetry"},
     "web": {"agent", "maze", "sim", "link", "ciberrato", "telemetry", "runtime", "recording"},
+    "report": set(),
+    "tuning": {"runtime"},
 }
 
 
