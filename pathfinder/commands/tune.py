@@ -1,4 +1,4 @@
-"""``pathfinder tune``: search agent parameters for the least robot time, with Optuna.
+"""pathfinder tune: search agent parameters for the least robot time, with Optuna.
 
 Each trial runs the agent with one set of values on every maze × seed; its
 value is the median robot time of those runs.  A trial any of whose runs is
@@ -19,6 +19,7 @@ import json
 import math
 import os
 import statistics
+import sys
 import threading
 from concurrent.futures import Executor, ProcessPoolExecutor
 from pathlib import Path
@@ -342,16 +343,17 @@ def handle(args: argparse.Namespace) -> int:
     try:
         evaluator = Evaluator(args.seeds, args.noise, args.max_sim_time, pool)
         if missing > 0:
-            _optimise(
-                study,
-                params,
-                base,
-                mazes,
-                evaluator,
-                args,
-                missing,
-                MaxTrialsCallback(args.trials, states=finished),
-            )
+            enough = MaxTrialsCallback(args.trials, states=finished)
+            try:
+                _optimise(study, params, base, mazes, evaluator, args, missing, enough)
+            except KeyboardInterrupt:
+                done = len(study.get_trials(deepcopy=False, states=finished))
+                print(
+                    f"interrupted: the study holds {done} finished trials; the same command "
+                    "continues it",
+                    file=sys.stderr,
+                )
+                return 130
         return _finish(study, params, base_config, base, mazes, validate, args)
     finally:
         if pool is not None:

@@ -146,9 +146,7 @@ def parse_param(spec: str) -> Param:
                 f"--params: {spec!r}: a range looks like {path}=LOW..HIGH with LOW < HIGH"
             )
         if lo < low or hi > high:
-            raise UsageError(
-                f"--params: {spec!r} leaves the range {path} declares ({declared})"
-            )
+            raise UsageError(f"--params: {spec!r} leaves the range {path} declares ({declared})")
         low, high = lo, hi
     return Param(path, kind, low, high)
 
