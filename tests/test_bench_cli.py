@@ -17,7 +17,6 @@ from pathlib import Path
 import pytest
 
 from pathfinder.cli import build_parser, main
-from pathfinder.progress import Progress
 
 SLOW_CRUISE = "[motion]\ncruise = 60\n"
 
@@ -115,6 +114,8 @@ def test_progress_into_a_file_is_lines_without_carriage_returns(tmp_path):
 
 
 def test_plain_progress_lines_are_spaced_by_the_injected_clock():
+    from pathfinder.progress import Progress
+
     now = [0.0]
     out = io.StringIO()
     with Progress(5, "runs", stream=out, clock=lambda: now[0], terminal=False) as p:
