@@ -233,3 +233,16 @@ def test_two_workers_one_study_a_killed_one_loses_no_finished_trial(tmp_path):
     assert len([t for t in study.get_trials() if t.state.is_finished()]) >= 44
     assert _finished_by(journal, c.pid)
     assert os.path.getsize(journal) > 0 and "best: trial" in out
+
+
+def test_ranges_are_cut_where_the_models_cross_field_rules_refuse_every_value():
+    from pathfinder.runtime.run_config import RunConfig
+    from pathfinder.tuning.space import within_rules
+
+    base = RunConfig().model_dump(mode="json")  # min_drive 8, rotate_min 6
+    cruise, rotate = within_rules(parse_params("motion.cruise,motion.rotate_max"), base)
+    assert cruise.low == pytest.approx(8.0) and cruise.high == 100
+    assert rotate.low == pytest.approx(6.0)
+    # searched together, each may go where the other one's range lets it
+    wall, free = within_rules(parse_params(BLIND_SPACE), base)
+    assert (wall.low, wall.high, free.low, free.high) == (1, 25, 2, 40)

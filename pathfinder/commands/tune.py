@@ -34,7 +34,7 @@ from pathfinder.progress import Progress
 from pathfinder.report.runs import CONSTRAINTS, failures, violations
 from pathfinder.runtime.config_file import load_run_config
 from pathfinder.runtime.run_config import RunConfig
-from pathfinder.tuning.space import Param, parse_params, value_at, with_values
+from pathfinder.tuning.space import Param, parse_params, value_at, with_values, within_rules
 from pathfinder.tuning.storage import (
     DEFAULT_STORAGE,
     fail_dead_workers_trials,
@@ -313,6 +313,7 @@ def handle(args: argparse.Namespace) -> int:
         )
     base_config = run_config(args)
     base = base_config.model_dump(mode="json")
+    params = within_rules(params, base)
     sampler = (
         optuna.samplers.TPESampler(seed=args.sampler_seed)
         if args.sampler == "tpe"

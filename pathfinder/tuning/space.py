@@ -61,7 +61,8 @@ class Param:
     def describe(self) -> str:
         if self.kind == "bool":
             return f"{self.path} ∈ {{false, true}}"
-        return f"{self.path} ∈ [{self.low:g}, {self.high:g}]"
+        low = "(0" if 0 < self.low < 1e-300 else f"[{self.low:g}"
+        return f"{self.path} ∈ {low}, {self.high:g}]"
 
 
 def _field(path: str) -> FieldInfo:
@@ -179,3 +180,67 @@ def with_values(base: dict[str, Any], values: dict[str, object]) -> dict[str, An
             node = node.setdefault(part, {})
         node[leaf] = value
     return data
+
+
+def _valid(data: dict[str, Any]) -> bool:
+    from pydantic import ValidationError
+
+    try:
+        RunConfig.model_validate(data)
+    except ValidationError:
+        return False
+    return True
+
+
+def within_rules(params: list[Param], base: dict[str, Any]) -> list[Param]:
+    """Each range cut to where the configuration's cross-field rules can hold.
+
+    ``motion.cruise`` may be any speed in (0, 100], but not below the base's
+    ``min_drive`` when that is not searched too: a trial there would be refused
+    before any run.  The models' own validators decide (one owner for each rule),
+    by bisection between the range's end and the base's value.  A value counts
+    as possible when it validates with the base's other values, or with one other
+    searched value moved to an end of its range; rules between searched values
+    can still be broken by a trial, which then ends as failed, without a run.
+    """
+    moves = [{}] + [
+        {q.path: _cast(q, end)} for q in params if q.kind != "bool" for end in (q.low, q.high)
+    ]
+
+    def possible(p: Param, value: float) -> bool:
+        mine = {p.path: _cast(p, value)}
+        return any(_valid(with_values(base, {**m, **mine})) for m in moves if p.path not in m)
+
+    out = []
+    for p in params:
+        at_base = _at(base, p.path)
+        if p.kind == "bool" or not p.contains(at_base) or not _valid(base):
+            out.append(p)
+            continue
+        ends = []
+        for end in (p.low, p.high):
+            if possible(p, end):
+                ends.append(end)
+                continue
+            good, bad = float(at_base), end  # bisect: the rule's edge lies between them
+            for _ in range(40):
+                mid = (good + bad) / 2
+                if possible(p, mid):
+                    good = mid
+                else:
+                    bad = mid
+                if abs(good - bad) < (1 if p.kind == "int" else 1e-9 * max(1.0, abs(good))):
+                    break
+            ends.append(float(round(good)) if p.kind == "int" else good)
+        out.append(Param(p.path, p.kind, ends[0], ends[1]))
+    return out
+
+
+def _at(data: dict[str, Any], path: str) -> Any:
+    for part in path.split("."):
+        data = data[part]
+    return data
+
+
+def _cast(p: Param, value: float) -> float | int:
+    return round(value) if p.kind == "int" else value
