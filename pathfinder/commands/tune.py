@@ -478,10 +478,11 @@ def _validate(
     b, t = _median(base_runs), _median(best_runs)
     best_failed = sum(1 for r in best_runs if failures(r))
     base_failed = sum(1 for r in base_runs if failures(r))
-    gain = b - t
+    change = round(t - b, 1) + 0.0  # + 0.0: no "-0.0"
     note = (
         f"validation on {len(validate)} mazes × {args.seeds} seeds: median robot time "
-        f"{t:.1f} s against the base's {b:.1f} s: {-gain:+.1f} s ({-gain / b:+.1%}); "
+        f"{t:.1f} s against the base's {b:.1f} s: {change:+.1f} s "
+        f"({round(change / b, 3) + 0.0:+.1%}); "
         f"failed runs {best_failed} (base {base_failed})"
     )
     print(note)
