@@ -210,34 +210,41 @@ def make_objective(
     import optuna
 
     def objective(trial: optuna.Trial) -> float:
+        from pydantic import ValidationError
+
         trial.set_user_attr("worker", worker_name())
         values = {p.path: p.suggest(trial) for p in params}
-        data = with_values(base, values)
         try:
-            config = RunConfig.model_validate(data).model_dump(mode="json")
-        except ValueError as exc:  # pydantic's ValidationError: the values break a rule
-            first = str(exc).splitlines()[-2:] if str(exc) else [""]
-            reason = " ".join(s.strip() for s in first)
+            config = RunConfig.model_validate(with_values(base, values)).model_dump(mode="json")
+        except ValidationError as exc:  # the values break a rule between them
+            first = exc.errors()[0]
+            where = ".".join(str(part) for part in first["loc"])
+            reason = f"{where}: {first['msg']}" if where else first["msg"]
             trial.set_user_attr("invalid", reason)
             raise InvalidTrial(reason) from None
         runs: list[dict[str, Any]] = []
-        value = math.nan
-        for step, maze in enumerate(mazes):
-            runs += evaluator.maze(config, maze)
-            value = statistics.median(r["sim_time_s"] for r in runs)
+
+        def end(feasible: bool | None) -> list[float]:
+            """What the trial keeps, written once as it ends (a journal line each)."""
             constraints = constraint_values(runs)
             trial.set_user_attr("runs", runs)
             trial.set_user_attr("constraints", constraints)
-            if any(c > 0 for c in constraints):
-                trial.set_user_attr("feasible", False)  # no need to run the other mazes
-                _set_constraints(trial, constraints)
+            if feasible is not None:
+                trial.set_user_attr("feasible", feasible)
+            _set_constraints(trial, constraints)
+            return constraints
+
+        for step, maze in enumerate(mazes):
+            runs += evaluator.maze(config, maze)
+            value = statistics.median(r["sim_time_s"] for r in runs)
+            if any(c > 0 for c in constraint_values(runs)):
+                end(False)  # infeasible: the other mazes cannot make it feasible
                 return value
             trial.report(value, step)
             if trial.should_prune():
-                _set_constraints(trial, constraints)
+                end(None)
                 raise optuna.TrialPruned(f"slower than the median after {label(maze)}")
-        trial.set_user_attr("feasible", True)
-        _set_constraints(trial, constraint_values(runs))
+        end(True)
         return value
 
     return objective
