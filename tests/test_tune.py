@@ -246,3 +246,14 @@ def test_ranges_are_cut_where_the_models_cross_field_rules_refuse_every_value():
     # searched together, each may go where the other one's range lets it
     wall, free = within_rules(parse_params(BLIND_SPACE), base)
     assert (wall.low, wall.high, free.low, free.high) == (1, 25, 2, 40)
+
+
+def test_parallel_trials_on_a_sqlite_storage_run_the_base_once(tmp_path, capsys):
+    db = tmp_path / "tune.db"
+    args = ["tune", "tiny-3x2", "--trials", "6", "--seeds", "1", "--max-sim-time", "120"]
+    args += ["--jobs", "2", "--params", "motion.cruise=60..100", "--storage", str(db)]
+    assert main(args) == 0, capsys.readouterr()
+    study = optuna.load_study(study_name="pathfinder", storage=f"sqlite:///{db}")
+    trials = study.get_trials()
+    assert len([t for t in trials if t.state.is_finished()]) == 6
+    assert [t.number for t in trials if t.user_attrs.get("base")] == [0]

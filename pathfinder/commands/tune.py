@@ -21,6 +21,7 @@ import os
 import statistics
 import sys
 import threading
+import warnings
 from concurrent.futures import Executor, ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
@@ -61,6 +62,13 @@ _RUN_KEYS = (
 # Everything in a study's set-up that makes its trials' values comparable: a worker
 # started with anything else is refused rather than mixing two questions in one study.
 _SETUP_KEYS = ("mazes", "seeds", "noise", "params", "base", "max_sim_time")
+
+
+def _finished() -> tuple[Any, ...]:
+    """The trial states that count towards --trials."""
+    from optuna.trial import TrialState
+
+    return (TrialState.COMPLETE, TrialState.PRUNED, TrialState.FAIL)
 
 
 class InvalidTrial(Exception):
@@ -159,6 +167,8 @@ def _optuna() -> Any:
         raise UsageError(INSTALL_HINT) from None
     # Our progress line says how the trials end; Optuna's per-trial log lines would bury it.
     optuna.logging.set_verbosity(optuna.logging.ERROR)
+    # Optuna flags the heartbeat and other parts as experimental: nothing a tuner can act on.
+    warnings.filterwarnings("ignore", category=optuna.exceptions.ExperimentalWarning)
     return optuna
 
 
@@ -306,7 +316,6 @@ def handle(args: argparse.Namespace) -> int:
     _check_args(args)
     optuna = _optuna()
     from optuna.study import MaxTrialsCallback
-    from optuna.trial import TrialState
 
     params = parse_params(args.params)
     mazes = expand(args.mazes)
@@ -345,7 +354,7 @@ def handle(args: argparse.Namespace) -> int:
     base_values = {p.path: value_at(base_config, p.path) for p in params}
     if all(p.contains(base_values[p.path]) for p in params):
         study.enqueue_trial(base_values, user_attrs={"base": True}, skip_if_exists=True)
-    finished = (TrialState.COMPLETE, TrialState.PRUNED, TrialState.FAIL)
+    finished = _finished()
     missing = args.trials - len(study.get_trials(deepcopy=False, states=finished))
     pool = ProcessPoolExecutor(max_workers=args.jobs) if args.jobs > 1 else None
     try:
@@ -397,13 +406,28 @@ def _optimise(
                 progress.advance(status=", ".join([status, *extra]))
             enough(study, trial)
 
-        study.optimize(
-            make_objective(params, base, mazes, evaluator),
-            n_trials=missing,
-            n_jobs=args.jobs,
-            catch=(InvalidTrial,),
-            callbacks=[after],
+        objective = make_objective(params, base, mazes, evaluator)
+        # Enqueued trials (the base) first, one at a time: two threads popping the same
+        # waiting trial from an SQLite storage would both run it.
+        from optuna.trial import TrialState
+
+        waiting = len(study.get_trials(deepcopy=False, states=(TrialState.WAITING,)))
+        first = min(waiting, missing)
+        if first:
+            study.optimize(
+                objective, n_trials=first, n_jobs=1, catch=(InvalidTrial,), callbacks=[after]
+            )
+        rest = min(
+            missing - first, args.trials - len(study.get_trials(deepcopy=False, states=_finished()))
         )
+        if rest > 0:
+            study.optimize(
+                objective,
+                n_trials=rest,
+                n_jobs=args.jobs,
+                catch=(InvalidTrial,),
+                callbacks=[after],
+            )
 
 
 def _median(runs: list[dict[str, Any]]) -> float:

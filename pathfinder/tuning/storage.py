@@ -23,7 +23,7 @@ GRACE_S = 120  # …and a trial silent this long belongs to a dead worker
 
 def open_storage(spec: str) -> Any:
     import optuna
-    from optuna.storages import RDBStorage, RetryFailedTrialCallback
+    from optuna.storages import RDBStorage, RetryHeartbeatStaleTrialCallback
     from optuna.storages.journal import JournalFileBackend, JournalStorage
 
     if "://" in spec:
@@ -37,7 +37,7 @@ def open_storage(spec: str) -> Any:
             url,
             heartbeat_interval=HEARTBEAT_S,
             grace_period=GRACE_S,
-            failed_trial_callback=RetryFailedTrialCallback(max_retry=1),
+            heartbeat_stale_trial_callback=RetryHeartbeatStaleTrialCallback(max_retry=1),
         )
     except (ImportError, ModuleNotFoundError) as exc:
         from pathfinder.errors import UsageError
