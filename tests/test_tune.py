@@ -66,8 +66,12 @@ def test_four_trials_on_two_mazes_a_colliding_one_is_infeasible(tmp_path, capsys
             str(out),
         ]
     )
-    text = capsys.readouterr().out
+    text, progress = capsys.readouterr()
     assert code == 0, text
+    # progress (stderr is no terminal here: plain lines): elapsed, ETA, best so far
+    last = [line for line in progress.splitlines() if "trials" in line][-1]
+    assert last.startswith("4/4 trials, elapsed 0:00:") and "ETA 0:00:00" in last
+    assert f"best {best_trial(_study(journal)).value:.1f} s" in last and " infeasible" in last
     study = _study(journal)
     trials = study.get_trials()
     assert len([t for t in trials if t.state.is_finished()]) == 4
