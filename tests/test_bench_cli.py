@@ -16,7 +16,7 @@ from pathlib import Path
 
 import pytest
 
-from pathfinder.cli import build_parser, main
+from pathfinder.cli import main
 
 SLOW_CRUISE = "[motion]\ncruise = 60\n"
 
@@ -91,13 +91,12 @@ def test_strategies_compared_get_a_delta_too(capsys):
     assert out.startswith("strategy") and "Δ s" in out.splitlines()[0]
 
 
-def test_help_shows_the_jobs_default_and_explains_max_sim_time():
-    parser = build_parser(["bench"])
-    sub = parser._subparsers._group_actions[0].choices["bench"]
-    text = sub.format_help()
-    assert f"default: one per CPU, {os.cpu_count()} here" in re.sub(r"\s+", " ", text)
-    action = next(a for a in sub._actions if a.dest == "max_sim_time")
-    assert action.help and "robot time" in action.help
+def test_help_shows_the_jobs_default_and_explains_max_sim_time(capsys):
+    with pytest.raises(SystemExit):
+        main(["bench", "--help"])
+    text = re.sub(r"\s+", " ", capsys.readouterr().out)
+    assert f"--jobs JOBS parallel processes (default: one per CPU, {os.cpu_count()} here)" in text
+    assert "--max-sim-time SECONDS give a run up after this much robot time" in text
 
 
 def test_progress_into_a_file_is_lines_without_carriage_returns(tmp_path):
