@@ -139,6 +139,8 @@ def variants(
     Several ``--config``: each is named by its file (its stem, when the stems differ).
     """
     paths: list[str | None] = list(args.config or [None])
+    if len(set(paths)) < len(paths):
+        raise UsageError("--config: a file is named twice (each one is a column to compare)")
     stems = [Path(p).stem if p else "default" for p in paths]
     names = stems if len(set(stems)) == len(stems) else [p or "default" for p in paths]
     out = []
