@@ -140,7 +140,7 @@ def variants(
     """
     paths: list[str | None] = list(args.config or [None])
     if len(set(paths)) < len(paths):
-        raise UsageError("--config: a file is named twice (each one is a column to compare)")
+        raise UsageError("--config: a file is named twice (each is compared with the others)")
     stems = [Path(p).stem if p else "default" for p in paths]
     names = stems if len(set(stems)) == len(stems) else [p or "default" for p in paths]
     out = []
