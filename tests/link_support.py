@@ -8,14 +8,19 @@ real pty, which the kernel delivers asynchronously); protocol time is a
 from __future__ import annotations
 
 import asyncio
+import shutil
 from collections.abc import Callable
-from typing import TypeVar
+from pathlib import Path
+from typing import Any, TypeVar
 
+import pytest
 from cobs import cobs
 
 from pathfinder.connection import CommandResult
 from pathfinder.link.codec import Decoder, crc16, encode
+from pathfinder.link.emulator import Emulator
 from pathfinder.link.endpoints import PtyEndpoint
+from pathfinder.link.firmware_bridge import FirmwareEmulator, build_host_firmware
 from pathfinder.link.wire_messages import CommandAck, CommandMsg, Hello, HelloAck, Message, Sensors
 
 WAIT_S = 3.0
@@ -112,3 +117,31 @@ class ScriptedRobot:
 
     def close(self) -> None:
         self.endpoint.close()
+
+
+# -- the two robot sides: the Python emulator and the C firmware (firmware/) ---------------
+
+ROBOT_SIDES = ("python", "c")
+"""Parametrise a test over these to run it against both implementations of the robot side."""
+
+_built: list[Path] = []
+
+
+def c_firmware() -> Path:
+    """The host build of the C firmware, built once per session (``make -C firmware host``).
+
+    Skips only when no C toolchain is installed at all (``.ci/run`` installs one); a
+    build that fails is a test failure.
+    """
+    if not _built:
+        if shutil.which("make") is None or not any(map(shutil.which, ("cc", "gcc", "clang"))):
+            pytest.skip("the C firmware tests need make and a C compiler (.ci/run installs them)")
+        _built.append(build_host_firmware())
+    return _built[0]
+
+
+def emulator_for(side: str, *args: Any, **kwargs: Any) -> Emulator | FirmwareEmulator:
+    """An ``Emulator`` (side "python") or a ``FirmwareEmulator`` running the C build ("c")."""
+    if side == "python":
+        return Emulator(*args, **kwargs)
+    return FirmwareEmulator(*args, binary=c_firmware(), **kwargs)

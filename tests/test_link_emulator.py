@@ -10,7 +10,7 @@ import sys
 from collections.abc import AsyncIterator
 
 import pytest
-from link_support import wait_until
+from link_support import ROBOT_SIDES, emulator_for, wait_until
 
 from pathfinder.clock import ManualClock
 from pathfinder.config import NoiseConfig, SimConfig
@@ -18,6 +18,7 @@ from pathfinder.connection import Command, CommandResult, LinkLost, LinkState, R
 from pathfinder.link.codec import Decoder, encode
 from pathfinder.link.emulator import Emulator
 from pathfinder.link.firmware import Firmware
+from pathfinder.link.firmware_bridge import FirmwareEmulator
 from pathfinder.link.serial_connection import SerialConnection
 from pathfinder.link.wire_messages import (
     CommandAck,
@@ -129,10 +130,12 @@ async def test_run_ticks_on_deadlines_without_drift() -> None:
 # -- over a pty, with the real SerialConnection --------------------------------------
 
 
-@pytest.fixture
-async def rig() -> AsyncIterator[tuple[Emulator, SerialConnection, ManualClock]]:
+@pytest.fixture(params=ROBOT_SIDES)
+async def rig(
+    request: pytest.FixtureRequest,
+) -> AsyncIterator[tuple[Emulator | FirmwareEmulator, SerialConnection, ManualClock]]:
     clock = ManualClock()
-    emulator = Emulator(MAZE, QUIET, seed=3, clock=clock)
+    emulator = emulator_for(request.param, MAZE, QUIET, seed=3, clock=clock)
     path = emulator.open_pty()
     emulator.start()
     conn = SerialConnection(path, clock=clock)
@@ -147,7 +150,7 @@ async def cycle(clock: ManualClock, conn: SerialConnection) -> SensorFrame:
     return await asyncio.wait_for(conn.read_frame(), 3)
 
 
-async def drive(emulator: Emulator, conn: SerialConnection, left: int, right: int) -> None:
+async def drive(emulator: Emulator | FirmwareEmulator, conn: SerialConnection, left: int, right: int) -> None:
     """Send MOTORS and wait until the robot has them, so the next tick applies them."""
     before = emulator.firmware.received["Motors"]
     await conn.send_motors(left, right)
@@ -248,9 +251,10 @@ async def test_the_cli_emulator_reports_a_bad_port_and_a_bad_maze() -> None:
         assert proc.returncode == 2 and words in err.decode(), err
 
 
-async def test_lockstep_mode_runs_as_fast_as_the_runtime_answers() -> None:
+@pytest.mark.parametrize("side", ROBOT_SIDES)
+async def test_lockstep_mode_runs_as_fast_as_the_runtime_answers(side: str) -> None:
     clock = ManualClock()
-    emulator = Emulator(MAZE, QUIET, seed=3, clock=clock)
+    emulator = emulator_for(side, MAZE, QUIET, seed=3, clock=clock)
     conn = SerialConnection(emulator.open_pty(), clock=clock)
     emulator.start(lockstep=True)
     try:

@@ -6,13 +6,13 @@ import asyncio
 import errno
 import random
 
-from link_support import settle, wait_until
+import pytest
+from link_support import ROBOT_SIDES, emulator_for, settle, wait_until
 
 from pathfinder.clock import ManualClock, MonotonicClock
 from pathfinder.config import NoiseConfig, SimConfig
 from pathfinder.connection import Command, CommandResult, LinkLost, LinkState
 from pathfinder.link.config import FirmwareConfig, LinkConfig
-from pathfinder.link.emulator import Emulator
 from pathfinder.link.port import open_serial
 from pathfinder.link.relay import Direction, FaultConfig, Relay
 from pathfinder.link.serial_connection import SerialConnection
@@ -25,7 +25,8 @@ QUIET = SimConfig(noise=NoiseConfig.preset("none"))
 CYCLE = QUIET.robot.cycle_ms / 1000
 
 
-async def test_a_noisy_cable_loses_frames_but_never_delivers_a_corrupt_one() -> None:
+@pytest.mark.parametrize("side", ROBOT_SIDES)
+async def test_a_noisy_cable_loses_frames_but_never_delivers_a_corrupt_one(side: str) -> None:
     relay = Relay(
         to_pc=FaultConfig(drop=0.002, insert=0.001, duplicate=0.001, flip=0.002),
         to_robot=FaultConfig(drop=0.004, insert=0.002, duplicate=0.002, flip=0.004),
@@ -34,8 +35,8 @@ async def test_a_noisy_cable_loses_frames_but_never_delivers_a_corrupt_one() -> 
     # This test is about corruption, not link loss: on a loaded CI machine a
     # one-second scheduling stall must not count as a lost link on either side.
     patient = 10.0
-    emulator = Emulator(
-        MAZE, QUIET, seed=2, clock=MonotonicClock(), config=FirmwareConfig(link_loss_s=patient)
+    emulator = emulator_for(
+        side, MAZE, QUIET, seed=2, clock=MonotonicClock(), config=FirmwareConfig(link_loss_s=patient)
     )
     sent: dict[int, Sensors] = {}
 
@@ -69,9 +70,12 @@ async def test_a_noisy_cable_loses_frames_but_never_delivers_a_corrupt_one() -> 
         relay.close()
 
 
-async def test_pulled_plug_mid_frame_backs_off_and_never_resumes_motion_by_itself() -> None:
+@pytest.mark.parametrize("side", ROBOT_SIDES)
+async def test_pulled_plug_mid_frame_backs_off_and_never_resumes_motion_by_itself(
+    side: str,
+) -> None:
     clock = ManualClock()
-    emulator = Emulator(MAZE, QUIET, seed=5, clock=clock)
+    emulator = emulator_for(side, MAZE, QUIET, seed=5, clock=clock)
     emulator.open_pty()
     emulator.start()
     plugged = True
@@ -150,10 +154,11 @@ async def test_pulled_plug_mid_frame_backs_off_and_never_resumes_motion_by_itsel
         await emulator.stop()
 
 
-async def test_a_one_way_break_still_ends_disarmed_after_reconnecting() -> None:
+@pytest.mark.parametrize("side", ROBOT_SIDES)
+async def test_a_one_way_break_still_ends_disarmed_after_reconnecting(side: str) -> None:
     clock = ManualClock()
     relay = Relay()
-    emulator = Emulator(MAZE, QUIET, seed=6, clock=clock)
+    emulator = emulator_for(side, MAZE, QUIET, seed=6, clock=clock)
     await emulator.open_port(relay.robot_path, 115200)
     emulator.start()
     conn = SerialConnection(relay.pc_path, clock=clock, rng=random.Random(4))

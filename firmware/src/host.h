@@ -44,6 +44,7 @@ int serial_fd(void);
 bool serial_tx_pending(void);
 void serial_flush(void);
 void serial_set_tx_limit(size_t bytes);
+bool serial_write_raw(const uint8_t *buf, size_t n); /* bytes that are no frame of ours */
 void serial_delimiter(void); /* one 0x00, as whoever opens a line writes first */
 extern void (*serial_tap)(const uint8_t *frame, size_t n); /* sees every frame sent */
 

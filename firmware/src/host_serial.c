@@ -151,11 +151,18 @@ bool hal_serial_write(const uint8_t *buf, size_t n)
     return true;
 }
 
+bool serial_write_raw(const uint8_t *buf, size_t n)
+{
+    if (master_fd < 0 || tx_len + n > tx_limit)
+        return false;
+    memcpy(tx + tx_len, buf, n);
+    tx_len += n;
+    serial_flush();
+    return true;
+}
+
 void serial_delimiter(void)
 {
     static const uint8_t zero = 0;
-    if (master_fd >= 0 && tx_len < tx_limit) {
-        tx[tx_len++] = zero;
-        serial_flush();
-    }
+    (void)serial_write_raw(&zero, 1);
 }

@@ -10,7 +10,8 @@
  * Records: type (1 byte) . length (1 byte) . payload, integers little-endian.
  *   world -> firmware: 'B' boot (t_ms u32, random u32), 'S' step (ack u32, t_ms u32),
  *     'V' values (27 bytes, see read_values), 'P' plug (baud u32, device path or
- *     nothing for a new pty), 'U' unplug.
+ *     nothing for a new pty), 'U' unplug, 'W' write these bytes on the line as they are
+ *     (a test's way to put half a frame on the wire).
  *   firmware -> world: 'O' report (see world_report), 'R' read sensors, 'Z' zero the
  *     odometry, 'T' a frame sent on the line (its bytes), 'P' plugged (ok u8, path or
  *     error text). */
@@ -245,6 +246,10 @@ bool world_service(firmware_t *fw, const fw_config_t *config)
         }
         case 'P':
             plug(p, n);
+            consume();
+            break;
+        case 'W':
+            (void)serial_write_raw(p, n);
             consume();
             break;
         case 'U':
