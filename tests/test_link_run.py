@@ -11,6 +11,7 @@ import itertools
 from typing import Any
 
 import pytest
+from link_support import ROBOT_SIDES, emulator_for
 
 from pathfinder.arena import Arena
 from pathfinder.clock import Clock, ManualClock
@@ -18,6 +19,7 @@ from pathfinder.config import SimConfig
 from pathfinder.connection import RobotConnection
 from pathfinder.link.config import FirmwareConfig
 from pathfinder.link.emulator import Emulator
+from pathfinder.link.firmware_bridge import FirmwareEmulator
 from pathfinder.link.serial_connection import SerialConnection
 from pathfinder.maze.files import load_builtin
 from pathfinder.maze.model import Maze
@@ -30,10 +32,10 @@ from pathfinder.types import Heading
 class EmulatedSerialSource(RobotSource):
     kind = "serial"
 
-    def __init__(self, maze: Maze, seed: int) -> None:
-        self.maze, self.seed = maze, seed
+    def __init__(self, maze: Maze, seed: int, side: str = "python") -> None:
+        self.maze, self.seed, self.side = maze, seed, side
         self.arena = Arena(maze.width, maze.height, maze.start, maze.heading)
-        self.emulators: list[Emulator] = []
+        self.emulators: list[Emulator | FirmwareEmulator] = []
         self.connections: list[SerialConnection] = []
 
     @property
@@ -48,7 +50,8 @@ class EmulatedSerialSource(RobotSource):
         # Generous idle wait: a loaded CI machine answering late must not make the
         # emulator tick without the runtime's MOTORS (the run would still work,
         # but would no longer repeat exactly).
-        emulator = Emulator(
+        emulator = emulator_for(
+            self.side,
             self.maze,
             self.config(),
             self.seed,
@@ -66,8 +69,10 @@ class EmulatedSerialSource(RobotSource):
             await emulator.stop()
 
 
-async def run_over_pty(name: str, seed: int) -> tuple[dict[str, Any], EmulatedSerialSource]:
-    source = EmulatedSerialSource(load_builtin(name), seed)
+async def run_over_pty(
+    name: str, seed: int, side: str = "python"
+) -> tuple[dict[str, Any], EmulatedSerialSource]:
+    source = EmulatedSerialSource(load_builtin(name), seed, side)
     try:
         return await headless_run(source, RunConfig()), source  # type: ignore[arg-type]
     finally:
@@ -75,11 +80,12 @@ async def run_over_pty(name: str, seed: int) -> tuple[dict[str, Any], EmulatedSe
 
 
 @pytest.mark.slow
+@pytest.mark.parametrize("side", ROBOT_SIDES)
 @pytest.mark.parametrize(("name", "seed"), [("5x5-small", 1), ("tiny-3x2", 2)])
 async def test_a_full_run_over_the_pty_comes_home_by_the_shortest_path(
-    name: str, seed: int
+    name: str, seed: int, side: str
 ) -> None:
-    summary, source = await run_over_pty(name, seed)
+    summary, source = await run_over_pty(name, seed, side)
     maze = source.maze
     assert summary["outcome"] == "home", summary.get("error")
     assert summary["map_errors"] == []

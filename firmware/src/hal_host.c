@@ -188,6 +188,9 @@ int main(int argc, char **argv)
     if (world_mode) {
         /* The world plugs the line in ('P') and boots the firmware ('B') itself. */
         world_init(world_fd);
+        /* Its world decides when it ends (EOF on the socket): a Ctrl-C meant for the
+         * emulator must not kill the robot under it first. */
+        signal(SIGINT, SIG_IGN);
         serial_tap = world_tap;
     } else {
         if (standin_init(&standin) != 0)

@@ -22,6 +22,7 @@ from pathfinder.errors import UsageError
 from pathfinder.limits import seed_argument
 from pathfinder.link.config import LinkConfig
 from pathfinder.link.emulator import Emulator
+from pathfinder.link.firmware_bridge import FirmwareEmulator, FirmwareError, firmware_emulator
 from pathfinder.maze.files import DEFAULT_MAZE, resolve_grid, resolve_maze
 
 
@@ -58,6 +59,12 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     parser.add_argument(
         "--baud", type=int, help=f"baud rate for --port (default {LinkConfig().baud})"
     )
+    parser.add_argument(
+        "--firmware",
+        metavar="PATH",
+        help="run this host build of the C firmware (make -C firmware host) as the robot "
+        "side, with the simulated robot as its hardware (docs/firmware.md)",
+    )
     _ciberrato_arguments(parser)
     parser.set_defaults(handler=run)
 
@@ -88,7 +95,7 @@ def _ciberrato_arguments(parser: argparse.ArgumentParser) -> None:
 
 _CIBERRATO_ONLY = ("host", "cycle_ms", "lockstep", "param", "sim_time", "score_sensor")
 _CIBERRATO_ONLY += ("start_on_register",)
-_SERIAL_ONLY = ("pty", "baud")
+_SERIAL_ONLY = ("pty", "baud", "firmware")
 
 
 def _option(name: str) -> str:
@@ -105,11 +112,19 @@ def run(args: argparse.Namespace) -> int:
         args.baud = LinkConfig().baud
     maze = resolve_maze(args.maze, args.grid)
     sim_config = SimConfig(noise=NoiseConfig.preset(args.noise))
-    emulator = Emulator(maze, sim_config, args.seed, random_boot_id=True)
+    if args.firmware:
+        emulator: Emulator | FirmwareEmulator = firmware_emulator(
+            maze, sim_config, args.seed, args.firmware
+        )
+    else:
+        emulator = Emulator(maze, sim_config, args.seed, random_boot_id=True)
     try:
         asyncio.run(_serve(emulator, args))
     except KeyboardInterrupt:
         pass
+    except FirmwareError as exc:
+        print(f"pathfinder: error: {exc}", file=sys.stderr)
+        return 2
     except OSError as exc:
         print(f"pathfinder: error: cannot open {args.port}: {exc}", file=sys.stderr)
         return 2
@@ -119,7 +134,7 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-async def _serve(emulator: Emulator, args: argparse.Namespace) -> None:
+async def _serve(emulator: Emulator | FirmwareEmulator, args: argparse.Namespace) -> None:
     if args.port:
         await emulator.open_port(args.port, args.baud)
         where = f"{args.port} at {args.baud} baud — the runtime opens the other end of this line"

@@ -274,10 +274,16 @@ class FirmwareEmulator:
             self._records()
 
     def _readable(self) -> None:
-        with contextlib.suppress(BlockingIOError):
+        try:
             while self._receive(wait=False):
                 pass
-        self._records()
+            self._records()
+        except FirmwareError:
+            # The process is gone: stop watching (an EOF stays readable); the physics
+            # task's next step raises the error where someone awaits it.
+            if self._reading is not None:
+                self._reading.remove_reader(self._sock.fileno())
+                self._reading = None
 
     def _watch(self) -> None:
         """Handle the firmware's reports as they come (needs the running loop)."""
@@ -404,3 +410,21 @@ class FirmwareEmulator:
         self.robot = BridgedRobot(robot)
         self._boot()
 
+
+
+def firmware_emulator(
+    maze: Maze, sim_config: SimConfig, seed: int, binary: str | Path
+) -> FirmwareEmulator:
+    """``pathfinder emulate --firmware PATH``: the user's build, a random boot id per start.
+
+    A path that is no runnable file is a usage error naming it (exit status 2).
+    """
+    path = Path(binary)
+    if not path.is_file() or not os.access(path, os.X_OK):
+        from pathfinder.errors import UsageError
+
+        raise UsageError(
+            f"--firmware {binary}: not an executable file "
+            "(build the host firmware with: make -C firmware host)"
+        )
+    return FirmwareEmulator(maze, sim_config, seed, binary=path, random_boot_id=True)
