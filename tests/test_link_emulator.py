@@ -150,7 +150,9 @@ async def cycle(clock: ManualClock, conn: SerialConnection) -> SensorFrame:
     return await asyncio.wait_for(conn.read_frame(), 3)
 
 
-async def drive(emulator: Emulator | FirmwareEmulator, conn: SerialConnection, left: int, right: int) -> None:
+async def drive(
+    emulator: Emulator | FirmwareEmulator, conn: SerialConnection, left: int, right: int
+) -> None:
     """Send MOTORS and wait until the robot has them, so the next tick applies them."""
     before = emulator.firmware.received["Motors"]
     await conn.send_motors(left, right)

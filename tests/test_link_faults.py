@@ -36,7 +36,12 @@ async def test_a_noisy_cable_loses_frames_but_never_delivers_a_corrupt_one(side:
     # one-second scheduling stall must not count as a lost link on either side.
     patient = 10.0
     emulator = emulator_for(
-        side, MAZE, QUIET, seed=2, clock=MonotonicClock(), config=FirmwareConfig(link_loss_s=patient)
+        side,
+        MAZE,
+        QUIET,
+        seed=2,
+        clock=MonotonicClock(),
+        config=FirmwareConfig(link_loss_s=patient),
     )
     sent: dict[int, Sensors] = {}
 

@@ -242,7 +242,9 @@ class FirmwareEmulator:
                     tap(msg)
         elif kind == ord("R"):
             values = self.robot.world.sensor_values()
-            self._send(b"V", _VALUES.pack(*values[1:4], values[4], *values[5:10], 0, self._battery_dv))
+            self._send(
+                b"V", _VALUES.pack(*values[1:4], values[4], *values[5:10], 0, self._battery_dv)
+            )
         elif kind == ord("Z"):
             self.robot.world.reset_odometry()
         elif kind == ord("P"):
@@ -409,7 +411,6 @@ class FirmwareEmulator:
         robot.world.teleport(pose)
         self.robot = BridgedRobot(robot)
         self._boot()
-
 
 
 def firmware_emulator(
