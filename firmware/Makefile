@@ -15,7 +15,7 @@ CORE = src/crc16.c src/cobs.c src/messages.c src/framing.c src/link.c src/cycle.
 HOST = src/hal_host.c src/host_serial.c src/host_standin.c src/host_world.c
 SAN = -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer
 
-.PHONY: host test fuzz size clean
+.PHONY: host test fuzz size mr32-check bench clean
 
 host: $(BUILD)/pathfinder-fw-host
 
@@ -38,17 +38,30 @@ test: $(BUILD)/unit-tests $(BUILD)/fuzz-decoder
 fuzz: $(BUILD)/fuzz-decoder
 	$(BUILD)/fuzz-decoder --iterations $(FUZZ_ITERATIONS) --seed $(FUZZ_SEED)
 
-# RAM and flash of the firmware proper (no host HAL), with the MR32's buffer sizes.
-size: | $(BUILD)
-	$(CC) $(CSTD) $(WARN) -Os -Isrc -c src/crc16.c -o $(BUILD)/crc16.o
-	$(CC) $(CSTD) $(WARN) -Os -Isrc -c src/cobs.c -o $(BUILD)/cobs.o
-	$(CC) $(CSTD) $(WARN) -Os -Isrc -c src/messages.c -o $(BUILD)/messages.o
-	$(CC) $(CSTD) $(WARN) -Os -Isrc -c src/framing.c -o $(BUILD)/framing.o
-	$(CC) $(CSTD) $(WARN) -Os -Isrc -c src/link.c -o $(BUILD)/link.o
-	$(CC) $(CSTD) $(WARN) -Os -Isrc -c src/cycle.c -o $(BUILD)/cycle.o
-	size $(BUILD)/crc16.o $(BUILD)/cobs.o $(BUILD)/messages.o $(BUILD)/framing.o $(BUILD)/link.o $(BUILD)/cycle.o
-	printf '#include "firmware.h"\n#include <stdio.h>\nint main(void){printf("sizeof(firmware_t) = %%zu bytes (frame_decoder_t %%zu, link_state_t %%zu)\\n", sizeof(firmware_t), sizeof(frame_decoder_t), sizeof(link_state_t));return 0;}\n' > $(BUILD)/sizeof.c
-	$(CC) $(CSTD) -Isrc -o $(BUILD)/sizeof $(BUILD)/sizeof.c && $(BUILD)/sizeof
+$(BUILD)/bench-cycle: $(CORE) tests/bench_cycle.c tests/hal_fake.c tests/hal_fake.h src/*.h | $(BUILD)
+	$(CC) $(CSTD) $(WARN) -O2 -Isrc -Itests -o $@ $(CORE) tests/bench_cycle.c tests/hal_fake.c
+
+bench: $(BUILD)/bench-cycle
+	$(BUILD)/bench-cycle
+
+# RAM and flash of the robot's firmware: the core and hal_mr32.c (against the stub
+# declarations), compiled for this machine with the robot's buffer sizes; -fstack-usage
+# gives each function's stack frame.
+SIZE_OBJ = $(patsubst src/%.c,$(BUILD)/size/%.o,$(CORE) src/hal_mr32.c)
+$(BUILD)/size/%.o: src/%.c src/*.h | $(BUILD)
+	@mkdir -p $(BUILD)/size
+	$(CC) $(CSTD) $(WARN) -Os -fstack-usage -Isrc -Itests/mr32_stub -c $< -o $@
+
+size: $(SIZE_OBJ)
+	size $(SIZE_OBJ)
+	@printf '#include "firmware.h"\n#include <stdio.h>\nint main(void){printf("sizeof(firmware_t) = %%zu bytes (frame_decoder_t %%zu, link_state_t %%zu)\\n", sizeof(firmware_t), sizeof(frame_decoder_t), sizeof(link_state_t));return 0;}\n' > $(BUILD)/size/sizeof.c
+	@$(CC) $(CSTD) -Isrc -o $(BUILD)/size/sizeof $(BUILD)/size/sizeof.c && $(BUILD)/size/sizeof
+	@echo "largest stack frames (bytes):" && cat $(BUILD)/size/*.su | sort -t'	' -k2 -n -r | head -8
+
+# hal_mr32.c cannot be built here; this compiles it against declarations of the mr32
+# library and PIC32 registers it uses, to catch C mistakes before the robot does.
+mr32-check:
+	$(CC) $(CSTD) $(WARN) -fsyntax-only -Isrc -Itests/mr32_stub src/hal_mr32.c
 
 clean:
 	rm -rf $(BUILD)

@@ -69,6 +69,8 @@ static void send_record(uint8_t type, const uint8_t *payload, size_t n)
         if (w < 0) {
             if (errno == EINTR)
                 continue;
+            if (errno == EPIPE || errno == ECONNRESET)
+                exit(0); /* the world went away: so does its robot */
             die(strerror(errno));
         }
         off += (size_t)w;
