@@ -60,6 +60,15 @@ def test_the_c_unit_tests_and_a_short_fuzz_pass_under_asan_and_ubsan() -> None:
     assert "no invariant broken" in done.stdout, done.stdout
 
 
+def test_hal_mr32_compiles_against_the_mr32_calls_it_uses() -> None:
+    """The robot's HAL cannot be built here; `make mr32-check` catches C mistakes in it."""
+    c_firmware()
+    done = subprocess.run(
+        ["make", "-s", "-C", str(FIRMWARE_DIR), "mr32-check"], capture_output=True, text=True
+    )
+    assert done.returncode == 0, done.stdout + done.stderr
+
+
 # -- a PC played by the test, byte by byte -----------------------------------------------
 
 
