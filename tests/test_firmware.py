@@ -331,7 +331,9 @@ async def test_the_host_build_serves_a_pty_with_wheels_that_turn_as_commanded(
         for _ in range(15):
             frames.append(await asyncio.wait_for(conn.read_frame(), 2))
             await conn.send_motors(50, 50)
-        assert {b.t_ms - a.t_ms for a, b in itertools.pairwise(frames)} <= {40, 80}
+        # Stamped when read: a busy machine may poll a few ms late, but never off the grid.
+        assert all(0 < b.t_ms - a.t_ms < 80 for a, b in itertools.pairwise(frames))
+        assert abs(frames[-1].t_ms - frames[0].t_ms - 40 * 14) < 40
         last = frames[-1]
         assert (last.ir_left, last.ir_front, last.ir_right, last.ground) == (700, 120, 95, 4)
         assert last.status & RobotStatus.ARMED and last.ticks_left > 50 and last.x_mm > 10

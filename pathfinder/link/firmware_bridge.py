@@ -351,17 +351,25 @@ class FirmwareEmulator:
         self._task = asyncio.create_task(body, name="C firmware's world")
 
     async def _run(self) -> None:
-        """Physics steps on deadlines ``start + k·physics_ms`` of the clock (late ones catch up)."""
+        """Physics steps on deadlines ``start + k·physics_ms`` of the clock.
+
+        All the steps that are due run back to back, without yielding between them,
+        so a clock that jumped (a test's ``advance``, a stalled machine) finds the
+        robot caught up as soon as anything else runs; after a stall longer than
+        ``max_catch_up_cycles`` the schedule starts afresh instead.
+        """
         period = self._physics_ms / 1000.0
         limit = self.config.max_catch_up_cycles * self.robot.cycle_ms // self._physics_ms
         start, k = self.clock.now(), 0
         while True:
-            k += 1
             # A nanosecond early: a ManualClock's sums of cycles must not miss a step.
-            await self.clock.sleep(start + k * period - self.clock.now() - 1e-9)
-            self._physics_step()
-            if (self.clock.now() - (start + k * period)) / period > limit:
-                start, k = self.clock.now(), 0
+            await self.clock.sleep(start + (k + 1) * period - self.clock.now() - 1e-9)
+            due = int((self.clock.now() - start) / period + 1e-6)
+            if due - k > limit:
+                start, k, due = self.clock.now() - period, 0, 1
+            for _ in range(due - k):
+                self._physics_step()
+            k = max(k, due)
 
     async def _lockstep(self) -> None:
         assert isinstance(self.clock, ManualClock)

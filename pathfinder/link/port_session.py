@@ -150,6 +150,10 @@ class PortSession:
         c = self.config
         self._state = LinkState.CONNECTING
         self._decoder.reset_sequence()
+        # A fragment the last port left in the decoder (the cable came out mid-frame) must
+        # not swallow this port's first frame: the robot's own opening delimiter may have
+        # been flushed with the old input when the port was opened.
+        self._decoder.feed(b"\x00")
         self._port.write(b"\x00")  # a receiver that joined mid-frame drops the fragment
         loop = asyncio.get_running_loop()
         for _ in range(c.hello_tries):
