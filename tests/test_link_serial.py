@@ -278,6 +278,26 @@ async def test_link_loss_is_raised_once_then_reconnects_after_back_off_and_stays
     assert robot.of(Motors) == [Motors(0, 0, 200)]  # the stop sent at the loss, nothing else
 
 
+async def test_a_fragment_left_by_a_lost_link_does_not_swallow_the_next_hello_ack(
+    robot: ScriptedRobot, conn: SerialConnection, clock: ManualClock
+) -> None:
+    """The cable came out mid-frame; the reopened port's first HELLO_ACK gets through.
+
+    Opening a port flushes its input, so the robot's opening delimiter may be gone:
+    the PC's decoder must not carry the old port's fragment into the new one.
+    """
+    await connected(conn)
+    half = encode(sensors(40), 0)[:12]
+    robot.write(half)
+    await wait_until(lambda: len(conn._decoder._segment) == len(half))  # it arrived
+    clock.advance(1.0)
+    await wait_until(lambda: conn.status().state is LinkState.LOST)
+    hellos = len(robot.of(Hello))
+    clock.advance(0.25)  # the first reopen; no HELLO is ever resent (the clock stays put)
+    await wait_until(lambda: conn.status().state is LinkState.LIVE)
+    assert len(robot.of(Hello)) == hellos + 1
+
+
 async def test_a_new_boot_id_after_reconnecting_is_flagged(
     robot: ScriptedRobot, conn: SerialConnection, clock: ManualClock
 ) -> None:
