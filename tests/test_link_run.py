@@ -102,6 +102,22 @@ async def test_a_full_run_over_the_pty_comes_home_by_the_shortest_path(
     assert emulator.firmware.received["Motors"] >= summary["cycles"] - 1
 
 
+EXAMPLES = ("5x5-small", "8x8-loops-a", "8x8-loops-b", "8x8-open", "8x8-tree-a", "8x8-tree-b")
+EXAMPLES += ("lab-8x8", "tiny-3x2")
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", EXAMPLES)
+async def test_the_c_firmware_gives_the_python_emulators_run(name: str) -> None:
+    """emulate --firmware + run --serial: home by the shortest route, the same run as Python."""
+    python, _ = await run_over_pty(name, 3, "python")
+    c, source = await run_over_pty(name, 3, "c")
+    assert c["outcome"] == "home", c.get("error")
+    assert c["return_cells"] == source.maze.shortest_return_length()
+    keys = ("outcome", "cycles", "explore_cells", "return_path", "sim_time_s", "map", "map_errors")
+    assert {k: c[k] for k in keys} == {k: python[k] for k in keys}
+
+
 @pytest.mark.slow
 async def test_a_run_over_the_pty_is_repeatable() -> None:
     first, _ = await run_over_pty("tiny-3x2", 4)
@@ -111,11 +127,14 @@ async def test_a_run_over_the_pty_is_repeatable() -> None:
 
 
 @pytest.mark.slow
-async def test_a_robot_reboot_mid_run_pauses_re_bases_odometry_and_still_comes_home() -> None:
+@pytest.mark.parametrize("side", ROBOT_SIDES)
+async def test_a_robot_reboot_mid_run_pauses_re_bases_odometry_and_still_comes_home(
+    side: str,
+) -> None:
     """Fault 11 end to end: the new boot restarts odometry at 0 where the robot stands."""
     import asyncio
 
-    source = EmulatedSerialSource(load_builtin("5x5-small"), 1)
+    source = EmulatedSerialSource(load_builtin("5x5-small"), 1, side)
     losses: list[str] = []
 
     async def resume(reason: str) -> bool:
