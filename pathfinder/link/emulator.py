@@ -28,6 +28,21 @@ from pathfinder.maze.model import Maze
 from pathfinder.sim.robot import SimRobot
 
 
+def booted_robot(
+    maze: Maze, sim_config: SimConfig, seed: int, boots: int, random_boot_id: bool
+) -> SimRobot:
+    """The simulated robot of an emulator's ``boots``-th boot (both robot sides use it).
+
+    Each boot draws from its own seed, so boot ids differ yet stay reproducible; a
+    user's emulator takes a truly random one (the protocol: "random per boot"), so
+    restarting the program is seen as the reboot it is.
+    """
+    robot = SimRobot(maze, sim_config, seed + boots)
+    if random_boot_id:
+        robot.boot_id = int.from_bytes(os.urandom(4), "little") or 1
+    return robot
+
+
 class Emulator:
     def __init__(
         self,
@@ -55,13 +70,7 @@ class Emulator:
         return self.firmware.robot
 
     def _new_robot(self, boots: int) -> SimRobot:
-        # Each boot draws from its own seed, so boot ids differ yet stay reproducible;
-        # a user's emulator takes a truly random one (the protocol: "random per boot"),
-        # so restarting the program is seen as the reboot it is.
-        robot = SimRobot(self.maze, self.sim_config, self.seed + boots)
-        if self.random_boot_id:
-            robot.boot_id = int.from_bytes(os.urandom(4), "little") or 1
-        return robot
+        return booted_robot(self.maze, self.sim_config, self.seed, boots, self.random_boot_id)
 
     def _write(self, data: bytes) -> None:
         if self.endpoint is not None:

@@ -33,6 +33,7 @@ from pathfinder.clock import Clock, ManualClock, MonotonicClock
 from pathfinder.config import SimConfig
 from pathfinder.link.codec import Decoder, DecoderCounters
 from pathfinder.link.config import FirmwareConfig
+from pathfinder.link.emulator import booted_robot
 from pathfinder.link.wire_messages import Message
 from pathfinder.maze.model import Maze
 from pathfinder.sim.robot import SimRobot
@@ -176,10 +177,7 @@ class FirmwareEmulator:
 
     def _new_robot(self, boots: int) -> SimRobot:
         # The same world and draws as the Python emulator's robot for this boot.
-        robot = SimRobot(self.maze, self.sim_config, self.seed + boots)
-        if self.random_boot_id:
-            robot.boot_id = int.from_bytes(os.urandom(4), "little") or 1
-        return robot
+        return booted_robot(self.maze, self.sim_config, self.seed, boots, self.random_boot_id)
 
     def _boot(self) -> None:
         self.firmware.boots += 1
