@@ -5,7 +5,10 @@
 
 CC ?= cc
 CSTD = -std=c99
-WARN = -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion -Werror
+# The tests and checks treat warnings as errors; the host build a user makes does not,
+# so another compiler's new warning never stops anyone building it.
+WARN = -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion
+STRICT = $(WARN) -Werror
 CFLAGS ?= -O2 -g
 BUILD = build
 FUZZ_ITERATIONS ?= 200000
@@ -26,12 +29,13 @@ $(BUILD)/pathfinder-fw-host: $(CORE) $(HOST) src/*.h | $(BUILD)
 	$(CC) $(CSTD) $(WARN) $(CFLAGS) -Isrc -o $@ $(CORE) $(HOST) -lm
 
 $(BUILD)/unit-tests: $(CORE) tests/test_units.c tests/hal_fake.c tests/hal_fake.h src/*.h | $(BUILD)
-	$(CC) $(CSTD) $(WARN) -O1 -g $(SAN) -Isrc -Itests -o $@ $(CORE) tests/test_units.c tests/hal_fake.c
+	$(CC) $(CSTD) $(STRICT) -O1 -g $(SAN) -Isrc -Itests -o $@ $(CORE) tests/test_units.c tests/hal_fake.c
 
 $(BUILD)/fuzz-decoder: $(CORE) tests/fuzz_decoder.c tests/hal_fake.c tests/hal_fake.h src/*.h | $(BUILD)
-	$(CC) $(CSTD) $(WARN) -O1 -g $(SAN) -Isrc -Itests -o $@ $(CORE) tests/fuzz_decoder.c tests/hal_fake.c
+	$(CC) $(CSTD) $(STRICT) -O1 -g $(SAN) -Isrc -Itests -o $@ $(CORE) tests/fuzz_decoder.c tests/hal_fake.c
 
 test: $(BUILD)/unit-tests $(BUILD)/fuzz-decoder
+	$(CC) $(CSTD) $(STRICT) -fsyntax-only -Isrc $(HOST)
 	$(BUILD)/unit-tests
 	$(BUILD)/fuzz-decoder --iterations 20000 --seed $(FUZZ_SEED)
 
@@ -61,7 +65,7 @@ size: $(SIZE_OBJ)
 # hal_mr32.c cannot be built here; this compiles it against declarations of the mr32
 # library and PIC32 registers it uses, to catch C mistakes before the robot does.
 mr32-check:
-	$(CC) $(CSTD) $(WARN) -fsyntax-only -Isrc -Itests/mr32_stub src/hal_mr32.c
+	$(CC) $(CSTD) $(STRICT) -fsyntax-only -Isrc -Itests/mr32_stub src/hal_mr32.c
 
 clean:
 	rm -rf $(BUILD)
