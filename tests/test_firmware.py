@@ -420,5 +420,8 @@ def test_emulate_names_a_firmware_path_that_is_not_a_program(tmp_path: Path) -> 
         done = _emulate("--firmware", str(path))
         assert done.returncode == 2, done.stderr
         assert f"--firmware {path}: not an executable file" in done.stderr, done.stderr
+    done = _emulate("--firmware", "/bin/false")  # a program, but not a firmware
+    assert done.returncode == 2, done.stderr
+    assert "the firmware process (false) exited with status 1" in done.stderr, done.stderr
     done = _emulate("--ciberrato", "--maze", "tiny-3x2", "--firmware", str(c_firmware()))
     assert done.returncode == 2 and "do not go with --ciberrato" in done.stderr, done.stderr

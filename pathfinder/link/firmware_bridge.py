@@ -31,7 +31,8 @@ from pathlib import Path
 
 from pathfinder.clock import Clock, ManualClock, MonotonicClock
 from pathfinder.config import SimConfig
-from pathfinder.link.codec import Decoder, DecoderCounters
+from pathfinder.errors import UsageError
+from pathfinder.link.codec import Decoder
 from pathfinder.link.config import FirmwareConfig
 from pathfinder.link.emulator import booted_robot
 from pathfinder.link.wire_messages import Message
@@ -94,7 +95,6 @@ class BridgedFirmware:
         self.on_send: Callable[[Message], None] | None = None
         """Called with every message the C firmware sends (its frames are tapped)."""
         self.decoder = Decoder()  # only its counters are used: the firmware's own
-        self.decoder.counters = DecoderCounters()
 
 
 class _Line:
@@ -105,9 +105,7 @@ class _Line:
         self.path = path
 
     def write(self, data: bytes) -> None:
-        """Put these bytes on the line from the robot's end, framed or not."""
-        for i in range(0, len(data), 255):
-            self._emulator._send(b"W", data[i : i + 255])
+        self._emulator.write_line(data)
 
 
 class FirmwareEmulator:
@@ -201,7 +199,10 @@ class FirmwareEmulator:
             view = view[sent:]
 
     def _gone(self) -> FirmwareError:
-        code = self._proc.poll()
+        try:  # an EOF can come a moment before the process is reaped
+            code: int | None = self._proc.wait(timeout=0.5)
+        except subprocess.TimeoutExpired:
+            code = None
         what = f"exited with status {code}" if code is not None else "stopped answering"
         return FirmwareError(f"the firmware process ({self.binary.name}) {what}")
 
@@ -314,6 +315,11 @@ class FirmwareEmulator:
             raise OSError(text)
         self.path = text
         return text
+
+    def write_line(self, data: bytes) -> None:
+        """Put these bytes on the line from the robot's end, framed or not (for tests)."""
+        for i in range(0, len(data), 255):
+            self._send(b"W", data[i : i + 255])
 
     @property
     def endpoint(self) -> _Line | None:
@@ -428,10 +434,11 @@ def firmware_emulator(
     """
     path = Path(binary)
     if not path.is_file() or not os.access(path, os.X_OK):
-        from pathfinder.errors import UsageError
-
         raise UsageError(
             f"--firmware {binary}: not an executable file "
             "(build the host firmware with: make -C firmware host)"
         )
-    return FirmwareEmulator(maze, sim_config, seed, binary=path, random_boot_id=True)
+    try:
+        return FirmwareEmulator(maze, sim_config, seed, binary=path, random_boot_id=True)
+    except FirmwareError as exc:
+        raise UsageError(f"--firmware {binary}: {exc}; is it pathfinder-fw-host?") from None
