@@ -215,8 +215,10 @@ async def test_a_resent_command_is_acknowledged_again_but_applied_once(bench: Be
     for _ in range(10):
         await bench.send(Motors(60, 60, 200))
         await bench.cycles()
+    ticks = bench.of(Sensors)[-1].ticks_left
     assert (await bench.command(9, Command.RESET_ODOMETRY)).result == CommandResult.DONE
-    assert (await bench.cycles()).x_mm < 30
+    after = await bench.cycles()
+    assert after.x_mm < 30 and after.ticks_left >= ticks > 0  # the encoders keep counting
     for _ in range(10):
         await bench.send(Motors(60, 60, 200))
         far = await bench.cycles()
@@ -228,6 +230,33 @@ async def test_a_resent_command_is_acknowledged_again_but_applied_once(bench: Be
     await bench.send(Hello())
     await bench.command(9, Command.RESET_ODOMETRY)
     assert (await bench.cycles()).x_mm < 30
+
+
+@pytest.mark.parametrize("side", ROBOT_SIDES)
+async def test_nobody_reading_the_port_drops_output_and_never_blocks_the_robot(side: str) -> None:
+    cycles = 2500
+    clock = ManualClock()
+    emulator = emulator_for(side, MAZE, QUIET, seed=3, clock=clock)
+    path = emulator.open_pty()
+    emulator.start()
+    await asyncio.sleep(0)  # its schedule starts at 0
+    try:
+        # 100 s of SENSORS (92 kB: more than the kernel's pty buffer) that nobody reads.
+        for k in range(1, cycles + 1):
+            clock.set(k * CYCLE)  # (not cycles additions of 0.04: their float error adds up)
+            await asyncio.sleep(0)
+        assert emulator.endpoint is not None and emulator.endpoint.tx_dropped > 100
+        conn = SerialConnection(path, clock=clock)
+        await asyncio.wait_for(conn.connect(), 5)  # the robot still answers at once
+        clock.set((cycles + 1) * CYCLE)
+        await wait_until(lambda: conn.status().counters["rx_ok"] > 2)
+        frames = []
+        while not frames or frames[-1].t_ms < (cycles + 1) * 40:
+            frames.append(await asyncio.wait_for(conn.read_frame(), 3))
+        assert frames[-1].t_ms == (cycles + 1) * 40  # its clock never stalled behind the line
+        await conn.close()
+    finally:
+        await emulator.stop()
 
 
 # -- the receive path under hostile bytes (the same counts on both robot sides) -----------

@@ -107,6 +107,11 @@ class _Line:
     def write(self, data: bytes) -> None:
         self._emulator.write_line(data)
 
+    @property
+    def tx_dropped(self) -> int:
+        """Frames the firmware dropped because the line would not take them."""
+        return self._emulator.firmware.tx_dropped
+
 
 class FirmwareEmulator:
     """The C firmware on a simulated robot, behind a pty or serial device it opens itself."""
