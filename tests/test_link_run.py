@@ -11,6 +11,7 @@ import itertools
 from typing import Any
 
 import pytest
+from link_support import ROBOT_SIDES, emulator_for
 
 from pathfinder.arena import Arena
 from pathfinder.clock import Clock, ManualClock
@@ -18,6 +19,7 @@ from pathfinder.config import SimConfig
 from pathfinder.connection import RobotConnection
 from pathfinder.link.config import FirmwareConfig
 from pathfinder.link.emulator import Emulator
+from pathfinder.link.firmware_bridge import FirmwareEmulator
 from pathfinder.link.serial_connection import SerialConnection
 from pathfinder.maze.files import load_builtin
 from pathfinder.maze.model import Maze
@@ -30,10 +32,10 @@ from pathfinder.types import Heading
 class EmulatedSerialSource(RobotSource):
     kind = "serial"
 
-    def __init__(self, maze: Maze, seed: int) -> None:
-        self.maze, self.seed = maze, seed
+    def __init__(self, maze: Maze, seed: int, side: str = "python") -> None:
+        self.maze, self.seed, self.side = maze, seed, side
         self.arena = Arena(maze.width, maze.height, maze.start, maze.heading)
-        self.emulators: list[Emulator] = []
+        self.emulators: list[Emulator | FirmwareEmulator] = []
         self.connections: list[SerialConnection] = []
 
     @property
@@ -48,7 +50,8 @@ class EmulatedSerialSource(RobotSource):
         # Generous idle wait: a loaded CI machine answering late must not make the
         # emulator tick without the runtime's MOTORS (the run would still work,
         # but would no longer repeat exactly).
-        emulator = Emulator(
+        emulator = emulator_for(
+            self.side,
             self.maze,
             self.config(),
             self.seed,
@@ -66,8 +69,10 @@ class EmulatedSerialSource(RobotSource):
             await emulator.stop()
 
 
-async def run_over_pty(name: str, seed: int) -> tuple[dict[str, Any], EmulatedSerialSource]:
-    source = EmulatedSerialSource(load_builtin(name), seed)
+async def run_over_pty(
+    name: str, seed: int, side: str = "python"
+) -> tuple[dict[str, Any], EmulatedSerialSource]:
+    source = EmulatedSerialSource(load_builtin(name), seed, side)
     try:
         return await headless_run(source, RunConfig()), source  # type: ignore[arg-type]
     finally:
@@ -75,11 +80,12 @@ async def run_over_pty(name: str, seed: int) -> tuple[dict[str, Any], EmulatedSe
 
 
 @pytest.mark.slow
+@pytest.mark.parametrize("side", ROBOT_SIDES)
 @pytest.mark.parametrize(("name", "seed"), [("5x5-small", 1), ("tiny-3x2", 2)])
 async def test_a_full_run_over_the_pty_comes_home_by_the_shortest_path(
-    name: str, seed: int
+    name: str, seed: int, side: str
 ) -> None:
-    summary, source = await run_over_pty(name, seed)
+    summary, source = await run_over_pty(name, seed, side)
     maze = source.maze
     assert summary["outcome"] == "home", summary.get("error")
     assert summary["map_errors"] == []
@@ -96,6 +102,22 @@ async def test_a_full_run_over_the_pty_comes_home_by_the_shortest_path(
     assert emulator.firmware.received["Motors"] >= summary["cycles"] - 1
 
 
+EXAMPLES = ("5x5-small", "8x8-loops-a", "8x8-loops-b", "8x8-open", "8x8-tree-a", "8x8-tree-b")
+EXAMPLES += ("lab-8x8", "tiny-3x2")
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", EXAMPLES)
+async def test_the_c_firmware_gives_the_python_emulators_run(name: str) -> None:
+    """emulate --firmware + run --serial: home by the shortest route, the same run as Python."""
+    python, _ = await run_over_pty(name, 3, "python")
+    c, source = await run_over_pty(name, 3, "c")
+    assert c["outcome"] == "home", c.get("error")
+    assert c["return_cells"] == source.maze.shortest_return_length()
+    keys = ("outcome", "cycles", "explore_cells", "return_path", "sim_time_s", "map", "map_errors")
+    assert {k: c[k] for k in keys} == {k: python[k] for k in keys}
+
+
 @pytest.mark.slow
 async def test_a_run_over_the_pty_is_repeatable() -> None:
     first, _ = await run_over_pty("tiny-3x2", 4)
@@ -105,11 +127,14 @@ async def test_a_run_over_the_pty_is_repeatable() -> None:
 
 
 @pytest.mark.slow
-async def test_a_robot_reboot_mid_run_pauses_re_bases_odometry_and_still_comes_home() -> None:
+@pytest.mark.parametrize("side", ROBOT_SIDES)
+async def test_a_robot_reboot_mid_run_pauses_re_bases_odometry_and_still_comes_home(
+    side: str,
+) -> None:
     """Fault 11 end to end: the new boot restarts odometry at 0 where the robot stands."""
     import asyncio
 
-    source = EmulatedSerialSource(load_builtin("5x5-small"), 1)
+    source = EmulatedSerialSource(load_builtin("5x5-small"), 1, side)
     losses: list[str] = []
 
     async def resume(reason: str) -> bool:
