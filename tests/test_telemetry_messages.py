@@ -40,7 +40,7 @@ async def test_every_published_message_has_exactly_the_declared_fields():
         problems += mismatches(message, MESSAGES[kind], kind)
     assert not problems, "\n".join(sorted(set(problems)))
     assert {"robot", "sensors", "arbiter", "motors", "map", "log", "link"} <= seen.keys()
-    assert seen["robot"] == 1 and "competition" not in seen
+    assert seen["robot"] == 1 and seen["summary"] == 1 and "competition" not in seen
 
 
 def test_the_mcap_schemas_follow_the_declarations():

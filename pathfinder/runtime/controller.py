@@ -21,6 +21,7 @@ from pathfinder.connection import LinkLost, RobotConnectionError
 from pathfinder.runtime.run_config import RunConfig
 from pathfinder.runtime.run_session import RunSession
 from pathfinder.runtime.source import RobotSource
+from pathfinder.runtime.summary import publish_summary
 from pathfinder.telemetry.hub import TelemetryHub
 from pathfinder.telemetry.messages import StateMessage, log_message
 
@@ -159,6 +160,7 @@ class Controller:
             await self._cancel_task()
             if self._session is not None:
                 await self._session.halt()
+                self._summarise(self._session, "stopped")
             self._set(RunState.STOPPED, "stopped by the user")
 
     async def reset(self) -> None:
@@ -187,6 +189,7 @@ class Controller:
         through keeps it too (only a reset that starts after it clears it).
         """
         self._estops += 1
+        was = self.state
         self._set(RunState.ESTOPPED, "emergency stop")
         await self._cancel_task()  # no control cycle may send another MOTORS
         for session in (self._session, self._opening):
@@ -195,6 +198,8 @@ class Controller:
                 if reason != "emergency stop":
                     self.error = reason
                     self._set(RunState.ESTOPPED, reason)
+        if was in (RunState.RUNNING, RunState.PAUSED) and self._session is not None:
+            self._summarise(self._session, "estopped")
 
     def configure(self, source: RobotSource) -> None:
         """Swap the robot source (e.g. a new simulated maze); only while not moving."""
@@ -230,9 +235,20 @@ class Controller:
             self.error = f"{type(exc).__name__}: {exc}"
             with contextlib.suppress(Exception):
                 await session.halt()
+            self._summarise(session, "error", self.error)
             self._set(RunState.FAILED, self.error)
         else:
+            self._summarise(session, outcome)
             self._set(RunState.FINISHED, outcome)
+
+    def _summarise(self, session: RunSession, outcome: str, error: str | None = None) -> None:
+        """Publish the run's ``summary``; a failure here is logged and never stops the run."""
+        if session.arbiter is None:  # never driven: nothing to summarise
+            return
+        try:
+            publish_summary(session, outcome, error)
+        except Exception:
+            log.exception("the run's summary could not be made")
 
     async def _cancel_task(self) -> None:
         task, self._task = self._task, None

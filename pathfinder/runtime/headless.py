@@ -15,7 +15,7 @@ from pathfinder.render import map_ascii
 from pathfinder.runtime.run_config import RunConfig
 from pathfinder.runtime.run_session import RunSession
 from pathfinder.runtime.source import RobotSource
-from pathfinder.runtime.summary import run_summary
+from pathfinder.runtime.summary import run_summary, summary_message
 from pathfinder.telemetry.hub import TelemetryHub
 
 
@@ -41,12 +41,20 @@ async def headless_run(
         except Exception as exc:  # an actor failed or the link is gone: report it
             summary = run_summary(session, "error")
             summary["error"] = f"{type(exc).__name__}: {exc}"
+            _publish(session, summary)
             return summary
         summary = run_summary(session, outcome)
+        _publish(session, summary)
         summary["ascii_map"] = map_ascii(session.agent.map, session.agent.ctx.cell)
         return summary
     finally:
         await session.close()
+
+
+def _publish(session: RunSession, summary: dict[str, Any]) -> None:
+    """The ``summary`` message too, for whoever listens (nobody, in most headless runs)."""
+    if session.hub.subscriber_count:
+        session.hub.publish(summary_message(session, summary))
 
 
 _RELINK_WAIT_S = 10.0  # after the user says go on, how long to wait for the link to come back

@@ -7,6 +7,7 @@ from typing import Any
 
 from pathfinder.connection import CompetitionStatus
 from pathfinder.runtime.run_session import RunSession
+from pathfinder.telemetry.messages import SummaryMessage
 
 
 def ciberrato_summary(status: CompetitionStatus | None) -> dict[str, Any] | None:
@@ -24,7 +25,7 @@ def ciberrato_summary(status: CompetitionStatus | None) -> dict[str, Any] | None
     }
 
 
-def run_summary(session: RunSession, outcome: str) -> dict[str, Any]:
+def run_summary(session: RunSession, outcome: str, *, with_map: bool = True) -> dict[str, Any]:
     agent = session.agent
     truth = session.source.truth
     world = session.connection.ground_truth() if session.connection else None
@@ -72,10 +73,60 @@ def run_summary(session: RunSession, outcome: str) -> dict[str, Any]:
         "target": list(report(agent.ctx.target_cell)) if agent.ctx.target_cell else None,
         "source": session.source.describe(),
         "latency": session.latency_stats(),
-        "map": agent.map.to_json(),
+        "map": agent.map.to_json() if with_map else None,
         "ciberrato": ciberrato_summary(competition),
     }
     if truth is not None:
         summary["shortest_return_cells"] = truth.shortest_return_length()
-        summary["map_errors"] = agent.map.errors_against(truth, session.source.truth_shift)
+        if with_map:
+            summary["map_errors"] = agent.map.errors_against(truth, session.source.truth_shift)
     return summary
+
+
+def summary_message(session: RunSession, summary: dict[str, Any]) -> SummaryMessage:
+    """The ``summary`` stream message of a run that ended: ``summary`` without the map.
+
+    The dashboard shows it at the end of the run and the recording keeps it, so
+    a recording says how its run went without being replayed; the route driven
+    (every cell entered, in order) is there for the map and for comparisons.
+    """
+    report = session.agent.map.report
+    arb = session.arbiter
+    message: SummaryMessage = {
+        "type": "summary",
+        "run_id": session.run_id,
+        "t": arb.t if arb is not None else 0.0,
+        "outcome": summary["outcome"],
+        "error": summary.get("error"),
+        "found_target": summary["found_target"],
+        "returned_home": summary["returned_home"],
+        "strategy": summary["strategy"],
+        "frame": summary["frame"],
+        "explore_cells": summary["explore_cells"],
+        "prove_cells": summary["prove_cells"],
+        "return_cells": summary["return_cells"],
+        "shortest_return_cells": summary.get("shortest_return_cells"),
+        "sim_time_s": summary["sim_time_s"],
+        "found_target_s": summary["found_target_s"],
+        "phase_times": summary["phase_times"],
+        "proof": summary["proof"],
+        "return_estimate_s": summary["return_estimate_s"],
+        "time_limit_s": summary["time_limit_s"],
+        "recoveries": summary["recoveries"],
+        "collisions": summary["collisions"],
+        "cycles": summary["cycles"],
+        "target": summary["target"],
+        "route": [list(report(c)) for c in session.agent.trail],
+        "return_path": summary["return_path"],
+        "source": summary["source"],
+        "ciberrato": summary["ciberrato"],
+    }
+    return message
+
+
+def publish_summary(session: RunSession, outcome: str, error: str | None = None) -> None:
+    """Publish how the run ended (the dashboard shows it; the recording keeps it)."""
+    summary = run_summary(session, outcome, with_map=False)
+    if error is not None:
+        summary["error"] = error
+    session.hub.publish(summary_message(session, summary))

@@ -205,6 +205,57 @@ class SkippedMessage(TypedDict):
     count: int
 
 
+class PhaseTimesJSON(TypedDict):
+    to_target_s: float | None
+    proving_s: float | None
+    return_s: float | None
+
+
+class CiberRatoSummaryJSON(TypedDict):
+    """What a scoring simulator said at the end (``runtime.summary.ciberrato_summary``)."""
+
+    score: float | None
+    collisions: int | None
+    arrival_time: int | None
+    returning_time: int | None
+    leds: LedsJSON
+    cycles: int | None  # cycles simulated when the run ended
+    sim_time: int | None  # cycles allowed
+
+
+class SummaryMessage(TypedDict):
+    """Controller, when a run ends (home, timeout, target not found, stopped, e-stop, error):
+    how good the run was, the figures ``pathfinder run --json`` prints, without the map."""
+
+    type: Literal["summary"]
+    run_id: int
+    t: float  # robot time when the run ended
+    outcome: str  # home | target_not_found | timeout | stopped | estopped | error
+    error: str | None  # why, for outcome error
+    found_target: bool
+    returned_home: bool
+    strategy: str
+    frame: str
+    explore_cells: int
+    prove_cells: int
+    return_cells: int
+    shortest_return_cells: int | None  # the true shortest way home (simulation only)
+    sim_time_s: float  # robot time from the first perception
+    found_target_s: float | None
+    phase_times: PhaseTimesJSON
+    proof: str | None
+    return_estimate_s: float | None
+    time_limit_s: float | None
+    recoveries: int
+    collisions: int
+    cycles: int
+    target: list[int] | None
+    route: list[list[int]]  # every cell entered, in order (the route driven)
+    return_path: list[list[int]]
+    source: dict[str, Any]
+    ciberrato: CiberRatoSummaryJSON | None
+
+
 class RecordingHeader(TypedDict, total=False):
     """The first record of a run file (the recorder adds the source and the truth)."""
 
@@ -225,6 +276,7 @@ MESSAGES: dict[str, type] = {
     "link": LinkMessage,
     "log": LogMessage,
     "skipped": SkippedMessage,
+    "summary": SummaryMessage,
     "recording": RecordingHeader,
 }
 """Message ``type`` → its declaration."""

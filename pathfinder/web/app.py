@@ -23,7 +23,7 @@ from pathfinder.connection import RobotConnectionError
 from pathfinder.recording.writer import Recorder
 from pathfinder.runtime.controller import Controller, IllegalTransition
 from pathfinder.telemetry.encoding import encode
-from pathfinder.web import routes_control, routes_runs, routes_sim
+from pathfinder.web import routes_control, routes_replay, routes_runs, routes_sim
 from pathfinder.web.auth import Policy, SecurityMiddleware
 from pathfinder.web.body_limit import BodyLimitMiddleware
 from pathfinder.web.context import WebContext
@@ -105,7 +105,8 @@ def create_app(
         # FastAPI's own handler echoes the input, and json.dumps refuses an echoed NaN.
         return StrictJSONResponse({"detail": validation_errors(exc.errors())}, 422)
 
-    for module in (routes_control, routes_sim, routes_runs):
+    app.state.replay = routes_replay.ReplayStore()  # recordings looked at: list facts, replay
+    for module in (routes_control, routes_sim, routes_runs, routes_replay):
         app.include_router(module.router)
 
     static = static_dir()

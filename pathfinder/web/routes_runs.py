@@ -16,6 +16,7 @@ from fastapi.responses import JSONResponse, Response
 from pathfinder.recording.reader import RecordingError, find_run, list_runs, recording_stem
 from pathfinder.web.context import WebContext, context
 from pathfinder.web.mcap_download import jsonl_response, mcap_response
+from pathfinder.web.routes_replay import Store, run_facts_for
 from pathfinder.web.schemas import Problem, RunView
 
 router = APIRouter(prefix="/api")
@@ -23,10 +24,14 @@ Ctx = Annotated[WebContext, Depends(context)]
 
 
 @router.get("/runs", response_model=list[RunView])
-async def get_runs(ctx: Ctx) -> list[dict[str, Any]]:
+async def get_runs(ctx: Ctx, store: Store) -> list[dict[str, Any]]:
     infos = await asyncio.to_thread(list_runs, ctx.runs_dir)
     active = ctx.recorder.active_id
-    return [{**info.to_json(), "active": info.id == active} for info in infos]
+    facts = await asyncio.to_thread(run_facts_for, store, [info.path for info in infos])
+    return [
+        {**info.to_json(), "active": info.id == active, **fact}
+        for info, fact in zip(infos, facts, strict=True)
+    ]
 
 
 @router.get(

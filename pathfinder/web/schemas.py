@@ -108,6 +108,19 @@ class RunView(_Response):
     modified_ns: int
     started_ns: int | None
     active: bool
+    maze: str | None = None
+    seed: int | None = None
+    noise: str | None = None
+    profile: str | None = Field(None, description="the robot profile (mr32, ciberrato, ...)")
+    source: str | None = Field(None, description="simulator, serial or CiberRato")
+    outcome: str | None = Field(None, description="home, timeout, target_not_found, stopped, ...")
+    robot_time_s: float | None = None
+    explore_cells: int | None = None
+    return_cells: int | None = None
+    shortest_return_cells: int | None = Field(None, description="true shortest (simulation)")
+    collisions: int | None = None
+    proof: str | None = None
+    phase_times: dict[str, float | None] | None = None
 
 
 class Problem(BaseModel):

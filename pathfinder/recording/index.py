@@ -1,0 +1,388 @@
+"""A recording, indexed by robot time: what the run looked like at any moment, fast.
+
+Replay (the dashboard's slider, ``GET /api/runs/{id}/state?t=``) asks for the
+state at an arbitrary robot time, over and over while a slider is dragged or
+played at ×50.  Reading the file from its start for every answer would take
+seconds on a 64 × 64 run, so the file is read once into per-stream lists
+sorted by robot time (a bisection finds the last message at or before ``t``)
+and the map — sent as deltas — is kept as *keyframes*: every
+``KEYFRAME_EVERY``-th map message is stored merged whole, so a seek merges at
+most that many deltas on top of one.
+
+The recording of the active run grows while it is replayed: ``refresh`` reads
+only what was appended (the gzip stream's decompressor is kept between reads),
+so following the live run costs what it appends, not the whole file again.
+
+Messages without a ``t`` (state, link, robot, the header) take the robot time
+of the message before them in the file: that is when they happened.
+"""
+
+from __future__ import annotations
+
+import bisect
+import contextlib
+import os
+import zlib
+from collections.abc import Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from pathfinder.recording.reader import (
+    MAX_LINE_BYTES,
+    Record,
+    RecordingError,
+    _parse,
+    open_recording,
+)
+from pathfinder.runtime.map_delta import merge_map
+
+KEYFRAME_EVERY = 32
+"""Map messages between two stored whole maps: a seek merges at most this many deltas."""
+TRAIL_POINTS = 4000
+"""Most pose-trail points a snapshot carries (longer trails are thinned evenly)."""
+LOG_LINES = 200
+"""Log lines up to the cursor a snapshot carries (the dashboard's log keeps 600)."""
+_CHUNK = 256 * 1024
+_GZIP_MAGIC = b"\x1f\x8b"
+
+
+class TailReader:
+    """The records of a file, read in steps: each ``read_new`` returns only what was appended.
+
+    A line not yet ended with a newline is held until it is (the writer may be
+    half-way through it); a damaged complete line is an error naming the line.
+    """
+
+    def __init__(self, path: Path, max_line_bytes: int = MAX_LINE_BYTES) -> None:
+        self.path = path
+        self.max_line_bytes = max_line_bytes
+        self.offset = 0  # bytes of the file consumed
+        self.lines = 0  # lines parsed (for error messages)
+        self._inflater: Any = None
+        self._compressed: bool | None = None
+        self._partial = bytearray()
+
+    def read_new(self) -> list[Record]:
+        out: list[Record] = []
+        with open_recording(self.path) as fh:
+            if self._compressed is None:
+                head = fh.read(len(_GZIP_MAGIC))
+                if len(head) < len(_GZIP_MAGIC):
+                    return out  # nothing (or too little) written yet
+                self._compressed = head == _GZIP_MAGIC
+                if self._compressed:
+                    self._inflater = zlib.decompressobj(zlib.MAX_WBITS | 16)
+            fh.seek(self.offset)
+            while data := fh.read(_CHUNK):
+                self.offset += len(data)
+                if self._compressed:
+                    if self._inflater.eof:
+                        break  # the trailer was written: anything after is not ours
+                    try:
+                        data = self._inflater.decompress(data)
+                    except zlib.error as exc:
+                        raise self._error(f"compressed data damaged ({exc})") from None
+                self._feed(data, out)
+        return out
+
+    def _feed(self, data: bytes, out: list[Record]) -> None:
+        partial = self._partial
+        start = 0
+        while (cut := data.find(b"\n", start)) >= 0:
+            partial += data[start:cut]
+            start = cut + 1
+            self.lines += 1
+            if partial.strip():
+                try:
+                    out.append(_parse(bytes(partial)))
+                except ValueError as exc:
+                    raise self._error(str(exc)) from None
+            partial.clear()
+        partial += data[start:]
+        if len(partial) > self.max_line_bytes:
+            raise self._error(f"longer than {self.max_line_bytes} bytes")
+
+    def _error(self, what: str) -> RecordingError:
+        return RecordingError(f"{self.path}, line {self.lines + 1}: {what}")
+
+
+def _t(msg: dict[str, Any]) -> float | None:
+    t = msg.get("t")
+    if isinstance(t, int | float) and not isinstance(t, bool) and t == t:
+        return float(t)
+    return None
+
+
+@dataclass
+class _Stream:
+    """One message type's messages in robot-time order, with their times for bisection."""
+
+    times: list[float] = field(default_factory=list)
+    messages: list[dict[str, Any]] = field(default_factory=list)
+
+    def add(self, t: float, msg: dict[str, Any]) -> None:
+        if self.times and t < self.times[-1]:
+            t = self.times[-1]  # never out of order (a real robot's clock may step back)
+        self.times.append(t)
+        self.messages.append(msg)
+
+    def upto(self, t: float) -> int:
+        """How many messages are at or before ``t``."""
+        return bisect.bisect_right(self.times, t)
+
+    def last(self, t: float) -> dict[str, Any] | None:
+        i = self.upto(t)
+        return self.messages[i - 1] if i else None
+
+    def window(self, t0: float, t1: float) -> list[dict[str, Any]]:
+        lo, hi = bisect.bisect_left(self.times, t0), bisect.bisect_right(self.times, t1)
+        return self.messages[lo:hi]
+
+
+class RunIndex:
+    """Everything a replay asks of one recording, answered by bisection and keyframes."""
+
+    def __init__(self, path: Path) -> None:
+        self.path = path
+        self.reader = TailReader(path)
+        self.header: dict[str, Any] | None = None
+        self.robot: dict[str, Any] | None = None
+        self.summary: dict[str, Any] | None = None
+        self.summary_t: float | None = None
+        self.t_first: float | None = None  # the first per-cycle message's robot time
+        self.t_last = 0.0
+        self.streams: dict[str, _Stream] = {
+            k: _Stream()
+            for k in ("arbiter", "sensors", "motors", "log", "state", "link", "competition")
+        }
+        self.maps = _Stream()
+        self._keyframes: list[dict[str, Any] | None] = []  # one per KEYFRAME_EVERY maps
+        self._merged: dict[str, Any] | None = None  # the map with every delta so far
+        self.decisions: list[float] = []  # robot times the decision changed
+        self._decision: tuple[Any, ...] | None = None
+        self.poses: list[tuple[float, float]] = []  # the arbiter's poses, as streams["arbiter"]
+        self.size = -1
+        self.mtime_ns = -1
+        self.refresh()
+
+    # -- reading ---------------------------------------------------------------
+
+    def refresh(self) -> bool:
+        """Read what was appended since the last call; False when the file has not changed."""
+        try:
+            info = os.stat(self.path)
+        except OSError as exc:
+            raise RecordingError(f"{self.path}: cannot read: {exc.strerror or exc}") from None
+        if (info.st_size, info.st_mtime_ns) == (self.size, self.mtime_ns):
+            return False
+        self.size, self.mtime_ns = info.st_size, info.st_mtime_ns
+        for record in self.reader.read_new():
+            self._add(record.msg)
+        return True
+
+    def _add(self, msg: dict[str, Any]) -> None:
+        kind = msg.get("type")
+        t = _t(msg)
+        if t is not None and kind in ("sensors", "arbiter", "motors") and self.t_first is None:
+            self.t_first = t
+        if t is None or t < self.t_last:
+            t = self.t_last  # no time of its own, or the mapper's 0.0 on a robot's boot clock
+        self.t_last = t
+        if kind == "recording":
+            self.header = msg
+        elif kind == "robot":
+            self.robot = msg
+        elif kind == "summary":
+            self.summary, self.summary_t = msg, t
+        elif kind == "map":
+            self._add_map(t, msg)
+        elif kind in self.streams:
+            self.streams[kind].add(t, msg)
+            if kind == "arbiter":
+                pose = msg.get("pose") or {}
+                self.poses.append((float(pose.get("x", 0.0)), float(pose.get("y", 0.0))))
+                key = (msg.get("phase"), msg.get("active"), msg.get("behaviour_state"))
+                if key != self._decision:
+                    self._decision = key
+                    self.decisions.append(self.streams["arbiter"].times[-1])
+
+    def _add_map(self, t: float, msg: dict[str, Any]) -> None:
+        merged = merge_map(self._merged, msg)
+        self._merged = merged
+        if len(self.maps.messages) % KEYFRAME_EVERY == 0:
+            self._keyframes.append(merged)
+        self.maps.add(t, msg)
+
+    # -- answers ---------------------------------------------------------------
+
+    @property
+    def span(self) -> tuple[float, float]:
+        """The robot times a slider covers: the first control cycle to the last message."""
+        start = self.t_first if self.t_first is not None else 0.0
+        return start, max(start, self.t_last)
+
+    def map_at(self, t: float) -> dict[str, Any] | None:
+        """The whole map message as it stood at ``t`` (None before the first, or after a gap)."""
+        n = self.maps.upto(t)
+        if n == 0:
+            return None
+        last = n - 1
+        k = last // KEYFRAME_EVERY
+        held = self._keyframes[k]
+        for i in range(k * KEYFRAME_EVERY + 1, last + 1):
+            held = merge_map(held, self.maps.messages[i])
+        if held is None:  # a delta lost in the file: the latest whole map before it
+            for i in range(last, -1, -1):
+                if self.maps.messages[i].get("full", True):
+                    return self.map_at(self.maps.times[i])
+        return held
+
+    def trail(self, t: float) -> list[list[float]]:
+        """The believed poses (x, y, metres) up to ``t``, thinned to ``TRAIL_POINTS``."""
+        n = self.streams["arbiter"].upto(t)
+        step = max(1, -(-n // TRAIL_POINTS))
+        points = [list(p) for p in self.poses[0:n:step]]
+        if n and (n - 1) % step:
+            points.append(list(self.poses[n - 1]))
+        return points
+
+    def logs(self, t: float, limit: int = LOG_LINES) -> list[dict[str, Any]]:
+        log = self.streams["log"]
+        n = log.upto(t)
+        return log.messages[max(0, n - limit) : n]
+
+    def step(self, t: float, direction: int) -> float:
+        """The robot time of the previous (−1) or next (+1) change of decision from ``t``."""
+        d = self.decisions
+        if direction > 0:
+            i = bisect.bisect_right(d, t + 1e-9)
+            return d[i] if i < len(d) else self.span[1]
+        i = bisect.bisect_left(d, t - 1e-9)
+        return d[i - 1] if i > 0 else self.span[0]
+
+    def snapshot(self, t: float) -> dict[str, Any]:
+        """The run at robot time ``t`` in ``GET /api/state``'s shape, plus what a replay draws."""
+        arbiter = self.streams["arbiter"].last(t)
+        state = self.streams["state"].last(t)
+        link = self.streams["link"].last(t)
+        competition = self.streams["competition"].last(t)
+        mapped = self.map_at(t)
+        header = self.header or {}
+        path = (mapped or {}).get("path") or []
+        targets = ((mapped or {}).get("map") or {}).get("targets") or []
+        summary = self.summary if self.summary_t is not None and t >= self.summary_t else None
+        a = arbiter or {}
+        return {
+            "state": state.get("state") if state else "running",
+            "run_id": header.get("run_id"),
+            "error": summary.get("error") if summary else None,
+            "source": header.get("source"),
+            "phase": a.get("phase", "idle"),
+            "t": t,
+            "pose": a.get("pose"),
+            "cell": a.get("cell"),
+            "active_behaviour": a.get("active"),
+            "behaviour_state": a.get("behaviour_state", ""),
+            "target": targets[0] if targets else None,
+            "path": {"purpose": None, "cells": path[1:]},
+            "counters": _counters(summary),
+            "link": link.get("status") if link else None,
+            "robot": self.robot,
+            "competition": (
+                {k: v for k, v in competition.items() if k != "type"} if competition else None
+            ),
+            "recording": header.get("recording_id") or _stem(self.path),
+            "replay": {
+                "span": list(self.span),
+                "cell_m": header.get("cell_m"),
+                "arbiter": arbiter,
+                "sensors": self.streams["sensors"].last(t),
+                "motors": self.streams["motors"].last(t),
+                "map": mapped,
+                "trail": self.trail(t),
+                "log": self.logs(t),
+                "summary": summary,
+            },
+        }
+
+    def traces(self, t0: float, t1: float) -> dict[str, list[dict[str, Any]]]:
+        """The sensors and motors messages between two robot times (the plots' window)."""
+        return {
+            "sensors": self.streams["sensors"].window(t0, t1),
+            "motors": self.streams["motors"].window(t0, t1),
+        }
+
+    def timeline(self) -> dict[str, Any]:
+        """What the slider needs once: the span, the decision times, the run's end."""
+        header = self.header or {}
+        return {
+            "recording": header.get("recording_id") or _stem(self.path),
+            "run_id": header.get("run_id"),
+            "span": list(self.span),
+            "decisions": self.decisions,
+            "robot": self.robot,
+            "summary": self.summary,
+            "source": header.get("source"),
+            "cell_m": header.get("cell_m"),
+            "truth": header.get("truth"),
+        }
+
+
+def _counters(summary: dict[str, Any] | None) -> dict[str, Any]:
+    if summary is None:
+        return {}
+    keys = ("explore_cells", "prove_cells", "return_cells", "collisions", "cycles")
+    return {k: summary.get(k) for k in keys}
+
+
+def _stem(path: Path) -> str:
+    from pathfinder.recording.reader import recording_stem
+
+    return recording_stem(path)
+
+
+class IndexCache:
+    """The few recordings being replayed, indexed once and refreshed as they grow."""
+
+    def __init__(self, size: int = 4) -> None:
+        self.size = size
+        self._indexes: dict[Path, RunIndex] = {}
+
+    def get(self, path: Path) -> RunIndex:
+        index = self._indexes.pop(path, None)
+        if index is None:
+            index = RunIndex(path)
+        else:
+            try:
+                index.refresh()
+            except RecordingError:
+                index = RunIndex(path)  # replaced by another file of the same name
+        self._indexes[path] = index  # most recently used last
+        while len(self._indexes) > self.size:
+            del self._indexes[next(iter(self._indexes))]
+        return index
+
+
+def iter_lines_matching(path: Path, needles: tuple[bytes, ...]) -> Iterator[tuple[bytes, bytes]]:
+    """``(needle, line)`` for every complete line holding one of ``needles``, unparsed."""
+    with contextlib.suppress(RecordingError), open_recording(path) as fh:
+        compressed = fh.read(len(_GZIP_MAGIC)) == _GZIP_MAGIC
+        fh.seek(0)
+        inflater = zlib.decompressobj(zlib.MAX_WBITS | 16) if compressed else None
+        partial = b""
+        while data := fh.read(_CHUNK):
+            if inflater is not None:
+                if inflater.eof:
+                    break
+                try:
+                    data = inflater.decompress(data)
+                except zlib.error:
+                    return
+            lines = (partial + data).split(b"\n")
+            partial = lines.pop()
+            for line in lines:
+                for needle in needles:
+                    if needle in line:
+                        yield needle, line
+                        break

@@ -1,0 +1,154 @@
+"""Looking back at runs over REST: the summary a run ends with, the run list, replay at t."""
+
+from __future__ import annotations
+
+import gzip
+import json
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import pytest
+from fastapi.testclient import TestClient
+
+from pathfinder.maze.files import load_builtin
+from pathfinder.runtime.controller import Controller
+from pathfinder.runtime.source import SimSource
+from pathfinder.web.app import create_app
+
+FAST = 50.0
+
+
+@pytest.fixture
+def client(tmp_path: Path) -> Iterator[TestClient]:
+    source = SimSource(load_builtin("tiny-3x2"), seed=3, mode="realtime", speed=FAST)
+    app = create_app(Controller(source), runs_dir=tmp_path / "runs", stamp="T0")
+    with TestClient(app) as c:
+        yield c
+
+
+def finish_run(client: TestClient) -> None:
+    controller = client.app.state.ctx.controller  # type: ignore[attr-defined]
+    client.post("/api/run/start")
+    client.portal.call(controller.wait_finished)  # type: ignore[union-attr]
+    client.portal.call(client.app.state.ctx.recorder.flushed)  # type: ignore[attr-defined]
+
+
+def recorded(client: TestClient, ident: str = "T0-run1") -> list[dict[str, Any]]:
+    lines = client.get(f"/api/runs/{ident}").text.splitlines()
+    return [json.loads(line)["msg"] for line in lines]
+
+
+def test_a_finished_run_ends_with_its_summary_recorded(client: TestClient) -> None:
+    finish_run(client)
+    messages = recorded(client)
+    [summary] = [m for m in messages if m["type"] == "summary"]
+    assert summary["outcome"] == "home" and summary["returned_home"] is True
+    assert summary["shortest_return_cells"] == load_builtin("tiny-3x2").shortest_return_length()
+    assert summary["return_cells"] >= summary["shortest_return_cells"]
+    assert summary["route"][0] == list(load_builtin("tiny-3x2").start)
+    assert summary["phase_times"]["return_s"] > 0 and summary["proof"] is not None
+    # it comes before the finished state, so a page that sees "finished" has it
+    kinds = [m["type"] for m in messages]
+    assert kinds.index("summary") < max(
+        i for i, m in enumerate(messages) if m.get("state") == "finished"
+    )
+
+
+def test_a_stopped_run_is_summarised_as_stopped(tmp_path: Path) -> None:
+    source = SimSource(load_builtin("8x8-loops-a"), seed=3, mode="realtime", speed=2.0)
+    controller = Controller(source)
+    app = create_app(controller, runs_dir=tmp_path / "runs", stamp="T0")
+    with TestClient(app) as c:
+        c.post("/api/run/start")
+        sub = controller.hub.subscribe(1000, types={"summary"})
+        c.post("/api/run/stop")
+        message = sub.get_nowait()
+        assert message is not None and message["outcome"] == "stopped"
+        assert message["returned_home"] is False
+
+
+def test_the_run_list_reads_its_facts_from_the_recording(client: TestClient) -> None:
+    finish_run(client)
+    [run] = client.get("/api/runs").json()
+    assert run["maze"] == "tiny-3x2" and run["seed"] == 3 and run["noise"] == "default"
+    assert run["source"] == "simulator" and run["profile"] == "mr32"
+    assert run["outcome"] == "home" and run["robot_time_s"] > 1
+    assert run["shortest_return_cells"] == load_builtin("tiny-3x2").shortest_return_length()
+    assert run["return_cells"] >= run["shortest_return_cells"]
+    assert run["collisions"] == 0 and isinstance(run["started_ns"], int)
+
+
+def test_an_old_recording_lists_with_unknowns_null(client: TestClient, tmp_path: Path) -> None:
+    runs = tmp_path / "runs"
+    runs.mkdir(exist_ok=True)
+    old = [
+        {"wall_ns": 5, "msg": {"type": "recording", "format": 1, "run_id": 1}},
+        {"wall_ns": 6, "msg": {"type": "state", "state": "running", "run_id": 1, "reason": ""}},
+        {
+            "wall_ns": 7,
+            "msg": {"type": "state", "state": "finished", "run_id": 1, "reason": "home"},
+        },
+    ]
+    (runs / "OLD-run1.jsonl").write_text("".join(json.dumps(r) + "\n" for r in old))
+    [run] = client.get("/api/runs").json()
+    assert run["id"] == "OLD-run1" and run["outcome"] == "home"
+    assert run["maze"] is None and run["robot_time_s"] is None and run["profile"] is None
+
+
+def test_state_at_a_robot_time_is_the_run_as_it_was(client: TestClient) -> None:
+    finish_run(client)
+    timeline = client.get("/api/runs/T0-run1/timeline").json()
+    start, end = timeline["span"]
+    assert end > start + 1 and len(timeline["decisions"]) > 2
+    assert timeline["summary"]["outcome"] == "home"
+    early = client.get("/api/runs/T0-run1/state", params={"t": start + 0.5}).json()
+    late = client.get("/api/runs/T0-run1/state", params={"t": end}).json()
+    live = client.get("/api/state").json()
+    assert set(live) - {"recording", "recording_error", "stream_clients"} <= set(early)
+    assert early["t"] == pytest.approx(start + 0.5)
+    assert early["phase"] == "searching" and late["replay"]["summary"]["outcome"] == "home"
+    visited_early = len(early["replay"]["map"]["visited"])
+    visited_late = len(late["replay"]["map"]["visited"])
+    assert visited_early < visited_late  # the map as known then, not as known at the end
+    assert len(early["replay"]["trail"]) < len(late["replay"]["trail"])
+    assert early["replay"]["sensors"]["t"] <= start + 0.5
+    traces = client.get("/api/runs/T0-run1/traces", params={"t0": start, "t1": start + 2}).json()
+    assert traces["sensors"] and all(start <= m["t"] <= start + 2 for m in traces["sensors"])
+    assert client.get("/api/runs/T0-run1/state", params={"t": "nan"}).status_code == 422
+    assert client.get("/api/runs/nope/state").status_code == 404
+    bad = client.get("/api/runs/T0-run1/traces", params={"t0": 5, "t1": 1})
+    assert bad.status_code == 422 and bad.json()["detail"][0]["loc"] == ["query", "t1"]
+
+
+def test_a_growing_recording_is_read_as_it_grows(tmp_path: Path) -> None:
+    from pathfinder.recording.index import RunIndex
+
+    path = tmp_path / "G-run1.jsonl.gz"
+    lines = [
+        {"wall_ns": 1, "msg": {"type": "recording", "format": 2, "run_id": 1}},
+        *(
+            {
+                "wall_ns": 2 + i,
+                "msg": {
+                    "type": "arbiter",
+                    "run_id": 1,
+                    "t": i * 0.1,
+                    "phase": "s",
+                    "active": "a" if i < 5 else "b",
+                    "pose": {"x": i, "y": 0},
+                },
+            }
+            for i in range(10)
+        ),
+    ]
+    data = "".join(json.dumps(r) + "\n" for r in lines).encode()
+    blob = gzip.compress(data)
+    path.write_bytes(blob[: len(blob) // 2])  # written half-way
+    index = RunIndex(path)
+    seen = len(index.streams["arbiter"].times)
+    path.write_bytes(blob)
+    index.refresh()
+    assert len(index.streams["arbiter"].times) == 10 > seen
+    assert index.decisions == [0.0, 0.5]
+    assert index.step(0.2, +1) == 0.5 and index.step(0.5, -1) == 0.0
