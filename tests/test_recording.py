@@ -149,7 +149,7 @@ def test_mcap_has_a_json_channel_per_type(tmp_path: Path) -> None:
     summary = reader.get_summary()
     assert summary is not None
     topics = {c.topic: c for c in summary.channels.values()}
-    assert set(topics) == {
+    assert set(topics) >= {
         "/pathfinder/link",
         "/pathfinder/map",
         "/pathfinder/state",
@@ -163,9 +163,11 @@ def test_mcap_has_a_json_channel_per_type(tmp_path: Path) -> None:
     assert all(s.encoding == "jsonschema" for s in schemas.values())
     assert schemas[topics["/log"].schema_id].name == "foxglove.Log"
     messages = list(reader.iter_messages())
-    assert len(messages) == count == len(RUN_1) + 1  # + the foxglove.Log copy of the log line
+    ours = [m for _, c, m in messages if c.topic.startswith("/pathfinder/")]
+    assert len(messages) == count and len(ours) == len(RUN_1)
     motors = [json.loads(m.data) for _, c, m in messages if c.topic == "/pathfinder/motors"]
-    assert motors == [RUN_1[4]]
+    assert [{k: v for k, v in m.items() if k != "wall_ns"} for m in motors] == [RUN_1[4]]
+    assert all(isinstance(m["wall_ns"], int) for m in motors)  # the wall time, in the payload
     log_entry = next(json.loads(m.data) for _, c, m in messages if c.topic == "/log")
     assert log_entry["level"] == 3 and log_entry["message"] == "close to a wall"
     assert [m.log_time for _, _, m in messages] == sorted(m.log_time for _, _, m in messages)

@@ -35,7 +35,7 @@ from pathfinder.recording.reader import (
     _parse,
     open_recording,
 )
-from pathfinder.runtime.map_delta import merge_map
+from pathfinder.runtime.map_delta import merge_map as _merge_map
 
 KEYFRAME_EVERY = 32
 """Map messages between two stored whole maps: a seek merges at most this many deltas."""
@@ -105,6 +105,18 @@ class TailReader:
 
     def _error(self, what: str) -> RecordingError:
         return RecordingError(f"{self.path}, line {self.lines + 1}: {what}")
+
+
+def merge_map(held: dict[str, Any] | None, message: dict[str, Any]) -> dict[str, Any] | None:
+    """``runtime.map_delta.merge_map`` for messages read from a file: a map message that is
+    not one (no cell list, a cell without coordinates) gives None, as a lost delta does."""
+    try:
+        merged = _merge_map(held, message)
+    except (KeyError, TypeError, ValueError):
+        return None
+    if merged is None or not isinstance((merged.get("map") or {}).get("cells"), list):
+        return None
+    return merged
 
 
 def _t(msg: dict[str, Any]) -> float | None:
