@@ -35,7 +35,7 @@ from pathfinder.recording.reader import (
     _parse,
     open_recording,
 )
-from pathfinder.runtime.map_delta import merge_map as _merge_map
+from pathfinder.telemetry.map_merge import merge_map as _merge_map
 
 KEYFRAME_EVERY = 32
 """Map messages between two stored whole maps: a seek merges at most this many deltas."""
@@ -260,9 +260,21 @@ class RunIndex:
         return points
 
     def logs(self, t: float, limit: int = LOG_LINES) -> list[dict[str, Any]]:
-        log = self.streams["log"]
-        n = log.upto(t)
-        return log.messages[max(0, n - limit) : n]
+        """The last ``limit`` log lines up to ``t``, the state changes among them as lines
+        of level ``state`` (as the dashboard's log shows them live)."""
+        lines: list[tuple[float, int, dict[str, Any]]] = []
+        for order, kind in enumerate(("state", "log")):
+            stream = self.streams[kind]
+            n = stream.upto(t)
+            for i in range(max(0, n - limit), n):
+                msg = stream.messages[i]
+                if kind == "state":
+                    reason = msg.get("reason")
+                    text = f"{msg.get('state')}{f' — {reason}' if reason else ''}"
+                    msg = {"type": "log", "level": "state", "message": text}
+                lines.append((stream.times[i], order, {**msg, "t": stream.times[i]}))
+        lines.sort(key=lambda line: (line[0], line[1]))
+        return [line[2] for line in lines[-limit:]]
 
     def step(self, t: float, direction: int) -> float:
         """The robot time of the previous (−1) or next (+1) change of decision from ``t``."""

@@ -24,11 +24,12 @@ known extent grows, and a delta's cells always have a place in it.
 
 from __future__ import annotations
 
-from typing import Any
-
 from pathfinder.agent.step import Agent
+from pathfinder.telemetry.map_merge import merge_map  # the readers' half, beside the messages
 from pathfinder.telemetry.messages import MapMessage
 from pathfinder.types import Cell
+
+__all__ = ["MapDeltas", "merge_map"]
 
 
 def _path(agent: Agent) -> list[list[int]]:
@@ -97,48 +98,3 @@ class MapDeltas:
             message["base"] = self._version
         self._version = gmap.version
         return message
-
-
-def merge_map(held: dict[str, Any] | None, message: dict[str, Any]) -> dict[str, Any] | None:
-    """``held`` (a full map message) updated by ``message``; None when it cannot be.
-
-    A full message replaces what is held; a delta applies only on top of its
-    ``base`` version of the same run, else the result is None (wait for a full).
-    """
-    if message.get("full", True):
-        return message
-    if (
-        held is None
-        or held.get("run_id") != message.get("run_id")
-        or held.get("version") != message.get("base")
-    ):
-        return None
-    merged = dict(held)
-    merged_map = dict(held["map"])
-    width, height = merged_map["width"], merged_map["height"]
-    ox, oy = merged_map.get("origin", (0, 0))
-    cells = list(merged_map["cells"])  # a full map lists cells row by row, south to north
-    if len(cells) != width * height:
-        return None
-    for cell in message["map"]["cells"]:
-        x, y = cell["x"] - ox, cell["y"] - oy
-        if not (0 <= x < width and 0 <= y < height):
-            return None
-        cells[y * width + x] = cell
-    merged_map["cells"] = cells
-    merged_map["targets"] = message["map"]["targets"]
-    visited = list(held.get("visited", []))
-    visited.extend(message.get("visited", []))
-    merged.update(
-        {
-            "t": message["t"],
-            "version": message["version"],
-            "map": merged_map,
-            "path": message["path"],
-            "visited": visited,
-            "phase": message["phase"],
-            "full": True,
-        }
-    )
-    merged.pop("base", None)
-    return merged

@@ -4,8 +4,12 @@ import { download, request, takeTokenFromHash, token } from "./api.js";
 import { showClock } from "./clock.js";
 import { MapView } from "./mapview.js";
 import { fromRest, mergeMap } from "./mapdelta.js";
-import { Behaviours, Log, SensorTable, clearSummary, fmt, showCompetition, showMotors, showSummary } from "./panels.js";
+import { closeCompare, compareRuns } from "./compare.js";
+import { Behaviours, Log, SensorTable, clearSummary, fmt, showCompetition, showMotors } from "./panels.js";
 import { MR32, Plots, rawValue } from "./plots.js";
+import { Replay } from "./replay.js";
+import { RunsPanel } from "./runs.js";
+import { outcomeText, showResult } from "./summary.js";
 import { SimForm } from "./simform.js";
 import { Stream } from "./stream.js";
 
@@ -27,6 +31,19 @@ const sensorTable = new SensorTable();
 sensorTable.setSensors(MR32.sensors, false); // until the server says which robot it drives
 const log = new Log();
 const simForm = new SimForm(() => { refreshState(); loadTruth(true); });
+// Messages that draw the run: while a recording is replayed the live ones are not drawn.
+const DRAWN = new Set(["robot", "competition", "sensors", "motors", "arbiter", "map", "log", "summary"]);
+const BACKFILL_S = 120; // robot seconds of traces a reloaded page fetches from the recording
+const replay = new Replay({
+  onOpen: openReplay, onClose: closeReplay, onFrame: drawReplay,
+  onTraces: loadTraces, onWindow: (t0, t1) => plots.showRange(t0, t1),
+  onError: (text) => log.add("error", text), windowS: () => plots.windowS,
+});
+const runs = new RunsPanel({
+  onOpen: (id) => { runs.setOpen(id); replay.open(id); },
+  onCompare: (a, b) => compareRuns(a, b).catch((err) => log.add("error", `compare: ${err.message}`)),
+  onError: (text) => log.add("error", text),
+});
 
 function setState(state, runId, reason) {
   if (runId !== undefined && runId !== ui.runId) newRun(runId);
@@ -36,7 +53,7 @@ function setState(state, runId, reason) {
   badge.dataset.state = state;
   for (const [action, states] of Object.entries(ALLOWED)) $(`btn-${action}`).disabled = !states.includes(state);
   simForm.setEditable(state === "idle");
-  if (state !== "running") { // halted: the robot was sent zero, whatever the last trace says
+  if (state !== "running" && !replay.active) { // halted: the robot was sent zero, whatever the last trace says
     ui.drawnMotors = ui.latest.motors;
     showMotors({ command: [0, 0] });
   }
@@ -51,9 +68,13 @@ function setState(state, runId, reason) {
 function newRun(runId) {
   ui.runId = runId;
   $("run-id").textContent = runId;
+  if (replay.active) return; // the replayed run stays drawn; closing the replay redraws live
   plots.clear();
   behaviours.clear();
   clearSummary();
+  showResult(null);
+  mapView.setRoutes([]);
+  mapView.setTrail([]);
   showCompetition(null);
   ui.latest = { arbiter: null, sensors: null, motors: null, map: null };
   if (ui.arena) { mapView.setArena(ui.arena); showFrame(); }
@@ -107,8 +128,10 @@ async function refreshState() {
 }
 
 function onMessage(msg) {
+  if (replay.active && DRAWN.has(msg.type)) return;
   switch (msg.type) {
     case "hello": {
+      if (replay.active) { setState(msg.snapshot.state, msg.snapshot.run_id, msg.snapshot.error); break; }
       ui.cellM = msg.cell_m || ui.cellM;
       ui.truthAvailable = Boolean(msg.truth_available);
       const snap = msg.snapshot || {};
@@ -119,12 +142,14 @@ function onMessage(msg) {
       applySnapshot(snap);
       showRecording(msg.recording, msg.recording_error);
       loadTruth();
+      if (msg.recording && snap.state && snap.state !== "idle" && !replay.active) backfill(msg.recording, snap.run_id);
       break;
     }
     case "state":
       setState(msg.state, msg.run_id, msg.reason);
       log.add("state", `${msg.state}${msg.reason ? ` — ${msg.reason}` : ""}`);
       if (msg.state === "running") setTimeout(refreshState, 300);
+      if (msg.state !== "paused") setTimeout(() => runs.refresh(), 500); // a run began or ended
       break;
     case "robot":
       if (msg.run_id !== ui.runId) newRun(msg.run_id);
@@ -133,16 +158,23 @@ function onMessage(msg) {
     case "competition":
       if (msg.run_id === ui.runId) showCompetition(msg);
       break;
-    case "sensors": ui.latest.sensors = msg; plots.sensors(msg); break;
-    case "motors": ui.latest.motors = msg; plots.motors(msg); break;
+    case "sensors": ui.latest.sensors = msg; if (ui.backfill) ui.backfill.sensors.push(msg); else plots.sensors(msg); break;
+    case "motors": ui.latest.motors = msg; if (ui.backfill) ui.backfill.motors.push(msg); else plots.motors(msg); break;
     case "arbiter": ui.latest.arbiter = msg; break;
     case "map": applyMap(msg); break;
     case "log":
-      log.add(msg.level, msg.message, msg.t);
+      if (ui.backfill) ui.backfill.log.push(msg);
+      else log.add(msg.level, msg.message, msg.t);
       if (msg.logger === "recorder") showRecording(null, msg.message);
       break;
     case "link": showLink(msg.status || {}); break;
-    case "summary": showSummary(msg); log.add("info", `summary: ${JSON.stringify(msg)}`); break;
+    case "summary":
+      if (msg.run_id !== ui.runId) break;
+      showResult(msg);
+      mapView.setRoutes([{ name: "driven", cells: msg.route }]);
+      log.add("info", `run ended: ${outcomeText(msg.outcome)} after ${fmt(msg.sim_time_s, 1)} s of robot time`, msg.t);
+      setTimeout(() => runs.refresh(), 300);
+      break;
     case "skipped":
       ui.skipped += msg.count;
       $("skipped").textContent = ui.skipped;
@@ -197,6 +229,7 @@ function showLink(status) {
 }
 
 function render() {
+  if (replay.active) { requestAnimationFrame(render); return; }
   const { arbiter, sensors, motors, map } = ui.latest;
   if (map && ui.mapDirty) {
     ui.mapDirty = false;
@@ -218,6 +251,102 @@ function render() {
   if (sensors && sensors !== ui.drawnSensors) { ui.drawnSensors = sensors; sensorTable.show(sensors, rawValue); }
   if (motors && motors !== ui.drawnMotors) { ui.drawnMotors = motors; showMotors(motors); }
   requestAnimationFrame(render);
+}
+
+// A page (re)loaded mid-run: the run's traces and log so far come from its recording; live
+// messages arriving meanwhile are held and drawn after them.
+async function backfill(recording, runId) {
+  ui.backfill = { sensors: [], motors: [], log: [] };
+  const ref = encodeURIComponent(recording);
+  try {
+    const state = await request("GET", `/api/runs/${ref}/state`);
+    if (state.run_id !== runId || ui.runId !== runId) return;
+    const end = state.replay.span[1];
+    const traces = await request("GET", `/api/runs/${ref}/traces?t0=${end - BACKFILL_S}&t1=${end}`);
+    if (ui.runId !== runId || replay.active) return;
+    const held = ui.backfill;
+    const firstLive = (list) => (list.length ? list[0].t : Infinity);
+    plots.clear();
+    for (const m of traces.sensors) if (m.t < firstLive(held.sensors)) plots.sensors(m);
+    for (const m of traces.motors) if (m.t < firstLive(held.motors)) plots.motors(m);
+    const shown = new Set();
+    const lines = [...log.el.children];
+    log.el.replaceChildren();
+    for (const m of [...state.replay.log, ...held.log]) {
+      const key = `${m.t}|${m.message}`;
+      if (shown.has(key)) continue;
+      shown.add(key);
+      log.add(m.level, m.message, m.t);
+    }
+    for (const line of lines) log.el.appendChild(line);
+  } catch (err) {
+    log.add("warning", `the run's history could not be loaded: ${err.message}`);
+  } finally {
+    const held = ui.backfill;
+    ui.backfill = null;
+    if (held) { held.sensors.forEach((m) => plots.sensors(m)); held.motors.forEach((m) => plots.motors(m)); }
+  }
+}
+
+// -- replay of a recording ------------------------------------------------------------
+
+function openReplay(id, timeline) {
+  ui.liveTruth = ui.truth;
+  log.el.replaceChildren();
+  plots.clear();
+  if (timeline.robot) showRobot(timeline.robot);
+  setArena(timeline.source);
+  if (ui.arena) { mapView.setArena(ui.arena); showFrame(); }
+  mapView.setTruth(timeline.truth || null);
+  $("truth-toggle-label").hidden = !timeline.truth;
+  ui.cellM = timeline.cell_m || ui.cellM;
+}
+
+function closeReplay() {
+  runs.setOpen(null);
+  plots.live();
+  mapView.setTrail([]);
+  mapView.setRoutes([]);
+  mapView.setTruth(ui.liveTruth || null);
+  showResult(null);
+  log.el.replaceChildren();
+  ui.runId = null; // the hello of the new connection redraws the live run from scratch
+  ui.latest = { arbiter: null, sensors: null, motors: null, map: null };
+  ui.drawnArbiter = ui.drawnSensors = ui.drawnMotors = null;
+  stream.reconnectNow();
+}
+
+function drawReplay(snap) {
+  const r = snap.replay || {};
+  ui.cellM = r.cell_m || ui.cellM;
+  if (r.map) { mapView.setMap(r.map); showFrame(); } else if (ui.arena) mapView.setArena(ui.arena);
+  mapView.setTrail(r.trail, ui.cellM);
+  mapView.setRoutes(r.summary ? [{ name: "driven", cells: r.summary.route }] : []);
+  const a = r.arbiter;
+  if (a) {
+    behaviours.update(a);
+    showClock(a.budget);
+    mapView.setPose(a.pose, ui.cellM, a.true_pose);
+    $("phase").textContent = a.phase || "—";
+    $("cell").textContent = a.cell ? `(${a.cell[0]}, ${a.cell[1]})` : "—";
+    const p = a.pose || {};
+    $("pose").textContent = `${fmt(p.x)} ${fmt(p.y)} ${fmt(p.theta)}`;
+  } else {
+    behaviours.clear();
+  }
+  $("robot-time").textContent = fmt(snap.t, 1);
+  if (r.sensors) sensorTable.show(r.sensors, rawValue);
+  if (r.motors) showMotors(r.motors);
+  showCompetition(snap.competition);
+  showResult(r.summary);
+  log.el.replaceChildren();
+  for (const m of r.log || []) log.add(m.level, m.message, m.t);
+}
+
+function loadTraces(data) {
+  plots.clear();
+  for (const m of data.sensors) plots.sensors(m);
+  for (const m of data.motors) plots.motors(m);
 }
 
 async function refreshAscii() {
@@ -267,6 +396,7 @@ function wire() {
   $("plot-window").onchange = (ev) => { plots.windowS = Number(ev.target.value); plots.follow(); };
   $("btn-download-jsonl").onclick = () => saveRecording("jsonl");
   $("btn-download-mcap").onclick = () => saveRecording("mcap");
+  $("compare-close").onclick = closeCompare;
   document.addEventListener("pf-auth-needed", askToken);
   $("token-form").addEventListener("submit", () => {
     token.set($("token-input").value.trim());
@@ -292,6 +422,7 @@ async function boot() {
   }
   await refreshState();
   await simForm.load();
+  await runs.refresh();
 }
 
 takeTokenFromHash();

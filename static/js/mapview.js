@@ -38,21 +38,23 @@ function edgeLines(top, x0, y0, cells, wanted) {
 }
 
 export class MapView {
-  constructor(svg) {
+  // idPrefix keeps a second map's element ids apart from the live map's (the comparison).
+  constructor(svg, idPrefix = "") {
     this.svg = svg;
     // What is drawn: the frame, the cells shown (x0, y0)…(x1, y1) and the SVG's top row.
     this.view = null;
     this.layers = {};
-    for (const name of ["cells", "truth", "grid", "unknown", "walls", "labels", "known", "path", "ghost", "robot"]) {
-      this.layers[name] = el("g", { class: `m-${name}`, id: `map-${name}`, "data-testid": `map-${name}` }, svg);
+    for (const name of ["cells", "truth", "grid", "unknown", "walls", "labels", "known", "routes", "trail", "path", "ghost", "robot"]) {
+      this.layers[name] = el("g", { class: `m-${name}`, id: `${idPrefix}map-${name}`, "data-testid": `${idPrefix}map-${name}` }, svg);
     }
-    this.robot = el("g", { id: "robot", class: "m-robot", "data-testid": "robot", visibility: "hidden" }, this.layers.robot);
+    this.robot = el("g", { id: `${idPrefix}robot`, class: "m-robot", "data-testid": `${idPrefix}robot`, visibility: "hidden" }, this.layers.robot);
     el("circle", { r: 0.22 }, this.robot);
     el("path", { d: "M 0.2 0 L -0.06 0.1 L -0.06 -0.1 Z" }, this.robot);
-    this.ghost = el("g", { id: "robot-truth", class: "m-ghost", visibility: "hidden" }, this.layers.ghost);
+    this.ghost = el("g", { id: `${idPrefix}robot-truth`, class: "m-ghost", visibility: "hidden" }, this.layers.ghost);
     el("circle", { r: 0.22 }, this.ghost);
     this.truth = null;
     this.showTruth = false;
+    this.idPrefix = idPrefix;
   }
 
   get frame() { return this.view ? this.view.frame : null; }
@@ -123,7 +125,7 @@ export class MapView {
     const path = message.path || [];
     if (path.length > 1) {
       const pts = path.map(([x, y]) => `${x + 0.5},${top - y - 0.5}`).join(" ");
-      el("polyline", { id: "map-path-line", class: "m-path", points: pts, "data-testid": "map-path-line" }, this.layers.path);
+      el("polyline", { id: `${this.idPrefix}map-path-line`, class: "m-path", points: pts, "data-testid": `${this.idPrefix}map-path-line` }, this.layers.path);
     }
   }
 
@@ -132,7 +134,7 @@ export class MapView {
     this.clearLayer("known");
     if (frame !== "start") return;
     const [[x0, y0], [x1, y1]] = knownOf(visited);
-    el("rect", { id: "map-known-extent", x: x0, y: top - y1 - 1, width: x1 - x0 + 1, height: y1 - y0 + 1, "data-cells": `${x0},${y0},${x1},${y1}` }, this.layers.known);
+    el("rect", { id: `${this.idPrefix}map-known-extent`, x: x0, y: top - y1 - 1, width: x1 - x0 + 1, height: y1 - y0 + 1, "data-cells": `${x0},${y0},${x1},${y1}` }, this.layers.known);
   }
 
   drawLines(layer, lines) {
@@ -162,6 +164,29 @@ export class MapView {
     const [sx, sy] = maze.start;
     const cells = maze.cells.map((c) => ({ ...c, x: c.x - sx, y: c.y - sy }));
     this.drawLines("truth", edgeLines(view.top, -sx, -sy, cells, (s) => s === "occupied"));
+  }
+
+  // The route driven: the pose trail (metres, in the map's frame) as one line.
+  setTrail(points, cellM) {
+    this.clearLayer("trail");
+    this.layers.trail.dataset.points = String((points || []).length);
+    if (!this.view || !points || points.length < 2) return;
+    const top = this.view.top;
+    const pts = points.map(([x, y]) => `${(x / cellM).toFixed(3)},${(top - y / cellM).toFixed(3)}`).join(" ");
+    el("polyline", { class: "m-trail", points: pts, "data-testid": `${this.idPrefix}map-trail-line` }, this.layers.trail);
+  }
+
+  // Routes as cells in order (a summary's route), each a polyline through the cell centres:
+  // routes [{name, cells}] (name "driven", or "a" / "b" when two runs are compared).
+  setRoutes(routes) {
+    this.clearLayer("routes");
+    if (!this.view) return;
+    const top = this.view.top;
+    for (const { name, cells } of routes || []) {
+      if (!cells || cells.length < 2) continue;
+      const pts = cells.map(([x, y]) => `${x + 0.5},${top - y - 0.5}`).join(" ");
+      el("polyline", { points: pts, "data-route": name, "data-cells": String(cells.length), "data-testid": `${this.idPrefix}map-route-${name}` }, this.layers.routes);
+    }
   }
 
   place(node, pose, cellM) {

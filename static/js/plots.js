@@ -86,12 +86,22 @@ class Trace {
   draw(windowS, follow) {
     const t = this.data[0];
     this.el.dataset.points = t.length;
+    this.el.dataset.first = t.length ? t[0].toFixed(2) : "";
     if (!t.length) { this.plot.setData(this.data); return; }
     this.plot.setData(this.data, !follow);
     if (follow) {
       const max = t[t.length - 1];
       this.plot.setScale("x", { min: Math.max(t[0], max - windowS), max: Math.max(max, t[0] + 0.001) });
     }
+  }
+
+  // Replay: the window [min, max] of robot time, whatever the data's own ends.
+  drawRange(min, max) {
+    this.el.dataset.points = this.data[0].length;
+    this.el.dataset.first = this.data[0].length ? this.data[0][0].toFixed(2) : "";
+    this.el.dataset.range = `${min.toFixed(2)},${max.toFixed(2)}`;
+    this.plot.setData(this.data, false);
+    this.plot.setScale("x", { min, max: Math.max(max, min + 0.001) });
   }
 
   resize() { this.plot.setSize({ width: Math.max(300, this.el.clientWidth), height: 180 }); }
@@ -168,9 +178,18 @@ export class Plots {
 
   follow() { this.zoomed = false; this.dirty = true; }
 
+  // Replay: draw the window [min, max] around the cursor; live() goes back to following.
+  showRange(min, max) { this.range = [min, max]; this.dirty = true; }
+
+  live() { this.range = null; this.dirty = true; }
+
   frame() {
     if (!this.dirty || this.paused) return;
     this.dirty = false;
+    if (this.range) {
+      for (const tr of Object.values(this.traces)) tr.drawRange(this.range[0], this.range[1]);
+      return;
+    }
     for (const tr of Object.values(this.traces)) tr.draw(this.windowS, !this.zoomed);
   }
 }

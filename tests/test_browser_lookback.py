@@ -1,0 +1,214 @@
+"""Looking back at runs in real headless Chromium: the result, the Runs panel, replay,
+comparing two runs, and a reload mid-run (against a real server and simulator)."""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from typing import Any
+
+import httpx
+import pytest
+from test_browser_dashboard import ARGS, CHROMIUM, TIMEOUT_MS, settle, shot, uvicorn_thread
+
+from pathfinder.maze.files import load_builtin
+from pathfinder.runtime.controller import Controller
+from pathfinder.runtime.source import SimSource
+from pathfinder.web.app import create_app
+
+SPEED = 10.0  # tiny-3x2 takes 16 robot seconds: under two wall seconds
+LONG_SPEED = 3.0  # 8x8-loops-a takes over 120 robot seconds: 40 s, far past a reload
+
+pytestmark = [
+    pytest.mark.browser,
+    pytest.mark.skipif(
+        not CHROMIUM.exists(), reason="needs /usr/bin/chromium (apt-get install chromium)"
+    ),
+]
+
+
+class Server:
+    def __init__(self, controller: Controller, base: str) -> None:
+        self.controller = controller
+        self.base = base
+
+    def get(self, path: str, **params: Any) -> Any:
+        response = httpx.get(self.base + path, params=params, timeout=30)
+        response.raise_for_status()
+        return response.json()
+
+    def setup(self, maze: str, seed: int, speed: float = SPEED) -> None:
+        httpx.post(f"{self.base}/api/estop")
+        assert httpx.post(f"{self.base}/api/run/reset").json()["state"] == "idle"
+        body = {"maze": maze, "seed": seed, "noise": "default", "speed": speed}
+        assert httpx.put(f"{self.base}/api/sim", json=body).status_code == 200
+
+
+@pytest.fixture(scope="module")
+def server(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Server]:
+    source = SimSource(load_builtin("tiny-3x2"), seed=4, mode="realtime", speed=SPEED)
+    controller = Controller(source)
+    app = create_app(controller, runs_dir=tmp_path_factory.mktemp("runs"))
+    with uvicorn_thread(app) as base:
+        yield Server(controller, base)
+
+
+@pytest.fixture(scope="module")
+def browser() -> Iterator[object]:
+    from playwright.sync_api import sync_playwright
+
+    with sync_playwright() as p:
+        b = p.chromium.launch(executable_path=str(CHROMIUM), args=ARGS)
+        yield b
+        b.close()
+
+
+@pytest.fixture
+def page(browser, server: Server):  # type: ignore[no-untyped-def]
+    server.setup("tiny-3x2", 4)
+    context = browser.new_context(viewport={"width": 1480, "height": 1100})
+    pg = context.new_page()
+    pg.set_default_timeout(TIMEOUT_MS)
+    errors: list[str] = []
+    pg.on("pageerror", lambda exc: errors.append(str(exc)))
+    pg.goto(server.base + "/")
+    pg.wait_for_selector("#conn-pill[data-state=live]")
+    pg.wait_for_selector("#run-state[data-state=idle]")
+    yield pg
+    context.close()
+    assert errors == [], f"JavaScript errors on the page: {errors}"
+
+
+def finish_a_run(pg, server: Server) -> str:  # type: ignore[no-untyped-def]
+    """Start, wait for the end; the recording's id."""
+    pg.click("#btn-start")
+    pg.wait_for_selector("#run-state[data-state=finished]", timeout=60_000)
+    return str(server.get("/api/state")["recording"])
+
+
+def test_the_result_shows_at_the_end_and_the_run_is_listed(page, server: Server) -> None:  # type: ignore[no-untyped-def]
+    recording = finish_a_run(page, server)
+    page.wait_for_selector("#result:not([hidden])")
+    summary = server.get(f"/api/runs/{recording}/timeline")["summary"]
+    shortest = load_builtin("tiny-3x2").shortest_return_length()
+    assert page.get_attribute("#result-outcome", "data-outcome") == "home"
+    assert page.text_content("#result-outcome") == "home"
+    figure = lambda key: page.text_content(f"[data-testid=result-{key}]")  # noqa: E731
+    assert figure("return_cells") == str(summary["return_cells"])
+    assert figure("shortest_return_cells") == str(shortest)
+    assert figure("explore_cells") == str(summary["explore_cells"])
+    assert figure("sim_time_s") == f"{summary['sim_time_s']:.1f} s"
+    assert figure("return_s") == f"{summary['phase_times']['return_s']:.1f} s"
+    assert figure("proof") == summary["proof"] and figure("collisions") == "0"
+    # the route driven, cell by cell, on the map
+    route = page.locator("[data-testid=map-route-driven]")
+    assert route.get_attribute("data-cells") == str(len(summary["route"]))
+    # ... and the Runs panel lists the run with what it did
+    row = page.locator(f"[data-testid=run-row-{recording}]")
+    row.wait_for()
+    page.wait_for_function(
+        f"() => document.querySelector('[data-testid=run-row-{recording}] .outcome')"
+        ".textContent === 'home'"
+    )
+    text = row.inner_text()
+    assert "tiny-3x2" in text and "simulator · mr32" in text
+    assert f"{summary['return_cells']} / {shortest}" in text
+    shot(page, "lookback-1-result")
+
+
+def test_replay_seeks_to_a_time(page, server: Server) -> None:  # type: ignore[no-untyped-def]
+    recording = finish_a_run(page, server)
+    timeline = server.get(f"/api/runs/{recording}/timeline")
+    decisions = timeline["decisions"]
+    t = decisions[len(decisions) // 2]
+    then = server.get(f"/api/runs/{recording}/state", t=t)
+    page.click(f"[data-testid=run-open-{recording}]")
+    page.wait_for_selector("#replay-bar:not([hidden])")
+    page.eval_on_selector(
+        "#replay-slider",
+        "(el, t) => { el.value = String(t); el.dispatchEvent(new Event('input')); }",
+        t,
+    )
+    page.wait_for_function(f"() => Number(document.body.dataset.replayT) === {t}")
+    settle(page)
+    # the behaviour panel, the map and the robot as they were at t, not at the end
+    assert page.text_content("#active-behaviour") == (then["active_behaviour"] or "none")
+    assert page.text_content("#phase") == then["phase"]
+    assert page.get_attribute("#map-svg", "data-version") == str(then["replay"]["map"]["version"])
+    x, y = page.eval_on_selector("#robot", "e => [Number(e.dataset.x), Number(e.dataset.y)]")
+    cell_m = timeline["cell_m"]
+    assert x == pytest.approx(then["pose"]["x"] / cell_m, abs=1e-3)
+    assert y == pytest.approx(then["pose"]["y"] / cell_m, abs=1e-3)
+    trail = int(page.get_attribute("[data-testid=map-trail]", "data-points") or 0)
+    assert trail == len(then["replay"]["trail"]) > 1
+    assert page.is_hidden("#result")  # the run had not ended at t
+    # the traces: a window centred on t, with the recorded samples around it
+    page.wait_for_function("() => Number(document.getElementById('plot-ir-cm').dataset.points) > 5")
+    lo, hi = (float(v) for v in page.get_attribute("#plot-ir-cm", "data-range").split(","))
+    assert (lo + hi) / 2 == pytest.approx(t, abs=0.01)
+    shot(page, "lookback-2-replay")
+    # step to the next decision, then play to the end at x50: the result comes back
+    page.click("#replay-next")
+    nxt = decisions[len(decisions) // 2 + 1]
+    page.wait_for_function(f"() => Number(document.body.dataset.replayT) === {nxt}")
+    page.select_option("#replay-speed", "50")
+    page.click("#replay-play")
+    page.wait_for_selector("#result:not([hidden])")
+    assert page.get_attribute("#result-outcome", "data-outcome") == "home"
+    page.click("#replay-exit")
+    page.wait_for_selector("#replay-bar", state="hidden")
+
+
+def test_compare_two_runs(page, server: Server) -> None:  # type: ignore[no-untyped-def]
+    first = finish_a_run(page, server)
+    server.setup("tiny-3x2", 9)
+    page.wait_for_selector("#run-state[data-state=idle]")
+    second = finish_a_run(page, server)
+    page.locator(f"[data-testid=run-pick-{first}]").check()
+    page.locator(f"[data-testid=run-pick-{second}]").check()
+    page.click("#runs-compare")
+    page.wait_for_selector("#compare:not([hidden])")
+    page.wait_for_selector("[data-testid=cmp-map-route-b]")
+    a = server.get(f"/api/runs/{first}/timeline")["summary"]
+    b = server.get(f"/api/runs/{second}/timeline")["summary"]
+    for name, summary in (("a", a), ("b", b)):
+        route = page.locator(f"[data-testid=cmp-map-route-{name}]")
+        assert route.get_attribute("data-cells") == str(len(summary["route"]))
+    cell = lambda key, col: page.text_content(f"[data-testid=compare-{key}-{col}]")  # noqa: E731
+    assert cell("sim_time_s", "a") == f"{a['sim_time_s']:.1f} s"
+    assert cell("sim_time_s", "b") == f"{b['sim_time_s']:.1f} s"
+    delta = b["sim_time_s"] - a["sim_time_s"]
+    sign = "+" if delta > 0 else "−"
+    assert cell("sim_time_s", "delta") in (f"{sign}{abs(delta):.1f} s", "0")
+    d_cells = b["explore_cells"] - a["explore_cells"]
+    assert cell("explore_cells", "delta") == (
+        "0" if d_cells == 0 else f"{'+' if d_cells > 0 else '−'}{abs(d_cells)}"
+    )
+    assert cell("proof", "a") == a["proof"]
+    shot(page, "lookback-3-compare")
+
+
+def test_a_reload_mid_run_keeps_the_traces_and_the_log(page, server: Server) -> None:  # type: ignore[no-untyped-def]
+    server.setup("8x8-loops-a", 4, LONG_SPEED)
+    page.wait_for_selector("#run-state[data-state=idle]")
+    page.click("#btn-start")
+    page.wait_for_selector("#run-state[data-state=running]")
+    page.wait_for_function(
+        "() => parseFloat(document.getElementById('robot-time').textContent) > 12"
+    )
+    page.reload()
+    page.wait_for_selector("#conn-pill[data-state=live]")
+    page.wait_for_selector("#run-state[data-state=running]")
+    # the traces hold what happened before the reload (from the recording), not only after
+    page.wait_for_function(
+        "() => { const p = document.getElementById('plot-ir-cm');"
+        " return Number(p.dataset.points) > 50 && p.dataset.first !== ''"
+        " && Number(p.dataset.first) < 2; }"
+    )
+    # the log too: the run's recorded lines (its start among them) are back, stamped in robot time
+    recorded = server.get(f"/api/runs/{server.get('/api/state')['recording']}/state")
+    lines = page.eval_on_selector_all("#log div", "els => els.map(e => e.textContent)")
+    for line in recorded["replay"]["log"]:
+        assert any(line["message"] in shown for shown in lines), f"{line} not in the log"
+    assert any("running" in shown and shown.strip().startswith("0.") for shown in lines)
+    shot(page, "lookback-4-reloaded")
+    httpx.post(f"{server.base}/api/run/stop")
