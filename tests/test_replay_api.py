@@ -71,12 +71,14 @@ def test_a_stopped_run_is_summarised_as_stopped(tmp_path: Path) -> None:
 def test_the_run_list_reads_its_facts_from_the_recording(client: TestClient) -> None:
     finish_run(client)
     [run] = client.get("/api/runs").json()
+    [summary] = [m for m in recorded(client) if m["type"] == "summary"]
     assert run["maze"] == "tiny-3x2" and run["seed"] == 3 and run["noise"] == "default"
     assert run["source"] == "simulator" and run["profile"] == "mr32"
-    assert run["outcome"] == "home" and run["robot_time_s"] > 1
+    assert run["outcome"] == summary["outcome"] and run["robot_time_s"] == summary["sim_time_s"]
     assert run["shortest_return_cells"] == load_builtin("tiny-3x2").shortest_return_length()
     assert run["return_cells"] >= run["shortest_return_cells"]
-    assert run["collisions"] == 0 and isinstance(run["started_ns"], int)
+    assert run["collisions"] == summary["collisions"] and isinstance(run["started_ns"], int)
+    assert run["phase_times"] == summary["phase_times"] and run["proof"] == summary["proof"]
 
 
 def test_an_old_recording_lists_with_unknowns_null(client: TestClient, tmp_path: Path) -> None:
@@ -152,3 +154,25 @@ def test_a_growing_recording_is_read_as_it_grows(tmp_path: Path) -> None:
     assert len(index.streams["arbiter"].times) == 10 > seen
     assert index.decisions == [0.0, 0.5]
     assert index.step(0.2, +1) == 0.5 and index.step(0.5, -1) == 0.0
+
+
+def test_a_late_joiner_gets_the_summary_of_the_finished_run(client: TestClient) -> None:
+    finish_run(client)
+    with client.websocket_connect("/api/stream") as ws:
+        first = json.loads(ws.receive_text())
+    kinds = [m["type"] for m in first]
+    assert kinds[0] == "hello" and "summary" in kinds
+    summary = first[kinds.index("summary")]
+    assert first[0]["snapshot"]["state"] == "finished"
+    assert summary["run_id"] == first[0]["snapshot"]["run_id"]
+    assert summary["outcome"] == "home"
+
+
+def test_the_map_is_not_sent_again_while_unchanged(client: TestClient) -> None:
+    finish_run(client)
+    end = client.get("/api/runs/T0-run1/state").json()
+    version = end["replay"]["map"]["version"]
+    again = client.get("/api/runs/T0-run1/state", params={"map_version": version}).json()
+    assert again["replay"]["map"] is None and again["replay"]["map_unchanged"] is True
+    other = client.get("/api/runs/T0-run1/state", params={"map_version": version - 1}).json()
+    assert other["replay"]["map"]["version"] == version

@@ -285,8 +285,13 @@ class RunIndex:
         i = bisect.bisect_left(d, t - 1e-9)
         return d[i - 1] if i > 0 else self.span[0]
 
-    def snapshot(self, t: float) -> dict[str, Any]:
-        """The run at robot time ``t`` in ``GET /api/state``'s shape, plus what a replay draws."""
+    def snapshot(self, t: float, known_map: int | None = None) -> dict[str, Any]:
+        """The run at robot time ``t`` in ``GET /api/state``'s shape, plus what a replay draws.
+
+        ``known_map``: the map version the asker already holds; when the map at ``t``
+        is that one, ``replay.map`` is left out (``map_unchanged``): a 64 x 64 map is
+        about 400 kB of JSON, and a replay played back asks many times a second.
+        """
         arbiter = self.streams["arbiter"].last(t)
         state = self.streams["state"].last(t)
         link = self.streams["link"].last(t)
@@ -297,6 +302,9 @@ class RunIndex:
         targets = ((mapped or {}).get("map") or {}).get("targets") or []
         summary = self.summary if self.summary_t is not None and t >= self.summary_t else None
         a = arbiter or {}
+        unchanged = (
+            mapped is not None and known_map is not None and mapped.get("version") == known_map
+        )
         return {
             "state": state.get("state") if state else "running",
             "run_id": header.get("run_id"),
@@ -323,7 +331,8 @@ class RunIndex:
                 "arbiter": arbiter,
                 "sensors": self.streams["sensors"].last(t),
                 "motors": self.streams["motors"].last(t),
-                "map": mapped,
+                "map": None if unchanged else mapped,
+                "map_unchanged": unchanged,
                 "trail": self.trail(t),
                 "log": self.logs(t),
                 "summary": summary,

@@ -91,9 +91,17 @@ def _at(index: RunIndex, t: float | None) -> float:
     responses={404: {"model": Problem}, 422: {"model": Problem}},
     summary="The recorded run at robot time t, in /api/state's shape",
 )
-async def get_run_state(ctx: Ctx, store: Store, run: str, t: Seconds = None) -> Any:
+async def get_run_state(
+    ctx: Ctx,
+    store: Store,
+    run: str,
+    t: Seconds = None,
+    map_version: Annotated[
+        int | None, Query(description="the map version held: not sent again if unchanged")
+    ] = None,
+) -> Any:
     """``t`` in the messages' robot time (clamped to the recording); omitted: its end."""
-    return await _answer(ctx, store, run, lambda index: index.snapshot(_at(index, t)))
+    return await _answer(ctx, store, run, lambda index: index.snapshot(_at(index, t), map_version))
 
 
 @router.get(

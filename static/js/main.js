@@ -319,7 +319,7 @@ function closeReplay() {
 function drawReplay(snap) {
   const r = snap.replay || {};
   ui.cellM = r.cell_m || ui.cellM;
-  if (r.map) { mapView.setMap(r.map); showFrame(); } else if (ui.arena) mapView.setArena(ui.arena);
+  if (r.map) { mapView.setMap(r.map); showFrame(); } else if (!r.map_unchanged && ui.arena) mapView.setArena(ui.arena);
   mapView.setTrail(r.trail, ui.cellM);
   mapView.setRoutes(r.summary ? [{ name: "driven", cells: r.summary.route }] : []);
   const a = r.arbiter;

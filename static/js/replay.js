@@ -22,6 +22,7 @@ export class Replay {
     this.inflight = false;
     this.wanted = null;
     this.loaded = null; // [t0, t1] of the traces held
+    this.mapVersion = null;
     this.tracesInflight = false;
     $("replay-slider").addEventListener("input", (ev) => { this.seek(Number(ev.target.value)); });
     $("replay-play").onclick = () => (this.playing ? this.pause() : this.play());
@@ -43,6 +44,7 @@ export class Replay {
     this.pause();
     this.id = id;
     this.loaded = null;
+    this.mapVersion = null; // the map drawn: the server leaves it out while it is unchanged
     this.timeline = timeline;
     this.setSpan(timeline.span);
     this.decisions = timeline.decisions || [];
@@ -85,10 +87,12 @@ export class Replay {
       while (this.wanted !== null && this.id === id) {
         const at = this.wanted;
         this.wanted = null;
-        const snap = await request("GET", `/api/runs/${encodeURIComponent(id)}/state?t=${at}`);
+        const known = this.mapVersion === null ? "" : `&map_version=${this.mapVersion}`;
+        const snap = await request("GET", `/api/runs/${encodeURIComponent(id)}/state?t=${at}${known}`);
         if (this.id !== id) return;
         const span = snap.replay && snap.replay.span;
         if (span && span[1] > this.span[1]) this.setSpan(span); // the active run went on
+        if (snap.replay && snap.replay.map) this.mapVersion = snap.replay.map.version;
         this.onFrame(snap);
         document.body.dataset.replayT = String(at);
       }
