@@ -96,14 +96,24 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=1, help="the simulated world's seed")
     parser.add_argument("--seeks", type=int, default=200, help="random seeks with the index")
     parser.add_argument("--slow-seeks", type=int, default=5, help="seeks without the index")
+    parser.add_argument("--keep", type=Path, metavar="DIR", help="record into DIR and keep it")
+    parser.add_argument(
+        "--recording", type=Path, metavar="FILE", help="time this recording (no new run)"
+    )
     args = parser.parse_args()
     print(machine())
     with tempfile.TemporaryDirectory() as tmp:
-        out = Path(tmp)
-        robot_s = asyncio.run(record(args, out))
-        [info] = list_runs(out)
-        path = info.path
-        print(f"recording: {args.size} x {args.size}, {robot_s:.0f} robot s, {info.size:,} bytes")
+        if args.recording is not None:
+            path = args.recording
+            print(f"recording: {path} ({path.stat().st_size:,} bytes)")
+        else:
+            out = args.keep or Path(tmp)
+            out.mkdir(parents=True, exist_ok=True)
+            robot_s = asyncio.run(record(args, out))
+            [info] = list_runs(out)
+            path = info.path
+            size = f"{args.size} x {args.size}, {robot_s:.0f} robot s, {info.size:,} bytes"
+            print(f"recording: {size}")
 
         started = time.perf_counter()
         index = RunIndex(path)

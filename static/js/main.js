@@ -53,6 +53,7 @@ function setState(state, runId, reason) {
   badge.dataset.state = state;
   for (const [action, states] of Object.entries(ALLOWED)) $(`btn-${action}`).disabled = !states.includes(state);
   simForm.setEditable(state === "idle");
+  if (state === "running" && !replay.active) { showResult(null); mapView.setRoutes([]); } // resumed
   if (state !== "running" && !replay.active) { // halted: the robot was sent zero, whatever the last trace says
     ui.drawnMotors = ui.latest.motors;
     showMotors({ command: [0, 0] });
@@ -170,6 +171,8 @@ function onMessage(msg) {
     case "link": showLink(msg.status || {}); break;
     case "summary":
       if (msg.run_id !== ui.runId) break;
+      // a tab opened after a stop and a resume is sent the stop's summary: not the end
+      if (ui.state === "running" && ui.latest.arbiter && msg.t < ui.latest.arbiter.t) break;
       showResult(msg);
       mapView.setRoutes([{ name: "driven", cells: msg.route }]);
       log.add("info", `run ended: ${outcomeText(msg.outcome)} after ${fmt(msg.sim_time_s, 1)} s of robot time`, msg.t);
