@@ -15,14 +15,18 @@ side on the same file:
   ``--seeks`` seeks at random robot times as ``GET /api/runs/{id}/state?t=``
   does: ``snapshot(t)`` encoded to the JSON the browser receives.
 
-Prints the machine, the file's size and span, the index's build time, and the
-seek latency (p50 / p99 / max) of each; the aim is every seek ≤ 200 ms.
+Prints the machine, the file's size and span, the index's build time, what a
+full garbage collection costs while the index is held (it pauses the whole
+server, the robot's loop included), and the seek latency (p50 / p99 / max) of
+each; the aim is every seek ≤ 200 ms.  ``--keep DIR`` keeps the recording,
+``--recording FILE`` times an existing one.
 """
 
 from __future__ import annotations
 
 import argparse
 import asyncio
+import gc
 import random
 import statistics
 import tempfile
@@ -122,6 +126,13 @@ def main() -> None:
         maps = len(index.maps.times)
         span = f"span {t0:.1f}…{t1:.1f} s"
         print(f"index: built in {build_s * 1000:.0f} ms ({maps} map messages, {span})")
+
+        started = time.perf_counter()
+        gc.collect()  # what a full collection costs the server while it holds the index
+        print(
+            f"a full garbage collection with the index held: "
+            f"{(time.perf_counter() - started) * 1000:.0f} ms ({len(gc.get_objects()):,} objects)"
+        )
 
         rng = random.Random(args.seed)
         times = [rng.uniform(t0, t1) for _ in range(args.seeks)]

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import bisect
 import contextlib
+import json
 import os
 import zlib
 from collections.abc import Iterator
@@ -63,8 +64,9 @@ class TailReader:
         self._compressed: bool | None = None
         self._partial = bytearray()
 
-    def read_new(self) -> list[Record]:
-        out: list[Record] = []
+    def read_new(self) -> list[tuple[bytes, Record]]:
+        """The complete lines appended since the last call, each raw and parsed."""
+        out: list[tuple[bytes, Record]] = []
         with open_recording(self.path) as fh:
             if self._compressed is None:
                 head = fh.read(len(_GZIP_MAGIC))
@@ -86,7 +88,7 @@ class TailReader:
                 self._feed(data, out)
         return out
 
-    def _feed(self, data: bytes, out: list[Record]) -> None:
+    def _feed(self, data: bytes, out: list[tuple[bytes, Record]]) -> None:
         partial = self._partial
         start = 0
         while (cut := data.find(b"\n", start)) >= 0:
@@ -95,7 +97,8 @@ class TailReader:
             self.lines += 1
             if partial.strip():
                 try:
-                    out.append(_parse(bytes(partial)))
+                    raw = bytes(partial)
+                    out.append((raw, _parse(raw)))
                 except ValueError as exc:
                     raise self._error(str(exc)) from None
             partial.clear()
@@ -128,16 +131,31 @@ def _t(msg: dict[str, Any]) -> float | None:
 
 @dataclass
 class _Stream:
-    """One message type's messages in robot-time order, with their times for bisection."""
+    """One message type's messages in robot-time order, with their times for bisection.
 
+    A ``packed`` stream (the per-cycle ones: tens of thousands of messages on a long
+    run) keeps each message as its file line, bytes, and parses it when asked: held
+    as dicts they would be millions of objects for the garbage collector to walk on
+    every full collection, a pause of the whole server (the robot's loop included).
+    """
+
+    packed: bool = False
     times: list[float] = field(default_factory=list)
-    messages: list[dict[str, Any]] = field(default_factory=list)
+    items: list[Any] = field(default_factory=list)
 
-    def add(self, t: float, msg: dict[str, Any]) -> None:
+    def add(self, t: float, msg: dict[str, Any], raw: bytes) -> None:
         if self.times and t < self.times[-1]:
             t = self.times[-1]  # never out of order (a real robot's clock may step back)
         self.times.append(t)
-        self.messages.append(msg)
+        self.items.append(raw if self.packed else msg)
+
+    def message(self, i: int) -> dict[str, Any]:
+        item = self.items[i]
+        if self.packed:
+            msg: dict[str, Any] = json.loads(item)["msg"]
+            return msg
+        held: dict[str, Any] = item
+        return held
 
     def upto(self, t: float) -> int:
         """How many messages are at or before ``t``."""
@@ -145,11 +163,11 @@ class _Stream:
 
     def last(self, t: float) -> dict[str, Any] | None:
         i = self.upto(t)
-        return self.messages[i - 1] if i else None
+        return self.message(i - 1) if i else None
 
     def window(self, t0: float, t1: float) -> list[dict[str, Any]]:
         lo, hi = bisect.bisect_left(self.times, t0), bisect.bisect_right(self.times, t1)
-        return self.messages[lo:hi]
+        return [self.message(i) for i in range(lo, hi)]
 
 
 class RunIndex:
@@ -165,7 +183,7 @@ class RunIndex:
         self.t_first: float | None = None  # the first per-cycle message's robot time
         self.t_last = 0.0
         self.streams: dict[str, _Stream] = {
-            k: _Stream()
+            k: _Stream(packed=k in ("arbiter", "sensors", "motors", "log", "link"))
             for k in ("arbiter", "sensors", "motors", "log", "state", "link", "competition")
         }
         self.maps = _Stream()
@@ -189,11 +207,11 @@ class RunIndex:
         if (info.st_size, info.st_mtime_ns) == (self.size, self.mtime_ns):
             return False
         self.size, self.mtime_ns = info.st_size, info.st_mtime_ns
-        for record in self.reader.read_new():
-            self._add(record.msg)
+        for raw, record in self.reader.read_new():
+            self._add(record.msg, raw)
         return True
 
-    def _add(self, msg: dict[str, Any]) -> None:
+    def _add(self, msg: dict[str, Any], raw: bytes) -> None:
         kind = msg.get("type")
         t = _t(msg)
         if t is not None and kind in ("sensors", "arbiter", "motors") and self.t_first is None:
@@ -210,7 +228,7 @@ class RunIndex:
         elif kind == "map":
             self._add_map(t, msg)
         elif kind in self.streams:
-            self.streams[kind].add(t, msg)
+            self.streams[kind].add(t, msg, raw)
             if kind == "arbiter":
                 pose = msg.get("pose") or {}
                 self.poses.append((float(pose.get("x", 0.0)), float(pose.get("y", 0.0))))
@@ -222,9 +240,9 @@ class RunIndex:
     def _add_map(self, t: float, msg: dict[str, Any]) -> None:
         merged = merge_map(self._merged, msg)
         self._merged = merged
-        if len(self.maps.messages) % KEYFRAME_EVERY == 0:
+        if len(self.maps.items) % KEYFRAME_EVERY == 0:
             self._keyframes.append(merged)
-        self.maps.add(t, msg)
+        self.maps.add(t, msg, b"")
 
     # -- answers ---------------------------------------------------------------
 
@@ -243,10 +261,10 @@ class RunIndex:
         k = last // KEYFRAME_EVERY
         held = self._keyframes[k]
         for i in range(k * KEYFRAME_EVERY + 1, last + 1):
-            held = merge_map(held, self.maps.messages[i])
+            held = merge_map(held, self.maps.items[i])
         if held is None:  # a delta lost in the file: the latest whole map before it
             for i in range(last, -1, -1):
-                if self.maps.messages[i].get("full", True):
+                if self.maps.items[i].get("full", True):
                     return self.map_at(self.maps.times[i])
         return held
 
@@ -267,7 +285,7 @@ class RunIndex:
             stream = self.streams[kind]
             n = stream.upto(t)
             for i in range(max(0, n - limit), n):
-                msg = stream.messages[i]
+                msg = stream.message(i)
                 if kind == "state":
                     reason = msg.get("reason")
                     text = f"{msg.get('state')}{f' — {reason}' if reason else ''}"
