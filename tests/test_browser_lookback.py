@@ -178,7 +178,8 @@ def test_compare_two_runs(page, server: Server) -> None:  # type: ignore[no-unty
     assert cell("sim_time_s", "b") == f"{b['sim_time_s']:.1f} s"
     delta = b["sim_time_s"] - a["sim_time_s"]
     sign = "+" if delta > 0 else "−"
-    assert cell("sim_time_s", "delta") in (f"{sign}{abs(delta):.1f} s", "0")
+    shown = f"{sign}{abs(delta):.1f} s"
+    assert cell("sim_time_s", "delta") == ("0" if shown[1:] == "0.0 s" else shown)
     d_cells = b["explore_cells"] - a["explore_cells"]
     assert cell("explore_cells", "delta") == (
         "0" if d_cells == 0 else f"{'+' if d_cells > 0 else '−'}{abs(d_cells)}"

@@ -49,7 +49,7 @@ function fmtDelta(a, b, format) {
   if (typeof a !== "number" || typeof b !== "number") return "—";
   const d = b - a;
   const text = format(Math.abs(d));
-  return d === 0 ? "0" : `${d > 0 ? "+" : "−"}${text}`;
+  return d === 0 || text === format(0) ? "0" : `${d > 0 ? "+" : "−"}${text}`; // "0": below the shown digits
 }
 
 export async function compareRuns(idA, idB) {
