@@ -176,3 +176,41 @@ def test_the_map_is_not_sent_again_while_unchanged(client: TestClient) -> None:
     assert again["replay"]["map"] is None and again["replay"]["map_unchanged"] is True
     other = client.get("/api/runs/T0-run1/state", params={"map_version": version - 1}).json()
     assert other["replay"]["map"]["version"] == version
+
+
+def test_a_damaged_recording_is_a_422_naming_the_line(client: TestClient, tmp_path: Path) -> None:
+    runs = tmp_path / "runs"
+    runs.mkdir(exist_ok=True)
+    good = {"wall_ns": 5, "msg": {"type": "recording", "format": 2, "run_id": 1}}
+    (runs / "BAD-run1.jsonl").write_text(
+        json.dumps(good) + "\n{not json\n" + json.dumps(good) + "\n"
+    )
+    answer = client.get("/api/runs/BAD-run1/state")
+    assert answer.status_code == 422 and "line 2" in answer.json()["detail"]
+    [listed] = client.get("/api/runs").json()  # the list still shows it, with what it could read
+    assert listed["id"] == "BAD-run1"
+
+
+def test_the_active_run_replays_up_to_now(tmp_path: Path) -> None:
+    source = SimSource(load_builtin("8x8-loops-a"), seed=3, mode="realtime", speed=5.0)
+    controller = Controller(source)
+    app = create_app(controller, runs_dir=tmp_path / "runs", stamp="T0")
+    with TestClient(app) as c:
+        recorder = c.app.state.ctx.recorder  # type: ignore[attr-defined]
+
+        async def cycles(n: int) -> None:  # let the run go on for n recorded decisions
+            sub = controller.hub.subscribe(10_000, types={"arbiter"})
+            for _ in range(n):
+                await sub.get()
+            sub.close()
+            await recorder.flushed()
+
+        c.post("/api/run/start")
+        c.portal.call(cycles, 30)
+        first = c.get("/api/runs/T0-run1/state").json()
+        c.portal.call(cycles, 30)
+        later = c.get("/api/runs/T0-run1/state").json()
+        c.post("/api/run/stop")
+    assert first["state"] == "running" and first["replay"]["summary"] is None
+    assert later["replay"]["span"][1] > first["replay"]["span"][1]
+    assert later["t"] > first["t"] and len(later["replay"]["trail"]) > len(first["replay"]["trail"])

@@ -36,6 +36,7 @@ from pathfinder.recording.reader import (
     _parse,
     open_recording,
 )
+from pathfinder.recording.robot_time import robot_t
 from pathfinder.telemetry.map_merge import merge_map as _merge_map
 
 KEYFRAME_EVERY = 32
@@ -65,30 +66,47 @@ class TailReader:
         self._partial = bytearray()
 
     def read_new(self) -> list[tuple[bytes, Record]]:
-        """The complete lines appended since the last call, each raw and parsed."""
+        """The complete records appended since the last call, each as its line and parsed."""
         out: list[tuple[bytes, Record]] = []
+        for raw in self.new_lines():
+            try:
+                out.append((raw, _parse(raw)))
+            except ValueError as exc:
+                raise RecordingError(f"{self.path}, line {self.lines}: {exc}") from None
+        return out
+
+    def new_lines(self) -> Iterator[bytes]:
+        """The complete, non-blank lines appended since the last call, decompressed.
+
+        Decompression is bounded per step (``_CHUNK`` out at a time), so a small
+        file cannot expand into memory at once.
+        """
         with open_recording(self.path) as fh:
             if self._compressed is None:
                 head = fh.read(len(_GZIP_MAGIC))
                 if len(head) < len(_GZIP_MAGIC):
-                    return out  # nothing (or too little) written yet
+                    return  # nothing (or too little) written yet
                 self._compressed = head == _GZIP_MAGIC
                 if self._compressed:
                     self._inflater = zlib.decompressobj(zlib.MAX_WBITS | 16)
             fh.seek(self.offset)
             while data := fh.read(_CHUNK):
                 self.offset += len(data)
-                if self._compressed:
-                    if self._inflater.eof:
-                        break  # the trailer was written: anything after is not ours
+                if not self._compressed:
+                    yield from self._split(data)
+                    continue
+                inflater = self._inflater
+                while data and not inflater.eof:
                     try:
-                        data = self._inflater.decompress(data)
+                        out = inflater.decompress(data, _CHUNK)
                     except zlib.error as exc:
                         raise self._error(f"compressed data damaged ({exc})") from None
-                self._feed(data, out)
-        return out
+                    data = inflater.unconsumed_tail
+                    yield from self._split(out)
+                if inflater.eof:
+                    return  # the trailer was written: anything after is not ours
 
-    def _feed(self, data: bytes, out: list[tuple[bytes, Record]]) -> None:
+    def _split(self, data: bytes) -> Iterator[bytes]:
         partial = self._partial
         start = 0
         while (cut := data.find(b"\n", start)) >= 0:
@@ -96,11 +114,7 @@ class TailReader:
             start = cut + 1
             self.lines += 1
             if partial.strip():
-                try:
-                    raw = bytes(partial)
-                    out.append((raw, _parse(raw)))
-                except ValueError as exc:
-                    raise self._error(str(exc)) from None
+                yield bytes(partial)
             partial.clear()
         partial += data[start:]
         if len(partial) > self.max_line_bytes:
@@ -120,13 +134,6 @@ def merge_map(held: dict[str, Any] | None, message: dict[str, Any]) -> dict[str,
     if merged is None or not isinstance((merged.get("map") or {}).get("cells"), list):
         return None
     return merged
-
-
-def _t(msg: dict[str, Any]) -> float | None:
-    t = msg.get("t")
-    if isinstance(t, int | float) and not isinstance(t, bool) and t == t:
-        return float(t)
-    return None
 
 
 @dataclass
@@ -213,7 +220,7 @@ class RunIndex:
 
     def _add(self, msg: dict[str, Any], raw: bytes) -> None:
         kind = msg.get("type")
-        t = _t(msg)
+        t = robot_t(msg)
         if t is not None and kind in ("sensors", "arbiter", "motors") and self.t_first is None:
             self.t_first = t
         if t is None or t < self.t_last:
@@ -416,24 +423,13 @@ class IndexCache:
 
 
 def iter_lines_matching(path: Path, needles: tuple[bytes, ...]) -> Iterator[tuple[bytes, bytes]]:
-    """``(needle, line)`` for every complete line holding one of ``needles``, unparsed."""
-    with contextlib.suppress(RecordingError), open_recording(path) as fh:
-        compressed = fh.read(len(_GZIP_MAGIC)) == _GZIP_MAGIC
-        fh.seek(0)
-        inflater = zlib.decompressobj(zlib.MAX_WBITS | 16) if compressed else None
-        partial = b""
-        while data := fh.read(_CHUNK):
-            if inflater is not None:
-                if inflater.eof:
+    """``(needle, line)`` for every complete line holding one of ``needles``, unparsed.
+
+    Best effort (the run list): a damaged file yields what comes before the damage.
+    """
+    with contextlib.suppress(RecordingError):
+        for line in TailReader(path).new_lines():
+            for needle in needles:
+                if needle in line:
+                    yield needle, line
                     break
-                try:
-                    data = inflater.decompress(data)
-                except zlib.error:
-                    return
-            lines = (partial + data).split(b"\n")
-            partial = lines.pop()
-            for line in lines:
-                for needle in needles:
-                    if needle in line:
-                        yield needle, line
-                        break

@@ -34,12 +34,12 @@ from pathfinder.recording import foxglove_scene as fx
 from pathfinder.recording.index import merge_map
 from pathfinder.recording.mcap_schemas import FOXGLOVE_LOG, GENERIC, LOG_LEVELS, SCHEMAS
 from pathfinder.recording.reader import Record, Recording
+from pathfinder.recording.robot_time import robot_timed
 from pathfinder.telemetry.encoding import encode
 
 TOPIC_PREFIX = "/pathfinder/"
 LOG_TOPIC = "/log"
 LIBRARY = "pathfinder"
-_PER_CYCLE = frozenset({"sensors", "arbiter", "motors"})
 _WALL_NS = {"type": "integer", "description": "when the recorder wrote it, Unix ns"}
 
 
@@ -77,13 +77,6 @@ class _Channels:
             )
             self._ids[topic] = channel
         return channel
-
-
-def _robot_t(msg: dict[str, Any]) -> float | None:
-    t = msg.get("t")
-    if isinstance(t, int | float) and not isinstance(t, bool) and t == t:
-        return float(t)
-    return None
 
 
 class _Scene:
@@ -155,62 +148,35 @@ def write_mcap(
 ) -> int:
     """Write ``recording`` (or records read lazily) to ``out``; returns the MCAP message count.
 
-    Records before the first control cycle (the header, the link's handshake)
-    are held until it says where robot time starts, then written at 0.
+    Time is ``robot_time.robot_timed``'s: robot seconds since the first control cycle.
     """
     writer = Writer(out)
     writer.start(profile="", library=LIBRARY)
     channels = _Channels(writer)
     scene = _Scene(config or McapExportConfig())
     records = recording.records if isinstance(recording, Recording) else recording
-    state = {"sequence": 0, "origin": None, "t": 0.0}
-    held: list[Record] = []
+    sequence = 0
+    last = 0.0
 
-    def emit(record: Record) -> None:
-        msg = record.msg
-        t = _robot_t(msg)
-        if t is not None and state["origin"] is not None:
-            state["t"] = max(state["t"], t - state["origin"])  # never back in time
-        t_rel: float = state["t"]
-        for topic, name, schema, payload in _messages(record, t_rel, scene):
-            channel = channels.get(topic, name, schema)
-            ns = round(t_rel * 1e9)
+    def put(messages: Iterable[tuple[str, str, dict[str, Any], dict[str, Any]]], t: float) -> None:
+        nonlocal sequence
+        ns = round(t * 1e9)
+        for topic, name, schema, payload in messages:
             writer.add_message(
-                channel_id=channel,
+                channel_id=channels.get(topic, name, schema),
                 log_time=ns,
                 publish_time=ns,
                 data=encode(payload).encode(),
-                sequence=state["sequence"],
+                sequence=sequence,
             )
-            state["sequence"] += 1
+            sequence += 1
 
-    for record in records:
-        if state["origin"] is None:
-            t = _robot_t(record.msg)
-            if record.msg.get("type") in _PER_CYCLE and t is not None:
-                state["origin"] = t
-            else:
-                held.append(record)
-                continue
-            for early in held:
-                emit(early)
-            held.clear()
-        emit(record)
-    for early in held:  # no control cycle at all: everything at 0
-        emit(early)
-    for topic, name, schema, payload in scene.flush(state["t"]):
-        channel = channels.get(topic, name, schema)
-        ns = round(state["t"] * 1e9)
-        writer.add_message(
-            channel_id=channel,
-            log_time=ns,
-            publish_time=ns,
-            data=encode(payload).encode(),
-            sequence=state["sequence"],
-        )
-        state["sequence"] += 1
+    for t, record in robot_timed(records):
+        put(_messages(record, t, scene), t)
+        last = t
+    put(scene.flush(last), last)  # the walls and path as they ended
     writer.finish()
-    return int(state["sequence"])
+    return sequence
 
 
 def _messages(

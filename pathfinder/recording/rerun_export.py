@@ -21,12 +21,12 @@ from typing import Any
 from pathfinder.recording import foxglove_scene as fx
 from pathfinder.recording.index import merge_map
 from pathfinder.recording.reader import Record
+from pathfinder.recording.robot_time import robot_timed
 
 TIMELINE = "robot_time"
 INSTALL_HINT = "the Rerun export needs rerun-sdk: pip install 'pathfinder[rerun]' (or rerun-sdk)"
 TRAIL_EVERY_S = 0.5
 """Robot seconds between two re-logged trails (each carries the whole trail so far)."""
-_PER_CYCLE = frozenset({"sensors", "arbiter", "motors"})
 _LEVELS = {"debug": "DEBUG", "info": "INFO", "warning": "WARN", "error": "ERROR"}
 
 
@@ -52,20 +52,15 @@ def write_rrd(records: Iterable[Record], out: Path, name: str = "pathfinder") ->
     rec = rr.RecordingStream("pathfinder", recording_id=name)
     rec.save(str(out))
     cell_m = 0.45
-    origin: float | None = None
-    t_rel = 0.0
-    held: list[Record] = []
+    last = 0.0
     merged: dict[str, Any] | None = None
     trail: list[list[float]] = []
     trail_logged = -1e18
     count = 0
 
-    def log_one(msg: dict[str, Any]) -> None:
-        nonlocal cell_m, merged, trail_logged, t_rel
+    def log_one(msg: dict[str, Any], t_rel: float) -> None:
+        nonlocal cell_m, merged, trail_logged
         kind = msg.get("type")
-        t = msg.get("t")
-        if isinstance(t, int | float) and not isinstance(t, bool) and origin is not None:
-            t_rel = max(t_rel, float(t) - origin)
         rec.set_time(TIMELINE, duration=t_rel)
         if kind == "recording":
             cell_m = float(msg.get("cell_m") or cell_m)
@@ -123,23 +118,12 @@ def write_rrd(records: Iterable[Record], out: Path, name: str = "pathfinder") ->
             text = f"summary: {msg.get('outcome')}, {msg.get('sim_time_s')} s"
             rec.log("log", rr.TextLog(text, level="INFO"))
 
-    for record in records:
+    for t_rel, record in robot_timed(records):
         count += 1
-        if origin is None:
-            t = record.msg.get("t")
-            if record.msg.get("type") in _PER_CYCLE and isinstance(t, int | float):
-                origin = float(t)
-                for early in held:
-                    log_one(early.msg)
-                held.clear()
-            else:
-                held.append(record)
-                continue
-        log_one(record.msg)
-    for early in held:
-        log_one(early.msg)
+        log_one(record.msg, t_rel)
+        last = t_rel
     if trail:
-        rec.set_time(TIMELINE, duration=t_rel)
+        rec.set_time(TIMELINE, duration=last)
         rec.log("robot/trail", rr.LineStrips2D([trail], colors=[230, 120, 60]))
     rec.flush()
     rec.disconnect()
