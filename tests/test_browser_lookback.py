@@ -8,7 +8,16 @@ from typing import Any
 
 import httpx
 import pytest
-from test_browser_dashboard import ARGS, CHROMIUM, TIMEOUT_MS, settle, shot, uvicorn_thread
+from test_browser_dashboard import (
+    ARGS,
+    CHROMIUM,
+    TIMEOUT_MS,
+    ScoredSimSource,
+    open_page,
+    settle,
+    shot,
+    uvicorn_thread,
+)
 
 from pathfinder.maze.files import load_builtin
 from pathfinder.runtime.controller import Controller
@@ -212,4 +221,37 @@ def test_a_reload_mid_run_keeps_the_traces_and_the_log(page, server: Server) -> 
         assert any(line["message"] in shown for shown in lines), f"{line} not in the log"
     assert any("running" in shown and shown.strip().startswith("0.") for shown in lines)
     shot(page, "lookback-4-reloaded")
+    # the active run opens in replay too, up to now; back to live, the page follows it again
+    active = server.get("/api/state")["recording"]
+    page.click(f"[data-testid=run-open-{active}]")
+    page.wait_for_selector("#replay-bar:not([hidden])")
+    assert float(page.get_attribute("#replay-slider", "max") or 0) > 12
+    page.click("#replay-exit")
+    page.wait_for_selector("#replay-bar", state="hidden")
+    now = float(page.text_content("#robot-time") or 0)
+    page.wait_for_function(
+        f"() => parseFloat(document.getElementById('robot-time').textContent) > {now + 1}"
+    )
+    page.wait_for_function("() => Number(document.getElementById('plot-ir-cm').dataset.first) < 2")
     httpx.post(f"{server.base}/api/run/stop")
+
+
+def test_a_stopped_scored_run_shows_its_score_and_leds(browser, tmp_path_factory) -> None:  # type: ignore[no-untyped-def]
+    source = ScoredSimSource(load_builtin("8x8-loops-a"), seed=4, mode="realtime", speed=SPEED)
+    app = create_app(Controller(source), runs_dir=tmp_path_factory.mktemp("scored"))
+    with uvicorn_thread(app) as base:
+        context, pg, errors = open_page(browser, base)
+        pg.click("#btn-start")
+        pg.wait_for_selector("#led-visiting[data-on=true]")  # the simulator credited the target
+        pg.click("#btn-stop")
+        pg.wait_for_selector("#result:not([hidden])")
+        assert pg.get_attribute("#result-outcome", "data-outcome") == "stopped"
+        assert pg.text_content("[data-testid=result-score]") == "100"
+        assert pg.text_content("[data-testid=result-leds]") == "visiting"
+        shot(pg, "lookback-5-scored")
+        pg.click("#btn-start")  # resumed: the stop was not the end
+        pg.wait_for_selector("#result", state="hidden")
+        pg.click("#btn-estop")
+        pg.wait_for_selector("#run-state[data-state=estopped]")
+        context.close()
+        assert errors == [], f"JavaScript errors on the page: {errors}"
