@@ -208,9 +208,17 @@ def test_the_active_run_replays_up_to_now(tmp_path: Path) -> None:
         c.post("/api/run/start")
         c.portal.call(cycles, 30)
         first = c.get("/api/runs/T0-run1/state").json()
+        [listed_first] = c.get("/api/runs").json()
         c.portal.call(cycles, 30)
         later = c.get("/api/runs/T0-run1/state").json()
+        [listed_later] = c.get("/api/runs").json()
         c.post("/api/run/stop")
+        c.portal.call(recorder.flushed)
+        [stopped] = c.get("/api/runs").json()
+    # the run list follows the growing file too: no outcome yet, the robot time so far
+    assert listed_first["active"] and listed_first["outcome"] is None
+    assert listed_later["robot_time_s"] > listed_first["robot_time_s"] > 0
+    assert stopped["outcome"] == "stopped" and stopped["maze"] == "8x8-loops-a"
     assert first["state"] == "running" and first["replay"]["summary"] is None
     assert later["replay"]["span"][1] > first["replay"]["span"][1]
     assert later["t"] > first["t"] and len(later["replay"]["trail"]) > len(first["replay"]["trail"])

@@ -20,7 +20,6 @@ of the message before them in the file: that is when they happened.
 from __future__ import annotations
 
 import bisect
-import contextlib
 import json
 import os
 import zlib
@@ -420,16 +419,3 @@ class IndexCache:
         while len(self._indexes) > self.size:
             del self._indexes[next(iter(self._indexes))]
         return index
-
-
-def iter_lines_matching(path: Path, needles: tuple[bytes, ...]) -> Iterator[tuple[bytes, bytes]]:
-    """``(needle, line)`` for every complete line holding one of ``needles``, unparsed.
-
-    Best effort (the run list): a damaged file yields what comes before the damage.
-    """
-    with contextlib.suppress(RecordingError):
-        for line in TailReader(path).new_lines():
-            for needle in needles:
-                if needle in line:
-                    yield needle, line
-                    break
