@@ -123,15 +123,19 @@ def test_rerun_export_holds_the_maze_pose_and_sensors(
     path, _ = run
     out = tmp_path / "run.rrd"
     assert main(["export", str(path), "--rerun", str(out)]) == 0
-    lines = rerun.chunk.RrdReader(str(out)).store().summary().splitlines()
+    reader = rerun.chunk.RrdReader(str(out))
+    lines = reader.store().summary().splitlines()
     entities = {line.split()[0]: line for line in lines}
-    arbiters = sum(1 for r in read_recording(path).records if r.msg["type"] == "arbiter")
     assert "static=True" in entities["/maze/truth"]  # the true maze, once for the whole run
     for entity in ("/maze/walls", "/robot/pose", "/robot/trail", "/robot/path", "/log"):
         assert "'robot_time'" in entities[entity], f"{entity} is not on the robot-time timeline"
-    assert f"rows={arbiters} " in entities["/robot/pose"]  # a pose per recorded decision
     assert "Scalars" in entities["/sensors/ir_cm/front"]
     assert "Scalars" in entities["/motors/command/left"]
+    rows: dict[str, int] = {}
+    for chunk in reader.store().stream().to_chunks():
+        rows[chunk.entity_path] = rows.get(chunk.entity_path, 0) + chunk.num_rows
+    arbiters = sum(1 for r in read_recording(path).records if r.msg["type"] == "arbiter")
+    assert rows["/robot/pose"] == arbiters  # a pose per recorded decision
 
 
 def test_rerun_missing_says_what_to_install(
