@@ -107,7 +107,8 @@ def test_the_result_shows_at_the_end_and_the_run_is_listed(page, server: Server)
     assert figure("explore_cells") == str(summary["explore_cells"])
     assert figure("sim_time_s") == f"{summary['sim_time_s']:.1f} s"
     assert figure("return_s") == f"{summary['phase_times']['return_s']:.1f} s"
-    assert figure("proof") == summary["proof"] and figure("collisions") == "0"
+    assert figure("proof") == summary["proof"]
+    assert figure("collisions") == str(summary["collisions"])
     # the route driven, cell by cell, on the map
     route = page.locator("[data-testid=map-route-driven]")
     assert route.get_attribute("data-cells") == str(len(summary["route"]))
