@@ -55,17 +55,21 @@ def test_a_finished_run_ends_with_its_summary_recorded(client: TestClient) -> No
     )
 
 
-def test_a_stopped_run_is_summarised_as_stopped(tmp_path: Path) -> None:
+@pytest.mark.parametrize(("action", "outcome"), [("run/stop", "stopped"), ("estop", "estopped")])
+def test_a_run_ended_by_hand_is_summarised(tmp_path: Path, action: str, outcome: str) -> None:
     source = SimSource(load_builtin("8x8-loops-a"), seed=3, mode="realtime", speed=2.0)
     controller = Controller(source)
     app = create_app(controller, runs_dir=tmp_path / "runs", stamp="T0")
     with TestClient(app) as c:
         c.post("/api/run/start")
         sub = controller.hub.subscribe(1000, types={"summary"})
-        c.post("/api/run/stop")
+        c.post(f"/api/{action}")
         message = sub.get_nowait()
-        assert message is not None and message["outcome"] == "stopped"
+        assert message is not None and message["outcome"] == outcome
         assert message["returned_home"] is False
+        assert sub.get_nowait() is None  # one summary per end
+        c.post(f"/api/{action}")  # a second press ends nothing more
+        assert sub.get_nowait() is None
 
 
 def test_the_run_list_reads_its_facts_from_the_recording(client: TestClient) -> None:
