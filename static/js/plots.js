@@ -67,7 +67,7 @@ class Trace {
       axes: spec.axes || [{}, {}],
       cursor: { drag: { x: true, y: false, setScale: true } },
       legend: { live: true },
-      hooks: { setSelect: [() => { this.owner.zoomed = true; }] },
+      hooks: { setSelect: [() => { this.owner.zoomed = true; }], draw: [(u) => this.drawCursor(u)] },
     };
     if (spec.axes && spec.axes.some((a) => a.scale === "rad")) opts.scales.rad = { auto: true };
     this.plot = new uPlot(opts, this.data, el);
@@ -93,6 +93,22 @@ class Trace {
       const max = t[t.length - 1];
       this.plot.setScale("x", { min: Math.max(t[0], max - windowS), max: Math.max(max, t[0] + 0.001) });
     }
+  }
+
+  // Replay: a vertical line at the replay's time (the owner's cursorT), over the traces.
+  drawCursor(u) {
+    const t = this.owner && this.owner.range ? this.owner.cursorT : null;
+    if (typeof t !== "number") return;
+    const x = Math.round(u.valToPos(t, "x", true));
+    const { top, height } = u.bbox, ctx = u.ctx;
+    ctx.save();
+    ctx.strokeStyle = "#b45309";
+    ctx.lineWidth = 1.5 * (window.devicePixelRatio || 1);
+    ctx.beginPath();
+    ctx.moveTo(x, top);
+    ctx.lineTo(x, top + height);
+    ctx.stroke();
+    ctx.restore();
   }
 
   // Replay: the window [min, max] of robot time, whatever the data's own ends.
@@ -179,7 +195,7 @@ export class Plots {
   follow() { this.zoomed = false; this.dirty = true; }
 
   // Replay: draw the window [min, max] around the cursor; live() goes back to following.
-  showRange(min, max) { this.range = [min, max]; this.dirty = true; }
+  showRange(min, max) { this.range = [min, max]; this.cursorT = (min + max) / 2; this.dirty = true; }
 
   live() { this.range = null; this.dirty = true; }
 
