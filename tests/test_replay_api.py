@@ -226,3 +226,59 @@ def test_the_active_run_replays_up_to_now(tmp_path: Path) -> None:
     assert first["state"] == "running" and first["replay"]["summary"] is None
     assert later["replay"]["span"][1] > first["replay"]["span"][1]
     assert later["t"] > first["t"] and len(later["replay"]["trail"]) > len(first["replay"]["trail"])
+
+
+def test_a_lost_map_delta_replays_from_the_last_whole_map(tmp_path: Path) -> None:
+    from pathfinder.recording.index import RunIndex
+
+    def cell(x: int, state: str) -> dict[str, Any]:
+        return {
+            "x": x,
+            "y": 0,
+            "state": state,
+            "N": "occupied",
+            "E": "free",
+            "S": "occupied",
+            "W": "free",
+        }
+
+    grid = {
+        "frame": "arena",
+        "origin": [0, 0],
+        "width": 2,
+        "height": 1,
+        "start": [0, 0],
+        "targets": [],
+    }
+
+    def map_msg(t: float, version: int, cells: list[dict[str, Any]], base: int | None = None):  # type: ignore[no-untyped-def]
+        msg = {
+            "type": "map",
+            "run_id": 1,
+            "t": t,
+            "version": version,
+            "full": base is None,
+            "map": {**grid, "cells": cells},
+            "path": [],
+            "visited": [],
+            "phase": "searching",
+        }
+        if base is not None:
+            msg["base"] = base
+        return msg
+
+    messages = [
+        {"type": "recording", "format": 2, "run_id": 1},
+        map_msg(0.0, 1, [cell(0, "undefined"), cell(1, "undefined")]),
+        map_msg(1.0, 2, [cell(0, "free")], base=1),
+        map_msg(2.0, 4, [cell(1, "free")], base=3),  # version 3 never made it to the file
+        map_msg(3.0, 5, [cell(0, "free"), cell(1, "occupied")]),
+    ]
+    path = tmp_path / "L-run1.jsonl"
+    path.write_text(
+        "".join(json.dumps({"wall_ns": i, "msg": m}) + "\n" for i, m in enumerate(messages))
+    )
+    index = RunIndex(path)
+    assert [c["state"] for c in index.map_at(1.5)["map"]["cells"]] == ["free", "undefined"]
+    assert index.map_at(2.5)["version"] == 2  # the delta that does not apply is not guessed at
+    assert [c["state"] for c in index.map_at(3.0)["map"]["cells"]] == ["free", "occupied"]

@@ -268,10 +268,17 @@ class RunIndex:
         held = self._keyframes[k]
         for i in range(k * KEYFRAME_EVERY + 1, last + 1):
             held = merge_map(held, self.maps.items[i])
-        if held is None:  # a delta lost in the file: the latest whole map before it
-            for i in range(last, -1, -1):
-                if self.maps.items[i].get("full", True):
-                    return self.map_at(self.maps.times[i])
+        if held is None:  # a delta lost in the file: from the latest whole map before it
+            items = self.maps.items
+            full = next((i for i in range(last, -1, -1) if items[i].get("full", True)), None)
+            if full is None:
+                return None
+            held = items[full]
+            for i in range(full + 1, last + 1):
+                merged = merge_map(held, items[i])
+                if merged is None:
+                    break  # as far as the deltas go
+                held = merged
         return held
 
     def trail(self, t: float) -> list[list[float]]:
