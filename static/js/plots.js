@@ -67,7 +67,7 @@ class Trace {
       axes: spec.axes || [{}, {}],
       cursor: { drag: { x: true, y: false, setScale: true } },
       legend: { live: true },
-      hooks: { setSelect: [() => { this.owner.zoomed = true; }] },
+      hooks: { setSelect: [() => { this.owner.zoomed = true; }], draw: [(u) => this.drawCursor(u)] },
     };
     if (spec.axes && spec.axes.some((a) => a.scale === "rad")) opts.scales.rad = { auto: true };
     this.plot = new uPlot(opts, this.data, el);
@@ -86,12 +86,38 @@ class Trace {
   draw(windowS, follow) {
     const t = this.data[0];
     this.el.dataset.points = t.length;
+    this.el.dataset.first = t.length ? t[0].toFixed(2) : "";
     if (!t.length) { this.plot.setData(this.data); return; }
     this.plot.setData(this.data, !follow);
     if (follow) {
       const max = t[t.length - 1];
       this.plot.setScale("x", { min: Math.max(t[0], max - windowS), max: Math.max(max, t[0] + 0.001) });
     }
+  }
+
+  // Replay: a vertical line at the replay's time (the owner's cursorT), over the traces.
+  drawCursor(u) {
+    const t = this.owner && this.owner.range ? this.owner.cursorT : null;
+    if (typeof t !== "number") return;
+    const x = Math.round(u.valToPos(t, "x", true));
+    const { top, height } = u.bbox, ctx = u.ctx;
+    ctx.save();
+    ctx.strokeStyle = "#b45309";
+    ctx.lineWidth = 1.5 * (window.devicePixelRatio || 1);
+    ctx.beginPath();
+    ctx.moveTo(x, top);
+    ctx.lineTo(x, top + height);
+    ctx.stroke();
+    ctx.restore();
+  }
+
+  // Replay: the window [min, max] of robot time, whatever the data's own ends.
+  drawRange(min, max) {
+    this.el.dataset.points = this.data[0].length;
+    this.el.dataset.first = this.data[0].length ? this.data[0][0].toFixed(2) : "";
+    this.el.dataset.range = `${min.toFixed(2)},${max.toFixed(2)}`;
+    this.plot.setData(this.data, false);
+    this.plot.setScale("x", { min, max: Math.max(max, min + 0.001) });
   }
 
   resize() { this.plot.setSize({ width: Math.max(300, this.el.clientWidth), height: 180 }); }
@@ -168,9 +194,18 @@ export class Plots {
 
   follow() { this.zoomed = false; this.dirty = true; }
 
+  // Replay: draw the window [min, max] around the cursor; live() goes back to following.
+  showRange(min, max) { this.range = [min, max]; this.cursorT = (min + max) / 2; this.dirty = true; }
+
+  live() { this.range = null; this.dirty = true; }
+
   frame() {
     if (!this.dirty || this.paused) return;
     this.dirty = false;
+    if (this.range) {
+      for (const tr of Object.values(this.traces)) tr.drawRange(this.range[0], this.range[1]);
+      return;
+    }
     for (const tr of Object.values(this.traces)) tr.draw(this.windowS, !this.zoomed);
   }
 }
