@@ -245,6 +245,31 @@ class NoiseConfig(ConfigModel):
         return cls()
 
 
+class PacingConfig(ConfigModel):
+    """How a simulator played on the wall clock (the dashboard's ``--speed``) keeps time.
+
+    The world steps only when the runtime has answered the cycle, so these change
+    how fast a run is shown, never the run itself.
+    """
+
+    catch_up_s: float = Field(
+        0.25,
+        ge=0,
+        le=10,
+        description="wall seconds a late run may make up at full pace before it starts "
+        "afresh from now (after a stop, or on a machine too slow for the speed)",
+    )
+    measure_s: float = Field(
+        1.0, gt=0, le=60, description="wall seconds over which the speed reached is measured"
+    )
+    kept_share: float = Field(
+        0.9,
+        gt=0,
+        le=1,
+        description="below this share of the asked speed, the link status says it is not kept",
+    )
+
+
 class SimConfig(ConfigModel):
     """Everything the simulated world needs besides the maze and the seed."""
 
@@ -253,3 +278,4 @@ class SimConfig(ConfigModel):
     ir: IRModelConfig = IRModelConfig()
     noise: NoiseConfig = NoiseConfig()
     battery_dv: int = Field(112, description="reported battery voltage, decivolts")
+    pacing: PacingConfig = PacingConfig()

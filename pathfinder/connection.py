@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 from enum import IntEnum, IntFlag, StrEnum
 from typing import Protocol
 
+from pathfinder.clock import Clock
 from pathfinder.config import IRModelConfig, RobotConfig
 from pathfinder.records import quick_init
 from pathfinder.types import Pose
@@ -153,6 +154,8 @@ class LinkStatus:
     reconnects: int = 0
     counters: dict[str, int] = field(default_factory=dict)
     detail: str = ""
+    # A simulator played on the wall clock: {"asked": ×, "reached": × or None}; else None.
+    speed: dict[str, float | None] | None = None
 
     def to_json(self) -> dict[str, object]:
         return {
@@ -164,6 +167,7 @@ class LinkStatus:
             "reconnects": self.reconnects,
             "counters": dict(self.counters),
             "detail": self.detail,
+            "speed": None if self.speed is None else dict(self.speed),
         }
 
 
@@ -243,6 +247,15 @@ class RobotConnection(abc.ABC):
 
     def ground_truth(self) -> GroundTruth | None:
         """The simulated world behind this connection; None for a real robot."""
+        return None
+
+    def robot_clock(self) -> Clock | None:
+        """The clock robot time runs on when this connection moves it (a simulator that
+        steps only when answered); None: robot time is the runtime's own clock.
+
+        The arbiter judges staleness on it: a simulator that waited for the runtime
+        delivered nothing late, however long the wall clock took.
+        """
         return None
 
     def indicate(self, indicators: Indicators) -> None:  # noqa: B027 - no lights by default

@@ -124,31 +124,42 @@ async def test_lockstep_needs_a_manual_clock_and_valid_options() -> None:
         SimConnection(robot, ManualClock(), mode="fast")  # type: ignore[arg-type]
 
 
-async def test_realtime_sleeps_to_each_deadline_and_steps_the_due_cycles() -> None:
-    conn = make("realtime", speed=2.0, start=5.0)  # 2x: one 40 ms cycle every 20 ms
-    clock = conn.clock
-    assert isinstance(clock, ManualClock)
+async def test_realtime_waits_for_each_slot_and_for_the_answer_never_stepping_alone() -> None:
+    conn = make("realtime", speed=2.0, start=5.0)  # 2x: one 40 ms cycle at most every 20 ms
+    wall = conn.clock
+    assert isinstance(wall, ManualClock) and conn.robot_clock() is not wall
     await conn.connect()
-    assert (await conn.read_frame()).t_ms == 0
+    first = await conn.read_frame()
+    assert first.t_ms == 0 and first.received_s == 0.0  # robot time, from 0 as headless
+    pending = asyncio.ensure_future(conn.read_frame())
+    await spin()
+    wall.advance(1.0)  # the runtime has not answered: however long, the world waits
+    await spin()
+    assert not pending.done() and conn.robot.world.t_ms == 0
+    await conn.send_motors(0, 0)
+    assert (await asyncio.wait_for(pending, 1.0)).t_ms == 40  # one cycle, no catching up
+    assert conn.robot_clock().now() == pytest.approx(CYCLE_S)
+    # In time: the next cycle waits for its slot, 20 ms of wall time after the last.
+    await conn.send_motors(0, 0)
     pending = asyncio.ensure_future(conn.read_frame())
     await spin()
     assert not pending.done()
-    assert clock.next_deadline() == pytest.approx(5.02)
-    clock.advance(0.019)
-    await spin()
-    assert not pending.done()
-    clock.advance(0.001)
-    assert (await asyncio.wait_for(pending, 1.0)).t_ms == 40
-    # The reader is late by 3.5 cycles: the world went on, the next read catches up at once.
-    await conn.command(Command.ARM)
-    await conn.send_motors(50, 50, 1000)
-    clock.advance(0.07)
-    frame = await conn.read_frame()
-    assert frame.t_ms == 40 * 4 and frame.received_s == pytest.approx(5.09)
-    assert conn.robot.world.distance_travelled_m > 0
-    # Deadlines stay on the t0 + k·period grid: the next one is 5.10, not 5.09 + 0.02.
-    pending = asyncio.ensure_future(conn.read_frame())
-    await spin()
-    assert clock.next_deadline() == pytest.approx(5.10)
-    clock.advance(0.01)
-    assert (await asyncio.wait_for(pending, 1.0)).t_ms == 40 * 5
+    assert wall.next_deadline() == pytest.approx(6.02)
+    wall.advance(0.02)
+    assert (await asyncio.wait_for(pending, 1.0)).t_ms == 80
+
+
+async def test_realtime_says_the_speed_it_reached_when_the_machine_is_too_slow() -> None:
+    conn = make("realtime", speed=10.0)  # a cycle every 4 ms asked
+    wall = conn.clock
+    assert isinstance(wall, ManualClock)
+    await conn.connect()
+    await conn.read_frame()
+    for _ in range(100):  # the runtime takes 10 ms a cycle: 4x real time at most
+        wall.advance(0.01)
+        await conn.send_motors(0, 0)
+        await conn.read_frame()
+    status = conn.status()
+    assert status.speed == {"asked": 10.0, "reached": pytest.approx(4.0)}
+    assert "reached x4" in status.detail and "cannot keep up" in status.detail
+    assert conn.robot.world.t_ms == 100 * 40  # every cycle simulated, none skipped

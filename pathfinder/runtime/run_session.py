@@ -172,7 +172,7 @@ class RunSession:
             self.offsets,
             self.map_events,
             self.hub,
-            self.clock,
+            self.connection.robot_clock() or self.clock,  # staleness is judged in robot time
             self.config.runtime,
             self.link.stale_s,
             self.run_id,
@@ -294,6 +294,8 @@ class RunSession:
                         "type": "link",
                         "run_id": self.run_id,
                         "status": status.to_json(),
+                        # cycles the agent missed (real robots): the page warns while they grow
+                        "stale_cycles": self.arbiter.stale_cycles if self.arbiter else 0,
                     }
                     self.hub.publish(link)
                 self._publish_competition()

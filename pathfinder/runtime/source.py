@@ -75,7 +75,10 @@ class RobotSource(abc.ABC):
 
 @dataclass
 class SimSource(RobotSource):
-    """The built-in physics simulator, lockstep (headless) or real time × speed.
+    """The built-in physics simulator, lockstep (headless) or paced at real time × speed.
+
+    Both step the world only when the runtime has answered the cycle, so a run is
+    the same at any speed (``SimConnection``).
 
     ``frame="start"`` tells the agent only the maze's size and the start heading,
     as a robot placed anywhere knows it; the world keeps the true maze.
@@ -118,8 +121,9 @@ class SimSource(RobotSource):
         from pathfinder.sim.connection import SimConnection
         from pathfinder.sim.robot import SimRobot
 
-        robot = SimRobot(self.maze, self.config(), self.seed)
-        return SimConnection(robot, clock, mode=self.mode, speed=self.speed)
+        config = self.config()
+        robot = SimRobot(self.maze, config, self.seed)
+        return SimConnection(robot, clock, mode=self.mode, speed=self.speed, pacing=config.pacing)
 
     def describe(self) -> dict[str, object]:
         return {

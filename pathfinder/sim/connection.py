@@ -1,11 +1,14 @@
-"""``RobotConnection`` over an in-process ``SimRobot``: lockstep or real time.
+"""``RobotConnection`` over an in-process ``SimRobot``: lockstep, as fast as it goes or paced.
 
-Lockstep is for headless runs and tests: simulated time moves one cycle each
-time the runtime answers a frame with ``send_motors``, so a run is exactly
-repeatable and as fast as the CPU allows.  Real time is for watching a run:
-frames fall due on the clock at ``cycle_ms / speed`` and the world keeps
-moving (with the last command) when the reader is late, as a real robot would.
-Neither mode needs a background task.
+Simulated time moves one cycle each time the runtime answers a frame with
+``send_motors``, in both modes, so a run is exactly repeatable: the same maze,
+seed and config give the same run however fast the machine is.  ``lockstep``
+(headless runs and tests) goes as fast as the CPU allows.  ``realtime`` (the
+dashboard) also waits for each cycle's slot on the wall clock, ``cycle_ms /
+speed`` apart: the speed is an upper bound, never a change of physics.  When
+the runtime cannot keep it, the world waits for it (a real robot could not, and
+counts those cycles stale: see the arbiter), and ``status()`` says the speed
+reached.  Neither mode needs a background task.
 """
 
 from __future__ import annotations
@@ -15,6 +18,7 @@ import math
 from typing import Literal
 
 from pathfinder.clock import Clock, ManualClock
+from pathfinder.config import PacingConfig
 from pathfinder.connection import (
     Command,
     CommandResult,
@@ -30,7 +34,6 @@ from pathfinder.sim.robot import SimRobot
 from pathfinder.sim.world import World
 
 Mode = Literal["lockstep", "realtime"]
-_EPS = 1e-9  # slack for float cycle deadlines
 _LIVE, _CLOSED = LinkState.LIVE, LinkState.CLOSED  # read every cycle
 
 
@@ -42,7 +45,11 @@ class SimConnection(MR32Readings, RobotConnection):
         *,
         mode: Mode = "lockstep",
         speed: float = 1.0,
+        pacing: PacingConfig | None = None,
     ) -> None:
+        """``clock`` is robot time in lockstep (a ManualClock this connection moves), and
+        the wall clock that paces the cycles in real time (robot time is then a ManualClock
+        of its own, from 0, as in lockstep: ``robot_clock``)."""
         if mode not in ("lockstep", "realtime"):
             raise ValueError(f"SimConnection mode must be 'lockstep' or 'realtime', not {mode!r}")
         if mode == "lockstep" and not isinstance(clock, ManualClock):
@@ -53,6 +60,16 @@ class SimConnection(MR32Readings, RobotConnection):
         self.clock = clock
         self.mode = mode
         self.speed = speed
+        self.pacing = pacing or PacingConfig()
+        # Robot time: the cycles simulated. The runtime judges staleness on it, so a frame
+        # the world waited for is never stale, whatever the wall clock did meanwhile.
+        self._robot_clock = clock if isinstance(clock, ManualClock) else ManualClock()
+        if mode == "realtime":
+            self._robot_clock = ManualClock()
+        self._due = 0.0  # wall time the next cycle may be simulated (real time)
+        self._stepped = 0.0  # wall time the last cycle was simulated
+        self._window = (0.0, 0)  # (wall time, steps) where the speed measurement began
+        self._reached: float | None = None  # simulated seconds per wall second, measured
         self._state = LinkState.DISCONNECTED
         # Lockstep hand-over: set by send_motors, awaited by the next read_frame.
         # A flag and at most one future (one reader), lighter than asyncio.Event.
@@ -62,7 +79,7 @@ class SimConnection(MR32Readings, RobotConnection):
         self._steps = 0  # cycles simulated since connect
         self._t0 = 0.0
         self._period = robot.cycle_ms / 1000.0 / speed
-        self._cycle_s = robot.cycle_ms / 1000.0  # lockstep's clock step
+        self._cycle_s = robot.cycle_ms / 1000.0  # robot time's step
 
     @property
     def world(self) -> World:
@@ -71,13 +88,22 @@ class SimConnection(MR32Readings, RobotConnection):
     def ground_truth(self) -> World:
         return self.robot.world
 
+    def robot_clock(self) -> ManualClock:
+        return self._robot_clock
+
+    @property
+    def speed_reached(self) -> float | None:
+        """Simulated seconds per wall second over the last measuring window (real time)."""
+        return self._reached
+
     async def connect(self) -> None:
         if self._state is LinkState.CLOSED:
             raise RobotConnectionError("this SimConnection was closed; make a new one")
         if self._state is LinkState.LIVE:
             return  # already connected: keep the time line
         self._state = LinkState.LIVE
-        self._t0 = self.clock.now()
+        self._due = self._stepped = self.clock.now()
+        self._window = (self._due, self._steps)
         self._answered = False
 
     async def close(self) -> None:
@@ -99,7 +125,7 @@ class SimConnection(MR32Readings, RobotConnection):
         if self.mode == "lockstep":
             frame = await self._next_lockstep()
         else:
-            frame = (await self._next_realtime()).stamped(self.clock.now())
+            frame = await self._next_paced()
         self._frames += 1
         return frame
 
@@ -116,7 +142,7 @@ class SimConnection(MR32Readings, RobotConnection):
                 await self._answer_awaited()
             self._advance()
         self._answered = False
-        frame = self.robot.frame(self.clock.now())
+        frame = self.robot.frame(self._robot_clock.now())
         self._frames += 1
         return observer(frame)
 
@@ -142,8 +168,7 @@ class SimConnection(MR32Readings, RobotConnection):
         self._check_live()
         self.robot.step_motion()
         self._steps += 1
-        assert isinstance(self.clock, ManualClock)
-        self.clock.advance(self._cycle_s)
+        self._robot_clock.advance(self._cycle_s)
 
     async def _next_lockstep(self) -> SensorFrame:
         """The next frame, stamped: time moves one cycle once the last frame was answered."""
@@ -152,20 +177,39 @@ class SimConnection(MR32Readings, RobotConnection):
                 await self._answer_awaited()
             self._advance()
         self._answered = False
-        return self.robot.frame(self.clock.now())
+        return self.robot.frame(self._robot_clock.now())
 
-    async def _next_realtime(self) -> SensorFrame:
-        wanted = self._steps + 1 if self._frames else 0
-        delay = self._t0 + wanted * self._period - self.clock.now()
-        if delay > 0:
-            await self.clock.sleep(delay)
-            self._check_live()
-        due = max(wanted, math.floor((self.clock.now() - self._t0) / self._period + _EPS))
-        frame: SensorFrame | None = None
-        while self._steps < due:
-            frame = self.robot.step()
-            self._steps += 1
-        return frame if frame is not None else self.robot.frame()
+    async def _next_paced(self) -> SensorFrame:
+        """Lockstep, and each cycle no sooner than its slot on the wall clock.
+
+        A reader that fell behind (a slow machine, a stop) starts a new slot grid
+        from now once it is more than ``catch_up_s`` late: the speed is a bound, not
+        a debt to pay back in a burst.
+        """
+        if self._frames:
+            if not self._answered:
+                await self._answer_awaited()
+            wall = self.clock
+            now = wall.now()
+            if self._due > now:
+                await wall.sleep(self._due - now)
+                now = wall.now()
+            elif now - self._due > self.pacing.catch_up_s:
+                self._due = now
+            if now - self._stepped > self.pacing.catch_up_s:  # stopped meanwhile, or paused:
+                self._window = (now, self._steps)  # no measure of the machine's speed
+            self._stepped = now
+            self._due += self._period
+            self._advance()
+            self._measure(now)
+        self._answered = False
+        return self.robot.frame(self._robot_clock.now())
+
+    def _measure(self, now: float) -> None:
+        since, steps = self._window
+        if now - since >= self.pacing.measure_s:
+            self._reached = (self._steps - steps) * self._cycle_s / (now - since)
+            self._window = (now, self._steps)
 
     async def send_motors(self, left: int, right: int, ttl_ms: int = 200) -> None:
         self._check_live()
@@ -177,11 +221,25 @@ class SimConnection(MR32Readings, RobotConnection):
         return self.robot.command(command)
 
     def status(self) -> LinkStatus:
+        if self.mode != "realtime":
+            return LinkStatus(
+                kind="sim",
+                state=self._state,
+                boot_id=self.robot.boot_id,
+                cycle_ms=self.robot.cycle_ms,
+                counters={"frames": self._frames},
+                detail=self.mode,
+            )
+        reached = self._reached
+        detail = f"realtime x{self.speed:g}"
+        if reached is not None and reached < self.speed * self.pacing.kept_share:
+            detail += f", reached x{reached:.3g}: this machine cannot keep up"
         return LinkStatus(
             kind="sim",
             state=self._state,
             boot_id=self.robot.boot_id,
             cycle_ms=self.robot.cycle_ms,
             counters={"frames": self._frames},
-            detail=f"{self.mode} x{self.speed:g}" if self.mode == "realtime" else self.mode,
+            detail=detail,
+            speed={"asked": self.speed, "reached": reached},
         )

@@ -186,6 +186,7 @@ class LinkMessage(TypedDict):
     type: Literal["link"]
     run_id: int
     status: dict[str, Any]  # LinkStatus.to_json()
+    stale_cycles: int  # cycles the arbiter did not act on (data too old), so far this run
 
 
 class LogMessage(TypedDict):
