@@ -50,6 +50,7 @@ function setState(state, runId, reason) {
 
 function newRun(runId) {
   ui.runId = runId;
+  ui.staleSeen = 0;
   $("run-id").textContent = runId;
   plots.clear();
   behaviours.clear();
@@ -100,7 +101,7 @@ async function refreshState() {
     else if (!ui.latest.map && ui.arena) { mapView.setArena(ui.arena); showFrame(); }
     setState(snap.state, snap.run_id, snap.error);
     applySnapshot(snap);
-    if (snap.link) showLink(snap.link);
+    if (snap.link) showLink(snap.link, (snap.counters || {}).stale_cycles);
     showRecording(snap.recording, snap.recording_error);
     return snap;
   } catch (err) { return null; }
@@ -141,7 +142,7 @@ function onMessage(msg) {
       log.add(msg.level, msg.message, msg.t);
       if (msg.logger === "recorder") showRecording(null, msg.message);
       break;
-    case "link": showLink(msg.status || {}); break;
+    case "link": showLink(msg.status || {}, msg.stale_cycles); break;
     case "summary": showSummary(msg); log.add("info", `summary: ${JSON.stringify(msg)}`); break;
     case "skipped":
       ui.skipped += msg.count;
@@ -189,11 +190,43 @@ function showRecording(id, error) {
   node.title = error || "";
 }
 
-function showLink(status) {
+function showLink(status, staleCycles) {
+  ui.link = status;
   const pill = $("link-pill");
+  if (stream.state !== "live") { // the stream is down: what the robot does now is unknown
+    pill.dataset.state = "unknown";
+    pill.textContent = "robot: ? (no stream)";
+    pill.title = "the dashboard lost its stream to the server: the robot's link is not known";
+    return;
+  }
   pill.dataset.state = status.state || "disconnected";
   pill.textContent = `robot: ${status.state || "—"}`;
   pill.title = `${status.kind || ""} ${status.detail || ""}`.trim();
+  showPace(status.speed);
+  if (typeof staleCycles === "number") showLate(staleCycles);
+}
+
+// A simulator played slower than asked: the run is the same, only shown slower.
+function showPace(speed) {
+  const pace = $("pace");
+  const reached = speed && speed.reached;
+  const slow = typeof reached === "number" && reached < speed.asked * 0.9;
+  pace.hidden = !slow;
+  if (!slow) return;
+  pace.textContent = `speed ×${reached < 10 ? reached.toFixed(1) : reached.toFixed(0)} of ×${speed.asked}`;
+  pace.title = "this machine cannot keep the asked speed: the run is the same, shown slower";
+}
+
+// A real robot cannot wait: cycles whose data came too late are not acted on (robot held still).
+function showLate(staleCycles) {
+  const late = $("late");
+  const grew = ui.staleSeen !== undefined && staleCycles > ui.staleSeen;
+  const missed = grew ? staleCycles - ui.staleSeen : 0;
+  ui.staleSeen = staleCycles;
+  late.hidden = !grew;
+  if (!grew) return;
+  late.textContent = `late data: ${missed} cycle${missed === 1 ? "" : "s"} missed (${staleCycles} this run)`;
+  late.title = "the agent did not answer these cycles in time: the robot was told to stand still";
 }
 
 function render() {
@@ -281,6 +314,7 @@ const stream = new Stream(onMessage, (state) => {
   const pill = $("conn-pill");
   pill.dataset.state = state;
   pill.textContent = state;
+  showLink(ui.link || {}); // the robot pill is only as good as the stream behind it
 });
 
 async function boot() {
