@@ -40,9 +40,14 @@ _PYDANTIC_PLUGINS_VAR = "PYDANTIC_DISABLE_PLUGINS"
 
 def build_parser(argv: Sequence[str] | None = None) -> argparse.ArgumentParser:
     """The parser; given the arguments, only the command they name is loaded (start-up time)."""
+    import pathfinder
+
     parser = argparse.ArgumentParser(
         prog="pathfinder",
         description="Explore a labyrinth, find the target, come home by the shortest path.",
+    )
+    parser.add_argument(
+        "--version", action="version", version=f"%(prog)s {pathfinder.__version__}"
     )
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND")
     named = _command_named(argv)

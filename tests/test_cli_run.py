@@ -8,10 +8,11 @@ import pytest
 from pathfinder.cli import main
 
 
-def test_run_json_summary_is_the_last_line(capsys):
+def test_run_json_stdout_is_one_json_document_and_the_map_goes_to_stderr(capsys):
     assert main(["run", "--maze", "tiny-3x2", "--json"]) == 0
-    out = capsys.readouterr().out.strip().splitlines()
-    summary = json.loads(out[-1])
+    captured = capsys.readouterr()
+    summary = json.loads(captured.out)  # the whole of stdout: `pathfinder run --json | jq`
+    out = captured.err.strip().splitlines()
     for key in (
         "outcome",
         "found_target",
@@ -44,11 +45,11 @@ def test_run_json_summary_is_the_last_line(capsys):
         "cells",
     }
     assert summary["map"]["origin"] == [0, 0]
-    assert "S" in "\n".join(out[:-1])  # the ASCII map comes first
+    assert "S" in "\n".join(out)  # the ASCII map, on stderr
     phases = summary["phase_times"]
     assert sum(phases.values()) == pytest.approx(summary["sim_time_s"], abs=0.2)
     # and the human summary says it too, phase by phase
-    assert any(line.startswith("phases: to target") for line in out[:-1])
+    assert any(line.startswith("phases: to target") for line in out)
 
 
 def test_timeout_exits_1(capsys):
@@ -169,9 +170,11 @@ def test_a_headless_process_ends_with_all_its_output_and_files(tmp_path):
     with out.open("w") as f:
         proc = _pathfinder("run", "--maze", "tiny-3x2", "--json", stdout_file=f)
     assert proc.returncode == 0, proc.stderr
-    lines = out.read_text().splitlines()
-    assert json.loads(lines[-1])["outcome"] == "home"
-    assert any(line.startswith("outcome: home") for line in lines)
+    assert json.loads(out.read_text())["outcome"] == "home"  # --json: stdout is the document
+    assert "outcome: home" in proc.stderr
+    with out.open("w") as f:
+        proc = _pathfinder("run", "--maze", "tiny-3x2", stdout_file=f)
+    assert any(line.startswith("outcome: home") for line in out.read_text().splitlines())
     timeout = _pathfinder("run", "--maze", "8x8-tree-b", "--max-sim-time", "5", "--json")
     assert timeout.returncode == 1
     assert json.loads(timeout.stdout.splitlines()[-1])["outcome"] == "timeout"

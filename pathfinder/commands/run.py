@@ -1,8 +1,9 @@
 """``pathfinder run``: one headless run, lockstep with the simulator (or over a serial link).
 
-Prints the final ASCII map and a summary; with ``--json`` the last line of
-stdout is one JSON object.  Exit status 0 when the robot is home, 1 when it
-is not, 2 for bad input.
+Prints the final ASCII map and a summary; with ``--json`` stdout is exactly one
+JSON document (the map and the summary go to stderr), so it pipes into jq.  A
+real-time run (serial, CiberRato) shows its progress on stderr.  Exit status 0
+when the robot is home, 1 when it is not, 2 for bad input.
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ from pathfinder.connection import RobotConnectionError
 from pathfinder.limits import seed_argument
 from pathfinder.maze.files import resolve_maze
 from pathfinder.runtime.config_file import load_run_config
-from pathfinder.runtime.headless import headless_run
+from pathfinder.runtime.headless import Progress, headless_run
 from pathfinder.runtime.run_config import RunConfig
 from pathfinder.runtime.source import (
     CiberRatoSource,
@@ -91,7 +92,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         metavar="SECONDS",
         help="give up after this much robot time (default 8 s per cell, at least 1800)",
     )
-    p.add_argument("--json", action="store_true", help="end with one JSON summary line")
+    p.add_argument(
+        "--json",
+        action="store_true",
+        help="print the summary as one JSON document on stdout (the map and text go to stderr)",
+    )
     add_serial_arguments(p)
     add_ciberrato_arguments(p)
     p.set_defaults(handler=handle)
@@ -200,15 +205,32 @@ def handle(args: argparse.Namespace) -> int:
         config = agent_config("ciberrato", config)  # type: ignore[assignment]
         source: RobotSource = ciberrato_source(args, config)
         try:
-            summary = asyncio.run(headless_run(source, config, clock=MonotonicClock()))
+            with ProgressReport() as progress:
+                summary = asyncio.run(
+                    headless_run(
+                        source,
+                        config,
+                        clock=MonotonicClock(),
+                        progress=progress,
+                        progress_every_s=progress.every_s,
+                    )
+                )
         except RobotConnectionError as exc:  # no simulator, refused, no Measures
             raise _usage(str(exc)) from None
     elif args.serial:
         source = serial_source(args, config)
         try:
-            summary = asyncio.run(
-                headless_run(source, config, clock=MonotonicClock(), on_link_lost=_ask_to_resume)
-            )
+            with ProgressReport() as progress:
+                summary = asyncio.run(
+                    headless_run(
+                        source,
+                        config,
+                        clock=MonotonicClock(),
+                        on_link_lost=_ask_to_resume,
+                        progress=progress,
+                        progress_every_s=progress.every_s,
+                    )
+                )
         except RobotConnectionError as exc:  # wrong port, no robot answering, wrong protocol
             raise _usage(f"the robot on {args.serial} cannot be reached: {exc}") from None
     else:
@@ -241,9 +263,52 @@ def _phase_line(summary: dict[str, Any]) -> str:
     return "phases: " + ", ".join(parts) if times else ""
 
 
+PROGRESS_TTY_S = 0.25  # a terminal's status line is redrawn this often (wall seconds)
+PROGRESS_LINE_S = 5.0  # otherwise (a log file, a pipe) one line this often
+
+
+class ProgressReport:
+    """A real-time run's progress on stderr: a live status line on a terminal (rich), else
+    a plain line every ``PROGRESS_LINE_S``, so a log shows the run was alive."""
+
+    def __init__(self, stream: Any = None) -> None:
+        self.stream = stream if stream is not None else sys.stderr
+        self.tty = bool(getattr(self.stream, "isatty", lambda: False)())
+        self.every_s = PROGRESS_TTY_S if self.tty else PROGRESS_LINE_S
+        self._live: Any = None
+
+    def __enter__(self) -> ProgressReport:
+        if self.tty:
+            from rich.console import Console  # only a run on a terminal draws with rich
+            from rich.live import Live
+
+            console = Console(file=self.stream)
+            self._live = Live("starting…", console=console, transient=True, auto_refresh=False)
+            self._live.start()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        if self._live is not None:
+            self._live.stop()
+            self._live = None
+
+    def __call__(self, p: Progress) -> None:
+        text = (
+            f"{p.phase}: {p.explore_cells} cells explored, {p.return_cells} on the way home, "
+            f"robot time {p.robot_time_s:.1f} s"
+        )
+        if self._live is not None:
+            self._live.update(text, refresh=True)
+        else:
+            print(f"pathfinder: {text}", file=self.stream, flush=True)
+
+
 def print_summary(summary: dict[str, Any], *, as_json: bool) -> None:
+    """The map and the summary for a person; with ``as_json`` those go to stderr and stdout
+    holds only the JSON document."""
+    text_out = sys.stderr if as_json else sys.stdout
     ascii_text = summary.pop("ascii_map", "")
-    print(ascii_text, end="")
+    print(ascii_text, end="", file=text_out)
     src = summary["source"]
     lines = [
         f"outcome: {summary['outcome']}"
@@ -270,7 +335,7 @@ def print_summary(summary: dict[str, Any], *, as_json: bool) -> None:
         + (f"  map errors: {len(summary['map_errors'])}" if "map_errors" in summary else ""),
         _phase_line(summary),
     ]
-    print("\n".join(line for line in lines if line))
+    print("\n".join(line for line in lines if line), file=text_out)
     if as_json:
         print(json.dumps(summary))
     sys.stdout.flush()

@@ -6,7 +6,10 @@ tests all drive a run through here, so they see exactly the same runtime.
 
 from __future__ import annotations
 
+import asyncio
+import contextlib
 from collections.abc import Awaitable, Callable
+from dataclasses import dataclass
 from typing import Any
 
 from pathfinder.clock import Clock, ManualClock
@@ -19,6 +22,16 @@ from pathfinder.runtime.summary import run_summary
 from pathfinder.telemetry.hub import TelemetryHub
 
 
+@dataclass(frozen=True, slots=True)
+class Progress:
+    """Where a run is, for a person watching a real-time run from the command line."""
+
+    phase: str
+    explore_cells: int
+    return_cells: int
+    robot_time_s: float
+
+
 async def headless_run(
     source: RobotSource,
     config: RunConfig,
@@ -26,11 +39,21 @@ async def headless_run(
     *,
     clock: Clock | None = None,
     on_link_lost: Callable[[str], Awaitable[bool]] | None = None,
+    progress: Callable[[Progress], None] | None = None,
+    progress_every_s: float = 1.0,
 ) -> dict[str, Any]:
-    """One run to its end; a lost link pauses it until ``on_link_lost`` says go on."""
-    session = RunSession(source, config, clock or ManualClock(), hub or TelemetryHub(), run_id=1)
+    """One run to its end; a lost link pauses it until ``on_link_lost`` says go on.
+
+    ``progress`` is told where the run is every ``progress_every_s`` on the run's clock
+    (a real robot's 95 s should not pass in silence).
+    """
+    clock = clock or ManualClock()
+    session = RunSession(source, config, clock, hub or TelemetryHub(), run_id=1)
+    reporter: asyncio.Task[None] | None = None
     try:
         await session.open()
+        if progress is not None:
+            reporter = asyncio.create_task(_report(session, clock, progress, progress_every_s))
         try:
             while True:
                 try:
@@ -46,7 +69,29 @@ async def headless_run(
         summary["ascii_map"] = map_ascii(session.agent.map, session.agent.ctx.cell)
         return summary
     finally:
+        if reporter is not None:
+            reporter.cancel()
+            with contextlib.suppress(asyncio.CancelledError):
+                await reporter
         await session.close()
+
+
+def progress_of(session: RunSession) -> Progress:
+    agent = session.agent
+    return Progress(
+        agent.ctx.phase.value,
+        agent.explore_cells,
+        agent.return_cells,
+        session.arbiter.elapsed if session.arbiter else 0.0,
+    )
+
+
+async def _report(
+    session: RunSession, clock: Clock, progress: Callable[[Progress], None], every_s: float
+) -> None:
+    while True:
+        await clock.sleep(every_s)
+        progress(progress_of(session))
 
 
 _RELINK_WAIT_S = 10.0  # after the user says go on, how long to wait for the link to come back

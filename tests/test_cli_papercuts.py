@@ -1,0 +1,116 @@
+"""What a new user tripped over on the command line (issue 25)."""
+
+from __future__ import annotations
+
+import asyncio
+import io
+import json
+import os
+import re
+import select
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from pathfinder.cli import build_parser, main
+from pathfinder.clock import ManualClock
+from pathfinder.commands.run import ProgressReport
+from pathfinder.maze.files import load_builtin
+from pathfinder.runtime.headless import Progress, headless_run
+from pathfinder.runtime.run_config import RunConfig
+from pathfinder.runtime.source import SimSource
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def pathfinder(*args: str, timeout: float = 60) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [sys.executable, "-m", "pathfinder", *args], capture_output=True, text=True, timeout=timeout
+    )
+
+
+# -- run --json: one JSON document on stdout ------------------------------------------
+
+
+def test_run_json_pipes_into_a_json_reader() -> None:
+    proc = pathfinder("run", "--maze", "tiny-3x2", "--json")
+    assert proc.returncode == 0, proc.stderr
+    assert json.loads(proc.stdout)["outcome"] == "home"  # as `| jq .outcome` reads it
+    assert "outcome: home" in proc.stderr and "S" in proc.stderr
+
+
+# -- --version ---------------------------------------------------------------------------
+
+
+def test_version() -> None:
+    import pathfinder as package
+
+    proc = pathfinder("--version")
+    assert proc.returncode == 0
+    assert proc.stdout.strip() == f"pathfinder {package.__version__}"
+
+
+# -- progress of a real-time run ----------------------------------------------------
+
+
+def test_progress_is_a_line_every_few_seconds_when_not_a_terminal() -> None:
+    out = io.StringIO()
+    report = ProgressReport(out)
+    assert not report.tty and report.every_s >= 2
+    with report:
+        report(Progress("searching", 4, 0, 12.34))
+    assert out.getvalue() == (
+        "pathfinder: searching: 4 cells explored, 0 on the way home, robot time 12.3 s\n"
+    )
+
+
+def test_a_run_reports_its_progress_on_its_clock() -> None:
+    seen: list[Progress] = []
+    source = SimSource(load_builtin("tiny-3x2"), seed=1)
+    summary = asyncio.run(
+        headless_run(
+            source, RunConfig(), clock=ManualClock(), progress=seen.append, progress_every_s=5.0
+        )
+    )
+    assert summary["outcome"] == "home"
+    assert len(seen) == int(summary["sim_time_s"] // 5)  # every 5 s of this run's clock
+    assert [p.robot_time_s for p in seen] == pytest.approx([5.0 * (i + 1) for i in range(len(seen))], abs=0.05)
+    assert seen[0].phase == "searching" and seen[-1].explore_cells >= seen[0].explore_cells
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(sys.platform == "win32", reason="pseudo-terminals")
+def test_a_serial_run_logged_to_a_file_shows_it_is_alive(tmp_path: Path) -> None:
+    emulator = subprocess.Popen(
+        [sys.executable, "-m", "pathfinder", "emulate", "--pty", "--maze", "tiny-3x2"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
+    try:
+        assert emulator.stdout is not None
+        ready, _, _ = select.select([emulator.stdout], [], [], 30)
+        assert ready, "the emulator did not start"
+        line = emulator.stdout.readline()
+        port = re.search(r"(/dev/\S+)", line)
+        assert port, line
+        log = tmp_path / "run.log"
+        with log.open("w") as err:
+            started = time.monotonic()
+            proc = subprocess.run(
+                [sys.executable, "-m", "pathfinder", "run", "--serial", port.group(1),
+                 "--arena", "3x2", "--start", "0,0", "--heading", "N", "--json"],
+                stdout=subprocess.PIPE, stderr=err, text=True, timeout=240,
+            )  # fmt: skip
+        wall = time.monotonic() - started
+        assert proc.returncode == 0, log.read_text()
+        assert json.loads(proc.stdout)["outcome"] == "home"
+        lines = [ln for ln in log.read_text().splitlines() if "cells explored" in ln]
+        assert len(lines) >= int(wall // 5) - 2 >= 1, log.read_text()
+        assert "\r" not in log.read_text()  # no terminal frames in a file
+    finally:
+        emulator.terminate()
+        emulator.wait(10)
