@@ -14,6 +14,7 @@ from pathlib import Path
 from typing import Any
 
 import pytest
+from test_browser_dashboard import ARGS, CHROMIUM, TIMEOUT_MS, open_page, shot, uvicorn_thread
 
 from pathfinder.clock import Clock, ManualClock, MonotonicClock
 from pathfinder.maze.files import load_builtin
@@ -22,7 +23,6 @@ from pathfinder.runtime.source import SimSource
 from pathfinder.sim.connection import SimConnection
 from pathfinder.sim.robot import SimRobot
 from pathfinder.web.app import create_app
-from test_browser_dashboard import ARGS, CHROMIUM, TIMEOUT_MS, open_page, shot, uvicorn_thread
 
 pytestmark = [
     pytest.mark.browser,

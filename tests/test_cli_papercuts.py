@@ -5,7 +5,6 @@ from __future__ import annotations
 import asyncio
 import io
 import json
-import os
 import re
 import select
 import subprocess
@@ -15,7 +14,6 @@ from pathlib import Path
 
 import pytest
 
-from pathfinder.cli import build_parser, main
 from pathfinder.clock import ManualClock
 from pathfinder.commands.run import ProgressReport
 from pathfinder.maze.files import load_builtin
@@ -77,7 +75,9 @@ def test_a_run_reports_its_progress_on_its_clock() -> None:
     )
     assert summary["outcome"] == "home"
     assert len(seen) == int(summary["sim_time_s"] // 5)  # every 5 s of this run's clock
-    assert [p.robot_time_s for p in seen] == pytest.approx([5.0 * (i + 1) for i in range(len(seen))], abs=0.05)
+    assert [p.robot_time_s for p in seen] == pytest.approx(
+        [5.0 * (i + 1) for i in range(len(seen))], abs=0.05
+    )
     assert seen[0].phase == "searching" and seen[-1].explore_cells >= seen[0].explore_cells
 
 
