@@ -114,3 +114,37 @@ def test_a_serial_run_logged_to_a_file_shows_it_is_alive(tmp_path: Path) -> None
     finally:
         emulator.terminate()
         emulator.wait(10)
+
+
+# -- a configuration file's mistakes: all of them, in our words -------------------------
+
+
+def test_a_config_file_with_four_mistakes_reports_all_four(tmp_path: Path) -> None:
+    bad = tmp_path / "agent.toml"
+    bad.write_text(
+        'strategy = "fastest"\n'
+        "[motion]\n"
+        "cruse = 40.0\n"
+        "slew_step = -1\n"
+        "[runtime]\n"
+        "queue_size = 2.5\n"
+    )
+    proc = pathfinder("run", "--config", str(bad))
+    assert proc.returncode == 2
+    assert proc.stderr.splitlines() == [
+        f"pathfinder: error: {bad}: 4 mistakes in the configuration:",
+        f"  {bad}:1: strategy: must be 'proven' or 'paper', not 'fastest'",
+        f"  {bad}:3: motion.cruse: unknown key; did you mean motion.cruise?",
+        f"  {bad}:4: motion.slew_step: must be greater than 0, not -1",
+        f"  {bad}:6: runtime.queue_size: must be a whole number, not 2.5",
+    ]
+    for jargon in ("Extra inputs", "Input should", "pydantic", "errors.pydantic.dev"):
+        assert jargon not in proc.stderr
+
+
+def test_an_unknown_section_in_json_gets_the_nearest_one(tmp_path: Path) -> None:
+    bad = tmp_path / "agent.json"
+    bad.write_text('{"moton": {"cruise": 40}}')
+    proc = pathfinder("run", "--config", str(bad))
+    assert proc.returncode == 2
+    assert f"{bad}: moton: unknown key; did you mean motion?" in proc.stderr

@@ -67,9 +67,9 @@ def test_every_number_is_finite_and_bounded(path: str, info: Any) -> None:
 @pytest.mark.parametrize(
     ("toml", "message"),
     [
-        ("[motion]\ncruise = nan\n", "motion.cruise: Input should be a finite number"),
-        ("[motion]\ncruise = -45\n", "motion.cruise: Input should be greater than 0"),
-        ("[motion]\nrotate_max = -28\n", "motion.rotate_max: Input should be greater than 0"),
+        ("[motion]\ncruise = nan\n", "motion.cruise: must be a finite number, not nan"),
+        ("[motion]\ncruise = -45\n", "motion.cruise: must be greater than 0, not -45"),
+        ("[motion]\nrotate_max = -28\n", "motion.rotate_max: must be greater than 0, not -28"),
         ("[filter]\nir_max_cm = 9\n", "filter.ir_max_cm (9.0) must exceed ir.min_range_cm (10.0)"),
         ("[motion]\nmin_drive = 50\ncruise = 40\n", "motion.min_drive (50.0) must be <="),
         ("[survey]\nside_window_m = [0.2, 0.1]\n", "survey.side_window_m"),
