@@ -54,7 +54,24 @@ def build_parser(argv: Sequence[str] | None = None) -> argparse.ArgumentParser:
     module = commands.load(named) if named else None
     for m in [module] if module is not None else commands.load_all():
         m.register(subparsers)
+    for sub in subparsers.choices.values():  # descriptions are the modules' docstrings
+        sub.formatter_class = PlainHelpFormatter
     return parser
+
+
+class PlainHelpFormatter(argparse.HelpFormatter):
+    """Help as a terminal shows it: the docstrings' reST markup (``pathfinder run``) without
+    its backquotes."""
+
+    def _format_text(self, text: str) -> str:
+        return super()._format_text(_plain(text))
+
+    def _expand_help(self, action: argparse.Action) -> str:
+        return _plain(super()._expand_help(action))
+
+
+def _plain(text: str) -> str:
+    return text.replace("``", "")
 
 
 def _command_named(argv: Sequence[str] | None) -> str | None:

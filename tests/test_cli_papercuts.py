@@ -14,6 +14,7 @@ from pathlib import Path
 
 import pytest
 
+from pathfinder.cli import build_parser
 from pathfinder.clock import ManualClock
 from pathfinder.commands.run import ProgressReport
 from pathfinder.maze.files import load_builtin
@@ -148,3 +149,31 @@ def test_an_unknown_section_in_json_gets_the_nearest_one(tmp_path: Path) -> None
     proc = pathfinder("run", "--config", str(bad))
     assert proc.returncode == 2
     assert f"{bad}: moton: unknown key; did you mean motion?" in proc.stderr
+
+
+# -- help texts ---------------------------------------------------------------------------
+
+# bench's own options (its --max-sim-time, --jobs) are issue 27's; every other command here
+HELPED = ("run", "serve", "emulate", "maze", "config", "export")
+
+
+@pytest.mark.parametrize("command", HELPED)
+def test_help_has_no_rest_markup_and_every_option_says_what_it_does(command: str) -> None:
+    import argparse
+
+    parser = build_parser([command])
+    (sub,) = (a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    helped = sub.choices[command]
+    text = helped.format_help()
+    assert "``" not in text, text
+    silent = [
+        a.option_strings or a.dest
+        for a in helped._actions
+        if not a.help and not isinstance(a, argparse._HelpAction)
+    ]
+    assert silent == []
+
+
+def test_the_help_of_baud_says_what_it_is() -> None:
+    proc = pathfinder("run", "--help")
+    assert re.search(r"--baud BAUD\s+the serial line's speed \(default 115200\)", proc.stdout)

@@ -41,7 +41,12 @@ def add_sim_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--seed", type=seed_argument, default=1, help="random seed of the simulated world"
     )
-    p.add_argument("--noise", choices=[n.value for n in NoisePreset], default="default")
+    p.add_argument(
+        "--noise",
+        choices=[n.value for n in NoisePreset],
+        default="default",
+        help="the simulated robot's noise preset (default: default; docs/robot-model.md)",
+    )
     p.add_argument(
         "--frame",
         choices=["arena", "start"],
@@ -161,7 +166,9 @@ def add_serial_arguments(p: argparse.ArgumentParser) -> None:
         "real robot", "drive the robot over a serial port instead of simulating"
     )
     g.add_argument("--serial", metavar="PORT", help="serial device of the robot, e.g. /dev/ttyUSB0")
-    g.add_argument("--baud", type=int, default=115200)
+    g.add_argument(
+        "--baud", type=int, default=115200, help="the serial line's speed (default 115200)"
+    )
     g.add_argument("--arena", metavar="WxH", help="labyrinth size in cells (default 8x8)")
     g.add_argument(
         "--start",

@@ -1,6 +1,7 @@
 """``pathfinder serve``: the live dashboard and REST control, on uvicorn.
 
-Without ``--serial`` it drives the built-in simulator in real time x SPEED.
+Without ``--serial`` it drives the built-in simulator at up to SPEED times real
+time (the run is the same at any speed: the world waits for the agent).
 It binds 127.0.0.1 unless told otherwise, and refuses any other address
 without a token file: on a competition hall's Wi-Fi, anyone who can reach the
 port could otherwise drive the robot.
@@ -54,7 +55,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         type=float,
         default=1.0,
         metavar="FACTOR",
-        help="simulated seconds per wall second (default 1)",
+        help="simulated seconds per wall second at most (default 1); a slow machine shows "
+        "the same run slower",
     )
     add_serial_arguments(p)
     add_ciberrato_arguments(p)
