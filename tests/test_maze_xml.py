@@ -153,7 +153,7 @@ def test_bad_grid_names_the_grid_file(file: str, message: str) -> None:
 def test_missing_grid_names_the_expected_sibling() -> None:
     with pytest.raises(MazeError) as caught:
         load_maze(BAD / "no-grid.xml")
-    assert f"missing grid file {BAD / 'no-grid-grid.xml'}" in str(caught.value)
+    assert f"missing grid file: looked for {BAD / 'no-grid-grid.xml'};" in str(caught.value)
     assert str(caught.value).startswith(str(BAD / "no-grid.xml"))
 
 

@@ -23,6 +23,7 @@ from pathfinder.limits import seed_argument
 from pathfinder.link.config import LinkConfig
 from pathfinder.link.emulator import Emulator
 from pathfinder.maze.files import DEFAULT_MAZE, resolve_grid, resolve_maze
+from pathfinder.maze.model import Maze
 
 
 def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -119,13 +120,29 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
+def arena_options(maze: Maze) -> str:
+    """``--arena --start --heading`` that tell the runtime this maze's arena, as on the robot."""
+    x, y = maze.start
+    return f"--arena {maze.width}x{maze.height} --start {x},{y} --heading {maze.heading.name}"
+
+
+def ciberrato_hint(maze: Maze, host: str, port: int, start_on_register: bool) -> str:
+    """How to drive the emulated simulator's robot: its lab's size (the client cannot ask the
+    simulator for it, and assumes the challenge's 14 x 7) and the start heading; the start
+    cell stays unknown to the robot, as in the challenge."""
+    address = f"{'127.0.0.1' if host in ('0.0.0.0', '') else host}:{port}"
+    options = f"--arena {maze.width}x{maze.height} --heading {maze.heading.name}"
+    start = "" if start_on_register else " --start-sim"
+    return f"pathfinder run --ciberrato {address} {options}{start}"
+
+
 async def _serve(emulator: Emulator, args: argparse.Namespace) -> None:
     if args.port:
         await emulator.open_port(args.port, args.baud)
         where = f"{args.port} at {args.baud} baud — the runtime opens the other end of this line"
     else:
         path = emulator.open_pty()
-        where = f"{path} — run: pathfinder serve --serial {path}"
+        where = f"{path} — run: pathfinder serve --serial {path} {arena_options(emulator.maze)}"
     robot = emulator.robot
     print(
         f"emulated robot on {where}\n"
@@ -200,7 +217,9 @@ async def _serve_ciberrato(emulator: ciberrato.Emulator, robots: int) -> None:
     print(
         f"CiberRato simulator on {config.host}:{emulator.port} ({mode})\n"
         f"  maze {emulator.maze.name}, {robots} start position(s), seed {config.seed}, "
-        f"run of {config.sim_time} cycles; Ctrl-C stops",
+        f"run of {config.sim_time} cycles; Ctrl-C stops\n"
+        f"  drive it with: "
+        f"{ciberrato_hint(emulator.maze, config.host, emulator.port, config.start_on_register)}",
         flush=True,
     )
     try:

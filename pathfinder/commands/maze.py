@@ -22,8 +22,11 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
         "maze",
         help="show a maze file or a built-in maze",
         description=(
-            "Print a maze as the ASCII map the robot builds (S start, F target, x wall, "
-            "- and | open connections), or as JSON. See docs/maze-formats.md."
+            "Print a maze as the ASCII map the robot builds, or as JSON. The map's legend: "
+            "S start, F target (finish), O a free cell, x a wall, - and | an open "
+            "connection; in a robot's map (pathfinder run) also R the robot, X an occupied "
+            "cell, ? a connection not yet known, and blank a cell not yet seen. "
+            "See docs/maze-formats.md."
         ),
     )
     which = parser.add_mutually_exclusive_group()
@@ -40,7 +43,9 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     parser.add_argument(
         "--grid",
         metavar="GRIDFILE",
-        help="the CiberRato grid file with the start (default: NAME-grid.xml beside NAME.xml)",
+        help="the CiberRato grid file with the start (default: beside NAME.xml, NAME-grid.xml "
+        "or the challenge's naming, pathGridEval1.xml for pathFinderEval1.xml and "
+        "pathGrid0.xml for pathFinderDefault_lab.xml)",
     )
     parser.add_argument("--json", action="store_true", help="print the maze as JSON")
     parser.set_defaults(handler=run)

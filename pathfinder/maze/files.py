@@ -8,6 +8,7 @@ extension (``lab-8x8.xml``) because the stem is taken by the text version.
 
 from __future__ import annotations
 
+import re
 from importlib import resources
 from importlib.resources.abc import Traversable
 from pathlib import Path
@@ -31,6 +32,35 @@ def grid_name(lab_name: str) -> str:
     """The conventional grid file name for a lab file name: ``a.xml`` → ``a-grid.xml``."""
     stem = lab_name[: -len(".xml")] if lab_name.lower().endswith(".xml") else lab_name
     return f"{stem}{GRID_SUFFIX}.xml"
+
+
+_OFFICIAL_LAB = re.compile(r"^pathFinder_?(?P<name>.*?)(?:_lab)?$")
+_OFFICIAL_GRIDS = {"Default": ("pathGrid0.xml",)}  # the challenge's default lab: its grid
+
+
+def grid_names(lab_name: str) -> list[str]:
+    """The grid files a lab looks for beside it, in order: ours (``a-grid.xml``), then the
+    challenge's own naming (``pathFinderEval1.xml`` → ``pathGridEval1.xml``,
+    ``pathFinderDefault_lab.xml`` → ``pathGrid0.xml``)."""
+    names = [grid_name(lab_name)]
+    stem = lab_name[: -len(".xml")] if lab_name.lower().endswith(".xml") else lab_name
+    official = _OFFICIAL_LAB.match(stem)
+    if official and official.group("name"):
+        name = official.group("name")
+        for candidate in (f"pathGrid{name}.xml", *_OFFICIAL_GRIDS.get(name, ())):
+            if candidate not in names:
+                names.append(candidate)
+    return names
+
+
+def _sibling_grid(folder: Traversable, lab_name: str) -> tuple[Traversable | None, list[str]]:
+    """The first grid file beside a lab that exists, and every name looked for."""
+    names = grid_names(lab_name)
+    for name in names:
+        candidate = folder / name
+        if candidate.is_file():
+            return candidate, names
+    return None, names
 
 
 def _read(source: Traversable, label: str) -> str:
@@ -57,8 +87,8 @@ def _is_xml(file_name: str, text: str) -> bool:
 def _load(
     source: Traversable,
     label: str,
-    sibling_grid: Traversable,
-    sibling_label: str,
+    folder: Traversable,
+    folder_label: str,
     grid: Path | None,
     require_target: bool,
 ) -> Maze:
@@ -77,8 +107,13 @@ def _load(
         grid_text: str | None = _read(grid, str(grid))
         grid_label = str(grid)
     else:
-        grid_label = sibling_label
-        grid_text = _read(sibling_grid, sibling_label) if sibling_grid.is_file() else None
+        sibling, looked_for = _sibling_grid(folder, source.name)
+        if sibling is not None:
+            grid_label = f"{folder_label}{sibling.name}"
+            grid_text = _read(sibling, grid_label)
+        else:
+            grid_text = None
+            grid_label = " or ".join(f"{folder_label}{name}" for name in looked_for)
     # Imported here: the XML reader pulls in xml.sax, urllib, http and email (≈ 6 ms of
     # every ``pathfinder run``'s start-up), and most runs load a text maze.
     from pathfinder.maze.lab_xml import parse_lab
@@ -109,8 +144,9 @@ def load_maze(
 ) -> Maze:
     """Load a maze file; a lab XML takes ``grid`` or else its sibling ``NAME-grid.xml``."""
     path = Path(path)
-    sibling = path.with_name(grid_name(path.name))
-    return _load(path, str(path), sibling, str(sibling), _path_or_none(grid), require_target)
+    folder = path.parent
+    shown = "" if str(folder) == "." and not str(path).startswith(".") else f"{folder}/"
+    return _load(path, str(path), folder, shown, _path_or_none(grid), require_target)
 
 
 def builtin_names() -> list[str]:
@@ -133,12 +169,11 @@ def load_builtin(name: str, grid: str | Path | None = None, *, require_target: b
             f"{name!r} is not a built-in maze; the built-in mazes are: {', '.join(builtin_names())}"
         )
     folder = _builtin_dir()
-    sibling = grid_name(file_name)
     return _load(
         folder / file_name,
         f"built-in maze {file_name}",
-        folder / sibling,
-        f"built-in {sibling}",
+        folder,
+        "built-in ",
         _path_or_none(grid),
         require_target,
     )
@@ -184,12 +219,10 @@ def resolve_grid(spec: str | Path | None, grid: str | Path | None = None) -> Tra
     if spec is None:
         spec = DEFAULT_MAZE
     if Path(spec).exists():
-        sibling: Traversable = Path(spec).with_name(grid_name(Path(spec).name))
-    elif (file_name := _builtin_file(str(spec))) is not None:
-        sibling = _builtin_dir() / grid_name(file_name)
-    else:
-        return None
-    return sibling if sibling.is_file() else None
+        return _sibling_grid(Path(spec).parent, Path(spec).name)[0]
+    if (file_name := _builtin_file(str(spec))) is not None:
+        return _sibling_grid(_builtin_dir(), file_name)[0]
+    return None
 
 
 def _path_or_none(path: str | Path | None) -> Path | None:

@@ -188,8 +188,9 @@ def parse_lab(
         raise MazeError(f"{root.label(source)}: no <Target>; a run needs a target area")
     if grid_text is None:
         raise MazeError(
-            f"{source}: missing grid file {grid_source}; the start cell and heading of a "
-            f"CiberRato lab come from its grid file (give one with --grid GRIDFILE)"
+            f"{source}: missing grid file: looked for {grid_source}; the start cell and "
+            f"heading of a CiberRato lab come from its grid file: give one with --grid "
+            f"GRIDFILE, or put it beside the lab under the first of those names"
         )
     start, heading = parse_grid(grid_text, grid_source, width, height)
     return Maze.from_walls(
