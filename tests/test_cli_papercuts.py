@@ -14,7 +14,7 @@ from pathlib import Path
 
 import pytest
 
-from pathfinder.cli import build_parser
+from pathfinder.cli import build_parser, main
 from pathfinder.clock import ManualClock
 from pathfinder.commands.run import ProgressReport
 from pathfinder.maze.files import load_builtin
@@ -177,3 +177,89 @@ def test_help_has_no_rest_markup_and_every_option_says_what_it_does(command: str
 def test_the_help_of_baud_says_what_it_is() -> None:
     proc = pathfinder("run", "--help")
     assert re.search(r"--baud BAUD\s+the serial line's speed \(default 115200\)", proc.stdout)
+
+
+# -- grid files under the challenge's names -------------------------------------------------
+
+MAZES = ROOT / "pathfinder" / "mazes"
+
+
+@pytest.mark.parametrize(
+    ("lab", "grid"),
+    [
+        ("pathFinderDefault_lab.xml", "pathGrid0.xml"),
+        ("pathFinderEval9.xml", "pathGridEval9.xml"),
+        ("pathFinder_PC_Scenario9_lab.xml", "pathGridPC_Scenario9.xml"),
+        ("mylab.xml", "mylab-grid.xml"),
+    ],
+)
+def test_a_lab_finds_its_grid_under_the_challenges_names(
+    tmp_path: Path, lab: str, grid: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    (tmp_path / lab).write_text((MAZES / "lab-8x8.xml").read_text())
+    (tmp_path / grid).write_text((MAZES / "lab-8x8-grid.xml").read_text())
+    assert main(["maze", str(tmp_path / lab), "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["start"] == [0, 6]  # the grid's start
+
+
+def test_a_lab_without_a_grid_says_which_files_it_looked_for(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    lab = tmp_path / "pathFinderDefault_lab.xml"
+    lab.write_text((MAZES / "lab-8x8.xml").read_text())
+    assert main(["maze", str(lab)]) == 2
+    err = capsys.readouterr().err
+    for name in ("pathFinderDefault_lab-grid.xml", "pathGrid0.xml"):
+        assert str(tmp_path / name) in err
+    assert "--grid GRIDFILE" in err
+
+
+# -- the ASCII legend -------------------------------------------------------------------------
+
+
+def test_the_ascii_legend_has_every_symbol_a_robot_map_uses() -> None:
+    help_text = " ".join(pathfinder("maze", "--help").stdout.split())
+    docs = " ".join((ROOT / "docs" / "maze-formats.md").read_text().split())
+    for text in (help_text, docs):
+        for symbol in ("`R` the robot", "`X` an occupied cell", "`?` a connection not yet known"):
+            wanted = symbol if text is docs else symbol.replace("`", "")
+            assert wanted in text
+
+
+# -- emulate's hints: the options that drive it ----------------------------------------------
+
+
+def first_lines(args: list[str], count: int) -> list[str]:
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "pathfinder", "emulate", *args],
+        stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+    )  # fmt: skip
+    try:
+        assert proc.stdout is not None
+        lines = []
+        for _ in range(count):
+            ready, _, _ = select.select([proc.stdout], [], [], 30)
+            assert ready, f"emulate printed only {lines}"
+            lines.append(proc.stdout.readline())
+        return lines
+    finally:
+        proc.terminate()
+        proc.wait(10)
+
+
+@pytest.mark.skipif(sys.platform == "win32", reason="pseudo-terminals")
+def test_emulate_pty_hints_the_arena_start_and_heading() -> None:
+    (line,) = first_lines(["--pty", "--maze", "8x8-loops-b"], 1)
+    assert re.search(
+        r"run: pathfinder serve --serial /dev/\S+ --arena 8x8 --start 6,4 --heading N$", line
+    ), line
+
+
+def test_emulate_ciberrato_hints_the_labs_size() -> None:
+    lines = first_lines(["--ciberrato", "--maze", "lab-8x8.xml", "--port", "0"], 3)
+    port = re.search(r"on 127\.0\.0\.1:(\d+)", lines[0])
+    assert port, lines
+    assert lines[2].strip() == (
+        f"drive it with: pathfinder run --ciberrato 127.0.0.1:{port[1]} --arena 8x8 "
+        "--heading N --start-sim"
+    )
