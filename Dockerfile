@@ -1,5 +1,6 @@
 # Pathfinder dashboard, simulation mode by default.
-#   docker compose up --build        then open http://localhost:8000/
+#   docker compose up --build        then open http://127.0.0.1:8000/ (this machine only;
+#                                    docker-compose.yml says how to open it to the network)
 # The container binds 0.0.0.0, so the server insists on a token: on first start it writes a
 # fresh one to /data/token.txt (a named volume); read it with
 #   docker compose exec pathfinder cat /data/token.txt
@@ -11,9 +12,9 @@ WORKDIR /src
 COPY pyproject.toml README.md hatch_build.py ./
 COPY pathfinder ./pathfinder
 COPY static ./static
-# websockets: uvicorn's WebSocket implementation for the live stream.  The slim image has no
-# C compiler, and the dashboard runs in real time: pure Python, no mypyc attempt.
-RUN PATHFINDER_PURE=1 pip install . websockets \
+# The slim image has no C compiler, and the dashboard runs in real time: pure Python, no
+# mypyc attempt.  (uvicorn's WebSocket implementation, websockets, is a dependency.)
+RUN PATHFINDER_PURE=1 pip install . \
     && useradd --create-home --uid 1000 --groups dialout pathfinder \
     && mkdir -p /data \
     && chown pathfinder /data

@@ -1,4 +1,4 @@
-# Pathfinder dashboard in simulation mode: docker compose up --build, then http://localhost:8000/
+# Pathfinder dashboard in simulation mode: docker compose up --build, then http://127.0.0.1:8000/
 # The token is generated on first start; print it with:
 #   docker compose exec pathfinder cat /data/token.txt
 services:
@@ -23,7 +23,11 @@ services:
       # - --serial
       # - /dev/ttyUSB0
     ports:
-      - "8000:8000"
+      # This machine only (http://127.0.0.1:8000/). To let other machines reach it (a
+      # laptop at the arena, a tablet), publish it on every address instead -- anyone who
+      # can reach the port then needs the token to drive the robot:
+      #   - "8000:8000"
+      - "127.0.0.1:8000:8000"
     volumes:
       - pathfinder-data:/data
     # Serial robot: pass the USB serial adapter into the container.
