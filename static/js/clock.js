@@ -22,3 +22,11 @@ export function showClock(budget) {
   $("clock-proof").textContent = budget.proof || "—";
   $("clock-recoveries").textContent = String(budget.recoveries ?? 0);
 }
+
+// A new run (after Reset): nothing of the last run's clock holds.
+export function clearClock() {
+  for (const id of ["clock-elapsed", "clock-left", "clock-home", "clock-fits", "clock-target", "clock-proving",
+    "clock-return", "clock-proof"]) $(id).textContent = "—";
+  $("clock-fits").dataset.state = "";
+  $("clock-recoveries").textContent = "0";
+}

@@ -1,7 +1,7 @@
 // Dashboard entry point: routes stream messages to the views, and buttons to the REST API.
 
-import { download, request, takeTokenFromHash, token } from "./api.js";
-import { showClock } from "./clock.js";
+import { ApiError, download, request, takeTokenFromHash, token } from "./api.js";
+import { clearClock, showClock } from "./clock.js";
 import { MapView } from "./mapview.js";
 import { fromRest, mergeMap } from "./mapdelta.js";
 import { Behaviours, Log, SensorTable, clearSummary, fmt, showCompetition, showMotors, showSummary } from "./panels.js";
@@ -56,7 +56,13 @@ function newRun(runId) {
   behaviours.clear();
   clearSummary();
   showCompetition(null);
+  clearClock();
   ui.latest = { arbiter: null, sensors: null, motors: null, map: null };
+  ui.drawnArbiter = ui.drawnSensors = ui.drawnMotors = null;
+  for (const id of ["phase", "robot-time", "cell", "pose", "behaviour-state", "wheel-left", "wheel-right"]) {
+    $(id).textContent = "—"; // the previous run's readouts: none of them holds for this one
+  }
+  sensorTable.clear();
   if (ui.arena) { mapView.setArena(ui.arena); showFrame(); }
 }
 
@@ -79,6 +85,7 @@ function showFrame() {
 }
 
 function setArena(source) {
+  if (source && source.kind) ui.sourceKind = source.kind;
   if (!source || !source.arena) return;
   const a = source.arena;
   ui.arena = { width: a.width, height: a.height, start: a.start, targets: [], frame: a.frame, extent: a.extent };
@@ -124,7 +131,7 @@ function onMessage(msg) {
     }
     case "state":
       setState(msg.state, msg.run_id, msg.reason);
-      log.add("state", `${msg.state}${msg.reason ? ` — ${msg.reason}` : ""}`);
+      log.add("state", `${msg.state}${msg.reason ? ` — ${msg.reason}` : ""}`, robotTime());
       if (msg.state === "running") setTimeout(refreshState, 300);
       break;
     case "robot":
@@ -143,11 +150,11 @@ function onMessage(msg) {
       if (msg.logger === "recorder") showRecording(null, msg.message);
       break;
     case "link": showLink(msg.status || {}, msg.stale_cycles); break;
-    case "summary": showSummary(msg); log.add("info", `summary: ${JSON.stringify(msg)}`); break;
+    case "summary": showSummary(msg); log.add("info", `summary: ${JSON.stringify(msg)}`, robotTime()); break;
     case "skipped":
       ui.skipped += msg.count;
       $("skipped").textContent = ui.skipped;
-      log.add("warning", `this tab fell behind: ${msg.count} messages skipped`);
+      log.add("warning", `this tab fell behind: ${msg.count} messages skipped`, robotTime());
       break;
     default: break;
   }
@@ -258,13 +265,36 @@ async function refreshAscii() {
   try { $("ascii-map").textContent = await request("GET", "/api/map?format=ascii"); } catch (err) { /* keep last */ }
 }
 
+// Robot time of the run on screen, for log lines whose message carries none (state changes).
+function robotTime() {
+  const a = ui.latest.arbiter;
+  return a && typeof a.t === "number" ? a.t : null;
+}
+
+// A refused or failed action is shown by the controls (and logged), not only in the Log card.
+function actionError(text) {
+  const node = $("action-error");
+  node.hidden = !text;
+  node.textContent = text || "";
+}
+
 async function act(action, path) {
+  actionError("");
   try {
+    if (action === "start" && simForm.dirty) { // edits not applied: apply them first, or say why not
+      if (!await simForm.apply()) { actionError("start: the simulation setup was not applied (see the form)"); return; }
+    }
     const result = await request("POST", path);
     setState(result.state, result.run_id);
   } catch (err) {
-    log.add("error", `${action}: ${err.message}`);
+    const text = err instanceof ApiError ? err.message : `the server cannot be reached (${err.message})`;
+    actionError(`${action}: ${text}`);
+    log.add("error", `${action}: ${text}`, robotTime());
   }
+}
+
+function isField(node) {
+  return Boolean(node && node.closest && node.closest("input, select, textarea, [contenteditable], dialog"));
 }
 
 async function saveRecording(format) {
@@ -281,9 +311,13 @@ function wire() {
   $("btn-stop").onclick = () => act("stop", "/api/run/stop");
   $("btn-reset").onclick = () => act("reset", "/api/run/reset");
   $("btn-estop").onclick = () => act("e-stop", "/api/estop");
+  // Esc: while the robot moves it always stops it, wherever the focus is; while it stands,
+  // Esc typed in a form field (leaving a select, a dialog) latches nothing.
   document.addEventListener("keydown", (ev) => {
-    if (ev.key === "Escape" && !ev.repeat && !$("token-dialog").open) act("e-stop", "/api/estop");
-  });
+    if (ev.key !== "Escape" || ev.repeat) return;
+    if (ui.state === "running") { act("e-stop", "/api/estop"); return; }
+    if (!isField(ev.target) && !$("token-dialog").open) act("e-stop", "/api/estop");
+  }, true);
   $("toggle-truth").onchange = (ev) => { mapView.setShowTruth(ev.target.checked); loadTruth(); };
   $("btn-ascii").onclick = (ev) => {
     const pre = $("ascii-map");
@@ -303,12 +337,17 @@ function wire() {
   document.addEventListener("pf-auth-needed", askToken);
   $("token-form").addEventListener("submit", () => {
     token.set($("token-input").value.trim());
+    ui.tokenTried = true;
     stream.reconnectNow();
     boot();
   });
 }
 
-function askToken() { if (!$("token-dialog").open) $("token-dialog").showModal(); }
+function askToken() {
+  // Asked again after a token was given: that one was refused, and the dialog says so.
+  $("token-refused").hidden = !(ui.tokenTried && token.get());
+  if (!$("token-dialog").open) $("token-dialog").showModal();
+}
 
 const stream = new Stream(onMessage, (state) => {
   const pill = $("conn-pill");
@@ -325,7 +364,7 @@ async function boot() {
     if (err.status === 401) return; // the dialog is open; boot again after it
   }
   await refreshState();
-  await simForm.load();
+  await simForm.load(ui.sourceKind);
 }
 
 takeTokenFromHash();

@@ -56,6 +56,11 @@ export class SensorTable {
     $("sensor-table").dataset.sensors = sensors.map((s) => s.name).join(",");
   }
 
+  clear() {
+    for (const s of this.sensors) for (const id of [`ir-raw-${s.name}`, `ir-cm-${s.name}`]) if ($(id)) $(id).textContent = "—";
+    $("ground-bits").replaceChildren();
+  }
+
   show(msg, rawValue) {
     const raw = msg.raw || {}, cm = (msg.filtered || {}).ir_cm || {};
     const keys = Object.keys(cm);
@@ -103,14 +108,20 @@ export function showMotors(msg) {
 export class Log {
   constructor() { this.el = $("log"); $("btn-clear-log").onclick = () => this.el.replaceChildren(); }
 
+  // Every line has both stamps, each in its own column: the wall clock when it arrived,
+  // and robot time (the message's own, else the run's latest; blank before the run moves).
   add(level, text, t) {
     const atBottom = this.el.scrollHeight - this.el.scrollTop - this.el.clientHeight < 20;
     const line = document.createElement("div");
     line.className = String(level || "info").toLowerCase();
+    const wall = document.createElement("span");
+    wall.className = "wall";
+    wall.textContent = new Date().toLocaleTimeString([], { hour12: false });
     const stamp = document.createElement("span");
     stamp.className = "t";
-    stamp.textContent = typeof t === "number" ? t.toFixed(2).padStart(7) : new Date().toLocaleTimeString();
-    line.append(stamp, `${String(level || "info").toUpperCase().padEnd(7)} ${text}`);
+    stamp.textContent = typeof t === "number" && Number.isFinite(t) ? `t ${t.toFixed(2).padStart(7)}` : "t       —";
+    line.dataset.t = typeof t === "number" ? String(t) : "";
+    line.append(wall, stamp, `${String(level || "info").toUpperCase().padEnd(7)} ${text}`);
     this.el.appendChild(line);
     while (this.el.childElementCount > LOG_LINES) this.el.firstChild.remove();
     if (atBottom) this.el.scrollTop = this.el.scrollHeight;

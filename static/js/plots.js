@@ -7,6 +7,9 @@ const PALETTE = ["#0d9488", "#ca8a04", "#db2777", "#4f46e5", "#65a30d", "#0284c7
 const GREYS = ["#111827", "#374151", "#4b5563", "#6b7280", "#9ca3af", "#d1d5db"];
 export const MR32 = { sensors: ["left", "front", "right"].map((name) => ({ name, unit: "cm" })), ground_sensors: 5 };
 
+const GROUND_LANE = 1.2; // a ground sensor's lane height: 0 white, 1 black, then a gap
+const WHEEL_UNIT = "% of full speed";
+
 function series(label, stroke, extra = {}) { return { label, stroke, width: 1.5, points: { show: false }, ...extra }; }
 
 function colour(name, i) { return C[name] || PALETTE[i % PALETTE.length]; }
@@ -29,23 +32,36 @@ function robotSpecs(robot) {
   const sensors = robot.sensors, unit = unitOf(sensors);
   const mixed = unit.includes(","); // different units: each label says its own
   const perSensor = (units) => sensors.map((s, i) => series(units && mixed ? `${s.name} (${s.unit})` : s.name, colour(s.name, i)));
-  const ground = Array.from({ length: robot.ground_sensors }, (_, i) => series(`g${i}`, GREYS[i % GREYS.length]));
+  const n = robot.ground_sensors;
+  const ground = Array.from({ length: n }, (_, i) => series(`g${i}`, GREYS[i % GREYS.length]));
   return {
     "plot-ir-raw": { title: "Range sensors, raw (as the robot reports them)", series: perSensor(false) },
     "plot-ir-cm": { title: `Range sensors, filtered${unit && !mixed ? ` (${unit})` : ""}`, series: perSensor(true) },
-    "plot-ground": { title: "Ground sensors (black = high)", series: ground },
+    // One lane per sensor, g0 at the bottom: the trace steps up in its lane on black floor.
+    "plot-ground": {
+      title: "Ground sensors: each lane steps up on black",
+      series: ground,
+      scales: { y: { auto: false, range: [-0.2, Math.max(1, n * GROUND_LANE - 0.2)] } },
+      axes: [{}, {
+        label: "sensor",
+        splits: () => Array.from({ length: n }, (_, i) => i * GROUND_LANE + 0.5),
+        values: (u, splits) => splits.map((v) => `g${Math.round((v - 0.5) / GROUND_LANE)}`),
+        grid: { show: false },
+      }],
+    },
   };
 }
 
 const SPECS = {
   ...robotSpecs(MR32),
   "plot-wheels": {
-    title: "Wheels: target (dashed) vs slewed command",
+    title: `Wheels: target (dashed) vs slewed command (${WHEEL_UNIT})`,
     series: [series("target L", C.left, { dash: [5, 4] }), series("target R", C.right, { dash: [5, 4] }),
              series("cmd L", C.left), series("cmd R", C.right)],
+    axes: [{}, { label: WHEEL_UNIT }],
   },
   "plot-odometry": {
-    title: "Odometry (m, rad)",
+    title: "Odometry (m, rad; θ breaks where it wraps at ±π)",
     series: [series("x", C.x), series("y", C.y), series("θ", C.th, { scale: "rad" })],
     axes: [{}, { label: "m" }, { side: 1, scale: "rad", label: "rad", grid: { show: false } }],
   },
@@ -70,7 +86,9 @@ class Trace {
       hooks: { setSelect: [() => { this.owner.zoomed = true; }] },
     };
     if (spec.axes && spec.axes.some((a) => a.scale === "rad")) opts.scales.rad = { auto: true };
+    Object.assign(opts.scales, spec.scales || {});
     this.plot = new uPlot(opts, this.data, el);
+    el.uplot = this.plot; // for a test (or a console) to read the scales it shows
   }
 
   push(t, values) {
@@ -87,7 +105,8 @@ class Trace {
     const t = this.data[0];
     this.el.dataset.points = t.length;
     if (!t.length) { this.plot.setData(this.data); return; }
-    this.plot.setData(this.data, !follow);
+    // Never let new data reset the scales: a zoomed plot keeps its zoom while the run goes on.
+    this.plot.setData(this.data, false);
     if (follow) {
       const max = t[t.length - 1];
       this.plot.setScale("x", { min: Math.max(t[0], max - windowS), max: Math.max(max, t[0] + 0.001) });
@@ -109,6 +128,7 @@ export class Plots {
     this.paused = false;
     this.zoomed = false;
     this.windowS = 30;
+    this.lastTheta = null;
     this.dirty = false;
     const loop = () => { this.frame(); requestAnimationFrame(loop); };
     requestAnimationFrame(loop);
@@ -150,9 +170,14 @@ export class Plots {
     const names = this.names;
     this.traces["plot-ir-raw"].push(msg.t, names.map((name, i) => rawValue(raw, name, i) ?? null));
     this.traces["plot-ir-cm"].push(msg.t, names.map((name) => cm[name] ?? null));
-    this.traces["plot-odometry"].push(msg.t, [od.x, od.y, od.theta]);
+    // Heading wraps at ±π: a jump of more than π is the wrap, not a turn: break the line there
+    // (this sample's θ left out) instead of drawing a vertical line across the plot.
+    const theta = typeof od.theta === "number" ? od.theta : null;
+    const wrapped = theta !== null && this.lastTheta !== null && Math.abs(theta - this.lastTheta) > Math.PI;
+    this.lastTheta = theta;
+    this.traces["plot-odometry"].push(msg.t, [od.x, od.y, wrapped ? null : theta]);
     const g = f.ground || [], n = this.robot.ground_sensors;
-    this.traces["plot-ground"].push(msg.t, Array.from({ length: n }, (_, i) => i * 1.2 + (g[i] ? 1 : 0)));
+    this.traces["plot-ground"].push(msg.t, Array.from({ length: n }, (_, i) => i * GROUND_LANE + (g[i] ? 1 : 0)));
     this.dirty = true;
   }
 
@@ -162,7 +187,7 @@ export class Plots {
     this.dirty = true;
   }
 
-  clear() { Object.values(this.traces).forEach((tr) => tr.clear()); this.dirty = true; }
+  clear() { Object.values(this.traces).forEach((tr) => tr.clear()); this.lastTheta = null; this.dirty = true; }
 
   setPaused(paused) { this.paused = paused; this.dirty = true; }
 
