@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import contextlib
 import itertools
-import time
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
@@ -17,8 +16,9 @@ from typing import Any
 import httpx
 import pytest
 from test_browser_dashboard import ARGS, CHROMIUM, TIMEOUT_MS, open_page, shot, uvicorn_thread
+from test_served_lockstep import SlowMachineClock
 
-from pathfinder.clock import Clock, ManualClock, MonotonicClock
+from pathfinder.clock import Clock, ManualClock
 from pathfinder.maze.files import load_builtin
 from pathfinder.runtime.controller import Controller
 from pathfinder.runtime.source import SimSource
@@ -52,17 +52,6 @@ def served(controller: Controller, tmp_path: Path) -> Iterator[str]:
 
 
 # -- 1. a simulated run played slower than asked; a real robot's late data -------------
-
-
-class SlowMachineClock(MonotonicClock):
-    """Wall time on a machine far too slow for the speed: each look at the clock costs 5 ms."""
-
-    def __init__(self) -> None:
-        self.lag = 0.0
-
-    def now(self) -> float:
-        self.lag += 0.005
-        return time.monotonic() + self.lag
 
 
 def test_the_page_shows_the_speed_reached_when_the_machine_cannot_keep_it(

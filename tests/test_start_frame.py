@@ -236,11 +236,11 @@ async def test_the_live_map_and_poses_are_in_the_start_frame_too():
 
 def test_pathfinder_run_frame_start_says_so(capsys):
     assert main(["run", "--maze", "tiny-3x2", "--frame", "start", "--json"]) == 0
-    out = capsys.readouterr().out.strip().splitlines()
-    summary = json.loads(out[-1])
+    captured = capsys.readouterr()
+    summary = json.loads(captured.out)  # --json: stdout is the one document
     assert summary["frame"] == "start" and summary["return_path"][-1] == [0, 0]
     assert summary["map_errors"] == [] and summary["return_path"][0] == [2, 1]
-    assert "S" in "\n".join(out[:-1])
+    assert "S" in captured.err  # the map, on stderr
 
 
 def test_a_sealed_outer_side_reaches_the_cell_beyond_too():
