@@ -281,7 +281,7 @@ function actionError(text) {
 async function act(action, path) {
   actionError("");
   try {
-    if (action === "start" && simForm.dirty) { // edits not applied: apply them first, or say why not
+    if (action === "start" && simForm.dirty && ui.state === "idle") { // edits not applied: apply first
       if (!await simForm.apply()) { actionError("start: the simulation setup was not applied (see the form)"); return; }
     }
     const result = await request("POST", path);
