@@ -63,9 +63,8 @@ class SimConnection(MR32Readings, RobotConnection):
         self.pacing = pacing or PacingConfig()
         # Robot time: the cycles simulated. The runtime judges staleness on it, so a frame
         # the world waited for is never stale, whatever the wall clock did meanwhile.
-        self._robot_clock = clock if isinstance(clock, ManualClock) else ManualClock()
-        if mode == "realtime":
-            self._robot_clock = ManualClock()
+        lockstep_clock = clock if isinstance(clock, ManualClock) and mode == "lockstep" else None
+        self._robot_clock = lockstep_clock or ManualClock()
         self._due = 0.0  # wall time the next cycle may be simulated (real time)
         self._stepped = 0.0  # wall time the last cycle was simulated
         self._window = (0.0, 0)  # (wall time, steps) where the speed measurement began
@@ -77,7 +76,6 @@ class SimConnection(MR32Readings, RobotConnection):
         self._answer_waiter: asyncio.Future[None] | None = None
         self._frames = 0  # frames returned
         self._steps = 0  # cycles simulated since connect
-        self._t0 = 0.0
         self._period = robot.cycle_ms / 1000.0 / speed
         self._cycle_s = robot.cycle_ms / 1000.0  # robot time's step
 
