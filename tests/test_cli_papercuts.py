@@ -66,6 +66,23 @@ def test_progress_is_a_line_every_few_seconds_when_not_a_terminal() -> None:
     )
 
 
+class Terminal(io.StringIO):
+    def isatty(self) -> bool:
+        return True
+
+
+def test_progress_on_a_terminal_is_one_live_line_that_goes_when_the_run_ends() -> None:
+    out = Terminal()
+    report = ProgressReport(out)
+    assert report.tty and report.every_s < 1
+    with report:
+        report(Progress("searching", 4, 0, 12.34))
+        report(Progress("returning", 9, 2, 40.0))
+    text = out.getvalue()
+    assert "searching: 4 cells explored" in text and "returning: 9 cells explored" in text
+    assert "pathfinder: " not in text  # redrawn in place, not a log of lines
+
+
 def test_a_run_reports_its_progress_on_its_clock() -> None:
     seen: list[Progress] = []
     source = SimSource(load_builtin("tiny-3x2"), seed=1)

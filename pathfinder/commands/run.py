@@ -305,7 +305,9 @@ class ProgressReport:
             f"robot time {p.robot_time_s:.1f} s"
         )
         if self._live is not None:
-            self._live.update(text, refresh=True)
+            from rich.text import Text  # plain: no markup read into, no numbers recoloured
+
+            self._live.update(Text(text), refresh=True)
         else:
             print(f"pathfinder: {text}", file=self.stream, flush=True)
 
