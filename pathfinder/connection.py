@@ -154,8 +154,9 @@ class LinkStatus:
     reconnects: int = 0
     counters: dict[str, int] = field(default_factory=dict)
     detail: str = ""
-    # A simulator played on the wall clock: {"asked": ×, "reached": × or None}; else None.
-    speed: dict[str, float | None] | None = None
+    # A simulator played on the wall clock: {"asked": ×, "reached": × (None until measured),
+    # "kept": whether it keeps the speed asked}; None for any other robot.
+    speed: dict[str, float | bool | None] | None = None
 
     def to_json(self) -> dict[str, object]:
         return {

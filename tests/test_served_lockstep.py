@@ -103,4 +103,5 @@ def test_a_machine_too_slow_for_the_speed_shows_it_slower_and_runs_the_same(
     speed = link["speed"]
     assert speed["asked"] == SPEED_MAX
     assert speed["reached"] is not None and speed["reached"] < SPEED_MAX / 2
+    assert speed["kept"] is False
     assert "cannot keep up" in link["detail"]

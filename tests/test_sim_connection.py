@@ -160,6 +160,6 @@ async def test_realtime_says_the_speed_it_reached_when_the_machine_is_too_slow()
         await conn.send_motors(0, 0)
         await conn.read_frame()
     status = conn.status()
-    assert status.speed == {"asked": 10.0, "reached": pytest.approx(4.0)}
+    assert status.speed == {"asked": 10.0, "reached": pytest.approx(4.0), "kept": False}
     assert "reached x4" in status.detail and "cannot keep up" in status.detail
     assert conn.robot.world.t_ms == 100 * 40  # every cycle simulated, none skipped

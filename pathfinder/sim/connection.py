@@ -229,8 +229,9 @@ class SimConnection(MR32Readings, RobotConnection):
                 detail=self.mode,
             )
         reached = self._reached
+        kept = reached is None or reached >= self.speed * self.pacing.kept_share
         detail = f"realtime x{self.speed:g}"
-        if reached is not None and reached < self.speed * self.pacing.kept_share:
+        if not kept:
             detail += f", reached x{reached:.3g}: this machine cannot keep up"
         return LinkStatus(
             kind="sim",
@@ -239,5 +240,5 @@ class SimConnection(MR32Readings, RobotConnection):
             cycle_ms=self.robot.cycle_ms,
             counters={"frames": self._frames},
             detail=detail,
-            speed={"asked": self.speed, "reached": reached},
+            speed={"asked": self.speed, "reached": reached, "kept": kept},
         )

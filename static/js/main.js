@@ -217,7 +217,7 @@ function showLink(status, staleCycles) {
 function showPace(speed) {
   const pace = $("pace");
   const reached = speed && speed.reached;
-  const slow = typeof reached === "number" && reached < speed.asked * 0.9;
+  const slow = Boolean(speed) && speed.kept === false && typeof reached === "number"; // the server judges
   pace.hidden = !slow;
   if (!slow) return;
   pace.textContent = `speed ×${reached < 10 ? reached.toFixed(1) : reached.toFixed(0)} of ×${speed.asked}`;
