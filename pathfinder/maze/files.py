@@ -21,7 +21,8 @@ DEFAULT_MAZE = "8x8-loops-a"
 """The built-in maze used when a command is given none."""
 
 GRID_SUFFIX = "-grid"
-"""A lab ``NAME.xml`` has its start in the sibling ``NAME-grid.xml`` (the CiberRato habit)."""
+"""A lab ``NAME.xml`` has its start in the sibling ``NAME-grid.xml`` (our habit; the
+challenge's own labs name theirs ``pathGrid…``: see ``grid_names``)."""
 
 
 def _builtin_dir() -> Traversable:
@@ -142,7 +143,8 @@ def _check_runnable(maze: Maze, label: str, require_target: bool) -> Maze:
 def load_maze(
     path: str | Path, grid: str | Path | None = None, *, require_target: bool = True
 ) -> Maze:
-    """Load a maze file; a lab XML takes ``grid`` or else its sibling ``NAME-grid.xml``."""
+    """Load a maze file; a lab XML takes ``grid``, or else a grid file beside it
+    (``grid_names``: ``NAME-grid.xml``, or the challenge's ``pathGrid…`` naming)."""
     path = Path(path)
     folder = path.parent
     shown = "" if str(folder) == "." and not str(path).startswith(".") else f"{folder}/"
