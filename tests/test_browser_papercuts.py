@@ -215,6 +215,8 @@ def test_a_refused_action_shows_by_the_controls_and_the_estop_banner_stays_in_vi
     page.evaluate("() => window.scrollTo(0, document.body.scrollHeight)")
     top = page.evaluate("() => document.getElementById('banner').getBoundingClientRect().top")
     assert 0 <= top < 300  # still on screen, under the top bar
+    width = page.evaluate("() => document.documentElement.clientWidth")
+    assert page.evaluate("() => document.documentElement.scrollWidth") <= width
     httpx.post(f"{base}/api/run/reset")  # another client resets: this page's Start is stale
     page.evaluate("() => { document.getElementById('btn-reset').disabled = false; }")
     page.wait_for_selector("#run-state[data-state=idle]")
@@ -328,8 +330,12 @@ def test_nothing_sticks_out_and_estop_stays_on_one_line(
         return r.getClientRects().length; }"""
     )
     assert lines == 1  # "E-STOP", not "E-" over "STOP"
+    pg.click("#btn-estop")  # the banner and the action line fit too
+    pg.wait_for_selector("#banner:not([hidden])")
+    assert pg.evaluate("() => document.documentElement.scrollWidth") <= width
     shot(pg, f"layout-{width}")
     context.close()
+    httpx.post(f"{base}/api/run/reset")
 
 
 # -- sources without our simulator --------------------------------------------------------------
