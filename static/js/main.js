@@ -1,7 +1,7 @@
 // Dashboard entry point: routes stream messages to the views, and buttons to the REST API.
 
-import { download, request, takeTokenFromHash, token } from "./api.js";
-import { showClock } from "./clock.js";
+import { ApiError, download, request, takeTokenFromHash, token } from "./api.js";
+import { clearClock, showClock } from "./clock.js";
 import { MapView } from "./mapview.js";
 import { fromRest, mergeMap } from "./mapdelta.js";
 import { closeCompare, compareRuns } from "./compare.js";
@@ -68,6 +68,7 @@ function setState(state, runId, reason) {
 
 function newRun(runId) {
   ui.runId = runId;
+  ui.staleSeen = 0;
   $("run-id").textContent = runId;
   if (replay.active) return; // the replayed run stays drawn; closing the replay redraws live
   plots.clear();
@@ -77,7 +78,13 @@ function newRun(runId) {
   mapView.setRoutes([]);
   mapView.setTrail([]);
   showCompetition(null);
+  clearClock();
   ui.latest = { arbiter: null, sensors: null, motors: null, map: null };
+  ui.drawnArbiter = ui.drawnSensors = ui.drawnMotors = null;
+  for (const id of ["phase", "robot-time", "cell", "pose", "behaviour-state", "wheel-left", "wheel-right"]) {
+    $(id).textContent = "—"; // the previous run's readouts: none of them holds for this one
+  }
+  sensorTable.clear();
   if (ui.arena) { mapView.setArena(ui.arena); showFrame(); }
 }
 
@@ -100,6 +107,7 @@ function showFrame() {
 }
 
 function setArena(source) {
+  if (source && source.kind) ui.sourceKind = source.kind;
   if (!source || !source.arena) return;
   const a = source.arena;
   ui.arena = { width: a.width, height: a.height, start: a.start, targets: [], frame: a.frame, extent: a.extent };
@@ -122,7 +130,7 @@ async function refreshState() {
     else if (!ui.latest.map && ui.arena) { mapView.setArena(ui.arena); showFrame(); }
     setState(snap.state, snap.run_id, snap.error);
     applySnapshot(snap);
-    if (snap.link) showLink(snap.link);
+    if (snap.link) showLink(snap.link, (snap.counters || {}).stale_cycles);
     showRecording(snap.recording, snap.recording_error);
     return snap;
   } catch (err) { return null; }
@@ -148,7 +156,7 @@ function onMessage(msg) {
     }
     case "state":
       setState(msg.state, msg.run_id, msg.reason);
-      log.add("state", `${msg.state}${msg.reason ? ` — ${msg.reason}` : ""}`);
+      log.add("state", `${msg.state}${msg.reason ? ` — ${msg.reason}` : ""}`, robotTime());
       if (msg.state === "running") setTimeout(refreshState, 300);
       if (msg.state !== "paused") setTimeout(() => runs.refresh(), 500); // a run began or ended
       break;
@@ -168,7 +176,7 @@ function onMessage(msg) {
       else log.add(msg.level, msg.message, msg.t);
       if (msg.logger === "recorder") showRecording(null, msg.message);
       break;
-    case "link": showLink(msg.status || {}); break;
+    case "link": showLink(msg.status || {}, msg.stale_cycles); break;
     case "summary":
       if (msg.run_id !== ui.runId) break;
       // a tab opened after a stop and a resume is sent the stop's summary: not the end
@@ -181,7 +189,7 @@ function onMessage(msg) {
     case "skipped":
       ui.skipped += msg.count;
       $("skipped").textContent = ui.skipped;
-      log.add("warning", `this tab fell behind: ${msg.count} messages skipped`);
+      log.add("warning", `this tab fell behind: ${msg.count} messages skipped`, robotTime());
       break;
     default: break;
   }
@@ -224,11 +232,43 @@ function showRecording(id, error) {
   node.title = error || "";
 }
 
-function showLink(status) {
+function showLink(status, staleCycles) {
+  ui.link = status;
   const pill = $("link-pill");
+  if (stream.state !== "live") { // the stream is down: what the robot does now is unknown
+    pill.dataset.state = "unknown";
+    pill.textContent = "robot: ? (no stream)";
+    pill.title = "the dashboard lost its stream to the server: the robot's link is not known";
+    return;
+  }
   pill.dataset.state = status.state || "disconnected";
   pill.textContent = `robot: ${status.state || "—"}`;
   pill.title = `${status.kind || ""} ${status.detail || ""}`.trim();
+  showPace(status.speed);
+  if (typeof staleCycles === "number") showLate(staleCycles);
+}
+
+// A simulator played slower than asked: the run is the same, only shown slower.
+function showPace(speed) {
+  const pace = $("pace");
+  const reached = speed && speed.reached;
+  const slow = Boolean(speed) && speed.kept === false && typeof reached === "number"; // the server judges
+  pace.hidden = !slow;
+  if (!slow) return;
+  pace.textContent = `speed ×${reached < 10 ? reached.toFixed(1) : reached.toFixed(0)} of ×${speed.asked}`;
+  pace.title = "this machine cannot keep the asked speed: the run is the same, shown slower";
+}
+
+// A real robot cannot wait: cycles whose data came too late are not acted on (robot held still).
+function showLate(staleCycles) {
+  const late = $("late");
+  const grew = ui.staleSeen !== undefined && staleCycles > ui.staleSeen;
+  const missed = grew ? staleCycles - ui.staleSeen : 0;
+  ui.staleSeen = staleCycles;
+  late.hidden = !grew;
+  if (!grew) return;
+  late.textContent = `late data: ${missed} cycle${missed === 1 ? "" : "s"} missed (${staleCycles} this run)`;
+  late.title = "the agent did not answer these cycles in time: the robot was told to stand still";
 }
 
 function render() {
@@ -357,13 +397,36 @@ async function refreshAscii() {
   try { $("ascii-map").textContent = await request("GET", "/api/map?format=ascii"); } catch (err) { /* keep last */ }
 }
 
+// Robot time of the run on screen, for log lines whose message carries none (state changes).
+function robotTime() {
+  const a = ui.latest.arbiter;
+  return a && typeof a.t === "number" ? a.t : null;
+}
+
+// A refused or failed action is shown by the controls (and logged), not only in the Log card.
+function actionError(text) {
+  const node = $("action-error");
+  node.hidden = !text;
+  node.textContent = text || "";
+}
+
 async function act(action, path) {
+  actionError("");
   try {
+    if (action === "start" && simForm.dirty && ui.state === "idle") { // edits not applied: apply first
+      if (!await simForm.apply()) { actionError("start: the simulation setup was not applied (see the form)"); return; }
+    }
     const result = await request("POST", path);
     setState(result.state, result.run_id);
   } catch (err) {
-    log.add("error", `${action}: ${err.message}`);
+    const text = err instanceof ApiError ? err.message : `the server cannot be reached (${err.message})`;
+    actionError(`${action}: ${text}`);
+    log.add("error", `${action}: ${text}`, robotTime());
   }
+}
+
+function isField(node) {
+  return Boolean(node && node.closest && node.closest("input, select, textarea, [contenteditable], dialog"));
 }
 
 async function saveRecording(format) {
@@ -380,9 +443,13 @@ function wire() {
   $("btn-stop").onclick = () => act("stop", "/api/run/stop");
   $("btn-reset").onclick = () => act("reset", "/api/run/reset");
   $("btn-estop").onclick = () => act("e-stop", "/api/estop");
+  // Esc: while the robot moves it always stops it, wherever the focus is; while it stands,
+  // Esc typed in a form field (leaving a select, a dialog) latches nothing.
   document.addEventListener("keydown", (ev) => {
-    if (ev.key === "Escape" && !ev.repeat && !$("token-dialog").open) act("e-stop", "/api/estop");
-  });
+    if (ev.key !== "Escape" || ev.repeat) return;
+    if (ui.state === "running") { act("e-stop", "/api/estop"); return; }
+    if (!isField(ev.target) && !$("token-dialog").open) act("e-stop", "/api/estop");
+  }, true);
   $("toggle-truth").onchange = (ev) => { mapView.setShowTruth(ev.target.checked); loadTruth(); };
   $("btn-ascii").onclick = (ev) => {
     const pre = $("ascii-map");
@@ -403,17 +470,23 @@ function wire() {
   document.addEventListener("pf-auth-needed", askToken);
   $("token-form").addEventListener("submit", () => {
     token.set($("token-input").value.trim());
+    ui.tokenTried = true;
     stream.reconnectNow();
     boot();
   });
 }
 
-function askToken() { if (!$("token-dialog").open) $("token-dialog").showModal(); }
+function askToken() {
+  // Asked again after a token was given: that one was refused, and the dialog says so.
+  $("token-refused").hidden = !(ui.tokenTried && token.get());
+  if (!$("token-dialog").open) $("token-dialog").showModal();
+}
 
 const stream = new Stream(onMessage, (state) => {
   const pill = $("conn-pill");
   pill.dataset.state = state;
   pill.textContent = state;
+  showLink(ui.link || {}); // the robot pill is only as good as the stream behind it
 });
 
 async function boot() {
@@ -424,7 +497,7 @@ async function boot() {
     if (err.status === 401) return; // the dialog is open; boot again after it
   }
   await refreshState();
-  await simForm.load();
+  await simForm.load(ui.sourceKind);
   await runs.refresh();
 }
 
