@@ -220,7 +220,11 @@ def test_a_reload_mid_run_keeps_the_traces_and_the_log(page, server: Server) -> 
     lines = page.eval_on_selector_all("#log div", "els => els.map(e => e.textContent)")
     for line in recorded["replay"]["log"]:
         assert any(line["message"] in shown for shown in lines), f"{line} not in the log"
-    assert any("running" in shown and shown.strip().startswith("0.") for shown in lines)
+    stamped = page.eval_on_selector_all(
+        "#log div", "els => els.map(e => [e.textContent, e.dataset.t])"
+    )
+    # the start's state line came back from the recording with its robot-time stamp (near 0)
+    assert any("running" in text and t != "" and float(t) < 1 for text, t in stamped)
     shot(page, "lookback-4-reloaded")
     # the active run opens in replay too, up to now; back to live, the page follows it again
     active = server.get("/api/state")["recording"]
