@@ -144,6 +144,18 @@ class TestFollowPath:
         b.execute(ctx)
         assert b.driver is not None and b.driver.goal == ctx.centre((0, 1))
 
+    @pytest.mark.parametrize(("purpose", "cruise"), [("home", 100.0), ("prove", 90.0)])
+    def test_a_known_route_runs_at_the_known_route_cruise(self, purpose: str, cruise: float):
+        """Home and back to the target every cell is mapped: full speed, not exploring's."""
+        b = FollowPath()
+        ctx = context(at((0, 0), Heading.N), size=(1, 6))
+        open_all(ctx.map)
+        ctx.speed = 0.5  # rolling along the corridor already
+        ctx.set_path([(0, 1), (0, 2), (0, 3), (0, 4), (0, 5)], purpose)
+        b.initialise(ctx)
+        t = b.execute(ctx)
+        assert (t.left + t.right) / 2 == pytest.approx(cruise, abs=0.5)
+
     def test_drops_a_blocked_path(self):
         b = FollowPath()
         ctx = context(at((0, 0), Heading.N))

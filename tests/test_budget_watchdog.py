@@ -41,6 +41,17 @@ class TestRouteTimer:
         facing_side = t.route_s([(0, 0), (0, 1), (0, 2)], Heading.E)
         assert facing_away > facing_side > straight
 
+    def test_known_routes_are_timed_with_the_known_route_profile(self):
+        """Home is driven at the known-route profile's speeds; a leg to explore is not."""
+        route = [(0, 0), (0, 1), (0, 2), (0, 3), (1, 3), (1, 4)]
+        t = timer()
+        home, leg = t.route_s(route, Heading.N), t.route_s(route, Heading.N, known=False)
+        assert home < 0.9 * leg
+        off = AgentConfig().motion.known_route.model_copy(update={"enabled": False})
+        motion = AgentConfig().motion.model_copy(update={"known_route": off})
+        plain = context(at((0, 0), Heading.N), config=AgentConfig(motion=motion)).timer
+        assert plain.route_s(route, Heading.N) == pytest.approx(leg)
+
     def test_estimates_err_on_the_slow_side(self):
         route = [(0, 0), (0, 1), (0, 2)]
         cfg = AgentConfig(budget=BudgetConfig(estimate_factor=1.0))

@@ -339,7 +339,7 @@ def test_setting_off_from_rest_at_a_corner_does_not_spin_round_past_its_exit():
 
 
 def _drive_until(
-    route: RouteDriver, pose: Pose, cycles: int, hook=None
+    route: RouteDriver, pose: Pose, cycles: int, hook=None, motion: Motion = MOTION
 ) -> list[tuple[Pose, float]]:
     """Drive ``route`` in closed loop (slew limiter, the profile's motor lag, unicycle).
 
@@ -356,7 +356,7 @@ def _drive_until(
             break
         if hook is not None:
             hook(pose, speed, omega)
-        t = route.step(pose, MOTION, wheel_base_m=ROBOT.wheel_base_m, omega=omega, speed_mps=speed)
+        t = route.step(pose, motion, wheel_base_m=ROBOT.wheel_base_m, omega=omega, speed_mps=speed)
         cl, cr = slew.update(t)
         wl += (cl - wl) * ROBOT.motor_lag
         wr += (cr - wr) * ROBOT.motor_lag
@@ -459,3 +459,35 @@ def test_out_of_a_corner_the_robot_turns_onto_the_next_line_not_past_it(wide_m: 
     past = max(-math.degrees(wrap_angle(p.theta)) for p in after)  # turned right of east
     assert past < 8.0
     assert max(abs(p.y - (c + h)) for p in after) < 0.03  # and stays on the line
+
+
+def test_the_known_route_profile_brakes_harder_within_the_same_slew_limit():
+    known = MOTION.with_config(CFG.for_known_route())
+    assert known.config.cruise == 100.0 and known.corner_speed == 65.0
+    # braking from cruise to rest takes the same slew limit's share: v² / 2a
+    share = known.config.brake_share / CFG.brake_share
+    assert known.linear_brake**2 == pytest.approx(MOTION.linear_brake**2 * share)
+    assert known.config.slew_step == CFG.slew_step  # the limiter itself is the robot's
+    disabled = CFG.known_route.model_copy(update={"enabled": False})
+    off = CFG.model_copy(update={"known_route": disabled})
+    assert off.for_known_route() is off
+
+
+def test_a_known_route_is_driven_faster_on_the_same_arcs():
+    """The known-route profile: the same S-bend and straights, in less time, on its arcs."""
+    c = 0.45
+    h = c / 2
+    points = [(h, h), (h, c + h), (c + h, c + h), (c + h, 4 * c + h)]
+    known = MOTION.with_config(CFG.for_known_route())
+    cycles = {}
+    for name, motion in (("explore", MOTION), ("known", known)):
+        route = RouteDriver(points, h)
+        poses = [p for p, _ in _drive_until(route, Pose(h, h, math.pi / 2), 600, motion=motion)]
+        assert route.arrived
+        cycles[name] = len(poses)
+        second = route.pieces[2]
+        ox, oy = second.centre
+        inside = [p for p in poses if c <= p.x <= 2 * c and c <= p.y <= 2 * c]
+        assert max(abs(math.hypot(p.x - ox, p.y - oy) - h) for p in inside) < 0.04
+        assert max(abs(p.x - (c + h)) for p in poses if p.y > 2.5 * c) < 0.03
+    assert cycles["known"] < 0.9 * cycles["explore"]

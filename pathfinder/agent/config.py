@@ -59,6 +59,41 @@ class FilterConfig(ConfigModel):
     )
 
 
+class KnownRouteConfig(ConfigModel):
+    """How a route through cells already mapped is driven: at the robot's limit.
+
+    The way home, the way back to the target after the proof: every side of
+    every cell on them is known, so nothing needs the exploring margins (a
+    slower cruise so the looks keep up, braking early enough to decide at a
+    centre).  Straights run at ``cruise``, corners at the speed the outer wheel
+    allows, and braking plans with more of the slew limit.
+    """
+
+    enabled: bool = Field(True, description="drive known routes with this profile")
+    purposes: tuple[str, ...] = Field(
+        ("home", "to target"),
+        description="the path purposes that are known routes (every step mapped open)",
+    )
+    cruise: float = Field(
+        100.0, gt=0, le=100, description="straight-line speed on a known route (0.63 m/s)"
+    )
+    corner_speed: float = Field(
+        65.0,
+        gt=0,
+        le=100,
+        description="speed round a known route's half-cell arc: its outer wheel runs "
+        "(1 + half the wheel base / radius) × this, 89 on the MR32, leaving room to steer; "
+        "faster, the motor lag carried the robot wide of the arc into the side reflex",
+    )
+    brake_share: float = Field(
+        0.8,
+        gt=0,
+        le=1,
+        description="share of the slew limit's deceleration braking plans with (never less "
+        "than motion.brake_share)",
+    )
+
+
 class MotionConfig(ConfigModel):
     """Motion primitives and the slew limiter (units: wheel command −100…100)."""
 
@@ -164,6 +199,20 @@ class MotionConfig(ConfigModel):
     hold_line_m: float = Field(
         0.05, description="this near a waypoint, steer by the segment only", ge=0, le=1
     )
+    known_route: KnownRouteConfig = KnownRouteConfig()
+
+    def for_known_route(self) -> MotionConfig:
+        """These settings with the known-route profile's speeds and braking in place."""
+        known = self.known_route
+        if not known.enabled:
+            return self
+        return self.model_copy(
+            update={
+                "cruise": max(self.cruise, known.cruise),
+                "corner_speed": max(self.corner_speed, known.corner_speed),
+                "brake_share": max(self.brake_share, known.brake_share),
+            }
+        )
 
     @model_validator(mode="after")
     def _ordered(self) -> MotionConfig:
@@ -478,7 +527,7 @@ class BudgetConfig(ConfigModel):
     )
     margin_s: float = Field(5.0, ge=0, description="kept in reserve beyond the estimates", le=3600)
     estimate_factor: float = Field(
-        1.4,
+        1.15,
         ge=1,
         description="route time estimates are stretched by this (err on the slow side)",
         le=10,

@@ -87,6 +87,20 @@ class Motion:
         turn = math.sqrt(2.0 * decel_mps2 * wheel_base_m / 2.0) * units_per_mps
         return cls(config, linear, turn, cycle_s, max_speed_mps)
 
+    def with_config(self, config: MotionConfig) -> Motion:
+        """The same robot driven with other settings (a known route's profile).
+
+        The braking constants grow with √brake_share; the rest is the robot's.
+        """
+        scale = math.sqrt(config.brake_share / self.config.brake_share)
+        return Motion(
+            config,
+            self.linear_brake * scale,
+            self.turn_brake * scale,
+            self.cycle_s,
+            self.max_speed_mps,
+        )
+
     @property
     def corner_speed(self) -> float:
         """Round a corner's arc: the configured speed, never more than cruise."""

@@ -16,9 +16,11 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-from pathfinder.agent.config import BudgetConfig, MotionConfig
+from pathfinder.agent.config import BudgetConfig, KnownRouteConfig, MotionConfig
 from pathfinder.config import RobotConfig
 from pathfinder.types import Cell, Heading
+
+_OFF = KnownRouteConfig(enabled=False)
 
 
 @dataclass(frozen=True, slots=True)
@@ -31,11 +33,19 @@ class RouteTimer:
     turn_max_mps: float  # wheel speed of a fast in-place turn
     corner_mps: float  # round a corner's half-cell arc
     factor: float
+    known: RouteTimer | None = None  # the known-route profile's timer (motion.known_route)
 
     @classmethod
     def for_robot(
         cls, motion: MotionConfig, robot: RobotConfig, budget: BudgetConfig, cell_m: float
     ) -> RouteTimer:
+        known = None
+        if motion.known_route.enabled:
+            profile = motion.for_known_route()
+            if profile is not motion:
+                known = cls.for_robot(
+                    profile.model_copy(update={"known_route": _OFF}), robot, budget, cell_m
+                )
         units_per_mps = 100.0 / robot.max_speed_mps
         accel = motion.slew_step / (robot.cycle_ms / 1000.0) / units_per_mps
         return cls(
@@ -47,6 +57,7 @@ class RouteTimer:
             turn_max_mps=motion.rotate_max / units_per_mps,
             corner_mps=min(motion.corner_speed, motion.cruise) / units_per_mps,
             factor=budget.estimate_factor,
+            known=known,
         )
 
     def straight_s(self, distance_m: float, v_in: float = 0.0, v_out: float = 0.0) -> float:
@@ -73,14 +84,21 @@ class RouteTimer:
             return peak / a + peak / b
         return v / a + v / b + (wheel_m - ramps) / v
 
-    def route_s(self, cells: Sequence[Cell], heading: Heading | None = None) -> float:
+    def route_s(
+        self, cells: Sequence[Cell], heading: Heading | None = None, *, known: bool = True
+    ) -> float:
         """Seconds to drive ``cells`` (the first is where the robot is, facing ``heading``).
+
+        ``known``: the route runs through mapped cells (home, back to the target) and is
+        driven with the known-route profile; a leg to an unknown side is not.
 
         A route is driven as FollowPath drives it: a turn on the spot first if
         the robot faces another way, then straights that brake only to the
         corner speed, joined by quarter circles of half a cell taken at that
         speed; a U-turn stops and turns on the spot.
         """
+        if known and self.known is not None:
+            return self.known.route_s(cells, heading, known=False)
         if len(cells) < 2:
             return 0.0
         steps = [Heading.between(a, b) for a, b in itertools.pairwise(cells)]

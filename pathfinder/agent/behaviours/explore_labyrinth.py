@@ -381,7 +381,7 @@ class ExploreLabyrinth(Behaviour):
         target = ctx.target_cell
         assert target is not None
         timer = ctx.timer
-        seconds = timer.route_s(leg, ctx.heading)
+        seconds = timer.route_s(leg, ctx.heading, known=False)
         back = path_between(ctx.map, leg[-1], target)
         if back is not None:
             seconds += timer.route_s(

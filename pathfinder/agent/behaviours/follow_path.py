@@ -16,7 +16,7 @@ from enum import StrEnum
 
 from pathfinder.agent.behaviours.base import Behaviour
 from pathfinder.agent.behaviours.blackboard import Context
-from pathfinder.agent.motion import STOP, RouteDriver, WheelTargets
+from pathfinder.agent.motion import STOP, Motion, RouteDriver, WheelTargets
 from pathfinder.agent.planner import turning_cells
 from pathfinder.types import Cell, Heading
 
@@ -38,6 +38,7 @@ class FollowPath(Behaviour):
         self.driver: RouteDriver | None = None
         self._built_for: tuple[int, Cell] | None = None  # path version and start cell
         self._checked: tuple[int, int, int] | None = None  # path and map versions checked
+        self._known: tuple[Motion, Motion] | None = None  # the agent's motion, its known profile
 
     def test(self, ctx: Context) -> bool:
         return bool(ctx.path)
@@ -67,7 +68,7 @@ class FollowPath(Behaviour):
             return STOP
         targets = self.driver.step(
             ctx.pose,
-            ctx.motion,
+            self._motion(ctx),
             wheel_base_m=ctx.config.robot.wheel_base_m,
             omega=ctx.omega,
             speed_mps=ctx.speed,
@@ -78,6 +79,20 @@ class FollowPath(Behaviour):
                 return STOP
             return self._finish(ctx)
         return targets
+
+    def _motion(self, ctx: Context) -> Motion:
+        """The known-route profile on a route through mapped cells, else the agent's own.
+
+        Home and back to the target every step on the way is known and was
+        driven or seen: nothing on them needs the exploring margins.
+        """
+        base = ctx.motion
+        known = base.config.known_route
+        if not known.enabled or ctx.path_purpose not in known.purposes:
+            return base
+        if self._known is None or self._known[0] is not base:
+            self._known = (base, base.with_config(base.config.for_known_route()))
+        return self._known[1]
 
     def _build(self, ctx: Context, here: Cell) -> bool:
         """The polyline from this cell's centre through the path's corners to its end."""
