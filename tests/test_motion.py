@@ -491,3 +491,25 @@ def test_a_known_route_is_driven_faster_on_the_same_arcs():
         assert max(abs(math.hypot(p.x - ox, p.y - oy) - h) for p in inside) < 0.04
         assert max(abs(p.x - (c + h)) for p in poses if p.y > 2.5 * c) < 0.03
     assert cycles["known"] < 0.9 * cycles["explore"]
+
+
+def test_a_known_route_set_off_beside_its_line_heads_back_onto_it_from_the_start():
+    """Squared up to the line's own heading beside a wall, the side reflex fired the moment
+    the robot moved, it turned away, squared up again, and so on for seconds.  On a known
+    route (no looks to take) it sets off already steering back onto the line."""
+    c = 0.45
+    h = c / 2
+    points = [(h, h), (h, 4 * c + h)]  # north along x = h
+    start = Pose(h - 0.04, h + 0.1, math.pi / 2)  # 4 cm west of the line, facing north
+    known = MOTION.with_config(CFG.for_known_route())
+    first = RouteDriver(points, h, start=start).step(start, known, wheel_base_m=ROBOT.wheel_base_m)
+    assert first.left > 0 > first.right  # a turn on the spot to the right, towards the line
+    squared = RouteDriver(points, h, start=start).step(
+        start, MOTION, wheel_base_m=ROBOT.wheel_base_m
+    )
+    assert squared.left > 0 and squared.right > 0  # exploring: squared up already, drives
+    route = RouteDriver(points, h, start=start)
+    poses = [p for p, _ in _drive_until(route, start, 400, motion=known)]
+    assert route.arrived
+    assert min(p.x for p in poses) >= start.x - 0.005  # never nearer the west wall
+    assert all(abs(p.x - h) < 0.02 for p in poses if p.y > 2 * c)  # on its line

@@ -199,6 +199,12 @@ class MotionConfig(ConfigModel):
     hold_line_m: float = Field(
         0.05, description="this near a waypoint, steer by the segment only", ge=0, le=1
     )
+    square_up: bool = Field(
+        True,
+        description="from rest, a route's straight squares up to its own heading (the looks "
+        "on the way want the grid); off (known routes): to the heading that steers back onto "
+        "its line, since squared up beside a wall the side reflex fired as it set off",
+    )
     known_route: KnownRouteConfig = KnownRouteConfig()
 
     def for_known_route(self) -> MotionConfig:
@@ -211,6 +217,7 @@ class MotionConfig(ConfigModel):
                 "cruise": max(self.cruise, known.cruise),
                 "corner_speed": max(self.corner_speed, known.corner_speed),
                 "brake_share": max(self.brake_share, known.brake_share),
+                "square_up": False,
             }
         )
 

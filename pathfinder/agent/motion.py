@@ -552,7 +552,8 @@ class RouteDriver:
                 if off > cfg.rotate_first_rad:
                     return STOP  # still rolling: a turn now would swerve
             else:  # at rest: square up fully, so the looks on the way see the grid squarely
-                targets, done = rotate_in_place(pose.theta, seg, motion, omega)
+                aim = seg if cfg.square_up else _towards_line(piece, pose, cfg)
+                targets, done = rotate_in_place(pose.theta, aim, motion, omega)
                 if not done:
                     return targets
             self.turning = False
@@ -619,6 +620,16 @@ class RouteDriver:
 
 _CORNER_MARGIN_M = 0.02  # a corner is decided at least this far before its arc's hand-over
 _TIGHT_STEPS = 5  # arcs tried between half a cell and motion.tight_corner_m
+
+
+def _towards_line(piece: _Straight, pose: Pose, cfg: MotionConfig) -> float:
+    """The heading that steers back onto ``piece``'s line from ``pose``, as driving it does."""
+    (sx, sy), (ex, ey) = piece.start, piece.end
+    ux, uy = _unit(piece.start, piece.end)
+    cross = -(ex - pose.x) * uy + (ey - pose.y) * ux
+    correction = math.atan(cfg.cross_track_gain * cross)
+    correction = max(-cfg.max_correction_rad, min(cfg.max_correction_rad, correction))
+    return wrap_angle(math.atan2(ey - sy, ex - sx) + correction)
 
 
 def _late_for_arc(pose: Pose, points: list[tuple[float, float]], radius: float) -> bool:
