@@ -7,6 +7,13 @@ estimate follows the motion module's own model — straights accelerate at the
 slew limit, brake with ``brake_share`` of it, turns in place spin up and down
 the same way — and is then stretched by ``BudgetConfig.estimate_factor``, so
 it errs on the slow side (it is a promise to be home, not a forecast).
+
+A route is timed with the settings it is driven with: the way home and back
+to the target with the known-route profile (``motion.known_route``), a leg to
+an unknown side with the exploring ones.  Timed with the exploring settings
+while driven with the known-route ones, the estimate came to 1.40 × the actual
+return and cut proofs short early; modelled alike, it is a median 0.98 × the
+actual, so the stretch is 1.15 rather than 1.4.
 """
 
 from __future__ import annotations

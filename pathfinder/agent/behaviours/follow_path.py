@@ -4,8 +4,10 @@ The path is driven in one go (the paper's merged straights, taken further):
 straights at cruise speed, braking only as late as the slew limiter allows,
 and each corner on the half-cell arc through the corner cell at
 ``motion.corner_speed`` instead of a stop, a turn on the spot and a new
-start (see ``RouteDriver``).  Only a U-turn stops the robot.  Cells are taken off the front of
-``ctx.path`` as the robot enters them, so the path always says what is left.
+start (see ``RouteDriver``); a known route (home, back to the target) with
+the known-route profile, at the robot's limit.  Only a U-turn stops the
+robot.  Cells are taken off the front of ``ctx.path`` as the robot enters
+them, so the path always says what is left.
 A path whose next steps the map now shows blocked is dropped, and the
 behaviour that set it plans again.
 """
