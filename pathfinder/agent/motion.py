@@ -87,6 +87,20 @@ class Motion:
         turn = math.sqrt(2.0 * decel_mps2 * wheel_base_m / 2.0) * units_per_mps
         return cls(config, linear, turn, cycle_s, max_speed_mps)
 
+    def with_config(self, config: MotionConfig) -> Motion:
+        """The same robot driven with other settings (a known route's profile).
+
+        The braking constants grow with √brake_share; the rest is the robot's.
+        """
+        scale = math.sqrt(config.brake_share / self.config.brake_share)
+        return Motion(
+            config,
+            self.linear_brake * scale,
+            self.turn_brake * scale,
+            self.cycle_s,
+            self.max_speed_mps,
+        )
+
     @property
     def corner_speed(self) -> float:
         """Round a corner's arc: the configured speed, never more than cruise."""
@@ -538,7 +552,8 @@ class RouteDriver:
                 if off > cfg.rotate_first_rad:
                     return STOP  # still rolling: a turn now would swerve
             else:  # at rest: square up fully, so the looks on the way see the grid squarely
-                targets, done = rotate_in_place(pose.theta, seg, motion, omega)
+                aim = seg if cfg.square_up else _towards_line(piece, pose, cfg)
+                targets, done = rotate_in_place(pose.theta, aim, motion, omega)
                 if not done:
                     return targets
             self.turning = False
@@ -605,6 +620,16 @@ class RouteDriver:
 
 _CORNER_MARGIN_M = 0.02  # a corner is decided at least this far before its arc's hand-over
 _TIGHT_STEPS = 5  # arcs tried between half a cell and motion.tight_corner_m
+
+
+def _towards_line(piece: _Straight, pose: Pose, cfg: MotionConfig) -> float:
+    """The heading that steers back onto ``piece``'s line from ``pose``, as driving it does."""
+    (sx, sy), (ex, ey) = piece.start, piece.end
+    ux, uy = _unit(piece.start, piece.end)
+    cross = -(ex - pose.x) * uy + (ey - pose.y) * ux
+    correction = math.atan(cfg.cross_track_gain * cross)
+    correction = max(-cfg.max_correction_rad, min(cfg.max_correction_rad, correction))
+    return wrap_angle(math.atan2(ey - sy, ex - sx) + correction)
 
 
 def _late_for_arc(pose: Pose, points: list[tuple[float, float]], radius: float) -> bool:
