@@ -5,17 +5,13 @@ Screenshots of each stage land in ``test-artifacts/`` for a human to look at.
 
 from __future__ import annotations
 
-import contextlib
-import importlib.util
 import json
-import socket
-import threading
-import time
 from collections.abc import Iterator
 from pathlib import Path
 
 import httpx
 import pytest
+from browser_support import ARTIFACTS, BROWSER, TIMEOUT_MS, screenshot, uvicorn_thread
 
 from pathfinder.clock import Clock
 from pathfinder.config import IRSensorConfig, RobotConfig
@@ -28,29 +24,12 @@ from pathfinder.sim.connection import SimConnection
 from pathfinder.sim.robot import SimRobot
 from pathfinder.web.app import create_app
 
-CHROMIUM = Path("/usr/bin/chromium")
-ARGS = [
-    "--no-sandbox",
-    "--disable-gpu",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-    "--no-first-run",
-    "--disable-quic",
-]
-ARTIFACTS = Path(__file__).resolve().parent.parent / "test-artifacts"
 # Robot seconds per wall second of the served runs.  The tests stop a run part-way: it
 # must outlast their steps on a slow, loaded machine: at 15x, 8x8-loops-a (128 s of robot
 # time) was over before the first test could press Stop.
 SPEED = 5.0
-TIMEOUT_MS = 15_000
 
-pytestmark = [
-    pytest.mark.browser,
-    pytest.mark.skipif(
-        not CHROMIUM.exists(), reason="needs /usr/bin/chromium (apt-get install chromium)"
-    ),
-]
+pytestmark = BROWSER
 
 
 class Served:
@@ -64,30 +43,6 @@ class Served:
         assert httpx.post(f"{self.base}/api/run/reset").json()["state"] == "idle"
 
 
-@contextlib.contextmanager
-def uvicorn_thread(app: object) -> Iterator[str]:
-    """A real uvicorn server on a free loopback port, in a background thread."""
-    import uvicorn
-
-    if not any(importlib.util.find_spec(m) for m in ("websockets", "wsproto")):
-        pytest.fail("uvicorn needs the 'websockets' package for the live stream")
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        port = s.getsockname()[1]
-    server = uvicorn.Server(uvicorn.Config(app, host="127.0.0.1", port=port, log_level="warning"))
-    thread = threading.Thread(target=server.run, daemon=True)
-    thread.start()
-    try:
-        deadline = time.monotonic() + 15
-        while not server.started:
-            assert thread.is_alive() and time.monotonic() < deadline, "uvicorn did not start"
-            time.sleep(0.02)
-        yield f"http://127.0.0.1:{port}"
-    finally:
-        server.should_exit = True
-        thread.join(timeout=10)
-
-
 def sim_controller(maze: str = "8x8-loops-a") -> Controller:
     return Controller(SimSource(load_builtin(maze), seed=4, mode="realtime", speed=SPEED))
 
@@ -99,15 +54,6 @@ def served(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Served]:
     with uvicorn_thread(app) as base:
         yield Served(controller, base)
 
-
-@pytest.fixture(scope="module")
-def browser() -> Iterator[object]:
-    from playwright.sync_api import sync_playwright
-
-    with sync_playwright() as p:
-        b = p.chromium.launch(executable_path=str(CHROMIUM), args=ARGS)
-        yield b
-        b.close()
 
 
 @pytest.fixture
@@ -127,8 +73,7 @@ def page(browser, served: Served):  # type: ignore[no-untyped-def]
 
 
 def shot(pg, name: str) -> None:  # type: ignore[no-untyped-def]
-    ARTIFACTS.mkdir(exist_ok=True)
-    pg.screenshot(path=str(ARTIFACTS / f"dashboard-{name}.png"), full_page=True)
+    screenshot(pg, f"dashboard-{name}")
 
 
 def settle(pg) -> None:  # type: ignore[no-untyped-def]

@@ -8,16 +8,8 @@ from typing import Any
 
 import httpx
 import pytest
-from test_browser_dashboard import (
-    ARGS,
-    CHROMIUM,
-    TIMEOUT_MS,
-    ScoredSimSource,
-    open_page,
-    settle,
-    shot,
-    uvicorn_thread,
-)
+from browser_support import BROWSER, TIMEOUT_MS, uvicorn_thread
+from test_browser_dashboard import ScoredSimSource, open_page, settle, shot
 
 from pathfinder.maze.files import load_builtin
 from pathfinder.runtime.controller import Controller
@@ -27,12 +19,7 @@ from pathfinder.web.app import create_app
 SPEED = 10.0  # tiny-3x2 takes 16 robot seconds: under two wall seconds
 LONG_SPEED = 3.0  # 8x8-loops-a takes over 120 robot seconds: 40 s, far past a reload
 
-pytestmark = [
-    pytest.mark.browser,
-    pytest.mark.skipif(
-        not CHROMIUM.exists(), reason="needs /usr/bin/chromium (apt-get install chromium)"
-    ),
-]
+pytestmark = BROWSER
 
 
 class Server:
@@ -60,15 +47,6 @@ def server(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Server]:
     with uvicorn_thread(app) as base:
         yield Server(controller, base)
 
-
-@pytest.fixture(scope="module")
-def browser() -> Iterator[object]:
-    from playwright.sync_api import sync_playwright
-
-    with sync_playwright() as p:
-        b = p.chromium.launch(executable_path=str(CHROMIUM), args=ARGS)
-        yield b
-        b.close()
 
 
 @pytest.fixture
@@ -217,9 +195,13 @@ def test_a_reload_mid_run_keeps_the_traces_and_the_log(page, server: Server) -> 
     )
     # the log too: the run's recorded lines (its start among them) are back, stamped in robot time
     recorded = server.get(f"/api/runs/{server.get('/api/state')['recording']}/state")
-    lines = page.eval_on_selector_all("#log div", "els => els.map(e => e.textContent)")
-    for line in recorded["replay"]["log"]:
-        assert any(line["message"] in shown for shown in lines), f"{line} not in the log"
+    # a line recorded just now may still be on its way over the stream: wait for each
+    messages = [line["message"] for line in recorded["replay"]["log"]]
+    page.wait_for_function(
+        "ms => { const shown = [...document.querySelectorAll('#log div')].map(e => e.textContent);"
+        " return ms.every(m => shown.some(s => s.includes(m))); }",
+        arg=messages,
+    )
     stamped = page.eval_on_selector_all(
         "#log div", "els => els.map(e => [e.textContent, e.dataset.t])"
     )

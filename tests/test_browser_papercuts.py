@@ -15,7 +15,8 @@ from typing import Any
 
 import httpx
 import pytest
-from test_browser_dashboard import ARGS, CHROMIUM, TIMEOUT_MS, open_page, shot, uvicorn_thread
+from browser_support import BROWSER, TIMEOUT_MS, uvicorn_thread
+from test_browser_dashboard import open_page, shot
 from test_served_lockstep import SlowMachineClock
 
 from pathfinder.clock import Clock, ManualClock
@@ -26,22 +27,8 @@ from pathfinder.sim.connection import SimConnection
 from pathfinder.sim.robot import SimRobot
 from pathfinder.web.app import create_app
 
-pytestmark = [
-    pytest.mark.browser,
-    pytest.mark.skipif(
-        not CHROMIUM.exists(), reason="needs /usr/bin/chromium (apt-get install chromium)"
-    ),
-]
+pytestmark = BROWSER
 
-
-@pytest.fixture(scope="module")
-def browser() -> Iterator[Any]:
-    from playwright.sync_api import sync_playwright
-
-    with sync_playwright() as p:
-        b = p.chromium.launch(executable_path=str(CHROMIUM), args=ARGS)
-        yield b
-        b.close()
 
 
 @contextlib.contextmanager
