@@ -216,7 +216,9 @@ def test_a_reload_mid_run_keeps_the_traces_and_the_log(page, server: Server) -> 
     page.click("#replay-exit")
     page.wait_for_selector("#replay-bar", state="hidden")
     # back to live, the page reconnects and redraws the run from its next message
-    page.wait_for_function("() => !isNaN(parseFloat(document.getElementById('robot-time').textContent))")
+    page.wait_for_function(
+        "() => !isNaN(parseFloat(document.getElementById('robot-time').textContent))"
+    )
     now = float(page.text_content("#robot-time") or 0)
     page.wait_for_function(
         f"() => parseFloat(document.getElementById('robot-time').textContent) > {now + 1}"
