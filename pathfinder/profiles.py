@@ -144,3 +144,19 @@ def agent_config(profile: str, base: object) -> object:
             "localiser": localiser,
         }
     )
+
+
+def ranked(base: object, robot_id: int) -> object:
+    """``base`` with the robot's rank among the robots of one arena (its CiberRato id).
+
+    Of two robots held up by each other, the higher rank (the lower id) waits
+    longer, so the other gives way first (``obstacles.rank``).  A rank the user
+    set is kept.
+    """
+    from pydantic import BaseModel
+
+    assert isinstance(base, BaseModel)
+    obstacles = base.obstacles  # type: ignore[attr-defined]
+    if obstacles.rank != 0:
+        return base
+    return base.model_copy(update={"obstacles": obstacles.model_copy(update={"rank": robot_id})})

@@ -18,6 +18,7 @@ BEHAVIOUR_NAMES: tuple[str, ...] = (
     "StopAtStartingPosition",
     "Recover",
     "AvoidCollision",
+    "GiveWay",
     "CorrectPosition",
     "FollowPath",
     "ReturnHome",
@@ -439,6 +440,7 @@ class BehaviourConfig(ConfigModel):
             "StopAtBeaconArea",
             "Recover",
             "AvoidCollision",
+            "GiveWay",
             "CorrectPosition",
             "FollowPath",
             "ExploreLabyrinth",
@@ -450,6 +452,7 @@ class BehaviourConfig(ConfigModel):
             "StopAtStartingPosition",
             "Recover",
             "AvoidCollision",
+            "GiveWay",
             "CorrectPosition",
             "FollowPath",
             "ReturnHome",
@@ -464,6 +467,82 @@ class BehaviourConfig(ConfigModel):
             if name not in BEHAVIOUR_NAMES:
                 raise ValueError(f"unknown behaviour {name!r}; known: {', '.join(BEHAVIOUR_NAMES)}")
         return names
+
+
+class ObstacleConfig(ConfigModel):
+    """Things that are not walls: another robot, a foot, a cable (see docs/agent.md).
+
+    A range reading clearly shorter than the nearest wall the map allows along
+    that ray is an obstacle.  It never becomes a wall: the robot slows for it,
+    waits, routes around it or gives way, and the run ends "not found" or "no
+    way home" only when walls close every way.
+    """
+
+    enabled: bool = Field(True, description="watch for obstacles that are not walls")
+    margin_cm: float = Field(
+        5.0,
+        ge=0,
+        le=100,
+        description="a reading this much shorter than the nearest wall the map allows (plus "
+        "margin_rel of it) is an obstacle",
+    )
+    margin_rel: float = Field(
+        0.25, ge=0, le=1, description="…plus this share of that distance (beam width, noise)"
+    )
+    watch_cm: float = Field(
+        45.0, gt=0, le=200, description="obstacles nearer than this are acted upon"
+    )
+    stop_cm: float = Field(
+        10.0,
+        ge=0,
+        le=100,
+        description="the approach to an obstacle ahead (or behind, backing) brakes to stop "
+        "this far from it",
+    )
+    patience_s: float = Field(
+        2.0,
+        gt=0,
+        le=600,
+        description="held by an obstacle this long, the cell it stands in is blocked",
+    )
+    rank: int = Field(
+        0,
+        ge=0,
+        le=1000,
+        description="this robot's place among the robots of one arena (CiberRato: its robot "
+        "id; 1 has right of way): rank k waits patience_s + rank_wait_s / k before giving "
+        "way; 0 (unknown) waits a random share of rank_wait_s",
+    )
+    rank_wait_s: float = Field(
+        4.0, ge=0, le=600, description="how much longer a robot of rank 1 waits than patience_s"
+    )
+    block_s: float = Field(
+        12.0,
+        gt=0,
+        le=3600,
+        description="a blocked cell is routed around (or waited for) this long, then tried again",
+    )
+    give_way_wait_s: float = Field(
+        4.0,
+        ge=0,
+        le=600,
+        description="giving way, the robot waits this long in the passing place",
+    )
+    stopped_margin_cm: float = Field(
+        6.0,
+        ge=0,
+        le=100,
+        description="a look stopped at a centre that reads this much beyond where the wall "
+        "would be, but short of an opening, sees an obstacle: it decides nothing",
+    )
+    suspect_s: float = Field(
+        1.5,
+        ge=0,
+        le=60,
+        description="a wall read this near in time (and within a cell) to an obstacle sighting "
+        "may have been the obstacle itself passing: it stays (or becomes) unknown",
+    )
+    seed: int = Field(0, ge=0, le=2**32 - 1, description="seeds the random wait of rank 0")
 
 
 class BudgetConfig(ConfigModel):
@@ -550,6 +629,7 @@ class AgentConfig(ConfigModel):
     tracking: TrackingConfig = TrackingConfig()
     budget: BudgetConfig = BudgetConfig()
     watchdog: WatchdogConfig = WatchdogConfig()
+    obstacles: ObstacleConfig = ObstacleConfig()
     dead_reckoning: DeadReckoningConfig = DeadReckoningConfig()
 
     @model_validator(mode="after")

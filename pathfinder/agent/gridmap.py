@@ -50,6 +50,9 @@ class GridMap:
         self.targets: set[Cell] = set()
         self.version = 0
         self.changed: set[Cell] = set()  # cells whose JSON changed; the viewer's delta drains it
+        # Cells an obstacle (not a wall) stands in, until when: routes avoid them for a while.
+        self._blocked: dict[Cell, float] = {}
+        self.ignore_blocks = False  # set while a proof compares routes: obstacles prove nothing
         self._cells = [[_U] * width for _ in range(height)]
         # horizontal[y][x]: grid line y, below cell (x, y); vertical[y][x]: line x, left of (x, y)
         self._h = [
@@ -137,6 +140,8 @@ class GridMap:
         """Open as known; or, ``optimistic``, possibly open: unknown, or a wall seen with a
         confidence below ``doubt_below`` (a glance that might have been wrong)."""
         state = self.connection(cell, side)
+        if self._blocked and not self.ignore_blocks and side.step(cell) in self._blocked:
+            return False  # an obstacle stands there for now: not a wall, but no way either
         if state is _F or (optimistic and state is _U):
             return True
         return optimistic and state is _O and self.confidence(cell, side) < doubt_below
@@ -144,6 +149,41 @@ class GridMap:
     def doubtful(self, cell: Cell, side: Heading, below: int) -> bool:
         """A wall, but seen only with a confidence below ``below``."""
         return self.connection(cell, side) is _O and self.confidence(cell, side) < below
+
+    # -- obstacles: blocked for a while, never closed ---------------------------
+
+    @property
+    def blocked(self) -> dict[Cell, float]:
+        """Cells an obstacle was found in, and until when (agent seconds) routes avoid them."""
+        return self._blocked
+
+    def is_blocked(self, cell: Cell) -> bool:
+        return cell in self._blocked
+
+    def block(self, cell: Cell, until: float) -> bool:
+        """An obstacle holds ``cell``: routes avoid it until ``until``.  Walls are untouched."""
+        if not self.contains(cell):
+            return False
+        known = self._blocked.get(cell)
+        self._blocked[cell] = until if known is None else max(known, until)
+        if known is None:
+            self.version += 1
+            self.changed.add(cell)
+        return known is None
+
+    def unblock(self, cell: Cell) -> bool:
+        if self._blocked.pop(cell, None) is None:
+            return False
+        self.version += 1
+        self.changed.add(cell)
+        return True
+
+    def expire_blocks(self, now: float) -> bool:
+        """Lift every block whose time is up; True if any was."""
+        done = [c for c, until in self._blocked.items() if until <= now]
+        for cell in done:
+            self.unblock(cell)
+        return bool(done)
 
     def visited(self) -> list[Cell]:
         return [c for c in self.cells() if self.cell_state(c) is _F]
@@ -298,12 +338,15 @@ class GridMap:
 
     def cell_json(self, cell: Cell) -> JSONDict:
         x, y = self.report(cell)
-        return {
+        doc: JSONDict = {
             "x": x,
             "y": y,
             "state": self.cell_state(cell).value,
             **{h.name: self.connection(cell, h).value for h in Heading},
         }
+        if cell in self._blocked:
+            doc["blocked"] = True  # an obstacle, not a wall: routes avoid it for now
+        return doc
 
     def to_json(self) -> JSONDict:
         """The map in its frame's coordinates.

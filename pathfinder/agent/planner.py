@@ -149,8 +149,13 @@ def prove_route(
     sources = list(targets)
     home = gmap.start.__eq__
     search = shortest_path if turn_cost else _breadth_first  # cells only: a plain BFS suffices
-    known = search(gmap, sources, home)
-    optimistic = search(gmap, sources, home, optimistic=True, doubt_below=doubt_below)
+    # Only walls prove a route shortest: an obstacle standing on it for now does not count.
+    blocks, gmap.ignore_blocks = gmap.ignore_blocks, True
+    try:
+        known = search(gmap, sources, home)
+        optimistic = search(gmap, sources, home, optimistic=True, doubt_below=doubt_below)
+    finally:
+        gmap.ignore_blocks = blocks
     return Proof(known, optimistic)
 
 

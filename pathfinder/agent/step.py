@@ -19,6 +19,7 @@ from pathfinder.agent.config import AgentConfig
 from pathfinder.agent.gridmap import DRIVEN, GridMap
 from pathfinder.agent.localiser import Localiser
 from pathfinder.agent.motion import WheelTargets
+from pathfinder.agent.obstacles import ObstacleWatch
 from pathfinder.agent.planner import path_home
 from pathfinder.agent.sensor_filters import Perception
 from pathfinder.agent.survey import Surveyor
@@ -57,7 +58,13 @@ class Agent:
             geometry,
             config.robot.ir_sensors,
             (config.ir.min_range_cm, config.filter.ir_max_cm),
+            config.obstacles,
         )
+        self.watch = ObstacleWatch(
+            config.obstacles, geometry, config.robot.ir_sensors, config.survey.post_margin_m
+        )
+        self._held_since: float | None = None  # held up by an obstacle ahead since then
+        self._patience_s = _patience(config)
         self.arbiter = Arbiter(config.behaviours)
         self.trail: list[Cell] = [arena.start]
         self.explore_cells = 0
@@ -128,10 +135,22 @@ class Agent:
             if corrected is not pose:
                 ctx.report_offset(corrected)
         self._track_cells()
+        self.watch.update(self.map, ctx.pose, p.ir_latest_cm)
+        ctx.ahead_cm, ctx.behind_cm = self.watch.ahead_cm, self.watch.behind_cm
+        self.surveyor.now = ctx.elapsed
+        if self.watch.sightings:
+            ctx.obstacle_at = ctx.elapsed
+            points = [(s.x, s.y) for s in self.watch.sightings]
+            if self.surveyor.obstacle_seen(self.map, points):
+                ctx.log("obstacles: a wall read just now was something moving; unknown again")
         self.surveyor.observe(self.map, p, ctx.pose, ctx.still_cycles, self.localiser.sigma)
+        if self.map.blocked and self.map.expire_blocks(ctx.elapsed):
+            ctx.log("obstacles: a blocked cell is tried again")
         self._watch(p.t)
         phase_before = ctx.phase
         targets, snapshot = self.arbiter.tick(ctx)
+        if self.config.obstacles.enabled:
+            targets = self._govern(targets, p.t)
         if ctx.phase is not phase_before:
             self._phase_changed(phase_before, p.t)
         offsets = ctx.take_offsets()
@@ -170,6 +189,49 @@ class Agent:
             self.prove_cells += 1
         elif phase is _RETURNING and self.return_trail and self.return_trail[-1] != cell:
             self.return_trail.append(cell)
+
+    def _govern(self, targets: WheelTargets, t: float) -> WheelTargets:
+        """Approach an obstacle only as fast as the robot can still stop short of it.
+
+        Whatever behaviour drives, a robot heading for something that is not on
+        the map (ahead, or behind while backing) brakes to stop ``stop_cm`` from
+        it, over half the distance left (it may be coming the other way).  Held
+        there ``patience`` long, the cell it stands in is blocked: routes avoid it
+        for a while and GiveWay may back off to let it pass.
+        """
+        ctx, cfg = self.ctx, self.config.obstacles
+        v = (targets.left + targets.right) / 2.0
+        gap = ctx.ahead_cm if v > 0 else ctx.behind_cm if v < 0 else None
+        if gap is None:
+            self._held_since = None
+            return targets
+        cap = ctx.motion.stopping_speed(max(0.0, (gap - cfg.stop_cm) / 200.0))
+        if abs(v) <= cap:
+            self._held_since = None
+            return targets
+        scale = cap / abs(v) if cap >= self.config.motion.min_drive else 0.0
+        governed = WheelTargets(targets.left * scale, targets.right * scale)
+        if v < 0 or ctx.recovering:
+            return governed
+        if self._held_since is None:
+            self._held_since = t
+        elif t - self._held_since >= self._patience_s and ctx.give_way is None:
+            self._held_since = None
+            self._blocked_ahead()
+        return governed
+
+    def _blocked_ahead(self) -> None:
+        """Held up long enough: block the obstacle's cell and ask GiveWay to sort it out."""
+        ctx = self.ctx
+        ahead = ctx.heading.step(ctx.cell)
+        cell = next((s.cell for s in self.watch.sightings if s.sensor == "front"), ahead)
+        if cell == ctx.cell:
+            cell = ctx.heading.step(ctx.cell)
+        if not self.map.contains(cell):
+            return
+        ctx.block(cell)
+        ctx.give_way = cell
+        ctx.log(f"obstacles: held up by something at {self.map.report(cell)} (not a wall)")
 
     def _watch(self, t: float) -> None:
         """The progress watchdog: no new cell, phase or path step for ``stall_s`` → recover."""
@@ -268,5 +330,25 @@ class Agent:
         }
 
     @property
+    def obstacles(self) -> dict[str, object]:
+        """What the run saw that was no wall (the summary's and the dashboard's figures)."""
+        return {
+            "sighting_cycles": self.watch.count,
+            "obstacle_looks": self.surveyor.obstacle_looks,
+            "suspect_walls": self.surveyor.suspect_walls,
+            "blocked": [list(self.map.report(c)) for c in sorted(self.map.blocked)],
+        }
+
+    @property
     def return_cells(self) -> int:
         return max(0, len(self.return_trail) - 1)
+
+
+def _patience(config: AgentConfig) -> float:
+    """How long an obstacle may hold the robot up: by its rank, or a seeded random share."""
+    cfg = config.obstacles
+    if cfg.rank > 0:
+        return cfg.patience_s + cfg.rank_wait_s / cfg.rank
+    import random  # only a robot with no rank draws
+
+    return cfg.patience_s + cfg.rank_wait_s * random.Random(cfg.seed).random()

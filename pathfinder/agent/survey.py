@@ -25,7 +25,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from pathfinder.agent.config import SurveyConfig
+from pathfinder.agent.config import ObstacleConfig, SurveyConfig
 from pathfinder.agent.gridmap import GridMap
 from pathfinder.agent.sensor_filters import Perception
 from pathfinder.config import ArenaConfig, IRSensorConfig
@@ -70,6 +70,19 @@ def looking_at(sensors: tuple[IRSensorConfig, ...], facing: Heading, side: Headi
     return None
 
 
+def stopped_wall_cm(geometry: ArenaConfig, sensor: IRSensorConfig) -> float:
+    """What a sensor on a grid direction reads of a wall on that side, from the cell centre."""
+    return (geometry.cell_m / 2 - geometry.wall_thickness_m / 2 - sensor.radius_m) * 100.0
+
+
+def stopped_obstacle(
+    cm: float, wall_cm: float, survey: SurveyConfig, obstacles: ObstacleConfig
+) -> bool:
+    """A look from a centre too far for the wall it faces, too near for an opening: an
+    obstacle (another robot, a foot) stands in the way, and the look decides nothing."""
+    return obstacles.enabled and wall_cm + obstacles.stopped_margin_cm < cm < survey.front_free_cm
+
+
 @dataclass(frozen=True, slots=True)
 class Prediction:
     """What one ray should read (cm) if ``side`` of ``cell`` is a wall, and at least if open."""
@@ -97,8 +110,10 @@ class Surveyor:
         geometry: ArenaConfig,
         sensors: tuple[IRSensorConfig, ...],
         range_cm: tuple[float, float],
+        obstacles: ObstacleConfig | None = None,
     ) -> None:
         self.config = config
+        self.obstacles = obstacles or ObstacleConfig()
         self.geometry = geometry
         self.cell_m = geometry.cell_m
         self.half_t = geometry.wall_thickness_m / 2
@@ -120,6 +135,16 @@ class Surveyor:
         # Stopped looks: every sensor mounted along a grid direction (the front one at
         # least; a robot with side and back sensors sees its whole cell at once).
         self._stopped = stopped_looks(sensors)
+        # Where a wall facing each stopped look's sensor stands, seen from a centre (cm).
+        self._stopped_wall_cm = {
+            i: stopped_wall_cm(geometry, sensors[i]) for i, _q in self._stopped
+        }
+        self.obstacle_looks = 0  # readings kept out of the votes: something that is no wall
+        self.suspect_walls = 0  # wall verdicts dropped: an obstacle was there at the time
+        self.now = 0.0  # agent seconds, set by the agent each cycle
+        self._sighted: list[tuple[float, float, float]] = []  # recent obstacles: t, x, y
+        self._walls: list[tuple[float, Cell, Heading, int]] = []  # recent wall verdicts
+        self.relook = False  # set once an obstacle is seen: glanced-at walls are re-checked
         self.range_cm = range_cm
         self._votes: dict[tuple[Cell, Heading], _Votes] = {}
         self._approaching: tuple[Cell, Heading] | None = None
@@ -165,14 +190,16 @@ class Surveyor:
                 reading = latest[i]
                 # A side known as surely already takes no look: skip the prediction too.
                 # (Nor does one that two moving looks disagreed on: a front look decides.)
-                if gmap.confidence(target, side) >= kind:
+                if gmap.confidence(target, side) >= kind and not self._relook(gmap, target, side):
                     continue
                 changed |= self._moving_look(gmap, pose, name, target, side, kind, reading)
         near_centre = math.hypot(cx - pose.x, cy - pose.y) <= cfg.centre_m
         if near_centre and still_cycles >= cfg.settle_cycles:
             ranges = p.ir_cm
             for i, quarter in self._stopped:
-                changed |= self._front_look(gmap, here, _TURNED[facing][quarter], ranges[i])
+                changed |= self._front_look(
+                    gmap, here, _TURNED[facing][quarter], ranges[i], self._stopped_wall_cm[i]
+                )
         return changed
 
     # -- moving looks ---------------------------------------------------------------
@@ -301,7 +328,7 @@ class Surveyor:
         kind: int,
         reading_cm: float,
     ) -> bool:
-        if gmap.confidence(cell, side) >= kind:
+        if gmap.confidence(cell, side) >= kind and not self._relook(gmap, cell, side):
             return False  # known as surely already, or disputed
         current = gmap.connection(cell, side)
         sensor = self.sensors.get(sensor_name)
@@ -313,6 +340,14 @@ class Surveyor:
         cfg = self.config
         tolerance = cfg.wall_tolerance_cm + cfg.wall_tolerance_rel * prediction.wall_cm
         votes = self._votes.setdefault((cell, side), _Votes())
+        obstacles = self.obstacles
+        if obstacles.enabled and reading_cm < prediction.wall_cm * (
+            1.0 - obstacles.margin_rel
+        ) - max(obstacles.margin_cm, tolerance):
+            # Nearer than any wall of that side can be: something stands in between (another
+            # robot, a foot).  It says nothing about the wall.
+            self.obstacle_looks += 1
+            return False
         if reading_cm <= prediction.wall_cm + tolerance:
             votes.wall += 1
         elif reading_cm >= prediction.open_cm - tolerance:
@@ -331,16 +366,36 @@ class Surveyor:
             # Two moving looks disagree (a glance from the side, then the front sensor
             # from afar, say): neither is sure enough.  The side is disputed, unknown
             # again, and only a front look decides it now.
-            return gmap.set_connection(cell, side, _UNDEFINED, kind)
+            return gmap.set_connection(
+                cell, side, _UNDEFINED, max(kind, gmap.confidence(cell, side))
+            )
+        if current is state and state is EdgeState.OCCUPIED:
+            return False  # looked at again: still a wall
+        if state is EdgeState.OCCUPIED:
+            return self._wall(gmap, cell, side, kind)
         return gmap.set_connection(cell, side, state, kind)
 
     # -- the front look -------------------------------------------------------------
 
-    def _front_look(self, gmap: GridMap, cell: Cell, side: Heading, cm: float) -> bool:
+    def _front_look(
+        self, gmap: GridMap, cell: Cell, side: Heading, cm: float, wall_cm: float
+    ) -> bool:
         cfg = self.config
-        if gmap.confidence(cell, side) >= FRONT and gmap.connection(cell, side) is not (
-            EdgeState.UNDEFINED
-        ):
+        known = gmap.connection(cell, side)
+        if gmap.confidence(cell, side) >= FRONT and known is not EdgeState.UNDEFINED:
+            if (
+                known is EdgeState.OCCUPIED
+                and self.obstacles.enabled
+                and gmap.confidence(cell, side) <= FRONT
+                and cm >= cfg.front_free_cm + self.obstacles.stopped_margin_cm
+            ):
+                # A wall read squarely open from the centre: what stood there has moved (a
+                # robot taken for a wall).  The latest evidence is that it is open.
+                self.looks += 1
+                return gmap.set_connection(cell, side, EdgeState.FREE, FRONT + 1)
+            return False
+        if stopped_obstacle(cm, wall_cm, cfg, self.obstacles):
+            self.obstacle_looks += 1
             return False
         if cm <= cfg.front_wall_cm:
             state = EdgeState.OCCUPIED
@@ -349,7 +404,67 @@ class Surveyor:
         else:
             return False
         self.looks += 1
+        if state is EdgeState.OCCUPIED:
+            return self._wall(gmap, cell, side, FRONT)
         return gmap.set_connection(cell, side, state, FRONT)
+
+    # -- walls and what moves ---------------------------------------------------------
+
+    def _relook(self, gmap: GridMap, cell: Cell, side: Heading) -> bool:
+        """Once the run has met something that is no wall, walls only glanced at on the move
+        are looked at again in passing: one may have been that thing, and seen open now, it
+        is disputed (unknown) again."""
+        return (
+            self.relook
+            and gmap.connection(cell, side) is EdgeState.OCCUPIED
+            and gmap.confidence(cell, side) < FRONT
+        )
+
+    def _near_sighting(self, cell: Cell, side: Heading) -> bool:
+        """Whether an obstacle was seen lately within a cell of this side's middle."""
+        if not self._sighted:
+            return False
+        c = self.cell_m
+        mx = (cell[0] + 0.5 + side.dx * 0.5) * c
+        my = (cell[1] + 0.5 + side.dy * 0.5) * c
+        horizon = self.now - self.obstacles.suspect_s
+        return any(t >= horizon and math.hypot(x - mx, y - my) <= c for t, x, y in self._sighted)
+
+    def _wall(self, gmap: GridMap, cell: Cell, side: Heading, kind: int) -> bool:
+        """Write a wall verdict, unless an obstacle seen there just now may have been it."""
+        if self._near_sighting(cell, side):
+            self.suspect_walls += 1
+            return False
+        if self.obstacles.enabled:
+            self._walls.append((self.now, cell, side, kind))
+        return gmap.set_connection(cell, side, EdgeState.OCCUPIED, kind)
+
+    def obstacle_seen(self, gmap: GridMap, points: list[tuple[float, float]]) -> bool:
+        """Obstacles seen now at ``points``: walls read near them just before are unknown again.
+
+        Another robot driving towards this one passes through where the far wall
+        of a cell would stand, and for a cycle or two reads like it; a moment
+        later it reads nearer than any wall.  A wall verdict that an obstacle
+        could have made is taken back (the side becomes unknown and is looked at
+        again), unless a careful look at a centre made it and nothing was near.
+        """
+        horizon = self.now - self.obstacles.suspect_s
+        self._sighted = [s for s in self._sighted if s[0] >= horizon]
+        self._sighted += [(self.now, x, y) for x, y in points]
+        self.relook = self.relook or bool(points)
+        self._walls = [w for w in self._walls if w[0] >= horizon]
+        changed = False
+        for _t, cell, side, kind in list(self._walls):
+            if not self._near_sighting(cell, side):
+                continue
+            self._walls.remove((_t, cell, side, kind))
+            if (
+                gmap.connection(cell, side) is EdgeState.OCCUPIED
+                and gmap.confidence(cell, side) == kind
+            ):
+                self.suspect_walls += 1
+                changed |= gmap.set_connection(cell, side, _UNDEFINED, kind)
+        return changed
 
 
 def _exit_distance(

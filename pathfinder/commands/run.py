@@ -195,9 +195,9 @@ def handle(args: argparse.Namespace) -> int:
             }
         )
     if args.ciberrato:
-        from pathfinder.profiles import agent_config
+        from pathfinder.profiles import agent_config, ranked
 
-        config = agent_config("ciberrato", config)  # type: ignore[assignment]
+        config = ranked(agent_config("ciberrato", config), args.robot_id)  # type: ignore[assignment]
         source: RobotSource = ciberrato_source(args, config)
         try:
             summary = asyncio.run(headless_run(source, config, clock=MonotonicClock()))

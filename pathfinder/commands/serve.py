@@ -160,9 +160,9 @@ def handle(args: argparse.Namespace) -> int:
         raise UsageError(f"--runs-dir: {problem}; choose a writable directory")
     config = run_config(args)
     if args.ciberrato:
-        from pathfinder.profiles import agent_config
+        from pathfinder.profiles import agent_config, ranked
 
-        config = agent_config("ciberrato", config)  # type: ignore[assignment]
+        config = ranked(agent_config("ciberrato", config), args.robot_id)  # type: ignore[assignment]
     source = _source(args, config)
     library = MazeLibrary()
     if isinstance(source, SimSource):

@@ -62,6 +62,7 @@ def run_summary(session: RunSession, outcome: str) -> dict[str, Any]:
         ),
         "time_limit_s": arb.time_limit if arb else None,
         "recoveries": agent.recoveries,
+        "obstacles": agent.obstacles,  # what was seen that is no wall, and what is blocked
         # what the localiser learnt of the odometry's heading drift (wheels of unequal size)
         "heading_drift_deg_per_m": round(math.degrees(agent.localiser.drift), 2),
         "wall_time_s": round(session.wall_time, 3),

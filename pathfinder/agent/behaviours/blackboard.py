@@ -66,6 +66,12 @@ class Context:
     route_ahead: list[Cell] = field(default_factory=list)  # the explorer's own way on, next first
     route_ahead_version: int = 0  # bumped by show_route
     log_lines: list[str] = field(default_factory=list)
+    # Obstacles that are not walls (agent/obstacles.py): how near, ahead and behind (cm),
+    # and the cell the robot was held up by long enough to give way to (GiveWay's request).
+    ahead_cm: float | None = None
+    behind_cm: float | None = None
+    give_way: Cell | None = None
+    obstacle_at: float | None = None  # elapsed seconds of the last obstacle sighting
     geometry: ArenaConfig = field(default_factory=ArenaConfig)  # cell pitch, wall thickness
     _offsets: list[Pose] = field(default_factory=list)
     motion: Motion = field(init=False)
@@ -139,6 +145,10 @@ class Context:
         self.path = list(cells)
         self.path_purpose = purpose
         self.path_version += 1
+
+    def block(self, cell: Cell) -> bool:
+        """An obstacle holds ``cell``: routes avoid it for ``obstacles.block_s``."""
+        return self.map.block(cell, self.elapsed + self.config.obstacles.block_s)
 
     def show_route(self, cells: list[Cell]) -> None:
         """The cells ahead on the way the explorer drives itself, for the dashboard.

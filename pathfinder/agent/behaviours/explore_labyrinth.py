@@ -23,6 +23,7 @@ from enum import StrEnum
 
 from pathfinder.agent.behaviours.base import Behaviour
 from pathfinder.agent.behaviours.blackboard import Context, Phase, ProofStatus
+from pathfinder.agent.gridmap import GridMap
 from pathfinder.agent.motion import STOP, RouteDriver, WheelTargets, rotate_in_place
 from pathfinder.agent.planner import (
     Path,
@@ -31,7 +32,13 @@ from pathfinder.agent.planner import (
     shortest_path,
     turning_cells,
 )
-from pathfinder.agent.survey import FRONT, grid_heading, looking_at
+from pathfinder.agent.survey import (
+    FRONT,
+    grid_heading,
+    looking_at,
+    stopped_obstacle,
+    stopped_wall_cm,
+)
 from pathfinder.types import Cell, EdgeState, Heading
 
 
@@ -212,6 +219,20 @@ class ExploreLabyrinth(Behaviour):
             self.settled = 0
             if self.looks >= survey.max_front_looks and ctx.perception is not None:
                 front = ctx.perception.front_cm if seeing is None else ctx.perception.ir_cm[seeing]
+                sensor = ctx.config.robot.ir_sensors[seeing if seeing is not None else _front(ctx)]
+                wall_cm = stopped_wall_cm(ctx.geometry, sensor)
+                recent = ctx.obstacle_at is not None and (
+                    ctx.elapsed - ctx.obstacle_at <= ctx.config.obstacles.suspect_s
+                )
+                if recent or stopped_obstacle(front, wall_cm, survey, ctx.config.obstacles):
+                    # Something that is no wall stands there: look elsewhere for now.
+                    ctx.block(self.side.step(cell))
+                    ctx.log(
+                        f"ExploreLabyrinth: an obstacle ({front:.0f} cm) beyond {cell} "
+                        f"{self.side.name}; looking elsewhere for now"
+                    )
+                    self.state = self.State.FINDING
+                    return STOP
                 mid = (survey.front_wall_cm + survey.front_free_cm) / 2
                 state = EdgeState.OCCUPIED if front < mid else EdgeState.FREE
                 ctx.map.set_connection(cell, self.side, state, FRONT)
@@ -226,7 +247,7 @@ class ExploreLabyrinth(Behaviour):
         here = ctx.cell
         if ctx.phase is Phase.PROVING:
             return self._proving(ctx)
-        unknown = gmap.undefined_sides(here)
+        unknown = _open_to_look(gmap, here)
         if unknown:
             return self._discover(ctx, _prefer(ctx.heading, unknown))
         step = self._unvisited_neighbour(ctx, here)
@@ -252,6 +273,10 @@ class ExploreLabyrinth(Behaviour):
                 if route is not None:
                     ctx.set_path(list(route.cells[1:]), "verify")
                     return STOP
+        if route is None and gmap.blocked:
+            # Obstacles, not walls, stand between the robot and what is left: wait for them.
+            self.detail = "waiting for an obstacle to move"
+            return STOP
         if route is None:
             ctx.phase = Phase.EXHAUSTED
             ctx.log("ExploreLabyrinth: everything reachable is explored and no target was found")
@@ -350,6 +375,8 @@ class ExploreLabyrinth(Behaviour):
             heading=ctx.heading,
             turn_cost=travel,
         )
+        if route is None and ctx.map.blocked:
+            return STOP  # an obstacle stands in the way for now: wait for it
         if route is None:
             # Nothing left to explore that the robot can reach: no route it
             # could ever drive is shorter than the known one.
@@ -426,9 +453,24 @@ class ExploreLabyrinth(Behaviour):
         def is_frontier(c: Cell) -> bool:
             if not allowed(c):
                 return False
-            return gmap.cell_state(c) is EdgeState.UNDEFINED or bool(gmap.undefined_sides(c))
+            if gmap.is_blocked(c):
+                return False
+            return gmap.cell_state(c) is EdgeState.UNDEFINED or bool(_open_to_look(gmap, c))
 
         return is_frontier
+
+
+def _front(ctx: Context) -> int:
+    sensors = ctx.config.robot.ir_sensors
+    return next(i for i, s in enumerate(sensors) if s.name == "front")
+
+
+def _open_to_look(gmap: GridMap, cell: Cell) -> list[Heading]:
+    """The unknown sides of ``cell`` worth a look now: not those an obstacle stands behind."""
+    sides = gmap.undefined_sides(cell)
+    if sides and gmap.blocked:
+        return [h for h in sides if not gmap.is_blocked(h.step(cell))]
+    return sides
 
 
 def _prefer_order(heading: Heading) -> list[Heading]:

@@ -7,6 +7,7 @@ from pathfinder.agent.behaviours.base import Behaviour
 from pathfinder.agent.behaviours.correct_position import CorrectPosition
 from pathfinder.agent.behaviours.explore_labyrinth import ExploreLabyrinth
 from pathfinder.agent.behaviours.follow_path import FollowPath
+from pathfinder.agent.behaviours.give_way import GiveWay
 from pathfinder.agent.behaviours.recover import Recover
 from pathfinder.agent.behaviours.return_home import ReturnHome
 from pathfinder.agent.behaviours.stop_at_beacon_area import StopAtBeaconArea
@@ -19,6 +20,7 @@ BEHAVIOURS: dict[str, type[Behaviour]] = {
         StopAtStartingPosition,
         Recover,
         AvoidCollision,
+        GiveWay,
         CorrectPosition,
         FollowPath,
         ReturnHome,

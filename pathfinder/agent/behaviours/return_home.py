@@ -37,6 +37,10 @@ class ReturnHome(Behaviour):
         route = path_home(
             ctx.map, origin, heading=ctx.heading, turn_cost=ctx.config.behaviours.turn_cost
         )
+        if route is None and ctx.map.blocked:
+            # An obstacle, not a wall, stands in the way: wait for it (the block lifts).
+            self.state, self.detail = self.State.IDLE, "waiting for the way home to clear"
+            return STOP
         if route is None:
             self.state = self.State.NO_WAY_HOME
             ctx.log("ReturnHome: no known way home")

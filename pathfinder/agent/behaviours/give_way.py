@@ -1,0 +1,136 @@
+"""GiveWay: held up by an obstacle that is not a wall, make room for it or go round it.
+
+The agent asks for it (``ctx.give_way``) once an obstacle ahead has held the
+robot up for its patience, having blocked the obstacle's cell for a while.  If
+the way the robot was going can go round that cell, there is nothing to do:
+the behaviour that owns the route re-plans around it.  Otherwise, as when two
+robots meet head-on in a one-cell corridor, the robot backs off to the nearest
+place to pass — the nearest visited cell off the line it was driving along —
+waits there, then lifts the block and carries on.  Robots of lower rank run out
+of patience first, so of two robots facing each other one gives way and the
+other drives on: no deadlock; and the one that gave way waits for the other to
+pass before it tries again: no livelock.
+"""
+
+from __future__ import annotations
+
+from enum import StrEnum
+
+from pathfinder.agent.behaviours.base import Behaviour
+from pathfinder.agent.behaviours.blackboard import Context
+from pathfinder.agent.motion import STOP, RouteDriver, WheelTargets
+from pathfinder.agent.planner import shortest_path, turning_cells
+from pathfinder.types import Cell, EdgeState, Heading
+
+
+class GiveWay(Behaviour):
+    name = "GiveWay"
+    description = "Makes way for an obstacle that is not a wall"
+
+    class State(StrEnum):
+        IDLE = "idle"
+        BACKING = "backing off"  # to the place to pass
+        WAITING = "waiting"  # there, for the obstacle to pass
+
+    initial = State.IDLE
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.driver: RouteDriver | None = None
+        self.until = 0.0
+        self.blocked: Cell | None = None
+
+    def reset(self) -> None:
+        super().reset()
+        self.driver = None
+        self.until = 0.0
+        self.blocked = None
+
+    def test(self, ctx: Context) -> bool:
+        return self.state is not self.State.IDLE or ctx.give_way is not None
+
+    def initialise(self, ctx: Context) -> None:
+        self.state = self.State.IDLE
+
+    def terminate(self, ctx: Context) -> None:
+        if self.state is not self.State.IDLE:
+            self._done(ctx)
+
+    def execute(self, ctx: Context) -> WheelTargets:
+        if self.state is self.State.IDLE:
+            return self._start(ctx)
+        if self.state is self.State.BACKING:
+            assert self.driver is not None
+            if ctx.give_way is not None and ctx.give_way != self.blocked:
+                # held up again on the way back: stay where there is room
+                ctx.give_way = None
+                return self._wait(ctx)
+            targets = self.driver.step(
+                ctx.pose,
+                ctx.motion,
+                wheel_base_m=ctx.config.robot.wheel_base_m,
+                omega=ctx.omega,
+                speed_mps=ctx.speed,
+            )
+            if not self.driver.arrived:
+                return targets
+            return self._wait(ctx)
+        if ctx.elapsed < self.until:
+            return STOP
+        self._done(ctx)
+        return STOP
+
+    def _start(self, ctx: Context) -> WheelTargets:
+        blocked = ctx.give_way
+        ctx.give_way = None
+        assert blocked is not None
+        self.blocked = blocked
+        gmap, here = ctx.map, ctx.cell
+        if self._can_go_round(ctx):
+            ctx.log(f"GiveWay: going round {gmap.report(blocked)}")
+            self.blocked = None
+            return STOP
+        try:
+            towards = Heading.between(here, blocked)
+        except ValueError:
+            towards = ctx.heading
+        across = towards in (Heading.E, Heading.W)
+
+        def passing_place(c: Cell) -> bool:
+            # off the line the obstacle comes along, somewhere the robot has been
+            off_line = c[1] != here[1] if across else c[0] != here[0]
+            return off_line and gmap.cell_state(c) is EdgeState.FREE
+
+        route = shortest_path(gmap, [here], passing_place, heading=ctx.heading)
+        if route is None or route.moves == 0:
+            ctx.log(f"GiveWay: no place to pass {gmap.report(blocked)}; waiting")
+            return self._wait(ctx)
+        cells = list(route.cells)
+        place, by = gmap.report(cells[-1]), gmap.report(blocked)
+        ctx.log(f"GiveWay: backing off to {place} to let {by} by")
+        self.driver = RouteDriver(
+            [ctx.centre(c) for c in turning_cells(cells)],
+            ctx.geometry.cell_m / 2,
+            start=ctx.pose,
+            rejoin_m=ctx.config.motion.rejoin_m,
+        )
+        self.state, self.detail = self.State.BACKING, f"to {gmap.report(cells[-1])}"
+        return STOP
+
+    def _can_go_round(self, ctx: Context) -> bool:
+        """Whether the way the robot was going still reaches its end around the block."""
+        ahead = ctx.path or ctx.route_ahead
+        if not ahead or ahead[-1] == self.blocked:
+            return False
+        return shortest_path(ctx.map, [ctx.cell], ahead[-1].__eq__, heading=ctx.heading) is not None
+
+    def _wait(self, ctx: Context) -> WheelTargets:
+        self.driver = None
+        self.until = ctx.elapsed + ctx.config.obstacles.give_way_wait_s
+        self.state, self.detail = self.State.WAITING, "waiting for it to pass"
+        return STOP
+
+    def _done(self, ctx: Context) -> None:
+        if self.blocked is not None:
+            ctx.map.unblock(self.blocked)  # let the owner of the route try that way again
+        self.reset()

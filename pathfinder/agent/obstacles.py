@@ -1,0 +1,139 @@
+"""Obstacles that are not walls: what the IR sees where the map says no wall can be.
+
+Walls stand only on grid lines.  Along each sensor's beam the map says how far
+the ray runs at least before it can meet one: to the first line whose
+connection is not known open (a wall, or a side not yet seen), or the first
+grid corner it passes close by (a post may stand there).  A reading clearly
+shorter than that is something else — another robot, a foot, a cable — and
+this module says where it is.  It never writes the map: the survey keeps such
+readings out of its votes, the agent slows for what is ahead, and a robot held
+up by it long enough routes around it or gives way (``behaviours.give_way``).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from pathfinder.agent.config import ObstacleConfig
+from pathfinder.agent.gridmap import GridMap
+from pathfinder.config import ArenaConfig, IRSensorConfig
+from pathfinder.types import Cell, EdgeState, Heading, Pose
+
+_FREE = EdgeState.FREE
+_EPS = 1e-12
+
+
+@dataclass(frozen=True, slots=True)
+class Sighting:
+    """One obstacle reading: which sensor, how far (cm) and the cell the thing is in."""
+
+    sensor: str
+    cm: float
+    cell: Cell
+    x: float
+    y: float
+
+
+class ObstacleWatch:
+    """Per cycle: which IR readings see something that cannot be a wall, and where."""
+
+    def __init__(
+        self,
+        config: ObstacleConfig,
+        geometry: ArenaConfig,
+        sensors: tuple[IRSensorConfig, ...],
+        post_margin_m: float = 0.04,
+    ) -> None:
+        self.config = config
+        self.geometry = geometry
+        self.cell_m = geometry.cell_m
+        self.half_t = geometry.wall_thickness_m / 2
+        self.sensors = sensors
+        self.post_m = post_margin_m
+        # Rays each beam is checked along: its axis and edges (a wide cone also halfway).
+        self._offsets = []
+        for s in sensors:
+            b = math.radians(s.beam_half_angle_deg)
+            offsets = (0.0, -b, b, -b / 2, b / 2) if b > math.radians(10.0) else (0.0, -b, b)
+            self._offsets.append((math.radians(s.angle_deg), offsets))
+        self._front = next((i for i, s in enumerate(sensors) if s.name == "front"), None)
+        self._back = next(
+            (i for i, s in enumerate(sensors) if abs(abs(s.angle_deg) - 180.0) < 1.0), None
+        )
+        self._previous: tuple[float, ...] | None = None
+        self.sightings: list[Sighting] = []
+        self.ahead_cm: float | None = None  # the front sensor's obstacle, if any
+        self.behind_cm: float | None = None  # a back sensor's, if the robot has one
+        self.count = 0  # cycles with any sighting (the summary's figure)
+
+    def free_range_m(self, gmap: GridMap, pose: Pose, index: int) -> float:
+        """The least a sensor reads where only walls can stand (metres from the sensor)."""
+        sensor = self.sensors[index]
+        mount, offsets = self._offsets[index]
+        axis = pose.theta + mount
+        sx = pose.x + sensor.radius_m * math.cos(axis)
+        sy = pose.y + sensor.radius_m * math.sin(axis)
+        limit = self.config.watch_cm / 100.0 * 2.0
+        return min(self._ray(gmap, sx, sy, axis + off, limit) for off in offsets)
+
+    def _ray(self, gmap: GridMap, x: float, y: float, angle: float, limit: float) -> float:
+        """How far a ray runs before it may meet a wall face or a post (at most ``limit``)."""
+        c, ht = self.cell_m, self.half_t
+        # A crossing this near a grid corner may meet its post (or, the pose a little
+        # off, the wall beyond it): the survey's post margin, plus the post itself.
+        post = ht + self.post_m
+        dx, dy = math.cos(angle), math.sin(angle)
+        cx, cy = math.floor(x / c), math.floor(y / c)
+        cell = (cx, cy)
+        if not gmap.contains(cell):
+            return 0.0
+        while True:
+            tx = ((cx + 1) * c - x) / dx if dx > _EPS else (cx * c - x) / dx if dx < -_EPS else 1e9
+            ty = ((cy + 1) * c - y) / dy if dy > _EPS else (cy * c - y) / dy if dy < -_EPS else 1e9
+            if tx < ty:
+                t, side, comp = tx, Heading.E if dx > 0 else Heading.W, abs(dx)
+                along = y + t * dy - cy * c
+            else:
+                t, side, comp = ty, Heading.N if dy > 0 else Heading.S, abs(dy)
+                along = x + t * dx - cx * c
+            face = max(0.0, t - ht / comp if comp > _EPS else t)
+            if face >= limit:
+                return limit
+            nxt = side.step(cell)
+            if (
+                gmap.connection(cell, side) is not _FREE
+                or not gmap.contains(nxt)
+                or along < post
+                or along > c - post
+            ):
+                return face
+            cell = nxt
+            cx, cy = nxt
+
+    def update(self, gmap: GridMap, pose: Pose, latest_cm: tuple[float, ...]) -> None:
+        """Look at this cycle's newest readings; two cycles in a row make a sighting."""
+        cfg = self.config
+        self.sightings = []
+        self.ahead_cm = self.behind_cm = None
+        previous, self._previous = self._previous, latest_cm
+        if not cfg.enabled or previous is None or len(previous) != len(latest_cm):
+            return
+        for i, sensor in enumerate(self.sensors):
+            cm = max(latest_cm[i], previous[i])  # both cycles must see it: no noise spike
+            if cm >= cfg.watch_cm:
+                continue
+            free_cm = self.free_range_m(gmap, pose, i) * 100.0
+            if cm >= free_cm * (1.0 - cfg.margin_rel) - cfg.margin_cm:
+                continue
+            axis = pose.theta + self._offsets[i][0]
+            reach = sensor.radius_m + cm / 100.0 + 0.02  # a little into the thing seen
+            ox, oy = pose.x + reach * math.cos(axis), pose.y + reach * math.sin(axis)
+            cell = self.geometry.cell_of(ox, oy)
+            self.sightings.append(Sighting(sensor.name, cm, cell, ox, oy))
+            if i == self._front:
+                self.ahead_cm = cm
+            elif i == self._back:
+                self.behind_cm = cm
+        if self.sightings:
+            self.count += 1
