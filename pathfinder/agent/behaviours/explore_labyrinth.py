@@ -228,7 +228,8 @@ class ExploreLabyrinth(Behaviour):
                     # Something that is no wall stands there: look elsewhere for now.
                     ctx.block(self.side.step(cell))
                     ctx.log(
-                        f"ExploreLabyrinth: an obstacle ({front:.0f} cm) beyond {cell} "
+                        f"ExploreLabyrinth: an obstacle ({front:.0f} cm) beyond "
+                        f"{ctx.map.report(cell)} "
                         f"{self.side.name}; looking elsewhere for now"
                     )
                     self.state = self.State.FINDING

@@ -1,0 +1,224 @@
+"""Obstacles that are not walls: seen, kept out of the map, slowed for, waited for, given way to."""
+
+from agent_helpers import GEOMETRY, at, context, open_all
+
+from pathfinder.agent.behaviours.blackboard import Phase
+from pathfinder.agent.behaviours.give_way import GiveWay
+from pathfinder.agent.behaviours.return_home import ReturnHome
+from pathfinder.agent.config import AgentConfig, ObstacleConfig
+from pathfinder.agent.gridmap import GridMap
+from pathfinder.agent.motion import WheelTargets
+from pathfinder.agent.obstacles import ObstacleWatch
+from pathfinder.agent.planner import path_home, prove_route
+from pathfinder.agent.step import Agent
+from pathfinder.agent.survey import FRONT, Surveyor
+from pathfinder.arena import Arena
+from pathfinder.config import RobotConfig
+from pathfinder.types import EdgeState, Heading
+
+
+def _corridor(length: int = 5) -> GridMap:
+    """A one-cell corridor, west to east, every cell visited and its way open."""
+    gmap = GridMap(length, 1, (0, 0))
+    open_all(gmap)
+    return gmap
+
+
+class TestBlockedCells:
+    def test_a_blocked_cell_is_no_way_but_no_wall(self):
+        gmap = _corridor()
+        assert gmap.block((2, 0), until=10.0)
+        assert not gmap.passable((1, 0), Heading.E)
+        assert gmap.connection((1, 0), Heading.E) is EdgeState.FREE  # the wall map is untouched
+        assert path_home(gmap, (4, 0)) is None
+        assert gmap.cell_json((2, 0))["blocked"] is True
+
+    def test_the_proof_counts_walls_only(self):
+        gmap = _corridor()
+        gmap.block((2, 0), until=10.0)
+        assert prove_route(gmap, [(4, 0)]).proven  # the obstacle does not lengthen the route
+
+    def test_blocks_lift_when_their_time_is_up(self):
+        gmap = _corridor()
+        gmap.block((2, 0), until=10.0)
+        version = gmap.version
+        assert not gmap.expire_blocks(9.9)
+        assert gmap.expire_blocks(10.0)
+        assert gmap.passable((1, 0), Heading.E) and gmap.version > version
+        assert "blocked" not in gmap.cell_json((2, 0))
+
+
+class TestObstacleWatch:
+    def _watch(self) -> ObstacleWatch:
+        return ObstacleWatch(ObstacleConfig(), GEOMETRY, RobotConfig().ir_sensors)
+
+    def test_a_known_open_corridor_lets_the_beam_run_far(self):
+        gmap = _corridor()
+        watch = self._watch()
+        front = [s.name for s in watch.sensors].index("front")
+        assert watch.free_range_m(gmap, at((0, 0), Heading.E), front) > 0.8
+
+    def test_something_nearer_than_any_wall_is_an_obstacle(self):
+        gmap = _corridor()
+        watch = self._watch()
+        pose = at((0, 0), Heading.E)
+        readings = (70.0, 20.0, 70.0)  # left, front, right: 20 cm ahead in an open corridor
+        watch.update(gmap, pose, readings)
+        watch.update(gmap, pose, readings)  # two cycles in a row: not a noise spike
+        assert watch.ahead_cm == 20.0
+        assert [s.cell for s in watch.sightings] == [(1, 0)]
+
+    def test_a_wall_where_the_map_allows_one_is_not(self):
+        gmap = GridMap(3, 1, (0, 0))
+        open_all(gmap)
+        gmap.set_connection((0, 0), Heading.E, EdgeState.UNDEFINED, 3)
+        watch = self._watch()
+        pose = at((0, 0), Heading.E)
+        for _ in range(2):
+            watch.update(gmap, pose, (70.0, 11.5, 70.0))  # the unknown side may be a wall
+        assert watch.sightings == [] and watch.ahead_cm is None
+
+    def test_one_spike_is_not_a_sighting(self):
+        gmap = _corridor()
+        watch = self._watch()
+        pose = at((0, 0), Heading.E)
+        watch.update(gmap, pose, (70.0, 70.0, 70.0))
+        watch.update(gmap, pose, (70.0, 15.0, 70.0))
+        assert watch.sightings == []
+
+
+class TestSurveyKeepsObstaclesOutOfTheMap:
+    def _surveyor(self, config: AgentConfig) -> Surveyor:
+        return Surveyor(
+            config.survey,
+            GEOMETRY,
+            config.robot.ir_sensors,
+            (config.ir.min_range_cm, config.filter.ir_max_cm),
+            config.obstacles,
+        )
+
+    def test_a_stopped_look_between_wall_and_opening_decides_nothing(self):
+        config = AgentConfig()
+        gmap = GridMap(3, 1, (0, 0))
+        surveyor = self._surveyor(config)
+        wall_cm = 11.5
+        assert not surveyor._front_look(gmap, (0, 0), Heading.E, 22.0, wall_cm)
+        assert gmap.connection((0, 0), Heading.E) is EdgeState.UNDEFINED
+        assert surveyor.obstacle_looks == 1
+        assert surveyor._front_look(gmap, (0, 0), Heading.E, 11.0, wall_cm)  # a real wall
+        assert gmap.connection((0, 0), Heading.E) is EdgeState.OCCUPIED
+
+    def test_a_wall_seen_open_later_is_open(self):
+        config = AgentConfig()
+        gmap = GridMap(3, 1, (0, 0))
+        gmap.set_connection((0, 0), Heading.E, EdgeState.OCCUPIED, FRONT)
+        surveyor = self._surveyor(config)
+        assert surveyor._front_look(gmap, (0, 0), Heading.E, 70.0, 11.5)
+        assert gmap.connection((0, 0), Heading.E) is EdgeState.FREE
+        # and the robot standing there again cannot close it
+        assert not surveyor._front_look(gmap, (0, 0), Heading.E, 11.0, 11.5)
+
+    def test_a_wall_read_just_before_an_obstacle_is_taken_back(self):
+        config = AgentConfig()
+        gmap = GridMap(3, 1, (0, 0))
+        surveyor = self._surveyor(config)
+        surveyor.now = 1.0
+        assert surveyor._wall(gmap, (0, 0), Heading.E, 2)  # a moving look's wall verdict
+        surveyor.now = 1.3
+        x, y = GEOMETRY.centre((1, 0))
+        assert surveyor.obstacle_seen(gmap, [(x - 0.1, y)])  # the thing, nearer now
+        assert gmap.connection((0, 0), Heading.E) is EdgeState.UNDEFINED
+        assert not surveyor._wall(gmap, (0, 0), Heading.E, 2)  # nor written while it is near
+
+    def test_without_obstacles_the_survey_is_unchanged(self):
+        config = AgentConfig(obstacles=ObstacleConfig(enabled=False))
+        gmap = GridMap(3, 1, (0, 0))
+        surveyor = self._surveyor(config)
+        assert surveyor._front_look(gmap, (0, 0), Heading.E, 22.0, 11.5)  # the old threshold
+        assert gmap.connection((0, 0), Heading.E) is EdgeState.OCCUPIED
+
+
+class TestGovernor:
+    def _agent(self, **obstacles: object) -> Agent:
+        config = AgentConfig(obstacles=ObstacleConfig(**obstacles))
+        agent = Agent(config, Arena(5, 1, (0, 0), Heading.E, GEOMETRY))
+        open_all(agent.map)
+        return agent
+
+    def test_approach_slows_and_stops_short(self):
+        agent = self._agent()
+        stop = agent.config.obstacles.stop_cm
+        agent.ctx.ahead_cm = 40.0
+        slowed = agent._govern(WheelTargets(90.0, 90.0), 0.0)
+        assert 0 < slowed.left < 90.0 and slowed.left == slowed.right
+        agent.ctx.ahead_cm = stop
+        assert agent._govern(WheelTargets(90.0, 90.0), 0.0) == WheelTargets(0.0, 0.0)
+
+    def test_nothing_ahead_changes_nothing(self):
+        agent = self._agent()
+        assert agent._govern(WheelTargets(90.0, 80.0), 0.0) == WheelTargets(90.0, 80.0)
+
+    def test_held_up_past_patience_blocks_the_cell_and_asks_to_give_way(self):
+        agent = self._agent(rank=2, patience_s=1.0, rank_wait_s=2.0)  # waits 1 + 2/2 s
+        agent.ctx.pose = at((1, 0), Heading.E)
+        agent.ctx.ahead_cm = 5.0
+        for i in range(40):  # 1.6 s of 40 ms cycles: not yet
+            agent._govern(WheelTargets(50.0, 50.0), i * 0.04)
+        assert agent.ctx.give_way is None
+        for i in range(40, 60):
+            agent._govern(WheelTargets(50.0, 50.0), i * 0.04)
+        assert agent.ctx.give_way == (2, 0) and agent.map.is_blocked((2, 0))
+
+    def test_a_higher_rank_waits_longer(self):
+        assert self._agent(rank=1)._patience_s > self._agent(rank=2)._patience_s
+
+
+class TestBlockedNotClosed:
+    def test_the_way_home_blocked_by_an_obstacle_is_waited_for(self):
+        ctx = context(at((4, 0), Heading.W), size=(5, 1), phase=Phase.RETURNING)
+        open_all(ctx.map)
+        ctx.target_cell = (4, 0)
+        ctx.block((2, 0))
+        behaviour = ReturnHome()
+        behaviour.execute(ctx)
+        assert behaviour.state is not ReturnHome.State.NO_WAY_HOME
+        ctx.map.expire_blocks(ctx.elapsed + ctx.config.obstacles.block_s)
+        behaviour.execute(ctx)
+        assert behaviour.state is ReturnHome.State.ROUTED
+
+    def test_head_on_in_a_corridor_backs_off_to_the_nearest_place_to_pass(self):
+        # A corridor along y = 1 with one side cell (1, 0) below it: the place to pass.
+        ctx = context(at((3, 1), Heading.E), size=(5, 2))
+        gmap = ctx.map
+        for x in range(5):
+            gmap.visit((x, 1))
+            if x < 4:
+                gmap.set_connection((x, 1), Heading.E, EdgeState.FREE, 3)
+            gmap.set_connection((x, 1), Heading.N, EdgeState.OCCUPIED, 3)
+            if x != 1:
+                gmap.set_connection((x, 1), Heading.S, EdgeState.OCCUPIED, 3)
+        gmap.set_connection((1, 1), Heading.S, EdgeState.FREE, 3)
+        gmap.visit((1, 0))
+        ctx.block((4, 1))
+        ctx.give_way = (4, 1)
+        ctx.route_ahead = [(4, 1)]
+        behaviour = GiveWay()
+        assert behaviour.test(ctx)
+        behaviour.execute(ctx)
+        assert behaviour.state is GiveWay.State.BACKING
+        assert behaviour.detail == f"to {gmap.report((1, 0))}"
+        # there, it waits, then lifts the block so the robot tries its way again
+        behaviour._wait(ctx)
+        ctx.elapsed += ctx.config.obstacles.give_way_wait_s
+        behaviour.execute(ctx)
+        assert behaviour.state is GiveWay.State.IDLE and not gmap.is_blocked((4, 1))
+
+    def test_with_a_way_round_it_does_not_back_off(self):
+        ctx = context(at((0, 0), Heading.E), size=(3, 3))
+        open_all(ctx.map)
+        ctx.block((1, 0))
+        ctx.give_way = (1, 0)
+        ctx.path = [(1, 0), (2, 0)]
+        behaviour = GiveWay()
+        behaviour.execute(ctx)
+        assert behaviour.state is GiveWay.State.IDLE  # the path's owner re-plans round it
