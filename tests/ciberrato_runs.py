@@ -12,7 +12,7 @@ from pathfinder.ciberrato.connection import CiberRatoConnection
 from pathfinder.ciberrato.emulator import Emulator, StartPose
 from pathfinder.clock import MonotonicClock
 from pathfinder.maze.model import Maze
-from pathfinder.profiles import CIBERRATO_UNIT_M, agent_config, ciberrato_arena
+from pathfinder.profiles import CIBERRATO_UNIT_M, agent_config, ciberrato_arena, ranked
 from pathfinder.runtime.run_config import RunConfig
 from pathfinder.runtime.run_session import RunSession
 from pathfinder.runtime.source import CiberRatoSource, parse_arena
@@ -77,3 +77,66 @@ async def run_on_emulator(
         emulator.close()  # ends the cycle loop; the cancel is for a loop that is sleeping
         cycles.cancel()
         await asyncio.gather(cycles, return_exceptions=True)
+
+
+@dataclass
+class RobotRun:
+    robot_id: int
+    summary: dict[str, Any]
+    logs: list[str]
+    score: float | None  # the emulator's own score for the robot (lower is better)
+    collisions: int
+
+
+async def run_robots_on_emulator(
+    maze: Maze, seed: int, poses: list[StartPose], *, robots: int | None = None
+) -> list[RobotRun]:
+    """Several ``pathfinder run --ciberrato --robot-id N`` at once on one emulated lab.
+
+    Robot k starts at ``poses[k - 1]``; robot 1 also starts the simulation, once
+    every robot has registered (the emulator's ``robots``).  Lockstep, so the
+    whole run is as repeatable as its seed.
+    """
+    count = robots or len(poses)
+    config = EmulatorConfig(port=0, lockstep=True, seed=seed, robots=count, lockstep_idle_s=0.1)
+    emulator = Emulator(maze, config, poses=poses)
+    port = await emulator.open()
+    cycles = asyncio.create_task(emulator.run())
+    arena = parse_arena(f"{maze.width}x{maze.height}", None, "E", ciberrato_arena())
+
+    async def one(robot_id: int) -> tuple[dict[str, Any], list[str]]:
+        base = agent_config("ciberrato", RunConfig())
+        config = ranked(base, robot_id)
+        client = ClientConfig(
+            port=port, robot_id=robot_id, start_sim=robot_id == 1, register_timeout_s=15.0
+        )
+        session = RunSession(
+            CiberRatoSource(client, arena), config, MonotonicClock(), TelemetryHub(), robot_id
+        )
+        logs: list[str] = []
+        await session.open()
+        step = session.agent.step
+
+        def logged(p):  # type: ignore[no-untyped-def]
+            decision = step(p)
+            logs.extend(f"{p.t:.2f} {line}" for line in decision.logs)
+            return decision
+
+        session.agent.step = logged  # type: ignore[method-assign]
+        try:
+            outcome = await session.run()
+            return run_summary(session, outcome), logs
+        finally:
+            await session.close()
+
+    try:
+        results = await asyncio.gather(*(one(k) for k in range(1, count + 1)))
+    finally:
+        emulator.close()
+        cycles.cancel()
+        await asyncio.gather(cycles, return_exceptions=True)
+    runs = []
+    for k, (summary, logs) in enumerate(results, start=1):
+        robot = emulator.robots[k]
+        runs.append(RobotRun(k, summary, logs, robot.scorer.score, robot.scorer.collisions))
+    return runs

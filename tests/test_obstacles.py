@@ -159,7 +159,7 @@ class TestGovernor:
         assert agent._govern(WheelTargets(90.0, 80.0), 0.0) == WheelTargets(90.0, 80.0)
 
     def test_held_up_past_patience_blocks_the_cell_and_asks_to_give_way(self):
-        agent = self._agent(rank=2, patience_s=1.0, rank_wait_s=2.0)  # waits 1 + 2/2 s
+        agent = self._agent(rank=4, ranks=5, patience_s=1.0, rank_wait_s=1.0)  # waits 1 + 1 s
         agent.ctx.pose = at((1, 0), Heading.E)
         agent.ctx.ahead_cm = 5.0
         for i in range(40):  # 1.6 s of 40 ms cycles: not yet

@@ -510,11 +510,18 @@ class ObstacleConfig(ConfigModel):
         ge=0,
         le=1000,
         description="this robot's place among the robots of one arena (CiberRato: its robot "
-        "id; 1 has right of way): rank k waits patience_s + rank_wait_s / k before giving "
-        "way; 0 (unknown) waits a random share of rank_wait_s",
+        "id; 1 has right of way): rank k waits patience_s + rank_wait_s × (ranks − k) before "
+        "giving way; 0 (unknown) waits a random share of rank_wait_s × ranks",
+    )
+    ranks: int = Field(
+        5, ge=1, le=1000, description="how many ranks there are (a PathFinder grid: 5 robots)"
     )
     rank_wait_s: float = Field(
-        4.0, ge=0, le=600, description="how much longer a robot of rank 1 waits than patience_s"
+        1.5,
+        ge=0,
+        le=600,
+        description="how much longer each rank waits than the one below it: more than a turn "
+        "on the spot, so the other has set off before this one's patience runs out",
     )
     block_s: float = Field(
         12.0,

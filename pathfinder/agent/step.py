@@ -11,6 +11,7 @@ no I/O, so the same code runs in the actor runtime and in unit tests.
 from __future__ import annotations
 
 import math
+import random
 from dataclasses import dataclass, field
 
 from pathfinder.agent.behaviours.blackboard import Context, Phase
@@ -63,7 +64,9 @@ class Agent:
         self.watch = ObstacleWatch(
             config.obstacles, geometry, config.robot.ir_sensors, config.survey.post_margin_m
         )
+        self.ctx.wall_suspect = self.surveyor.suspect
         self._held_since: float | None = None  # held up by an obstacle ahead since then
+        self._held_gap = 0.0  # ...at this distance (cm)
         self._patience_s = _patience(config)
         self.arbiter = Arbiter(config.behaviours)
         self.trail: list[Cell] = [arena.start]
@@ -213,9 +216,12 @@ class Agent:
         governed = WheelTargets(targets.left * scale, targets.right * scale)
         if v < 0 or ctx.recovering:
             return governed
-        if self._held_since is None:
-            self._held_since = t
-        elif t - self._held_since >= self._patience_s and ctx.give_way is None:
+        if self._held_since is None or gap > self._held_gap + cfg.margin_cm:
+            # held from now on (or again: what held the robot up is moving off)
+            self._held_since, self._held_gap = t, gap
+            return governed
+        self._held_gap = min(self._held_gap, gap)
+        if t - self._held_since >= self._patience_s and ctx.give_way is None:
             self._held_since = None
             self._blocked_ahead()
         return governed
@@ -348,7 +354,5 @@ def _patience(config: AgentConfig) -> float:
     """How long an obstacle may hold the robot up: by its rank, or a seeded random share."""
     cfg = config.obstacles
     if cfg.rank > 0:
-        return cfg.patience_s + cfg.rank_wait_s / cfg.rank
-    import random  # only a robot with no rank draws
-
-    return cfg.patience_s + cfg.rank_wait_s * random.Random(cfg.seed).random()
+        return cfg.patience_s + cfg.rank_wait_s * max(0, cfg.ranks - cfg.rank)
+    return cfg.patience_s + cfg.rank_wait_s * cfg.ranks * random.Random(cfg.seed).random()

@@ -144,7 +144,8 @@ class Surveyor:
         self.now = 0.0  # agent seconds, set by the agent each cycle
         self._sighted: list[tuple[float, float, float]] = []  # recent obstacles: t, x, y
         self._walls: list[tuple[float, Cell, Heading, int]] = []  # recent wall verdicts
-        self.relook = False  # set once an obstacle is seen: glanced-at walls are re-checked
+        self._seen_open: dict[tuple[Cell, Heading], float] = {}  # beams through a side: when
+        self.relook = True  # set once an obstacle is seen: glanced-at walls are re-checked
         self.range_cm = range_cm
         self._votes: dict[tuple[Cell, Heading], _Votes] = {}
         self._approaching: tuple[Cell, Heading] | None = None
@@ -334,6 +335,8 @@ class Surveyor:
         sensor = self.sensors.get(sensor_name)
         if sensor is None:
             return False
+        if self.obstacles.enabled:
+            self._see_through(pose, sensor, cell, side, reading_cm)
         prediction = self.predict(pose, sensor, cell, side)
         if prediction is None:
             return False
@@ -430,9 +433,46 @@ class Surveyor:
         horizon = self.now - self.obstacles.suspect_s
         return any(t >= horizon and math.hypot(x - mx, y - my) <= c for t, x, y in self._sighted)
 
+    def _see_through(
+        self, pose: Pose, sensor: IRSensorConfig, cell: Cell, side: Heading, reading_cm: float
+    ) -> None:
+        """Remember a beam that ran clearly past this side's line between its posts.
+
+        A wall spans its whole side, so a beam through the side's middle part
+        shows there is none; one read there a moment later is something that
+        moved in (another robot in a doorway).
+        """
+        angle = pose.theta + math.radians(sensor.angle_deg)
+        dx, dy = math.cos(angle), math.sin(angle)
+        sx, sy = pose.x + sensor.radius_m * dx, pose.y + sensor.radius_m * dy
+        c = self.cell_m
+        if side in (Heading.E, Heading.W):
+            line = (cell[0] + (1 if side is Heading.E else 0)) * c
+            step, pos, other, other_step, lo = dx, sx, sy, dy, cell[1] * c
+        else:
+            line = (cell[1] + (1 if side is Heading.N else 0)) * c
+            step, pos, other, other_step, lo = dy, sy, sx, dx, cell[0] * c
+        if abs(step) < self.config.min_incidence:
+            return
+        t = (line - pos) / step
+        if t <= 0 or reading_cm / 100.0 < t + self.obstacles.margin_cm / 100.0 + self.half_t:
+            return
+        along = other + other_step * t - lo
+        margin = self.config.post_margin_m + self.half_t
+        if margin <= along <= c - margin:
+            self._seen_open[_line_key(cell, side)] = self.now
+
+    def suspect(self, cell: Cell, side: Heading) -> bool:
+        """Whether a wall read on this side now may be something that moved there: a beam
+        ran through the side a moment ago, or an obstacle was seen next to it."""
+        seen_open = self._seen_open.get(_line_key(cell, side))
+        if seen_open is not None and self.now - seen_open <= self.obstacles.suspect_s:
+            return True
+        return self._near_sighting(cell, side)
+
     def _wall(self, gmap: GridMap, cell: Cell, side: Heading, kind: int) -> bool:
         """Write a wall verdict, unless an obstacle seen there just now may have been it."""
-        if self._near_sighting(cell, side):
+        if self.suspect(cell, side):
             self.suspect_walls += 1
             return False
         if self.obstacles.enabled:
@@ -465,6 +505,13 @@ class Surveyor:
                 self.suspect_walls += 1
                 changed |= gmap.set_connection(cell, side, _UNDEFINED, kind)
         return changed
+
+
+def _line_key(cell: Cell, side: Heading) -> tuple[Cell, Heading]:
+    """One key per grid line segment, whichever cell it is named from."""
+    if side is Heading.S or side is Heading.W:
+        return side.step(cell), side.opposite
+    return cell, side
 
 
 def _exit_distance(

@@ -83,6 +83,13 @@ class EmulatorConfig(ConfigModel):
     start_on_register: bool = Field(
         False, description="start when the first robot registers (no viewer Start needed)"
     )
+    robots: int | None = Field(
+        None,
+        ge=1,
+        le=100,
+        description="hold a Start (a viewer's, or start_on_register's) until this many robots "
+        "have registered, so several robots set off together; unset: start at once",
+    )
     seed: int = Field(1, description="noise seed: same maze, seed, config → same run")
 
     def without_noise(self) -> EmulatorConfig:

@@ -210,6 +210,7 @@ class Emulator:
             line_true_prob=self.config.line_sensor_true_prob,
         )
         self.home_cells = maze.distances_from([maze.start])
+        self._homes: dict[int, dict] = {}  # each robot's own start: its home distances
         self.gps_offset = (self.rng.uniform(0, 1000), self.rng.uniform(0, 1000))
         self.parameters = SimParameters(
             SimTime=self.config.sim_time,
@@ -235,6 +236,7 @@ class Emulator:
         self.stopped = True
         self.finished = False
         self._pending = _Pending()
+        self._held_start = False  # a Start waiting for ``config.robots`` registrations
         self._main: _Socket | None = None
         self._wake = asyncio.Event()
         self._closed = False
@@ -328,8 +330,13 @@ class Emulator:
         Running one for a registration or a viewer command while a robot is
         still thinking would leave it a Measures behind for the rest of the run.
         """
-        if all(r.answered for r in self.robots.values() if not r.removed):
+        if all(r.answered for r in self.robots.values() if self._owes_answers(r)):
             self._wake.set()
+
+    @staticmethod
+    def _owes_answers(robot: Robot) -> bool:
+        """A robot that said it is home (EndLed) may stop answering: lockstep goes on."""
+        return not robot.removed and not robot.end
 
     def _free_position(self, message: RobotRegistration) -> int | None:
         if message.beacon:
@@ -387,6 +394,7 @@ class Emulator:
     def step(self) -> None:
         """One simulator cycle (see the module docstring for the order)."""
         self.stats.cycles += 1
+        self._hold_start_for_robots()
         if self._pending.start and not self.finished:
             # Start shows on the buttons in this cycle and moves the clock from the next one.
             self.started, self.stopped = True, False
@@ -413,12 +421,31 @@ class Emulator:
                 viewer.socket.send(encode_robot_status(self._status(robot)), viewer.address)
         self._state_changes(robots)
 
+    def _hold_start_for_robots(self) -> None:
+        """With ``robots`` set, a Start waits until that many robots have registered.
+
+        Several robot processes started together register one after another; the
+        first one's Start must not set it off alone.  The Start is kept pending.
+        """
+        wanted = self.config.robots
+        if wanted is None or not self._pending.start or self.started:
+            return
+        if len(self.robots) < min(wanted, len(self.poses)):
+            self._held_start = True
+            self._pending.start = False
+
+    def _release_held_start(self) -> None:
+        if self._held_start:
+            self._held_start = False
+            self._pending.start = True
+
     def _state_changes(self, robots: list[Robot]) -> None:
         pending, self._pending = self._pending, _Pending()
+        self._release_held_start()  # tried again next cycle
         if self.running and self.time >= self.config.sim_time:
             self.running, self.finished = False, True
             for robot in robots:
-                robot.scorer.end_of_time(self._home_distance(robot.body))
+                robot.scorer.end_of_time(self._home_distance(robot.body, robot.robot_id))
             return
         if self.finished:
             return
@@ -457,17 +484,31 @@ class Emulator:
             self.time,
             leds,
             on_target=self.lab.target_index(body.x, body.y) >= 0,
-            home_distance=self._home_distance(body),
+            home_distance=self._home_distance(body, robot.robot_id),
             wall_hit=robot.wall_hit,
             robot_hit=robot.robot_hit,
         )
 
-    def _home_distance(self, body: Body) -> float:
+    def _home_distance(self, body: Body, robot_id: int = 1) -> float:
+        """Lab units from the body's cell home, along the maze: each robot's own start."""
         cell = (
             min(self.maze.width - 1, max(0, int(body.x // 2))),
             min(self.maze.height - 1, max(0, int(body.y // 2))),
         )
-        return 2.0 * self.home_cells.get(cell, len(self.home_cells))
+        home = self._home_cells_of(robot_id)
+        return 2.0 * home.get(cell, len(home))
+
+    def _home_cells_of(self, robot_id: int) -> dict:
+        """Cell → cells to robot ``robot_id``'s start position (robot 1's is the maze's)."""
+        known = self._homes.get(robot_id)
+        if known is None:
+            pose = self.poses[robot_id - 1] if 0 < robot_id <= len(self.poses) else None
+            start = self.maze.start if pose is None else (int(pose.x // 2), int(pose.y // 2))
+            known = (
+                self.home_cells if start == self.maze.start else self.maze.distances_from([start])
+            )
+            self._homes[robot_id] = known
+        return known
 
     def _status(self, robot: Robot) -> RobotStatus:
         scorer = robot.scorer

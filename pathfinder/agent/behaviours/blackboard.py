@@ -10,6 +10,7 @@ behaviour's test and execute a pure function of this object.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from enum import StrEnum
 
@@ -72,6 +73,8 @@ class Context:
     behind_cm: float | None = None
     give_way: Cell | None = None
     obstacle_at: float | None = None  # elapsed seconds of the last obstacle sighting
+    # Whether a wall read on a side now may be something that moved there (the survey's).
+    wall_suspect: Callable[[Cell, Heading], bool] = field(default=lambda _c, _h: False)
     geometry: ArenaConfig = field(default_factory=ArenaConfig)  # cell pitch, wall thickness
     _offsets: list[Pose] = field(default_factory=list)
     motion: Motion = field(init=False)

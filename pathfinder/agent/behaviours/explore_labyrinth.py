@@ -221,10 +221,13 @@ class ExploreLabyrinth(Behaviour):
                 front = ctx.perception.front_cm if seeing is None else ctx.perception.ir_cm[seeing]
                 sensor = ctx.config.robot.ir_sensors[seeing if seeing is not None else _front(ctx)]
                 wall_cm = stopped_wall_cm(ctx.geometry, sensor)
-                recent = ctx.obstacle_at is not None and (
-                    ctx.elapsed - ctx.obstacle_at <= ctx.config.obstacles.suspect_s
+                mid = (survey.front_wall_cm + survey.front_free_cm) / 2
+                suspect = (
+                    front < mid
+                    and ctx.config.obstacles.enabled
+                    and ctx.wall_suspect(cell, self.side)
                 )
-                if recent or stopped_obstacle(front, wall_cm, survey, ctx.config.obstacles):
+                if suspect or stopped_obstacle(front, wall_cm, survey, ctx.config.obstacles):
                     # Something that is no wall stands there: look elsewhere for now.
                     ctx.block(self.side.step(cell))
                     ctx.log(
@@ -238,7 +241,7 @@ class ExploreLabyrinth(Behaviour):
                 state = EdgeState.OCCUPIED if front < mid else EdgeState.FREE
                 ctx.map.set_connection(cell, self.side, state, FRONT)
                 ctx.log(
-                    f"ExploreLabyrinth: undecided look at {cell} {self.side.name} "
+                    f"ExploreLabyrinth: undecided look at {ctx.map.report(cell)} {self.side.name} "
                     f"({front:.0f} cm) settled as {state.value}"
                 )
         return STOP

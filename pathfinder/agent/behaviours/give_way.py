@@ -5,7 +5,8 @@ robot up for its patience, having blocked the obstacle's cell for a while.  If
 the way the robot was going can go round that cell, there is nothing to do:
 the behaviour that owns the route re-plans around it.  Otherwise, as when two
 robots meet head-on in a one-cell corridor, the robot backs off to the nearest
-place to pass — the nearest visited cell off the line it was driving along —
+place to pass — the nearest cell off the line it was driving along, through
+sides known open —
 waits there, then lifts the block and carries on.  Robots of lower rank run out
 of patience first, so of two robots facing each other one gives way and the
 other drives on: no deadlock; and the one that gave way waits for the other to
@@ -20,7 +21,7 @@ from pathfinder.agent.behaviours.base import Behaviour
 from pathfinder.agent.behaviours.blackboard import Context
 from pathfinder.agent.motion import STOP, RouteDriver, WheelTargets
 from pathfinder.agent.planner import shortest_path, turning_cells
-from pathfinder.types import Cell, EdgeState, Heading
+from pathfinder.types import Cell, Heading
 
 
 class GiveWay(Behaviour):
@@ -97,9 +98,9 @@ class GiveWay(Behaviour):
         across = towards in (Heading.E, Heading.W)
 
         def passing_place(c: Cell) -> bool:
-            # off the line the obstacle comes along, somewhere the robot has been
-            off_line = c[1] != here[1] if across else c[0] != here[0]
-            return off_line and gmap.cell_state(c) is EdgeState.FREE
+            # off the line the obstacle comes along, through sides known open (a cell
+            # never entered will do: the way into it is open)
+            return c[1] != here[1] if across else c[0] != here[0]
 
         route = shortest_path(gmap, [here], passing_place, heading=ctx.heading)
         if route is None or route.moves == 0:
