@@ -29,6 +29,9 @@ class AvoidCollision(Behaviour):
         if p is None:
             return None
         cfg = ctx.config.behaviours
+        ahead = ctx.ahead_cm
+        if ahead is not None and ahead <= cfg.avoid_front_cm + margin:
+            return "front"  # something that is no wall, against the robot even at rest: part
         if ctx.speed < cfg.avoid_min_speed_mps and ctx.resting_cycles:
             return None  # turning in place: the round body sweeps no wall
         left, front, right = p.left_cm, p.front_cm, p.right_cm
