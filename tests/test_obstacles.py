@@ -31,7 +31,7 @@ class TestBlockedCells:
         assert not gmap.passable((1, 0), Heading.E)
         assert gmap.connection((1, 0), Heading.E) is EdgeState.FREE  # the wall map is untouched
         assert path_home(gmap, (4, 0)) is None
-        assert gmap.cell_json((2, 0))["blocked"] is True
+        assert gmap.cell_json((2, 0))["blocked"] == {"since": 10.0, "until": 10.0}
 
     def test_the_proof_counts_walls_only(self):
         gmap = _corridor()

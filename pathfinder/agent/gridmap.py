@@ -52,6 +52,7 @@ class GridMap:
         self.changed: set[Cell] = set()  # cells whose JSON changed; the viewer's delta drains it
         # Cells an obstacle (not a wall) stands in, until when: routes avoid them for a while.
         self._blocked: dict[Cell, float] = {}
+        self._blocked_since: dict[Cell, float] = {}  # when the obstacle there was seen
         self.ignore_blocks = False  # set while a proof compares routes: obstacles prove nothing
         self._cells = [[_U] * width for _ in range(height)]
         # horizontal[y][x]: grid line y, below cell (x, y); vertical[y][x]: line x, left of (x, y)
@@ -160,12 +161,14 @@ class GridMap:
     def is_blocked(self, cell: Cell) -> bool:
         return cell in self._blocked
 
-    def block(self, cell: Cell, until: float) -> bool:
-        """An obstacle holds ``cell``: routes avoid it until ``until``.  Walls are untouched."""
+    def block(self, cell: Cell, until: float, since: float | None = None) -> bool:
+        """An obstacle holds ``cell`` (seen at ``since``): routes avoid it until ``until``.
+        Walls are untouched."""
         if not self.contains(cell):
             return False
         known = self._blocked.get(cell)
         self._blocked[cell] = until if known is None else max(known, until)
+        self._blocked_since[cell] = since if since is not None else until
         if known is None:
             self.version += 1
             self.changed.add(cell)
@@ -174,6 +177,7 @@ class GridMap:
     def unblock(self, cell: Cell) -> bool:
         if self._blocked.pop(cell, None) is None:
             return False
+        self._blocked_since.pop(cell, None)
         self.version += 1
         self.changed.add(cell)
         return True
@@ -344,8 +348,10 @@ class GridMap:
             "state": self.cell_state(cell).value,
             **{h.name: self.connection(cell, h).value for h in Heading},
         }
-        if cell in self._blocked:
-            doc["blocked"] = True  # an obstacle, not a wall: routes avoid it for now
+        until = self._blocked.get(cell)
+        if until is not None:  # an obstacle, not a wall: routes avoid it for now
+            since = self._blocked_since.get(cell, until)
+            doc["blocked"] = {"since": round(since, 2), "until": round(until, 2)}
         return doc
 
     def to_json(self) -> JSONDict:

@@ -84,10 +84,27 @@ def _ciberrato_arguments(parser: argparse.ArgumentParser) -> None:
     group.add_argument(
         "--start-on-register", action="store_true", help="start without a viewer's Start"
     )
+    group.add_argument(
+        "--robots",
+        type=_robot_count,
+        metavar="N",
+        help="several robots at once: hold the Start until N have registered (at most the "
+        "grid's start positions)",
+    )
+
+
+def _robot_count(text: str) -> int:
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a whole number: {text!r}") from None
+    if not 1 <= n <= 100:
+        raise argparse.ArgumentTypeError(f"must be 1…100, not {n}")
+    return n
 
 
 _CIBERRATO_ONLY = ("host", "cycle_ms", "lockstep", "param", "sim_time", "score_sensor")
-_CIBERRATO_ONLY += ("start_on_register",)
+_CIBERRATO_ONLY += ("start_on_register", "robots")
 _SERIAL_ONLY = ("pty", "baud")
 
 
@@ -157,6 +174,7 @@ def ciberrato_config(args: argparse.Namespace) -> EmulatorConfig:
                 f"--port {args.port}: with --ciberrato the port is a UDP port number"
             ) from None
     options = {"host": args.host, "cycle_ms": args.cycle_ms, "sim_time": args.sim_time}
+    options["robots"] = args.robots
     values.update({k: v for k, v in options.items() if v is not None})
     switches = ("lockstep", "score_sensor", "start_on_register")
     values.update({k: True for k in switches if getattr(args, k)})
@@ -171,6 +189,11 @@ def _run_ciberrato(args: argparse.Namespace) -> int:
         raise UsageError("--ciberrato needs --maze (a lab XML, or a built-in name)")
     maze = resolve_maze(args.maze, args.grid)
     poses = ciberrato.start_poses(maze, resolve_grid(args.maze, args.grid))
+    if config.robots is not None and config.robots > len(poses):
+        raise UsageError(
+            f"--robots {config.robots}: the grid has {len(poses)} start position(s); "
+            "give a grid file with more <Position>s (--grid)"
+        )
     emulator = ciberrato.Emulator(
         maze, config, poses=poses, lab_name=args.maze, grid_name=args.grid
     )

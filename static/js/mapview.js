@@ -110,6 +110,11 @@ export class MapView {
       else if (c.state === "free") fill = "#f4f8f2";
       else if (c.state === "occupied") fill = "#d9dde3";
       if (fill) el("rect", { class: "m-cell", x: c.x, y: top - c.y - 1, width: 1, height: 1, fill, "data-cell": key }, this.layers.cells);
+      if (c.blocked) {
+        // an obstacle that is not a wall (another robot, a foot): routes avoid it for now
+        const o = el("circle", { class: "m-obstacle", cx: c.x + 0.5, cy: top - c.y - 0.5, r: 0.3, fill: "#f29f3a", "fill-opacity": 0.8, "data-testid": "map-obstacle", "data-cell": key }, this.layers.labels);
+        el("title", {}, o).textContent = `obstacle, not a wall: seen at ${c.blocked.since} s, avoided until ${c.blocked.until} s`;
+      }
       if (key === start) el("text", { class: "m-label", x: c.x + 0.5, y: top - c.y - 0.5 }, this.layers.labels).textContent = "S";
       else if (targets.has(key)) el("text", { class: "m-label", x: c.x + 0.5, y: top - c.y - 0.5 }, this.layers.labels).textContent = "T";
     }

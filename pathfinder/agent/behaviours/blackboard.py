@@ -151,7 +151,7 @@ class Context:
 
     def block(self, cell: Cell) -> bool:
         """An obstacle holds ``cell``: routes avoid it for ``obstacles.block_s``."""
-        return self.map.block(cell, self.elapsed + self.config.obstacles.block_s)
+        return self.map.block(cell, self.elapsed + self.config.obstacles.block_s, self.elapsed)
 
     def show_route(self, cells: list[Cell]) -> None:
         """The cells ahead on the way the explorer drives itself, for the dashboard.

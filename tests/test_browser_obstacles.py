@@ -1,0 +1,58 @@
+"""The dashboard marks an obstacle that is not a wall: where, and since when (headless Chromium)."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+from test_browser_dashboard import ARGS, CHROMIUM, open_page, sim_controller, uvicorn_thread
+
+from pathfinder.agent.gridmap import GridMap
+from pathfinder.types import EdgeState, Heading
+from pathfinder.web.app import create_app
+
+pytestmark = [
+    pytest.mark.browser,
+    pytest.mark.skipif(not CHROMIUM.exists(), reason="needs /usr/bin/chromium"),
+]
+
+
+@pytest.fixture(scope="module")
+def browser():  # type: ignore[no-untyped-def]
+    from playwright.sync_api import sync_playwright
+
+    with sync_playwright() as p:
+        b = p.chromium.launch(executable_path=str(CHROMIUM), args=ARGS)
+        yield b
+        b.close()
+
+
+def test_a_blocked_cell_is_drawn_as_an_obstacle_not_a_wall(browser, tmp_path) -> None:  # type: ignore[no-untyped-def]
+    gmap = GridMap(4, 1, (0, 0))
+    for x in range(3):
+        gmap.set_connection((x, 0), Heading.E, EdgeState.FREE, 3)
+    gmap.block((2, 0), until=14.5, since=2.5)
+    message = {"type": "map", "run_id": 1, "version": gmap.version, "map": gmap.to_json()}
+    app = create_app(sim_controller(), runs_dir=tmp_path / "runs")
+    with uvicorn_thread(app) as base:
+        context, pg, errors = open_page(browser, base)
+        drawn = pg.evaluate(
+            """async (message) => {
+                const { MapView } = await import('/static/js/mapview.js');
+                const svg = document.createElementNS('http://www.w3.org/2000/svg', 'svg');
+                document.body.appendChild(svg);
+                new MapView(svg).setMap(message);
+                const o = [...svg.querySelectorAll('[data-testid=map-obstacle]')];
+                return {
+                    cells: o.map(e => e.dataset.cell),
+                    title: o.length ? o[0].textContent : '',
+                    walls: svg.querySelector('#map-walls').childElementCount,
+                };
+            }""",
+            json.loads(json.dumps(message)),
+        )
+        context.close()
+    assert errors == []
+    assert drawn["cells"] == ["2,0"]
+    assert "seen at 2.5 s" in drawn["title"] and "until 14.5 s" in drawn["title"]
+    assert drawn["walls"] == 2 * 4 + 2  # the outer walls only: the obstacle added none

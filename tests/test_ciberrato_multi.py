@@ -1,0 +1,105 @@
+"""Several robots in one lab on our emulator: each sees the others, and none is a wall."""
+
+from __future__ import annotations
+
+import asyncio
+
+import pytest
+from ciberrato_runs import run_robots_on_emulator
+
+from pathfinder.ciberrato.config import EmulatorConfig
+from pathfinder.ciberrato.emulator import Emulator, Robot, StartPose
+from pathfinder.ciberrato.physics import Body
+from pathfinder.ciberrato.scoring import Scorer
+from pathfinder.cli import main
+from pathfinder.maze.generate import generate_maze
+from pathfinder.maze.model import Maze
+from pathfinder.types import Cell, Heading
+
+STARTS: tuple[Cell, ...] = ((1, 3), (1, 1), (1, 5))
+
+
+def _lab(seed: int) -> Maze:
+    """Our own 14 x 7 lab with loops: the target on the right, robots on the left."""
+    return generate_maze(
+        14, 7, seed=seed, loop_fraction=0.2, start=STARTS[0], target=(12, 3), name=f"own-{seed}"
+    )
+
+
+def _poses(cells: tuple[Cell, ...]) -> list[StartPose]:
+    return [StartPose(2.0 * x + 1.0, 2.0 * y + 1.0, 0.0) for x, y in cells]
+
+
+def _phantom_walls(maze: Maze, start: Cell, doc: dict) -> list[str]:
+    """Every wall in a start-frame map where the lab has none (or the reverse)."""
+    errors = []
+    for c in doc["cells"]:
+        x, y = c["x"] + start[0], c["y"] + start[1]
+        if not (0 <= x < maze.width and 0 <= y < maze.height):
+            continue
+        for side in Heading:
+            state = c[side.name]
+            if state != "undefined" and (state == "occupied") != maze.has_wall((x, y), side):
+                errors.append(f"({x},{y}) {side.name}: {state}")
+    return errors
+
+
+@pytest.mark.parametrize("seed", [4])
+def test_three_robots_all_home_without_bumping_or_phantom_walls(seed: int) -> None:
+    maze = _lab(seed)
+    runs = asyncio.run(run_robots_on_emulator(maze, seed, _poses(STARTS)))
+    assert len(runs) == 3
+    for run, start in zip(runs, STARTS, strict=True):
+        summary = run.summary
+        assert summary["outcome"] == "home", (run.robot_id, summary["outcome"], run.logs)
+        assert run.collisions <= 2, (run.robot_id, run.collisions)
+        assert run.score is not None and run.score <= 2 * run.collisions + 5
+        assert _phantom_walls(maze, start, summary["map"]) == []
+    # they met: each saw the others as obstacles, not walls
+    assert sum(r.summary["obstacles"]["sighting_cycles"] for r in runs) > 0
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("seed", [5])
+def test_three_robots_on_another_lab(seed: int) -> None:
+    test_three_robots_all_home_without_bumping_or_phantom_walls(seed)
+
+
+def test_each_robot_is_scored_by_its_own_home() -> None:
+    maze = _lab(4)
+    emulator = Emulator(maze, EmulatorConfig(port=0), poses=_poses(STARTS))
+    at_home_2 = Body(2.0 * 1 + 1.0, 2.0 * 1 + 1.0, 0.0)
+    assert emulator._home_distance(at_home_2, 2) == 0.0
+    assert emulator._home_distance(at_home_2, 1) > 0.0
+
+
+def test_a_start_waits_for_every_robot() -> None:
+    async def scenario() -> list[bool]:
+        maze = _lab(4)
+        config = EmulatorConfig(port=0, robots=2, start_on_register=True)
+        emulator = Emulator(maze, config, poses=_poses(STARTS))
+        emulator._pending.start = True
+        started = []
+        emulator.robots[1] = _fake_robot(emulator, 1)
+        emulator.step()
+        started.append(emulator.running)
+        emulator.robots[2] = _fake_robot(emulator, 2)
+        emulator.step()
+        emulator.step()
+        started.append(emulator.running)
+        return started
+
+    assert asyncio.run(scenario()) == [False, True]
+
+
+def _fake_robot(emulator: Emulator, robot_id: int) -> Robot:
+    """A registered robot without a socket: enough for the cycle to count it."""
+    pose = emulator.poses[robot_id - 1]
+    return Robot(robot_id, f"r{robot_id}", [0.0] * 4, Body(pose.x, pose.y, 0.0), Scorer(), ("x", 0))
+
+
+def test_emulate_robots_needs_that_many_start_positions(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    assert main(["emulate", "--ciberrato", "--maze", "lab-8x8.xml", "--robots", "3"]) == 2
+    assert "--robots 3: the grid has 1 start position" in capsys.readouterr().err
