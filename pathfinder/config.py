@@ -253,3 +253,14 @@ class SimConfig(ConfigModel):
     ir: IRModelConfig = IRModelConfig()
     noise: NoiseConfig = NoiseConfig()
     battery_dv: int = Field(112, description="reported battery voltage, decivolts")
+    wanderers: int = Field(
+        0,
+        ge=0,
+        le=10,
+        description="obstacles that are not walls walking the maze cell to cell (a foot, "
+        "another robot); the IR sees them and driving into one is a collision",
+    )
+    wanderer_radius_m: float = Field(0.08, gt=0, le=0.2, description="a wanderer's radius")
+    wanderer_speed_mps: float = Field(
+        0.15, ge=0, le=2, description="a wanderer's walking speed (0: it stands still)"
+    )

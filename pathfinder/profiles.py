@@ -134,14 +134,10 @@ def agent_config(profile: str, base: object) -> object:
     # no steady drift per metre to learn: wheels that never slip, motor noise that averages.
     localiser = tuned(cfg.localiser, learn_drift=False)  # type: ignore[attr-defined]
     ir = IRModelConfig(min_range_cm=1.0, max_range_cm=80.0)
-    # It brakes from cruise in about 8 cm, but another robot may be closing as fast: stop
-    # farther from what is no wall.
-    obstacles = tuned(cfg.obstacles, stop_cm=15.0)  # type: ignore[attr-defined]
     return base.model_copy(
         update={
             "robot": robot,
             "ir": ir,
-            "obstacles": obstacles,
             "behaviours": behaviours,
             "survey": survey,
             "motion": motion,

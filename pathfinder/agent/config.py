@@ -493,7 +493,7 @@ class ObstacleConfig(ConfigModel):
         45.0, gt=0, le=200, description="obstacles nearer than this are acted upon"
     )
     stop_cm: float = Field(
-        10.0,
+        15.0,
         ge=0,
         le=100,
         description="the approach to an obstacle ahead (or behind, backing) brakes to stop "

@@ -16,7 +16,7 @@ from typing import Any
 
 from pathfinder.agent.config import Strategy
 from pathfinder.clock import MonotonicClock
-from pathfinder.config import NoisePreset
+from pathfinder.config import NoisePreset, SimConfig
 from pathfinder.connection import RobotConnectionError
 from pathfinder.limits import seed_argument
 from pathfinder.maze.files import resolve_maze
@@ -92,6 +92,14 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="give up after this much robot time (default 8 s per cell, at least 1800)",
     )
     p.add_argument("--json", action="store_true", help="end with one JSON summary line")
+    p.add_argument(
+        "--wanderers",
+        type=int,
+        choices=range(11),
+        default=0,
+        metavar="N",
+        help="N obstacles that are not walls walk the maze (0…10; simulator only)",
+    )
     add_serial_arguments(p)
     add_ciberrato_arguments(p)
     p.set_defaults(handler=handle)
@@ -213,8 +221,14 @@ def handle(args: argparse.Namespace) -> int:
             raise _usage(f"the robot on {args.serial} cannot be reached: {exc}") from None
     else:
         maze = resolve_maze(args.maze, args.grid, require_target=True)
+        sim = SimConfig(wanderers=args.wanderers) if args.wanderers else None
         source = SimSource(
-            maze, seed=args.seed, noise=NoisePreset(args.noise), mode="lockstep", frame=args.frame
+            maze,
+            seed=args.seed,
+            noise=NoisePreset(args.noise),
+            mode="lockstep",
+            frame=args.frame,
+            sim_config=sim,
         )
         summary = asyncio.run(headless_run(source, config))
     print_summary(summary, as_json=args.json)

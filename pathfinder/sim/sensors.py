@@ -9,12 +9,14 @@ exceeds the matching quantile, so no second random stream is needed).
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from statistics import NormalDist
 from typing import Protocol
 
 from pathfinder.config import SimConfig
 from pathfinder.maze.model import Maze
 from pathfinder.sim.raycast import WallGrid
+from pathfinder.sim.wanderer import Wanderer
 
 _BOX_SLACK_M = 1e-6  # far above float rounding, far below a sensor's spacing
 
@@ -54,22 +56,33 @@ class IRSensors:
                 (sensor.radius_m * math.cos(a), sensor.radius_m * math.sin(a), rays)
             )
 
-    def distances(self, x: float, y: float, c: float, s: float) -> list[float | None]:
-        """True nearest-hit distance per sensor in metres, None when nothing is in range."""
+    def distances(
+        self, x: float, y: float, c: float, s: float, others: Sequence[Wanderer] = ()
+    ) -> list[float | None]:
+        """True nearest-hit distance per sensor in metres, None when nothing is in range.
+
+        ``others`` are obstacles that are not walls (wanderers): a ray stops at them too.
+        """
         fan, limit = self._grid.cast_fan, self._max_m
         out: list[float | None] = []
         for px, py, rays in self._sensors:
-            best = fan(x + c * px - s * py, y + s * px + c * py, c, s, rays, limit)
+            ox, oy = x + c * px - s * py, y + s * px + c * py
+            best = fan(ox, oy, c, s, rays, limit)
+            for other in others:
+                for rx, ry in rays:
+                    best = min(best, other.ray(ox, oy, c * rx - s * ry, s * rx + c * ry, best))
             out.append(None if best >= limit else best)
         return out
 
-    def read(self, x: float, y: float, c: float, s: float) -> tuple[int, int, int]:
+    def read(
+        self, x: float, y: float, c: float, s: float, others: Sequence[Wanderer] = ()
+    ) -> tuple[int, int, int]:
         """Raw ADC values (0…1023) of left, front and right."""
         lo, hi, rel, sig = self._min_m, self._max_m, self._rel, self._adc
         gain, offset = self._gain_m, self._offset
         noise = self._normals.take(6)
         adc = [0, 0, 0]
-        for i, d in enumerate(self.distances(x, y, c, s)):
+        for i, d in enumerate(self.distances(x, y, c, s, others)):
             if d is None:
                 d = hi  # nothing seen: the sensor reports its far limit
             else:

@@ -22,6 +22,7 @@ from pathfinder.maze.model import Maze
 from pathfinder.mr32 import SENSOR_RECORD
 from pathfinder.sim.raycast import WallGrid
 from pathfinder.sim.sensors import GroundSensors, IRSensors
+from pathfinder.sim.wanderer import Wanderer
 from pathfinder.types import Cell, Pose, wrap_angle
 
 try:  # built into a compiled wheel by hatch_build.py from _normals.c
@@ -196,6 +197,7 @@ class World:
         self._vmax = rc.max_speed_mps / 100.0
         self._radius = rc.body_radius_m
         self.ir = IRSensors(config, self.grid, self.normals)
+        self.wanderers = _wanderers(maze, config, seed)
         self.ground = GroundSensors(maze, config, self.normals)
 
         cell = config.arena.cell_m
@@ -277,6 +279,8 @@ class World:
 
     def advance(self, left_cmd: float, right_cmd: float, substeps: int) -> None:
         """Advance ``substeps`` physics steps of ``physics_ms`` each."""
+        if self.wanderers:
+            self._walk(substeps)
         (
             lag, keep, sig, slip, dt, vmax, tpm, mpt, kl, kr,
             base, radius, overlaps, cell_m, half, wall_t, nominal_base, physics_ms,
@@ -292,6 +296,7 @@ class World:
         ox, oy, oth = self._ox, self._oy, self._oth
         wl, wr, tl, tr = self._wheel_l, self._wheel_r, self._ticks_l, self._ticks_r
         cos, sin, floor = math.cos, math.sin, math.floor
+        wanderers = self.wanderers
         noise = iter(self.normals.take(4 * substeps))
         for n1, n2, n3, n4 in zip(noise, noise, noise, noise, strict=True):
             out_l = (in_l + lag * out_l) * (1.0 + sig * n1)
@@ -339,6 +344,8 @@ class World:
                 )
             else:
                 free = not overlaps(nx, ny, radius)
+            if free and wanderers:
+                free = not any(w.overlaps(nx, ny, radius) for w in wanderers)
             if free:
                 x, y = nx, ny
                 travelled += abs(lin)
@@ -353,6 +360,11 @@ class World:
         self._wheel_l, self._wheel_r, self._ticks_l, self._ticks_r = wl, wr, tl, tr
         self.t_ms += substeps * physics_ms
 
+    def _walk(self, substeps: int) -> None:
+        dt = substeps * self._dt
+        for w in self.wanderers:
+            w.advance(dt, self._x, self._y, self._radius)
+
     # -- sensors -------------------------------------------------------------
 
     def read_sensors(self) -> Any:  # a SensorReadings (made at run time: no static type)
@@ -362,7 +374,7 @@ class World:
         """``read_sensors`` as a plain tuple in the record's order (no object per cycle)."""
         x, y, th = self._x, self._y, self._theta
         c, s = math.cos(th), math.sin(th)
-        left, front, right = self.ir.read(x, y, c, s)
+        left, front, right = self.ir.read(x, y, c, s, self.wanderers)
         return (
             self.t_ms,
             left,
@@ -375,3 +387,26 @@ class World:
             self._ticks_l,
             self._ticks_r,
         )
+
+
+def _wanderers(maze: Maze, config: SimConfig, seed: int) -> list[Wanderer]:
+    """``config.wanderers`` obstacles, set off from the cells farthest from the start.
+
+    Each has its own generator (seeded from the world's seed), so the world's
+    noise stream is the same with wanderers as without.
+    """
+    if not config.wanderers:
+        return []
+    far = sorted(maze.distances_from([maze.start]).items(), key=lambda kv: (-kv[1], kv[0]))
+    cells = [c for c, _d in far if c != maze.start and c not in maze.targets] or [maze.start]
+    return [
+        Wanderer(
+            maze,
+            config.arena,
+            cells[i % len(cells)],
+            radius_m=config.wanderer_radius_m,
+            speed_mps=config.wanderer_speed_mps,
+            seed=seed * 1000 + i,
+        )
+        for i in range(config.wanderers)
+    ]

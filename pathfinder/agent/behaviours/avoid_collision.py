@@ -30,8 +30,11 @@ class AvoidCollision(Behaviour):
             return None
         cfg = ctx.config.behaviours
         ahead = ctx.ahead_cm
-        if ahead is not None and ahead <= cfg.avoid_front_cm + margin:
-            return "front"  # something that is no wall, against the robot even at rest: part
+        # (nearer than a third of the distance the approach stops at: a robot held at that
+        # distance must not be pushed back and forth by the reflex)
+        touching = min(cfg.avoid_front_cm, ctx.config.obstacles.stop_cm / 3)
+        if ahead is not None and ahead <= touching + margin:
+            return "front"  # something that is no wall against the robot, even at rest: part
         if ctx.speed < cfg.avoid_min_speed_mps and ctx.resting_cycles:
             return None  # turning in place: the round body sweeps no wall
         left, front, right = p.left_cm, p.front_cm, p.right_cm
