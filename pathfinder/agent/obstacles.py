@@ -44,6 +44,7 @@ class ObstacleWatch:
         geometry: ArenaConfig,
         sensors: tuple[IRSensorConfig, ...],
         post_margin_m: float = 0.04,
+        wide_beam_deg: float = 10.0,
     ) -> None:
         self.config = config
         self.geometry = geometry
@@ -53,9 +54,10 @@ class ObstacleWatch:
         self.post_m = post_margin_m
         # Rays each beam is checked along: its axis and edges (a wide cone also halfway).
         self._offsets = []
+        wide = math.radians(wide_beam_deg)  # a beam wider than this is checked halfway too
         for s in sensors:
             b = math.radians(s.beam_half_angle_deg)
-            offsets = (0.0, -b, b, -b / 2, b / 2) if b > math.radians(10.0) else (0.0, -b, b)
+            offsets = (0.0, -b, b, -b / 2, b / 2) if b > wide else (0.0, -b, b)
             self._offsets.append((math.radians(s.angle_deg), offsets))
         self._front = next((i for i, s in enumerate(sensors) if s.name == "front"), None)
         self._back = next(

@@ -62,7 +62,11 @@ class Agent:
             config.obstacles,
         )
         self.watch = ObstacleWatch(
-            config.obstacles, geometry, config.robot.ir_sensors, config.survey.post_margin_m
+            config.obstacles,
+            geometry,
+            config.robot.ir_sensors,
+            config.survey.post_margin_m,
+            config.survey.max_beam_deg,
         )
         self.ctx.wall_suspect = self.surveyor.suspect
         self._held_since: float | None = None  # held up by an obstacle ahead since then
