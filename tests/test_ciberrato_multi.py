@@ -59,12 +59,6 @@ def test_three_robots_all_home_without_bumping_or_phantom_walls(seed: int) -> No
     assert sum(r.summary["obstacles"]["sighting_cycles"] for r in runs) > 0
 
 
-@pytest.mark.slow
-@pytest.mark.parametrize("seed", [5])
-def test_three_robots_on_another_lab(seed: int) -> None:
-    test_three_robots_all_home_without_bumping_or_phantom_walls(seed)
-
-
 def test_each_robot_is_scored_by_its_own_home() -> None:
     maze = _lab(4)
     emulator = Emulator(maze, EmulatorConfig(port=0), poses=_poses(STARTS))

@@ -549,6 +549,13 @@ class ObstacleConfig(ConfigModel):
         description="a wall read this near in time (and within a cell) to an obstacle sighting "
         "may have been the obstacle itself passing: it stays (or becomes) unknown",
     )
+    company_cycles: int = Field(
+        4,
+        ge=1,
+        le=1000,
+        description="an obstacle seen this many cycles in a row means the robot has company: "
+        "from then on glanced walls are re-checked and beams through a side remembered",
+    )
     seed: int = Field(0, ge=0, le=2**32 - 1, description="seeds the random wait of rank 0")
 
 

@@ -68,6 +68,7 @@ class ObstacleWatch:
         self.ahead_cm: float | None = None  # the front sensor's obstacle, if any
         self.behind_cm: float | None = None  # a back sensor's, if the robot has one
         self.count = 0  # cycles with any sighting (the summary's figure)
+        self.streak = 0  # consecutive cycles with one: a robot stays in view, noise does not
 
     def free_range_m(self, gmap: GridMap, pose: Pose, index: int) -> float:
         """The least a sensor reads where only walls can stand (metres from the sensor)."""
@@ -139,3 +140,6 @@ class ObstacleWatch:
                 self.behind_cm = cm
         if self.sightings:
             self.count += 1
+            self.streak += 1
+        else:
+            self.streak = 0

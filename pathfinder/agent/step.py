@@ -148,7 +148,8 @@ class Agent:
         if self.watch.sightings:
             ctx.obstacle_at = ctx.elapsed
             points = [(s.x, s.y) for s in self.watch.sightings]
-            if self.surveyor.obstacle_seen(self.map, points):
+            lasting = self.watch.streak >= self.config.obstacles.company_cycles
+            if self.surveyor.obstacle_seen(self.map, points, lasting):
                 ctx.log("obstacles: a wall read just now was something moving; unknown again")
         self.surveyor.observe(self.map, p, ctx.pose, ctx.still_cycles, self.localiser.sigma)
         if self.map.blocked and self.map.expire_blocks(ctx.elapsed):

@@ -145,7 +145,11 @@ class Surveyor:
         self._sighted: list[tuple[float, float, float]] = []  # recent obstacles: t, x, y
         self._walls: list[tuple[float, Cell, Heading, int]] = []  # recent wall verdicts
         self._seen_open: dict[tuple[Cell, Heading], float] = {}  # beams through a side: when
-        self.relook = True  # set once an obstacle is seen: glanced-at walls are re-checked
+        # Set once an obstacle is seen: from then on walls only glanced at are looked at
+        # again in passing, and a beam through a side is remembered, so that a wall read
+        # there a moment later is something that moved in.  (Alone, both only cost time: a
+        # beam past a post at high noise would now and then keep a true wall out.)
+        self.company = False
         self.range_cm = range_cm
         self._votes: dict[tuple[Cell, Heading], _Votes] = {}
         self._approaching: tuple[Cell, Heading] | None = None
@@ -335,7 +339,7 @@ class Surveyor:
         sensor = self.sensors.get(sensor_name)
         if sensor is None:
             return False
-        if self.obstacles.enabled:
+        if self.company:
             self._see_through(pose, sensor, cell, side, reading_cm)
         prediction = self.predict(pose, sensor, cell, side)
         if prediction is None:
@@ -418,7 +422,7 @@ class Surveyor:
         are looked at again in passing: one may have been that thing, and seen open now, it
         is disputed (unknown) again."""
         return (
-            self.relook
+            self.company
             and gmap.connection(cell, side) is EdgeState.OCCUPIED
             and gmap.confidence(cell, side) < FRONT
         )
@@ -458,7 +462,10 @@ class Surveyor:
         if t <= 0 or reading_cm / 100.0 < t + self.obstacles.margin_cm / 100.0 + self.half_t:
             return
         along = other + other_step * t - lo
-        margin = self.config.post_margin_m + self.half_t
+        # as far from the posts as a moving look must be, with the pose's doubt
+        sx_, sy_, st_ = self._doubt
+        along_doubt = (sy_ if side in (Heading.E, Heading.W) else sx_) + st_ * t
+        margin = self.config.post_margin_m + self.config.post_sigmas * along_doubt + self.half_t
         if margin <= along <= c - margin:
             self._seen_open[_line_key(cell, side)] = self.now
 
@@ -479,19 +486,24 @@ class Surveyor:
             self._walls.append((self.now, cell, side, kind))
         return gmap.set_connection(cell, side, EdgeState.OCCUPIED, kind)
 
-    def obstacle_seen(self, gmap: GridMap, points: list[tuple[float, float]]) -> bool:
+    def obstacle_seen(
+        self, gmap: GridMap, points: list[tuple[float, float]], lasting: bool = True
+    ) -> bool:
         """Obstacles seen now at ``points``: walls read near them just before are unknown again.
 
         Another robot driving towards this one passes through where the far wall
         of a cell would stand, and for a cycle or two reads like it; a moment
         later it reads nearer than any wall.  A wall verdict that an obstacle
         could have made is taken back (the side becomes unknown and is looked at
-        again), unless a careful look at a centre made it and nothing was near.
+        again), unless a careful look at a centre made it and nothing was near.  Only an
+        obstacle seen ``company_cycles`` in a row counts (``lasting``).
         """
         horizon = self.now - self.obstacles.suspect_s
         self._sighted = [s for s in self._sighted if s[0] >= horizon]
+        if not lasting:
+            return False  # a glimpse: noise, or something that will stay in view if it is real
         self._sighted += [(self.now, x, y) for x, y in points]
-        self.relook = self.relook or bool(points)
+        self.company = self.company or bool(points)
         self._walls = [w for w in self._walls if w[0] >= horizon]
         changed = False
         for _t, cell, side, kind in list(self._walls):
