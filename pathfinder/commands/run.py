@@ -17,7 +17,7 @@ from typing import Any
 
 from pathfinder.agent.config import Strategy
 from pathfinder.clock import MonotonicClock
-from pathfinder.config import NoisePreset
+from pathfinder.config import NoisePreset, SimConfig
 from pathfinder.connection import RobotConnectionError
 from pathfinder.limits import seed_argument
 from pathfinder.maze.files import resolve_maze
@@ -113,6 +113,14 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--json",
         action="store_true",
         help="print the summary as one JSON document on stdout (the map and text go to stderr)",
+    )
+    p.add_argument(
+        "--wanderers",
+        type=int,
+        choices=range(11),
+        default=0,
+        metavar="N",
+        help="N obstacles that are not walls walk the maze (0…10; simulator only)",
     )
     add_serial_arguments(p)
     add_ciberrato_arguments(p)
@@ -219,9 +227,9 @@ def handle(args: argparse.Namespace) -> int:
             }
         )
     if args.ciberrato:
-        from pathfinder.profiles import agent_config
+        from pathfinder.profiles import agent_config, ranked
 
-        config = agent_config("ciberrato", config)  # type: ignore[assignment]
+        config = ranked(agent_config("ciberrato", config), args.robot_id)  # type: ignore[assignment]
         source: RobotSource = ciberrato_source(args, config)
         try:
             with ProgressReport() as progress:
@@ -254,8 +262,14 @@ def handle(args: argparse.Namespace) -> int:
             raise _usage(f"the robot on {args.serial} cannot be reached: {exc}") from None
     else:
         maze = resolve_maze(args.maze, args.grid, require_target=True)
+        sim = SimConfig(wanderers=args.wanderers) if args.wanderers else None
         source = SimSource(
-            maze, seed=args.seed, noise=NoisePreset(args.noise), mode="lockstep", frame=args.frame
+            maze,
+            seed=args.seed,
+            noise=NoisePreset(args.noise),
+            mode="lockstep",
+            frame=args.frame,
+            sim_config=sim,
         )
         summary = asyncio.run(headless_run(source, config))
     print_summary(summary, as_json=args.json)

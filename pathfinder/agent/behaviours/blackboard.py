@@ -10,6 +10,7 @@ behaviour's test and execute a pure function of this object.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from enum import StrEnum
 
@@ -66,6 +67,14 @@ class Context:
     route_ahead: list[Cell] = field(default_factory=list)  # the explorer's own way on, next first
     route_ahead_version: int = 0  # bumped by show_route
     log_lines: list[str] = field(default_factory=list)
+    # Obstacles that are not walls (agent/obstacles.py): how near, ahead and behind (cm),
+    # and the cell the robot was held up by long enough to give way to (GiveWay's request).
+    ahead_cm: float | None = None
+    behind_cm: float | None = None
+    give_way: Cell | None = None
+    obstacle_at: float | None = None  # elapsed seconds of the last obstacle sighting
+    # Whether a wall read on a side now may be something that moved there (the survey's).
+    wall_suspect: Callable[[Cell, Heading], bool] = field(default=lambda _c, _h: False)
     geometry: ArenaConfig = field(default_factory=ArenaConfig)  # cell pitch, wall thickness
     _offsets: list[Pose] = field(default_factory=list)
     motion: Motion = field(init=False)
@@ -139,6 +148,10 @@ class Context:
         self.path = list(cells)
         self.path_purpose = purpose
         self.path_version += 1
+
+    def block(self, cell: Cell) -> bool:
+        """An obstacle holds ``cell``: routes avoid it for ``obstacles.block_s``."""
+        return self.map.block(cell, self.elapsed + self.config.obstacles.block_s, self.elapsed)
 
     def show_route(self, cells: list[Cell]) -> None:
         """The cells ahead on the way the explorer drives itself, for the dashboard.
