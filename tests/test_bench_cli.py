@@ -166,7 +166,10 @@ def test_bench_report_is_written_and_names_html(tmp_path, capsys):
 
 def test_a_failed_run_is_marked_in_the_report(tmp_path: Path):
     crash = tmp_path / "blind.toml"  # front walls never seen: the robot drives into them
-    crash.write_text("[survey]\nfront_wall_cm = 1\nfront_free_cm = 2\n")
+    # (and the obstacle watch off, which would stop it short of a wall it cannot tell apart)
+    crash.write_text(
+        "[survey]\nfront_wall_cm = 1\nfront_free_cm = 2\n[obstacles]\nenabled = false\n"
+    )
     report = tmp_path / "bench.html"
     main(
         [

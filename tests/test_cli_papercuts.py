@@ -9,8 +9,10 @@ import re
 import select
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
+from queue import Empty, Queue
 
 import pytest
 
@@ -253,11 +255,17 @@ def first_lines(args: list[str], count: int) -> list[str]:
     )  # fmt: skip
     try:
         assert proc.stdout is not None
-        lines = []
+        # lines come from a reader thread: select() on the pipe would not see lines that one
+        # readline() has already pulled into the file object's buffer
+        queue: Queue[str] = Queue()
+        stdout = proc.stdout
+        threading.Thread(target=lambda: [queue.put(ln) for ln in stdout], daemon=True).start()
+        lines: list[str] = []
         for _ in range(count):
-            ready, _, _ = select.select([proc.stdout], [], [], 30)
-            assert ready, f"emulate printed only {lines}"
-            lines.append(proc.stdout.readline())
+            try:
+                lines.append(queue.get(timeout=30))
+            except Empty:
+                raise AssertionError(f"emulate printed only {lines}") from None
         return lines
     finally:
         proc.terminate()

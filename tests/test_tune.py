@@ -43,6 +43,8 @@ def test_four_trials_on_two_mazes_a_colliding_one_is_infeasible(tmp_path, capsys
     study = optuna.create_study(study_name="t", storage=storage, direction="minimize")
     study.enqueue_trial(BLIND)  # the trial made to collide
     out = tmp_path / "tuned.toml"
+    base = tmp_path / "base.toml"  # no obstacle watch: it would stop the blind robot short
+    base.write_text("[obstacles]\nenabled = false\n")
     code = main(
         [
             "tune",
@@ -62,6 +64,8 @@ def test_four_trials_on_two_mazes_a_colliding_one_is_infeasible(tmp_path, capsys
             "1",
             "--validate",
             "8x8-open",
+            "--config",
+            str(base),
             "--out",
             str(out),
         ]
