@@ -2,9 +2,13 @@
 
 The XML is parsed with the standard library's expat directly rather than
 ElementTree because expat reports the line of every element, so an error can
-say "line 7, <Row Pos="3">".  Expat resolves no external entities unless a
-handler is installed (none is), and expat >= 2.4 (Python 3.11 ships 2.5) caps
-entity expansion, so local lab files need no defusedxml.
+say "line 7, <Row Pos="3">".  A document type declaration is refused at its
+first byte, as defusedxml's ``forbid_dtd=True`` does (and with it every
+entity declaration): a lab never needs one, and expat's own cap on entity
+expansion still let a 240 kB upload expand to 20 M characters in one C call
+that held the interpreter lock (the e-stop waited seconds).  With no DTD the
+parse is linear in the (capped) file size and calls back into Python per
+element, so a parse in a worker thread cannot starve the event loop.
 """
 
 from __future__ import annotations
@@ -46,6 +50,10 @@ def _short(value: str, limit: int = 40) -> str:
     return value if len(value) <= limit else f"{value[:limit]}… ({len(value)} characters)"
 
 
+class _Refused(Exception):
+    """Raised inside an expat handler: the parse stops at once."""
+
+
 def read_elements(text: str, source: str) -> list[Element]:
     """Every element in document order; raises MazeError for malformed XML."""
     elements: list[Element] = []
@@ -61,10 +69,28 @@ def read_elements(text: str, source: str) -> list[Element]:
         nonlocal depth
         depth -= 1
 
+    def refuse_dtd(name: str, *_args: object) -> None:
+        raise _Refused(
+            f"{source}, line {parser.CurrentLineNumber}: a document type declaration "
+            f"(<!DOCTYPE {name}>) is not allowed: lab files use no DTD or entities"
+        )
+
+    def refuse_entity(name: str, *_args: object) -> None:
+        raise _Refused(
+            f"{source}, line {parser.CurrentLineNumber}: entity declaration {name!r} is "
+            f"not allowed: lab files use no DTD or entities"
+        )
+
     parser.StartElementHandler = start
     parser.EndElementHandler = end
+    parser.StartDoctypeDeclHandler = refuse_dtd
+    parser.EntityDeclHandler = refuse_entity
+    parser.UnparsedEntityDeclHandler = refuse_entity
+    parser.ExternalEntityRefHandler = lambda *_a: False  # never fetch: a parse error
     try:
         parser.Parse(text, True)
+    except _Refused as exc:
+        raise MazeError(str(exc)) from None
     except expat.ExpatError as exc:
         raise MazeError(
             f"{source}, line {exc.lineno}, column {exc.offset + 1}: malformed XML: "

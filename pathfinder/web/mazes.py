@@ -7,6 +7,8 @@ its maze always means one thing within a server's life.
 
 from __future__ import annotations
 
+import asyncio
+
 from pathfinder.maze.files import _check_runnable, builtin_names, load_builtin
 from pathfinder.maze.lab_xml import parse_lab
 from pathfinder.maze.model import Maze, MazeError
@@ -30,6 +32,10 @@ class MazeLibrary:
         self._builtin = builtin_names()
         self._cache: dict[str, Maze] = {}
         self._uploads: dict[str, Maze] = {}
+        # One upload is parsed at a time: a parse holds the interpreter lock for part of
+        # its time, so many at once would add up on the control loop; queued uploads
+        # wait on the loop at no cost.
+        self.parsing = asyncio.Semaphore(1)
 
     def names(self) -> list[str]:
         return [*self._builtin, *sorted(self._uploads)]

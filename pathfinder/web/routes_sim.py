@@ -93,10 +93,12 @@ async def upload_maze(upload: MazeUpload, ctx: Ctx) -> MazeInfo | JSONResponse:
     """Add a maze file to the list; a parse error names the line (422).
 
     The parse runs in a worker thread: the event loop also runs the control
-    loop and the e-stop, and even a bounded maze file takes milliseconds.
+    loop and the e-stop, and even a bounded maze file takes milliseconds; one
+    upload is parsed at a time (``MazeLibrary.parsing``).
     """
     try:
-        maze = await asyncio.to_thread(ctx.library.parse, upload)
+        async with ctx.library.parsing:
+            maze = await asyncio.to_thread(ctx.library.parse, upload)
         ctx.library.store(upload.name, maze)
     except LibraryFull as exc:
         return JSONResponse({"detail": str(exc)}, 409)
