@@ -14,6 +14,9 @@ moves to another run id or the server stops.  Files are created exclusively
 same second on the same directory gets ``<stamp>-2-run<n>``.
 
 A write that fails (read-only or full disk, the directory removed) is loud:
+the same goes for a file that vanishes under the writer (``rm -r runs`` mid-run:
+writes into an unlinked file all succeed), which the periodic sync finds by
+comparing the path's inode with the open file's (``fstat``);
 ``error`` says why (``/api/state`` and the hello show it), an error ``log``
 message goes to the stream and the Python log, the rest of that run is read and
 dropped (the queue never grows), and the next run tries to record again.
@@ -29,6 +32,7 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
+import errno
 import logging
 import os
 import time
@@ -119,6 +123,8 @@ class Recorder:
         self._sub = hub.subscribe(self.config.buffer)
         self._pending: deque[Message] = deque(maxlen=self.config.pending_unassigned)
         self._file: IO[bytes] | None = None
+        self._path: Path | None = None
+        self._identity: tuple[int, int] | None = None  # (st_dev, st_ino) of the open file
         self._lines: _GzipLines | _PlainLines | None = None
         self._decimator = self._new_decimator()
         self._run_id: int | None = None
@@ -224,6 +230,7 @@ class Recorder:
             with contextlib.suppress(OSError):
                 self._file.close()
         self._file, self._lines, self._run_id, self._dirty = None, None, None, False
+        self._path = self._identity = None
         self.current_id = None
         self._sync_task = None
         self._pending.clear()
@@ -258,6 +265,8 @@ class Recorder:
         else:
             raise FileExistsError(17, f"recordings {self._stamp}-N-run{run_id} all exist")
         self._file = os.fdopen(fd, "ab")
+        st = os.fstat(fd)
+        self._path, self._identity = self.runs_dir / f"{ident}{suffix}", (st.st_dev, st.st_ino)
         config = self.config
         if config.compress:
             self._lines = _GzipLines(self._file, config.compress_level)
@@ -310,9 +319,24 @@ class Recorder:
             raise task.exception()  # type: ignore[misc]  # a full disk often shows only here
         now = time.monotonic()
         if force or now - self._last_sync >= self.config.fsync_interval_s:
+            self._check_still_there()
             self._last_sync, self._dirty = now, False
             fd = self._file.fileno()
             self._sync_task = asyncio.create_task(asyncio.to_thread(os.fsync, fd))
+
+    def _check_still_there(self) -> None:
+        """Raise like a failed write if the open file is no longer the one at its path."""
+        if self._path is None or self._identity is None:
+            return
+        try:
+            st = os.stat(self._path, follow_symlinks=False)
+            present = (st.st_dev, st.st_ino) == self._identity
+        except FileNotFoundError:
+            present = False
+        if not present:
+            raise OSError(
+                errno.ENOENT, "the file was deleted or its runs directory removed", str(self._path)
+            )
 
     async def _close_file(self) -> None:
         if self._sync_task is not None:
@@ -332,3 +356,4 @@ class Recorder:
         if self._run_id is not None:
             self._done.add(self._run_id)
         self._file, self._lines, self._run_id, self._dirty = None, None, None, False
+        self._path = self._identity = None
