@@ -13,6 +13,7 @@ import os
 import sys
 import threading
 from collections.abc import Sequence
+from typing import Any
 
 from pathfinder import commands
 from pathfinder.errors import UsageError
@@ -77,11 +78,33 @@ def main(argv: Sequence[str] | None = None) -> int:
 
             use_fast_loop()
         return int(args.handler(args) or 0)
-    except (MazeError, UsageError, ValidationError) as exc:
+    except ValidationError as exc:  # an option's value a settings model refused
+        print(f"pathfinder: error: {one_line(exc)}", file=sys.stderr)
+        return 2
+    except (MazeError, UsageError) as exc:
         print(f"pathfinder: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         return 130
+
+
+def one_line(exc: Any) -> str:
+    """A pydantic ``ValidationError`` as the option that was wrong: ``--port 70000: ...``.
+
+    pydantic's own text is four lines with a link; a command line error is one.
+    A top-level field is named as the option that sets it (``cycle_ms`` is
+    ``--cycle-ms``), a nested one by its dotted path.
+    """
+    parts = []
+    for error in exc.errors():
+        loc = [str(p) for p in error.get("loc", ())]
+        name = "--" + loc[0].replace("_", "-") if len(loc) == 1 else ".".join(loc) or "value"
+        given = error.get("input")
+        shown = f" {given!r}" if isinstance(given, str) else f" {given}"
+        if isinstance(given, dict | list) or len(shown) > 40:
+            shown = ""
+        parts.append(f"{name}{shown}: {error['msg']}")
+    return "; ".join(parts)
 
 
 def entry() -> int:

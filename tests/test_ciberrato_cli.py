@@ -76,7 +76,7 @@ def test_the_options_reach_the_emulator_settings(tmp_path: Path) -> None:
         ([], "--ciberrato needs --maze"),
         (["--maze", "lab-8x8.xml", "--port", "udp"], "--port udp: with --ciberrato the port is"),
         (["--maze", "lab-8x8.xml", "--port", "70000"], "port"),
-        (["--maze", "lab-8x8.xml", "--cycle-ms", "-5"], "cycle_ms"),
+        (["--maze", "lab-8x8.xml", "--cycle-ms", "-5"], "--cycle-ms -5.0: Input should be"),
         (["--maze", "lab-8x8.xml", "--noise", "high"], "--noise high"),
         (["--maze", "lab-8x8.xml", "--pty"], "--pty do not go with --ciberrato"),
         (["--maze", "lab-8x8.xml", "--param", "no-such-params.xml"], "no-such-params.xml"),

@@ -9,12 +9,20 @@ way the serial transport treats a silent robot.
 
 Time-outs (registration retries, silence) are measured on an injected
 ``Clock`` so tests can move time instead of waiting for it.
+
+Only the simulator speaks: the host is resolved once (a name or an IPv6
+literal works), and a datagram from any other host, or for the robot from any
+other port than the one that answered the registration, is counted and
+dropped.  A ``Measures`` whose ``Time`` is negative, goes backwards or lies
+beyond the run's ``SimTime`` is dropped and counted too (``bad_time``): one
+forged ``Time="1e308"`` used to end the run at once.
 """
 
 from __future__ import annotations
 
 import asyncio
 import collections
+import socket
 import time
 from collections.abc import Awaitable, Callable
 from dataclasses import dataclass, replace
@@ -72,6 +80,8 @@ class ClientStats:
     viewer_messages: int = 0
     lost: int = 0
     extra_actions: int = 0
+    foreign: int = 0
+    bad_time: int = 0
 
 
 class _Endpoint(asyncio.DatagramProtocol):
@@ -127,6 +137,9 @@ class CiberRatoClient:
         self._measures: collections.deque[Measures] = collections.deque()
         self._arrived = asyncio.Event()
         self._unanswered: Measures | None = None
+        self._target: tuple[str, int] | None = None  # the simulator's resolved address
+        self._family = socket.AF_INET
+        self._unreadable_reply: str | None = None
 
     @property
     def where(self) -> str:
@@ -155,19 +168,43 @@ class CiberRatoClient:
                 endpoint.transport.close()
         self._robot = self._viewer = None
 
+    async def _resolve(self) -> tuple[str, int]:
+        """The simulator's address as an IP literal; IPv4 first (the simulator's own)."""
+        if self._target is None:
+            host = self.config.host.strip("[]")
+            try:
+                found = await asyncio.get_running_loop().getaddrinfo(
+                    host, self.config.port, type=socket.SOCK_DGRAM
+                )
+            except (OSError, UnicodeError) as exc:
+                raise NoSimulator(
+                    f"cannot resolve the CiberRato simulator's host {host!r}: {exc}"
+                ) from None
+            found.sort(key=lambda info: info[0] != socket.AF_INET)
+            family, *_rest, sockaddr = found[0]
+            self._family = family
+            self._target = (str(sockaddr[0]), int(sockaddr[1]))
+        return self._target
+
     async def _endpoint(self, on_datagram: Callable[[bytes, Address, int], None]) -> _Endpoint:
+        await self._resolve()
         loop = asyncio.get_running_loop()
+        anywhere = "::" if self._family == socket.AF_INET6 else "0.0.0.0"
         _, protocol = await loop.create_datagram_endpoint(
-            lambda: _Endpoint(on_datagram), local_addr=("0.0.0.0", 0)
+            lambda: _Endpoint(on_datagram), local_addr=(anywhere, 0), family=self._family
         )
         return protocol
+
+    def _from_simulator(self, addr: Address) -> bool:
+        """Whether a datagram comes from the simulator's host (any of its ports)."""
+        return self._target is not None and addr[0] == self._target[0]
 
     async def _register(
         self, endpoint: _Endpoint, message: bytes, replies: asyncio.Queue[tuple[Reply, Address]]
     ) -> tuple[Reply, Address]:
         """Send ``message`` every ``register_retry_s`` until a reply or the time-out."""
         assert endpoint.transport is not None
-        target = (self.config.host, self.config.port)
+        target = await self._resolve()
         deadline = self.clock.now() + self.config.register_timeout_s
         while True:
             endpoint.transport.sendto(message, target)
@@ -183,6 +220,11 @@ class CiberRatoClient:
                     got.cancel()
             if got.done() and not got.cancelled():
                 return got.result()
+            if self._unreadable_reply is not None:
+                raise CiberRatoError(
+                    f"the CiberRato simulator at {self.where} answered the registration, "
+                    f"but its reply cannot be read: {self._unreadable_reply}"
+                )
             if self.clock.now() >= deadline:
                 raise NoSimulator(
                     f"no CiberRato simulator answered at {self.where} within "
@@ -221,18 +263,33 @@ class CiberRatoClient:
 
     # -- inbound ----------------------------------------------------------------------------
 
-    def _parse(self, data: bytes) -> Reply | Measures | RobotStatus | None:
+    def _parse(
+        self, data: bytes, addr: Address, awaiting_reply: bool
+    ) -> Reply | Measures | RobotStatus | None:
+        if not self._from_simulator(addr):
+            self.stats.foreign += 1  # only the simulator's host speaks for it
+            return None
         if len(data) > self.config.max_datagram_bytes:
             self.stats.oversize += 1
             return None
         try:
             return parse_message(data)
-        except ProtocolError:
+        except ProtocolError as exc:
             self.stats.garbage += 1
+            if awaiting_reply and data.lstrip().startswith(b"<Reply"):
+                # An answer that is not "no simulator": say what was wrong with it.
+                self._unreadable_reply = str(exc)  # the next retry tick reports it
             return None
 
+    def _time_is_sane(self, measures: Measures) -> bool:
+        """A Time the simulator could have sent: 0…SimTime, never going backwards."""
+        limit = self.parameters.sim_time if self.parameters is not None else None
+        if measures.time < 0 or (limit is not None and measures.time > limit):
+            return False
+        return self.last_time is None or measures.time >= self.last_time
+
     def _on_robot_datagram(self, data: bytes, addr: Address, stamp_ns: int) -> None:
-        message = self._parse(data)
+        message = self._parse(data, addr, self.robot_address is None)
         if message is None:
             return
         if isinstance(message, Reply):
@@ -246,6 +303,9 @@ class CiberRatoClient:
             return
         if addr[1] != self.robot_address[1]:
             self.stats.unexpected += 1  # only our port on the simulator speaks for our robot
+            return
+        if not self._time_is_sane(message):
+            self.stats.bad_time += 1
             return
         self.stats.measures += 1
         if self.last_time is not None:
@@ -261,7 +321,7 @@ class CiberRatoClient:
         self._arrived.set()
 
     def _on_viewer_datagram(self, data: bytes, addr: Address, stamp_ns: int) -> None:
-        message = self._parse(data)
+        message = self._parse(data, addr, self.viewer_address is None)
         if message is None:
             return
         if isinstance(message, Reply) and self.viewer_address is None:

@@ -69,6 +69,9 @@ def add_agent_arguments(p: argparse.ArgumentParser, *, strategy: bool = True) ->
 
 
 def run_config(args: argparse.Namespace, **overrides: Any) -> RunConfig:
+    for option in ("config", "ciberrato"):  # '' is a mistake, not "the default"
+        if getattr(args, option, None) == "":
+            raise _usage(f"--{option} was given an empty value")
     config = load_run_config(args.config) if getattr(args, "config", None) else RunConfig()
     if getattr(args, "strategy", None):
         overrides["strategy"] = Strategy(args.strategy)
@@ -129,8 +132,10 @@ def ciberrato_source(args: argparse.Namespace, config: RunConfig) -> CiberRatoSo
     if args.maze or args.serial:
         raise _usage("--ciberrato drives the simulator's robot: no --maze or --serial with it")
     host, _, port_text = args.ciberrato.rpartition(":")
+    host = host.removeprefix("[").removesuffix("]")  # [::1]:6000
     if not host or not port_text.isdigit():
         raise _usage(f"--ciberrato must look like HOST:PORT, not {args.ciberrato!r}")
+    _check_resolves(host, args.ciberrato)
     try:
         client = ClientConfig(
             host=host,
@@ -149,6 +154,16 @@ def ciberrato_source(args: argparse.Namespace, config: RunConfig) -> CiberRatoSo
         args.arena or "14x7", args.start or None, args.heading or "E", ciberrato_arena()
     )
     return CiberRatoSource(client, arena)
+
+
+def _check_resolves(host: str, given: str) -> None:
+    """A name or address the simulator can be reached at, or a one-line error now."""
+    import socket
+
+    try:
+        socket.getaddrinfo(host, None, type=socket.SOCK_DGRAM)
+    except (OSError, UnicodeError) as exc:
+        raise _usage(f"--ciberrato {given}: cannot resolve {host!r}: {exc}") from None
 
 
 def add_serial_arguments(p: argparse.ArgumentParser) -> None:
@@ -194,7 +209,7 @@ def handle(args: argparse.Namespace) -> int:
                 "runtime": config.runtime.model_copy(update={"max_sim_time_s": args.max_sim_time})
             }
         )
-    if args.ciberrato:
+    if args.ciberrato is not None:
         from pathfinder.profiles import agent_config
 
         config = agent_config("ciberrato", config)  # type: ignore[assignment]

@@ -29,10 +29,15 @@ from urllib.parse import urlsplit
 
 from starlette.types import ASGIApp, Receive, Scope, Send
 
+from pathfinder.limits import TooLarge, read_capped
+
 SUBPROTOCOL = "pathfinder.v1"
 TOKEN_PREFIX = "bearer."
 TOKEN_CHARS = re.compile(r"^[A-Za-z0-9._~-]+$")
 MIN_TOKEN_LENGTH = 16
+MAX_TOKEN_FILE_BYTES = 4096
+"""A token is one short line; reading stops here (``--token-file /dev/zero`` once grew to
+4.3 GB in 7 s)."""
 LOOPBACK_NAMES = ("localhost", "127.0.0.1", "::1")
 HOW_TO_MAKE_A_TOKEN = (
     "make one with\n"
@@ -50,8 +55,8 @@ class TokenError(ValueError):
 
 def load_token(path: Path) -> str:
     try:
-        token = path.read_text(encoding="utf-8").strip()
-    except (OSError, UnicodeDecodeError) as exc:
+        token = read_capped(path, MAX_TOKEN_FILE_BYTES).decode("utf-8").strip()
+    except (OSError, UnicodeDecodeError, TooLarge) as exc:
         raise TokenError(f"{path}: cannot read the token file: {exc}") from None
     if len(token) < MIN_TOKEN_LENGTH or not TOKEN_CHARS.match(token):
         raise TokenError(

@@ -97,13 +97,18 @@ def jsonl_response(path: Path) -> StreamingResponse:
     """The recording as JSON Lines up to its last complete line (a run may still be writing it).
 
     A gzip'd recording is decompressed as it is sent, so the download is the
-    same JSON Lines whichever way the file was written.
+    same JSON Lines whichever way the file was written.  The whole file is read
+    once first (in constant memory, in the caller's worker thread): a damaged
+    stream or an over-long line raises ``RecordingError`` here, before a status
+    line is sent, instead of aborting a 200 response half-way.
     """
     fd = os.open(path, os.O_RDONLY | os.O_NOFOLLOW)
     fh = os.fdopen(fd, "rb")
     name = f"{recording_stem(path)}.jsonl"
     disposition = {"Content-Disposition": f'attachment; filename="{name}"'}
     try:
+        for _line in iter_complete_lines(path):
+            pass
         compressed = is_compressed(fh)
         if not compressed:
             length = _complete_length(fh, os.fstat(fd).st_size)

@@ -34,6 +34,7 @@ async def get_runs(ctx: Ctx) -> list[dict[str, Any]]:
     responses={
         200: {"content": {"application/x-ndjson": {}, "application/octet-stream": {}}},
         404: {"model": Problem},
+        422: {"model": Problem},
     },
 )
 async def get_run(
@@ -51,6 +52,8 @@ async def get_run(
             return await asyncio.to_thread(jsonl_response, path)
         except OSError as exc:
             return JSONResponse({"detail": f"{run}: cannot read: {exc.strerror or exc}"}, 404)
+        except RecordingError as exc:  # damaged or over-long: said before any byte is sent
+            return JSONResponse({"detail": str(exc)}, 422)
     try:
         return await mcap_response(path, f"{recording_stem(path)}.mcap")
     except RecordingError as exc:
