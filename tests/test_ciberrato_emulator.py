@@ -275,7 +275,7 @@ async def test_registration_id_rules(emulator: Emulator) -> None:
     sock.send(b'<Robot Id="2" Name="x"/>', main_port)  # past the last grid position
     reply, source = await sock.received.get()
     assert parse_reply(reply).status == "Refused"
-    assert source[1] != emulator.port  # refusals come from a fresh socket, too
+    assert source[1] == emulator.port  # a refusal costs no socket: it leaves the main port
     sock.send(b'<RobotBeacon Id="1" Name="x" Height="1"/>', main_port)
     assert parse_reply((await sock.received.get())[0]).status == "Refused"
     sock.send(b"<Robot Id='1' Name='x'><Whatever/></Robot>", main_port)  # unparsable: silence

@@ -6,6 +6,9 @@ from __future__ import annotations
 import gzip
 import json
 import os
+import resource
+import subprocess
+import sys
 import zlib
 from collections.abc import Iterator
 from pathlib import Path
@@ -76,16 +79,21 @@ def test_a_good_recording_still_downloads(client: TestClient) -> None:
 
 # -- the command line: one line, exit 2 ----------------------------------------------------
 
+TOKEN = "t" * 32
+# An address this machine does not have: were the option not refused, serve could not bind
+# (and would exit) instead of serving for ever.
+SERVE_ELSEWHERE = ["--runs-dir", "{tmp}", "--host", "203.0.113.9", "--token-file", "{tmp}/tok"]
+
 ONE_LINE_ERRORS = [
     (["emulate", "--ciberrato", "--maze", "lab-8x8.xml", "--port", "70000"], "--port"),
     (["emulate", "--ciberrato", "--maze", "lab-8x8.xml", "--cycle-ms", "0"], "--cycle-ms"),
     (["emulate", "--ciberrato", "--maze", "lab-8x8.xml", "--cycle-ms", "nan"], "--cycle-ms"),
     (["emulate", "--ciberrato", "--maze", "lab-8x8.xml", "--sim-time", "-1"], "--sim-time"),
     (["run", "--serial", "/dev/null", "--baud", "-1"], "--baud"),
-    (["run", "--ciberrato", ""], "--ciberrato"),
-    (["run", "--config", ""], "--config"),
-    (["serve", "--ciberrato", "", "--runs-dir", "{tmp}"], "--ciberrato"),
-    (["serve", "--config", "", "--runs-dir", "{tmp}"], "--config"),
+    (["run", "--ciberrato", "", "--maze", "tiny-3x2"], "--ciberrato"),
+    (["run", "--config", "", "--maze", "tiny-3x2"], "--config"),
+    (["serve", "--ciberrato", "", *SERVE_ELSEWHERE], "--ciberrato"),
+    (["serve", "--config", "", *SERVE_ELSEWHERE], "--config"),
     (["run", "--ciberrato", "no-such-host.invalid:6000"], "no-such-host.invalid"),
 ]
 
@@ -94,6 +102,7 @@ ONE_LINE_ERRORS = [
 def test_bad_options_print_one_line_and_exit_2(
     argv: list[str], names: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
+    (tmp_path / "tok").write_text(TOKEN)
     assert main([a.format(tmp=tmp_path) for a in argv]) == 2
     out = capsys.readouterr()
     assert out.err.startswith("pathfinder: error: ") and out.err.count("\n") == 1, out.err
@@ -101,15 +110,32 @@ def test_bad_options_print_one_line_and_exit_2(
     assert "validation error" not in out.err and "errors.pydantic.dev" not in out.err
 
 
-def test_a_token_file_is_read_to_a_bound(
-    tmp_path: Path, capsys: pytest.CaptureFixture[str]
-) -> None:
-    assert main(["serve", "--token-file", "/dev/zero", "--runs-dir", str(tmp_path)]) == 2
-    err = capsys.readouterr().err
-    assert err.count("\n") == 1 and "/dev/zero" in err
+def serve_in_a_box(*argv: str) -> subprocess.CompletedProcess[str]:
+    """``pathfinder serve`` in a child whose address space is capped: before the fix it read
+    /dev/zero until the machine ran out of memory, so it must not run in this process."""
+
+    def cap() -> None:
+        resource.setrlimit(resource.RLIMIT_AS, (BOX_BYTES, BOX_BYTES))
+
+    return subprocess.run(
+        [sys.executable, "-m", "pathfinder", "serve", *argv],
+        capture_output=True,
+        text=True,
+        timeout=60,
+        preexec_fn=cap,
+        env={**os.environ, "OPENBLAS_NUM_THREADS": "1"},
+    )
+
+
+BOX_BYTES = 1536 << 20
+
+
+def test_a_token_file_is_read_to_a_bound(tmp_path: Path) -> None:
+    done = serve_in_a_box("--token-file", "/dev/zero", "--runs-dir", str(tmp_path))
+    assert done.returncode == 2, done.stderr[-500:]
+    assert done.stderr.count("\n") == 1 and "/dev/zero" in done.stderr
     big = tmp_path / "token"
     with open(big, "wb") as fh:
         fh.truncate(64 << 20)  # sparse: costs nothing on disk
-    assert main(["serve", "--token-file", str(big), "--runs-dir", str(tmp_path)]) == 2
-    assert "more than the maximum" in capsys.readouterr().err
-    os.unlink(big)
+    done = serve_in_a_box("--token-file", str(big), "--runs-dir", str(tmp_path))
+    assert done.returncode == 2 and "more than the maximum" in done.stderr

@@ -84,6 +84,18 @@ class EmulatorConfig(ConfigModel):
         False, description="start when the first robot registers (no viewer Start needed)"
     )
     seed: int = Field(1, description="noise seed: same maze, seed, config → same run")
+    max_viewers: int = Field(
+        8,
+        ge=1,
+        description="viewers served at once; a new one beyond this replaces the oldest "
+        "(each costs a socket and a status datagram per robot per cycle)",
+    )
+    viewer_ttl_s: float = Field(
+        3600.0,
+        gt=0,
+        description="a viewer that sends nothing (no View, Start or Stop) for this long is "
+        "dropped; a real viewer registers again when restarted",
+    )
 
     def without_noise(self) -> EmulatorConfig:
         return self.model_copy(

@@ -19,6 +19,15 @@ so a whole run takes as long as its round trips.  A registration or a viewer
 command runs a cycle at once only when no robot owes an answer, so that no
 robot is left a Measures behind for the rest of the run.
 
+Sockets are what a stranger can make it spend: a refusal is answered from the
+main port (no socket), a robot gets its socket before it is stored (if the
+socket cannot be made, the registration is refused and nothing is held), and
+viewers are capped (``max_viewers``; a new one beyond it replaces the oldest),
+dropped once their port is unreachable and expire after ``viewer_ttl_s``
+without a datagram.  The sockets of robots and viewers are connected to the
+address that registered, so the kernel delivers Actions and Start/Stop only
+from it; anything else that arrives is counted (``foreign``) and dropped.
+
 Not emulated: requestable sensors and latencies (PathFinder uses neither),
 the beacon sensor, ``Say`` relay, the viewer's LabReq/GridReq/Reset, and the
 real simulator's habit of stopping reading a robot's queue at a bad datagram.
@@ -28,6 +37,7 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
+import logging
 import math
 import random
 from collections.abc import Sequence
@@ -67,6 +77,7 @@ from pathfinder.maze.lab_xml import number, read_elements, unit_cell
 from pathfinder.maze.model import Maze, MazeError
 
 Address = tuple[str, int]
+log = logging.getLogger(__name__)
 
 
 @dataclass(frozen=True)
@@ -112,9 +123,11 @@ def start_poses(maze: Maze, grid: Traversable | None) -> list[StartPose]:
 
 
 class _Socket(asyncio.DatagramProtocol):
-    def __init__(self, owner: Emulator, on_datagram: _Handler) -> None:
+    def __init__(self, owner: Emulator, on_datagram: _Handler, peer: Address | None = None) -> None:
         self.owner = owner
         self.on_datagram = on_datagram
+        self.peer = peer  # connected to this address: the kernel filters what arrives
+        self.unreachable = False
         self.transport: asyncio.DatagramTransport | None = None
 
     def connection_made(self, transport: asyncio.BaseTransport) -> None:
@@ -122,14 +135,23 @@ class _Socket(asyncio.DatagramProtocol):
         self.transport = cast(asyncio.DatagramTransport, transport)
 
     def datagram_received(self, data: bytes, addr: Address) -> None:
+        if self.peer is not None and addr[:2] != self.peer[:2]:
+            self.owner.stats.foreign += 1
+            return
         self.on_datagram(data, addr)
 
     def error_received(self, exc: Exception) -> None:
         self.owner.stats.send_errors += 1
+        if isinstance(exc, ConnectionRefusedError):
+            self.unreachable = True  # nothing listens there any more
 
     def send(self, data: bytes, addr: Address) -> None:
+        if self.transport is not None and not self.transport.is_closing():
+            self.transport.sendto(data, None if self.peer is not None else addr)
+
+    def close(self) -> None:
         if self.transport is not None:
-            self.transport.sendto(data, addr)
+            self.transport.close()
 
 
 class _Handler:
@@ -167,12 +189,16 @@ class EmulatorStats:
     cycles: int = 0
     measures_sent: int = 0
     send_errors: int = 0
+    foreign: int = 0
+    socket_errors: int = 0
+    viewers_dropped: int = 0
 
 
 @dataclass
 class Viewer:
     address: Address
     socket: _Socket
+    last_heard: float = 0.0
 
 
 @dataclass
@@ -238,7 +264,6 @@ class Emulator:
         self._main: _Socket | None = None
         self._wake = asyncio.Event()
         self._closed = False
-        self._spare: list[_Socket] = []
         self._registering: set[asyncio.Task[None]] = set()
 
     # -- sockets ----------------------------------------------------------------------------
@@ -249,12 +274,32 @@ class Emulator:
             raise RuntimeError("the emulator is not open")
         return int(self._main.transport.get_extra_info("sockname")[1])
 
-    async def _socket(self, handler: _Handler, port: int = 0) -> _Socket:
+    async def _socket(
+        self, handler: _Handler, port: int = 0, peer: Address | None = None
+    ) -> _Socket:
         loop = asyncio.get_running_loop()
         _, sock = await loop.create_datagram_endpoint(
-            lambda: _Socket(self, handler), local_addr=(self.config.host, port)
+            lambda: _Socket(self, handler, peer),
+            local_addr=(self.config.host, port),
+            remote_addr=peer[:2] if peer is not None else None,
         )
         return sock
+
+    async def _client_socket(self, handler: _Handler, peer: Address) -> _Socket | None:
+        """A socket for one client, or None (counted, logged once) when none can be made."""
+        try:
+            return await self._socket(handler, peer=peer)
+        except OSError as exc:  # out of file descriptors, typically
+            self.stats.socket_errors += 1
+            if self.stats.socket_errors == 1:
+                log.error("cannot open a socket for %s: %s (counting the rest)", peer, exc)
+            return None
+
+    def _refuse(self, addr: Address) -> None:
+        """A refusal goes out of the main port: it costs no socket."""
+        self.stats.refusals += 1
+        if self._main is not None:
+            self._main.send(encode_reply(None), addr)
 
     async def open(self) -> int:
         """Bind the main port (``config.port``, 0 = any free one); returns the port."""
@@ -265,7 +310,7 @@ class Emulator:
         self._closed = True
         self._wake.set()  # a lockstep loop waiting for answers sees the close at once
         sockets = [self._main, *(r.socket for r in self.robots.values())]
-        sockets += [v.socket for v in self.viewers] + self._spare
+        sockets += [v.socket for v in self.viewers]
         for sock in sockets:
             if sock is not None and sock.transport is not None:
                 sock.transport.close()
@@ -286,12 +331,21 @@ class Emulator:
 
     async def _register(self, message: object, addr: Address) -> None:
         if isinstance(message, RobotRegistration):
-            robot_id = self._free_position(message)
-            if robot_id is None:
-                self.stats.refusals += 1
-                sock = await self._socket(self._ignore)
-                sock.send(encode_reply(None), addr)
-                self._spare.append(sock)
+            if self._free_position(message) is None:
+                self._refuse(addr)
+                return
+            holder: list[Robot] = []
+
+            def on_actions(data: bytes, _addr: Address) -> None:
+                if holder:  # a datagram may beat the robot's creation by a loop turn
+                    self._on_actions(holder[0], data)
+
+            sock = await self._client_socket(on_actions, addr)
+            robot_id = self._free_position(message)  # again: another may have taken it
+            if sock is None or robot_id is None or self._closed:
+                if sock is not None:
+                    sock.close()
+                self._refuse(addr)
                 return
             angles = [math.radians(a) for a in DEFAULT_IR_ANGLES]
             for k, degrees in message.ir_angles.items():
@@ -308,19 +362,51 @@ class Emulator:
                     robot_penalty=self.config.collision_robot_penalty,
                 ),
                 addr,
+                socket=sock,
             )
+            holder.append(robot)
             robot.answered = True  # owes nothing: in lockstep its first Measures may go out
             self.robots[robot_id] = robot
-            robot.socket = await self._socket(lambda d, a: self._on_actions(robot, d))
-            robot.socket.send(encode_reply(self.parameters), addr)
+            sock.send(encode_reply(self.parameters), addr)
             self.stats.registrations += 1
             if self.config.start_on_register and not self.started:
                 self._pending.start = True
         else:
-            viewer = Viewer(addr, await self._socket(self._on_viewer))
+            again = next((v for v in self.viewers if v.address == addr), None)
+            if again is not None:  # a viewer registering anew keeps its socket
+                again.last_heard = self.clock.now()
+                again.socket.send(encode_reply(self.parameters), addr)
+                return
+            holder_v: list[Viewer] = []
+
+            def on_viewer(data: bytes, _addr: Address) -> None:
+                if holder_v:
+                    self._on_viewer(holder_v[0], data)
+
+            vsock = await self._client_socket(on_viewer, addr)
+            if vsock is None or self._closed:
+                if vsock is not None:
+                    vsock.close()
+                self._refuse(addr)
+                return
+            viewer = Viewer(addr, vsock, self.clock.now())
+            holder_v.append(viewer)
             self.viewers.append(viewer)
-            viewer.socket.send(encode_reply(self.parameters), addr)
+            while len(self.viewers) > self.config.max_viewers:
+                self._drop_viewer(self.viewers[0])  # the oldest makes room
+            vsock.send(encode_reply(self.parameters), addr)
         self._wake_if_answered()
+
+    def _drop_viewer(self, viewer: Viewer) -> None:
+        self.viewers.remove(viewer)
+        viewer.socket.close()
+        self.stats.viewers_dropped += 1
+
+    def _expire_viewers(self) -> None:
+        """Viewers whose port is unreachable, or silent for ``viewer_ttl_s``, are dropped."""
+        oldest = self.clock.now() - self.config.viewer_ttl_s
+        for viewer in [v for v in self.viewers if v.socket.unreachable or v.last_heard < oldest]:
+            self._drop_viewer(viewer)
 
     def _wake_if_answered(self) -> None:
         """In lockstep a cycle runs only once no robot owes an answer.
@@ -340,9 +426,6 @@ class Emulator:
         if message.robot_id > len(self.poses) or message.robot_id in self.robots:
             return None
         return message.robot_id
-
-    def _ignore(self, data: bytes, addr: Address) -> None:
-        pass
 
     # -- inbound during the run -------------------------------------------------------------
 
@@ -368,12 +451,13 @@ class Emulator:
         robot.answered = True
         self._wake_if_answered()
 
-    def _on_viewer(self, data: bytes, addr: Address) -> None:
+    def _on_viewer(self, viewer: Viewer, data: bytes) -> None:
         try:
             command = parse_viewer_command(data)
         except ProtocolError:
             self.stats.garbage += 1
             return
+        viewer.last_heard = self.clock.now()
         if command is ViewerCommand.START:
             self._pending.start = True
         elif command is ViewerCommand.STOP:
@@ -408,6 +492,8 @@ class Emulator:
             if robot.socket is not None:
                 robot.socket.send(encode_measures(m), robot.address)
                 self.stats.measures_sent += 1
+        if self.viewers:
+            self._expire_viewers()
         for viewer in self.viewers:
             for robot in self.robots.values():
                 viewer.socket.send(encode_robot_status(self._status(robot)), viewer.address)
