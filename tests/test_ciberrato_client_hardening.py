@@ -81,7 +81,7 @@ async def test_measures_from_another_host_on_the_same_port_number_are_dropped(
     stranger = await socket_on("127.0.0.2")  # another host of the loopback network
     stranger.send(measures(9), addr)
     robot_port.send(measures(1), addr)
-    assert (await client.next_measures()).time == 1
+    assert (await asyncio.wait_for(client.next_measures(), 5)).time == 1
     await settle(lambda: client.stats.foreign == 1)
     assert client.stats.measures == 1
     client.close()
@@ -101,7 +101,7 @@ async def test_a_registration_reply_from_another_host_is_ignored(server: FakeSoc
     assert not task.done()
     robot_port = await socket_on("127.0.0.1")
     robot_port.send(encode_reply(PARAMETERS), addr)
-    assert (await task).sim_time == PARAMETERS.sim_time
+    assert (await asyncio.wait_for(task, 5)).sim_time == PARAMETERS.sim_time
     client.close()
     robot_port.close()
     forger.close()
@@ -116,7 +116,7 @@ async def test_an_impossible_time_is_dropped_and_counted(server: FakeSocket, bad
     assert forged != measures(7)
     robot_port.send(forged, addr)
     robot_port.send(measures(5), addr)
-    assert (await client.next_measures()).time == 5  # the run goes on from the real one
+    assert (await asyncio.wait_for(client.next_measures(), 5)).time == 5  # the real one
     assert client.stats.bad_time == 1
     client.close()
     robot_port.close()
@@ -134,7 +134,7 @@ async def test_an_ok_reply_that_cannot_be_read_is_reported_as_such(server: FakeS
     await settle(lambda: client.stats.garbage == 1)
     clock.advance(0.25)
     with pytest.raises(CiberRatoError, match=r"answered the registration.*SimTime") as info:
-        await task
+        await asyncio.wait_for(task, 5)
     assert "no CiberRato simulator answered" not in str(info.value)
     client.close()
     robot_port.close()
