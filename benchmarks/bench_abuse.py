@@ -1,4 +1,5 @@
-"""Replays the attacks of issue 11 against a live ``pathfinder serve`` and prints what they cost.
+"""Replays the attacks of issues 11 and 26 against a live ``pathfinder serve`` and prints what
+they cost; ``--ciberrato`` also replays issue 26's against ``pathfinder emulate --ciberrato``.
 
 For each checkout given with ``--repo`` (default: this one) and each attack, a
 fresh server is started on a free loopback port with a simulated run going at
@@ -15,24 +16,38 @@ run, which is why the gap is measured in a pass of its own).  Printed per attack
              while the attack ran
 * e-stop ms - the slowest answer to ``POST /api/estop`` while the attack ran
              ("timeout": at least one went unanswered for ``--attack-timeout``)
+* cyc/s    - control cycles per robot second seen on the stream while the attack ran
+             (the controller runs 25)
+* fds      - the server's most open file descriptors, sampled every 0.1 s
+
+The CiberRato server's table (``--ciberrato``): per checkout, a fresh emulator
+(soft NOFILE 1024, 50 ms cycles) takes 1,100 refused registrations and 900
+viewers from their own sockets; printed are its open files after each, whether
+a robot can still register, and the Measures per second that robot then gets
+(20 expected).
 
 Every loop is bounded and every wait has a timeout; a server that does not
 answer within ``--attack-timeout`` is killed and reported as such.  Compare
 before and after in one run::
 
-    git worktree add /tmp/old 8db30d8
-    python benchmarks/bench_abuse.py --repo /tmp/old --repo .
+    python benchmarks/bench_abuse.py --baseline 069552f --ciberrato
+
+(``--baseline REF`` makes a detached worktree of REF, see ``bench_support``;
+``--repo PATH`` adds any checkout.)
 """
 
 from __future__ import annotations
 
 import argparse
+import asyncio
+import base64
 import contextlib
 import itertools
 import json
 import os
 import platform
 import resource
+import shutil
 import socket
 import subprocess
 import sys
@@ -57,6 +72,8 @@ class Result:
     rss_mb: float = 0.0
     gap_ms: float = 0.0
     estop_ms: float | None = None
+    cycles_per_s: float = 0.0
+    fds: int = 0
     note: str = ""
 
 
@@ -106,6 +123,13 @@ class Server:
                 if line.startswith("VmHWM:"):
                     return int(line.split()[1]) / 1024
         return float("nan")
+
+    def open_fds(self) -> int:
+        assert self.proc is not None
+        try:
+            return len(os.listdir(f"/proc/{self.proc.pid}/fd"))
+        except OSError:
+            return 0
 
     def log_bytes(self) -> int:
         return (self.workdir / "server.log").stat().st_size
@@ -192,6 +216,10 @@ class CycleWatch:
                 for message in json.loads(frame):
                     if message.get("type") == "arbiter":
                         self.arrivals.append(now)
+
+    def cycles_per_robot_s(self, start: float, end: float, speed: float) -> float:
+        count = sum(1 for t in self.arrivals if start <= t <= end)
+        return count / max(end - start, 1e-9) / speed
 
     def largest_gap_ms(self, start: float, end: float) -> float:
         times = [t for t in self.arrivals if start <= t <= end]
@@ -294,6 +322,126 @@ def half_open(count: int, hold_s: float) -> Callable[..., Iterator[str]]:
     return attack
 
 
+def _raise_own_file_limit() -> None:
+    soft, hard = resource.getrlimit(resource.RLIMIT_NOFILE)
+    if soft < hard:
+        resource.setrlimit(resource.RLIMIT_NOFILE, (hard, hard))
+
+
+def ws_never_read(count: int, hold_s: float) -> Callable[..., Iterator[str]]:
+    """WebSocket upgrades whose streams are never read (issue 26, Major 1)."""
+
+    def attack(server: Server, timeout: float) -> Iterator[str]:
+        _raise_own_file_limit()
+        socks: list[socket.socket] = []
+        refused = 0
+        for _ in range(count):
+            try:
+                s = socket.create_connection((HOST, server.port), timeout=2)
+                s.sendall(
+                    f"GET /api/stream HTTP/1.1\r\nHost: {HOST}:{server.port}\r\n"
+                    "Upgrade: websocket\r\nConnection: Upgrade\r\n"
+                    f"Sec-WebSocket-Key: {base64.b64encode(os.urandom(16)).decode()}\r\n"
+                    "Sec-WebSocket-Version: 13\r\nSec-WebSocket-Protocol: pathfinder.v1\r\n"
+                    "\r\n".encode()
+                )
+                socks.append(s)
+            except OSError:
+                refused += 1
+        yield "running"
+        time.sleep(hold_s)
+        upgraded = busy = 0
+        for s in socks:
+            s.settimeout(0)
+            with contextlib.suppress(OSError):
+                head = s.recv(12)
+                upgraded += head == b"HTTP/1.1 101"
+                busy += head == b"HTTP/1.1 503"
+            s.close()
+        return_note = f", {refused} not connected" if refused else ""
+        yield f"{upgraded} streams, {busy} 503{return_note}"
+
+    return attack
+
+
+def entity_bomb_lab() -> bytes:
+    refs = "&e;" * ((240 * 1024 - 400) // 3)
+    text = (
+        f'<?xml version="1.0"?>\n<!DOCTYPE Lab [<!ENTITY e "{"A" * 80}">]>\n'
+        f'<Lab Name="{refs}" Width="2" Height="2"><Target X="1" Y="1" Radius="1"/>'
+        '<Row Pos="0" Pattern="   "/></Lab>\n'
+    )
+    grid = '<Grid><Position X="1" Y="1" Dir="0"/></Grid>'
+    return json.dumps({"name": "bomb", "format": "xml", "text": text, "grid": grid}).encode()
+
+
+def parallel_uploads(count: int) -> Callable[..., Iterator[str]]:
+    """``count`` entity-bomb labs uploaded at once (issue 26, Major 2)."""
+
+    def attack(server: Server, timeout: float) -> Iterator[str]:
+        data = entity_bomb_lab()
+        threads = [
+            _in_thread(lambda: raw_request(server, "POST", "/api/mazes", data, timeout)[0])
+            for _ in range(count)
+        ]
+        yield "running"
+        for thread, _ in threads:
+            thread.join(timeout)
+        answers = [out[0] if out else "none" for _, out in threads]
+        yield ", ".join(f"{answers.count(a)}x {a}" for a in sorted(set(answers)))
+
+    return attack
+
+
+def big_frames(seconds: float) -> Callable[..., Iterator[str]]:
+    """A stream client sending 60 kB frames, compressed if the server agrees (the 440 MB)."""
+
+    def attack(server: Server, timeout: float) -> Iterator[str]:
+        frame = "x" * 60_000
+        sent: list[int] = [0]
+
+        def send() -> str:
+            uri = f"ws://{HOST}:{server.port}/api/stream"
+            try:
+                with ws_connect(
+                    uri, subprotocols=["pathfinder.v1"], compression="deflate", open_timeout=10
+                ) as ws:  # type: ignore[arg-type]
+                    end = time.monotonic() + seconds
+                    while time.monotonic() < end:
+                        ws.send(frame)
+                        sent[0] += 1
+                return f"{sent[0]} frames taken"
+            except Exception as exc:
+                code = getattr(getattr(exc, "rcvd", None), "code", None)
+                return f"closed ({code}) after {sent[0]} frames"
+
+        thread, out = _in_thread(send)
+        yield "running"
+        thread.join(seconds + timeout)
+        yield out[0] if out else "no answer"
+
+    return attack
+
+
+def runs_dir_removed(wait_s: float) -> Callable[..., Iterator[str]]:
+    """The runs directory deleted mid-run (issue 26, Major 4): is it reported?"""
+
+    def attack(server: Server, timeout: float) -> Iterator[str]:
+        shutil.rmtree(server.workdir / "runs", ignore_errors=True)
+        yield "running"
+        deadline = time.monotonic() + wait_s
+        error = None
+        while time.monotonic() < deadline and error is None:
+            with contextlib.suppress(OSError, ValueError):
+                error = json.loads(request("GET", server.url("/api/state"), timeout=5)[1]).get(
+                    "recording_error"
+                )
+            time.sleep(0.1)
+        yield "reported" if error else f"silent for {wait_s:g} s"
+
+    return attack
+
+
 def idle(seconds: float) -> Iterator[str]:
     yield "running"
     time.sleep(seconds)
@@ -307,6 +455,10 @@ ATTACKS: dict[str, Callable[..., Iterator[str]]] = {
     "349x349 text maze": body_attack("/api/mazes", "POST", lambda: text_maze(349)),
     "100 MB PUT /api/sim": body_attack("/api/sim", "PUT", lambda: big_sim_body(100)),
     "1100 half-open conns": half_open(1100, 3.0),
+    "2000 streams unread": ws_never_read(2000, 3.0),
+    "6 entity-bomb labs": parallel_uploads(6),
+    "60 kB frames 3 s": big_frames(3.0),
+    "runs dir removed": runs_dir_removed(4.0),
 }
 
 
@@ -320,14 +472,28 @@ def _fresh(repo: Path, args: argparse.Namespace) -> Server:
 def measure_gap(repo: Path, name: str, args: argparse.Namespace, result: Result) -> None:
     """Pass 1: the attack alone; the stream shows every control cycle until it is over."""
     server = _fresh(repo, args)
+    peak = [server.open_fds()]
+    sampling = threading.Event()
+
+    def sample() -> None:
+        while not sampling.wait(0.1):
+            peak[0] = max(peak[0], server.open_fds())
+
+    sampler = threading.Thread(target=sample, daemon=True)
     try:
         with CycleWatch(server) as watch:
             steps = ATTACKS[name](server, args.attack_timeout)
             time.sleep(1.0)  # the stream is live and the run has settled
+            sampler.start()
             start = time.monotonic()
             next(steps)
             result.status = next(steps)
-            result.gap_ms = watch.largest_gap_ms(start, time.monotonic())
+            end = time.monotonic()
+            result.gap_ms = watch.largest_gap_ms(start, end)
+            result.cycles_per_s = watch.cycles_per_robot_s(start, end, args.speed)
+        sampling.set()
+        sampler.join(2)
+        result.fds = peak[0]
         result.rss_mb = server.peak_rss_mb()
         if server.proc is not None and server.proc.poll() is not None:
             result.note = f"server exited {server.proc.returncode}"
@@ -371,6 +537,108 @@ def run_attack(repo: Path, name: str, args: argparse.Namespace) -> Result:
     return result
 
 
+# -- the CiberRato server (issue 26, Major 3) --------------------------------------------------
+
+
+def _start_emulator(repo: Path, workdir: Path) -> tuple[subprocess.Popen[bytes], int]:
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind((HOST, 0))
+        port = s.getsockname()[1]
+
+    def limit_files() -> None:
+        _soft, hard = resource.getrlimit(resource.RLIMIT_NOFILE)
+        resource.setrlimit(resource.RLIMIT_NOFILE, (min(NOFILE_SOFT, hard), hard))
+
+    cmd = [sys.executable, "-m", "pathfinder", "emulate", "--ciberrato", "--maze", "lab-8x8.xml"]
+    cmd += ["--port", str(port), "--cycle-ms", "50", "--sim-time", "100000"]
+    proc = subprocess.Popen(
+        cmd,
+        cwd=workdir,
+        env={**os.environ, "PYTHONPATH": str(repo)},
+        stdout=subprocess.PIPE,
+        stderr=open(workdir / "emulator.log", "wb"),  # noqa: SIM115
+        preexec_fn=limit_files,
+    )
+    assert proc.stdout is not None
+    proc.stdout.readline()  # "CiberRato simulator on ..." once it listens
+    return proc, port
+
+
+class _Probe(asyncio.DatagramProtocol):
+    def __init__(self) -> None:
+        self.got: list[tuple[bytes, tuple[str, int]]] = []
+        self.arrived = asyncio.Event()
+
+    def datagram_received(self, data: bytes, addr: tuple[str, int]) -> None:
+        self.got.append((data, addr))
+        self.arrived.set()
+
+
+async def _emulator_attack(port: int, fds: Callable[[], int]) -> dict[str, str]:
+    loop = asyncio.get_running_loop()
+    main = (HOST, port)
+    out: dict[str, str] = {}
+    attacker, _probe = await loop.create_datagram_endpoint(_Probe, local_addr=(HOST, 0))
+    for _ in range(22):  # 1,100 refused registrations, in bursts a socket buffer holds
+        for _ in range(50):
+            attacker.sendto(b'<Robot Id="99" Name="x"/>', main)
+        await asyncio.sleep(0.05)
+    await asyncio.sleep(0.5)
+    out["fds after 1100 refusals"] = str(fds())
+    viewers = []
+    for _ in range(900):
+        transport, _ = await loop.create_datagram_endpoint(_Probe, local_addr=(HOST, 0))
+        transport.sendto(b"<View/>", main)
+        viewers.append(transport)
+        if len(viewers) % 50 == 0:
+            await asyncio.sleep(0.02)
+    await asyncio.sleep(0.5)
+    out["fds after 900 viewers"] = str(fds())
+    robot, rp = await loop.create_datagram_endpoint(_Probe, local_addr=(HOST, 0))
+    robot.sendto(b'<Robot Id="1" Name="legit"/>', main)
+    try:
+        await asyncio.wait_for(rp.arrived.wait(), 3)
+        reply = rp.got[0][0]
+        out["robot registers"] = "yes" if b'Status="Ok"' in reply else "refused"
+    except TimeoutError:
+        out["robot registers"] = "no answer"
+    if out["robot registers"] == "yes":
+        start = len(rp.got)
+        await asyncio.sleep(2.0)
+        out["Measures/s"] = f"{(len(rp.got) - start) / 2.0:.1f}"
+    else:
+        out["Measures/s"] = "-"
+    for t in (attacker, robot, *viewers):
+        t.close()
+    return out
+
+
+def ciberrato_table(repos: list[Path]) -> None:
+    _raise_own_file_limit()
+    rows: dict[Path, dict[str, str]] = {}
+    for repo in repos:
+        workdir = Path(tempfile.mkdtemp(prefix="abuse-cr-"))
+        proc, port = _start_emulator(repo, workdir)
+
+        def fds(pid: int = proc.pid) -> int:
+            try:
+                return len(os.listdir(f"/proc/{pid}/fd"))
+            except OSError:
+                return 0
+
+        try:
+            rows[repo] = asyncio.run(_emulator_attack(port, fds))
+        finally:
+            proc.terminate()
+            proc.wait(5)
+        rows[repo]["log kB"] = f"{(workdir / 'emulator.log').stat().st_size / 1024:.0f}"
+    keys = list(next(iter(rows.values())))
+    print(f"## CiberRato server (emulate --ciberrato, soft NOFILE {NOFILE_SOFT})")
+    print(f"{'':<26}" + "".join(f"{r.name[:18]:>20}" for r in repos))
+    for key in keys:
+        print(f"{key:<26}" + "".join(f"{rows[r][key]:>20}" for r in repos))
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument(
@@ -379,6 +647,12 @@ def main() -> int:
         type=Path,
         help="checkout to run the server from (repeat to compare; default: this one)",
     )
+    parser.add_argument(
+        "--baseline", metavar="REF", help="also measure this commit (a detached worktree)"
+    )
+    parser.add_argument(
+        "--ciberrato", action="store_true", help="also attack `pathfinder emulate --ciberrato`"
+    )
     parser.add_argument("--speed", type=float, default=2.0, help="simulated run speed")
     parser.add_argument("--attack-timeout", type=float, default=12.0, help="seconds per attack")
     parser.add_argument("--only", action="append", help="run only attacks containing this text")
@@ -386,7 +660,12 @@ def main() -> int:
         "--estop-every", type=float, default=0.2, help="seconds between e-stops in pass 2"
     )
     args = parser.parse_args()
-    repos = [r.resolve() for r in (args.repo or [Path(__file__).resolve().parent.parent])]
+    here = Path(__file__).resolve().parent.parent
+    repos = [r.resolve() for r in (args.repo or [here])]
+    if args.baseline:
+        from bench_support import baseline_checkout
+
+        repos.insert(0, baseline_checkout(here, args.baseline).path)
     names = [n for n in ATTACKS if not args.only or any(o in n for o in args.only)]
     print(
         f"# bench_abuse: {platform.node()}, {os.cpu_count()} cores, {platform.python_version()}, "
@@ -394,7 +673,8 @@ def main() -> int:
     )
     results = {(r, n): run_attack(r, n, args) for n in names for r in repos}
     head = (
-        f"{'attack':<22} {'server':<16} {'status':<40} {'RSS MB':>7} {'gap ms':>8} {'e-stop ms':>9}"
+        f"{'attack':<22} {'server':<16} {'status':<40} {'RSS MB':>7} {'gap ms':>8} "
+        f"{'e-stop ms':>9} {'cyc/s':>6} {'fds':>5}"
     )
     print(head)
     print("-" * len(head))
@@ -405,8 +685,11 @@ def main() -> int:
             status = (res.status + (f" [{res.note}]" if res.note else ""))[:40]
             print(
                 f"{name:<22} {repo.name[:16]:<16} {status:<40} {res.rss_mb:>7.0f} "
-                f"{res.gap_ms:>8.0f} {estop:>9}"
+                f"{res.gap_ms:>8.0f} {estop:>9} {res.cycles_per_s:>6.1f} {res.fds:>5}"
             )
+    if args.ciberrato:
+        print()
+        ciberrato_table(repos)
     return 0
 
 
