@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import asyncio
 import collections
+import ipaddress
 import socket
 import time
 from collections.abc import Awaitable, Callable
@@ -196,8 +197,16 @@ class CiberRatoClient:
         return protocol
 
     def _from_simulator(self, addr: Address) -> bool:
-        """Whether a datagram comes from the simulator's host (any of its ports)."""
-        return self._target is not None and addr[0] == self._target[0]
+        """Whether a datagram comes from the simulator's host (any of its ports).
+
+        Sent to 0.0.0.0 (or ::) a datagram reaches this machine, whose answers come
+        from a loopback address.
+        """
+        if self._target is None:
+            return False
+        if addr[0] == self._target[0]:
+            return True
+        return ipaddress.ip_address(self._target[0]).is_unspecified and _is_loopback(addr[0])
 
     async def _register(
         self, endpoint: _Endpoint, message: bytes, replies: asyncio.Queue[tuple[Reply, Address]]
@@ -414,6 +423,13 @@ class CiberRatoClient:
     async def wait_for_start(self) -> Measures:
         """Hold the motors still until a Measures shows the Start button (the run has begun)."""
         return await self.run(lambda _m: Actions(0.0, 0.0), until=lambda m: m.start_button)
+
+
+def _is_loopback(host: str) -> bool:
+    try:
+        return ipaddress.ip_address(host).is_loopback
+    except ValueError:
+        return False
 
 
 def _stamped(measures: Measures, stamp_ns: int) -> Measures:
