@@ -13,7 +13,7 @@ run, which is why the gap is measured in a pass of its own).  Printed per attack
 * status   - the HTTP status of the attack request (or what the server did)
 * RSS MB   - the server's peak resident memory (VmHWM) over the attack
 * gap ms   - the largest wall-clock gap between two control cycles seen on the stream
-             while the attack ran
+             while the attack ran (over at least ``MIN_WINDOW_S``, 2 s, from its start)
 * e-stop ms - the slowest answer to ``POST /api/estop`` while the attack ran
              ("timeout": at least one went unanswered for ``--attack-timeout``)
 * cyc/s    - control cycles per robot second seen on the stream while the attack ran
@@ -64,6 +64,7 @@ from websockets.sync.client import connect as ws_connect
 
 HOST = "127.0.0.1"
 NOFILE_SOFT = 1024
+MIN_WINDOW_S = 2.0  # the gap and the control rate are taken over at least this long
 
 
 @dataclass
@@ -365,9 +366,9 @@ def ws_never_read(count: int, hold_s: float) -> Callable[..., Iterator[str]]:
 
 
 def entity_bomb_lab() -> bytes:
-    refs = "&e;" * ((240 * 1024 - 400) // 3)
+    refs = "&e;" * ((240 * 1024 - 400) // 3)  # 240 kB expanding to about 20 M characters
     text = (
-        f'<?xml version="1.0"?>\n<!DOCTYPE Lab [<!ENTITY e "{"A" * 80}">]>\n'
+        f'<?xml version="1.0"?>\n<!DOCTYPE Lab [<!ENTITY e "{"A" * 240}">]>\n'
         f'<Lab Name="{refs}" Width="2" Height="2"><Target X="1" Y="1" Radius="1"/>'
         '<Row Pos="0" Pattern="   "/></Lab>\n'
     )
@@ -488,6 +489,7 @@ def measure_gap(repo: Path, name: str, args: argparse.Namespace, result: Result)
             start = time.monotonic()
             next(steps)
             result.status = next(steps)
+            time.sleep(max(0.0, start + MIN_WINDOW_S - time.monotonic()))
             end = time.monotonic()
             result.gap_ms = watch.largest_gap_ms(start, end)
             result.cycles_per_s = watch.cycles_per_robot_s(start, end, args.speed)
