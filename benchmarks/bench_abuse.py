@@ -369,8 +369,8 @@ def entity_bomb_lab() -> bytes:
     refs = "&e;" * ((240 * 1024 - 400) // 3)  # 240 kB expanding to about 20 M characters
     text = (
         f'<?xml version="1.0"?>\n<!DOCTYPE Lab [<!ENTITY e "{"A" * 240}">]>\n'
-        f'<Lab Name="{refs}" Width="2" Height="2"><Target X="1" Y="1" Radius="1"/>'
-        '<Row Pos="0" Pattern="   "/></Lab>\n'
+        f'<Lab Name="{refs}" Width="4" Height="2"><Target X="3" Y="1" Radius="1"/>'
+        '<Row Pos="0" Pattern="      "/></Lab>\n'
     )
     grid = '<Grid><Position X="1" Y="1" Dir="0"/></Grid>'
     return json.dumps({"name": "bomb", "format": "xml", "text": text, "grid": grid}).encode()
