@@ -63,7 +63,11 @@ async def test_a_deleted_runs_dir_stops_the_recording_loudly_and_the_next_run_re
         hub.publish(sensors(1, n))  # the run goes on
         return rec.error is not None
 
-    await until(noticed)
+    try:
+        await until(noticed)
+    except AssertionError:
+        await rec.aclose()
+        raise
     assert rec.error is not None
     assert "S-run1" in rec.error and "deleted" in rec.error and "not recorded" in rec.error
     assert rec.active_id is None
@@ -94,8 +98,10 @@ async def test_a_recording_file_replaced_under_the_writer_is_noticed(tmp_path: P
         hub.publish(sensors(1, n))
         return rec.error is not None
 
-    await until(noticed)
-    await rec.aclose()
+    try:
+        await until(noticed)
+    finally:
+        await rec.aclose()
 
 
 def test_api_state_reports_a_vanished_runs_dir(tmp_path: Path) -> None:
