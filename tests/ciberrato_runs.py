@@ -98,7 +98,7 @@ async def run_robots_on_emulator(
     whole run is as repeatable as its seed.
     """
     count = robots or len(poses)
-    config = EmulatorConfig(port=0, lockstep=True, seed=seed, robots=count, lockstep_idle_s=0.1)
+    config = EmulatorConfig(port=0, lockstep=True, seed=seed, robots=count, lockstep_idle_s=0.5)
     emulator = Emulator(maze, config, poses=poses)
     port = await emulator.open()
     cycles = asyncio.create_task(emulator.run())

@@ -63,7 +63,10 @@ def _no_url(html: str) -> None:
 
 def test_bench_report_draws_its_plots_offline(browser, tmp_path: Path) -> None:
     blind = tmp_path / "blind.toml"  # never sees a front wall: collides, marked as failed
-    blind.write_text("[survey]\nfront_wall_cm = 1\nfront_free_cm = 2\n")
+    # front walls never seen, and no obstacle watch to stop it short: it collides
+    blind.write_text(
+        "[survey]\nfront_wall_cm = 1\nfront_free_cm = 2\n[obstacles]\nenabled = false\n"
+    )
     base = tmp_path / "base.toml"
     base.write_text("")
     report = tmp_path / "bench.html"
