@@ -53,7 +53,7 @@ class ObstacleWatch:
         self.sensors = sensors
         self.post_m = post_margin_m
         # Rays each beam is checked along: its axis and edges (a wide cone also halfway).
-        self._offsets = []
+        self._offsets: list[tuple[float, tuple[float, ...]]] = []
         wide = math.radians(wide_beam_deg)  # a beam wider than this is checked halfway too
         for s in sensors:
             b = math.radians(s.beam_half_angle_deg)
