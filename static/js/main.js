@@ -450,7 +450,10 @@ function wire() {
     if (ui.state === "running") { act("e-stop", "/api/estop"); return; }
     if (!isField(ev.target) && !$("token-dialog").open) act("e-stop", "/api/estop");
   }, true);
-  $("toggle-truth").onchange = (ev) => { mapView.setShowTruth(ev.target.checked); loadTruth(); };
+  $("toggle-truth").onchange = (ev) => {
+    mapView.setShowTruth(ev.target.checked);
+    if (!replay.active) loadTruth(); // a replay draws its own recording's maze, never the live one
+  };
   $("btn-ascii").onclick = (ev) => {
     const pre = $("ascii-map");
     pre.hidden = !pre.hidden;
