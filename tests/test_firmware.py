@@ -454,3 +454,25 @@ def test_emulate_names_a_firmware_path_that_is_not_a_program(tmp_path: Path) -> 
     assert "the firmware process (false) exited with status 1" in done.stderr, done.stderr
     done = _emulate("--ciberrato", "--maze", "tiny-3x2", "--firmware", str(c_firmware()))
     assert done.returncode == 2 and "do not go with --ciberrato" in done.stderr, done.stderr
+
+
+async def test_a_clock_moved_a_cycle_at_a_time_gets_a_report_every_cycle_for_a_long_run() -> None:
+    """Twenty thousand float additions of 0.04 s fall behind k·0.04 by nanoseconds; the
+    robot still reports on every cycle, never one cycle late (the emulator's own lockstep
+    and a test's ``advance`` move time exactly this way)."""
+    clock = ManualClock()
+    emulator = Emulator(MAZE, QUIET, seed=3, clock=clock)
+    reports: list[int] = []
+    emulator.firmware.on_send = lambda m: reports.append(m.t_ms) if isinstance(m, Sensors) else None
+    emulator.start()
+    await asyncio.sleep(0)  # its schedule starts at 0
+    try:
+        late = 0
+        for k in range(1, 20_001):
+            clock.advance(CYCLE)
+            await asyncio.sleep(0)
+            late += len(reports) != k
+        assert late == 0 and len(reports) == 20_000
+        assert reports[-1] == 20_000 * 40
+    finally:
+        await emulator.stop()

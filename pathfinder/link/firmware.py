@@ -41,6 +41,10 @@ from pathfinder.sim.robot import SimRobot
 
 _TTL_RANGE = (1, 1000)
 _U16 = 0xFFFF
+_DUE_EARLY_S = 1e-6
+"""A tick deadline this close counts as reached.  A clock moved by repeated float
+steps of one cycle (a test's or a lockstep's ``advance``) falls behind ``k·period``
+by nanoseconds over a long run; without this slack a tick would wait one cycle more."""
 
 
 class Firmware:
@@ -146,7 +150,7 @@ class Firmware:
         start, k = self.clock.now(), 0
         while True:
             k += 1
-            await self.clock.sleep(start + k * period - self.clock.now())
+            await self.clock.sleep(start + k * period - self.clock.now() - _DUE_EARLY_S)
             self.tick()
             if (self.clock.now() - (start + k * period)) / period > self.config.max_catch_up_cycles:
                 self.overruns += 1
