@@ -282,3 +282,11 @@ def test_a_lost_map_delta_replays_from_the_last_whole_map(tmp_path: Path) -> Non
     assert [c["state"] for c in index.map_at(1.5)["map"]["cells"]] == ["free", "undefined"]
     assert index.map_at(2.5)["version"] == 2  # the delta that does not apply is not guessed at
     assert [c["state"] for c in index.map_at(3.0)["map"]["cells"]] == ["free", "occupied"]
+
+
+def test_an_estop_pressed_while_idle_records_no_run_of_its_own(client: TestClient) -> None:
+    assert client.post("/api/estop").status_code == 200
+    assert client.post("/api/run/reset").status_code == 200
+    finish_run(client)
+    runs = client.get("/api/runs").json()
+    assert [run["outcome"] for run in runs] == ["home"]

@@ -103,6 +103,12 @@ class _PlainLines:
         pass
 
 
+_NO_RUN_YET = frozenset({"idle", "estopped"})
+"""States a run id can be in before anything ran: a reset announcing the next run, or an
+e-stop pressed while nothing moved.  Neither opens a recording of its own (the run list
+would show an "emergency stop" run that never started); the run's first real message does."""
+
+
 class Recorder:
     def __init__(
         self,
@@ -209,7 +215,7 @@ class Recorder:
             if run_id in self._done:
                 return  # a straggler from a run whose file is closed (or failed)
             await self._close_file()
-            if message.get("type") == "state" and message.get("state") == "idle":
+            if message.get("type") == "state" and message.get("state") in _NO_RUN_YET:
                 return
             self._done.add(run_id)  # from now on this run's file opens at most once
             self._open(run_id)
