@@ -19,7 +19,8 @@ detached worktree at ``/tmp/pf-baseline-<sha>``, made on first use) and every
 figure is printed before → after: one table per lab and a totals block.  The
 labs are built once here and handed to both checkouts as their wall grids, so
 both drive the very same walls.  Each run is its own process
-(``ciberrato_run_worker.py`` with ``PYTHONPATH=<checkout>:<checkout>/tests``)
+(``ciberrato_run_worker.py`` with ``PYTHONPATH=<checkout>``, plus ``<checkout>/tests``
+for a baseline that still kept the run harness there)
 with its own emulator on port 0; ``--jobs`` runs that many at once and changes
 no figure but the latency.  ``--reuse-baseline`` loads the baseline's runs from
 ``~/.cache/pathfinder-bench/ciberrato-runs-<sha>.json`` when they are there

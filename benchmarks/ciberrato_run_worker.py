@@ -1,6 +1,6 @@
 """One whole CiberRato run on the emulator, for bench_ciberrato_runs.py (prints one JSON line).
 
-    PYTHONPATH=<tree>:<tree>/tests python benchmarks/ciberrato_run_worker.py < task.json
+    PYTHONPATH=<tree> python benchmarks/ciberrato_run_worker.py < task.json
 
 The task (stdin) is ``{"maze": {width, height, horizontal, vertical, start,
 heading, targets, name}, "seed": N, "frame": "start" | "arena"}``: the maze's
@@ -9,7 +9,9 @@ readers and generators do.  It runs in its own process against whichever tree
 PYTHONPATH names (one process per run, so no run sees state a previous run
 left behind and the figures cannot depend on how runs are spread over
 workers), and uses only names the baseline commits have too:
-``tests/ciberrato_runs.run_on_emulator`` and the ``Maze`` dataclass.
+``run_on_emulator`` and the ``Maze`` dataclass.  The harness is
+``pathfinder/testing/ciberrato_runs.py``; commits before it moved there kept it
+in ``tests/``, which the bench puts on their PYTHONPATH.
 """
 
 from __future__ import annotations
@@ -19,10 +21,12 @@ import json
 import sys
 from typing import Any
 
-import ciberrato_runs
-from ciberrato_runs import run_on_emulator
-
 import pathfinder
+
+try:
+    from pathfinder.testing import ciberrato_runs
+except ImportError:  # a baseline from before the harness moved into the package
+    import ciberrato_runs  # type: ignore[no-redef]
 from pathfinder.maze.model import Maze
 from pathfinder.types import Heading
 
@@ -43,7 +47,7 @@ def maze_from(doc: dict[str, Any]) -> Maze:
 def main() -> None:
     task = json.loads(sys.stdin.read())
     maze = maze_from(task["maze"])
-    run = asyncio.run(run_on_emulator(maze, task["seed"], frame=task["frame"]))
+    run = asyncio.run(ciberrato_runs.run_on_emulator(maze, task["seed"], frame=task["frame"]))
     print(
         json.dumps(
             {

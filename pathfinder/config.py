@@ -9,16 +9,35 @@ from __future__ import annotations
 
 import math
 from enum import StrEnum
+from typing import Any, ClassVar, Final
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from pathfinder.types import Cell
+
+FULL_SPEED: Final = 100.0
+"""A wheel command at full speed forwards (−FULL_SPEED: backwards): the scale of the agent's
+wheel targets, of ``RobotConnection.send_motors`` and of the MR32's MOTORS message.  Each
+robot maps it onto its own motors (``RobotConfig.command_max``, ``max_speed_mps``)."""
 
 
 class ConfigModel(BaseModel):
     """The base of every configuration model: unknown keys are errors, values never change."""
 
     model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+
+    removed: ClassVar[dict[str, str]] = {}
+    """Keys an older version had, each with what to do instead: an old file that still
+    gives one is told so, rather than "extra inputs are not permitted"."""
+
+    @model_validator(mode="before")
+    @classmethod
+    def _no_removed_keys(cls, data: Any) -> Any:
+        if cls.removed and isinstance(data, dict):
+            for key in data:
+                if key in cls.removed:
+                    raise ValueError(f"{key} was removed: {cls.removed[key]}")
+        return data
 
 
 class PoseSource(StrEnum):
@@ -54,7 +73,7 @@ class IRSensorConfig(ConfigModel):
 class RobotConfig(ConfigModel):
     """The robot profile: everything the agent assumes about the robot it drives.
 
-    The defaults are the MR32 (``mr32``); ``pathfinder.profiles`` holds the
+    The defaults are the MR32 (``robots/mr32.py``); ``pathfinder/robots/`` holds the
     others (``ciberrato``).  Our simulator also builds its MR32 from this model.
     """
 
@@ -75,7 +94,7 @@ class RobotConfig(ConfigModel):
         1000, le=1_000_000, gt=0, description="encoder pulses per wheel turn (100 x gear 10)"
     )
     body_radius_m: float = Field(0.1, le=1, gt=0, description="the body is about 20 cm wide")
-    max_speed_mps: float = Field(0.63, le=10, gt=0, description="wheel speed at command 100")
+    max_speed_mps: float = Field(0.63, le=10, gt=0, description="wheel speed at command FULL_SPEED")
     cycle_ms: int = Field(
         40, le=1000, gt=0, description="application loop period (SENSORS frame period)"
     )
@@ -124,8 +143,15 @@ class RobotConfig(ConfigModel):
 class IRModelConfig(ConfigModel):
     """The Sharp sensor's response: ``ADC = gain / d_cm + offset``.
 
-    That is the inverse of the paper's law ``d_cm = 6200 / (ADC - 80)``.
+    That is the inverse of the paper's law ``d_cm = 6200 / (ADC - 80)``.  The beam's
+    width is each sensor's (``IRSensorConfig.beam_half_angle_deg``): the agent and the
+    simulated world read the same number.
     """
+
+    removed: ClassVar[dict[str, str]] = {
+        "cone_half_angle_deg": "the beam's half-width is each sensor's "
+        "robot.ir_sensors[].beam_half_angle_deg, which the agent and the simulator both read",
+    }
 
     gain: float = Field(6200.0, gt=0, le=1e6, description="the paper's numerator")
     offset: float = Field(80.0, ge=0, le=4095, description="ADC at infinite distance")
@@ -134,9 +160,6 @@ class IRModelConfig(ConfigModel):
     )
     max_range_cm: float = Field(
         80.0, gt=0, le=500, description="beyond this the sensor sees nothing"
-    )
-    cone_half_angle_deg: float = Field(
-        4.0, le=45, ge=0, description="half-width of the narrow beam"
     )
     cone_rays: int = Field(
         3, le=64, ge=1, description="rays cast across the beam; the nearest hit wins"

@@ -7,8 +7,8 @@ from pathfinder.agent.config import AgentConfig
 from pathfinder.agent.gridmap import GridMap
 from pathfinder.agent.sensor_filters import Perception
 from pathfinder.config import ArenaConfig, IRModelConfig, RobotConfig
-from pathfinder.mock import blank_frame
-from pathfinder.mr32 import MR32Observer
+from pathfinder.robots.mr32 import MR32Observer
+from pathfinder.testing.mock import blank_frame
 from pathfinder.types import Cell, EdgeState, Heading, Pose
 
 GEOMETRY = ArenaConfig()

@@ -13,7 +13,7 @@ from pathfinder.agent.behaviours.stop_at_beacon_area import StopAtBeaconArea
 from pathfinder.agent.behaviours.stop_at_starting_position import StopAtStartingPosition
 from pathfinder.agent.config import AgentConfig, Strategy
 from pathfinder.agent.motion import STOP
-from pathfinder.profiles import agent_config
+from pathfinder.robots.ciberrato import ROBOT as CIBERRATO
 from pathfinder.types import EdgeState, Heading
 
 
@@ -256,7 +256,7 @@ class TestExploreLabyrinth:
     def test_a_side_sensor_looks_at_a_side_without_turning(self):
         # The CiberRato robot has sensors at ±90° and 180°: a stop sees every side.  A turn
         # to face one would cost time and change which way "straight on" is.
-        config = agent_config("ciberrato", AgentConfig())
+        config = CIBERRATO.agent_config(AgentConfig())
         b = ExploreLabyrinth()
         # front, left, right, back: the right sensor sees a wall 9 cm off, nothing else
         ctx = context(at((0, 0), Heading.N), config=config, ir_cm=(70.0, 70.0, 9.0, 70.0))

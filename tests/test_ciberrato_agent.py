@@ -6,14 +6,14 @@ import math
 import random
 
 import pytest
-from ciberrato_runs import run_on_emulator
 
 from pathfinder.agent.config import DeadReckoningConfig
 from pathfinder.agent.dead_reckoning import DeadReckoner
 from pathfinder.ciberrato.physics import Body, motor_output, next_pose
 from pathfinder.maze.files import resolve_maze
 from pathfinder.maze.generate import generate_maze
-from pathfinder.profiles import CIBERRATO_UNIT_M, ciberrato
+from pathfinder.robots.ciberrato import ROBOT, UNIT_M
+from pathfinder.testing.ciberrato_runs import run_on_emulator
 
 LAB = "lab-8x8.xml"
 
@@ -58,7 +58,7 @@ async def test_a_run_on_a_14x7_lab_of_our_own() -> None:
 
 def test_dead_reckoning_follows_the_simulators_motor_model_exactly_without_noise() -> None:
     """The reckoner's pose is the emulator's true pose when nothing is noisy."""
-    robot = ciberrato()
+    robot = ROBOT.config
     body = Body(x=5.0, y=7.0, theta=0.3)
     reckoner = DeadReckoner(robot, DeadReckoningConfig(), heading=0.0)
     reckoner.advance(0.3, False)  # the first compass reading sets the heading
@@ -75,7 +75,7 @@ def test_dead_reckoning_follows_the_simulators_motor_model_exactly_without_noise
     # the frame starts at the start pose, +x along the compass's 0
     assert (
         math.hypot(
-            pose.x - (body.x - 5.0) * CIBERRATO_UNIT_M, pose.y - (body.y - 7.0) * CIBERRATO_UNIT_M
+            pose.x - (body.x - 5.0) * UNIT_M, pose.y - (body.y - 7.0) * UNIT_M
         )
         < 1e-9
     )

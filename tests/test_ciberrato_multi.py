@@ -5,7 +5,6 @@ from __future__ import annotations
 import asyncio
 
 import pytest
-from ciberrato_runs import run_robots_on_emulator
 
 from pathfinder.ciberrato.config import EmulatorConfig
 from pathfinder.ciberrato.emulator import Emulator, Robot, StartPose
@@ -14,6 +13,7 @@ from pathfinder.ciberrato.scoring import Scorer
 from pathfinder.cli import main
 from pathfinder.maze.generate import generate_maze
 from pathfinder.maze.model import Maze
+from pathfinder.testing.ciberrato_runs import run_robots_on_emulator
 from pathfinder.types import Cell
 
 STARTS: tuple[Cell, ...] = ((1, 3), (1, 1), (1, 5))

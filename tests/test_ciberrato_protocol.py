@@ -170,8 +170,11 @@ async def server() -> AsyncIterator[FakeSocket]:
 
 
 def client_for(port: int, clock: ManualClock | None = None, **settings: object) -> CiberRatoClient:
+    angles = settings.pop("ir_angles", None)
     config = ClientConfig.model_validate({"port": port, **settings})
-    return CiberRatoClient(config, clock=clock)
+    if angles is None:
+        return CiberRatoClient(config, clock=clock)
+    return CiberRatoClient(config, clock=clock, ir_angles=angles)  # type: ignore[arg-type]
 
 
 async def accept(server: FakeSocket) -> tuple[FakeSocket, tuple[str, int]]:

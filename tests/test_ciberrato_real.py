@@ -22,13 +22,13 @@ from collections.abc import AsyncIterator, Iterator
 from pathlib import Path
 
 import pytest
-from ciberrato_runs import run_against
 from ciberrato_support import OpenLoopRun, open_loop
 
 from pathfinder.ciberrato.client import CiberRatoClient
 from pathfinder.ciberrato.config import ClientConfig, EmulatorConfig
 from pathfinder.ciberrato.emulator import Emulator, start_poses
 from pathfinder.maze.files import load_maze
+from pathfinder.testing.ciberrato_runs import run_against
 
 CYCLES = 150
 

@@ -114,7 +114,7 @@ def test_bench_prints_a_table(tmp_path, capsys):
 
 
 def test_real_robot_options_are_checked(capsys):
-    from pathfinder.runtime.source import parse_arena
+    from pathfinder.commands.sources import parse_arena
     from pathfinder.types import Heading
 
     arena = parse_arena("5x4", "1,2", "e")
@@ -132,7 +132,7 @@ def test_real_robot_options_are_checked(capsys):
 def test_arena_from_the_config_file_unless_the_command_line_says_otherwise(tmp_path):
     import argparse
 
-    from pathfinder.commands.run import serial_source
+    from pathfinder.commands.sources import serial_source
     from pathfinder.runtime.config_file import load_run_config
     from pathfinder.types import Heading
 

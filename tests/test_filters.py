@@ -13,8 +13,8 @@ from pathfinder.agent.sensor_filters import (
     weighted_average,
 )
 from pathfinder.config import IRModelConfig, RobotConfig
-from pathfinder.mock import blank_frame
-from pathfinder.mr32 import MR32Observer, adc_to_cm, adc_to_m
+from pathfinder.robots.mr32 import MR32Observer, adc_to_cm, adc_to_m
+from pathfinder.testing.mock import blank_frame
 from pathfinder.types import Pose
 
 IR = IRModelConfig()

@@ -15,7 +15,16 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).parent.parent / "pathfinder"
-AGENT_MAY_NOT_IMPORT = ("runtime", "sim", "link", "ciberrato", "web", "commands")
+AGENT_MAY_NOT_IMPORT = (
+    "runtime",
+    "sim",
+    "link",
+    "ciberrato",
+    "robots",
+    "web",
+    "commands",
+    "testing",
+)
 
 
 def _module_name(path: Path) -> str:
@@ -99,26 +108,31 @@ def test_the_agent_imports_nothing_above_it():
     )
 
 
-# The table of docs/agent.md: which subpackages each may import (top-level modules are free).
+# README's layout table: which subpackages each may import (top-level modules are free).
 MAY_IMPORT = {
+    "robots": set(),
     "agent": {"maze"},
-    "maze": set(),
-    "sim": {"maze"},
-    "link": {"maze", "sim"},
-    "ciberrato": {"maze"},
+    "maze": {"robots"},
+    "sim": {"maze", "robots"},
+    "link": {"maze", "sim", "robots"},
+    "ciberrato": {"maze", "robots"},
     "telemetry": set(),
     "recording": {"telemetry"},
-    "runtime": {"agent", "maze", "sim", "link", "ciberrato", "telemetry"},
-    "web": {"agent", "maze", "sim", "link", "ciberrato", "telemetry", "runtime", "recording"},
+    "runtime": {"agent", "maze", "sim", "link", "ciberrato", "robots", "telemetry"},
+    "web": {
+        *("agent", "maze", "sim", "link", "ciberrato", "robots"),
+        *("telemetry", "runtime", "recording"),
+    },
     "report": set(),
     "tuning": {"runtime"},
 }
+MAY_IMPORT_ANYTHING = {"commands", "testing"}  # the CLI verbs; the test doubles and harnesses
 
 
 def test_each_subpackage_imports_only_what_the_layout_table_allows():
     packages = {p.name for p in ROOT.iterdir() if (p / "__init__.py").is_file()}
-    # every subpackage has a row (``commands`` may import everything)
-    assert set(MAY_IMPORT) == packages - {"commands"}, "add the new folder to the layout table"
+    # every subpackage has a row (``commands`` and ``testing`` may import everything)
+    assert set(MAY_IMPORT) == packages - MAY_IMPORT_ANYTHING, "add the new folder to the table"
     bad = [
         f"{MODULES[name].relative_to(ROOT.parent)}:{line} imports {imported}"
         for name, imports in IMPORTS.items()
@@ -128,7 +142,7 @@ def test_each_subpackage_imports_only_what_the_layout_table_allows():
         and _part(imported) != _part(name)
         and _part(imported) not in MAY_IMPORT[_part(name)]
     ]
-    assert not bad, "imports the layout (docs/agent.md) does not allow:\n" + "\n".join(bad)
+    assert not bad, "imports the layout (README.md) does not allow:\n" + "\n".join(bad)
 
 
 def test_no_import_cycle_between_subpackages():

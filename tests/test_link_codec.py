@@ -20,7 +20,7 @@ from pathfinder.link.wire_messages import (
     Motors,
     Sensors,
 )
-from pathfinder.mr32 import SensorFrame
+from pathfinder.robots.mr32 import SensorFrame
 
 SAMPLES: list[Message] = [
     Hello(1),

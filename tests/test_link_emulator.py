@@ -31,7 +31,7 @@ from pathfinder.link.wire_messages import (
     Sensors,
 )
 from pathfinder.maze.files import resolve_maze
-from pathfinder.mr32 import SensorFrame
+from pathfinder.robots.mr32 import SensorFrame
 from pathfinder.sim.robot import SimRobot
 
 MAZE = resolve_maze("8x8-loops-a")

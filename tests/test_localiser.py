@@ -10,7 +10,9 @@ from pathfinder.config import ArenaConfig
 from pathfinder.types import EdgeState, Heading, Pose
 
 CFG = AgentConfig()
+BEAM = CFG.survey.max_beam_deg  # beams wider than this are cones
 HALF_T = 0.01
+GEOMETRY = ArenaConfig(wall_thickness_m=2 * HALF_T)
 
 
 def corridor() -> GridMap:
@@ -58,7 +60,7 @@ def test_cast_known_hits_known_walls_and_stops_at_unknowns():
 
 def test_side_walls_pull_a_lateral_error_back():
     m = corridor()
-    loc = Localiser(CFG.localiser, CFG.robot.ir_sensors, ArenaConfig(wall_thickness_m=2 * HALF_T))
+    loc = Localiser(CFG.localiser, CFG.robot.ir_sensors, GEOMETRY, BEAM)
     truth = at((1, 1), Heading.N, dx=0.015, dy=-0.12)
     believed = at((1, 1), Heading.N, dy=-0.12)
     for _ in range(20):
@@ -70,7 +72,7 @@ def test_side_walls_pull_a_lateral_error_back():
 
 def test_uncertainty_grows_with_distance_so_larger_drift_is_accepted():
     m = corridor()
-    loc = Localiser(CFG.localiser, CFG.robot.ir_sensors, ArenaConfig(wall_thickness_m=2 * HALF_T))
+    loc = Localiser(CFG.localiser, CFG.robot.ir_sensors, GEOMETRY, BEAM)
     start = at((1, 0), Heading.N)
     loc.predict(start, Pose(start.x, start.y + 3.0, start.theta))  # 3 m of driving
     truth = at((1, 1), Heading.N, dx=0.03, dy=-0.12)
@@ -82,7 +84,7 @@ def test_uncertainty_grows_with_distance_so_larger_drift_is_accepted():
 
 def test_readings_far_from_the_prediction_are_ignored():
     m = corridor()
-    loc = Localiser(CFG.localiser, CFG.robot.ir_sensors, ArenaConfig(wall_thickness_m=2 * HALF_T))
+    loc = Localiser(CFG.localiser, CFG.robot.ir_sensors, GEOMETRY, BEAM)
     pose = at((1, 1), Heading.N, dy=-0.12)
     left, front, right = ranges(m, pose)
     out = loc.correct(m, pose, (left + 15, front, right))  # 15 cm off: an outlier
@@ -97,7 +99,7 @@ def test_a_filter_that_doubts_itself_can_be_pulled_back_from_beyond_the_gate(fol
     the pose is never corrected (how a run at speed lost itself for good)."""
     m = corridor()
     config = CFG.localiser.model_copy(update={"gate_follows_doubt": follows})
-    loc = Localiser(config, CFG.robot.ir_sensors, ArenaConfig(wall_thickness_m=2 * HALF_T))
+    loc = Localiser(config, CFG.robot.ir_sensors, GEOMETRY, BEAM)
     truth = at((1, 1), Heading.N, dx=0.09, dy=-0.12)
     believed = at((1, 1), Heading.N, dy=-0.12)
     for _ in range(60):
@@ -125,10 +127,10 @@ def cone_ranges(m: GridMap, pose: Pose, sensors) -> tuple[float, ...]:
 
 
 def ciberrato_like():
-    from pathfinder.profiles import ciberrato
+    from pathfinder.robots.ciberrato import ROBOT
 
-    robot = ciberrato()
-    assert all(s.beam_half_angle_deg > CFG.localiser.max_beam_deg for s in robot.ir_sensors)
+    robot = ROBOT.config
+    assert all(s.beam_half_angle_deg > BEAM for s in robot.ir_sensors)
     return robot.ir_sensors
 
 
@@ -138,7 +140,7 @@ def test_wide_cones_pull_a_lateral_error_back_in_a_corridor(wide_beams):
     sensors = ciberrato_like()
     config = CFG.localiser.model_copy(update={"wide_beams": wide_beams})
     m = corridor()
-    loc = Localiser(config, sensors, ArenaConfig(wall_thickness_m=2 * HALF_T))
+    loc = Localiser(config, sensors, GEOMETRY, BEAM)
     truth = at((1, 1), Heading.N, dx=0.03, dy=-0.05)
     believed = at((1, 1), Heading.N, dy=-0.05)
     for _ in range(20):
@@ -156,7 +158,7 @@ def test_a_cone_that_sees_an_opening_corrects_nothing():
     sensors = ciberrato_like()
     m = corridor()
     m.set_connection((1, 2), Heading.E, EdgeState.FREE, 3)  # an opening east, just ahead
-    loc = Localiser(CFG.localiser, sensors, ArenaConfig(wall_thickness_m=2 * HALF_T))
+    loc = Localiser(CFG.localiser, sensors, GEOMETRY, BEAM)
     # 3.5 cm short of (1, 2), 3 cm east of the line: the east cone's footprint reaches the
     # opening, the west one's (wider: that wall is further) stays on a wall past the post
     pose = Pose(0.675 + 0.03, 0.865, math.pi / 2)
@@ -188,7 +190,7 @@ def drive_with_mismatched_wheels(
     the learnt drift taken out, then the ranges of the true pose.
     """
     config = CFG.localiser.model_copy(update={"learn_drift": learn})
-    loc = Localiser(config, CFG.robot.ir_sensors, ArenaConfig(wall_thickness_m=2 * HALF_T))
+    loc = Localiser(config, CFG.robot.ir_sensors, GEOMETRY, BEAM)
     walls = long_corridor(8)
     x0, y0 = centre((1, 0))
     step = 0.02
@@ -222,7 +224,7 @@ def test_the_filter_learns_the_wheels_heading_drift_and_holds_the_heading_withou
 
 def test_learning_nothing_leaves_the_three_state_filter():
     config = CFG.localiser.model_copy(update={"learn_drift": False})
-    loc = Localiser(config, CFG.robot.ir_sensors, ArenaConfig(wall_thickness_m=2 * HALF_T))
+    loc = Localiser(config, CFG.robot.ir_sensors, GEOMETRY, BEAM)
     m = corridor()
     truth = at((1, 1), Heading.N, dx=0.015)
     believed = at((1, 1), Heading.N)

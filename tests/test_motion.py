@@ -245,9 +245,9 @@ def test_a_fast_turn_in_place_plans_for_the_motor_lag():
     without it the robot swings past and sets off askew (it drove into a wall
     that way on one of our labs).
     """
-    from pathfinder.profiles import agent_config
+    from pathfinder.robots.ciberrato import ROBOT
 
-    config = agent_config("ciberrato", AgentConfig())
+    config = ROBOT.agent_config(AgentConfig())
     robot = config.robot
     assert config.motion.turn_lead_s > 0
 

@@ -8,8 +8,8 @@ import pickle
 import pytest
 
 from pathfinder.connection import Observation
-from pathfinder.mr32 import SensorFrame
 from pathfinder.records import quick_init
+from pathfinder.robots.mr32 import SensorFrame
 from pathfinder.types import Pose
 
 

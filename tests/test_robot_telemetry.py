@@ -18,8 +18,8 @@ from pathfinder.clock import ManualClock
 from pathfinder.config import IRSensorConfig, RobotConfig
 from pathfinder.connection import CompetitionStatus, Indicators, Observation
 from pathfinder.maze.files import load_builtin
-from pathfinder.mock import MockConnection, blank_frame
-from pathfinder.mr32 import SensorFrame
+from pathfinder.results import SourceKind
+from pathfinder.robots.mr32 import SensorFrame
 from pathfinder.runtime.actor_messages import Reading
 from pathfinder.runtime.controller import Controller, RunState
 from pathfinder.runtime.run_config import RunConfig
@@ -29,6 +29,7 @@ from pathfinder.runtime.summary import run_summary
 from pathfinder.telemetry.encoding import encode
 from pathfinder.telemetry.hub import TelemetryHub
 from pathfinder.telemetry.messages import raw_json, sensors_message
+from pathfinder.testing.mock import MockConnection, blank_frame
 from pathfinder.types import Heading, Pose
 from pathfinder.web.app import create_app
 from pathfinder.web.auth import SUBPROTOCOL
@@ -56,7 +57,7 @@ class ScoredConnection(MockConnection):
 
 
 class ScriptedSource(RobotSource):
-    kind = "mock"
+    kind = SourceKind.MOCK
 
     def __init__(self, frames: int, scored: bool = True) -> None:
         self.arena = Arena(3, 2, (0, 0), Heading.N)

@@ -7,14 +7,15 @@ import pytest
 from pathfinder.arena import Arena
 from pathfinder.clock import ManualClock
 from pathfinder.maze.files import load_builtin
-from pathfinder.mock import MockConnection, blank_frame
+from pathfinder.results import SourceKind
 from pathfinder.runtime.controller import Controller, IllegalTransition, RunState
 from pathfinder.runtime.source import RobotSource, SimSource
+from pathfinder.testing.mock import MockConnection, blank_frame
 from pathfinder.types import Heading
 
 
 class MockSource(RobotSource):
-    kind = "mock"
+    kind = SourceKind.MOCK
 
     def __init__(self, factory) -> None:
         self.arena = Arena(3, 2, (0, 0), Heading.N)

@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathfinder.config import NoiseConfig, SimConfig
 from pathfinder.connection import Command, CommandResult, RobotStatus
 from pathfinder.maze.model import Maze
-from pathfinder.mr32 import SensorFrame
+from pathfinder.robots.mr32 import SensorFrame
 from pathfinder.sim.robot import SimRobot
 
 CONFIG = SimConfig(noise=NoiseConfig.preset("none"))

@@ -146,7 +146,7 @@ def test_side_sensors_see_the_side_walls_at_45_degrees() -> None:
     # Sensor 0.1 m out at 45°, the side face C/2 - FACE from the centre line; the cone's
     # ray nearest to the wall normal (45° - half-angle off it) gives the shortest hit.
     gap = C / 2 - FACE - 0.1 * math.sin(math.pi / 4)
-    expected = gap / math.cos(math.radians(45 - NONE.ir.cone_half_angle_deg)) * 100
+    expected = gap / math.cos(math.radians(45 - NONE.robot.ir_sensors[0].beam_half_angle_deg)) * 100
     assert ir_distance_cm(r.ir_left, NONE.ir) == pytest.approx(expected, rel=0.01)
     assert ir_distance_cm(r.ir_right, NONE.ir) == pytest.approx(expected, rel=0.01)
 

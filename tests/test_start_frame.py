@@ -17,6 +17,7 @@ from pathfinder.agent.gridmap import GridMap
 from pathfinder.agent.planner import prove_route, shortest_path
 from pathfinder.arena import Arena
 from pathfinder.cli import main
+from pathfinder.commands.sources import parse_arena
 from pathfinder.maze.files import load_builtin
 from pathfinder.maze.generate import generate_maze
 from pathfinder.maze.model import Maze
@@ -24,7 +25,7 @@ from pathfinder.render import map_ascii, map_svg
 from pathfinder.runtime.headless import headless_run
 from pathfinder.runtime.map_delta import merge_map
 from pathfinder.runtime.run_config import RunConfig
-from pathfinder.runtime.source import SimSource, parse_arena
+from pathfinder.runtime.source import SimSource
 from pathfinder.telemetry.hub import TelemetryHub
 from pathfinder.types import EdgeState, Heading, Pose
 

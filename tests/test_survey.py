@@ -107,17 +107,17 @@ def test_no_looks_while_turning():
 
 
 def _ciberrato_surveyor():
-    from pathfinder.profiles import agent_config, ciberrato_arena
+    from pathfinder.robots.ciberrato import ROBOT
 
-    cfg = agent_config("ciberrato", AgentConfig())
+    cfg = ROBOT.agent_config(AgentConfig())
     return (
         Surveyor(
             cfg.survey,
-            ciberrato_arena(),
+            ROBOT.arena,
             cfg.robot.ir_sensors,
             (cfg.ir.min_range_cm, cfg.filter.ir_max_cm),
         ),
-        ciberrato_arena(),
+        ROBOT.arena,
     )
 
 

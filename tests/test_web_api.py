@@ -354,7 +354,8 @@ def test_openapi_lists_every_endpoint(setup: tuple[TestClient, Controller]) -> N
 
 
 def test_a_real_robot_has_no_simulation_setup(tmp_path: Path) -> None:
-    from pathfinder.runtime.source import SerialSource, parse_arena
+    from pathfinder.commands.sources import parse_arena
+    from pathfinder.runtime.source import SerialSource
 
     source = SerialSource("/dev/does-not-exist", parse_arena("4x4", "0,0", "N"))
     controller = Controller(source)
@@ -376,17 +377,18 @@ def test_an_unreachable_robot_is_a_503_not_a_crash() -> None:
     from pathfinder.arena import Arena
     from pathfinder.clock import ManualClock
     from pathfinder.connection import RobotConnectionError
+    from pathfinder.results import SourceKind
     from pathfinder.runtime.controller import Controller, RunState
     from pathfinder.runtime.source import RobotSource
     from pathfinder.types import Heading
     from pathfinder.web.app import create_app
 
     class Unplugged(RobotSource):
-        kind = "serial"
+        kind = SourceKind.SERIAL
         arena = Arena(3, 2, (0, 0), Heading.N)
 
         def connect(self, clock):
-            from pathfinder.mock import MockConnection, blank_frame
+            from pathfinder.testing.mock import MockConnection, blank_frame
 
             conn = MockConnection(lambda c: blank_frame())
 

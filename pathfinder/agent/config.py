@@ -8,6 +8,7 @@ compares them in (cm for IR readings, metres for poses).
 from __future__ import annotations
 
 from enum import StrEnum
+from typing import ClassVar
 
 from pydantic import Field, field_validator, model_validator
 
@@ -327,15 +328,17 @@ class SurveyConfig(ConfigModel):
 
 
 class LocaliserConfig(ConfigModel):
-    """The wall-based pose corrector that feeds CorrectPosition and the filter offsets."""
+    """The wall-based pose corrector that feeds CorrectPosition and the filter offsets.
 
-    max_beam_deg: float = Field(
-        10.0,
-        ge=0,
-        le=90,
-        description="beams up to this half-width are corrected along their axis; a wider cone "
-        "reads the nearest point inside it, so it corrects only where that is a wall's foot",
-    )
+    Which beams are wide cones is the survey's ``max_beam_deg``: the survey, the localiser
+    and the obstacle watch read one number.
+    """
+
+    removed: ClassVar[dict[str, str]] = {
+        "max_beam_deg": "set survey.max_beam_deg: the survey, the localiser and the obstacle "
+        "watch share it",
+    }
+
     cone_margin_deg: float = Field(
         5.0,
         ge=0,

@@ -18,7 +18,7 @@ from __future__ import annotations
 import math
 
 from pathfinder.agent.config import DeadReckoningConfig
-from pathfinder.config import RobotConfig
+from pathfinder.config import FULL_SPEED, RobotConfig
 from pathfinder.types import Pose
 
 
@@ -40,8 +40,8 @@ class DeadReckoner:
         self.cycles = 0
 
     def commanded(self, left: float, right: float) -> None:
-        """The slewer sent these wheel commands (−100…100); they drive the next cycle."""
-        self.command = (left / 100.0, right / 100.0)
+        """The slewer sent these wheel commands (±FULL_SPEED); they drive the next cycle."""
+        self.command = (left / FULL_SPEED, right / FULL_SPEED)
 
     def advance(self, compass: float | None, collided: bool) -> Pose:
         """One cycle of motion under the last command; the pose the robot reports now."""

@@ -174,7 +174,11 @@ class Localiser:
         config: LocaliserConfig,
         sensors: tuple[IRSensorConfig, ...],
         geometry: ArenaConfig,
+        max_beam_deg: float,
     ) -> None:
+        """``max_beam_deg``: beams up to this half-width are corrected along their axis; a wider
+        cone reads the nearest point inside it, so it corrects only where that is a wall's foot
+        (``SurveyConfig.max_beam_deg``)."""
         self.config = config
         self.sensors = sensors
         self.cell_m = geometry.cell_m
@@ -187,7 +191,7 @@ class Localiser:
         self.reacquired = 0
         self._doubt = 0  # consecutive cycles whose usable ranges were all rejected
         self._sensor_geometry = tuple(
-            (math.radians(s.angle_deg), s.radius_m, s.beam_half_angle_deg <= config.max_beam_deg)
+            (math.radians(s.angle_deg), s.radius_m, s.beam_half_angle_deg <= max_beam_deg)
             for s in sensors
         )
         # A wide cone's half-width, and how far inside it a wall's normal must lie.
@@ -196,7 +200,7 @@ class Localiser:
                 math.radians(s.beam_half_angle_deg),
                 math.radians(s.beam_half_angle_deg - config.cone_margin_deg),
             )
-            if config.wide_beams and s.beam_half_angle_deg > config.max_beam_deg
+            if config.wide_beams and s.beam_half_angle_deg > max_beam_deg
             else None
             for s in sensors
         )

@@ -53,7 +53,9 @@ class Agent:
         cx, cy = geometry.centre(arena.start)
         self.origin = Pose(cx, cy, arena.heading.angle)
         self.ctx = Context(config, self.map, pose=self.origin, geometry=geometry)
-        self.localiser = Localiser(config.localiser, config.robot.ir_sensors, geometry)
+        self.localiser = Localiser(
+            config.localiser, config.robot.ir_sensors, geometry, config.survey.max_beam_deg
+        )
         self.surveyor = Surveyor(
             config.survey,
             geometry,

@@ -25,7 +25,7 @@ import collections
 import ipaddress
 import socket
 import time
-from collections.abc import Awaitable, Callable
+from collections.abc import Awaitable, Callable, Sequence
 from dataclasses import dataclass, replace
 from typing import cast
 
@@ -44,6 +44,7 @@ from pathfinder.ciberrato.protocol import (
     registration,
 )
 from pathfinder.clock import Clock, MonotonicClock
+from pathfinder.robots.ciberrato import DEFAULT_IR_ANGLES, IR_SENSOR_COUNT
 
 Address = tuple[str, int]
 
@@ -120,8 +121,12 @@ class CiberRatoClient:
         clock: Clock | None = None,
         latency_sink: Callable[[int], None] | None = None,
         status_sink: Callable[[RobotStatus], None] | None = None,
+        ir_angles: Sequence[float] = DEFAULT_IR_ANGLES,
     ) -> None:
+        if not 1 <= len(ir_angles) <= IR_SENSOR_COUNT:
+            raise ValueError(f"give 1 to {IR_SENSOR_COUNT} IR angles, not {len(ir_angles)}")
         self.config = config or ClientConfig()
+        self.ir_angles = tuple(ir_angles)  # registered: degrees from the heading, Ids 0…3
         self.clock = clock or MonotonicClock()
         self.latency_sink = latency_sink
         self.status_sink = status_sink
@@ -244,7 +249,7 @@ class CiberRatoClient:
     async def register(self) -> SimParameters:
         if self._robot is None:
             self._robot = await self._endpoint(self._on_robot_datagram)
-        message = registration(self.config.robot_id, self.config.robot_name, self.config.ir_angles)
+        message = registration(self.config.robot_id, self.config.robot_name, self.ir_angles)
         reply, address = await self._register(self._robot, message, self._replies)
         if reply.status is ReplyStatus.REFUSED or reply.parameters is None:
             raise RegistrationRefused(

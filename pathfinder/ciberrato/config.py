@@ -7,22 +7,30 @@ official simulator on a PathFinder lab.
 
 from __future__ import annotations
 
-from pydantic import Field, field_validator
+from typing import ClassVar
 
-from pathfinder.ciberrato.protocol import DEFAULT_IR_ANGLES, IR_SENSOR_COUNT, MAX_DATAGRAM_BYTES
+from pydantic import Field
+
+from pathfinder.ciberrato.protocol import MAX_DATAGRAM_BYTES
 from pathfinder.config import ConfigModel
+from pathfinder.robots.ciberrato import CYCLE_MS
 
 
 class ClientConfig(ConfigModel):
-    """How the client finds, registers with and watches a simulator."""
+    """How the client finds, registers with and watches a simulator.
+
+    The IR mount angles it registers are the robot profile's (``robot.ir_sensors``), which
+    the connection hands the client: they are not a setting of their own.
+    """
+
+    removed: ClassVar[dict[str, str]] = {
+        "ir_angles": "the IR mount angles registered are the profile's robot.ir_sensors angles",
+    }
 
     host: str = Field("127.0.0.1", description="simulator address")
     port: int = Field(6000, ge=1, le=65535, description="simulator main port")
     robot_id: int = Field(1, ge=0, description="grid position; 0 = first free")
     robot_name: str = Field("pathfinder", min_length=1, description="shown by viewers only")
-    ir_angles: tuple[float, ...] = Field(
-        DEFAULT_IR_ANGLES, description="IR mount angles, degrees from the heading, Ids 0…3"
-    )
     start_sim: bool = Field(
         False, description="register as a viewer too and send Start (headless runs)"
     )
@@ -48,12 +56,6 @@ class ClientConfig(ConfigModel):
         4, ge=1, description="Measures waiting for the agent; older ones are dropped and counted"
     )
 
-    @field_validator("ir_angles")
-    @classmethod
-    def _four_at_most(cls, value: tuple[float, ...]) -> tuple[float, ...]:
-        if not 1 <= len(value) <= IR_SENSOR_COUNT:
-            raise ValueError(f"give 1 to {IR_SENSOR_COUNT} IR angles, not {len(value)}")
-        return value
 
 
 class EmulatorConfig(ConfigModel):
@@ -62,7 +64,9 @@ class EmulatorConfig(ConfigModel):
     host: str = Field("127.0.0.1", description="address to listen on")
     port: int = Field(6000, ge=0, le=65535, description="main port; 0 picks a free one")
     sim_time: int = Field(5000, ge=1, description="run length in cycles")
-    cycle_ms: float = Field(50.0, gt=0, description="timer period when not in lockstep, ms")
+    cycle_ms: float = Field(
+        float(CYCLE_MS), gt=0, description="timer period when not in lockstep, ms"
+    )
     lockstep: bool = Field(
         False, description="next cycle as soon as every robot has answered the last Measures"
     )

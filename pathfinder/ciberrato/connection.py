@@ -8,7 +8,7 @@ look like every other robot to the runtime:
   compass radians, the target sensor one ground sensor; there is no odometry
   (the filter dead-reckons from the commands this connection was sent);
 * ``send_motors`` answers the Measures in hand with exactly one ``Actions``:
-  the agent's −100…100 scaled to the profile's motor range, and the LEDs;
+  the agent's ±FULL_SPEED scaled to the profile's motor range, and the LEDs;
 * the simulator's clock is the robot clock (its ``Time`` × the profile's
   cycle), so a run does not depend on the simulator's ``CycleTime``;
 * nothing moves before the simulator starts (a viewer's Start, or ours with
@@ -33,7 +33,7 @@ from pathfinder.ciberrato.client import LinkLost as ClientLinkLost
 from pathfinder.ciberrato.config import ClientConfig
 from pathfinder.ciberrato.protocol import Actions, Measures, RobotStatus, SimParameters
 from pathfinder.clock import Clock
-from pathfinder.config import IRModelConfig, RobotConfig
+from pathfinder.config import FULL_SPEED, IRModelConfig, RobotConfig
 from pathfinder.connection import (
     Command,
     CommandResult,
@@ -47,17 +47,17 @@ from pathfinder.connection import (
     RobotConnectionError,
 )
 from pathfinder.connection import RobotStatus as StatusBits
-from pathfinder.profiles import CIBERRATO_UNIT_M, ciberrato
+from pathfinder.robots.ciberrato import IR_SENSOR_COUNT, ROBOT, UNIT_M
 
 
 class CiberRatoConnection(RobotConnection):
     def __init__(
-        self, config: ClientConfig, clock: Clock, *, unit_m: float = CIBERRATO_UNIT_M
+        self, config: ClientConfig, clock: Clock, *, unit_m: float = UNIT_M
     ) -> None:
         self.config = config
         self.clock = clock
         self.unit_m = unit_m
-        self.robot = ciberrato()
+        self.robot = ROBOT.config
         self.client: CiberRatoClient | None = None
         self.parameters: SimParameters | None = None
         self.latencies_ns: list[int] = []  # Measures arrival → its Actions leaving
@@ -82,9 +82,9 @@ class CiberRatoConnection(RobotConnection):
     # -- set-up ---------------------------------------------------------------------
 
     def use_profile(self, robot: RobotConfig, ir: IRModelConfig) -> None:
-        if len(robot.ir_sensors) > 4:
+        if len(robot.ir_sensors) > IR_SENSOR_COUNT:
             raise RobotConnectionError(
-                f"a CiberRato robot has 4 IR sensors; profile {robot.name!r} names "
+                f"a CiberRato robot has {IR_SENSOR_COUNT} IR sensors; profile {robot.name!r} names "
                 f"{len(robot.ir_sensors)}"
             )
         if robot.ground_sensors != 1:
@@ -100,13 +100,12 @@ class CiberRatoConnection(RobotConnection):
             raise RobotConnectionError("this CiberRato connection was closed; make a new one")
         if self.client is not None:
             return
-        angles = tuple(s.angle_deg for s in self.robot.ir_sensors)
-        config = self.config.model_copy(update={"ir_angles": angles})
         client = CiberRatoClient(
-            config,
+            self.config,
             clock=self.clock,
             latency_sink=self._latency,
             status_sink=self._status,
+            ir_angles=tuple(s.angle_deg for s in self.robot.ir_sensors),
         )
         self._state = LinkState.CONNECTING
         self._detail = f"registering with {client.where}"
@@ -245,7 +244,7 @@ class CiberRatoConnection(RobotConnection):
             raise LinkLost("the CiberRato connection is closed")
         if not self._armed or self._estopped:
             left = right = 0
-        scale = self.robot.command_max / 100.0
+        scale = self.robot.command_max / FULL_SPEED
         leds = self._leds_now()
         actions = Actions(
             left * scale,

@@ -53,7 +53,6 @@ from defusedxml.ElementTree import fromstring as parse_xml_text
 from pathfinder.ciberrato.config import EmulatorConfig
 from pathfinder.ciberrato.physics import Body, Lab, Physics
 from pathfinder.ciberrato.protocol import (
-    DEFAULT_IR_ANGLES,
     IR_SENSOR_COUNT,
     Leds,
     Measures,
@@ -75,6 +74,7 @@ from pathfinder.clock import Clock, MonotonicClock
 from pathfinder.limits import MAX_MAZE_FILE_BYTES, TooLarge, read_capped
 from pathfinder.maze.lab_xml import number, read_elements, unit_cell
 from pathfinder.maze.model import Maze, MazeError
+from pathfinder.robots.ciberrato import DEFAULT_IR_ANGLES, UNITS_PER_CELL
 
 Address = tuple[str, int]
 log = logging.getLogger(__name__)
@@ -119,7 +119,8 @@ def start_poses(maze: Maze, grid: Traversable | None) -> list[StartPose]:
         if poses:
             return poses
     x, y = maze.start
-    return [StartPose(2.0 * x + 1.0, 2.0 * y + 1.0, maze.heading.angle)]
+    u = UNITS_PER_CELL
+    return [StartPose(u * (x + 0.5), u * (y + 0.5), maze.heading.angle)]
 
 
 class _Socket(asyncio.DatagramProtocol):
@@ -578,18 +579,21 @@ class Emulator:
     def _home_distance(self, body: Body, robot_id: int = 1) -> float:
         """Lab units from the body's cell home, along the maze: each robot's own start."""
         cell = (
-            min(self.maze.width - 1, max(0, int(body.x // 2))),
-            min(self.maze.height - 1, max(0, int(body.y // 2))),
+            min(self.maze.width - 1, max(0, int(body.x // UNITS_PER_CELL))),
+            min(self.maze.height - 1, max(0, int(body.y // UNITS_PER_CELL))),
         )
         home = self._home_cells_of(robot_id)
-        return 2.0 * home.get(cell, len(home))
+        return float(UNITS_PER_CELL * home.get(cell, len(home)))
 
     def _home_cells_of(self, robot_id: int) -> dict:
         """Cell → cells to robot ``robot_id``'s start position (robot 1's is the maze's)."""
         known = self._homes.get(robot_id)
         if known is None:
             pose = self.poses[robot_id - 1] if 0 < robot_id <= len(self.poses) else None
-            start = self.maze.start if pose is None else (int(pose.x // 2), int(pose.y // 2))
+            start = self.maze.start if pose is None else (
+                int(pose.x // UNITS_PER_CELL),
+                int(pose.y // UNITS_PER_CELL),
+            )
             known = (
                 self.home_cells if start == self.maze.start else self.maze.distances_from([start])
             )

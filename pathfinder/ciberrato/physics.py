@@ -25,11 +25,15 @@ from dataclasses import dataclass
 import numpy as np
 
 from pathfinder.maze.model import Maze
+from pathfinder.robots.ciberrato import (
+    IR_CONE_DEG,
+    ROBOT_RADIUS,
+    TARGET_RADIUS,
+    UNITS_PER_CELL,
+    WALL_HALF,
+)
 
-UNITS_PER_CELL = 2.0
-WALL_HALF = 0.1
-ROBOT_RADIUS = 0.5
-IR_APERTURE = math.radians(30.0)
+IR_APERTURE = math.radians(IR_CONE_DEG)
 """Half-width of an IR sensor's cone: rays at the axis and ±this."""
 IR_NEAR = 0.01
 """Closer than this, 1/d reads as ``IR_MAX``."""
@@ -37,8 +41,8 @@ IR_MAX = 100.0
 LINE_AHEAD = 0.438
 LINE_OFFSETS = (0.24, 0.16, 0.08, 0.0, -0.08, -0.16, -0.24)
 """Lateral offsets of the 7 line-sensor points, leftmost (first character) first."""
-TARGET_RADIUS = 1.0
-"""PathFinder labs use Radius 1; our mazes give target cells, each read as a Radius-1 disc."""
+# PathFinder labs use Radius 1 (TARGET_RADIUS); our mazes give target cells, each read as
+# a disc of that radius.
 
 
 def wrap(theta: float) -> float:
@@ -72,7 +76,7 @@ class Lab:
 
     @classmethod
     def from_maze(cls, maze: Maze) -> Lab:
-        u, h = UNITS_PER_CELL, WALL_HALF
+        u, h = float(UNITS_PER_CELL), WALL_HALF
         rects: list[tuple[float, float, float, float]] = []
         for y in range(maze.height):
             for x in range(1, maze.width):

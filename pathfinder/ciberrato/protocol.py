@@ -25,12 +25,10 @@ from defusedxml import DefusedXmlException
 from defusedxml.ElementTree import ParseError, fromstring
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
-MOTOR_LIMIT = 0.15
-"""Wheel inputs are clamped to ±this by the simulator; the client clamps too so logs agree."""
+from pathfinder.robots.ciberrato import CYCLE_MS, IR_SENSOR_COUNT, MOTOR_LIMIT
 
-IR_SENSOR_COUNT = 4
-DEFAULT_IR_ANGLES: tuple[float, float, float, float] = (0.0, 60.0, -60.0, 180.0)
-"""The simulator's mount angles (degrees from the heading) when a registration names none."""
+# Wheel inputs are clamped to ±MOTOR_LIMIT by the simulator; the client clamps too so logs agree.
+
 
 MAX_DATAGRAM_BYTES = 8192
 """Larger datagrams are refused unread: the biggest real message (a Reply) is about 1 kB."""
@@ -129,7 +127,7 @@ class SimParameters(BaseModel):
     model_config = ConfigDict(extra="allow", frozen=True, populate_by_name=True)
 
     sim_time: int = Field(1800, alias="SimTime", description="run length in cycles")
-    cycle_time: int = Field(50, alias="CycleTime", description="timer period, ms")
+    cycle_time: int = Field(CYCLE_MS, alias="CycleTime", description="timer period, ms")
     compass_noise: float = Field(2.0, alias="CompassNoise", description="σ, degrees")
     beacon_noise: float = Field(2.0, alias="BeaconNoise")
     obstacle_noise: float = Field(0.1, alias="ObstacleNoise", description="σ added to 1/d")

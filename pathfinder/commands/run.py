@@ -17,43 +17,17 @@ from typing import Any
 
 from pathfinder.agent.config import Strategy
 from pathfinder.clock import MonotonicClock
-from pathfinder.config import NoisePreset, SimConfig
+from pathfinder.commands.sources import (
+    add_ciberrato_arguments,
+    add_serial_arguments,
+    add_sim_arguments,
+    robot_source,
+)
 from pathfinder.connection import RobotConnectionError
-from pathfinder.limits import seed_argument
-from pathfinder.maze.files import resolve_maze
 from pathfinder.runtime.config_file import load_run_config
 from pathfinder.runtime.headless import Progress, headless_run
 from pathfinder.runtime.run_config import RunConfig
-from pathfinder.runtime.source import (
-    CiberRatoSource,
-    RobotSource,
-    SerialSource,
-    SimSource,
-    parse_arena,
-)
-
-
-def add_sim_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument(
-        "--maze", metavar="FILE", help="maze file or built-in name (default 8x8-loops-a)"
-    )
-    p.add_argument("--grid", metavar="GRIDFILE", help="CiberRato grid file for a lab XML maze")
-    p.add_argument(
-        "--seed", type=seed_argument, default=1, help="random seed of the simulated world"
-    )
-    p.add_argument(
-        "--noise",
-        choices=[n.value for n in NoisePreset],
-        default="default",
-        help="the simulated robot's noise preset (default: default; docs/robot-model.md)",
-    )
-    p.add_argument(
-        "--frame",
-        choices=["arena", "start"],
-        default="arena",
-        help="arena (default): the agent is told its start cell; start: only the maze's size, "
-        "as a robot placed anywhere, and the map is relative to its start",
-    )
+from pathfinder.runtime.source import CiberRatoSource, SerialSource
 
 
 def add_agent_arguments(
@@ -130,107 +104,6 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.set_defaults(handler=handle)
 
 
-def add_ciberrato_arguments(p: argparse.ArgumentParser) -> None:
-    g = p.add_argument_group(
-        "CiberRato",
-        "drive a robot in a CiberRato simulator (UDP); --arena, --start and --heading apply "
-        "(default arena 14x7, heading E)",
-    )
-    g.add_argument(
-        "--ciberrato",
-        nargs="?",
-        const="127.0.0.1:6000",
-        metavar="HOST:PORT",
-        help="the simulator's address (default 127.0.0.1:6000)",
-    )
-    g.add_argument("--robot-id", type=int, default=1, help="grid position to register at")
-    g.add_argument("--robot-name", default="pathfinder", help="the name viewers show")
-    g.add_argument(
-        "--start-sim",
-        action="store_true",
-        help="register as a viewer too and start the simulation (no viewer needed)",
-    )
-
-
-def ciberrato_source(args: argparse.Namespace, config: RunConfig) -> CiberRatoSource:
-    """A robot in a CiberRato simulator: the arena from the options, not the config file."""
-    from pydantic import ValidationError
-
-    from pathfinder.ciberrato.config import ClientConfig
-    from pathfinder.profiles import ciberrato_arena
-
-    if args.maze or args.serial:
-        raise _usage("--ciberrato drives the simulator's robot: no --maze or --serial with it")
-    host, _, port_text = args.ciberrato.rpartition(":")
-    host = host.removeprefix("[").removesuffix("]")  # [::1]:6000
-    if not host or not port_text.isdigit():
-        raise _usage(f"--ciberrato must look like HOST:PORT, not {args.ciberrato!r}")
-    _check_resolves(host, args.ciberrato)
-    try:
-        client = ClientConfig(
-            host=host,
-            port=int(port_text),
-            robot_id=args.robot_id,
-            robot_name=args.robot_name,
-            start_sim=args.start_sim,
-        )
-    except ValidationError as exc:
-        field_name = exc.errors()[0]["loc"][0]
-        option = {"robot_id": "--robot-id", "robot_name": "--robot-name"}.get(
-            str(field_name), "--ciberrato"
-        )
-        raise _usage(f"{option}: {exc.errors()[0]['msg']}") from None
-    arena = parse_arena(
-        args.arena or "14x7", args.start or None, args.heading or "E", ciberrato_arena()
-    )
-    return CiberRatoSource(client, arena)
-
-
-def _check_resolves(host: str, given: str) -> None:
-    """A name or address the simulator can be reached at, or a one-line error now."""
-    import socket
-
-    try:
-        socket.getaddrinfo(host, None, type=socket.SOCK_DGRAM)
-    except (OSError, UnicodeError) as exc:
-        raise _usage(f"--ciberrato {given}: cannot resolve {host!r}: {exc}") from None
-
-
-def add_serial_arguments(p: argparse.ArgumentParser) -> None:
-    g = p.add_argument_group(
-        "real robot", "drive the robot over a serial port instead of simulating"
-    )
-    g.add_argument("--serial", metavar="PORT", help="serial device of the robot, e.g. /dev/ttyUSB0")
-    g.add_argument(
-        "--baud", type=int, default=115200, help="the serial line's speed (default 115200)"
-    )
-    g.add_argument("--arena", metavar="WxH", help="labyrinth size in cells (default 8x8)")
-    g.add_argument(
-        "--start",
-        metavar="X,Y",
-        help="start cell, (0,0) is south-west; without it the map is relative to the start "
-        "cell (the start frame)",
-    )
-    g.add_argument(
-        "--heading", metavar="N|E|S|W", help="the robot's heading at the start (default N)"
-    )
-
-
-def serial_source(args: argparse.Namespace, config: RunConfig) -> SerialSource:
-    """The real robot: options on the command line win over the config file's [arena]."""
-    if args.maze:
-        raise _usage("--maze is for the simulator; a real robot finds its walls (give --arena)")
-    a = config.arena
-    start = args.start or (f"{a.start[0]},{a.start[1]}" if a.start is not None else None)
-    arena = parse_arena(
-        args.arena or f"{a.width}x{a.height}",
-        start,
-        args.heading or a.heading,
-        a.geometry(),
-    )
-    return SerialSource(args.serial, arena, baud=args.baud)
-
-
 def handle(args: argparse.Namespace) -> int:
     config = run_config(args)
     if args.max_sim_time is not None:
@@ -241,11 +114,9 @@ def handle(args: argparse.Namespace) -> int:
                 "runtime": config.runtime.model_copy(update={"max_sim_time_s": args.max_sim_time})
             }
         )
-    if args.ciberrato is not None:
-        from pathfinder.profiles import agent_config, ranked
-
-        config = ranked(agent_config("ciberrato", config), args.robot_id)  # type: ignore[assignment]
-        source: RobotSource = ciberrato_source(args, config)
+    source = robot_source(args, config)
+    config = source.agent_config(config)
+    if isinstance(source, CiberRatoSource):
         try:
             with ProgressReport() as progress:
                 summary = asyncio.run(
@@ -259,8 +130,7 @@ def handle(args: argparse.Namespace) -> int:
                 )
         except RobotConnectionError as exc:  # no simulator, refused, no Measures
             raise _usage(str(exc)) from None
-    elif args.serial:
-        source = serial_source(args, config)
+    elif isinstance(source, SerialSource):
         try:
             with ProgressReport() as progress:
                 summary = asyncio.run(
@@ -276,16 +146,6 @@ def handle(args: argparse.Namespace) -> int:
         except RobotConnectionError as exc:  # wrong port, no robot answering, wrong protocol
             raise _usage(f"the robot on {args.serial} cannot be reached: {exc}") from None
     else:
-        maze = resolve_maze(args.maze, args.grid, require_target=True)
-        sim = SimConfig(wanderers=args.wanderers) if args.wanderers else None
-        source = SimSource(
-            maze,
-            seed=args.seed,
-            noise=NoisePreset(args.noise),
-            mode="lockstep",
-            frame=args.frame,
-            sim_config=sim,
-        )
         summary = asyncio.run(headless_run(source, config))
     print_summary(summary, as_json=args.json)
     return 0 if summary["outcome"] == "home" else 1

@@ -17,18 +17,14 @@ import secrets
 import sys
 from pathlib import Path
 
-from pathfinder.commands.run import (
-    add_agent_arguments,
+from pathfinder.commands.run import add_agent_arguments, run_config
+from pathfinder.commands.sources import (
     add_ciberrato_arguments,
     add_serial_arguments,
     add_sim_arguments,
-    ciberrato_source,
-    run_config,
-    serial_source,
+    robot_source,
 )
-from pathfinder.config import NoisePreset
 from pathfinder.errors import UsageError
-from pathfinder.maze.files import resolve_maze
 from pathfinder.runtime.run_config import RunConfig
 from pathfinder.runtime.source import RobotSource, SimSource
 from pathfinder.web.auth import (
@@ -115,21 +111,10 @@ def _token(args: argparse.Namespace) -> str | None:
 
 
 def _source(args: argparse.Namespace, config: RunConfig) -> RobotSource:
-    if args.ciberrato:
-        return ciberrato_source(args, config)
-    if args.serial:
-        return serial_source(args, config)
-    if not (math.isfinite(args.speed) and SPEED_MIN <= args.speed <= SPEED_MAX):
+    simulated = args.ciberrato is None and not args.serial
+    if simulated and not (math.isfinite(args.speed) and SPEED_MIN <= args.speed <= SPEED_MAX):
         raise UsageError(f"--speed must be between {SPEED_MIN} and {SPEED_MAX}, not {args.speed}")
-    maze = resolve_maze(args.maze, args.grid, require_target=True)
-    return SimSource(
-        maze,
-        seed=args.seed,
-        noise=NoisePreset(args.noise),
-        mode="realtime",
-        speed=args.speed,
-        frame=args.frame,
-    )
+    return robot_source(args, config, mode="realtime", speed=args.speed)
 
 
 def _check_websocket_support() -> None:
@@ -161,11 +146,8 @@ def handle(args: argparse.Namespace) -> int:
     if problem is not None:
         raise UsageError(f"--runs-dir: {problem}; choose a writable directory")
     config = run_config(args)
-    if args.ciberrato:
-        from pathfinder.profiles import agent_config, ranked
-
-        config = ranked(agent_config("ciberrato", config), args.robot_id)  # type: ignore[assignment]
     source = _source(args, config)
+    config = source.agent_config(config)
     library = MazeLibrary()
     if isinstance(source, SimSource):
         library.adopt(source.maze)

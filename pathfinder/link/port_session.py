@@ -34,7 +34,7 @@ from pathfinder.link.wire_messages import (
     Message,
     Sensors,
 )
-from pathfinder.mr32 import SensorFrame
+from pathfinder.robots.mr32 import SensorFrame
 
 
 class PortSession:

@@ -35,7 +35,7 @@ from pathfinder.link.port import Opener, open_serial
 from pathfinder.link.port_session import PortSession
 from pathfinder.link.timing import Backoff, first_or_timeout
 from pathfinder.link.wire_messages import CommandMsg, Motors
-from pathfinder.mr32 import MR32Readings, SensorFrame
+from pathfinder.robots.mr32 import MR32Readings, SensorFrame
 
 _LIVE = (LinkState.LIVE, LinkState.STALE)
 

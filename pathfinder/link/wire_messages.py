@@ -13,7 +13,7 @@ import struct
 from dataclasses import dataclass, make_dataclass
 from typing import ClassVar
 
-from pathfinder.mr32 import SENSOR_RECORD, SensorFrame
+from pathfinder.robots.mr32 import SENSOR_RECORD, SensorFrame
 
 PROTOCOL_VERSION = 1
 """The ``HELLO.version`` / ``HELLO_ACK.version`` this code speaks."""

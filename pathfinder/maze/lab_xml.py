@@ -20,9 +20,9 @@ from xml.sax.saxutils import quoteattr
 
 from pathfinder.limits import maze_size_problem
 from pathfinder.maze.model import Maze, MazeError
+from pathfinder.robots.ciberrato import UNITS_PER_CELL
 from pathfinder.types import Cell, Heading
 
-UNITS_PER_CELL = 2
 GROUP = 3  # pattern characters per cell
 _DIR_DEGREES = {0: Heading.E, 90: Heading.N, 180: Heading.W, 270: Heading.S}
 _WRITE_DEGREES = {Heading.E: "0", Heading.N: "90", Heading.W: "180", Heading.S: "-90"}

@@ -1,34 +1,36 @@
-"""Where a run's robot comes from: the built-in simulator or a serial port.
+"""Where a run's robot comes from: the built-in simulator, a serial port or a CiberRato simulator.
 
 A source is what the controller re-creates a connection from on every reset,
 and what tells the agent the arena (size, start cell and heading; or, in the
 start frame, only size and heading).  Only the simulator knows the true maze;
 the dashboard's "show the truth" toggle and the end-of-run map check use it,
 through ``truth_shift`` when the agent's grid is not the maze's.
+
+A source brings its robot (``pathfinder/robots/``): ``agent_config`` sets a
+run's configuration up for it, so no caller asks which robot it is.  These are
+typed constructors; reading them from command-line options is
+``commands/sources.py``'s.
 """
 
 from __future__ import annotations
 
 import abc
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Literal
+from typing import TYPE_CHECKING, ClassVar, Literal
 
 from pathfinder.arena import Arena, Frame
 from pathfinder.clock import Clock
-from pathfinder.config import ArenaConfig, NoiseConfig, NoisePreset, SimConfig
+from pathfinder.config import NoiseConfig, NoisePreset, SimConfig
 from pathfinder.connection import RobotConnection
 from pathfinder.link.config import LinkConfig
 from pathfinder.maze.model import Maze
+from pathfinder.results import SourceKind
+from pathfinder.robots import ciberrato, mr32
+from pathfinder.robots.robot import Config, Robot
 from pathfinder.types import Cell, Heading, Pose
 
 if TYPE_CHECKING:
     from pathfinder.ciberrato.config import ClientConfig
-
-
-def _ciberrato_arena() -> ArenaConfig:
-    from pathfinder.profiles import ciberrato_arena  # only a CiberRato run needs the profiles
-
-    return ciberrato_arena()
 
 
 def _client_config() -> ClientConfig:
@@ -38,8 +40,13 @@ def _client_config() -> ClientConfig:
 
 
 class RobotSource(abc.ABC):
-    kind: str
+    kind: ClassVar[SourceKind]
+    robot: ClassVar[Robot]
     arena: Arena
+
+    def agent_config(self, config: Config) -> Config:
+        """``config`` (an AgentConfig or a RunConfig) set up for this source's robot."""
+        return self.robot.agent_config(config)
 
     @abc.abstractmethod
     def connect(self, clock: Clock) -> RobotConnection:
@@ -70,7 +77,7 @@ class RobotSource(abc.ABC):
         return LinkConfig()
 
     def describe(self) -> dict[str, object]:
-        return {"kind": self.kind, "arena": self.arena.to_json()}
+        return {"kind": self.kind.value, "arena": self.arena.to_json()}
 
 
 @dataclass
@@ -91,7 +98,8 @@ class SimSource(RobotSource):
     speed: float = 1.0
     sim_config: SimConfig | None = None
     frame: Frame = "arena"
-    kind: str = field(default="sim", init=False)
+    kind: ClassVar[SourceKind] = SourceKind.SIM
+    robot: ClassVar[Robot] = mr32.ROBOT
 
     def __post_init__(self) -> None:
         self.noise = NoisePreset(self.noise)
@@ -147,7 +155,8 @@ class SerialSource(RobotSource):
     port: str
     arena: Arena = field(default_factory=lambda: Arena(8, 8, (0, 0), Heading.N))
     baud: int = 115200
-    kind: str = field(default="serial", init=False)
+    kind: ClassVar[SourceKind] = SourceKind.SERIAL
+    robot: ClassVar[Robot] = mr32.ROBOT
 
     @property
     def link_config(self) -> LinkConfig:
@@ -162,36 +171,6 @@ class SerialSource(RobotSource):
         return {**super().describe(), "port": self.port, "baud": self.baud}
 
 
-def parse_arena(
-    size: str, start: str | None, heading: str, geometry: ArenaConfig | None = None
-) -> Arena:
-    """``--arena 8x8 --start 0,0 --heading N`` → Arena, with errors that name the option.
-
-    With no start the arena is in the start frame: the robot may be anywhere in it.
-    """
-    from pathfinder.errors import UsageError
-
-    try:
-        w, h = (int(v) for v in size.lower().split("x"))
-    except ValueError:
-        raise UsageError(f"--arena must look like 8x8, not {size!r}") from None
-    try:
-        facing = Heading.parse(heading)
-    except ValueError as exc:
-        raise UsageError(f"--heading: {exc}") from None
-    if not (1 <= w <= 64 and 1 <= h <= 64):
-        raise UsageError(f"--arena {size}: each side must be 1…64 cells")
-    if start is None:
-        return Arena.start_frame(w, h, facing, geometry or ArenaConfig())
-    try:
-        x, y = (int(v) for v in start.split(","))
-    except ValueError:
-        raise UsageError(f"--start must look like 0,0, not {start!r}") from None
-    if not (0 <= x < w and 0 <= y < h):
-        raise UsageError(f"--start {start} lies outside the {w}x{h} arena")
-    return Arena(w, h, (x, y), facing, geometry or ArenaConfig())
-
-
 @dataclass
 class CiberRatoSource(RobotSource):
     """A robot in a CiberRato simulator (its UDP protocol).
@@ -203,9 +182,14 @@ class CiberRatoSource(RobotSource):
 
     client: ClientConfig = field(default_factory=lambda: _client_config())
     arena: Arena = field(
-        default_factory=lambda: Arena(14, 7, (0, 0), Heading.E, _ciberrato_arena())
+        default_factory=lambda: Arena(14, 7, (0, 0), Heading.E, ciberrato.ROBOT.arena)
     )
-    kind: str = field(default="ciberrato", init=False)
+    kind: ClassVar[SourceKind] = SourceKind.CIBERRATO
+    robot: ClassVar[Robot] = ciberrato.ROBOT
+
+    def agent_config(self, config: Config) -> Config:
+        """The robot's settings, and its rank among the robots of its arena (its id)."""
+        return ciberrato.ranked(super().agent_config(config), self.client.robot_id)
 
     def connect(self, clock: Clock) -> RobotConnection:
         from pathfinder.ciberrato.connection import CiberRatoConnection

@@ -29,7 +29,7 @@ from pathfinder.connection import (
     RobotConnection,
     RobotConnectionError,
 )
-from pathfinder.mr32 import MR32Readings, SensorFrame
+from pathfinder.robots.mr32 import MR32Readings, SensorFrame
 from pathfinder.sim.robot import SimRobot
 from pathfinder.sim.world import World
 

@@ -7,11 +7,13 @@ either path (link protocol v1, "Robot side").
 
 from __future__ import annotations
 
-from pathfinder.config import SimConfig
+from pathfinder.config import FULL_SPEED, SimConfig
 from pathfinder.connection import Command, CommandResult, RobotStatus
 from pathfinder.maze.model import Maze
-from pathfinder.mr32 import SensorFrame
+from pathfinder.robots.mr32 import SensorFrame
 from pathfinder.sim.world import World
+
+_FULL = int(FULL_SPEED)  # MOTORS carries whole numbers
 
 # The status bits as plain ints: IntFlag arithmetic costs a microsecond per frame.
 _ARMED = int(RobotStatus.ARMED)
@@ -75,11 +77,11 @@ class SimRobot:
         self._deadline_ms = self.world.t_ms + (ttl_ms if ttl_ms > 0 else 0)
         self.watchdog_tripped = False
         if self.armed and not self.estopped:
-            # Clamped to ±100 with comparisons: once per cycle, cheaper than min/max calls.
-            left, right = int(left), int(right)
+            # Clamped to ±FULL_SPEED with comparisons: once per cycle, cheaper than min/max calls.
+            left, right, full = int(left), int(right), _FULL
             self.motors = (
-                100 if left > 100 else -100 if left < -100 else left,
-                100 if right > 100 else -100 if right < -100 else right,
+                full if left > full else -full if left < -full else left,
+                full if right > full else -full if right < -full else right,
             )
 
     def disarm(self) -> None:

@@ -38,18 +38,19 @@ class IRSensors:
         self._offset = ir.offset
         self._rel = nz.ir_sigma_rel
         self._adc = nz.ir_sigma_adc
-        half = math.radians(ir.cone_half_angle_deg)
         n = ir.cone_rays
-        spread = [0.0] if n == 1 else [half * (2 * i / (n - 1) - 1) for i in range(n)]
-        # The ray nearest the axis first: a wall square to the sensor is nearest along it,
-        # so the others stop sooner at that distance.  The fan's nearest hit is the same
-        # in any order (each ray's hit is exact; only a nearer one replaces the best).
-        spread.sort(key=abs)
         by_name = {s.name: s for s in config.robot.ir_sensors}
-        # Per sensor: position offset in the body frame and the body-frame ray directions.
+        # Per sensor: position offset in the body frame and the body-frame ray directions,
+        # across the beam the agent assumes too (the sensor's own half-width).
         self._sensors = []
         for name in ("left", "front", "right"):
             sensor = by_name[name]
+            half = math.radians(sensor.beam_half_angle_deg)
+            spread = [0.0] if n == 1 else [half * (2 * i / (n - 1) - 1) for i in range(n)]
+            # The ray nearest the axis first: a wall square to the sensor is nearest along it,
+            # so the others stop sooner at that distance.  The fan's nearest hit is the same
+            # in any order (each ray's hit is exact; only a nearer one replaces the best).
+            spread.sort(key=abs)
             a = math.radians(sensor.angle_deg)
             rays = tuple((math.cos(a + d), math.sin(a + d)) for d in spread)
             self._sensors.append(

@@ -17,9 +17,9 @@ import math
 from dataclasses import make_dataclass
 from typing import Any, Protocol
 
-from pathfinder.config import SimConfig
+from pathfinder.config import FULL_SPEED, SimConfig
 from pathfinder.maze.model import Maze
-from pathfinder.mr32 import SENSOR_RECORD
+from pathfinder.robots.mr32 import SENSOR_RECORD
 from pathfinder.sim.raycast import WallGrid
 from pathfinder.sim.sensors import GroundSensors, IRSensors
 from pathfinder.sim.wanderer import Wanderer
@@ -194,7 +194,7 @@ class World:
             self.true_wheel_diameters[1] / rc.wheel_diameter_m,
         )
         self._m_per_tick = 1.0 / self._ticks_per_m
-        self._vmax = rc.max_speed_mps / 100.0
+        self._vmax = rc.max_speed_mps / FULL_SPEED
         self._radius = rc.body_radius_m
         self.ir = IRSensors(config, self.grid, self.normals)
         self.wanderers = _wanderers(maze, config, seed)
@@ -285,11 +285,12 @@ class World:
             lag, keep, sig, slip, dt, vmax, tpm, mpt, kl, kr,
             base, radius, overlaps, cell_m, half, wall_t, nominal_base, physics_ms,
         ) = self._constants  # fmt: skip
-        # max(-100.0, min(100.0, cmd)) spelt as comparisons (the same result, NaN included)
-        left = left_cmd if left_cmd < 100.0 else 100.0
-        right = right_cmd if right_cmd < 100.0 else 100.0
-        in_l = (left if left > -100.0 else -100.0) * vmax * keep
-        in_r = (right if right > -100.0 else -100.0) * vmax * keep
+        # max(-full, min(full, cmd)) spelt as comparisons (the same result, NaN included)
+        full = FULL_SPEED
+        left = left_cmd if left_cmd < full else full
+        right = right_cmd if right_cmd < full else full
+        in_l = (left if left > -full else -full) * vmax * keep
+        in_r = (right if right > -full else -full) * vmax * keep
         blocked, collisions, travelled = self._blocked, self.collisions, self.distance_travelled_m
         out_l, out_r = self._out_l, self._out_r
         x, y, th = self._x, self._y, self._theta

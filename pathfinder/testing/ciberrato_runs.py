@@ -1,4 +1,7 @@
-"""A whole agent run against a CiberRato simulator (our emulator, or a real one)."""
+"""A whole agent run against a CiberRato simulator (our emulator, or a real one).
+
+A harness the tests and ``benchmarks/bench_ciberrato_runs.py`` share.
+"""
 
 from __future__ import annotations
 
@@ -7,17 +10,19 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
+from pathfinder.arena import Arena
 from pathfinder.ciberrato.config import ClientConfig, EmulatorConfig
 from pathfinder.ciberrato.connection import CiberRatoConnection
 from pathfinder.ciberrato.emulator import Emulator, StartPose
 from pathfinder.clock import MonotonicClock
 from pathfinder.maze.model import Maze
-from pathfinder.profiles import CIBERRATO_UNIT_M, agent_config, ciberrato_arena, ranked
+from pathfinder.robots.ciberrato import ROBOT, UNIT_M
 from pathfinder.runtime.run_config import RunConfig
 from pathfinder.runtime.run_session import RunSession
-from pathfinder.runtime.source import CiberRatoSource, parse_arena
+from pathfinder.runtime.source import CiberRatoSource
 from pathfinder.runtime.summary import run_summary
 from pathfinder.telemetry.hub import TelemetryHub
+from pathfinder.types import Heading
 
 
 @dataclass
@@ -29,13 +34,15 @@ class CiberRatoRun:
 
 async def run_against(port: int, maze: Maze, *, frame: str = "start") -> CiberRatoRun:
     """``pathfinder run --ciberrato --start-sim`` in-process, with the viewer's truth kept."""
-    config = agent_config("ciberrato", RunConfig())
-    start = None if frame == "start" else f"{maze.start[0]},{maze.start[1]}"
-    arena = parse_arena(f"{maze.width}x{maze.height}", start, maze.heading.name, ciberrato_arena())
-    client = ClientConfig(port=port, start_sim=True, register_timeout_s=15.0)
-    session = RunSession(
-        CiberRatoSource(client, arena), config, MonotonicClock(), TelemetryHub(), 1
+    arena = (
+        Arena.start_frame(maze.width, maze.height, maze.heading, ROBOT.arena)
+        if frame == "start"
+        else Arena(maze.width, maze.height, maze.start, maze.heading, ROBOT.arena)
     )
+    client = ClientConfig(port=port, start_sim=True, register_timeout_s=15.0)
+    source = CiberRatoSource(client, arena)
+    config = source.agent_config(RunConfig())
+    session = RunSession(source, config, MonotonicClock(), TelemetryHub(), 1)
     truths: list[tuple[float, float]] = []
     poses: list[tuple[float, float]] = []
     await session.open()
@@ -47,7 +54,7 @@ async def run_against(port: int, maze: Maze, *, frame: str = "start") -> CiberRa
         decision = step(p)
         truth = connection.truth
         if truth is not None:
-            truths.append((truth.x * CIBERRATO_UNIT_M, truth.y * CIBERRATO_UNIT_M))
+            truths.append((truth.x * UNIT_M, truth.y * UNIT_M))
             poses.append((session.agent.ctx.pose.x, session.agent.ctx.pose.y))
         return decision
 
@@ -102,17 +109,15 @@ async def run_robots_on_emulator(
     emulator = Emulator(maze, config, poses=poses)
     port = await emulator.open()
     cycles = asyncio.create_task(emulator.run())
-    arena = parse_arena(f"{maze.width}x{maze.height}", None, "E", ciberrato_arena())
+    arena = Arena.start_frame(maze.width, maze.height, Heading.E, ROBOT.arena)
 
     async def one(robot_id: int) -> tuple[dict[str, Any], list[str]]:
-        base = agent_config("ciberrato", RunConfig())
-        config = ranked(base, robot_id)
         client = ClientConfig(
             port=port, robot_id=robot_id, start_sim=robot_id == 1, register_timeout_s=15.0
         )
-        session = RunSession(
-            CiberRatoSource(client, arena), config, MonotonicClock(), TelemetryHub(), robot_id
-        )
+        source = CiberRatoSource(client, arena)
+        config = source.agent_config(RunConfig())  # the robot's settings and its rank
+        session = RunSession(source, config, MonotonicClock(), TelemetryHub(), robot_id)
         logs: list[str] = []
         await session.open()
         step = session.agent.step

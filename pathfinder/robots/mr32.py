@@ -1,4 +1,4 @@
-"""The MR32's SENSORS record (link protocol v1) and its conversion to ``Observation``.
+"""The MR32: its SENSORS record (link protocol v1), its conversion to ``Observation``, its profile.
 
 This is the one place that knows what the MR32 reports: three Sharp IR
 sensors as 10-bit ADC counts, five line sensors as bits, odometry in mm and
@@ -12,9 +12,10 @@ import abc
 import math
 from dataclasses import dataclass, fields
 
-from pathfinder.config import IRModelConfig, RobotConfig
+from pathfinder.config import ArenaConfig, IRModelConfig, RobotConfig
 from pathfinder.connection import Observation
 from pathfinder.records import quick_init
+from pathfinder.robots.robot import Robot
 from pathfinder.types import Pose
 
 
@@ -183,3 +184,8 @@ class MR32Readings(abc.ABC):
         if observer is None:
             observer = self._observer = MR32Observer(RobotConfig(), IRModelConfig())
         return observer(await self.read_frame())
+
+
+ROBOT = Robot(name="mr32", config=RobotConfig(), arena=ArenaConfig())
+"""The MR32 is the models' defaults (``RobotConfig``, ``ArenaConfig``): its agent needs no
+settings of its own, and a user's ``[robot]`` section is kept as it is."""

@@ -20,7 +20,7 @@ from pathfinder.connection import (
     Observation,
     RobotConnection,
 )
-from pathfinder.mr32 import MR32Observer, MR32Readings, SensorFrame
+from pathfinder.robots.mr32 import MR32Observer, MR32Readings, SensorFrame
 
 FrameFactory = Callable[["MockConnection"], SensorFrame | Observation | None]
 
