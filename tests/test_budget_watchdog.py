@@ -16,6 +16,7 @@ from pathfinder.agent.planner import prove_route
 from pathfinder.agent.step import Agent
 from pathfinder.agent.survey import FRONT, SIDE
 from pathfinder.arena import Arena
+from pathfinder.runtime.arbiter import budget_json
 from pathfinder.types import EdgeState, Heading
 
 
@@ -175,7 +176,7 @@ def test_budget_status_says_what_a_competitor_wants_to_know(limit):
     a = Agent(cfg, Arena(3, 3, (0, 0), Heading.N))
     a.step(dataclasses.replace(perception(at((0, 0), Heading.N)), t=0.0))
     a.step(dataclasses.replace(perception(at((0, 0), Heading.N)), t=4.0))
-    status = a.budget_status()
+    status = budget_json(a.budget_status())  # as the arbiter message carries it
     assert status["elapsed_s"] == 4.0
     assert status["limit_s"] == limit
     assert status["left_s"] == (None if limit is None else 26.0)

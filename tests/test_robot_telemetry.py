@@ -18,14 +18,14 @@ from pathfinder.clock import ManualClock
 from pathfinder.config import IRSensorConfig, RobotConfig
 from pathfinder.connection import CompetitionStatus, Indicators, Observation
 from pathfinder.maze.files import load_builtin
-from pathfinder.results import SourceKind
+from pathfinder.results import Outcome, SourceKind
 from pathfinder.robots.mr32 import SensorFrame
 from pathfinder.runtime.actor_messages import Reading
 from pathfinder.runtime.controller import Controller, RunState
 from pathfinder.runtime.run_config import RunConfig
 from pathfinder.runtime.run_session import RunSession
 from pathfinder.runtime.source import RobotSource, SimSource
-from pathfinder.runtime.summary import run_summary
+from pathfinder.runtime.views import run_snapshot, run_summary
 from pathfinder.telemetry.encoding import encode
 from pathfinder.telemetry.hub import TelemetryHub
 from pathfinder.telemetry.messages import raw_json, sensors_message
@@ -105,7 +105,8 @@ async def test_a_four_sensor_profile_is_announced_and_plotted_by_name() -> None:
             "ground_sensors": 5,
             "pose_source": "odometry",
         }
-        assert session.snapshot()["robot"] == robot and session.snapshot()["competition"] is None
+        snapshot = run_snapshot(session)
+        assert snapshot["robot"] == robot and snapshot["competition"] is None
 
         # the session's own filter actor, wired with the profile's names
         actor = session.filter_actor
@@ -244,7 +245,7 @@ async def test_competition_status_is_published_on_change_and_summarised() -> Non
     second = await poll()
     assert [(m["time"], m["score"], m["leds"]["visiting"]) for m in second] == [(130, 100.0, True)]
     assert c.snapshot()["competition"] == second[0]  # what GET /api/state shows
-    summary = run_summary(c.session, "paused")
+    summary = run_summary(c.session, Outcome.STOPPED)
     assert summary["ciberrato"] == {
         "score": 100.0,
         "collisions": 0,

@@ -18,11 +18,12 @@ from fastapi.testclient import TestClient
 
 from pathfinder.clock import MonotonicClock
 from pathfinder.maze.files import load_builtin
+from pathfinder.results import Outcome
 from pathfinder.runtime.controller import Controller, RunState
 from pathfinder.runtime.headless import headless_run
 from pathfinder.runtime.run_config import RunConfig
 from pathfinder.runtime.source import SimSource
-from pathfinder.runtime.summary import run_summary
+from pathfinder.runtime.views import run_summary
 from pathfinder.telemetry.hub import TelemetryHub
 from pathfinder.web.app import create_app
 from pathfinder.web.schemas import SPEED_MAX
@@ -66,7 +67,7 @@ def test_a_served_run_at_the_top_speed_is_the_headless_run(
         assert state["state"] == "finished", state
         session = controller.session
         assert session is not None
-        served = run_summary(session, state["phase"])
+        served = run_summary(session, Outcome(state["phase"]))
         assert state["counters"]["stale_cycles"] == 0
     assert same_fields(served) == expected
 
@@ -95,7 +96,7 @@ def test_a_machine_too_slow_for_the_speed_shows_it_slower_and_runs_the_same(
         assert controller.state is RunState.FINISHED
         session = controller.session
         assert session is not None and session.connection is not None
-        summary = run_summary(session, session.outcome or "")
+        summary = run_summary(session, session.outcome or Outcome.ERROR)
         return summary, session.connection.status().to_json()
 
     summary, link = asyncio.run(serve())

@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 from pathfinder.agent.behaviours.blackboard import Context, Phase
 from pathfinder.agent.behaviours.priority_arbiter import Arbiter, ArbiterSnapshot
 from pathfinder.agent.config import AgentConfig
+from pathfinder.agent.figures import BudgetStatus, ObstacleFigures, PhaseTimes
 from pathfinder.agent.gridmap import DRIVEN, GridMap
 from pathfinder.agent.localiser import Localiser
 from pathfinder.agent.motion import WheelTargets
@@ -303,23 +304,23 @@ class Agent:
         self.config = self.config.model_copy(update={"budget": budget})
         self.ctx.config = self.config
 
-    def phase_times(self) -> dict[str, float | None]:
+    def phase_times(self) -> PhaseTimes:
         """Robot seconds per phase: what competitors are ranked by."""
         t0 = self.t0
         if t0 is None:
-            return {"to_target_s": None, "proving_s": None, "return_s": None}
+            return PhaseTimes(None, None, None)
 
         def span(a: float | None, b: float | None) -> float | None:
-            return None if a is None or b is None else round(b - a, 3)
+            return None if a is None or b is None else b - a
 
         end = self.finished_at
-        return {
-            "to_target_s": span(t0, self.found_target_at),
-            "proving_s": span(self.found_target_at, self.return_started_at),
-            "return_s": span(self.return_started_at, end),
-        }
+        return PhaseTimes(
+            span(t0, self.found_target_at),
+            span(self.found_target_at, self.return_started_at),
+            span(self.return_started_at, end),
+        )
 
-    def budget_status(self) -> dict[str, object]:
+    def budget_status(self) -> BudgetStatus:
         """The clock as a competitor reads it: elapsed, left, per phase, does the proof fit."""
         ctx = self.ctx
         left = ctx.time_left
@@ -331,26 +332,26 @@ class Agent:
             self._home_s = ctx.timer.route_s(home.cells, ctx.heading) if home else None
             self._home_key = key
         home_s = self._home_s
-        return {
-            "elapsed_s": round(ctx.elapsed, 2),
-            "limit_s": self.config.budget.time_limit_s,
-            "left_s": None if left is None else round(left, 2),
-            "home_estimate_s": None if home_s is None else round(home_s, 1),
-            "fits": None if left is None or home_s is None else ctx.fits(home_s),
-            "proof": ctx.proof.value if ctx.proof is not None else None,
-            "recoveries": self.recoveries,
-            **self.phase_times(),
-        }
+        return BudgetStatus(
+            ctx.elapsed,
+            self.config.budget.time_limit_s,
+            left,
+            home_s,
+            None if left is None or home_s is None else ctx.fits(home_s),
+            ctx.proof,
+            self.recoveries,
+            self.phase_times(),
+        )
 
     @property
-    def obstacles(self) -> dict[str, object]:
+    def obstacles(self) -> ObstacleFigures:
         """What the run saw that was no wall (the summary's and the dashboard's figures)."""
-        return {
-            "sighting_cycles": self.watch.count,
-            "obstacle_looks": self.surveyor.obstacle_looks,
-            "suspect_walls": self.surveyor.suspect_walls,
-            "blocked": [list(self.map.report(c)) for c in sorted(self.map.blocked)],
-        }
+        return ObstacleFigures(
+            self.watch.count,
+            self.surveyor.obstacle_looks,
+            self.surveyor.suspect_walls,
+            tuple(sorted(self.map.blocked)),
+        )
 
     @property
     def return_cells(self) -> int:

@@ -24,6 +24,7 @@ from pathfinder.errors import UsageError
 from pathfinder.maze.files import builtin_names, resolve_maze
 from pathfinder.progress import Progress
 from pathfinder.report.runs import failures
+from pathfinder.results import Outcome
 from pathfinder.runtime.run_config import RunConfig
 
 
@@ -195,7 +196,7 @@ def handle(args: argparse.Namespace) -> int:
         )
         Path(args.report).write_text(bench_report(results, meta), encoding="utf-8")
         print(f"HTML report: {args.report}")
-    return 0 if all(r["outcome"] == "home" for r in results) else 1
+    return 0 if all(r["outcome"] == Outcome.HOME for r in results) else 1
 
 
 def run_jobs(jobs: list[tuple], workers: int, *, what: str = "runs") -> list[dict[str, Any]]:
@@ -247,7 +248,7 @@ def _phase(rows: list[dict[str, Any]], key: str) -> float:
 
 def aggregate(rows: list[dict[str, Any]]) -> dict[str, Any]:
     """One table row: what a competitor tuning the agent compares, robot time first."""
-    home = [r for r in rows if r["outcome"] == "home"]
+    home = [r for r in rows if r["outcome"] == Outcome.HOME]
     ratios = [
         r["return_cells"] / r["shortest_return_cells"]
         for r in home

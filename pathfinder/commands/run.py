@@ -24,6 +24,7 @@ from pathfinder.commands.sources import (
     robot_source,
 )
 from pathfinder.connection import RobotConnectionError
+from pathfinder.results import Outcome, SourceKind
 from pathfinder.runtime.config_file import load_run_config
 from pathfinder.runtime.headless import Progress, headless_run
 from pathfinder.runtime.run_config import RunConfig
@@ -148,7 +149,7 @@ def handle(args: argparse.Namespace) -> int:
     else:
         summary = asyncio.run(headless_run(source, config))
     print_summary(summary, as_json=args.json)
-    return 0 if summary["outcome"] == "home" else 1
+    return 0 if summary["outcome"] == Outcome.HOME else 1
 
 
 def _phase_line(summary: dict[str, Any]) -> str:
@@ -228,7 +229,7 @@ def print_summary(summary: dict[str, Any], *, as_json: bool) -> None:
             if "maze" in src
             else f"CiberRato at {src['host']}:{src['port']}  "
             f"arena: {src['arena']['width']}x{src['arena']['height']}"
-            if src.get("kind") == "ciberrato"
+            if src.get("kind") == SourceKind.CIBERRATO
             else f"robot on {src.get('port')}  "
             f"arena: {src['arena']['width']}x{src['arena']['height']}"
         )

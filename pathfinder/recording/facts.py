@@ -22,6 +22,7 @@ from typing import Any
 
 from pathfinder.recording.index import TailReader
 from pathfinder.recording.reader import RecordingError
+from pathfinder.results import Outcome, SourceKind
 
 _KINDS = ("arbiter", "summary", "state", "robot", "recording")
 _NEEDLES = {
@@ -31,8 +32,16 @@ _NEEDLES = {
 }
 """The bytes that mark a line of each kind we read: compact JSON, as the recorder writes
 it, and with a space after the colon, as ``json.dumps`` writes it by default."""
-_SOURCE_NAMES = {"sim": "simulator", "serial": "serial", "ciberrato": "CiberRato"}
-_OUTCOME_OF_STATE = {"failed": "error", "stopped": "stopped", "estopped": "estopped"}
+_SOURCE_NAMES = {
+    SourceKind.SIM: "simulator",
+    SourceKind.SERIAL: "serial",
+    SourceKind.CIBERRATO: "CiberRato",
+}
+_OUTCOME_OF_STATE = {
+    "failed": Outcome.ERROR.value,
+    "stopped": Outcome.STOPPED.value,
+    "estopped": Outcome.ESTOPPED.value,
+}
 FACT_KEYS = (
     "maze",
     "seed",

@@ -14,6 +14,7 @@ from typing import Any
 
 from pathfinder.report.runs import PHASES, failures, grouped, median, ordered, per_cell
 from pathfinder.report.svg import Series, bar_chart, stacked_bars
+from pathfinder.results import Outcome
 
 _CSS = """
 body { font: 14px/1.45 system-ui, sans-serif; margin: 24px auto; max-width: 1100px;
@@ -151,7 +152,7 @@ def _summary_table(variants: list[str], categories: list[str], rows: Any) -> str
                 median(t for r in rs if (t := (r.get("phase_times") or {}).get(k)) is not None)
                 for k, _ in PHASES
             ]
-            home = sum(1 for r in rs if r.get("outcome") == "home")
+            home = sum(1 for r in rs if r.get("outcome") == Outcome.HOME)
             out.append(
                 f'<tr class="{"failed" if n_failed else ""}"><td>{escape(m)}</td>'
                 f'<td class="text">{escape(v)}</td><td>{len(rs)}</td><td>{home}</td>'

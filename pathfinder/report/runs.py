@@ -11,6 +11,8 @@ from collections import defaultdict
 from collections.abc import Iterable, Sequence
 from typing import Any
 
+from pathfinder.results import Outcome
+
 PHASES = (("to_target_s", "to target"), ("proving_s", "proving"), ("return_s", "return"))
 
 
@@ -21,7 +23,7 @@ CONSTRAINTS = ("not home", "not shortest", "collisions", "map errors")
 def violations(run: dict[str, Any]) -> dict[str, int]:
     """How far a run breaks each constraint: home, by the true shortest route, no
     collision, a correct map."""
-    home = run.get("outcome") == "home"
+    home = run.get("outcome") == Outcome.HOME
     shortest = run.get("shortest_return_cells")
     longer = home and shortest is not None and run.get("return_cells", 0) > shortest
     return {
@@ -58,7 +60,7 @@ def cells_moved(run: dict[str, Any]) -> int:
 
 def per_cell(run: dict[str, Any]) -> float | None:
     moved = cells_moved(run)
-    return run["sim_time_s"] / moved if moved and run.get("outcome") == "home" else None
+    return run["sim_time_s"] / moved if moved and run.get("outcome") == Outcome.HOME else None
 
 
 def grouped(

@@ -11,14 +11,17 @@ from __future__ import annotations
 import asyncio
 from collections.abc import Callable
 
+from pathfinder.agent.behaviours.blackboard import Phase
+from pathfinder.agent.figures import BudgetStatus, PhaseTimes
 from pathfinder.agent.motion import STOP
 from pathfinder.agent.step import Agent
 from pathfinder.clock import Clock
+from pathfinder.results import Outcome
 from pathfinder.runtime.actor_messages import Filtered, MotorRequest
 from pathfinder.runtime.mailbox import Mailbox
 from pathfinder.runtime.run_config import RuntimeConfig
 from pathfinder.telemetry.hub import TelemetryHub
-from pathfinder.telemetry.messages import ArbiterMessage, log_message
+from pathfinder.telemetry.messages import ArbiterMessage, BudgetJSON, PhaseTimesJSON, log_message
 from pathfinder.types import Pose
 
 
@@ -52,7 +55,7 @@ class ArbiterActor:
         self.stale_cycles = 0
         self.t = 0.0
         self.t0: float | None = None
-        self.outcome: str | None = None
+        self.outcome: Outcome | None = None
         self.done = asyncio.Event()
         arena = agent.arena
         # The competition's limit, when there is one, is also when the run ends.
@@ -88,9 +91,11 @@ class ArbiterActor:
                 self._publish(decision, p.t)
             if self.outcome is None:
                 if ctx.phase.finished:
-                    self.outcome = "home" if ctx.phase.value == "home" else "target_not_found"
+                    self.outcome = (
+                        Outcome.HOME if ctx.phase is Phase.HOME else Outcome.TARGET_NOT_FOUND
+                    )
                 elif p.t - self.t0 >= self.time_limit:
-                    self.outcome = "timeout"
+                    self.outcome = Outcome.TIMEOUT
                 if self.outcome is not None:
                     self.done.set()
 
@@ -112,9 +117,35 @@ class ArbiterActor:
             **decision.snapshot.to_json(),
             "pose": {"x": pose.x, "y": pose.y, "theta": pose.theta},
             "cell": list(agent.map.report(agent.ctx.cell)),
-            "budget": self.agent.budget_status(),
+            "budget": budget_json(self.agent.budget_status()),
             "true_pose": None if true is None else {"x": true.x, "y": true.y, "theta": true.theta},
         }
         self.hub.publish(message)
         for line in decision.logs:
             self.hub.publish(log_message(self.run_id, t, line))
+
+
+def _round(value: float | None, digits: int) -> float | None:
+    return None if value is None else round(value, digits)
+
+
+def phase_times_json(times: PhaseTimes) -> PhaseTimesJSON:
+    return {
+        "to_target_s": _round(times.to_target_s, 3),
+        "proving_s": _round(times.proving_s, 3),
+        "return_s": _round(times.return_s, 3),
+    }
+
+
+def budget_json(status: BudgetStatus) -> BudgetJSON:
+    """The ``budget`` of each ``arbiter`` message (the agent's figures; the rounding is shown)."""
+    return {
+        "elapsed_s": round(status.elapsed_s, 2),
+        "limit_s": status.limit_s,
+        "left_s": _round(status.left_s, 2),
+        "home_estimate_s": _round(status.home_estimate_s, 1),
+        "fits": status.fits,
+        "proof": status.proof.value if status.proof is not None else None,
+        "recoveries": status.recoveries,
+        **phase_times_json(status.phases),
+    }

@@ -14,14 +14,15 @@ import contextlib
 import itertools
 import logging
 from enum import StrEnum
-from typing import Any, Literal
+from typing import Any
 
 from pathfinder.clock import Clock, MonotonicClock
 from pathfinder.connection import LinkLost, RobotConnectionError
+from pathfinder.results import Outcome
+from pathfinder.runtime import views
 from pathfinder.runtime.run_config import RunConfig
 from pathfinder.runtime.run_session import RunSession
 from pathfinder.runtime.source import RobotSource
-from pathfinder.runtime.summary import publish_summary
 from pathfinder.telemetry.hub import TelemetryHub
 from pathfinder.telemetry.messages import StateMessage, log_message
 
@@ -160,7 +161,7 @@ class Controller:
             await self._cancel_task()
             if self._session is not None:
                 await self._session.halt()
-                self._summarise(self._session, "stopped")
+                self._summarise(self._session, Outcome.STOPPED)
             self._set(RunState.STOPPED, "stopped by the user")
 
     async def reset(self) -> None:
@@ -199,7 +200,7 @@ class Controller:
                     self.error = reason
                     self._set(RunState.ESTOPPED, reason)
         if was in (RunState.RUNNING, RunState.PAUSED) and self._session is not None:
-            self._summarise(self._session, "estopped")
+            self._summarise(self._session, Outcome.ESTOPPED)
 
     def configure(self, source: RobotSource) -> None:
         """Swap the robot source (e.g. a new simulated maze); only while not moving."""
@@ -235,18 +236,18 @@ class Controller:
             self.error = f"{type(exc).__name__}: {exc}"
             with contextlib.suppress(Exception):
                 await session.halt()
-            self._summarise(session, "error", self.error)
+            self._summarise(session, Outcome.ERROR, self.error)
             self._set(RunState.FAILED, self.error)
         else:
             self._summarise(session, outcome)
             self._set(RunState.FINISHED, outcome)
 
-    def _summarise(self, session: RunSession, outcome: str, error: str | None = None) -> None:
+    def _summarise(self, session: RunSession, outcome: Outcome, error: str | None = None) -> None:
         """Publish the run's ``summary``; a failure here is logged and never stops the run."""
         if session.arbiter is None:  # never driven: nothing to summarise
             return
         try:
-            publish_summary(session, outcome, error)
+            views.publish_summary(session, outcome, error)
         except Exception:
             log.exception("the run's summary could not be made")
 
@@ -263,21 +264,16 @@ class Controller:
     def session(self) -> RunSession | None:
         return self._session
 
-    def snapshot(self) -> dict[str, Any]:
+    def snapshot(self) -> views.Snapshot:
         """Everything ``GET /api/state`` shows."""
-        base: dict[str, Any] = {
-            "state": self.state.value,
-            "run_id": self.run_id,
-            "error": self.error,
-            "source": self.source.describe(),
-        }
-        if self._session is not None:
-            base.update(self._session.snapshot())
-        else:
-            base.update(RunSession.idle_snapshot(self.source, self.config, self.run_id))
-        return base
+        run = (
+            views.run_snapshot(self._session)
+            if self._session is not None
+            else views.idle_snapshot(self.source, self.config, self.run_id)
+        )
+        return views.snapshot(self.state.value, self.run_id, self.error, self.source, run)
 
-    def render_map(self, fmt: Literal["ascii", "svg", "json"], truth: bool = False) -> Any:
+    def render_map(self, fmt: views.MapFormat, truth: bool = False) -> Any:
         if self._session is not None:
-            return self._session.render_map(fmt, truth=truth)
-        return RunSession.render_blank(self.source, fmt, truth=truth)
+            return views.render_map(self._session, fmt, truth=truth)
+        return views.render_blank(self.source, fmt, truth=truth)

@@ -10,15 +10,15 @@ import asyncio
 import contextlib
 from collections.abc import Awaitable, Callable
 from dataclasses import dataclass
-from typing import Any
 
 from pathfinder.clock import Clock, ManualClock
 from pathfinder.connection import LinkLost, RobotConnectionError
 from pathfinder.render import map_ascii
+from pathfinder.results import Outcome
 from pathfinder.runtime.run_config import RunConfig
 from pathfinder.runtime.run_session import RunSession
 from pathfinder.runtime.source import RobotSource
-from pathfinder.runtime.summary import run_summary, summary_message
+from pathfinder.runtime.views import RunSummary, run_summary, summary_message
 from pathfinder.telemetry.hub import TelemetryHub
 
 
@@ -41,7 +41,7 @@ async def headless_run(
     on_link_lost: Callable[[str], Awaitable[bool]] | None = None,
     progress: Callable[[Progress], None] | None = None,
     progress_every_s: float = 1.0,
-) -> dict[str, Any]:
+) -> RunSummary:
     """One run to its end; a lost link pauses it until ``on_link_lost`` says go on.
 
     ``progress`` is told where the run is every ``progress_every_s`` on the run's clock
@@ -62,7 +62,7 @@ async def headless_run(
                 except LinkLost as lost:
                     await _pause_until_resumed(session, str(lost), on_link_lost)
         except Exception as exc:  # an actor failed or the link is gone: report it
-            summary = run_summary(session, "error")
+            summary = run_summary(session, Outcome.ERROR)
             summary["error"] = f"{type(exc).__name__}: {exc}"
             _publish(session, summary)
             return summary
@@ -78,7 +78,7 @@ async def headless_run(
         await session.close()
 
 
-def _publish(session: RunSession, summary: dict[str, Any]) -> None:
+def _publish(session: RunSession, summary: RunSummary) -> None:
     """The ``summary`` message too, for whoever listens (nobody, in most headless runs)."""
     if session.hub.subscriber_count:
         session.hub.publish(summary_message(session, summary))

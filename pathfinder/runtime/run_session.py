@@ -11,11 +11,8 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
-import statistics
 import time
-from typing import Any, Literal
 
-from pathfinder.agent.gridmap import GridMap
 from pathfinder.agent.motion import SlewLimiter
 from pathfinder.agent.sensor_filters import SensorFilter
 from pathfinder.agent.step import Agent
@@ -29,7 +26,7 @@ from pathfinder.connection import (
     RobotConnection,
     RobotConnectionError,
 )
-from pathfinder.render import map_ascii, map_svg
+from pathfinder.results import Outcome
 from pathfinder.runtime.arbiter import ArbiterActor
 from pathfinder.runtime.filter import FilterActor
 from pathfinder.runtime.mailbox import Mailbox
@@ -88,7 +85,7 @@ class RunSession:
         self._competition_shown: CompetitionStatus | None = None  # the last one published
         self.wall_time = 0.0
         self.cpu_time = 0.0  # this process's CPU time: a steadier speed measure on a busy machine
-        self.outcome: str | None = None
+        self.outcome: Outcome | None = None
 
     # -- lifecycle --------------------------------------------------------------
 
@@ -197,7 +194,7 @@ class RunSession:
             self.config.runtime.map_full_every_s,
         )
 
-    async def run(self) -> str:
+    async def run(self) -> Outcome:
         """Drive the robot until the agent is done; returns the outcome."""
         assert self.arbiter is not None and self.poller and self.slewer and self.mapper
         self.arbiter.done.clear()
@@ -220,7 +217,7 @@ class RunSession:
             self.wall_time += time.perf_counter() - started
             self.cpu_time += time.process_time() - cpu_started
             await self.halt()
-        self.outcome = self.arbiter.outcome or "error"
+        self.outcome = self.arbiter.outcome or Outcome.ERROR
         self.mapper.publish_now(self.arbiter.t)
         self._publish_competition()  # the final score, without waiting for the next watch
         return self.outcome
@@ -328,110 +325,3 @@ class RunSession:
             with contextlib.suppress(Exception):
                 await self.connection.command(Command.DISARM)
             await self.connection.close()
-
-    # -- views --------------------------------------------------------------------
-
-    def counters(self) -> dict[str, Any]:
-        a = self.arbiter
-        truth = self.connection.ground_truth() if self.connection else None
-        return {
-            "cycles": a.cycles if a else 0,
-            "stale_cycles": a.stale_cycles if a else 0,
-            "explore_cells": self.agent.explore_cells,
-            "prove_cells": self.agent.prove_cells,
-            "return_cells": self.agent.return_cells,
-            "collisions": truth.collisions if truth is not None else None,
-            "wall_looks": self.agent.surveyor.looks,
-            "pose_corrections": self.agent.localiser.used,
-            "ranges_rejected": self.agent.localiser.rejected,
-            "localiser_reacquired": self.agent.localiser.reacquired,
-            "non_finite_targets": self.slew.non_finite,
-            "dropped": {
-                m.name: m.dropped for m in (self.readings, self.perceptions, self.requests)
-            },
-        }
-
-    def snapshot(self) -> dict[str, Any]:
-        """The run as the dashboard shows it, cells and pose in the map's frame."""
-        ctx = self.agent.ctx
-        arb = self.agent.arbiter
-        active = arb.behaviours[arb.active] if arb.active else None
-        report = self.agent.map.report
-        pose = self.agent.arena.report_pose(ctx.pose)
-        ahead, purpose = ctx.shown_path()
-        return {
-            "phase": ctx.phase.value,
-            "t": self.arbiter.t if self.arbiter else 0.0,
-            "pose": {"x": pose.x, "y": pose.y, "theta": pose.theta},
-            "cell": list(report(ctx.cell)),
-            "active_behaviour": arb.active,
-            "behaviour_state": active.shown if active else "",
-            "target": list(report(ctx.target_cell)) if ctx.target_cell else None,
-            "path": {"purpose": purpose, "cells": [list(report(c)) for c in ahead]},
-            "counters": self.counters(),
-            "link": self.connection.status().to_json() if self.connection else None,
-            "robot": robot_message(self.config.robot, self.run_id),
-            "competition": self.competition_json(),
-        }
-
-    def competition_json(self) -> dict[str, Any] | None:
-        """The scoring simulator's status now (``/api/state``); None without one."""
-        status = self.connection.competition() if self.connection else None
-        if status is None:
-            return None
-        t = self.arbiter.t if self.arbiter else 0.0
-        return dict(competition_message(self.run_id, t, status))
-
-    @staticmethod
-    def idle_snapshot(source: RobotSource, config: RunConfig, run_id: int) -> dict[str, Any]:
-        a = source.arena
-        return {
-            "robot": robot_message(config.robot, run_id),  # the profile the next run drives
-            "competition": None,
-            "phase": "idle",
-            "t": 0.0,
-            "pose": None,
-            "cell": list(a.report(a.start)),
-            "active_behaviour": None,
-            "behaviour_state": "",
-            "target": None,
-            "counters": {},
-            "link": None,
-        }
-
-    def render_map(self, fmt: Literal["ascii", "svg", "json"], *, truth: bool = False) -> Any:
-        ctx = self.agent.ctx
-        if fmt == "ascii":
-            return map_ascii(self.agent.map, ctx.cell)
-        if fmt == "json":
-            return self.agent.map.to_json()
-        ahead, _purpose = ctx.shown_path()
-        path = [ctx.cell, *ahead] if ahead else []
-        return map_svg(
-            self.agent.map,
-            pose=ctx.pose,
-            cell_m=self.agent.arena.geometry.cell_m,
-            path=path,
-            visited=self.agent.trail,
-            truth=self.source.truth if truth else None,
-            truth_shift=self.source.truth_shift,
-        )
-
-    @staticmethod
-    def render_blank(
-        source: RobotSource, fmt: Literal["ascii", "svg", "json"], *, truth: bool = False
-    ) -> Any:
-        a = source.arena
-        gmap = GridMap.for_arena(a)
-        if fmt == "ascii":
-            return map_ascii(gmap)
-        if fmt == "json":
-            return gmap.to_json()
-        return map_svg(gmap, truth=source.truth if truth else None, truth_shift=source.truth_shift)
-
-    def latency_stats(self) -> dict[str, float]:
-        lat = self.slewer.latencies if self.slewer else []
-        if len(lat) < 2:
-            return {}
-        q = statistics.quantiles(lat, n=100)
-        return {"p50_ms": q[49] * 1000, "p99_ms": q[98] * 1000, "samples": len(lat)}

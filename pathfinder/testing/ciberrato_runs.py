@@ -20,7 +20,7 @@ from pathfinder.robots.ciberrato import ROBOT, UNIT_M
 from pathfinder.runtime.run_config import RunConfig
 from pathfinder.runtime.run_session import RunSession
 from pathfinder.runtime.source import CiberRatoSource
-from pathfinder.runtime.summary import run_summary
+from pathfinder.runtime.views import run_summary
 from pathfinder.telemetry.hub import TelemetryHub
 from pathfinder.types import Heading
 

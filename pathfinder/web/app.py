@@ -21,6 +21,7 @@ from fastapi.staticfiles import StaticFiles
 import pathfinder
 from pathfinder.connection import RobotConnectionError
 from pathfinder.recording.writer import Recorder
+from pathfinder.results import SourceKind
 from pathfinder.runtime.controller import Controller, IllegalTransition
 from pathfinder.telemetry.encoding import encode
 from pathfinder.web import routes_control, routes_replay, routes_runs, routes_sim
@@ -73,7 +74,7 @@ def create_app(
         app.state.ctx = ctx
         recorder.start()
         stream.retainer.start()
-        if controller.source.kind == "serial":
+        if controller.source.kind is SourceKind.SERIAL:
             await controller.prepare()  # the robot's link shows on the page before start
         try:
             yield
