@@ -46,10 +46,6 @@ from importlib.resources.abc import Traversable
 from pathlib import Path
 from typing import cast
 
-from defusedxml import DefusedXmlException
-from defusedxml.ElementTree import ParseError
-from defusedxml.ElementTree import fromstring as parse_xml_text
-
 from pathfinder.ciberrato.config import EmulatorConfig
 from pathfinder.ciberrato.physics import Body, Lab, Physics
 from pathfinder.ciberrato.protocol import (
@@ -70,6 +66,7 @@ from pathfinder.ciberrato.protocol import (
     parse_viewer_command,
 )
 from pathfinder.ciberrato.scoring import LedInputs, Scorer
+from pathfinder.ciberrato_xml import read as read_xml
 from pathfinder.clock import Clock, MonotonicClock
 from pathfinder.limits import MAX_MAZE_FILE_BYTES, TooLarge, read_capped
 from pathfinder.maze.lab_xml import number, read_elements, unit_cell
@@ -669,9 +666,9 @@ def read_param_file(path: Path) -> dict[str, object]:
     """The settings a CiberRato ``<Parameters>`` file gives, as ``EmulatorConfig`` fields."""
     try:
         data = read_capped(path, MAX_MAZE_FILE_BYTES)  # /dev/zero is an error, not a hang
-        root = parse_xml_text(data, forbid_dtd=True)
-    except (OSError, TooLarge, ParseError, DefusedXmlException) as exc:
+    except (OSError, TooLarge) as exc:
         raise MazeError(f"{path}: cannot read the parameter file: {exc!s}") from None
+    root = read_xml(data, f"{path}: the parameter file", MazeError)
     if root.tag != "Parameters":
         raise MazeError(f"{path}: the root element of a parameter file is <Parameters>")
     values: dict[str, object] = {}

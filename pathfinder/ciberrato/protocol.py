@@ -5,9 +5,9 @@ Both ends live here: the client builds registrations and ``Actions`` and parses
 client sends and builds what the simulator sends.  Keeping both directions in
 one module means the round trip is tested against one spelling of each element.
 
-Every inbound datagram goes through ``defusedxml`` (no entity expansion, no
-DTD, no external resources) after a size cap and the cut at the first NUL the
-simulator appends.  Anything unusable raises ``ProtocolError`` so a caller can
+Every inbound datagram goes through the one CiberRato XML reader
+(``pathfinder/ciberrato_xml.py``: no DTD, no entities, no external resources)
+after a size cap and the cut at the first NUL the simulator appends.  Anything unusable raises ``ProtocolError`` so a caller can
 count the datagram and drop it instead of crashing a run.
 """
 
@@ -18,13 +18,11 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from enum import StrEnum
 from typing import Any
-from xml.etree.ElementTree import Element
 from xml.sax.saxutils import quoteattr
 
-from defusedxml import DefusedXmlException
-from defusedxml.ElementTree import ParseError, fromstring
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
+from pathfinder.ciberrato_xml import Element, XMLError, number, read, text_attr, whole
 from pathfinder.robots.ciberrato import CYCLE_MS, IR_SENSOR_COUNT, MOTOR_LIMIT
 
 # Wheel inputs are clamped to ±MOTOR_LIMIT by the simulator; the client clamps too so logs agree.
@@ -39,7 +37,7 @@ ACTION_READ_BYTES = 1023
 SAY_LIMIT = 100
 
 
-class ProtocolError(ValueError):
+class ProtocolError(XMLError):
     """A datagram that is not a usable CiberRato message; the text says what is wrong."""
 
 
@@ -277,43 +275,15 @@ def _root(data: bytes, limit: int = MAX_DATAGRAM_BYTES) -> Element:
         data = data[:cut]
     if not data.strip():
         raise ProtocolError("empty datagram")
-    try:
-        return fromstring(data, forbid_dtd=True)
-    except DefusedXmlException as exc:
-        raise ProtocolError(f"refused XML construct: {exc}") from None
-    except ParseError as exc:
-        raise ProtocolError(f"malformed XML: {exc}") from None
-    except (UnicodeDecodeError, ValueError) as exc:
-        raise ProtocolError(f"undecodable datagram: {exc}") from None
-
-
-def _attr(element: Element, name: str) -> str:
-    value = element.get(name)
-    if value is None:
-        raise ProtocolError(f"<{element.tag}> lacks attribute {name}")
-    return value
-
-
-def _float(element: Element, name: str) -> float:
-    raw = _attr(element, name)
-    try:
-        value = float(raw)
-    except ValueError:
-        value = math.nan
-    if not math.isfinite(value):
-        raise ProtocolError(f"<{element.tag} {name}={raw!r}>: not a number")
-    return value
+    return read(data, "datagram", ProtocolError)
 
 
 def _int(element: Element, name: str) -> int:
-    value = _float(element, name)
-    if value != int(value):
-        raise ProtocolError(f"<{element.tag} {name}={element.get(name)!r}>: not a whole number")
-    return int(value)
+    return whole(element, name, signed=True)
 
 
 def _switch(element: Element, name: str, on: str = "On", off: str = "Off") -> bool:
-    raw = _attr(element, name)
+    raw = text_attr(element, name)
     if raw == on:
         return True
     if raw == off:
@@ -359,7 +329,7 @@ def parse_measures(data: bytes) -> Measures:
 
 
 def _reply(root: Element) -> Reply:
-    raw = _attr(root, "Status")
+    raw = text_attr(root, "Status")
     try:
         status = ReplyStatus(raw)
     except ValueError:
@@ -380,7 +350,7 @@ def _reply(root: Element) -> Reply:
 
 def _score(element: Element) -> Score:
     return Score(
-        score=_float(element, "Score"),
+        score=number(element, "Score"),
         arrival_time=_int(element, "ArrivalTime"),
         returning_time=_int(element, "ReturningTime"),
         collisions=_int(element, "Collisions"),
@@ -402,22 +372,22 @@ def _measures(root: Element) -> Measures:
             k = _int(child, "Id")
             if not 0 <= k < IR_SENSOR_COUNT:
                 raise ProtocolError(f"<IRSensor Id={k}>: Ids are 0…{IR_SENSOR_COUNT - 1}")
-            ir[k] = _float(child, "Value")
+            ir[k] = number(child, "Value")
         elif child.tag == "LineSensor":
-            line = _attr(child, "Value")
+            line = text_attr(child, "Value")
             if len(line) != 7 or set(line) - {"0", "1"}:
                 raise ProtocolError(f"<LineSensor Value={line!r}>: expected 7 of 0/1")
         elif child.tag == "GPS":
-            gps = (_float(child, "X"), _float(child, "Y"))
+            gps = (number(child, "X"), number(child, "Y"))
         elif child.tag == "BeaconSensor":
-            raw = _attr(child, "Value")
-            beacon = math.nan if raw == "NotVisible" else _float(child, "Value")
+            raw = text_attr(child, "Value")
+            beacon = math.nan if raw == "NotVisible" else number(child, "Value")
         elif child.tag == "Score":
             score = _score(child)
         elif child.tag == "Message":
             messages.append((_int(child, "From"), child.text or ""))
     collision = _yes_no(sensors, "Collision")
-    compass = None if sensors.get("Compass") is None else _float(sensors, "Compass")
+    compass = None if sensors.get("Compass") is None else number(sensors, "Compass")
     ground = None if sensors.get("Ground") is None else _int(sensors, "Ground")
     leds_el = root.find("Leds")
     buttons = root.find("Buttons")
@@ -449,7 +419,7 @@ def _robot_status(root: Element) -> RobotStatus:
     position = root.find("Position")
     if position is None:
         raise ProtocolError("<Robot> status without <Position>")
-    raw_state = _attr(root, "State")
+    raw_state = text_attr(root, "State")
     try:
         state = RobotState(raw_state)
     except ValueError:
@@ -460,9 +430,9 @@ def _robot_status(root: Element) -> RobotStatus:
         time=_int(root, "Time"),
         score=_score(root),
         state=state,
-        x=_float(position, "X"),
-        y=_float(position, "Y"),
-        dir_deg=_float(position, "Dir"),
+        x=number(position, "X"),
+        y=number(position, "Y"),
+        dir_deg=number(position, "Dir"),
     )
 
 
@@ -479,7 +449,7 @@ def parse_client_message(data: bytes) -> RobotRegistration | ViewerRegistration:
         for child in root:
             if child.tag != "IRSensor":
                 raise ProtocolError(f"unexpected <{child.tag}> in a registration")
-            angles[_int(child, "Id")] = _float(child, "Angle")
+            angles[_int(child, "Id")] = number(child, "Angle")
         return RobotRegistration(
             robot_id, root.get("Name", ""), angles, beacon=root.tag == "RobotBeacon"
         )
@@ -504,7 +474,7 @@ def parse_actions(data: bytes) -> ActionRequest:
         return ActionRequest(say=say)
 
     def motor(name: str) -> float | None:
-        return None if root.get(name) is None else clamp_motor(_float(root, name))
+        return None if root.get(name) is None else clamp_motor(number(root, name))
 
     def led(name: str) -> bool | None:
         raw = root.get(name)

@@ -1,23 +1,16 @@
 """Reader and writer for CiberRato lab XML plus its grid file (see docs/maze-formats.md).
 
-The XML is parsed with the standard library's expat directly rather than
-ElementTree because expat reports the line of every element, so an error can
-say "line 7, <Row Pos="3">".  A document type declaration is refused at its
-first byte, as defusedxml's ``forbid_dtd=True`` does (and with it every
-entity declaration): a lab never needs one, and expat's own cap on entity
-expansion still let a 240 kB upload expand to 20 M characters in one C call
-that held the interpreter lock (the e-stop waited seconds).  With no DTD the
-parse is linear in the (capped) file size and calls back into Python per
-element, so a parse in a worker thread cannot starve the event loop.
+The XML is read by ``pathfinder/ciberrato_xml.py`` (expat, so an error names
+the line; no DTD or entities), whose errors here are ``MazeError``s.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
-from xml.parsers import expat
 from xml.sax.saxutils import quoteattr
 
+from pathfinder import ciberrato_xml
+from pathfinder.ciberrato_xml import Element, number, whole
 from pathfinder.limits import maze_size_problem
 from pathfinder.maze.model import Maze, MazeError
 from pathfinder.robots.ciberrato import UNITS_PER_CELL
@@ -29,96 +22,10 @@ _WRITE_DEGREES = {Heading.E: "0", Heading.N: "90", Heading.W: "180", Heading.S: 
 _LAB_CHILDREN = frozenset({"Target", "Row", "Beacon"})
 
 
-@dataclass(frozen=True)
-class Element:
-    """One XML element with the line it started on, for error messages."""
-
-    tag: str
-    attrs: dict[str, str]
-    line: int
-    depth: int
-
-    def label(self, source: str, *names: str) -> str:
-        shown = "".join(
-            f" {n}={quoteattr(_short(self.attrs[n]))}" for n in names if n in self.attrs
-        )
-        return f"{source}, line {self.line}, <{self.tag}{shown}>"
-
-
-def _short(value: str, limit: int = 40) -> str:
-    """An attribute as an error message shows it: a long one cut, never echoed whole."""
-    return value if len(value) <= limit else f"{value[:limit]}… ({len(value)} characters)"
-
-
-class _Refused(Exception):
-    """Raised inside an expat handler: the parse stops at once."""
-
-
 def read_elements(text: str, source: str) -> list[Element]:
-    """Every element in document order; raises MazeError for malformed XML."""
-    elements: list[Element] = []
-    depth = 0
-    parser = expat.ParserCreate()
-
-    def start(tag: str, attrs: dict[str, str]) -> None:
-        nonlocal depth
-        elements.append(Element(tag, attrs, parser.CurrentLineNumber, depth))
-        depth += 1
-
-    def end(tag: str) -> None:
-        nonlocal depth
-        depth -= 1
-
-    def refuse_dtd(name: str, *_args: object) -> None:
-        raise _Refused(
-            f"{source}, line {parser.CurrentLineNumber}: a document type declaration "
-            f"(<!DOCTYPE {name}>) is not allowed: lab files use no DTD or entities"
-        )
-
-    def refuse_entity(name: str, *_args: object) -> None:
-        raise _Refused(
-            f"{source}, line {parser.CurrentLineNumber}: entity declaration {name!r} is "
-            f"not allowed: lab files use no DTD or entities"
-        )
-
-    parser.StartElementHandler = start
-    parser.EndElementHandler = end
-    parser.StartDoctypeDeclHandler = refuse_dtd
-    parser.EntityDeclHandler = refuse_entity
-    parser.UnparsedEntityDeclHandler = refuse_entity
-    parser.ExternalEntityRefHandler = lambda *_a: False  # never fetch: a parse error
-    try:
-        parser.Parse(text, True)
-    except _Refused as exc:
-        raise MazeError(str(exc)) from None
-    except expat.ExpatError as exc:
-        raise MazeError(
-            f"{source}, line {exc.lineno}, column {exc.offset + 1}: malformed XML: "
-            f"{expat.ErrorString(exc.code)}"
-        ) from None
-    return elements
-
-
-def number(element: Element, attr: str, source: str) -> float:
-    raw = element.attrs.get(attr)
-    if raw is None:
-        raise MazeError(f"{element.label(source)}: missing attribute {attr}")
-    try:
-        value = float(raw)
-    except ValueError:
-        value = math.nan
-    if not math.isfinite(value):
-        raise MazeError(f"{element.label(source, attr)}: {attr} is not a number")
-    return value
-
-
-def whole(element: Element, attr: str, source: str, *, per: int = 1) -> int:
-    """An attribute that must be a whole multiple of ``per`` (returned divided by it)."""
-    value = number(element, attr, source) / per
-    if value != int(value) or value < 0:
-        need = "a whole number ≥ 0" if per == 1 else f"a multiple of {per} (a cell is {per} units)"
-        raise MazeError(f"{element.label(source, attr)}: {attr} must be {need}")
-    return int(value)
+    """Every element of a lab or grid file in document order; raises MazeError for malformed
+    XML (``number`` and ``whole`` on them raise MazeError too)."""
+    return ciberrato_xml.read_elements(text, source, MazeError)
 
 
 def unit_cell(element: Element, source: str, width: int, height: int) -> Cell:
