@@ -7,8 +7,9 @@ one module means the round trip is tested against one spelling of each element.
 
 Every inbound datagram goes through the one CiberRato XML reader
 (``pathfinder/ciberrato_xml.py``: no DTD, no entities, no external resources)
-after a size cap and the cut at the first NUL the simulator appends.  Anything unusable raises ``ProtocolError`` so a caller can
-count the datagram and drop it instead of crashing a run.
+after a size cap and the cut at the first NUL the simulator appends.  Anything
+unusable raises ``ProtocolError`` so a caller can count the datagram and drop it
+instead of crashing a run.
 """
 
 from __future__ import annotations

@@ -13,6 +13,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from pathfinder.commands.runs_dir import add_runs_dir_argument
 from pathfinder.errors import UsageError
 from pathfinder.recording.reader import (
     Record,
@@ -34,13 +35,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--rerun", type=Path, metavar="OUT.rrd", help="write a Rerun recording to OUT.rrd"
     )
     p.add_argument("--out", type=Path, metavar="FILE", help="MCAP output file (default RUN.mcap)")
-    p.add_argument(
-        "--runs-dir",
-        type=Path,
-        default=Path("runs"),
-        metavar="DIR",
-        help="where to look up a recording id (default runs/)",
-    )
+    add_runs_dir_argument(p, "where to look up a recording id")
     p.set_defaults(handler=handle)
 
 

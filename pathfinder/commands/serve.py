@@ -18,6 +18,7 @@ import sys
 from pathlib import Path
 
 from pathfinder.commands.run import add_agent_arguments, run_config
+from pathfinder.commands.runs_dir import add_runs_dir_argument
 from pathfinder.commands.sources import (
     add_ciberrato_arguments,
     add_serial_arguments,
@@ -71,13 +72,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         action="store_true",
         help="create --token-file with a fresh token if it does not exist (containers)",
     )
-    p.add_argument(
-        "--runs-dir",
-        type=Path,
-        default=Path("runs"),
-        metavar="DIR",
-        help="where every run is recorded (default runs/)",
-    )
+    add_runs_dir_argument(p, "where every run is recorded")
     p.set_defaults(handler=handle)
 
 

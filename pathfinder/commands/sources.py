@@ -210,3 +210,4 @@ def robot_source(
 
 def _usage(message: str) -> Exception:
     return UsageError(message)
+

@@ -2,9 +2,14 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 from pydantic import Field
 
 from pathfinder.config import ConfigModel
+
+RUNS_DIR = Path("runs")
+"""Where recordings go (``serve``) and are looked up (``export``) unless ``--runs-dir`` says."""
 
 
 class RecordingConfig(ConfigModel):

@@ -20,6 +20,7 @@ from fastapi.staticfiles import StaticFiles
 
 import pathfinder
 from pathfinder.connection import RobotConnectionError
+from pathfinder.recording.config import RUNS_DIR
 from pathfinder.recording.writer import Recorder
 from pathfinder.results import SourceKind
 from pathfinder.runtime.controller import Controller, IllegalTransition
@@ -53,7 +54,7 @@ def static_dir() -> Path:
 def create_app(
     controller: Controller,
     *,
-    runs_dir: Path = Path("runs"),
+    runs_dir: Path = RUNS_DIR,
     config: WebConfig | None = None,
     library: MazeLibrary | None = None,
     token: str | None = None,
