@@ -4,15 +4,21 @@ The agent (``pathfinder/agent``) is the robot's brain: it does no I/O and
 must run unchanged wherever its perceptions come from, so it imports nothing
 from the runtime, the simulators, the transports, the dashboard or the commands.
 And no two parts of the package may need each other: the subpackage graph,
-and below it the module graph, has no cycle.
+and below it the module graph, has no cycle.  The rules are README's layout
+table (checked against it here).  Each robot's facts live in its module of
+``pathfinder/robots``, and a run's outcome and source kind are compared as enum
+members, never as spelt-out strings.
 """
 
 from __future__ import annotations
 
 import ast
+from enum import StrEnum
 from pathlib import Path
 
 import pytest
+
+from pathfinder.results import Outcome, SourceKind
 
 ROOT = Path(__file__).parent.parent / "pathfinder"
 AGENT_MAY_NOT_IMPORT = (
@@ -166,3 +172,174 @@ def test_no_import_cycle_between_modules():
 )
 def test_the_cycle_finder_finds_cycles(graph, cycle):
     assert _cycle(graph) == cycle
+
+
+# -- one owner per robot fact -----------------------------------------------------------
+
+ROBOT_MODULES = {name for name in MODULES if name.startswith("pathfinder.robots.")}
+ROBOT_PREFIXES = ("CIBERRATO_", "MR32_")  # how a robot's facts were once spelt elsewhere
+
+
+def _constants(tree: ast.Module) -> dict[str, int]:
+    """Module- and class-level constant names (UPPER_CASE, no call in the value) → line."""
+    found: dict[str, int] = {}
+    bodies = [tree.body] + [n.body for n in tree.body if isinstance(n, ast.ClassDef)]
+    for body in bodies:
+        for node in body:
+            if isinstance(node, ast.Assign):
+                targets, value = node.targets, node.value
+            elif isinstance(node, ast.AnnAssign) and node.value is not None:
+                targets, value = [node.target], node.value
+            else:
+                continue
+            if any(isinstance(n, ast.Call) for n in ast.walk(value)):
+                continue  # a derived object (ROBOT = Robot(...)), not a fact
+            for target in targets:
+                if isinstance(target, ast.Name) and target.id.lstrip("_").isupper():
+                    found[target.id] = node.lineno
+    return found
+
+
+def _parse(path: Path) -> ast.Module:
+    return ast.parse(path.read_text(encoding="utf-8"), str(path))
+
+
+ROBOT_FACTS = {
+    name: module
+    for module in sorted(ROBOT_MODULES)
+    for name in _constants(_parse(MODULES[module]))
+}
+
+
+def _misplaced_facts(tree: ast.Module, where: str) -> list[str]:
+    return [
+        f"{where}:{line} defines {name}"
+        + (f", a fact of {ROBOT_FACTS[name]}" if name in ROBOT_FACTS else ", a robot's fact")
+        for name, line in _constants(tree).items()
+        if name in ROBOT_FACTS or name.startswith(ROBOT_PREFIXES)
+    ]
+
+
+def test_the_robot_modules_hold_the_robots_facts():
+    assert {"UNITS_PER_CELL", "MOTOR_LIMIT", "CYCLE_MS", "IR_CONE_DEG"} <= set(ROBOT_FACTS)
+    assert "ADC_VALUES" in ROBOT_FACTS  # the MR32's
+
+
+def test_a_robot_fact_is_defined_only_in_its_robots_module():
+    bad = [
+        problem
+        for name, path in MODULES.items()
+        if name not in ROBOT_MODULES
+        for problem in _misplaced_facts(_parse(path), str(path.relative_to(ROOT.parent)))
+    ]
+    assert not bad, "robot facts belong in pathfinder/robots/<robot>.py:\n" + "\n".join(bad)
+
+
+@pytest.mark.parametrize(
+    "source, flagged",
+    [
+        ("UNITS_PER_CELL = 2.0", True),
+        ("class Lab:\n    MOTOR_LIMIT = 0.15", True),
+        ("CIBERRATO_CYCLE_MS: int = 50", True),
+        ("from pathfinder.robots.ciberrato import UNITS_PER_CELL", False),
+        ("IR_APERTURE = math.radians(IR_CONE_DEG)", False),
+    ],
+)
+def test_the_fact_check_finds_a_copied_fact(source, flagged):
+    assert bool(_misplaced_facts(ast.parse(source), "x.py")) is flagged
+
+
+# -- typed results: compared as enum members, never as spelt-out strings ------------------
+
+# One line per enum whose words must not be compared as strings; the path purpose of the
+# planner joins with one more line (``"path purpose": Purpose``).
+TYPED_WORDS: dict[str, type[StrEnum]] = {
+    "outcome": Outcome,
+    "source kind": SourceKind,
+}
+WORDS = {member.value: what for what, enum in TYPED_WORDS.items() for member in enum}
+_COMPARISONS = (ast.Eq, ast.NotEq, ast.In, ast.NotIn, ast.Is, ast.IsNot)
+
+
+def _string_comparisons(tree: ast.Module, where: str) -> list[str]:
+    bad = []
+    for node in ast.walk(tree):
+        if not isinstance(node, ast.Compare) or not any(
+            isinstance(op, _COMPARISONS) for op in node.ops
+        ):
+            continue
+        for side in [node.left, *node.comparators]:
+            strings = [side] if isinstance(side, ast.Constant) else []
+            if isinstance(side, ast.Tuple | ast.List | ast.Set):
+                strings = [e for e in side.elts if isinstance(e, ast.Constant)]
+            for s in strings:
+                if isinstance(s.value, str) and s.value in WORDS:
+                    bad.append(f"{where}:{node.lineno} compares the {WORDS[s.value]} {s.value!r}")
+    return bad
+
+
+def test_outcome_and_source_kind_are_never_compared_as_strings():
+    bad = [
+        problem
+        for name, path in MODULES.items()
+        if name != "pathfinder.results"
+        for problem in _string_comparisons(_parse(path), str(path.relative_to(ROOT.parent)))
+    ]
+    assert not bad, "compare enum members (pathfinder/results.py):\n" + "\n".join(bad)
+
+
+@pytest.mark.parametrize(
+    "source, flagged",
+    [
+        ('summary["outcome"] == "home"', True),
+        ('kind in ("sim", "serial")', True),
+        ('"ciberrato" != source.kind', True),
+        ("summary['outcome'] == Outcome.HOME", False),
+        ('level == "warning"', False),
+    ],
+)
+def test_the_comparison_check_finds_a_spelt_out_word(source, flagged):
+    assert bool(_string_comparisons(ast.parse(source), "x.py")) is flagged
+
+
+# -- one plan of the house: README's layout table ----------------------------------------
+
+README = ROOT.parent / "README.md"
+
+
+def _layout_rows() -> list[tuple[str, str, str]]:
+    text = README.read_text(encoding="utf-8")
+    section = text.split("## Layout\n", 1)[1].split("\n## ", 1)[0]
+    rows = []
+    for line in section.splitlines():
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if len(cells) == 3 and cells[0].startswith("`"):
+            rows.append((cells[0], cells[1], cells[2]))
+    return rows
+
+
+def test_the_readme_layout_names_every_folder_and_top_level_module():
+    rows = _layout_rows()
+    wheres = " ".join(where for where, _, _ in rows)
+    folders = {p.name for p in ROOT.iterdir() if p.is_dir() and not p.name.startswith("__")}
+    missing = [f"pathfinder/{f}/" for f in sorted(folders) if f"`pathfinder/{f}/`" not in wheres]
+    top = next(what for where, what, _ in rows if where.startswith("`pathfinder/` (top-level"))
+    modules = {p.stem for p in ROOT.glob("*.py") if p.stem != "__init__"}
+    missing += [f"{m}.py" for m in sorted(modules) if f"`{m}`" not in top]
+    assert not missing, "README.md's layout table does not name: " + ", ".join(missing)
+
+
+def test_the_readme_layout_table_is_the_import_rules_checked_here():
+    table: dict[str, set[str]] = {}
+    packages = set(MAY_IMPORT) | MAY_IMPORT_ANYTHING
+    for where, _what, may in _layout_rows():
+        first = where.split("`")[1]
+        if not first.startswith("pathfinder/") or first.count("/") != 2:
+            continue  # top-level modules, a sub-subpackage, a folder outside the package
+        part = first.split("/")[1]
+        if part not in packages:
+            continue  # data (pathfinder/mazes/)
+        if may == "everything":
+            continue
+        table[part] = {n.rstrip("/") for n in may.split("`")[1::2] if n.endswith("/")}
+    assert table == MAY_IMPORT
