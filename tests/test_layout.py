@@ -13,6 +13,7 @@ members, never as spelt-out strings.
 from __future__ import annotations
 
 import ast
+from collections.abc import Callable
 from enum import StrEnum
 from pathlib import Path
 
@@ -204,6 +205,16 @@ def _parse(path: Path) -> ast.Module:
     return ast.parse(path.read_text(encoding="utf-8"), str(path))
 
 
+def _problems(check: Callable[[ast.Module, str], list[str]], *, outside: set[str]) -> list[str]:
+    """What ``check`` finds in every module of the package but those ``outside``."""
+    return [
+        problem
+        for name, path in MODULES.items()
+        if name not in outside
+        for problem in check(_parse(path), str(path.relative_to(ROOT.parent)))
+    ]
+
+
 ROBOT_FACTS = {
     name: module
     for module in sorted(ROBOT_MODULES)
@@ -226,12 +237,7 @@ def test_the_robot_modules_hold_the_robots_facts():
 
 
 def test_a_robot_fact_is_defined_only_in_its_robots_module():
-    bad = [
-        problem
-        for name, path in MODULES.items()
-        if name not in ROBOT_MODULES
-        for problem in _misplaced_facts(_parse(path), str(path.relative_to(ROOT.parent)))
-    ]
+    bad = _problems(_misplaced_facts, outside=ROBOT_MODULES)
     assert not bad, "robot facts belong in pathfinder/robots/<robot>.py:\n" + "\n".join(bad)
 
 
@@ -279,12 +285,7 @@ def _string_comparisons(tree: ast.Module, where: str) -> list[str]:
 
 
 def test_outcome_and_source_kind_are_never_compared_as_strings():
-    bad = [
-        problem
-        for name, path in MODULES.items()
-        if name != "pathfinder.results"
-        for problem in _string_comparisons(_parse(path), str(path.relative_to(ROOT.parent)))
-    ]
+    bad = _problems(_string_comparisons, outside={"pathfinder.results"})
     assert not bad, "compare enum members (pathfinder/results.py):\n" + "\n".join(bad)
 
 

@@ -26,9 +26,9 @@ from pathfinder.runtime.source import RobotSource
 from pathfinder.telemetry.messages import (
     CiberRatoSummaryJSON,
     CompetitionMessage,
-    PhaseTimesJSON,
     PoseJSON,
     RobotMessage,
+    RunFiguresJSON,
     SummaryMessage,
     competition_message,
     robot_message,
@@ -56,38 +56,17 @@ class LatencyJSON(TypedDict, total=False):
     samples: int
 
 
-class RunSummary(TypedDict, total=False):
+class RunSummary(RunFiguresJSON, total=False):
     """The end of a run (``pathfinder run --json``); cells in the map's frame."""
 
-    outcome: str  # an Outcome
     error: str | None  # why, for outcome error
-    found_target: bool
-    returned_home: bool
-    strategy: str
-    explore_cells: int
-    prove_cells: int
-    return_cells: int
-    frame: str
-    return_path: list[list[int]]
-    sim_time_s: float
-    found_target_s: float | None
-    phase_times: PhaseTimesJSON
-    proof: str | None
-    return_estimate_s: float | None
-    time_limit_s: float | None
-    recoveries: int
     obstacles: ObstaclesJSON
     heading_drift_deg_per_m: float
     wall_time_s: float
     speed_factor: float | None
     cpu_speed_factor: float | None
-    cycles: int
-    collisions: int
-    target: list[int] | None
-    source: dict[str, Any]
     latency: LatencyJSON
     map: dict[str, Any] | None
-    ciberrato: CiberRatoSummaryJSON | None
     shortest_return_cells: int  # the true shortest way home (simulation only)
     map_errors: list[Any]  # cells the map got wrong against the truth (simulation only)
     ascii_map: str  # added by ``headless_run`` for printing

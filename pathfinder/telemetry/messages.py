@@ -213,7 +213,7 @@ class PhaseTimesJSON(TypedDict):
 
 
 class CiberRatoSummaryJSON(TypedDict):
-    """What a scoring simulator said at the end (``runtime.summary.ciberrato_summary``)."""
+    """What a scoring simulator said at the end (``runtime.views.ciberrato_summary``)."""
 
     score: float | None
     collisions: int | None
@@ -224,15 +224,11 @@ class CiberRatoSummaryJSON(TypedDict):
     sim_time: int | None  # cycles allowed
 
 
-class SummaryMessage(TypedDict):
-    """Controller, when a run ends (home, timeout, target not found, stopped, e-stop, error):
-    how good the run was, the figures ``pathfinder run --json`` prints, without the map."""
+class RunFiguresJSON(TypedDict):
+    """How good a run was: what the ``summary`` message and ``runtime.views.RunSummary``
+    (``pathfinder run --json``) both carry."""
 
-    type: Literal["summary"]
-    run_id: int
-    t: float  # robot time when the run ended
-    outcome: str  # home | target_not_found | timeout | stopped | estopped | error
-    error: str | None  # why, for outcome error
+    outcome: str  # a results.Outcome: home | target_not_found | timeout | stopped | ...
     found_target: bool
     returned_home: bool
     strategy: str
@@ -240,7 +236,6 @@ class SummaryMessage(TypedDict):
     explore_cells: int
     prove_cells: int
     return_cells: int
-    shortest_return_cells: int | None  # the true shortest way home (simulation only)
     sim_time_s: float  # robot time from the first perception
     found_target_s: float | None
     phase_times: PhaseTimesJSON
@@ -251,10 +246,21 @@ class SummaryMessage(TypedDict):
     collisions: int
     cycles: int
     target: list[int] | None
-    route: list[list[int]]  # every cell entered, in order (the route driven)
     return_path: list[list[int]]
     source: dict[str, Any]
     ciberrato: CiberRatoSummaryJSON | None
+
+
+class SummaryMessage(RunFiguresJSON):
+    """Controller, when a run ends (home, timeout, target not found, stopped, e-stop, error):
+    how good the run was, the figures ``pathfinder run --json`` prints, without the map."""
+
+    type: Literal["summary"]
+    run_id: int
+    t: float  # robot time when the run ended
+    error: str | None  # why, for outcome error
+    shortest_return_cells: int | None  # the true shortest way home (simulation only)
+    route: list[list[int]]  # every cell entered, in order (the route driven)
 
 
 class RecordingHeader(TypedDict, total=False):
