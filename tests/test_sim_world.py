@@ -139,14 +139,23 @@ def test_ir_beyond_max_range_reports_the_far_limit() -> None:
     assert world.read_sensors().ir_front == near  # closer than min range reads as min range
 
 
-def test_side_sensors_see_the_side_walls_at_45_degrees() -> None:
-    world = World(Maze.from_walls(1, 3, []), NONE, seed=0)
+@pytest.mark.parametrize("beam_deg", [4.0, 12.0])
+def test_side_sensors_see_the_side_walls_at_45_degrees(beam_deg: float) -> None:
+    # The world casts its rays across the beam the profile gives each sensor: the one
+    # width the agent assumes too, so tuning it changes what both see.
+    sensors = tuple(
+        s.model_copy(update={"beam_half_angle_deg": beam_deg}) for s in NONE.robot.ir_sensors
+    )
+    config = NONE.model_copy(
+        update={"robot": NONE.robot.model_copy(update={"ir_sensors": sensors})}
+    )
+    world = World(Maze.from_walls(1, 3, []), config, seed=0)
     world.teleport(Pose(0.5 * C, 1.5 * C, math.pi / 2))
     r = world.read_sensors()
     # Sensor 0.1 m out at 45°, the side face C/2 - FACE from the centre line; the cone's
     # ray nearest to the wall normal (45° - half-angle off it) gives the shortest hit.
     gap = C / 2 - FACE - 0.1 * math.sin(math.pi / 4)
-    expected = gap / math.cos(math.radians(45 - NONE.robot.ir_sensors[0].beam_half_angle_deg)) * 100
+    expected = gap / math.cos(math.radians(45 - beam_deg)) * 100
     assert ir_distance_cm(r.ir_left, NONE.ir) == pytest.approx(expected, rel=0.01)
     assert ir_distance_cm(r.ir_right, NONE.ir) == pytest.approx(expected, rel=0.01)
 

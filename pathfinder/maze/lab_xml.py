@@ -13,7 +13,7 @@ from pathfinder import ciberrato_xml
 from pathfinder.ciberrato_xml import Element, number, whole
 from pathfinder.limits import maze_size_problem
 from pathfinder.maze.model import Maze, MazeError
-from pathfinder.robots.ciberrato import UNITS_PER_CELL
+from pathfinder.robots.ciberrato import TARGET_RADIUS, UNITS_PER_CELL
 from pathfinder.types import Cell, Heading
 
 GROUP = 3  # pattern characters per cell
@@ -111,11 +111,11 @@ def parse_lab(
         elif element.tag == "Row":
             pos = _row_pos(element, source, height, rows)
             walls.extend(_row_walls(element, pos, source, width))
-    missing = [pos for pos in range(2 * height - 1) if pos not in rows]
+    missing = [pos for pos in range(_rows(height)) if pos not in rows]
     if missing:
         raise MazeError(
             f'{root.label(source)}: no <Row Pos="{missing[0]}">; a {width} x {height} cell '
-            f"lab has rows Pos=0 … {2 * height - 2}"
+            f"lab has rows Pos=0 … {_rows(height) - 1}"
         )
     if require_target and not targets:
         raise MazeError(f"{root.label(source)}: no <Target>; a run needs a target area")
@@ -133,9 +133,9 @@ def parse_lab(
 
 def _row_pos(element: Element, source: str, height: int, rows: dict[int, Element]) -> int:
     pos = whole(element, "Pos", source)
-    if pos > 2 * height - 2:
+    if pos > _rows(height) - 1:
         raise MazeError(
-            f"{element.label(source, 'Pos')}: Pos must be 0 … {2 * height - 2} "
+            f"{element.label(source, 'Pos')}: Pos must be 0 … {_rows(height) - 1} "
             f"in a lab {height} cells high"
         )
     if pos in rows:
@@ -152,8 +152,8 @@ def _row_walls(element: Element, pos: int, source: str, width: int) -> list[tupl
     pattern = element.attrs.get("Pattern")
     if pattern is None:
         raise MazeError(f"{element.label(source, 'Pos')}: missing attribute Pattern")
-    y = pos // 2
-    cells_row = pos % 2 == 0
+    y = pos // UNITS_PER_CELL
+    cells_row = pos % UNITS_PER_CELL == 0  # a row through cell centres, else a wall line
     walls: list[tuple[Cell, Heading]] = []
     for column, char in enumerate(pattern):
         x, offset = divmod(column, GROUP)
@@ -183,6 +183,17 @@ def _row_walls(element: Element, pos: int, source: str, width: int) -> list[tupl
     return walls
 
 
+def _rows(height: int) -> int:
+    """How many ``<Row>``s a lab ``height`` cells high has: one per lab unit, less the border."""
+    return UNITS_PER_CELL * height - 1
+
+
+def _centre(cell: Cell) -> tuple[int, int]:
+    """A cell's centre in lab units (whole numbers, as CiberRato writes them)."""
+    half = UNITS_PER_CELL // 2
+    return (UNITS_PER_CELL * cell[0] + half, UNITS_PER_CELL * cell[1] + half)
+
+
 def to_lab_xml(maze: Maze) -> tuple[str, str]:
     """``(lab_xml, grid_xml)`` describing ``maze``, in the layout CiberRato writes."""
     lines = [
@@ -190,10 +201,11 @@ def to_lab_xml(maze: Maze) -> tuple[str, str]:
         f'Height="{UNITS_PER_CELL * maze.height}">'
     ]
     for x, y in maze.targets:
-        lines.append(f'  <Target X="{2 * x + 1}" Y="{2 * y + 1}" Radius="1.0"/>')
-    for pos in range(2 * maze.height - 2, -1, -1):
-        y = pos // 2
-        if pos % 2 == 0:
+        cx, cy = _centre((x, y))
+        lines.append(f'  <Target X="{cx}" Y="{cy}" Radius="{TARGET_RADIUS}"/>')
+    for pos in range(_rows(maze.height) - 1, -1, -1):
+        y = pos // UNITS_PER_CELL
+        if pos % UNITS_PER_CELL == 0:
             groups = [
                 "  |" if x < maze.width - 1 and maze.has_wall((x, y), Heading.E) else "   "
                 for x in range(maze.width)
@@ -204,10 +216,10 @@ def to_lab_xml(maze: Maze) -> tuple[str, str]:
             ]
         lines.append(f'  <Row Pos="{pos}" Pattern="{"".join(groups)}"/>')
     lines.append("</Lab>")
-    sx, sy = maze.start
+    sx, sy = _centre(maze.start)
     grid = (
         "<Grid>\n"
-        f'  <Position X="{2 * sx + 1}" Y="{2 * sy + 1}" Dir="{_WRITE_DEGREES[maze.heading]}"/>\n'
+        f'  <Position X="{sx}" Y="{sy}" Dir="{_WRITE_DEGREES[maze.heading]}"/>\n'
         "</Grid>\n"
     )
     return "\n".join(lines) + "\n", grid
