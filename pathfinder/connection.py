@@ -18,6 +18,7 @@ from typing import Protocol
 from pathfinder.clock import Clock
 from pathfinder.config import IRModelConfig, RobotConfig
 from pathfinder.records import quick_init
+from pathfinder.results import SourceKind
 from pathfinder.types import Pose
 
 
@@ -146,7 +147,7 @@ class LinkState(StrEnum):
 class LinkStatus:
     """A snapshot of a connection's health, for ``GET /api/state`` and the stream."""
 
-    kind: str
+    kind: SourceKind
     state: LinkState = LinkState.DISCONNECTED
     boot_id: int | None = None
     firmware: int | None = None
@@ -160,7 +161,7 @@ class LinkStatus:
 
     def to_json(self) -> dict[str, object]:
         return {
-            "kind": self.kind,
+            "kind": self.kind.value,
             "state": self.state.value,
             "boot_id": self.boot_id,
             "firmware": self.firmware,

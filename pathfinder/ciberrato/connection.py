@@ -47,6 +47,7 @@ from pathfinder.connection import (
     RobotConnectionError,
 )
 from pathfinder.connection import RobotStatus as StatusBits
+from pathfinder.results import SourceKind
 from pathfinder.robots.ciberrato import IR_SENSOR_COUNT, ROBOT, UNIT_M
 
 
@@ -282,7 +283,7 @@ class CiberRatoConnection(RobotConnection):
         if not detail and self._last is not None and self.parameters is not None:
             detail = f"cycle {self._last.time} of {self.parameters.sim_time}"
         return LinkStatus(
-            kind="ciberrato",
+            kind=SourceKind.CIBERRATO,
             state=self._state,
             cycle_ms=self.parameters.cycle_time if self.parameters else None,
             counters=(

@@ -35,6 +35,7 @@ from pathfinder.link.port import Opener, open_serial
 from pathfinder.link.port_session import PortSession
 from pathfinder.link.timing import Backoff, first_or_timeout
 from pathfinder.link.wire_messages import CommandMsg, Motors
+from pathfinder.results import SourceKind
 from pathfinder.robots.mr32 import MR32Readings, SensorFrame
 
 _LIVE = (LinkState.LIVE, LinkState.STALE)
@@ -155,7 +156,7 @@ class SerialConnection(MR32Readings, PortSession, RobotConnection):
     def status(self) -> LinkStatus:
         counters = self._decoder.counters.as_dict() | self._robot_counters() | dict(self.tx)
         return LinkStatus(
-            kind="serial",
+            kind=SourceKind.SERIAL,
             state=self._current_state(),
             boot_id=self._boot_id,
             firmware=self._firmware,

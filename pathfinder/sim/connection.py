@@ -29,6 +29,7 @@ from pathfinder.connection import (
     RobotConnection,
     RobotConnectionError,
 )
+from pathfinder.results import SourceKind
 from pathfinder.robots.mr32 import MR32Readings, SensorFrame
 from pathfinder.sim.robot import SimRobot
 from pathfinder.sim.world import World
@@ -221,7 +222,7 @@ class SimConnection(MR32Readings, RobotConnection):
     def status(self) -> LinkStatus:
         if self.mode != "realtime":
             return LinkStatus(
-                kind="sim",
+                kind=SourceKind.SIM,
                 state=self._state,
                 boot_id=self.robot.boot_id,
                 cycle_ms=self.robot.cycle_ms,
@@ -234,7 +235,7 @@ class SimConnection(MR32Readings, RobotConnection):
         if not kept:
             detail += f", reached x{reached:.3g}: this machine cannot keep up"
         return LinkStatus(
-            kind="sim",
+            kind=SourceKind.SIM,
             state=self._state,
             boot_id=self.robot.boot_id,
             cycle_ms=self.robot.cycle_ms,

@@ -20,6 +20,7 @@ from pathfinder.connection import (
     Observation,
     RobotConnection,
 )
+from pathfinder.results import SourceKind
 from pathfinder.robots.mr32 import MR32Observer, MR32Readings, SensorFrame
 
 FrameFactory = Callable[["MockConnection"], SensorFrame | Observation | None]
@@ -101,4 +102,5 @@ class MockConnection(MR32Readings, RobotConnection):
         return CommandResult.REFUSED if command in self.refuse else CommandResult.DONE
 
     def status(self) -> LinkStatus:
-        return LinkStatus(kind="mock", state=self.state, counters={"frames": self.frames_sent})
+        counters = {"frames": self.frames_sent}
+        return LinkStatus(kind=SourceKind.MOCK, state=self.state, counters=counters)
