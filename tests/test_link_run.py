@@ -23,6 +23,8 @@ from pathfinder.link.firmware_bridge import FirmwareEmulator
 from pathfinder.link.serial_connection import SerialConnection
 from pathfinder.maze.files import load_builtin
 from pathfinder.maze.model import Maze
+from pathfinder.results import SourceKind
+from pathfinder.robots import mr32
 from pathfinder.runtime.headless import headless_run
 from pathfinder.runtime.run_config import RunConfig
 from pathfinder.runtime.source import RobotSource
@@ -30,7 +32,8 @@ from pathfinder.types import Heading
 
 
 class EmulatedSerialSource(RobotSource):
-    kind = "serial"
+    kind = SourceKind.SERIAL
+    robot = mr32.ROBOT
 
     def __init__(self, maze: Maze, seed: int, side: str = "python") -> None:
         self.maze, self.seed, self.side = maze, seed, side
