@@ -216,9 +216,7 @@ def _problems(check: Callable[[ast.Module, str], list[str]], *, outside: set[str
 
 
 ROBOT_FACTS = {
-    name: module
-    for module in sorted(ROBOT_MODULES)
-    for name in _constants(_parse(MODULES[module]))
+    name: module for module in sorted(ROBOT_MODULES) for name in _constants(_parse(MODULES[module]))
 }
 
 

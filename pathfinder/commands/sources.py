@@ -210,4 +210,3 @@ def robot_source(
 
 def _usage(message: str) -> Exception:
     return UsageError(message)
-
