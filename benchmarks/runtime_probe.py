@@ -72,7 +72,10 @@ def stages(maze: str) -> dict[str, float]:
     _timed(World, "advance", "world advance", acc)
     _timed(IRSensors, "distances", "ray casts", acc)
     _timed(SimRobot, "frame", "sensor frame", acc)  # the ray casts, noise and the record
-    _timed(_class("pathfinder.robots.mr32", "MR32Observer"), "__call__", "observation", acc)
+    observer = _class("pathfinder.robots.mr32", "MR32Observer") or _class(
+        "pathfinder.mr32", "MR32Observer"  # trees before the robots/ package
+    )
+    _timed(observer, "__call__", "observation", acc)
     _timed(SensorFilter, "update", "filter", acc)
     _timed(Localiser, "correct", "localiser", acc)
     _timed(Localiser, "predict", "localiser", acc)
