@@ -18,17 +18,18 @@ from pathfinder.clock import ManualClock
 from pathfinder.config import IRSensorConfig, RobotConfig
 from pathfinder.connection import CompetitionStatus, Indicators, Observation
 from pathfinder.maze.files import load_builtin
-from pathfinder.mock import MockConnection, blank_frame
-from pathfinder.mr32 import SensorFrame
+from pathfinder.results import Outcome, SourceKind
+from pathfinder.robots.mr32 import SensorFrame
 from pathfinder.runtime.actor_messages import Reading
 from pathfinder.runtime.controller import Controller, RunState
 from pathfinder.runtime.run_config import RunConfig
 from pathfinder.runtime.run_session import RunSession
 from pathfinder.runtime.source import RobotSource, SimSource
-from pathfinder.runtime.summary import run_summary
+from pathfinder.runtime.views import run_snapshot, run_summary
 from pathfinder.telemetry.encoding import encode
 from pathfinder.telemetry.hub import TelemetryHub
 from pathfinder.telemetry.messages import raw_json, sensors_message
+from pathfinder.testing.mock import MockConnection, blank_frame
 from pathfinder.types import Heading, Pose
 from pathfinder.web.app import create_app
 from pathfinder.web.auth import SUBPROTOCOL
@@ -56,7 +57,7 @@ class ScoredConnection(MockConnection):
 
 
 class ScriptedSource(RobotSource):
-    kind = "mock"
+    kind = SourceKind.MOCK
 
     def __init__(self, frames: int, scored: bool = True) -> None:
         self.arena = Arena(3, 2, (0, 0), Heading.N)
@@ -104,7 +105,8 @@ async def test_a_four_sensor_profile_is_announced_and_plotted_by_name() -> None:
             "ground_sensors": 5,
             "pose_source": "odometry",
         }
-        assert session.snapshot()["robot"] == robot and session.snapshot()["competition"] is None
+        snapshot = run_snapshot(session)
+        assert snapshot["robot"] == robot and snapshot["competition"] is None
 
         # the session's own filter actor, wired with the profile's names
         actor = session.filter_actor
@@ -243,7 +245,7 @@ async def test_competition_status_is_published_on_change_and_summarised() -> Non
     second = await poll()
     assert [(m["time"], m["score"], m["leds"]["visiting"]) for m in second] == [(130, 100.0, True)]
     assert c.snapshot()["competition"] == second[0]  # what GET /api/state shows
-    summary = run_summary(c.session, "paused")
+    summary = run_summary(c.session, Outcome.STOPPED)
     assert summary["ciberrato"] == {
         "score": 100.0,
         "collisions": 0,

@@ -46,14 +46,9 @@ from importlib.resources.abc import Traversable
 from pathlib import Path
 from typing import cast
 
-from defusedxml import DefusedXmlException
-from defusedxml.ElementTree import ParseError
-from defusedxml.ElementTree import fromstring as parse_xml_text
-
 from pathfinder.ciberrato.config import EmulatorConfig
 from pathfinder.ciberrato.physics import Body, Lab, Physics
 from pathfinder.ciberrato.protocol import (
-    DEFAULT_IR_ANGLES,
     IR_SENSOR_COUNT,
     Leds,
     Measures,
@@ -71,10 +66,12 @@ from pathfinder.ciberrato.protocol import (
     parse_viewer_command,
 )
 from pathfinder.ciberrato.scoring import LedInputs, Scorer
+from pathfinder.ciberrato_xml import read as read_xml
 from pathfinder.clock import Clock, MonotonicClock
 from pathfinder.limits import MAX_MAZE_FILE_BYTES, TooLarge, read_capped
 from pathfinder.maze.lab_xml import number, read_elements, unit_cell
 from pathfinder.maze.model import Maze, MazeError
+from pathfinder.robots.ciberrato import DEFAULT_IR_ANGLES, UNITS_PER_CELL
 
 Address = tuple[str, int]
 log = logging.getLogger(__name__)
@@ -119,7 +116,8 @@ def start_poses(maze: Maze, grid: Traversable | None) -> list[StartPose]:
         if poses:
             return poses
     x, y = maze.start
-    return [StartPose(2.0 * x + 1.0, 2.0 * y + 1.0, maze.heading.angle)]
+    u = UNITS_PER_CELL
+    return [StartPose(u * (x + 0.5), u * (y + 0.5), maze.heading.angle)]
 
 
 class _Socket(asyncio.DatagramProtocol):
@@ -578,18 +576,21 @@ class Emulator:
     def _home_distance(self, body: Body, robot_id: int = 1) -> float:
         """Lab units from the body's cell home, along the maze: each robot's own start."""
         cell = (
-            min(self.maze.width - 1, max(0, int(body.x // 2))),
-            min(self.maze.height - 1, max(0, int(body.y // 2))),
+            min(self.maze.width - 1, max(0, int(body.x // UNITS_PER_CELL))),
+            min(self.maze.height - 1, max(0, int(body.y // UNITS_PER_CELL))),
         )
         home = self._home_cells_of(robot_id)
-        return 2.0 * home.get(cell, len(home))
+        return float(UNITS_PER_CELL * home.get(cell, len(home)))
 
     def _home_cells_of(self, robot_id: int) -> dict:
         """Cell → cells to robot ``robot_id``'s start position (robot 1's is the maze's)."""
         known = self._homes.get(robot_id)
         if known is None:
             pose = self.poses[robot_id - 1] if 0 < robot_id <= len(self.poses) else None
-            start = self.maze.start if pose is None else (int(pose.x // 2), int(pose.y // 2))
+            start = self.maze.start if pose is None else (
+                int(pose.x // UNITS_PER_CELL),
+                int(pose.y // UNITS_PER_CELL),
+            )
             known = (
                 self.home_cells if start == self.maze.start else self.maze.distances_from([start])
             )
@@ -665,9 +666,9 @@ def read_param_file(path: Path) -> dict[str, object]:
     """The settings a CiberRato ``<Parameters>`` file gives, as ``EmulatorConfig`` fields."""
     try:
         data = read_capped(path, MAX_MAZE_FILE_BYTES)  # /dev/zero is an error, not a hang
-        root = parse_xml_text(data, forbid_dtd=True)
-    except (OSError, TooLarge, ParseError, DefusedXmlException) as exc:
+    except (OSError, TooLarge) as exc:
         raise MazeError(f"{path}: cannot read the parameter file: {exc!s}") from None
+    root = read_xml(data, f"{path}: the parameter file", MazeError)
     if root.tag != "Parameters":
         raise MazeError(f"{path}: the root element of a parameter file is <Parameters>")
     values: dict[str, object] = {}

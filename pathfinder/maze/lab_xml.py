@@ -1,124 +1,31 @@
 """Reader and writer for CiberRato lab XML plus its grid file (see docs/maze-formats.md).
 
-The XML is parsed with the standard library's expat directly rather than
-ElementTree because expat reports the line of every element, so an error can
-say "line 7, <Row Pos="3">".  A document type declaration is refused at its
-first byte, as defusedxml's ``forbid_dtd=True`` does (and with it every
-entity declaration): a lab never needs one, and expat's own cap on entity
-expansion still let a 240 kB upload expand to 20 M characters in one C call
-that held the interpreter lock (the e-stop waited seconds).  With no DTD the
-parse is linear in the (capped) file size and calls back into Python per
-element, so a parse in a worker thread cannot starve the event loop.
+The XML is read by ``pathfinder/ciberrato_xml.py`` (expat, so an error names
+the line; no DTD or entities), whose errors here are ``MazeError``s.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
-from xml.parsers import expat
 from xml.sax.saxutils import quoteattr
 
+from pathfinder import ciberrato_xml
+from pathfinder.ciberrato_xml import Element, number, whole
 from pathfinder.limits import maze_size_problem
 from pathfinder.maze.model import Maze, MazeError
+from pathfinder.robots.ciberrato import TARGET_RADIUS, UNITS_PER_CELL
 from pathfinder.types import Cell, Heading
 
-UNITS_PER_CELL = 2
 GROUP = 3  # pattern characters per cell
 _DIR_DEGREES = {0: Heading.E, 90: Heading.N, 180: Heading.W, 270: Heading.S}
 _WRITE_DEGREES = {Heading.E: "0", Heading.N: "90", Heading.W: "180", Heading.S: "-90"}
 _LAB_CHILDREN = frozenset({"Target", "Row", "Beacon"})
 
 
-@dataclass(frozen=True)
-class Element:
-    """One XML element with the line it started on, for error messages."""
-
-    tag: str
-    attrs: dict[str, str]
-    line: int
-    depth: int
-
-    def label(self, source: str, *names: str) -> str:
-        shown = "".join(
-            f" {n}={quoteattr(_short(self.attrs[n]))}" for n in names if n in self.attrs
-        )
-        return f"{source}, line {self.line}, <{self.tag}{shown}>"
-
-
-def _short(value: str, limit: int = 40) -> str:
-    """An attribute as an error message shows it: a long one cut, never echoed whole."""
-    return value if len(value) <= limit else f"{value[:limit]}… ({len(value)} characters)"
-
-
-class _Refused(Exception):
-    """Raised inside an expat handler: the parse stops at once."""
-
-
 def read_elements(text: str, source: str) -> list[Element]:
-    """Every element in document order; raises MazeError for malformed XML."""
-    elements: list[Element] = []
-    depth = 0
-    parser = expat.ParserCreate()
-
-    def start(tag: str, attrs: dict[str, str]) -> None:
-        nonlocal depth
-        elements.append(Element(tag, attrs, parser.CurrentLineNumber, depth))
-        depth += 1
-
-    def end(tag: str) -> None:
-        nonlocal depth
-        depth -= 1
-
-    def refuse_dtd(name: str, *_args: object) -> None:
-        raise _Refused(
-            f"{source}, line {parser.CurrentLineNumber}: a document type declaration "
-            f"(<!DOCTYPE {name}>) is not allowed: lab files use no DTD or entities"
-        )
-
-    def refuse_entity(name: str, *_args: object) -> None:
-        raise _Refused(
-            f"{source}, line {parser.CurrentLineNumber}: entity declaration {name!r} is "
-            f"not allowed: lab files use no DTD or entities"
-        )
-
-    parser.StartElementHandler = start
-    parser.EndElementHandler = end
-    parser.StartDoctypeDeclHandler = refuse_dtd
-    parser.EntityDeclHandler = refuse_entity
-    parser.UnparsedEntityDeclHandler = refuse_entity
-    parser.ExternalEntityRefHandler = lambda *_a: False  # never fetch: a parse error
-    try:
-        parser.Parse(text, True)
-    except _Refused as exc:
-        raise MazeError(str(exc)) from None
-    except expat.ExpatError as exc:
-        raise MazeError(
-            f"{source}, line {exc.lineno}, column {exc.offset + 1}: malformed XML: "
-            f"{expat.ErrorString(exc.code)}"
-        ) from None
-    return elements
-
-
-def number(element: Element, attr: str, source: str) -> float:
-    raw = element.attrs.get(attr)
-    if raw is None:
-        raise MazeError(f"{element.label(source)}: missing attribute {attr}")
-    try:
-        value = float(raw)
-    except ValueError:
-        value = math.nan
-    if not math.isfinite(value):
-        raise MazeError(f"{element.label(source, attr)}: {attr} is not a number")
-    return value
-
-
-def whole(element: Element, attr: str, source: str, *, per: int = 1) -> int:
-    """An attribute that must be a whole multiple of ``per`` (returned divided by it)."""
-    value = number(element, attr, source) / per
-    if value != int(value) or value < 0:
-        need = "a whole number ≥ 0" if per == 1 else f"a multiple of {per} (a cell is {per} units)"
-        raise MazeError(f"{element.label(source, attr)}: {attr} must be {need}")
-    return int(value)
+    """Every element of a lab or grid file in document order; raises MazeError for malformed
+    XML (``number`` and ``whole`` on them raise MazeError too)."""
+    return ciberrato_xml.read_elements(text, source, MazeError)
 
 
 def unit_cell(element: Element, source: str, width: int, height: int) -> Cell:
@@ -204,11 +111,11 @@ def parse_lab(
         elif element.tag == "Row":
             pos = _row_pos(element, source, height, rows)
             walls.extend(_row_walls(element, pos, source, width))
-    missing = [pos for pos in range(2 * height - 1) if pos not in rows]
+    missing = [pos for pos in range(_rows(height)) if pos not in rows]
     if missing:
         raise MazeError(
             f'{root.label(source)}: no <Row Pos="{missing[0]}">; a {width} x {height} cell '
-            f"lab has rows Pos=0 … {2 * height - 2}"
+            f"lab has rows Pos=0 … {_rows(height) - 1}"
         )
     if require_target and not targets:
         raise MazeError(f"{root.label(source)}: no <Target>; a run needs a target area")
@@ -226,9 +133,9 @@ def parse_lab(
 
 def _row_pos(element: Element, source: str, height: int, rows: dict[int, Element]) -> int:
     pos = whole(element, "Pos", source)
-    if pos > 2 * height - 2:
+    if pos > _rows(height) - 1:
         raise MazeError(
-            f"{element.label(source, 'Pos')}: Pos must be 0 … {2 * height - 2} "
+            f"{element.label(source, 'Pos')}: Pos must be 0 … {_rows(height) - 1} "
             f"in a lab {height} cells high"
         )
     if pos in rows:
@@ -245,8 +152,8 @@ def _row_walls(element: Element, pos: int, source: str, width: int) -> list[tupl
     pattern = element.attrs.get("Pattern")
     if pattern is None:
         raise MazeError(f"{element.label(source, 'Pos')}: missing attribute Pattern")
-    y = pos // 2
-    cells_row = pos % 2 == 0
+    y = pos // UNITS_PER_CELL
+    cells_row = pos % UNITS_PER_CELL == 0  # a row through cell centres, else a wall line
     walls: list[tuple[Cell, Heading]] = []
     for column, char in enumerate(pattern):
         x, offset = divmod(column, GROUP)
@@ -276,6 +183,17 @@ def _row_walls(element: Element, pos: int, source: str, width: int) -> list[tupl
     return walls
 
 
+def _rows(height: int) -> int:
+    """How many ``<Row>``s a lab ``height`` cells high has: one per lab unit, less the border."""
+    return UNITS_PER_CELL * height - 1
+
+
+def _centre(cell: Cell) -> tuple[int, int]:
+    """A cell's centre in lab units (whole numbers, as CiberRato writes them)."""
+    half = UNITS_PER_CELL // 2
+    return (UNITS_PER_CELL * cell[0] + half, UNITS_PER_CELL * cell[1] + half)
+
+
 def to_lab_xml(maze: Maze) -> tuple[str, str]:
     """``(lab_xml, grid_xml)`` describing ``maze``, in the layout CiberRato writes."""
     lines = [
@@ -283,10 +201,11 @@ def to_lab_xml(maze: Maze) -> tuple[str, str]:
         f'Height="{UNITS_PER_CELL * maze.height}">'
     ]
     for x, y in maze.targets:
-        lines.append(f'  <Target X="{2 * x + 1}" Y="{2 * y + 1}" Radius="1.0"/>')
-    for pos in range(2 * maze.height - 2, -1, -1):
-        y = pos // 2
-        if pos % 2 == 0:
+        cx, cy = _centre((x, y))
+        lines.append(f'  <Target X="{cx}" Y="{cy}" Radius="{TARGET_RADIUS}"/>')
+    for pos in range(_rows(maze.height) - 1, -1, -1):
+        y = pos // UNITS_PER_CELL
+        if pos % UNITS_PER_CELL == 0:
             groups = [
                 "  |" if x < maze.width - 1 and maze.has_wall((x, y), Heading.E) else "   "
                 for x in range(maze.width)
@@ -297,10 +216,10 @@ def to_lab_xml(maze: Maze) -> tuple[str, str]:
             ]
         lines.append(f'  <Row Pos="{pos}" Pattern="{"".join(groups)}"/>')
     lines.append("</Lab>")
-    sx, sy = maze.start
+    sx, sy = _centre(maze.start)
     grid = (
         "<Grid>\n"
-        f'  <Position X="{2 * sx + 1}" Y="{2 * sy + 1}" Dir="{_WRITE_DEGREES[maze.heading]}"/>\n'
+        f'  <Position X="{sx}" Y="{sy}" Dir="{_WRITE_DEGREES[maze.heading]}"/>\n'
         "</Grid>\n"
     )
     return "\n".join(lines) + "\n", grid

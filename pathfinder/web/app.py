@@ -20,7 +20,9 @@ from fastapi.staticfiles import StaticFiles
 
 import pathfinder
 from pathfinder.connection import RobotConnectionError
+from pathfinder.recording.config import RUNS_DIR
 from pathfinder.recording.writer import Recorder
+from pathfinder.results import SourceKind
 from pathfinder.runtime.controller import Controller, IllegalTransition
 from pathfinder.telemetry.encoding import encode
 from pathfinder.web import routes_control, routes_replay, routes_runs, routes_sim
@@ -52,7 +54,7 @@ def static_dir() -> Path:
 def create_app(
     controller: Controller,
     *,
-    runs_dir: Path = Path("runs"),
+    runs_dir: Path = RUNS_DIR,
     config: WebConfig | None = None,
     library: MazeLibrary | None = None,
     token: str | None = None,
@@ -73,7 +75,7 @@ def create_app(
         app.state.ctx = ctx
         recorder.start()
         stream.retainer.start()
-        if controller.source.kind == "serial":
+        if controller.source.kind is SourceKind.SERIAL:
             await controller.prepare()  # the robot's link shows on the page before start
         try:
             yield
