@@ -11,7 +11,7 @@ bounding box), with the start marked as usual.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Iterable, Iterator, Sequence
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 
 from pathfinder.agent.gridmap import GridMap
@@ -84,6 +84,36 @@ def maze_ascii(maze: Maze) -> str:
     return ascii_map(
         maze.width, maze.height, edge, lambda _c: EdgeState.FREE, maze.start, maze.targets
     )
+
+
+def map_doc_ascii(doc: Mapping[str, object], robot: Sequence[int] | None = None) -> str:
+    """The ASCII map of a map JSON document (``GridMap.to_json``), as a replay holds it.
+
+    A recording keeps the map as its JSON document, not a ``GridMap``; this draws
+    the same picture ``map_ascii`` draws live, in the document's own (reported)
+    coordinates, with ``robot`` the robot's reported cell.
+    """
+    ox, oy = (int(v) for v in doc["origin"])  # type: ignore[attr-defined]
+    width, height = int(doc["width"]), int(doc["height"])  # type: ignore[call-overload]
+    cells: dict[Cell, Mapping[str, str]] = {}
+    for c in doc["cells"]:  # type: ignore[attr-defined]
+        cells[(int(c["x"]) - ox, int(c["y"]) - oy)] = c
+
+    def local(cell: object) -> Cell | None:
+        if not isinstance(cell, Sequence) or len(cell) != 2:
+            return None
+        return (int(cell[0]) - ox, int(cell[1]) - oy)
+
+    def edge(cell: Cell, side: Heading) -> EdgeState:
+        c = cells.get(cell)
+        return EdgeState(c.get(side.name, "undefined")) if c else EdgeState.UNDEFINED
+
+    def state(cell: Cell) -> EdgeState:
+        c = cells.get(cell)
+        return EdgeState(c.get("state", "undefined")) if c else EdgeState.UNDEFINED
+
+    targets = {t for t in map(local, doc.get("targets") or []) if t is not None}  # type: ignore[attr-defined]
+    return ascii_map(width, height, edge, state, local(doc.get("start")), targets, local(robot))
 
 
 def map_json(gmap: GridMap) -> dict[str, object]:

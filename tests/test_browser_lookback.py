@@ -48,7 +48,6 @@ def server(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Server]:
         yield Server(controller, base)
 
 
-
 @pytest.fixture
 def page(browser, server: Server):  # type: ignore[no-untyped-def]
     server.setup("tiny-3x2", 4)
@@ -133,6 +132,31 @@ def test_replay_seeks_to_a_time(page, server: Server) -> None:  # type: ignore[n
     page.wait_for_function("() => Number(document.getElementById('plot-ir-cm').dataset.points) > 5")
     lo, hi = (float(v) for v in page.get_attribute("#plot-ir-cm", "data-range").split(","))
     assert (lo + hi) / 2 == pytest.approx(t, abs=0.01)
+    # the ASCII map is the recording's then, not the live (finished) run's: at the first
+    # decision where the two differ, and again after seeking on with the map shown
+    live = httpx.get(f"{server.base}/api/map", params={"format": "ascii"}).text
+
+    def ascii_at(at: float) -> str:
+        url = f"{server.base}/api/runs/{recording}/map"
+        return httpx.get(url, params={"t": at}).text
+
+    early = next(d for d in decisions if ascii_at(d) != live)
+    page.eval_on_selector(
+        "#replay-slider",
+        "(el, t) => { el.value = String(t); el.dispatchEvent(new Event('input')); }",
+        early,
+    )
+    page.wait_for_function(f"() => Number(document.body.dataset.replayT) === {early}")
+    page.click("#btn-ascii")
+    shown = "(want) => document.getElementById('ascii-map').textContent === want"
+    page.wait_for_function(shown, arg=ascii_at(early))
+    page.eval_on_selector(
+        "#replay-slider",
+        "(el, t) => { el.value = String(t); el.dispatchEvent(new Event('input')); }",
+        t,
+    )
+    page.wait_for_function(shown, arg=ascii_at(t))
+    page.click("#btn-ascii")
     shot(page, "lookback-2-replay")
     # step to the next decision, then play to the end at x50: the result comes back
     page.click("#replay-next")

@@ -1,6 +1,6 @@
 from pathfinder.agent.gridmap import GridMap
 from pathfinder.maze.files import load_builtin
-from pathfinder.render import map_ascii, map_svg, maze_ascii
+from pathfinder.render import map_ascii, map_doc_ascii, map_svg, maze_ascii
 from pathfinder.types import EdgeState, Heading, Pose
 
 
@@ -17,6 +17,8 @@ def test_ascii_shows_unknown_connections_of_known_fields():
     assert map_ascii(m) == " x x\nxS-Ox\n x x\n"
     big = GridMap(2, 2, (0, 0))
     assert map_ascii(big) == " x x\nx   x\n ?\nxS? x\n x x\n"
+    for gmap, robot in ((m, (1, 0)), (big, None)):  # a replay draws it from the JSON document
+        assert map_doc_ascii(gmap.to_json(), robot) == map_ascii(gmap, robot)
 
 
 def test_svg_has_walls_robot_path_and_optional_truth():

@@ -290,3 +290,14 @@ def test_an_estop_pressed_while_idle_records_no_run_of_its_own(client: TestClien
     finish_run(client)
     runs = client.get("/api/runs").json()
     assert [run["outcome"] for run in runs] == ["home"]
+
+
+def test_the_recorded_map_at_t_is_drawn_as_the_ascii_map(client: TestClient) -> None:
+    finish_run(client)
+    live = client.get("/api/map?format=ascii").text  # the run has ended: its last map
+    end = client.get("/api/runs/T0-run1/map")
+    assert end.status_code == 200 and end.headers["content-type"].startswith("text/plain")
+    assert end.text.replace("R", "O") == live.replace("R", "O") and "F" in end.text
+    assert client.get("/api/runs/T0-run1/map?t=0").text.count("O") < end.text.count("O")
+    assert client.get("/api/runs/nope/map").status_code == 404
+    assert client.get("/api/runs/T0-run1/map?t=nan").status_code == 422

@@ -21,7 +21,7 @@ from pathfinder.commands.sources import parse_arena
 from pathfinder.maze.files import load_builtin
 from pathfinder.maze.generate import generate_maze
 from pathfinder.maze.model import Maze
-from pathfinder.render import map_ascii, map_svg
+from pathfinder.render import map_ascii, map_doc_ascii, map_svg
 from pathfinder.runtime.headless import headless_run
 from pathfinder.runtime.map_delta import merge_map
 from pathfinder.runtime.run_config import RunConfig
@@ -154,6 +154,9 @@ def test_ascii_and_svg_show_only_the_known_extent_with_the_start():
     # unknown; south of it nothing known yet; west and east the outer walls it pinned.
     assert map_ascii(m) == " ? x ?\nxS-O-Fx\n ? ? ?\n"
     assert map_ascii(m, robot=(3, 1)).splitlines()[1] == "xS-R-Fx"
+    # A replay holds the JSON document only, in reported cells: the same picture from it.
+    assert map_doc_ascii(m.to_json(), robot=m.report((3, 1))) == map_ascii(m, robot=(3, 1))
+    assert map_doc_ascii(m.to_json()) == map_ascii(m)
     svg = map_svg(m, pose=Pose(2.5 * 0.45, 1.5 * 0.45, 0.0))
     assert 'viewBox="0 0 140 60"' in svg  # 3 x 1 cells of 40 px, margins of 10
     assert svg.count('class="cell"') == 3 and 'fill="#cfe3ff"' in svg  # the start is marked

@@ -22,12 +22,13 @@ from pathlib import Path
 from typing import Annotated, Any
 
 from fastapi import APIRouter, Depends, Query
-from fastapi.responses import JSONResponse
+from fastapi.responses import JSONResponse, PlainTextResponse
 from starlette.requests import HTTPConnection
 
 from pathfinder.recording.facts import FactsCache
 from pathfinder.recording.index import IndexCache, RunIndex
 from pathfinder.recording.reader import RecordingError, find_run
+from pathfinder.render import map_doc_ascii
 from pathfinder.web.context import WebContext, context
 from pathfinder.web.schemas import Problem
 
@@ -102,6 +103,29 @@ async def get_run_state(
 ) -> Any:
     """``t`` in the messages' robot time (clamped to the recording); omitted: its end."""
     return await _answer(ctx, store, run, lambda index: index.snapshot(_at(index, t), map_version))
+
+
+@router.get(
+    "/runs/{run}/map",
+    responses={
+        200: {"content": {"text/plain": {}}},
+        404: {"model": Problem},
+        422: {"model": Problem},
+    },
+    response_class=PlainTextResponse,
+    summary="The recorded map at robot time t as the paper's ASCII map",
+)
+async def get_run_map(ctx: Ctx, store: Store, run: str, t: Seconds = None) -> Any:
+    """As ``GET /api/map?format=ascii`` draws the live map, with the robot where it was then;
+    before the recording's first map, empty."""
+
+    def ask(index: RunIndex) -> PlainTextResponse:
+        at = _at(index, t)
+        doc = (index.map_at(at) or {}).get("map")
+        arbiter = index.streams["arbiter"].last(at) or {}
+        return PlainTextResponse(map_doc_ascii(doc, arbiter.get("cell")) if doc else "")
+
+    return await _answer(ctx, store, run, ask)
 
 
 @router.get(

@@ -382,6 +382,7 @@ function drawReplay(snap) {
   if (r.motors) showMotors(r.motors);
   showCompetition(snap.competition);
   showResult(r.summary);
+  if (!$("ascii-map").hidden) refreshAscii();
   log.el.replaceChildren();
   for (const m of r.log || []) log.add(m.level, m.message, m.t);
 }
@@ -394,7 +395,11 @@ function loadTraces(data) {
 
 async function refreshAscii() {
   ui.asciiAt = performance.now();
-  try { $("ascii-map").textContent = await request("GET", "/api/map?format=ascii"); } catch (err) { /* keep last */ }
+  // A replay shows its recording's map at the slider's time, never the live one.
+  const url = replay.active
+    ? `/api/runs/${encodeURIComponent(replay.id)}/map?t=${replay.t}`
+    : "/api/map?format=ascii";
+  try { $("ascii-map").textContent = await request("GET", url); } catch (err) { /* keep last */ }
 }
 
 // Robot time of the run on screen, for log lines whose message carries none (state changes).
