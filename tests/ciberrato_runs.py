@@ -86,6 +86,14 @@ class RobotRun:
     logs: list[str]
     score: float | None  # the emulator's own score for the robot (lower is better)
     collisions: int
+    phantom_walls: list[str]  # walls in its map where the lab has none
+
+
+def phantom_walls(session: RunSession, maze: Maze, start: tuple[int, int]) -> list[str]:
+    """The walls a robot's start-frame map holds where the maze has none."""
+    grid = session.agent.map
+    shift = (grid.start[0] - start[0], grid.start[1] - start[1])
+    return [e for e in grid.errors_against(maze, shift) if "a wall where there is none" in e]
 
 
 async def run_robots_on_emulator(
@@ -98,13 +106,13 @@ async def run_robots_on_emulator(
     whole run is as repeatable as its seed.
     """
     count = robots or len(poses)
-    config = EmulatorConfig(port=0, lockstep=True, seed=seed, robots=count, lockstep_idle_s=0.5)
+    config = EmulatorConfig(port=0, lockstep=True, seed=seed, robots=count, lockstep_idle_s=10.0)
     emulator = Emulator(maze, config, poses=poses)
     port = await emulator.open()
     cycles = asyncio.create_task(emulator.run())
     arena = parse_arena(f"{maze.width}x{maze.height}", None, "E", ciberrato_arena())
 
-    async def one(robot_id: int) -> tuple[dict[str, Any], list[str]]:
+    async def one(robot_id: int) -> tuple[dict[str, Any], list[str], list[str]]:
         base = agent_config("ciberrato", RunConfig())
         config = ranked(base, robot_id)
         client = ClientConfig(
@@ -125,7 +133,9 @@ async def run_robots_on_emulator(
         session.agent.step = logged  # type: ignore[method-assign]
         try:
             outcome = await session.run()
-            return run_summary(session, outcome), logs
+            pose = poses[robot_id - 1]
+            phantoms = phantom_walls(session, maze, (int(pose.x // 2), int(pose.y // 2)))
+            return run_summary(session, outcome), logs, phantoms
         finally:
             await session.close()
 
@@ -136,7 +146,9 @@ async def run_robots_on_emulator(
         cycles.cancel()
         await asyncio.gather(cycles, return_exceptions=True)
     runs = []
-    for k, (summary, logs) in enumerate(results, start=1):
+    for k, (summary, logs, phantoms) in enumerate(results, start=1):
         robot = emulator.robots[k]
-        runs.append(RobotRun(k, summary, logs, robot.scorer.score, robot.scorer.collisions))
+        runs.append(
+            RobotRun(k, summary, logs, robot.scorer.score, robot.scorer.collisions, phantoms)
+        )
     return runs

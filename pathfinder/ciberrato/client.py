@@ -75,6 +75,7 @@ class ClientStats:
     unexpected: int = 0
     oversize: int = 0
     dropped_measures: int = 0
+    skipped_measures: int = 0  # older Measures passed over for a newer one (newest_measures)
     auto_answered: int = 0
     missed_cycles: int = 0
     repeated_cycles: int = 0
@@ -378,6 +379,21 @@ class CiberRatoClient:
         measures = self._measures.popleft()
         self._unanswered = measures
         return measures
+
+    async def newest_measures(self) -> Measures:
+        """The newest waiting Measures: the older ones are skipped (counted), never queued behind.
+
+        When the agent falls behind the simulator's timer (a loaded machine at a
+        short CycleTime), answering each old Measures in turn would keep it
+        cycles behind for good: it acts on the newest world instead.  The real
+        simulator needs no Actions for a skipped Measures (it keeps the last inputs).
+        """
+        if len(self._measures) > 1:
+            self.stats.skipped_measures += len(self._measures) - 1
+            newest = self._measures[-1]
+            self._measures.clear()
+            self._measures.append(newest)
+        return await self.next_measures()
 
     def send_actions(self, actions: Actions) -> None:
         """Answer the Measures last returned by ``next_measures``; once per Measures."""

@@ -32,7 +32,7 @@ from pathfinder.ciberrato.client import CiberRatoClient, CiberRatoError
 from pathfinder.ciberrato.client import LinkLost as ClientLinkLost
 from pathfinder.ciberrato.config import ClientConfig
 from pathfinder.ciberrato.protocol import Actions, Measures, RobotStatus, SimParameters
-from pathfinder.clock import Clock
+from pathfinder.clock import Clock, ManualClock
 from pathfinder.config import IRModelConfig, RobotConfig
 from pathfinder.connection import (
     Command,
@@ -78,6 +78,7 @@ class CiberRatoConnection(RobotConnection):
         self._cycle_s = self.robot.cycle_ms / 1000.0
         self._answered = asyncio.Event()
         self.late_answers = 0  # Measures the runtime did not answer within a cycle
+        self._robot_clock: ManualClock | None = None  # a lockstep simulator's Time, in seconds
 
     # -- set-up ---------------------------------------------------------------------
 
@@ -117,6 +118,8 @@ class CiberRatoConnection(RobotConnection):
             self._state = LinkState.DISCONNECTED
             raise RobotConnectionError(str(exc)) from None
         self.client = client
+        if self.parameters.lockstep:
+            self._robot_clock = ManualClock()
         self._state = LinkState.LIVE
         self._detail = "waiting for the simulator's Start"
 
@@ -137,6 +140,15 @@ class CiberRatoConnection(RobotConnection):
             "end": self._ended_at,
         }
 
+    def robot_clock(self) -> Clock | None:
+        """A lockstep simulator (our emulator's ``Lockstep``) waits for us: its Time is the clock.
+
+        Against the real simulator's timer a slow answer is a late one, judged
+        on the wall clock; in lockstep nothing is late, however long the
+        machine takes, and several robots in one lab run the same every time.
+        """
+        return self._robot_clock
+
     def _latency(self, ns: int) -> None:
         if len(self.latencies_ns) < 200_000:
             self.latencies_ns.append(ns)
@@ -156,7 +168,13 @@ class CiberRatoConnection(RobotConnection):
             return
         self._answered.clear()
         got = asyncio.ensure_future(self._answered.wait())
-        tick = asyncio.ensure_future(self.clock.sleep(self.parameters.cycle_time / 1000.0))
+        # In lockstep the simulator waits for this answer: so may we, short of a lost link.
+        wait_s = (
+            self.config.lost_after_s
+            if self._robot_clock is not None
+            else self.parameters.cycle_time / 1000.0
+        )
+        tick = asyncio.ensure_future(self.clock.sleep(wait_s))
         try:
             await asyncio.wait({got, tick}, return_when=asyncio.FIRST_COMPLETED)
         finally:
@@ -172,7 +190,7 @@ class CiberRatoConnection(RobotConnection):
             raise LinkLost("the CiberRato connection is closed")
         await self._answer_in_hand()
         try:
-            return await client.next_measures()
+            return await client.newest_measures()
         except ClientLinkLost as exc:
             self._state = LinkState.LOST
             raise LinkLost(str(exc)) from None
@@ -188,6 +206,8 @@ class CiberRatoConnection(RobotConnection):
             self.client.send_actions(Actions(0.0, 0.0))  # nothing moves before Start anyway
             m = await self._next()
         self._in_hand = self._last = m
+        if self._robot_clock is not None:
+            self._robot_clock.set(max(self._robot_clock.now(), m.time * self._cycle_s))
         if m.collision and not self._colliding:
             self.collisions += 1
         self._colliding = bool(m.collision)
@@ -207,7 +227,7 @@ class CiberRatoConnection(RobotConnection):
             None,
             None if m.compass is None else math.radians(m.compass),
             int(status),
-            self.clock.now(),
+            (self._robot_clock or self.clock).now(),
             0,
             bool(m.collision),
             m,  # the Measures itself: the dashboard's raw view reads its ``ir`` in order

@@ -15,7 +15,13 @@ every viewer; Start/Stop and the end of the run take effect last.
 Two clocks drive it: every ``cycle_ms`` on a ``Clock`` (the real simulator's
 timer), or ``lockstep``, where a cycle runs as soon as every robot has
 answered the last Measures (or after ``lockstep_idle_s`` without answers),
-so a whole run takes as long as its round trips.  A registration or a viewer
+so a whole run takes as long as its round trips.  Lockstep waits for every
+robot that has not signalled home (EndLed) and whose port is still open, and
+it says so in its Reply (``Lockstep="On"``, our own attribute) so that the
+client judges lateness on the simulator's Time, not the wall clock: several
+robots in one lab then run the same every time, however loaded the machine.
+The noise is drawn from the seed from the Start on and robots are moved in
+Id order, so how long registering took changes nothing.  A registration or a viewer
 command runs a cycle at once only when no robot owes an answer, so that no
 robot is left a Measures behind for the rest of the run.
 
@@ -42,6 +48,7 @@ import math
 import random
 from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
+from enum import Enum
 from importlib.resources.abc import Traversable
 from pathlib import Path
 from typing import cast
@@ -144,6 +151,7 @@ class _Socket(asyncio.DatagramProtocol):
         self.owner.stats.send_errors += 1
         if isinstance(exc, ConnectionRefusedError):
             self.unreachable = True  # nothing listens there any more
+            self.owner._wake_if_answered()  # a lockstep cycle no longer waits for this robot
 
     def send(self, data: bytes, addr: Address) -> None:
         if self.transport is not None and not self.transport.is_closing():
@@ -201,6 +209,29 @@ class Viewer:
     last_heard: float = 0.0
 
 
+class RunState(Enum):
+    """Where the simulation is: what the Start/Stop buttons show and whether Time moves.
+
+    The real simulator's buttons: Start shows from the cycle it is pressed, the
+    clock moves from the next one; Stop holds the clock until another Start;
+    the end of SimTime is final.
+    """
+
+    IDLE = "idle"  # never started: the Stop button shows
+    STARTING = "starting"  # Start pressed this cycle: shown, the clock moves next cycle
+    RUNNING = "running"
+    STOPPED = "stopped"  # a viewer's Stop: the clock holds until another Start
+    FINISHED = "finished"  # SimTime reached: nothing moves any more
+
+    @property
+    def start_button(self) -> bool:
+        return self in (RunState.STARTING, RunState.RUNNING, RunState.STOPPED)
+
+    @property
+    def stop_button(self) -> bool:
+        return self in (RunState.IDLE, RunState.STOPPED)
+
+
 @dataclass
 class _Pending:
     start: bool = False
@@ -252,21 +283,28 @@ class Emulator:
             CollisionRobotPenalty=self.config.collision_robot_penalty,
             Lab=lab_name,
             Grid=grid_name,
+            Lockstep=self.config.lockstep,
         )
         self.robots: dict[int, Robot] = {}
         self.viewers: list[Viewer] = []
         self.stats = EmulatorStats()
         self.time = 0
-        self.running = False
-        self.started = False
-        self.stopped = True
-        self.finished = False
+        self.state = RunState.IDLE
         self._pending = _Pending()
         self._held_start = False  # a Start waiting for ``config.robots`` registrations
         self._main: _Socket | None = None
         self._wake = asyncio.Event()
         self._closed = False
         self._registering: set[asyncio.Task[None]] = set()
+
+    @property
+    def running(self) -> bool:
+        """Time moves this cycle."""
+        return self.state is RunState.RUNNING
+
+    @property
+    def finished(self) -> bool:
+        return self.state is RunState.FINISHED
 
     # -- sockets ----------------------------------------------------------------------------
 
@@ -371,7 +409,7 @@ class Emulator:
             self.robots[robot_id] = robot
             sock.send(encode_reply(self.parameters), addr)
             self.stats.registrations += 1
-            if self.config.start_on_register and not self.started:
+            if self.config.start_on_register and self.state is RunState.IDLE:
                 self._pending.start = True
         else:
             again = next((v for v in self.viewers if v.address == addr), None)
@@ -421,8 +459,13 @@ class Emulator:
 
     @staticmethod
     def _owes_answers(robot: Robot) -> bool:
-        """A robot that said it is home (EndLed) may stop answering: lockstep goes on."""
-        return not robot.removed and not robot.end
+        """A robot that said it is home (EndLed), or whose port is closed, may stop answering.
+
+        Every other robot is waited for, however long it thinks: that is what
+        makes a run of several robots as repeatable as one robot's.
+        """
+        unreachable = robot.socket is not None and robot.socket.unreachable
+        return not robot.removed and not robot.end and not unreachable
 
     def _free_position(self, message: RobotRegistration) -> int | None:
         if message.beacon:
@@ -479,10 +522,13 @@ class Emulator:
         """One simulator cycle (see the module docstring for the order)."""
         self.stats.cycles += 1
         self._hold_start_for_robots()
-        if self._pending.start and not self.finished:
+        if self._pending.start and self.state in (RunState.IDLE, RunState.STOPPED):
             # Start shows on the buttons in this cycle and moves the clock from the next one.
-            self.started, self.stopped = True, False
-        robots = [r for r in self.robots.values() if not r.removed]
+            if self.state is RunState.IDLE:
+                self.rng.seed(self.config.seed)  # however many cycles the robots took to register
+            self.state = RunState.STARTING
+        # By Id, not by who registered first: the noise each robot draws is the same every run.
+        robots = [self.robots[k] for k in sorted(self.robots) if not self.robots[k].removed]
         if self.running:
             self.time += 1
             flags = self.physics.move([r.body for r in robots])
@@ -514,7 +560,7 @@ class Emulator:
         first one's Start must not set it off alone.  The Start is kept pending.
         """
         wanted = self.config.robots
-        if wanted is None or not self._pending.start or self.started:
+        if wanted is None or not self._pending.start or self.state is not RunState.IDLE:
             return
         if len(self.robots) < min(wanted, len(self.poses)):
             self._held_start = True
@@ -529,16 +575,16 @@ class Emulator:
         pending, self._pending = self._pending, _Pending()
         self._release_held_start()  # tried again next cycle
         if self.running and self.time >= self.config.sim_time:
-            self.running, self.finished = False, True
+            self.state = RunState.FINISHED
             for robot in robots:
                 robot.scorer.end_of_time(self._home_distance(robot.body, robot.robot_id))
             return
         if self.finished:
             return
-        if pending.stop:
-            self.running, self.stopped = False, True
-        elif pending.start:
-            self.running = True
+        if pending.stop and self.state is not RunState.IDLE:
+            self.state = RunState.STOPPED
+        elif self.state is RunState.STARTING:
+            self.state = RunState.RUNNING
 
     def _measure(self, robot: Robot, robots: list[Robot]) -> Measures:
         body = robot.body
@@ -558,8 +604,8 @@ class Emulator:
             ir=(ir[0], ir[1], ir[2], ir[3]),
             line=self.physics.line(body),
             leds=Leds(end=robot.end, returning=robot.returning, visiting=robot.visiting),
-            start_button=self.started and not self.finished,
-            stop_button=self.stopped and not self.finished,
+            start_button=self.state.start_button,
+            stop_button=self.state.stop_button,
             gps=gps,
         )
 
@@ -598,7 +644,7 @@ class Emulator:
 
     def _status(self, robot: Robot) -> RobotStatus:
         scorer = robot.scorer
-        state = RobotState.STOPPED if self.stopped and not self.finished else scorer.state
+        state = RobotState.STOPPED if self.state.stop_button else scorer.state
         return RobotStatus(
             robot_id=robot.robot_id,
             name=robot.name,
@@ -618,8 +664,15 @@ class Emulator:
             # On 3.11 wait_for can swallow a cancel that arrives as the wait completes;
             # close() ends the loop whatever happened to the cancel.
             while not self._closed:
+                # Before the Start nothing moves: cycles come on the timer, so a robot still
+                # setting up holds no one up.  From the Start every robot is waited for.
+                idle_s = (
+                    self.config.cycle_ms / 1000.0
+                    if self.state is RunState.IDLE
+                    else self.config.lockstep_idle_s
+                )
                 with contextlib.suppress(TimeoutError):
-                    await asyncio.wait_for(self._wake.wait(), self.config.lockstep_idle_s)
+                    await asyncio.wait_for(self._wake.wait(), idle_s)
                 if self._closed:
                     return
                 self._wake.clear()

@@ -146,8 +146,16 @@ class SimParameters(BaseModel):
     collision_robot_penalty: float = Field(2.0, alias="CollisionRobotPenalty")
     lab: str | None = Field(None, alias="Lab")
     grid: str | None = Field(None, alias="Grid")
+    lockstep: bool = Field(
+        False,
+        alias="Lockstep",
+        description="our emulator's own attribute (the real simulator never sends it): the "
+        "next cycle waits for every robot's answer, so a client may take its time",
+    )
 
-    @field_validator("gps", "beacon_sensor", "compass_sensor", "score_sensor", mode="before")
+    @field_validator(
+        "gps", "beacon_sensor", "compass_sensor", "score_sensor", "lockstep", mode="before"
+    )
     @classmethod
     def _switch(cls, value: object) -> bool:
         return value if isinstance(value, bool) else _on(value)
@@ -574,6 +582,8 @@ def encode_reply(parameters: SimParameters | None) -> bytes:
     for wire, value in (("Lab", parameters.lab), ("Grid", parameters.grid)):
         if value is not None:
             attrs.append(f"{wire}={quoteattr(value)}")
+    if parameters.lockstep:
+        attrs.append('Lockstep="On"')
     body = "\n\t\t".join(attrs)
     return f'<Reply Status="Ok">\n\t<Parameters {body}\n/>\n</Reply>\n\x00'.encode()
 
