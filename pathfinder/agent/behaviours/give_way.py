@@ -7,7 +7,9 @@ the behaviour that owns the route re-plans around it.  Otherwise, as when two
 robots meet head-on in a one-cell corridor, the robot backs off to the nearest
 place to pass — the nearest cell off the line it was driving along, through
 sides known open —
-waits there, then lifts the block and carries on.  Robots of lower rank run out
+waits there, then lifts the block and carries on.  Held up again by the same
+cell from the same place after "going round" it, the way round did not take
+(the route's owner came back the same way): then it backs off as well.  Robots of lower rank run out
 of patience first, so of two robots facing each other one gives way and the
 other drives on: no deadlock; and the one that gave way waits for the other to
 pass before it tries again: no livelock.
@@ -40,6 +42,9 @@ class GiveWay(Behaviour):
         self.driver: RouteDriver | None = None
         self.until = 0.0
         self.blocked: Cell | None = None
+        # (where, what) of the last "going round": held up there by it again, the way
+        # round did not take (the route's owner came back the same way), so make room.
+        self.went_round: tuple[Cell, Cell] | None = None
 
     def reset(self) -> None:
         super().reset()
@@ -87,10 +92,13 @@ class GiveWay(Behaviour):
         assert blocked is not None
         self.blocked = blocked
         gmap, here = ctx.map, ctx.cell
-        if self._can_go_round(ctx):
+        again = self.went_round == (here, blocked)
+        if not again and self._can_go_round(ctx):
             ctx.log(f"GiveWay: going round {gmap.report(blocked)}")
             self.blocked = None
+            self.went_round = (here, blocked)
             return STOP
+        self.went_round = None
         try:
             towards = Heading.between(here, blocked)
         except ValueError:
