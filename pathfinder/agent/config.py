@@ -585,6 +585,19 @@ class ObstacleConfig(ConfigModel):
         le=3600,
         description="a blocked cell is routed around (or waited for) this long, then tried again",
     )
+    block_repeat_factor: float = Field(
+        2.0,
+        ge=1,
+        le=10,
+        description="each time the same cell is found blocked again, it is avoided this many "
+        "times longer: what stands there try after try (a robot that is home) is left alone",
+    )
+    block_max_s: float = Field(
+        96.0,
+        gt=0,
+        le=3600,
+        description="the longest a repeatedly blocked cell is avoided before it is tried again",
+    )
     give_way_wait_s: float = Field(
         4.0,
         ge=0,

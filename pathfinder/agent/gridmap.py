@@ -53,6 +53,7 @@ class GridMap:
         # Cells an obstacle (not a wall) stands in, until when: routes avoid them for a while.
         self._blocked: dict[Cell, float] = {}
         self._blocked_since: dict[Cell, float] = {}  # when the obstacle there was seen
+        self._times_blocked: dict[Cell, int] = {}  # kept after a block lifts: see block_count
         self.ignore_blocks = False  # set while a proof compares routes: obstacles prove nothing
         self._cells = [[_U] * width for _ in range(height)]
         # horizontal[y][x]: grid line y, below cell (x, y); vertical[y][x]: line x, left of (x, y)
@@ -161,12 +162,23 @@ class GridMap:
     def is_blocked(self, cell: Cell) -> bool:
         return cell in self._blocked
 
+    def block_count(self, cell: Cell) -> int:
+        """How many times an obstacle was found in ``cell`` so far this run.
+
+        Something found there try after try is not about to move (a robot that
+        is home stays where it stopped, in both simulators): the agent blocks
+        such a cell for longer each time, without ever making it a wall.
+        """
+        return self._times_blocked.get(cell, 0)
+
     def block(self, cell: Cell, until: float, since: float | None = None) -> bool:
         """An obstacle holds ``cell`` (seen at ``since``): routes avoid it until ``until``.
         Walls are untouched."""
         if not self.contains(cell):
             return False
         known = self._blocked.get(cell)
+        if known is None:
+            self._times_blocked[cell] = self._times_blocked.get(cell, 0) + 1
         self._blocked[cell] = until if known is None else max(known, until)
         self._blocked_since[cell] = since if since is not None else until
         if known is None:

@@ -77,6 +77,9 @@ def run_summary(session: RunSession, outcome: str, *, with_map: bool = True) -> 
         "map": agent.map.to_json() if with_map else None,
         "ciberrato": ciberrato_summary(competition),
     }
+    if summary["ciberrato"] is not None and session.connection is not None:
+        # how the link kept up: late answers, missed and skipped cycles (a loaded machine)
+        summary["ciberrato"]["link"] = session.connection.status().counters
     if truth is not None:
         summary["shortest_return_cells"] = truth.shortest_return_length()
         if with_map:

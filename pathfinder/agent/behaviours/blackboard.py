@@ -150,8 +150,14 @@ class Context:
         self.path_version += 1
 
     def block(self, cell: Cell) -> bool:
-        """An obstacle holds ``cell``: routes avoid it for ``obstacles.block_s``."""
-        return self.map.block(cell, self.elapsed + self.config.obstacles.block_s, self.elapsed)
+        """An obstacle holds ``cell``: routes avoid it for ``obstacles.block_s``, longer each
+        time the same cell is found held (``block_repeat_factor``, up to ``block_max_s``)."""
+        cfg = self.config.obstacles
+        repeats = self.map.block_count(cell)
+        if self.map.is_blocked(cell):
+            repeats -= 1  # still the same block: extended, not escalated
+        for_s = min(cfg.block_max_s, cfg.block_s * cfg.block_repeat_factor ** max(0, repeats))
+        return self.map.block(cell, self.elapsed + for_s, self.elapsed)
 
     def show_route(self, cells: list[Cell]) -> None:
         """The cells ahead on the way the explorer drives itself, for the dashboard.

@@ -140,6 +140,8 @@ class GiveWay(Behaviour):
         return STOP
 
     def _done(self, ctx: Context) -> None:
-        if self.blocked is not None:
-            ctx.map.unblock(self.blocked)  # let the owner of the route try that way again
+        if self.blocked is not None and ctx.map.block_count(self.blocked) <= 1:
+            # Let the owner of the route try that way again; a cell found held before
+            # keeps its (longer) block: what stands there is in no hurry to move.
+            ctx.map.unblock(self.blocked)
         self.reset()
