@@ -13,19 +13,22 @@ from ciberrato_support import OpenLoopRun, corridor, fake_socket, open_room
 
 from pathfinder.ciberrato.client import CiberRatoClient
 from pathfinder.ciberrato.config import ClientConfig, EmulatorConfig
-from pathfinder.ciberrato.emulator import Emulator, StartPose, start_poses
+from pathfinder.ciberrato.connection import CiberRatoConnection
+from pathfinder.ciberrato.emulator import Emulator, RunState, StartPose, start_poses
 from pathfinder.ciberrato.physics import Body, Lab, Physics, next_pose
 from pathfinder.ciberrato.protocol import (
     Actions,
     Measures,
     RobotState,
     RobotStatus,
+    encode_reply,
     parse_measures,
     parse_message,
     parse_reply,
     registration,
 )
 from pathfinder.ciberrato.scoring import LedInputs, Scorer
+from pathfinder.clock import MonotonicClock
 from pathfinder.maze.files import load_builtin
 from pathfinder.maze.model import Maze
 from pathfinder.types import Heading
@@ -423,3 +426,55 @@ async def test_in_lockstep_an_answer_drives_the_very_next_cycle(emulator: Emulat
     assert xs[:4] == [1.0] * 4  # the answer to Measures(3) moves the robot in cycle 4
     assert xs[4] == pytest.approx(1.05)
     client.close()
+
+
+def test_start_stop_and_the_end_of_time_move_one_run_state() -> None:
+    emu = Emulator(corridor(3), QUIET.model_copy(update={"sim_time": 3}))
+    seen: list[tuple[RunState, int]] = []
+
+    def cycle(*, start: bool = False, stop: bool = False) -> None:
+        emu._pending.start, emu._pending.stop = start, stop
+        emu.step()
+        seen.append((emu.state, emu.time))
+
+    cycle()
+    cycle(start=True)  # shown at once, the clock moves from the next cycle
+    cycle()
+    cycle(stop=True)
+    cycle()
+    cycle(start=True)
+    cycle()
+    cycle()
+    cycle(start=True)  # the end of time is final
+    assert seen == [
+        (RunState.IDLE, 0),
+        (RunState.RUNNING, 0),
+        (RunState.RUNNING, 1),
+        (RunState.STOPPED, 2),
+        (RunState.STOPPED, 2),
+        (RunState.RUNNING, 2),
+        (RunState.FINISHED, 3),
+        (RunState.FINISHED, 3),
+        (RunState.FINISHED, 3),
+    ]
+    assert not RunState.FINISHED.start_button and not RunState.FINISHED.stop_button
+    assert RunState.STARTING.start_button and not RunState.STARTING.stop_button
+
+
+async def test_lockstep_says_so_in_its_reply_and_the_client_goes_by_its_time() -> None:
+    emu = Emulator(corridor(4), QUIET)
+    await emu.open()
+    task = asyncio.create_task(emu.run())
+    connection = CiberRatoConnection(ClientConfig(port=emu.port, start_sim=True), MonotonicClock())
+    try:
+        await connection.connect()
+        assert connection.parameters is not None and connection.parameters.lockstep
+        clock = connection.robot_clock()
+        assert clock is not None  # staleness judged on the simulator's Time, not the wall
+        timed = Emulator(corridor(4), QUIET.model_copy(update={"lockstep": False}))
+        reply = parse_reply(encode_reply(timed.parameters))
+        assert reply.parameters is not None and not reply.parameters.lockstep
+    finally:
+        await connection.close()
+        task.cancel()
+        emu.close()

@@ -5,7 +5,7 @@ from __future__ import annotations
 import asyncio
 
 import pytest
-from ciberrato_runs import run_robots_on_emulator
+from ciberrato_runs import RobotRun, run_robots_on_emulator
 
 from pathfinder.ciberrato.config import EmulatorConfig
 from pathfinder.ciberrato.emulator import Emulator, Robot, StartPose
@@ -30,11 +30,9 @@ def _poses(cells: tuple[Cell, ...]) -> list[StartPose]:
     return [StartPose(2.0 * x + 1.0, 2.0 * y + 1.0, 0.0) for x, y in cells]
 
 
-# One lab where three robots meet.  What holds on every try is asserted: all three home,
-# they saw each other as obstacles, and the score is collision penalties only.  Issue 22's
-# stricter figures (at most 2 collisions a robot, no phantom wall) hold on some tries and
-# not others: the robots share one wall clock, so who meets whom where varies between
-# processes (docs/agent.md has the figures; the issue stays open until they hold).
+# One lab where three robots meet.  The emulator runs them in lockstep, waiting for every
+# robot that is not home, and each agent goes by the simulator's Time: the run is the same
+# every time, in any process, however loaded the machine, so issue 22's figures are asserted.
 @pytest.mark.parametrize("seed", [2])
 def test_three_robots_meet_and_all_come_home(seed: int) -> None:
     maze = _lab(seed)
@@ -43,9 +41,19 @@ def test_three_robots_meet_and_all_come_home(seed: int) -> None:
     for run in runs:
         summary = run.summary
         assert summary["outcome"] == "home", (run.robot_id, summary["outcome"], run.logs)
+        assert run.collisions <= 2, (run.robot_id, run.collisions)
         assert run.score is not None and run.score <= 2 * run.collisions + 5
+        assert run.phantom_walls == [], (run.robot_id, run.phantom_walls)
     # they met: each saw the others as obstacles, not walls
     assert all(r.summary["obstacles"]["sighting_cycles"] > 0 for r in runs)
+    # and the same lab, seed and config give the same run again
+    again = asyncio.run(run_robots_on_emulator(maze, seed, _poses(STARTS)))
+    assert [_outcome(r) for r in again] == [_outcome(r) for r in runs]
+
+
+def _outcome(run: RobotRun) -> tuple[object, ...]:
+    s = run.summary
+    return (s["outcome"], s["sim_time_s"], s["cycles"], run.score, run.collisions, s["map"])
 
 
 def test_each_robot_is_scored_by_its_own_home() -> None:

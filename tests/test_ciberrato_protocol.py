@@ -358,6 +358,23 @@ async def test_exactly_one_actions_per_measures(server: FakeSocket) -> None:
     robot_port.close()
 
 
+async def test_the_runtime_acts_on_the_newest_measures(server: FakeSocket) -> None:
+    # Behind the simulator's timer (a loaded machine, a 10 ms CycleTime), answering each
+    # old Measures in turn would keep the robot cycles behind for good.
+    client, robot_port, addr, _ = await registered(server)
+    for t in (1, 2, 3):
+        robot_port.send(measures(t), addr)
+    await settle(lambda: client.stats.measures == 3)
+    assert (await client.newest_measures()).time == 3
+    assert client.stats.skipped_measures == 2
+    client.send_actions(Actions(0.1, 0.1))
+    robot_port.send(measures(4), addr)
+    assert (await client.newest_measures()).time == 4
+    assert client.stats.skipped_measures == 2
+    client.close()
+    robot_port.close()
+
+
 async def test_a_slow_agent_loses_the_oldest_measures(server: FakeSocket) -> None:
     client, robot_port, addr, _ = await registered(server, measures_queue=2)
     for t in (1, 2, 3):

@@ -222,3 +222,46 @@ class TestBlockedNotClosed:
         behaviour = GiveWay()
         behaviour.execute(ctx)
         assert behaviour.state is GiveWay.State.IDLE  # the path's owner re-plans round it
+
+    def test_held_up_again_where_it_went_round_it_makes_room(self):
+        # Two robots head-on that both see a way round would re-plan into each other for
+        # ever: held up by the same cell from the same place, the second time it backs off.
+        ctx = context(at((0, 0), Heading.E), size=(3, 3))
+        open_all(ctx.map)
+        ctx.path = [(1, 0), (2, 0)]
+        behaviour = GiveWay()
+        ctx.block((1, 0))
+        ctx.give_way = (1, 0)
+        behaviour.execute(ctx)
+        assert behaviour.state is GiveWay.State.IDLE
+        ctx.give_way = (1, 0)
+        behaviour.execute(ctx)
+        assert behaviour.state is not GiveWay.State.IDLE  # backing off (or waiting)
+
+    def test_what_stands_there_try_after_try_is_avoided_longer_each_time(self):
+        # A robot that is home stays in its start cell for good (both simulators): each new
+        # block of the same cell lasts longer, up to block_max_s, and is never a wall.
+        ctx = context(at((0, 0), Heading.E), size=(5, 1))
+        open_all(ctx.map)
+        cfg = ctx.config.obstacles
+        lengths = []
+        for _ in range(6):
+            ctx.block((2, 0))
+            until = ctx.map.blocked[(2, 0)]
+            lengths.append(until - ctx.elapsed)
+            ctx.elapsed = until
+            ctx.map.expire_blocks(ctx.elapsed)
+        assert lengths[:3] == [cfg.block_s, 2 * cfg.block_s, 4 * cfg.block_s]
+        assert max(lengths) == cfg.block_max_s
+        assert ctx.map.connection((1, 0), Heading.E) is EdgeState.FREE
+
+    def test_giving_way_keeps_a_repeated_block(self):
+        ctx = context(at((0, 0), Heading.E), size=(5, 1))
+        open_all(ctx.map)
+        ctx.block((2, 0))
+        ctx.map.unblock((2, 0))
+        ctx.block((2, 0))  # found held a second time
+        behaviour = GiveWay()
+        behaviour.blocked = (2, 0)
+        behaviour._done(ctx)
+        assert ctx.map.is_blocked((2, 0))
