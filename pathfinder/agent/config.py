@@ -618,6 +618,13 @@ class ObstacleConfig(ConfigModel):
         description="a wall read this near in time (and within a cell) to an obstacle sighting "
         "may have been the obstacle itself passing: it stays (or becomes) unknown",
     )
+    bump_hold_s: float = Field(
+        0.5,
+        ge=0,
+        le=10,
+        description="after a collision the beams did not see coming (a robot touched askew, "
+        "between the cones), act this long as if an obstacle stood against the front",
+    )
     company_cycles: int = Field(
         4,
         ge=1,

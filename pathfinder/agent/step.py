@@ -71,6 +71,7 @@ class Agent:
         self.ctx.wall_suspect = self.surveyor.suspect
         self._held_since: float | None = None  # held up by an obstacle ahead since then
         self._held_gap = 0.0  # ...at this distance (cm)
+        self._bump_at: float | None = None  # the last collision (robot time)
         self._patience_s = _patience(config)
         self.arbiter = Arbiter(config.behaviours)
         self.trail: list[Cell] = [arena.start]
@@ -144,6 +145,7 @@ class Agent:
         self._track_cells()
         self.watch.update(self.map, ctx.pose, p.ir_latest_cm)
         ctx.ahead_cm, ctx.behind_cm = self.watch.ahead_cm, self.watch.behind_cm
+        self._bumped(p, ctx)
         self.surveyor.now = ctx.elapsed
         if self.watch.sightings:
             ctx.obstacle_at = ctx.elapsed
@@ -230,6 +232,23 @@ class Agent:
             self._held_since = None
             self._blocked_ahead()
         return governed
+
+    def _bumped(self, p: Perception, ctx: Context) -> None:
+        """A collision the beams did not see coming is something against the front.
+
+        Two robots meeting askew touch between the IR cones: each wheel twitch
+        then counts another collision.  For ``obstacles.bump_hold_s`` after a
+        touch the agent acts as if an obstacle stood against its front: the
+        reflex backs off, then the approach is held and, past the patience,
+        the cell is blocked and given way to.
+        """
+        cfg = self.config.obstacles
+        if not cfg.enabled:
+            return
+        if p.observation.collision:
+            self._bump_at = ctx.elapsed
+        if self._bump_at is not None and ctx.elapsed - self._bump_at <= cfg.bump_hold_s:
+            ctx.ahead_cm = 0.0
 
     def _blocked_ahead(self) -> None:
         """Held up long enough: block the obstacle's cell and ask GiveWay to sort it out."""
