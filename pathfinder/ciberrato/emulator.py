@@ -20,10 +20,11 @@ robot that has not signalled home (EndLed) and whose port is still open, and
 it says so in its Reply (``Lockstep="On"``, our own attribute) so that the
 client judges lateness on the simulator's Time, not the wall clock: several
 robots in one lab then run the same every time, however loaded the machine.
-The noise is drawn from the seed from the Start on and robots are moved in
-Id order, so how long registering took changes nothing.  A registration or a viewer
-command runs a cycle at once only when no robot owes an answer, so that no
-robot is left a Measures behind for the rest of the run.
+With ``robots`` set the noise is drawn from the seed from the Start on, and
+robots are moved in Id order, so how long registering took changes nothing.
+A registration or a viewer command runs a cycle at once only when no robot
+owes an answer, so that no robot is left a Measures behind for the rest of
+the run.
 
 Sockets are what a stranger can make it spend: a refusal is answered from the
 main port (no socket), a robot gets its socket before it is stored (if the
@@ -524,8 +525,10 @@ class Emulator:
         self._hold_start_for_robots()
         if self._pending.start and self.state in (RunState.IDLE, RunState.STOPPED):
             # Start shows on the buttons in this cycle and moves the clock from the next one.
-            if self.state is RunState.IDLE:
-                self.rng.seed(self.config.seed)  # however many cycles the robots took to register
+            if self.state is RunState.IDLE and self.config.robots is not None:
+                # However many cycles the robots took to register one after another
+                # (one robot alone registers the same way every time: left as it was).
+                self.rng.seed(self.config.seed)
             self.state = RunState.STARTING
         # By Id, not by who registered first: the noise each robot draws is the same every run.
         robots = [self.robots[k] for k in sorted(self.robots) if not self.robots[k].removed]

@@ -77,9 +77,10 @@ def run_summary(session: RunSession, outcome: str, *, with_map: bool = True) -> 
         "map": agent.map.to_json() if with_map else None,
         "ciberrato": ciberrato_summary(competition),
     }
-    if summary["ciberrato"] is not None and session.connection is not None:
+    link = session.connection.status() if session.connection is not None else None
+    if summary["ciberrato"] is not None and link is not None and link.kind == "ciberrato":
         # how the link kept up: late answers, missed and skipped cycles (a loaded machine)
-        summary["ciberrato"]["link"] = session.connection.status().counters
+        summary["ciberrato"]["link"] = link.counters
     if truth is not None:
         summary["shortest_return_cells"] = truth.shortest_return_length()
         if with_map:
