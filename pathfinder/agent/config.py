@@ -549,7 +549,7 @@ class ObstacleConfig(ConfigModel):
         45.0, gt=0, le=200, description="obstacles nearer than this are acted upon"
     )
     stop_cm: float = Field(
-        15.0,
+        22.0,
         ge=0,
         le=100,
         description="the approach to an obstacle ahead (or behind, backing) brakes to stop "
