@@ -552,7 +552,7 @@ class ObstacleConfig(ConfigModel):
         45.0, gt=0, le=200, description="obstacles nearer than this are acted upon"
     )
     stop_cm: float = Field(
-        15.0,
+        22.0,
         ge=0,
         le=100,
         description="the approach to an obstacle ahead (or behind, backing) brakes to stop "
@@ -588,6 +588,19 @@ class ObstacleConfig(ConfigModel):
         le=3600,
         description="a blocked cell is routed around (or waited for) this long, then tried again",
     )
+    block_repeat_factor: float = Field(
+        2.0,
+        ge=1,
+        le=10,
+        description="each time the same cell is found blocked again, it is avoided this many "
+        "times longer: what stands there try after try (a robot that is home) is left alone",
+    )
+    block_max_s: float = Field(
+        96.0,
+        gt=0,
+        le=3600,
+        description="the longest a repeatedly blocked cell is avoided before it is tried again",
+    )
     give_way_wait_s: float = Field(
         4.0,
         ge=0,
@@ -607,6 +620,13 @@ class ObstacleConfig(ConfigModel):
         le=60,
         description="a wall read this near in time (and within a cell) to an obstacle sighting "
         "may have been the obstacle itself passing: it stays (or becomes) unknown",
+    )
+    bump_hold_s: float = Field(
+        0.5,
+        ge=0,
+        le=10,
+        description="after a collision the beams did not see coming (a robot touched askew, "
+        "between the cones), act this long as if an obstacle stood against the front",
     )
     company_cycles: int = Field(
         4,

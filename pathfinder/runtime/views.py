@@ -19,7 +19,7 @@ from pathfinder.agent.figures import ObstacleFigures
 from pathfinder.agent.gridmap import GridMap
 from pathfinder.connection import CompetitionStatus
 from pathfinder.render import map_ascii, map_svg
-from pathfinder.results import Outcome
+from pathfinder.results import Outcome, SourceKind
 from pathfinder.runtime.arbiter import phase_times_json
 from pathfinder.runtime.run_config import RunConfig
 from pathfinder.runtime.source import RobotSource
@@ -194,6 +194,11 @@ def run_summary(session: RunSession, outcome: Outcome, *, with_map: bool = True)
         "map": agent.map.to_json() if with_map else None,
         "ciberrato": ciberrato_summary(competition),
     }
+    link = session.connection.status() if session.connection is not None else None
+    ciberrato = summary["ciberrato"]
+    if ciberrato is not None and link is not None and link.kind is SourceKind.CIBERRATO:
+        # how the link kept up: late answers, missed and skipped cycles (a loaded machine)
+        ciberrato["link"] = dict(link.counters)
     if truth is not None:
         summary["shortest_return_cells"] = truth.shortest_return_length()
         if with_map:

@@ -212,7 +212,11 @@ class PhaseTimesJSON(TypedDict):
     return_s: float | None
 
 
-class CiberRatoSummaryJSON(TypedDict):
+class _CiberRatoLinkJSON(TypedDict, total=False):
+    link: dict[str, int]  # how the link kept up (our CiberRato client's counters)
+
+
+class CiberRatoSummaryJSON(_CiberRatoLinkJSON):
     """What a scoring simulator said at the end (``runtime.views.ciberrato_summary``)."""
 
     score: float | None

@@ -16,7 +16,7 @@ from pathfinder.ciberrato.connection import CiberRatoConnection
 from pathfinder.ciberrato.emulator import Emulator, StartPose
 from pathfinder.clock import MonotonicClock
 from pathfinder.maze.model import Maze
-from pathfinder.robots.ciberrato import ROBOT, UNIT_M
+from pathfinder.robots.ciberrato import ROBOT, UNIT_M, UNITS_PER_CELL
 from pathfinder.runtime.run_config import RunConfig
 from pathfinder.runtime.run_session import RunSession
 from pathfinder.runtime.source import CiberRatoSource
@@ -93,6 +93,14 @@ class RobotRun:
     logs: list[str]
     score: float | None  # the emulator's own score for the robot (lower is better)
     collisions: int
+    phantom_walls: list[str]  # walls in its map where the lab has none
+
+
+def phantom_walls(session: RunSession, maze: Maze, start: tuple[int, int]) -> list[str]:
+    """The walls a robot's start-frame map holds where the maze has none."""
+    grid = session.agent.map
+    shift = (grid.start[0] - start[0], grid.start[1] - start[1])
+    return [e for e in grid.errors_against(maze, shift) if "a wall where there is none" in e]
 
 
 async def run_robots_on_emulator(
@@ -105,13 +113,13 @@ async def run_robots_on_emulator(
     whole run is as repeatable as its seed.
     """
     count = robots or len(poses)
-    config = EmulatorConfig(port=0, lockstep=True, seed=seed, robots=count, lockstep_idle_s=0.5)
+    config = EmulatorConfig(port=0, lockstep=True, seed=seed, robots=count, lockstep_idle_s=10.0)
     emulator = Emulator(maze, config, poses=poses)
     port = await emulator.open()
     cycles = asyncio.create_task(emulator.run())
     arena = Arena.start_frame(maze.width, maze.height, Heading.E, ROBOT.arena)
 
-    async def one(robot_id: int) -> tuple[dict[str, Any], list[str]]:
+    async def one(robot_id: int) -> tuple[dict[str, Any], list[str], list[str]]:
         client = ClientConfig(
             port=port, robot_id=robot_id, start_sim=robot_id == 1, register_timeout_s=15.0
         )
@@ -130,7 +138,10 @@ async def run_robots_on_emulator(
         session.agent.step = logged  # type: ignore[method-assign]
         try:
             outcome = await session.run()
-            return run_summary(session, outcome), logs
+            pose = poses[robot_id - 1]
+            cell = (int(pose.x // UNITS_PER_CELL), int(pose.y // UNITS_PER_CELL))
+            phantoms = phantom_walls(session, maze, cell)
+            return run_summary(session, outcome), logs, phantoms
         finally:
             await session.close()
 
@@ -141,7 +152,9 @@ async def run_robots_on_emulator(
         cycles.cancel()
         await asyncio.gather(cycles, return_exceptions=True)
     runs = []
-    for k, (summary, logs) in enumerate(results, start=1):
+    for k, (summary, logs, phantoms) in enumerate(results, start=1):
         robot = emulator.robots[k]
-        runs.append(RobotRun(k, summary, logs, robot.scorer.score, robot.scorer.collisions))
+        runs.append(
+            RobotRun(k, summary, logs, robot.scorer.score, robot.scorer.collisions, phantoms)
+        )
     return runs
