@@ -1,10 +1,10 @@
 """The one reader of CiberRato's XML: labs, grids, parameter files and the UDP datagrams.
 
-Each document is parsed with the standard library's expat directly rather
-than ElementTree because expat reports the line of every element, so an error
+Each document is parsed by defusedxml's SAX driver (expat underneath) rather
+than ElementTree because SAX reports the line of every element, so an error
 can say "line 7, <Row Pos="3">".  A document type declaration is refused at
-its first byte, as defusedxml's ``forbid_dtd=True`` does (and with it every
-entity declaration): CiberRato's XML never needs one, and expat's own cap on
+its first byte (``forbid_dtd=True``, and with it every entity declaration and
+external reference): CiberRato's XML never needs one, and expat's own cap on
 entity expansion still let a 240 kB upload expand to 20 M characters in one C
 call that held the interpreter lock (the e-stop waited seconds).  With no DTD
 the parse is linear in the (capped) input and calls back into Python per
@@ -21,8 +21,14 @@ from __future__ import annotations
 import math
 from collections.abc import Iterator
 from dataclasses import dataclass, field
-from xml.parsers import expat
+from xml.sax import SAXParseException
+from xml.sax.expatreader import ExpatLocator
+from xml.sax.handler import ContentHandler
 from xml.sax.saxutils import quoteattr
+from xml.sax.xmlreader import AttributesImpl
+
+from defusedxml import DTDForbidden, EntitiesForbidden, ExternalReferenceForbidden
+from defusedxml.expatreader import create_parser
 
 
 class XMLError(ValueError):
@@ -86,10 +92,6 @@ def _short(value: str, limit: int = 40) -> str:
     return value if len(value) <= limit else f"{value[:limit]}… ({len(value)} characters)"
 
 
-class _Refused(Exception):
-    """Raised inside an expat handler: the parse stops at once."""
-
-
 def read(data: str | bytes, source: str, error: ErrorType = XMLError) -> Element:
     """The document's root element; raises ``error`` for malformed or refused XML."""
     elements = read_elements(data, source, error)
@@ -100,55 +102,59 @@ def read(data: str | bytes, source: str, error: ErrorType = XMLError) -> Element
 
 def read_elements(data: str | bytes, source: str, error: ErrorType = XMLError) -> list[Element]:
     """Every element in document order; raises ``error`` for malformed or refused XML."""
-    elements: list[Element] = []
-    open_: list[Element] = []
-    parser = expat.ParserCreate()
-
-    def start(tag: str, attrs: dict[str, str]) -> None:
-        element = Element(tag, attrs, parser.CurrentLineNumber, len(open_), source, error)
-        if open_:
-            open_[-1].children.append(element)
-        elements.append(element)
-        open_.append(element)
-
-    def end(tag: str) -> None:
-        open_.pop()
-
-    def text(data: str) -> None:
-        if open_ and not open_[-1].children:
-            current = open_[-1]
-            current.text = data if current.text is None else current.text + data
-
-    def refuse_dtd(name: str, *_args: object) -> None:
-        raise _Refused(
-            f"{source}, line {parser.CurrentLineNumber}: refused XML construct: a document "
-            f"type declaration (<!DOCTYPE {name}>) is not allowed: CiberRato's XML uses no DTD "
-            f"or entities"
-        )
-
-    def refuse_entity(name: str, *_args: object) -> None:
-        raise _Refused(
-            f"{source}, line {parser.CurrentLineNumber}: refused XML construct: entity "
-            f"declaration {name!r} is not allowed: CiberRato's XML uses no DTD or entities"
-        )
-
-    parser.StartElementHandler = start
-    parser.EndElementHandler = end
-    parser.CharacterDataHandler = text
-    parser.StartDoctypeDeclHandler = refuse_dtd
-    parser.EntityDeclHandler = refuse_entity
-    parser.UnparsedEntityDeclHandler = refuse_entity
-    parser.ExternalEntityRefHandler = lambda *_a: False  # never fetch: a parse error
+    handler = _Elements(source, error)
+    parser = create_parser(forbid_dtd=True, forbid_entities=True, forbid_external=True)
+    parser.setContentHandler(handler)
+    handler.setDocumentLocator(ExpatLocator(parser))  # ``parse`` would; ``feed`` does not
     try:
-        parser.Parse(data, True)
-    except _Refused as exc:
-        raise error(str(exc)) from None
-    except expat.ExpatError as exc:
+        parser.feed(data)
+        parser.close()
+    except DTDForbidden as exc:
         raise error(
-            f"{source}, line {exc.lineno}, column {exc.offset + 1}: malformed XML: "
-            f"{expat.ErrorString(exc.code)}"
+            f"{source}, line {handler.line()}: refused XML construct: a document type "
+            f"declaration (<!DOCTYPE {exc.name}>) is not allowed: CiberRato's XML uses no DTD "
+            f"or entities"
         ) from None
-    return elements
+    except (EntitiesForbidden, ExternalReferenceForbidden) as exc:
+        what = f"entity declaration {exc.name!r}" if isinstance(exc, EntitiesForbidden) else exc
+        raise error(
+            f"{source}, line {handler.line()}: refused XML construct: {what} is not allowed: "
+            f"CiberRato's XML uses no DTD or entities"
+        ) from None
+    except SAXParseException as exc:
+        raise error(
+            f"{source}, line {exc.getLineNumber()}, column {exc.getColumnNumber() + 1}: "
+            f"malformed XML: {exc.getMessage()}"
+        ) from None
+    return handler.elements
+
+
+class _Elements(ContentHandler):
+    """Builds the ``Element`` tree as defusedxml's SAX parser reports it, with each line."""
+
+    def __init__(self, source: str, error: ErrorType) -> None:
+        super().__init__()
+        self.source, self.error = source, error
+        self.elements: list[Element] = []
+        self._open: list[Element] = []
+
+    def line(self) -> int:
+        return self._locator.getLineNumber() if self._locator is not None else 1
+
+    def startElement(self, name: str, attrs: AttributesImpl) -> None:  # SAX names it
+        element = Element(name, dict(attrs), self.line(), len(self._open), self.source, self.error)
+        if self._open:
+            self._open[-1].children.append(element)
+        self.elements.append(element)
+        self._open.append(element)
+
+    def endElement(self, name: str) -> None:
+        self._open.pop()
+
+    def characters(self, content: str) -> None:
+        if self._open and not self._open[-1].children:
+            current = self._open[-1]
+            current.text = content if current.text is None else current.text + content
 
 
 def text_attr(element: Element, attr: str) -> str:
