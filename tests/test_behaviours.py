@@ -13,6 +13,7 @@ from pathfinder.agent.behaviours.stop_at_beacon_area import StopAtBeaconArea
 from pathfinder.agent.behaviours.stop_at_starting_position import StopAtStartingPosition
 from pathfinder.agent.config import AgentConfig, Strategy
 from pathfinder.agent.motion import STOP
+from pathfinder.agent.planner import PathPurpose
 from pathfinder.profiles import agent_config
 from pathfinder.types import EdgeState, Heading
 
@@ -106,14 +107,14 @@ class TestFollowPath:
     def test_needs_a_path(self):
         ctx = context(at((0, 0), Heading.N))
         assert not FollowPath().test(ctx)
-        ctx.set_path([(0, 1)], "test")
+        ctx.set_path([(0, 1)], PathPurpose.PROVE)
         assert FollowPath().test(ctx)
 
     def test_skips_collinear_waypoints(self):
         b = FollowPath()
         ctx = context(at((0, 0), Heading.N), size=(3, 3))
         open_all(ctx.map)
-        ctx.set_path([(0, 1), (0, 2), (1, 2)], "test")
+        ctx.set_path([(0, 1), (0, 2), (1, 2)], PathPurpose.PROVE)
         b.initialise(ctx)
         b.execute(ctx)
         # one straight to (0,2) and its corner there: no point (so no stop) at (0,1)
@@ -126,7 +127,7 @@ class TestFollowPath:
         b = FollowPath()
         ctx = context(at((0, 0), Heading.N), size=(3, 3))
         open_all(ctx.map)
-        ctx.set_path([(0, 1), (0, 2), (1, 2)], "test")
+        ctx.set_path([(0, 1), (0, 2), (1, 2)], PathPurpose.PROVE)
         b.initialise(ctx)
         b.execute(ctx)
         for cell, left in (((0, 1), [(0, 2), (1, 2)]), ((0, 2), [(1, 2)])):
@@ -139,13 +140,17 @@ class TestFollowPath:
         b = FollowPath()
         ctx = context(at((0, 0), Heading.N), size=(3, 3))
         open_all(ctx.map)
-        ctx.set_path([(0, 1), (0, 0), (1, 0)], "test")
+        ctx.set_path([(0, 1), (0, 0), (1, 0)], PathPurpose.PROVE)
         b.initialise(ctx)
         b.execute(ctx)
         assert b.driver is not None and b.driver.goal == ctx.centre((0, 1))
 
-    @pytest.mark.parametrize(("purpose", "cruise"), [("home", 100.0), ("prove", 90.0)])
-    def test_a_known_route_runs_at_the_known_route_cruise(self, purpose: str, cruise: float):
+    @pytest.mark.parametrize(
+        ("purpose", "cruise"), [(PathPurpose.HOME, 100.0), (PathPurpose.PROVE, 90.0)]
+    )
+    def test_a_known_route_runs_at_the_known_route_cruise(
+        self, purpose: PathPurpose, cruise: float
+    ):
         """Home and back to the target every cell is mapped: full speed, not exploring's."""
         b = FollowPath()
         ctx = context(at((0, 0), Heading.N), size=(1, 6))
@@ -160,7 +165,7 @@ class TestFollowPath:
         b = FollowPath()
         ctx = context(at((0, 0), Heading.N))
         ctx.map.set_connection((0, 0), Heading.N, EdgeState.OCCUPIED)
-        ctx.set_path([(0, 1)], "test")
+        ctx.set_path([(0, 1)], PathPurpose.PROVE)
         b.initialise(ctx)
         assert b.execute(ctx) == STOP
         assert ctx.path == []
@@ -169,7 +174,7 @@ class TestFollowPath:
         b = FollowPath()
         ctx = context(at((0, 0), Heading.N))
         open_all(ctx.map)
-        ctx.set_path([(0, 1)], "test")
+        ctx.set_path([(0, 1)], PathPurpose.PROVE)
         b.initialise(ctx)
         t = b.execute(ctx)
         assert t.left > 0 and t.right > 0
@@ -318,19 +323,19 @@ class TestExploreLabyrinth:
         b.execute(ctx)
         assert b.state is ExploreLabyrinth.State.MOVING
         assert b.cells == [(0, 0), (1, 0), (2, 0)] and b.next_cell == (2, 0)
-        assert ctx.path == []
+        assert not ctx.path_to_follow and not FollowPath().test(ctx)
 
     def test_the_route_it_drives_itself_is_shown_as_the_way_ahead(self):
-        # The dashboard draws shown_path(): FollowPath's path, else the explorer's route.
+        # The dashboard draws shown_path(): the one way ahead, here the explorer's own.
         b = ExploreLabyrinth()
         ctx = self._corridor()
         b.execute(ctx)
-        assert ctx.shown_path() == ([(1, 0), (2, 0)], "explore")
+        assert ctx.shown_path() == ([(1, 0), (2, 0)], PathPurpose.EXPLORE)
         ctx.pose = at((1, 0), Heading.E)  # on the way: the cells behind it are dropped
         b.execute(ctx)
-        assert ctx.shown_path() == ([(2, 0)], "explore")
+        assert ctx.shown_path() == ([(2, 0)], PathPurpose.EXPLORE)
         b.terminate(ctx)  # a reflex took over: no way ahead to show
-        assert ctx.shown_path() == ([], "")
+        assert ctx.shown_path() == ([], PathPurpose.NONE)
 
     def test_a_route_that_a_look_shuts_is_dropped(self):
         b = ExploreLabyrinth()

@@ -12,7 +12,7 @@ from pathfinder.agent.behaviours.blackboard import Phase, ProofStatus
 from pathfinder.agent.behaviours.explore_labyrinth import ExploreLabyrinth
 from pathfinder.agent.behaviours.recover import Recover
 from pathfinder.agent.config import AgentConfig, BudgetConfig, WatchdogConfig
-from pathfinder.agent.planner import prove_route
+from pathfinder.agent.planner import PathPurpose, prove_route
 from pathfinder.agent.step import Agent
 from pathfinder.agent.survey import FRONT, SIDE
 from pathfinder.arena import Arena
@@ -89,17 +89,17 @@ class TestProofAndBudget:
         ctx = proving_context(limit=None, elapsed=50.0)
         ExploreLabyrinth().execute(ctx)
         assert ctx.proof is None
-        assert ctx.path_purpose == "prove" and ctx.path == [(2, 1)]
+        assert ctx.path_purpose is PathPurpose.PROVE and ctx.path == [(2, 1)]
         ctx = proving_context(limit=600.0, elapsed=50.0)  # a limit, but plenty of time
         ExploreLabyrinth().execute(ctx)
-        assert ctx.proof is None and ctx.path_purpose == "prove"
+        assert ctx.proof is None and ctx.path_purpose is PathPurpose.PROVE
 
     def test_a_proof_that_would_not_leave_time_to_get_home_is_cut_short(self):
         ctx = proving_context(limit=60.0, elapsed=50.0)  # 10 s left: not enough for anything
         b = ExploreLabyrinth()
         b.execute(ctx)
         assert ctx.proof is ProofStatus.CUT_SHORT
-        assert ctx.path_purpose != "prove"
+        assert ctx.path_purpose is not PathPurpose.PROVE
         # and the robot, at the target, now starts the return by the known route
         b.execute(ctx)
         assert ctx.phase is Phase.RETURNING
@@ -141,7 +141,7 @@ class TestWatchdog:
     def test_recover_stops_relocalises_squares_up_and_replans(self):
         ctx = context(at((1, 1), Heading.N))
         ctx.pose = dataclasses.replace(ctx.pose, theta=ctx.pose.theta + 0.4)
-        ctx.set_path([(1, 2)], "home")
+        ctx.set_path([(1, 2)], PathPurpose.HOME)
         ctx.recovering = True
         b = Recover()
         assert b.test(ctx)

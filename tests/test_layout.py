@@ -152,3 +152,58 @@ def test_no_import_cycle_between_modules():
 )
 def test_the_cycle_finder_finds_cycles(graph, cycle):
     assert _cycle(graph) == cycle
+
+
+# -- path purposes are PathPurpose members, never strings ------------------------------------
+
+_PURPOSE_NAMES = {"path_purpose", "purpose", "purposes"}
+
+
+def _strings(node: ast.AST) -> bool:
+    """A string literal, or a tuple/list/set of them (the right side of an ``in``)."""
+    if isinstance(node, ast.Constant):
+        return isinstance(node.value, str)
+    return isinstance(node, ast.Tuple | ast.List | ast.Set) and any(map(_strings, node.elts))
+
+
+def _named_purpose(node: ast.AST) -> bool:
+    name = node.attr if isinstance(node, ast.Attribute) else getattr(node, "id", None)
+    return name in _PURPOSE_NAMES
+
+
+def _purpose_strings(source: str) -> list[int]:
+    """Lines that compare a path purpose with a string, or hand ``set_path`` one."""
+    lines = []
+    for node in ast.walk(ast.parse(source)):
+        if isinstance(node, ast.Compare):
+            sides = [node.left, *node.comparators]
+            if any(map(_named_purpose, sides)) and any(map(_strings, sides)):
+                lines.append(node.lineno)
+        elif isinstance(node, ast.Call) and getattr(node.func, "attr", None) == "set_path":
+            purpose = node.args[1:2] + [k.value for k in node.keywords if k.arg == "purpose"]
+            if any(map(_strings, purpose)):
+                lines.append(node.lineno)
+    return lines
+
+
+def test_no_path_purpose_is_a_string():
+    tests = Path(__file__).parent
+    bad = [
+        f"{path.relative_to(ROOT.parent)}:{line}"
+        for path in sorted([*ROOT.rglob("*.py"), *tests.glob("*.py")])
+        for line in _purpose_strings(path.read_text(encoding="utf-8"))
+    ]
+    assert not bad, "compares a path purpose with a string (use PathPurpose):\n" + "\n".join(bad)
+
+
+@pytest.mark.parametrize(
+    "source, lines",
+    [
+        ('if ctx.path_purpose == "home":\n    pass', [1]),
+        ('ok = purpose in ("home", "to target")', [1]),
+        ('ctx.set_path([], "")', [1]),
+        ("ctx.set_path([], PathPurpose.NONE)\nok = ctx.path_purpose is PathPurpose.HOME", []),
+    ],
+)
+def test_the_purpose_check_finds_string_purposes(source, lines):
+    assert _purpose_strings(source) == lines

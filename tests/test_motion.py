@@ -9,13 +9,13 @@ from pathfinder.agent.motion import (
     Leg,
     LegPhase,
     Motion,
-    RouteDriver,
     SlewLimiter,
     WheelTargets,
     curve,
     rotate_in_place,
     straight_line,
 )
+from pathfinder.agent.route import RouteDriver
 from pathfinder.config import NoiseConfig, SimConfig
 from pathfinder.maze.model import Maze
 from pathfinder.sim.world import World

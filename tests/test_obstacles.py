@@ -201,7 +201,7 @@ class TestBlockedNotClosed:
         gmap.visit((1, 0))
         ctx.block((4, 1))
         ctx.give_way = (4, 1)
-        ctx.route_ahead = [(4, 1)]
+        ctx.show_route([(4, 1)])
         behaviour = GiveWay()
         assert behaviour.test(ctx)
         behaviour.execute(ctx)

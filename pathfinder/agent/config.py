@@ -11,6 +11,7 @@ from enum import StrEnum
 
 from pydantic import Field, field_validator, model_validator
 
+from pathfinder.agent.planner import PathPurpose
 from pathfinder.config import ConfigModel, IRModelConfig, RobotConfig
 
 BEHAVIOUR_NAMES: tuple[str, ...] = (
@@ -71,8 +72,8 @@ class KnownRouteConfig(ConfigModel):
     """
 
     enabled: bool = Field(True, description="drive known routes with this profile")
-    purposes: tuple[str, ...] = Field(
-        ("home", "to target"),
+    purposes: tuple[PathPurpose, ...] = Field(
+        (PathPurpose.HOME, PathPurpose.TO_TARGET),
         description="the path purposes that are known routes (every step mapped open)",
     )
     cruise: float = Field(

@@ -14,9 +14,32 @@ import itertools
 from collections import deque
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
+from enum import StrEnum
 
 from pathfinder.agent.gridmap import GridMap
-from pathfinder.types import Cell, Heading
+from pathfinder.types import Cell, EdgeState, Heading
+
+
+class PathPurpose(StrEnum):
+    """What a way on the blackboard is for: who drives it, and with which profile.
+
+    The explorer drives its own way on (``EXPLORE``), so that it can extend it
+    while moving; every other purpose is a path FollowPath drives.  Home and
+    back to the target are known routes (``motion.known_route.purposes``).
+    """
+
+    NONE = ""  # no way set
+    EXPLORE = "explore"  # the explorer's own way on, to the next field or the frontier
+    CENTRE = "centre"  # to the centre of the cell the robot is in, before exploring on
+    VERIFY = "verify"  # to a wall only glanced at, to look at it again
+    PROVE = "prove"  # to a side the proof of the route home needs looked at
+    TO_TARGET = "to target"  # back to the target, the route home proven
+    HOME = "home"  # the route home
+
+    @property
+    def followed(self) -> bool:
+        """Whether FollowPath drives a way with this purpose (the explorer drives its own)."""
+        return self is not PathPurpose.EXPLORE and self is not PathPurpose.NONE
 
 
 @dataclass(frozen=True)
@@ -218,3 +241,33 @@ def turning_cells(cells: Sequence[Cell]) -> list[Cell]:
     if end > 0:
         corners.append(cells[end])
     return corners
+
+
+def open_to_look(gmap: GridMap, cell: Cell) -> list[Heading]:
+    """The unknown sides of ``cell`` worth a look now: not those an obstacle stands behind."""
+    sides = gmap.undefined_sides(cell)
+    if sides and gmap.blocked:
+        return [h for h in sides if not gmap.is_blocked(h.step(cell))]
+    return sides
+
+
+def frontier(gmap: GridMap) -> Callable[[Cell], bool]:
+    """The goal test for the nearest field with something left to explore."""
+
+    def is_frontier(c: Cell) -> bool:
+        if gmap.is_blocked(c):
+            return False
+        return gmap.cell_state(c) is EdgeState.UNDEFINED or bool(open_to_look(gmap, c))
+
+    return is_frontier
+
+
+def prefer_order(heading: Heading) -> list[Heading]:
+    """Straight on first, then left, right, back: fewest turns."""
+    return [heading, heading.left, heading.right, heading.opposite]
+
+
+def prefer(heading: Heading, sides: list[Heading]) -> Heading:
+    """Of ``sides``, the one fewest turns away from ``heading`` (straight on first)."""
+    order = prefer_order(heading)
+    return min(sides, key=order.index)

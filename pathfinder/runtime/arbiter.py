@@ -80,7 +80,7 @@ class ArbiterActor:
                 self.offsets.put(offset)
             put(MotorRequest(decision.targets, p.t, item.wall, False, decision.indicators))
             ctx = agent.ctx
-            path_key = (ctx.path_version, len(ctx.path), ctx.route_ahead_version)
+            path_key = (ctx.path_version, len(ctx.path))
             if decision.map_changed or path_key != self._path_key:
                 self._path_key = path_key
                 self.map_events.put(agent.map.version)

@@ -1,8 +1,9 @@
 """What every behaviour can see and change: the agent's blackboard for one run.
 
 Behaviours never talk to each other directly.  One sets ``path`` and
-FollowPath (a higher priority) picks it up; one changes ``phase`` and the
-arbiter switches priority lists; CorrectPosition reports an offset and the
+FollowPath (a higher priority) picks it up (the explorer shows its own way on
+in the same channel, purpose ``EXPLORE``, which FollowPath leaves alone); one
+changes ``phase`` and the arbiter switches priority lists; CorrectPosition reports an offset and the
 agent forwards it to the filter.  Keeping all of that here makes each
 behaviour's test and execute a pure function of this object.
 """
@@ -17,6 +18,7 @@ from enum import StrEnum
 from pathfinder.agent.config import AgentConfig
 from pathfinder.agent.gridmap import GridMap
 from pathfinder.agent.motion import Motion
+from pathfinder.agent.planner import PathPurpose
 from pathfinder.agent.route_timing import RouteTimer
 from pathfinder.agent.sensor_filters import Perception
 from pathfinder.config import ArenaConfig
@@ -53,8 +55,8 @@ class Context:
     pose: Pose
     perception: Perception | None = None
     phase: Phase = Phase.SEARCHING
-    path: list[Cell] = field(default_factory=list)  # FollowPath's waypoints, next first
-    path_purpose: str = ""
+    path: list[Cell] = field(default_factory=list)  # the way ahead, next first
+    path_purpose: PathPurpose = PathPurpose.NONE  # what it is for, and so who drives it
     target_cell: Cell | None = None
     still_cycles: int = 0  # consecutive cycles the odometry shows neither moving nor turning
     resting_cycles: int = 0  # consecutive cycles without moving (turning allowed)
@@ -64,8 +66,6 @@ class Context:
     speed: float = 0.0  # m/s along the ground, from the last two poses
     omega: float = 0.0  # rad/s, counter-clockwise, from the last two poses
     path_version: int = 0  # bumped by set_path, so FollowPath knows a new path from an old one
-    route_ahead: list[Cell] = field(default_factory=list)  # the explorer's own way on, next first
-    route_ahead_version: int = 0  # bumped by show_route
     log_lines: list[str] = field(default_factory=list)
     # Obstacles that are not walls (agent/obstacles.py): how near, ahead and behind (cm),
     # and the cell the robot was held up by long enough to give way to (GiveWay's request).
@@ -144,28 +144,34 @@ class Context:
         offsets, self._offsets = self._offsets, []
         return offsets
 
-    def set_path(self, cells: list[Cell], purpose: str) -> None:
+    def set_path(self, cells: list[Cell], purpose: PathPurpose) -> None:
         self.path = list(cells)
         self.path_purpose = purpose
         self.path_version += 1
+
+    @property
+    def path_to_follow(self) -> bool:
+        """Whether there is a path for FollowPath (not the explorer's own way on)."""
+        return bool(self.path) and self.path_purpose.followed
 
     def block(self, cell: Cell) -> bool:
         """An obstacle holds ``cell``: routes avoid it for ``obstacles.block_s``."""
         return self.map.block(cell, self.elapsed + self.config.obstacles.block_s, self.elapsed)
 
     def show_route(self, cells: list[Cell]) -> None:
-        """The cells ahead on the way the explorer drives itself, for the dashboard.
+        """The cells ahead on the way the explorer drives itself (purpose ``EXPLORE``).
 
-        Kept apart from ``path``: a path is FollowPath's to drive (its test is
-        that there is one), and the explorer drives its own routes so that it
-        can drive on from their end without stopping.
+        The same channel as FollowPath's paths, so the dashboard and GiveWay
+        read one way ahead; FollowPath leaves an ``EXPLORE`` way alone, for the
+        explorer drives its own routes so that it can drive on from their end
+        without stopping.  Clearing (``[]``) clears only the explorer's own way.
         """
-        if cells != self.route_ahead:
-            self.route_ahead = cells
-            self.route_ahead_version += 1
+        if not cells:
+            if self.path_purpose is PathPurpose.EXPLORE:
+                self.set_path([], PathPurpose.NONE)
+        elif cells != self.path or self.path_purpose is not PathPurpose.EXPLORE:
+            self.set_path(cells, PathPurpose.EXPLORE)
 
-    def shown_path(self) -> tuple[list[Cell], str]:
-        """The way ahead and what it is for: FollowPath's path, else the explorer's route."""
-        if self.path:
-            return self.path, self.path_purpose
-        return self.route_ahead, "explore" if self.route_ahead else ""
+    def shown_path(self) -> tuple[list[Cell], PathPurpose]:
+        """The way ahead and what it is for (the dashboard's and the map messages')."""
+        return self.path, self.path_purpose

@@ -10,28 +10,27 @@
 
 While *searching*, anything unexplored is worth a look.  While *proving*
 (the default strategy, once the target is found) only what lies on the
-optimistic route between target and start is: once the route with unknowns
-open costs no less than the known one, the known route is the shortest there
-is, and the explorer heads back to the target to start the return.
+optimistic route between target and start is: the proof (``agent/proof.py``)
+says what to look at next, and the explorer looks there or drives there.
 """
 
 from __future__ import annotations
 
-import itertools
-from collections.abc import Callable
 from enum import StrEnum
 
 from pathfinder.agent.behaviours.base import Behaviour
-from pathfinder.agent.behaviours.blackboard import Context, Phase, ProofStatus
-from pathfinder.agent.gridmap import GridMap
-from pathfinder.agent.motion import STOP, RouteDriver, WheelTargets, rotate_in_place
+from pathfinder.agent.behaviours.blackboard import Context, Phase
+from pathfinder.agent.motion import STOP, WheelTargets, rotate_in_place
 from pathfinder.agent.planner import (
-    Path,
-    path_between,
-    prove_route,
+    PathPurpose,
+    frontier,
+    open_to_look,
+    prefer,
+    prefer_order,
     shortest_path,
-    turning_cells,
 )
+from pathfinder.agent.proof import RouteProof
+from pathfinder.agent.route import RouteDriver, first_blocked
 from pathfinder.agent.survey import (
     FRONT,
     grid_heading,
@@ -64,7 +63,7 @@ class ExploreLabyrinth(Behaviour):
         self.cells: list[Cell] = []  # the cells the route drives through, from where it set off
         self._open_at = -1  # the map version the route was last checked open at
         self.direction: Heading | None = None
-        self._proof_started = False
+        self.proof = RouteProof()
 
     def reset(self) -> None:
         self.__init__()  # type: ignore[misc]
@@ -90,8 +89,9 @@ class ExploreLabyrinth(Behaviour):
     def _moving(self, ctx: Context) -> WheelTargets:
         assert self.next_cell is not None and self.cells
         if self.route is None:
-            self.route = RouteDriver(
-                [ctx.centre(c) for c in turning_cells(self.cells)],
+            self.route = RouteDriver.through(
+                self.cells,
+                ctx.centre,
                 ctx.geometry.cell_m / 2,
                 start=ctx.pose,
                 rejoin_m=ctx.config.motion.rejoin_m,
@@ -181,12 +181,14 @@ class ExploreLabyrinth(Behaviour):
         gmap = ctx.map
         if gmap.version == self._open_at:
             return True
-        here = ctx.cell
-        rest = self.cells[self.cells.index(here) :] if here in self.cells else self.cells
-        for a, b in itertools.pairwise(rest):
-            if not gmap.passable(a, Heading.between(a, b)):
-                ctx.log(f"ExploreLabyrinth: {gmap.report(a)}→{gmap.report(b)} is blocked now")
-                return False
+        here, cells = ctx.cell, self.cells
+        # off the route (pushed aside): the whole of it, from where it set off
+        at = cells.index(here) if here in cells else 0
+        shut = first_blocked(gmap, cells[at], cells[at + 1 :])
+        if shut is not None:
+            a, b = shut
+            ctx.log(f"ExploreLabyrinth: {gmap.report(a)}→{gmap.report(b)} is blocked now")
+            return False
         self._open_at = gmap.version
         return True
 
@@ -251,16 +253,16 @@ class ExploreLabyrinth(Behaviour):
         here = ctx.cell
         if ctx.phase is Phase.PROVING:
             return self._proving(ctx)
-        unknown = _open_to_look(gmap, here)
+        unknown = open_to_look(gmap, here)
         if unknown:
-            return self._discover(ctx, _prefer(ctx.heading, unknown))
+            return self._discover(ctx, prefer(ctx.heading, unknown))
         step = self._unvisited_neighbour(ctx, here)
         if step is not None:
             return self._move(ctx, here, step)
         route = shortest_path(
             gmap,
             [here],
-            self._frontier(ctx, lambda _c: True),
+            frontier(gmap),
             heading=ctx.heading,
             turn_cost=ctx.config.behaviours.explore_turn_cost,  # nearest in time, not in cells
         )
@@ -271,11 +273,11 @@ class ExploreLabyrinth(Behaviour):
             if doubt:
                 mine = [h for (c, h) in doubt if c == here]
                 if mine:
-                    return self._discover(ctx, _prefer(ctx.heading, mine))
+                    return self._discover(ctx, prefer(ctx.heading, mine))
                 cells = {c for (c, _h) in doubt}
                 route = shortest_path(gmap, [here], cells.__contains__, heading=ctx.heading)
                 if route is not None:
-                    ctx.set_path(list(route.cells[1:]), "verify")
+                    ctx.set_path(list(route.cells[1:]), PathPurpose.VERIFY)
                     return STOP
         if route is None and gmap.blocked:
             # Obstacles, not walls, stand between the robot and what is left: wait for them.
@@ -289,106 +291,13 @@ class ExploreLabyrinth(Behaviour):
         # The explorer drives to the frontier itself, so that once there it drives on
         # (the look-ahead) instead of stopping at the end of another behaviour's path.
         if route.moves == 0:  # in a cell not yet entered far enough to count: centre in it
-            ctx.set_path([here], "explore")
+            ctx.set_path([here], PathPurpose.CENTRE)
             return STOP
         return self._drive(ctx, list(route.cells))
 
     def _proving(self, ctx: Context) -> WheelTargets:
-        gmap = ctx.map
-        here = ctx.cell
-        target = ctx.target_cell
-        assert target is not None
-        turn_cost = ctx.config.behaviours.turn_cost  # the proof compares routes home by length
-        travel = ctx.config.behaviours.explore_turn_cost  # legs the robot drives: by time
-        # With ``behaviours.proof_checks_glances`` a proof never rests on a wall only
-        # glanced at on the move: it looks at each such wall that would otherwise allow a
-        # shorter route.  Off by default: on the example mazes it more than doubled the
-        # robot time, and the moving looks' voting keeps those walls right.
-        certain = FRONT if ctx.config.behaviours.proof_checks_glances else 0
-        proof = prove_route(gmap, [target], turn_cost=turn_cost, doubt_below=certain)
-        if proof.optimistic is None and certain < FRONT:
-            # Even with every unknown open the map shuts the target off from the start, yet
-            # the robot drove from one to the other: a wall only glanced at on the move is
-            # wrong.  Prove as if the glances were open, so the proof looks at them again.
-            certain = FRONT
-            proof = prove_route(gmap, [target], turn_cost=turn_cost, doubt_below=certain)
-        if ctx.proof is not None and proof.known is None:
-            # A wall seen since (a misread, or a glance corrected) cut the proven route:
-            # the proof no longer holds.  Prove again from what the map says now.
-            ctx.log("ExploreLabyrinth: the proven route home is blocked now; proving again")
-            ctx.proof = None
-        if ctx.proof is None and proof.proven:
-            ctx.proof = ProofStatus.COMPLETE if self._proof_started else ProofStatus.NOT_NEEDED
-        self._proof_started = True
-        if ctx.proof is not None:
-            if here == target and ctx.off_centre() <= ctx.config.behaviours.home_tolerance_m:
-                assert proof.known is not None
-                ctx.log(f"route home {ctx.proof.value}: {proof.known.moves} cells")
-                ctx.phase = Phase.RETURNING
-                return STOP
-            route = path_between(gmap, here, target, heading=ctx.heading, turn_cost=travel)
-            if route is not None:
-                ctx.set_path(list(route.cells[1:]) or [target], "to target")
-            return STOP
-        if proof.optimistic is None:
-            # Walls looked at squarely cut the way too: nothing the proof could look at would
-            # mend that.  Explore on (a look from elsewhere may), and say so.
-            ctx.log("ExploreLabyrinth: the map shuts the start off from the target; exploring on")
-            return self._explore_anything(ctx, travel)
-        on_route = proof.optimistic.cells
-        wanted = {
-            (a, Heading.between(a, b))
-            for a, b in itertools.pairwise(on_route)
-            if gmap.connection(a, Heading.between(a, b)) is EdgeState.UNDEFINED
-            or gmap.doubtful(a, Heading.between(a, b), certain)
-        }
-        wanted |= {(b, h.opposite) for (a, h) in list(wanted) for b in [h.step(a)]}
-        here_unknown = [
-            h for (c, h) in wanted if c == here and gmap.cell_state(c) is EdgeState.FREE
-        ]
-        if here_unknown:
-            return self._discover(ctx, _prefer(ctx.heading, here_unknown))
-        cells = set(on_route)
-
-        def goal(c: Cell) -> bool:
-            if gmap.cell_state(c) is not EdgeState.FREE:
-                return c in cells
-            return any(cc == c for (cc, _h) in wanted)
-
-        route = shortest_path(gmap, [here], goal, heading=ctx.heading, turn_cost=travel)
-        if route is not None and not self._fits(ctx, route.cells, proof.known):
-            ctx.proof = ProofStatus.CUT_SHORT
-            ctx.log(
-                f"proof cut short at {ctx.elapsed:.0f} s: exploring {route.cells[-1]} would not "
-                f"leave time to be home; returning by the best known route"
-            )
-            return STOP
-        if route is None or route.moves == 0:
-            # nothing on the optimistic route is reachable yet: explore anything
-            return self._explore_anything(ctx, travel)
-        ctx.set_path(list(route.cells[1:]) or [here], "prove")
-        return STOP
-
-    def _explore_anything(self, ctx: Context, travel: float) -> WheelTargets:
-        """While proving: head for the nearest frontier, or end the proof if none is left."""
-        here = ctx.cell
-        route = shortest_path(
-            ctx.map,
-            [here],
-            self._frontier(ctx, lambda _c: True),
-            heading=ctx.heading,
-            turn_cost=travel,
-        )
-        if route is None and ctx.map.blocked:
-            return STOP  # an obstacle stands in the way for now: wait for it
-        if route is None:
-            # Nothing left to explore that the robot can reach: no route it
-            # could ever drive is shorter than the known one.
-            ctx.log("ExploreLabyrinth: everything reachable explored; the known route stands")
-            ctx.proof = ProofStatus.COMPLETE
-            return STOP
-        ctx.set_path(list(route.cells[1:]) or [here], "prove")
-        return STOP
+        side = self.proof.step(ctx)
+        return STOP if side is None else self._discover(ctx, side)
 
     @staticmethod
     def _doubtful_walls(ctx: Context) -> list[tuple[Cell, Heading]]:
@@ -403,24 +312,6 @@ class ExploreLabyrinth(Behaviour):
             and gmap.cell_state(h.step(c)) is EdgeState.UNDEFINED
             and gmap.doubtful(c, h, FRONT)
         ]
-
-    @staticmethod
-    def _fits(ctx: Context, leg: tuple[Cell, ...], home: Path | None) -> bool:
-        """Whether driving ``leg``, back to the target and then home still beats the limit."""
-        if ctx.time_left is None:
-            return True
-        target = ctx.target_cell
-        assert target is not None
-        timer = ctx.timer
-        seconds = timer.route_s(leg, ctx.heading, known=False)
-        back = path_between(ctx.map, leg[-1], target)
-        if back is not None:
-            seconds += timer.route_s(
-                back.cells, Heading.between(leg[-2], leg[-1]) if len(leg) > 1 else None
-            )
-        if home is not None:
-            seconds += timer.route_s(home.cells)
-        return ctx.fits(seconds)
 
     # -- helpers ----------------------------------------------------------------------
 
@@ -444,44 +335,13 @@ class ExploreLabyrinth(Behaviour):
         return self._moving(ctx)
 
     def _unvisited_neighbour(self, ctx: Context, here: Cell) -> Cell | None:
-        for side in _prefer_order(ctx.heading):
+        for side in prefer_order(ctx.heading):
             nxt = side.step(here)
             if ctx.map.passable(here, side) and ctx.map.cell_state(nxt) is EdgeState.UNDEFINED:
                 return nxt
         return None
 
-    @staticmethod
-    def _frontier(ctx: Context, allowed: Callable[[Cell], bool]) -> Callable[[Cell], bool]:
-        gmap = ctx.map
-
-        def is_frontier(c: Cell) -> bool:
-            if not allowed(c):
-                return False
-            if gmap.is_blocked(c):
-                return False
-            return gmap.cell_state(c) is EdgeState.UNDEFINED or bool(_open_to_look(gmap, c))
-
-        return is_frontier
-
 
 def _front(ctx: Context) -> int:
     sensors = ctx.config.robot.ir_sensors
     return next(i for i, s in enumerate(sensors) if s.name == "front")
-
-
-def _open_to_look(gmap: GridMap, cell: Cell) -> list[Heading]:
-    """The unknown sides of ``cell`` worth a look now: not those an obstacle stands behind."""
-    sides = gmap.undefined_sides(cell)
-    if sides and gmap.blocked:
-        return [h for h in sides if not gmap.is_blocked(h.step(cell))]
-    return sides
-
-
-def _prefer_order(heading: Heading) -> list[Heading]:
-    """Straight on first, then left, right, back: fewest turns."""
-    return [heading, heading.left, heading.right, heading.opposite]
-
-
-def _prefer(heading: Heading, sides: list[Heading]) -> Heading:
-    order = _prefer_order(heading)
-    return min(sides, key=order.index)

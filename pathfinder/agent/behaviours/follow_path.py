@@ -18,9 +18,10 @@ from enum import StrEnum
 
 from pathfinder.agent.behaviours.base import Behaviour
 from pathfinder.agent.behaviours.blackboard import Context
-from pathfinder.agent.motion import STOP, Motion, RouteDriver, WheelTargets
-from pathfinder.agent.planner import turning_cells
-from pathfinder.types import Cell, Heading
+from pathfinder.agent.motion import STOP, Motion, WheelTargets
+from pathfinder.agent.planner import PathPurpose, turning_cells
+from pathfinder.agent.route import RouteDriver, first_blocked
+from pathfinder.types import Cell
 
 
 class FollowPath(Behaviour):
@@ -43,7 +44,7 @@ class FollowPath(Behaviour):
         self._known: tuple[Motion, Motion] | None = None  # the agent's motion, its known profile
 
     def test(self, ctx: Context) -> bool:
-        return bool(ctx.path)
+        return ctx.path_to_follow
 
     def initialise(self, ctx: Context) -> None:
         self.driver = None  # whatever ran before moved us: set off afresh from here
@@ -104,7 +105,7 @@ class FollowPath(Behaviour):
             corners = turning_cells(cells)  # up to a U-turn, if any: the rest after it
         except ValueError:
             ctx.log(f"FollowPath: path {path[:3]}… does not start next to {here}; dropped")
-            ctx.set_path([], "")
+            ctx.set_path([], PathPurpose.NONE)
             return False
         points = [ctx.centre(c) for c in corners]
         if len(points) == 1:  # only the centre of this cell
@@ -128,27 +129,18 @@ class FollowPath(Behaviour):
         key = (ctx.path_version, len(ctx.path), ctx.map.version)
         if key == self._checked:
             return True
-        assert self._built_for is not None
-        prev = ctx.cell
-        for cell in ctx.path:
-            if cell == prev:
-                continue
-            try:
-                side = Heading.between(prev, cell)
-            except ValueError:
-                break  # pushed off the path: the driver steers back to it
-            if not ctx.map.passable(prev, side):
-                report = ctx.map.report
-                ctx.log(f"FollowPath: {report(prev)}→{report(cell)} is blocked; path dropped")
-                ctx.set_path([], "")
-                self.driver = None
-                return False
-            prev = cell
+        shut = first_blocked(ctx.map, ctx.cell, ctx.path)
+        if shut is not None:
+            report = ctx.map.report
+            ctx.log(f"FollowPath: {report(shut[0])}→{report(shut[1])} is blocked; path dropped")
+            ctx.set_path([], PathPurpose.NONE)
+            self.driver = None
+            return False
         self._checked = key
         return True
 
     def _finish(self, ctx: Context) -> WheelTargets:
         self.state, self.detail = self.State.DONE, ""
         self.driver = None
-        ctx.set_path([], "")
+        ctx.set_path([], PathPurpose.NONE)
         return STOP

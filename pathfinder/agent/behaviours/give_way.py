@@ -19,8 +19,9 @@ from enum import StrEnum
 
 from pathfinder.agent.behaviours.base import Behaviour
 from pathfinder.agent.behaviours.blackboard import Context
-from pathfinder.agent.motion import STOP, RouteDriver, WheelTargets
-from pathfinder.agent.planner import shortest_path, turning_cells
+from pathfinder.agent.motion import STOP, WheelTargets
+from pathfinder.agent.planner import shortest_path
+from pathfinder.agent.route import RouteDriver
 from pathfinder.types import Cell, Heading
 
 
@@ -109,8 +110,9 @@ class GiveWay(Behaviour):
         cells = list(route.cells)
         place, by = gmap.report(cells[-1]), gmap.report(blocked)
         ctx.log(f"GiveWay: backing off to {place} to let {by} by")
-        self.driver = RouteDriver(
-            [ctx.centre(c) for c in turning_cells(cells)],
+        self.driver = RouteDriver.through(
+            cells,
+            ctx.centre,
             ctx.geometry.cell_m / 2,
             start=ctx.pose,
             rejoin_m=ctx.config.motion.rejoin_m,
@@ -120,7 +122,7 @@ class GiveWay(Behaviour):
 
     def _can_go_round(self, ctx: Context) -> bool:
         """Whether the way the robot was going still reaches its end around the block."""
-        ahead = ctx.path or ctx.route_ahead
+        ahead = ctx.path
         if not ahead or ahead[-1] == self.blocked:
             return False
         return shortest_path(ctx.map, [ctx.cell], ahead[-1].__eq__, heading=ctx.heading) is not None

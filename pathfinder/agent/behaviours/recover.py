@@ -17,6 +17,7 @@ from enum import StrEnum
 from pathfinder.agent.behaviours.base import Behaviour
 from pathfinder.agent.behaviours.blackboard import Context
 from pathfinder.agent.motion import STOP, WheelTargets, rotate_in_place
+from pathfinder.agent.planner import PathPurpose
 
 
 class Recover(Behaviour):
@@ -75,7 +76,7 @@ class Recover(Behaviour):
         targets, done = rotate_in_place(ctx.pose.theta, ctx.heading.angle, ctx.motion, ctx.omega)
         if not done:
             return targets
-        ctx.set_path([], "")
+        ctx.set_path([], PathPurpose.NONE)
         ctx.recovering = False
         ctx.log(f"Recover: re-planning from {ctx.map.report(ctx.cell)}")
         self.state = self.State.IDLE

@@ -13,7 +13,7 @@ from enum import StrEnum
 from pathfinder.agent.behaviours.base import Behaviour
 from pathfinder.agent.behaviours.blackboard import Context
 from pathfinder.agent.motion import STOP, WheelTargets
-from pathfinder.agent.planner import path_home
+from pathfinder.agent.planner import PathPurpose, path_home
 
 
 class ReturnHome(Behaviour):
@@ -48,7 +48,7 @@ class ReturnHome(Behaviour):
         cells = list(route.cells)
         if origin == ctx.cell:
             cells = cells[1:] or [origin]
-        ctx.set_path(cells, "home")
+        ctx.set_path(cells, PathPurpose.HOME)
         self.state = self.State.ROUTED
         ctx.log(f"ReturnHome: {route.moves} cells home from {ctx.map.report(origin)}")
         return STOP

@@ -14,6 +14,7 @@ from pathfinder.agent.behaviours.base import Behaviour
 from pathfinder.agent.behaviours.blackboard import Context, Phase
 from pathfinder.agent.config import Strategy
 from pathfinder.agent.motion import STOP, WheelTargets
+from pathfinder.agent.planner import PathPurpose
 from pathfinder.config import RobotConfig
 from pathfinder.types import Cell
 
@@ -57,7 +58,7 @@ class StopAtBeaconArea(Behaviour):
             ctx.log(f"target area found at {ctx.map.report(cell)}")
             self.state = self.State.STOPPING
         if ctx.still_cycles >= 1:
-            ctx.set_path([], "")
+            ctx.set_path([], PathPurpose.NONE)
             ctx.phase = Phase.PROVING if ctx.config.strategy is Strategy.proven else Phase.RETURNING
             ctx.log(f"phase: {ctx.phase.value}")
             self.state = self.State.IDLE

@@ -7,6 +7,7 @@ from enum import StrEnum
 from pathfinder.agent.behaviours.base import Behaviour
 from pathfinder.agent.behaviours.blackboard import Context, Phase
 from pathfinder.agent.motion import STOP, WheelTargets
+from pathfinder.agent.planner import PathPurpose
 
 # Bound once: ``test`` runs every cycle of the way home.
 _HOME, _RETURNING = Phase.HOME, Phase.RETURNING
@@ -36,7 +37,7 @@ class StopAtStartingPosition(Behaviour):
     def execute(self, ctx: Context) -> WheelTargets:
         self.state = self.State.STOPPING
         if ctx.still_cycles >= 1 and ctx.phase is not Phase.HOME:
-            ctx.set_path([], "")
+            ctx.set_path([], PathPurpose.NONE)
             ctx.phase = Phase.HOME
             ctx.log("home: stopped at the starting position")
             self.state = self.State.HOME

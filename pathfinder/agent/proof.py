@@ -1,0 +1,156 @@
+"""The proof that the known route home is the shortest there is, and what to look at for it.
+
+Once the target is found (the default ``proven`` strategy) the robot only
+explores what lies on the *optimistic* route between target and start: the
+route with every unknown side taken as open.  Once that route costs no more
+than the known one, nothing still unknown could make a shorter way home, so
+the known route is proven and the robot heads back to the target to start
+the return.  Under a time limit the proof is cut short when the next look
+would not leave time to be home.
+
+``RouteProof.step`` decides the proof's next step each time the explorer has
+nothing in hand: a side of this cell to look at (the explorer looks), or a
+path for FollowPath to drive; the explorer otherwise only explores.
+"""
+
+from __future__ import annotations
+
+import itertools
+
+from pathfinder.agent.behaviours.blackboard import Context, Phase, ProofStatus
+from pathfinder.agent.planner import (
+    Path,
+    PathPurpose,
+    frontier,
+    path_between,
+    prefer,
+    prove_route,
+    shortest_path,
+)
+from pathfinder.agent.survey import FRONT
+from pathfinder.types import Cell, EdgeState, Heading
+
+
+class RouteProof:
+    """The proof of one run: whether it has begun (so a proof found at once is "not needed")."""
+
+    def __init__(self) -> None:
+        self.started = False
+
+    def step(self, ctx: Context) -> Heading | None:
+        """The side of this cell the proof wants looked at, or None: stand.
+
+        Standing, a path may have been set for FollowPath (to what the proof
+        wants looked at, or back to the target once proven), or the phase
+        changed to the return.
+        """
+        gmap = ctx.map
+        here = ctx.cell
+        target = ctx.target_cell
+        assert target is not None
+        turn_cost = ctx.config.behaviours.turn_cost  # the proof compares routes home by length
+        travel = ctx.config.behaviours.explore_turn_cost  # legs the robot drives: by time
+        # With ``behaviours.proof_checks_glances`` a proof never rests on a wall only
+        # glanced at on the move: it looks at each such wall that would otherwise allow a
+        # shorter route.  Off by default: on the example mazes it more than doubled the
+        # robot time, and the moving looks' voting keeps those walls right.
+        certain = FRONT if ctx.config.behaviours.proof_checks_glances else 0
+        proof = prove_route(gmap, [target], turn_cost=turn_cost, doubt_below=certain)
+        if proof.optimistic is None and certain < FRONT:
+            # Even with every unknown open the map shuts the target off from the start, yet
+            # the robot drove from one to the other: a wall only glanced at on the move is
+            # wrong.  Prove as if the glances were open, so the proof looks at them again.
+            certain = FRONT
+            proof = prove_route(gmap, [target], turn_cost=turn_cost, doubt_below=certain)
+        if ctx.proof is not None and proof.known is None:
+            # A wall seen since (a misread, or a glance corrected) cut the proven route:
+            # the proof no longer holds.  Prove again from what the map says now.
+            ctx.log("ExploreLabyrinth: the proven route home is blocked now; proving again")
+            ctx.proof = None
+        if ctx.proof is None and proof.proven:
+            ctx.proof = ProofStatus.COMPLETE if self.started else ProofStatus.NOT_NEEDED
+        self.started = True
+        if ctx.proof is not None:
+            if here == target and ctx.off_centre() <= ctx.config.behaviours.home_tolerance_m:
+                assert proof.known is not None
+                ctx.log(f"route home {ctx.proof.value}: {proof.known.moves} cells")
+                ctx.phase = Phase.RETURNING
+                return None
+            route = path_between(gmap, here, target, heading=ctx.heading, turn_cost=travel)
+            if route is not None:
+                ctx.set_path(list(route.cells[1:]) or [target], PathPurpose.TO_TARGET)
+            return None
+        if proof.optimistic is None:
+            # Walls looked at squarely cut the way too: nothing the proof could look at would
+            # mend that.  Explore on (a look from elsewhere may), and say so.
+            ctx.log("ExploreLabyrinth: the map shuts the start off from the target; exploring on")
+            return self._explore_anything(ctx, travel)
+        on_route = proof.optimistic.cells
+        wanted = {
+            (a, Heading.between(a, b))
+            for a, b in itertools.pairwise(on_route)
+            if gmap.connection(a, Heading.between(a, b)) is EdgeState.UNDEFINED
+            or gmap.doubtful(a, Heading.between(a, b), certain)
+        }
+        wanted |= {(b, h.opposite) for (a, h) in list(wanted) for b in [h.step(a)]}
+        here_unknown = [
+            h for (c, h) in wanted if c == here and gmap.cell_state(c) is EdgeState.FREE
+        ]
+        if here_unknown:
+            return prefer(ctx.heading, here_unknown)
+        cells = set(on_route)
+
+        def goal(c: Cell) -> bool:
+            if gmap.cell_state(c) is not EdgeState.FREE:
+                return c in cells
+            return any(cc == c for (cc, _h) in wanted)
+
+        route = shortest_path(gmap, [here], goal, heading=ctx.heading, turn_cost=travel)
+        if route is not None and not _fits(ctx, route.cells, proof.known):
+            ctx.proof = ProofStatus.CUT_SHORT
+            ctx.log(
+                f"proof cut short at {ctx.elapsed:.0f} s: exploring {route.cells[-1]} would not "
+                f"leave time to be home; returning by the best known route"
+            )
+            return None
+        if route is None or route.moves == 0:
+            # nothing on the optimistic route is reachable yet: explore anything
+            return self._explore_anything(ctx, travel)
+        ctx.set_path(list(route.cells[1:]) or [here], PathPurpose.PROVE)
+        return None
+
+    @staticmethod
+    def _explore_anything(ctx: Context, travel: float) -> Heading | None:
+        """Head for the nearest frontier, or end the proof if none is left."""
+        here = ctx.cell
+        route = shortest_path(
+            ctx.map, [here], frontier(ctx.map), heading=ctx.heading, turn_cost=travel
+        )
+        if route is None and ctx.map.blocked:
+            return None  # an obstacle stands in the way for now: wait for it
+        if route is None:
+            # Nothing left to explore that the robot can reach: no route it
+            # could ever drive is shorter than the known one.
+            ctx.log("ExploreLabyrinth: everything reachable explored; the known route stands")
+            ctx.proof = ProofStatus.COMPLETE
+            return None
+        ctx.set_path(list(route.cells[1:]) or [here], PathPurpose.PROVE)
+        return None
+
+
+def _fits(ctx: Context, leg: tuple[Cell, ...], home: Path | None) -> bool:
+    """Whether driving ``leg``, back to the target and then home still beats the limit."""
+    if ctx.time_left is None:
+        return True
+    target = ctx.target_cell
+    assert target is not None
+    timer = ctx.timer
+    seconds = timer.route_s(leg, ctx.heading, known=False)
+    back = path_between(ctx.map, leg[-1], target)
+    if back is not None:
+        seconds += timer.route_s(
+            back.cells, Heading.between(leg[-2], leg[-1]) if len(leg) > 1 else None
+        )
+    if home is not None:
+        seconds += timer.route_s(home.cells)
+    return ctx.fits(seconds)

@@ -1,0 +1,423 @@
+"""Routes: the cells a behaviour drives through, and the driver that drives them in one go.
+
+Every behaviour that drives through cells (the explorer on its own way on,
+FollowPath on a path another behaviour set, GiveWay backing off) builds its
+driver here, from the cells (``RouteDriver.through``), and asks the same rule
+whether the way ahead is still open (``first_blocked``).  The motion laws the
+driver uses (straight-line tracking, turning on the spot, braking) are
+``motion.py``'s.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+from pathfinder.agent.config import MotionConfig
+from pathfinder.agent.gridmap import GridMap
+from pathfinder.agent.motion import STOP, Motion, WheelTargets, rotate_in_place, straight_line
+from pathfinder.agent.planner import turning_cells
+from pathfinder.types import Cell, Heading, Pose, wrap_angle
+
+
+def first_blocked(gmap: GridMap, here: Cell, ahead: Sequence[Cell]) -> tuple[Cell, Cell] | None:
+    """The first step of the way ``ahead`` (from ``here``, next first) the map shows shut.
+
+    A look on the way may shut a side the route was planned through; the
+    route is then dropped and whoever set it plans again.  A gap in the way
+    (the robot pushed off it into a neighbouring cell) ends the check: the
+    driver steers back onto the line.
+    """
+    prev = here
+    for cell in ahead:
+        if cell == prev:
+            continue
+        try:
+            side = Heading.between(prev, cell)
+        except ValueError:
+            return None
+        if not gmap.passable(prev, side):
+            return prev, cell
+        prev = cell
+    return None
+
+
+@dataclass(frozen=True, slots=True)
+class _Straight:
+    start: tuple[float, float]
+    end: tuple[float, float]
+    last: bool  # the route ends here (stop); otherwise an arc follows
+
+
+@dataclass(frozen=True, slots=True)
+class _Arc:
+    centre: tuple[float, float]  # the corner cell's inner corner
+    radius: float
+    sign: int  # +1 turning left (counter-clockwise), -1 right
+    entry_angle: float  # bearing of the entry point from the centre
+    share: float  # of corner_speed round it: √(radius / half a cell), the same sideways pull
+
+
+class RouteDriver:
+    """Drive a route of cell centres in one go: straights joined by quarter-circle arcs.
+
+    A corner is taken on the arc of radius half a cell that runs from the middle
+    of the corner cell's entry edge to the middle of its exit edge.  Its centre
+    is the cell's inner corner, so the body keeps the same clearance from the
+    inner post and the outer walls all the way round, and it leaves the arc on
+    the grid line of the next straight, where the wall looks and the localiser
+    expect it.  Straights are tracked like a leg (heading PD plus cross-track
+    correction) and brake only to the arc speed; arcs are tracked on their
+    radius with the curvature fed forward.  Compared with braking to a stop,
+    turning on the spot and starting again, a corner costs about a second less.
+    The route must not reverse (a U-turn is a stop and a turn on the spot: the
+    caller splits routes there).  From rest it first squares up to the first
+    straight, like a leg.
+    """
+
+    def __init__(
+        self,
+        points: list[tuple[float, float]],
+        radius: float,
+        *,
+        start: Pose | None = None,
+        rejoin_m: float = 0.05,
+    ) -> None:
+        points = [p for i, p in enumerate(points) if i == 0 or math.dist(p, points[i - 1]) > 1e-6]
+        if len(points) < 2:
+            raise ValueError("a route needs two distinct points")
+        self.points = points
+        self.radius = radius
+        self.radii: dict[int, float] = {}  # point index → a corner tighter than ``radius``
+        self.pieces: list[_Straight | _Arc] = []
+        self.index = 0
+        self.turning = True  # from rest: square up to the first straight
+        self.arrived = False
+        # Set off from well away from the first straight's line (pushed there by a reflex,
+        # or stopped short of a centre): first drive to its start, stop, then square up.
+        # (The piece stays first in ``pieces`` once done, so indices never shift.)
+        self.rejoin: _Straight | None = None
+        self._ramps: dict[float, float] = {}  # _ramp_m's answers by radius
+        self._ramp_key: tuple[Motion, float] | None = None  # …for these settings
+        if start is not None and len(points) > 2 and _late_for_arc(start, points, radius):
+            # Setting off (from rest: after a reflex, say) at the first corner's arc, the wheels
+            # cannot come up to the arc's speed, and an arc driven from rest only turns the
+            # robot on the spot, round past the exit.  Start from the corner cell instead.
+            self.points = points = points[1:]
+        if start is not None and _off_line(start, points[0], points[1], radius / 2) > rejoin_m:
+            self.rejoin = _Straight((start.x, start.y), points[0], True)
+        self._build()
+
+    @classmethod
+    def through(
+        cls,
+        cells: Sequence[Cell],
+        centre: Callable[[Cell], tuple[float, float]],
+        radius: float,
+        *,
+        start: Pose | None = None,
+        rejoin_m: float = 0.05,
+    ) -> RouteDriver:
+        """The driver for a way of cells: through their centres, a corner at each turn.
+
+        The way is driven up to its first U-turn, if it has one: a U-turn is a
+        stop and a turn on the spot, so the caller drives the rest afresh.
+        """
+        return cls(
+            [centre(c) for c in turning_cells(list(cells))], radius, start=start, rejoin_m=rejoin_m
+        )
+
+    def _build(self) -> None:
+        if self.rejoin is not None:
+            self.pieces.append(self.rejoin)
+        pts = self.points
+        units = [_unit(a, b) for a, b in itertools.pairwise(pts)]
+        start = pts[0]
+        for i in range(1, len(pts) - 1):
+            (ux, uy), (vx, vy) = units[i - 1], units[i]
+            turn = ux * vy - uy * vx
+            if abs(turn) < 0.5:
+                raise ValueError("a route's corners must be quarter turns")
+            r = self.radii.get(i, self.radius)
+            cx, cy = pts[i]
+            entry = (cx - ux * r, cy - uy * r)
+            centre = (entry[0] + vx * r, entry[1] + vy * r)
+            if math.dist(start, entry) > 1e-6:  # two corners a cell apart: arc into arc
+                self.pieces.append(_Straight(start, entry, False))
+            bearing = math.atan2(entry[1] - centre[1], entry[0] - centre[0])
+            self.pieces.append(_Arc(centre, r, 1 if turn > 0 else -1, bearing, self._share(r)))
+            start = (cx + vx * r, cy + vy * r)
+        self.pieces.append(_Straight(start, pts[-1], True))
+
+    @property
+    def goal(self) -> tuple[float, float]:
+        return self.points[-1]
+
+    def _left_on_last(self, pose: Pose) -> float | None:
+        """How far the route's end is ahead along its last straight, if the robot is on it."""
+        if not isinstance(self.pieces[self.index], _Straight) or self.index != len(self.pieces) - 1:
+            return None
+        ux, uy = _unit(self.points[-2], self.points[-1])
+        return (self.points[-1][0] - pose.x) * ux + (self.points[-1][1] - pose.y) * uy
+
+    def corner_radius(
+        self,
+        pose: Pose,
+        motion: Motion,
+        wheel_base_m: float,
+        speed_mps: float,
+        omega: float = 0.0,
+        turn: int = 1,
+    ) -> float | None:
+        """The widest arc a corner at the route's end can still be taken on from here, if any.
+
+        Half a cell (``radius``) needs the robot that radius, half the wheels' swing and
+        2 cm before the end.  A corner decided later (the cell's sides seen only once
+        the robot was in it, or just after an arc) is taken on a tighter arc down to
+        ``motion.tight_corner_m``, slower by √(r / radius) (the same sideways pull),
+        when the room left also holds the extra braking to that speed and the wheels'
+        swing from the turn the robot is still in (``omega``, counter-clockwise: just
+        out of an arc the other way, an S-bend) to the arc's (``turn`` +1 left, −1
+        right).  Stopping, turning on the spot and setting off again costs about a
+        second more.
+        """
+        left = self._left_on_last(pose)
+        if left is None:
+            return None
+        half = wheel_base_m / 2
+        need = self.radius + self._ramp_m(motion, half, self.radius) / 2 + _CORNER_MARGIN_M
+        if left >= need:
+            return self.radius
+        cfg = motion.config
+        tightest = min(cfg.tight_corner_m, self.radius)
+        if tightest >= self.radius:
+            return None
+        # Braking beyond what the half-cell arc needs, at the full slew limit, from the
+        # speed the robot has now (wheel command units): the half-cell arc has always
+        # been entered with what braking to its speed leaves over.
+        full = motion.linear_brake**2 / cfg.brake_share  # units² per metre of braking
+        now = speed_mps / motion.mps_per_unit
+        usual = max(0.0, now * now - motion.corner_speed**2) / full
+        steps = _TIGHT_STEPS
+        for k in range(1, steps + 1):
+            r = self.radius - (self.radius - tightest) * k / steps
+            v = motion.corner_speed * self._share(r)
+            extra = max(0.0, max(0.0, now * now - v * v) / full - usual)
+            swing = abs(turn * v / r - omega / motion.mps_per_unit) * half  # units, per wheel
+            ramp = swing / cfg.slew_step * motion.cycle_s * max(now, v) * motion.mps_per_unit
+            if left >= r + ramp / 2 + _CORNER_MARGIN_M + extra:
+                return r
+        return None
+
+    def before_end(self, pose: Pose) -> bool:
+        """Whether the robot is on the route's last straight and not yet past its end."""
+        left = self._left_on_last(pose)
+        return left is not None and left > 0
+
+    def append(self, point: tuple[float, float], radius: float | None = None) -> None:
+        """Drive on to ``point``: a longer last straight if it lies ahead on it, else a corner.
+
+        The corner is on the half-cell arc unless ``radius`` (from ``corner_radius``)
+        says a tighter one.
+        """
+        ux, uy = _unit(self.points[-2], self.points[-1])
+        vx, vy = _unit(self.points[-1], point)
+        if abs(ux * vy - uy * vx) < 1e-9 and ux * vx + uy * vy > 0:
+            self.points[-1] = point
+        else:
+            if radius is not None and radius < self.radius:
+                self.radii[len(self.points) - 1] = radius
+            self.points.append(point)
+        self.pieces = []
+        self._build()
+        self.arrived = False
+
+    def step(
+        self,
+        pose: Pose,
+        motion: Motion,
+        *,
+        wheel_base_m: float,
+        omega: float = 0.0,
+        speed_mps: float = 0.0,
+    ) -> WheelTargets:
+        if self.arrived:
+            return STOP
+        for _ in range(len(self.pieces)):  # a finished piece hands over within the cycle
+            piece = self.pieces[self.index]
+            if isinstance(piece, _Arc):
+                targets = self._arc(piece, pose, motion, wheel_base_m / 2, omega)
+            else:
+                targets = self._straight(piece, pose, motion, wheel_base_m / 2, omega, speed_mps)
+            if targets is not None:
+                return targets
+            if piece is self.rejoin:  # at the route's start now: square up to it
+                self.turning = True
+            self.index += 1
+            if self.index >= len(self.pieces):
+                self.arrived = True
+                return STOP
+        return STOP  # pragma: no cover - every piece either drives or hands over
+
+    def _share(self, radius: float) -> float:
+        """An arc's share of corner_speed: the half-cell arc's sideways pull on a tighter one."""
+        return math.sqrt(radius / self.radius)
+
+    def _ramp_m(self, motion: Motion, half_base: float, radius: float) -> float:
+        """How far the robot rolls while the slew limiter swings its wheels into an arc."""
+        key = self._ramp_key
+        if key is None or key[0] is not motion or key[1] != half_base:
+            self._ramps = {}  # asked every cycle of the same (frozen) motion settings
+            self._ramp_key = (motion, half_base)
+        known = self._ramps.get(radius)
+        if known is not None:
+            return known
+        cfg = motion.config
+        speed = motion.corner_speed * self._share(radius)
+        change = speed * half_base / radius
+        ramp = change / cfg.slew_step * motion.cycle_s * speed * motion.mps_per_unit
+        self._ramps[radius] = ramp
+        return ramp
+
+    def _reverses(self, arc: _Arc) -> bool:
+        """Whether the piece after ``arc`` is an arc turning the other way (an S-bend)."""
+        i = self.index + 1
+        nxt = self.pieces[i] if i < len(self.pieces) else None
+        return isinstance(nxt, _Arc) and nxt.sign != arc.sign
+
+    def _straight(
+        self,
+        piece: _Straight,
+        pose: Pose,
+        motion: Motion,
+        half_base: float,
+        omega: float,
+        speed_mps: float,
+    ) -> WheelTargets | None:
+        cfg = motion.config
+        last = piece.last
+        if self.turning:
+            if last and math.dist((pose.x, pose.y), piece.end) <= cfg.arrive_m:
+                return None
+            seg = math.atan2(piece.end[1] - piece.start[1], piece.end[0] - piece.start[0])
+            off = abs(wrap_angle(seg - pose.theta))
+            if speed_mps > cfg.turn_below_mps:
+                if off > cfg.rotate_first_rad:
+                    return STOP  # still rolling: a turn now would swerve
+            else:  # at rest: square up fully, so the looks on the way see the grid squarely
+                aim = seg if cfg.square_up else _towards_line(piece, pose, cfg)
+                targets, done = rotate_in_place(pose.theta, aim, motion, omega)
+                if not done:
+                    return targets
+            self.turning = False
+        if last:
+            targets, done = straight_line(
+                pose, piece.start, piece.end, motion, moving=True, omega=omega, speed_mps=speed_mps
+            )
+            return None if done else targets
+        # run on into the arc: brake only to its speed, and hand over early by half
+        # the distance the wheels need to swing round
+        arc = self.pieces[self.index + 1]
+        assert isinstance(arc, _Arc)
+        ex, ey = piece.end
+        ux, uy = _unit(piece.start, piece.end)
+        left = (ex - pose.x) * ux + (ey - pose.y) * uy
+        if left <= self._ramp_m(motion, half_base, arc.radius) / 2:
+            return None
+        cross = -(ex - pose.x) * uy + (ey - pose.y) * ux
+        correction = math.atan(cfg.cross_track_gain * cross)
+        correction = max(-cfg.max_correction_rad, min(cfg.max_correction_rad, correction))
+        error = wrap_angle(math.atan2(uy, ux) + correction - pose.theta)
+        lead = speed_mps * cfg.brake_lead_s
+        speed = min(cfg.cruise, motion.stopping_speed(left - lead, motion.corner_speed * arc.share))
+        speed = max(speed, cfg.min_drive) * max(0.0, math.cos(error))
+        steer = cfg.heading_gain * error - cfg.heading_damping * omega
+        return WheelTargets(speed - steer, speed + steer).clamped()
+
+    def _arc(
+        self, arc: _Arc, pose: Pose, motion: Motion, half_base: float, omega: float
+    ) -> WheelTargets | None:
+        cfg = motion.config
+        ox, oy = arc.centre
+        rho = math.hypot(pose.x - ox, pose.y - oy)
+        bearing = math.atan2(pose.y - oy, pose.x - ox)
+        swept = arc.sign * wrap_angle(bearing - arc.entry_angle)
+        # hand over early by half the wheels' swing into what follows: an arc the other
+        # way round swings them twice as far as a straight does
+        swing = 2.0 if self._reverses(arc) else 1.0
+        exit_early = swing * self._ramp_m(motion, half_base, arc.radius) / 2 / arc.radius
+        if swept >= math.pi / 2 - exit_early:
+            return None
+        # ...or once the heading is as near the exit's as the turn still runs on: while the
+        # wheels swing out of the arc's turn (``exit_swing_share`` of that swing: the
+        # straight after it speeds up meanwhile) and the motors lag behind them.  Into an
+        # arc the other way it is the same: there the turn rate passes zero after that
+        # swing.  Waiting for the bearing alone swung the robot 14° past the next line
+        # (20° when wide of the arc, where the bearing lags the heading), out to a wall.
+        v = motion.corner_speed * arc.share
+        change = v * half_base / arc.radius  # each wheel's command off v round the arc
+        heading_left = arc.sign * wrap_angle(arc.entry_angle + arc.sign * math.pi - pose.theta)
+        swing_s = change * (motion.cycle_s / cfg.slew_step)
+        if heading_left <= abs(omega) * (cfg.exit_swing_share * swing_s + cfg.brake_lead_s):
+            return None
+        tangent = bearing + arc.sign * math.pi / 2
+        outside = rho - arc.radius  # positive: wide of the arc, steer in towards its centre
+        correction = math.atan(cfg.cross_track_gain * outside)
+        correction = max(-cfg.max_correction_rad, min(cfg.max_correction_rad, correction))
+        error = wrap_angle(tangent + arc.sign * correction - pose.theta)
+        feed = arc.sign * change
+        expected_omega = arc.sign * v * motion.mps_per_unit / arc.radius
+        steer = cfg.heading_gain * error - cfg.heading_damping * (omega - expected_omega)
+        return WheelTargets(v - feed - steer, v + feed + steer).clamped()
+
+
+_CORNER_MARGIN_M = 0.02  # a corner is decided at least this far before its arc's hand-over
+_TIGHT_STEPS = 5  # arcs tried between half a cell and motion.tight_corner_m
+
+
+def _towards_line(piece: _Straight, pose: Pose, cfg: MotionConfig) -> float:
+    """The heading that steers back onto ``piece``'s line from ``pose``, as driving it does."""
+    (sx, sy), (ex, ey) = piece.start, piece.end
+    ux, uy = _unit(piece.start, piece.end)
+    cross = -(ex - pose.x) * uy + (ey - pose.y) * ux
+    correction = math.atan(cfg.cross_track_gain * cross)
+    correction = max(-cfg.max_correction_rad, min(cfg.max_correction_rad, correction))
+    return wrap_angle(math.atan2(ey - sy, ex - sx) + correction)
+
+
+def _late_for_arc(pose: Pose, points: list[tuple[float, float]], radius: float) -> bool:
+    """Whether ``pose`` is less than half a radius before the first corner's arc (or past it).
+
+    From a cell's centre next to the corner the arc is a whole radius away, room
+    enough to come up to its speed; from much nearer there is none.
+    """
+    a, b = points[0], points[1]
+    ux, uy = _unit(a, b)
+    along = (pose.x - a[0]) * ux + (pose.y - a[1]) * uy
+    return math.dist(a, b) - radius - along < radius / 2
+
+
+def _off_line(
+    pose: Pose, a: tuple[float, float], b: tuple[float, float], near: float = 0.0
+) -> float:
+    """How far ``pose`` is from the line a→b, counting being behind ``a`` as off it too.
+
+    A robot already past ``a`` and less than ``near`` off the line (pushed aside
+    by a reflex, half-way into the next cell) is on it: it squares up and steers
+    back onto the line as it drives.  Sending it back to ``a`` drove it into the
+    cell it had just left, which counted two cells more on the way home.
+    """
+    ux, uy = _unit(a, b)
+    dx, dy = pose.x - a[0], pose.y - a[1]
+    along = dx * ux + dy * uy
+    lateral = abs(-dx * uy + dy * ux)
+    if along > 0 and lateral < near:
+        return 0.0
+    return max(lateral, -along)
+
+
+def _unit(a: tuple[float, float], b: tuple[float, float]) -> tuple[float, float]:
+    length = math.dist(a, b)
+    return (b[0] - a[0]) / length, (b[1] - a[1]) / length
