@@ -193,3 +193,20 @@ def test_a_ray_the_poses_doubt_could_move_onto_a_post_is_not_a_look():
             s.observe(m, perception(pose, (20.0, 70.0, 45.0)), pose, 0, doubt)
     assert sure.connection((1, 1), Heading.W) is EdgeState.OCCUPIED
     assert unsure.connection((1, 1), Heading.W) is EdgeState.UNDEFINED
+
+
+def test_an_open_side_is_seen_as_soon_as_it_reads_well_beyond_the_wall():
+    """A ray through an open side meets what stands beyond it, nearer than predicted.
+
+    Waiting for the open prediction decided open sides too late for the corner's arc.
+    """
+    m = GridMap(3, 3, (1, 0))
+    s = surveyor()
+    left = s.sensors["left"]
+    for ahead in (0.34, 0.31, 0.28):
+        pose = at((1, 1), Heading.N, dy=-ahead)
+        p = s.predict(pose, left, (1, 1), Heading.W)
+        assert p is not None and p.open_cm - 5.0 > 40.0 > p.wall_cm + 15.0
+        s.observe(m, perception(pose, (40.0, 70.0, 20.0)), pose, 0)
+    assert m.connection((1, 1), Heading.W) is EdgeState.FREE
+    assert m.connection((1, 1), Heading.E) is EdgeState.OCCUPIED

@@ -266,7 +266,8 @@ class SurveyConfig(ConfigModel):
     min_separation_cm: float = Field(
         8.0,
         gt=0,
-        description="a look is taken only where wall and opening read this far apart",
+        description="a look is taken only where wall and opening read this far apart; a "
+        "reading this far beyond the wall's tolerance votes open",
         le=100,
     )
     post_margin_m: float = Field(

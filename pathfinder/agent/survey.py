@@ -355,9 +355,16 @@ class Surveyor:
             # robot, a foot).  It says nothing about the wall.
             self.obstacle_looks += 1
             return False
+        # Open: read well beyond the wall, not only as far as the open prediction.  A ray
+        # through an open side meets whatever stands in the cell beyond (a post, a wall
+        # there), often nearer than the prediction; waiting for the two to agree decided an
+        # open side about 15 cm later, too late to take the corner there on an arc.
         if reading_cm <= prediction.wall_cm + tolerance:
             votes.wall += 1
-        elif reading_cm >= prediction.open_cm - tolerance:
+        elif reading_cm >= min(
+            prediction.open_cm - tolerance,
+            prediction.wall_cm + tolerance + cfg.min_separation_cm,
+        ):
             votes.open += 1
         else:
             return False  # between the two: this reading says nothing
