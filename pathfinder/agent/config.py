@@ -302,7 +302,13 @@ class SurveyConfig(ConfigModel):
     on_line_m: float = Field(
         0.08, description="largest lateral offset for moving looks", gt=0, le=0.5
     )
-    on_axis_rad: float = Field(0.2, description="largest heading error for any look", gt=0, le=1.6)
+    on_axis_rad: float = Field(
+        0.35,
+        description="largest heading error for any look (0.35: the side looks of the next "
+        "cell start in the last part of an arc, in time to take its corner on an arc too)",
+        gt=0,
+        le=1.6,
+    )
     centre_m: float = Field(
         0.035, description="a front look needs the robot this near a centre", gt=0, le=0.5
     )
