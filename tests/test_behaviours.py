@@ -1,7 +1,7 @@
 """Each behaviour's test and execute, on hand-built situations."""
 
 import pytest
-from agent_helpers import at, context, open_all
+from agent_helpers import at, centre, context, open_all
 
 from pathfinder.agent.behaviours.avoid_collision import AvoidCollision
 from pathfinder.agent.behaviours.blackboard import Phase, ProofStatus
@@ -298,6 +298,59 @@ class TestExploreLabyrinth:
         ctx.pose = at((1, 1), Heading.N, dy=-0.12)
         b.execute(ctx)
         assert b.next_cell == ((1, 2) if past_sides else (1, 1))
+
+    def test_stops_short_of_a_dead_end_centre(self):
+        # (1, 1)'s three other sides are seen shut on the approach: its floor is seen from
+        # 10 cm short of its centre, and there it turns round.
+        b = ExploreLabyrinth()
+        ctx = context(at((1, 0), Heading.N), start=(1, 0))
+        for side in Heading:
+            state = EdgeState.FREE if side is Heading.N else EdgeState.OCCUPIED
+            ctx.map.set_connection((1, 0), side, state, 3)
+        b.execute(ctx)
+        assert b.state is ExploreLabyrinth.State.MOVING and b.next_cell == (1, 1)
+        for side in (Heading.W, Heading.N, Heading.E):
+            ctx.map.set_connection((1, 1), side, EdgeState.OCCUPIED, 2)
+        ctx.pose = at((1, 1), Heading.N, dy=-0.3)
+        b.execute(ctx)
+        assert b.route is not None and b.next_cell == (1, 1)
+        x, y = centre((1, 1))
+        assert b.route.goal == pytest.approx((x, y - 0.1))
+
+    def test_drives_on_to_the_frontier_when_nothing_new_is_next_to_the_cell_ahead(self):
+        # Into (0, 1): shut to the north, and east of it (1, 1) is known but not all round.
+        # Stopped in (0, 1) it would head for (1, 1): it turns there on the move instead.
+        b = ExploreLabyrinth()
+        ctx = context(at((0, 0), Heading.N), size=(3, 2))
+        ctx.map.set_connection((0, 0), Heading.N, EdgeState.FREE, 3)
+        ctx.map.set_connection((0, 0), Heading.E, EdgeState.OCCUPIED, 3)
+        ctx.map.visit((1, 1))
+        b.execute(ctx)
+        assert b.next_cell == (0, 1)
+        ctx.map.set_connection((0, 1), Heading.N, EdgeState.OCCUPIED, 2)
+        ctx.map.set_connection((0, 1), Heading.E, EdgeState.FREE, 1)
+        ctx.pose = at((0, 1), Heading.N, dy=-0.35)
+        b.execute(ctx)
+        assert b.cells == [(0, 0), (0, 1), (1, 1)] and b.next_cell == (1, 1)
+        assert b.direction is Heading.E and b.state is ExploreLabyrinth.State.MOVING
+
+    def test_a_route_to_the_frontier_runs_with_the_known_route_profile_up_to_its_end(self):
+        b = ExploreLabyrinth()
+        ctx = context(at((0, 0), Heading.E), size=(5, 1))
+        for x in range(4):
+            ctx.map.visit((x, 0))
+            ctx.map.set_connection((x, 0), Heading.E, EdgeState.FREE, 3)
+        for x in range(1, 4):
+            for side in (Heading.N, Heading.S):
+                ctx.map.set_connection((x, 0), side, EdgeState.OCCUPIED, 3)
+        ctx.map.set_connection((0, 0), Heading.N, EdgeState.OCCUPIED, 3)
+        b.execute(ctx)  # to (4, 0), the only field with anything unknown
+        assert b.cells == [(0, 0), (1, 0), (2, 0), (3, 0), (4, 0)]
+        assert b._motion(ctx) is ctx.known_motion  # the cells on the way are all mapped
+        ctx.pose = at((2, 0), Heading.E)
+        assert b._motion(ctx) is ctx.known_motion
+        ctx.pose = at((3, 0), Heading.E, dx=-0.1)  # here it reads (4, 0)'s sides: exploring
+        assert b._motion(ctx) is ctx.motion
 
     def test_moves_into_an_unvisited_open_neighbour(self):
         b = ExploreLabyrinth()

@@ -513,3 +513,24 @@ def test_a_known_route_set_off_beside_its_line_heads_back_onto_it_from_the_start
     assert route.arrived
     assert min(p.x for p in poses) >= start.x - 0.005  # never nearer the west wall
     assert all(abs(p.x - h) < 0.02 for p in poses if p.y > 2 * c)  # on its line
+
+
+def test_a_route_ended_short_stops_before_its_last_centre():
+    c = 0.45
+    route = RouteDriver([(0.225, 0.225), (0.225, 0.225 + 2 * c)], c / 2)
+    route.end_short(0.1)
+    assert route.goal == pytest.approx((0.225, 0.225 + 2 * c - 0.1))
+    route.end_short(5.0)  # longer than its last straight: left as it is
+    assert route.goal == pytest.approx((0.225, 0.225 + 2 * c - 0.1))
+
+
+def test_a_route_set_off_while_still_turning_waits_for_the_turn_to_die_down():
+    # Handed over by a reflex in the middle of an arc: on the line's heading now, but
+    # turning at 2 rad/s, which the slew limiter and the motors' lag carry on for a while.
+    c = 0.45
+    route = RouteDriver([(0.225, 0.225), (0.225, 0.225 + 3 * c)], c / 2)
+    kw = {"wheel_base_m": ROBOT.wheel_base_m, "speed_mps": 0.3}
+    pose = Pose(0.225, 0.3, math.pi / 2)
+    assert route.step(pose, MOTION, omega=-2.0, **kw) == STOP
+    t = RouteDriver([(0.225, 0.225), (0.225, 0.225 + 3 * c)], c / 2).step(pose, MOTION, **kw)
+    assert t.left > 0 and t.right > 0  # not turning: it drives on

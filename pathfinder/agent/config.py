@@ -76,6 +76,11 @@ class KnownRouteConfig(ConfigModel):
         (PathPurpose.HOME, PathPurpose.TO_TARGET),
         description="the path purposes that are known routes (every step mapped open)",
     )
+    frontier: bool = Field(
+        True,
+        description="the explorer's routes to the frontier too, up to two cells before it "
+        "(the cells on the way are mapped; the last two are where it looks)",
+    )
     cruise: float = Field(
         100.0, gt=0, le=100, description="straight-line speed on a known route (0.63 m/s)"
     )
@@ -309,6 +314,13 @@ class SurveyConfig(ConfigModel):
         gt=0,
         le=1.6,
     )
+    front_on_axis_rad: float = Field(
+        0.2,
+        gt=0,
+        le=1.6,
+        description="…and for a moving look with the front sensor, which reads the far wall "
+        "from afar, where a heading error moves its hit the most",
+    )
     centre_m: float = Field(
         0.035, description="a front look needs the robot this near a centre", gt=0, le=0.5
     )
@@ -477,6 +489,14 @@ class BehaviourConfig(ConfigModel):
     )
     explore_corners: bool = Field(
         True, description="exploring, turn into a side cell on the move when its walls are known"
+    )
+    explore_dead_end_m: float = Field(
+        0.1,
+        ge=0,
+        le=0.2,
+        description="exploring, stop this far before the centre of a cell seen to be a dead "
+        "end: its floor (the target?) is seen from there, and the turn round needs no more "
+        "room (0: drive to its centre)",
     )
     explore_past_sides: bool = Field(
         False,

@@ -211,6 +211,20 @@ class RouteDriver:
                 return r
         return None
 
+    def end_short(self, metres: float) -> None:
+        """End the route ``metres`` before its last point, along its last straight.
+
+        For a dead end: what there is to see in it (its floor) is seen from there.
+        """
+        (ax, ay), (bx, by) = self.points[-2], self.points[-1]
+        length = math.hypot(bx - ax, by - ay)
+        if metres <= 0 or length <= metres:
+            return
+        ux, uy = (bx - ax) / length, (by - ay) / length
+        self.points[-1] = (bx - ux * metres, by - uy * metres)
+        self.pieces = []
+        self._build()
+
     def before_end(self, pose: Pose) -> bool:
         """Whether the robot is on the route's last straight and not yet past its end."""
         left = self._left_on_last(pose)
@@ -302,10 +316,16 @@ class RouteDriver:
             if last and math.dist((pose.x, pose.y), piece.end) <= cfg.arrive_m:
                 return None
             seg = math.atan2(piece.end[1] - piece.start[1], piece.end[0] - piece.start[0])
-            off = abs(wrap_angle(seg - pose.theta))
             if speed_mps > cfg.turn_below_mps:
-                if off > cfg.rotate_first_rad:
-                    return STOP  # still rolling: a turn now would swerve
+                # Still rolling, and maybe still turning (handed over by a reflex in the
+                # middle of an arc): the turn goes on while the slew limiter swings the
+                # wheels level and the motors lag behind, about half the swing's time plus
+                # the lag.  Judged by the heading now, the robot set off 6° off its line
+                # and swung to 30° off at full speed, into the wall ahead.
+                swing_s = abs(omega) * half_base / motion.mps_per_unit / cfg.slew_step
+                coast = omega * (swing_s * motion.cycle_s / 2 + cfg.turn_lead_s)
+                if abs(wrap_angle(seg - pose.theta - coast)) > cfg.rotate_first_rad:
+                    return STOP  # a turn now would swerve
             else:  # at rest: square up fully, so the looks on the way see the grid squarely
                 aim = seg if cfg.square_up else _towards_line(piece, pose, cfg)
                 targets, done = rotate_in_place(pose.theta, aim, motion, omega)

@@ -190,7 +190,12 @@ class Surveyor:
         lo, hi = cfg.look_window_m
         if gmap.contains(target) and lateral <= cfg.on_line_m and lo <= ahead <= hi:
             latest = p.ir_latest_cm
+            # The front sensor reads the far wall from afar, where a heading error moves
+            # its hit the most: it looks only when the robot faces the grid more squarely.
+            askew = abs(wrap_angle(pose.theta - facing.angle)) > cfg.front_on_axis_rad
             for name, turn, kind, i in self._moving:
+                if kind == APPROACH and askew:
+                    continue
                 side = _LEFT[facing] if turn == 1 else _RIGHT[facing] if turn == -1 else facing
                 reading = latest[i]
                 # A side known as surely already takes no look: skip the prediction too.

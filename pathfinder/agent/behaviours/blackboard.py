@@ -78,6 +78,7 @@ class Context:
     geometry: ArenaConfig = field(default_factory=ArenaConfig)  # cell pitch, wall thickness
     _offsets: list[Pose] = field(default_factory=list)
     motion: Motion = field(init=False)
+    known_motion: Motion = field(init=False)  # on a known route (motion.known_route)
     timer: RouteTimer = field(init=False)
 
     def __post_init__(self) -> None:
@@ -88,6 +89,7 @@ class Context:
             max_speed_mps=robot.max_speed_mps,
             wheel_base_m=robot.wheel_base_m,
         )
+        self.known_motion = self.motion.with_config(self.config.motion.for_known_route())
         self.timer = RouteTimer.for_robot(
             self.config.motion, robot, self.config.budget, self.geometry.cell_m
         )

@@ -20,7 +20,7 @@ from enum import StrEnum
 
 from pathfinder.agent.behaviours.base import Behaviour
 from pathfinder.agent.behaviours.blackboard import Context, Phase
-from pathfinder.agent.motion import STOP, WheelTargets, rotate_in_place
+from pathfinder.agent.motion import STOP, Motion, WheelTargets, rotate_in_place
 from pathfinder.agent.planner import (
     PathPurpose,
     frontier,
@@ -62,6 +62,8 @@ class ExploreLabyrinth(Behaviour):
         self.route: RouteDriver | None = None
         self.cells: list[Cell] = []  # the cells the route drives through, from where it set off
         self._open_at = -1  # the map version the route was last checked open at
+        self._known_until = 0  # cells[:this] are driven with the known-route profile
+        self._short = False  # the route ends short of a dead end's centre
         self.direction: Heading | None = None
         self.proof = RouteProof()
 
@@ -106,7 +108,7 @@ class ExploreLabyrinth(Behaviour):
                 self._look_ahead(ctx)
         targets = self.route.step(
             ctx.pose,
-            ctx.motion,
+            self._motion(ctx),
             wheel_base_m=ctx.config.robot.wheel_base_m,
             omega=ctx.omega,
             speed_mps=ctx.speed,
@@ -119,6 +121,18 @@ class ExploreLabyrinth(Behaviour):
         cells, here = self.cells, ctx.cell
         ctx.show_route(cells[cells.index(here) + 1 :] if here in cells else cells[1:])
         return targets
+
+    def _motion(self, ctx: Context) -> Motion:
+        """The known-route profile through the known cells of a route to the frontier.
+
+        Through every cell but the last two every side on the way is mapped:
+        nothing there needs the exploring margins.  In the last but one the robot
+        reads the sides of the frontier cell as it approaches: exploring speed.
+        """
+        here, cells = ctx.cell, self.cells
+        if self._known_until > 0 and here in cells and cells.index(here) < self._known_until:
+            return ctx.known_motion
+        return ctx.motion
 
     def _look_ahead(self, ctx: Context) -> None:
         """Drive on from the cell being entered when a stop there would only pick the next cell.
@@ -151,6 +165,8 @@ class ExploreLabyrinth(Behaviour):
             sides = (direction, direction.left, direction.right)
         else:
             sides = (direction,)
+        if not unknown and self._dead_end(ctx, nxt, direction):
+            return
         for side in sides:
             step = side.step(nxt)
             if not (
@@ -175,6 +191,67 @@ class ExploreLabyrinth(Behaviour):
             self.cells.append(step)
             self.next_cell, self.direction = step, side
             return
+        if not unknown and behaviours.explore_corners:
+            self._on_to_frontier(ctx, nxt, direction)
+
+    def _on_to_frontier(self, ctx: Context, nxt: Cell, direction: Heading) -> None:
+        """Nothing new next to ``nxt``: drive on to the nearest frontier without stopping there.
+
+        Stopped at ``nxt``, finding would head for the nearest field with something
+        left to explore, through cells already known: the same route, chosen now,
+        taken on from here (straight on, or round a corner while there is room).
+        """
+        assert self.route is not None
+        gmap = ctx.map
+        is_frontier = frontier(gmap)
+        route = shortest_path(
+            gmap,
+            [nxt],
+            lambda c: c != nxt and is_frontier(c),  # nxt is as good as visited: it is entered
+            heading=direction,
+            turn_cost=ctx.config.behaviours.explore_turn_cost,
+        )
+        if route is None or route.moves == 0:
+            return
+        cells = route.cells
+        first = Heading.between(cells[0], cells[1])
+        if first is direction.opposite:
+            return  # a U-turn: a stop there
+        radius = None
+        if first is not direction:
+            radius = self.route.corner_radius(
+                ctx.pose,
+                ctx.motion,
+                ctx.config.robot.wheel_base_m,
+                ctx.speed,
+                ctx.omega,
+                turn=1 if first is direction.left else -1,
+            )
+            if radius is None:
+                return
+        self.route.append(ctx.centre(cells[1]), radius)
+        for cell in cells[2:]:
+            self.route.append(ctx.centre(cell))
+        self.cells.extend(cells[1:])
+        self.next_cell, self.direction = cells[-1], Heading.between(cells[-2], cells[-1])
+        known = ctx.config.motion.known_route
+        if known.enabled and known.frontier:
+            self._known_until = len(self.cells) - 2
+
+    def _dead_end(self, ctx: Context, cell: Cell, entry: Heading) -> bool:
+        """Whether ``cell`` is a dead end: the route then ends short of its centre.
+
+        Its floor (is it the target?) is seen from there, and driving on to the
+        centre only to turn round there and drive back costs about a second.
+        """
+        gmap = ctx.map
+        if any(gmap.passable(cell, h) for h in (entry, entry.left, entry.right)):
+            return False
+        if not self._short:
+            assert self.route is not None
+            self.route.end_short(ctx.config.behaviours.explore_dead_end_m)
+            self._short = True
+        return True
 
     def _still_open(self, ctx: Context) -> bool:
         """Whether the rest of the route is still open (a look on the way may shut it)."""
@@ -329,6 +406,9 @@ class ExploreLabyrinth(Behaviour):
         """Drive the known way ``cells`` (from here) to its last cell, and explore from there."""
         self.state = self.State.MOVING
         self.cells = cells
+        self._short = False
+        known = ctx.config.motion.known_route
+        self._known_until = len(cells) - 2 if known.enabled and known.frontier else 0
         self._open_at = ctx.map.version
         self.next_cell = cells[-1]
         self.direction = Heading.between(cells[-2], cells[-1])

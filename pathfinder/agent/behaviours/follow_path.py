@@ -41,7 +41,6 @@ class FollowPath(Behaviour):
         self.driver: RouteDriver | None = None
         self._built_for: tuple[int, Cell] | None = None  # path version and start cell
         self._checked: tuple[int, int, int] | None = None  # path and map versions checked
-        self._known: tuple[Motion, Motion] | None = None  # the agent's motion, its known profile
 
     def test(self, ctx: Context) -> bool:
         return ctx.path_to_follow
@@ -89,13 +88,10 @@ class FollowPath(Behaviour):
         Home and back to the target every step on the way is known and was
         driven or seen: nothing on them needs the exploring margins.
         """
-        base = ctx.motion
-        known = base.config.known_route
+        known = ctx.config.motion.known_route
         if not known.enabled or ctx.path_purpose not in known.purposes:
-            return base
-        if self._known is None or self._known[0] is not base:
-            self._known = (base, base.with_config(base.config.for_known_route()))
-        return self._known[1]
+            return ctx.motion
+        return ctx.known_motion
 
     def _build(self, ctx: Context, here: Cell) -> bool:
         """The polyline from this cell's centre through the path's corners to its end."""
