@@ -463,7 +463,8 @@ def test_out_of_a_corner_the_robot_turns_onto_the_next_line_not_past_it(wide_m: 
 
 def test_the_known_route_profile_brakes_harder_within_the_same_slew_limit():
     known = MOTION.with_config(CFG.for_known_route())
-    assert known.config.cruise == 100.0 and known.corner_speed == 65.0
+    assert known.config.cruise == 100.0 and known.corner_speed == 75.0
+    assert known.config.arc_lead_s == 0.1 and CFG.arc_lead_s == 0.0  # exploring: as it was
     # braking from cruise to rest takes the same slew limit's share: v² / 2a
     share = known.config.brake_share / CFG.brake_share
     assert known.linear_brake**2 == pytest.approx(MOTION.linear_brake**2 * share)
@@ -489,7 +490,8 @@ def test_a_known_route_is_driven_faster_on_the_same_arcs():
         ox, oy = second.centre
         inside = [p for p in poses if c <= p.x <= 2 * c and c <= p.y <= 2 * c]
         assert max(abs(math.hypot(p.x - ox, p.y - oy) - h) for p in inside) < 0.04
-        assert max(abs(p.x - (c + h)) for p in poses if p.y > 2.5 * c) < 0.03
+        # out of the S-bend at the outer wheel's limit: within 4 cm of the last line
+        assert max(abs(p.x - (c + h)) for p in poses if p.y > 2.5 * c) < 0.04
     assert cycles["known"] < 0.9 * cycles["explore"]
 
 

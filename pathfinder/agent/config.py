@@ -85,12 +85,12 @@ class KnownRouteConfig(ConfigModel):
         100.0, gt=0, le=100, description="straight-line speed on a known route (0.63 m/s)"
     )
     corner_speed: float = Field(
-        65.0,
+        75.0,
         gt=0,
         le=100,
         description="speed round a known route's half-cell arc: its outer wheel runs "
-        "(1 + half the wheel base / radius) × this, 89 on the MR32, leaving room to steer; "
-        "faster, the motor lag carried the robot wide of the arc into the side reflex",
+        "(1 + half the wheel base / radius) × this, at the limit (100) on the MR32; entered "
+        "arc_lead_s early, so that the motors' lag does not carry the robot wide of it",
     )
     brake_share: float = Field(
         0.8,
@@ -98,6 +98,13 @@ class KnownRouteConfig(ConfigModel):
         le=1,
         description="share of the slew limit's deceleration braking plans with (never less "
         "than motion.brake_share)",
+    )
+    arc_lead_s: float = Field(
+        0.1,
+        ge=0,
+        le=0.5,
+        description="a straight hands over to an arc this much travel time earlier, for the "
+        "motors' lag (never less than motion.arc_lead_s)",
     )
 
 
@@ -182,6 +189,13 @@ class MotionConfig(ConfigModel):
         description="an arc hands over once its heading is within what the turn still runs "
         "on: this share of the wheels' swing out of it, plus brake_lead_s",
     )
+    arc_lead_s: float = Field(
+        0.0,
+        ge=0,
+        le=0.5,
+        description="a straight hands over to the arc after it this much travel time "
+        "earlier too, for the motors' lag (known routes: motion.known_route.arc_lead_s)",
+    )
     rejoin_m: float = Field(
         0.05,
         gt=0,
@@ -224,6 +238,7 @@ class MotionConfig(ConfigModel):
                 "cruise": max(self.cruise, known.cruise),
                 "corner_speed": max(self.corner_speed, known.corner_speed),
                 "brake_share": max(self.brake_share, known.brake_share),
+                "arc_lead_s": max(self.arc_lead_s, known.arc_lead_s),
                 "square_up": False,
             }
         )

@@ -344,7 +344,7 @@ class RouteDriver:
         ex, ey = piece.end
         ux, uy = _unit(piece.start, piece.end)
         left = (ex - pose.x) * ux + (ey - pose.y) * uy
-        if left <= self._ramp_m(motion, half_base, arc.radius) / 2:
+        if left <= self._ramp_m(motion, half_base, arc.radius) / 2 + speed_mps * cfg.arc_lead_s:
             return None
         cross = -(ex - pose.x) * uy + (ey - pose.y) * ux
         correction = math.atan(cfg.cross_track_gain * cross)

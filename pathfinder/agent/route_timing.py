@@ -55,6 +55,9 @@ class RouteTimer:
                 )
         units_per_mps = 100.0 / robot.max_speed_mps
         accel = motion.slew_step / (robot.cycle_ms / 1000.0) / units_per_mps
+        # Round the half-cell arc the outer wheel runs (1 + half the base / radius) × the
+        # corner speed, and never beyond full speed.
+        outer = 1.0 + robot.wheel_base_m / cell_m
         return cls(
             cell_m=cell_m,
             cruise_mps=motion.cruise / units_per_mps,
@@ -62,7 +65,7 @@ class RouteTimer:
             brake_mps2=accel * motion.brake_share,
             half_base_m=robot.wheel_base_m / 2,
             turn_max_mps=motion.rotate_max / units_per_mps,
-            corner_mps=min(motion.corner_speed, motion.cruise) / units_per_mps,
+            corner_mps=min(motion.corner_speed, motion.cruise, 100.0 / outer) / units_per_mps,
             factor=budget.estimate_factor,
             known=known,
         )
