@@ -463,7 +463,7 @@ def test_out_of_a_corner_the_robot_turns_onto_the_next_line_not_past_it(wide_m: 
 
 def test_the_known_route_profile_brakes_harder_within_the_same_slew_limit():
     known = MOTION.with_config(CFG.for_known_route())
-    assert known.config.cruise == 100.0 and known.corner_speed == 75.0
+    assert known.config.cruise == 100.0 and known.corner_speed == 70.0
     assert known.config.arc_lead_s == 0.1 and CFG.arc_lead_s == 0.0  # exploring: as it was
     # braking from cruise to rest takes the same slew limit's share: v² / 2a
     share = known.config.brake_share / CFG.brake_share

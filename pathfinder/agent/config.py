@@ -85,12 +85,13 @@ class KnownRouteConfig(ConfigModel):
         100.0, gt=0, le=100, description="straight-line speed on a known route (0.63 m/s)"
     )
     corner_speed: float = Field(
-        75.0,
+        70.0,
         gt=0,
         le=100,
         description="speed round a known route's half-cell arc: its outer wheel runs "
-        "(1 + half the wheel base / radius) × this, at the limit (100) on the MR32; entered "
-        "arc_lead_s early, so that the motors' lag does not carry the robot wide of it",
+        "(1 + half the wheel base / radius) × this, 96 on the MR32, a little room left to "
+        "steer (75, at the limit, ran wide of a U-bend into a post); entered arc_lead_s "
+        "early, so that the motors' lag does not carry the robot wide of the arc",
     )
     brake_share: float = Field(
         0.8,

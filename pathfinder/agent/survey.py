@@ -363,13 +363,19 @@ class Surveyor:
         # Open: read well beyond the wall, not only as far as the open prediction.  A ray
         # through an open side meets whatever stands in the cell beyond (a post, a wall
         # there), often nearer than the prediction; waiting for the two to agree decided an
-        # open side about 15 cm later, too late to take the corner there on an arc.
+        # open side about 15 cm later, too late to take the corner there on an arc.  And
+        # never within twice the tolerance of the wall: with the two predictions close, a
+        # wall read 6 cm long (the pose that far off) voted open.
+        open_from = max(
+            min(
+                prediction.open_cm - tolerance,
+                prediction.wall_cm + tolerance + cfg.min_separation_cm,
+            ),
+            prediction.wall_cm + 2 * tolerance,
+        )
         if reading_cm <= prediction.wall_cm + tolerance:
             votes.wall += 1
-        elif reading_cm >= min(
-            prediction.open_cm - tolerance,
-            prediction.wall_cm + tolerance + cfg.min_separation_cm,
-        ):
+        elif reading_cm >= open_from:
             votes.open += 1
         else:
             return False  # between the two: this reading says nothing
