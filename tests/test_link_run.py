@@ -146,7 +146,7 @@ async def test_a_robot_reboot_mid_run_pauses_re_bases_odometry_and_still_comes_h
     async def reboot_later() -> None:
         while not source.emulators:
             await asyncio.sleep(0)
-        await clock.sleep(40.0)  # robot time, while exploring
+        await clock.sleep(15.0)  # robot time, while exploring (the target is found at about 24 s)
         source.emulators[0].reboot()
 
     rebooter = asyncio.create_task(reboot_later())

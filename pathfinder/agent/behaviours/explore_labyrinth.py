@@ -175,24 +175,34 @@ class ExploreLabyrinth(Behaviour):
                 and gmap.cell_state(step) is EdgeState.UNDEFINED
             ):
                 continue
-            radius = None
-            if side is not direction:  # the corner, if there is still room to take it
-                radius = self.route.corner_radius(
-                    ctx.pose,
-                    ctx.motion,
-                    ctx.config.robot.wheel_base_m,
-                    ctx.speed,
-                    ctx.omega,
-                    turn=1 if side is direction.left else -1,
-                )
-                if radius is None:
-                    return  # too late for the way a stop would choose: decide when stopped
+            room, radius = self._room(ctx, direction, side)
+            if not room:
+                return  # too late for the way a stop would choose: decide when stopped
             self.route.append(ctx.centre(step), radius)
             self.cells.append(step)
             self.next_cell, self.direction = step, side
             return
         if not unknown and behaviours.explore_corners:
             self._on_to_frontier(ctx, nxt, direction)
+
+    def _room(self, ctx: Context, direction: Heading, side: Heading) -> tuple[bool, float | None]:
+        """Whether the way on towards ``side`` can still be taken, and on which arc.
+
+        Straight on always; a corner while there is room for an arc, on the
+        radius ``RouteDriver.corner_radius`` finds (None: the half-cell arc).
+        """
+        if side is direction:
+            return True, None
+        assert self.route is not None
+        radius = self.route.corner_radius(
+            ctx.pose,
+            ctx.motion,
+            ctx.config.robot.wheel_base_m,
+            ctx.speed,
+            ctx.omega,
+            turn=1 if side is direction.left else -1,
+        )
+        return radius is not None, radius
 
     def _on_to_frontier(self, ctx: Context, nxt: Cell, direction: Heading) -> None:
         """Nothing new next to ``nxt``: drive on to the nearest frontier without stopping there.
@@ -217,18 +227,9 @@ class ExploreLabyrinth(Behaviour):
         first = Heading.between(cells[0], cells[1])
         if first is direction.opposite:
             return  # a U-turn: a stop there
-        radius = None
-        if first is not direction:
-            radius = self.route.corner_radius(
-                ctx.pose,
-                ctx.motion,
-                ctx.config.robot.wheel_base_m,
-                ctx.speed,
-                ctx.omega,
-                turn=1 if first is direction.left else -1,
-            )
-            if radius is None:
-                return
+        room, radius = self._room(ctx, direction, first)
+        if not room:
+            return
         self.route.append(ctx.centre(cells[1]), radius)
         for cell in cells[2:]:
             self.route.append(ctx.centre(cell))
