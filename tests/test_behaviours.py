@@ -1,7 +1,7 @@
 """Each behaviour's test and execute, on hand-built situations."""
 
 import pytest
-from agent_helpers import at, context, open_all
+from agent_helpers import at, centre, context, open_all
 
 from pathfinder.agent.behaviours.avoid_collision import AvoidCollision
 from pathfinder.agent.behaviours.blackboard import Phase, ProofStatus
@@ -13,6 +13,7 @@ from pathfinder.agent.behaviours.stop_at_beacon_area import StopAtBeaconArea
 from pathfinder.agent.behaviours.stop_at_starting_position import StopAtStartingPosition
 from pathfinder.agent.config import AgentConfig, Strategy
 from pathfinder.agent.motion import STOP
+from pathfinder.agent.planner import PathPurpose
 from pathfinder.robots.ciberrato import ROBOT as CIBERRATO
 from pathfinder.types import EdgeState, Heading
 
@@ -106,14 +107,14 @@ class TestFollowPath:
     def test_needs_a_path(self):
         ctx = context(at((0, 0), Heading.N))
         assert not FollowPath().test(ctx)
-        ctx.set_path([(0, 1)], "test")
+        ctx.set_path([(0, 1)], PathPurpose.PROVE)
         assert FollowPath().test(ctx)
 
     def test_skips_collinear_waypoints(self):
         b = FollowPath()
         ctx = context(at((0, 0), Heading.N), size=(3, 3))
         open_all(ctx.map)
-        ctx.set_path([(0, 1), (0, 2), (1, 2)], "test")
+        ctx.set_path([(0, 1), (0, 2), (1, 2)], PathPurpose.PROVE)
         b.initialise(ctx)
         b.execute(ctx)
         # one straight to (0,2) and its corner there: no point (so no stop) at (0,1)
@@ -126,7 +127,7 @@ class TestFollowPath:
         b = FollowPath()
         ctx = context(at((0, 0), Heading.N), size=(3, 3))
         open_all(ctx.map)
-        ctx.set_path([(0, 1), (0, 2), (1, 2)], "test")
+        ctx.set_path([(0, 1), (0, 2), (1, 2)], PathPurpose.PROVE)
         b.initialise(ctx)
         b.execute(ctx)
         for cell, left in (((0, 1), [(0, 2), (1, 2)]), ((0, 2), [(1, 2)])):
@@ -139,13 +140,17 @@ class TestFollowPath:
         b = FollowPath()
         ctx = context(at((0, 0), Heading.N), size=(3, 3))
         open_all(ctx.map)
-        ctx.set_path([(0, 1), (0, 0), (1, 0)], "test")
+        ctx.set_path([(0, 1), (0, 0), (1, 0)], PathPurpose.PROVE)
         b.initialise(ctx)
         b.execute(ctx)
         assert b.driver is not None and b.driver.goal == ctx.centre((0, 1))
 
-    @pytest.mark.parametrize(("purpose", "cruise"), [("home", 100.0), ("prove", 90.0)])
-    def test_a_known_route_runs_at_the_known_route_cruise(self, purpose: str, cruise: float):
+    @pytest.mark.parametrize(
+        ("purpose", "cruise"), [(PathPurpose.HOME, 100.0), (PathPurpose.PROVE, 90.0)]
+    )
+    def test_a_known_route_runs_at_the_known_route_cruise(
+        self, purpose: PathPurpose, cruise: float
+    ):
         """Home and back to the target every cell is mapped: full speed, not exploring's."""
         b = FollowPath()
         ctx = context(at((0, 0), Heading.N), size=(1, 6))
@@ -160,7 +165,7 @@ class TestFollowPath:
         b = FollowPath()
         ctx = context(at((0, 0), Heading.N))
         ctx.map.set_connection((0, 0), Heading.N, EdgeState.OCCUPIED)
-        ctx.set_path([(0, 1)], "test")
+        ctx.set_path([(0, 1)], PathPurpose.PROVE)
         b.initialise(ctx)
         assert b.execute(ctx) == STOP
         assert ctx.path == []
@@ -169,7 +174,7 @@ class TestFollowPath:
         b = FollowPath()
         ctx = context(at((0, 0), Heading.N))
         open_all(ctx.map)
-        ctx.set_path([(0, 1)], "test")
+        ctx.set_path([(0, 1)], PathPurpose.PROVE)
         b.initialise(ctx)
         t = b.execute(ctx)
         assert t.left > 0 and t.right > 0
@@ -294,6 +299,59 @@ class TestExploreLabyrinth:
         b.execute(ctx)
         assert b.next_cell == ((1, 2) if past_sides else (1, 1))
 
+    def test_stops_short_of_a_dead_end_centre(self):
+        # (1, 1)'s three other sides are seen shut on the approach: its floor is seen from
+        # 10 cm short of its centre, and there it turns round.
+        b = ExploreLabyrinth()
+        ctx = context(at((1, 0), Heading.N), start=(1, 0))
+        for side in Heading:
+            state = EdgeState.FREE if side is Heading.N else EdgeState.OCCUPIED
+            ctx.map.set_connection((1, 0), side, state, 3)
+        b.execute(ctx)
+        assert b.state is ExploreLabyrinth.State.MOVING and b.next_cell == (1, 1)
+        for side in (Heading.W, Heading.N, Heading.E):
+            ctx.map.set_connection((1, 1), side, EdgeState.OCCUPIED, 2)
+        ctx.pose = at((1, 1), Heading.N, dy=-0.3)
+        b.execute(ctx)
+        assert b.route is not None and b.next_cell == (1, 1)
+        x, y = centre((1, 1))
+        assert b.route.goal == pytest.approx((x, y - 0.1))
+
+    def test_drives_on_to_the_frontier_when_nothing_new_is_next_to_the_cell_ahead(self):
+        # Into (0, 1): shut to the north, and east of it (1, 1) is known but not all round.
+        # Stopped in (0, 1) it would head for (1, 1): it turns there on the move instead.
+        b = ExploreLabyrinth()
+        ctx = context(at((0, 0), Heading.N), size=(3, 2))
+        ctx.map.set_connection((0, 0), Heading.N, EdgeState.FREE, 3)
+        ctx.map.set_connection((0, 0), Heading.E, EdgeState.OCCUPIED, 3)
+        ctx.map.visit((1, 1))
+        b.execute(ctx)
+        assert b.next_cell == (0, 1)
+        ctx.map.set_connection((0, 1), Heading.N, EdgeState.OCCUPIED, 2)
+        ctx.map.set_connection((0, 1), Heading.E, EdgeState.FREE, 1)
+        ctx.pose = at((0, 1), Heading.N, dy=-0.35)
+        b.execute(ctx)
+        assert b.cells == [(0, 0), (0, 1), (1, 1)] and b.next_cell == (1, 1)
+        assert b.direction is Heading.E and b.state is ExploreLabyrinth.State.MOVING
+
+    def test_a_route_to_the_frontier_runs_with_the_known_route_profile_up_to_its_end(self):
+        b = ExploreLabyrinth()
+        ctx = context(at((0, 0), Heading.E), size=(5, 1))
+        for x in range(4):
+            ctx.map.visit((x, 0))
+            ctx.map.set_connection((x, 0), Heading.E, EdgeState.FREE, 3)
+        for x in range(1, 4):
+            for side in (Heading.N, Heading.S):
+                ctx.map.set_connection((x, 0), side, EdgeState.OCCUPIED, 3)
+        ctx.map.set_connection((0, 0), Heading.N, EdgeState.OCCUPIED, 3)
+        b.execute(ctx)  # to (4, 0), the only field with anything unknown
+        assert b.cells == [(0, 0), (1, 0), (2, 0), (3, 0), (4, 0)]
+        assert b._motion(ctx) is ctx.known_motion  # the cells on the way are all mapped
+        ctx.pose = at((2, 0), Heading.E)
+        assert b._motion(ctx) is ctx.known_motion
+        ctx.pose = at((3, 0), Heading.E, dx=-0.1)  # here it reads (4, 0)'s sides: exploring
+        assert b._motion(ctx) is ctx.motion
+
     def test_moves_into_an_unvisited_open_neighbour(self):
         b = ExploreLabyrinth()
         ctx = context(at((0, 0), Heading.N))
@@ -318,19 +376,19 @@ class TestExploreLabyrinth:
         b.execute(ctx)
         assert b.state is ExploreLabyrinth.State.MOVING
         assert b.cells == [(0, 0), (1, 0), (2, 0)] and b.next_cell == (2, 0)
-        assert ctx.path == []
+        assert not ctx.path_to_follow and not FollowPath().test(ctx)
 
     def test_the_route_it_drives_itself_is_shown_as_the_way_ahead(self):
-        # The dashboard draws shown_path(): FollowPath's path, else the explorer's route.
+        # The dashboard draws shown_path(): the one way ahead, here the explorer's own.
         b = ExploreLabyrinth()
         ctx = self._corridor()
         b.execute(ctx)
-        assert ctx.shown_path() == ([(1, 0), (2, 0)], "explore")
+        assert ctx.shown_path() == ([(1, 0), (2, 0)], PathPurpose.EXPLORE)
         ctx.pose = at((1, 0), Heading.E)  # on the way: the cells behind it are dropped
         b.execute(ctx)
-        assert ctx.shown_path() == ([(2, 0)], "explore")
+        assert ctx.shown_path() == ([(2, 0)], PathPurpose.EXPLORE)
         b.terminate(ctx)  # a reflex took over: no way ahead to show
-        assert ctx.shown_path() == ([], "")
+        assert ctx.shown_path() == ([], PathPurpose.NONE)
 
     def test_a_route_that_a_look_shuts_is_dropped(self):
         b = ExploreLabyrinth()

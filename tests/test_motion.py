@@ -9,13 +9,13 @@ from pathfinder.agent.motion import (
     Leg,
     LegPhase,
     Motion,
-    RouteDriver,
     SlewLimiter,
     WheelTargets,
     curve,
     rotate_in_place,
     straight_line,
 )
+from pathfinder.agent.route import RouteDriver
 from pathfinder.config import NoiseConfig, SimConfig
 from pathfinder.maze.model import Maze
 from pathfinder.sim.world import World
@@ -463,7 +463,8 @@ def test_out_of_a_corner_the_robot_turns_onto_the_next_line_not_past_it(wide_m: 
 
 def test_the_known_route_profile_brakes_harder_within_the_same_slew_limit():
     known = MOTION.with_config(CFG.for_known_route())
-    assert known.config.cruise == 100.0 and known.corner_speed == 65.0
+    assert known.config.cruise == 100.0 and known.corner_speed == 70.0
+    assert known.config.arc_lead_s == 0.1 and CFG.arc_lead_s == 0.0  # exploring: as it was
     # braking from cruise to rest takes the same slew limit's share: v² / 2a
     share = known.config.brake_share / CFG.brake_share
     assert known.linear_brake**2 == pytest.approx(MOTION.linear_brake**2 * share)
@@ -489,7 +490,8 @@ def test_a_known_route_is_driven_faster_on_the_same_arcs():
         ox, oy = second.centre
         inside = [p for p in poses if c <= p.x <= 2 * c and c <= p.y <= 2 * c]
         assert max(abs(math.hypot(p.x - ox, p.y - oy) - h) for p in inside) < 0.04
-        assert max(abs(p.x - (c + h)) for p in poses if p.y > 2.5 * c) < 0.03
+        # out of the S-bend at the outer wheel's limit: within 4 cm of the last line
+        assert max(abs(p.x - (c + h)) for p in poses if p.y > 2.5 * c) < 0.04
     assert cycles["known"] < 0.9 * cycles["explore"]
 
 
@@ -513,3 +515,24 @@ def test_a_known_route_set_off_beside_its_line_heads_back_onto_it_from_the_start
     assert route.arrived
     assert min(p.x for p in poses) >= start.x - 0.005  # never nearer the west wall
     assert all(abs(p.x - h) < 0.02 for p in poses if p.y > 2 * c)  # on its line
+
+
+def test_a_route_ended_short_stops_before_its_last_centre():
+    c = 0.45
+    route = RouteDriver([(0.225, 0.225), (0.225, 0.225 + 2 * c)], c / 2)
+    route.end_short(0.1)
+    assert route.goal == pytest.approx((0.225, 0.225 + 2 * c - 0.1))
+    route.end_short(5.0)  # longer than its last straight: left as it is
+    assert route.goal == pytest.approx((0.225, 0.225 + 2 * c - 0.1))
+
+
+def test_a_route_set_off_while_still_turning_waits_for_the_turn_to_die_down():
+    # Handed over by a reflex in the middle of an arc: on the line's heading now, but
+    # turning at 2 rad/s, which the slew limiter and the motors' lag carry on for a while.
+    c = 0.45
+    route = RouteDriver([(0.225, 0.225), (0.225, 0.225 + 3 * c)], c / 2)
+    kw = {"wheel_base_m": ROBOT.wheel_base_m, "speed_mps": 0.3}
+    pose = Pose(0.225, 0.3, math.pi / 2)
+    assert route.step(pose, MOTION, omega=-2.0, **kw) == STOP
+    t = RouteDriver([(0.225, 0.225), (0.225, 0.225 + 3 * c)], c / 2).step(pose, MOTION, **kw)
+    assert t.left > 0 and t.right > 0  # not turning: it drives on

@@ -12,6 +12,7 @@ from typing import ClassVar
 
 from pydantic import Field, field_validator, model_validator
 
+from pathfinder.agent.planner import PathPurpose
 from pathfinder.config import ConfigModel, IRModelConfig, RobotConfig
 
 BEHAVIOUR_NAMES: tuple[str, ...] = (
@@ -72,20 +73,26 @@ class KnownRouteConfig(ConfigModel):
     """
 
     enabled: bool = Field(True, description="drive known routes with this profile")
-    purposes: tuple[str, ...] = Field(
-        ("home", "to target"),
+    purposes: tuple[PathPurpose, ...] = Field(
+        (PathPurpose.HOME, PathPurpose.TO_TARGET),
         description="the path purposes that are known routes (every step mapped open)",
+    )
+    frontier: bool = Field(
+        True,
+        description="the explorer's routes to the frontier too, up to two cells before it "
+        "(the cells on the way are mapped; the last two are where it looks)",
     )
     cruise: float = Field(
         100.0, gt=0, le=100, description="straight-line speed on a known route (0.63 m/s)"
     )
     corner_speed: float = Field(
-        65.0,
+        70.0,
         gt=0,
         le=100,
         description="speed round a known route's half-cell arc: its outer wheel runs "
-        "(1 + half the wheel base / radius) × this, 89 on the MR32, leaving room to steer; "
-        "faster, the motor lag carried the robot wide of the arc into the side reflex",
+        "(1 + half the wheel base / radius) × this, 96 on the MR32, a little room left to "
+        "steer (75, at the limit, ran wide of a U-bend into a post); entered arc_lead_s "
+        "early, so that the motors' lag does not carry the robot wide of the arc",
     )
     brake_share: float = Field(
         0.8,
@@ -93,6 +100,13 @@ class KnownRouteConfig(ConfigModel):
         le=1,
         description="share of the slew limit's deceleration braking plans with (never less "
         "than motion.brake_share)",
+    )
+    arc_lead_s: float = Field(
+        0.1,
+        ge=0,
+        le=0.5,
+        description="a straight hands over to an arc this much travel time earlier, for the "
+        "motors' lag (never less than motion.arc_lead_s)",
     )
 
 
@@ -177,6 +191,13 @@ class MotionConfig(ConfigModel):
         description="an arc hands over once its heading is within what the turn still runs "
         "on: this share of the wheels' swing out of it, plus brake_lead_s",
     )
+    arc_lead_s: float = Field(
+        0.0,
+        ge=0,
+        le=0.5,
+        description="a straight hands over to the arc after it this much travel time "
+        "earlier too, for the motors' lag (known routes: motion.known_route.arc_lead_s)",
+    )
     rejoin_m: float = Field(
         0.05,
         gt=0,
@@ -219,6 +240,7 @@ class MotionConfig(ConfigModel):
                 "cruise": max(self.cruise, known.cruise),
                 "corner_speed": max(self.corner_speed, known.corner_speed),
                 "brake_share": max(self.brake_share, known.brake_share),
+                "arc_lead_s": max(self.arc_lead_s, known.arc_lead_s),
                 "square_up": False,
             }
         )
@@ -266,7 +288,8 @@ class SurveyConfig(ConfigModel):
     min_separation_cm: float = Field(
         8.0,
         gt=0,
-        description="a look is taken only where wall and opening read this far apart",
+        description="a look is taken only where wall and opening read this far apart; a "
+        "reading this far beyond the wall's tolerance votes open",
         le=100,
     )
     post_margin_m: float = Field(
@@ -301,7 +324,20 @@ class SurveyConfig(ConfigModel):
     on_line_m: float = Field(
         0.08, description="largest lateral offset for moving looks", gt=0, le=0.5
     )
-    on_axis_rad: float = Field(0.2, description="largest heading error for any look", gt=0, le=1.6)
+    on_axis_rad: float = Field(
+        0.35,
+        description="largest heading error for any look (0.35: the side looks of the next "
+        "cell start in the last part of an arc, in time to take its corner on an arc too)",
+        gt=0,
+        le=1.6,
+    )
+    front_on_axis_rad: float = Field(
+        0.2,
+        gt=0,
+        le=1.6,
+        description="…and for a moving look with the front sensor, which reads the far wall "
+        "from afar, where a heading error moves its hit the most",
+    )
     centre_m: float = Field(
         0.035, description="a front look needs the robot this near a centre", gt=0, le=0.5
     )
@@ -472,6 +508,14 @@ class BehaviourConfig(ConfigModel):
     )
     explore_corners: bool = Field(
         True, description="exploring, turn into a side cell on the move when its walls are known"
+    )
+    explore_dead_end_m: float = Field(
+        0.1,
+        ge=0,
+        le=0.2,
+        description="exploring, stop this far before the centre of a cell seen to be a dead "
+        "end: its floor (the target?) is seen from there, and the turn round needs no more "
+        "room (0: drive to its centre)",
     )
     explore_past_sides: bool = Field(
         False,

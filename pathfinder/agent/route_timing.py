@@ -24,7 +24,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 from pathfinder.agent.config import BudgetConfig, KnownRouteConfig, MotionConfig
-from pathfinder.config import RobotConfig
+from pathfinder.config import FULL_SPEED, RobotConfig
 from pathfinder.types import Cell, Heading
 
 _OFF = KnownRouteConfig(enabled=False)
@@ -53,8 +53,11 @@ class RouteTimer:
                 known = cls.for_robot(
                     profile.model_copy(update={"known_route": _OFF}), robot, budget, cell_m
                 )
-        units_per_mps = 100.0 / robot.max_speed_mps
+        units_per_mps = FULL_SPEED / robot.max_speed_mps
         accel = motion.slew_step / (robot.cycle_ms / 1000.0) / units_per_mps
+        # Round the half-cell arc the outer wheel runs (1 + half the base / radius) × the
+        # corner speed, and never beyond full speed.
+        outer = 1.0 + robot.wheel_base_m / cell_m
         return cls(
             cell_m=cell_m,
             cruise_mps=motion.cruise / units_per_mps,
@@ -62,7 +65,7 @@ class RouteTimer:
             brake_mps2=accel * motion.brake_share,
             half_base_m=robot.wheel_base_m / 2,
             turn_max_mps=motion.rotate_max / units_per_mps,
-            corner_mps=min(motion.corner_speed, motion.cruise) / units_per_mps,
+            corner_mps=min(motion.corner_speed, motion.cruise, FULL_SPEED / outer) / units_per_mps,
             factor=budget.estimate_factor,
             known=known,
         )

@@ -190,7 +190,12 @@ class Surveyor:
         lo, hi = cfg.look_window_m
         if gmap.contains(target) and lateral <= cfg.on_line_m and lo <= ahead <= hi:
             latest = p.ir_latest_cm
+            # The front sensor reads the far wall from afar, where a heading error moves
+            # its hit the most: it looks only when the robot faces the grid more squarely.
+            askew = abs(wrap_angle(pose.theta - facing.angle)) > cfg.front_on_axis_rad
             for name, turn, kind, i in self._moving:
+                if kind == APPROACH and askew:
+                    continue
                 side = _LEFT[facing] if turn == 1 else _RIGHT[facing] if turn == -1 else facing
                 reading = latest[i]
                 # A side known as surely already takes no look: skip the prediction too.
@@ -355,9 +360,22 @@ class Surveyor:
             # robot, a foot).  It says nothing about the wall.
             self.obstacle_looks += 1
             return False
+        # Open: read well beyond the wall, not only as far as the open prediction.  A ray
+        # through an open side meets whatever stands in the cell beyond (a post, a wall
+        # there), often nearer than the prediction; waiting for the two to agree decided an
+        # open side about 15 cm later, too late to take the corner there on an arc.  And
+        # never within twice the tolerance of the wall: with the two predictions close, a
+        # wall read 6 cm long (the pose that far off) voted open.
+        open_from = max(
+            min(
+                prediction.open_cm - tolerance,
+                prediction.wall_cm + tolerance + cfg.min_separation_cm,
+            ),
+            prediction.wall_cm + 2 * tolerance,
+        )
         if reading_cm <= prediction.wall_cm + tolerance:
             votes.wall += 1
-        elif reading_cm >= prediction.open_cm - tolerance:
+        elif reading_cm >= open_from:
             votes.open += 1
         else:
             return False  # between the two: this reading says nothing
