@@ -88,12 +88,37 @@ def proving_context(limit: float | None, elapsed: float):
 class TestProofAndBudget:
     def test_with_time_to_spare_the_proof_goes_on(self):
         ctx = proving_context(limit=None, elapsed=50.0)
-        ExploreLabyrinth().execute(ctx)
+        b = ExploreLabyrinth()
+        b.execute(ctx)
         assert ctx.proof is None
-        assert ctx.path_purpose is PathPurpose.PROVE and ctx.path == [(2, 1)]
+        # the explorer drives the proof's leg to (2, 1) itself
+        assert b.state is ExploreLabyrinth.State.MOVING and b.cells == [(2, 2), (2, 1)]
         ctx = proving_context(limit=600.0, elapsed=50.0)  # a limit, but plenty of time
+        b = ExploreLabyrinth()
+        b.execute(ctx)
+        assert ctx.proof is None and b.state is ExploreLabyrinth.State.MOVING
+
+    def test_a_proof_leg_goes_on_once_the_cell_entered_needs_no_look(self):
+        ctx = proving_context(limit=None, elapsed=50.0)
+        b = ExploreLabyrinth()
+        b.execute(ctx)
+        assert b.cells == [(2, 2), (2, 1)]
+        b.execute(ctx)  # (2, 1)'s south side is still unknown: the proof looks there
+        assert b.cells == [(2, 2), (2, 1)]
+        # read open on the way in: what a stop in (2, 1) would choose next is known now
+        ctx.map.set_connection((2, 1), Heading.S, EdgeState.FREE, SIDE)
+        b.execute(ctx)
+        assert b.cells == [(2, 2), (2, 1), (2, 0)] and b.next_cell == (2, 0)
+
+    def test_without_proof_on_the_move_followpath_drives_each_leg(self):
+        ctx = proving_context(limit=None, elapsed=50.0)
+        ctx.config = ctx.config.model_copy(
+            update={
+                "behaviours": ctx.config.behaviours.model_copy(update={"proof_on_the_move": False})
+            }
+        )
         ExploreLabyrinth().execute(ctx)
-        assert ctx.proof is None and ctx.path_purpose is PathPurpose.PROVE
+        assert ctx.path_purpose is PathPurpose.PROVE and ctx.path == [(2, 1)]
 
     def test_a_proof_that_would_not_leave_time_to_get_home_is_cut_short(self):
         ctx = proving_context(limit=60.0, elapsed=50.0)  # 10 s left: not enough for anything

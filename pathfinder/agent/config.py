@@ -530,6 +530,12 @@ class BehaviourConfig(ConfigModel):
         "cells (the next frontier is the nearest in travel time, not in cells)",
         le=100,
     )
+    proof_on_the_move: bool = Field(
+        True,
+        description="proving, the explorer drives the proof's legs itself and, once the cell "
+        "being entered needs no look, drives on along the proof's next leg instead of "
+        "stopping there to choose it (off: FollowPath drives each leg to its end and stops)",
+    )
     proof_checks_glances: bool = Field(
         False,
         description="the proof front-looks at every wall seen only on the move that would "

@@ -18,9 +18,11 @@ from __future__ import annotations
 import itertools
 
 from pathfinder.agent.behaviours.blackboard import Context, Phase, ProofStatus
+from pathfinder.agent.gridmap import GridMap
 from pathfinder.agent.planner import (
     Path,
     PathPurpose,
+    Proof,
     frontier,
     path_between,
     prefer,
@@ -36,20 +38,15 @@ class RouteProof:
 
     def __init__(self) -> None:
         self.started = False
+        self.leg: tuple[Cell, ...] | None = None  # a leg for the explorer to drive, from here
 
-    def step(self, ctx: Context) -> Heading | None:
-        """The side of this cell the proof wants looked at, or None: stand.
-
-        Standing, a path may have been set for FollowPath (to what the proof
-        wants looked at, or back to the target once proven), or the phase
-        changed to the return.
-        """
+    @staticmethod
+    def _prove(ctx: Context) -> tuple[Proof, int]:
+        """The proof as the map stands, and the confidence below which a wall counts as open."""
         gmap = ctx.map
-        here = ctx.cell
         target = ctx.target_cell
         assert target is not None
         turn_cost = ctx.config.behaviours.turn_cost  # the proof compares routes home by length
-        travel = ctx.config.behaviours.explore_turn_cost  # legs the robot drives: by time
         # With ``behaviours.proof_checks_glances`` a proof never rests on a wall only
         # glanced at on the move: it looks at each such wall that would otherwise allow a
         # shorter route.  Off by default: on the example mazes it more than doubled the
@@ -62,6 +59,55 @@ class RouteProof:
             # wrong.  Prove as if the glances were open, so the proof looks at them again.
             certain = FRONT
             proof = prove_route(gmap, [target], turn_cost=turn_cost, doubt_below=certain)
+        return proof, certain
+
+    def ahead(self, ctx: Context, cell: Cell, heading: Heading) -> tuple[Cell, ...] | None:
+        """The proof's next leg from ``cell`` (entered facing ``heading``) if no stop is needed.
+
+        Stopped in ``cell``, the proof would look at a side of it that the
+        optimistic route crosses, or drive on towards the nearest cell it still
+        needs.  When the sides crossed there are known already (read on the
+        approach), that leg is known now, so the explorer takes it on without
+        the stop.  None: a stop there decides (a look, the proof done, no leg).
+        """
+        if not self.started or ctx.proof is not None:
+            return None
+        proof, certain = self._prove(ctx)
+        if proof.proven or proof.optimistic is None:
+            return None
+        gmap = ctx.map
+        wanted = _wanted(gmap, proof.optimistic.cells, certain)
+        if any(c == cell for (c, _h) in wanted):
+            return None
+        cells = set(proof.optimistic.cells)
+
+        def goal(c: Cell) -> bool:
+            if c == cell:
+                return False  # entered already
+            if gmap.cell_state(c) is not EdgeState.FREE:
+                return c in cells
+            return any(cc == c for (cc, _h) in wanted)
+
+        travel = ctx.config.behaviours.explore_turn_cost
+        route = shortest_path(gmap, [cell], goal, heading=heading, turn_cost=travel)
+        if route is None or route.moves == 0 or not _fits(ctx, route.cells, proof.known):
+            return None
+        return route.cells
+
+    def step(self, ctx: Context) -> Heading | None:
+        """The side of this cell the proof wants looked at, or None: stand.
+
+        Standing, a path may have been set for FollowPath (to what the proof
+        wants looked at, or back to the target once proven), or the phase
+        changed to the return.
+        """
+        gmap = ctx.map
+        here = ctx.cell
+        target = ctx.target_cell
+        assert target is not None
+        travel = ctx.config.behaviours.explore_turn_cost  # legs the robot drives: by time
+        self.leg = None
+        proof, certain = self._prove(ctx)
         if ctx.proof is not None and proof.known is None:
             # A wall seen since (a misread, or a glance corrected) cut the proven route:
             # the proof no longer holds.  Prove again from what the map says now.
@@ -86,13 +132,7 @@ class RouteProof:
             ctx.log("ExploreLabyrinth: the map shuts the start off from the target; exploring on")
             return self._explore_anything(ctx, travel)
         on_route = proof.optimistic.cells
-        wanted = {
-            (a, Heading.between(a, b))
-            for a, b in itertools.pairwise(on_route)
-            if gmap.connection(a, Heading.between(a, b)) is EdgeState.UNDEFINED
-            or gmap.doubtful(a, Heading.between(a, b), certain)
-        }
-        wanted |= {(b, h.opposite) for (a, h) in list(wanted) for b in [h.step(a)]}
+        wanted = _wanted(gmap, on_route, certain)
         here_unknown = [
             h for (c, h) in wanted if c == here and gmap.cell_state(c) is EdgeState.FREE
         ]
@@ -116,11 +156,17 @@ class RouteProof:
         if route is None or route.moves == 0:
             # nothing on the optimistic route is reachable yet: explore anything
             return self._explore_anything(ctx, travel)
-        ctx.set_path(list(route.cells[1:]) or [here], PathPurpose.PROVE)
+        self._drive(ctx, route.cells)
         return None
 
-    @staticmethod
-    def _explore_anything(ctx: Context, travel: float) -> Heading | None:
+    def _drive(self, ctx: Context, cells: tuple[Cell, ...]) -> None:
+        """A leg of at least one move: the explorer's to drive (on the move) or FollowPath's."""
+        if ctx.config.behaviours.proof_on_the_move:
+            self.leg = cells
+        else:
+            ctx.set_path(list(cells[1:]), PathPurpose.PROVE)
+
+    def _explore_anything(self, ctx: Context, travel: float) -> Heading | None:
         """Head for the nearest frontier, or end the proof if none is left."""
         here = ctx.cell
         route = shortest_path(
@@ -134,8 +180,23 @@ class RouteProof:
             ctx.log("ExploreLabyrinth: everything reachable explored; the known route stands")
             ctx.proof = ProofStatus.COMPLETE
             return None
-        ctx.set_path(list(route.cells[1:]) or [here], PathPurpose.PROVE)
+        if route.moves == 0:
+            ctx.set_path([here], PathPurpose.PROVE)
+        else:
+            self._drive(ctx, route.cells)
         return None
+
+
+def _wanted(gmap: GridMap, on_route: tuple[Cell, ...], certain: int) -> set[tuple[Cell, Heading]]:
+    """The sides the optimistic route crosses that are unknown (or too doubtful), both ways."""
+    wanted = {
+        (a, Heading.between(a, b))
+        for a, b in itertools.pairwise(on_route)
+        if gmap.connection(a, Heading.between(a, b)) is EdgeState.UNDEFINED
+        or gmap.doubtful(a, Heading.between(a, b), certain)
+    }
+    wanted |= {(b, h.opposite) for (a, h) in list(wanted) for b in [h.step(a)]}
+    return wanted
 
 
 def _fits(ctx: Context, leg: tuple[Cell, ...], home: Path | None) -> bool:

@@ -64,6 +64,7 @@ class ExploreLabyrinth(Behaviour):
         self._open_at = -1  # the map version the route was last checked open at
         self._known_until = 0  # cells[:this] are driven with the known-route profile
         self._short = False  # the route ends short of a dead end's centre
+        self._ahead_at: tuple[int, Cell] | None = None  # (map version, cell) last proved ahead
         self.direction: Heading | None = None
         self.proof = RouteProof()
 
@@ -106,6 +107,8 @@ class ExploreLabyrinth(Behaviour):
                 return STOP
             if ctx.phase is Phase.SEARCHING:
                 self._look_ahead(ctx)
+            elif ctx.phase is Phase.PROVING and ctx.config.behaviours.proof_on_the_move:
+                self._prove_ahead(ctx)
         targets = self.route.step(
             ctx.pose,
             self._motion(ctx),
@@ -223,7 +226,28 @@ class ExploreLabyrinth(Behaviour):
         )
         if route is None or route.moves == 0:
             return
-        cells = route.cells
+        self._take_on(ctx, direction, route.cells)
+
+    def _prove_ahead(self, ctx: Context) -> None:
+        """Proving: drive on along the proof's next leg when a stop in the cell entered would
+        only choose it (the sides the proof needs there are known already)."""
+        assert self.next_cell is not None and self.direction is not None
+        assert self.route is not None
+        nxt = self.next_cell
+        key = (ctx.map.version, nxt)
+        if key == self._ahead_at:
+            return  # nothing changed since the last try
+        if ctx.cell == nxt and not self.route.before_end(ctx.pose):
+            return  # past its centre already: decide when stopped
+        self._ahead_at = key
+        leg = self.proof.ahead(ctx, nxt, self.direction)
+        if leg is not None:
+            self._take_on(ctx, self.direction, leg)
+
+    def _take_on(self, ctx: Context, direction: Heading, cells: tuple[Cell, ...]) -> None:
+        """Extend the route being driven (towards ``direction``) by the way ``cells`` on from
+        its last cell: straight on, or round a corner while there is room; never a U-turn."""
+        assert self.route is not None
         first = Heading.between(cells[0], cells[1])
         if first is direction.opposite:
             return  # a U-turn: a stop there
@@ -375,7 +399,13 @@ class ExploreLabyrinth(Behaviour):
 
     def _proving(self, ctx: Context) -> WheelTargets:
         side = self.proof.step(ctx)
-        return STOP if side is None else self._discover(ctx, side)
+        if side is not None:
+            return self._discover(ctx, side)
+        leg = self.proof.leg
+        if leg is not None:
+            self.proof.leg = None
+            return self._drive(ctx, list(leg))
+        return STOP
 
     @staticmethod
     def _doubtful_walls(ctx: Context) -> list[tuple[Cell, Heading]]:
