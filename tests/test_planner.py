@@ -1,5 +1,13 @@
 from pathfinder.agent.gridmap import GridMap
-from pathfinder.agent.planner import nearest_unexplored, path_between, path_home, prove_route
+from pathfinder.agent.planner import (
+    frontier,
+    look_turns,
+    nearest_unexplored,
+    path_between,
+    path_home,
+    prove_route,
+    shortest_path,
+)
 from pathfinder.maze.files import load_builtin
 from pathfinder.maze.model import Maze
 from pathfinder.types import EdgeState, Heading
@@ -90,3 +98,24 @@ def test_nearest_unexplored_field():
     m.set_connection((1, 0), Heading.N, OCC)
     route = nearest_unexplored(m, (0, 0))
     assert route is not None and route.cells[-1] == (2, 0)  # (2,0) still has its east side unknown
+
+
+def test_a_frontier_that_needs_a_turn_to_look_costs_that_turn():
+    m = GridMap(4, 2, (0, 0))
+    m.set_connection((0, 0), Heading.N, OCC)
+    m.set_connection((0, 0), Heading.E, F)
+    m.visit((1, 0))
+    m.set_connection((1, 0), Heading.E, F)  # (2, 0) never visited, seen open from (1, 0)
+    # (1, 0)'s north side is still unknown: a stop there and a quarter turn to look at it
+    plain = shortest_path(m, [(0, 0)], frontier(m), heading=Heading.E, turn_cost=1.5)
+    assert plain is not None and plain.cells[-1] == (1, 0)
+    looked = shortest_path(
+        m,
+        [(0, 0)],
+        frontier(m),
+        heading=Heading.E,
+        turn_cost=1.5,
+        goal_cost=look_turns(m, 1.5),
+    )
+    # one cell further, straight on, entered on the move: nearer in time
+    assert looked is not None and looked.cells == ((0, 0), (1, 0), (2, 0))

@@ -530,6 +530,12 @@ class BehaviourConfig(ConfigModel):
         "cells (the next frontier is the nearest in travel time, not in cells)",
         le=100,
     )
+    explore_look_turns: bool = Field(
+        True,
+        description="choosing the nearest frontier, a visited cell's unknown side costs the "
+        "turn to face it for a look (explore_turn_cost a quarter turn); a cell never visited "
+        "is entered on the move",
+    )
     proof_on_the_move: bool = Field(
         True,
         description="proving, the explorer drives the proof's legs itself and, once the cell "

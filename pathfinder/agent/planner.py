@@ -62,9 +62,15 @@ def shortest_path(
     optimistic: bool = False,
     turn_cost: float = 0.0,
     doubt_below: int = 0,
+    goal_cost: Callable[[Cell, Heading | None], float] | None = None,
 ) -> Path | None:
-    """Cheapest path from any source to any goal cell, or None if there is none."""
+    """Cheapest path from any source to any goal cell, or None if there is none.
+
+    ``goal_cost`` adds what a goal still costs once reached with a heading (a
+    turn to look at its unknown side): the cheapest goal is chosen with it.
+    """
     counter = itertools.count()
+    reached: set[tuple[Cell, Heading | None]] = set()  # goals whose cost has been added
     best: dict[tuple[Cell, Heading | None], tuple[float, int]] = {}
     parent: dict[tuple[Cell, Heading | None], tuple[Cell, Heading | None] | None] = {}
     queue: list[tuple[float, int, int, Cell, Heading | None]] = []
@@ -78,7 +84,12 @@ def shortest_path(
         if best.get((cell, h), (float("inf"), 0)) < (cost, turns):
             continue
         if is_goal(cell):
-            return _unwind(parent, (cell, h), cost, turns)
+            extra = 0.0 if goal_cost is None or (cell, h) in reached else goal_cost(cell, h)
+            if extra <= 0:
+                return _unwind(parent, (cell, h), cost, turns)
+            reached.add((cell, h))  # popped again at its full cost; meanwhile search on
+            best[(cell, h)] = (cost + extra, turns)
+            heapq.heappush(queue, (cost + extra, turns, next(counter), cell, h))
         for side in Heading:
             if not gmap.passable(cell, side, optimistic, doubt_below):
                 continue
@@ -88,7 +99,7 @@ def shortest_path(
             turned = 0 if h is None or h is side else (2 if h.opposite is side else 1)
             new = (cost + 1.0 + turn_cost * turned, turns + turned)
             key = (nxt, side)
-            if new < best.get(key, (float("inf"), 0)):
+            if key not in reached and new < best.get(key, (float("inf"), 0)):
                 best[key] = new
                 parent[key] = (cell, h)
                 heapq.heappush(queue, (new[0], new[1], next(counter), nxt, side))
@@ -260,6 +271,25 @@ def frontier(gmap: GridMap) -> Callable[[Cell], bool]:
         return gmap.cell_state(c) is EdgeState.UNDEFINED or bool(open_to_look(gmap, c))
 
     return is_frontier
+
+
+def look_turns(gmap: GridMap, per_turn: float) -> Callable[[Cell, Heading | None], float]:
+    """``shortest_path``'s goal cost for a frontier: the turns to face its nearest unknown side.
+
+    A visited cell with an unknown side is explored by a stop and a front look,
+    after a turn unless that side lies straight ahead; a cell never visited is
+    entered on the move, its sides read on the way in.
+    """
+
+    def cost(c: Cell, h: Heading | None) -> float:
+        if h is None or gmap.cell_state(c) is not EdgeState.FREE:
+            return 0.0
+        sides = open_to_look(gmap, c)
+        if not sides:
+            return 0.0
+        return per_turn * min(0 if s is h else 2 if s is h.opposite else 1 for s in sides)
+
+    return cost
 
 
 def prefer_order(heading: Heading) -> list[Heading]:

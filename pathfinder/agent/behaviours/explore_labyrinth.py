@@ -16,6 +16,7 @@ says what to look at next, and the explorer looks there or drives there.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from enum import StrEnum
 
 from pathfinder.agent.behaviours.base import Behaviour
@@ -24,6 +25,7 @@ from pathfinder.agent.motion import STOP, Motion, WheelTargets, rotate_in_place
 from pathfinder.agent.planner import (
     PathPurpose,
     frontier,
+    look_turns,
     open_to_look,
     prefer,
     prefer_order,
@@ -223,6 +225,7 @@ class ExploreLabyrinth(Behaviour):
             lambda c: c != nxt and is_frontier(c),  # nxt is as good as visited: it is entered
             heading=direction,
             turn_cost=ctx.config.behaviours.explore_turn_cost,
+            goal_cost=_look_cost(ctx),
         )
         if route is None or route.moves == 0:
             return
@@ -367,6 +370,7 @@ class ExploreLabyrinth(Behaviour):
             frontier(gmap),
             heading=ctx.heading,
             turn_cost=ctx.config.behaviours.explore_turn_cost,  # nearest in time, not in cells
+            goal_cost=_look_cost(ctx),
         )
         if route is None:
             # Before giving up, look again at every wall only glanced at on the move that
@@ -451,6 +455,14 @@ class ExploreLabyrinth(Behaviour):
             if ctx.map.passable(here, side) and ctx.map.cell_state(nxt) is EdgeState.UNDEFINED:
                 return nxt
         return None
+
+
+def _look_cost(ctx: Context) -> Callable[[Cell, Heading | None], float] | None:
+    """The turn a frontier's look still needs, counted in choosing the nearest frontier."""
+    behaviours = ctx.config.behaviours
+    if not behaviours.explore_look_turns:
+        return None
+    return look_turns(ctx.map, behaviours.explore_turn_cost)
 
 
 def _front(ctx: Context) -> int:
