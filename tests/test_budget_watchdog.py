@@ -110,6 +110,16 @@ class TestProofAndBudget:
         b.execute(ctx)
         assert b.cells == [(2, 2), (2, 1), (2, 0)] and b.next_cell == (2, 0)
 
+    def test_a_proof_completed_on_the_way_in_heads_back_to_the_target_from_there(self):
+        ctx = proving_context(limit=None, elapsed=50.0)
+        b = ExploreLabyrinth()
+        b.execute(ctx)  # on the way to (2, 1)
+        assert b.proof.ahead(ctx, (2, 1), Heading.S) is None  # (2, 1)'s south still unknown
+        ctx.map.set_connection((2, 1), Heading.S, EdgeState.FREE, SIDE)
+        ctx.map.set_connection((2, 0), Heading.W, EdgeState.FREE, SIDE)
+        # the 4-move east side is known open now: proven, and the leg on is back to the target
+        assert b.proof.ahead(ctx, (2, 1), Heading.S) == ((2, 1), (2, 2))
+
     def test_without_proof_on_the_move_followpath_drives_each_leg(self):
         ctx = proving_context(limit=None, elapsed=50.0)
         ctx.config = ctx.config.model_copy(

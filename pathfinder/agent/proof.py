@@ -68,14 +68,23 @@ class RouteProof:
         optimistic route crosses, or drive on towards the nearest cell it still
         needs.  When the sides crossed there are known already (read on the
         approach), that leg is known now, so the explorer takes it on without
-        the stop.  None: a stop there decides (a look, the proof done, no leg).
+        the stop; proven by what was read on the way in, the leg is the way back
+        to the target.  None: a stop there decides (a look, no leg).
         """
         if not self.started or ctx.proof is not None:
             return None
         proof, certain = self._prove(ctx)
-        if proof.proven or proof.optimistic is None:
-            return None
         gmap = ctx.map
+        travel = ctx.config.behaviours.explore_turn_cost
+        if proof.proven:
+            # Proven by what was read on the way in: a stop there would head back to the
+            # target (the return starts there), so head there now.
+            target = ctx.target_cell
+            assert target is not None
+            back = path_between(gmap, cell, target, heading=heading, turn_cost=travel)
+            return back.cells if back is not None and back.moves > 0 else None
+        if proof.optimistic is None:
+            return None
         wanted = _wanted(gmap, proof.optimistic.cells, certain)
         if any(c == cell for (c, _h) in wanted):
             return None
@@ -88,7 +97,6 @@ class RouteProof:
                 return c in cells
             return any(cc == c for (cc, _h) in wanted)
 
-        travel = ctx.config.behaviours.explore_turn_cost
         route = shortest_path(gmap, [cell], goal, heading=heading, turn_cost=travel)
         if route is None or route.moves == 0 or not _fits(ctx, route.cells, proof.known):
             return None
