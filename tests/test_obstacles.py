@@ -5,6 +5,7 @@ from agent_helpers import GEOMETRY, at, context, open_all
 from pathfinder.agent.behaviours.blackboard import Phase
 from pathfinder.agent.behaviours.give_way import GiveWay
 from pathfinder.agent.behaviours.return_home import ReturnHome
+from pathfinder.agent.behaviours.stop_at_starting_position import StopAtStartingPosition
 from pathfinder.agent.config import AgentConfig, ObstacleConfig
 from pathfinder.agent.gridmap import GridMap
 from pathfinder.agent.motion import WheelTargets
@@ -265,3 +266,57 @@ class TestBlockedNotClosed:
         behaviour.blocked = (2, 0)
         behaviour._done(ctx)
         assert ctx.map.is_blocked((2, 0))
+
+
+class TestHomeIsAWayOut:
+    """A robot home stands in its start cell for good: one shut in behind it is let out."""
+
+    def _home(self) -> tuple[object, StopAtStartingPosition]:
+        # A corridor along y = 1, home at (1, 1); (0, 1) west of it is a pocket whose only
+        # way out is the start cell; (2, 0) below the corridor is a place to pass.
+        ctx = context(at((1, 1), Heading.W), size=(4, 2), start=(1, 1), phase=Phase.RETURNING)
+        gmap = ctx.map
+        for x in range(4):
+            gmap.visit((x, 1))
+            if x < 3:
+                gmap.set_connection((x, 1), Heading.E, EdgeState.FREE, 3)
+            gmap.set_connection((x, 1), Heading.N, EdgeState.OCCUPIED, 3)
+            if x != 2:
+                gmap.set_connection((x, 1), Heading.S, EdgeState.OCCUPIED, 3)
+        gmap.set_connection((2, 1), Heading.S, EdgeState.FREE, 3)
+        gmap.visit((2, 0))
+        ctx.still_cycles = 3
+        return ctx, StopAtStartingPosition()
+
+    def test_alone_at_home_it_finishes(self):
+        ctx, behaviour = self._home()
+        assert behaviour.test(ctx)
+        behaviour.execute(ctx)
+        assert ctx.phase is Phase.HOME
+
+    def test_something_in_the_pocket_behind_home_is_let_out_first(self):
+        ctx, behaviour = self._home()
+        ctx.sighted = ((0, 1),)
+        assert not behaviour.test(ctx)  # not done yet: room is made first
+        assert ctx.give_way == (0, 1) and ctx.map.is_blocked((0, 1))
+        assert ctx.phase is Phase.RETURNING
+        assert not behaviour.test(ctx) and behaviour.yields == 1  # one request, not one a cycle
+        give_way = GiveWay()
+        assert give_way.test(ctx)
+        give_way.execute(ctx)
+        assert give_way.state is GiveWay.State.BACKING  # home is where it is: it backs off
+        assert give_way.detail == f"to {ctx.map.report((2, 0))}"
+
+    def test_room_is_made_a_bounded_number_of_times(self):
+        ctx, behaviour = self._home()
+        ctx.sighted = ((0, 1),)
+        for _ in range(ctx.config.obstacles.home_yields):
+            assert not behaviour.test(ctx)
+            ctx.map.unblock((0, 1))
+            ctx.give_way = None
+        assert behaviour.test(ctx)  # it stays there for good: the robot finishes all the same
+
+    def test_an_obstacle_beyond_a_wall_is_none_of_its_business(self):
+        ctx, behaviour = self._home()
+        ctx.sighted = ((1, 0),)  # below home, behind its wall
+        assert behaviour.test(ctx)

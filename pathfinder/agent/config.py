@@ -645,6 +645,14 @@ class ObstacleConfig(ConfigModel):
         le=3600,
         description="the longest a repeatedly blocked cell is avoided before it is tried again",
     )
+    home_yields: int = Field(
+        3,
+        ge=0,
+        le=100,
+        description="back home with something that is not a wall in an open cell next to the "
+        "start (a robot shut in behind it, once this one stands there for good), the robot "
+        "makes room this many times at most before it finishes all the same",
+    )
     give_way_wait_s: float = Field(
         4.0,
         ge=0,

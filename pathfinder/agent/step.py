@@ -148,6 +148,7 @@ class Agent:
         self._track_cells()
         self.watch.update(self.map, ctx.pose, p.ir_latest_cm)
         ctx.ahead_cm, ctx.behind_cm = self.watch.ahead_cm, self.watch.behind_cm
+        ctx.sighted = tuple(s.cell for s in self.watch.sightings)
         self._bumped(p, ctx)
         self.surveyor.now = ctx.elapsed
         if self.watch.sightings:

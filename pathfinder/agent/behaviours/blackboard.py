@@ -73,6 +73,7 @@ class Context:
     behind_cm: float | None = None
     give_way: Cell | None = None
     obstacle_at: float | None = None  # elapsed seconds of the last obstacle sighting
+    sighted: tuple[Cell, ...] = ()  # the cells this cycle's obstacle readings fall in
     # Whether a wall read on a side now may be something that moved there (the survey's).
     wall_suspect: Callable[[Cell, Heading], bool] = field(default=lambda _c, _h: False)
     geometry: ArenaConfig = field(default_factory=ArenaConfig)  # cell pitch, wall thickness

@@ -131,8 +131,8 @@ class GiveWay(Behaviour):
     def _can_go_round(self, ctx: Context) -> bool:
         """Whether the way the robot was going still reaches its end around the block."""
         ahead = ctx.path
-        if not ahead or ahead[-1] == self.blocked:
-            return False
+        if not ahead or ahead[-1] in (self.blocked, ctx.cell):
+            return False  # nowhere else to be (at home, making room): back off
         return shortest_path(ctx.map, [ctx.cell], ahead[-1].__eq__, heading=ctx.heading) is not None
 
     def _wait(self, ctx: Context) -> WheelTargets:
