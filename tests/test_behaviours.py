@@ -6,7 +6,7 @@ from agent_helpers import at, centre, context, open_all
 from pathfinder.agent.behaviours.avoid_collision import AvoidCollision
 from pathfinder.agent.behaviours.blackboard import Phase, ProofStatus
 from pathfinder.agent.behaviours.correct_position import CorrectPosition
-from pathfinder.agent.behaviours.explore_labyrinth import ExploreLabyrinth
+from pathfinder.agent.behaviours.explore_labyrinth import ExploreLabyrinth, dead_end_short_m
 from pathfinder.agent.behaviours.follow_path import FollowPath
 from pathfinder.agent.behaviours.return_home import ReturnHome
 from pathfinder.agent.behaviours.stop_at_beacon_area import StopAtBeaconArea
@@ -14,7 +14,10 @@ from pathfinder.agent.behaviours.stop_at_starting_position import StopAtStarting
 from pathfinder.agent.config import AgentConfig, Strategy
 from pathfinder.agent.motion import STOP
 from pathfinder.agent.planner import PathPurpose
+from pathfinder.agent.step import Agent
+from pathfinder.arena import Arena
 from pathfinder.robots.ciberrato import ROBOT as CIBERRATO
+from pathfinder.robots.mr32 import ROBOT as MR32
 from pathfinder.types import EdgeState, Heading
 
 
@@ -494,3 +497,19 @@ def test_a_pose_outside_the_arena_still_names_a_cell_of_the_map():
     ctx = context(at((2, 2), Heading.N, dx=0.40, dy=0.40))  # beyond the 3x3 map's corner
     assert ctx.cell == (2, 2)
     ExploreLabyrinth().execute(ctx)  # plans from the nearest cell instead of failing
+
+
+@pytest.mark.parametrize("robot", [CIBERRATO, MR32], ids=lambda r: r.name)
+def test_a_dead_end_is_entered_far_enough_for_its_target_to_be_seen(robot) -> None:
+    # The explorer stops short of a dead end's centre, but its ground sensors must still
+    # be well inside the target area there: CiberRato's target sensor, at the robot's
+    # centre, fires only within 11 cm of the disc's centre, so the 10 cm an MR32 stops
+    # short would leave a centimetre for the pose's error (a robot 12 cm short saw no
+    # target and reported "target not found").
+    config = robot.agent_config(AgentConfig())
+    ctx = Agent(config, Arena.start_frame(5, 2, Heading.E, robot.arena)).ctx
+    seen_within = robot.arena.area_size_m / 2 + config.robot.ground_sensor_forward_m
+    short = dead_end_short_m(ctx)
+    assert 0 <= short <= seen_within - config.behaviours.explore_dead_end_floor_m
+    if robot is MR32:  # its black squares are seen from 23 cm: the full 10 cm is kept
+        assert short == config.behaviours.explore_dead_end_m

@@ -515,7 +515,15 @@ class BehaviourConfig(ConfigModel):
         le=0.2,
         description="exploring, stop this far before the centre of a cell seen to be a dead "
         "end: its floor (the target?) is seen from there, and the turn round needs no more "
-        "room (0: drive to its centre)",
+        "room (0: drive to its centre); never so far that the ground sensors would stop "
+        "within explore_dead_end_floor_m of the target area's edge",
+    )
+    explore_dead_end_floor_m: float = Field(
+        0.06,
+        ge=0,
+        le=0.2,
+        description="…the ground sensors stop at least this far inside a dead end's target "
+        "area (arena.area_size_m, robot.ground_sensor_forward_m), for the pose's own error",
     )
     explore_past_sides: bool = Field(
         False,

@@ -277,7 +277,7 @@ class ExploreLabyrinth(Behaviour):
             return False
         if not self._short:
             assert self.route is not None
-            self.route.end_short(ctx.config.behaviours.explore_dead_end_m)
+            self.route.end_short(dead_end_short_m(ctx))
             self._short = True
         return True
 
@@ -468,3 +468,17 @@ def _look_cost(ctx: Context) -> Callable[[Cell, Heading | None], float] | None:
 def _front(ctx: Context) -> int:
     sensors = ctx.config.robot.ir_sensors
     return next(i for i, s in enumerate(sensors) if s.name == "front")
+
+
+def dead_end_short_m(ctx: Context) -> float:
+    """How far before a dead end's centre the explorer stops.
+
+    From there the ground sensors must still be well over the cell's target area,
+    were it the target: a CiberRato target disc is seen only within 11 cm of its
+    centre by a sensor at the robot's centre, so the MR32's 10 cm would leave
+    about a centimetre for the pose's own error, and a target in a dead end could
+    go unseen.
+    """
+    cfg = ctx.config.behaviours
+    seen_within = ctx.geometry.area_size_m / 2 + ctx.config.robot.ground_sensor_forward_m
+    return max(0.0, min(cfg.explore_dead_end_m, seen_within - cfg.explore_dead_end_floor_m))
