@@ -136,6 +136,38 @@ def test_a_study_refuses_a_worker_with_other_mazes(tmp_path, capsys):
     assert "was started with other mazes" in err and "--study" in err
 
 
+def test_a_second_worker_never_sees_half_a_setup():
+    # Two workers starting together on a new study: the first one's setup must reach
+    # the second whole (key by key, the second once read it half-written and refused
+    # the very same search: "started with other max_sim_time").
+    import optuna
+
+    from pathfinder.commands.tune import _SETUP_KEYS, _check_setup
+
+    setup = {k: f"{k}-value" for k in _SETUP_KEYS}
+    study = optuna.create_study()
+    writes: list[str] = []
+    real_set = study.set_user_attr
+
+    def set_user_attr(key, value):  # the other worker reads after every write
+        writes.append(key)
+        real_set(key, value)
+        _check_setup(study, setup, "s")
+
+    study.set_user_attr = set_user_attr  # type: ignore[method-assign]
+    _check_setup(study, setup, "s")
+    assert writes == ["setup"]
+    with pytest.raises(UsageError, match="other noise"):
+        _check_setup(study, {**setup, "noise": "high"}, "s")
+    # a study begun when the setup was written key by key still compares
+    old = optuna.create_study()
+    for k, v in setup.items():
+        old.set_user_attr(k, v)
+    _check_setup(old, setup, "s")
+    with pytest.raises(UsageError, match="other mazes"):
+        _check_setup(old, {**setup, "mazes": ["x"]}, "s")
+
+
 def test_out_needs_validation_mazes_never_searched_on(capsys):
     assert main(["tune", "tiny-3x2", "--out", "x.toml"]) == 2
     assert "--out needs --validate" in capsys.readouterr().err

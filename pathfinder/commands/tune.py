@@ -62,6 +62,7 @@ _RUN_KEYS = (
 # Everything in a study's set-up that makes its trials' values comparable: a worker
 # started with anything else is refused rather than mixing two questions in one study.
 _SETUP_KEYS = ("mazes", "seeds", "noise", "params", "base", "max_sim_time")
+_SETUP_ATTR = "setup"  # the study attribute that holds them, as one dict
 
 
 def _finished() -> tuple[Any, ...]:
@@ -284,11 +285,20 @@ def _setup(args: argparse.Namespace, mazes: list[str], params: list[Param], base
 
 
 def _check_setup(study: Any, setup: dict[str, Any], name: str) -> None:
-    known = {k: study.user_attrs[k] for k in _SETUP_KEYS if k in study.user_attrs}
-    if not known:
-        for k, v in setup.items():
-            study.set_user_attr(k, v)
-        return
+    """Refuse a worker whose trials would not compare with the study's.
+
+    The setup is one study attribute, written in one go: a second worker starting at
+    the same moment sees all of it or none (key by key, it saw a half-written setup
+    and refused a search that was the same).  Of two that both found none and wrote
+    different setups, the one whose write did not stay refuses when it reads back.
+    """
+    known = study.user_attrs.get(_SETUP_ATTR)
+    if known is None:  # a study begun before the setup was one attribute
+        legacy = {k: study.user_attrs[k] for k in _SETUP_KEYS if k in study.user_attrs}
+        known = legacy if len(legacy) == len(_SETUP_KEYS) else None
+    if known is None:
+        study.set_user_attr(_SETUP_ATTR, setup)
+        known = study.user_attrs.get(_SETUP_ATTR, setup)  # read back: another may have won
     differ = [k for k in _SETUP_KEYS if known.get(k) != setup[k]]
     if differ:
         what = ", ".join("base config" if k == "base" else k for k in differ)
