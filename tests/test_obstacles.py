@@ -191,15 +191,7 @@ class TestBlockedNotClosed:
         # A corridor along y = 1 with one side cell (1, 0) below it: the place to pass.
         ctx = context(at((3, 1), Heading.E), size=(5, 2))
         gmap = ctx.map
-        for x in range(5):
-            gmap.visit((x, 1))
-            if x < 4:
-                gmap.set_connection((x, 1), Heading.E, EdgeState.FREE, 3)
-            gmap.set_connection((x, 1), Heading.N, EdgeState.OCCUPIED, 3)
-            if x != 1:
-                gmap.set_connection((x, 1), Heading.S, EdgeState.OCCUPIED, 3)
-        gmap.set_connection((1, 1), Heading.S, EdgeState.FREE, 3)
-        gmap.visit((1, 0))
+        _corridor_with_a_side(gmap, 5, side=1)
         ctx.block((4, 1))
         ctx.give_way = (4, 1)
         ctx.show_route([(4, 1)])
@@ -275,16 +267,7 @@ class TestHomeIsAWayOut:
         # A corridor along y = 1, home at (1, 1); (0, 1) west of it is a pocket whose only
         # way out is the start cell; (2, 0) below the corridor is a place to pass.
         ctx = context(at((1, 1), Heading.W), size=(4, 2), start=(1, 1), phase=Phase.RETURNING)
-        gmap = ctx.map
-        for x in range(4):
-            gmap.visit((x, 1))
-            if x < 3:
-                gmap.set_connection((x, 1), Heading.E, EdgeState.FREE, 3)
-            gmap.set_connection((x, 1), Heading.N, EdgeState.OCCUPIED, 3)
-            if x != 2:
-                gmap.set_connection((x, 1), Heading.S, EdgeState.OCCUPIED, 3)
-        gmap.set_connection((2, 1), Heading.S, EdgeState.FREE, 3)
-        gmap.visit((2, 0))
+        _corridor_with_a_side(ctx.map, 4, side=2)
         ctx.still_cycles = 3
         return ctx, StopAtStartingPosition()
 
@@ -320,3 +303,16 @@ class TestHomeIsAWayOut:
         ctx, behaviour = self._home()
         ctx.sighted = ((1, 0),)  # below home, behind its wall
         assert behaviour.test(ctx)
+
+
+def _corridor_with_a_side(gmap, width: int, side: int) -> None:  # type: ignore[no-untyped-def]
+    """A mapped corridor along y = 1, ``width`` cells, with one open side cell (side, 0)."""
+    for x in range(width):
+        gmap.visit((x, 1))
+        if x < width - 1:
+            gmap.set_connection((x, 1), Heading.E, EdgeState.FREE, 3)
+        gmap.set_connection((x, 1), Heading.N, EdgeState.OCCUPIED, 3)
+        if x != side:
+            gmap.set_connection((x, 1), Heading.S, EdgeState.OCCUPIED, 3)
+    gmap.set_connection((side, 1), Heading.S, EdgeState.FREE, 3)
+    gmap.visit((side, 0))
