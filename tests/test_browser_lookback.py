@@ -270,3 +270,40 @@ def test_a_stopped_scored_run_shows_its_score_and_leds(browser, tmp_path_factory
         pg.wait_for_selector("#run-state[data-state=estopped]")
         context.close()
         assert errors == [], f"JavaScript errors on the page: {errors}"
+
+
+def test_a_state_answer_older_than_a_stop_keeps_its_result(browser, tmp_path_factory) -> None:  # type: ignore[no-untyped-def]
+    """The page asks ``/api/state`` 300 ms after a run starts; a stop that lands before
+    that answer is read must win: the answer says "running" only because it is older."""
+    source = ScoredSimSource(load_builtin("8x8-loops-a"), seed=4, mode="realtime", speed=SPEED)
+    app = create_app(Controller(source), runs_dir=tmp_path_factory.mktemp("late-state"))
+    with uvicorn_thread(app) as base:
+        context, pg, errors = open_page(browser, base)
+        held: list[Any] = []
+        holding = [True]
+
+        def hold_while_running(route: Any) -> None:
+            if not holding[0]:
+                route.continue_()
+                return
+            # answered by the server now (it still says "running"), read by the page later
+            held.append((route, route.fetch()))
+
+        pg.route("**/api/state", hold_while_running)
+        with pg.expect_request("**/api/state"):
+            pg.click("#btn-start")
+        pg.wait_for_selector("#led-visiting[data-on=true]")
+        answer = held[0][1].json()
+        assert answer["state"] == "running"
+        pg.click("#btn-stop")
+        pg.wait_for_selector("#result:not([hidden])")
+        holding[0] = False
+        for route, response in held:
+            with pg.expect_response("**/api/state"):
+                route.fulfill(response=response)
+        pg.evaluate("() => new Promise((done) => setTimeout(done, 50))")  # the answer is read
+        assert pg.get_attribute("#run-state", "data-state") == "stopped"
+        assert pg.is_visible("#result")
+        assert pg.get_attribute("#result-outcome", "data-outcome") == "stopped"
+        context.close()
+        assert errors == [], f"JavaScript errors on the page: {errors}"

@@ -23,6 +23,7 @@ const ALLOWED = {
 const ui = {
   runId: null, state: null, cellM: 0.45, arena: null, truthAvailable: false, truth: null,
   latest: { arbiter: null, sensors: null, motors: null, map: null }, skipped: 0, asciiAt: 0,
+  stateSeen: 0, // state messages read from the stream: a REST answer asked before the last one is older
 };
 const mapView = new MapView($("map-svg"));
 const plots = new Plots();
@@ -123,8 +124,11 @@ async function loadTruth(force = false) {
 }
 
 async function refreshState() {
+  const asked = ui.stateSeen;
   try {
     const snap = await request("GET", "/api/state");
+    // The stream said what happened since this was asked (e.g. a stop): the answer is older.
+    if (ui.stateSeen !== asked) return snap;
     setArena(snap.source);
     if (snap.run_id !== ui.runId) newRun(snap.run_id);
     else if (!ui.latest.map && ui.arena) { mapView.setArena(ui.arena); showFrame(); }
@@ -140,6 +144,7 @@ function onMessage(msg) {
   if (replay.active && DRAWN.has(msg.type)) return;
   switch (msg.type) {
     case "hello": {
+      ui.stateSeen += 1;
       if (replay.active) { setState(msg.snapshot.state, msg.snapshot.run_id, msg.snapshot.error); break; }
       ui.cellM = msg.cell_m || ui.cellM;
       ui.truthAvailable = Boolean(msg.truth_available);
@@ -155,6 +160,7 @@ function onMessage(msg) {
       break;
     }
     case "state":
+      ui.stateSeen += 1;
       setState(msg.state, msg.run_id, msg.reason);
       log.add("state", `${msg.state}${msg.reason ? ` — ${msg.reason}` : ""}`, robotTime());
       if (msg.state === "running") setTimeout(refreshState, 300);
@@ -421,8 +427,9 @@ async function act(action, path) {
     if (action === "start" && simForm.dirty && ui.state === "idle") { // edits not applied: apply first
       if (!await simForm.apply()) { actionError("start: the simulation setup was not applied (see the form)"); return; }
     }
+    const asked = ui.stateSeen;
     const result = await request("POST", path);
-    setState(result.state, result.run_id);
+    if (ui.stateSeen === asked) setState(result.state, result.run_id); // else the stream's is newer
   } catch (err) {
     const text = err instanceof ApiError ? err.message : `the server cannot be reached (${err.message})`;
     actionError(`${action}: ${text}`);
