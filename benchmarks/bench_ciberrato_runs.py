@@ -340,6 +340,23 @@ def behaviour(r: Run) -> Run:
     return {k: v for k, v in r.items() if k not in WALL_CLOCK_FIELDS and k != "latencies_ns"}
 
 
+def compare_runs(a: Any, b: Any, where: str = "") -> tuple[bool, set[str]]:
+    """Whether the figures both runs report differ, and the keys only one side has.
+
+    A key one checkout adds to its summary (a new counter) is a new figure, not a
+    different run: it is listed apart, so "summary differs" keeps meaning the run.
+    """
+    if not (isinstance(a, dict) and isinstance(b, dict)):
+        return a != b, set()
+    differs, one_sided = False, set(a.keys() ^ b.keys())
+    one_sided = {f"{where}{k}" for k in one_sided}
+    for k in a.keys() & b.keys():
+        d, more = compare_runs(a[k], b[k], f"{where}{k}.")
+        differs |= d
+        one_sided |= more
+    return differs, one_sided
+
+
 def comparison_report(
     checkouts: list[Checkout], mazes: list[Maze], args: argparse.Namespace, wall_s: float
 ) -> str:
@@ -359,15 +376,22 @@ def comparison_report(
         pairs = [(r, after[key(r)]) for r in baseline.runs if r["lab"] == maze.name]
         lines += [*lab_table(maze.name, pairs), ""]
     lines += metric_block("totals", [(c.role, c.runs) for c in checkouts], TOTALS, 32)
-    differ = [
-        f"{r['lab']} seed {r['seed']}"
-        for r in baseline.runs
-        if behaviour(r) != behaviour(after[key(r)])
-    ]
+    differ: list[str] = []
+    one_sided: set[str] = set()
+    for r in baseline.runs:
+        d, keys = compare_runs(behaviour(r), behaviour(after[key(r)]))
+        one_sided |= keys
+        if d:
+            differ.append(f"{r['lab']} seed {r['seed']}")
     lines += [
         "",
         f"runs whose summary differs between the checkouts (wall-clock fields aside): "
         f"{len(differ)} of {len(baseline.runs)}" + (f": {', '.join(differ)}" if differ else ""),
+        *(
+            [f"summary keys one checkout lacks (not compared): {', '.join(sorted(one_sided))}"]
+            if one_sided
+            else []
+        ),
         *(f"wall time {c.role}: {c.wall_s:.0f} s (run processes, summed)" for c in checkouts),
         f"wall time total: {wall_s:.0f} s",
         "notes: a cell shows before→after, or one value where both are the same; medians are "
