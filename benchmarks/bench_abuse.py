@@ -143,6 +143,8 @@ class Server:
             except subprocess.TimeoutExpired:
                 self.proc.kill()
                 self.proc.wait(5)
+        # the log and the recordings are read while the server runs; none outlive it
+        shutil.rmtree(self.workdir, ignore_errors=True)
 
 
 def request(
@@ -634,6 +636,7 @@ def ciberrato_table(repos: list[Path]) -> None:
             proc.terminate()
             proc.wait(5)
         rows[repo]["log kB"] = f"{(workdir / 'emulator.log').stat().st_size / 1024:.0f}"
+        shutil.rmtree(workdir, ignore_errors=True)
     keys = list(next(iter(rows.values())))
     print(f"## CiberRato server (emulate --ciberrato, soft NOFILE {NOFILE_SOFT})")
     print(f"{'':<26}" + "".join(f"{r.name[:18]:>20}" for r in repos))
