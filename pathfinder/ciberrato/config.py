@@ -13,7 +13,14 @@ from pydantic import Field
 
 from pathfinder.ciberrato.protocol import MAX_DATAGRAM_BYTES
 from pathfinder.config import ConfigModel
-from pathfinder.robots.ciberrato import CYCLE_MS
+from pathfinder.robots.ciberrato import (
+    COLLISION_PENALTY,
+    COMPASS_NOISE,
+    CYCLE_MS,
+    GPS_LIN_NOISE,
+    MOTORS_NOISE,
+    OBSTACLE_NOISE,
+)
 
 
 class ClientConfig(ConfigModel):
@@ -57,7 +64,6 @@ class ClientConfig(ConfigModel):
     )
 
 
-
 class EmulatorConfig(ConfigModel):
     """The emulated simulator's parameters (the CiberRato ``Parameters`` it announces)."""
 
@@ -73,17 +79,21 @@ class EmulatorConfig(ConfigModel):
     lockstep_idle_s: float = Field(
         1.0, gt=0, description="in lockstep, run a cycle anyway after this long without answers"
     )
-    motors_noise: float = Field(1.5, ge=0, description="σ of the motor gain, percent")
-    obstacle_noise: float = Field(0.1, ge=0, description="σ added to an IR value")
-    compass_noise: float = Field(2.0, ge=0, description="σ of the compass, degrees")
+    motors_noise: float = Field(MOTORS_NOISE, ge=0, description="σ of the motor gain, percent")
+    obstacle_noise: float = Field(OBSTACLE_NOISE, ge=0, description="σ added to an IR value")
+    compass_noise: float = Field(COMPASS_NOISE, ge=0, description="σ of the compass, degrees")
     line_sensor_true_prob: float = Field(
         0.98, ge=0, le=1, description="chance a line-sensor bit is right"
     )
     gps: bool = Field(False, description="send GPS (off in PathFinder)")
-    gps_lin_noise: float = Field(0.5, ge=0, description="σ of GPS X and Y")
+    gps_lin_noise: float = Field(GPS_LIN_NOISE, ge=0, description="σ of GPS X and Y")
     score_sensor: bool = Field(False, description="send <Score> in Measures")
-    collision_wall_penalty: float = Field(2.0, ge=0, description="score lost per wall collision")
-    collision_robot_penalty: float = Field(2.0, ge=0, description="score lost per robot collision")
+    collision_wall_penalty: float = Field(
+        COLLISION_PENALTY, ge=0, description="score lost per wall collision"
+    )
+    collision_robot_penalty: float = Field(
+        COLLISION_PENALTY, ge=0, description="score lost per robot collision"
+    )
     start_on_register: bool = Field(
         False, description="start when the first robot registers (no viewer Start needed)"
     )

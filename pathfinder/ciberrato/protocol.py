@@ -24,7 +24,16 @@ from xml.sax.saxutils import quoteattr
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
 from pathfinder.ciberrato_xml import Element, XMLError, number, read, text_attr, whole
-from pathfinder.robots.ciberrato import CYCLE_MS, IR_SENSOR_COUNT, MOTOR_LIMIT
+from pathfinder.robots.ciberrato import (
+    COLLISION_PENALTY,
+    COMPASS_NOISE,
+    CYCLE_MS,
+    GPS_LIN_NOISE,
+    IR_SENSOR_COUNT,
+    MOTOR_LIMIT,
+    MOTORS_NOISE,
+    OBSTACLE_NOISE,
+)
 
 # Wheel inputs are clamped to ±MOTOR_LIMIT by the simulator; the client clamps too so logs agree.
 
@@ -127,20 +136,22 @@ class SimParameters(BaseModel):
 
     sim_time: int = Field(1800, alias="SimTime", description="run length in cycles")
     cycle_time: int = Field(CYCLE_MS, alias="CycleTime", description="timer period, ms")
-    compass_noise: float = Field(2.0, alias="CompassNoise", description="σ, degrees")
+    compass_noise: float = Field(COMPASS_NOISE, alias="CompassNoise", description="σ, degrees")
     beacon_noise: float = Field(2.0, alias="BeaconNoise")
-    obstacle_noise: float = Field(0.1, alias="ObstacleNoise", description="σ added to 1/d")
-    motors_noise: float = Field(1.5, alias="MotorsNoise", description="σ, percent")
+    obstacle_noise: float = Field(
+        OBSTACLE_NOISE, alias="ObstacleNoise", description="σ added to 1/d"
+    )
+    motors_noise: float = Field(MOTORS_NOISE, alias="MotorsNoise", description="σ, percent")
     key_time: int = Field(1350, alias="KeyTime")
     gps: bool = Field(False, alias="GPS")
-    gps_lin_noise: float = Field(0.5, alias="GPSLinNoise")
+    gps_lin_noise: float = Field(GPS_LIN_NOISE, alias="GPSLinNoise")
     beacon_sensor: bool = Field(False, alias="BeaconSensor")
     compass_sensor: bool = Field(True, alias="CompassSensor")
     score_sensor: bool = Field(False, alias="ScoreSensor")
     n_beacons: int = Field(1, alias="NBeacons")
     n_requests_per_cycle: int = Field(0, alias="NRequestsPerCycle")
-    collision_wall_penalty: float = Field(2.0, alias="CollisionWallPenalty")
-    collision_robot_penalty: float = Field(2.0, alias="CollisionRobotPenalty")
+    collision_wall_penalty: float = Field(COLLISION_PENALTY, alias="CollisionWallPenalty")
+    collision_robot_penalty: float = Field(COLLISION_PENALTY, alias="CollisionRobotPenalty")
     lab: str | None = Field(None, alias="Lab")
     grid: str | None = Field(None, alias="Grid")
     lockstep: bool = Field(

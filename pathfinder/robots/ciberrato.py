@@ -38,6 +38,14 @@ DEFAULT_IR_ANGLES: tuple[float, float, float, float] = (0.0, 60.0, -60.0, 180.0)
 IR_ANGLES = (("front", 0.0), ("left", 90.0), ("right", -90.0), ("back", 180.0))
 TARGET_RADIUS = 1.0  # units: PathFinder labs' target discs (Radius 1)
 
+# The simulator's default parameters (what a reply that omits them means, and what
+# our emulator announces unless told otherwise).
+MOTORS_NOISE = 1.5  # σ of the motor gain, percent
+OBSTACLE_NOISE = 0.1  # σ added to an IR value (1/d)
+COMPASS_NOISE = 2.0  # σ of the compass, degrees
+GPS_LIN_NOISE = 0.5  # σ of GPS X and Y, units
+COLLISION_PENALTY = 2.0  # score lost per collision, with a wall or a robot
+
 
 def robot() -> RobotConfig:
     u = UNIT_M
