@@ -185,6 +185,14 @@ class ArenaConfig(ConfigModel):
     area_size_m: float = Field(
         0.35, gt=0, le=10, description="side of the black start / target squares"
     )
+    outer_wall_inset_m: float | None = Field(
+        None,
+        ge=0,
+        lt=0.1,
+        description="how far the outer walls' faces stand inside the arena's outer grid "
+        "lines (none: like every wall, half wall_thickness_m; a CiberRato lab's border is "
+        "its edge: 0)",
+    )
 
     @model_validator(mode="after")
     def _fits(self) -> ArenaConfig:

@@ -93,9 +93,9 @@ class TestStopAtBeaconArea:
 class TestStopAtStartingPosition:
     def test_stops_at_the_start_centre_on_the_way_home(self):
         b = StopAtStartingPosition()
-        ctx = context(at((0, 0), Heading.S, dy=0.02), phase=Phase.RETURNING)
+        ctx = context(at((0, 0), Heading.S, dy=0.004), phase=Phase.RETURNING)
         assert b.test(ctx)
-        ctx.still_cycles = 1
+        ctx.still_cycles = ctx.config.behaviours.home_settle_cycles  # on it, and still
         assert b.execute(ctx) == STOP
         assert ctx.phase is Phase.HOME
 

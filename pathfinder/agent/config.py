@@ -506,6 +506,41 @@ class BehaviourConfig(ConfigModel):
     home_tolerance_m: float = Field(
         0.06, description="StopAtStartingPosition: this near the centre", gt=0, le=1
     )
+    home_approach: bool = Field(
+        True,
+        description="StopAtStartingPosition: before finishing, creep along the heading onto "
+        "the start point itself, stand still while the start cell's walls fix the pose, and "
+        "creep again if they moved it (CiberRato scores the distance left to the start point)",
+    )
+    home_precision_m: float = Field(
+        0.01,
+        gt=0,
+        le=0.1,
+        description="…the final approach ends this near the start point along the heading",
+    )
+    home_lateral_m: float = Field(
+        0.03,
+        ge=0,
+        le=0.1,
+        description="…a start point still further than this beside the heading after the "
+        "creep along it is faced (a turn in place), then crept onto along the line to it",
+    )
+    home_approach_speed: float = Field(
+        30.0, gt=0, le=100, description="…and creeps no faster than this (wheel command)"
+    )
+    home_settle_cycles: int = Field(
+        3,
+        ge=1,
+        le=100,
+        description="…standing still this many cycles before it checks (the walls correct "
+        "the pose for tracking.fresh_looks cycles after a stop)",
+    )
+    home_approach_tries: int = Field(
+        3, ge=1, le=10, description="…creeping at most this many times"
+    )
+    home_approach_s: float = Field(
+        4.0, gt=0, le=60, description="…and for at most this long in all"
+    )
     explore_corners: bool = Field(
         True, description="exploring, turn into a side cell on the move when its walls are known"
     )

@@ -37,6 +37,11 @@ _U, _O = EdgeState.UNDEFINED, EdgeState.OCCUPIED
 
 _INITIAL_POSE_VAR = (1e-4, 1e-4, 4e-4)  # 1 cm, 1 cm, 1.1°
 
+Borders = tuple[int, int, int, int, float]
+"""The outer walls' grid lines — vertical west and east, horizontal south and north (−1:
+not known yet) — and how far inside its line an outer wall's face stands (metres)."""
+_NO_BORDERS: Borders = (-1, -1, -1, -1, 0.0)
+
 
 @dataclass(frozen=True, slots=True)
 class RayHit:
@@ -53,10 +58,24 @@ def cast_known(
     angle: float,
     max_range: float,
     post_margin: float,
+    borders: Borders = _NO_BORDERS,
 ) -> RayHit | None:
-    """First known wall along the ray, or None (nothing known in range, or an unknown crossed)."""
+    """First known wall along the ray, or None (nothing known in range, or an unknown crossed).
+
+    ``borders``: the grid lines known to be the arena's outer walls and how far their
+    faces stand inside them (``Localiser.borders``); by default every wall is centred
+    on its line, ``half_t`` thick each side."""
     hit = _cast(
-        gmap, cell_m, half_t, x, y, math.cos(angle), math.sin(angle), max_range, post_margin
+        gmap,
+        cell_m,
+        half_t,
+        x,
+        y,
+        math.cos(angle),
+        math.sin(angle),
+        max_range,
+        post_margin,
+        borders,
     )
     return None if hit is None else RayHit(*hit)
 
@@ -71,6 +90,7 @@ def _cast(
     dy: float,
     max_range: float,
     post_margin: float,
+    borders: Borders,
 ) -> tuple[float, bool] | None:
     """``cast_known`` along the unit direction ``(dx, dy)``: (distance, vertical) or None.
 
@@ -89,6 +109,7 @@ def _cast(
     tx = ((cx + next_x) * cell_m - x) / dx if abs(dx) > 1e-12 else math.inf
     ty = ((cy + next_y) * cell_m - y) / dy if abs(dy) > 1e-12 else math.inf
     horizontal, vertical = gmap.line_states
+    west, east, south, north, border_t = borders
     while True:
         if tx < ty:  # the next crossing is of a vertical line (x = const)
             if tx - half_t > max_range:
@@ -97,7 +118,9 @@ def _cast(
             if state is _U:
                 return None
             if state is _O:
-                face = (cx + next_x) * cell_m - step_x * half_t
+                line = cx + next_x
+                inset = border_t if line in (west, east) else half_t
+                face = line * cell_m - step_x * inset
                 dist = (face - x) / dx
                 along = y + dy * dist
                 offset = along - round(along / cell_m) * cell_m
@@ -113,7 +136,9 @@ def _cast(
             if state is _U:
                 return None
             if state is _O:
-                face = (cy + next_y) * cell_m - step_y * half_t
+                line = cy + next_y
+                inset = border_t if line in (south, north) else half_t
+                face = line * cell_m - step_y * inset
                 dist = (face - y) / dy
                 along = x + dx * dist
                 offset = along - round(along / cell_m) * cell_m
@@ -134,6 +159,7 @@ def _cone_foot(
     cone: tuple[float, float],
     max_range: float,
     post_margin: float,
+    borders: Borders,
 ) -> tuple[float, bool, float] | None:
     """What a wide cone reads when the nearest thing in it is the foot of one known wall.
 
@@ -150,7 +176,7 @@ def _cone_foot(
     faces: list[tuple[bool, float]] = []
     for a in (alpha - edge, alpha, alpha + edge):
         dx, dy = math.cos(a), math.sin(a)
-        hit = _cast(gmap, cell_m, half_t, sx, sy, dx, dy, max_range, post_margin)
+        hit = _cast(gmap, cell_m, half_t, sx, sy, dx, dy, max_range, post_margin, borders)
         if hit is None:
             return None
         dist, vertical = hit
@@ -183,6 +209,7 @@ class Localiser:
         self.sensors = sensors
         self.cell_m = geometry.cell_m
         self.half_t = geometry.wall_thickness_m / 2
+        self.border_t = geometry.outer_wall_inset_m
         # Error state: x, y, heading, and the heading's drift per metre driven forward.
         self.P: Matrix = self._initial()
         self.drift = 0.0  # rad per metre driven forward, counter-clockwise positive
@@ -249,6 +276,27 @@ class Localiser:
             settled = self._settled = (cfg, values)
         return settled[1]
 
+    def borders(self, gmap: GridMap) -> Borders:
+        """The outer walls' lines as far as the map knows them, for faces off the inner walls'.
+
+        A CiberRato lab's border is the lab's edge itself, not a wall centred on the
+        line: taken for one, every range to it read 2.25 cm long, and a robot whose
+        start cell touches the border stopped that far off its start point.  In the
+        start frame an axis's outer lines are known once visits pin the arena's
+        extent along it (``GridMap.possible``).
+        """
+        border_t = self.border_t
+        if border_t is None:
+            return _NO_BORDERS
+        (x0, y0), (x1, y1) = gmap.possible
+        extent = gmap.extent
+        if extent is None:
+            return (0, gmap.width, 0, gmap.height, border_t)
+        width, height = extent
+        west, east = (x0, x1 + 1) if x1 - x0 + 1 == width else (-1, -1)
+        south, north = (y0, y1 + 1) if y1 - y0 + 1 == height else (-1, -1)
+        return (west, east, south, north, border_t)
+
     def predict(self, before: Pose, after: Pose) -> None:
         """Grow the uncertainty with the odometry increment between two poses."""
         cfg = self.config
@@ -294,6 +342,7 @@ class Localiser:
         used = rejected = 0
         reach, max_range, post_margin, min_cos, gate, gate2, ir_sigma, ir_rel = self._limits()
         cell_m, half_t = self.cell_m, self.half_t
+        borders = self.borders(gmap)
         # The covariance in locals for the whole call, written back once after the loop.
         (P00, P01, P02, P03), (P10, P11, P12, P13), (P20, P21, P22, P23), (P30, P31, P32, P33) = (
             self.P
@@ -316,7 +365,9 @@ class Localiser:
             ca, sa = cos(alpha), sin(alpha)
             sx, sy = x + radius * ca, y + radius * sa
             if cone is not None:
-                foot = _cone_foot(gmap, cell_m, half_t, sx, sy, alpha, cone, max_range, post_margin)
+                foot = _cone_foot(
+                    gmap, cell_m, half_t, sx, sy, alpha, cone, max_range, post_margin, borders
+                )
                 if foot is None:
                     continue
                 h, vertical, towards = foot
@@ -326,7 +377,7 @@ class Localiser:
                 else:
                     H0, H1, H2 = 0.0, -towards, -towards * radius * ca
             else:
-                hit = _cast(gmap, cell_m, half_t, sx, sy, ca, sa, max_range, post_margin)
+                hit = _cast(gmap, cell_m, half_t, sx, sy, ca, sa, max_range, post_margin, borders)
                 if hit is None:
                     continue
                 h, vertical = hit

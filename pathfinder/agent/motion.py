@@ -205,6 +205,41 @@ def straight_line(
     return WheelTargets(speed - steer, speed + steer).clamped(), False
 
 
+def creep_onto(
+    pose: Pose,
+    goal: tuple[float, float],
+    axis: float,
+    motion: Motion,
+    *,
+    precision_m: float,
+    cap: float,
+    omega: float = 0.0,
+    speed_mps: float = 0.0,
+) -> tuple[WheelTargets, bool]:
+    """Forwards or backwards along ``axis`` (radians) until the goal is within ``precision_m``
+    along it; done then.
+
+    The last few centimetres onto a point the robot must end on: no turn (the
+    offset left across the axis is not worth two turns in place), the speed
+    capped by what can still stop in the distance left after the motors' lag,
+    and never below what still moves the wheels.  Holding the axis heading
+    keeps a reverse creep from swinging round.
+    """
+    cfg = motion.config
+    ux, uy = math.cos(axis), math.sin(axis)
+    along = (goal[0] - pose.x) * ux + (goal[1] - pose.y) * uy
+    if abs(along) <= precision_m:
+        return STOP, True
+    left = abs(along) - precision_m - speed_mps * cfg.brake_lead_s
+    if left <= 0:
+        return STOP, False  # the lag alone carries the robot there: coast
+    speed = min(cap, cfg.min_drive + motion.stopping_speed(left))
+    speed = math.copysign(speed, along)
+    error = wrap_angle(axis - pose.theta)
+    steer = cfg.heading_gain * error - cfg.heading_damping * omega
+    return WheelTargets(speed - steer, speed + steer).clamped(), False
+
+
 class LegPhase(StrEnum):
     TURNING = "turning"  # squaring up in place to the leg's direction
     DRIVING = "driving"  # rolling along the line, steering, braking for the end

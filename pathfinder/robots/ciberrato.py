@@ -75,6 +75,7 @@ def arena() -> ArenaConfig:
         cell_m=UNITS_PER_CELL * u,
         wall_thickness_m=2 * WALL_HALF * u,
         area_size_m=2 * reach * u,
+        outer_wall_inset_m=0.0,  # the lab's border is its edge, not a wall about the line
     )
 
 
@@ -87,6 +88,11 @@ BEHAVIOURS = dict(
     # Its side sensors see a cell's side walls only from inside it: drive on through
     # and let them look in passing, rather than stop in every cell.
     explore_past_sides=True,
+    # Scored by the distance left to the start point (4.5 cm a point on the default
+    # lab): the final approach ends nearer it than the MR32's, which only must stop on
+    # its start square.
+    home_precision_m=0.005,
+    home_lateral_m=0.015,
 )
 SURVEY = dict(front_wall_cm=20.0, front_free_cm=28.0)
 # Corridors are 40.5 cm between faces for a 22.5 cm robot (MR32: 43 for 20): 9 cm a

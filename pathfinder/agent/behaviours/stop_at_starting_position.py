@@ -6,17 +6,29 @@ a pocket, a robot that explored into the pocket is shut in for the rest of the r
 before it finishes, a robot that sees something that is not a wall in an open cell next
 to its start makes room first: it blocks that cell and asks GiveWay to back off to a
 place to pass, then comes home again (at most ``obstacles.home_yields`` times).
+
+The final approach (``behaviours.home_approach``): a route ends within
+``motion.arrive_m`` of its last centre and the motors' lag stops the robot
+short of it, so the robot used to finish 3 cm before its start point while
+its dead reckoning was off by as much again; CiberRato scores the distance
+left to the start point (1 point per 1 % of the way home, 4.5 cm on its
+default lab).  So the robot creeps along its heading onto the start point
+itself, stands still while the walls the map knows around the start cell fix
+its pose (the localiser corrects from them for ``tracking.fresh_looks``
+cycles after a stop), and creeps again if that fix moved the point it
+believes it is on.
 """
 
 from __future__ import annotations
 
+import math
 from enum import StrEnum
 
 from pathfinder.agent.behaviours.base import Behaviour
 from pathfinder.agent.behaviours.blackboard import Context, Phase
-from pathfinder.agent.motion import STOP, WheelTargets
+from pathfinder.agent.motion import STOP, WheelTargets, creep_onto, rotate_in_place
 from pathfinder.agent.planner import PathPurpose
-from pathfinder.types import EdgeState, Heading
+from pathfinder.types import EdgeState, Heading, wrap_angle
 
 # Bound once: ``test`` runs every cycle of the way home.
 _HOME, _RETURNING = Phase.HOME, Phase.RETURNING
@@ -28,6 +40,9 @@ class StopAtStartingPosition(Behaviour):
 
     class State(StrEnum):
         IDLE = "idle"
+        FACING = "facing"  # turning to face a start point beside the heading
+        APPROACHING = "approaching"  # creeping onto the start point
+        SETTLING = "settling"  # standing still while the walls fix the pose
         STOPPING = "stopping"
         HOME = "home"
 
@@ -36,6 +51,9 @@ class StopAtStartingPosition(Behaviour):
     def __init__(self) -> None:
         super().__init__()
         self.yields = 0  # times room was made at home (this run)
+        self.creeps = 0  # final approaches begun (this arrival)
+        self.since: float | None = None  # robot time the final approach began
+        self.axis = 0.0  # the direction (radians) the robot creeps along
 
     def test(self, ctx: Context) -> bool:
         phase = ctx.phase
@@ -43,6 +61,8 @@ class StopAtStartingPosition(Behaviour):
             return True
         if phase is not _RETURNING or ctx.cell != ctx.map.start:
             return False
+        if self.state in _ON_THE_WAY:
+            return not self._room_wanted(ctx)  # on it already: close enough to the centre
         if ctx.path and ctx.path[-1] == ctx.map.start and len(ctx.path) > 1:
             return False  # only passing through the start cell on a longer path
         if ctx.off_centre() > ctx.config.behaviours.home_tolerance_m:
@@ -74,11 +94,111 @@ class StopAtStartingPosition(Behaviour):
             return True
         return False
 
+    def terminate(self, ctx: Context) -> None:
+        if ctx.phase is not _HOME:
+            self.state, self.detail = self.initial, ""  # a new arrival approaches afresh
+            self.creeps, self.since = 0, None
+
+    def reset(self) -> None:
+        super().reset()
+        self.yields = self.creeps = 0
+        self.since = None
+
     def execute(self, ctx: Context) -> WheelTargets:
+        if ctx.phase is not _HOME and ctx.config.behaviours.home_approach:
+            targets = self._approach(ctx)
+            if targets is not None:
+                return targets
         self.state = self.State.STOPPING
         if ctx.still_cycles >= 1 and ctx.phase is not Phase.HOME:
             ctx.set_path([], PathPurpose.NONE)
             ctx.phase = Phase.HOME
-            ctx.log("home: stopped at the starting position")
+            cx, cy = ctx.centre(ctx.map.start)
+            off = ((ctx.pose.x - cx) * 100, (ctx.pose.y - cy) * 100)
+            ctx.log(f"home: stopped at the starting position ({off[0]:+.1f}, {off[1]:+.1f}) cm")
             self.state = self.State.HOME
         return STOP
+
+    def _approach(self, ctx: Context) -> WheelTargets | None:
+        """This cycle's creep onto the start point, or None once the robot stands on it."""
+        cfg = ctx.config.behaviours
+        if self.since is None:
+            self.since = ctx.elapsed
+        if ctx.elapsed - self.since > cfg.home_approach_s:
+            if self.state is not self.State.STOPPING:
+                ctx.log(f"home: final approach given up {self._off(ctx) * 100:.1f} cm off")
+            return None
+        if self.state is self.State.SETTLING:
+            return self._settle(ctx)
+        goal = ctx.centre(ctx.map.start)
+        if self.state is not self.State.APPROACHING and self.state is not self.State.FACING:
+            self.creeps += 1
+            self.axis = ctx.heading.angle
+            _, lateral = self._along_across(ctx, self.axis)
+            if self.creeps > 1 and abs(lateral) > cfg.home_lateral_m:
+                # Standing beside the point after a creep along the heading: face it (or
+                # away from it, whichever turns less, and creep backwards), and creep
+                # along the line to it.
+                to_goal = math.atan2(goal[1] - ctx.pose.y, goal[0] - ctx.pose.x)
+                ahead = abs(wrap_angle(to_goal - ctx.pose.theta)) <= math.pi / 2
+                self.axis = to_goal if ahead else wrap_angle(to_goal + math.pi)
+                self.state, self.detail = self.State.FACING, "facing the start point"
+            else:
+                self.state, self.detail = self.State.APPROACHING, "onto the start point"
+        if self.state is self.State.FACING:
+            if ctx.speed > ctx.motion.config.turn_below_mps:
+                return STOP  # still rolling: a turn now would swerve
+            targets, done = rotate_in_place(ctx.pose.theta, self.axis, ctx.motion, ctx.omega)
+            if not done:
+                return targets
+            self.state, self.detail = self.State.APPROACHING, "onto the start point"
+        targets, done = creep_onto(
+            ctx.pose,
+            goal,
+            self.axis,
+            ctx.motion,
+            precision_m=cfg.home_precision_m,
+            cap=cfg.home_approach_speed,
+            omega=ctx.omega,
+            speed_mps=ctx.speed,
+        )
+        if not done:
+            return targets
+        self.state, self.detail = self.State.SETTLING, ""
+        return self._settle(ctx)
+
+    def _settle(self, ctx: Context) -> WheelTargets | None:
+        """Standing on the point: done once still long enough and still on it; else creep again."""
+        cfg = ctx.config.behaviours
+        if ctx.still_cycles < cfg.home_settle_cycles:
+            return STOP
+        if self._on_it(ctx) or self.creeps >= cfg.home_approach_tries:
+            return None
+        self.state = self.State.IDLE  # the walls moved it: creep again next cycle
+        return STOP
+
+    def _on_it(self, ctx: Context) -> bool:
+        cfg = ctx.config.behaviours
+        along, lateral = self._along_across(ctx, ctx.heading.angle)
+        return abs(along) <= cfg.home_precision_m and abs(lateral) <= cfg.home_lateral_m
+
+    @staticmethod
+    def _along_across(ctx: Context, axis: float) -> tuple[float, float]:
+        """Where the start point lies from the robot: ahead along ``axis``, and to its left (m)."""
+        cx, cy = ctx.centre(ctx.map.start)
+        dx, dy = cx - ctx.pose.x, cy - ctx.pose.y
+        ux, uy = math.cos(axis), math.sin(axis)
+        return dx * ux + dy * uy, dy * ux - dx * uy
+
+    @staticmethod
+    def _off(ctx: Context) -> float:
+        return ctx.off_centre(ctx.map.start)
+
+
+_ON_THE_WAY = frozenset(
+    {
+        StopAtStartingPosition.State.FACING,
+        StopAtStartingPosition.State.APPROACHING,
+        StopAtStartingPosition.State.SETTLING,
+    }
+)
