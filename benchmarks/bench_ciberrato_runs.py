@@ -150,6 +150,7 @@ def one_run(checkout: Checkout, maze: Maze, seed: int, frame: str) -> Run:
         "ciberrato_cycles": c.get("cycles"),
         "ciberrato_collisions": c.get("collisions") or 0,
         "dead_reckoning_error_m": out["dead_reckoning_error_m"],
+        "end_from_start_m": out.get("end_from_start_m"),
         "latency_ms": {
             "p50": percentile_ms(lat, 0.5),
             "p99": percentile_ms(lat, 0.99),
@@ -267,8 +268,16 @@ LAB_COLUMNS: list[tuple[str, Cell]] = [
     ("s/cell", lambda r: num(per_cell(r), "{:.2f}")),
     ("proof", lambda r: r.get("proof") or "—"),
     ("DR cm", lambda r: num(r["dead_reckoning_error_m"] * 100)),
+    ("end cm", lambda r: num(_end_cm(r))),
     ("p99 ms", lambda r: num(r["latency_ms"]["p99"], "{:.2f}")),
 ]
+
+
+def _end_cm(r: Run) -> float | None:
+    """How far from its true start point the robot ended (what the score's return part
+    measures); None for a run cached before the worker reported it."""
+    end = r.get("end_from_start_m")
+    return None if end is None else end * 100
 
 
 def lab_table(lab: str, pairs: list[tuple[Run, Run]]) -> list[str]:
@@ -330,6 +339,8 @@ TOTALS = [
         "{:.1f}",
         True,
     ),
+    Metric("end from the start point median cm", over(median, _end_cm), "{:.1f}", True),
+    Metric("end from the start point worst cm", over(max, _end_cm), "{:.1f}", True),
     Metric("Measures→Actions p50 ms", all_cycles(0.5), "{:.2f}", True),
     Metric("Measures→Actions p99 ms", all_cycles(0.99), "{:.2f}", True),
 ]

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import asyncio
 import json
+import math
 import sys
 from typing import Any
 
@@ -48,11 +49,17 @@ def main() -> None:
     task = json.loads(sys.stdin.read())
     maze = maze_from(task["maze"])
     run = asyncio.run(ciberrato_runs.run_on_emulator(maze, task["seed"], frame=task["frame"]))
+    truth = run.connection.truth  # the viewer's true pose at the end (lab units)
+    end = None
+    if truth is not None:  # the start point is the start cell's centre: 2 units a cell
+        sx, sy = (2 * maze.start[0] + 1, 2 * maze.start[1] + 1)
+        end = math.hypot(truth.x - sx, truth.y - sy) * 0.225
     print(
         json.dumps(
             {
                 "summary": run.summary,
                 "dead_reckoning_error_m": run.dead_reckoning_error_m,
+                "end_from_start_m": end,
                 "latencies_ns": run.connection.latencies_ns,
                 "imported": {
                     "pathfinder": pathfinder.__file__,

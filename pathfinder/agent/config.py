@@ -513,7 +513,7 @@ class BehaviourConfig(ConfigModel):
         "creep again if they moved it (CiberRato scores the distance left to the start point)",
     )
     home_precision_m: float = Field(
-        0.01,
+        0.02,
         gt=0,
         le=0.1,
         description="…the final approach ends this near the start point along the heading",
@@ -529,7 +529,7 @@ class BehaviourConfig(ConfigModel):
         30.0, gt=0, le=100, description="…and creeps no faster than this (wheel command)"
     )
     home_settle_cycles: int = Field(
-        3,
+        1,
         ge=1,
         le=100,
         description="…standing still this many cycles before it checks (the walls correct "

@@ -93,6 +93,7 @@ BEHAVIOURS = dict(
     # its start square.
     home_precision_m=0.005,
     home_lateral_m=0.015,
+    home_settle_cycles=3,
 )
 SURVEY = dict(front_wall_cm=20.0, front_free_cm=28.0)
 # Corridors are 40.5 cm between faces for a 22.5 cm robot (MR32: 43 for 20): 9 cm a
