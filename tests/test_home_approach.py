@@ -20,7 +20,7 @@ from pathfinder.agent.behaviours.stop_at_starting_position import StopAtStarting
 from pathfinder.agent.config import AgentConfig
 from pathfinder.agent.gridmap import GridMap
 from pathfinder.agent.localiser import Localiser, cast_known
-from pathfinder.agent.motion import STOP
+from pathfinder.agent.motion import STOP, Motion, creep_onto
 from pathfinder.config import ArenaConfig
 from pathfinder.maze.files import resolve_maze
 from pathfinder.robots.ciberrato import ROBOT as CIBERRATO
@@ -146,3 +146,31 @@ async def test_a_ciberrato_robot_ends_on_its_start_point():
 async def test_a_ciberrato_robot_ends_on_its_start_point_every_seed(seed):
     maze = resolve_maze("lab-8x8.xml", None, require_target=True)
     assert await _end_cm(maze, seed) < 2.0
+
+
+def _motion() -> Motion:
+    cfg = AgentConfig()
+    r = cfg.robot
+    return Motion.for_robot(
+        cfg.motion,
+        cycle_s=r.cycle_ms / 1000,
+        max_speed_mps=r.max_speed_mps,
+        wheel_base_m=r.wheel_base_m,
+    )
+
+
+def test_a_creep_brakes_for_the_point_and_never_crawls_below_what_moves_the_wheels():
+    motion = _motion()
+    goal = (0.0, 0.0)
+    far, _ = creep_onto(Pose(-0.05, 0, 0), goal, 0.0, motion, precision_m=0.005, cap=30)
+    near, _ = creep_onto(Pose(-0.007, 0, 0), goal, 0.0, motion, precision_m=0.005, cap=30)
+    assert far.left == far.right == 30  # capped
+    assert motion.config.min_drive <= near.left < far.left  # slower near it, still moving
+    back, _ = creep_onto(Pose(0.03, 0, 0), goal, 0.0, motion, precision_m=0.005, cap=30)
+    assert back.left < 0 and back.right < 0  # past it: backwards, no turn
+    done = creep_onto(Pose(0.004, 0.02, 0), goal, 0.0, motion, precision_m=0.005, cap=30)
+    assert done == (STOP, True)  # along the axis only: what is beside it is not its job
+    rolling = creep_onto(
+        Pose(-0.01, 0, 0), goal, 0.0, motion, precision_m=0.005, cap=30, speed_mps=0.2
+    )
+    assert rolling == (STOP, False)  # the lag carries it there: coast
