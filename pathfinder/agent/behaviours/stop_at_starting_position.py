@@ -178,8 +178,9 @@ class StopAtStartingPosition(Behaviour):
         return STOP
 
     def _on_it(self, ctx: Context) -> bool:
+        """Near enough the start point, along the last creep's axis and beside it."""
         cfg = ctx.config.behaviours
-        along, lateral = self._along_across(ctx, ctx.heading.angle)
+        along, lateral = self._along_across(ctx, self.axis)
         return abs(along) <= cfg.home_precision_m and abs(lateral) <= cfg.home_lateral_m
 
     @staticmethod
