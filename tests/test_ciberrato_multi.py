@@ -51,12 +51,9 @@ def test_three_robots_meet_and_all_come_home(seed: int) -> None:
     assert [_outcome(r) for r in again] == [_outcome(r) for r in runs]
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="issue 22, open: a robot standing still across a corridor still reads as a wall "
-    "now and then (robot 2 maps (1, 2) E here); strict, so it fails once that is fixed",
-)
 def test_three_robots_map_no_wall_where_the_lab_has_none() -> None:
+    # Robot 2 glanced at (1, 2) E while another robot stood just beyond it, and its own look
+    # from the centre then saw that robot: the glance, not the look, used to stay a wall.
     runs = asyncio.run(run_robots_on_emulator(_lab(2), 2, _poses(STARTS)))
     assert [run.phantom_walls for run in runs] == [[], [], []]
 

@@ -693,6 +693,19 @@ class ObstacleConfig(ConfigModel):
         description="a wall read this near in time (and within a cell) to an obstacle sighting "
         "may have been the obstacle itself passing: it stays (or becomes) unknown",
     )
+    doubt_s: float = Field(
+        8.0,
+        ge=0,
+        le=600,
+        description="with company, a wall read within this long and doubt_cells of an obstacle "
+        "sighting (or on a side a beam once ran through, or two looks disagreed on) stays "
+        "doubtful: every proof and the last look before 'target not found' count it as "
+        "possibly open, and only a look this long after, with nothing seen near since, "
+        "confirms it",
+    )
+    doubt_cells: float = Field(
+        1.5, ge=0, le=10, description="…within this many cells of the side's middle"
+    )
     bump_hold_s: float = Field(
         0.5,
         ge=0,

@@ -55,6 +55,8 @@ class GridMap:
         self._blocked_since: dict[Cell, float] = {}  # when the obstacle there was seen
         self._times_blocked: dict[Cell, int] = {}  # kept after a block lifts: see block_count
         self.ignore_blocks = False  # set while a proof compares routes: obstacles prove nothing
+        # Walls read while company was near (see ``doubt``), by grid line, and since when.
+        self._doubted: dict[tuple[Cell, Heading], float] = {}
         self._cells = [[_U] * width for _ in range(height)]
         # horizontal[y][x]: grid line y, below cell (x, y); vertical[y][x]: line x, left of (x, y)
         self._h = [
@@ -146,11 +148,47 @@ class GridMap:
             return False  # an obstacle stands there for now: not a wall, but no way either
         if state is _F or (optimistic and state is _U):
             return True
-        return optimistic and state is _O and self.confidence(cell, side) < doubt_below
+        return (
+            optimistic
+            and state is _O
+            and (self.confidence(cell, side) < doubt_below or self.doubted(cell, side))
+        )
 
     def doubtful(self, cell: Cell, side: Heading, below: int) -> bool:
-        """A wall, but seen only with a confidence below ``below``."""
-        return self.connection(cell, side) is _O and self.confidence(cell, side) < below
+        """A wall, but seen only with a confidence below ``below``, or read with company near."""
+        return self.connection(cell, side) is _O and (
+            self.confidence(cell, side) < below or self.doubted(cell, side)
+        )
+
+    # -- walls read with company near: doubtful until looked at again ------------
+
+    def doubt(self, cell: Cell, side: Heading, since: float) -> None:
+        """The wall on ``side`` of ``cell`` was read while company was near: it may be a robot.
+
+        It stays a wall for driving, but every proof and the last look before
+        "target not found" count it as possibly open, so it is looked at again
+        whenever it decides a route; only a later look confirms it (``confirm``).
+        """
+        if self.connection(cell, side) is _O:
+            self._doubted.setdefault(_line(cell, side), since)
+
+    def doubted(self, cell: Cell, side: Heading) -> bool:
+        return bool(self._doubted) and _line(cell, side) in self._doubted
+
+    def doubted_since(self, cell: Cell, side: Heading) -> float | None:
+        return self._doubted.get(_line(cell, side)) if self._doubted else None
+
+    def confirm(self, cell: Cell, side: Heading) -> bool:
+        """A later look read the doubted wall as a wall again, with nothing near: it is one."""
+        if self._doubted.pop(_line(cell, side), None) is None:
+            return False
+        self.version += 1
+        self.changed.add(cell)
+        return True
+
+    @property
+    def doubted_walls(self) -> list[tuple[Cell, Heading]]:
+        return list(self._doubted)
 
     # -- obstacles: blocked for a while, never closed ---------------------------
 
@@ -277,6 +315,8 @@ class GridMap:
         changed = states[i][j] is not state
         states[i][j] = state
         confs[i][j] = confidence
+        if changed and self._doubted and state is not _O:
+            self._doubted.pop(_line(cell, side), None)  # no wall there now: nothing to doubt
         if changed:
             self.version += 1
             self.changed.add(cell)
@@ -360,6 +400,10 @@ class GridMap:
             "state": self.cell_state(cell).value,
             **{h.name: self.connection(cell, h).value for h in Heading},
         }
+        if self._doubted:
+            doubted = [h.name for h in Heading if self.doubted(cell, h)]
+            if doubted:  # walls read with company near: maybe a robot, looked at again
+                doc["doubted"] = doubted
         until = self._blocked.get(cell)
         if until is not None:  # an obstacle, not a wall: routes avoid it for now
             since = self._blocked_since.get(cell, until)
@@ -394,3 +438,10 @@ class GridMap:
             self.cell_json((x, y)) for y in range(y0, y1 + 1) for x in range(x0, x1 + 1)
         ]
         return doc
+
+
+def _line(cell: Cell, side: Heading) -> tuple[Cell, Heading]:
+    """One key per grid line segment, whichever of its two cells it is named from."""
+    if side is Heading.S or side is Heading.W:
+        return side.step(cell), side.opposite
+    return cell, side

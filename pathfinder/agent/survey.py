@@ -145,6 +145,7 @@ class Surveyor:
         self._sighted: list[tuple[float, float, float]] = []  # recent obstacles: t, x, y
         self._walls: list[tuple[float, Cell, Heading, int]] = []  # recent wall verdicts
         self._seen_open: dict[tuple[Cell, Heading], float] = {}  # beams through a side: when
+        self._company: list[tuple[float, float, float]] = []  # sightings kept for doubt_s
         # Set once an obstacle is seen: from then on walls only glanced at are looked at
         # again in passing, and a beam through a side is remembered, so that a wall read
         # there a moment later is something that moved in.  (Alone, both only cost time: a
@@ -395,7 +396,7 @@ class Surveyor:
                 cell, side, _UNDEFINED, max(kind, gmap.confidence(cell, side))
             )
         if current is state and state is EdgeState.OCCUPIED:
-            return False  # looked at again: still a wall
+            return self._confirm(gmap, cell, side)  # looked at again: still a wall
         if state is EdgeState.OCCUPIED:
             return self._wall(gmap, cell, side, kind)
         return gmap.set_connection(cell, side, state, kind)
@@ -407,6 +408,19 @@ class Surveyor:
     ) -> bool:
         cfg = self.config
         known = gmap.connection(cell, side)
+        if (
+            known is EdgeState.OCCUPIED
+            and self.company
+            and gmap.doubtful(cell, side, FRONT)
+            and stopped_obstacle(cm, wall_cm, cfg, self.obstacles)
+        ):
+            # A wall glanced at, or read with company near, and now a careful look sees
+            # something standing beyond where it would be: that was the thing, not a wall.
+            self.obstacle_looks += 1
+            self.suspect_walls += 1
+            return gmap.set_connection(
+                cell, side, EdgeState.UNDEFINED, max(FRONT, gmap.confidence(cell, side))
+            )
         if gmap.confidence(cell, side) >= FRONT and known is not EdgeState.UNDEFINED:
             if (
                 known is EdgeState.OCCUPIED
@@ -418,6 +432,8 @@ class Surveyor:
                 # robot taken for a wall).  The latest evidence is that it is open.
                 self.looks += 1
                 return gmap.set_connection(cell, side, EdgeState.FREE, FRONT + 1)
+            if known is EdgeState.OCCUPIED and cm <= cfg.front_wall_cm:
+                return self._confirm(gmap, cell, side)
             return False
         if stopped_obstacle(cm, wall_cm, cfg, self.obstacles):
             self.obstacle_looks += 1
@@ -442,7 +458,7 @@ class Surveyor:
         return (
             self.company
             and gmap.connection(cell, side) is EdgeState.OCCUPIED
-            and gmap.confidence(cell, side) < FRONT
+            and (gmap.confidence(cell, side) < FRONT or gmap.doubted(cell, side))
         )
 
     def _near_sighting(self, cell: Cell, side: Heading) -> bool:
@@ -502,7 +518,48 @@ class Surveyor:
             return False
         if self.obstacles.enabled:
             self._walls.append((self.now, cell, side, kind))
-        return gmap.set_connection(cell, side, EdgeState.OCCUPIED, kind)
+        was = gmap.connection(cell, side)
+        changed = gmap.set_connection(cell, side, EdgeState.OCCUPIED, kind)
+        if was is EdgeState.OCCUPIED:
+            return self._confirm(gmap, cell, side) or changed  # looked at again
+        if changed and self.company_near(cell, side):
+            gmap.doubt(cell, side, self.now)
+        return changed
+
+    def company_near(self, cell: Cell, side: Heading) -> bool:
+        """Whether a wall read on this side now may be company: an obstacle was seen within
+        ``obstacles.doubt_cells`` of it in the last ``obstacles.doubt_s``.
+
+        (Also doubting a side a beam ran through lately, or one two looks disagreed on,
+        took the last phantom walls out of our three-robot labs but cost 3 of 24 robots
+        their way home in time: every proof then looked at many more walls again.)"""
+        if not self.company:
+            return False
+        c = self.cell_m
+        mx = (cell[0] + 0.5 + side.dx * 0.5) * c
+        my = (cell[1] + 0.5 + side.dy * 0.5) * c
+        horizon = self.now - self.obstacles.doubt_s
+        reach = self.obstacles.doubt_cells * c
+        return any(
+            t >= horizon and math.hypot(x - mx, y - my) <= reach for t, x, y in self._company
+        )
+
+    def _confirm(self, gmap: GridMap, cell: Cell, side: Heading) -> bool:
+        """A doubted wall read as a wall again: confirmed once the look is ``doubt_s`` later
+        and nothing has been seen near it since (a robot waiting there moves on by then)."""
+        since = gmap.doubted_since(cell, side)
+        if since is None or self.now - since < self.obstacles.doubt_s:
+            return False
+        if self._sighted_since(cell, side, since):
+            return False
+        return gmap.confirm(cell, side)
+
+    def _sighted_since(self, cell: Cell, side: Heading, since: float) -> bool:
+        c = self.cell_m
+        mx = (cell[0] + 0.5 + side.dx * 0.5) * c
+        my = (cell[1] + 0.5 + side.dy * 0.5) * c
+        reach = self.obstacles.doubt_cells * c
+        return any(t > since and math.hypot(x - mx, y - my) <= reach for t, x, y in self._company)
 
     def obstacle_seen(
         self, gmap: GridMap, points: list[tuple[float, float]], lasting: bool = True
@@ -521,6 +578,9 @@ class Surveyor:
         if not lasting:
             return False  # a glimpse: noise, or something that will stay in view if it is real
         self._sighted += [(self.now, x, y) for x, y in points]
+        keep = self.now - self.obstacles.doubt_s
+        self._company = [s for s in self._company if s[0] >= keep]
+        self._company += [(self.now, x, y) for x, y in points]
         self.company = self.company or bool(points)
         self._walls = [w for w in self._walls if w[0] >= horizon]
         changed = False

@@ -68,6 +68,7 @@ class ExploreLabyrinth(Behaviour):
         self._short = False  # the route ends short of a dead end's centre
         self._ahead_at: tuple[int, Cell] | None = None  # (map version, cell) last proved ahead
         self.direction: Heading | None = None
+        self._look_from = 0.0  # when the look at ``side`` began (robot time)
         self.proof = RouteProof()
 
     def reset(self) -> None:
@@ -302,7 +303,8 @@ class ExploreLabyrinth(Behaviour):
         cell = ctx.cell
         state = ctx.map.connection(cell, self.side)
         if state is EdgeState.FREE or (
-            state is EdgeState.OCCUPIED and not ctx.map.doubtful(cell, self.side, FRONT)
+            state is EdgeState.OCCUPIED
+            and (not ctx.map.doubtful(cell, self.side, FRONT) or self._doubted_now(ctx, cell))
         ):
             self.state = self.State.FINDING  # known for sure now (a glanced-at wall is looked at)
             return STOP
@@ -335,7 +337,12 @@ class ExploreLabyrinth(Behaviour):
                     and ctx.wall_suspect(cell, self.side)
                 )
                 if suspect or stopped_obstacle(front, wall_cm, survey, ctx.config.obstacles):
-                    # Something that is no wall stands there: look elsewhere for now.
+                    # Something that is no wall stands there: look elsewhere for now.  A wall
+                    # only glanced at there (or read with company near) was that thing: the
+                    # side is unknown again, and looked at once the thing has gone.
+                    if ctx.map.doubtful(cell, self.side, FRONT):
+                        known = ctx.map.confidence(cell, self.side)
+                        ctx.map.set_connection(cell, self.side, EdgeState.UNDEFINED, known)
                     ctx.block(self.side.step(cell))
                     ctx.log(
                         f"ExploreLabyrinth: an obstacle ({front:.0f} cm) beyond "
@@ -346,6 +353,8 @@ class ExploreLabyrinth(Behaviour):
                     return STOP
                 mid = (survey.front_wall_cm + survey.front_free_cm) / 2
                 state = EdgeState.OCCUPIED if front < mid else EdgeState.FREE
+                if state is EdgeState.OCCUPIED and ctx.map.doubted(cell, self.side):
+                    ctx.map.confirm(cell, self.side)  # looked at again, later: a wall
                 ctx.map.set_connection(cell, self.side, state, FRONT)
                 ctx.log(
                     f"ExploreLabyrinth: undecided look at {ctx.map.report(cell)} {self.side.name} "
@@ -427,9 +436,21 @@ class ExploreLabyrinth(Behaviour):
 
     # -- helpers ----------------------------------------------------------------------
 
+    def _doubted_now(self, ctx: Context, cell: Cell) -> bool:
+        """A wall this look has just read with company near: doubtful, but no reason to wait
+        here now; it is looked at again when it decides a route."""
+        assert self.side is not None
+        since = ctx.map.doubted_since(cell, self.side)
+        return (
+            since is not None
+            and since >= self._look_from
+            and ctx.map.confidence(cell, self.side) >= FRONT
+        )
+
     def _discover(self, ctx: Context, side: Heading) -> WheelTargets:
         self.state = self.State.DISCOVERING
         self.side = side
+        self._look_from = ctx.elapsed
         self.looks = 0
         self.settled = 0
         return self._discovering(ctx)
