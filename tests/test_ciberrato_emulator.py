@@ -18,6 +18,7 @@ from pathfinder.ciberrato.emulator import Emulator, RunState, StartPose, start_p
 from pathfinder.ciberrato.physics import Body, Lab, Physics, next_pose
 from pathfinder.ciberrato.protocol import (
     Actions,
+    Leds,
     Measures,
     RobotState,
     RobotStatus,
@@ -478,3 +479,28 @@ async def test_lockstep_says_so_in_its_reply_and_the_client_goes_by_its_time() -
         await connection.close()
         task.cancel()
         emu.close()
+
+
+def test_the_returning_led_is_repeated_on_the_target_until_the_simulator_shows_it() -> None:
+    # At CycleTime 10 a robot lost its return (score 106, returning_time 0): the one
+    # ReturningLed pulse reached the simulator a cycle late, with the robot already off the
+    # target.  Now it goes again every cycle on the target until the simulator's Leds
+    # (in its Measures) show it taken there; off the target it is never sent.
+    connection = CiberRatoConnection(ClientConfig(), MonotonicClock())
+
+    def cycle(time: int, ground: int, returning_shown: bool = False) -> tuple[bool, bool]:
+        connection._last = Measures(
+            time, False, 0.0, ground, (None,) * 4, None,
+            Leds(returning=returning_shown), False, False,
+        )  # fmt: skip
+        leds = connection._leds_now()
+        return leds.visiting, leds.returning
+
+    assert cycle(10, 0) == (True, False)  # on the target: the visit first, alone
+    assert cycle(11, 0) == (False, True)  # a later cycle: the return
+    assert cycle(12, 0) == (False, True)  # not shown taken yet: again
+    assert cycle(13, -1) == (False, False)  # off the target: it would not count
+    assert cycle(14, 0) == (False, True)
+    assert cycle(15, 0, returning_shown=True) == (False, False)  # taken: done
+    assert cycle(16, 0) == (False, False)
+    assert connection.leds_sent["returning"] == 11

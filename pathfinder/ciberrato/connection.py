@@ -74,6 +74,7 @@ class CiberRatoConnection(RobotConnection):
         self._visited_at: int | None = None  # Time we lit VisitingLed
         self._returned_at: int | None = None  # …ReturningLed
         self._ended_at: int | None = None  # …EndLed
+        self._return_taken = False  # the simulator's Leds showed ReturningLed on the target
         self.collisions = 0  # collision events: a flagged cycle after an unflagged one
         self._colliding = False
         self._cycle_s = self.robot.cycle_ms / 1000.0
@@ -242,17 +243,22 @@ class CiberRatoConnection(RobotConnection):
         The simulator reads the LEDs every cycle and penalises VisitingLed left on
         off the target, so each one is a pulse: VisitingLed the first cycle the
         target sensor fires, ReturningLed a later cycle still on the target (not
-        together: then the return is not credited), EndLed once home.
+        together: then the return is not credited), and again each cycle on the target
+        until the simulator's Leds show it taken there, EndLed once home.
         """
         m = self._last
         on_target = m is not None and m.ground is not None and m.ground >= 0
         visiting = returning = end = False
         if m is not None:
+            if self._returned_at is not None and on_target and m.leds.returning:
+                self._return_taken = True
             if self._visited_at is None:
                 if on_target:
                     visiting, self._visited_at = True, m.time
-            elif self._returned_at is None and on_target and m.time > self._visited_at:
-                returning, self._returned_at = True, m.time
+            elif not self._return_taken and on_target and m.time > self._visited_at:
+                returning = True
+                if self._returned_at is None:
+                    self._returned_at = m.time
             if self._wanted.end and self._ended_at is None:
                 end, self._ended_at = True, m.time
             elif self._ended_at is not None:
