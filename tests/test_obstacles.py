@@ -139,6 +139,50 @@ class TestSurveyKeepsObstaclesOutOfTheMap:
         assert gmap.connection((0, 0), Heading.E) is EdgeState.OCCUPIED
 
 
+class TestWallsReadWithCompanyNear:
+    """A robot standing just beyond a side reads like its wall: such walls stay in doubt."""
+
+    def _surveyor(self, config: AgentConfig) -> Surveyor:
+        return TestSurveyKeepsObstaclesOutOfTheMap._surveyor(self, config)  # type: ignore[arg-type]
+
+    def test_a_wall_read_with_company_near_is_doubted_until_a_later_look(self):
+        config = AgentConfig()
+        gmap = GridMap(4, 1, (0, 0))
+        surveyor = self._surveyor(config)
+        surveyor.now = 1.0
+        x, y = GEOMETRY.centre((2, 0))
+        surveyor.obstacle_seen(gmap, [(x + 0.1, y)])  # another robot, two cells on
+        surveyor.now = 3.0  # no longer a suspect (a moment ago, a cell away): a wall...
+        assert surveyor._front_look(gmap, (0, 0), Heading.E, 11.0, 11.5)
+        assert gmap.connection((0, 0), Heading.E) is EdgeState.OCCUPIED
+        assert gmap.doubtful((0, 0), Heading.E, 0)  # ...but in doubt: maybe that robot
+        assert gmap.passable((0, 0), Heading.E, optimistic=True)  # a proof looks again
+        assert not gmap.passable((0, 0), Heading.E)  # driving treats it as the wall it reads
+        surveyor.now = 3.0 + config.obstacles.doubt_s / 2
+        surveyor._front_look(gmap, (0, 0), Heading.E, 11.0, 11.5)  # too soon to tell
+        assert gmap.doubted((0, 0), Heading.E)
+        surveyor.now = 3.0 + config.obstacles.doubt_s
+        assert surveyor._front_look(gmap, (0, 0), Heading.E, 11.0, 11.5)  # still there: a wall
+        assert not gmap.doubted((0, 0), Heading.E)
+
+    def test_alone_a_wall_is_not_doubted(self):
+        gmap = GridMap(4, 1, (0, 0))
+        surveyor = self._surveyor(AgentConfig())
+        surveyor.now = 3.0
+        assert surveyor._front_look(gmap, (0, 0), Heading.E, 11.0, 11.5)
+        assert not gmap.doubtful((0, 0), Heading.E, 0)
+
+    def test_a_glanced_wall_a_look_from_the_centre_sees_an_obstacle_behind_is_unknown(self):
+        config = AgentConfig()
+        gmap = GridMap(4, 1, (0, 0))
+        surveyor = self._surveyor(config)
+        surveyor.obstacle_seen(gmap, [GEOMETRY.centre((3, 0))])  # company, far off
+        gmap.set_connection((0, 0), Heading.E, EdgeState.OCCUPIED, 2)  # glanced on the move
+        surveyor.now = 30.0
+        assert surveyor._front_look(gmap, (0, 0), Heading.E, 22.0, 11.5)  # a robot beyond
+        assert gmap.connection((0, 0), Heading.E) is EdgeState.UNDEFINED
+
+
 class TestGovernor:
     def _agent(self, **obstacles: object) -> Agent:
         config = AgentConfig(obstacles=ObstacleConfig(**obstacles))

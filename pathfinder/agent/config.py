@@ -694,7 +694,7 @@ class ObstacleConfig(ConfigModel):
         "may have been the obstacle itself passing: it stays (or becomes) unknown",
     )
     doubt_s: float = Field(
-        8.0,
+        20.0,
         ge=0,
         le=600,
         description="with company, a wall read within this long and doubt_cells of an obstacle "
@@ -704,7 +704,7 @@ class ObstacleConfig(ConfigModel):
         "confirms it",
     )
     doubt_cells: float = Field(
-        1.5, ge=0, le=10, description="…within this many cells of the side's middle"
+        3.0, ge=0, le=10, description="…within this many cells of the side's middle"
     )
     bump_hold_s: float = Field(
         0.5,

@@ -72,6 +72,7 @@ class Agent:
             config.survey.max_beam_deg,
         )
         self.ctx.wall_suspect = self.surveyor.suspect
+        self.ctx.wall_doubt = self.surveyor.company_near
         self._held_since: float | None = None  # held up by an obstacle ahead since then
         self._held_gap = 0.0  # ...at this distance (cm)
         self._bump_at: float | None = None  # the last collision (robot time)

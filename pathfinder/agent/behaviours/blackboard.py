@@ -76,6 +76,8 @@ class Context:
     sighted: tuple[Cell, ...] = ()  # the cells this cycle's obstacle readings fall in
     # Whether a wall read on a side now may be something that moved there (the survey's).
     wall_suspect: Callable[[Cell, Heading], bool] = field(default=lambda _c, _h: False)
+    # Whether a wall read on a side now is read with company near: doubted (the survey's).
+    wall_doubt: Callable[[Cell, Heading], bool] = field(default=lambda _c, _h: False)
     geometry: ArenaConfig = field(default_factory=ArenaConfig)  # cell pitch, wall thickness
     _offsets: list[Pose] = field(default_factory=list)
     motion: Motion = field(init=False)

@@ -355,7 +355,10 @@ class ExploreLabyrinth(Behaviour):
                 state = EdgeState.OCCUPIED if front < mid else EdgeState.FREE
                 if state is EdgeState.OCCUPIED and ctx.map.doubted(cell, self.side):
                     ctx.map.confirm(cell, self.side)  # looked at again, later: a wall
-                ctx.map.set_connection(cell, self.side, state, FRONT)
+                if ctx.map.set_connection(cell, self.side, state, FRONT) and (
+                    state is EdgeState.OCCUPIED and ctx.wall_doubt(cell, self.side)
+                ):
+                    ctx.map.doubt(cell, self.side, ctx.elapsed)
                 ctx.log(
                     f"ExploreLabyrinth: undecided look at {ctx.map.report(cell)} {self.side.name} "
                     f"({front:.0f} cm) settled as {state.value}"
