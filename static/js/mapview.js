@@ -44,7 +44,7 @@ export class MapView {
     // What is drawn: the frame, the cells shown (x0, y0)…(x1, y1) and the SVG's top row.
     this.view = null;
     this.layers = {};
-    for (const name of ["cells", "truth", "grid", "unknown", "walls", "labels", "known", "routes", "trail", "path", "ghost", "robot"]) {
+    for (const name of ["cells", "truth", "grid", "unknown", "walls", "doubted", "labels", "known", "routes", "trail", "path", "ghost", "robot"]) {
       this.layers[name] = el("g", { class: `m-${name}`, id: `${idPrefix}map-${name}`, "data-testid": `${idPrefix}map-${name}` }, svg);
     }
     this.robot = el("g", { id: `${idPrefix}robot`, class: "m-robot", "data-testid": `${idPrefix}robot`, visibility: "hidden" }, this.layers.robot);
@@ -123,6 +123,7 @@ export class MapView {
     this.drawLines("grid", edgeLines(top, x0, y0, cellsShown, () => true));
     this.drawLines("unknown", edgeLines(top, x0, y0, cellsShown, (s) => s === "undefined"));
     this.drawLines("walls", edgeLines(top, x0, y0, cellsShown, (s) => s === "occupied"));
+    this.drawDoubted(cellsShown, top);
     this.drawKnown(frame, message.visited, top);
     this.svg.dataset.walls = this.layers.walls.childElementCount;
     this.svg.dataset.version = message.version ?? "";
@@ -140,6 +141,24 @@ export class MapView {
     if (frame !== "start") return;
     const [[x0, y0], [x1, y1]] = knownOf(visited);
     el("rect", { id: `${this.idPrefix}map-known-extent`, x: x0, y: top - y1 - 1, width: x1 - x0 + 1, height: y1 - y0 + 1, "data-cells": `${x0},${y0},${x1},${y1}` }, this.layers.known);
+  }
+
+  // Walls read with another robot near: maybe that robot; looked at again before they
+  // decide a route (the map's ``doubted`` sides). Each grid line once.
+  drawDoubted(cells, top) {
+    this.clearLayer("doubted");
+    const seen = new Set();
+    for (const c of cells) {
+      for (const s of c.doubted || []) {
+        const [x, y] = [c.x, top - c.y];
+        const line = { N: [x, y - 1, x + 1, y - 1], S: [x, y, x + 1, y], E: [x + 1, y - 1, x + 1, y], W: [x, y - 1, x, y] }[s];
+        if (!line || seen.has(line.join())) continue;
+        seen.add(line.join());
+        const [x1, y1, x2, y2] = line;
+        const node = el("line", { x1, y1, x2, y2, "data-testid": "map-doubted-wall", "data-cell": `${c.x},${c.y}`, "data-side": s }, this.layers.doubted);
+        el("title", {}, node).textContent = "a wall read with another robot near: maybe that robot, looked at again before it decides a route";
+      }
+    }
   }
 
   drawLines(layer, lines) {
