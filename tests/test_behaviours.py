@@ -15,6 +15,7 @@ from pathfinder.agent.config import AgentConfig, Strategy
 from pathfinder.agent.motion import STOP
 from pathfinder.agent.planner import PathPurpose
 from pathfinder.agent.step import Agent
+from pathfinder.agent.survey import FRONT, SIDE
 from pathfinder.arena import Arena
 from pathfinder.robots.ciberrato import ROBOT as CIBERRATO
 from pathfinder.robots.mr32 import ROBOT as MR32
@@ -260,6 +261,35 @@ class TestExploreLabyrinth:
         assert b.side is Heading.E
         t = b.execute(ctx)
         assert t.left > 0 > t.right  # turning right, to the east
+
+    def test_the_start_cells_only_way_out_is_taken_without_a_look(self):
+        # Placed in a corner, the robot looked ahead and saw a wall: the start cell's last
+        # unknown side must be its way out.  A quarter turn and a stop to look there would
+        # decide nothing, so the robot sets off through it at once.
+        b = ExploreLabyrinth()
+        ctx = context(at((0, 0), Heading.N))
+        ctx.map.set_connection((0, 0), Heading.N, EdgeState.OCCUPIED, FRONT)
+        t = b.execute(ctx)
+        assert b.state is ExploreLabyrinth.State.MOVING and b.next_cell == (1, 0)
+        assert t.left > 0 > t.right  # turning right, to set off east
+        assert ctx.map.connection((0, 0), Heading.E) is EdgeState.UNDEFINED  # nothing assumed
+        # a look on the way still decides: a wall read there drops the route at once
+        ctx.map.set_connection((0, 0), Heading.E, EdgeState.OCCUPIED, FRONT)
+        assert b.execute(ctx) == STOP
+        assert b.state is ExploreLabyrinth.State.FINDING
+
+    def test_a_way_out_behind_a_glanced_wall_is_still_looked_at(self):
+        # A wall only glanced at (or anywhere but in the start cell) proves nothing.
+        b = ExploreLabyrinth()
+        ctx = context(at((0, 0), Heading.N))
+        ctx.map.set_connection((0, 0), Heading.N, EdgeState.OCCUPIED, SIDE)
+        b.execute(ctx)
+        assert b.state is ExploreLabyrinth.State.DISCOVERING and b.side is Heading.E
+        b = ExploreLabyrinth()
+        ctx = context(at((0, 0), Heading.N), start=(1, 1))
+        ctx.map.set_connection((0, 0), Heading.N, EdgeState.OCCUPIED, FRONT)
+        b.execute(ctx)
+        assert b.state is ExploreLabyrinth.State.DISCOVERING and b.side is Heading.E
 
     def test_a_side_sensor_looks_at_a_side_without_turning(self):
         # The CiberRato robot has sensors at ±90° and 180°: a stop sees every side.  A turn

@@ -560,6 +560,12 @@ class BehaviourConfig(ConfigModel):
         description="…the ground sensors stop at least this far inside a dead end's target "
         "area (arena.area_size_m, robot.ground_sensor_forward_m), for the pose's own error",
     )
+    explore_start_exit: bool = Field(
+        True,
+        description="exploring, set off through the start cell's last unknown side without "
+        "stopping to look at it when its other sides are all walls seen for sure: the start "
+        "cell has a way out, and a look on the way still stops the robot if it reads a wall",
+    )
     explore_past_sides: bool = Field(
         False,
         description="exploring, drive on straight through a cell whose side walls are still "

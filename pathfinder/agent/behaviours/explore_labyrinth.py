@@ -67,6 +67,7 @@ class ExploreLabyrinth(Behaviour):
         self._known_until = 0  # cells[:this] are driven with the known-route profile
         self._short = False  # the route ends short of a dead end's centre
         self._ahead_at: tuple[int, Cell] | None = None  # (map version, cell) last proved ahead
+        self._unlooked: tuple[Cell, Heading] | None = None  # the start's way out, taken unlooked
         self.direction: Heading | None = None
         self.proof = RouteProof()
 
@@ -289,6 +290,15 @@ class ExploreLabyrinth(Behaviour):
         here, cells = ctx.cell, self.cells
         # off the route (pushed aside): the whole of it, from where it set off
         at = cells.index(here) if here in cells else 0
+        unlooked = self._unlooked
+        if (
+            unlooked is not None
+            and cells[at] == unlooked[0]
+            and len(cells) > at + 1
+            and cells[at + 1] == unlooked[1].step(unlooked[0])
+            and gmap.connection(*unlooked) is EdgeState.UNDEFINED
+        ):
+            at += 1  # the start's way out, not looked at yet: open until a look says not
         shut = first_blocked(gmap, cells[at], cells[at + 1 :])
         if shut is not None:
             a, b = shut
@@ -360,6 +370,10 @@ class ExploreLabyrinth(Behaviour):
             return self._proving(ctx)
         unknown = open_to_look(gmap, here)
         if unknown:
+            out = self._way_out(ctx, here, unknown)
+            if out is not None:
+                self._unlooked = (here, out)
+                return self._move(ctx, here, out.step(here))
             return self._discover(ctx, prefer(ctx.heading, unknown))
         step = self._unvisited_neighbour(ctx, here)
         if step is not None:
@@ -410,6 +424,39 @@ class ExploreLabyrinth(Behaviour):
             self.proof.leg = None
             return self._drive(ctx, list(leg))
         return STOP
+
+    @staticmethod
+    def _way_out(ctx: Context, here: Cell, unknown: list[Heading]) -> Heading | None:
+        """The start cell's one unknown side when every other side is a wall seen for sure.
+
+        The robot is placed in a cell it can leave, so that side is open: the stop
+        to look at it (a quarter turn, then the settling, about 0.6 s more than the
+        turn the way out needs anyway) decides nothing.  The robot sets off through
+        it instead, and the looks on the way still read it: a wall there (the sure
+        walls were not) drops the route before the robot is 5 cm on.
+        """
+        gmap = ctx.map
+        if (
+            not ctx.config.behaviours.explore_start_exit
+            or ctx.phase is not Phase.SEARCHING
+            or here != gmap.start
+            or len(unknown) != 1
+        ):
+            return None
+        side = unknown[0]
+        walls = [h for h in Heading if h is not side]
+        if any(
+            gmap.connection(here, h) is not EdgeState.OCCUPIED
+            or gmap.doubtful(here, h, FRONT)
+            or ctx.wall_suspect(here, h)
+            for h in walls
+        ):
+            return None
+        nxt = side.step(here)
+        if not gmap.contains(nxt) or gmap.is_blocked(nxt):
+            return None
+        ctx.log(f"ExploreLabyrinth: {gmap.report(here)} {side.name} is the start's only way out")
+        return side
 
     @staticmethod
     def _doubtful_walls(ctx: Context) -> list[tuple[Cell, Heading]]:
