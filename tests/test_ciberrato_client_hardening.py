@@ -12,9 +12,10 @@ from ciberrato_support import PARAMETERS, FakeSocket, corridor, measures
 
 from pathfinder.ciberrato.client import CiberRatoClient, CiberRatoError
 from pathfinder.ciberrato.config import ClientConfig, EmulatorConfig
-from pathfinder.ciberrato.emulator import Emulator
+from pathfinder.ciberrato.connection import CiberRatoConnection
+from pathfinder.ciberrato.emulator import Emulator, Viewer
 from pathfinder.ciberrato.protocol import encode_reply
-from pathfinder.clock import ManualClock
+from pathfinder.clock import ManualClock, MonotonicClock
 
 
 async def socket_on(host: str) -> FakeSocket:
@@ -138,3 +139,53 @@ async def test_an_ok_reply_that_cannot_be_read_is_reported_as_such(server: FakeS
     assert "no CiberRato simulator answered" not in str(info.value)
     client.close()
     robot_port.close()
+
+
+class DropsTheFirstStart(Emulator):
+    """The real simulator in the cycle it first registers someone: a Start then is ignored.
+
+    (It takes Start only once it has left its initial state, at the end of that cycle;
+    our Start follows the viewer's registration by a millisecond.)
+    """
+
+    dropped = 0
+
+    def _on_viewer(self, viewer: Viewer, data: bytes) -> None:
+        if not self.dropped and b"Start" in data:
+            self.dropped += 1
+            return
+        super()._on_viewer(viewer, data)
+
+
+@pytest.mark.parametrize("via", ["client", "connection"])
+async def test_a_start_the_simulator_ignored_is_sent_again(via: str) -> None:
+    # `pathfinder run --ciberrato --start-sim` waited for ever on 4 of 22 tries on the real
+    # simulator at CycleTime 10: its one Start landed in the cycle the simulator registered it.
+    config = EmulatorConfig(port=0, cycle_ms=5.0).without_noise()
+    emu = DropsTheFirstStart(corridor(4), config)
+    await emu.open()
+    runner = asyncio.create_task(emu.run())
+    client_config = ClientConfig(port=emu.port, start_sim=True, start_retry_s=0.05)
+    try:
+        if via == "client":
+            client = CiberRatoClient(client_config, clock=MonotonicClock())
+            try:
+                await asyncio.wait_for(client.open(), 10)
+                m = await asyncio.wait_for(client.wait_for_start(), 10)
+                assert m.start_button
+                sent = client.stats.starts_sent
+            finally:
+                client.close()
+        else:
+            connection = CiberRatoConnection(client_config, MonotonicClock())
+            try:
+                await asyncio.wait_for(connection.connect(), 10)
+                observation = await asyncio.wait_for(connection.read_observation(), 10)
+                assert observation.t >= 0 and connection.client is not None
+                sent = connection.status().counters["starts_sent"]
+            finally:
+                await connection.close()
+        assert emu.dropped == 1 and sent >= 2  # the second Start set it off
+    finally:
+        runner.cancel()
+        emu.close()

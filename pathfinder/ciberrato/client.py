@@ -70,6 +70,7 @@ class ClientStats:
     """Counters a run's summary shows; every dropped datagram lands in one of them."""
 
     registrations_sent: int = 0
+    starts_sent: int = 0  # Start sent to the viewer port (start_sim), the resends included
     measures: int = 0
     actions: int = 0
     garbage: int = 0
@@ -147,6 +148,7 @@ class CiberRatoClient:
         self._target: tuple[str, int] | None = None  # the simulator's resolved address
         self._family = socket.AF_INET
         self._unreadable_reply: str | None = None
+        self._start_sent_at: float | None = None  # when Start last went out (start_sim)
 
     @property
     def where(self) -> str:
@@ -275,6 +277,22 @@ class CiberRatoClient:
         if self._viewer is None or self._viewer.transport is None or not self.viewer_address:
             raise CiberRatoError("Start goes through a viewer: call register_viewer first")
         self._viewer.transport.sendto(START, self.viewer_address)
+        self.stats.starts_sent += 1
+        self._start_sent_at = self.clock.now()
+
+    def start_again_if_due(self) -> None:
+        """With ``start_sim``, Start once more if the run has not begun ``start_retry_s`` after it.
+
+        The real simulator takes a Start only once it has left its initial state,
+        which happens at the end of the cycle it first registers someone: a Start
+        that arrives in that same cycle (ours follows the viewer's registration by
+        a millisecond) is dropped without a word, and the run would wait for ever.
+        A Start while the run goes on changes nothing, so resending is safe.
+        """
+        if not self.config.start_sim or self._start_sent_at is None:
+            return
+        if self.clock.now() - self._start_sent_at >= self.config.start_retry_s:
+            self.start_simulation()
 
     # -- inbound ----------------------------------------------------------------------------
 
@@ -443,7 +461,11 @@ class CiberRatoClient:
 
     async def wait_for_start(self) -> Measures:
         """Hold the motors still until a Measures shows the Start button (the run has begun)."""
-        return await self.run(lambda _m: Actions(0.0, 0.0), until=lambda m: m.start_button)
+        def still(_m: Measures) -> Actions:
+            self.start_again_if_due()
+            return Actions(0.0, 0.0)
+
+        return await self.run(still, until=lambda m: m.start_button)
 
 
 def _is_loopback(host: str) -> bool:

@@ -41,6 +41,12 @@ class ClientConfig(ConfigModel):
     start_sim: bool = Field(
         False, description="register as a viewer too and send Start (headless runs)"
     )
+    start_retry_s: float = Field(
+        0.5,
+        gt=0,
+        description="with start_sim, send Start again this often until the run starts: the "
+        "simulator ignores a Start that lands in the cycle it first registers a robot",
+    )
     register_retry_s: float = Field(
         0.25, gt=0, description="resend the registration this often: the simulator binds late"
     )

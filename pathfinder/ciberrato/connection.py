@@ -205,6 +205,7 @@ class CiberRatoConnection(RobotConnection):
                 break
             assert self.client is not None
             self.client.send_actions(Actions(0.0, 0.0))  # nothing moves before Start anyway
+            self.client.start_again_if_due()  # a Start the simulator was not ready for
             m = await self._next()
         self._in_hand = self._last = m
         if self._robot_clock is not None:
