@@ -54,6 +54,8 @@ def test_three_robots_meet_and_all_come_home(seed: int) -> None:
 def test_three_robots_map_no_wall_where_the_lab_has_none() -> None:
     # Robot 2 glanced at (1, 2) E while another robot stood just beyond it, and its own look
     # from the centre then saw that robot: the glance, not the look, used to stay a wall.
+    # Robot 1 glanced at (9, 1) E with robot 2 waiting just beyond the line (it reads like
+    # the wall) and then only turned there on arcs: a beam through it now undoes the glance.
     runs = asyncio.run(run_robots_on_emulator(_lab(2), 2, _poses(STARTS)))
     assert [run.phantom_walls for run in runs] == [[], [], []]
 

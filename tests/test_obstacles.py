@@ -1,6 +1,6 @@
 """Obstacles that are not walls: seen, kept out of the map, slowed for, waited for, given way to."""
 
-from agent_helpers import GEOMETRY, at, context, open_all
+from agent_helpers import GEOMETRY, at, context, open_all, perception
 
 from pathfinder.agent.behaviours.blackboard import Phase
 from pathfinder.agent.behaviours.give_way import GiveWay
@@ -181,6 +181,37 @@ class TestWallsReadWithCompanyNear:
         surveyor.now = 30.0
         assert surveyor._front_look(gmap, (0, 0), Heading.E, 22.0, 11.5)  # a robot beyond
         assert gmap.connection((0, 0), Heading.E) is EdgeState.UNDEFINED
+
+
+class TestABeamThroughAGlancedWall:
+    """Another robot waiting just beyond a side reads exactly like its wall to a glance; a
+    robot that then turns there (on the spot, on an arc) never looks squarely again."""
+
+    def _turned_at_centre(self, company: bool, reading_cm: float) -> GridMap:
+        config = AgentConfig()
+        gmap = GridMap(4, 1, (0, 0))
+        surveyor = TestSurveyKeepsObstaclesOutOfTheMap._surveyor(self, config)  # type: ignore[arg-type]
+        if company:
+            surveyor.obstacle_seen(gmap, [GEOMETRY.centre((3, 0))])  # met long ago, far off
+        gmap.set_connection((1, 0), Heading.E, EdgeState.OCCUPIED, 1)  # glanced on the move
+        surveyor.now = 60.0
+        centre = at((1, 0), Heading.E)
+        turning = type(centre)(centre.x, centre.y, centre.theta + 0.3)  # askew: no look
+        p = perception(turning, (reading_cm,) * 3)
+        surveyor.observe(gmap, p, turning, still_cycles=0)
+        return gmap
+
+    def test_with_company_a_beam_running_clearly_through_it_makes_it_unknown(self):
+        gmap = self._turned_at_centre(company=True, reading_cm=60.0)
+        assert gmap.connection((1, 0), Heading.E) is EdgeState.UNDEFINED
+
+    def test_a_beam_that_reads_the_wall_keeps_it(self):
+        gmap = self._turned_at_centre(company=True, reading_cm=13.0)
+        assert gmap.connection((1, 0), Heading.E) is EdgeState.OCCUPIED
+
+    def test_alone_nothing_changes(self):
+        gmap = self._turned_at_centre(company=False, reading_cm=60.0)
+        assert gmap.connection((1, 0), Heading.E) is EdgeState.OCCUPIED
 
 
 class TestGovernor:

@@ -120,6 +120,7 @@ class Surveyor:
         self.sensors = {s.name: s for s in sensors}
         self._radians = {s.name: (s, math.radians(s.angle_deg)) for s in sensors}
         index = {s.name: i for i, s in enumerate(sensors)}
+        self._index = index
         # A wide beam reads the nearest thing in its cone: its looks are predicted over
         # the cone (half-width in radians), a narrow one's along its axis.
         self._cone = {
@@ -172,9 +173,10 @@ class Surveyor:
         """
         self._doubt = doubt
         cfg = self.config
+        changed = self._beams_through(gmap, p, pose) if self.company else False
         facing = grid_heading(pose, cfg.on_axis_rad)
         if facing is None:
-            return False
+            return changed
         here = self.geometry.cell_of(pose.x, pose.y)
         if not gmap.contains(here):
             return False
@@ -187,7 +189,6 @@ class Surveyor:
         if (target, facing) != self._approaching:
             self._votes.clear()
             self._approaching = (target, facing)
-        changed = False
         lo, hi = cfg.look_window_m
         if gmap.contains(target) and lateral <= cfg.on_line_m and lo <= ahead <= hi:
             latest = p.ir_latest_cm
@@ -502,6 +503,51 @@ class Surveyor:
         margin = self.config.post_margin_m + self.config.post_sigmas * along_doubt + self.half_t
         if margin <= along <= c - margin:
             self._seen_open[_line_key(cell, side)] = self.now
+
+    def _beams_through(self, gmap: GridMap, p: Perception, pose: Pose) -> bool:
+        """With company, a glanced or doubted wall that a beam now runs clearly through is
+        unknown again, at any heading (turning on the spot, on an arc round a corner).
+
+        A wall spans its whole side: a beam that crosses the side's middle part and reads
+        well beyond it shows there is none there now.  What a glance took for a wall was
+        then something standing just beyond the line (another robot waiting in the next
+        cell reads exactly like the wall), and a robot that turns there on arcs never
+        takes a square look again.  The side is made unknown, not open: a look decides.
+        """
+        changed = False
+        c = self.cell_m
+        sx_, sy_, st_ = self._doubt
+        for sensor, mount in self._radians.values():
+            i = self._index[sensor.name]
+            reading = min(p.ir_cm[i], p.ir_latest_cm[i])  # both long: no spike
+            angle = pose.theta + mount
+            dx, dy = math.cos(angle), math.sin(angle)
+            sx, sy = pose.x + sensor.radius_m * dx, pose.y + sensor.radius_m * dy
+            cell = self.geometry.cell_of(sx, sy)
+            if not gmap.contains(cell):
+                continue
+            x0, y0 = cell[0] * c, cell[1] * c
+            tx = (x0 + c - sx) / dx if dx > 1e-12 else (x0 - sx) / dx if dx < -1e-12 else math.inf
+            ty = (y0 + c - sy) / dy if dy > 1e-12 else (y0 - sy) / dy if dy < -1e-12 else math.inf
+            if tx < ty:
+                t, side, towards = tx, Heading.E if dx > 0 else Heading.W, abs(dx)
+                along, along_doubt = sy + t * dy - y0, sy_ + st_ * tx
+            else:
+                t, side, towards = ty, Heading.N if dy > 0 else Heading.S, abs(dy)
+                along, along_doubt = sx + t * dx - x0, sx_ + st_ * ty
+            if not gmap.doubtful(cell, side, FRONT) or towards < self.config.min_incidence:
+                continue
+            margin = self.config.post_margin_m + self.config.post_sigmas * along_doubt
+            if not margin + self.half_t <= along <= c - margin - self.half_t:
+                continue  # near a post: the beam may have passed the wall's end
+            wall_cm = (t - self.half_t / towards) * 100.0
+            tolerance = self.config.wall_tolerance_cm + self.config.wall_tolerance_rel * wall_cm
+            if reading < wall_cm + 2 * tolerance + self.obstacles.margin_cm:
+                continue
+            self.suspect_walls += 1
+            self._seen_open[_line_key(cell, side)] = self.now
+            changed |= gmap.set_connection(cell, side, _UNDEFINED, gmap.confidence(cell, side))
+        return changed
 
     def suspect(self, cell: Cell, side: Heading) -> bool:
         """Whether a wall read on this side now may be something that moved there: a beam
