@@ -1,5 +1,6 @@
 """Obstacles that are not walls: seen, kept out of the map, slowed for, waited for, given way to."""
 
+import pytest
 from agent_helpers import GEOMETRY, at, context, open_all, perception
 
 from pathfinder.agent.behaviours.blackboard import Phase
@@ -247,6 +248,51 @@ class TestGovernor:
 
     def test_a_higher_rank_waits_longer(self):
         assert self._agent(rank=1)._patience_s > self._agent(rank=2)._patience_s
+
+
+class TestTouchedAgainAndAgain:
+    """A robot that rubbed a post (or pushed another) on the same line again and again,
+    backing off a little each time, stayed pinned for minutes: 323 collisions in one run."""
+
+    def _spells(self, agent: Agent, touches: int, again_after: float) -> list[float]:
+        """How long (s) the agent acts on each touch, touched again this long after each
+        spell ends."""
+        from dataclasses import replace
+
+        ctx = agent.ctx
+        quiet = perception(at((1, 0), Heading.E))
+        touch = replace(quiet, observation=replace(quiet.observation, collision=True))
+        spells: list[float] = []
+        since: float | None = None
+        next_touch, t = 1.0, 0.0
+        while len(spells) < touches:
+            ctx.elapsed, ctx.ahead_cm = t, None
+            agent._bumped(touch if abs(t - next_touch) < 1e-9 else quiet, ctx)
+            if ctx.ahead_cm == 0.0 and since is None:
+                since = t
+            elif ctx.ahead_cm is None and since is not None:
+                spells.append(round(t - since, 2))
+                since, next_touch = None, round(t + again_after, 2)
+            t = round(t + 0.05, 2)
+        return spells
+
+    def test_a_touch_again_soon_holds_twice_as_long_up_to_a_bound(self):
+        agent = Agent(AgentConfig(), Arena(5, 1, (0, 0), Heading.E, GEOMETRY))
+        cfg = agent.config.obstacles
+        hold = cfg.bump_hold_s
+        spells = self._spells(agent, 6, again_after=0.5)
+        assert spells[:3] == [
+            pytest.approx(hold + 0.05),
+            pytest.approx(2 * hold + 0.05),
+            pytest.approx(4 * hold + 0.05),
+        ]
+        assert spells[-1] == pytest.approx(cfg.bump_hold_max_s + 0.05)  # and no longer
+
+    def test_a_touch_after_a_quiet_spell_starts_over(self):
+        agent = Agent(AgentConfig(), Arena(5, 1, (0, 0), Heading.E, GEOMETRY))
+        cfg = agent.config.obstacles
+        spells = self._spells(agent, 3, again_after=cfg.bump_repeat_s + 1.0)
+        assert spells == [pytest.approx(cfg.bump_hold_s + 0.05)] * 3
 
 
 class TestBlockedNotClosed:

@@ -748,6 +748,17 @@ class ObstacleConfig(ConfigModel):
         description="after a collision the beams did not see coming (a robot touched askew, "
         "between the cones), act this long as if an obstacle stood against the front",
     )
+    bump_repeat_s: float = Field(
+        3.0,
+        ge=0,
+        le=60,
+        description="a touch again within this long after the last one's hold doubles the "
+        "hold (the reflex backs off further): a robot rubbing a post or pushing another on "
+        "the same line does not stay pinned",
+    )
+    bump_hold_max_s: float = Field(
+        4.0, ge=0, le=60, description="…up to this long; a touch after a quiet spell starts over"
+    )
     company_cycles: int = Field(
         4,
         ge=1,

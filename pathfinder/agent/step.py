@@ -76,6 +76,7 @@ class Agent:
         self._held_since: float | None = None  # held up by an obstacle ahead since then
         self._held_gap = 0.0  # ...at this distance (cm)
         self._bump_at: float | None = None  # the last collision (robot time)
+        self._bump_hold = config.obstacles.bump_hold_s  # ...acted on this long after it
         self._patience_s = _patience(config)
         self.arbiter = Arbiter(config.behaviours)
         self.trail: list[Cell] = [arena.start]
@@ -246,13 +247,24 @@ class Agent:
         touch the agent acts as if an obstacle stood against its front: the
         reflex backs off, then the approach is held and, past the patience,
         the cell is blocked and given way to.
+
+        A touch again soon after the last one's hold (a corner rubbed on the way
+        past a post, or a robot pushed against) doubles the hold, up to
+        ``obstacles.bump_hold_max_s``: backing off a little and driving the same
+        line again pinned robots against the same thing for minutes.
         """
         cfg = self.config.obstacles
         if not cfg.enabled:
             return
+        last = self._bump_at
         if p.observation.collision:
+            if last is not None and ctx.elapsed - last > self._bump_hold:  # a new touch
+                again = ctx.elapsed - last <= self._bump_hold + cfg.bump_repeat_s
+                self._bump_hold = (
+                    min(2.0 * self._bump_hold, cfg.bump_hold_max_s) if again else cfg.bump_hold_s
+                )
             self._bump_at = ctx.elapsed
-        if self._bump_at is not None and ctx.elapsed - self._bump_at <= cfg.bump_hold_s:
+        if self._bump_at is not None and ctx.elapsed - self._bump_at <= self._bump_hold:
             ctx.ahead_cm = 0.0
 
     def _blocked_ahead(self) -> None:
