@@ -1,6 +1,7 @@
 """Obstacles that are not walls: seen, kept out of the map, slowed for, waited for, given way to."""
 
-from agent_helpers import GEOMETRY, at, context, open_all
+import pytest
+from agent_helpers import GEOMETRY, at, context, open_all, perception
 
 from pathfinder.agent.behaviours.blackboard import Phase
 from pathfinder.agent.behaviours.give_way import GiveWay
@@ -183,6 +184,37 @@ class TestWallsReadWithCompanyNear:
         assert gmap.connection((0, 0), Heading.E) is EdgeState.UNDEFINED
 
 
+class TestABeamThroughAGlancedWall:
+    """Another robot waiting just beyond a side reads exactly like its wall to a glance; a
+    robot that then turns there (on the spot, on an arc) never looks squarely again."""
+
+    def _turned_at_centre(self, company: bool, reading_cm: float) -> GridMap:
+        config = AgentConfig()
+        gmap = GridMap(4, 1, (0, 0))
+        surveyor = TestSurveyKeepsObstaclesOutOfTheMap._surveyor(self, config)  # type: ignore[arg-type]
+        if company:
+            surveyor.obstacle_seen(gmap, [GEOMETRY.centre((3, 0))])  # met long ago, far off
+        gmap.set_connection((1, 0), Heading.E, EdgeState.OCCUPIED, 1)  # glanced on the move
+        surveyor.now = 60.0
+        centre = at((1, 0), Heading.E)
+        turning = type(centre)(centre.x, centre.y, centre.theta + 0.3)  # askew: no look
+        p = perception(turning, (reading_cm,) * 3)
+        surveyor.observe(gmap, p, turning, still_cycles=0)
+        return gmap
+
+    def test_with_company_a_beam_running_clearly_through_it_makes_it_unknown(self):
+        gmap = self._turned_at_centre(company=True, reading_cm=60.0)
+        assert gmap.connection((1, 0), Heading.E) is EdgeState.UNDEFINED
+
+    def test_a_beam_that_reads_the_wall_keeps_it(self):
+        gmap = self._turned_at_centre(company=True, reading_cm=13.0)
+        assert gmap.connection((1, 0), Heading.E) is EdgeState.OCCUPIED
+
+    def test_alone_nothing_changes(self):
+        gmap = self._turned_at_centre(company=False, reading_cm=60.0)
+        assert gmap.connection((1, 0), Heading.E) is EdgeState.OCCUPIED
+
+
 class TestGovernor:
     def _agent(self, **obstacles: object) -> Agent:
         config = AgentConfig(obstacles=ObstacleConfig(**obstacles))
@@ -216,6 +248,51 @@ class TestGovernor:
 
     def test_a_higher_rank_waits_longer(self):
         assert self._agent(rank=1)._patience_s > self._agent(rank=2)._patience_s
+
+
+class TestTouchedAgainAndAgain:
+    """A robot that rubbed a post (or pushed another) on the same line again and again,
+    backing off a little each time, stayed pinned for minutes: 323 collisions in one run."""
+
+    def _spells(self, agent: Agent, touches: int, again_after: float) -> list[float]:
+        """How long (s) the agent acts on each touch, touched again this long after each
+        spell ends."""
+        from dataclasses import replace
+
+        ctx = agent.ctx
+        quiet = perception(at((1, 0), Heading.E))
+        touch = replace(quiet, observation=replace(quiet.observation, collision=True))
+        spells: list[float] = []
+        since: float | None = None
+        next_touch, t = 1.0, 0.0
+        while len(spells) < touches:
+            ctx.elapsed, ctx.ahead_cm = t, None
+            agent._bumped(touch if abs(t - next_touch) < 1e-9 else quiet, ctx)
+            if ctx.ahead_cm == 0.0 and since is None:
+                since = t
+            elif ctx.ahead_cm is None and since is not None:
+                spells.append(round(t - since, 2))
+                since, next_touch = None, round(t + again_after, 2)
+            t = round(t + 0.05, 2)
+        return spells
+
+    def test_a_touch_again_soon_holds_twice_as_long_up_to_a_bound(self):
+        agent = Agent(AgentConfig(), Arena(5, 1, (0, 0), Heading.E, GEOMETRY))
+        cfg = agent.config.obstacles
+        hold = cfg.bump_hold_s
+        spells = self._spells(agent, 6, again_after=0.5)
+        assert spells[:3] == [
+            pytest.approx(hold + 0.05),
+            pytest.approx(2 * hold + 0.05),
+            pytest.approx(4 * hold + 0.05),
+        ]
+        assert spells[-1] == pytest.approx(cfg.bump_hold_max_s + 0.05)  # and no longer
+
+    def test_a_touch_after_a_quiet_spell_starts_over(self):
+        agent = Agent(AgentConfig(), Arena(5, 1, (0, 0), Heading.E, GEOMETRY))
+        cfg = agent.config.obstacles
+        spells = self._spells(agent, 3, again_after=cfg.bump_repeat_s + 1.0)
+        assert spells == [pytest.approx(cfg.bump_hold_s + 0.05)] * 3
 
 
 class TestBlockedNotClosed:
