@@ -166,6 +166,18 @@ class TestWallsReadWithCompanyNear:
         assert surveyor._front_look(gmap, (0, 0), Heading.E, 11.0, 11.5)  # still there: a wall
         assert not gmap.doubted((0, 0), Heading.E)
 
+    def test_a_confirmed_doubt_redraws_both_cells_of_its_wall(self):
+        # The map's JSON lists a doubted line in both cells; the dashboard's delta must
+        # carry both when the doubt goes, or one side stays drawn as doubted.
+        gmap = GridMap(3, 1, (0, 0))
+        gmap.set_connection((0, 0), Heading.E, EdgeState.OCCUPIED, 3)
+        gmap.doubt((0, 0), Heading.E, since=1.0)
+        assert gmap.cell_json((1, 0))["doubted"] == ["W"]
+        gmap.changed.clear()
+        assert gmap.confirm((0, 0), Heading.E)
+        assert gmap.changed == {(0, 0), (1, 0)}
+        assert "doubted" not in gmap.cell_json((1, 0))
+
     def test_alone_a_wall_is_not_doubted(self):
         gmap = GridMap(4, 1, (0, 0))
         surveyor = self._surveyor(AgentConfig())

@@ -184,6 +184,9 @@ class GridMap:
             return False
         self.version += 1
         self.changed.add(cell)
+        neighbour = side.step(cell)
+        if self.contains(neighbour):  # its JSON lists the same line from the other side
+            self.changed.add(neighbour)
         return True
 
     @property
