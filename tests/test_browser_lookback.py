@@ -239,13 +239,15 @@ def test_a_reload_mid_run_keeps_the_traces_and_the_log(page, server: Server) -> 
     assert float(page.get_attribute("#replay-slider", "max") or 0) > 12
     page.click("#replay-exit")
     page.wait_for_selector("#replay-bar", state="hidden")
-    # back to live, the page reconnects and redraws the run from its next message
+    # back to live, the page reconnects and redraws the run from its next message, and
+    # follows it: a second past the first time shown after the exit.  (That first time may
+    # still be the replay's, about to be cleared to "—" by the new connection's hello: it is
+    # judged inside the page, so no reading can fall between the clearing and the check.)
     page.wait_for_function(
-        "() => !isNaN(parseFloat(document.getElementById('robot-time').textContent))"
-    )
-    now = float(page.text_content("#robot-time") or 0)
-    page.wait_for_function(
-        f"() => parseFloat(document.getElementById('robot-time').textContent) > {now + 1}"
+        "() => { const t = parseFloat(document.getElementById('robot-time').textContent);"
+        " if (isNaN(t)) return false;"
+        " if (window.firstAfterExit === undefined) window.firstAfterExit = t;"
+        " return t > window.firstAfterExit + 1; }"
     )
     page.wait_for_function("() => Number(document.getElementById('plot-ir-cm').dataset.first) < 2")
     httpx.post(f"{server.base}/api/run/stop")
