@@ -466,11 +466,23 @@ class Surveyor:
         """Whether an obstacle was seen lately within a cell of this side's middle."""
         if not self._sighted:
             return False
+        return self._seen_near(self._sighted, cell, side, self.obstacles.suspect_s, self.cell_m)
+
+    def _seen_near(
+        self,
+        seen: list[tuple[float, float, float]],
+        cell: Cell,
+        side: Heading,
+        within_s: float,
+        reach_m: float,
+    ) -> bool:
+        """Whether any of ``seen`` (t, x, y) lies within ``reach_m`` of the side's middle,
+        in the last ``within_s``."""
         c = self.cell_m
         mx = (cell[0] + 0.5 + side.dx * 0.5) * c
         my = (cell[1] + 0.5 + side.dy * 0.5) * c
-        horizon = self.now - self.obstacles.suspect_s
-        return any(t >= horizon and math.hypot(x - mx, y - my) <= c for t, x, y in self._sighted)
+        horizon = self.now - within_s
+        return any(t >= horizon and math.hypot(x - mx, y - my) <= reach_m for t, x, y in seen)
 
     def _see_through(
         self, pose: Pose, sensor: IRSensorConfig, cell: Cell, side: Heading, reading_cm: float
@@ -581,14 +593,8 @@ class Surveyor:
         their way home in time: every proof then looked at many more walls again.)"""
         if not self.company:
             return False
-        c = self.cell_m
-        mx = (cell[0] + 0.5 + side.dx * 0.5) * c
-        my = (cell[1] + 0.5 + side.dy * 0.5) * c
-        horizon = self.now - self.obstacles.doubt_s
-        reach = self.obstacles.doubt_cells * c
-        return any(
-            t >= horizon and math.hypot(x - mx, y - my) <= reach for t, x, y in self._company
-        )
+        reach = self.obstacles.doubt_cells * self.cell_m
+        return self._seen_near(self._company, cell, side, self.obstacles.doubt_s, reach)
 
     def _confirm(self, gmap: GridMap, cell: Cell, side: Heading) -> bool:
         """A doubted wall read as a wall again: confirmed once the look is ``doubt_s`` later
