@@ -135,7 +135,8 @@ def test_a_client_that_never_reads_is_dropped_and_frees_its_place(port: int) -> 
     refused.close()
     # They read nothing more: once their buffers are full they are cut off...
     until(lambda: stream_clients(port) == 0)
-    assert all(gone(s) for s in stalled)
+    # (the count drops when the server lets a stream go; its close reaches the socket after)
+    until(lambda: all(gone(s) for s in stalled))
     # ...and a dashboard that reads gets a place again.
     with connect(f"ws://127.0.0.1:{port}/api/stream", subprotocols=["pathfinder.v1"]) as ws:  # type: ignore[list-item]
         assert json.loads(ws.recv(timeout=DEADLINE_S))[0]["type"] == "hello"
