@@ -16,6 +16,7 @@ from pathfinder.ciberrato.config import ClientConfig
 from pathfinder.ciberrato.protocol import Actions
 from pathfinder.cli import build_parser, main
 from pathfinder.commands.emulate import ciberrato_config
+from pathfinder.recording.facts import run_facts
 
 
 async def test_the_cli_simulator_serves_a_builtin_lab_to_our_client() -> None:
@@ -130,13 +131,15 @@ async def _pathfinder(*argv: str) -> tuple[int, str, str]:
 
 
 @pytest.mark.slow
-async def test_run_ciberrato_drives_the_robot_home_and_reports_the_simulators_verdict() -> None:
+async def test_run_ciberrato_drives_the_robot_home_and_reports_the_simulators_verdict(
+    tmp_path: Path,
+) -> None:
     emulator, port = await _emulator("--seed", "2")
     try:
         where = f"127.0.0.1:{port}"
         code, out, err = await _pathfinder(
             "run", "--ciberrato", where, "--start-sim", "--arena", "8x8", "--heading", "N",
-            "--json",
+            "--json", "--record", "--runs-dir", str(tmp_path / "runs"),
         )  # fmt: skip
         assert code == 0, err
         summary = json.loads(out.strip().splitlines()[-1])
@@ -148,6 +151,10 @@ async def test_run_ciberrato_drives_the_robot_home_and_reports_the_simulators_ve
         assert c["score"] is not None and c["score"] <= 1 + 2 * c["collisions"]
         assert c["cycles"] < c["sim_time"] == 5000
         assert summary["time_limit_s"] == 250.0  # SimTime × 50 ms: the run's clock
+        # --record: the run can be looked back at, with what the simulator said
+        facts = run_facts(Path(summary["recording_path"]))
+        assert (facts["source"], facts["outcome"]) == ("CiberRato", "home")
+        assert facts["return_cells"] == 13 and facts["collisions"] == summary["collisions"]
         # the grid has one start position, now taken: a second robot is refused, exit 2
         code, _, err = await _pathfinder("run", "--ciberrato", where, "--arena", "8x8")
         assert code == 2 and where in err and "refused" in err, err

@@ -2,8 +2,10 @@
 
 Prints the final ASCII map and a summary; with ``--json`` stdout is exactly one
 JSON document (the map and the summary go to stderr), so it pipes into jq.  A
-real-time run (serial, CiberRato) shows its progress on stderr.  Exit status 0
-when the robot is home, 1 when it is not, 2 for bad input.
+real-time run (serial, CiberRato) shows its progress on stderr.  ``--record``
+writes the run to the runs directory as ``serve`` does, so it can be replayed,
+compared and exported later.  Exit status 0 when the robot is home, 1 when it
+is not, 2 for bad input.
 """
 
 from __future__ import annotations
@@ -13,10 +15,14 @@ import asyncio
 import json
 import math
 import sys
+import time
+from collections.abc import Awaitable, Callable
+from pathlib import Path
 from typing import Any
 
 from pathfinder.agent.config import Strategy
 from pathfinder.clock import MonotonicClock
+from pathfinder.commands.runs_dir import add_runs_dir_argument
 from pathfinder.commands.sources import (
     add_ciberrato_arguments,
     add_serial_arguments,
@@ -28,7 +34,9 @@ from pathfinder.results import Outcome, SourceKind
 from pathfinder.runtime.config_file import load_run_config
 from pathfinder.runtime.headless import Progress, headless_run
 from pathfinder.runtime.run_config import RunConfig
-from pathfinder.runtime.source import CiberRatoSource, SerialSource
+from pathfinder.runtime.source import CiberRatoSource, RobotSource, SerialSource
+from pathfinder.runtime.views import RunSummary
+from pathfinder.telemetry.hub import TelemetryHub
 
 
 def add_agent_arguments(
@@ -100,6 +108,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         metavar="N",
         help="N obstacles that are not walls walk the maze (0…10; simulator only)",
     )
+    p.add_argument(
+        "--record",
+        action="store_true",
+        help="record the run in --runs-dir as the dashboard does: replay it in "
+        "'pathfinder serve', export it with 'pathfinder export'",
+    )
+    add_runs_dir_argument(p, "where --record writes the run")
     add_serial_arguments(p)
     add_ciberrato_arguments(p)
     p.set_defaults(handler=handle)
@@ -115,15 +130,23 @@ def handle(args: argparse.Namespace) -> int:
                 "runtime": config.runtime.model_copy(update={"max_sim_time_s": args.max_sim_time})
             }
         )
+    if args.record:
+        from pathfinder.recording.writer import runs_dir_problem
+
+        problem = runs_dir_problem(args.runs_dir)
+        if problem is not None:
+            raise _usage(f"--runs-dir: {problem}; choose a writable directory")
     source = robot_source(args, config)
     config = source.agent_config(config)
+    runs_dir = args.runs_dir if args.record else None
     if isinstance(source, CiberRatoSource):
         try:
             with ProgressReport() as progress:
                 summary = asyncio.run(
-                    headless_run(
+                    _run(
                         source,
                         config,
+                        runs_dir,
                         clock=MonotonicClock(),
                         progress=progress,
                         progress_every_s=progress.every_s,
@@ -135,9 +158,10 @@ def handle(args: argparse.Namespace) -> int:
         try:
             with ProgressReport() as progress:
                 summary = asyncio.run(
-                    headless_run(
+                    _run(
                         source,
                         config,
+                        runs_dir,
                         clock=MonotonicClock(),
                         on_link_lost=_ask_to_resume,
                         progress=progress,
@@ -147,9 +171,54 @@ def handle(args: argparse.Namespace) -> int:
         except RobotConnectionError as exc:  # wrong port, no robot answering, wrong protocol
             raise _usage(f"the robot on {args.serial} cannot be reached: {exc}") from None
     else:
-        summary = asyncio.run(headless_run(source, config))
+        summary = asyncio.run(_run(source, config, runs_dir))
     print_summary(summary, as_json=args.json)
     return 0 if summary["outcome"] == Outcome.HOME else 1
+
+
+async def _run(
+    source: RobotSource,
+    config: RunConfig,
+    runs_dir: Path | None,
+    *,
+    on_link_lost: Callable[[str], Awaitable[bool]] | None = None,
+    **options: Any,
+) -> RunSummary:
+    """One headless run; with ``runs_dir``, recorded there by the dashboard's recorder.
+
+    The recorder is one more listener on the run's hub, so the run (and its robot time)
+    is the same recorded or not; a recording that fails says why and the run goes on.
+    """
+    if runs_dir is None:
+        return await headless_run(source, config, on_link_lost=on_link_lost, **options)
+    from pathfinder.recording.writer import Recorder
+
+    hub = TelemetryHub()
+    stamp = time.strftime("%Y%m%dT%H%M%S", time.gmtime())
+    recorder = Recorder(hub, runs_dir, stamp=stamp, header=source.recording_header)
+    recorder.start()
+    try:
+        summary = await headless_run(source, config, hub, on_link_lost=on_link_lost, **options)
+        await recorder.flushed()
+        recording = recorder.current_id
+    finally:
+        await recorder.aclose()
+    if recording is not None:
+        summary["recording"] = recording
+        summary["recording_path"] = str(_recording_path(runs_dir, recording))
+    if recorder.error is not None:
+        summary["recording_error"] = recorder.error
+    return summary
+
+
+def _recording_path(runs_dir: Path, recording: str) -> Path:
+    from pathfinder.recording.reader import SUFFIXES
+
+    for suffix in SUFFIXES:
+        path = runs_dir / f"{recording}{suffix}"
+        if path.exists():
+            return path
+    return runs_dir / recording
 
 
 def _phase_line(summary: dict[str, Any]) -> str:
@@ -245,6 +314,8 @@ def print_summary(summary: dict[str, Any], *, as_json: bool) -> None:
         f"speed: {summary['speed_factor']}x  collisions: {summary['collisions']}"
         + (f"  map errors: {len(summary['map_errors'])}" if "map_errors" in summary else ""),
         _phase_line(summary),
+        f"recorded: {summary['recording_path']}" if summary.get("recording_path") else "",
+        f"not recorded: {summary['recording_error']}" if summary.get("recording_error") else "",
     ]
     print("\n".join(line for line in lines if line), file=text_out)
     if as_json:

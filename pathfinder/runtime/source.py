@@ -79,6 +79,16 @@ class RobotSource(abc.ABC):
     def describe(self) -> dict[str, object]:
         return {"kind": self.kind.value, "arena": self.arena.to_json()}
 
+    def recording_header(self) -> dict[str, object]:
+        """What a recording of a run from this source opens with, so a replay or an export
+        can draw it without the source (``serve`` and ``run --record`` write the same)."""
+        truth = self.truth
+        return {
+            "source": self.describe(),
+            "cell_m": self.arena.geometry.cell_m,
+            "truth": truth.to_json() if truth is not None else None,
+        }
+
 
 @dataclass
 class SimSource(RobotSource):

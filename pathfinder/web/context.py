@@ -38,12 +38,7 @@ class WebContext:
         return c.session is None and c.state not in (RunState.RUNNING, RunState.PAUSED)
 
     def recording_header(self) -> dict[str, Any]:
-        sim = self.sim
-        return {
-            "source": self.controller.source.describe(),
-            "cell_m": self.controller.source.arena.geometry.cell_m,
-            "truth": sim.truth.to_json() if sim is not None else None,
-        }
+        return self.controller.source.recording_header()
 
     def hello(self) -> dict[str, Any]:
         return {
