@@ -79,3 +79,41 @@ def test_dead_reckoning_follows_the_simulators_motor_model_exactly_without_noise
         )
         < 1e-9
     )
+
+
+@pytest.mark.parametrize("every", [1, 3, 7])
+def test_dead_reckoning_counts_the_cycles_it_did_not_see(every: int) -> None:
+    """A loaded laptop acts on the newest Measures and skips the rest; the simulator kept
+    the last inputs through those cycles, so the robot moved through them too."""
+    robot = ROBOT.config
+    cycle_s = robot.cycle_ms / 1000.0
+    body = Body(x=5.0, y=7.0, theta=0.0)
+    reckoner = DeadReckoner(robot, DeadReckoningConfig(), heading=0.0)
+    reckoner.advance(0.0, False, 0.0)
+    rng = random.Random(7)
+    left = right = 0.0
+    for cycle in range(1, 421):
+        body.in_left, body.in_right = left * 0.0015, right * 0.0015
+        body.out_left = motor_output(body.in_left, body.out_left, 1.0)
+        body.out_right = motor_output(body.in_right, body.out_right, 1.0)
+        body.x, body.y, body.theta = next_pose(body)
+        if cycle % every:
+            continue  # this Measures was skipped: no observation, no new command
+        pose = reckoner.advance(body.theta, False, cycle * cycle_s)
+        left, right = rng.uniform(20, 100), rng.uniform(20, 100)
+        reckoner.commanded(left, right)
+    travelled = math.hypot(body.x - 5.0, body.y - 7.0) * UNIT_M
+    assert travelled > 3.0  # metres: several cells
+    off = math.hypot(pose.x - (body.x - 5.0) * UNIT_M, pose.y - (body.y - 7.0) * UNIT_M)
+    assert off < 1e-6
+    assert reckoner.cycles == 420 and reckoner.caught_up == 420 - 420 // every
+
+
+def test_the_same_cycle_seen_twice_moves_the_reckoner_once() -> None:
+    reckoner = DeadReckoner(ROBOT.config, DeadReckoningConfig(), heading=0.0)
+    cycle_s = ROBOT.config.cycle_ms / 1000.0
+    reckoner.advance(0.0, False, 0.0)
+    reckoner.commanded(100, 100)
+    once = reckoner.advance(0.0, False, cycle_s)
+    again = reckoner.advance(0.0, False, cycle_s)
+    assert once.x > 0 and again == once

@@ -842,6 +842,13 @@ class DeadReckoningConfig(ConfigModel):
         description="wheel outputs below this share of full speed: the robot stands, its "
         "heading is held (the compass's noise would only make it look as if it turned)",
     )
+    max_catch_up_cycles: int = Field(
+        50,
+        ge=1,
+        description="cycles the robot is taken to have moved, under its last command, "
+        "between two observations (the agent skipped Measures, or some were lost); a "
+        "longer gap is counted as this many",
+    )
 
 
 class AgentConfig(ConfigModel):

@@ -11,6 +11,13 @@ position is held.  The result is an odometry-like pose in the robot's own
 frame (start = origin, +x the start heading), so the filter treats it
 exactly as it treats the MR32's odometry.  Standing still, the heading is
 held: the compass's noise would otherwise look like turning.
+
+Cycles the agent did not see (a loaded laptop falls behind the simulator's timer
+and acts on the newest Measures, or a datagram is lost) still moved the robot:
+the simulator kept the last inputs.  ``advance`` is told the observation's time
+and integrates every cycle since the last one under the command then in force;
+counting only the observations lost a cell's worth of travel in a real run that
+skipped 24 cycles, and the robot "came home" a cell short.
 """
 
 from __future__ import annotations
@@ -28,6 +35,7 @@ class DeadReckoner:
         self.heading = heading  # the frame's +x, absolute (what the compass reads at theta 0)
         self.lag = robot.motor_lag ** (robot.cycle_ms / robot.motor_model_ms)
         cycle_s = robot.cycle_ms / 1000.0
+        self.cycle_s = cycle_s
         self.step_m = robot.max_speed_mps * cycle_s  # per cycle at full output
         self.turn_rad = self.step_m / robot.wheel_base_m  # per cycle per unit of output difference
         step = math.radians(config.compass_step_deg)
@@ -38,38 +46,59 @@ class DeadReckoner:
         self.theta: float | None = None  # set by the first compass reading (or 0)
         self.theta_var = self.compass_var
         self.cycles = 0
+        self.caught_up = 0  # cycles integrated that no observation was seen for
+        self._t: float | None = None  # the last observation's robot time
 
     def commanded(self, left: float, right: float) -> None:
         """The slewer sent these wheel commands (±FULL_SPEED); they drive the next cycle."""
         self.command = (left / FULL_SPEED, right / FULL_SPEED)
 
-    def advance(self, compass: float | None, collided: bool) -> Pose:
-        """One cycle of motion under the last command; the pose the robot reports now."""
+    def _cycles_since(self, t: float | None) -> int:
+        """Simulator cycles from the last observation to one at robot time ``t`` (1 if unknown)."""
+        last, self._t = self._t, t
+        if t is None or last is None:
+            return 1
+        cycles = round((t - last) / self.cycle_s)
+        return max(0, min(cycles, self.config.max_catch_up_cycles))
+
+    def advance(self, compass: float | None, collided: bool, t: float | None = None) -> Pose:
+        """The motion since the last observation (at robot time ``t``) under the last command.
+
+        Without ``t`` one cycle is assumed; an observation of the same cycle again moves
+        nothing.
+        """
         if self.theta is None:  # the first observation: the robot has not moved yet
+            self._t = t
             self.theta = (
                 0.0 if compass is None else math.remainder(compass - self.heading, math.tau)
             )
             return Pose(self.x, self.y, self.theta)
+        cycles = self._cycles_since(t)
+        if cycles == 0:
+            return Pose(self.x, self.y, self.theta)
+        self.caught_up += cycles - 1
         cfg = self.config
         lag = self.lag
         (ol, orr), (cl, cr) = self.out, self.command
-        ol = (1.0 - lag) * cl + lag * ol
-        orr = (1.0 - lag) * cr + lag * orr
+        theta = self.theta
+        for _ in range(cycles):
+            ol = (1.0 - lag) * cl + lag * ol
+            orr = (1.0 - lag) * cr + lag * orr
+            if not collided:  # a blocked robot keeps its place and only takes the new heading
+                ds = (ol + orr) / 2.0 * self.step_m
+                self.x += ds * math.cos(theta)
+                self.y += ds * math.sin(theta)
+            theta += (orr - ol) * self.turn_rad
         self.out = (ol, orr)
-        if not collided:  # a blocked robot keeps its place and only takes the new heading
-            ds = (ol + orr) / 2.0 * self.step_m
-            self.x += ds * math.cos(self.theta)
-            self.y += ds * math.sin(self.theta)
-        theta = self.theta + (orr - ol) * self.turn_rad
         moving = abs(ol) > cfg.at_rest_share or abs(orr) > cfg.at_rest_share
         if moving:
             # each wheel's output is off by motor_sigma of itself: the turn by their difference
             noise = cfg.motor_sigma * self.turn_rad
-            self.theta_var += noise * noise * (ol * ol + orr * orr)
+            self.theta_var += noise * noise * (ol * ol + orr * orr) * cycles
             if compass is not None:
                 gain = self.theta_var / (self.theta_var + self.compass_var)
                 theta += gain * math.remainder(compass - self.heading - theta, math.tau)
                 self.theta_var *= 1.0 - gain
         self.theta = math.remainder(theta, math.tau)
-        self.cycles += 1
+        self.cycles += cycles
         return Pose(self.x, self.y, self.theta)
