@@ -71,6 +71,10 @@ class Observation:
     boot_id: int = 0
     collision: bool = False  # the robot says it hit something this cycle
     raw: object = None  # the source's own record, for the dashboard's raw view and recordings
+    # Robot time from which the last wheel command sent drives the robot (CiberRato: the
+    # cycle after it reached the simulator, later than the next when the answer was late);
+    # None: from the cycle after the observation it answered.
+    command_from_t: float | None = None
 
     def stamped(self, received_s: float) -> Observation:
         """This observation as received at ``received_s`` (cheaper than dataclasses.replace)."""
@@ -85,6 +89,7 @@ class Observation:
             self.boot_id,
             self.collision,
             self.raw,
+            self.command_from_t,
         )
 
 

@@ -117,3 +117,42 @@ def test_the_same_cycle_seen_twice_moves_the_reckoner_once() -> None:
     once = reckoner.advance(0.0, False, cycle_s)
     again = reckoner.advance(0.0, False, cycle_s)
     assert once.x > 0 and again == once
+
+
+def test_dead_reckoning_drives_a_late_answer_from_the_cycle_it_reached_the_simulator() -> None:
+    """A late Actions (the laptop stalled) drives from a later tick; until then the robot
+    kept the command before it.  The observation says from when (``command_from_t``)."""
+    robot = ROBOT.config
+    cycle_s = robot.cycle_ms / 1000.0
+    body = Body(x=5.0, y=7.0, theta=0.0)
+    reckoner = DeadReckoner(robot, DeadReckoningConfig(), heading=0.0)
+    naive = DeadReckoner(robot, DeadReckoningConfig(), heading=0.0)
+    reckoner.advance(0.0, False, 0.0)
+    naive.advance(0.0, False, 0.0)
+    rng = random.Random(11)
+    driving = (0.0, 0.0)
+    pending: tuple[int, tuple[float, float]] | None = None
+    command_from = None
+    every = 4
+    for cycle in range(1, 401):
+        if pending is not None and cycle >= pending[0]:
+            driving, pending = pending[1], None
+        body.in_left, body.in_right = driving[0] * 0.0015, driving[1] * 0.0015
+        body.out_left = motor_output(body.in_left, body.out_left, 1.0)
+        body.out_right = motor_output(body.in_right, body.out_right, 1.0)
+        body.x, body.y, body.theta = next_pose(body)
+        if cycle % every:
+            continue
+        pose = reckoner.advance(body.theta, False, cycle * cycle_s, command_from)
+        naive_pose = naive.advance(body.theta, False, cycle * cycle_s)
+        command = (rng.uniform(-100, 100), rng.uniform(-100, 100))
+        late = rng.randint(0, every)  # ticks until the answer reaches the simulator
+        pending = (cycle + 1 + late, command)
+        command_from = pending[0] * cycle_s
+        reckoner.commanded(*command)
+        naive.commanded(*command)
+    true = ((body.x - 5.0) * UNIT_M, (body.y - 7.0) * UNIT_M)
+    assert math.hypot(pose.x - true[0], pose.y - true[1]) < 1e-6
+    assert math.isclose(pose.theta, math.remainder(body.theta, math.tau), abs_tol=1e-9)
+    # taking every answer as prompt is off by far more than a robot's width
+    assert math.hypot(naive_pose.x - true[0], naive_pose.y - true[1]) > 0.1

@@ -489,18 +489,43 @@ def test_the_returning_led_is_repeated_on_the_target_until_the_simulator_shows_i
     connection = CiberRatoConnection(ClientConfig(), MonotonicClock())
 
     def cycle(time: int, ground: int, returning_shown: bool = False) -> tuple[bool, bool]:
-        connection._last = Measures(
-            time, False, 0.0, ground, (None,) * 4, None,
-            Leds(returning=returning_shown), False, False,
-        )  # fmt: skip
-        leds = connection._leds_now()
-        return leds.visiting, leds.returning
+        return _leds_at(connection, time, ground, visiting=time == 11, returning=returning_shown)
 
     assert cycle(10, 0) == (True, False)  # on the target: the visit first, alone
-    assert cycle(11, 0) == (False, True)  # a later cycle: the return
+    assert cycle(11, 0) == (False, True)  # the visit shown taken: the return
     assert cycle(12, 0) == (False, True)  # not shown taken yet: again
     assert cycle(13, -1) == (False, False)  # off the target: it would not count
     assert cycle(14, 0) == (False, True)
     assert cycle(15, 0, returning_shown=True) == (False, False)  # taken: done
     assert cycle(16, 0) == (False, False)
     assert connection.leds_sent["returning"] == 11
+
+
+def _leds_at(
+    connection: CiberRatoConnection, time: int, ground: int, *, visiting: bool, returning: bool
+) -> tuple[bool, bool]:
+    """The LEDs the connection gives for a Measures of ``time`` whose Leds show these."""
+    connection._last = Measures(
+        time, False, 0.0, ground, (None,) * 4, None,
+        Leds(visiting=visiting, returning=returning), False, False,
+    )  # fmt: skip
+    leds = connection._leds_now()
+    return leds.visiting, leds.returning
+
+
+def test_the_visit_is_repeated_until_the_simulator_shows_it_and_the_return_waits_for_it() -> None:
+    # A stalled laptop answered the VisitingLed pulse late; the next answer's VisitingLed Off
+    # reached the simulator in the same tick and the visit never counted.  The ReturningLed
+    # that followed made the simulator end the robot's run on the spot (FINISHED: it never
+    # moved again, a 250 s timeout).  Now the visit goes again, and the return waits for it.
+    connection = CiberRatoConnection(ClientConfig(), MonotonicClock())
+
+    def cycle(time: int, ground: int, shown: bool = False) -> tuple[bool, bool]:
+        return _leds_at(connection, time, ground, visiting=shown, returning=False)
+
+    assert cycle(20, 0) == (True, False)  # on the target: the visit
+    assert cycle(21, 0) == (True, False)  # not shown: again, and no return yet
+    assert cycle(22, -1) == (False, False)  # off the target it would cost 5 points a cycle
+    assert cycle(23, 0) == (True, False)
+    assert cycle(24, 0, shown=True) == (False, True)  # taken: now the return
+    assert connection.leds_sent["visiting"] == 20 and connection.leds_sent["returning"] == 24

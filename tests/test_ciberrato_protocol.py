@@ -16,6 +16,7 @@ from pathfinder.ciberrato.client import (
     RegistrationRefused,
 )
 from pathfinder.ciberrato.config import ClientConfig, EmulatorConfig
+from pathfinder.ciberrato.connection import CiberRatoConnection
 from pathfinder.ciberrato.emulator import Emulator
 from pathfinder.ciberrato.protocol import (
     MOTOR_LIMIT,
@@ -24,6 +25,7 @@ from pathfinder.ciberrato.protocol import (
     Reply,
     ReplyStatus,
     RobotStatus,
+    SimParameters,
     encode_reply,
     parse_actions,
     parse_client_message,
@@ -33,6 +35,7 @@ from pathfinder.ciberrato.protocol import (
     registration,
 )
 from pathfinder.clock import ManualClock
+from pathfinder.robots.ciberrato import ROBOT
 
 # What the simulator sends, as documented for the PathFinder default lab (first running cycle).
 SAMPLE_MEASURES = (
@@ -387,6 +390,41 @@ async def test_a_slow_agent_loses_the_oldest_measures(server: FakeSocket) -> Non
     assert client.stats.dropped_measures == 1
     client.close()
     robot_port.close()
+
+
+async def test_an_answer_sent_after_newer_measures_arrived_drives_from_the_tick_after_them(
+    server: FakeSocket,
+) -> None:
+    # A stalled agent answers Measures 2 after 3 and 4 arrived: the simulator's timer had
+    # already run ticks 3 and 4 on the previous command, so this one drives from tick 5.
+    # The dead reckoning needs to know, or the robot's pose runs cycles behind its own.
+    connection = CiberRatoConnection(ClientConfig(port=server.port), ManualClock())
+    opening = asyncio.create_task(connection.connect())
+    _registration, addr = await server.received.get()
+    robot_port = await fake_socket()
+    slow_timer = SimParameters(SimTime=5000, CycleTime=60_000)  # no answer here is late by time
+    robot_port.send(encode_reply(slow_timer), addr)
+    await opening
+    cycle_s = ROBOT.config.cycle_ms / 1000.0
+    try:
+        robot_port.send(measures(1), addr)
+        first = await connection.read_observation()
+        assert first.command_from_t is None  # nothing sent yet
+        await connection.send_motors(40, 40)
+        robot_port.send(measures(2), addr)
+        prompt = await connection.read_observation()
+        assert prompt.command_from_t == pytest.approx(2 * cycle_s)  # the tick after Measures 1
+        robot_port.send(measures(3), addr)
+        robot_port.send(measures(4), addr)
+        assert connection.client is not None
+        await settle(lambda: connection.client.last_time == 4)
+        await connection.send_motors(40, 40)  # the answer to Measures 2, two ticks late
+        late = await connection.read_observation()
+        assert late.t == pytest.approx(4 * cycle_s)
+        assert late.command_from_t == pytest.approx(5 * cycle_s)
+    finally:
+        await connection.close()
+        robot_port.close()
 
 
 # -- the client against the emulator -----------------------------------------------------

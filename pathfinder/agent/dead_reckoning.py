@@ -42,6 +42,7 @@ class DeadReckoner:
         self.compass_var = math.radians(config.compass_sigma_deg) ** 2 + step**2 / 12
         self.out = (0.0, 0.0)  # the model's wheel outputs, a share of full speed
         self.command = (0.0, 0.0)  # the last command sent, a share of full speed
+        self.in_force = (0.0, 0.0)  # the command the robot was last driven by
         self.x = self.y = 0.0
         self.theta: float | None = None  # set by the first compass reading (or 0)
         self.theta_var = self.compass_var
@@ -50,19 +51,32 @@ class DeadReckoner:
         self._t: float | None = None  # the last observation's robot time
 
     def commanded(self, left: float, right: float) -> None:
-        """The slewer sent these wheel commands (±FULL_SPEED); they drive the next cycle."""
+        """The slewer sent these wheel commands (±FULL_SPEED); they drive from the next cycle
+        (or from the observation's ``command_from_t``), replacing one that never got to."""
         self.command = (left / FULL_SPEED, right / FULL_SPEED)
 
-    def _cycles_since(self, t: float | None) -> int:
-        """Simulator cycles from the last observation to one at robot time ``t`` (1 if unknown)."""
+    def _cycles_since(self, t: float | None, command_from_t: float | None) -> tuple[int, int]:
+        """Simulator cycles from the last observation to one at robot time ``t`` (1 if
+        unknown), and how many of them the command before the last one still drove."""
         last, self._t = self._t, t
         if t is None or last is None:
-            return 1
-        cycles = round((t - last) / self.cycle_s)
-        return max(0, min(cycles, self.config.max_catch_up_cycles))
+            return 1, 0
+        cycles = max(0, min(round((t - last) / self.cycle_s), self.config.max_catch_up_cycles))
+        if command_from_t is None:
+            return cycles, 0
+        before = round((command_from_t - last) / self.cycle_s) - 1
+        return cycles, max(0, min(before, cycles))
 
-    def advance(self, compass: float | None, collided: bool, t: float | None = None) -> Pose:
-        """The motion since the last observation (at robot time ``t``) under the last command.
+    def advance(
+        self,
+        compass: float | None,
+        collided: bool,
+        t: float | None = None,
+        command_from_t: float | None = None,
+    ) -> Pose:
+        """The motion since the last observation (at robot time ``t``): the command in force,
+        then from ``command_from_t`` on (the cycle after the last observation if None) the
+        last command sent.
 
         Without ``t`` one cycle is assumed; an observation of the same cycle again moves
         nothing.
@@ -73,15 +87,18 @@ class DeadReckoner:
                 0.0 if compass is None else math.remainder(compass - self.heading, math.tau)
             )
             return Pose(self.x, self.y, self.theta)
-        cycles = self._cycles_since(t)
+        cycles, before = self._cycles_since(t, command_from_t)
         if cycles == 0:
             return Pose(self.x, self.y, self.theta)
         self.caught_up += cycles - 1
         cfg = self.config
         lag = self.lag
-        (ol, orr), (cl, cr) = self.out, self.command
+        (ol, orr), (pl, pr), (nl, nr) = self.out, self.in_force, self.command
+        if before < cycles:
+            self.in_force = self.command
         theta = self.theta
-        for _ in range(cycles):
+        for cycle in range(cycles):
+            cl, cr = (pl, pr) if cycle < before else (nl, nr)
             ol = (1.0 - lag) * cl + lag * ol
             orr = (1.0 - lag) * cr + lag * orr
             if not collided:  # a blocked robot keeps its place and only takes the new heading

@@ -230,7 +230,7 @@ class SensorFilter:
                     f"profile {self.robot.name!r} expects odometry from the robot, "
                     "and this observation has none"
                 )
-            odometry = self.reckoner.advance(obs.compass, obs.collision, obs.t)
+            odometry = self.reckoner.advance(obs.compass, obs.collision, obs.t, obs.command_from_t)
         ox, oy, oth = odometry.x, odometry.y, odometry.theta
         # Both poses are ``transform.compose(...)``, spelt out (the same expressions, so
         # the same floats) with the transform's cos/sin worked out once, not per pose.

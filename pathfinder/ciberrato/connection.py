@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import asyncio
 import math
+import time
 from dataclasses import asdict
 
 from pathfinder.ciberrato.client import CiberRatoClient, CiberRatoError
@@ -70,11 +71,13 @@ class CiberRatoConnection(RobotConnection):
         self._started = False
         self._in_hand: Measures | None = None  # the Measures the next Actions answers
         self._last: Measures | None = None
+        self._command_from: int | None = None  # the cycle the last Actions sent drives from
         self._wanted = Indicators()  # what the agent signals
         self._visited_at: int | None = None  # Time we lit VisitingLed
         self._returned_at: int | None = None  # …ReturningLed
         self._ended_at: int | None = None  # …EndLed
         self._return_taken = False  # the simulator's Leds showed ReturningLed on the target
+        self._visit_taken = False  # the simulator's Leds showed VisitingLed (the visit counts)
         self.collisions = 0  # collision events: a flagged cycle after an unflagged one
         self._colliding = False
         self._cycle_s = self.robot.cycle_ms / 1000.0
@@ -233,6 +236,7 @@ class CiberRatoConnection(RobotConnection):
             0,
             bool(m.collision),
             m,  # the Measures itself: the dashboard's raw view reads its ``ir`` in order
+            None if self._command_from is None else self._command_from * self._cycle_s,
         )
 
     def indicate(self, indicators: Indicators) -> None:
@@ -244,18 +248,26 @@ class CiberRatoConnection(RobotConnection):
         The simulator reads the LEDs every cycle and penalises VisitingLed left on
         off the target, so each one is a pulse: VisitingLed the first cycle the
         target sensor fires, ReturningLed a later cycle still on the target (not
-        together: then the return is not credited), and again each cycle on the target
-        until the simulator's Leds show it taken there, EndLed once home.
+        together: then the return is not credited), EndLed once home.  Each of the first
+        two is given again every cycle on the target until the simulator's Leds show it
+        taken: the timer applies only the newest Actions of a tick, so a pulse answered
+        late is overwritten by the next answer's Off.  ReturningLed waits for the visit to
+        show: given before the simulator counted the visit, it ends the robot's run where
+        it stands (the simulator sets it FINISHED and it never moves again).
         """
         m = self._last
         on_target = m is not None and m.ground is not None and m.ground >= 0
         visiting = returning = end = False
         if m is not None:
+            if self._visited_at is not None and m.leds.visiting:
+                self._visit_taken = True
             if self._returned_at is not None and on_target and m.leds.returning:
                 self._return_taken = True
-            if self._visited_at is None:
+            if not self._visit_taken:
                 if on_target:
-                    visiting, self._visited_at = True, m.time
+                    visiting = True
+                    if self._visited_at is None:
+                        self._visited_at = m.time
             elif not self._return_taken and on_target and m.time > self._visited_at:
                 returning = True
                 if self._returned_at is None:
@@ -282,11 +294,26 @@ class CiberRatoConnection(RobotConnection):
             end_led=leds.end,
         )
         if self._in_hand is None:
-            client.send_out_of_cycle(actions)  # a stop between cycles (halt, e-stop)
+            client.send_out_of_cycle(actions)  # a stop between cycles (halt, e-stop), or late
+            if self._last is not None:
+                self._command_from = self._drives_from(self._last, client)
             return
+        self._command_from = self._drives_from(self._in_hand, client)
         self._in_hand = None
         client.send_actions(actions)
         self._answered.set()
+
+    def _drives_from(self, answered: Measures, client: CiberRatoClient) -> int:
+        """The first cycle an Actions sent now drives: the simulator's timer takes the newest
+        Actions at each tick, so an answer sent k cycles after its Measures arrived drives
+        from k cycles later than a prompt one (a lockstep simulator waits for it)."""
+        prompt = answered.time + 1
+        if self._robot_clock is not None or self.parameters is None or not answered.received_ns:
+            return prompt
+        cycle_ns = self.parameters.cycle_time * 1_000_000
+        late = (time.perf_counter_ns() - answered.received_ns) // cycle_ns if cycle_ns > 0 else 0
+        newest = client.last_time if client.last_time is not None else answered.time
+        return max(prompt + int(late), newest + 1)
 
     async def command(self, command: Command) -> CommandResult:
         if command is Command.ARM:
