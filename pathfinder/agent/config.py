@@ -845,6 +845,7 @@ class DeadReckoningConfig(ConfigModel):
     max_catch_up_cycles: int = Field(
         50,
         ge=1,
+        le=10_000,
         description="cycles the robot is taken to have moved, under its last command, "
         "between two observations (the agent skipped Measures, or some were lost); a "
         "longer gap is counted as this many",
