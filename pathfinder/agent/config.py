@@ -108,6 +108,20 @@ class KnownRouteConfig(ConfigModel):
         description="a straight hands over to an arc this much travel time earlier, for the "
         "motors' lag (never less than motion.arc_lead_s)",
     )
+    diagonals: bool = Field(
+        True,
+        description="a staircase (two or more corners a cell apart, turning left and right in "
+        "turn) is driven on the diagonal through its cells' edge middles, at cruise",
+    )
+    diagonal_side_cm: float = Field(
+        0.0,
+        ge=0,
+        le=100,
+        description="the side reflex's distance on a diagonal (behaviours.avoid_side_cm "
+        "elsewhere): there the side sensors, along the grid, pass each post at about 11.5 cm "
+        "with the body 4.5 cm clear of it, so below the sensors' 10 cm floor (0) only the "
+        "front reflex acts",
+    )
 
 
 class MotionConfig(ConfigModel):

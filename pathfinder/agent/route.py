@@ -58,6 +58,7 @@ class _Arc:
     sign: int  # +1 turning left (counter-clockwise), -1 right
     entry_angle: float  # bearing of the entry point from the centre
     share: float  # of corner_speed round it: √(radius / half a cell), the same sideways pull
+    sweep: float = math.pi / 2  # how far it turns: a corner's quarter, a diagonal's eighth
 
 
 class RouteDriver:
@@ -84,6 +85,8 @@ class RouteDriver:
         *,
         start: Pose | None = None,
         rejoin_m: float = 0.05,
+        diagonals: bool = False,
+        eighth_radius: float | None = None,
     ) -> None:
         points = [p for i, p in enumerate(points) if i == 0 or math.dist(p, points[i - 1]) > 1e-6]
         if len(points) < 2:
@@ -91,6 +94,10 @@ class RouteDriver:
         self.points = points
         self.radius = radius
         self.radii: dict[int, float] = {}  # point index → a corner tighter than ``radius``
+        self.diagonals = diagonals  # staircases on the diagonal (known routes)
+        self.eighth_radius = eighth_radius or 2 * radius  # the turns onto and off a diagonal
+        self.staircases: list[tuple[int, int]] = []  # first and last corner of each, as built
+        self._on_diagonal: set[int] = set()  # piece indices onto, along and off a diagonal
         self.pieces: list[_Straight | _Arc] = []
         self.index = 0
         self.turning = True  # from rest: square up to the first straight
@@ -119,6 +126,8 @@ class RouteDriver:
         *,
         start: Pose | None = None,
         rejoin_m: float = 0.05,
+        diagonals: bool = False,
+        eighth_radius: float | None = None,
     ) -> RouteDriver:
         """The driver for a way of cells: through their centres, a corner at each turn.
 
@@ -126,7 +135,12 @@ class RouteDriver:
         stop and a turn on the spot, so the caller drives the rest afresh.
         """
         return cls(
-            [centre(c) for c in turning_cells(list(cells))], radius, start=start, rejoin_m=rejoin_m
+            [centre(c) for c in turning_cells(list(cells))],
+            radius,
+            start=start,
+            rejoin_m=rejoin_m,
+            diagonals=diagonals,
+            eighth_radius=eighth_radius,
         )
 
     def _build(self) -> None:
@@ -134,12 +148,19 @@ class RouteDriver:
             self.pieces.append(self.rejoin)
         pts = self.points
         units = [_unit(a, b) for a, b in itertools.pairwise(pts)]
+        turns = [0] + [_turn(units[i - 1], units[i]) for i in range(1, len(pts) - 1)]
+        stairs = dict(self._staircases(turns)) if self.diagonals else {}
+        self.staircases = sorted(stairs.items())
+        self._on_diagonal = set()
         start = pts[0]
-        for i in range(1, len(pts) - 1):
+        i = 1
+        while i < len(pts) - 1:
             (ux, uy), (vx, vy) = units[i - 1], units[i]
-            turn = ux * vy - uy * vx
-            if abs(turn) < 0.5:
-                raise ValueError("a route's corners must be quarter turns")
+            last = stairs.get(i)
+            if last is not None:
+                start = self._diagonal(start, i, last, units, turns)
+                i = last + 1
+                continue
             r = self.radii.get(i, self.radius)
             cx, cy = pts[i]
             entry = (cx - ux * r, cy - uy * r)
@@ -147,9 +168,99 @@ class RouteDriver:
             if math.dist(start, entry) > 1e-6:  # two corners a cell apart: arc into arc
                 self.pieces.append(_Straight(start, entry, False))
             bearing = math.atan2(entry[1] - centre[1], entry[0] - centre[0])
-            self.pieces.append(_Arc(centre, r, 1 if turn > 0 else -1, bearing, self._share(r)))
+            self.pieces.append(_Arc(centre, r, turns[i], bearing, self._share(r)))
             start = (cx + vx * r, cy + vy * r)
+            i += 1
         self.pieces.append(_Straight(start, pts[-1], True))
+
+    def _staircases(self, turns: list[int]) -> list[tuple[int, int]]:
+        """The runs of corners one cell apart that turn left and right in turn (first, last).
+
+        Such a run's corner cells are crossed from edge middle to edge middle on one
+        straight line, 45° to the grid: the diagonal.  It needs at least two corners,
+        and a straight on either side of it for the eighth turns onto and off it: a
+        corner one cell before or after it (turning the same way) leaves no room, and
+        the run is then taken on quarter arcs.  Corners tighter than half a cell
+        (decided late) are never part of one.
+        """
+        pts, cell = self.points, 2 * self.radius
+        runs: list[tuple[int, int]] = []
+        i = 1
+        while i < len(pts) - 1:
+            j = i
+            while (
+                j + 1 < len(pts) - 1
+                and turns[j + 1] == -turns[j]
+                and abs(math.dist(pts[j], pts[j + 1]) - cell) < 1e-6
+                and j + 1 not in self.radii
+            ):
+                j += 1
+            first, last = i, j
+            # a corner a cell before the run's first (or after its last) turns the same way
+            # and leaves no straight for the eighth turn: no diagonal there
+            before = first == 1 or math.dist(pts[first - 1], pts[first]) > 1.5 * cell
+            after = last == len(pts) - 2 or math.dist(pts[last], pts[last + 1]) > 1.5 * cell
+            if last > first and before and after and first not in self.radii:
+                runs.append((first, last))
+            i = j + 1
+        return runs
+
+    def _diagonal(
+        self,
+        start: tuple[float, float],
+        first: int,
+        last: int,
+        units: list[tuple[float, float]],
+        turns: list[int],
+    ) -> tuple[float, float]:
+        """The pieces of one staircase: onto the diagonal, along it, off it; where they end.
+
+        The diagonal runs from the middle of the first corner cell's entry edge to the
+        middle of the last one's exit edge, through every corner cell's edge middles in
+        between (the half-cell arcs' ends), and the eighth turns onto and off it are arcs
+        round those two points (``eighth_radius``: a cell, so that the wheels' swing in and
+        out, at the slew limit, is a small part of the turn; on half a cell it was all of
+        it, the robot came out 10° short and drifted 4 cm off the diagonal into a post).
+        """
+        pts, r = self.points, self.radius
+        ux, uy = units[first - 1]
+        a = (pts[first][0] - ux * r, pts[first][1] - uy * r)
+        vx, vy = units[last]
+        b = (pts[last][0] + vx * r, pts[last][1] + vy * r)
+        d = _unit(a, b)
+        cut = self.eighth_radius * math.tan(math.pi / 8)  # where an eighth meets its lines
+        entry = self._eighth(start, a, (ux, uy), d, turns[first], cut)
+        onto = len(self.pieces) - 1
+        off = (b[0] - d[0] * cut, b[1] - d[1] * cut)
+        self.pieces.append(_Straight(entry, off, False))
+        self._eighth(None, b, d, (vx, vy), turns[last], cut)
+        self._on_diagonal.update(range(onto, len(self.pieces)))
+        return (b[0] + vx * cut, b[1] + vy * cut)
+
+    def _eighth(
+        self,
+        start: tuple[float, float] | None,
+        vertex: tuple[float, float],
+        a: tuple[float, float],
+        b: tuple[float, float],
+        sign: int,
+        cut: float,
+    ) -> tuple[float, float]:
+        """An eighth turn from direction ``a`` to ``b`` round ``vertex`` (after a straight
+        from ``start``, if given); where it ends."""
+        r = self.eighth_radius
+        entry = (vertex[0] - a[0] * cut, vertex[1] - a[1] * cut)
+        if start is not None and math.dist(start, entry) > 1e-6:
+            self.pieces.append(_Straight(start, entry, False))
+        centre = (entry[0] - sign * a[1] * r, entry[1] + sign * a[0] * r)
+        bearing = math.atan2(entry[1] - centre[1], entry[0] - centre[0])
+        self.pieces.append(_Arc(centre, r, sign, bearing, self._share(r), math.pi / 4))
+        return (vertex[0] + b[0] * cut, vertex[1] + b[1] * cut)
+
+    @property
+    def on_diagonal(self) -> bool:
+        """Whether the robot is turning onto, driving along or turning off a diagonal."""
+        return not self.arrived and self.index in self._on_diagonal
 
     @property
     def goal(self) -> tuple[float, float]:
@@ -275,6 +386,14 @@ class RouteDriver:
                 return STOP
         return STOP  # pragma: no cover - every piece either drives or hands over
 
+    def _arc_speed(self, motion: Motion, half_base: float, radius: float) -> float:
+        """Round an arc: the half-cell arc's sideways pull, and on a wider one (onto a
+        diagonal) no more on the outer wheel than the half-cell arc asks of it."""
+        share = self._share(radius)
+        if radius > self.radius:
+            share = min(share, (1 + half_base / self.radius) / (1 + half_base / radius))
+        return motion.corner_speed * share
+
     def _share(self, radius: float) -> float:
         """An arc's share of corner_speed: the half-cell arc's sideways pull on a tighter one."""
         return math.sqrt(radius / self.radius)
@@ -289,7 +408,7 @@ class RouteDriver:
         if known is not None:
             return known
         cfg = motion.config
-        speed = motion.corner_speed * self._share(radius)
+        speed = self._arc_speed(motion, half_base, radius)
         change = speed * half_base / radius
         ramp = change / cfg.slew_step * motion.cycle_s * speed * motion.mps_per_unit
         self._ramps[radius] = ramp
@@ -351,7 +470,8 @@ class RouteDriver:
         correction = max(-cfg.max_correction_rad, min(cfg.max_correction_rad, correction))
         error = wrap_angle(math.atan2(uy, ux) + correction - pose.theta)
         lead = speed_mps * cfg.brake_lead_s
-        speed = min(cfg.cruise, motion.stopping_speed(left - lead, motion.corner_speed * arc.share))
+        arc_speed = self._arc_speed(motion, half_base, arc.radius)
+        speed = min(cfg.cruise, motion.stopping_speed(left - lead, arc_speed))
         speed = max(speed, cfg.min_drive) * max(0.0, math.cos(error))
         steer = cfg.heading_gain * error - cfg.heading_damping * omega
         return WheelTargets(speed - steer, speed + steer).clamped()
@@ -368,7 +488,7 @@ class RouteDriver:
         # way round swings them twice as far as a straight does
         swing = 2.0 if self._reverses(arc) else 1.0
         exit_early = swing * self._ramp_m(motion, half_base, arc.radius) / 2 / arc.radius
-        if swept >= math.pi / 2 - exit_early:
+        if swept >= arc.sweep - exit_early:
             return None
         # ...or once the heading is as near the exit's as the turn still runs on: while the
         # wheels swing out of the arc's turn (``exit_swing_share`` of that swing: the
@@ -376,9 +496,10 @@ class RouteDriver:
         # arc the other way it is the same: there the turn rate passes zero after that
         # swing.  Waiting for the bearing alone swung the robot 14° past the next line
         # (20° when wide of the arc, where the bearing lags the heading), out to a wall.
-        v = motion.corner_speed * arc.share
+        v = self._arc_speed(motion, half_base, arc.radius)
         change = v * half_base / arc.radius  # each wheel's command off v round the arc
-        heading_left = arc.sign * wrap_angle(arc.entry_angle + arc.sign * math.pi - pose.theta)
+        exit_heading = arc.entry_angle + arc.sign * (math.pi / 2 + arc.sweep)
+        heading_left = arc.sign * wrap_angle(exit_heading - pose.theta)
         swing_s = change * (motion.cycle_s / cfg.slew_step)
         if heading_left <= abs(omega) * (cfg.exit_swing_share * swing_s + cfg.brake_lead_s):
             return None
@@ -395,6 +516,14 @@ class RouteDriver:
 
 _CORNER_MARGIN_M = 0.02  # a corner is decided at least this far before its arc's hand-over
 _TIGHT_STEPS = 5  # arcs tried between half a cell and motion.tight_corner_m
+
+
+def _turn(u: tuple[float, float], v: tuple[float, float]) -> int:
+    """+1 for a quarter turn left from direction ``u`` to ``v``, −1 for one right."""
+    turn = u[0] * v[1] - u[1] * v[0]
+    if abs(turn) < 0.5:
+        raise ValueError("a route's corners must be quarter turns")
+    return 1 if turn > 0 else -1
 
 
 def _towards_line(piece: _Straight, pose: Pose, cfg: MotionConfig) -> float:

@@ -40,7 +40,10 @@ class AvoidCollision(Behaviour):
         left, front, right = p.left_cm, p.front_cm, p.right_cm
         if front <= cfg.avoid_front_cm + margin:
             return "front"
-        if left <= cfg.avoid_side_cm + margin or right <= cfg.avoid_side_cm + margin:
+        side = cfg.avoid_side_cm
+        if ctx.on_diagonal:  # the side sensors pass the posts close by: see the setting
+            side = ctx.config.motion.known_route.diagonal_side_cm
+        if left <= side + margin or right <= side + margin:
             return "left" if left <= right else "right"
         return None
 

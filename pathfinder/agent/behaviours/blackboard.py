@@ -66,6 +66,7 @@ class Context:
     speed: float = 0.0  # m/s along the ground, from the last two poses
     omega: float = 0.0  # rad/s, counter-clockwise, from the last two poses
     path_version: int = 0  # bumped by set_path, so FollowPath knows a new path from an old one
+    on_diagonal: bool = False  # FollowPath is onto, along or off a known route's diagonal
     log_lines: list[str] = field(default_factory=list)
     # Obstacles that are not walls (agent/obstacles.py): how near, ahead and behind (cm),
     # and the cell the robot was held up by long enough to give way to (GiveWay's request).

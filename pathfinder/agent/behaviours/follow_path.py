@@ -50,6 +50,7 @@ class FollowPath(Behaviour):
 
     def terminate(self, ctx: Context) -> None:
         self.driver = None
+        ctx.on_diagonal = False
 
     def reset(self) -> None:
         super().reset()
@@ -58,6 +59,7 @@ class FollowPath(Behaviour):
         self._checked = None
 
     def execute(self, ctx: Context) -> WheelTargets:
+        ctx.on_diagonal = False
         path = ctx.path
         here = ctx.cell
         while len(path) > 1 and path[0] == here:  # entered the next cell: the rest starts after it
@@ -75,6 +77,7 @@ class FollowPath(Behaviour):
             omega=ctx.omega,
             speed_mps=ctx.speed,
         )
+        ctx.on_diagonal = self.driver.on_diagonal
         if self.driver.arrived:
             if len(path) > 1 or path[0] != ctx.cell:  # stopped for a U-turn: the rest next
                 self.driver = None
@@ -113,8 +116,13 @@ class FollowPath(Behaviour):
         else:
             report = ctx.map.report  # the detail is shown: in the map's frame
             self.state, self.detail = self.State.DRIVING, f"{report(here)}→{report(corners[-1])}"
+        known = ctx.config.motion.known_route
         self.driver = RouteDriver(
-            points, ctx.geometry.cell_m / 2, start=ctx.pose, rejoin_m=ctx.config.motion.rejoin_m
+            points,
+            ctx.geometry.cell_m / 2,
+            start=ctx.pose,
+            rejoin_m=ctx.config.motion.rejoin_m,
+            diagonals=known.diagonals and self._motion(ctx) is ctx.known_motion,
         )
         self._built_for = (ctx.path_version, here)
         self._checked = None
