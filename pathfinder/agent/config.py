@@ -113,6 +113,22 @@ class KnownRouteConfig(ConfigModel):
         description="a staircase (two or more corners a cell apart, turning left and right in "
         "turn) is driven on the diagonal through its cells' edge middles, at cruise",
     )
+    diagonal_corners: int = Field(
+        3,
+        ge=2,
+        le=100,
+        description="the fewest corners a staircase needs to be driven on the diagonal: the "
+        "two eighth turns cost about what two half-cell arcs do, and each corner more on the "
+        "diagonal saves about 0.3 s",
+    )
+    diagonal_turn_cells: float = Field(
+        1.0,
+        ge=0.5,
+        le=2,
+        description="radius of the eighth turns onto and off a diagonal, in cells: on a "
+        "cell the wheels' swing at the slew limit is a small part of the turn (on half a "
+        "cell it was all of it, and the robot came out 10° short, into a post)",
+    )
     diagonal_side_cm: float = Field(
         0.0,
         ge=0,

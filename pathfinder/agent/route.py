@@ -87,6 +87,7 @@ class RouteDriver:
         rejoin_m: float = 0.05,
         diagonals: bool = False,
         eighth_radius: float | None = None,
+        diagonal_corners: int = 3,
     ) -> None:
         points = [p for i, p in enumerate(points) if i == 0 or math.dist(p, points[i - 1]) > 1e-6]
         if len(points) < 2:
@@ -96,6 +97,7 @@ class RouteDriver:
         self.radii: dict[int, float] = {}  # point index → a corner tighter than ``radius``
         self.diagonals = diagonals  # staircases on the diagonal (known routes)
         self.eighth_radius = eighth_radius or 2 * radius  # the turns onto and off a diagonal
+        self.diagonal_corners = diagonal_corners  # the fewest corners driven on one
         self.staircases: list[tuple[int, int]] = []  # first and last corner of each, as built
         self._on_diagonal: set[int] = set()  # piece indices onto, along and off a diagonal
         self.pieces: list[_Straight | _Arc] = []
@@ -128,6 +130,7 @@ class RouteDriver:
         rejoin_m: float = 0.05,
         diagonals: bool = False,
         eighth_radius: float | None = None,
+        diagonal_corners: int = 3,
     ) -> RouteDriver:
         """The driver for a way of cells: through their centres, a corner at each turn.
 
@@ -141,6 +144,7 @@ class RouteDriver:
             rejoin_m=rejoin_m,
             diagonals=diagonals,
             eighth_radius=eighth_radius,
+            diagonal_corners=diagonal_corners,
         )
 
     def _build(self) -> None:
@@ -177,11 +181,12 @@ class RouteDriver:
         """The runs of corners one cell apart that turn left and right in turn (first, last).
 
         Such a run's corner cells are crossed from edge middle to edge middle on one
-        straight line, 45° to the grid: the diagonal.  It needs at least two corners,
-        and a straight on either side of it for the eighth turns onto and off it: a
-        corner one cell before or after it (turning the same way) leaves no room, and
-        the run is then taken on quarter arcs.  Corners tighter than half a cell
-        (decided late) are never part of one.
+        straight line, 45° to the grid: the diagonal.  It needs ``diagonal_corners``
+        corners or more (the eighth turns onto and off it cost about what two half-cell
+        arcs do; each corner more saves about 0.3 s), and a straight on either side of
+        it for the eighth turns onto and off it: a corner one cell before or after it
+        (turning the same way) leaves no room, and the run is then taken on quarter arcs.
+        Corners tighter than half a cell (decided late) are never part of one.
         """
         pts, cell = self.points, 2 * self.radius
         runs: list[tuple[int, int]] = []
@@ -200,7 +205,8 @@ class RouteDriver:
             # and leaves no straight for the eighth turn: no diagonal there
             before = first == 1 or math.dist(pts[first - 1], pts[first]) > 1.5 * cell
             after = last == len(pts) - 2 or math.dist(pts[last], pts[last + 1]) > 1.5 * cell
-            if last > first and before and after and first not in self.radii:
+            long = last - first + 1 >= self.diagonal_corners
+            if long and before and after and first not in self.radii:
                 runs.append((first, last))
             i = j + 1
         return runs

@@ -21,7 +21,7 @@ from __future__ import annotations
 import itertools
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from pathfinder.agent.config import BudgetConfig, KnownRouteConfig, MotionConfig
 from pathfinder.config import FULL_SPEED, RobotConfig
@@ -41,6 +41,9 @@ class RouteTimer:
     corner_mps: float  # round a corner's half-cell arc
     factor: float
     known: RouteTimer | None = None  # the known-route profile's timer (motion.known_route)
+    diagonals: bool = False  # staircases on the diagonal (motion.known_route.diagonals)
+    eighth_m: float = 0.0  # radius of the turns onto and off a diagonal
+    diagonal_corners: int = 3  # the fewest corners a staircase needs to be one
 
     @classmethod
     def for_robot(
@@ -53,6 +56,14 @@ class RouteTimer:
                 known = cls.for_robot(
                     profile.model_copy(update={"known_route": _OFF}), robot, budget, cell_m
                 )
+                if motion.known_route.diagonals:
+                    stairs = motion.known_route
+                    known = replace(
+                        known,
+                        diagonals=True,
+                        eighth_m=stairs.diagonal_turn_cells * cell_m,
+                        diagonal_corners=stairs.diagonal_corners,
+                    )
         units_per_mps = FULL_SPEED / robot.max_speed_mps
         accel = motion.slew_step / (robot.cycle_ms / 1000.0) / units_per_mps
         # Round the half-cell arc the outer wheel runs (1 + half the base / radius) × the
@@ -122,18 +133,65 @@ class RouteTimer:
             else:
                 runs.append([1, step])
         half = self.cell_m / 2
-        v_in = 0.0
-        for i, (length, step) in enumerate(runs):
+        stairs = self._staircases(runs, self.diagonal_corners) if self.diagonals else {}
+        cut = self.eighth_m * math.tan(math.pi / 8)  # where an eighth turn meets its lines
+        v_eighth = 0.0
+        if stairs:  # RouteDriver's: the sideways pull, and the outer wheel's limit
+            pull = math.sqrt(self.eighth_m / half)
+            outer = (1 + self.half_base_m / half) / (1 + self.half_base_m / self.eighth_m)
+            v_eighth = self.corner_mps * min(pull, outer)
+        v_in = trim_in = 0.0
+        i = 0
+        while i < len(runs):
+            length, step = runs[i]
             last = i == len(runs) - 1
             u_turn = not last and runs[i + 1][1] is step.opposite
             corner_after = not last and not u_turn
-            corner_before = v_in > 0
-            distance = length * self.cell_m - half * (corner_before + corner_after)
-            v_out = self.corner_mps if corner_after else 0.0
+            diagonal = stairs.get(i + 1) if corner_after else None  # its last corner
+            if diagonal is not None:
+                trim_out, v_out = cut, v_eighth
+            elif corner_after:
+                trim_out, v_out = half, self.corner_mps
+            else:
+                trim_out, v_out = 0.0, 0.0
+            distance = length * self.cell_m - trim_in - trim_out
             total += self.straight_s(max(0.0, distance), v_in, v_out)
+            if diagonal is not None:
+                # onto the diagonal, along it through the corner cells, off it
+                along = (diagonal - i) * self.cell_m / math.sqrt(2) - 2 * cut
+                total += 2 * (math.pi / 4 * self.eighth_m) / v_eighth
+                total += self.straight_s(max(0.0, along), v_eighth, v_eighth)
+                i, v_in, trim_in = diagonal, v_eighth, cut  # on with the run after it
+                continue
             if u_turn:
                 total += self.turn_s(2)
             elif corner_after:
                 total += (math.pi / 2 * half) / self.corner_mps
-            v_in = v_out
+            v_in, trim_in = v_out, (half if corner_after else 0.0)
+            i += 1
         return total * self.factor
+
+    @staticmethod
+    def _staircases(runs: list[list], fewest: int) -> dict[int, int]:
+        """RouteDriver's staircases, by corner: the first's → the last's (corner k ends run
+        k - 1).  ``fewest`` or more corners one cell apart that turn left and right in turn,
+        with a straight of two cells or more (or the route's end, or a U-turn) either side.
+        """
+
+        def turn(k: int) -> int:  # +1 left, -1 right, 0 a U-turn
+            a, b = runs[k - 1][1], runs[k][1]
+            return 0 if b is a.opposite else (1 if b is a.left else -1)
+
+        n = len(runs)
+        found: dict[int, int] = {}
+        k = 1
+        while k < n:
+            j = k
+            while turn(k) and j + 1 < n and runs[j][0] == 1 and turn(j + 1) == -turn(j) != 0:
+                j += 1
+            before = k == 1 or turn(k - 1) == 0 or runs[k - 1][0] >= 2
+            after = j == n - 1 or turn(j + 1) == 0 or runs[j][0] >= 2
+            if j - k + 1 >= fewest and before and after:
+                found[k] = j
+            k = j + 1
+        return found

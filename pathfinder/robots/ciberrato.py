@@ -116,6 +116,9 @@ MOTION = dict(
     slew_step=25.0,
     brake_share=0.9,
     turn_lead_s=0.05,  # the lag halves the output each 50 ms cycle: ω·50 ms still to turn
+    # Its known routes stay on quarter arcs: on a diagonal its 22.5 cm body would pass the
+    # 4.5 cm posts about 1.5 cm clear (the MR32's 20 cm body passes the 2 cm posts 4.5 cm clear).
+    known_route={"diagonals": False},
 )
 # Its heading comes from the compass (the dead reckoner fuses it), so the odometry has
 # no steady drift per metre to learn: wheels that never slip, motor noise that averages.

@@ -46,5 +46,8 @@ class Robot:
             section: BaseModel = getattr(base, name)
             defaults = type(section)()
             keep = {k: v for k, v in values.items() if getattr(section, k) == getattr(defaults, k)}
+            for k, v in keep.items():  # a nested section (motion.known_route): only its fields
+                if isinstance(v, Mapping):
+                    keep[k] = getattr(section, k).model_copy(update=dict(v))
             update[name] = section.model_copy(update=keep)
         return base.model_copy(update=update) if update else base

@@ -123,6 +123,8 @@ class FollowPath(Behaviour):
             start=ctx.pose,
             rejoin_m=ctx.config.motion.rejoin_m,
             diagonals=known.diagonals and self._motion(ctx) is ctx.known_motion,
+            eighth_radius=known.diagonal_turn_cells * ctx.geometry.cell_m,
+            diagonal_corners=known.diagonal_corners,
         )
         self._built_for = (ctx.path_version, here)
         self._checked = None
