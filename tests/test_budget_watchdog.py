@@ -53,6 +53,30 @@ class TestRouteTimer:
         plain = context(at((0, 0), Heading.N), config=AgentConfig(motion=motion)).timer
         assert plain.route_s(route, Heading.N) == pytest.approx(leg)
 
+    def test_a_known_staircase_is_timed_on_the_diagonal_it_is_driven_on(self):
+        """Four corners a cell apart, left and right in turn: the way home takes them on
+        the diagonal (RouteDriver), and the estimate follows the drive."""
+        from test_motion import _staircase_drive
+
+        route = [(0, 0), (0, 1), (0, 2), (1, 2), (1, 3), (2, 3), (2, 4), (2, 5)]
+        raw = AgentConfig(budget=BudgetConfig(estimate_factor=1.0))
+        arcs = raw.model_copy(
+            update={
+                "motion": raw.motion.model_copy(
+                    update={
+                        "known_route": raw.motion.known_route.model_copy(
+                            update={"diagonals": False}
+                        )
+                    }
+                )
+            }
+        )
+        on_diagonal = context(at((0, 0), Heading.N), config=raw).timer.route_s(route, Heading.N)
+        on_arcs = context(at((0, 0), Heading.N), config=arcs).timer.route_s(route, Heading.N)
+        assert on_diagonal < on_arcs
+        _route, driven = _staircase_drive(True)
+        assert on_diagonal == pytest.approx(len(driven) * 0.04, rel=0.05)
+
     def test_estimates_err_on_the_slow_side(self):
         route = [(0, 0), (0, 1), (0, 2)]
         cfg = AgentConfig(budget=BudgetConfig(estimate_factor=1.0))

@@ -536,3 +536,37 @@ def test_a_route_set_off_while_still_turning_waits_for_the_turn_to_die_down():
     assert route.step(pose, MOTION, omega=-2.0, **kw) == STOP
     t = RouteDriver([(0.225, 0.225), (0.225, 0.225 + 3 * c)], c / 2).step(pose, MOTION, **kw)
     assert t.left > 0 and t.right > 0  # not turning: it drives on
+
+
+def _staircase_drive(diagonals: bool) -> tuple[RouteDriver, list[Pose]]:
+    """A known route north, then a staircase of four corners (E, N, E, N), then north."""
+    c = 0.45
+    h = c / 2
+    cells = [(0, 0), (0, 2), (1, 2), (1, 3), (2, 3), (2, 5)]
+    points = [(x * c + h, y * c + h) for x, y in cells]
+    known = MOTION.with_config(CFG.for_known_route())
+    route = RouteDriver(points, h, diagonals=diagonals, eighth_radius=c)
+    poses = [p for p, _ in _drive_until(route, Pose(h, h, math.pi / 2), 600, motion=known)]
+    return route, poses
+
+
+def test_a_known_staircase_is_driven_on_the_diagonal_faster_and_clear_of_the_posts():
+    """Corners a cell apart turning left and right in turn: one straight line at 45°.
+
+    Through the edge middles of the corner cells instead of four half-cell arcs
+    at corner speed, the robot runs at cruise; the line keeps 15.9 cm from the
+    posts on either side, so the 20 cm body stays clear of every post.
+    """
+    c = 0.45
+    arcs_route, arcs = _staircase_drive(False)
+    diagonal_route, diagonal = _staircase_drive(True)
+    assert arcs_route.arrived and diagonal_route.arrived
+    assert diagonal_route.staircases == [(1, 4)] and arcs_route.staircases == []
+    assert len(diagonal) < 0.9 * len(arcs)
+    posts = [(i * c, j * c) for i in range(5) for j in range(8)]
+    body = ROBOT.body_radius_m + 0.01 * math.sqrt(2)  # to a 2 cm post's corner
+    clearance = min(math.dist((p.x, p.y), post) for p in diagonal for post in posts) - body
+    assert clearance > 0.025
+    # on the diagonal itself (between the two eighth turns) it holds the 45° line
+    line = [p for p in diagonal if 2.3 * c < p.y < 3.2 * c]
+    assert line and max(abs((p.y - p.x) - 1.5 * c) / math.sqrt(2) for p in line) < 0.02

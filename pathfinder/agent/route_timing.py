@@ -149,7 +149,7 @@ class RouteTimer:
             corner_after = not last and not u_turn
             diagonal = stairs.get(i + 1) if corner_after else None  # its last corner
             if diagonal is not None:
-                trim_out, v_out = cut, v_eighth
+                trim_out, v_out = half + cut, v_eighth
             elif corner_after:
                 trim_out, v_out = half, self.corner_mps
             else:
@@ -161,7 +161,7 @@ class RouteTimer:
                 along = (diagonal - i) * self.cell_m / math.sqrt(2) - 2 * cut
                 total += 2 * (math.pi / 4 * self.eighth_m) / v_eighth
                 total += self.straight_s(max(0.0, along), v_eighth, v_eighth)
-                i, v_in, trim_in = diagonal, v_eighth, cut  # on with the run after it
+                i, v_in, trim_in = diagonal, v_eighth, half + cut  # on with the run after it
                 continue
             if u_turn:
                 total += self.turn_s(2)
