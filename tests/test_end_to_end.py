@@ -144,3 +144,23 @@ async def test_wheels_of_unequal_size_are_learnt_and_the_map_stays_right():
     truth = math.degrees((right - left) / nominal / world.true_wheel_base_m)
     assert abs(truth) > 4.0
     assert summary["heading_drift_deg_per_m"] == pytest.approx(truth, rel=0.2)
+
+
+@pytest.mark.parametrize("noise", ["default", pytest.param("high", marks=pytest.mark.slow)])
+async def test_a_staircase_home_is_driven_on_the_diagonal_and_comes_home_sooner(noise):
+    """This maze's way home runs through a staircase of seven corners a cell apart.
+
+    On the diagonal through them (a known route: every side mapped) the return is
+    a fifth faster than on seven half-cell arcs, by the same true shortest cells,
+    with no collision and no map error.
+    """
+    maze = generate_maze(8, 8, seed=11, loop_fraction=0.2)
+    arcs = RunConfig.model_validate({"motion": {"known_route": {"diagonals": False}}})
+    returns = {}
+    for name, config in (("arcs", arcs), ("diagonal", RunConfig())):
+        summary = await headless_run(SimSource(maze, seed=1, noise=noise), config)
+        assert summary["outcome"] == "home", summary.get("error")
+        assert summary["map_errors"] == [] and summary["collisions"] == 0
+        assert summary["return_cells"] == maze.shortest_return_length()
+        returns[name] = summary["phase_times"]["return_s"]
+    assert returns["diagonal"] < 0.85 * returns["arcs"]
