@@ -110,8 +110,8 @@ class KnownRouteConfig(ConfigModel):
     )
     diagonals: bool = Field(
         True,
-        description="a staircase (two or more corners a cell apart, turning left and right in "
-        "turn) is driven on the diagonal through its cells' edge middles, at cruise",
+        description="a staircase (diagonal_corners or more corners a cell apart, turning left "
+        "and right in turn) is driven on the diagonal through its cells' edge middles, at cruise",
     )
     diagonal_corners: int = Field(
         3,
