@@ -184,8 +184,9 @@ class RouteDriver:
         straight line, 45° to the grid: the diagonal.  It needs ``diagonal_corners``
         corners or more (the eighth turns onto and off it cost about what two half-cell
         arcs do; each corner more saves about 0.3 s), and a straight on either side of
-        it for the eighth turns onto and off it: a corner one cell before or after it
-        (turning the same way) leaves no room, and the run is then taken on quarter arcs.
+        it of two cells or more for the eighth turns onto and off it: a corner one cell
+        before or after it (turning the same way) leaves no room, nor does the route's
+        start or end a cell away, and the run is then taken on quarter arcs.
         Corners tighter than half a cell (decided late) are never part of one.
         """
         pts, cell = self.points, 2 * self.radius
@@ -202,9 +203,11 @@ class RouteDriver:
                 j += 1
             first, last = i, j
             # a corner a cell before the run's first (or after its last) turns the same way
-            # and leaves no straight for the eighth turn: no diagonal there
-            before = first == 1 or math.dist(pts[first - 1], pts[first]) > 1.5 * cell
-            after = last == len(pts) - 2 or math.dist(pts[last], pts[last + 1]) > 1.5 * cell
+            # and leaves no straight for the eighth turn; a start or an end a cell away
+            # leaves 4 cm (set off from rest into the turn, or stop from its speed): no
+            # diagonal there
+            before = math.dist(pts[first - 1], pts[first]) > 1.5 * cell
+            after = math.dist(pts[last], pts[last + 1]) > 1.5 * cell
             long = last - first + 1 >= self.diagonal_corners
             if long and before and after and first not in self.radii:
                 runs.append((first, last))

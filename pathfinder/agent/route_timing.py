@@ -175,7 +175,7 @@ class RouteTimer:
     def _staircases(runs: list[list], fewest: int) -> dict[int, int]:
         """RouteDriver's staircases, by corner: the first's → the last's (corner k ends run
         k - 1).  ``fewest`` or more corners one cell apart that turn left and right in turn,
-        with a straight of two cells or more (or the route's end, or a U-turn) either side.
+        with a straight of two cells or more either side.
         """
 
         def turn(k: int) -> int:  # +1 left, -1 right, 0 a U-turn
@@ -189,8 +189,7 @@ class RouteTimer:
             j = k
             while turn(k) and j + 1 < n and runs[j][0] == 1 and turn(j + 1) == -turn(j) != 0:
                 j += 1
-            before = k == 1 or turn(k - 1) == 0 or runs[k - 1][0] >= 2
-            after = j == n - 1 or turn(j + 1) == 0 or runs[j][0] >= 2
+            before, after = runs[k - 1][0] >= 2, runs[j][0] >= 2
             if j - k + 1 >= fewest and before and after:
                 found[k] = j
             k = j + 1
