@@ -41,6 +41,20 @@ def test_the_users_own_settings_win_over_the_robots():
     assert ciberrato.ROBOT.agent_config(mine).motion.cruise == 70.0
 
 
+def test_the_ciberrato_robot_keeps_its_known_routes_on_arcs_and_the_rest_of_the_profile():
+    """Its body would pass the posts of a diagonal about 1.5 cm clear: no diagonals.
+
+    A nested section (``motion.known_route``) changes only the field the robot
+    names; the rest of the known-route profile stays the default one.
+    """
+    known = ciberrato.ROBOT.agent_config(RunConfig()).motion.known_route
+    assert known.diagonals is False
+    assert RunConfig().motion.known_route.diagonals is True
+    assert known.model_dump(exclude={"diagonals"}) == RunConfig().motion.known_route.model_dump(
+        exclude={"diagonals"}
+    )
+
+
 def test_the_physics_the_protocol_and_the_lab_reader_read_the_robots_facts():
     assert math.radians(ciberrato.IR_CONE_DEG) == IR_APERTURE
     assert Actions(1.0, -1.0).left == ciberrato.MOTOR_LIMIT  # clamped at the motor limit
