@@ -57,7 +57,6 @@ class _Arc:
     radius: float
     sign: int  # +1 turning left (counter-clockwise), -1 right
     entry_angle: float  # bearing of the entry point from the centre
-    share: float  # of corner_speed round it: √(radius / half a cell), the same sideways pull
     sweep: float = math.pi / 2  # how far it turns: a corner's quarter, a diagonal's eighth
 
 
@@ -172,7 +171,7 @@ class RouteDriver:
             if math.dist(start, entry) > 1e-6:  # two corners a cell apart: arc into arc
                 self.pieces.append(_Straight(start, entry, False))
             bearing = math.atan2(entry[1] - centre[1], entry[0] - centre[0])
-            self.pieces.append(_Arc(centre, r, turns[i], bearing, self._share(r)))
+            self.pieces.append(_Arc(centre, r, turns[i], bearing))
             start = (cx + vx * r, cy + vy * r)
             i += 1
         self.pieces.append(_Straight(start, pts[-1], True))
@@ -263,7 +262,7 @@ class RouteDriver:
             self.pieces.append(_Straight(start, entry, False))
         centre = (entry[0] - sign * a[1] * r, entry[1] + sign * a[0] * r)
         bearing = math.atan2(entry[1] - centre[1], entry[0] - centre[0])
-        self.pieces.append(_Arc(centre, r, sign, bearing, self._share(r), math.pi / 4))
+        self.pieces.append(_Arc(centre, r, sign, bearing, math.pi / 4))
         return (vertex[0] + b[0] * cut, vertex[1] + b[1] * cut)
 
     @property
