@@ -202,6 +202,18 @@ class TestReturnHome:
         b.execute(ctx)
         assert ctx.path[0] == (2, 2) and ctx.path[-1] == (0, 0)
 
+    def test_away_from_the_target_the_route_starts_where_the_robot_is(self):
+        # A real-simulator run (the laptop stalling) was moved off its route on the way
+        # home; every cycle ReturnHome routed it from the target again, FollowPath dropped
+        # that route ("does not start next to"), and the robot stood there to the timeout.
+        b = ReturnHome()
+        ctx = context(at((0, 2), Heading.S), phase=Phase.RETURNING)
+        open_all(ctx.map)
+        ctx.target_cell = (2, 2)
+        b.state = ReturnHome.State.NO_WAY_HOME  # the last try, from here, found nothing
+        b.execute(ctx)
+        assert ctx.path == [(0, 1), (0, 0)]
+
 
 class TestCorrectPosition:
     def test_acts_only_at_rest_and_more_than_5cm_off(self):

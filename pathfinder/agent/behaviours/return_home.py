@@ -3,7 +3,9 @@
 The route starts at the target cell (the robot may have stopped at the edge of
 the target's black square, still in the cell before it) and is the shortest
 the map knows.  With the default strategy the map has by then proved it is
-the shortest there is.
+the shortest there is.  A robot that is neither on nor next to the target (a route
+taken and interrupted, or the pose moved it) goes on from its own cell: a route
+from the target would not start next to it, and FollowPath would drop it again.
 """
 
 from __future__ import annotations
@@ -31,9 +33,14 @@ class ReturnHome(Behaviour):
         return True
 
     def execute(self, ctx: Context) -> WheelTargets:
-        origin = ctx.target_cell if ctx.target_cell is not None else ctx.cell
-        if self.state is self.State.ROUTED:
-            origin = ctx.cell  # the route was taken and interrupted: go on from here
+        origin = ctx.cell
+        target = ctx.target_cell
+        if (
+            self.state is not self.State.ROUTED  # taken and interrupted: go on from here
+            and target is not None
+            and abs(target[0] - origin[0]) + abs(target[1] - origin[1]) <= 1
+        ):
+            origin = target
         route = path_home(
             ctx.map, origin, heading=ctx.heading, turn_cost=ctx.config.behaviours.turn_cost
         )
