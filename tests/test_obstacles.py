@@ -12,6 +12,7 @@ from pathfinder.agent.gridmap import GridMap
 from pathfinder.agent.motion import WheelTargets
 from pathfinder.agent.obstacles import ObstacleWatch
 from pathfinder.agent.planner import path_home, prove_route
+from pathfinder.agent.proof import RouteProof
 from pathfinder.agent.step import Agent
 from pathfinder.agent.survey import FRONT, Surveyor
 from pathfinder.arena import Arena
@@ -391,6 +392,56 @@ class TestBlockedNotClosed:
         behaviour.blocked = (2, 0)
         behaviour._done(ctx)
         assert ctx.map.is_blocked((2, 0))
+
+
+class TestABlockSeenEmpty:
+    """A block stands for something seen there: seen empty, it lifts at once."""
+
+    def _watch(self) -> ObstacleWatch:
+        return ObstacleWatch(ObstacleConfig(), GEOMETRY, RobotConfig().ir_sensors)
+
+    def _looks(self, readings: tuple[float, float, float], cycles: int) -> list[list]:
+        gmap = _corridor()
+        gmap.block((2, 0), until=100.0)
+        watch = self._watch()
+        pose = at((1, 0), Heading.E)
+        return [
+            watch.seen_clear(gmap, pose, readings, readings, 0.05) for _ in range(cycles)
+        ]
+
+    def test_a_blocked_cell_the_beam_sees_empty_is_clear(self):
+        cycles = ObstacleConfig().clear_cycles
+        seen = self._looks((70.0, 70.0, 70.0), cycles)
+        assert seen[:-1] == [[]] * (cycles - 1)  # a glimpse is not enough
+        assert seen[-1] == [(2, 0)]
+
+    def test_something_standing_in_it_keeps_the_block(self):
+        # a robot at the blocked cell's centre: its near side half a cell off, 21 cm
+        assert self._looks((70.0, 21.0, 70.0), 10) == [[]] * 10
+
+    def test_the_agent_tries_the_cell_again_at_once(self):
+        agent = Agent(AgentConfig(), Arena(5, 1, (1, 0), Heading.E, GEOMETRY))
+        open_all(agent.map)
+        agent.map.block((2, 0), until=100.0)
+        pose = at((1, 0), Heading.E)
+        logs = []
+        for k in range(ObstacleConfig().clear_cycles + 2):
+            logs += agent.step(perception(pose, t=0.05 * k)).logs
+        assert not agent.map.is_blocked((2, 0))  # 100 s before its time
+        assert "obstacles: (2, 0) is clear now; tried again" in logs
+
+    def test_a_proof_does_not_look_at_a_side_an_obstacle_stands_behind(self):
+        # The optimistic route home runs through a blocked cell: a look at the side into
+        # it sees the obstacle and decides nothing, so the proof looks elsewhere (it looked
+        # there once a second for 100 s, until the run's time was up).
+        ctx = context(at((1, 1), Heading.E), size=(3, 2), phase=Phase.PROVING)
+        open_all(ctx.map)
+        ctx.map.set_connection((1, 1), Heading.S, EdgeState.UNDEFINED, 3)
+        ctx.map.set_connection((0, 1), Heading.E, EdgeState.OCCUPIED, 3)
+        ctx.map.set_connection((1, 1), Heading.E, EdgeState.OCCUPIED, 3)
+        ctx.target_cell = (1, 1)
+        ctx.block((1, 0))
+        assert RouteProof().step(ctx) is not Heading.S
 
 
 class TestHomeIsAWayOut:

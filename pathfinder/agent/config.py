@@ -772,6 +772,14 @@ class ObstacleConfig(ConfigModel):
         description="an obstacle seen this many cycles in a row means the robot has company: "
         "from then on glanced walls are re-checked and beams through a side remembered",
     )
+    clear_cycles: int = Field(
+        4,
+        ge=1,
+        le=1000,
+        description="a blocked cell next to the robot that the beam looking into it sees "
+        "empty this many cycles in a row (clear to a third of the way across it) is tried "
+        "again at once: what stood there has moved",
+    )
     seed: int = Field(0, ge=0, le=2**32 - 1, description="seeds the random wait of rank 0")
 
 

@@ -63,6 +63,14 @@ class ObstacleWatch:
         self._back = next(
             (i for i, s in enumerate(sensors) if abs(abs(s.angle_deg) - 180.0) < 1.0), None
         )
+        # Sensors mounted along a grid direction (quarter turns CCW from the front): each
+        # looks squarely into the next cell that way when the robot faces the grid.
+        self._squares = tuple(
+            (i, round(s.angle_deg / 90.0) % 4)
+            for i, s in enumerate(sensors)
+            if abs(s.angle_deg - 90.0 * round(s.angle_deg / 90.0)) <= 1.0
+        )
+        self._clear: dict[Cell, int] = {}  # blocked cells seen empty: cycles in a row
         self._previous: tuple[float, ...] | None = None
         self.sightings: list[Sighting] = []
         self.ahead_cm: float | None = None  # the front sensor's obstacle, if any
@@ -143,3 +151,65 @@ class ObstacleWatch:
             self.streak += 1
         else:
             self.streak = 0
+
+    def seen_clear(
+        self,
+        gmap: GridMap,
+        pose: Pose,
+        ranges_cm: tuple[float, ...],
+        latest_cm: tuple[float, ...],
+        on_axis_rad: float,
+    ) -> list[Cell]:
+        """Blocked cells next to the robot that the beam looking into them now sees empty.
+
+        A block stands for something seen there; a robot waiting for it to lift
+        (for up to ``block_max_s``) while the thing has gone shuts the way for
+        nothing — and two robots each waiting for the other's cell in a dead end
+        waited for minutes.  A sensor looking squarely through an open side into
+        a blocked cell that reads nothing nearer than a third of the way across
+        it (and the map lets it see that far), ``clear_cycles`` in a row, shows
+        the cell empty: the block lifts.  A robot standing in the cell, at its
+        centre or nearer, reads shorter and keeps it.
+        """
+        cfg = self.config
+        if not cfg.enabled or not gmap.blocked:
+            self._clear.clear()
+            return []
+        facing = Heading.from_angle(pose.theta)
+        if abs(math.remainder(pose.theta - facing.angle, math.tau)) > on_axis_rad:
+            self._clear.clear()
+            return []
+        here = self.geometry.cell_of(pose.x, pose.y)
+        c = self.cell_m
+        seen: dict[Cell, int] = {}
+        done: list[Cell] = []
+        for i, quarter in self._squares:
+            side = facing
+            for _ in range(quarter):
+                side = side.left
+            cell = side.step(here)
+            if not gmap.is_blocked(cell) or gmap.connection(here, side) is not _FREE:
+                continue
+            sensor = self.sensors[i]
+            axis = pose.theta + math.radians(sensor.angle_deg)
+            sx = pose.x + sensor.radius_m * math.cos(axis)
+            sy = pose.y + sensor.radius_m * math.sin(axis)
+            # the near line of the cell, along the side's direction from the sensor
+            if side in (Heading.E, Heading.W):
+                line = (here[0] + (1 if side is Heading.E else 0)) * c
+                to_line = (line - sx) * side.dx
+            else:
+                line = (here[1] + (1 if side is Heading.N else 0)) * c
+                to_line = (line - sy) * side.dy
+            reach_cm = (to_line + c / 3.0) * 100.0
+            if (
+                min(ranges_cm[i], latest_cm[i]) < reach_cm
+                or self.free_range_m(gmap, pose, i) * 100.0 < reach_cm
+            ):
+                continue
+            seen[cell] = self._clear.get(cell, 0) + 1
+            if seen[cell] >= cfg.clear_cycles:
+                done.append(cell)
+                del seen[cell]
+        self._clear = seen
+        return done

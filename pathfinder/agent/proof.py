@@ -204,6 +204,10 @@ def _wanted(gmap: GridMap, on_route: tuple[Cell, ...], certain: int) -> set[tupl
         or gmap.doubtful(a, Heading.between(a, b), certain)
     }
     wanted |= {(b, h.opposite) for (a, h) in list(wanted) for b in [h.step(a)]}
+    if gmap.blocked:
+        # Not a side an obstacle stands behind, for now: a look there sees the obstacle
+        # and decides nothing (a proof looked at one for 100 s, once a second).
+        wanted = {(c, h) for (c, h) in wanted if not gmap.is_blocked(h.step(c))}
     return wanted
 
 

@@ -151,6 +151,8 @@ class Agent:
         self.watch.update(self.map, ctx.pose, p.ir_latest_cm)
         ctx.ahead_cm, ctx.behind_cm = self.watch.ahead_cm, self.watch.behind_cm
         ctx.sighted = tuple(s.cell for s in self.watch.sightings)
+        if self.map.blocked:
+            self._seen_clear(p)
         self._bumped(p, ctx)
         self.surveyor.now = ctx.elapsed
         if self.watch.sightings:
@@ -266,6 +268,14 @@ class Agent:
             self._bump_at = ctx.elapsed
         if self._bump_at is not None and ctx.elapsed - self._bump_at <= self._bump_hold:
             ctx.ahead_cm = 0.0
+
+    def _seen_clear(self, p: Perception) -> None:
+        """A blocked cell next to the robot seen empty now is tried again at once."""
+        on_axis = self.config.survey.on_axis_rad
+        clear = self.watch.seen_clear(self.map, self.ctx.pose, p.ir_cm, p.ir_latest_cm, on_axis)
+        for cell in clear:
+            if self.map.unblock(cell):
+                self.ctx.log(f"obstacles: {self.map.report(cell)} is clear now; tried again")
 
     def _blocked_ahead(self) -> None:
         """Held up long enough: block the obstacle's cell and ask GiveWay to sort it out."""
