@@ -4,6 +4,7 @@ import pytest
 from agent_helpers import GEOMETRY, at, context, open_all, perception
 
 from pathfinder.agent.behaviours.blackboard import Phase
+from pathfinder.agent.behaviours.explore_labyrinth import ExploreLabyrinth
 from pathfinder.agent.behaviours.give_way import GiveWay
 from pathfinder.agent.behaviours.return_home import ReturnHome
 from pathfinder.agent.behaviours.stop_at_starting_position import StopAtStartingPosition
@@ -405,9 +406,7 @@ class TestABlockSeenEmpty:
         gmap.block((2, 0), until=100.0)
         watch = self._watch()
         pose = at((1, 0), Heading.E)
-        return [
-            watch.seen_clear(gmap, pose, readings, readings, 0.05) for _ in range(cycles)
-        ]
+        return [watch.seen_clear(gmap, pose, readings, readings, 0.05) for _ in range(cycles)]
 
     def test_a_blocked_cell_the_beam_sees_empty_is_clear(self):
         cycles = ObstacleConfig().clear_cycles
@@ -442,6 +441,62 @@ class TestABlockSeenEmpty:
         ctx.target_cell = (1, 1)
         ctx.block((1, 0))
         assert RouteProof().step(ctx) is not Heading.S
+
+
+class TestClosedByWallsOnly:
+    """'Target not found' only when walls close every way, not a robot standing still."""
+
+    def _shut_off(self, company: bool):  # type: ignore[no-untyped-def]
+        # 3 x 1: the robot has seen (0, 0) and (1, 0); the only way on, (1, 0) E, read as a
+        # wall from the centre (a robot waiting just beyond it reads exactly like one).
+        ctx = context(at((1, 0), Heading.E), size=(3, 1))
+        gmap = ctx.map
+        gmap.visit((0, 0))
+        gmap.visit((1, 0))
+        gmap.set_connection((0, 0), Heading.E, EdgeState.FREE, 3)
+        gmap.set_connection((1, 0), Heading.E, EdgeState.OCCUPIED, FRONT)
+        for cell in ((0, 0), (1, 0)):
+            gmap.set_connection(cell, Heading.N, EdgeState.OCCUPIED, FRONT)
+            gmap.set_connection(cell, Heading.S, EdgeState.OCCUPIED, FRONT)
+        ctx.elapsed = 100.0
+        if company:
+            ctx.obstacle_at = 60.0
+        behaviour = ExploreLabyrinth()
+        behaviour.execute(ctx)
+        return ctx, behaviour
+
+    def test_alone_walls_all_round_end_the_search(self):
+        ctx, _ = self._shut_off(company=False)
+        assert ctx.phase is Phase.EXHAUSTED
+
+    def test_with_company_the_wall_that_shuts_the_rest_off_is_looked_at_again(self):
+        ctx, behaviour = self._shut_off(company=True)
+        assert ctx.phase is Phase.SEARCHING
+        assert behaviour.state is ExploreLabyrinth.State.DISCOVERING
+        assert behaviour.side is Heading.E and ctx.map.doubted((1, 0), Heading.E)
+        # the look reads the wall again, nothing seen near since: a wall, and only then
+        # is the target "not found"
+        ctx.map.confirm((1, 0), Heading.E)
+        behaviour.state = ExploreLabyrinth.State.FINDING
+        behaviour.execute(ctx)
+        assert ctx.phase is Phase.EXHAUSTED
+
+    def test_waiting_for_a_long_block_with_nothing_else_to_do_is_bounded(self):
+        # The only way on is held by something found there again and again (blocked for
+        # 96 s): with nothing else left, the robot tries it again after block_s.
+        ctx = context(at((0, 0), Heading.E), size=(3, 1))
+        gmap = ctx.map
+        gmap.visit((0, 0))
+        gmap.set_connection((0, 0), Heading.E, EdgeState.FREE, 3)
+        gmap.block((1, 0), until=96.0, since=0.0)
+        behaviour = ExploreLabyrinth()
+        cfg = ctx.config.obstacles
+        ctx.elapsed = cfg.block_s - 0.1
+        behaviour.execute(ctx)
+        assert gmap.is_blocked((1, 0)) and behaviour.detail == "waiting for an obstacle to move"
+        ctx.elapsed = cfg.block_s
+        behaviour.execute(ctx)
+        assert not gmap.is_blocked((1, 0)) and ctx.phase is Phase.SEARCHING
 
 
 class TestHomeIsAWayOut:

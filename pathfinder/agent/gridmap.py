@@ -28,7 +28,7 @@ from pathfinder.types import Cell, EdgeState, Heading, JSONDict
 _F, _U, _O = EdgeState.FREE, EdgeState.UNDEFINED, EdgeState.OCCUPIED
 _N, _S, _E = Heading.N, Heading.S, Heading.E
 _HEADINGS = tuple(Heading)  # N, E, S, W: iterating the enum class itself is slower
-_OUTER = 99  # the confidence of an outer wall: certain, no sighting overrides it
+_OUTER = OUTER = 99  # the confidence of an outer wall: certain, no sighting overrides it
 DRIVEN = 3  # a connection the robot drove through: as sure as a front look, no glance undoes it
 
 
@@ -242,6 +242,17 @@ class GridMap:
             self.unblock(cell)
         return bool(done)
 
+    def lift_blocks_seen_before(self, before: float) -> bool:
+        """Lift every block whose obstacle was seen at or before ``before``; True if any was.
+
+        For a robot with nothing else to do: a block made long (what stood there was
+        found there again and again) keeps it waiting while the thing may have gone.
+        """
+        done = [c for c, since in self._blocked_since.items() if since <= before]
+        for cell in done:
+            self.unblock(cell)
+        return bool(done)
+
     def visited(self) -> list[Cell]:
         return [c for c in self.cells() if self.cell_state(c) is _F]
 
@@ -448,3 +459,6 @@ def _line(cell: Cell, side: Heading) -> tuple[Cell, Heading]:
     if side is Heading.S or side is Heading.W:
         return side.step(cell), side.opposite
     return cell, side
+
+
+line_key = _line

@@ -181,7 +181,9 @@ class RouteProof:
             ctx.map, [here], frontier(ctx.map), heading=ctx.heading, turn_cost=travel
         )
         if route is None and ctx.map.blocked:
-            return None  # an obstacle stands in the way for now: wait for it
+            # An obstacle stands in the way for now: wait for it, at most ``block_s``.
+            ctx.map.lift_blocks_seen_before(ctx.elapsed - ctx.config.obstacles.block_s)
+            return None
         if route is None:
             # Nothing left to explore that the robot can reach: no route it
             # could ever drive is shorter than the known one.

@@ -21,6 +21,7 @@ from enum import StrEnum
 
 from pathfinder.agent.behaviours.base import Behaviour
 from pathfinder.agent.behaviours.blackboard import Context, Phase
+from pathfinder.agent.gridmap import OUTER, line_key
 from pathfinder.agent.motion import STOP, Motion, WheelTargets, rotate_in_place
 from pathfinder.agent.planner import (
     PathPurpose,
@@ -69,6 +70,7 @@ class ExploreLabyrinth(Behaviour):
         self._ahead_at: tuple[int, Cell] | None = None  # (map version, cell) last proved ahead
         self._unlooked: tuple[Cell, Heading] | None = None  # the start's way out, taken unlooked
         self.direction: Heading | None = None
+        self._looked_last: set[tuple[Cell, Heading]] = set()  # walls looked at once more
         self._look_from = 0.0  # when the look at ``side`` began (robot time)
         self.proof = RouteProof()
 
@@ -401,7 +403,7 @@ class ExploreLabyrinth(Behaviour):
         if route is None:
             # Before giving up, look again at every wall only glanced at on the move that
             # shuts off cells never visited: one misread wall must not end the search.
-            doubt = self._doubtful_walls(ctx)
+            doubt = self._doubtful_walls(ctx) or self._last_looks(ctx)
             if doubt:
                 mine = [h for (c, h) in doubt if c == here]
                 if mine:
@@ -412,8 +414,14 @@ class ExploreLabyrinth(Behaviour):
                     ctx.set_path(list(route.cells[1:]), PathPurpose.VERIFY)
                     return STOP
         if route is None and gmap.blocked:
-            # Obstacles, not walls, stand between the robot and what is left: wait for them.
+            # Obstacles, not walls, stand between the robot and what is left: wait for them,
+            # at most ``block_s`` (a block made long, of something found there again and
+            # again, would keep the robot standing for minutes while it may have gone).
             self.detail = "waiting for an obstacle to move"
+            if gmap.lift_blocks_seen_before(ctx.elapsed - ctx.config.obstacles.block_s):
+                ctx.log(
+                    "ExploreLabyrinth: nothing else left to explore; a blocked cell is tried again"
+                )
             return STOP
         if route is None:
             ctx.phase = Phase.EXHAUSTED
@@ -483,6 +491,38 @@ class ExploreLabyrinth(Behaviour):
             and gmap.cell_state(h.step(c)) is EdgeState.UNDEFINED
             and gmap.doubtful(c, h, FRONT)
         ]
+
+    def _last_looks(self, ctx: Context) -> list[tuple[Cell, Heading]]:
+        """With company, every wall still shutting off cells never visited, looked at once more.
+
+        A robot standing still just beyond a side reads exactly like its wall, to a look
+        from the centre as to a glance, and with no sighting near, nothing marked it: a
+        robot waiting beyond the only way into the target's dead end shut the target off
+        for good (the real simulator, three robots).  So before the search ends or waits,
+        each such wall is doubted, as if read with company near long enough ago, and
+        looked at again, once in the run: what stood there has moved on by now.
+        """
+        if ctx.obstacle_at is None:
+            return []  # alone: the walls are walls
+        gmap = ctx.map
+        walls = [
+            (c, h)
+            for c in gmap.cells()
+            if gmap.cell_state(c) is EdgeState.FREE
+            for h in Heading
+            if gmap.contains(h.step(c))
+            and gmap.cell_state(h.step(c)) is EdgeState.UNDEFINED
+            and gmap.connection(c, h) is EdgeState.OCCUPIED
+            and gmap.confidence(c, h) < OUTER
+            and line_key(c, h) not in self._looked_last
+        ]
+        since = ctx.elapsed - ctx.config.obstacles.doubt_s
+        for c, h in walls:
+            self._looked_last.add(line_key(c, h))
+            gmap.doubt(c, h, since)
+        if walls:
+            ctx.log(f"ExploreLabyrinth: looking again at {len(walls)} walls that shut off the rest")
+        return walls
 
     # -- helpers ----------------------------------------------------------------------
 
