@@ -375,12 +375,6 @@ class Surveyor:
             ),
             prediction.wall_cm + 2 * tolerance,
         )
-        if self.company and reading_cm < prediction.wall_cm - tolerance:
-            # With company, a reading clearly nearer than the wall's face is not the wall: a
-            # robot stopped head-on a few centimetres away read 6 cm short of the far wall
-            # it stood in front of, and that wall was written.  It votes nothing.
-            self.obstacle_looks += 1
-            return False
         if reading_cm <= prediction.wall_cm + tolerance:
             votes.wall += 1
         elif reading_cm >= open_from:
