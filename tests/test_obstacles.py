@@ -1,7 +1,7 @@
 """Obstacles that are not walls: seen, kept out of the map, slowed for, waited for, given way to."""
 
 import pytest
-from agent_helpers import GEOMETRY, at, context, open_all, perception
+from agent_helpers import CELL, GEOMETRY, at, context, open_all, perception
 
 from pathfinder.agent.behaviours.blackboard import Phase
 from pathfinder.agent.behaviours.explore_labyrinth import ExploreLabyrinth
@@ -161,11 +161,31 @@ class TestWallsReadWithCompanyNear:
         assert gmap.doubtful((0, 0), Heading.E, 0)  # ...but in doubt: maybe that robot
         assert gmap.passable((0, 0), Heading.E, optimistic=True)  # a proof looks again
         assert not gmap.passable((0, 0), Heading.E)  # driving treats it as the wall it reads
+        surveyor.now = 3.0 + config.obstacles.suspect_s / 2
+        surveyor._front_look(gmap, (0, 0), Heading.E, 11.0, 11.5)  # the same look: too soon
+        assert gmap.doubted((0, 0), Heading.E)
         surveyor.now = 3.0 + config.obstacles.doubt_s / 2
-        surveyor._front_look(gmap, (0, 0), Heading.E, 11.0, 11.5)  # too soon to tell
+        surveyor.obstacle_seen(gmap, [(0.5 * CELL + 0.3, y)])  # something beyond it just now
+        surveyor._front_look(gmap, (0, 0), Heading.E, 11.0, 11.5)  # can't tell
         assert gmap.doubted((0, 0), Heading.E)
         surveyor.now = 3.0 + config.obstacles.doubt_s
         assert surveyor._front_look(gmap, (0, 0), Heading.E, 11.0, 11.5)  # still there: a wall
+        assert not gmap.doubted((0, 0), Heading.E)
+
+    def test_a_doubted_wall_looked_at_again_from_the_centre_with_nothing_near_is_confirmed(self):
+        # The explorer would settle it as the wall after its undecided looks all the same,
+        # a second later each time a proof looks at it.
+        config = AgentConfig()
+        gmap = GridMap(4, 1, (0, 0))
+        surveyor = self._surveyor(config)
+        surveyor.now = 1.0
+        x, y = GEOMETRY.centre((2, 0))
+        surveyor.obstacle_seen(gmap, [(x + 0.1, y)])
+        surveyor.now = 3.0
+        surveyor._front_look(gmap, (0, 0), Heading.E, 11.0, 11.5)
+        assert gmap.doubted((0, 0), Heading.E)
+        surveyor.now = 3.0 + config.obstacles.suspect_s  # a later look, nothing near now
+        assert surveyor._front_look(gmap, (0, 0), Heading.E, 11.0, 11.5)
         assert not gmap.doubted((0, 0), Heading.E)
 
     def test_a_confirmed_doubt_redraws_both_cells_of_its_wall(self):

@@ -434,7 +434,7 @@ class Surveyor:
                 self.looks += 1
                 return gmap.set_connection(cell, side, EdgeState.FREE, FRONT + 1)
             if known is EdgeState.OCCUPIED and cm <= cfg.front_wall_cm:
-                return self._confirm(gmap, cell, side)
+                return self._confirm(gmap, cell, side, square=True)
             return False
         if stopped_obstacle(cm, wall_cm, cfg, self.obstacles):
             self.obstacle_looks += 1
@@ -596,11 +596,22 @@ class Surveyor:
         reach = self.obstacles.doubt_cells * self.cell_m
         return self._seen_near(self._company, cell, side, self.obstacles.doubt_s, reach)
 
-    def _confirm(self, gmap: GridMap, cell: Cell, side: Heading) -> bool:
+    def _confirm(self, gmap: GridMap, cell: Cell, side: Heading, square: bool = False) -> bool:
         """A doubted wall read as a wall again: confirmed once the look is ``doubt_s`` later
-        and nothing has been seen near it since (a robot waiting there moves on by then)."""
+        and nothing has been seen near it since (a robot waiting there moves on by then).
+
+        A look from the centre (``square``) at a doubt read at least ``suspect_s`` ago,
+        with nothing seen near the side just now, confirms it at once: the explorer,
+        looking on, would settle it as the wall after ``survey.max_front_looks``
+        undecided looks all the same, a second later each time (seven times in one proof
+        on our 14 x 7 lab).
+        """
         since = gmap.doubted_since(cell, side)
-        if since is None or self.now - since < self.obstacles.doubt_s:
+        if since is None:
+            return False
+        if square and self.now - since >= self.obstacles.suspect_s and not self.suspect(cell, side):
+            return gmap.confirm(cell, side)
+        if self.now - since < self.obstacles.doubt_s:
             return False
         if self._sighted_since(cell, side, since):
             return False
