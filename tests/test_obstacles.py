@@ -444,7 +444,7 @@ class TestABlockSeenEmpty:
         agent.map.block((2, 0), until=100.0)
         pose = at((1, 0), Heading.E)
         logs = []
-        for k in range(ObstacleConfig().clear_cycles + 2):
+        for k in range(2 * ObstacleConfig().clear_cycles + 2):  # standing, then looking
             logs += agent.step(perception(pose, t=0.05 * k)).logs
         assert not agent.map.is_blocked((2, 0))  # 100 s before its time
         assert "obstacles: (2, 0) is clear now; tried again" in logs

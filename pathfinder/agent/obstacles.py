@@ -159,6 +159,7 @@ class ObstacleWatch:
         ranges_cm: tuple[float, ...],
         latest_cm: tuple[float, ...],
         on_axis_rad: float,
+        standing: bool = True,
     ) -> list[Cell]:
         """Blocked cells next to the robot that the beam looking into them now sees empty.
 
@@ -169,10 +170,11 @@ class ObstacleWatch:
         a blocked cell that reads nothing nearer than a third of the way across
         it (and the map lets it see that far), ``clear_cycles`` in a row, shows
         the cell empty: the block lifts.  A robot standing in the cell, at its
-        centre or nearer, reads shorter and keeps it.
+        centre or nearer, reads shorter and keeps it.  Only a robot ``standing`` (waiting)
+        looks: one on the move re-plans anyway.
         """
         cfg = self.config
-        if not cfg.enabled or not gmap.blocked:
+        if not cfg.enabled or not gmap.blocked or not standing:
             self._clear.clear()
             return []
         facing = Heading.from_angle(pose.theta)

@@ -272,7 +272,12 @@ class Agent:
     def _seen_clear(self, p: Perception) -> None:
         """A blocked cell next to the robot seen empty now is tried again at once."""
         on_axis = self.config.survey.on_axis_rad
-        clear = self.watch.seen_clear(self.map, self.ctx.pose, p.ir_cm, p.ir_latest_cm, on_axis)
+        # Only standing (waiting): a robot on the move re-plans anyway, and one that drove
+        # into a cell it had just seen empty met the robot coming back and was pinned there.
+        standing = self.ctx.resting_cycles >= self.config.obstacles.clear_cycles
+        clear = self.watch.seen_clear(
+            self.map, self.ctx.pose, p.ir_cm, p.ir_latest_cm, on_axis, standing=standing
+        )
         for cell in clear:
             if self.map.unblock(cell):
                 self.ctx.log(f"obstacles: {self.map.report(cell)} is clear now; tried again")
