@@ -93,7 +93,8 @@ def test_five_robots_meet_and_all_come_home_with_no_wall_where_the_lab_has_none(
     strict=True,
     reason="issue 22, open: robot 3 reads robot 5, stopped head-on 7 cm short of it after a "
     "touch, as the wall (7, -4) N (6 cm nearer than the wall, within the obstacle margins at "
-    "that range); robot 4 has 4 collisions",
+    "that range; a moving look that votes nothing there left side walls undecided where the "
+    "pose was off, and robots pinned themselves against them)",
 )
 def test_five_robots_on_lab_12_meet_every_figure() -> None:
     _assert_the_figures(_five(12))
