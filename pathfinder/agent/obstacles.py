@@ -168,10 +168,11 @@ class ObstacleWatch:
         nothing — and two robots each waiting for the other's cell in a dead end
         waited for minutes.  A sensor looking squarely through an open side into
         a blocked cell that reads nothing nearer than a third of the way across
-        it (and the map lets it see that far), ``clear_cycles`` in a row, shows
-        the cell empty: the block lifts.  A robot standing in the cell, at its
-        centre or nearer, reads shorter and keeps it.  Only a robot ``standing`` (waiting)
-        looks: one on the move re-plans anyway.
+        it (and never nearer than ``stop_cm`` + ``margin_cm``: the robot stopped for
+        it there), and the map lets it see that far, ``clear_cycles`` in a row,
+        from near its own cell's centre, shows the cell empty: the block lifts.  A
+        robot standing in the cell, at its centre or nearer, reads shorter and keeps
+        it.  Only a robot ``standing`` (waiting) looks: one on the move re-plans anyway.
         """
         cfg = self.config
         if not cfg.enabled or not gmap.blocked or not standing:
@@ -183,6 +184,10 @@ class ObstacleWatch:
             return []
         here = self.geometry.cell_of(pose.x, pose.y)
         c = self.cell_m
+        cx, cy = self.geometry.centre(here)
+        if math.hypot(pose.x - cx, pose.y - cy) > c / 6.0:
+            self._clear.clear()  # held up mid-cell: the thing may stand just past the third
+            return []
         seen: dict[Cell, int] = {}
         done: list[Cell] = []
         for i, quarter in self._squares:
@@ -203,7 +208,8 @@ class ObstacleWatch:
             else:
                 line = (here[1] + (1 if side is Heading.N else 0)) * c
                 to_line = (line - sy) * side.dy
-            reach_cm = (to_line + c / 3.0) * 100.0
+            # never nearer than what holds a robot up: a thing it stopped for is not gone
+            reach_cm = max((to_line + c / 3.0) * 100.0, cfg.stop_cm + cfg.margin_cm)
             if (
                 min(ranges_cm[i], latest_cm[i]) < reach_cm
                 or self.free_range_m(gmap, pose, i) * 100.0 < reach_cm
