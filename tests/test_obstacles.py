@@ -1,9 +1,10 @@
 """Obstacles that are not walls: seen, kept out of the map, slowed for, waited for, given way to."""
 
 import pytest
-from agent_helpers import GEOMETRY, at, context, open_all, perception
+from agent_helpers import CELL, GEOMETRY, at, context, open_all, perception
 
 from pathfinder.agent.behaviours.blackboard import Phase
+from pathfinder.agent.behaviours.explore_labyrinth import ExploreLabyrinth
 from pathfinder.agent.behaviours.give_way import GiveWay
 from pathfinder.agent.behaviours.return_home import ReturnHome
 from pathfinder.agent.behaviours.stop_at_starting_position import StopAtStartingPosition
@@ -12,6 +13,7 @@ from pathfinder.agent.gridmap import GridMap
 from pathfinder.agent.motion import WheelTargets
 from pathfinder.agent.obstacles import ObstacleWatch
 from pathfinder.agent.planner import path_home, prove_route
+from pathfinder.agent.proof import RouteProof
 from pathfinder.agent.step import Agent
 from pathfinder.agent.survey import FRONT, Surveyor
 from pathfinder.arena import Arena
@@ -159,11 +161,31 @@ class TestWallsReadWithCompanyNear:
         assert gmap.doubtful((0, 0), Heading.E, 0)  # ...but in doubt: maybe that robot
         assert gmap.passable((0, 0), Heading.E, optimistic=True)  # a proof looks again
         assert not gmap.passable((0, 0), Heading.E)  # driving treats it as the wall it reads
+        surveyor.now = 3.0 + config.obstacles.suspect_s / 2
+        surveyor._front_look(gmap, (0, 0), Heading.E, 11.0, 11.5)  # the same look: too soon
+        assert gmap.doubted((0, 0), Heading.E)
         surveyor.now = 3.0 + config.obstacles.doubt_s / 2
-        surveyor._front_look(gmap, (0, 0), Heading.E, 11.0, 11.5)  # too soon to tell
+        surveyor.obstacle_seen(gmap, [(0.5 * CELL + 0.3, y)])  # something beyond it just now
+        surveyor._front_look(gmap, (0, 0), Heading.E, 11.0, 11.5)  # can't tell
         assert gmap.doubted((0, 0), Heading.E)
         surveyor.now = 3.0 + config.obstacles.doubt_s
         assert surveyor._front_look(gmap, (0, 0), Heading.E, 11.0, 11.5)  # still there: a wall
+        assert not gmap.doubted((0, 0), Heading.E)
+
+    def test_a_doubted_wall_looked_at_again_from_the_centre_with_nothing_near_is_confirmed(self):
+        # The explorer would settle it as the wall after its undecided looks all the same,
+        # a second later each time a proof looks at it.
+        config = AgentConfig()
+        gmap = GridMap(4, 1, (0, 0))
+        surveyor = self._surveyor(config)
+        surveyor.now = 1.0
+        x, y = GEOMETRY.centre((2, 0))
+        surveyor.obstacle_seen(gmap, [(x + 0.1, y)])
+        surveyor.now = 3.0
+        surveyor._front_look(gmap, (0, 0), Heading.E, 11.0, 11.5)
+        assert gmap.doubted((0, 0), Heading.E)
+        surveyor.now = 3.0 + config.obstacles.suspect_s  # a later look, nothing near now
+        assert surveyor._front_look(gmap, (0, 0), Heading.E, 11.0, 11.5)
         assert not gmap.doubted((0, 0), Heading.E)
 
     def test_a_confirmed_doubt_redraws_both_cells_of_its_wall(self):
@@ -391,6 +413,110 @@ class TestBlockedNotClosed:
         behaviour.blocked = (2, 0)
         behaviour._done(ctx)
         assert ctx.map.is_blocked((2, 0))
+
+
+class TestABlockSeenEmpty:
+    """A block stands for something seen there: seen empty, it lifts at once."""
+
+    def _watch(self) -> ObstacleWatch:
+        return ObstacleWatch(ObstacleConfig(), GEOMETRY, RobotConfig().ir_sensors)
+
+    def _looks(self, readings: tuple[float, float, float], cycles: int) -> list[list]:
+        gmap = _corridor()
+        gmap.block((2, 0), until=100.0)
+        watch = self._watch()
+        pose = at((1, 0), Heading.E)
+        return [watch.seen_clear(gmap, pose, readings, readings, 0.05) for _ in range(cycles)]
+
+    def test_a_blocked_cell_the_beam_sees_empty_is_clear(self):
+        cycles = ObstacleConfig().clear_cycles
+        seen = self._looks((70.0, 70.0, 70.0), cycles)
+        assert seen[:-1] == [[]] * (cycles - 1)  # a glimpse is not enough
+        assert seen[-1] == [(2, 0)]
+
+    def test_something_standing_in_it_keeps_the_block(self):
+        # a robot at the blocked cell's centre: its near side half a cell off, 21 cm
+        assert self._looks((70.0, 21.0, 70.0), 10) == [[]] * 10
+
+    def test_the_agent_tries_the_cell_again_at_once(self):
+        agent = Agent(AgentConfig(), Arena(5, 1, (1, 0), Heading.E, GEOMETRY))
+        open_all(agent.map)
+        agent.map.block((2, 0), until=100.0)
+        pose = at((1, 0), Heading.E)
+        logs = []
+        for k in range(2 * ObstacleConfig().clear_cycles + 2):  # standing, then looking
+            logs += agent.step(perception(pose, t=0.05 * k)).logs
+        assert not agent.map.is_blocked((2, 0))  # 100 s before its time
+        assert "obstacles: (2, 0) is clear now; tried again" in logs
+
+    def test_a_proof_does_not_look_at_a_side_an_obstacle_stands_behind(self):
+        # The optimistic route home runs through a blocked cell: a look at the side into
+        # it sees the obstacle and decides nothing, so the proof looks elsewhere (it looked
+        # there once a second for 100 s, until the run's time was up).
+        ctx = context(at((1, 1), Heading.E), size=(3, 2), phase=Phase.PROVING)
+        open_all(ctx.map)
+        ctx.map.set_connection((1, 1), Heading.S, EdgeState.UNDEFINED, 3)
+        ctx.map.set_connection((0, 1), Heading.E, EdgeState.OCCUPIED, 3)
+        ctx.map.set_connection((1, 1), Heading.E, EdgeState.OCCUPIED, 3)
+        ctx.target_cell = (1, 1)
+        ctx.block((1, 0))
+        assert RouteProof().step(ctx) is not Heading.S
+
+
+class TestClosedByWallsOnly:
+    """'Target not found' only when walls close every way, not a robot standing still."""
+
+    def _shut_off(self, company: bool):  # type: ignore[no-untyped-def]
+        # 3 x 1: the robot has seen (0, 0) and (1, 0); the only way on, (1, 0) E, read as a
+        # wall from the centre (a robot waiting just beyond it reads exactly like one).
+        ctx = context(at((1, 0), Heading.E), size=(3, 1))
+        gmap = ctx.map
+        gmap.visit((0, 0))
+        gmap.visit((1, 0))
+        gmap.set_connection((0, 0), Heading.E, EdgeState.FREE, 3)
+        gmap.set_connection((1, 0), Heading.E, EdgeState.OCCUPIED, FRONT)
+        for cell in ((0, 0), (1, 0)):
+            gmap.set_connection(cell, Heading.N, EdgeState.OCCUPIED, FRONT)
+            gmap.set_connection(cell, Heading.S, EdgeState.OCCUPIED, FRONT)
+        ctx.elapsed = 100.0
+        if company:
+            ctx.obstacle_at = 60.0
+        behaviour = ExploreLabyrinth()
+        behaviour.execute(ctx)
+        return ctx, behaviour
+
+    def test_alone_walls_all_round_end_the_search(self):
+        ctx, _ = self._shut_off(company=False)
+        assert ctx.phase is Phase.EXHAUSTED
+
+    def test_with_company_the_wall_that_shuts_the_rest_off_is_looked_at_again(self):
+        ctx, behaviour = self._shut_off(company=True)
+        assert ctx.phase is Phase.SEARCHING
+        assert behaviour.state is ExploreLabyrinth.State.DISCOVERING
+        assert behaviour.side is Heading.E and ctx.map.doubted((1, 0), Heading.E)
+        # the look reads the wall again, nothing seen near since: a wall, and only then
+        # is the target "not found"
+        ctx.map.confirm((1, 0), Heading.E)
+        behaviour.state = ExploreLabyrinth.State.FINDING
+        behaviour.execute(ctx)
+        assert ctx.phase is Phase.EXHAUSTED
+
+    def test_waiting_for_a_long_block_with_nothing_else_to_do_is_bounded(self):
+        # The only way on is held by something found there again and again (blocked for
+        # 96 s): with nothing else left, the robot tries it again after block_s.
+        ctx = context(at((0, 0), Heading.E), size=(3, 1))
+        gmap = ctx.map
+        gmap.visit((0, 0))
+        gmap.set_connection((0, 0), Heading.E, EdgeState.FREE, 3)
+        gmap.block((1, 0), until=96.0, since=0.0)
+        behaviour = ExploreLabyrinth()
+        cfg = ctx.config.obstacles
+        ctx.elapsed = cfg.block_s - 0.1
+        behaviour.execute(ctx)
+        assert gmap.is_blocked((1, 0)) and behaviour.detail == "waiting for an obstacle to move"
+        ctx.elapsed = cfg.block_s
+        behaviour.execute(ctx)
+        assert not gmap.is_blocked((1, 0)) and ctx.phase is Phase.SEARCHING
 
 
 class TestHomeIsAWayOut:

@@ -181,7 +181,9 @@ class RouteProof:
             ctx.map, [here], frontier(ctx.map), heading=ctx.heading, turn_cost=travel
         )
         if route is None and ctx.map.blocked:
-            return None  # an obstacle stands in the way for now: wait for it
+            # An obstacle stands in the way for now: wait for it, at most ``block_s``.
+            ctx.map.lift_blocks_seen_before(ctx.elapsed - ctx.config.obstacles.block_s)
+            return None
         if route is None:
             # Nothing left to explore that the robot can reach: no route it
             # could ever drive is shorter than the known one.
@@ -204,6 +206,10 @@ def _wanted(gmap: GridMap, on_route: tuple[Cell, ...], certain: int) -> set[tupl
         or gmap.doubtful(a, Heading.between(a, b), certain)
     }
     wanted |= {(b, h.opposite) for (a, h) in list(wanted) for b in [h.step(a)]}
+    if gmap.blocked:
+        # Not a side an obstacle stands behind, for now: a look there sees the obstacle
+        # and decides nothing (a proof looked at one for 100 s, once a second).
+        wanted = {(c, h) for (c, h) in wanted if not gmap.is_blocked(h.step(c))}
     return wanted
 
 
