@@ -429,6 +429,29 @@ async def test_in_lockstep_an_answer_drives_the_very_next_cycle(emulator: Emulat
     client.close()
 
 
+async def test_a_robot_that_signals_its_return_before_its_visit_never_moves_again(
+    emulator: Emulator,
+) -> None:
+    # The real simulator sets such a robot FINISHED and no longer moves it, whatever its
+    # motors say: a real run stood turning "on the spot" for 230 s, compass unmoved.
+    run = OpenLoopRun()
+    config = ClientConfig(port=emulator.port, start_sim=True)
+    client = CiberRatoClient(config, status_sink=run.record)
+    await client.open()
+    await client.run(
+        lambda m: Actions(0.1, 0.1, returning_led=m.time == 3), until=lambda m: m.time >= 10
+    )
+    for _ in range(50):
+        if 10 in run.statuses:
+            break
+        await asyncio.sleep(0)
+    xs = [run.statuses[t].x for t in range(11)]
+    assert xs[1] < xs[2] < xs[3] < xs[4]  # driving, until the ReturningLed is scored
+    assert xs[4:] == [xs[4]] * 7  # finished: held where it stood
+    assert run.statuses[10].state is RobotState.FINISHED
+    client.close()
+
+
 def test_start_stop_and_the_end_of_time_move_one_run_state() -> None:
     emu = Emulator(corridor(3), QUIET.model_copy(update={"sim_time": 3}))
     seen: list[tuple[RunState, int]] = []

@@ -532,7 +532,11 @@ class Emulator:
         robots = [self.robots[k] for k in sorted(self.robots) if not self.robots[k].removed]
         if self.running:
             self.time += 1
-            flags = self.physics.move([r.body for r in robots])
+            # A finished robot (EndLed, or a ReturningLed before the visit counted) never
+            # moves again, as in the simulator: the run of a robot that signals its return
+            # too early ends where it stands.
+            held = [r.scorer.state is RobotState.FINISHED for r in robots]
+            flags = self.physics.move([r.body for r in robots], held)
             for robot, (wall, other) in zip(robots, flags, strict=True):
                 robot.wall_hit, robot.robot_hit = wall, other
         measures = [self._measure(r, robots) for r in robots]

@@ -242,13 +242,20 @@ class Physics:
             return 1.0
         return self.rng.gauss(1.0, self.motors_noise / 100.0)
 
-    def move(self, bodies: Sequence[Body]) -> list[tuple[bool, bool]]:
-        """One cycle of motion for every body; per body ``(wall_hit, robot_hit)``."""
+    def move(
+        self, bodies: Sequence[Body], held: Sequence[bool] = ()
+    ) -> list[tuple[bool, bool]]:
+        """One cycle of motion for every body; per body ``(wall_hit, robot_hit)``.
+
+        A ``held`` body (its run is over: the simulator keeps a finished robot where it
+        is) takes no new pose, whatever its motors say; the others meet it where it stands.
+        """
         planned = []
-        for body in bodies:
+        for i, body in enumerate(bodies):
             body.out_left = motor_output(body.in_left, body.out_left, self._gain())
             body.out_right = motor_output(body.in_right, body.out_right, self._gain())
-            planned.append(next_pose(body))
+            pose = next_pose(body)
+            planned.append((body.x, body.y, body.theta) if i < len(held) and held[i] else pose)
         flags = []
         for i, (body, (x, y, _)) in enumerate(zip(bodies, planned, strict=True)):
             wall = self.lab.collides(x, y)

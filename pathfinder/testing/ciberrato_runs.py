@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import asyncio
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -32,8 +33,17 @@ class CiberRatoRun:
     dead_reckoning_error_m: float  # |start→end as the agent saw it − as it truly was|
 
 
-async def run_against(port: int, maze: Maze, *, frame: str = "start") -> CiberRatoRun:
-    """``pathfinder run --ciberrato --start-sim`` in-process, with the viewer's truth kept."""
+async def run_against(
+    port: int,
+    maze: Maze,
+    *,
+    frame: str = "start",
+    wrap_step: Callable[[Callable[[Any], Any]], Callable[[Any], Any]] | None = None,
+) -> CiberRatoRun:
+    """``pathfinder run --ciberrato --start-sim`` in-process, with the viewer's truth kept.
+
+    ``wrap_step`` wraps the agent's step (a test's stalling laptop, a trace).
+    """
     arena = (
         Arena.start_frame(maze.width, maze.height, maze.heading, ROBOT.arena)
         if frame == "start"
@@ -48,7 +58,7 @@ async def run_against(port: int, maze: Maze, *, frame: str = "start") -> CiberRa
     await session.open()
     connection = session.connection
     assert isinstance(connection, CiberRatoConnection)
-    step = session.agent.step
+    step = session.agent.step if wrap_step is None else wrap_step(session.agent.step)
 
     def watched(p):  # type: ignore[no-untyped-def]
         decision = step(p)
