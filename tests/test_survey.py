@@ -210,24 +210,3 @@ def test_an_open_side_is_seen_as_soon_as_it_reads_well_beyond_the_wall():
         s.observe(m, perception(pose, (40.0, 70.0, 20.0)), pose, 0)
     assert m.connection((1, 1), Heading.W) is EdgeState.FREE
     assert m.connection((1, 1), Heading.E) is EdgeState.OCCUPIED
-
-
-def test_two_agreeing_moving_looks_decide_a_side():
-    """Two agreeing readings, a cycle apart, decide a side: one cycle sooner than three.
-
-    At cruise a cycle is about 2.3 cm of travel; a corner decided that much sooner is more
-    often taken on the arc instead of a stop and a turn on the spot.  One disagreeing vote
-    still holds the verdict back (``survey.agreement``).
-    """
-    m = GridMap(3, 3, (1, 0))
-    s = surveyor()
-    for ahead in (0.20, 0.17):
-        pose = at((1, 1), Heading.N, dy=-ahead)
-        s.observe(m, perception(pose, (20.0, 70.0, 45.0)), pose, 0)
-    assert m.connection((1, 1), Heading.W) is EdgeState.OCCUPIED
-    mixed = GridMap(3, 3, (1, 0))
-    s = surveyor()
-    for ahead, left in ((0.20, 20.0), (0.17, 45.0), (0.14, 20.0)):
-        pose = at((1, 1), Heading.N, dy=-ahead)
-        s.observe(mixed, perception(pose, (left, 70.0, 45.0)), pose, 0)
-    assert mixed.connection((1, 1), Heading.W) is EdgeState.UNDEFINED

@@ -346,12 +346,7 @@ class SurveyConfig(ConfigModel):
         "the post's half-width, the pose's error and a margin (a post in the cone reads short)",
     )
     min_samples: int = Field(
-        2,
-        ge=1,
-        le=100,
-        description="votes needed for a moving look's verdict (two, a cycle apart, decide a "
-        "side a cycle sooner than three: more corners on the arc; agreement still holds a "
-        "verdict back at the first vote against)",
+        3, ge=1, description="votes needed for a moving look's verdict", le=100
     )
     agreement: float = Field(
         0.8, gt=0.5, le=1, description="share of the votes that must agree for a verdict"
