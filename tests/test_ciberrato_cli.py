@@ -10,6 +10,7 @@ import sys
 from pathlib import Path
 
 import pytest
+from process_support import interruptible
 
 from pathfinder.ciberrato.client import CiberRatoClient
 from pathfinder.ciberrato.config import ClientConfig
@@ -23,7 +24,7 @@ async def test_the_cli_simulator_serves_a_builtin_lab_to_our_client() -> None:
     proc = await asyncio.create_subprocess_exec(
         sys.executable, "-m", "pathfinder", "emulate", "--ciberrato", "--port", "0",
         "--maze", "lab-8x8.xml", "--cycle-ms", "5", "--seed", "3",
-        stdout=asyncio.subprocess.PIPE, stderr=asyncio.subprocess.PIPE,
+        preexec_fn=interruptible, stdout=asyncio.subprocess.PIPE, stderr=asyncio.subprocess.PIPE,
     )  # fmt: skip
     try:
         line = (await asyncio.wait_for(proc.stdout.readline(), 20)).decode()  # type: ignore[union-attr]

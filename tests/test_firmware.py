@@ -21,6 +21,7 @@ from typing import TypeVar
 import pytest
 from cobs import cobs
 from link_support import ROBOT_SIDES, c_firmware, emulator_for, raw_frame, wait_until
+from process_support import interruptible
 
 from pathfinder.clock import ManualClock
 from pathfinder.config import NoiseConfig, SimConfig
@@ -337,7 +338,7 @@ async def test_the_c_firmware_sends_what_the_python_emulator_sends(seed: int) ->
 async def _start_host(*args: str) -> tuple[asyncio.subprocess.Process, str]:
     proc = await asyncio.create_subprocess_exec(
         str(c_firmware()), "--pty", *args,
-        stdout=asyncio.subprocess.PIPE, stderr=asyncio.subprocess.PIPE,
+        preexec_fn=interruptible, stdout=asyncio.subprocess.PIPE, stderr=asyncio.subprocess.PIPE,
     )  # fmt: skip
     line = (await asyncio.wait_for(proc.stdout.readline(), 10)).decode()  # type: ignore[union-attr]
     match = re.fullmatch(r"firmware on (/dev/pts/\d+)\n", line)
@@ -409,7 +410,7 @@ async def test_emulate_with_the_c_firmware_serves_a_pty_until_ctrl_c() -> None:
     proc = await asyncio.create_subprocess_exec(
         sys.executable, "-m", "pathfinder", "emulate", "--pty", "--firmware", str(binary),
         "--seed", "4", "--noise", "none",
-        stdout=asyncio.subprocess.PIPE, stderr=asyncio.subprocess.PIPE,
+        preexec_fn=interruptible, stdout=asyncio.subprocess.PIPE, stderr=asyncio.subprocess.PIPE,
     )  # fmt: skip
     try:
         line = (await asyncio.wait_for(proc.stdout.readline(), 20)).decode()  # type: ignore[union-attr]

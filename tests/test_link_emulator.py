@@ -11,6 +11,7 @@ from collections.abc import AsyncIterator
 
 import pytest
 from link_support import ROBOT_SIDES, emulator_for, wait_until
+from process_support import interruptible
 
 from pathfinder.clock import ManualClock
 from pathfinder.config import NoiseConfig, SimConfig
@@ -219,7 +220,7 @@ async def test_a_reboot_mid_run_is_detected_and_odometry_starts_over(rig) -> Non
 async def test_the_cli_emulator_serves_a_pty_until_ctrl_c() -> None:
     proc = await asyncio.create_subprocess_exec(
         sys.executable, "-m", "pathfinder", "emulate", "--pty", "--seed", "4", "--noise", "none",
-        stdout=asyncio.subprocess.PIPE, stderr=asyncio.subprocess.PIPE,
+        preexec_fn=interruptible, stdout=asyncio.subprocess.PIPE, stderr=asyncio.subprocess.PIPE,
     )  # fmt: skip
     try:
         line = (await asyncio.wait_for(proc.stdout.readline(), 20)).decode()  # type: ignore[union-attr]
