@@ -148,14 +148,19 @@ class TestWallsReadWithCompanyNear:
     def _surveyor(self, config: AgentConfig) -> Surveyor:
         return TestSurveyKeepsObstaclesOutOfTheMap._surveyor(self, config)  # type: ignore[arg-type]
 
-    def test_a_wall_read_with_company_near_is_doubted_until_a_later_look(self):
+    def _company_two_cells_on(self) -> tuple[AgentConfig, GridMap, Surveyor, float]:
+        """Another robot seen two cells east at 1 s; the surveyor's clock at 3 s."""
         config = AgentConfig()
         gmap = GridMap(4, 1, (0, 0))
         surveyor = self._surveyor(config)
         surveyor.now = 1.0
         x, y = GEOMETRY.centre((2, 0))
-        surveyor.obstacle_seen(gmap, [(x + 0.1, y)])  # another robot, two cells on
-        surveyor.now = 3.0  # no longer a suspect (a moment ago, a cell away): a wall...
+        surveyor.obstacle_seen(gmap, [(x + 0.1, y)])
+        surveyor.now = 3.0  # no longer a suspect (a moment ago, a cell away)
+        return config, gmap, surveyor, y
+
+    def test_a_wall_read_with_company_near_is_doubted_until_a_later_look(self):
+        config, gmap, surveyor, y = self._company_two_cells_on()  # a wall read now...
         assert surveyor._front_look(gmap, (0, 0), Heading.E, 11.0, 11.5)
         assert gmap.connection((0, 0), Heading.E) is EdgeState.OCCUPIED
         assert gmap.doubtful((0, 0), Heading.E, 0)  # ...but in doubt: maybe that robot
@@ -175,13 +180,7 @@ class TestWallsReadWithCompanyNear:
     def test_a_doubted_wall_looked_at_again_from_the_centre_with_nothing_near_is_confirmed(self):
         # The explorer would settle it as the wall after its undecided looks all the same,
         # a second later each time a proof looks at it.
-        config = AgentConfig()
-        gmap = GridMap(4, 1, (0, 0))
-        surveyor = self._surveyor(config)
-        surveyor.now = 1.0
-        x, y = GEOMETRY.centre((2, 0))
-        surveyor.obstacle_seen(gmap, [(x + 0.1, y)])
-        surveyor.now = 3.0
+        config, gmap, surveyor, _ = self._company_two_cells_on()
         surveyor._front_look(gmap, (0, 0), Heading.E, 11.0, 11.5)
         assert gmap.doubted((0, 0), Heading.E)
         surveyor.now = 3.0 + config.obstacles.suspect_s  # a later look, nothing near now

@@ -16,12 +16,12 @@ says what to look at next, and the explorer looks there or drives there.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from enum import StrEnum
 
 from pathfinder.agent.behaviours.base import Behaviour
 from pathfinder.agent.behaviours.blackboard import Context, Phase
-from pathfinder.agent.gridmap import OUTER, line_key
+from pathfinder.agent.gridmap import OUTER, GridMap, line_key
 from pathfinder.agent.motion import STOP, Motion, WheelTargets, rotate_in_place
 from pathfinder.agent.planner import (
     PathPurpose,
@@ -482,15 +482,7 @@ class ExploreLabyrinth(Behaviour):
     def _doubtful_walls(ctx: Context) -> list[tuple[Cell, Heading]]:
         """Walls seen only on the move between a visited cell and one never visited."""
         gmap = ctx.map
-        return [
-            (c, h)
-            for c in gmap.cells()
-            if gmap.cell_state(c) is EdgeState.FREE
-            for h in Heading
-            if gmap.contains(h.step(c))
-            and gmap.cell_state(h.step(c)) is EdgeState.UNDEFINED
-            and gmap.doubtful(c, h, FRONT)
-        ]
+        return [(c, h) for c, h in _towards_unvisited(gmap) if gmap.doubtful(c, h, FRONT)]
 
     def _last_looks(self, ctx: Context) -> list[tuple[Cell, Heading]]:
         """With company, every wall still shutting off cells never visited, looked at once more.
@@ -507,12 +499,8 @@ class ExploreLabyrinth(Behaviour):
         gmap = ctx.map
         walls = [
             (c, h)
-            for c in gmap.cells()
-            if gmap.cell_state(c) is EdgeState.FREE
-            for h in Heading
-            if gmap.contains(h.step(c))
-            and gmap.cell_state(h.step(c)) is EdgeState.UNDEFINED
-            and gmap.connection(c, h) is EdgeState.OCCUPIED
+            for c, h in _towards_unvisited(gmap)
+            if gmap.connection(c, h) is EdgeState.OCCUPIED
             and gmap.confidence(c, h) < OUTER
             and line_key(c, h) not in self._looked_last
         ]
@@ -593,3 +581,13 @@ def dead_end_short_m(ctx: Context) -> float:
     cfg = ctx.config.behaviours
     seen_within = ctx.geometry.area_size_m / 2 + ctx.config.robot.ground_sensor_forward_m
     return max(0.0, min(cfg.explore_dead_end_m, seen_within - cfg.explore_dead_end_floor_m))
+
+
+def _towards_unvisited(gmap: GridMap) -> Iterator[tuple[Cell, Heading]]:
+    """Each side between a visited cell and a cell of the map never visited."""
+    for c in gmap.cells():
+        if gmap.cell_state(c) is EdgeState.FREE:
+            for h in Heading:
+                n = h.step(c)
+                if gmap.contains(n) and gmap.cell_state(n) is EdgeState.UNDEFINED:
+                    yield c, h
