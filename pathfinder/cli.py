@@ -8,12 +8,13 @@ from __future__ import annotations
 
 import argparse
 import atexit
+import difflib
 import gc
 import os
 import sys
 import threading
 from collections.abc import Sequence
-from typing import Any
+from typing import Any, NoReturn
 
 from pathfinder import commands
 from pathfinder.errors import UsageError
@@ -81,6 +82,37 @@ def _command_named(argv: Sequence[str] | None) -> str | None:
     return args[0] if args and args[0] in commands.NAMES else None
 
 
+def _unrecognised(
+    parser: argparse.ArgumentParser, args: argparse.Namespace, extras: list[str]
+) -> NoReturn:
+    """Refuse arguments no option takes, in the words of the command they were given to.
+
+    argparse's own refusal comes from the top-level parser: it shows ``pathfinder COMMAND``'s
+    usage, not the command's, and leaves a typo (``--seeds`` for ``--seed``) to be guessed.
+    """
+    sub = _subparser(parser, getattr(args, "command", None))
+    target = sub or parser
+    message = f"unrecognized arguments: {' '.join(extras)}"
+    options = [o for a in target._actions for o in a.option_strings if o.startswith("--")]
+    for extra in extras:
+        if not extra.startswith("-"):
+            continue
+        close = difflib.get_close_matches(extra.split("=", 1)[0], options, n=1, cutoff=0.6)
+        if close:
+            message += f" (did you mean {close[0]}?)"
+            break
+    target.error(message)
+
+
+def _subparser(
+    parser: argparse.ArgumentParser, command: str | None
+) -> argparse.ArgumentParser | None:
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction) and command in action.choices:
+            return action.choices[command]
+    return None
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     # Imported here, not above: ``entry`` sets up the collector before the heavy imports.
     from pydantic import ValidationError
@@ -88,7 +120,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     from pathfinder.maze.model import MazeError
 
     parser = build_parser(argv)
-    args = parser.parse_args(argv)
+    args, extras = parser.parse_known_args(argv)
+    if extras:
+        _unrecognised(parser, args, extras)
     if _usual_gc_thresholds is not None and args.command not in _HEADLESS_COMMANDS:
         gc.set_threshold(*_usual_gc_thresholds)
     if not getattr(args, "handler", None):

@@ -193,6 +193,27 @@ def test_help_has_no_rest_markup_and_every_option_says_what_it_does(command: str
     assert silent == []
 
 
+def test_a_mistyped_option_is_refused_by_its_command_with_the_nearest_one(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    # argparse left this to the top-level parser: "pathfinder COMMAND ..." usage, no hint.
+    with pytest.raises(SystemExit) as exit_:
+        main(["run", "--maze", "tiny-3x2", "--seeds", "3"])
+    assert exit_.value.code == 2
+    err = capsys.readouterr().err
+    assert "usage: pathfinder run" in err
+    assert "pathfinder run: error: unrecognized arguments: --seeds 3 (did you mean --seed?)" in err
+
+
+def test_an_option_like_none_gets_no_guess(capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(SystemExit) as exit_:
+        main(["maze", "tiny-3x2", "--zzzz"])
+    assert exit_.value.code == 2
+    err = capsys.readouterr().err
+    assert "pathfinder maze: error: unrecognized arguments: --zzzz" in err
+    assert "did you mean" not in err
+
+
 def test_the_help_of_baud_says_what_it_is() -> None:
     proc = pathfinder("run", "--help")
     assert re.search(r"--baud BAUD\s+the serial line's speed \(default 115200\)", proc.stdout)
