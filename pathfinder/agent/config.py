@@ -351,6 +351,27 @@ class SurveyConfig(ConfigModel):
     agreement: float = Field(
         0.8, gt=0.5, le=1, description="share of the votes that must agree for a verdict"
     )
+    open_samples: int = Field(
+        2,
+        ge=1,
+        le=100,
+        description="…but this many open votes, none against, decide an open side (an open "
+        "vote needs a reading two tolerances beyond the wall: none fell on a wall at high noise)",
+    )
+    sure_wall_samples: int = Field(
+        2,
+        ge=1,
+        le=100,
+        description="…but this many wall votes, none against, each within sure_wall_share "
+        "of the tolerance of the predicted wall, decide a wall (min_samples or more: off)",
+    )
+    sure_wall_share: float = Field(
+        0.5,
+        ge=0,
+        le=1,
+        description="a wall vote this near the predicted wall (share of its tolerance, "
+        "either way) is sure; a false one reads near the edge, past a post or short",
+    )
     on_line_m: float = Field(
         0.08, description="largest lateral offset for moving looks", gt=0, le=0.5
     )

@@ -95,6 +95,7 @@ class Prediction:
 class _Votes:
     wall: int = 0
     open: int = 0
+    sure: int = 0  # wall votes well inside the tolerance (``survey.sure_wall_share``)
 
     @property
     def total(self) -> int:
@@ -377,11 +378,20 @@ class Surveyor:
         )
         if reading_cm <= prediction.wall_cm + tolerance:
             votes.wall += 1
+            if abs(reading_cm - prediction.wall_cm) <= cfg.sure_wall_share * tolerance:
+                votes.sure += 1
         elif reading_cm >= open_from:
             votes.open += 1
         else:
             return False  # between the two: this reading says nothing
-        if votes.total < cfg.min_samples:
+        # Sure walls decide a cycle sooner.  The false wall votes at high noise read near
+        # the tolerance's edge (an open side seen past a post into the next cell, 0.5-1
+        # tolerance long) or short of it (a post across the beam, 0.8-2 short); on 480
+        # runs no two agreeing votes within half the tolerance fell on an open side.
+        sure = (votes.open == 0 and votes.sure >= cfg.sure_wall_samples) or (
+            votes.wall == 0 and votes.open >= cfg.open_samples
+        )
+        if votes.total < cfg.min_samples and not sure:
             return False
         share = max(votes.wall, votes.open) / votes.total
         if share < cfg.agreement:
