@@ -351,26 +351,27 @@ class SurveyConfig(ConfigModel):
     agreement: float = Field(
         0.8, gt=0.5, le=1, description="share of the votes that must agree for a verdict"
     )
-    open_samples: int = Field(
+    sure_samples: int = Field(
         2,
         ge=1,
         le=100,
-        description="…but this many open votes, none against, decide an open side (an open "
-        "vote needs a reading two tolerances beyond the wall: none fell on a wall at high noise)",
-    )
-    sure_wall_samples: int = Field(
-        2,
-        ge=1,
-        le=100,
-        description="…but this many wall votes, none against, each within sure_wall_share "
-        "of the tolerance of the predicted wall, decide a wall (min_samples or more: off)",
+        description="…but this many sure votes, none against, decide too (min_samples or "
+        "more: off): a wall read within sure_wall_share of its tolerance of the predicted "
+        "wall, an opening read sure_open_tolerances beyond it",
     )
     sure_wall_share: float = Field(
         0.5,
         ge=0,
         le=1,
         description="a wall vote this near the predicted wall (share of its tolerance, "
-        "either way) is sure; a false one reads near the edge, past a post or short",
+        "either way) is sure; false ones read near the edge (past a post) or short",
+    )
+    sure_open_tolerances: float = Field(
+        3.0,
+        ge=2,
+        le=50,
+        description="an open vote this many tolerances beyond the predicted wall is sure; "
+        "false ones (a pose 8 cm off, a far reading's noise) read 2-2.6 beyond",
     )
     on_line_m: float = Field(
         0.08, description="largest lateral offset for moving looks", gt=0, le=0.5

@@ -95,7 +95,8 @@ class Prediction:
 class _Votes:
     wall: int = 0
     open: int = 0
-    sure: int = 0  # wall votes well inside the tolerance (``survey.sure_wall_share``)
+    sure_wall: int = 0  # wall votes well inside the tolerance (``survey.sure_wall_share``)
+    sure_open: int = 0  # open votes far beyond it (``survey.sure_open_tolerances``)
 
     @property
     def total(self) -> int:
@@ -379,17 +380,20 @@ class Surveyor:
         if reading_cm <= prediction.wall_cm + tolerance:
             votes.wall += 1
             if abs(reading_cm - prediction.wall_cm) <= cfg.sure_wall_share * tolerance:
-                votes.sure += 1
+                votes.sure_wall += 1
         elif reading_cm >= open_from:
             votes.open += 1
+            if reading_cm >= prediction.wall_cm + cfg.sure_open_tolerances * tolerance:
+                votes.sure_open += 1
         else:
             return False  # between the two: this reading says nothing
-        # Sure walls decide a cycle sooner.  The false wall votes at high noise read near
+        # Sure votes decide a cycle sooner.  At high noise the false wall votes read near
         # the tolerance's edge (an open side seen past a post into the next cell, 0.5-1
-        # tolerance long) or short of it (a post across the beam, 0.8-2 short); on 480
-        # runs no two agreeing votes within half the tolerance fell on an open side.
-        sure = (votes.open == 0 and votes.sure >= cfg.sure_wall_samples) or (
-            votes.wall == 0 and votes.open >= cfg.open_samples
+        # tolerance long) or short of it (a post across the beam, 0.8-2 short), the false
+        # open ones 2-2.6 tolerances beyond the wall (a pose 8 cm off, a far reading's
+        # noise); on 480 runs no two sure votes agreed on a false verdict.
+        sure = (votes.open == 0 and votes.sure_wall >= cfg.sure_samples) or (
+            votes.wall == 0 and votes.sure_open >= cfg.sure_samples
         )
         if votes.total < cfg.min_samples and not sure:
             return False
