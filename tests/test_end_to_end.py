@@ -164,3 +164,27 @@ async def test_a_staircase_home_is_driven_on_the_diagonal_and_comes_home_sooner(
         assert summary["return_cells"] == maze.shortest_return_length()
         returns[name] = summary["phase_times"]["return_s"]
     assert returns["diagonal"] < 0.85 * returns["arcs"]
+
+
+@pytest.mark.slow
+async def test_sides_decided_on_two_sure_votes_reach_the_target_sooner():
+    """A wall read twice well inside its tolerance, or an opening read twice far beyond
+    it, is decided without waiting for a third vote (``survey.sure_samples``).
+
+    On 12 generated 8×8 mazes (seed 1) the robot reaches its targets 2.9 % sooner in
+    all than when three votes decide every side, every run home by the true shortest
+    route with no map error and no collision.
+    """
+    three = RunConfig.model_validate({"survey": {"sure_samples": 3}})
+    to_target = {}
+    for name, config in (("three votes", three), ("sure votes", RunConfig())):
+        total = 0.0
+        for s in range(1, 13):
+            maze = generate_maze(8, 8, seed=s, loop_fraction=(0.0, 0.1, 0.2, 0.3)[(s - 1) % 4])
+            summary = await headless_run(SimSource(maze, seed=1), config)
+            assert summary["outcome"] == "home", (maze.name, summary.get("error"))
+            assert summary["map_errors"] == [] and summary["collisions"] == 0, maze.name
+            assert summary["return_cells"] == maze.shortest_return_length(), maze.name
+            total += summary["found_target_s"]
+        to_target[name] = total
+    assert to_target["sure votes"] < 0.98 * to_target["three votes"]

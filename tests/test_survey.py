@@ -210,3 +210,53 @@ def test_an_open_side_is_seen_as_soon_as_it_reads_well_beyond_the_wall():
         s.observe(m, perception(pose, (40.0, 70.0, 20.0)), pose, 0)
     assert m.connection((1, 1), Heading.W) is EdgeState.FREE
     assert m.connection((1, 1), Heading.E) is EdgeState.OCCUPIED
+
+
+def _two_left_looks(offset_in_tolerances: float, config: SurveyConfig | None = None):
+    """Two cycles at cruise (2.3 cm apart) towards (1, 1), the left sensor reading the
+    west side at the predicted wall plus ``offset_in_tolerances`` of its tolerance."""
+    m = GridMap(3, 3, (1, 0))
+    s = surveyor(config)
+    cfg = s.config
+    left = s.sensors["left"]
+    for ahead in (0.20, 0.177):
+        pose = at((1, 1), Heading.N, dy=-ahead)
+        p = s.predict(pose, left, (1, 1), Heading.W)
+        assert p is not None
+        tolerance = cfg.wall_tolerance_cm + cfg.wall_tolerance_rel * p.wall_cm
+        reading = p.wall_cm + offset_in_tolerances * tolerance
+        s.observe(m, perception(pose, (reading, 70.0, 45.0)), pose, 0)
+    return m.connection((1, 1), Heading.W)
+
+
+def test_two_sure_wall_votes_decide_a_wall_a_cycle_sooner():
+    """Two readings well inside the wall's tolerance decide it (three were needed), so the
+    explorer knows 2.3 cm sooner at cruise that there is no corner to take there."""
+    assert _two_left_looks(0.0) is EdgeState.OCCUPIED
+    assert _two_left_looks(-0.4) is EdgeState.OCCUPIED
+    assert _two_left_looks(0.4) is EdgeState.OCCUPIED
+    off = SurveyConfig(sure_samples=3)
+    assert _two_left_looks(0.0, off) is EdgeState.UNDEFINED
+
+
+@pytest.mark.parametrize("offset", [0.8, -0.9])
+def test_wall_votes_near_the_tolerance_edge_wait_for_the_third(offset):
+    """The false wall votes at high noise: an open side read past a post into the next
+    cell (near the tolerance's edge) or a post across the beam (short of the wall).
+    Two of them decide nothing."""
+    assert _two_left_looks(offset) is EdgeState.UNDEFINED
+
+
+def test_two_openings_read_far_beyond_the_wall_decide_an_open_side():
+    m = GridMap(3, 3, (1, 0))
+    s = surveyor()
+    for ahead in (0.34, 0.317):
+        pose = at((1, 1), Heading.N, dy=-ahead)
+        s.observe(m, perception(pose, (45.0, 70.0, 20.0)), pose, 0)  # 45: ≥3 tolerances out
+    assert m.connection((1, 1), Heading.W) is EdgeState.FREE
+
+
+def test_two_openings_read_just_past_the_open_threshold_wait_for_the_third():
+    """A pose 8 cm off read a true wall 2.1 and 2.6 tolerances long, twice: an opening
+    where there is a wall, and the run lost its target (gen-8x8-seed14, seed 6, high)."""
+    assert _two_left_looks(2.3) is EdgeState.UNDEFINED

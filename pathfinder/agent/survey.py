@@ -8,8 +8,9 @@ Two kinds of look:
   one (``wall``) and how far it would at least run on through the neighbour
   cell if there is none (``open``), so each reading votes *wall*, *open* or
   nothing, whatever the robot's offset or heading.  A look decides once enough
-  votes agree.  The side sensors read the side walls, the front sensor the far
-  wall; a look that the geometry cannot make clear (the two predictions too
+  votes agree (three, or two sure ones: a wall read well inside its tolerance,
+  an opening read far beyond it).  The side sensors read the side walls, the
+  front sensor the far wall; a look that the geometry cannot make clear (the two predictions too
   close, the ray too near a post, outside the sensor's range) is not taken.
 * **front look** — standing still at a cell centre, facing a grid direction,
   with the buffer refreshed since it stopped: a front wall reads ≈11.5 cm, an
