@@ -10,8 +10,9 @@ Two kinds of look:
   nothing, whatever the robot's offset or heading.  A look decides once enough
   votes agree (three, or two sure ones: a wall read well inside its tolerance,
   an opening read far beyond it).  The side sensors read the side walls, the
-  front sensor the far wall; a look that the geometry cannot make clear (the two predictions too
-  close, the ray too near a post, outside the sensor's range) is not taken.
+  front sensor the far wall; a look that the geometry cannot make clear (the
+  two predictions too close, the ray too near a post, outside the sensor's
+  range) is not taken.
 * **front look** — standing still at a cell centre, facing a grid direction,
   with the buffer refreshed since it stopped: a front wall reads ≈11.5 cm, an
   open side at least 56 cm.  The most certain look; it overrides the others.
