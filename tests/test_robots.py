@@ -67,3 +67,11 @@ def test_the_physics_the_protocol_and_the_lab_reader_read_the_robots_facts():
         maze.horizontal,
         maze.vertical,
     )
+
+
+def test_the_ciberrato_robot_decides_every_side_on_three_votes():
+    """Two sure votes cost its five-robot runs honesty (walls where the lab has none, read
+    off robots standing on a side's line): it keeps three, the MR32 takes two sure ones."""
+    survey = ciberrato.ROBOT.agent_config(RunConfig()).survey
+    assert survey.sure_samples >= survey.min_samples == 3
+    assert RunConfig().survey.sure_samples == 2
