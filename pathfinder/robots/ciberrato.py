@@ -104,7 +104,7 @@ BEHAVIOURS = dict(
     home_settle_cycles=3,
 )
 # Three votes for every side (no sure votes, survey.sure_samples): alone in a lab two sure
-# votes saved 11 % of the cycles, but with company (five robots, our 8 x 5 lab, seeds 1-12)
+# votes saved 11 % of the median cycles, but with company (five robots, our 8 x 5 lab, seeds 1-12)
 # robots met every figure 33 times of 60 against 43, with 27 walls where the lab has none
 # against 9: a robot standing on a side's line reads exactly like its wall.
 SURVEY = dict(front_wall_cm=20.0, front_free_cm=28.0, sure_samples=3)
