@@ -393,7 +393,7 @@ class Surveyor:
         # the tolerance's edge (an open side seen past a post into the next cell, 0.5-1
         # tolerance long) or short of it (a post across the beam, 0.8-2 short), the false
         # open ones 2-2.6 tolerances beyond the wall (a pose 8 cm off, a far reading's
-        # noise); on 480 runs no two sure votes agreed on a false verdict.  Not once the
+        # noise); on 448 runs no two sure votes agreed on a false verdict.  Not once the
         # run has met company: another robot standing on a side's line reads exactly like
         # its wall, and the third vote gives the obstacle watch its cycle to see it move.
         sure = not self.company and (
