@@ -351,6 +351,28 @@ class SurveyConfig(ConfigModel):
     agreement: float = Field(
         0.8, gt=0.5, le=1, description="share of the votes that must agree for a verdict"
     )
+    sure_samples: int = Field(
+        2,
+        ge=1,
+        le=100,
+        description="…but this many sure votes, none against, decide too (min_samples or "
+        "more: off): a wall read within sure_wall_share of its tolerance of the predicted "
+        "wall, an opening read sure_open_tolerances beyond it",
+    )
+    sure_wall_share: float = Field(
+        0.5,
+        ge=0,
+        le=1,
+        description="a wall vote this near the predicted wall (share of its tolerance, "
+        "either way) is sure; false ones read near the edge (past a post) or short",
+    )
+    sure_open_tolerances: float = Field(
+        3.0,
+        ge=2,
+        le=50,
+        description="an open vote this many tolerances beyond the predicted wall is sure; "
+        "false ones (a pose 8 cm off, a far reading's noise) read 2-2.6 beyond",
+    )
     on_line_m: float = Field(
         0.08, description="largest lateral offset for moving looks", gt=0, le=0.5
     )

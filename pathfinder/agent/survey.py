@@ -8,9 +8,11 @@ Two kinds of look:
   one (``wall``) and how far it would at least run on through the neighbour
   cell if there is none (``open``), so each reading votes *wall*, *open* or
   nothing, whatever the robot's offset or heading.  A look decides once enough
-  votes agree.  The side sensors read the side walls, the front sensor the far
-  wall; a look that the geometry cannot make clear (the two predictions too
-  close, the ray too near a post, outside the sensor's range) is not taken.
+  votes agree (three, or two sure ones: a wall read well inside its tolerance,
+  an opening read far beyond it).  The side sensors read the side walls, the
+  front sensor the far wall; a look that the geometry cannot make clear (the
+  two predictions too close, the ray too near a post, outside the sensor's
+  range) is not taken.
 * **front look** — standing still at a cell centre, facing a grid direction,
   with the buffer refreshed since it stopped: a front wall reads ≈11.5 cm, an
   open side at least 56 cm.  The most certain look; it overrides the others.
@@ -95,6 +97,8 @@ class Prediction:
 class _Votes:
     wall: int = 0
     open: int = 0
+    sure_wall: int = 0  # wall votes well inside the tolerance (``survey.sure_wall_share``)
+    sure_open: int = 0  # open votes far beyond it (``survey.sure_open_tolerances``)
 
     @property
     def total(self) -> int:
@@ -377,11 +381,26 @@ class Surveyor:
         )
         if reading_cm <= prediction.wall_cm + tolerance:
             votes.wall += 1
+            if abs(reading_cm - prediction.wall_cm) <= cfg.sure_wall_share * tolerance:
+                votes.sure_wall += 1
         elif reading_cm >= open_from:
             votes.open += 1
+            if reading_cm >= prediction.wall_cm + cfg.sure_open_tolerances * tolerance:
+                votes.sure_open += 1
         else:
             return False  # between the two: this reading says nothing
-        if votes.total < cfg.min_samples:
+        # Sure votes decide a cycle sooner.  At high noise the false wall votes read near
+        # the tolerance's edge (an open side seen past a post into the next cell, 0.5-1
+        # tolerance long) or short of it (a post across the beam, 0.8-2 short), the false
+        # open ones 2-2.6 tolerances beyond the wall (a pose 8 cm off, a far reading's
+        # noise); on 448 runs no two sure votes agreed on a false verdict.  Not once the
+        # run has met company: another robot standing on a side's line reads exactly like
+        # its wall, and the third vote gives the obstacle watch its cycle to see it move.
+        sure = not self.company and (
+            (votes.open == 0 and votes.sure_wall >= cfg.sure_samples)
+            or (votes.wall == 0 and votes.sure_open >= cfg.sure_samples)
+        )
+        if votes.total < cfg.min_samples and not sure:
             return False
         share = max(votes.wall, votes.open) / votes.total
         if share < cfg.agreement:
