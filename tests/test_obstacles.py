@@ -518,6 +518,64 @@ class TestClosedByWallsOnly:
         assert not gmap.is_blocked((1, 0)) and ctx.phase is Phase.SEARCHING
 
 
+class TestWaitedForWhenNear:
+    """A block on the nearest way on is waited for when everything else is far away."""
+
+    def _held(self, lifts_in: float, far: int = 0):  # type: ignore[no-untyped-def]
+        # A corridor along y = 1, (0, 1) .. (8, 1) seen, (7, 0) a place to pass; the robot
+        # at (8, 1) finds (9, 1) beyond it held (a robot at the target, in a dead end).
+        # The only other field left to explore: (far, 1)'s north side, unknown.
+        ctx = context(at((8, 1), Heading.E), size=(10, 3))
+        gmap = ctx.map
+        for x in range(9):
+            gmap.visit((x, 1))
+            gmap.set_connection((x, 1), Heading.E, EdgeState.FREE, 3)
+            if x != far:
+                gmap.set_connection((x, 1), Heading.N, EdgeState.OCCUPIED, 3)
+            gmap.set_connection((x, 1), Heading.S, EdgeState.FREE if x == 7 else WALL, 3)
+        gmap.visit((7, 0))
+        for side in (Heading.E, Heading.S, Heading.W):
+            gmap.set_connection((7, 0), side, WALL, 3)
+        ctx.elapsed = 100.0
+        ctx.obstacle_at = 99.0
+        gmap.block((9, 1), until=ctx.elapsed + lifts_in, since=ctx.elapsed)
+        return ctx, ExploreLabyrinth()
+
+    def test_the_far_end_is_not_explored_while_the_near_block_lifts_soon(self):
+        ctx, behaviour = self._held(lifts_in=ctx_block_s())
+        behaviour.execute(ctx)
+        # it makes room first (GiveWay backs off to the place to pass) ...
+        assert ctx.give_way == (9, 1) and not ctx.path
+        assert behaviour.state is ExploreLabyrinth.State.FINDING
+        ctx.give_way = None
+        # ... and, back at it, waits there rather than driving to the far end
+        ctx.pose = at((7, 0), Heading.N)
+        behaviour.execute(ctx)
+        assert ctx.give_way is None and behaviour.detail == "waiting for an obstacle to move"
+        assert behaviour.state is ExploreLabyrinth.State.FINDING and not behaviour.cells
+        # once the block lifts, the nearest way on is (9, 1) again
+        ctx.map.expire_blocks(ctx.elapsed + ctx_block_s())
+        behaviour.execute(ctx)
+        assert behaviour.cells and behaviour.cells[-1] == (9, 1)
+
+    def test_a_field_nearly_as_near_is_explored_instead(self):
+        ctx, behaviour = self._held(lifts_in=ctx_block_s(), far=6)
+        behaviour.execute(ctx)
+        assert ctx.give_way is None and behaviour.cells and behaviour.cells[-1] == (6, 1)
+
+    def test_a_block_found_again_and_again_is_not_waited_for(self):
+        ctx, behaviour = self._held(lifts_in=ctx_block_s() * 4)
+        behaviour.execute(ctx)
+        assert ctx.give_way is None and behaviour.cells and behaviour.cells[-1] == (0, 1)
+
+
+WALL = EdgeState.OCCUPIED
+
+
+def ctx_block_s() -> float:
+    return ObstacleConfig().block_s
+
+
 class TestHomeIsAWayOut:
     """A robot home stands in its start cell for good: one shut in behind it is let out."""
 

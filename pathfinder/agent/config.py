@@ -736,6 +736,21 @@ class ObstacleConfig(ConfigModel):
         le=3600,
         description="the longest a repeatedly blocked cell is avoided before it is tried again",
     )
+    wait_near_cells: float = Field(
+        6.0,
+        ge=0,
+        le=1000,
+        description="exploring, a blocked cell on the nearest way on is waited for (from a "
+        "place to pass) when every other field left to explore is at least this many cells "
+        "farther (a quarter turn counts as behaviours.explore_turn_cost cells); 0 never waits",
+    )
+    wait_near_s: float = Field(
+        24.0,
+        ge=0,
+        le=3600,
+        description="…and only for a block that lifts within this long (what is found there "
+        "again and again, a robot that is home, is not waited for)",
+    )
     home_yields: int = Field(
         3,
         ge=0,

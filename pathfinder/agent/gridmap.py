@@ -227,6 +227,10 @@ class GridMap:
             self.changed.add(cell)
         return known is None
 
+    def blocked_since(self, cell: Cell) -> float | None:
+        """When the obstacle of a blocked cell was seen, None if the cell is not blocked."""
+        return self._blocked_since.get(cell) if cell in self._blocked else None
+
     def unblock(self, cell: Cell) -> bool:
         if self._blocked.pop(cell, None) is None:
             return False

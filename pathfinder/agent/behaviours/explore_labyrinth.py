@@ -24,6 +24,7 @@ from pathfinder.agent.behaviours.blackboard import Context, Phase
 from pathfinder.agent.gridmap import OUTER, GridMap, line_key
 from pathfinder.agent.motion import STOP, Motion, WheelTargets, rotate_in_place
 from pathfinder.agent.planner import (
+    Path,
     PathPurpose,
     frontier,
     look_turns,
@@ -72,6 +73,8 @@ class ExploreLabyrinth(Behaviour):
         self.direction: Heading | None = None
         self._looked_last: set[tuple[Cell, Heading]] = set()  # walls looked at once more
         self._look_from = 0.0  # when the look at ``side`` began (robot time)
+        self._made_room: tuple[Cell, float | None] | None = None  # for which block, since when
+        self._waiting_for: Cell | None = None  # the block being waited for
         self.proof = RouteProof()
 
     def reset(self) -> None:
@@ -400,6 +403,10 @@ class ExploreLabyrinth(Behaviour):
             turn_cost=ctx.config.behaviours.explore_turn_cost,  # nearest in time, not in cells
             goal_cost=_look_cost(ctx),
         )
+        near = self._worth_waiting_for(ctx, route)
+        if near is not None:
+            return self._wait_near(ctx, near)
+        self._waiting_for = None
         if route is None:
             # Before giving up, look again at every wall only glanced at on the move that
             # shuts off cells never visited: one misread wall must not end the search.
@@ -443,6 +450,65 @@ class ExploreLabyrinth(Behaviour):
         if leg is not None:
             self.proof.leg = None
             return self._drive(ctx, list(leg))
+        return STOP
+
+    def _worth_waiting_for(self, ctx: Context, route: Path | None) -> Cell | None:
+        """The blocked cell that is the nearest way to explore, if waiting for it beats going
+        elsewhere: every other field left to explore is at least ``obstacles.wait_near_cells``
+        farther, and the block lifts within ``obstacles.wait_near_s``.
+
+        Something standing in a dead end is most often another robot at the target (the
+        one place every robot goes, and stays in to prove its route): on the real
+        simulator, robots one cell from the target found it held, explored the far end of
+        the lab instead and came back only when their time was up.
+        """
+        gmap, cfg = ctx.map, ctx.config.obstacles
+        if route is None or not gmap.blocked or cfg.wait_near_cells <= 0:
+            return None
+        here = ctx.cell
+        is_frontier = frontier(gmap)
+
+        def field(c: Cell) -> bool:
+            if gmap.is_blocked(c):
+                return gmap.cell_state(c) is EdgeState.UNDEFINED or bool(open_to_look(gmap, c))
+            return is_frontier(c)
+
+        blocks, gmap.ignore_blocks = gmap.ignore_blocks, True
+        try:
+            near = shortest_path(
+                gmap,
+                [here],
+                field,
+                heading=ctx.heading,
+                turn_cost=ctx.config.behaviours.explore_turn_cost,
+                goal_cost=_look_cost(ctx),
+            )
+        finally:
+            gmap.ignore_blocks = blocks
+        if near is None or route.cost < near.cost + cfg.wait_near_cells:
+            return None
+        held = next((c for c in near.cells if gmap.is_blocked(c)), None)
+        if held is None or gmap.blocked[held] - ctx.elapsed > cfg.wait_near_s:
+            return None
+        return held
+
+    def _wait_near(self, ctx: Context, held: Cell) -> WheelTargets:
+        """Wait for a block worth waiting for: from next to it, first make room (GiveWay
+        backs off to the nearest place to pass), once for each block; then stand."""
+        gmap, here = ctx.map, ctx.cell
+        since = gmap.blocked_since(held)
+        beside = any(
+            h.step(here) == held and gmap.connection(here, h) is EdgeState.FREE for h in Heading
+        )
+        if beside and self._made_room != (held, since):
+            self._made_room = (held, since)
+            ctx.log(f"ExploreLabyrinth: {gmap.report(held)} is the nearest way on; making room")
+            ctx.give_way = held
+            return STOP
+        if self._waiting_for != held:
+            self._waiting_for = held
+            ctx.log(f"ExploreLabyrinth: waiting for {gmap.report(held)} rather than going round")
+        self.detail = "waiting for an obstacle to move"
         return STOP
 
     @staticmethod
