@@ -606,6 +606,23 @@ class TestHomeIsAWayOut:
         assert give_way.state is GiveWay.State.BACKING  # home is where it is: it backs off
         assert give_way.detail == f"to {ctx.map.report((2, 0))}"
 
+    def test_room_being_made_is_not_taken_back_once_the_thing_is_out_of_sight(self):
+        # The real simulator, three robots: robot 1 back home saw robot 2 in the pocket
+        # behind it and began to make room; 0.35 s later, robot 2 out of its beams, it
+        # finished there, and robot 2 was shut in until its time ran out.
+        ctx, behaviour = self._home()
+        ctx.elapsed = 20.0
+        ctx.sighted = ((0, 1),)
+        assert not behaviour.test(ctx) and ctx.give_way == (0, 1)
+        ctx.give_way, ctx.sighted = None, ()
+        ctx.elapsed = 20.4
+        assert not behaviour.test(ctx)  # still making room: GiveWay drives
+        ctx.pose = at((2, 1), Heading.E)  # it has set off: room made
+        assert not behaviour.test(ctx)
+        ctx.pose = at((1, 1), Heading.W)  # home again, nothing in sight: it finishes
+        ctx.elapsed = 21.0
+        assert behaviour.test(ctx)
+
     def test_room_is_made_a_bounded_number_of_times(self):
         ctx, behaviour = self._home()
         ctx.sighted = ((0, 1),)
@@ -613,6 +630,7 @@ class TestHomeIsAWayOut:
             assert not behaviour.test(ctx)
             ctx.map.unblock((0, 1))
             ctx.give_way = None
+            ctx.elapsed += ctx.config.obstacles.give_way_wait_s + 2.0  # room made, home again
         assert behaviour.test(ctx)  # it stays there for good: the robot finishes all the same
 
     def test_an_obstacle_beyond_a_wall_is_none_of_its_business(self):

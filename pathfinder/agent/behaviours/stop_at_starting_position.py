@@ -32,6 +32,8 @@ from pathfinder.types import EdgeState, Heading, wrap_angle
 
 # Bound once: ``test`` runs every cycle of the way home.
 _HOME, _RETURNING = Phase.HOME, Phase.RETURNING
+# Making room at home: GiveWay sets off within this long, or waits there (no place to pass).
+_SETTING_OFF_S = 1.0
 
 
 class StopAtStartingPosition(Behaviour):
@@ -51,6 +53,7 @@ class StopAtStartingPosition(Behaviour):
     def __init__(self) -> None:
         super().__init__()
         self.yields = 0  # times room was made at home (this run)
+        self.room_until: float | None = None  # room is being made until then, unless gone
         self.creeps = 0  # final approaches begun (this arrival)
         self.since: float | None = None  # robot time the final approach began
         self.axis = 0.0  # the direction (radians) the robot creeps along
@@ -60,6 +63,7 @@ class StopAtStartingPosition(Behaviour):
         if phase is _HOME:
             return True
         if phase is not _RETURNING or ctx.cell != ctx.map.start:
+            self.room_until = None  # out of the start cell: the room is made
             return False
         if self.state in _ON_THE_WAY:
             return not self._room_wanted(ctx)  # on it already: close enough to the centre
@@ -76,6 +80,10 @@ class StopAtStartingPosition(Behaviour):
         behaviour declines); while that block lasts, room is being made already.
         """
         home, gmap = ctx.map.start, ctx.map
+        if self.room_until is not None and ctx.elapsed < self.room_until:
+            # Making room already: what it is made for may be out of sight now (the robot
+            # turns to back off), and finishing then shut a robot in for good.
+            return True
         for cell in ctx.sighted:
             try:
                 side = Heading.between(home, cell)
@@ -88,6 +96,7 @@ class StopAtStartingPosition(Behaviour):
             if self.yields >= ctx.config.obstacles.home_yields:
                 return False
             self.yields += 1
+            self.room_until = ctx.elapsed + ctx.config.obstacles.give_way_wait_s + _SETTING_OFF_S
             ctx.block(cell)
             ctx.give_way = cell
             ctx.log(f"home: {gmap.report(cell)} is held by something; making room first")
@@ -103,6 +112,7 @@ class StopAtStartingPosition(Behaviour):
         super().reset()
         self.yields = self.creeps = 0
         self.since = None
+        self.room_until = None
 
     def execute(self, ctx: Context) -> WheelTargets:
         if ctx.phase is not _HOME and ctx.config.behaviours.home_approach:
