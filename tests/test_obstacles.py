@@ -18,6 +18,7 @@ from pathfinder.agent.step import Agent
 from pathfinder.agent.survey import FRONT, Surveyor
 from pathfinder.arena import Arena
 from pathfinder.config import RobotConfig
+from pathfinder.robots.ciberrato import ROBOT as CIBERRATO
 from pathfinder.types import EdgeState, Heading
 
 
@@ -516,6 +517,31 @@ class TestClosedByWallsOnly:
         ctx.elapsed = cfg.block_s
         behaviour.execute(ctx)
         assert not gmap.is_blocked((1, 0)) and ctx.phase is Phase.SEARCHING
+
+
+class TestALookFromOffTheCentre:
+    """A wall read from a robot standing short of the centre is the wall, not something beyond."""
+
+    @pytest.mark.parametrize("off_m", [0.0, 0.08])
+    def test_a_wall_read_from_short_of_the_centre_is_a_wall(self, off_m):
+        # The real simulator: a robot shut in a one-cell dead end, standing 7 cm short of
+        # its centre, read the walls as "an obstacle beyond" (16 cm, not 9 as from the centre)
+        # and came back to look at them again and again.
+        config = CIBERRATO.agent_config(AgentConfig())
+        reading = 10.25 + off_m * 100.0  # the right sensor, at the east wall
+        ctx = context(
+            at((0, 0), Heading.N, dx=-off_m), config=config, ir_cm=(70.0, 70.0, reading, 70.0)
+        )
+        ctx.map.set_connection((0, 0), Heading.N, EdgeState.OCCUPIED)
+        ctx.obstacle_at = 1.0
+        b = ExploreLabyrinth()
+        b.execute(ctx)
+        assert b.side is Heading.E
+        survey = config.survey
+        for _ in range((survey.look_cycles + 1) * survey.max_front_looks):
+            b.execute(ctx)
+        assert ctx.map.connection((0, 0), Heading.E) is EdgeState.OCCUPIED
+        assert not ctx.map.is_blocked((1, 0))
 
 
 class TestWaitedForWhenNear:

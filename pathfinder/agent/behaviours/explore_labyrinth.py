@@ -344,7 +344,13 @@ class ExploreLabyrinth(Behaviour):
             if self.looks >= survey.max_front_looks and ctx.perception is not None:
                 front = ctx.perception.front_cm if seeing is None else ctx.perception.ir_cm[seeing]
                 sensor = ctx.config.robot.ir_sensors[seeing if seeing is not None else _front(ctx)]
-                wall_cm = stopped_wall_cm(ctx.geometry, sensor)
+                # where the wall would read from where the robot stands, not from the centre:
+                # a robot 7 cm short of it read its dead end's walls as obstacles beyond,
+                # and came back to look again and again
+                cx, cy = ctx.centre(cell)
+                side = self.side
+                behind_m = max(0.0, (cx - ctx.pose.x) * side.dx + (cy - ctx.pose.y) * side.dy)
+                wall_cm = stopped_wall_cm(ctx.geometry, sensor) + behind_m * 100.0
                 mid = (survey.front_wall_cm + survey.front_free_cm) / 2
                 suspect = (
                     front < mid
