@@ -759,6 +759,14 @@ class ObstacleConfig(ConfigModel):
         "start (a robot shut in behind it, once this one stands there for good), the robot "
         "makes room this many times at most before it finishes all the same",
     )
+    home_room_s: float = Field(
+        1.0,
+        ge=0,
+        le=60,
+        description="making room at home, the robot holds off finishing until it has left its "
+        "start cell, or this long plus give_way_wait_s (no place to pass: it waits at home), "
+        "even when what it makes room for is out of sight",
+    )
     give_way_wait_s: float = Field(
         4.0,
         ge=0,

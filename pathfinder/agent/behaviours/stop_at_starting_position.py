@@ -32,8 +32,6 @@ from pathfinder.types import EdgeState, Heading, wrap_angle
 
 # Bound once: ``test`` runs every cycle of the way home.
 _HOME, _RETURNING = Phase.HOME, Phase.RETURNING
-# Making room at home: GiveWay sets off within this long, or waits there (no place to pass).
-_SETTING_OFF_S = 1.0
 
 
 class StopAtStartingPosition(Behaviour):
@@ -96,7 +94,8 @@ class StopAtStartingPosition(Behaviour):
             if self.yields >= ctx.config.obstacles.home_yields:
                 return False
             self.yields += 1
-            self.room_until = ctx.elapsed + ctx.config.obstacles.give_way_wait_s + _SETTING_OFF_S
+            obstacles = ctx.config.obstacles
+            self.room_until = ctx.elapsed + obstacles.give_way_wait_s + obstacles.home_room_s
             ctx.block(cell)
             ctx.give_way = cell
             ctx.log(f"home: {gmap.report(cell)} is held by something; making room first")
