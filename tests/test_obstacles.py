@@ -18,6 +18,7 @@ from pathfinder.agent.step import Agent
 from pathfinder.agent.survey import FRONT, Surveyor
 from pathfinder.arena import Arena
 from pathfinder.config import RobotConfig
+from pathfinder.robots.ciberrato import ROBOT as CIBERRATO
 from pathfinder.types import EdgeState, Heading
 
 
@@ -518,6 +519,89 @@ class TestClosedByWallsOnly:
         assert not gmap.is_blocked((1, 0)) and ctx.phase is Phase.SEARCHING
 
 
+class TestALookFromOffTheCentre:
+    """A wall read from a robot standing short of the centre is the wall, not something beyond."""
+
+    @pytest.mark.parametrize("off_m", [0.0, 0.08])
+    def test_a_wall_read_from_short_of_the_centre_is_a_wall(self, off_m):
+        # The real simulator: a robot shut in a one-cell dead end, standing 7 cm short of
+        # its centre, read the walls as "an obstacle beyond" (16 cm, not 9 as from the centre)
+        # and came back to look at them again and again.
+        config = CIBERRATO.agent_config(AgentConfig())
+        reading = 10.25 + off_m * 100.0  # the right sensor, at the east wall
+        ctx = context(
+            at((0, 0), Heading.N, dx=-off_m), config=config, ir_cm=(70.0, 70.0, reading, 70.0)
+        )
+        ctx.map.set_connection((0, 0), Heading.N, EdgeState.OCCUPIED)
+        ctx.obstacle_at = 1.0
+        b = ExploreLabyrinth()
+        b.execute(ctx)
+        assert b.side is Heading.E
+        survey = config.survey
+        for _ in range((survey.look_cycles + 1) * survey.max_front_looks):
+            b.execute(ctx)
+        assert ctx.map.connection((0, 0), Heading.E) is EdgeState.OCCUPIED
+        assert not ctx.map.is_blocked((1, 0))
+
+
+class TestWaitedForWhenNear:
+    """A block on the nearest way on is waited for when everything else is far away."""
+
+    def _held(self, lifts_in: float, far: int = 0):  # type: ignore[no-untyped-def]
+        # A corridor along y = 1, (0, 1) .. (8, 1) seen, (7, 0) a place to pass; the robot
+        # at (8, 1) finds (9, 1) beyond it held (a robot at the target, in a dead end).
+        # The only other field left to explore: (far, 1)'s north side, unknown.
+        ctx = context(at((8, 1), Heading.E), size=(10, 3))
+        gmap = ctx.map
+        for x in range(9):
+            gmap.visit((x, 1))
+            gmap.set_connection((x, 1), Heading.E, EdgeState.FREE, 3)
+            if x != far:
+                gmap.set_connection((x, 1), Heading.N, EdgeState.OCCUPIED, 3)
+            gmap.set_connection((x, 1), Heading.S, EdgeState.FREE if x == 7 else WALL, 3)
+        gmap.visit((7, 0))
+        for side in (Heading.E, Heading.S, Heading.W):
+            gmap.set_connection((7, 0), side, WALL, 3)
+        ctx.elapsed = 100.0
+        ctx.obstacle_at = 99.0
+        gmap.block((9, 1), until=ctx.elapsed + lifts_in, since=ctx.elapsed)
+        return ctx, ExploreLabyrinth()
+
+    def test_the_far_end_is_not_explored_while_the_near_block_lifts_soon(self):
+        ctx, behaviour = self._held(lifts_in=ctx_block_s())
+        behaviour.execute(ctx)
+        # it makes room first (GiveWay backs off to the place to pass) ...
+        assert ctx.give_way == (9, 1) and not ctx.path
+        assert behaviour.state is ExploreLabyrinth.State.FINDING
+        ctx.give_way = None
+        # ... and, back at it, waits there rather than driving to the far end
+        ctx.pose = at((7, 0), Heading.N)
+        behaviour.execute(ctx)
+        assert ctx.give_way is None and behaviour.detail == "waiting for an obstacle to move"
+        assert behaviour.state is ExploreLabyrinth.State.FINDING and not behaviour.cells
+        # once the block lifts, the nearest way on is (9, 1) again
+        ctx.map.expire_blocks(ctx.elapsed + ctx_block_s())
+        behaviour.execute(ctx)
+        assert behaviour.cells and behaviour.cells[-1] == (9, 1)
+
+    def test_a_field_nearly_as_near_is_explored_instead(self):
+        ctx, behaviour = self._held(lifts_in=ctx_block_s(), far=6)
+        behaviour.execute(ctx)
+        assert ctx.give_way is None and behaviour.cells and behaviour.cells[-1] == (6, 1)
+
+    def test_a_block_found_again_and_again_is_not_waited_for(self):
+        ctx, behaviour = self._held(lifts_in=ctx_block_s() * 4)
+        behaviour.execute(ctx)
+        assert ctx.give_way is None and behaviour.cells and behaviour.cells[-1] == (0, 1)
+
+
+WALL = EdgeState.OCCUPIED
+
+
+def ctx_block_s() -> float:
+    return ObstacleConfig().block_s
+
+
 class TestHomeIsAWayOut:
     """A robot home stands in its start cell for good: one shut in behind it is let out."""
 
@@ -548,6 +632,23 @@ class TestHomeIsAWayOut:
         assert give_way.state is GiveWay.State.BACKING  # home is where it is: it backs off
         assert give_way.detail == f"to {ctx.map.report((2, 0))}"
 
+    def test_room_being_made_is_not_taken_back_once_the_thing_is_out_of_sight(self):
+        # The real simulator, three robots: robot 1 back home saw robot 2 in the pocket
+        # behind it and began to make room; 0.35 s later, robot 2 out of its beams, it
+        # finished there, and robot 2 was shut in until its time ran out.
+        ctx, behaviour = self._home()
+        ctx.elapsed = 20.0
+        ctx.sighted = ((0, 1),)
+        assert not behaviour.test(ctx) and ctx.give_way == (0, 1)
+        ctx.give_way, ctx.sighted = None, ()
+        ctx.elapsed = 20.4
+        assert not behaviour.test(ctx)  # still making room: GiveWay drives
+        ctx.pose = at((2, 1), Heading.E)  # it has set off: room made
+        assert not behaviour.test(ctx)
+        ctx.pose = at((1, 1), Heading.W)  # home again, nothing in sight: it finishes
+        ctx.elapsed = 21.0
+        assert behaviour.test(ctx)
+
     def test_room_is_made_a_bounded_number_of_times(self):
         ctx, behaviour = self._home()
         ctx.sighted = ((0, 1),)
@@ -555,6 +656,7 @@ class TestHomeIsAWayOut:
             assert not behaviour.test(ctx)
             ctx.map.unblock((0, 1))
             ctx.give_way = None
+            ctx.elapsed += ctx.config.obstacles.give_way_wait_s + 2.0  # room made, home again
         assert behaviour.test(ctx)  # it stays there for good: the robot finishes all the same
 
     def test_an_obstacle_beyond_a_wall_is_none_of_its_business(self):
