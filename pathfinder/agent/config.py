@@ -475,6 +475,23 @@ class LocaliserConfig(ConfigModel):
     min_incidence_cos: float = Field(
         0.35, description="ignore rays more grazing than ~70°", ge=0, le=1
     )
+    diagonal_posts_m: float = Field(
+        0.2,
+        ge=0,
+        le=1,
+        description="on a diagonal, a side range this short or shorter is read as the post it "
+        "passes (the grid corner on its ray where a known wall meets) and fixes the pose "
+        "along that ray: there no wall is near, and a turn's 1.5° of heading error had put "
+        "the robot 3 cm off with σ 0.5–0.8 cm, into a post (0: no post fixes)",
+    )
+    diagonal_heading_deg: float = Field(
+        1.5,
+        ge=0,
+        le=45,
+        description="heading σ added (in quadrature) as the robot turns onto a diagonal, so "
+        "that the posts passed weigh against odometry: the filter held 0.8° of heading error "
+        "there against a true 1.5°, and no wall is near to show it (0: none added)",
+    )
     reacquire_after: int = Field(
         4,
         ge=1,

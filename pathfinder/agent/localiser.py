@@ -36,11 +36,49 @@ Matrix = list[list[float]]
 _U, _O = EdgeState.UNDEFINED, EdgeState.OCCUPIED
 
 _INITIAL_POSE_VAR = (1e-4, 1e-4, 4e-4)  # 1 cm, 1 cm, 1.1°
+_FLOOR_MARGIN_CM = 1.0  # a range this near the sensors' floor may be a clamped shorter one
 
 Borders = tuple[int, int, int, int, float]
 """The outer walls' grid lines — vertical west and east, horizontal south and north (−1:
 not known yet) — and how far inside its line an outer wall's face stands (metres)."""
 _NO_BORDERS: Borders = (-1, -1, -1, -1, 0.0)
+
+
+def _post_face(
+    gmap: GridMap,
+    cell_m: float,
+    half_t: float,
+    sx: float,
+    sy: float,
+    ca: float,
+    sa: float,
+    z: float,
+    spread: float,
+) -> tuple[float, float] | None:
+    """The post a range ``z`` from the sensor at (sx, sy) along (ca, sa) reads, if one is there:
+    (distance to its near face along the ray, the post's offset across the ray), or None.
+
+    The post is the grid corner nearest the point read; it stands only where a wall the map
+    knows meets that corner, and it must lie in the beam (``spread``: its half-width's
+    tangent) as the pose has it.
+    """
+    kx = round((sx + ca * (z + half_t)) / cell_m)
+    ky = round((sy + sa * (z + half_t)) / cell_m)
+    dx, dy = kx * cell_m - sx, ky * cell_m - sy
+    along = dx * ca + dy * sa
+    across = dy * ca - dx * sa
+    if along <= half_t or abs(across) > along * spread + half_t:
+        return None
+    horizontal, vertical = gmap.line_states
+    walls = (
+        0 <= ky <= gmap.height and 0 < kx <= gmap.width and horizontal[ky][kx - 1] is _O,
+        0 <= ky <= gmap.height and 0 <= kx < gmap.width and horizontal[ky][kx] is _O,
+        0 < ky <= gmap.height and 0 <= kx <= gmap.width and vertical[ky - 1][kx] is _O,
+        0 <= ky < gmap.height and 0 <= kx <= gmap.width and vertical[ky][kx] is _O,
+    )
+    if not any(walls):
+        return None
+    return along - half_t, across
 
 
 @dataclass(frozen=True, slots=True)
@@ -201,10 +239,12 @@ class Localiser:
         sensors: tuple[IRSensorConfig, ...],
         geometry: ArenaConfig,
         max_beam_deg: float,
+        floor_cm: float = 0.0,
     ) -> None:
         """``max_beam_deg``: beams up to this half-width are corrected along their axis; a wider
         cone reads the nearest point inside it, so it corrects only where that is a wall's foot
-        (``SurveyConfig.max_beam_deg``)."""
+        (``SurveyConfig.max_beam_deg``).  ``floor_cm``: the sensors' shortest range
+        (``ir.min_range_cm``): on a diagonal a range within a centimetre of it is not used."""
         self.config = config
         self.sensors = sensors
         self.cell_m = geometry.cell_m
@@ -232,6 +272,10 @@ class Localiser:
             for s in sensors
         )
         self._settled: tuple[LocaliserConfig, tuple[float, ...]] | None = None
+        self._spreads = tuple(math.tan(math.radians(s.beam_half_angle_deg)) for s in sensors)
+        self.post_fixes = 0  # ranges taken as posts passed on a diagonal
+        self._posts = False  # the last correction read posts (on a diagonal)
+        self._floor_cm = floor_cm
 
     def _initial(self) -> Matrix:
         """The covariance a run starts with: no drift at all unless it is to be learnt."""
@@ -328,12 +372,18 @@ class Localiser:
             [P30 + P32 * a, P31 + P32 * b, P32 + P33 * c, P33 + q_drift],
         ]
 
-    def correct(self, gmap: GridMap, pose: Pose, ranges_cm: tuple[float, ...]) -> Pose:
+    def correct(
+        self, gmap: GridMap, pose: Pose, ranges_cm: tuple[float, ...], *, posts: bool = False
+    ) -> Pose:
         """The pose corrected by every usable IR range (returns ``pose`` if none is).
 
         A range is dropped as early as it is known to change nothing (too
         far for a known wall, no known wall on its ray, too grazing, or an
         innovation beyond the gate), before the work the next test needs.
+        ``posts``: the robot is on a diagonal, where the side sensors look along
+        the grid and pass a post every 32 cm, with no wall near: a short side
+        range there is the post's (``diagonal_posts_m``), and fixes the pose
+        along the ray (walls alone left it 3 cm off after an eighth turn).
         """
         cfg = self.config
         if not cfg.enabled:
@@ -343,6 +393,17 @@ class Localiser:
         reach, max_range, post_margin, min_cos, gate, gate2, ir_sigma, ir_rel = self._limits()
         cell_m, half_t = self.cell_m, self.half_t
         borders = self.borders(gmap)
+        post_reach = cfg.diagonal_posts_m if posts else 0.0
+        # On a diagonal the side sensors pass posts and wall ends closer than anywhere else:
+        # a range clamped at the floor reads the robot farther off than it is, and taken as
+        # a fix it steered the robot on towards the post (0.2 cm from it).
+        floor_cm = self._floor_cm + _FLOOR_MARGIN_CM if posts else -1.0
+        if post_reach and not self._posts:
+            # Onto a diagonal: the eighth turn's heading error is more than the filter holds
+            # (1.5° against its 0.8°), and no wall is near to show it; the posts passed are
+            # what can, if the filter is ready to hear them.
+            self.P[2][2] += math.radians(cfg.diagonal_heading_deg) ** 2
+        self._posts = bool(post_reach)
         # The covariance in locals for the whole call, written back once after the loop.
         (P00, P01, P02, P03), (P10, P11, P12, P13), (P20, P21, P22, P23), (P30, P31, P32, P33) = (
             self.P
@@ -355,16 +416,24 @@ class Localiser:
             spread = math.sqrt(max(0.0, P00 + P11))
             gate = max(gate, min(cfg.max_doubt_m, cfg.gate_sigmas * spread))
         cos, sin = math.cos, math.sin
-        for (beta, radius, narrow), cone, z_cm in zip(
-            self._sensor_geometry, self._cones, ranges_cm, strict=True
+        fixes = 0
+        for (beta, radius, narrow), cone, beam_tan, z_cm in zip(
+            self._sensor_geometry, self._cones, self._spreads, ranges_cm, strict=True
         ):
             z = z_cm / 100.0
-            if z > reach or not (narrow or cone is not None):
-                continue  # nothing near enough to be a known wall
+            if z > reach or not (narrow or cone is not None) or z_cm < floor_cm:
+                continue  # nothing near enough to be a known wall (or nearer than it reads)
             alpha = th + beta
             ca, sa = cos(alpha), sin(alpha)
             sx, sy = x + radius * ca, y + radius * sa
-            if cone is not None:
+            post = None
+            if z <= post_reach and beta != 0.0 and narrow:
+                post = _post_face(gmap, cell_m, half_t, sx, sy, ca, sa, z, beam_tan)
+            if post is not None:
+                # h = (post − sensor)·ray − half_t: moving the robot moves the sensor with it
+                h, across = post
+                H0, H1, H2 = -ca, -sa, across
+            elif cone is not None:
                 foot = _cone_foot(
                     gmap, cell_m, half_t, sx, sy, alpha, cone, max_range, post_margin, borders
                 )
@@ -419,6 +488,7 @@ class Localiser:
             P03, P13, P23 = (n03 + n30) / 2, (n13 + n31) / 2, (n23 + n32) / 2
             P30, P31, P32, P33 = P03, P13, P23, n33
             used += 1
+            fixes += post is not None
         if used:
             self.P = [
                 [P00, P01, P02, P03],
@@ -430,6 +500,7 @@ class Localiser:
             self.drift = max(-limit, min(limit, drift))
         self.used += used
         self.rejected += rejected
+        self.post_fixes += fixes
         self._doubt = self._doubt + 1 if rejected and not used else 0
         if self._doubt >= cfg.reacquire_after:
             # The walls keep disagreeing with a confident filter: it is the

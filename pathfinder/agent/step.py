@@ -55,7 +55,11 @@ class Agent:
         self.origin = Pose(cx, cy, arena.heading.angle)
         self.ctx = Context(config, self.map, pose=self.origin, geometry=geometry)
         self.localiser = Localiser(
-            config.localiser, config.robot.ir_sensors, geometry, config.survey.max_beam_deg
+            config.localiser,
+            config.robot.ir_sensors,
+            geometry,
+            config.survey.max_beam_deg,
+            config.ir.min_range_cm,
         )
         self.surveyor = Surveyor(
             config.survey,
@@ -144,7 +148,9 @@ class Agent:
             # The drift the localiser has learnt is taken out first: the ranges then correct
             # only what is left of it, and that refines the estimate.
             looked = self.localiser.compensate(previous, pose)
-            corrected = self.localiser.correct(self.map, looked, p.ir_latest_cm)
+            corrected = self.localiser.correct(
+                self.map, looked, p.ir_latest_cm, posts=ctx.on_diagonal
+            )
             if corrected is not pose:
                 ctx.report_offset(corrected)
         self._track_cells()
