@@ -167,6 +167,33 @@ async def test_a_staircase_home_is_driven_on_the_diagonal_and_comes_home_sooner(
 
 
 @pytest.mark.slow
+async def test_a_return_diagonal_at_high_noise_passes_its_posts_clear():
+    """The way home of this maze runs a diagonal past the post at (1.35 m, 4.05 m).
+
+    At high noise, seed 5, the eighth turn onto it left the pose 3 cm off (the filter's σ
+    said under 1 cm) and the body hit that post: 280 collisions, home by 61 cells against
+    35.  The posts passed on a diagonal now fix the pose (``localiser.diagonal_posts_m``):
+    the return is the true shortest, with no collision, and stays clear of every post.
+    """
+    maze = generate_maze(16, 16, seed=3, loop_fraction=0.2)
+    hub = TelemetryHub()
+    poses = hub.subscribe(maxsize=1_000_000, types={"arbiter"})
+    summary = await headless_run(SimSource(maze, seed=5, noise="high"), RunConfig(), hub=hub)
+    assert summary["outcome"] == "home", summary.get("error")
+    assert summary["collisions"] == 0 and summary["map_errors"] == []
+    assert summary["return_cells"] == maze.shortest_return_length() == 35
+    cell = 0.45
+    nearest = math.inf  # the true pose's distance to the nearest grid corner on the way home
+    while (message := poses.get_nowait()) is not None:
+        if message["phase"] == "returning":
+            x, y = message["true_pose"]["x"], message["true_pose"]["y"]
+            corner = (round(x / cell) * cell, round(y / cell) * cell)
+            nearest = min(nearest, math.dist((x, y), corner))
+    body = 0.1 + 0.01 * math.sqrt(2)  # the body's radius, to a 2 cm post's corner
+    assert nearest - body > 0.01
+
+
+@pytest.mark.slow
 async def test_sides_decided_on_two_sure_votes_reach_the_target_sooner():
     """A wall read twice well inside its tolerance, or an opening read twice far beyond
     it, is decided without waiting for a third vote (``survey.sure_samples``).

@@ -235,3 +235,43 @@ def test_learning_nothing_leaves_the_three_state_filter():
         believed = loc.correct(m, moved, ranges(m, truth))
     assert loc.drift == 0.0
     assert all(v == 0.0 for v in loc.P[3]) and all(row[3] == 0.0 for row in loc.P)
+
+
+def _post_map() -> GridMap:
+    """A wall between (0, 0) and (1, 0): its post at the grid corner (0.45, 0.45)."""
+    m = GridMap(3, 3, (0, 0))
+    m.set_connection((0, 0), Heading.E, EdgeState.OCCUPIED, 3)
+    return m
+
+
+@pytest.mark.parametrize("posts", [True, False])
+def test_a_post_passed_on_a_diagonal_fixes_the_pose_along_the_sensor_ray(posts):
+    """On a diagonal the side sensors look along the grid: no wall is near, and the pose after
+    the eighth turn was 3 cm off while the filter's σ said under 1 cm, so the body hit a post.
+    The post itself, read by the right sensor (pointing east from a heading of 45°), shows where
+    the robot is along the ray; off a diagonal the same reading, at a grid corner, is not used."""
+    m = _post_map()
+    loc = Localiser(CFG.localiser, CFG.robot.ir_sensors, GEOMETRY, BEAM, 10.0)
+    right = next(s for s in CFG.robot.ir_sensors if s.angle_deg < 0)
+    heading = math.pi / 4
+    # the post on the right sensor's axis, 12.5 cm from it: the true pose
+    sx = 0.45 - HALF_T - 0.125
+    truth = Pose(sx - right.radius_m, 0.45, heading)
+    believed = Pose(truth.x + 0.025, truth.y, heading)  # 2.5 cm on along the ray
+    out = loc.correct(m, believed, (70.0, 70.0, 12.5), posts=posts)
+    if posts:
+        assert abs(out.x - truth.x) < 0.6 * 0.025
+        assert loc.post_fixes == 1
+    else:
+        assert out == believed and loc.post_fixes == 0
+
+
+def test_a_range_at_the_sensors_floor_is_not_a_fix_on_a_diagonal():
+    """A range clamped at 10 cm reads the robot farther off than it is: taken as a fix there,
+    it steered the robot on towards the post."""
+    m = _post_map()
+    loc = Localiser(CFG.localiser, CFG.robot.ir_sensors, GEOMETRY, BEAM, 10.0)
+    right = next(s for s in CFG.robot.ir_sensors if s.angle_deg < 0)
+    believed = Pose(0.45 - HALF_T - 0.11 - right.radius_m, 0.45, math.pi / 4)
+    out = loc.correct(m, believed, (70.0, 70.0, 10.0), posts=True)
+    assert out == believed and loc.used == 0

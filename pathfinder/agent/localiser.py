@@ -36,6 +36,9 @@ Matrix = list[list[float]]
 _U, _O = EdgeState.UNDEFINED, EdgeState.OCCUPIED
 
 _INITIAL_POSE_VAR = (1e-4, 1e-4, 4e-4)  # 1 cm, 1 cm, 1.1°
+# a post fix needs the ray along the grid, as on the diagonal's straight (sin 10°): in the
+# eighth turns a ray meets walls aslant near their ends, and read as posts they misled
+_ALONG_GRID = 0.17
 _FLOOR_MARGIN_CM = 1.0  # a range this near the sensors' floor may be a clamped shorter one
 
 Borders = tuple[int, int, int, int, float]
@@ -427,7 +430,7 @@ class Localiser:
             ca, sa = cos(alpha), sin(alpha)
             sx, sy = x + radius * ca, y + radius * sa
             post = None
-            if z <= post_reach and beta != 0.0 and narrow:
+            if z <= post_reach and beta != 0.0 and narrow and min(abs(ca), abs(sa)) < _ALONG_GRID:
                 post = _post_face(gmap, cell_m, half_t, sx, sy, ca, sa, z, beam_tan)
             if post is not None:
                 # h = (post − sensor)·ray − half_t: moving the robot moves the sensor with it
