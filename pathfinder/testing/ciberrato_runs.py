@@ -114,13 +114,19 @@ def phantom_walls(session: RunSession, maze: Maze, start: tuple[int, int]) -> li
 
 
 async def run_robots_on_emulator(
-    maze: Maze, seed: int, poses: list[StartPose], *, robots: int | None = None
+    maze: Maze,
+    seed: int,
+    poses: list[StartPose],
+    *,
+    robots: int | None = None,
+    settings: RunConfig | None = None,
 ) -> list[RobotRun]:
     """Several ``pathfinder run --ciberrato --robot-id N`` at once on one emulated lab.
 
     Robot k starts at ``poses[k - 1]``; robot 1 also starts the simulation, once
     every robot has registered (the emulator's ``robots``).  Lockstep, so the
-    whole run is as repeatable as its seed.
+    whole run is as repeatable as its seed.  ``settings``: every robot's configuration
+    (default: ``RunConfig()``).
     """
     count = robots or len(poses)
     config = EmulatorConfig(port=0, lockstep=True, seed=seed, robots=count, lockstep_idle_s=10.0)
@@ -134,7 +140,7 @@ async def run_robots_on_emulator(
             port=port, robot_id=robot_id, start_sim=robot_id == 1, register_timeout_s=15.0
         )
         source = CiberRatoSource(client, arena)
-        config = source.agent_config(RunConfig())  # the robot's settings and its rank
+        config = source.agent_config(settings or RunConfig())  # the robot's settings and its rank
         session = RunSession(source, config, MonotonicClock(), TelemetryHub(), robot_id)
         logs: list[str] = []
         await session.open()
