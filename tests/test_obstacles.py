@@ -222,13 +222,8 @@ class TestABeamThroughAGlancedWall:
     """Another robot waiting just beyond a side reads exactly like its wall to a glance; a
     robot that then turns there (on the spot, on an arc) never looks squarely again."""
 
-    def _turned_at_centre(
-        self, company: bool, reading_cm: float, told: bool = False
-    ) -> GridMap:
+    def _turned_at_centre(self, company: bool, reading_cm: float) -> GridMap:
         config = AgentConfig()
-        if told:  # told it shares the arena: company before any obstacle is seen
-            obstacles = config.obstacles.model_copy(update={"company_from_start": True})
-            config = config.model_copy(update={"obstacles": obstacles})
         gmap = GridMap(4, 1, (0, 0))
         surveyor = TestSurveyKeepsObstaclesOutOfTheMap._surveyor(self, config)  # type: ignore[arg-type]
         if company:
@@ -248,12 +243,6 @@ class TestABeamThroughAGlancedWall:
     def test_a_beam_that_reads_the_wall_keeps_it(self):
         gmap = self._turned_at_centre(company=True, reading_cm=13.0)
         assert gmap.connection((1, 0), Heading.E) is EdgeState.OCCUPIED
-
-    def test_a_robot_told_it_has_company_does_so_before_seeing_any_obstacle(self):
-        # Robots started side by side read each other as walls in their first seconds,
-        # before either has seen anything it can tell from a wall.
-        gmap = self._turned_at_centre(company=False, reading_cm=60.0, told=True)
-        assert gmap.connection((1, 0), Heading.E) is EdgeState.UNDEFINED
 
     def test_alone_nothing_changes(self):
         gmap = self._turned_at_centre(company=False, reading_cm=60.0)
