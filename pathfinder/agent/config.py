@@ -847,12 +847,6 @@ class ObstacleConfig(ConfigModel):
         description="an obstacle seen this many cycles in a row means the robot has company: "
         "from then on glanced walls are re-checked and beams through a side remembered",
     )
-    company_from_start: bool = Field(
-        False,
-        description="the robot knows it shares the arena (other robots started with it): it "
-        "surveys as with company from the first cycle, not from the first obstacle seen "
-        "(robots side by side at the start read each other as walls before that)",
-    )
     clear_cycles: int = Field(
         4,
         ge=1,

@@ -154,9 +154,8 @@ class Surveyor:
         # Set once an obstacle is seen: from then on walls only glanced at are looked at
         # again in passing, and a beam through a side is remembered, so that a wall read
         # there a moment later is something that moved in.  (Alone, both only cost time: a
-        # beam past a post at high noise would now and then keep a true wall out.)  A robot
-        # told it is not alone (``company_from_start``) has company from the first cycle.
-        self.company = self.obstacles.enabled and self.obstacles.company_from_start
+        # beam past a post at high noise would now and then keep a true wall out.)
+        self.company = False
         self.range_cm = range_cm
         self._votes: dict[tuple[Cell, Heading], _Votes] = {}
         self._approaching: tuple[Cell, Heading] | None = None
