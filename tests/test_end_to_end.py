@@ -215,3 +215,24 @@ async def test_sides_decided_on_two_sure_votes_reach_the_target_sooner():
             total += summary["found_target_s"]
         to_target[name] = total
     assert to_target["sure votes"] < 0.98 * to_target["three votes"]
+
+
+async def test_centring_near_a_centre_ends_and_no_watchdog_recovery_is_needed():
+    # CorrectPosition turned back and forth 3 cm from the target cell's centre until the
+    # 20 s watchdog stopped it: proving took 22.7 s where 2.4 s is enough.
+    maze = generate_maze(8, 8, seed=32, loop_fraction=0.3)
+    summary = await headless_run(SimSource(maze, seed=3), RunConfig())
+    assert summary["outcome"] == "home" and summary["recoveries"] == 0
+    assert summary["phase_times"]["proving_s"] < 5.0
+    assert summary["collisions"] == 0
+
+
+async def test_a_robot_alone_that_reads_something_at_home_finishes_there():
+    # High noise gave this run its only two obstacle readings at home; holding on to the
+    # room it had begun to make (for a robot shut in behind it), it drove on and back.
+    summary = await headless_run(
+        SimSource(load_builtin("8x8-loops-b"), seed=5, noise="high"), RunConfig()
+    )
+    assert summary["outcome"] == "home"
+    assert summary["return_cells"] == summary["shortest_return_cells"] == 5
+    assert summary["collisions"] == 0 and not summary["map_errors"]

@@ -132,6 +132,23 @@ def test_a_leg_turns_on_the_spot_first_then_drives_and_arrives():
     assert leg.phase is LegPhase.ARRIVED and t == WheelTargets(0, 0)
 
 
+def test_a_leg_a_few_centimetres_long_stops_turning_once_driving_reaches_the_goal():
+    # The pose from a real run (gen-8x8-seed32-loops0.3, seed 3): 3 cm east of the centre,
+    # 0.1 rad off its bearing.  Squaring up to within align_rad never ended there (each
+    # turn shifted the pose and the bearing with it): CorrectPosition spun for 20 s.
+    goal = (2.925, 2.925)
+    pose = Pose(2.9548, 2.9314, -2.882)
+    bearing = math.atan2(goal[1] - pose.y, goal[0] - pose.x)
+    assert abs(wrap_angle(bearing - pose.theta)) > CFG.align_rad
+    leg = Leg((2.9558, 2.9609), goal)
+    t = leg.step(pose, MOTION)
+    assert leg.phase is LegPhase.DRIVING and t.left > 0 and t.right > 0
+    # far from its goal a leg still squares up to align_rad before it drives
+    far = Leg((0.225, 0.225), (0.225, 1.125))
+    far.step(Pose(0.225, 0.225, math.pi / 2 - 0.1), MOTION)
+    assert far.phase is LegPhase.TURNING
+
+
 def test_a_rolling_leg_steers_out_a_small_error_instead_of_turning_on_the_spot():
     leg = Leg((0.225, 0.225), (0.225, 1.125), phase=LegPhase.DRIVING)
     t = leg.step(Pose(0.225, 0.5, math.pi / 2 + 0.3), MOTION, speed_mps=0.4)

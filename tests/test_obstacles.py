@@ -19,7 +19,7 @@ from pathfinder.agent.survey import FRONT, Surveyor
 from pathfinder.arena import Arena
 from pathfinder.config import RobotConfig
 from pathfinder.robots.ciberrato import ROBOT as CIBERRATO
-from pathfinder.types import EdgeState, Heading
+from pathfinder.types import EdgeState, Heading, Pose
 
 
 def _corridor(length: int = 5) -> GridMap:
@@ -637,6 +637,7 @@ class TestHomeIsAWayOut:
         # behind it and began to make room; 0.35 s later, robot 2 out of its beams, it
         # finished there, and robot 2 was shut in until its time ran out.
         ctx, behaviour = self._home()
+        ctx.obstacle_at = 12.0  # it had met the other robots on its way
         ctx.elapsed = 20.0
         ctx.sighted = ((0, 1),)
         assert not behaviour.test(ctx) and ctx.give_way == (0, 1)
@@ -648,6 +649,25 @@ class TestHomeIsAWayOut:
         ctx.pose = at((1, 1), Heading.W)  # home again, nothing in sight: it finishes
         ctx.elapsed = 21.0
         assert behaviour.test(ctx)
+
+    def test_a_robot_alone_that_reads_something_once_at_home_still_finishes_there(self):
+        # Our simulator, high noise (8x8-loops-b, seed 5): the only two obstacle readings of
+        # the run came at home.  Holding on to the room it began to make, the robot drove a
+        # cell on and back: home by 7 cells where 5 is the shortest.
+        ctx, behaviour = self._home()
+        ctx.elapsed = 19.9
+        ctx.pose = at((2, 1), Heading.W)  # on its way in, nothing seen all run
+        assert not behaviour.test(ctx)
+        home = at((1, 1), Heading.W)
+        ctx.pose = Pose(home.x + 0.1, home.y, home.theta)  # in the start cell, not centred
+        assert not behaviour.test(ctx)
+        ctx.pose = home
+        ctx.elapsed = 20.0
+        ctx.sighted, ctx.obstacle_at = ((0, 1),), 20.0  # read once, at home
+        assert not behaviour.test(ctx)  # something there: room first, as before
+        ctx.give_way, ctx.sighted = None, ()
+        ctx.elapsed = 20.4
+        assert behaviour.test(ctx)  # gone again: it finishes
 
     def test_room_is_made_a_bounded_number_of_times(self):
         ctx, behaviour = self._home()

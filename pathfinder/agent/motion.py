@@ -116,9 +116,13 @@ class Motion:
 
 
 def rotate_in_place(
-    theta: float, target: float, motion: Motion, omega: float = 0.0
+    theta: float,
+    target: float,
+    motion: Motion,
+    omega: float = 0.0,
+    tolerance: float | None = None,
 ) -> tuple[WheelTargets, bool]:
-    """Spin towards ``target`` (radians); done when within ``align_rad``.
+    """Spin towards ``target`` (radians); done when within ``tolerance`` (``align_rad``).
 
     ``omega`` (rad/s, counter-clockwise) is how fast the robot turns now: the
     motors' lag still turns it ``omega·turn_lead_s`` after a stop, so the
@@ -127,13 +131,14 @@ def rotate_in_place(
     through the target and the robot sets off askew.
     """
     cfg = motion.config
+    align = cfg.align_rad if tolerance is None else max(cfg.align_rad, tolerance)
     error = wrap_angle(target - theta)
-    if abs(error) <= cfg.align_rad:
+    if abs(error) <= align:
         return STOP, True
     ahead = error - omega * cfg.turn_lead_s
-    if abs(ahead) <= cfg.align_rad:
+    if abs(ahead) <= align:
         return STOP, False  # the lag carries it into line: coast
-    speed = min(cfg.rotate_max, motion.turn_brake * math.sqrt(abs(ahead) - cfg.align_rad))
+    speed = min(cfg.rotate_max, motion.turn_brake * math.sqrt(abs(ahead) - align))
     speed = max(speed, cfg.rotate_min)
     speed = math.copysign(speed, ahead)
     return WheelTargets(-speed, speed), False
@@ -279,9 +284,18 @@ class Leg:
                 self.phase = LegPhase.ARRIVED
                 return STOP
             # aim along the line, or straight at the goal when the line is behind us
-            targets, done = rotate_in_place(pose.theta, self._aim(pose, motion), motion, omega)
+            aim, direct = self._aim(pose, motion)
+            distance = math.hypot(gx - pose.x, gy - pose.y)
+            targets, done = rotate_in_place(
+                pose.theta, aim, motion, omega, self._slack(distance, cfg)
+            )
             if not done:
                 return targets
+            if direct:
+                # Faced the goal itself: the line is the one from here.  The old line's
+                # heading, which straight_line holds this near the goal, is not the one
+                # the robot now faces, and it turned back to it, then to the goal again.
+                self.start = (pose.x, pose.y)
             self.phase = LegPhase.DRIVING
         targets, done = straight_line(pose, self.start, self.goal, motion, moving=True, omega=omega)
         if done:
@@ -290,7 +304,22 @@ class Leg:
             self.phase = LegPhase.TURNING
         return targets
 
-    def _aim(self, pose: Pose, motion: Motion) -> float:
+    @staticmethod
+    def _slack(distance: float, cfg: MotionConfig) -> float:
+        """How far off the goal's bearing the turn may end: a miss of half ``arrive_m``.
+
+        A few centimetres from the goal, the bearing swings by more than ``align_rad`` with
+        every millimetre the pose moves while turning (a spin on the spot shifts it, and
+        the walls' fixes pull it), so squaring up exactly to it never ended: CorrectPosition
+        turned back and forth 3 cm from a centre for 20 s until the watchdog stopped it.
+        Half ``arrive_m`` of miss is what driving the leg still reaches.
+        """
+        if distance <= cfg.arrive_m:
+            return math.pi
+        return math.asin(min(1.0, cfg.arrive_m / (2 * distance)))
+
+    def _aim(self, pose: Pose, motion: Motion) -> tuple[float, bool]:
+        """The heading to turn to, and whether it is the goal's own bearing."""
         cfg = motion.config
         seg = self.heading(pose)
         ux, uy = math.cos(seg), math.sin(seg)
@@ -298,12 +327,12 @@ class Leg:
         dx, dy = gx - pose.x, gy - pose.y
         along = dx * ux + dy * uy
         if along < cfg.hold_line_m:  # the goal is beside or behind: face it directly
-            return math.atan2(dy, dx)
+            return math.atan2(dy, dx), True
         cross = -dx * uy + dy * ux
         correction = math.atan(cfg.cross_track_gain * cross)
         return wrap_angle(
             seg + max(-cfg.max_correction_rad, min(cfg.max_correction_rad, correction))
-        )
+        ), False
 
 
 def curve(linear: float, radius_m: float, wheel_base_m: float) -> WheelTargets:

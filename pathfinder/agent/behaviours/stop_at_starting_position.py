@@ -52,6 +52,9 @@ class StopAtStartingPosition(Behaviour):
         super().__init__()
         self.yields = 0  # times room was made at home (this run)
         self.room_until: float | None = None  # room is being made until then, unless gone
+        # Whether anything not a wall had been seen when the robot reached the start cell:
+        # None until it does (and again once it leaves).
+        self.company_at_arrival: bool | None = None
         self.creeps = 0  # final approaches begun (this arrival)
         self.since: float | None = None  # robot time the final approach began
         self.axis = 0.0  # the direction (radians) the robot creeps along
@@ -62,7 +65,10 @@ class StopAtStartingPosition(Behaviour):
             return True
         if phase is not _RETURNING or ctx.cell != ctx.map.start:
             self.room_until = None  # out of the start cell: the room is made
+            self.company_at_arrival = None
             return False
+        if self.company_at_arrival is None:
+            self.company_at_arrival = ctx.obstacle_at is not None
         if self.state in _ON_THE_WAY:
             return not self._room_wanted(ctx)  # on it already: close enough to the centre
         if ctx.path and ctx.path[-1] == ctx.map.start and len(ctx.path) > 1:
@@ -94,8 +100,12 @@ class StopAtStartingPosition(Behaviour):
             if self.yields >= ctx.config.obstacles.home_yields:
                 return False
             self.yields += 1
-            obstacles = ctx.config.obstacles
-            self.room_until = ctx.elapsed + obstacles.give_way_wait_s + obstacles.home_room_s
+            if self.company_at_arrival:
+                # Only with company met on the way: a robot alone that reads a wall short
+                # once at home (high noise, the pose askew) drove off and back for nothing
+                # while the hold lasted, two cells past the shortest way home.
+                obstacles = ctx.config.obstacles
+                self.room_until = ctx.elapsed + obstacles.give_way_wait_s + obstacles.home_room_s
             ctx.block(cell)
             ctx.give_way = cell
             ctx.log(f"home: {gmap.report(cell)} is held by something; making room first")
@@ -112,6 +122,7 @@ class StopAtStartingPosition(Behaviour):
         self.yields = self.creeps = 0
         self.since = None
         self.room_until = None
+        self.company_at_arrival = None
 
     def execute(self, ctx: Context) -> WheelTargets:
         if ctx.phase is not _HOME and ctx.config.behaviours.home_approach:
