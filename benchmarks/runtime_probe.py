@@ -73,7 +73,8 @@ def stages(maze: str) -> dict[str, float]:
     _timed(IRSensors, "distances", "ray casts", acc)
     _timed(SimRobot, "frame", "sensor frame", acc)  # the ray casts, noise and the record
     observer = _class("pathfinder.robots.mr32", "MR32Observer") or _class(
-        "pathfinder.mr32", "MR32Observer"  # trees before the robots/ package
+        "pathfinder.mr32",
+        "MR32Observer",  # trees before the robots/ package
     )
     _timed(observer, "__call__", "observation", acc)
     _timed(SensorFilter, "update", "filter", acc)

@@ -48,9 +48,7 @@ def build_parser(argv: Sequence[str] | None = None) -> argparse.ArgumentParser:
         prog="pathfinder",
         description="Explore a labyrinth, find the target, come home by the shortest path.",
     )
-    parser.add_argument(
-        "--version", action="version", version=f"%(prog)s {pathfinder.__version__}"
-    )
+    parser.add_argument("--version", action="version", version=f"%(prog)s {pathfinder.__version__}")
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND")
     named = _command_named(argv)
     module = commands.load(named) if named else None

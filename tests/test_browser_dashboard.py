@@ -55,7 +55,6 @@ def served(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Served]:
         yield Served(controller, base)
 
 
-
 @pytest.fixture
 def page(browser, served: Served):  # type: ignore[no-untyped-def]
     served.fresh()

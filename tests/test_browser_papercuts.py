@@ -30,7 +30,6 @@ from pathfinder.web.app import create_app
 pytestmark = BROWSER
 
 
-
 @contextlib.contextmanager
 def served(controller: Controller, tmp_path: Path) -> Iterator[str]:
     app = create_app(controller, runs_dir=tmp_path / "runs")

@@ -18,7 +18,6 @@ QUICK = ["--seeds", "1", "--max-sim-time", "120", "--jobs", "1"]
 pytestmark = BROWSER
 
 
-
 def _open(browser, report: Path, name: str):  # type: ignore[no-untyped-def]
     """The report in a fresh page; what else it asked for, and its JavaScript errors."""
     context = browser.new_context(viewport={"width": 1200, "height": 900})

@@ -73,12 +73,7 @@ def test_dead_reckoning_follows_the_simulators_motor_model_exactly_without_noise
         pose = reckoner.advance(body.theta, False)
         assert math.isclose(pose.theta, math.remainder(body.theta, math.tau), abs_tol=1e-9)
     # the frame starts at the start pose, +x along the compass's 0
-    assert (
-        math.hypot(
-            pose.x - (body.x - 5.0) * UNIT_M, pose.y - (body.y - 7.0) * UNIT_M
-        )
-        < 1e-9
-    )
+    assert math.hypot(pose.x - (body.x - 5.0) * UNIT_M, pose.y - (body.y - 7.0) * UNIT_M) < 1e-9
 
 
 @pytest.mark.parametrize("every", [1, 3, 7])

@@ -343,6 +343,7 @@ def test_the_readme_layout_table_is_the_import_rules_checked_here():
         table[part] = {n.rstrip("/") for n in may.split("`")[1::2] if n.endswith("/")}
     assert table == MAY_IMPORT
 
+
 # -- path purposes are PathPurpose members, never strings ------------------------------------
 
 _PURPOSE_NAMES = {"path_purpose", "purpose", "purposes"}

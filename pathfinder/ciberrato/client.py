@@ -461,6 +461,7 @@ class CiberRatoClient:
 
     async def wait_for_start(self) -> Measures:
         """Hold the motors still until a Measures shows the Start button (the run has begun)."""
+
         def still(_m: Measures) -> Actions:
             self.start_again_if_due()
             return Actions(0.0, 0.0)

@@ -53,9 +53,7 @@ from pathfinder.robots.ciberrato import IR_SENSOR_COUNT, ROBOT, UNIT_M
 
 
 class CiberRatoConnection(RobotConnection):
-    def __init__(
-        self, config: ClientConfig, clock: Clock, *, unit_m: float = UNIT_M
-    ) -> None:
+    def __init__(self, config: ClientConfig, clock: Clock, *, unit_m: float = UNIT_M) -> None:
         self.config = config
         self.clock = clock
         self.unit_m = unit_m

@@ -640,9 +640,13 @@ class Emulator:
         known = self._homes.get(robot_id)
         if known is None:
             pose = self.poses[robot_id - 1] if 0 < robot_id <= len(self.poses) else None
-            start = self.maze.start if pose is None else (
-                int(pose.x // UNITS_PER_CELL),
-                int(pose.y // UNITS_PER_CELL),
+            start = (
+                self.maze.start
+                if pose is None
+                else (
+                    int(pose.x // UNITS_PER_CELL),
+                    int(pose.y // UNITS_PER_CELL),
+                )
             )
             known = (
                 self.home_cells if start == self.maze.start else self.maze.distances_from([start])

@@ -242,9 +242,7 @@ class Physics:
             return 1.0
         return self.rng.gauss(1.0, self.motors_noise / 100.0)
 
-    def move(
-        self, bodies: Sequence[Body], held: Sequence[bool] = ()
-    ) -> list[tuple[bool, bool]]:
+    def move(self, bodies: Sequence[Body], held: Sequence[bool] = ()) -> list[tuple[bool, bool]]:
         """One cycle of motion for every body; per body ``(wall_hit, robot_hit)``.
 
         A ``held`` body (its run is over: the simulator keeps a finished robot where it

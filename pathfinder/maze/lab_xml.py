@@ -218,8 +218,6 @@ def to_lab_xml(maze: Maze) -> tuple[str, str]:
     lines.append("</Lab>")
     sx, sy = _centre(maze.start)
     grid = (
-        "<Grid>\n"
-        f'  <Position X="{sx}" Y="{sy}" Dir="{_WRITE_DEGREES[maze.heading]}"/>\n'
-        "</Grid>\n"
+        f'<Grid>\n  <Position X="{sx}" Y="{sy}" Dir="{_WRITE_DEGREES[maze.heading]}"/>\n</Grid>\n'
     )
     return "\n".join(lines) + "\n", grid
