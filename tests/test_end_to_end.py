@@ -152,17 +152,20 @@ async def test_a_staircase_home_is_driven_on_the_diagonal_and_comes_home_sooner(
 
     On the diagonal through them (a known route: every side mapped) the return is
     a fifth faster than on seven half-cell arcs, by the same true shortest cells,
-    with no collision and no map error.
+    with no collision and no map error.  Summed over three seeds: one run's return
+    on arcs varies from 15.7 to 19.4 s with where the robot stood at the target,
+    and one seed alone measured that as much as the diagonal.
     """
     maze = generate_maze(8, 8, seed=11, loop_fraction=0.2)
     arcs = RunConfig.model_validate({"motion": {"known_route": {"diagonals": False}}})
-    returns = {}
-    for name, config in (("arcs", arcs), ("diagonal", RunConfig())):
-        summary = await headless_run(SimSource(maze, seed=1, noise=noise), config)
-        assert summary["outcome"] == "home", summary.get("error")
-        assert summary["map_errors"] == [] and summary["collisions"] == 0
-        assert summary["return_cells"] == maze.shortest_return_length()
-        returns[name] = summary["phase_times"]["return_s"]
+    returns = {"arcs": 0.0, "diagonal": 0.0}
+    for seed in (1, 2, 3):
+        for name, config in (("arcs", arcs), ("diagonal", RunConfig())):
+            summary = await headless_run(SimSource(maze, seed=seed, noise=noise), config)
+            assert summary["outcome"] == "home", summary.get("error")
+            assert summary["map_errors"] == [] and summary["collisions"] == 0
+            assert summary["return_cells"] == maze.shortest_return_length()
+            returns[name] += summary["phase_times"]["return_s"]
     assert returns["diagonal"] < 0.85 * returns["arcs"]
 
 
