@@ -280,12 +280,12 @@ class Leg:
             if speed_mps > cfg.turn_below_mps:
                 return STOP  # still rolling from the last leg: a turn now would swerve
             gx, gy = self.goal
-            if math.hypot(gx - pose.x, gy - pose.y) <= cfg.arrive_m:
+            distance = math.hypot(gx - pose.x, gy - pose.y)
+            if distance <= cfg.arrive_m:
                 self.phase = LegPhase.ARRIVED
                 return STOP
             # aim along the line, or straight at the goal when the line is behind us
             aim, direct = self._aim(pose, motion)
-            distance = math.hypot(gx - pose.x, gy - pose.y)
             targets, done = rotate_in_place(
                 pose.theta, aim, motion, omega, self._slack(distance, cfg)
             )
@@ -312,11 +312,10 @@ class Leg:
         every millimetre the pose moves while turning (a spin on the spot shifts it, and
         the walls' fixes pull it), so squaring up exactly to it never ended: CorrectPosition
         turned back and forth 3 cm from a centre for 20 s until the watchdog stopped it.
-        Half ``arrive_m`` of miss is what driving the leg still reaches.
+        Half ``arrive_m`` of miss is what driving the leg still reaches.  ``distance`` is
+        more than ``arrive_m`` (nearer, the leg has arrived).
         """
-        if distance <= cfg.arrive_m:
-            return math.pi
-        return math.asin(min(1.0, cfg.arrive_m / (2 * distance)))
+        return math.asin(cfg.arrive_m / (2 * distance))
 
     def _aim(self, pose: Pose, motion: Motion) -> tuple[float, bool]:
         """The heading to turn to, and whether it is the goal's own bearing."""
