@@ -1,7 +1,7 @@
 """Where robot time goes: every 40 ms cycle of a run, by phase and by what the robot did.
 
     python benchmarks/profile_robot_time.py [--gen8 12] [--gen16 0] [--seeds 1]
-        [--noise default] [--examples NAME,...] [--config FILE.toml]
+        [--noise default] [--examples NAME,...] [--config FILE.toml] [--arcs]
 
 The benchmarks compare totals; this one says which manoeuvre to work on.  Each
 cycle is put in one kind, from the robot's own speed and turn rate (what the
@@ -18,6 +18,10 @@ asked) and from the behaviour in control:
 - ``still``: neither rolling nor turning (looks, waits);
 - a reflex or a correction by name (``AvoidCollision``, ``CorrectPosition``,
   ``Recover``, ``GiveWay``, the two Stop behaviours).
+
+With ``--arcs`` each phase's arcs are split by their turn rate: the swing in
+(before the turn rate is within 15 % of the spell's peak), held, and the swing
+out, with the median speed held and the median peak turn rate.
 
 The count ``n`` is of spells (consecutive cycles of one kind in one phase), so
 ``avg`` is how long one such spell lasts.  Robot time is deterministic, so the
@@ -101,6 +105,42 @@ def spells(cycles: list[Cycle]) -> list[tuple[str, str, float]]:
     return out
 
 
+def arc_parts(cycles: list[Cycle]) -> list[tuple[str, float, float, float, float, float]]:
+    """Each arc spell split by its turn rate: (phase, rising s, held s, falling s, peak ω,
+    speed held).
+
+    Held is the cycles within 15 % of the spell's peak |ω|: the arc at its own speed.
+    Rising and falling are the wheels' swing into and out of the turn (the slew
+    limit and the motors' lag); with the spell's speed they say which part of an
+    arc's time a faster arc, a later brake or a quicker swing could take off.
+    """
+    out = []
+    kinds = [kind(a, v, w) for _p, a, v, w in cycles]
+    i = 0
+    while i < len(cycles):
+        j = i
+        while j < len(cycles) and kinds[j] == kinds[i] and cycles[j][0] == cycles[i][0]:
+            j += 1
+        if kinds[i] == "arc":
+            rates = [abs(c[3]) for c in cycles[i:j]]
+            peak = max(rates)
+            held = [k for k, w in enumerate(rates) if w >= 0.85 * peak]
+            first, last = held[0], held[-1]
+            speed = sum(cycles[i + k][2] for k in held) / len(held)
+            out.append(
+                (
+                    cycles[i][0],
+                    first * CYCLE_S,
+                    (last - first + 1) * CYCLE_S,
+                    (len(rates) - last - 1) * CYCLE_S,
+                    peak,
+                    speed,
+                )
+            )
+        i = j
+    return out
+
+
 def main() -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--gen8", type=int, default=12, help="generated 8x8 mazes (default 12)")
@@ -109,6 +149,9 @@ def main() -> int:
     p.add_argument("--seeds", type=int, default=1, help="seeds 1…N per maze (default 1)")
     p.add_argument("--noise", choices=[n.value for n in NoisePreset], default="default")
     p.add_argument("--config", type=Path, help="a TOML configuration file (pathfinder run's)")
+    p.add_argument(
+        "--arcs", action="store_true", help="also split each phase's arcs: swing in, held, out"
+    )
     args = p.parse_args()
     mazes = [
         generate_maze(size, size, seed=s, loop_fraction=LOOP_FRACTIONS[(s - 1) % 4])
@@ -122,6 +165,7 @@ def main() -> int:
     seconds: collections.Counter[tuple[str, str]] = collections.Counter()
     count: collections.Counter[tuple[str, str]] = collections.Counter()
     total = 0.0
+    arcs: list[tuple[str, float, float, float, float, float]] = []
     for maze in mazes:
         for seed in range(1, args.seeds + 1):
             _cycles.clear()
@@ -131,6 +175,7 @@ def main() -> int:
             for phase, name, s in spells(_cycles):
                 seconds[phase, name] += s
                 count[phase, name] += 1
+            arcs += arc_parts(_cycles)
             print(
                 f"{maze.name} seed {seed}: {summary['sim_time_s']:.1f} s, {summary['outcome']}, "
                 f"return {summary['return_cells']} cells, {summary['collisions']} collisions",
@@ -145,6 +190,16 @@ def main() -> int:
         for name, s in sorted(rows.items(), key=lambda row: -row[1]):
             n = count[phase, name]
             print(f"  {name:22s} {s:8.1f} s  {100 * s / total:5.1f} %  n={n:<4d} avg {s / n:.2f} s")
+        mine = [a for a in arcs if a[0] == phase]
+        if args.arcs and mine:
+            n = len(mine)
+            rise, held, fall = (sum(a[k] for a in mine) / n for k in (1, 2, 3))
+            peak = sorted(a[4] for a in mine)[n // 2]
+            speed = sorted(a[5] for a in mine)[n // 2]
+            print(
+                f"    arcs: swing in {rise:.2f} s + held {held:.2f} s + swing out {fall:.2f} s "
+                f"(means); held at median {speed:.2f} m/s, peak ω {peak:.2f} rad/s"
+            )
     return 0
 
 

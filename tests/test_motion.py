@@ -587,3 +587,80 @@ def test_a_known_staircase_is_driven_on_the_diagonal_faster_and_clear_of_the_pos
     # on the diagonal itself (between the two eighth turns) it holds the 45° line
     line = [p for p in diagonal if 2.3 * c < p.y < 3.2 * c]
     assert line and max(abs((p.y - p.x) - 1.5 * c) / math.sqrt(2) for p in line) < 0.02
+
+
+def _known_corner(wide_radius: float | None) -> tuple[RouteDriver, list[Pose]]:
+    """A known route: north three cells, a right-hand corner, east three cells."""
+    c = 0.45
+    h = c / 2
+    points = [(h, h), (h, 3 * c + h), (3 * c + h, 3 * c + h)]
+    known = MOTION.with_config(CFG.for_known_route())
+    route = RouteDriver(points, h, wide_radius=wide_radius)
+    poses = [p for p, _ in _drive_until(route, Pose(h, h, math.pi / 2), 600, motion=known)]
+    return route, poses
+
+
+def test_a_known_corner_between_long_straights_is_taken_on_a_wider_arc_sooner_and_clear():
+    """Two cells or more of straight either side: the arc widens to 0.75 of a cell.
+
+    Its outer wheel runs as fast as on the half-cell arc, so the corner is taken
+    faster; the robot still leaves it on the next straight's grid line and keeps
+    clear of the inner post it now passes closer.  (On our simulator's benchmark it
+    shortened no return, so ``corner_radius_cells`` is 0.5, off, by default.)
+    """
+    c = 0.45
+    h = c / 2
+    wide = 0.75 * c
+    assert CFG.known_route.corner_radius_cells == 0.5  # off unless a tuner sets it
+    half_route, half = _known_corner(None)
+    wide_route, wider = _known_corner(wide)
+    assert half_route.arrived and wide_route.arrived
+    arcs = [p for p in wide_route.pieces if not hasattr(p, "last")]
+    assert [round(a.radius, 4) for a in arcs] == [round(wide, 4)]
+    saved_s = (len(half) - len(wider)) * ROBOT.cycle_ms / 1000
+    assert saved_s >= 0.06  # robot seconds, on one corner (the kinematic model: 0.08)
+    post = (c, 3 * c)  # the inner post: the corner cell's south-east corner
+    body = ROBOT.body_radius_m + 0.01 * math.sqrt(2)  # to a 2 cm post's corner
+    clearance = min(math.dist((p.x, p.y), post) for p in wider) - body
+    assert clearance > 0.05
+    after = [p for p in wider if p.x > 1.5 * c]  # out of the corner, on the way east
+    assert max(abs(p.y - (3 * c + h)) for p in after) < 0.03
+    assert max(-math.degrees(wrap_angle(p.theta)) for p in after) < 8.0
+
+
+def test_corners_a_cell_apart_keep_the_half_cell_arc():
+    """An S-bend's straight between its corners holds no wider arc: half a cell each."""
+    c = 0.45
+    h = c / 2
+    points = [(h, h), (h, 3 * c + h), (c + h, 3 * c + h), (c + h, 6 * c + h)]
+    route = RouteDriver(points, h, wide_radius=0.75 * c)
+    arcs = [p for p in route.pieces if not hasattr(p, "last")]
+    assert [a.radius for a in arcs] == [h, h]
+    # set off two cells along the first straight: too near the first corner to widen it
+    late = RouteDriver(
+        [(h, h), (h, 3 * c + h), (4 * c + h, 3 * c + h)],
+        h,
+        wide_radius=0.75 * c,
+        start=Pose(h, 2 * c + h, math.pi / 2),
+    )
+    assert [p.radius for p in late.pieces if not hasattr(p, "last")] == [h]
+
+
+def test_the_route_timer_prices_a_wider_corner_as_it_is_driven():
+    """The return estimate follows the driver: the wide arc's time, not the half-cell's."""
+    from pathfinder.agent.route_timing import RouteTimer
+    from pathfinder.types import Heading
+
+    agent = AgentConfig()
+    c = 0.45
+    cells = [(0, 0), (0, 1), (0, 2), (0, 3), (1, 3), (2, 3), (3, 3)]
+    for radius_cells in (0.5, 0.75):
+        known = CFG.known_route.model_copy(update={"corner_radius_cells": radius_cells})
+        motion = CFG.model_copy(update={"known_route": known})
+        timer = RouteTimer.for_robot(motion, agent.robot, agent.budget, c)
+        estimate = timer.route_s(cells, Heading.N) / agent.budget.estimate_factor
+        wide = radius_cells * c if radius_cells > 0.5 else None
+        route, poses = _known_corner(wide)
+        assert route.arrived
+        driven = len(poses) * ROBOT.cycle_ms / 1000
+        assert estimate == pytest.approx(driven, rel=0.03)

@@ -108,6 +108,15 @@ class KnownRouteConfig(ConfigModel):
         description="a straight hands over to an arc this much travel time earlier, for the "
         "motors' lag (never less than motion.arc_lead_s)",
     )
+    corner_radius_cells: float = Field(
+        0.5,
+        ge=0.5,
+        le=1.0,
+        description="a known route's corner with room either side (two cells of straight) is "
+        "taken on an arc up to this wide, in cells: its outer wheel as fast as on the half-cell "
+        "arc, the inner post passed √2·(radius − half a cell) nearer; 0.5, off: 0.6 and 0.75 "
+        "gave no shorter returns on our simulator, and 0.75 one high-noise run lost",
+    )
     diagonals: bool = Field(
         True,
         description="a staircase (diagonal_corners or more corners a cell apart, turning left "

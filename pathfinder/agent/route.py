@@ -87,6 +87,7 @@ class RouteDriver:
         diagonals: bool = False,
         eighth_radius: float | None = None,
         diagonal_corners: int = 3,
+        wide_radius: float | None = None,
     ) -> None:
         points = [p for i, p in enumerate(points) if i == 0 or math.dist(p, points[i - 1]) > 1e-6]
         if len(points) < 2:
@@ -97,6 +98,10 @@ class RouteDriver:
         self.diagonals = diagonals  # staircases on the diagonal (known routes)
         self.eighth_radius = eighth_radius or 2 * radius  # the turns onto and off a diagonal
         self.diagonal_corners = diagonal_corners  # the fewest corners driven on one
+        # A corner with a long enough straight either side (known routes) is taken on an arc
+        # up to this wide: faster, with the outer wheel at the half-cell arc's speed.
+        self.wide_radius = max(radius, wide_radius or radius)
+        self._along_first = 0.0  # how far along the first straight the robot set off
         self.staircases: list[tuple[int, int]] = []  # first and last corner of each, as built
         self._on_diagonal: set[int] = set()  # piece indices onto, along and off a diagonal
         self.pieces: list[_Straight | _Arc] = []
@@ -116,6 +121,10 @@ class RouteDriver:
             self.points = points = points[1:]
         if start is not None and _off_line(start, points[0], points[1], radius / 2) > rejoin_m:
             self.rejoin = _Straight((start.x, start.y), points[0], True)
+        if start is not None and self.rejoin is None:
+            ux, uy = _unit(points[0], points[1])
+            along = (start.x - points[0][0]) * ux + (start.y - points[0][1]) * uy
+            self._along_first = max(0.0, along)
         self._build()
 
     @classmethod
@@ -130,6 +139,7 @@ class RouteDriver:
         diagonals: bool = False,
         eighth_radius: float | None = None,
         diagonal_corners: int = 3,
+        wide_radius: float | None = None,
     ) -> RouteDriver:
         """The driver for a way of cells: through their centres, a corner at each turn.
 
@@ -144,6 +154,7 @@ class RouteDriver:
             diagonals=diagonals,
             eighth_radius=eighth_radius,
             diagonal_corners=diagonal_corners,
+            wide_radius=wide_radius,
         )
 
     def _build(self) -> None:
@@ -156,6 +167,8 @@ class RouteDriver:
         self.staircases = sorted(stairs.items())
         self._on_diagonal = set()
         start = pts[0]
+        used: dict[int, float] = {}  # corner index → the radius its arc was given
+        ends = set(stairs.values())
         i = 1
         while i < len(pts) - 1:
             (ux, uy), (vx, vy) = units[i - 1], units[i]
@@ -164,7 +177,8 @@ class RouteDriver:
                 start = self._diagonal(start, i, last, units, turns)
                 i = last + 1
                 continue
-            r = self.radii.get(i, self.radius)
+            r = self.radii.get(i) or self._wide(i, used, stairs, ends)
+            used[i] = r
             cx, cy = pts[i]
             entry = (cx - ux * r, cy - uy * r)
             centre = (entry[0] + vx * r, entry[1] + vy * r)
@@ -175,6 +189,29 @@ class RouteDriver:
             start = (cx + vx * r, cy + vy * r)
             i += 1
         self.pieces.append(_Straight(start, pts[-1], True))
+
+    def _wide(
+        self, i: int, used: dict[int, float], stairs: dict[int, int], ends: set[int]
+    ) -> float:
+        """Corner ``i``'s arc: as wide as ``wide_radius`` while the straights either side hold it.
+
+        Before it, the previous corner's arc (or, at the route's start, half a cell to
+        come up to speed) must still fit; after it, half a cell (the next corner's arc,
+        or the room to stop at the route's end).  A wider arc runs faster for the same
+        outer wheel speed and turns on a longer, straighter path, and it still leaves on
+        the next straight's grid line; it passes the inner post closer (``√2·(r − half
+        a cell)`` nearer), which is why it is capped.  Next to a diagonal: half a cell.
+        """
+        half, wide = self.radius, self.wide_radius
+        if wide <= half or (i - 1) in ends or (i + 1) in stairs:
+            return half
+        pts = self.points
+        before = math.dist(pts[i - 1], pts[i]) - used.get(i - 1, half)
+        if i == 1:
+            before -= self._along_first
+        after = math.dist(pts[i], pts[i + 1]) - half
+        r = min(wide, before, after)
+        return r if r > half + 1e-6 else half
 
     def _staircases(self, turns: list[int]) -> list[tuple[int, int]]:
         """The runs of corners one cell apart that turn left and right in turn (first, last).

@@ -44,6 +44,7 @@ class RouteTimer:
     diagonals: bool = False  # staircases on the diagonal (motion.known_route.diagonals)
     eighth_m: float = 0.0  # radius of the turns onto and off a diagonal
     diagonal_corners: int = 3  # the fewest corners a staircase needs to be one
+    wide_m: float = 0.0  # the widest arc of a corner with long straights either side
 
     @classmethod
     def for_robot(
@@ -56,6 +57,7 @@ class RouteTimer:
                 known = cls.for_robot(
                     profile.model_copy(update={"known_route": _OFF}), robot, budget, cell_m
                 )
+                known = replace(known, wide_m=motion.known_route.corner_radius_cells * cell_m)
                 if motion.known_route.diagonals:
                     stairs = motion.known_route
                     known = replace(
@@ -140,7 +142,9 @@ class RouteTimer:
             pull = math.sqrt(self.eighth_m / half)
             outer = (1 + self.half_base_m / half) / (1 + self.half_base_m / self.eighth_m)
             v_eighth = self.corner_mps * min(pull, outer)
+        ends = set(stairs.values())
         v_in = trim_in = 0.0
+        r = half
         i = 0
         while i < len(runs):
             length, step = runs[i]
@@ -151,7 +155,13 @@ class RouteTimer:
             if diagonal is not None:
                 trim_out, v_out = half + cut, v_eighth
             elif corner_after:
-                trim_out, v_out = half, self.corner_mps
+                # RouteDriver's: as wide as the straights either side hold, up to wide_m
+                r = half
+                if self.wide_m > half and i not in ends and (i + 2) not in stairs:
+                    before = length * self.cell_m - (trim_in if trim_in else half)
+                    after = runs[i + 1][0] * self.cell_m - half
+                    r = max(half, min(self.wide_m, before, after))
+                trim_out, v_out = r, self._arc_mps(r)
             else:
                 trim_out, v_out = 0.0, 0.0
             distance = length * self.cell_m - trim_in - trim_out
@@ -166,10 +176,18 @@ class RouteTimer:
             if u_turn:
                 total += self.turn_s(2)
             elif corner_after:
-                total += (math.pi / 2 * half) / self.corner_mps
-            v_in, trim_in = v_out, (half if corner_after else 0.0)
+                total += (math.pi / 2 * r) / v_out
+            v_in, trim_in = v_out, (r if corner_after else 0.0)
             i += 1
         return total * self.factor
+
+    def _arc_mps(self, radius: float) -> float:
+        """RouteDriver's arc speed: on a wider arc than half a cell, the outer wheel no faster."""
+        half = self.cell_m / 2
+        if radius <= half:
+            return self.corner_mps
+        outer = (1 + self.half_base_m / half) / (1 + self.half_base_m / radius)
+        return self.corner_mps * min(math.sqrt(radius / half), outer)
 
     @staticmethod
     def _staircases(runs: list[list], fewest: int) -> dict[int, int]:

@@ -117,14 +117,16 @@ class FollowPath(Behaviour):
             report = ctx.map.report  # the detail is shown: in the map's frame
             self.state, self.detail = self.State.DRIVING, f"{report(here)}→{report(corners[-1])}"
         known = ctx.config.motion.known_route
+        on_known = self._motion(ctx) is ctx.known_motion
         self.driver = RouteDriver(
             points,
             ctx.geometry.cell_m / 2,
             start=ctx.pose,
             rejoin_m=ctx.config.motion.rejoin_m,
-            diagonals=known.diagonals and self._motion(ctx) is ctx.known_motion,
+            diagonals=known.diagonals and on_known,
             eighth_radius=known.diagonal_turn_cells * ctx.geometry.cell_m,
             diagonal_corners=known.diagonal_corners,
+            wide_radius=known.corner_radius_cells * ctx.geometry.cell_m if on_known else None,
         )
         self._built_for = (ctx.path_version, here)
         self._checked = None
