@@ -275,3 +275,24 @@ def test_a_range_at_the_sensors_floor_is_not_a_fix_on_a_diagonal():
     believed = Pose(0.45 - HALF_T - 0.11 - right.radius_m, 0.45, math.pi / 4)
     out = loc.correct(m, believed, (70.0, 70.0, 10.0), posts=True)
     assert out == believed and loc.used == 0
+
+
+@pytest.mark.parametrize("dx", [0.05, 0.08])
+def test_a_lateral_error_both_side_cones_reject_is_pulled_back_while_the_front_agrees(dx):
+    """CiberRato's cones, the robot ``dx`` off sideways in a corridor with a wall ahead.
+
+    Both side ranges read past the gate; the front one, along the error, still agrees.
+    Doubt used to grow only when every range was rejected, so the pose stayed wrong for
+    good: a stalled real-simulator run drove along a wall it believed 10 cm away, and its
+    reflex and its path took turns there for 20 s.  Most ranges rejected is doubt enough.
+    """
+    sensors = ciberrato_like()
+    m = corridor()
+    m.set_connection((1, 2), Heading.N, EdgeState.OCCUPIED, 3)
+    loc = Localiser(CFG.localiser, sensors, GEOMETRY, BEAM)
+    truth = at((1, 2), Heading.N, dx=dx, dy=-0.10)
+    believed = at((1, 2), Heading.N, dy=-0.10)
+    for _ in range(30):
+        believed = loc.correct(m, believed, cone_ranges(m, truth, sensors))
+    assert believed.x == pytest.approx(truth.x, abs=0.005)
+    assert loc.reacquired >= 1

@@ -495,7 +495,8 @@ class LocaliserConfig(ConfigModel):
     reacquire_after: int = Field(
         4,
         ge=1,
-        description="cycles of only-rejected ranges before the filter doubts itself",
+        description="cycles in which most usable ranges (at least half) were rejected "
+        "before the filter doubts itself",
         le=1000,
     )
     reacquire_inflation: float = Field(

@@ -259,7 +259,7 @@ class Localiser:
         self.used = 0
         self.rejected = 0
         self.reacquired = 0
-        self._doubt = 0  # consecutive cycles whose usable ranges were all rejected
+        self._doubt = 0  # consecutive cycles in which most usable ranges were rejected
         self._sensor_geometry = tuple(
             (math.radians(s.angle_deg), s.radius_m, s.beam_half_angle_deg <= max_beam_deg)
             for s in sensors
@@ -504,7 +504,10 @@ class Localiser:
         self.used += used
         self.rejected += rejected
         self.post_fixes += fixes
-        self._doubt = self._doubt + 1 if rejected and not used else 0
+        # Most ranges rejected counts, not only all of them: 5 cm off sideways, both side
+        # cones read past the gate while the front one, along the error, still agreed; the
+        # pose stayed wrong for good and a stalled CiberRato run scraped along a wall.
+        self._doubt = self._doubt + 1 if rejected and rejected >= used else 0
         if self._doubt >= cfg.reacquire_after:
             # The walls keep disagreeing with a confident filter: it is the
             # filter that is wrong (an unmodelled slip, a bump).  Widen it so
