@@ -12,6 +12,7 @@ from pathfinder.agent.behaviours.return_home import ReturnHome
 from pathfinder.agent.behaviours.stop_at_beacon_area import StopAtBeaconArea
 from pathfinder.agent.behaviours.stop_at_starting_position import StopAtStartingPosition
 from pathfinder.agent.config import AgentConfig, Strategy
+from pathfinder.agent.gridmap import GridMap
 from pathfinder.agent.motion import STOP
 from pathfinder.agent.planner import PathPurpose
 from pathfinder.agent.step import Agent
@@ -126,6 +127,22 @@ class TestFollowPath:
         assert b.driver is not None
         assert b.driver.points == [ctx.centre((0, 0)), ctx.centre((0, 2)), ctx.centre((1, 2))]
         assert b.shown == "(0, 0)→(1, 2)"  # what the dashboard says about it
+
+    def test_a_dropped_path_is_logged_in_the_frame_every_other_log_uses(self):
+        # A start-frame map (CiberRato's): the log said "(19, 6)… next to (21, 7)" where
+        # every other line of the run said (7, 0).
+        b = FollowPath()
+        ctx = context(at((2, 2), Heading.N), size=(5, 5), start=(2, 2))
+        ctx.map = GridMap(5, 5, (2, 2), extent=(3, 3))
+        open_all(ctx.map)
+        ctx.set_path([(4, 4), (4, 3)], PathPurpose.HOME)
+        b.initialise(ctx)
+        b.execute(ctx)
+        dropped = [line for line in ctx.log_lines if "does not start next to" in line]
+        assert dropped == [
+            "FollowPath: path [(2, 2), (2, 1)]… does not start next to (0, 0); dropped"
+        ]
+        assert ctx.path == []
 
     def test_entering_cells_pops_them_off_the_path(self):
         b = FollowPath()

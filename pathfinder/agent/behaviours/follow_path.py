@@ -103,7 +103,10 @@ class FollowPath(Behaviour):
         try:
             corners = turning_cells(cells)  # up to a U-turn, if any: the rest after it
         except ValueError:
-            ctx.log(f"FollowPath: path {path[:3]}… does not start next to {here}; dropped")
+            shown = [ctx.map.report(c) for c in path[:3]]  # the frame every other log uses
+            ctx.log(
+                f"FollowPath: path {shown}… does not start next to {ctx.map.report(here)}; dropped"
+            )
             ctx.set_path([], PathPurpose.NONE)
             return False
         points = [ctx.centre(c) for c in corners]
