@@ -25,6 +25,7 @@ undecided is left to a front look (ExploreLabyrinth's discovering state).
 from __future__ import annotations
 
 import math
+from collections import deque
 from dataclasses import dataclass
 
 from pathfinder.agent.config import ObstacleConfig, SurveyConfig
@@ -125,6 +126,7 @@ class Surveyor:
         self._radians = {s.name: (s, math.radians(s.angle_deg)) for s in sensors}
         index = {s.name: i for i, s in enumerate(sensors)}
         self._index = index
+        self._by_index = sensors
         # A wide beam reads the nearest thing in its cone: its looks are predicted over
         # the cone (half-width in radians), a narrow one's along its axis.
         self._cone = {
@@ -145,6 +147,12 @@ class Surveyor:
             i: stopped_wall_cm(geometry, sensors[i]) for i, _q in self._stopped
         }
         self.obstacle_looks = 0  # readings kept out of the votes: something that is no wall
+        self.closing_looks = 0  # …of them, ranges closing faster than the robot moves
+        # The last cycles' poses and latest ranges: a range closing faster than the robot's
+        # own motion explains is something coming towards it (``_closing``).
+        self._history: deque[tuple[float, float, float, tuple[float, ...]]] = deque(
+            maxlen=self.obstacles.closing_cycles + 1
+        )
         self.suspect_walls = 0  # wall verdicts dropped: an obstacle was there at the time
         self.now = 0.0  # agent seconds, set by the agent each cycle
         self._sighted: list[tuple[float, float, float]] = []  # recent obstacles: t, x, y
@@ -176,6 +184,7 @@ class Surveyor:
         is not used where that much error could move its hit onto a post.
         """
         self._doubt = doubt
+        self._history.append((pose.x, pose.y, pose.theta, p.ir_latest_cm))
         cfg = self.config
         changed = self._beams_through(gmap, p, pose) if self.company else False
         facing = grid_heading(pose, cfg.on_axis_rad)
@@ -214,7 +223,7 @@ class Surveyor:
             ranges = p.ir_cm
             for i, quarter in self._stopped:
                 changed |= self._front_look(
-                    gmap, here, _TURNED[facing][quarter], ranges[i], self._stopped_wall_cm[i]
+                    gmap, here, _TURNED[facing][quarter], ranges[i], self._stopped_wall_cm[i], i
                 )
         return changed
 
@@ -350,8 +359,9 @@ class Surveyor:
         sensor = self.sensors.get(sensor_name)
         if sensor is None:
             return False
-        if self.company:
-            self._see_through(pose, sensor, cell, side, reading_cm)
+        # Always (not only with company): a wall read there a moment after a beam ran
+        # clearly through the side is something that moved in (``_wall``).
+        self._see_through(pose, sensor, cell, side, reading_cm)
         prediction = self.predict(pose, sensor, cell, side)
         if prediction is None:
             return False
@@ -366,6 +376,13 @@ class Surveyor:
             # robot, a foot).  It says nothing about the wall.
             self.obstacle_looks += 1
             return False
+        if reading_cm <= prediction.wall_cm + tolerance and self._closing(
+            self._index[sensor_name], reading_cm
+        ):
+            # Where the wall would read, but nearer each cycle than the robot's own motion
+            # explains: another robot met head-on.  Its votes so far were it too.
+            self._votes.pop((cell, side), None)
+            return self._moved_in(gmap, pose, sensor_name, reading_cm)
         # Open: read well beyond the wall, not only as far as the open prediction.  A ray
         # through an open side meets whatever stands in the cell beyond (a post, a wall
         # there), often nearer than the prediction; waiting for the two to agree decided an
@@ -424,7 +441,13 @@ class Surveyor:
     # -- the front look -------------------------------------------------------------
 
     def _front_look(
-        self, gmap: GridMap, cell: Cell, side: Heading, cm: float, wall_cm: float
+        self,
+        gmap: GridMap,
+        cell: Cell,
+        side: Heading,
+        cm: float,
+        wall_cm: float,
+        index: int | None = None,
     ) -> bool:
         cfg = self.config
         known = gmap.connection(cell, side)
@@ -459,6 +482,11 @@ class Surveyor:
             self.obstacle_looks += 1
             return False
         if cm <= cfg.front_wall_cm:
+            if index is not None and self._closing(index, cm):
+                # Stood still, and the range still closes: something is coming (another
+                # robot driving into the beam), not a wall.
+                sensor = self._by_index[index]
+                return self._moved_in(gmap, None, sensor.name, cm)
             state = EdgeState.OCCUPIED
         elif cm >= cfg.front_free_cm:
             state = EdgeState.FREE
@@ -470,6 +498,62 @@ class Surveyor:
         return gmap.set_connection(cell, side, state, FRONT)
 
     # -- walls and what moves ---------------------------------------------------------
+
+    def _closing(self, index: int, reading_cm: float) -> bool:
+        """Whether this sensor's range closed, over the last ``obstacles.closing_cycles``,
+        faster than the robot's own motion along the beam explains.
+
+        A wall stands still: as the robot drives at it, the range shortens by exactly
+        the distance driven along the beam.  A robot met head-on closes at both robots'
+        speeds, and one driving into the beam of a robot standing still closes the range
+        with no motion at all.  Both halves of the window must close by half
+        ``obstacles.closing_cm`` (a ramp, not a step: a beam that swaps one surface for a
+        nearer one, a post entering a wide cone, steps once); samples after a turn, or
+        at the sensor's far limit (it saw nothing), are not compared.
+        """
+        obstacles = self.obstacles
+        history = self._history
+        n = obstacles.closing_cycles
+        if not obstacles.enabled or n < 2 or len(history) <= n:
+            return False
+        x, y, theta, _now = history[-1]
+        _sensor, mount = self._radians[self._by_index[index].name]
+        angle = theta + mount
+        dx, dy = math.cos(angle), math.sin(angle)
+        far = self.range_cm[1] - self.config.wall_tolerance_cm
+
+        def gap(k: int) -> float | None:
+            """How much nearer the range is now than sample k's, less the robot's own
+            motion along the beam since (cm)."""
+            hx, hy, htheta, ranges = history[k]
+            if abs(wrap_angle(htheta - theta)) > self.config.on_axis_rad or ranges[index] >= far:
+                return None
+            driven = ((x - hx) * dx + (y - hy) * dy) * 100.0
+            return ranges[index] - driven - reading_cm
+
+        oldest, middle = gap(0), gap(n // 2)
+        if oldest is None or middle is None:
+            return False
+        half = obstacles.closing_cm / 2
+        return oldest >= obstacles.closing_cm and middle >= half and oldest - middle >= half
+
+    def _moved_in(
+        self, gmap: GridMap, pose: Pose | None, sensor_name: str, reading_cm: float
+    ) -> bool:
+        """A reading that was something moving, not a wall: it counts as an obstacle seen
+        where the beam ended, so walls read near it just before are unknown again and
+        the run has company from now on."""
+        self.obstacle_looks += 1
+        self.closing_looks += 1
+        if pose is None:
+            hx, hy, htheta, _r = self._history[-1]
+            pose = Pose(hx, hy, htheta)
+        sensor, mount = self._radians[sensor_name]
+        angle = pose.theta + mount
+        reach = sensor.radius_m + reading_cm / 100.0
+        return self.obstacle_seen(
+            gmap, [(pose.x + reach * math.cos(angle), pose.y + reach * math.sin(angle))]
+        )
 
     def _relook(self, gmap: GridMap, cell: Cell, side: Heading) -> bool:
         """Once the run has met something that is no wall, walls only glanced at on the move
@@ -592,6 +676,14 @@ class Surveyor:
         """Write a wall verdict, unless an obstacle seen there just now may have been it."""
         if self.suspect(cell, side):
             self.suspect_walls += 1
+            if not self._near_sighting(cell, side):
+                # Only a beam through the side a moment ago tells: something moved in
+                # there (a robot driving into the doorway), so the run has company.
+                c = self.cell_m
+                mx = (cell[0] + 0.5 + side.dx * 0.5) * c
+                my = (cell[1] + 0.5 + side.dy * 0.5) * c
+                self.obstacle_looks += 1
+                return self.obstacle_seen(gmap, [(mx, my)])
             return False
         if self.obstacles.enabled:
             self._walls.append((self.now, cell, side, kind))
