@@ -260,3 +260,54 @@ def test_two_openings_read_just_past_the_open_threshold_wait_for_the_third():
     """A pose 8 cm off read a true wall 2.1 and 2.6 tolerances long, twice: an opening
     where there is a wall, and the run lost its target (gen-8x8-seed14, seed 6, high)."""
     assert _two_left_looks(2.3) is EdgeState.UNDEFINED
+
+
+# -- something moving is no wall (issue 22) --------------------------------------------
+
+
+def _head_on(other_cm_per_cycle: float) -> tuple[GridMap, Surveyor]:
+    """Driving north into (1, 1) at 1 cm a cycle, the front range reaching where (1, 1)'s
+    north wall would read: another robot coming the other way at 2 cm a cycle, or
+    (0) a wall, whose range closes with the robot's own motion only."""
+    m = GridMap(3, 4, (1, 0))
+    s = surveyor()
+    for k in range(25):
+        ahead = 0.50 - 0.01 * k
+        pose = at((1, 1), Heading.N, dy=-ahead)
+        wall_cm = 11.5 + ahead * 100
+        front = wall_cm + other_cm_per_cycle * (8 - k)
+        s.observe(m, perception(pose, (70.0, min(front, 70.0), 70.0)), pose, 0)
+    return m, s
+
+
+def test_a_robot_met_head_on_is_no_wall():
+    """The front range passes where the far wall would read, but it closes three times as
+    fast as the robot drives: something is coming the other way (the real simulator's long
+    corridor, robots read as walls head-on).  It votes nothing, and counts as company."""
+    m, s = _head_on(other_cm_per_cycle=2.0)
+    assert m.connection((1, 1), Heading.N) is EdgeState.UNDEFINED
+    assert s.closing_looks > 0 and s.company
+    wall, still = _head_on(other_cm_per_cycle=0.0)
+    assert wall.connection((1, 1), Heading.N) is EdgeState.OCCUPIED
+    assert still.closing_looks == 0 and not still.company
+
+
+def test_a_side_seen_open_then_closing_in_is_no_wall():
+    """Stopping at a centre, the left beam ran through the open west side; then a robot
+    drove into that doorway and stopped on the line, reading like the wall (the real
+    simulator, five robots: a phantom wall across the long corridor at 14 s).  A wall read
+    there just after a beam ran through is something that moved in: none is written, and
+    the run has company from then on."""
+    s, arena = _ciberrato_surveyor()
+    m = GridMap(3, 3, (1, 0))
+    x, y = arena.centre((1, 1))
+    from pathfinder.types import Pose
+
+    for k in range(20):
+        ahead = max(0.0, 0.16 - 0.02 * k)
+        left = 45.0 if k < 12 else max(9.0, 28.0 - 4.0 * (k - 12))
+        pose = Pose(x, y - ahead, Heading.N.angle)  # facing north: left W, right E
+        s.observe(m, _four(pose, 45.0, left, 9.0, 45.0), pose, still_cycles=max(0, k - 8))
+    assert m.connection((1, 1), Heading.E) is EdgeState.OCCUPIED  # the true wall
+    assert m.connection((1, 1), Heading.W) is not EdgeState.OCCUPIED
+    assert s.company

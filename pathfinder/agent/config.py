@@ -858,19 +858,26 @@ class ObstacleConfig(ConfigModel):
         4.0, ge=0, le=60, description="…up to this long; a touch after a quiet spell starts over"
     )
     closing_cycles: int = Field(
-        6,
+        8,
         ge=0,
         le=100,
         description="a range that, over this many cycles, closes faster than the robot's own "
         "motion along the beam explains (by closing_cm, in both halves of the window) is "
-        "something moving towards it (a robot met head-on), not a wall: it votes nothing "
-        "(0: off)",
+        "something moving towards it (a robot met head-on), not a wall: it votes nothing, "
+        "and the run has company (0: off)",
     )
     closing_cm: float = Field(
         6.0,
         gt=0,
         le=100,
         description="…by this much over the window, at least half of it in each half",
+    )
+    closing_share: float = Field(
+        0.5,
+        ge=0,
+        le=10,
+        description="…beyond 1 + this share of the distance driven along the beam (far "
+        "readings are coarse)",
     )
     company_cycles: int = Field(
         4,

@@ -359,9 +359,8 @@ class Surveyor:
         sensor = self.sensors.get(sensor_name)
         if sensor is None:
             return False
-        # Always (not only with company): a wall read there a moment after a beam ran
-        # clearly through the side is something that moved in (``_wall``).
-        self._see_through(pose, sensor, cell, side, reading_cm)
+        if self.company:
+            self._see_through(pose, sensor, cell, side, reading_cm)
         prediction = self.predict(pose, sensor, cell, side)
         if prediction is None:
             return False
@@ -503,13 +502,15 @@ class Surveyor:
         """Whether this sensor's range closed, over the last ``obstacles.closing_cycles``,
         faster than the robot's own motion along the beam explains.
 
-        A wall stands still: as the robot drives at it, the range shortens by exactly
-        the distance driven along the beam.  A robot met head-on closes at both robots'
+        A wall stands still: as the robot drives at it, the range shortens by the
+        distance driven along the beam.  A robot met head-on closes at both robots'
         speeds, and one driving into the beam of a robot standing still closes the range
-        with no motion at all.  Both halves of the window must close by half
-        ``obstacles.closing_cm`` (a ramp, not a step: a beam that swaps one surface for a
-        nearer one, a post entering a wide cone, steps once); samples after a turn, or
-        at the sensor's far limit (it saw nothing), are not compared.
+        with no motion at all.  The range must close by ``obstacles.closing_cm`` more
+        than 1 + ``closing_share`` times the distance driven (far CiberRato readings are
+        coarse: alone, ranges from 45 cm closed up to 1.6 times as fast as the robot
+        drove), and by half of that in each half of the window (a ramp, not a step: a
+        beam that swaps one surface for a nearer one steps once).  Samples after a
+        turn, or at the sensor's far limit (it saw nothing), are not compared.
         """
         obstacles = self.obstacles
         history = self._history
@@ -522,16 +523,18 @@ class Surveyor:
         dx, dy = math.cos(angle), math.sin(angle)
         far = self.range_cm[1] - self.config.wall_tolerance_cm
 
-        def gap(k: int) -> float | None:
-            """How much nearer the range is now than sample k's, less the robot's own
-            motion along the beam since (cm)."""
+        share = 1.0 + obstacles.closing_share
+
+        def excess(k: int) -> float | None:
+            """How much more the range closed since sample k than the robot's own motion
+            along the beam (times 1 + ``closing_share``) explains (cm)."""
             hx, hy, htheta, ranges = history[k]
             if abs(wrap_angle(htheta - theta)) > self.config.on_axis_rad or ranges[index] >= far:
                 return None
-            driven = ((x - hx) * dx + (y - hy) * dy) * 100.0
-            return ranges[index] - driven - reading_cm
+            driven = max(0.0, ((x - hx) * dx + (y - hy) * dy) * 100.0)
+            return ranges[index] - reading_cm - share * driven
 
-        oldest, middle = gap(0), gap(n // 2)
+        oldest, middle = excess(0), excess(n // 2)
         if oldest is None or middle is None:
             return False
         half = obstacles.closing_cm / 2
@@ -550,7 +553,8 @@ class Surveyor:
             pose = Pose(hx, hy, htheta)
         sensor, mount = self._radians[sensor_name]
         angle = pose.theta + mount
-        reach = sensor.radius_m + reading_cm / 100.0
+        # the thing's middle, a quarter cell beyond its face: not this cell's other sides
+        reach = sensor.radius_m + reading_cm / 100.0 + self.cell_m / 4
         return self.obstacle_seen(
             gmap, [(pose.x + reach * math.cos(angle), pose.y + reach * math.sin(angle))]
         )
@@ -679,9 +683,9 @@ class Surveyor:
             if not self._near_sighting(cell, side):
                 # Only a beam through the side a moment ago tells: something moved in
                 # there (a robot driving into the doorway), so the run has company.
-                c = self.cell_m
-                mx = (cell[0] + 0.5 + side.dx * 0.5) * c
-                my = (cell[1] + 0.5 + side.dy * 0.5) * c
+                c = self.cell_m  # the thing's middle, a quarter cell beyond the line
+                mx = (cell[0] + 0.5 + side.dx * 0.75) * c
+                my = (cell[1] + 0.5 + side.dy * 0.75) * c
                 self.obstacle_looks += 1
                 return self.obstacle_seen(gmap, [(mx, my)])
             return False
