@@ -543,9 +543,13 @@ class Surveyor:
     def _moved_in(
         self, gmap: GridMap, pose: Pose | None, sensor_name: str, reading_cm: float
     ) -> bool:
-        """A reading that was something moving, not a wall: it counts as an obstacle seen
-        where the beam ended, so walls read near it just before are unknown again and
-        the run has company from now on."""
+        """A reading that was something moving, not a wall: the run has company from now
+        on, walls read near it lately are unknown again, and walls read near it from now
+        on are doubted (looked at again before they decide a route).
+
+        It is not a sighting that keeps walls out for ``suspect_s`` (``_sighted``): on
+        the real simulator, five robots, that kept the true walls round two robots
+        facing each other in the corridor unknown, and they jammed."""
         self.obstacle_looks += 1
         self.closing_looks += 1
         if pose is None:
@@ -555,9 +559,12 @@ class Surveyor:
         angle = pose.theta + mount
         # the thing's middle, a quarter cell beyond its face: not this cell's other sides
         reach = sensor.radius_m + reading_cm / 100.0 + self.cell_m / 4
-        return self.obstacle_seen(
-            gmap, [(pose.x + reach * math.cos(angle), pose.y + reach * math.sin(angle))]
-        )
+        x, y = pose.x + reach * math.cos(angle), pose.y + reach * math.sin(angle)
+        self.company = True
+        keep = self.now - self.obstacles.doubt_s
+        self._company = [s for s in self._company if s[0] >= keep]
+        self._company.append((self.now, x, y))
+        return self._take_back(gmap, [(self.now, x, y)])
 
     def _relook(self, gmap: GridMap, cell: Cell, side: Heading) -> bool:
         """Once the run has met something that is no wall, walls only glanced at on the move
@@ -680,14 +687,6 @@ class Surveyor:
         """Write a wall verdict, unless an obstacle seen there just now may have been it."""
         if self.suspect(cell, side):
             self.suspect_walls += 1
-            if not self._near_sighting(cell, side):
-                # Only a beam through the side a moment ago tells: something moved in
-                # there (a robot driving into the doorway), so the run has company.
-                c = self.cell_m  # the thing's middle, a quarter cell beyond the line
-                mx = (cell[0] + 0.5 + side.dx * 0.75) * c
-                my = (cell[1] + 0.5 + side.dy * 0.75) * c
-                self.obstacle_looks += 1
-                return self.obstacle_seen(gmap, [(mx, my)])
             return False
         if self.obstacles.enabled:
             self._walls.append((self.now, cell, side, kind))
@@ -760,10 +759,15 @@ class Surveyor:
         self._company = [s for s in self._company if s[0] >= keep]
         self._company += [(self.now, x, y) for x, y in points]
         self.company = self.company or bool(points)
-        self._walls = [w for w in self._walls if w[0] >= horizon]
+        return self._take_back(gmap, self._sighted)
+
+    def _take_back(self, gmap: GridMap, seen: list[tuple[float, float, float]]) -> bool:
+        """Wall verdicts of the last ``suspect_s`` within a cell of ``seen`` (t, x, y)
+        are unknown again, unless a surer look has been made since."""
+        self._walls = [w for w in self._walls if w[0] >= self.now - self.obstacles.suspect_s]
         changed = False
         for _t, cell, side, kind in list(self._walls):
-            if not self._near_sighting(cell, side):
+            if not self._seen_near(seen, cell, side, self.obstacles.suspect_s, self.cell_m):
                 continue
             self._walls.remove((_t, cell, side, kind))
             if (
