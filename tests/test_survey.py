@@ -3,7 +3,7 @@
 import pytest
 from agent_helpers import at, perception
 
-from pathfinder.agent.config import AgentConfig, SurveyConfig
+from pathfinder.agent.config import AgentConfig, ObstacleConfig, SurveyConfig
 from pathfinder.agent.gridmap import GridMap
 from pathfinder.agent.survey import APPROACH, Surveyor
 from pathfinder.config import ArenaConfig
@@ -270,7 +270,13 @@ def _head_on(other_cm_per_cycle: float) -> tuple[GridMap, Surveyor]:
     north wall would read: another robot coming the other way at 2 cm a cycle, or
     (0) a wall, whose range closes with the robot's own motion only."""
     m = GridMap(3, 4, (1, 0))
-    s = surveyor()
+    s = Surveyor(
+        SurveyConfig(),
+        ArenaConfig(),
+        CONFIG.robot.ir_sensors,
+        (CONFIG.ir.min_range_cm, CONFIG.filter.ir_max_cm),
+        ObstacleConfig(closing_cycles=8),
+    )
     for k in range(25):
         ahead = 0.50 - 0.01 * k
         pose = at((1, 1), Heading.N, dy=-ahead)
@@ -292,13 +298,23 @@ def test_a_robot_met_head_on_is_no_wall():
     assert still.closing_looks == 0 and not still.company
 
 
-def test_a_side_seen_open_then_closing_in_is_no_wall():
-    """Stopping at a centre, the left beam ran through the open west side; then a robot
-    drove into that doorway and stopped on the line, reading like the wall (the real
-    simulator, five robots: a phantom wall across the long corridor at 14 s).  A wall read
-    there just after a beam ran through is something that moved in: none is written, and
-    the run has company from then on."""
-    s, arena = _ciberrato_surveyor()
+def test_a_side_closing_in_on_a_robot_standing_still_is_no_wall():
+    """Stopped at a centre, the west side open, a robot drives into that doorway and stops
+    on the line, reading like the wall (the real simulator, five robots: a phantom wall
+    across the long corridor at 14 s).  A range that closes while the robot stands still
+    is something moving: no wall is written, and the run has company from then on."""
+    from pathfinder.robots.ciberrato import ROBOT
+
+    cfg = ROBOT.agent_config(AgentConfig())
+    assert cfg.obstacles.closing_cycles > 0  # on in the CiberRato profile
+    arena = ROBOT.arena
+    s = Surveyor(
+        cfg.survey,
+        arena,
+        cfg.robot.ir_sensors,
+        (cfg.ir.min_range_cm, cfg.filter.ir_max_cm),
+        cfg.obstacles,
+    )
     m = GridMap(3, 3, (1, 0))
     x, y = arena.centre((1, 1))
     from pathfinder.types import Pose

@@ -858,13 +858,14 @@ class ObstacleConfig(ConfigModel):
         4.0, ge=0, le=60, description="…up to this long; a touch after a quiet spell starts over"
     )
     closing_cycles: int = Field(
-        8,
+        0,
         ge=0,
         le=100,
         description="a range that, over this many cycles, closes faster than the robot's own "
         "motion along the beam explains (by closing_cm, in both halves of the window) is "
         "something moving towards it (a robot met head-on), not a wall: it votes nothing, "
-        "and the run has company (0: off)",
+        "and the run has company (0: off; the ciberrato profile: 8; the MR32's noisy ranges "
+        "at high noise set it off alone)",
     )
     closing_cm: float = Field(
         6.0,
