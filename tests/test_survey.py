@@ -319,9 +319,9 @@ def test_a_side_closing_in_on_a_robot_standing_still_is_no_wall():
     x, y = arena.centre((1, 1))
     from pathfinder.types import Pose
 
-    for k in range(20):
+    for k in range(26):
         ahead = max(0.0, 0.16 - 0.02 * k)
-        left = 45.0 if k < 12 else max(9.0, 28.0 - 4.0 * (k - 12))
+        left = min(45.0, max(9.0, 45.0 - 2.5 * (k - 6)))  # 2.5 cm a cycle from k = 6
         pose = Pose(x, y - ahead, Heading.N.angle)  # facing north: left W, right E
         s.observe(m, _four(pose, 45.0, left, 9.0, 45.0), pose, still_cycles=max(0, k - 8))
     assert m.connection((1, 1), Heading.E) is EdgeState.OCCUPIED  # the true wall
