@@ -299,10 +299,11 @@ def test_a_robot_met_head_on_is_no_wall():
 
 
 def test_a_side_closing_in_on_a_robot_standing_still_is_no_wall():
-    """Stopped at a centre, the west side open, a robot drives into that doorway and stops
-    on the line, reading like the wall (the real simulator, five robots: a phantom wall
-    across the long corridor at 14 s).  A range that closes while the robot stands still
-    is something moving: no wall is written, and the run has company from then on."""
+    """Stopped at a centre, a robot in the next cell west (an obstacle beyond the line,
+    which decides nothing) creeps into the doorway and on to the line, reading like the
+    wall (the real simulator, five robots: a phantom wall across the long corridor at
+    14 s, the side range closing 17 to 12 cm in 0.45 s).  A range that closes while the
+    robot stands still is something moving: no wall is written, and the run has company."""
     from pathfinder.robots.ciberrato import ROBOT
 
     cfg = ROBOT.agent_config(AgentConfig())
@@ -319,11 +320,10 @@ def test_a_side_closing_in_on_a_robot_standing_still_is_no_wall():
     x, y = arena.centre((1, 1))
     from pathfinder.types import Pose
 
-    for k in range(26):
-        ahead = max(0.0, 0.16 - 0.02 * k)
-        left = min(45.0, max(9.0, 45.0 - 2.5 * (k - 6)))  # 2.5 cm a cycle from k = 6
-        pose = Pose(x, y - ahead, Heading.N.angle)  # facing north: left W, right E
-        s.observe(m, _four(pose, 45.0, left, 9.0, 45.0), pose, still_cycles=max(0, k - 8))
+    pose = Pose(x, y, Heading.N.angle)  # facing north: left W, right E
+    for k in range(45):
+        left = 27.0 if k < 14 else max(9.0, 27.0 - 0.6 * (k - 14))
+        s.observe(m, _four(pose, 45.0, left, 9.0, 45.0), pose, still_cycles=5 + k)
     assert m.connection((1, 1), Heading.E) is EdgeState.OCCUPIED  # the true wall
     assert m.connection((1, 1), Heading.W) is not EdgeState.OCCUPIED
     assert s.company

@@ -510,7 +510,10 @@ class Surveyor:
         coarse: alone, ranges from 45 cm closed up to 1.6 times as fast as the robot
         drove), and by half of that in each half of the window (a ramp, not a step: a
         beam that swaps one surface for a nearer one steps once).  Samples after a
-        turn, or at the sensor's far limit (it saw nothing), are not compared.
+        turn, at the sensor's far limit (it saw nothing), or from where the beam ran
+        more than ``survey.post_margin_m`` to the side of where it runs now (a side
+        sensor driven past an opening onto a wall closes in a ramp, its cone's edge
+        meeting the wall first) are not compared.
         """
         obstacles = self.obstacles
         history = self._history
@@ -531,6 +534,8 @@ class Surveyor:
             hx, hy, htheta, ranges = history[k]
             if abs(wrap_angle(htheta - theta)) > self.config.on_axis_rad or ranges[index] >= far:
                 return None
+            if abs((x - hx) * dy - (y - hy) * dx) > self.config.post_margin_m:
+                return None  # the beam swept sideways: it may have passed an edge
             driven = max(0.0, ((x - hx) * dx + (y - hy) * dy) * 100.0)
             return ranges[index] - reading_cm - share * driven
 
