@@ -552,9 +552,8 @@ class Surveyor:
         on, walls read near it lately are unknown again, and walls read near it from now
         on are doubted (looked at again before they decide a route).
 
-        It is not a sighting that keeps walls out for ``suspect_s`` (``_sighted``): on
-        the real simulator, five robots, that kept the true walls round two robots
-        facing each other in the corridor unknown, and they jammed."""
+        It is not a sighting that keeps walls out for ``suspect_s`` (``_sighted``): made
+        one, it kept the true walls round two robots facing each other unknown."""
         self.obstacle_looks += 1
         self.closing_looks += 1
         if pose is None:
