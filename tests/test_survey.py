@@ -289,7 +289,8 @@ def _head_on(other_cm_per_cycle: float) -> tuple[GridMap, Surveyor]:
 def test_a_robot_met_head_on_is_no_wall():
     """The front range passes where the far wall would read, but it closes three times as
     fast as the robot drives: something is coming the other way (the real simulator's long
-    corridor, robots read as walls head-on).  It votes nothing, and counts as company."""
+    corridor, robots read as walls head-on).  With ``obstacles.closing_cycles`` set (off by
+    default: docs/agent.md, eighth round) it votes nothing, and counts as company."""
     m, s = _head_on(other_cm_per_cycle=2.0)
     assert m.connection((1, 1), Heading.N) is EdgeState.UNDEFINED
     assert s.closing_looks > 0 and s.company
@@ -303,18 +304,18 @@ def test_a_side_closing_in_on_a_robot_standing_still_is_no_wall():
     which decides nothing) creeps into the doorway and on to the line, reading like the
     wall (the real simulator, five robots: a phantom wall across the long corridor at
     14 s, the side range closing 17 to 12 cm in 0.45 s).  A range that closes while the
-    robot stands still is something moving: no wall is written, and the run has company."""
+    robot stands still is something moving: no wall is written, and the run has company
+    (with ``obstacles.closing_cycles`` set)."""
     from pathfinder.robots.ciberrato import ROBOT
 
     cfg = ROBOT.agent_config(AgentConfig())
-    assert cfg.obstacles.closing_cycles > 0  # on in the CiberRato profile
     arena = ROBOT.arena
     s = Surveyor(
         cfg.survey,
         arena,
         cfg.robot.ir_sensors,
         (cfg.ir.min_range_cm, cfg.filter.ir_max_cm),
-        cfg.obstacles,
+        cfg.obstacles.model_copy(update={"closing_cycles": 12}),
     )
     m = GridMap(3, 3, (1, 0))
     x, y = arena.centre((1, 1))

@@ -864,8 +864,8 @@ class ObstacleConfig(ConfigModel):
         description="a range that, over this many cycles, closes faster than the robot's own "
         "motion along the beam explains (by closing_cm, in both halves of the window) is "
         "something moving towards it (a robot met head-on), not a wall: it votes nothing, "
-        "and the run has company (0: off; the ciberrato profile: 8; the MR32's noisy ranges "
-        "at high noise set it off alone)",
+        "and the run has company (0: off, the default: on the real simulator five robots at "
+        "CycleTime 10 met every figure less often with it; docs/agent.md, eighth round)",
     )
     closing_cm: float = Field(
         6.0,

@@ -108,10 +108,6 @@ BEHAVIOURS = dict(
 # robots met every figure 33 times of 60 against 43, with 27 walls where the lab has none
 # against 9: a robot standing on a side's line reads exactly like its wall.
 SURVEY = dict(front_wall_cm=20.0, front_free_cm=28.0, sure_samples=3)
-# A range closing faster than the robot drives is another robot met head-on, not a wall
-# (issue 22).  Alone on our emulator it never fires (30 runs the same to the cycle); the
-# MR32 at high noise set it off in 6 of 96 runs alone, one 33 s later, so it is off there.
-OBSTACLES = dict(closing_cycles=12)
 # Corridors are 40.5 cm between faces for a 22.5 cm robot (MR32: 43 for 20): 9 cm a
 # side.  Its wheels never slip and the motor lag is the only limit on braking: a steep
 # slew planned with nearly all of it stops from cruise in about 8 cm, so the robot
@@ -139,7 +135,6 @@ ROBOT = Robot(
     tuned={
         "behaviours": BEHAVIOURS,
         "survey": SURVEY,
-        "obstacles": OBSTACLES,
         "motion": MOTION,
         "localiser": LOCALISER,
     },
