@@ -25,6 +25,7 @@ undecided is left to a front look (ExploreLabyrinth's discovering state).
 from __future__ import annotations
 
 import math
+from collections import deque
 from dataclasses import dataclass
 
 from pathfinder.agent.config import ObstacleConfig, SurveyConfig
@@ -125,6 +126,7 @@ class Surveyor:
         self._radians = {s.name: (s, math.radians(s.angle_deg)) for s in sensors}
         index = {s.name: i for i, s in enumerate(sensors)}
         self._index = index
+        self._by_index = sensors
         # A wide beam reads the nearest thing in its cone: its looks are predicted over
         # the cone (half-width in radians), a narrow one's along its axis.
         self._cone = {
@@ -145,6 +147,12 @@ class Surveyor:
             i: stopped_wall_cm(geometry, sensors[i]) for i, _q in self._stopped
         }
         self.obstacle_looks = 0  # readings kept out of the votes: something that is no wall
+        self.closing_looks = 0  # …of them, ranges closing faster than the robot moves
+        # The last cycles' poses and latest ranges: a range closing faster than the robot's
+        # own motion explains is something coming towards it (``_closing``).
+        self._history: deque[tuple[float, float, float, tuple[float, ...]]] = deque(
+            maxlen=self.obstacles.closing_cycles + 1
+        )
         self.suspect_walls = 0  # wall verdicts dropped: an obstacle was there at the time
         self.now = 0.0  # agent seconds, set by the agent each cycle
         self._sighted: list[tuple[float, float, float]] = []  # recent obstacles: t, x, y
@@ -176,6 +184,7 @@ class Surveyor:
         is not used where that much error could move its hit onto a post.
         """
         self._doubt = doubt
+        self._history.append((pose.x, pose.y, pose.theta, p.ir_latest_cm))
         cfg = self.config
         changed = self._beams_through(gmap, p, pose) if self.company else False
         facing = grid_heading(pose, cfg.on_axis_rad)
@@ -214,7 +223,7 @@ class Surveyor:
             ranges = p.ir_cm
             for i, quarter in self._stopped:
                 changed |= self._front_look(
-                    gmap, here, _TURNED[facing][quarter], ranges[i], self._stopped_wall_cm[i]
+                    gmap, here, _TURNED[facing][quarter], ranges[i], self._stopped_wall_cm[i], i
                 )
         return changed
 
@@ -366,6 +375,13 @@ class Surveyor:
             # robot, a foot).  It says nothing about the wall.
             self.obstacle_looks += 1
             return False
+        if reading_cm <= prediction.wall_cm + tolerance and self._closing(
+            self._index[sensor_name], reading_cm
+        ):
+            # Where the wall would read, but nearer each cycle than the robot's own motion
+            # explains: another robot met head-on.  Its votes so far were it too.
+            self._votes.pop((cell, side), None)
+            return self._moved_in(gmap, pose, sensor_name, reading_cm)
         # Open: read well beyond the wall, not only as far as the open prediction.  A ray
         # through an open side meets whatever stands in the cell beyond (a post, a wall
         # there), often nearer than the prediction; waiting for the two to agree decided an
@@ -424,7 +440,13 @@ class Surveyor:
     # -- the front look -------------------------------------------------------------
 
     def _front_look(
-        self, gmap: GridMap, cell: Cell, side: Heading, cm: float, wall_cm: float
+        self,
+        gmap: GridMap,
+        cell: Cell,
+        side: Heading,
+        cm: float,
+        wall_cm: float,
+        index: int | None = None,
     ) -> bool:
         cfg = self.config
         known = gmap.connection(cell, side)
@@ -459,6 +481,11 @@ class Surveyor:
             self.obstacle_looks += 1
             return False
         if cm <= cfg.front_wall_cm:
+            if index is not None and self._closing(index, cm):
+                # Stood still, and the range still closes: something is coming (another
+                # robot driving into the beam), not a wall.
+                sensor = self._by_index[index]
+                return self._moved_in(gmap, None, sensor.name, cm)
             state = EdgeState.OCCUPIED
         elif cm >= cfg.front_free_cm:
             state = EdgeState.FREE
@@ -470,6 +497,78 @@ class Surveyor:
         return gmap.set_connection(cell, side, state, FRONT)
 
     # -- walls and what moves ---------------------------------------------------------
+
+    def _closing(self, index: int, reading_cm: float) -> bool:
+        """Whether this sensor's range closed, over the last ``obstacles.closing_cycles``,
+        faster than the robot's own motion along the beam explains.
+
+        A wall stands still: as the robot drives at it, the range shortens by the
+        distance driven along the beam.  A robot met head-on closes at both robots'
+        speeds, and one driving into the beam of a robot standing still closes the range
+        with no motion at all.  The range must close by ``obstacles.closing_cm`` more
+        than 1 + ``closing_share`` times the distance driven (far CiberRato readings are
+        coarse: alone, ranges from 45 cm closed up to 1.6 times as fast as the robot
+        drove), and by half of that in each half of the window (a ramp, not a step: a
+        beam that swaps one surface for a nearer one steps once).  Samples after a
+        turn, at the sensor's far limit (it saw nothing), or from where the beam ran
+        more than ``survey.post_margin_m`` to the side of where it runs now (a side
+        sensor driven past an opening onto a wall closes in a ramp, its cone's edge
+        meeting the wall first) are not compared.
+        """
+        obstacles = self.obstacles
+        history = self._history
+        n = obstacles.closing_cycles
+        if not obstacles.enabled or n < 2 or len(history) <= n:
+            return False
+        x, y, theta, _now = history[-1]
+        _sensor, mount = self._radians[self._by_index[index].name]
+        angle = theta + mount
+        dx, dy = math.cos(angle), math.sin(angle)
+        far = self.range_cm[1] - self.config.wall_tolerance_cm
+
+        share = 1.0 + obstacles.closing_share
+
+        def excess(k: int) -> float | None:
+            """How much more the range closed since sample k than the robot's own motion
+            along the beam (times 1 + ``closing_share``) explains (cm)."""
+            hx, hy, htheta, ranges = history[k]
+            if abs(wrap_angle(htheta - theta)) > self.config.on_axis_rad or ranges[index] >= far:
+                return None
+            if abs((x - hx) * dy - (y - hy) * dx) > self.config.post_margin_m:
+                return None  # the beam swept sideways: it may have passed an edge
+            driven = max(0.0, ((x - hx) * dx + (y - hy) * dy) * 100.0)
+            return ranges[index] - reading_cm - share * driven
+
+        oldest, middle = excess(0), excess(n // 2)
+        if oldest is None or middle is None:
+            return False
+        half = obstacles.closing_cm / 2
+        return oldest >= obstacles.closing_cm and middle >= half and oldest - middle >= half
+
+    def _moved_in(
+        self, gmap: GridMap, pose: Pose | None, sensor_name: str, reading_cm: float
+    ) -> bool:
+        """A reading that was something moving, not a wall: the run has company from now
+        on, walls read near it lately are unknown again, and walls read near it from now
+        on are doubted (looked at again before they decide a route).
+
+        It is not a sighting that keeps walls out for ``suspect_s`` (``_sighted``): made
+        one, it kept the true walls round two robots facing each other unknown."""
+        self.obstacle_looks += 1
+        self.closing_looks += 1
+        if pose is None:
+            hx, hy, htheta, _r = self._history[-1]
+            pose = Pose(hx, hy, htheta)
+        sensor, mount = self._radians[sensor_name]
+        angle = pose.theta + mount
+        # the thing's middle, a quarter cell beyond its face: not this cell's other sides
+        reach = sensor.radius_m + reading_cm / 100.0 + self.cell_m / 4
+        x, y = pose.x + reach * math.cos(angle), pose.y + reach * math.sin(angle)
+        self.company = True
+        keep = self.now - self.obstacles.doubt_s
+        self._company = [s for s in self._company if s[0] >= keep]
+        self._company.append((self.now, x, y))
+        return self._take_back(gmap, [(self.now, x, y)])
 
     def _relook(self, gmap: GridMap, cell: Cell, side: Heading) -> bool:
         """Once the run has met something that is no wall, walls only glanced at on the move
@@ -664,10 +763,15 @@ class Surveyor:
         self._company = [s for s in self._company if s[0] >= keep]
         self._company += [(self.now, x, y) for x, y in points]
         self.company = self.company or bool(points)
-        self._walls = [w for w in self._walls if w[0] >= horizon]
+        return self._take_back(gmap, self._sighted)
+
+    def _take_back(self, gmap: GridMap, seen: list[tuple[float, float, float]]) -> bool:
+        """Wall verdicts of the last ``suspect_s`` within a cell of ``seen`` (t, x, y)
+        are unknown again, unless a surer look has been made since."""
+        self._walls = [w for w in self._walls if w[0] >= self.now - self.obstacles.suspect_s]
         changed = False
         for _t, cell, side, kind in list(self._walls):
-            if not self._near_sighting(cell, side):
+            if not self._seen_near(seen, cell, side, self.obstacles.suspect_s, self.cell_m):
                 continue
             self._walls.remove((_t, cell, side, kind))
             if (
