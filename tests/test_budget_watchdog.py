@@ -59,13 +59,13 @@ class TestRouteTimer:
         from test_motion import _staircase_drive
 
         route = [(0, 0), (0, 1), (0, 2), (1, 2), (1, 3), (2, 3), (2, 4), (2, 5)]
-        raw = AgentConfig(budget=BudgetConfig(estimate_factor=1.0))
-        arcs = raw.model_copy(
+        arcs = AgentConfig(budget=BudgetConfig(estimate_factor=1.0))  # diagonals: off by default
+        raw = arcs.model_copy(
             update={
-                "motion": raw.motion.model_copy(
+                "motion": arcs.motion.model_copy(
                     update={
-                        "known_route": raw.motion.known_route.model_copy(
-                            update={"diagonals": False}
+                        "known_route": arcs.motion.known_route.model_copy(
+                            update={"diagonals": True}
                         )
                     }
                 )

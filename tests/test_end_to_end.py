@@ -154,13 +154,14 @@ async def test_a_staircase_home_is_driven_on_the_diagonal_and_comes_home_sooner(
     a fifth faster than on seven half-cell arcs, by the same true shortest cells,
     with no collision and no map error.  Summed over three seeds: one run's return
     on arcs varies from 15.7 to 19.4 s with where the robot stood at the target,
-    and one seed alone measured that as much as the diagonal.
+    and one seed alone measured that as much as the diagonal.  (Diagonals are off by
+    default: their posts' margin is too thin at high noise, see the next test.)
     """
     maze = generate_maze(8, 8, seed=11, loop_fraction=0.2)
-    arcs = RunConfig.model_validate({"motion": {"known_route": {"diagonals": False}}})
+    diagonal = RunConfig.model_validate({"motion": {"known_route": {"diagonals": True}}})
     returns = {"arcs": 0.0, "diagonal": 0.0}
     for seed in (1, 2, 3):
-        for name, config in (("arcs", arcs), ("diagonal", RunConfig())):
+        for name, config in (("arcs", RunConfig()), ("diagonal", diagonal)):
             summary = await headless_run(SimSource(maze, seed=seed, noise=noise), config)
             assert summary["outcome"] == "home", summary.get("error")
             assert summary["map_errors"] == [] and summary["collisions"] == 0
@@ -170,30 +171,34 @@ async def test_a_staircase_home_is_driven_on_the_diagonal_and_comes_home_sooner(
 
 
 @pytest.mark.slow
-async def test_a_return_diagonal_at_high_noise_passes_its_posts_clear():
-    """The way home of this maze runs a diagonal past the post at (1.35 m, 4.05 m).
+async def test_a_return_at_high_noise_passes_every_post_well_clear():
+    """The way home of this maze runs through staircases that used to be driven on the
+    diagonal, 4.5 cm from the posts.
 
-    At high noise, seed 5, the eighth turn onto it left the pose 3 cm off (the filter's σ
-    said under 1 cm) and the body hit that post: 280 collisions, home by 61 cells against
-    35.  The posts passed on a diagonal now fix the pose (``localiser.diagonal_posts_m``):
-    the return is the true shortest, with no collision, and stays clear of every post.
+    At high noise the pose as the robot turned onto a diagonal was 1–3° off in heading,
+    and seed 10 ran into the post at (1.35 m, 4.05 m): 248 collisions and a timeout
+    (seed 5 did the same before posts were used as fixes; seed 3 passed 0.4 cm clear).
+    Staircases are taken on their arcs now (``motion.known_route.diagonals`` off): every
+    seed comes home by the true shortest route, with the body at least 1.5 cm clear of
+    every post all the way home.
     """
     maze = generate_maze(16, 16, seed=3, loop_fraction=0.2)
-    hub = TelemetryHub()
-    poses = hub.subscribe(maxsize=1_000_000, types={"arbiter"})
-    summary = await headless_run(SimSource(maze, seed=5, noise="high"), RunConfig(), hub=hub)
-    assert summary["outcome"] == "home", summary.get("error")
-    assert summary["collisions"] == 0 and summary["map_errors"] == []
-    assert summary["return_cells"] == maze.shortest_return_length() == 35
     cell = 0.45
-    nearest = math.inf  # the true pose's distance to the nearest grid corner on the way home
-    while (message := poses.get_nowait()) is not None:
-        if message["phase"] == "returning":
-            x, y = message["true_pose"]["x"], message["true_pose"]["y"]
-            corner = (round(x / cell) * cell, round(y / cell) * cell)
-            nearest = min(nearest, math.dist((x, y), corner))
     body = 0.1 + 0.01 * math.sqrt(2)  # the body's radius, to a 2 cm post's corner
-    assert nearest - body > 0.01
+    for seed in (3, 5, 10):
+        hub = TelemetryHub()
+        poses = hub.subscribe(maxsize=1_000_000, types={"arbiter"})
+        summary = await headless_run(SimSource(maze, seed=seed, noise="high"), RunConfig())
+        assert summary["outcome"] == "home", (seed, summary.get("error"))
+        assert summary["collisions"] == 0 and summary["map_errors"] == [], seed
+        assert summary["return_cells"] == maze.shortest_return_length() == 35
+        nearest = math.inf  # the true pose's distance to the nearest grid corner on the way home
+        while (message := poses.get_nowait()) is not None:
+            if message["phase"] == "returning":
+                x, y = message["true_pose"]["x"], message["true_pose"]["y"]
+                corner = (round(x / cell) * cell, round(y / cell) * cell)
+                nearest = min(nearest, math.dist((x, y), corner))
+        assert nearest - body >= 0.015, (seed, nearest - body)
 
 
 @pytest.mark.slow

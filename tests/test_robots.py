@@ -49,7 +49,6 @@ def test_the_ciberrato_robot_keeps_its_known_routes_on_arcs_and_the_rest_of_the_
     """
     known = ciberrato.ROBOT.agent_config(RunConfig()).motion.known_route
     assert known.diagonals is False
-    assert RunConfig().motion.known_route.diagonals is True
     assert known.model_dump(exclude={"diagonals"}) == RunConfig().motion.known_route.model_dump(
         exclude={"diagonals"}
     )

@@ -118,9 +118,13 @@ class KnownRouteConfig(ConfigModel):
         "gave no shorter returns on our simulator, and 0.75 one high-noise run lost",
     )
     diagonals: bool = Field(
-        True,
+        False,
         description="a staircase (diagonal_corners or more corners a cell apart, turning left "
-        "and right in turn) is driven on the diagonal through its cells' edge middles, at cruise",
+        "and right in turn) is driven on the diagonal through its cells' edge middles, at cruise; "
+        "off: the line passes posts 4.5 cm clear, and the pose the localiser holds as the robot "
+        "turns onto it is 1–3° off in heading (its σ says 0.4–1.7°, 0.7–1.1° off even with no "
+        "noise), so at high noise returns came 0.4–1 cm from a post and one hit it; on arcs the "
+        "body keeps 11 cm from every post, for 2–4 % more return time",
     )
     diagonal_corners: int = Field(
         3,
