@@ -296,3 +296,17 @@ def test_a_lateral_error_both_side_cones_reject_is_pulled_back_while_the_front_a
         believed = loc.correct(m, believed, cone_ranges(m, truth, sensors))
     assert believed.x == pytest.approx(truth.x, abs=0.005)
     assert loc.reacquired >= 1
+
+
+def test_one_range_against_one_is_no_reason_to_doubt():
+    """The MR32's three narrow sensors in a corridor: one side misreads by 15 cm (a post, a
+    reflection), the other agrees.  Counted as doubt, one against one made the filter widen
+    itself over a single misread and lose the robot (``8x8-tree-a``, seed 6, high noise)."""
+    m = corridor()
+    loc = Localiser(CFG.localiser, CFG.robot.ir_sensors, GEOMETRY, BEAM)
+    pose = at((1, 1), Heading.N, dy=-0.12)
+    left, front, right = ranges(m, pose)
+    for _ in range(20):
+        pose = loc.correct(m, pose, (left + 15, front, right))
+    assert loc.reacquired == 0
+    assert pose.x == pytest.approx(at((1, 1), Heading.N).x, abs=0.003)

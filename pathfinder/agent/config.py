@@ -508,8 +508,8 @@ class LocaliserConfig(ConfigModel):
     reacquire_after: int = Field(
         4,
         ge=1,
-        description="cycles in which most usable ranges (at least half) were rejected "
-        "before the filter doubts itself",
+        description="cycles in which more usable ranges were rejected than used before the "
+        "filter doubts itself",
         le=1000,
     )
     reacquire_inflation: float = Field(

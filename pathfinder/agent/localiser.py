@@ -259,7 +259,7 @@ class Localiser:
         self.used = 0
         self.rejected = 0
         self.reacquired = 0
-        self._doubt = 0  # consecutive cycles in which most usable ranges were rejected
+        self._doubt = 0  # consecutive cycles with more usable ranges rejected than used
         self._sensor_geometry = tuple(
             (math.radians(s.angle_deg), s.radius_m, s.beam_half_angle_deg <= max_beam_deg)
             for s in sensors
@@ -504,10 +504,12 @@ class Localiser:
         self.used += used
         self.rejected += rejected
         self.post_fixes += fixes
-        # Most ranges rejected counts, not only all of them: 5 cm off sideways, both side
-        # cones read past the gate while the front one, along the error, still agreed; the
-        # pose stayed wrong for good and a stalled CiberRato run scraped along a wall.
-        self._doubt = self._doubt + 1 if rejected and rejected >= used else 0
+        # More ranges rejected than used counts, not only all of them: 5 cm off sideways,
+        # both side cones read past the gate while the front one, along the error, still
+        # agreed; the pose stayed wrong for good and a stalled CiberRato run scraped along
+        # a wall.  One against one is no majority: counted, it made the MR32 doubt itself
+        # over a single misread post and lose itself (8x8-tree-a, seed 6, high noise).
+        self._doubt = self._doubt + 1 if rejected > used else 0
         if self._doubt >= cfg.reacquire_after:
             # The walls keep disagreeing with a confident filter: it is the
             # filter that is wrong (an unmodelled slip, a bump).  Widen it so
