@@ -188,7 +188,7 @@ async def test_a_return_at_high_noise_passes_every_post_well_clear():
     for seed in (3, 5, 10):
         hub = TelemetryHub()
         poses = hub.subscribe(maxsize=1_000_000, types={"arbiter"})
-        summary = await headless_run(SimSource(maze, seed=seed, noise="high"), RunConfig())
+        summary = await headless_run(SimSource(maze, seed=seed, noise="high"), RunConfig(), hub=hub)
         assert summary["outcome"] == "home", (seed, summary.get("error"))
         assert summary["collisions"] == 0 and summary["map_errors"] == [], seed
         assert summary["return_cells"] == maze.shortest_return_length() == 35
@@ -198,6 +198,7 @@ async def test_a_return_at_high_noise_passes_every_post_well_clear():
                 x, y = message["true_pose"]["x"], message["true_pose"]["y"]
                 corner = (round(x / cell) * cell, round(y / cell) * cell)
                 nearest = min(nearest, math.dist((x, y), corner))
+        assert nearest < 1.0, seed  # the way home was watched (the hub was passed)
         assert nearest - body >= 0.015, (seed, nearest - body)
 
 
