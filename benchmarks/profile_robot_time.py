@@ -37,6 +37,7 @@ import asyncio
 import collections
 import sys
 import tomllib
+from collections.abc import Iterator
 from pathlib import Path
 
 from pathfinder.agent import step as agent_step
@@ -87,21 +88,26 @@ def kind(active: str | None, speed: float, omega: float) -> str:
     return "cruise" if speed >= 0.5 else "straight-slow"
 
 
-def spells(cycles: list[Cycle]) -> list[tuple[str, str, float]]:
-    """(phase, kind, seconds) of each run of cycles of one kind in one phase."""
-    out: list[tuple[str, str, float]] = []
+def runs_of_a_kind(cycles: list[Cycle]) -> Iterator[tuple[int, int, str]]:
+    """(first, past the last, kind) of each run of cycles of one kind in one phase."""
     kinds = [kind(a, v, w) for _p, a, v, w in cycles]
     i = 0
     while i < len(cycles):
         j = i
         while j < len(cycles) and kinds[j] == kinds[i] and cycles[j][0] == cycles[i][0]:
             j += 1
-        name = kinds[i]
+        yield i, j, kinds[i]
+        i = j
+
+
+def spells(cycles: list[Cycle]) -> list[tuple[str, str, float]]:
+    """(phase, kind, seconds) of each run of cycles of one kind in one phase."""
+    out: list[tuple[str, str, float]] = []
+    for i, j, name in runs_of_a_kind(cycles):
         if name == "spin":
             turned = sum(abs(c[3]) * CYCLE_S for c in cycles[i:j])
             name = "U-spin" if turned > 2.4 else "quarter-spin" if turned > 0.8 else "small-spin"
         out.append((cycles[i][0], name, (j - i) * CYCLE_S))
-        i = j
     return out
 
 
@@ -115,13 +121,8 @@ def arc_parts(cycles: list[Cycle]) -> list[tuple[str, float, float, float, float
     arc's time a faster arc, a later brake or a quicker swing could take off.
     """
     out = []
-    kinds = [kind(a, v, w) for _p, a, v, w in cycles]
-    i = 0
-    while i < len(cycles):
-        j = i
-        while j < len(cycles) and kinds[j] == kinds[i] and cycles[j][0] == cycles[i][0]:
-            j += 1
-        if kinds[i] == "arc":
+    for i, j, name in runs_of_a_kind(cycles):
+        if name == "arc":
             rates = [abs(c[3]) for c in cycles[i:j]]
             peak = max(rates)
             held = [k for k, w in enumerate(rates) if w >= 0.85 * peak]
@@ -137,7 +138,6 @@ def arc_parts(cycles: list[Cycle]) -> list[tuple[str, float, float, float, float
                     speed,
                 )
             )
-        i = j
     return out
 
 
