@@ -138,10 +138,8 @@ class RouteTimer:
         stairs = self._staircases(runs, self.diagonal_corners) if self.diagonals else {}
         cut = self.eighth_m * math.tan(math.pi / 8)  # where an eighth turn meets its lines
         v_eighth = 0.0
-        if stairs:  # RouteDriver's: the sideways pull, and the outer wheel's limit
-            pull = math.sqrt(self.eighth_m / half)
-            outer = (1 + self.half_base_m / half) / (1 + self.half_base_m / self.eighth_m)
-            v_eighth = self.corner_mps * min(pull, outer)
+        if stairs:
+            v_eighth = self._arc_mps(self.eighth_m)
         ends = set(stairs.values())
         v_in = trim_in = 0.0
         r = half
@@ -182,10 +180,9 @@ class RouteTimer:
         return total * self.factor
 
     def _arc_mps(self, radius: float) -> float:
-        """RouteDriver's arc speed: on a wider arc than half a cell, the outer wheel no faster."""
+        """RouteDriver's arc speed (``_arc_speed``): the sideways pull of a half-cell arc, and
+        the outer wheel no faster than on one (exactly ``corner_mps`` at half a cell)."""
         half = self.cell_m / 2
-        if radius <= half:
-            return self.corner_mps
         outer = (1 + self.half_base_m / half) / (1 + self.half_base_m / radius)
         return self.corner_mps * min(math.sqrt(radius / half), outer)
 
