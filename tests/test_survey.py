@@ -328,3 +328,41 @@ def test_a_side_closing_in_on_a_robot_standing_still_is_no_wall():
     assert m.connection((1, 1), Heading.E) is EdgeState.OCCUPIED  # the true wall
     assert m.connection((1, 1), Heading.W) is not EdgeState.OCCUPIED
     assert s.company
+
+
+def _pressed(front: float, past_cm: float, obstacles: ObstacleConfig | None = None) -> GridMap:
+    """Stopped at (1, 1) facing west, ``past_cm`` beyond its centre towards the west side,
+    the front sensor reading ``front`` (a wall there reads 9 cm from the centre)."""
+    from pathfinder.robots.ciberrato import ROBOT
+    from pathfinder.types import Pose
+
+    cfg = ROBOT.agent_config(AgentConfig())
+    arena = ROBOT.arena
+    s = Surveyor(
+        cfg.survey,
+        arena,
+        cfg.robot.ir_sensors,
+        (cfg.ir.min_range_cm, cfg.filter.ir_max_cm),
+        obstacles or cfg.obstacles,
+    )
+    m = GridMap(3, 3, (1, 1))
+    x, y = arena.centre((1, 1))
+    pose = Pose(x - past_cm / 100.0, y, Heading.W.angle)  # front W, left S, right N, back E
+    for k in range(8):
+        s.observe(m, _four(pose, front, 45.0, 9.0, 45.0), pose, still_cycles=5 + k)
+    assert m.connection((1, 1), Heading.N) is EdgeState.OCCUPIED  # the true wall
+    return m
+
+
+def test_a_robot_pressed_against_the_front_is_no_wall():
+    """Stopped at a centre, another robot pressed against this one's front at 3.7 cm,
+    where the wall of that side would read 10.5 (the robot stands 1.5 cm short of the
+    centre): the real simulator, five robots at CycleTime 50, a phantom wall written so
+    and kept to the end (the robot timed out).  The look decides nothing; a true wall,
+    even read from 3 cm past the centre (6 cm), is still a wall, and with
+    ``obstacles.stopped_near_cm`` 0 the pressed robot is written as one."""
+    assert _pressed(3.7, past_cm=-1.5).connection((1, 1), Heading.W) is EdgeState.UNDEFINED
+    assert _pressed(9.0, past_cm=0.0).connection((1, 1), Heading.W) is EdgeState.OCCUPIED
+    assert _pressed(6.0, past_cm=3.0).connection((1, 1), Heading.W) is EdgeState.OCCUPIED
+    off = ObstacleConfig(stopped_near_cm=0.0)
+    assert _pressed(3.7, -1.5, off).connection((1, 1), Heading.W) is EdgeState.OCCUPIED

@@ -79,11 +79,28 @@ def stopped_wall_cm(geometry: ArenaConfig, sensor: IRSensorConfig) -> float:
 
 
 def stopped_obstacle(
-    cm: float, wall_cm: float, survey: SurveyConfig, obstacles: ObstacleConfig
+    cm: float,
+    wall_cm: float,
+    survey: SurveyConfig,
+    obstacles: ObstacleConfig,
+    near_wall_cm: float | None = None,
 ) -> bool:
-    """A look from a centre too far for the wall it faces, too near for an opening: an
-    obstacle (another robot, a foot) stands in the way, and the look decides nothing."""
-    return obstacles.enabled and wall_cm + obstacles.stopped_margin_cm < cm < survey.front_free_cm
+    """A look from a centre too far for the wall it faces, too near for an opening, or
+    clearly nearer than that wall (``near_wall_cm``: where it reads from where the robot
+    stands, ``wall_cm`` if not given): an obstacle (another robot, a foot) stands in the
+    way, and the look decides nothing.
+
+    The near bound is what the margins of a moving look cannot see: a robot pressed
+    against this one's front reads 3-4 cm where the wall would read 9, and 25 % + 5 cm
+    of 9 cm still let it vote wall (five robots on the real simulator: a phantom wall
+    that way, the robot timed out).
+    """
+    if not obstacles.enabled:
+        return False
+    near = wall_cm if near_wall_cm is None else near_wall_cm
+    if obstacles.stopped_near_cm > 0 and cm < near - obstacles.stopped_near_cm:
+        return True
+    return wall_cm + obstacles.stopped_margin_cm < cm < survey.front_free_cm
 
 
 @dataclass(frozen=True, slots=True)
@@ -222,8 +239,18 @@ class Surveyor:
         if near_centre and still_cycles >= cfg.settle_cycles:
             ranges = p.ir_cm
             for i, quarter in self._stopped:
+                side = _TURNED[facing][quarter]
+                # how far the robot stands past the centre towards that side (a wall reads
+                # that much nearer)
+                past_m = (pose.x - cx) * side.dx + (pose.y - cy) * side.dy
                 changed |= self._front_look(
-                    gmap, here, _TURNED[facing][quarter], ranges[i], self._stopped_wall_cm[i], i
+                    gmap,
+                    here,
+                    side,
+                    ranges[i],
+                    self._stopped_wall_cm[i],
+                    i,
+                    self._stopped_wall_cm[i] - past_m * 100.0,
                 )
         return changed
 
@@ -447,6 +474,7 @@ class Surveyor:
         cm: float,
         wall_cm: float,
         index: int | None = None,
+        near_wall_cm: float | None = None,
     ) -> bool:
         cfg = self.config
         known = gmap.connection(cell, side)
@@ -454,7 +482,7 @@ class Surveyor:
             known is EdgeState.OCCUPIED
             and self.company
             and gmap.doubtful(cell, side, FRONT)
-            and stopped_obstacle(cm, wall_cm, cfg, self.obstacles)
+            and stopped_obstacle(cm, wall_cm, cfg, self.obstacles, near_wall_cm)
         ):
             # A wall glanced at, or read with company near, and now a careful look sees
             # something standing beyond where it would be: that was the thing, not a wall.
@@ -477,7 +505,7 @@ class Surveyor:
             if known is EdgeState.OCCUPIED and cm <= cfg.front_wall_cm:
                 return self._confirm(gmap, cell, side, square=True)
             return False
-        if stopped_obstacle(cm, wall_cm, cfg, self.obstacles):
+        if stopped_obstacle(cm, wall_cm, cfg, self.obstacles, near_wall_cm):
             self.obstacle_looks += 1
             return False
         if cm <= cfg.front_wall_cm:

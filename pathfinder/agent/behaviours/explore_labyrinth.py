@@ -349,15 +349,20 @@ class ExploreLabyrinth(Behaviour):
                 # and came back to look again and again
                 cx, cy = ctx.centre(cell)
                 side = self.side
-                behind_m = max(0.0, (cx - ctx.pose.x) * side.dx + (cy - ctx.pose.y) * side.dy)
-                wall_cm = stopped_wall_cm(ctx.geometry, sensor) + behind_m * 100.0
+                short_m = (cx - ctx.pose.x) * side.dx + (cy - ctx.pose.y) * side.dy
+                wall_cm = stopped_wall_cm(ctx.geometry, sensor) + max(0.0, short_m) * 100.0
+                # nearer than even that (past the centre: nearer still) is something pressed
+                # against the robot
+                near_wall_cm = stopped_wall_cm(ctx.geometry, sensor) + short_m * 100.0
                 mid = (survey.front_wall_cm + survey.front_free_cm) / 2
                 suspect = (
                     front < mid
                     and ctx.config.obstacles.enabled
                     and ctx.wall_suspect(cell, self.side)
                 )
-                if suspect or stopped_obstacle(front, wall_cm, survey, ctx.config.obstacles):
+                if suspect or stopped_obstacle(
+                    front, wall_cm, survey, ctx.config.obstacles, near_wall_cm
+                ):
                     # Something that is no wall stands there: look elsewhere for now.  A wall
                     # only glanced at there (or read with company near) was that thing: the
                     # side is unknown again, and looked at once the thing has gone.
