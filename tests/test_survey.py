@@ -360,9 +360,43 @@ def test_a_robot_pressed_against_the_front_is_no_wall():
     centre): the real simulator, five robots at CycleTime 50, a phantom wall written so
     and kept to the end (the robot timed out).  The look decides nothing; a true wall,
     even read from 3 cm past the centre (6 cm), is still a wall, and with
-    ``obstacles.stopped_near_cm`` 0 the pressed robot is written as one."""
+    ``obstacles.near_share`` 0 the pressed robot is written as one."""
     assert _pressed(3.7, past_cm=-1.5).connection((1, 1), Heading.W) is EdgeState.UNDEFINED
     assert _pressed(9.0, past_cm=0.0).connection((1, 1), Heading.W) is EdgeState.OCCUPIED
     assert _pressed(6.0, past_cm=3.0).connection((1, 1), Heading.W) is EdgeState.OCCUPIED
-    off = ObstacleConfig(stopped_near_cm=0.0)
+    off = ObstacleConfig(near_share=0.0)
     assert _pressed(3.7, -1.5, off).connection((1, 1), Heading.W) is EdgeState.OCCUPIED
+
+
+def _alongside(right: float, obstacles: ObstacleConfig | None = None) -> GridMap:
+    """Driving north into (1, 1), the right (east) sensor reading ``right`` all the way
+    (its east wall reads 9 cm)."""
+    from pathfinder.robots.ciberrato import ROBOT
+
+    cfg = ROBOT.agent_config(AgentConfig())
+    arena = ROBOT.arena
+    s = Surveyor(
+        cfg.survey,
+        arena,
+        cfg.robot.ir_sensors,
+        (cfg.ir.min_range_cm, cfg.filter.ir_max_cm),
+        obstacles or cfg.obstacles,
+    )
+    m = GridMap(3, 4, (1, 0))
+    for k in range(20):
+        pose = at((1, 1), Heading.N, dy=-0.2 + 0.01 * k)
+        s.observe(m, _four(pose, 45.0, 9.0, right, 45.0), pose, 0)
+    assert m.connection((1, 1), Heading.W) is EdgeState.OCCUPIED  # the true wall
+    return m
+
+
+def test_a_robot_pressed_against_the_side_is_no_wall():
+    """Driving into a cell with another robot pressed against its right side at 3 cm
+    (the real simulator, five robots: read so while backing off it, a phantom wall across
+    the long corridor, and the robot timed out): the margins of 25 % + 5 cm left a wall
+    9 cm off room down to 2 cm, so that voted wall.  Under half the wall's range now
+    votes nothing."""
+    assert _alongside(3.0).connection((1, 1), Heading.E) is EdgeState.UNDEFINED
+    assert _alongside(9.0).connection((1, 1), Heading.E) is EdgeState.OCCUPIED
+    off = ObstacleConfig(near_share=0.0)
+    assert _alongside(3.0, off).connection((1, 1), Heading.E) is EdgeState.OCCUPIED

@@ -833,13 +833,13 @@ class ObstacleConfig(ConfigModel):
         description="a look stopped at a centre that reads this much beyond where the wall "
         "would be, but short of an opening, sees an obstacle: it decides nothing",
     )
-    stopped_near_cm: float = Field(
-        4.0,
+    near_share: float = Field(
+        0.5,
         ge=0,
-        le=100,
-        description="a look stopped at a centre that reads this much nearer than where the "
-        "wall it faces would be from where the robot stands sees something pressed against "
-        "it (another robot at 3-4 cm, where a wall reads 9): it decides nothing; 0 = off",
+        lt=1,
+        description="a look that reads nearer than this share of where the wall it looks at "
+        "would read sees an obstacle, however near the wall (at 9 cm, margin_cm + margin_rel "
+        "let another robot pressed against this one at 2-4 cm vote wall); 0 = off",
     )
     suspect_s: float = Field(
         1.5,

@@ -90,15 +90,13 @@ def stopped_obstacle(
     stands, ``wall_cm`` if not given): an obstacle (another robot, a foot) stands in the
     way, and the look decides nothing.
 
-    The near bound is what the margins of a moving look cannot see: a robot pressed
-    against this one's front reads 3-4 cm where the wall would read 9, and 25 % + 5 cm
-    of 9 cm still let it vote wall (five robots on the real simulator: a phantom wall
-    that way, the robot timed out).
+    Nearer means under ``obstacles.near_share`` of that wall: another robot pressed
+    against this one reads 2-4 cm where the wall would read 9 (five robots on the real
+    simulator: phantom walls written that way).
     """
     if not obstacles.enabled:
         return False
-    near = wall_cm if near_wall_cm is None else near_wall_cm
-    if obstacles.stopped_near_cm > 0 and cm < near - obstacles.stopped_near_cm:
+    if cm < obstacles.near_share * (wall_cm if near_wall_cm is None else near_wall_cm):
         return True
     return wall_cm + obstacles.stopped_margin_cm < cm < survey.front_free_cm
 
@@ -395,11 +393,14 @@ class Surveyor:
         tolerance = cfg.wall_tolerance_cm + cfg.wall_tolerance_rel * prediction.wall_cm
         votes = self._votes.setdefault((cell, side), _Votes())
         obstacles = self.obstacles
-        if obstacles.enabled and reading_cm < prediction.wall_cm * (
-            1.0 - obstacles.margin_rel
-        ) - max(obstacles.margin_cm, tolerance):
+        if obstacles.enabled and reading_cm < max(
+            prediction.wall_cm * (1.0 - obstacles.margin_rel) - max(obstacles.margin_cm, tolerance),
+            prediction.wall_cm * obstacles.near_share,
+        ):
             # Nearer than any wall of that side can be: something stands in between (another
-            # robot, a foot).  It says nothing about the wall.
+            # robot, a foot).  It says nothing about the wall.  Near walls by share: of a
+            # wall 9 cm off the margins leave 2 cm, and another robot pressed against this
+            # one's side at 3 cm voted wall (the real simulator, five robots).
             self.obstacle_looks += 1
             return False
         if reading_cm <= prediction.wall_cm + tolerance and self._closing(
