@@ -696,3 +696,58 @@ def _corridor_with_a_side(gmap, width: int, side: int) -> None:  # type: ignore[
             gmap.set_connection((x, 1), Heading.S, EdgeState.OCCUPIED, 3)
     gmap.set_connection((side, 1), Heading.S, EdgeState.FREE, 3)
     gmap.visit((side, 0))
+
+
+class TestRoomMadeWhileWaiting:
+    """A robot waiting for a blocked cell right next to it makes room for what stands there."""
+
+    def _back_to_the_target(self, make_room: bool = True):  # type: ignore[no-untyped-def]
+        # The corridor along y = 1 from the start (0, 1) to the target (9, 1), a dead end;
+        # (7, 0) a place to pass.  The proof is complete and the robot, at (8, 1), only
+        # has to drive back to the target to start home, but another robot stands there
+        # (blocked), with no place to pass but the cell this one stands in.
+        from pathfinder.agent.behaviours.blackboard import ProofStatus
+
+        config = AgentConfig()
+        config = config.model_copy(
+            update={
+                "obstacles": config.obstacles.model_copy(
+                    update={"make_room_waiting": make_room}
+                )
+            }
+        )
+        ctx = context(at((8, 1), Heading.W), size=(10, 3), start=(0, 1), config=config)
+        gmap = ctx.map
+        _corridor_with_a_side(gmap, 10, 7)
+        gmap.set_connection((9, 1), Heading.E, WALL, 3)
+        for side in (Heading.E, Heading.S, Heading.W):
+            gmap.set_connection((7, 0), side, WALL, 3)
+        gmap.set_connection((0, 1), Heading.W, WALL, 3)
+        ctx.target_cell = (9, 1)
+        ctx.phase = Phase.PROVING
+        ctx.proof = ProofStatus.COMPLETE
+        ctx.elapsed = 100.0
+        ctx.obstacle_at = 99.0
+        gmap.block((9, 1), until=ctx.elapsed + 48.0, since=ctx.elapsed)
+        return ctx, ExploreLabyrinth()
+
+    def test_a_proven_robot_waiting_to_drive_back_to_the_target_makes_room(self):
+        # The real simulator, five robots: such a robot stood 100 s in the one cell out of
+        # the target's dead end while the robot at the target waited for it to move.
+        ctx, behaviour = self._back_to_the_target()
+        behaviour.execute(ctx)
+        assert ctx.give_way == (9, 1) and ctx.phase is Phase.PROVING
+        # GiveWay backs off to the place to pass, (7, 0), off the line of the corridor
+        give_way = GiveWay()
+        assert give_way.test(ctx)
+        give_way.execute(ctx)
+        assert give_way.state is GiveWay.State.BACKING and give_way.detail == "to (7, 0)"
+        # ... once for each block: back there, it waits
+        ctx.give_way = None
+        behaviour.execute(ctx)
+        assert ctx.give_way is None
+
+    def test_without_the_setting_it_stands_in_the_way(self):
+        ctx, behaviour = self._back_to_the_target(make_room=False)
+        behaviour.execute(ctx)
+        assert ctx.give_way is None and not ctx.path

@@ -820,6 +820,12 @@ class ObstacleConfig(ConfigModel):
         "start cell, or this long plus give_way_wait_s (no place to pass: it waits at home), "
         "even when what it makes room for is out of sight",
     )
+    make_room_waiting: bool = Field(
+        True,
+        description="exploring or proving, a robot that waits for a blocked cell right next "
+        "to it makes room for what stands there first (GiveWay), once for each block: it is "
+        "most often another robot waiting for this one to move",
+    )
     give_way_wait_s: float = Field(
         4.0,
         ge=0,

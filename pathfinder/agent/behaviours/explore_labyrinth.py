@@ -440,6 +440,8 @@ class ExploreLabyrinth(Behaviour):
                 ctx.log(
                     "ExploreLabyrinth: nothing else left to explore; a blocked cell is tried again"
                 )
+            elif ctx.config.obstacles.make_room_waiting:
+                self._make_room(ctx)
             return STOP
         if route is None:
             ctx.phase = Phase.EXHAUSTED
@@ -461,7 +463,33 @@ class ExploreLabyrinth(Behaviour):
         if leg is not None:
             self.proof.leg = None
             return self._drive(ctx, list(leg))
+        if not ctx.path and ctx.phase is Phase.PROVING and ctx.config.obstacles.make_room_waiting:
+            self._make_room(ctx)  # standing: the way on (back to the target) is held
         return STOP
+
+    def _make_room(self, ctx: Context) -> bool:
+        """Waiting for a block with the robot right next to it: make room for what stands
+        there (GiveWay backs off to the nearest place to pass), once for each block.
+
+        What stands in a blocked cell is most often another robot waiting for this one:
+        on the real simulator (five robots) a robot whose proof was complete stood in
+        the one cell out of the target's dead end for 100 s, waiting to drive back to the
+        target, while the robot at the target, with no place to pass, waited for it to
+        move (both timed out).
+        """
+        gmap, here = ctx.map, ctx.cell
+        for side in Heading:
+            held = side.step(here)
+            if not gmap.is_blocked(held) or gmap.connection(here, side) is not EdgeState.FREE:
+                continue
+            since = gmap.blocked_since(held)
+            if self._made_room == (held, since):
+                continue
+            self._made_room = (held, since)
+            ctx.log(f"ExploreLabyrinth: waiting for {gmap.report(held)}; making room")
+            ctx.give_way = held
+            return True
+        return False
 
     def _worth_waiting_for(self, ctx: Context, route: Path | None) -> Cell | None:
         """The blocked cell that is the nearest way to explore, if waiting for it beats going
