@@ -711,9 +711,7 @@ class TestRoomMadeWhileWaiting:
         config = AgentConfig()
         config = config.model_copy(
             update={
-                "obstacles": config.obstacles.model_copy(
-                    update={"make_room_waiting": make_room}
-                )
+                "obstacles": config.obstacles.model_copy(update={"make_room_waiting": make_room})
             }
         )
         ctx = context(at((8, 1), Heading.W), size=(10, 3), start=(0, 1), config=config)
