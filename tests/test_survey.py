@@ -368,9 +368,11 @@ def test_a_robot_pressed_against_the_front_is_no_wall():
     assert _pressed(3.7, -1.5, off).connection((1, 1), Heading.W) is EdgeState.OCCUPIED
 
 
-def _alongside(right: float, obstacles: ObstacleConfig | None = None) -> GridMap:
+def _alongside(
+    right: float, obstacles: ObstacleConfig | None = None, company: bool = True
+) -> GridMap:
     """Driving north into (1, 1), the right (east) sensor reading ``right`` all the way
-    (its east wall reads 9 cm)."""
+    (its east wall reads 9 cm); with ``company``, another robot seen far off before."""
     from pathfinder.robots.ciberrato import ROBOT
 
     cfg = ROBOT.agent_config(AgentConfig())
@@ -383,6 +385,8 @@ def _alongside(right: float, obstacles: ObstacleConfig | None = None) -> GridMap
         obstacles or cfg.obstacles,
     )
     m = GridMap(3, 4, (1, 0))
+    if company:
+        s.obstacle_seen(m, [(10.0, 10.0)])
     for k in range(20):
         pose = at((1, 1), Heading.N, dy=-0.2 + 0.01 * k)
         s.observe(m, _four(pose, 45.0, 9.0, right, 45.0), pose, 0)
@@ -394,9 +398,11 @@ def test_a_robot_pressed_against_the_side_is_no_wall():
     """Driving into a cell with another robot pressed against its right side at 3 cm
     (the real simulator, five robots: read so while backing off it, a phantom wall across
     the long corridor, and the robot timed out): the margins of 25 % + 5 cm left a wall
-    9 cm off room down to 2 cm, so that voted wall.  Under half the wall's range now
-    votes nothing."""
+    9 cm off room down to 2 cm, so that voted wall.  With company, under half the wall's
+    range now votes nothing.  Alone it is the wall read from a pose off across the
+    corridor (our emulator: 3.5 cm where 10 were predicted), and still votes wall."""
     assert _alongside(3.0).connection((1, 1), Heading.E) is EdgeState.UNDEFINED
     assert _alongside(9.0).connection((1, 1), Heading.E) is EdgeState.OCCUPIED
+    assert _alongside(3.0, company=False).connection((1, 1), Heading.E) is EdgeState.OCCUPIED
     off = ObstacleConfig(near_share=0.0)
     assert _alongside(3.0, off).connection((1, 1), Heading.E) is EdgeState.OCCUPIED

@@ -843,9 +843,10 @@ class ObstacleConfig(ConfigModel):
         0.5,
         ge=0,
         lt=1,
-        description="a look that reads nearer than this share of where the wall it looks at "
-        "would read sees an obstacle, however near the wall (at 9 cm, margin_cm + margin_rel "
-        "let another robot pressed against this one at 2-4 cm vote wall); 0 = off",
+        description="a look from a centre that reads nearer than this share of where the "
+        "wall it looks at would read (from where the robot stands) sees an obstacle, and so "
+        "does a moving look once the run has company: at 9 cm, margin_cm + margin_rel let "
+        "another robot pressed against this one at 2-4 cm vote wall; 0 = off",
     )
     suspect_s: float = Field(
         1.5,

@@ -393,14 +393,18 @@ class Surveyor:
         tolerance = cfg.wall_tolerance_cm + cfg.wall_tolerance_rel * prediction.wall_cm
         votes = self._votes.setdefault((cell, side), _Votes())
         obstacles = self.obstacles
-        if obstacles.enabled and reading_cm < max(
-            prediction.wall_cm * (1.0 - obstacles.margin_rel) - max(obstacles.margin_cm, tolerance),
-            prediction.wall_cm * obstacles.near_share,
-        ):
+        nearest_cm = prediction.wall_cm * (1.0 - obstacles.margin_rel) - max(
+            obstacles.margin_cm, tolerance
+        )
+        if self.company:
+            # Of a wall 9 cm off those margins leave 2 cm, and another robot pressed against
+            # this one's side at 3 cm voted wall (the real simulator, five robots).  Not
+            # alone: a pose 5 cm off across a corridor reads the side wall at 3.5 cm where
+            # 10 were predicted (2 of 30 CiberRato runs took 24-33 s longer).
+            nearest_cm = max(nearest_cm, prediction.wall_cm * obstacles.near_share)
+        if obstacles.enabled and reading_cm < nearest_cm:
             # Nearer than any wall of that side can be: something stands in between (another
-            # robot, a foot).  It says nothing about the wall.  Near walls by share: of a
-            # wall 9 cm off the margins leave 2 cm, and another robot pressed against this
-            # one's side at 3 cm voted wall (the real simulator, five robots).
+            # robot, a foot).  It says nothing about the wall.
             self.obstacle_looks += 1
             return False
         if reading_cm <= prediction.wall_cm + tolerance and self._closing(
