@@ -83,6 +83,16 @@ class TestObstacleWatch:
             watch.update(gmap, pose, (70.0, 11.5, 70.0))  # the unknown side may be a wall
         assert watch.sightings == [] and watch.ahead_cm is None
 
+    def test_something_pressed_against_the_robot_stands_in_the_next_cell(self):
+        # 4 cm ahead of a robot 3 cm past its cell's centre: the beam's end is still in the
+        # robot's own cell, but what it met (another robot) stands mostly in the next one.
+        gmap = _corridor()
+        watch = self._watch()
+        pose = at((1, 0), Heading.E, dx=0.03)
+        for _ in range(2):
+            watch.update(gmap, pose, (70.0, 4.0, 70.0))
+        assert [s.cell for s in watch.sightings] == [(2, 0)]
+
     def test_one_spike_is_not_a_sighting(self):
         gmap = _corridor()
         watch = self._watch()

@@ -130,6 +130,7 @@ class ObstacleWatch:
         previous, self._previous = self._previous, latest_cm
         if not cfg.enabled or previous is None or len(previous) != len(latest_cm):
             return
+        here = self.geometry.cell_of(pose.x, pose.y)
         for i, sensor in enumerate(self.sensors):
             cm = max(latest_cm[i], previous[i])  # both cycles must see it: no noise spike
             if cm >= cfg.watch_cm:
@@ -141,6 +142,16 @@ class ObstacleWatch:
             reach = sensor.radius_m + cm / 100.0 + 0.02  # a little into the thing seen
             ox, oy = pose.x + reach * math.cos(axis), pose.y + reach * math.sin(axis)
             cell = self.geometry.cell_of(ox, oy)
+            if cell == here:
+                # Read inside the robot's own cell: what stands there, pressed against the
+                # robot, is mostly in the next cell along the beam (its middle a quarter
+                # cell beyond its face).  Counted here, a robot home with another pressed
+                # against its front in the pocket behind saw nothing next door, finished,
+                # and shut that one in for good (the real simulator, three robots).
+                deeper = reach + self.geometry.cell_m / 4
+                cell = self.geometry.cell_of(
+                    pose.x + deeper * math.cos(axis), pose.y + deeper * math.sin(axis)
+                )
             self.sightings.append(Sighting(sensor.name, cm, cell, ox, oy))
             if i == self._front:
                 self.ahead_cm = cm
