@@ -343,7 +343,7 @@ def _pressed(front: float, past_cm: float, obstacles: ObstacleConfig | None = No
         arena,
         cfg.robot.ir_sensors,
         (cfg.ir.min_range_cm, cfg.filter.ir_max_cm),
-        obstacles or cfg.obstacles,
+        obstacles or cfg.obstacles.model_copy(update={"near_share": 0.5}),
     )
     m = GridMap(3, 3, (1, 1))
     x, y = arena.centre((1, 1))
@@ -358,9 +358,10 @@ def test_a_robot_pressed_against_the_front_is_no_wall():
     """Stopped at a centre, another robot pressed against this one's front at 3.7 cm,
     where the wall of that side would read 10.5 (the robot stands 1.5 cm short of the
     centre): the real simulator, five robots at CycleTime 50, a phantom wall written so
-    and kept to the end (the robot timed out).  The look decides nothing; a true wall,
-    even read from 3 cm past the centre (6 cm), is still a wall, and with
-    ``obstacles.near_share`` 0 the pressed robot is written as one."""
+    and kept to the end (the robot timed out).  With ``obstacles.near_share`` 0.5 the
+    look decides nothing; a true wall, even read from 3 cm past the centre (6 cm), is
+    still a wall.  At 0 (the default: docs/agent.md, ninth round) the pressed robot is
+    written as one."""
     assert _pressed(3.7, past_cm=-1.5).connection((1, 1), Heading.W) is EdgeState.UNDEFINED
     assert _pressed(9.0, past_cm=0.0).connection((1, 1), Heading.W) is EdgeState.OCCUPIED
     assert _pressed(6.0, past_cm=3.0).connection((1, 1), Heading.W) is EdgeState.OCCUPIED
@@ -382,7 +383,7 @@ def _alongside(
         arena,
         cfg.robot.ir_sensors,
         (cfg.ir.min_range_cm, cfg.filter.ir_max_cm),
-        obstacles or cfg.obstacles,
+        obstacles or cfg.obstacles.model_copy(update={"near_share": 0.5}),
     )
     m = GridMap(3, 4, (1, 0))
     if company:
@@ -398,9 +399,10 @@ def test_a_robot_pressed_against_the_side_is_no_wall():
     """Driving into a cell with another robot pressed against its right side at 3 cm
     (the real simulator, five robots: read so while backing off it, a phantom wall across
     the long corridor, and the robot timed out): the margins of 25 % + 5 cm left a wall
-    9 cm off room down to 2 cm, so that voted wall.  With company, under half the wall's
-    range now votes nothing.  Alone it is the wall read from a pose off across the
-    corridor (our emulator: 3.5 cm where 10 were predicted), and still votes wall."""
+    9 cm off room down to 2 cm, so that voted wall.  With company and
+    ``obstacles.near_share`` 0.5, under half the wall's range votes nothing.  Alone it
+    is the wall read from a pose off across the corridor (our emulator: 3.5 cm where 10
+    were predicted), and still votes wall."""
     assert _alongside(3.0).connection((1, 1), Heading.E) is EdgeState.UNDEFINED
     assert _alongside(9.0).connection((1, 1), Heading.E) is EdgeState.OCCUPIED
     assert _alongside(3.0, company=False).connection((1, 1), Heading.E) is EdgeState.OCCUPIED
