@@ -85,13 +85,17 @@ class TestObstacleWatch:
 
     def test_something_pressed_against_the_robot_stands_in_the_next_cell(self):
         # 4 cm ahead of a robot 3 cm past its cell's centre: the beam's end is still in the
-        # robot's own cell, but what it met (another robot) stands mostly in the next one.
+        # robot's own cell, but what it met (another robot) stands mostly in the next one
+        # (with obstacles.pressed_next_door; off by default, the robot's own cell).
         gmap = _corridor()
-        watch = self._watch()
         pose = at((1, 0), Heading.E, dx=0.03)
-        for _ in range(2):
-            watch.update(gmap, pose, (70.0, 4.0, 70.0))
-        assert [s.cell for s in watch.sightings] == [(2, 0)]
+        for on, cell in ((True, (2, 0)), (False, (1, 0))):
+            watch = ObstacleWatch(
+                ObstacleConfig(pressed_next_door=on), GEOMETRY, RobotConfig().ir_sensors
+            )
+            for _ in range(2):
+                watch.update(gmap, pose, (70.0, 4.0, 70.0))
+            assert [s.cell for s in watch.sightings] == [cell]
 
     def test_one_spike_is_not_a_sighting(self):
         gmap = _corridor()

@@ -821,10 +821,17 @@ class ObstacleConfig(ConfigModel):
         "even when what it makes room for is out of sight",
     )
     make_room_waiting: bool = Field(
-        True,
+        False,
         description="exploring or proving, a robot that waits for a blocked cell right next "
         "to it makes room for what stands there first (GiveWay), once for each block: it is "
-        "most often another robot waiting for this one to move",
+        "most often another robot waiting for this one to move (off: not measured to help "
+        "yet, docs/agent.md, ninth round)",
+    )
+    pressed_next_door: bool = Field(
+        False,
+        description="an obstacle read inside the robot's own cell counts as standing in the "
+        "next cell along the beam (its middle a quarter cell beyond its face): a robot home "
+        "then makes room for one pressed against it (off: not measured to help yet)",
     )
     give_way_wait_s: float = Field(
         4.0,

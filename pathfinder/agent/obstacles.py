@@ -142,7 +142,7 @@ class ObstacleWatch:
             reach = sensor.radius_m + cm / 100.0 + 0.02  # a little into the thing seen
             ox, oy = pose.x + reach * math.cos(axis), pose.y + reach * math.sin(axis)
             cell = self.geometry.cell_of(ox, oy)
-            if cell == here:
+            if cell == here and cfg.pressed_next_door:
                 # Read inside the robot's own cell: what stands there, pressed against the
                 # robot, is mostly in the next cell along the beam (its middle a quarter
                 # cell beyond its face).  Counted here, a robot home with another pressed
