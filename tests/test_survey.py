@@ -328,3 +328,83 @@ def test_a_side_closing_in_on_a_robot_standing_still_is_no_wall():
     assert m.connection((1, 1), Heading.E) is EdgeState.OCCUPIED  # the true wall
     assert m.connection((1, 1), Heading.W) is not EdgeState.OCCUPIED
     assert s.company
+
+
+def _pressed(front: float, past_cm: float, obstacles: ObstacleConfig | None = None) -> GridMap:
+    """Stopped at (1, 1) facing west, ``past_cm`` beyond its centre towards the west side,
+    the front sensor reading ``front`` (a wall there reads 9 cm from the centre)."""
+    from pathfinder.robots.ciberrato import ROBOT
+    from pathfinder.types import Pose
+
+    cfg = ROBOT.agent_config(AgentConfig())
+    arena = ROBOT.arena
+    s = Surveyor(
+        cfg.survey,
+        arena,
+        cfg.robot.ir_sensors,
+        (cfg.ir.min_range_cm, cfg.filter.ir_max_cm),
+        obstacles or cfg.obstacles.model_copy(update={"near_share": 0.5}),
+    )
+    m = GridMap(3, 3, (1, 1))
+    x, y = arena.centre((1, 1))
+    pose = Pose(x - past_cm / 100.0, y, Heading.W.angle)  # front W, left S, right N, back E
+    for k in range(8):
+        s.observe(m, _four(pose, front, 45.0, 9.0, 45.0), pose, still_cycles=5 + k)
+    assert m.connection((1, 1), Heading.N) is EdgeState.OCCUPIED  # the true wall
+    return m
+
+
+def test_a_robot_pressed_against_the_front_is_no_wall():
+    """Stopped at a centre, another robot pressed against this one's front at 3.7 cm,
+    where the wall of that side would read 10.5 (the robot stands 1.5 cm short of the
+    centre): the real simulator, five robots at CycleTime 50, a phantom wall written so
+    and kept to the end (the robot timed out).  With ``obstacles.near_share`` 0.5 the
+    look decides nothing; a true wall, even read from 3 cm past the centre (6 cm), is
+    still a wall.  At 0 (the default: docs/agent.md, ninth round) the pressed robot is
+    written as one."""
+    assert _pressed(3.7, past_cm=-1.5).connection((1, 1), Heading.W) is EdgeState.UNDEFINED
+    assert _pressed(9.0, past_cm=0.0).connection((1, 1), Heading.W) is EdgeState.OCCUPIED
+    assert _pressed(6.0, past_cm=3.0).connection((1, 1), Heading.W) is EdgeState.OCCUPIED
+    off = ObstacleConfig(near_share=0.0)
+    assert _pressed(3.7, -1.5, off).connection((1, 1), Heading.W) is EdgeState.OCCUPIED
+
+
+def _alongside(
+    right: float, obstacles: ObstacleConfig | None = None, company: bool = True
+) -> GridMap:
+    """Driving north into (1, 1), the right (east) sensor reading ``right`` all the way
+    (its east wall reads 9 cm); with ``company``, another robot seen far off before."""
+    from pathfinder.robots.ciberrato import ROBOT
+
+    cfg = ROBOT.agent_config(AgentConfig())
+    arena = ROBOT.arena
+    s = Surveyor(
+        cfg.survey,
+        arena,
+        cfg.robot.ir_sensors,
+        (cfg.ir.min_range_cm, cfg.filter.ir_max_cm),
+        obstacles or cfg.obstacles.model_copy(update={"near_share": 0.5}),
+    )
+    m = GridMap(3, 4, (1, 0))
+    if company:
+        s.obstacle_seen(m, [(10.0, 10.0)])
+    for k in range(20):
+        pose = at((1, 1), Heading.N, dy=-0.2 + 0.01 * k)
+        s.observe(m, _four(pose, 45.0, 9.0, right, 45.0), pose, 0)
+    assert m.connection((1, 1), Heading.W) is EdgeState.OCCUPIED  # the true wall
+    return m
+
+
+def test_a_robot_pressed_against_the_side_is_no_wall():
+    """Driving into a cell with another robot pressed against its right side at 3 cm
+    (the real simulator, five robots: read so while backing off it, a phantom wall across
+    the long corridor, and the robot timed out): the margins of 25 % + 5 cm left a wall
+    9 cm off room down to 2 cm, so that voted wall.  With company and
+    ``obstacles.near_share`` 0.5, under half the wall's range votes nothing.  Alone it
+    is the wall read from a pose off across the corridor (our emulator: 3.5 cm where 10
+    were predicted), and still votes wall."""
+    assert _alongside(3.0).connection((1, 1), Heading.E) is EdgeState.UNDEFINED
+    assert _alongside(9.0).connection((1, 1), Heading.E) is EdgeState.OCCUPIED
+    assert _alongside(3.0, company=False).connection((1, 1), Heading.E) is EdgeState.OCCUPIED
+    off = ObstacleConfig(near_share=0.0)
+    assert _alongside(3.0, off).connection((1, 1), Heading.E) is EdgeState.OCCUPIED

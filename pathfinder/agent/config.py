@@ -820,6 +820,19 @@ class ObstacleConfig(ConfigModel):
         "start cell, or this long plus give_way_wait_s (no place to pass: it waits at home), "
         "even when what it makes room for is out of sight",
     )
+    make_room_waiting: bool = Field(
+        False,
+        description="exploring or proving, a robot that waits for a blocked cell right next "
+        "to it makes room for what stands there first (GiveWay), once for each block: it is "
+        "most often another robot waiting for this one to move (off: not measured to help "
+        "yet, docs/agent.md, ninth round)",
+    )
+    pressed_next_door: bool = Field(
+        False,
+        description="an obstacle read inside the robot's own cell counts as standing in the "
+        "next cell along the beam (its middle a quarter cell beyond its face): a robot home "
+        "then makes room for one pressed against it (off: not measured to help yet)",
+    )
     give_way_wait_s: float = Field(
         4.0,
         ge=0,
@@ -832,6 +845,16 @@ class ObstacleConfig(ConfigModel):
         le=100,
         description="a look stopped at a centre that reads this much beyond where the wall "
         "would be, but short of an opening, sees an obstacle: it decides nothing",
+    )
+    near_share: float = Field(
+        0.0,
+        ge=0,
+        lt=1,
+        description="a look from a centre that reads nearer than this share of where the "
+        "wall it looks at would read (from where the robot stands) sees an obstacle, and so "
+        "does a moving look once the run has company: at 9 cm, margin_cm + margin_rel let "
+        "another robot pressed against this one at 2-4 cm vote wall; 0 = off (the default: "
+        "at 0.5 it did not help on either simulator, docs/agent.md, ninth round)",
     )
     suspect_s: float = Field(
         1.5,

@@ -79,11 +79,26 @@ def stopped_wall_cm(geometry: ArenaConfig, sensor: IRSensorConfig) -> float:
 
 
 def stopped_obstacle(
-    cm: float, wall_cm: float, survey: SurveyConfig, obstacles: ObstacleConfig
+    cm: float,
+    wall_cm: float,
+    survey: SurveyConfig,
+    obstacles: ObstacleConfig,
+    near_wall_cm: float | None = None,
 ) -> bool:
-    """A look from a centre too far for the wall it faces, too near for an opening: an
-    obstacle (another robot, a foot) stands in the way, and the look decides nothing."""
-    return obstacles.enabled and wall_cm + obstacles.stopped_margin_cm < cm < survey.front_free_cm
+    """A look from a centre too far for the wall it faces, too near for an opening, or
+    clearly nearer than that wall (``near_wall_cm``: where it reads from where the robot
+    stands, ``wall_cm`` if not given): an obstacle (another robot, a foot) stands in the
+    way, and the look decides nothing.
+
+    Nearer means under ``obstacles.near_share`` of that wall: another robot pressed
+    against this one reads 2-4 cm where the wall would read 9 (five robots on the real
+    simulator: phantom walls written that way).
+    """
+    if not obstacles.enabled:
+        return False
+    if cm < obstacles.near_share * (wall_cm if near_wall_cm is None else near_wall_cm):
+        return True
+    return wall_cm + obstacles.stopped_margin_cm < cm < survey.front_free_cm
 
 
 @dataclass(frozen=True, slots=True)
@@ -222,8 +237,18 @@ class Surveyor:
         if near_centre and still_cycles >= cfg.settle_cycles:
             ranges = p.ir_cm
             for i, quarter in self._stopped:
+                side = _TURNED[facing][quarter]
+                # how far the robot stands past the centre towards that side (a wall reads
+                # that much nearer)
+                past_m = (pose.x - cx) * side.dx + (pose.y - cy) * side.dy
                 changed |= self._front_look(
-                    gmap, here, _TURNED[facing][quarter], ranges[i], self._stopped_wall_cm[i], i
+                    gmap,
+                    here,
+                    side,
+                    ranges[i],
+                    self._stopped_wall_cm[i],
+                    i,
+                    self._stopped_wall_cm[i] - past_m * 100.0,
                 )
         return changed
 
@@ -368,9 +393,16 @@ class Surveyor:
         tolerance = cfg.wall_tolerance_cm + cfg.wall_tolerance_rel * prediction.wall_cm
         votes = self._votes.setdefault((cell, side), _Votes())
         obstacles = self.obstacles
-        if obstacles.enabled and reading_cm < prediction.wall_cm * (
-            1.0 - obstacles.margin_rel
-        ) - max(obstacles.margin_cm, tolerance):
+        nearest_cm = prediction.wall_cm * (1.0 - obstacles.margin_rel) - max(
+            obstacles.margin_cm, tolerance
+        )
+        if self.company:
+            # Of a wall 9 cm off those margins leave 2 cm, and another robot pressed against
+            # this one's side at 3 cm voted wall (the real simulator, five robots).  Not
+            # alone: a pose 5 cm off across a corridor reads the side wall at 3.5 cm where
+            # 10 were predicted (2 of 30 CiberRato runs took 24-33 s longer).
+            nearest_cm = max(nearest_cm, prediction.wall_cm * obstacles.near_share)
+        if obstacles.enabled and reading_cm < nearest_cm:
             # Nearer than any wall of that side can be: something stands in between (another
             # robot, a foot).  It says nothing about the wall.
             self.obstacle_looks += 1
@@ -447,6 +479,7 @@ class Surveyor:
         cm: float,
         wall_cm: float,
         index: int | None = None,
+        near_wall_cm: float | None = None,
     ) -> bool:
         cfg = self.config
         known = gmap.connection(cell, side)
@@ -454,7 +487,7 @@ class Surveyor:
             known is EdgeState.OCCUPIED
             and self.company
             and gmap.doubtful(cell, side, FRONT)
-            and stopped_obstacle(cm, wall_cm, cfg, self.obstacles)
+            and stopped_obstacle(cm, wall_cm, cfg, self.obstacles, near_wall_cm)
         ):
             # A wall glanced at, or read with company near, and now a careful look sees
             # something standing beyond where it would be: that was the thing, not a wall.
@@ -477,7 +510,7 @@ class Surveyor:
             if known is EdgeState.OCCUPIED and cm <= cfg.front_wall_cm:
                 return self._confirm(gmap, cell, side, square=True)
             return False
-        if stopped_obstacle(cm, wall_cm, cfg, self.obstacles):
+        if stopped_obstacle(cm, wall_cm, cfg, self.obstacles, near_wall_cm):
             self.obstacle_looks += 1
             return False
         if cm <= cfg.front_wall_cm:
