@@ -52,21 +52,16 @@ def _module_name(path: str) -> str:
 
 
 @pytest.fixture(scope="module")
-def compiled_tree(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """The standard wheel of this tree, unpacked: an import path with the compiled modules."""
-    out = tmp_path_factory.mktemp("wheel")
-    env = {k: v for k, v in os.environ.items() if k != "PATHFINDER_PURE"}
-    subprocess.run(
-        [sys.executable, "-m", "pip", "wheel", "-q", "--no-deps", "-w", str(out), str(REPO)],
-        check=True,
-        env=env,
-        capture_output=True,
-    )
-    (wheel,) = out.glob("pathfinder-*.whl")
-    if wheel.name.endswith("-none-any.whl"):
+def compiled_tree(compiled_wheel: Path, tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The standard wheel of this tree, unpacked: an import path with the compiled modules.
+
+    conftest.py starts building it (tests/wheel_build.py) as soon as this module is
+    collected and runs this module last, so the build overlaps the rest of the suite.
+    """
+    if compiled_wheel.name.endswith("-none-any.whl"):
         pytest.skip("the wheel came out pure Python (no C compiler or Python headers here)")
-    tree = out / "tree"
-    with zipfile.ZipFile(wheel) as zf:
+    tree = tmp_path_factory.mktemp("wheel") / "tree"
+    with zipfile.ZipFile(compiled_wheel) as zf:
         zf.extractall(tree)
     return tree
 
