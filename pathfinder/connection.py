@@ -75,6 +75,9 @@ class Observation:
     # cycle after it reached the simulator, later than the next when the answer was late);
     # None: from the cycle after the observation it answered.
     command_from_t: float | None = None
+    # What nearby robots said this cycle, (speaker's id, text), own words included
+    # (CiberRato's Say/Message); () where the robot has no such channel.
+    heard: tuple[tuple[int, str], ...] = ()
 
     def stamped(self, received_s: float) -> Observation:
         """This observation as received at ``received_s`` (cheaper than dataclasses.replace)."""
@@ -90,6 +93,7 @@ class Observation:
             self.collision,
             self.raw,
             self.command_from_t,
+            self.heard,
         )
 
 
@@ -100,6 +104,7 @@ class Indicators:
     visiting: bool = False  # the target was reached
     returning: bool = False  # the return started (on the target)
     end: bool = False  # home, run over
+    say: str = ""  # what the robot tells robots near it (the fleet channel); "": nothing
 
 
 @dataclass(frozen=True, slots=True)

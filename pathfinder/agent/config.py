@@ -989,6 +989,82 @@ class DeadReckoningConfig(ConfigModel):
     )
 
 
+class FleetConfig(ConfigModel):
+    """The fleet channel: Pathfinder robots in one CiberRato lab tell each other where they
+    are (``agent/fleet.py``, docs/agent.md).  Only CiberRato has a channel; elsewhere
+    nothing is heard and this changes nothing.  Another robot's walls only align the two
+    frames: they never enter this robot's map."""
+
+    enabled: bool = Field(
+        False,
+        description="say where this robot is and hear the others; off: say nothing, and "
+        "what is heard is ignored",
+    )
+    hear_cells: float = Field(
+        4.0,
+        gt=0,
+        le=64,
+        description="a robot heard is this many cells at most from this one (CiberRato: "
+        "8 lab units, a cell is 2)",
+    )
+    hear_slack_cells: float = Field(
+        0.5,
+        ge=0,
+        le=4,
+        description="…plus this much for both poses' dead-reckoning error, when an offset "
+        "between two frames is ruled out by a hearing",
+    )
+    walls_per_say: int = Field(
+        4, ge=0, le=8, description="decided walls sent with each message, round-robin"
+    )
+    align_walls: int = Field(
+        6,
+        ge=1,
+        le=1000,
+        description="an offset between two frames is taken only with this many of the "
+        "speaker's walls standing on this robot's map at it, and none of them open here",
+    )
+    align_margin: int = Field(
+        3,
+        ge=1,
+        le=1000,
+        description="…and this many more than at any other offset the hearings allow "
+        "(agreeing walls minus contradicted ones)",
+    )
+    align_every_s: float = Field(
+        0.5, gt=0, le=60, description="a speaker not yet placed is matched again this often"
+    )
+    fresh_s: float = Field(
+        0.5,
+        gt=0,
+        le=10,
+        description="where a placed robot last said it was counts for this long",
+    )
+    body_cells: float = Field(
+        0.25, gt=0, le=1, description="a robot's radius in cells (CiberRato: half a cell across)"
+    )
+    body_margin_m: float = Field(
+        0.05,
+        ge=0,
+        le=0.5,
+        description="a wall is not written on a line a placed robot's body comes within this "
+        "of (its pose is a cycle or two old, and dead-reckoned)",
+    )
+    company: bool = Field(
+        False,
+        description="hearing another robot switches the survey's company caution on at once "
+        "(off: measured worse, robots then take longer over looks where they meet and "
+        "collide more: 0 → 9 collisions on our three-robot lab)",
+    )
+    company_s: float = Field(
+        5.0,
+        gt=0,
+        le=600,
+        description="another robot heard within this long means company near (the caution "
+        "the obstacles section switches on after a first sighting)",
+    )
+
+
 class AgentConfig(ConfigModel):
     strategy: Strategy = Field(
         Strategy.proven,
@@ -1006,6 +1082,7 @@ class AgentConfig(ConfigModel):
     watchdog: WatchdogConfig = WatchdogConfig()
     obstacles: ObstacleConfig = ObstacleConfig()
     dead_reckoning: DeadReckoningConfig = DeadReckoningConfig()
+    fleet: FleetConfig = FleetConfig()
 
     @model_validator(mode="after")
     def _clamp_within_sensor(self) -> AgentConfig:

@@ -18,6 +18,7 @@ from pathfinder.agent.behaviours.blackboard import Context, Phase
 from pathfinder.agent.behaviours.priority_arbiter import Arbiter, ArbiterSnapshot
 from pathfinder.agent.config import AgentConfig
 from pathfinder.agent.figures import BudgetStatus, ObstacleFigures, PhaseTimes
+from pathfinder.agent.fleet import Fleet
 from pathfinder.agent.gridmap import DRIVEN, GridMap
 from pathfinder.agent.localiser import Localiser
 from pathfinder.agent.motion import WheelTargets
@@ -76,6 +77,7 @@ class Agent:
             config.survey.max_beam_deg,
         )
         self.ctx.wall_suspect = self.surveyor.suspect
+        self.fleet = Fleet(config.fleet, arena, config.obstacles.rank)
         self.ctx.wall_doubt = self.surveyor.company_near
         self._held_since: float | None = None  # held up by an obstacle ahead since then
         self._held_gap = 0.0  # ...at this distance (cm)
@@ -167,6 +169,8 @@ class Agent:
             lasting = self.watch.streak >= self.config.obstacles.company_cycles
             if self.surveyor.obstacle_seen(self.map, points, lasting):
                 ctx.log("obstacles: a wall read just now was something moving; unknown again")
+        if self.config.fleet.enabled:
+            self._listen(p)
         self.surveyor.observe(self.map, p, ctx.pose, ctx.still_cycles, self.localiser.sigma)
         if self.map.blocked and self.map.expire_blocks(ctx.elapsed):
             ctx.log("obstacles: a blocked cell is tried again")
@@ -183,9 +187,27 @@ class Agent:
             self._pending.append((self._sent, off))
         self._previous = ctx.pose
         logs, ctx.log_lines = ctx.log_lines, []
-        return Decision(
-            targets, snapshot, offsets, self.map.version != version, logs, self._indicators
-        )
+        indicators = self._indicators
+        if self.config.fleet.enabled:
+            i = indicators
+            say = self.fleet.speak(ctx.pose, ctx.cell, self.map)
+            indicators = Indicators(i.visiting, i.returning, i.end, say)
+        return Decision(targets, snapshot, offsets, self.map.version != version, logs, indicators)
+
+    def _listen(self, p: Perception) -> None:
+        """The fleet channel: what the robots near this one said (``agent/fleet.py``).
+
+        Hearing another robot is company near from its first word, before any sighting;
+        one whose frame is placed stands where it says, and a wall read on a line its
+        body is on is that robot (the survey treats the line as suspect)."""
+        fleet = self.fleet
+        fleet.listen(p.observation.heard, self.ctx.elapsed, self.ctx.pose, self.map)
+        if self.config.fleet.company and fleet.company():
+            self.surveyor.company = True
+        self.surveyor.fleet_lines = fleet.lines()
+        for line in fleet.news:
+            self.ctx.log(line)
+        fleet.news.clear()
 
     def _track_cells(self) -> None:
         ctx = self.ctx

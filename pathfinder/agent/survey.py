@@ -679,11 +679,18 @@ class Surveyor:
             changed |= gmap.set_connection(cell, side, _UNDEFINED, gmap.confidence(cell, side))
         return changed
 
+    # The fleet channel (``agent/fleet.py``, set by the agent each cycle): the grid lines
+    # another Pathfinder robot, placed in this frame, stands on now.  A wall there is it.
+    fleet_lines: frozenset[tuple[Cell, Heading]] = frozenset()
+
     def suspect(self, cell: Cell, side: Heading) -> bool:
         """Whether a wall read on this side now may be something that moved there: a beam
         ran through the side a moment ago, or an obstacle was seen next to it."""
-        seen_open = self._seen_open.get(_line_key(cell, side))
+        key = _line_key(cell, side)
+        seen_open = self._seen_open.get(key)
         if seen_open is not None and self.now - seen_open <= self.obstacles.suspect_s:
+            return True
+        if key in self.fleet_lines:
             return True
         return self._near_sighting(cell, side)
 

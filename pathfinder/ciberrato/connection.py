@@ -27,7 +27,7 @@ from __future__ import annotations
 import asyncio
 import math
 import time
-from dataclasses import asdict
+from dataclasses import asdict, replace
 
 from pathfinder.ciberrato.client import CiberRatoClient, CiberRatoError
 from pathfinder.ciberrato.client import LinkLost as ClientLinkLost
@@ -81,6 +81,7 @@ class CiberRatoConnection(RobotConnection):
         self._cycle_s = self.robot.cycle_ms / 1000.0
         self._answered = asyncio.Event()
         self.late_answers = 0  # Measures the runtime did not answer within a cycle
+        self.bad_messages = 0  # other robots' <Message>s dropped unread (no usable From, too long)
         self._robot_clock: ManualClock | None = None  # a lockstep simulator's Time, in seconds
 
     # -- set-up ---------------------------------------------------------------------
@@ -220,6 +221,7 @@ class CiberRatoConnection(RobotConnection):
             for i in range(len(self.robot.ir_sensors))
         )
         on_target = m.ground is not None and m.ground >= 0
+        self.bad_messages += m.bad_messages
         status = StatusBits.ARMED if self._armed else 0
         if self._estopped:
             status |= StatusBits.ESTOP
@@ -235,6 +237,7 @@ class CiberRatoConnection(RobotConnection):
             bool(m.collision),
             m,  # the Measures itself: the dashboard's raw view reads its ``ir`` in order
             None if self._command_from is None else self._command_from * self._cycle_s,
+            m.messages,
         )
 
     def indicate(self, indicators: Indicators) -> None:
@@ -298,6 +301,8 @@ class CiberRatoConnection(RobotConnection):
             return
         self._command_from = self._drives_from(self._in_hand, client)
         self._in_hand = None
+        if self._wanted.say:  # one Say per cycle, with the answer (the agent's words, checked)
+            actions = replace(actions, say=self._wanted.say)
         client.send_actions(actions)
         self._answered.set()
 
@@ -339,7 +344,11 @@ class CiberRatoConnection(RobotConnection):
             state=self._state,
             cycle_ms=self.parameters.cycle_time if self.parameters else None,
             counters=(
-                {**asdict(client.stats), "late_answers": self.late_answers}
+                {
+                    **asdict(client.stats),
+                    "late_answers": self.late_answers,
+                    "bad_messages": self.bad_messages,
+                }
                 if client is not None
                 else {}
             ),

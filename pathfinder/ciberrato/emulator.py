@@ -9,7 +9,8 @@ protocol description in docs/ciberrato.md, not from the simulator's code.
 A cycle does what the real one does, in the same order: actions that arrived
 since the last cycle are already applied (the last value of each attribute
 wins), then, if running, Time += 1, motors, moves, collisions, sensors and
-scores; then Measures to every robot and one ``<Robot>`` status per robot to
+scores; then Measures to every robot (with what every robot within ``HEAR_UNITS``
+said since the last cycle, its own words included) and one ``<Robot>`` status per robot to
 every viewer; Start/Stop and the end of the run take effect last.
 
 Two clocks drive it: every ``cycle_ms`` on a ``Clock`` (the real simulator's
@@ -36,7 +37,7 @@ address that registered, so the kernel delivers Actions and Start/Stop only
 from it; anything else that arrives is counted (``foreign``) and dropped.
 
 Not emulated: requestable sensors and latencies (PathFinder uses neither),
-the beacon sensor, ``Say`` relay, the viewer's LabReq/GridReq/Reset, and the
+the beacon sensor, the viewer's LabReq/GridReq/Reset, and the
 real simulator's habit of stopping reading a robot's queue at a bad datagram.
 """
 
@@ -55,8 +56,9 @@ from pathlib import Path
 from typing import cast
 
 from pathfinder.ciberrato.config import EmulatorConfig
-from pathfinder.ciberrato.physics import Body, Lab, Physics
+from pathfinder.ciberrato.physics import Body, Lab, Physics, hears
 from pathfinder.ciberrato.protocol import (
+    HEAR_UNITS,
     IR_SENSOR_COUNT,
     Leds,
     Measures,
@@ -185,6 +187,7 @@ class Robot:
     wall_hit: bool = False
     robot_hit: bool = False
     actions: int = 0
+    say: str | None = None  # this cycle's Say (the last one that arrived), relayed next Measures
 
 
 @dataclass
@@ -496,6 +499,8 @@ class Emulator:
             robot.returning_sent = robot.returning_sent or request.returning_led
         if request.end_led is not None:
             robot.end = request.end_led
+        if request.say is not None:
+            robot.say = request.say
         robot.actions += 1
         robot.answered = True
         self._wake_if_answered()
@@ -540,6 +545,16 @@ class Emulator:
             for robot, (wall, other) in zip(robots, flags, strict=True):
                 robot.wall_hit, robot.robot_hit = wall, other
         measures = [self._measure(r, robots) for r in robots]
+        speakers = [r for r in robots if r.say]
+        if speakers:
+            # Said since the last cycle, heard in this one's Measures by every robot near
+            # enough (the speaker too), then gone: a Say lasts one cycle.
+            measures = [
+                replace(m, messages=self._heard(robot, speakers))
+                for robot, m in zip(robots, measures, strict=True)
+            ]
+            for r in speakers:
+                r.say = None
         if self.running:
             for robot in robots:
                 self._score(robot)
@@ -612,6 +627,14 @@ class Emulator:
             start_button=self.state.start_button,
             stop_button=self.state.stop_button,
             gps=gps,
+        )
+
+    @staticmethod
+    def _heard(listener: Robot, speakers: list[Robot]) -> tuple[tuple[int, str], ...]:
+        return tuple(
+            (r.robot_id, r.say)
+            for r in speakers
+            if r.say and hears(r.body, listener.body, HEAR_UNITS)
         )
 
     def _score(self, robot: Robot) -> None:

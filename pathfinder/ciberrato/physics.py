@@ -201,6 +201,12 @@ class Body:
     in_right: float = 0.0
 
 
+def hears(speaker: Body, listener: Body, within: float) -> bool:
+    """Whether ``listener`` hears what ``speaker`` says: their centres nearer than ``within``
+    lab units (walls do not stop it; a robot hears itself)."""
+    return math.hypot(speaker.x - listener.x, speaker.y - listener.y) < within
+
+
 def motor_output(command: float, previous: float, gain: float) -> float:
     """The simulator's motor lag: halfway to the command each cycle, times a noisy gain."""
     return (command + previous) / 2.0 * gain

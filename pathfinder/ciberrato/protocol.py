@@ -45,6 +45,20 @@ ACTION_READ_BYTES = 1023
 """The simulator reads an Actions datagram only up to this many bytes."""
 
 SAY_LIMIT = 100
+"""The longest ``Say`` the simulator keeps (characters); a longer one is ignored there."""
+
+HEAR_UNITS = 8.0
+"""A robot hears every ``Say`` whose speaker's centre is nearer than this (lab units)."""
+
+
+def sayable(text: str) -> str:
+    """``text`` as a ``Say`` may carry it, or ValueError: printable ASCII, at most
+    ``SAY_LIMIT`` characters, nothing that ends its CDATA section."""
+    if len(text) > SAY_LIMIT:
+        raise ValueError(f"a Say carries at most {SAY_LIMIT} characters, not {len(text)}")
+    if not text.isascii() or not text.isprintable() or "]]>" in text:
+        raise ValueError(f"a Say carries printable ASCII without ']]>', not {text!r}")
+    return text
 
 
 class ProtocolError(XMLError):
@@ -89,8 +103,11 @@ class Actions:
     visiting_led: bool | None = None
     returning_led: bool | None = None
     end_led: bool | None = None
+    say: str | None = None  # what robots within HEAR_UNITS hear next cycle (``sayable``)
 
     def __post_init__(self) -> None:
+        if self.say is not None:
+            sayable(self.say)
         if self.left is not None:
             object.__setattr__(self, "left", clamp_motor(self.left))
         if self.right is not None:
@@ -109,7 +126,10 @@ class Actions:
         ):
             if value is not None:
                 parts.append(f' {attr}="{_on_off(value)}"')
-        parts.append("/>")
+        if self.say:
+            parts.append(f"><Say><![CDATA[{self.say}]]></Say></Actions>")
+        else:
+            parts.append("/>")
         return "".join(parts).encode()
 
 
@@ -219,8 +239,9 @@ class Measures:
     gps: tuple[float, float] | None = None
     beacon: float | None = None
     score: Score | None = None
-    messages: tuple[tuple[int, str], ...] = ()
+    messages: tuple[tuple[int, str], ...] = ()  # (speaker's Id, its Say) heard this cycle
     received_ns: int = 0
+    bad_messages: int = 0  # <Message> elements dropped: no usable From, or an over-long text
 
 
 class RobotState(StrEnum):
@@ -387,6 +408,7 @@ def _measures(root: Element) -> Measures:
     ir: list[float | None] = [None] * IR_SENSOR_COUNT
     line = gps = beacon = score = None
     messages: list[tuple[int, str]] = []
+    bad_messages = 0
     for child in sensors:
         if child.tag == "IRSensor":
             k = _int(child, "Id")
@@ -405,7 +427,13 @@ def _measures(root: Element) -> Measures:
         elif child.tag == "Score":
             score = _score(child)
         elif child.tag == "Message":
-            messages.append((_int(child, "From"), child.text or ""))
+            # What another robot says is not ours to vouch for: a bad one costs only itself.
+            speaker = child.get("From", "")
+            text = child.text or ""
+            if speaker.isdigit() and len(text) <= SAY_LIMIT:
+                messages.append((int(speaker), text))
+            else:
+                bad_messages += 1
     collision = _yes_no(sensors, "Collision")
     compass = None if sensors.get("Compass") is None else number(sensors, "Compass")
     ground = None if sensors.get("Ground") is None else _int(sensors, "Ground")
@@ -432,6 +460,7 @@ def _measures(root: Element) -> Measures:
         beacon=beacon,
         score=score,
         messages=tuple(messages),
+        bad_messages=bad_messages,
     )
 
 
@@ -593,6 +622,8 @@ def encode_measures(m: Measures) -> bytes:
         lines.append(f'\t\t<GPS X="{_number(m.gps[0])}" Y="{_number(m.gps[1])}" />')
     if m.line is not None:
         lines.append(f'\t\t<LineSensor Value="{m.line}" />')
+    for speaker, text in m.messages:
+        lines.append(f'\t\t<Message From="{speaker}"><![CDATA[{text}]]></Message>')
     if m.score is not None:
         lines.append("\t\t" + encode_score(m.score))
     lines.append("\t</Sensors>")

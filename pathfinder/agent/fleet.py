@@ -1,0 +1,335 @@
+"""The fleet channel: Pathfinder robots in one lab say where they stand, and hear the others.
+
+CiberRato relays a short text from each robot to every robot near it, one cycle
+later (the connection hands it over as ``Observation.heard``; the agent does no
+I/O).  Each robot says, every cycle, one ``PF1`` message (``encode``): its frame's
+heading, its pose and cell in its own start frame, and a few of its decided walls,
+round-robin.
+
+A robot maps in its own start frame, so another robot's pose means nothing here
+until the offset between the two frames is known.  With both frames compass-aligned
+(the same ``--heading``) and starts at cell centres, that offset is a whole number
+of cells, and it is learnt, never assumed:
+
+* each hearing rules out every offset that would put the speaker farther than it
+  can be heard from (``hear_cells``, plus slack for both poses' errors), and
+* the speaker's walls are matched against this robot's own map at each offset
+  left: one is taken only when at least ``align_walls`` of them stand here, none
+  is open here, and it beats every other offset by ``align_margin``.
+
+Another robot's walls serve only that match: they never enter this map (the robot
+returns "using only what it learned").  Once placed, a robot's body is known:
+a wall verdict on a grid line it stands on is refused (``lines``: the survey treats
+the line as suspect), and hearing anyone at all means company near.
+
+A foreign or garbled message is dropped and counted.  A robot alone hears only
+itself, which is ignored: alone, nothing changes.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from collections import deque
+from dataclasses import dataclass, field
+
+from pathfinder.agent.config import FleetConfig
+from pathfinder.agent.gridmap import OUTER, GridMap
+from pathfinder.arena import Arena
+from pathfinder.types import Cell, EdgeState, Heading, Pose
+
+PREFIX = "PF1"
+SAY_LIMIT = 100  # characters a CiberRato Say carries
+
+Line = tuple[Cell, Heading]  # a grid line, named from the cell to its south or west (N or E)
+
+_COORD = r"-?\d{1,5}"
+_WALL = re.compile(r"(-?\d{1,3}),(-?\d{1,3})([NE])")
+_MESSAGE = re.compile(
+    rf"PF1 ([NESW]) ({_COORD}) ({_COORD}) (-?\d{{1,3}}) (-?\d{{1,3}}) (-?\d{{1,3}})"
+    r"((?: -?\d{1,3},-?\d{1,3}[NE]){0,8})"
+)
+
+
+@dataclass(frozen=True, slots=True)
+class Said:
+    """One robot's message: everything in its own frame (cells relative to its start)."""
+
+    frame: Heading  # the frame's +x (the robot's ``--heading``): frames must share it
+    x_cm: int  # pose in the report frame (origin at the start cell's south-west corner)
+    y_cm: int
+    theta_deg: int
+    cell: Cell  # the cell it counts itself in
+    walls: tuple[Line, ...] = ()
+
+
+def _head(frame: Heading, x_cm: int, y_cm: int, theta_deg: int, cell: Cell) -> str:
+    return f"{PREFIX} {frame.name} {x_cm} {y_cm} {theta_deg} {cell[0]} {cell[1]}"
+
+
+def _walls(walls: list[Line] | tuple[Line, ...]) -> str:
+    return "".join(f" {c[0]},{c[1]}{side.name}" for c, side in walls)
+
+
+def encode(said: Said) -> str:
+    """``said`` as one Say: ``PF1 E x y θ cx cy`` then walls like ``3,-1N``."""
+    text = _head(said.frame, said.x_cm, said.y_cm, said.theta_deg, said.cell) + _walls(said.walls)
+    if len(text) > SAY_LIMIT:
+        raise ValueError(f"a fleet message of {len(text)} characters does not fit a Say")
+    return text
+
+
+def decode(text: str, cell_m: float) -> Said:
+    """A ``PF1`` message, strictly: ValueError for anything else, or a cell that is not
+    where the pose is (within a cell)."""
+    m = _MESSAGE.fullmatch(text)
+    if m is None:
+        raise ValueError(f"not a {PREFIX} message: {text[:40]!r}")
+    frame, x, y, theta, cx, cy, walls = m.groups()
+    said = Said(
+        Heading[frame],
+        int(x),
+        int(y),
+        int(theta),
+        (int(cx), int(cy)),
+        tuple(((int(a), int(b)), Heading[s]) for a, b, s in _WALL.findall(walls)),
+    )
+    if not -180 <= said.theta_deg <= 180:
+        raise ValueError(f"heading {said.theta_deg}° out of range")
+    px, py = said.x_cm / 100.0 / cell_m, said.y_cm / 100.0 / cell_m
+    if abs(px - (said.cell[0] + 0.5)) > 1.5 or abs(py - (said.cell[1] + 0.5)) > 1.5:
+        raise ValueError(f"cell {said.cell} is not where the pose ({x}, {y}) cm is")
+    return said
+
+
+def line_key(cell: Cell, side: Heading) -> Line:
+    """One name per grid line, whichever cell names it (N or E of the south/west cell)."""
+    if side is Heading.S or side is Heading.W:
+        return side.step(cell), side.opposite
+    return cell, side
+
+
+@dataclass
+class Peer:
+    """Another robot heard: what it said last, its walls, and where its frame sits in ours."""
+
+    said: Said
+    heard_at: float
+    walls: set[Line] = field(default_factory=set)
+    candidates: set[Cell] | None = None  # offsets the hearings still allow (None: none yet)
+    offset: Cell | None = None  # its report cell + offset = ours
+    matched_at: float = -math.inf
+    matched_key: tuple[int, int] = (-1, -1)  # (our map version, its walls) last matched
+
+
+class Fleet:
+    """What this robot says, and what it makes of the others (see the module docstring)."""
+
+    def __init__(self, config: FleetConfig, arena: Arena, own_id: int = 0) -> None:
+        self.config = config
+        self.arena = arena
+        self.cell_m = arena.geometry.cell_m
+        self.own_id = own_id
+        self.peers: dict[int, Peer] = {}
+        self.garbled = 0  # messages that were not PF1, or not strictly
+        self.foreign = 0  # PF1 messages from a frame with another heading
+        self.placed = 0  # offsets taken
+        self.dropped = 0  # offsets given up again (the walls stopped agreeing)
+        self._said: deque[str] = deque(maxlen=8)  # our own last words, to know them when heard
+        self._walls: list[Line] = []
+        self._walls_version = -1
+        self._next_wall = 0
+        self._now = 0.0
+        self.news: list[str] = []  # what the agent logs: offsets taken and given up
+
+    # -- hearing -------------------------------------------------------------------
+
+    def listen(
+        self, heard: tuple[tuple[int, str], ...], now: float, pose: Pose, gmap: GridMap
+    ) -> None:
+        """Take in this cycle's messages; ``pose`` is ours (internal frame, metres)."""
+        self._now = now
+        if not self.config.enabled:
+            return
+        for speaker, text in heard:
+            if (self.own_id and speaker == self.own_id) or text in self._said:
+                continue  # our own words, relayed back
+            try:
+                said = decode(text, self.cell_m)
+            except ValueError:
+                self.garbled += 1
+                continue
+            if said.frame is not self.arena.heading:
+                self.foreign += 1
+                continue
+            self._heard(speaker, said, now, pose, gmap)
+
+    def _heard(self, speaker: int, said: Said, now: float, pose: Pose, gmap: GridMap) -> None:
+        peer = self.peers.get(speaker)
+        if peer is None:
+            peer = self.peers[speaker] = Peer(said, now)
+        peer.said, peer.heard_at = said, now
+        peer.walls.update(said.walls)
+        # Heard: it is within hear_cells of us, so only offsets that put it there remain.
+        me = self._report(pose)
+        sx, sy = said.x_cm / 100.0 / self.cell_m, said.y_cm / 100.0 / self.cell_m
+        reach = self.config.hear_cells + self.config.hear_slack_cells
+        ox, oy = me[0] - sx, me[1] - sy  # the offset that would put it exactly on us
+        near = {
+            (dx, dy)
+            for dx in range(math.floor(ox - reach), math.ceil(ox + reach) + 1)
+            for dy in range(math.floor(oy - reach), math.ceil(oy + reach) + 1)
+            if math.hypot(dx - ox, dy - oy) <= reach
+        }
+        peer.candidates = near if peer.candidates is None else peer.candidates & near
+        if peer.offset is not None and peer.offset not in peer.candidates:
+            self._drop(peer)
+        key = (gmap.version, len(peer.walls))
+        if key != peer.matched_key and now - peer.matched_at >= self.config.align_every_s:
+            peer.matched_at, peer.matched_key = now, key
+            self._match(peer, gmap)
+
+    def _report(self, pose: Pose) -> tuple[float, float]:
+        """Our pose in the report frame, in cells (origin at the start cell's SW corner)."""
+        start = self.arena.offset
+        return pose.x / self.cell_m - start[0], pose.y / self.cell_m - start[1]
+
+    def _match(self, peer: Peer, gmap: GridMap) -> None:
+        """Score every offset left by the speaker's walls on our map; take a clear winner."""
+        cfg = self.config
+        if peer.offset is not None:
+            # Placed: only kept while its walls stay on our map there (cheap, every match).
+            if self._score(peer, peer.offset, gmap)[1] > 0:
+                self._drop(peer)
+            return
+        scores: list[tuple[int, int, Cell]] = []  # (agreeing − contradicted, contradicted, o)
+        for o in sorted(peer.candidates or ()):
+            agree, contra = self._score(peer, o, gmap)
+            scores.append((agree - contra, contra, o))
+        if not scores:
+            return
+        scores.sort(key=lambda s: (-s[0], s[1], s[2]))
+        best, contra, offset = scores[0]
+        runner_up = scores[1][0] if len(scores) > 1 else 0
+        if contra == 0 and best >= cfg.align_walls and best - runner_up >= cfg.align_margin:
+            peer.offset = offset
+            self.placed += 1
+            self.news.append(
+                f"fleet: robot {self._name(peer)}'s frame is ours moved by {offset} "
+                f"({best} walls agree, next best {runner_up})"
+            )
+
+    def _score(self, peer: Peer, offset: Cell, gmap: GridMap) -> tuple[int, int]:
+        """(the speaker's walls standing on our map at ``offset``, those open here)."""
+        start = self.arena.offset
+        agree = contra = 0
+        for (cx, cy), side in peer.walls:
+            cell = (cx + offset[0] + start[0], cy + offset[1] + start[1])
+            if not gmap.contains(cell):
+                continue
+            state = gmap.connection(cell, side)
+            if state is EdgeState.OCCUPIED and gmap.confidence(cell, side) < OUTER:
+                agree += 1  # a wall this robot saw (not the grid's edge, nor one inferred)
+            elif state is EdgeState.FREE:
+                contra += 1
+        return agree, contra
+
+    def _drop(self, peer: Peer) -> None:
+        self.news.append(f"fleet: robot {self._name(peer)}'s frame offset {peer.offset} given up")
+        peer.offset = None
+        self.dropped += 1
+
+    def _name(self, peer: Peer) -> int:
+        return next(k for k, p in self.peers.items() if p is peer)
+
+    # -- what it means ---------------------------------------------------------------
+
+    def company(self) -> bool:
+        """Whether another robot was heard lately: company near, placed or not."""
+        horizon = self._now - self.config.company_s
+        return any(p.heard_at >= horizon for p in self.peers.values())
+
+    def bodies(self) -> list[tuple[float, float]]:
+        """Where placed robots heard lately stand, in our internal frame (metres)."""
+        horizon = self._now - self.config.fresh_s
+        start = self.arena.offset
+        c = self.cell_m
+        return [
+            (
+                p.said.x_cm / 100.0 + (p.offset[0] + start[0]) * c,
+                p.said.y_cm / 100.0 + (p.offset[1] + start[1]) * c,
+            )
+            for p in self.peers.values()
+            if p.offset is not None and p.heard_at >= horizon
+        ]
+
+    def lines(self) -> frozenset[Line]:
+        """The grid lines a placed robot's body stands on now (with ``body_margin_m``): a
+        wall read there is that robot."""
+        bodies = self.bodies()
+        if not bodies:
+            return frozenset()
+        c = self.cell_m
+        reach = self.config.body_cells * c + self.config.body_margin_m
+        found: set[Line] = set()
+        for x, y in bodies:
+            i, j = math.floor(x / c), math.floor(y / c)
+            for ci in range(i - 1, i + 2):
+                for cj in range(j - 1, j + 2):
+                    # N side: y = (cj+1)c, x in [ci c, (ci+1) c]; E side: x = (ci+1)c.
+                    if _to_segment(x, y, ci * c, (cj + 1) * c, (ci + 1) * c, (cj + 1) * c) <= reach:
+                        found.add(((ci, cj), Heading.N))
+                    if _to_segment(x, y, (ci + 1) * c, cj * c, (ci + 1) * c, (cj + 1) * c) <= reach:
+                        found.add(((ci, cj), Heading.E))
+        return frozenset(found)
+
+    # -- saying ----------------------------------------------------------------------
+
+    def speak(self, pose: Pose, cell: Cell, gmap: GridMap) -> str:
+        """This cycle's message (our internal pose and cell, in our report frame)."""
+        if not self.config.enabled:
+            return ""
+        start = self.arena.offset
+        c = self.cell_m
+        if gmap.version != self._walls_version:
+            self._walls_version = gmap.version
+            self._walls = self._decided_walls(gmap)
+        walls: list[Line] = []
+        n = min(self.config.walls_per_say, len(self._walls))
+        for _ in range(n):
+            self._next_wall %= len(self._walls)
+            walls.append(self._walls[self._next_wall])
+            self._next_wall += 1
+        x_cm = round((pose.x - start[0] * c) * 100.0)
+        y_cm = round((pose.y - start[1] * c) * 100.0)
+        theta = round(math.degrees(math.remainder(pose.theta, math.tau)))
+        report = (cell[0] - start[0], cell[1] - start[1])
+        while True:  # as many walls as fit one Say
+            text = _head(self.arena.heading, x_cm, y_cm, theta, report) + _walls(walls)
+            if len(text) <= SAY_LIMIT or not walls:
+                break
+            walls.pop()
+        self._said.append(text)
+        return text
+
+    def _decided_walls(self, gmap: GridMap) -> list[Line]:
+        """Our walls as lines in the report frame: seen (not the grid's edge, nor the outer
+        walls a visit inferred), not doubted: what we would stake."""
+        start = self.arena.offset
+        out: list[Line] = []
+        for cell in gmap.cells():
+            for side in (Heading.N, Heading.E):
+                if (
+                    gmap.connection(cell, side) is EdgeState.OCCUPIED
+                    and gmap.confidence(cell, side) < OUTER
+                    and not gmap.doubted(cell, side)
+                ):
+                    out.append(((cell[0] - start[0], cell[1] - start[1]), side))
+        return out
+
+
+def _to_segment(x: float, y: float, ax: float, ay: float, bx: float, by: float) -> float:
+    """Distance from (x, y) to the segment a–b."""
+    dx, dy = bx - ax, by - ay
+    t = max(0.0, min(1.0, ((x - ax) * dx + (y - ay) * dy) / (dx * dx + dy * dy)))
+    return math.hypot(x - ax - t * dx, y - ay - t * dy)
