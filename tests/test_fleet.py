@@ -1,0 +1,214 @@
+"""The fleet channel: CiberRato's Say relayed by distance, PF1 messages, frames aligned."""
+
+from __future__ import annotations
+
+import asyncio
+import re
+
+import pytest
+from agent_helpers import perception
+
+from pathfinder.agent.config import AgentConfig, FleetConfig
+from pathfinder.agent.fleet import Fleet, Said, decode, encode
+from pathfinder.agent.gridmap import GridMap
+from pathfinder.agent.survey import Surveyor
+from pathfinder.arena import Arena
+from pathfinder.ciberrato.config import EmulatorConfig
+from pathfinder.ciberrato.emulator import Emulator, Robot, StartPose
+from pathfinder.ciberrato.physics import Body
+from pathfinder.ciberrato.protocol import Actions, parse_actions, parse_measures
+from pathfinder.ciberrato.scoring import Scorer
+from pathfinder.config import ArenaConfig
+from pathfinder.maze.generate import generate_maze
+from pathfinder.types import Cell, EdgeState, Heading, Pose
+
+ON = FleetConfig(enabled=True)
+GEOMETRY = ArenaConfig()
+C = GEOMETRY.cell_m
+
+
+class _Wire:
+    """A robot's socket in the emulator: keeps what was sent to it."""
+
+    def __init__(self) -> None:
+        self.sent: list[bytes] = []
+        self.unreachable = False
+
+    def send(self, data: bytes, _addr: object) -> None:
+        self.sent.append(data)
+
+
+def _heard(wire: _Wire) -> tuple[tuple[int, str], ...]:
+    return parse_measures(wire.sent[-1]).messages
+
+
+def test_the_emulator_relays_a_say_to_robots_within_8_units_for_one_cycle() -> None:
+    maze = generate_maze(8, 2, seed=1, start=(0, 0), target=(7, 1))
+    xs = (1.0, 8.0, 10.0)  # robot 2 is 7 units from robot 1, robot 3 is 9
+    poses = [StartPose(x, 1.0, 0.0) for x in xs]
+    emulator = Emulator(maze, EmulatorConfig(port=0), poses=poses)
+    wires = []
+    for k, pose in enumerate(poses, start=1):
+        wire = _Wire()
+        wires.append(wire)
+        robot = Robot(k, f"r{k}", [0.0] * 4, Body(pose.x, pose.y, 0.0), Scorer(), ("x", 0))
+        robot.socket = wire  # type: ignore[assignment]
+        emulator.robots[k] = robot
+    emulator._on_actions(emulator.robots[1], Actions(0.0, 0.0, say="first").encode())
+    emulator._on_actions(emulator.robots[1], Actions(0.0, 0.0, say="PF1 hello").encode())
+    emulator.step()
+    # the last Say of the cycle, to every robot within 8 units, the speaker included
+    assert [_heard(w) for w in wires] == [((1, "PF1 hello"),), ((1, "PF1 hello"),), ()]
+    emulator.step()
+    assert [_heard(w) for w in wires] == [(), (), ()]  # a Say lasts one cycle
+
+
+def test_a_say_goes_out_in_cdata_and_an_unsayable_one_is_refused() -> None:
+    assert parse_actions(Actions(1.0, 1.0, say="PF1 <&>").encode()).say == "PF1 <&>"
+    for bad in ("x" * 101, "a]]>b", "caf\u00e9"):
+        with pytest.raises(ValueError):
+            Actions(say=bad)
+
+
+def test_a_garbled_message_is_dropped_and_counted_and_the_measures_kept() -> None:
+    data = (
+        b'<Measures Time="7"><Sensors Compass="0"><IRSensor Id="0" Value="1.5"/>'
+        b'<Message From="x"><![CDATA[PF1 E 1 1 0 0 0]]></Message>'
+        b'<Message From="2"><![CDATA[PF1 E 10 20 0 0 0]]></Message></Sensors>'
+        b'<Leds EndLed="Off" ReturningLed="Off" VisitingLed="Off"/>'
+        b'<Buttons Start="On" Stop="Off"/></Measures>'
+    )
+    m = parse_measures(data)
+    assert m.time == 7 and m.ir[0] == 1.5
+    assert m.messages == ((2, "PF1 E 10 20 0 0 0"),) and m.bad_messages == 1
+    arena = Arena.start_frame(5, 5, Heading.E, GEOMETRY)
+    fleet = Fleet(ON, arena, own_id=1)
+    gmap = GridMap.for_arena(arena)
+    here = Pose(*GEOMETRY.centre(arena.start), 0.0)
+    heard = ((2, "PF1 E 10 20"), (3, "hello"), (4, "PF1 E 9 9 0 7 7"), (5, "PF1 N 9 9 0 0 0"))
+    fleet.listen(heard, 0.0, here, gmap)
+    assert (fleet.garbled, fleet.foreign, fleet.peers) == (3, 1, {})  # a cell not at its pose
+    fleet.listen(((1, "PF1 E 9 9 0 0 0"),), 0.0, here, gmap)
+    assert fleet.peers == {}  # our own words, relayed back
+    fleet.listen(((2, "PF1 E 9 9 0 0 0"),), 0.0, here, gmap)
+    assert fleet.company() and set(fleet.peers) == {2}
+
+
+def test_a_message_round_trips_and_fits_a_say() -> None:
+    said = Said(Heading.E, -50, 20, -90, (-3, 1), (((0, 0), Heading.N), ((-2, 5), Heading.E)))
+    text = encode(said)
+    assert len(text) <= 100 and decode(text, C) == said
+
+
+# -- frames ------------------------------------------------------------------------------
+
+# A few walls of a 5 x 5 arena, by report cell (relative to robot A's start), as A saw them.
+WALLS: tuple[tuple[Cell, Heading], ...] = (
+    ((0, 0), Heading.N),
+    ((1, 0), Heading.E),
+    ((1, 1), Heading.N),
+    ((-1, 2), Heading.E),
+    ((2, -1), Heading.N),
+    ((0, 2), Heading.N),
+    ((2, 1), Heading.E),
+)
+B_START = (2, 1)  # robot B starts two cells east and one north of A: offset (2, 1)
+
+
+def _our_map(arena: Arena, walls=WALLS) -> GridMap:
+    gmap = GridMap.for_arena(arena)
+    s = arena.start
+    for (x, y), side in walls:
+        gmap.set_connection((x + s[0], y + s[1]), side, EdgeState.OCCUPIED, 3)
+    return gmap
+
+
+def _b_says(walls, x_cells: float = 0.5, y_cells: float = 0.5) -> str:
+    """Robot B's message: its pose and walls in its own frame (its start is its (0, 0))."""
+    own = tuple(((x - B_START[0], y - B_START[1]), side) for (x, y), side in walls)
+    cell = (int(x_cells // 1), int(y_cells // 1))
+    return encode(Said(Heading.E, round(x_cells * C * 100), round(y_cells * C * 100), 0, cell, own))
+
+
+def _listening(gmap: GridMap, arena: Arena, texts: list[str], fleet: Fleet) -> Fleet:
+    here = Pose(*GEOMETRY.centre(arena.start), 0.0)
+    for k, text in enumerate(texts):
+        fleet.listen(((2, text),), k * 1.0, here, gmap)
+    return fleet
+
+
+def test_a_speakers_frame_offset_is_learnt_from_its_walls_and_hearings() -> None:
+    arena = Arena.start_frame(5, 5, Heading.E, GEOMETRY)
+    gmap = _our_map(arena)
+    fleet = Fleet(ON, arena, own_id=1)
+    _listening(gmap, arena, [_b_says(WALLS[:4]), _b_says(WALLS[4:])], fleet)
+    assert fleet.peers[2].offset == B_START
+    assert any("moved by (2, 1)" in line for line in fleet.news)
+    # B stands at its (0.5, 0.5): our (2.5, 1.5), in the internal frame
+    s = arena.start
+    assert fleet.bodies() == [pytest.approx(((2.5 + s[0]) * C, (1.5 + s[1]) * C), abs=0.01)]
+
+
+def test_too_few_walls_or_a_contradiction_place_nobody() -> None:
+    arena = Arena.start_frame(5, 5, Heading.E, GEOMETRY)
+    gmap = _our_map(arena)
+    few = _listening(gmap, arena, [_b_says(WALLS[:5])], Fleet(ON, arena, own_id=1))
+    assert few.peers[2].offset is None  # five walls agree: fewer than align_walls
+    # One of B's walls is open on our map at that offset: no offset, never a wrong one.
+    s = arena.start
+    gmap.set_connection((2 + s[0], 1 + s[1]), Heading.E, EdgeState.FREE, 3)
+    gmap.set_connection((2 + s[0], 1 + s[1]), Heading.E, EdgeState.FREE, 5)
+    wrong = _listening(gmap, arena, [_b_says(WALLS[:4]), _b_says(WALLS[4:])], Fleet(ON, arena))
+    assert wrong.peers[2].offset is None
+
+
+def test_a_robot_standing_where_a_wall_would_read_is_no_wall_with_the_channel_on() -> None:
+    # We stand at our start facing east; robot B stands just beyond our east side, where
+    # a wall would be read (a robot waiting in the doorway).  The look from the centre
+    # reads 11.5 cm: off, that is a wall; on, B said where it is, and it is no wall.
+    arena = Arena.start_frame(5, 5, Heading.E, GEOMETRY)
+    config = AgentConfig()
+    results = []
+    for fleet_on in (False, True):
+        gmap = _our_map(arena)
+        surveyor = Surveyor(
+            config.survey,
+            GEOMETRY,
+            config.robot.ir_sensors,
+            (config.ir.min_range_cm, config.filter.ir_max_cm),
+            config.obstacles,
+        )
+        fleet = Fleet(FleetConfig(enabled=fleet_on), arena, own_id=1)
+        _listening(gmap, arena, [_b_says(WALLS[:4]), _b_says(WALLS[4:], -0.8, -0.5)], fleet)
+        surveyor.fleet_lines = fleet.lines()
+        here = Pose(*GEOMETRY.centre(arena.start), 0.0)
+        surveyor.observe(gmap, perception(here, (70, 11.5, 70)), here, still_cycles=5)
+        results.append(gmap.connection(arena.start, Heading.E))
+    assert results == [EdgeState.OCCUPIED, EdgeState.UNDEFINED]
+
+
+# -- on our emulator ----------------------------------------------------------------------
+
+
+@pytest.mark.slow
+def test_robots_on_our_emulator_learn_each_others_offsets_and_never_a_wrong_one() -> None:
+    from pathfinder.runtime.run_config import RunConfig
+    from pathfinder.testing.ciberrato_runs import run_robots_on_emulator
+
+    five: tuple[Cell, ...] = ((1, 2), (0, 0), (0, 4), (3, 0), (3, 4))
+    maze = generate_maze(8, 5, seed=8, loop_fraction=0.6, start=five[0], target=(6, 2))
+    poses = [StartPose(2.0 * x + 1.0, 2.0 * y + 1.0, 0.0) for x, y in five]
+    settings = RunConfig().model_copy(update={"fleet": ON})
+    runs = asyncio.run(run_robots_on_emulator(maze, 8, poses, settings=settings))
+    placed = []
+    for run in runs:
+        me = five[run.robot_id - 1]
+        for line in run.logs:
+            m = re.search(r"robot (\d)'s frame is ours moved by \((-?\d+), (-?\d+)\)", line)
+            if m:
+                other = five[int(m[1]) - 1]
+                truth = (other[0] - me[0], other[1] - me[1])
+                assert (int(m[2]), int(m[3])) == truth, (run.robot_id, line)
+                placed.append((run.robot_id, int(m[1])))
+    assert len(placed) >= 2
+    assert all(run.summary["outcome"] == "home" for run in runs)
