@@ -95,7 +95,14 @@ def test_a_garbled_message_is_dropped_and_counted_and_the_measures_kept() -> Non
 
 
 def test_a_message_round_trips_and_fits_a_say() -> None:
-    said = Said(Heading.E, -50, 20, -90, (-3, 1), (((0, 0), Heading.N), ((-2, 5), Heading.E)))
+    said = Said(
+        Heading.E,
+        -50,
+        20,
+        -90,
+        (-3, 1),
+        ((((0, 0), Heading.N), True), (((-2, 5), Heading.E), False)),
+    )
     text = encode(said)
     assert len(text) <= 100 and decode(text, C) == said
 
@@ -112,20 +119,28 @@ WALLS: tuple[tuple[Cell, Heading], ...] = (
     ((0, 2), Heading.N),
     ((2, 1), Heading.E),
 )
+OPENS: tuple[tuple[Cell, Heading], ...] = (
+    ((0, 1), Heading.E),
+    ((1, 0), Heading.N),
+    ((0, -1), Heading.N),
+    ((-1, 0), Heading.E),
+)
+SIDES = tuple((w, True) for w in WALLS) + tuple((o, False) for o in OPENS)
 B_START = (2, 1)  # robot B starts two cells east and one north of A: offset (2, 1)
 
 
-def _our_map(arena: Arena, walls=WALLS) -> GridMap:
+def _our_map(arena: Arena) -> GridMap:
     gmap = GridMap.for_arena(arena)
     s = arena.start
-    for (x, y), side in walls:
-        gmap.set_connection((x + s[0], y + s[1]), side, EdgeState.OCCUPIED, 3)
+    for ((x, y), side), wall in SIDES:
+        state = EdgeState.OCCUPIED if wall else EdgeState.FREE
+        gmap.set_connection((x + s[0], y + s[1]), side, state, 3)
     return gmap
 
 
-def _b_says(walls, x_cells: float = 0.5, y_cells: float = 0.5) -> str:
-    """Robot B's message: its pose and walls in its own frame (its start is its (0, 0))."""
-    own = tuple(((x - B_START[0], y - B_START[1]), side) for (x, y), side in walls)
+def _b_says(sides, x_cells: float = 0.5, y_cells: float = 0.5) -> str:
+    """Robot B's message: its pose and sides in its own frame (its start is its (0, 0))."""
+    own = tuple((((x - B_START[0], y - B_START[1]), side), w) for ((x, y), side), w in sides)
     cell = (int(x_cells // 1), int(y_cells // 1))
     return encode(Said(Heading.E, round(x_cells * C * 100), round(y_cells * C * 100), 0, cell, own))
 
@@ -141,7 +156,7 @@ def test_a_speakers_frame_offset_is_learnt_from_its_walls_and_hearings() -> None
     arena = Arena.start_frame(5, 5, Heading.E, GEOMETRY)
     gmap = _our_map(arena)
     fleet = Fleet(ON, arena, own_id=1)
-    _listening(gmap, arena, [_b_says(WALLS[:4]), _b_says(WALLS[4:])], fleet)
+    _listening(gmap, arena, [_b_says(SIDES[:6]), _b_says(SIDES[6:])], fleet)
     assert fleet.peers[2].offset == B_START
     assert any("moved by (2, 1)" in line for line in fleet.news)
     # B stands at its (0.5, 0.5): our (2.5, 1.5), in the internal frame
@@ -152,13 +167,13 @@ def test_a_speakers_frame_offset_is_learnt_from_its_walls_and_hearings() -> None
 def test_too_few_walls_or_a_contradiction_place_nobody() -> None:
     arena = Arena.start_frame(5, 5, Heading.E, GEOMETRY)
     gmap = _our_map(arena)
-    few = _listening(gmap, arena, [_b_says(WALLS[:5])], Fleet(ON, arena, own_id=1))
-    assert few.peers[2].offset is None  # five walls agree: fewer than align_walls
-    # One of B's walls is open on our map at that offset: no offset, never a wrong one.
+    few = _listening(gmap, arena, [_b_says(SIDES[:6])], Fleet(ON, arena, own_id=1))
+    assert few.peers[2].offset is None  # six sides agree: fewer than align_sides
+    # Two of B's walls are open on our map at that offset: no offset, never a wrong one.
     s = arena.start
-    gmap.set_connection((2 + s[0], 1 + s[1]), Heading.E, EdgeState.FREE, 3)
-    gmap.set_connection((2 + s[0], 1 + s[1]), Heading.E, EdgeState.FREE, 5)
-    wrong = _listening(gmap, arena, [_b_says(WALLS[:4]), _b_says(WALLS[4:])], Fleet(ON, arena))
+    for (x, y), side in WALLS[:2]:
+        gmap.set_connection((x + s[0], y + s[1]), side, EdgeState.FREE, 5)
+    wrong = _listening(gmap, arena, [_b_says(SIDES[:6]), _b_says(SIDES[6:])], Fleet(ON, arena))
     assert wrong.peers[2].offset is None
 
 
@@ -179,7 +194,7 @@ def test_a_robot_standing_where_a_wall_would_read_is_no_wall_with_the_channel_on
             config.obstacles,
         )
         fleet = Fleet(FleetConfig(enabled=fleet_on), arena, own_id=1)
-        _listening(gmap, arena, [_b_says(WALLS[:4]), _b_says(WALLS[4:], -0.8, -0.5)], fleet)
+        _listening(gmap, arena, [_b_says(SIDES[:6]), _b_says(SIDES[6:], -0.8, -0.5)], fleet)
         surveyor.fleet_lines = fleet.lines()
         here = Pose(*GEOMETRY.centre(arena.start), 0.0)
         surveyor.observe(gmap, perception(here, (70, 11.5, 70)), here, still_cycles=5)
@@ -212,3 +227,21 @@ def test_robots_on_our_emulator_learn_each_others_offsets_and_never_a_wrong_one(
                 placed.append((run.robot_id, int(m[1])))
     assert len(placed) >= 2
     assert all(run.summary["outcome"] == "home" for run in runs)
+
+
+def test_sightings_of_a_robot_moving_where_it_says_it_is_place_it() -> None:
+    # B drives east along its row; our IR sees something that is no wall on its near face
+    # each time.  Standing still, it would place nobody: another robot could be the thing.
+    arena = Arena.start_frame(5, 5, Heading.E, GEOMETRY)
+    gmap = GridMap.for_arena(arena)
+    s = arena.start
+    here = Pose(*GEOMETRY.centre(s), 0.0)
+    for moving, expected in ((False, None), (True, B_START)):
+        fleet = Fleet(ON, arena, own_id=1)
+        for k in range(6):
+            x = 0.5 + (0.3 * k if moving else 0.0)
+            fleet.listen(((2, _b_says((), x, 0.5)),), k * 0.1, here, gmap)
+            # B's centre in our internal frame, less its radius towards us
+            bx, by = (x + B_START[0] + s[0]) * C - 0.2 * C, (0.5 + B_START[1] + s[1]) * C
+            fleet.sighted([(bx, by)], gmap)
+        assert fleet.peers[2].offset == expected

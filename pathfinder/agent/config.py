@@ -1014,22 +1014,47 @@ class FleetConfig(ConfigModel):
         description="…plus this much for both poses' dead-reckoning error, when an offset "
         "between two frames is ruled out by a hearing",
     )
-    walls_per_say: int = Field(
-        4, ge=0, le=8, description="decided walls sent with each message, round-robin"
-    )
-    align_walls: int = Field(
+    sides_per_say: int = Field(
         6,
+        ge=0,
+        le=8,
+        description="decided sides (walls and openings) sent with each message, round-robin",
+    )
+    align_sides: int = Field(
+        8,
         ge=1,
         le=1000,
         description="an offset between two frames is taken only with this many of the "
-        "speaker's walls standing on this robot's map at it, and none of them open here",
+        "speaker's sides the same on this robot's map at it…",
+    )
+    align_contradictions: int = Field(
+        1,
+        ge=0,
+        le=1000,
+        description="…at most this many the other way (either map may hold a robot taken "
+        "for a wall; more, and an offset taken is given up)…",
     )
     align_margin: int = Field(
         3,
         ge=1,
         le=1000,
         description="…and this many more than at any other offset the hearings allow "
-        "(agreeing walls minus contradicted ones)",
+        "(agreeing sides minus contradicted ones)",
+    )
+    sight_votes: int = Field(
+        4,
+        ge=0,
+        le=1000,
+        description="an offset is also taken when this many IR sightings of something that "
+        "is no wall fit it (a robot heard, moved since its last vote, seen where it says it "
+        "is), twice as many as fit any other (0: sightings never place a robot)",
+    )
+    sight_m: float = Field(
+        0.05,
+        ge=0,
+        le=0.5,
+        description="a sighting fits an offset when it lies within the robot's radius plus "
+        "this of where the robot says it is",
     )
     align_every_s: float = Field(
         0.5, gt=0, le=60, description="a speaker not yet placed is matched again this often"

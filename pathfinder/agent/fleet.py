@@ -3,8 +3,8 @@
 CiberRato relays a short text from each robot to every robot near it, one cycle
 later (the connection hands it over as ``Observation.heard``; the agent does no
 I/O).  Each robot says, every cycle, one ``PF1`` message (``encode``): its frame's
-heading, its pose and cell in its own start frame, and a few of its decided walls,
-round-robin.
+heading, its pose and cell in its own start frame, and a few of its decided sides
+(walls and openings), round-robin.
 
 A robot maps in its own start frame, so another robot's pose means nothing here
 until the offset between the two frames is known.  With both frames compass-aligned
@@ -13,11 +13,12 @@ of cells, and it is learnt, never assumed:
 
 * each hearing rules out every offset that would put the speaker farther than it
   can be heard from (``hear_cells``, plus slack for both poses' errors), and
-* the speaker's walls are matched against this robot's own map at each offset
-  left: one is taken only when at least ``align_walls`` of them stand here, none
-  is open here, and it beats every other offset by ``align_margin``.
+* the speaker's sides are matched against this robot's own map at each offset
+  left: one is taken only when at least ``align_sides`` of them are the same here,
+  at most ``align_contradictions`` the other way (either map may hold a robot taken
+  for a wall), and it beats every other offset by ``align_margin``.
 
-Another robot's walls serve only that match: they never enter this map (the robot
+Another robot's sides serve only that match: they never enter this map (the robot
 returns "using only what it learned").  Once placed, a robot's body is known:
 a wall verdict on a grid line it stands on is refused (``lines``: the survey treats
 the line as suspect), and hearing anyone at all means company near.
@@ -42,12 +43,13 @@ PREFIX = "PF1"
 SAY_LIMIT = 100  # characters a CiberRato Say carries
 
 Line = tuple[Cell, Heading]  # a grid line, named from the cell to its south or west (N or E)
+Side = tuple[Line, bool]  # a decided side: True for a wall, False for an opening
 
 _COORD = r"-?\d{1,5}"
-_WALL = re.compile(r"(-?\d{1,3}),(-?\d{1,3})([NE])")
+_SIDE = re.compile(r"(-?\d{1,3}),(-?\d{1,3})([NEne])")  # upper case: a wall; lower: open
 _MESSAGE = re.compile(
     rf"PF1 ([NESW]) ({_COORD}) ({_COORD}) (-?\d{{1,3}}) (-?\d{{1,3}}) (-?\d{{1,3}})"
-    r"((?: -?\d{1,3},-?\d{1,3}[NE]){0,8})"
+    r"((?: -?\d{1,3},-?\d{1,3}[NEne]){0,8})"
 )
 
 
@@ -60,20 +62,23 @@ class Said:
     y_cm: int
     theta_deg: int
     cell: Cell  # the cell it counts itself in
-    walls: tuple[Line, ...] = ()
+    sides: tuple[Side, ...] = ()  # decided sides: (line, True for a wall, False open)
 
 
 def _head(frame: Heading, x_cm: int, y_cm: int, theta_deg: int, cell: Cell) -> str:
     return f"{PREFIX} {frame.name} {x_cm} {y_cm} {theta_deg} {cell[0]} {cell[1]}"
 
 
-def _walls(walls: list[Line] | tuple[Line, ...]) -> str:
-    return "".join(f" {c[0]},{c[1]}{side.name}" for c, side in walls)
+def _sides(sides: list[Side] | tuple[Side, ...]) -> str:
+    return "".join(
+        f" {c[0]},{c[1]}{side.name if wall else side.name.lower()}" for (c, side), wall in sides
+    )
 
 
 def encode(said: Said) -> str:
-    """``said`` as one Say: ``PF1 E x y θ cx cy`` then walls like ``3,-1N``."""
-    text = _head(said.frame, said.x_cm, said.y_cm, said.theta_deg, said.cell) + _walls(said.walls)
+    """``said`` as one Say: ``PF1 E x y θ cx cy`` then sides like ``3,-1N`` (a wall on the
+    north side of (3, -1)) or ``3,-1e`` (its east side open)."""
+    text = _head(said.frame, said.x_cm, said.y_cm, said.theta_deg, said.cell) + _sides(said.sides)
     if len(text) > SAY_LIMIT:
         raise ValueError(f"a fleet message of {len(text)} characters does not fit a Say")
     return text
@@ -85,14 +90,17 @@ def decode(text: str, cell_m: float) -> Said:
     m = _MESSAGE.fullmatch(text)
     if m is None:
         raise ValueError(f"not a {PREFIX} message: {text[:40]!r}")
-    frame, x, y, theta, cx, cy, walls = m.groups()
+    frame, x, y, theta, cx, cy, sides = m.groups()
     said = Said(
         Heading[frame],
         int(x),
         int(y),
         int(theta),
         (int(cx), int(cy)),
-        tuple(((int(a), int(b)), Heading[s]) for a, b, s in _WALL.findall(walls)),
+        tuple(
+            (((int(a), int(b)), Heading[s.upper()]), s.isupper())
+            for a, b, s in _SIDE.findall(sides)
+        ),
     )
     if not -180 <= said.theta_deg <= 180:
         raise ValueError(f"heading {said.theta_deg}° out of range")
@@ -111,15 +119,17 @@ def line_key(cell: Cell, side: Heading) -> Line:
 
 @dataclass
 class Peer:
-    """Another robot heard: what it said last, its walls, and where its frame sits in ours."""
+    """Another robot heard: what it said last, its sides, and where its frame sits in ours."""
 
     said: Said
     heard_at: float
-    walls: set[Line] = field(default_factory=set)
+    sides: dict[Line, bool] = field(default_factory=dict)  # its frame: True for a wall
     candidates: set[Cell] | None = None  # offsets the hearings still allow (None: none yet)
     offset: Cell | None = None  # its report cell + offset = ours
     matched_at: float = -math.inf
-    matched_key: tuple[int, int] = (-1, -1)  # (our map version, its walls) last matched
+    matched_key: tuple[int, int] = (-1, -1)  # (our map version, its sides) last matched
+    seen: dict[Cell, int] = field(default_factory=dict)  # offset → sightings that fit it
+    seen_from: tuple[float, float] | None = None  # its report pose (cells) at the last vote
 
 
 class Fleet:
@@ -134,11 +144,13 @@ class Fleet:
         self.garbled = 0  # messages that were not PF1, or not strictly
         self.foreign = 0  # PF1 messages from a frame with another heading
         self.placed = 0  # offsets taken
-        self.dropped = 0  # offsets given up again (the walls stopped agreeing)
+        self.dropped = 0  # offsets given up again (the sides stopped agreeing)
         self._said: deque[str] = deque(maxlen=8)  # our own last words, to know them when heard
-        self._walls: list[Line] = []
-        self._walls_version = -1
-        self._next_wall = 0
+        self._sides: list[Side] = []
+        self._sides_version = -1
+        self._next_side = 0
+        self._matched_in: float | None = None  # the cycle a match last ran (one per cycle)
+        self._heard_now: list[Peer] = []  # the peers heard this cycle
         self._now = 0.0
         self.news: list[str] = []  # what the agent logs: offsets taken and given up
 
@@ -149,6 +161,7 @@ class Fleet:
     ) -> None:
         """Take in this cycle's messages; ``pose`` is ours (internal frame, metres)."""
         self._now = now
+        self._heard_now = []
         if not self.config.enabled:
             return
         for speaker, text in heard:
@@ -169,7 +182,8 @@ class Fleet:
         if peer is None:
             peer = self.peers[speaker] = Peer(said, now)
         peer.said, peer.heard_at = said, now
-        peer.walls.update(said.walls)
+        peer.sides.update(said.sides)
+        self._heard_now.append(peer)
         # Heard: it is within hear_cells of us, so only offsets that put it there remain.
         me = self._report(pose)
         sx, sy = said.x_cm / 100.0 / self.cell_m, said.y_cm / 100.0 / self.cell_m
@@ -184,9 +198,13 @@ class Fleet:
         peer.candidates = near if peer.candidates is None else peer.candidates & near
         if peer.offset is not None and peer.offset not in peer.candidates:
             self._drop(peer)
-        key = (gmap.version, len(peer.walls))
-        if key != peer.matched_key and now - peer.matched_at >= self.config.align_every_s:
-            peer.matched_at, peer.matched_key = now, key
+        key = (gmap.version, len(peer.sides))
+        if (
+            key != peer.matched_key
+            and now - peer.matched_at >= self.config.align_every_s
+            and self._matched_in != now  # one match a cycle: it costs a few ms
+        ):
+            peer.matched_at, peer.matched_key, self._matched_in = now, key, now
             self._match(peer, gmap)
 
     def _report(self, pose: Pose) -> tuple[float, float]:
@@ -195,11 +213,11 @@ class Fleet:
         return pose.x / self.cell_m - start[0], pose.y / self.cell_m - start[1]
 
     def _match(self, peer: Peer, gmap: GridMap) -> None:
-        """Score every offset left by the speaker's walls on our map; take a clear winner."""
+        """Score every offset left by the speaker's sides on our map; take a clear winner."""
         cfg = self.config
         if peer.offset is not None:
-            # Placed: only kept while its walls stay on our map there (cheap, every match).
-            if self._score(peer, peer.offset, gmap)[1] > 0:
+            # Placed: only kept while its sides stay as on our map there (cheap, every match).
+            if self._score(peer, peer.offset, gmap)[1] > cfg.align_contradictions:
                 self._drop(peer)
             return
         scores: list[tuple[int, int, Cell]] = []  # (agreeing − contradicted, contradicted, o)
@@ -211,28 +229,100 @@ class Fleet:
         scores.sort(key=lambda s: (-s[0], s[1], s[2]))
         best, contra, offset = scores[0]
         runner_up = scores[1][0] if len(scores) > 1 else 0
-        if contra == 0 and best >= cfg.align_walls and best - runner_up >= cfg.align_margin:
+        if (
+            contra <= cfg.align_contradictions
+            and best >= cfg.align_sides
+            and best - runner_up >= cfg.align_margin
+        ):
             peer.offset = offset
             self.placed += 1
             self.news.append(
                 f"fleet: robot {self._name(peer)}'s frame is ours moved by {offset} "
-                f"({best} walls agree, next best {runner_up})"
+                f"({best} sides agree, next best {runner_up})"
             )
 
     def _score(self, peer: Peer, offset: Cell, gmap: GridMap) -> tuple[int, int]:
-        """(the speaker's walls standing on our map at ``offset``, those open here)."""
+        """(the speaker's sides that are the same on our map at ``offset``, those that are
+        the other way)."""
         start = self.arena.offset
         agree = contra = 0
-        for (cx, cy), side in peer.walls:
+        for ((cx, cy), side), wall in peer.sides.items():
             cell = (cx + offset[0] + start[0], cy + offset[1] + start[1])
             if not gmap.contains(cell):
                 continue
             state = gmap.connection(cell, side)
             if state is EdgeState.OCCUPIED and gmap.confidence(cell, side) < OUTER:
-                agree += 1  # a wall this robot saw (not the grid's edge, nor one inferred)
+                # a wall this robot saw (not the grid's edge, nor one a visit inferred)
+                if wall:
+                    agree += 1
+                else:
+                    contra += 1
             elif state is EdgeState.FREE:
-                contra += 1
+                if wall:
+                    contra += 1
+                else:
+                    agree += 1
         return agree, contra
+
+    def sighted(self, points: list[tuple[float, float]], gmap: GridMap) -> None:
+        """Obstacles our IR sees now (internal frame, metres): each votes, for every robot
+        heard this cycle and not yet placed, for the offset that would put that robot there.
+
+        Only votes from a robot that moved since its last vote count (a quarter cell, by
+        its own pose): two robots standing still would otherwise pile up votes for the
+        offset that puts one where the other is.  An offset is taken on ``sight_votes``
+        votes, twice as many as any other, allowed by the hearings and not contradicted
+        by the sides (``align_contradictions``)."""
+        cfg = self.config
+        if not points or not cfg.enabled or cfg.sight_votes == 0:
+            return
+        start = self.arena.offset
+        c = self.cell_m
+        explained = self.bodies()
+        reach = cfg.body_cells * c + cfg.body_margin_m + cfg.sight_m
+        points = [
+            (x, y)
+            for x, y in points
+            if all(math.hypot(x - bx, y - by) > reach for bx, by in explained)
+        ]
+        for peer in self._heard_now:
+            if peer.offset is not None or not points:
+                continue
+            sx, sy = peer.said.x_cm / 100.0 / c, peer.said.y_cm / 100.0 / c
+            if (
+                peer.seen_from is not None
+                and math.hypot(sx - peer.seen_from[0], sy - peer.seen_from[1]) < 0.25
+            ):
+                continue
+            voted = False
+            for x, y in points:
+                ox, oy = x / c - start[0] - sx, y / c - start[1] - sy
+                o = (round(ox), round(oy))
+                # the hit is on the body's near face: up to its radius short of its centre
+                if math.hypot(ox - o[0], oy - o[1]) * c <= cfg.body_cells * c + cfg.sight_m:
+                    peer.seen[o] = peer.seen.get(o, 0) + 1
+                    voted = True
+            if voted:
+                peer.seen_from = (sx, sy)
+                self._by_sight(peer, gmap)
+
+    def _by_sight(self, peer: Peer, gmap: GridMap) -> None:
+        cfg = self.config
+        ranked = sorted(peer.seen.items(), key=lambda kv: (-kv[1], kv[0]))
+        offset, votes = ranked[0]
+        second = ranked[1][1] if len(ranked) > 1 else 0
+        if (
+            votes >= cfg.sight_votes
+            and votes >= 2 * second
+            and (peer.candidates is None or offset in peer.candidates)
+            and self._score(peer, offset, gmap)[1] <= cfg.align_contradictions
+        ):
+            peer.offset = offset
+            self.placed += 1
+            self.news.append(
+                f"fleet: robot {self._name(peer)}'s frame is ours moved by {offset} "
+                f"({votes} sightings fit, next best {second})"
+            )
 
     def _drop(self, peer: Peer) -> None:
         self.news.append(f"fleet: robot {self._name(peer)}'s frame offset {peer.offset} given up")
@@ -291,40 +381,45 @@ class Fleet:
             return ""
         start = self.arena.offset
         c = self.cell_m
-        if gmap.version != self._walls_version:
-            self._walls_version = gmap.version
-            self._walls = self._decided_walls(gmap)
-        walls: list[Line] = []
-        n = min(self.config.walls_per_say, len(self._walls))
-        for _ in range(n):
-            self._next_wall %= len(self._walls)
-            walls.append(self._walls[self._next_wall])
-            self._next_wall += 1
+        if gmap.version != self._sides_version:
+            self._sides_version = gmap.version
+            self._sides = self._decided(gmap)
+        sides: list[Side] = []
+        for _ in range(min(self.config.sides_per_say, len(self._sides))):
+            self._next_side %= len(self._sides)
+            sides.append(self._sides[self._next_side])
+            self._next_side += 1
         x_cm = round((pose.x - start[0] * c) * 100.0)
         y_cm = round((pose.y - start[1] * c) * 100.0)
         theta = round(math.degrees(math.remainder(pose.theta, math.tau)))
         report = (cell[0] - start[0], cell[1] - start[1])
-        while True:  # as many walls as fit one Say
-            text = _head(self.arena.heading, x_cm, y_cm, theta, report) + _walls(walls)
-            if len(text) <= SAY_LIMIT or not walls:
+        while True:  # as many sides as fit one Say
+            text = _head(self.arena.heading, x_cm, y_cm, theta, report) + _sides(sides)
+            if len(text) <= SAY_LIMIT or not sides:
                 break
-            walls.pop()
+            sides.pop()
         self._said.append(text)
         return text
 
-    def _decided_walls(self, gmap: GridMap) -> list[Line]:
-        """Our walls as lines in the report frame: seen (not the grid's edge, nor the outer
-        walls a visit inferred), not doubted: what we would stake."""
+    def _decided(self, gmap: GridMap) -> list[Side]:
+        """Our decided sides in the report frame: walls seen (not the grid's edge, nor the
+        outer walls a visit inferred) and not doubted, and openings: what we would stake."""
         start = self.arena.offset
-        out: list[Line] = []
+        out: list[Side] = []
         for cell in gmap.cells():
             for side in (Heading.N, Heading.E):
-                if (
-                    gmap.connection(cell, side) is EdgeState.OCCUPIED
+                state = gmap.connection(cell, side)
+                if state is EdgeState.FREE:
+                    wall = False
+                elif (
+                    state is EdgeState.OCCUPIED
                     and gmap.confidence(cell, side) < OUTER
                     and not gmap.doubted(cell, side)
                 ):
-                    out.append(((cell[0] - start[0], cell[1] - start[1]), side))
+                    wall = True
+                else:
+                    continue
+                out.append((((cell[0] - start[0], cell[1] - start[1]), side), wall))
         return out
 
 

@@ -202,6 +202,7 @@ class Agent:
         body is on is that robot (the survey treats the line as suspect)."""
         fleet = self.fleet
         fleet.listen(p.observation.heard, self.ctx.elapsed, self.ctx.pose, self.map)
+        fleet.sighted([(s.x, s.y) for s in self.watch.sightings], self.map)
         if self.config.fleet.company and fleet.company():
             self.surveyor.company = True
         self.surveyor.fleet_lines = fleet.lines()
