@@ -1021,7 +1021,7 @@ class FleetConfig(ConfigModel):
         description="decided sides (walls and openings) sent with each message, round-robin",
     )
     align_sides: int = Field(
-        8,
+        12,
         ge=1,
         le=1000,
         description="an offset between two frames is taken only with this many of the "
@@ -1035,11 +1035,18 @@ class FleetConfig(ConfigModel):
         "for a wall; more, and an offset taken is given up)…",
     )
     align_margin: int = Field(
-        3,
+        5,
         ge=1,
         le=1000,
         description="…and this many more than at any other offset the hearings allow "
-        "(agreeing sides minus contradicted ones)",
+        "(agreeing sides minus contradiction_weight × contradicted ones)",
+    )
+    contradiction_weight: int = Field(
+        3,
+        ge=1,
+        le=100,
+        description="a side the other way counts this many agreeing ones against an offset "
+        "(about half a maze's sides are open: a wrong offset agrees on many by chance)",
     )
     sight_votes: int = Field(
         4,

@@ -223,7 +223,9 @@ class Fleet:
         scores: list[tuple[int, int, Cell]] = []  # (agreeing − contradicted, contradicted, o)
         for o in sorted(peer.candidates or ()):
             agree, contra = self._score(peer, o, gmap)
-            scores.append((agree - contra, contra, o))
+            # a side the other way weighs more than one the same: in a maze about half the
+            # sides are open, so a wrong offset agrees on many by chance, but rarely on all
+            scores.append((agree - self.config.contradiction_weight * contra, contra, o))
         if not scores:
             return
         scores.sort(key=lambda s: (-s[0], s[1], s[2]))
