@@ -124,6 +124,9 @@ OPENS: tuple[tuple[Cell, Heading], ...] = (
     ((1, 0), Heading.N),
     ((0, -1), Heading.N),
     ((-1, 0), Heading.E),
+    ((-1, -1), Heading.N),
+    ((2, 0), Heading.N),
+    ((1, 2), Heading.E),
 )
 SIDES = tuple((w, True) for w in WALLS) + tuple((o, False) for o in OPENS)
 B_START = (2, 1)  # robot B starts two cells east and one north of A: offset (2, 1)
@@ -167,8 +170,10 @@ def test_a_speakers_frame_offset_is_learnt_from_its_walls_and_hearings() -> None
 def test_too_few_walls_or_a_contradiction_place_nobody() -> None:
     arena = Arena.start_frame(5, 5, Heading.E, GEOMETRY)
     gmap = _our_map(arena)
-    few = _listening(gmap, arena, [_b_says(SIDES[:6])], Fleet(ON, arena, own_id=1))
-    assert few.peers[2].offset is None  # six sides agree: fewer than align_sides
+    few = _listening(
+        gmap, arena, [_b_says(SIDES[:5]), _b_says(SIDES[5:10])], Fleet(ON, arena, own_id=1)
+    )
+    assert few.peers[2].offset is None  # ten sides agree: fewer than align_sides
     # Two of B's walls are open on our map at that offset: no offset, never a wrong one.
     s = arena.start
     for (x, y), side in WALLS[:2]:
