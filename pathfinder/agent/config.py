@@ -1049,12 +1049,12 @@ class FleetConfig(ConfigModel):
         "(about half a maze's sides are open: a wrong offset agrees on many by chance)",
     )
     sight_votes: int = Field(
-        4,
+        6,
         ge=0,
         le=1000,
         description="an offset is also taken when this many IR sightings of something that "
         "is no wall fit it (a robot heard, moved since its last vote, seen where it says it "
-        "is), twice as many as fit any other (0: sightings never place a robot)",
+        "is), three times as many as fit any other (0: sightings never place a robot)",
     )
     sight_m: float = Field(
         0.05,

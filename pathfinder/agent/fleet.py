@@ -34,6 +34,8 @@ import re
 from collections import deque
 from dataclasses import dataclass, field
 
+import numpy as np
+
 from pathfinder.agent.config import FleetConfig
 from pathfinder.agent.gridmap import OUTER, GridMap
 from pathfinder.arena import Arena
@@ -148,9 +150,12 @@ class Fleet:
         self._said: deque[str] = deque(maxlen=8)  # our own last words, to know them when heard
         self._sides: list[Side] = []
         self._sides_version = -1
+        self._sides_at = -math.inf
         self._next_side = 0
         self._matched_in: float | None = None  # the cycle a match last ran (one per cycle)
         self._heard_now: list[Peer] = []  # the peers heard this cycle
+        self._grid = np.zeros((2, 0, 0), dtype=np.int8)  # ``_states`` of our map…
+        self._grid_version = -1  # …at this version
         self._now = 0.0
         self.news: list[str] = []  # what the agent logs: offsets taken and given up
 
@@ -220,12 +225,17 @@ class Fleet:
             if self._score(peer, peer.offset, gmap)[1] > cfg.align_contradictions:
                 self._drop(peer)
             return
-        scores: list[tuple[int, int, Cell]] = []  # (agreeing − contradicted, contradicted, o)
-        for o in sorted(peer.candidates or ()):
-            agree, contra = self._score(peer, o, gmap)
-            # a side the other way weighs more than one the same: in a maze about half the
-            # sides are open, so a wrong offset agrees on many by chance, but rarely on all
-            scores.append((agree - self.config.contradiction_weight * contra, contra, o))
+        offsets = sorted(peer.candidates or ())
+        if not offsets or not peer.sides:
+            return
+        agrees, contras = self._scores(peer, offsets, gmap)
+        # a side the other way weighs more than one the same: in a maze about half the
+        # sides are open, so a wrong offset agrees on many by chance, but rarely on all
+        weight = self.config.contradiction_weight
+        scores = [
+            (int(a) - weight * int(c), int(c), o)
+            for a, c, o in zip(agrees, contras, offsets, strict=True)
+        ]
         if not scores:
             return
         scores.sort(key=lambda s: (-s[0], s[1], s[2]))
@@ -242,6 +252,45 @@ class Fleet:
                 f"fleet: robot {self._name(peer)}'s frame is ours moved by {offset} "
                 f"({best} sides agree, next best {runner_up})"
             )
+
+    def _scores(
+        self, peer: Peer, offsets: list[Cell], gmap: GridMap
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """``_score`` for many offsets at once (an array gather: a match of 60 offsets by
+        200 sides took 20 ms a side at a time, too long for a 10 ms cycle)."""
+        if self._grid_version != gmap.version:
+            self._grid_version = gmap.version
+            self._grid = self._states(gmap)
+        grid = self._grid
+        start = self.arena.offset
+        items = list(peer.sides.items())
+        px = np.array([c[0] for (c, _h), _w in items]) + start[0]
+        py = np.array([c[1] for (c, _h), _w in items]) + start[1]
+        ph = np.array([0 if h is Heading.N else 1 for (_c, h), _w in items])
+        pw = np.array([1 if w else -1 for _l, w in items], dtype=np.int8)
+        o = np.array(offsets)
+        x = px[None, :] + o[:, 0:1]
+        y = py[None, :] + o[:, 1:2]
+        inside = (x >= 0) & (x < grid.shape[1]) & (y >= 0) & (y < grid.shape[2])
+        values = grid[
+            ph[None, :], np.clip(x, 0, grid.shape[1] - 1), np.clip(y, 0, grid.shape[2] - 1)
+        ]
+        product = np.where(inside, values, 0) * pw[None, :]
+        return (product > 0).sum(axis=1), (product < 0).sum(axis=1)
+
+    @staticmethod
+    def _states(gmap: GridMap) -> np.ndarray:
+        """Our sides as [N or E][x][y]: 1 a wall we saw, −1 open, 0 not known (or only the
+        grid's edge, or an outer wall a visit inferred)."""
+        grid = np.zeros((2, gmap.width, gmap.height), dtype=np.int8)
+        for cell in gmap.cells():
+            for k, side in enumerate((Heading.N, Heading.E)):
+                state = gmap.connection(cell, side)
+                if state is EdgeState.FREE:
+                    grid[k, cell[0], cell[1]] = -1
+                elif state is EdgeState.OCCUPIED and gmap.confidence(cell, side) < OUTER:
+                    grid[k, cell[0], cell[1]] = 1
+        return grid
 
     def _score(self, peer: Peer, offset: Cell, gmap: GridMap) -> tuple[int, int]:
         """(the speaker's sides that are the same on our map at ``offset``, those that are
@@ -273,8 +322,9 @@ class Fleet:
         Only votes from a robot that moved since its last vote count (a quarter cell, by
         its own pose): two robots standing still would otherwise pile up votes for the
         offset that puts one where the other is.  An offset is taken on ``sight_votes``
-        votes, twice as many as any other, allowed by the hearings and not contradicted
-        by the sides (``align_contradictions``)."""
+        votes, three times as many as any other's, allowed by the hearings, and with the
+        sides there agreeing more than they contradict (``contradiction_weight``, at
+        most ``align_contradictions``)."""
         cfg = self.config
         if not points or not cfg.enabled or cfg.sight_votes == 0:
             return
@@ -313,11 +363,13 @@ class Fleet:
         ranked = sorted(peer.seen.items(), key=lambda kv: (-kv[1], kv[0]))
         offset, votes = ranked[0]
         second = ranked[1][1] if len(ranked) > 1 else 0
+        agree, contra = self._score(peer, offset, gmap)
         if (
             votes >= cfg.sight_votes
-            and votes >= 2 * second
+            and votes >= 3 * second
             and (peer.candidates is None or offset in peer.candidates)
-            and self._score(peer, offset, gmap)[1] <= cfg.align_contradictions
+            and contra <= cfg.align_contradictions
+            and agree >= cfg.contradiction_weight * contra
         ):
             peer.offset = offset
             self.placed += 1
@@ -383,8 +435,11 @@ class Fleet:
             return ""
         start = self.arena.offset
         c = self.cell_m
-        if gmap.version != self._sides_version:
-            self._sides_version = gmap.version
+        if (
+            gmap.version != self._sides_version
+            and self._now - self._sides_at >= self.config.align_every_s
+        ):  # a millisecond a time: not on every change of the map
+            self._sides_version, self._sides_at = gmap.version, self._now
             self._sides = self._decided(gmap)
         sides: list[Side] = []
         for _ in range(min(self.config.sides_per_say, len(self._sides))):
