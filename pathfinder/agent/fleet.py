@@ -33,13 +33,15 @@ import math
 import re
 from collections import deque
 from dataclasses import dataclass, field
-
-import numpy as np
+from typing import TYPE_CHECKING
 
 from pathfinder.agent.config import FleetConfig
 from pathfinder.agent.gridmap import OUTER, GridMap
 from pathfinder.arena import Arena
 from pathfinder.types import Cell, EdgeState, Heading, Pose
+
+if TYPE_CHECKING:  # numpy is imported only when a match runs: a robot alone never loads it
+    import numpy as np
 
 PREFIX = "PF1"
 SAY_LIMIT = 100  # characters a CiberRato Say carries
@@ -154,7 +156,7 @@ class Fleet:
         self._next_side = 0
         self._matched_in: float | None = None  # the cycle a match last ran (one per cycle)
         self._heard_now: list[Peer] = []  # the peers heard this cycle
-        self._grid = np.zeros((2, 0, 0), dtype=np.int8)  # ``_states`` of our map…
+        self._grid: np.ndarray | None = None  # ``_states`` of our map…
         self._grid_version = -1  # …at this version
         self._now = 0.0
         self.news: list[str] = []  # what the agent logs: offsets taken and given up
@@ -258,10 +260,12 @@ class Fleet:
     ) -> tuple[np.ndarray, np.ndarray]:
         """``_score`` for many offsets at once (an array gather: a match of 60 offsets by
         200 sides took 20 ms a side at a time, too long for a 10 ms cycle)."""
-        if self._grid_version != gmap.version:
-            self._grid_version = gmap.version
-            self._grid = self._states(gmap)
+        import numpy as np  # here: only a robot that hears company pays for the import
+
         grid = self._grid
+        if grid is None or self._grid_version != gmap.version:
+            self._grid_version = gmap.version
+            grid = self._grid = self._states(gmap)
         start = self.arena.offset
         items = list(peer.sides.items())
         px = np.array([c[0] for (c, _h), _w in items]) + start[0]
@@ -282,6 +286,8 @@ class Fleet:
     def _states(gmap: GridMap) -> np.ndarray:
         """Our sides as [N or E][x][y]: 1 a wall we saw, −1 open, 0 not known (or only the
         grid's edge, or an outer wall a visit inferred)."""
+        import numpy as np
+
         grid = np.zeros((2, gmap.width, gmap.height), dtype=np.int8)
         for cell in gmap.cells():
             for k, side in enumerate((Heading.N, Heading.E)):
