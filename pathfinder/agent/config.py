@@ -1012,6 +1012,114 @@ class DeadReckoningConfig(ConfigModel):
     )
 
 
+class FleetConfig(ConfigModel):
+    """The fleet channel: Pathfinder robots in one CiberRato lab tell each other where they
+    are (``agent/fleet.py``, docs/agent.md).  Only CiberRato has a channel; elsewhere
+    nothing is heard and this changes nothing.  Another robot's walls only align the two
+    frames: they never enter this robot's map."""
+
+    enabled: bool = Field(
+        False,
+        description="say where this robot is and hear the others; off: say nothing, and "
+        "what is heard is ignored",
+    )
+    hear_cells: float = Field(
+        4.0,
+        gt=0,
+        le=64,
+        description="a robot heard is this many cells at most from this one (CiberRato: "
+        "8 lab units, a cell is 2)",
+    )
+    hear_slack_cells: float = Field(
+        0.5,
+        ge=0,
+        le=4,
+        description="…plus this much for both poses' dead-reckoning error, when an offset "
+        "between two frames is ruled out by a hearing",
+    )
+    sides_per_say: int = Field(
+        6,
+        ge=0,
+        le=8,
+        description="decided sides (walls and openings) sent with each message, round-robin",
+    )
+    align_sides: int = Field(
+        12,
+        ge=1,
+        le=1000,
+        description="an offset between two frames is taken only with this many of the "
+        "speaker's sides the same on this robot's map at it…",
+    )
+    align_contradictions: int = Field(
+        1,
+        ge=0,
+        le=1000,
+        description="…at most this many the other way (either map may hold a robot taken "
+        "for a wall; more, and an offset taken is given up)…",
+    )
+    align_margin: int = Field(
+        5,
+        ge=1,
+        le=1000,
+        description="…and this many more than at any other offset the hearings allow "
+        "(agreeing sides minus contradiction_weight × contradicted ones)",
+    )
+    contradiction_weight: int = Field(
+        3,
+        ge=1,
+        le=100,
+        description="a side the other way counts this many agreeing ones against an offset "
+        "(about half a maze's sides are open: a wrong offset agrees on many by chance)",
+    )
+    sight_votes: int = Field(
+        6,
+        ge=0,
+        le=1000,
+        description="an offset is also taken when this many IR sightings of something that "
+        "is no wall fit it (a robot heard, moved since its last vote, seen where it says it "
+        "is), three times as many as fit any other (0: sightings never place a robot)",
+    )
+    sight_m: float = Field(
+        0.05,
+        ge=0,
+        le=0.5,
+        description="a sighting fits an offset when it lies within the robot's radius plus "
+        "this of where the robot says it is",
+    )
+    align_every_s: float = Field(
+        0.5, gt=0, le=60, description="a speaker not yet placed is matched again this often"
+    )
+    fresh_s: float = Field(
+        0.5,
+        gt=0,
+        le=10,
+        description="where a placed robot last said it was counts for this long",
+    )
+    body_cells: float = Field(
+        0.25, gt=0, le=1, description="a robot's radius in cells (CiberRato: half a cell across)"
+    )
+    body_margin_m: float = Field(
+        0.05,
+        ge=0,
+        le=0.5,
+        description="a wall is not written on a line a placed robot's body comes within this "
+        "of (its pose is a cycle or two old, and dead-reckoned)",
+    )
+    company: bool = Field(
+        False,
+        description="hearing another robot switches the survey's company caution on at once "
+        "(off: measured worse, robots then take longer over looks where they meet and "
+        "collide more: 0 → 9 collisions on our three-robot lab)",
+    )
+    company_s: float = Field(
+        5.0,
+        gt=0,
+        le=600,
+        description="another robot heard within this long means company near (the caution "
+        "the obstacles section switches on after a first sighting)",
+    )
+
+
 class AgentConfig(ConfigModel):
     strategy: Strategy = Field(
         Strategy.proven,
@@ -1029,6 +1137,7 @@ class AgentConfig(ConfigModel):
     watchdog: WatchdogConfig = WatchdogConfig()
     obstacles: ObstacleConfig = ObstacleConfig()
     dead_reckoning: DeadReckoningConfig = DeadReckoningConfig()
+    fleet: FleetConfig = FleetConfig()
 
     @model_validator(mode="after")
     def _clamp_within_sensor(self) -> AgentConfig:
