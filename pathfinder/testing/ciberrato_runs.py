@@ -25,6 +25,9 @@ from pathfinder.runtime.views import run_summary
 from pathfinder.telemetry.hub import TelemetryHub
 from pathfinder.types import Heading
 
+LOCKSTEP_LOST_AFTER_S = 30.0
+"""How long robots on a lockstep emulator wait for Measures before the link counts as lost."""
+
 
 @dataclass
 class CiberRatoRun:
@@ -136,8 +139,15 @@ async def run_robots_on_emulator(
     arena = Arena.start_frame(maze.width, maze.height, Heading.E, ROBOT.arena)
 
     async def one(robot_id: int) -> tuple[dict[str, Any], list[str], list[str]]:
+        # Lockstep: a cycle lasts as long as the slowest of the robots sharing this process
+        # takes to answer, so on a loaded machine a second without Measures is no lost link
+        # (seen as LinkLost with benches running beside the suite).
         client = ClientConfig(
-            port=port, robot_id=robot_id, start_sim=robot_id == 1, register_timeout_s=15.0
+            port=port,
+            robot_id=robot_id,
+            start_sim=robot_id == 1,
+            register_timeout_s=15.0,
+            lost_after_s=LOCKSTEP_LOST_AFTER_S,
         )
         source = CiberRatoSource(client, arena)
         config = source.agent_config(settings or RunConfig())  # the robot's settings and its rank
