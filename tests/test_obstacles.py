@@ -97,6 +97,35 @@ class TestObstacleWatch:
                 watch.update(gmap, pose, (70.0, 4.0, 70.0))
             assert [s.cell for s in watch.sightings] == [cell]
 
+    def _coming(self, on: bool, x: int, step_m: float, ranges: tuple[float, ...]) -> list:
+        """A robot in cell (x, 0) driving east at ``step_m`` a cycle; (1, 0) E not yet seen."""
+        gmap = GridMap(3, 1, (0, 0))
+        open_all(gmap)
+        gmap.set_connection((1, 0), Heading.E, EdgeState.UNDEFINED, 3)
+        config = ObstacleConfig(coming_cm=3.0 if on else 0.0, coming_cycles=2)
+        watch = ObstacleWatch(config, GEOMETRY, RobotConfig().ir_sensors)
+        seen = []
+        for k, cm in enumerate(ranges):
+            watch.update(gmap, at((x, 0), Heading.E, dx=k * step_m), (70.0, cm, 70.0))
+            seen.append(watch.ahead_cm)
+        return seen
+
+    def test_something_coming_the_other_way_is_ahead_though_a_wall_could_stand_there(self):
+        # Standing at the centre of (1, 0), its east side not yet seen 12 cm ahead: another
+        # robot beyond it reads like the wall that may stand there, nearer each cycle.
+        # Closing over two cycles with the robot still, it is coming (obstacles.coming_cm)
+        # and the approach limit has it.
+        ranges = (44.0, 38.0, 32.0, 26.0, 20.0)
+        assert self._coming(True, 1, 0.0, ranges) == [None, None, None, 26.0, 20.0]
+        assert self._coming(False, 1, 0.0, ranges) == [None] * 5
+
+    def test_a_wall_driven_at_is_not_coming(self):
+        # From (0, 0) at 5 cm a cycle towards (1, 0) E: the range falls by what the robot
+        # drives (up to closing_share more: noise), as a wall's does
+        assert self._coming(True, 0, 0.05, (44.0, 39.0, 34.0, 28.0, 24.0)) == [None] * 5
+        # nor is a range that jumps about (far CiberRato readings are coarse) coming
+        assert self._coming(True, 1, 0.0, (44.0, 30.0, 37.0, 29.0, 40.0)) == [None] * 5
+
     def test_one_spike_is_not_a_sighting(self):
         gmap = _corridor()
         watch = self._watch()

@@ -833,6 +833,22 @@ class ObstacleConfig(ConfigModel):
         "next cell along the beam (its middle a quarter cell beyond its face): a robot home "
         "then makes room for one pressed against it (off: not measured to help yet)",
     )
+    coming_cm: float = Field(
+        0.0,
+        ge=0,
+        le=100,
+        description="something ahead whose front reading fell this much more than 1 + "
+        "closing_share times the distance the robot drove towards it, over coming_cycles, is "
+        "coming the other way: the approach limit brakes for it even where the map allows a "
+        "wall there (two robots head-on, each beyond the other's next unknown line, met at "
+        "full speed); walls are not touched (0 = off)",
+    )
+    coming_cycles: int = Field(
+        4,
+        ge=1,
+        le=50,
+        description="…over this many cycles, the heading steady (a turning beam sweeps)",
+    )
     give_way_wait_s: float = Field(
         4.0,
         ge=0,

@@ -13,6 +13,7 @@ up by it long enough routes around it or gives way (``behaviours.give_way``).
 from __future__ import annotations
 
 import math
+from collections import deque
 from dataclasses import dataclass
 
 from pathfinder.agent.config import ObstacleConfig
@@ -75,6 +76,9 @@ class ObstacleWatch:
         self.sightings: list[Sighting] = []
         self.ahead_cm: float | None = None  # the front sensor's obstacle, if any
         self.behind_cm: float | None = None  # a back sensor's, if the robot has one
+        # the front reading and the pose of the last cycles: what comes the other way
+        self._fronts: deque[tuple[float, Pose]] = deque()
+        self.coming = 0  # cycles something ahead was seen coming the other way
         self.count = 0  # cycles with any sighting (the summary's figure)
         self.streak = 0  # consecutive cycles with one: a robot stays in view, noise does not
 
@@ -157,11 +161,46 @@ class ObstacleWatch:
                 self.ahead_cm = cm
             elif i == self._back:
                 self.behind_cm = cm
+        self._coming(pose, latest_cm)
         if self.sightings:
             self.count += 1
             self.streak += 1
         else:
             self.streak = 0
+
+    def _coming(self, pose: Pose, latest_cm: tuple[float, ...]) -> None:
+        """Something ahead coming the other way is ahead, wherever the map allows a wall.
+
+        A robot beyond the next line not yet seen reads like the wall that may stand
+        there, and once it has crossed the line, for a while like that wall read a
+        little short (the margins above): two robots head-on in a corridor each took
+        the other for a wall until 10-15 cm apart, too late to brake.  A front reading
+        that fell, cycle after cycle, ``coming_cm`` more than 1 + ``closing_share``
+        times what the robot drove towards it (far readings are coarse) over
+        ``coming_cycles``, the heading steady, is something coming: ``ahead_cm`` is set
+        for the approach limit.  No sighting is made: the survey's votes are untouched.
+        """
+        cfg, i = self.config, self._front
+        if cfg.coming_cm <= 0 or i is None:
+            return
+        cm = latest_cm[i]
+        fronts = self._fronts
+        if cm >= cfg.watch_cm or (fronts and cm > fronts[-1][0]):
+            fronts.clear()  # nothing near, or not closing all along: start again
+        if cm >= cfg.watch_cm:
+            return
+        fronts.append((cm, pose))
+        if len(fronts) <= cfg.coming_cycles:
+            return
+        old_cm, old = fronts.popleft()
+        turned = abs(math.remainder(pose.theta - old.theta, math.tau))
+        if turned > math.radians(self.sensors[i].beam_half_angle_deg) / 4:
+            return
+        drove = (pose.x - old.x) * math.cos(old.theta) + (pose.y - old.y) * math.sin(old.theta)
+        excess = old_cm - cm - (1.0 + cfg.closing_share) * max(0.0, drove) * 100.0
+        if excess >= cfg.coming_cm and (self.ahead_cm is None or cm < self.ahead_cm):
+            self.ahead_cm = cm
+            self.coming += 1
 
     def seen_clear(
         self,
