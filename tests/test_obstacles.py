@@ -102,12 +102,13 @@ class TestObstacleWatch:
         gmap = GridMap(3, 1, (0, 0))
         open_all(gmap)
         gmap.set_connection((1, 0), Heading.E, EdgeState.UNDEFINED, 3)
-        config = ObstacleConfig(coming_cm=3.0 if on else 0.0, coming_cycles=2)
+        config = ObstacleConfig(coming_cm=3.0 if on else 0.0)
         watch = ObstacleWatch(config, GEOMETRY, RobotConfig().ir_sensors)
         seen = []
         for k, cm in enumerate(ranges):
             watch.update(gmap, at((x, 0), Heading.E, dx=k * step_m), (70.0, cm, 70.0))
-            seen.append(watch.ahead_cm)
+            seen.append(watch.coming_cm)
+            assert watch.ahead_cm is None  # nothing the margins above call an obstacle
         return seen
 
     def test_something_coming_the_other_way_is_ahead_though_a_wall_could_stand_there(self):

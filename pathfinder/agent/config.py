@@ -837,14 +837,14 @@ class ObstacleConfig(ConfigModel):
         0.0,
         ge=0,
         le=100,
-        description="something ahead whose front reading fell this much more than 1 + "
-        "closing_share times the distance the robot drove towards it, over coming_cycles, is "
-        "coming the other way: the approach limit brakes for it even where the map allows a "
-        "wall there (two robots head-on, each beyond the other's next unknown line, met at "
-        "full speed); walls are not touched (0 = off)",
+        description="something ahead whose front range fell, cycle after cycle over "
+        "coming_cycles, this much more than 1 + closing_share times what the robot drove "
+        "towards it is coming the other way: the approach limit brakes for it even where the "
+        "map allows a wall there (it blocks no cell and writes no wall); 0 = off, the "
+        "default: on our emulator it cost more runs than it saved (docs/agent.md, tenth round)",
     )
     coming_cycles: int = Field(
-        4,
+        2,
         ge=1,
         le=50,
         description="…over this many cycles, the heading steady (a turning beam sweeps)",

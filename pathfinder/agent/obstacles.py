@@ -78,6 +78,7 @@ class ObstacleWatch:
         self.behind_cm: float | None = None  # a back sensor's, if the robot has one
         # the front reading and the pose of the last cycles: what comes the other way
         self._fronts: deque[tuple[float, Pose]] = deque()
+        self.coming_cm: float | None = None  # something ahead coming the other way, if any
         self.coming = 0  # cycles something ahead was seen coming the other way
         self.count = 0  # cycles with any sighting (the summary's figure)
         self.streak = 0  # consecutive cycles with one: a robot stays in view, noise does not
@@ -130,7 +131,7 @@ class ObstacleWatch:
         """Look at this cycle's newest readings; two cycles in a row make a sighting."""
         cfg = self.config
         self.sightings = []
-        self.ahead_cm = self.behind_cm = None
+        self.ahead_cm = self.behind_cm = self.coming_cm = None
         previous, self._previous = self._previous, latest_cm
         if not cfg.enabled or previous is None or len(previous) != len(latest_cm):
             return
@@ -177,8 +178,9 @@ class ObstacleWatch:
         the other for a wall until 10-15 cm apart, too late to brake.  A front reading
         that fell, cycle after cycle, ``coming_cm`` more than 1 + ``closing_share``
         times what the robot drove towards it (far readings are coarse) over
-        ``coming_cycles``, the heading steady, is something coming: ``ahead_cm`` is set
-        for the approach limit.  No sighting is made: the survey's votes are untouched.
+        ``coming_cycles``, the heading steady, is something coming (``coming_cm``): the
+        approach limit brakes for it, though it holds nobody up (no block, no giving way:
+        what turns off is gone) and no sighting is made (the survey's votes stay).
         """
         cfg, i = self.config, self._front
         if cfg.coming_cm <= 0 or i is None:
@@ -198,8 +200,8 @@ class ObstacleWatch:
             return
         drove = (pose.x - old.x) * math.cos(old.theta) + (pose.y - old.y) * math.sin(old.theta)
         excess = old_cm - cm - (1.0 + cfg.closing_share) * max(0.0, drove) * 100.0
-        if excess >= cfg.coming_cm and (self.ahead_cm is None or cm < self.ahead_cm):
-            self.ahead_cm = cm
+        if excess >= cfg.coming_cm:
+            self.coming_cm = cm
             self.coming += 1
 
     def seen_clear(

@@ -226,6 +226,11 @@ class Agent:
         ctx, cfg = self.ctx, self.config.obstacles
         v = (targets.left + targets.right) / 2.0
         gap = ctx.ahead_cm if v > 0 else ctx.behind_cm if v < 0 else None
+        coming = self.watch.coming_cm if v > 0 else None  # obstacles.coming_cm
+        if coming is not None and (gap is None or coming < gap):
+            gap, held = coming, False  # brakes for it, but is held up by it only if seen
+        else:
+            held = True
         if gap is None:
             self._held_since = None
             return targets
@@ -235,7 +240,7 @@ class Agent:
             return targets
         scale = cap / abs(v) if cap >= self.config.motion.min_drive else 0.0
         governed = WheelTargets(targets.left * scale, targets.right * scale)
-        if v < 0 or ctx.recovering:
+        if v < 0 or ctx.recovering or not held:
             return governed
         if self._held_since is None or gap > self._held_gap + cfg.margin_cm:
             # held from now on (or again: what held the robot up is moving off)
