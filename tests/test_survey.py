@@ -330,21 +330,27 @@ def test_a_side_closing_in_on_a_robot_standing_still_is_no_wall():
     assert s.company
 
 
-def _pressed(front: float, past_cm: float, obstacles: ObstacleConfig | None = None) -> GridMap:
-    """Stopped at (1, 1) facing west, ``past_cm`` beyond its centre towards the west side,
-    the front sensor reading ``front`` (a wall there reads 9 cm from the centre)."""
+def _near_share_surveyor(obstacles: ObstacleConfig | None) -> tuple[Surveyor, ArenaConfig]:
+    """A CiberRato robot's surveyor and arena; ``obstacles`` default: near_share 0.5 on."""
     from pathfinder.robots.ciberrato import ROBOT
-    from pathfinder.types import Pose
 
     cfg = ROBOT.agent_config(AgentConfig())
-    arena = ROBOT.arena
-    s = Surveyor(
+    surveyor = Surveyor(
         cfg.survey,
-        arena,
+        ROBOT.arena,
         cfg.robot.ir_sensors,
         (cfg.ir.min_range_cm, cfg.filter.ir_max_cm),
         obstacles or cfg.obstacles.model_copy(update={"near_share": 0.5}),
     )
+    return surveyor, ROBOT.arena
+
+
+def _pressed(front: float, past_cm: float, obstacles: ObstacleConfig | None = None) -> GridMap:
+    """Stopped at (1, 1) facing west, ``past_cm`` beyond its centre towards the west side,
+    the front sensor reading ``front`` (a wall there reads 9 cm from the centre)."""
+    from pathfinder.types import Pose
+
+    s, arena = _near_share_surveyor(obstacles)
     m = GridMap(3, 3, (1, 1))
     x, y = arena.centre((1, 1))
     pose = Pose(x - past_cm / 100.0, y, Heading.W.angle)  # front W, left S, right N, back E
@@ -374,17 +380,7 @@ def _alongside(
 ) -> GridMap:
     """Driving north into (1, 1), the right (east) sensor reading ``right`` all the way
     (its east wall reads 9 cm); with ``company``, another robot seen far off before."""
-    from pathfinder.robots.ciberrato import ROBOT
-
-    cfg = ROBOT.agent_config(AgentConfig())
-    arena = ROBOT.arena
-    s = Surveyor(
-        cfg.survey,
-        arena,
-        cfg.robot.ir_sensors,
-        (cfg.ir.min_range_cm, cfg.filter.ir_max_cm),
-        obstacles or cfg.obstacles.model_copy(update={"near_share": 0.5}),
-    )
+    s, _ = _near_share_surveyor(obstacles)
     m = GridMap(3, 4, (1, 0))
     if company:
         s.obstacle_seen(m, [(10.0, 10.0)])
