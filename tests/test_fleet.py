@@ -250,3 +250,99 @@ def test_sightings_of_a_robot_moving_where_it_says_it_is_place_it() -> None:
             bx, by = (x + B_START[0] + s[0]) * C - 0.2 * C, (0.5 + B_START[1] + s[1]) * C
             fleet.sighted([(bx, by)], gmap)
         assert fleet.peers[2].offset == expected
+
+
+# -- the traffic rule --------------------------------------------------------------------
+
+
+def test_a_message_says_where_the_robot_heads_next_and_whether_it_is_returning() -> None:
+    said = Said(Heading.E, 70, 20, 180, (1, 0), (), Heading.W, True)
+    text = encode(said)
+    assert " >Wr" in text and decode(text, C) == said
+    assert decode("PF1 E 22 22 0 0 0", C).ahead is None  # nowhere to go: no token, or '.'
+    assert decode("PF1 E 22 22 0 0 0 >.", C) == decode("PF1 E 22 22 0 0 0", C)
+    for bad in ("PF1 E 22 22 0 0 0 >X", "PF1 E 22 22 0 0 0 >N r", "PF1 E 22 22 0 0 0 >Nrr"):
+        with pytest.raises(ValueError):
+            decode(bad, C)
+
+
+def _said(cell: Cell, ahead: Heading | None, returning: bool = False) -> Said:
+    x, y = (round((c + 0.5) * C * 100) for c in cell)
+    return Said(Heading.E, x, y, 0, cell, (), ahead, returning)
+
+
+def _hearing(own_id: int, other_id: int, said: Said, offset: Cell, cfg=ON) -> Fleet:
+    """A robot that has placed another: ``offset`` takes the other's report cells to ours."""
+    arena = Arena.start_frame(9, 9, Heading.E, GEOMETRY)
+    fleet = Fleet(cfg, arena, own_id)
+    here = Pose(*GEOMETRY.centre(arena.start), 0.0)
+    fleet.listen(((other_id, encode(said)),), 1.0, here, GridMap.for_arena(arena))
+    fleet.peers[other_id].offset = offset
+    return fleet
+
+
+def _internal(fleet: Fleet, report: Cell) -> Cell:
+    return (report[0] + fleet.arena.offset[0], report[1] + fleet.arena.offset[1])
+
+
+# Robot 1 starts at (0, 0), robot 2 four cells east of it, in one corridor along y = 0:
+# robot 2's report cells are robot 1's moved by (-4, 0).
+def _head_on(returning2: bool = False, returning1: bool = False) -> tuple[Fleet, Fleet]:
+    # 1 stands in (1, 0) heading east into (2, 0), where 2 stands heading west (robot 1's cells)
+    one = _hearing(1, 2, _said((-2, 0), Heading.W, returning2), (4, 0))
+    two = _hearing(2, 1, _said((1, 0), Heading.E, returning1), (-4, 0))
+    return one, two
+
+
+def _traffic(fleet: Fleet, here: Cell, ahead: Cell, returning: bool = False):
+    return fleet.traffic(_internal(fleet, here), _internal(fleet, ahead), returning)
+
+
+def test_head_on_exactly_one_robot_gives_way_and_both_agree_which() -> None:
+    one, two = _head_on()
+    # the lower id has the way: robot 1 drives on, robot 2 backs off (gives way to 1's cell)
+    assert _traffic(one, (1, 0), (2, 0)) == (None, False)
+    assert _traffic(two, (-2, 0), (-3, 0)) == (_internal(two, (-3, 0)), False)
+    assert "comes head-on" in two.news[-1]
+    # on its way home, robot 2 has the way over robot 1, still searching
+    one, two = _head_on(returning2=True)
+    assert _traffic(one, (1, 0), (2, 0)) == (_internal(one, (2, 0)), False)
+    assert _traffic(two, (-2, 0), (-3, 0), returning=True) == (None, False)
+
+
+def test_wanting_the_same_cell_the_robot_without_the_way_holds_still_for_a_while() -> None:
+    # 1 in (1, 0) and 2 in (3, 0) both want (2, 0)
+    one = _hearing(1, 2, _said((-1, 0), Heading.W), (4, 0))
+    two = _hearing(2, 1, _said((1, 0), Heading.E), (-4, 0))
+    assert _traffic(one, (1, 0), (2, 0)) == (None, False)
+    assert _traffic(two, (-1, 0), (-2, 0)) == (None, True)
+    # a hold is bounded: past hold_s the obstacles' own patience takes over
+    two._now += ON.hold_s
+    two.peers[1].heard_at = two._now
+    assert _traffic(two, (-1, 0), (-2, 0)) == (None, False)
+
+
+def test_giving_way_again_and_again_is_not_allowed_it_holds_meanwhile() -> None:
+    _one, two = _head_on()
+    assert _traffic(two, (-2, 0), (-3, 0))[0] is not None
+    for later in (1.0, ON.yield_again_s):  # heard again then
+        two._now += later
+        two.peers[1].heard_at = two._now
+        if later < ON.yield_again_s:
+            assert _traffic(two, (-2, 0), (-3, 0)) == (None, True)  # too soon: it holds
+    assert _traffic(two, (-2, 0), (-3, 0))[0] is not None
+
+
+def test_no_rule_for_a_robot_not_placed_or_heard_long_ago_or_with_the_rule_off() -> None:
+    _one, two = _head_on()
+    two.peers[1].offset = None
+    assert _traffic(two, (-2, 0), (-3, 0)) == (None, False)
+    _one, two = _head_on()
+    two._now += ON.fresh_s + 0.1
+    assert _traffic(two, (-2, 0), (-3, 0)) == (None, False)
+    off = _hearing(
+        2, 1, _said((1, 0), Heading.E), (-4, 0), FleetConfig(enabled=True, traffic=False)
+    )
+    assert _traffic(off, (-2, 0), (-3, 0)) == (None, False)
+    unknown = _hearing(0, 1, _said((1, 0), Heading.E), (-4, 0))  # no id: nothing to agree on
+    assert _traffic(unknown, (-2, 0), (-3, 0)) == (None, False)

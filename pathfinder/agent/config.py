@@ -1118,6 +1118,27 @@ class FleetConfig(ConfigModel):
         description="another robot heard within this long means company near (the caution "
         "the obstacles section switches on after a first sighting)",
     )
+    traffic: bool = Field(
+        True,
+        description="the traffic rule between placed robots (with the channel on): of two "
+        "whose next cells conflict (head-on, or both into one cell) the one without the way "
+        "(searching against returning, else the higher id) backs off or holds still",
+    )
+    hold_s: float = Field(
+        3.0,
+        ge=0,
+        le=60,
+        description="a robot holding still for one with the way holds at most this long; "
+        "then the obstacles' own patience and give-way settle it",
+    )
+    yield_again_s: float = Field(
+        6.0,
+        ge=0,
+        le=600,
+        description="a robot gives way (backs off) to the same robot from the same cell at "
+        "most once this long (meanwhile it holds still): backing off again and again is "
+        "a livelock",
+    )
 
 
 class AgentConfig(ConfigModel):

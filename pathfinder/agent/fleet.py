@@ -53,6 +53,7 @@ _COORD = r"-?\d{1,5}"
 _SIDE = re.compile(r"(-?\d{1,3}),(-?\d{1,3})([NEne])")  # upper case: a wall; lower: open
 _MESSAGE = re.compile(
     rf"PF1 ([NESW]) ({_COORD}) ({_COORD}) (-?\d{{1,3}}) (-?\d{{1,3}}) (-?\d{{1,3}})"
+    r"(?: >([NESW.])(r?))?"  # where it is heading next ('.': nowhere), r: returning
     r"((?: -?\d{1,3},-?\d{1,3}[NEne]){0,8})"
 )
 
@@ -67,10 +68,21 @@ class Said:
     theta_deg: int
     cell: Cell  # the cell it counts itself in
     sides: tuple[Side, ...] = ()  # decided sides: (line, True for a wall, False open)
+    ahead: Heading | None = None  # the side of ``cell`` it drives out of next (None: none)
+    returning: bool = False  # on its way home (it has the way over a robot still searching)
 
 
-def _head(frame: Heading, x_cm: int, y_cm: int, theta_deg: int, cell: Cell) -> str:
-    return f"{PREFIX} {frame.name} {x_cm} {y_cm} {theta_deg} {cell[0]} {cell[1]}"
+def _head(
+    frame: Heading,
+    x_cm: int,
+    y_cm: int,
+    theta_deg: int,
+    cell: Cell,
+    ahead: Heading | None = None,
+    returning: bool = False,
+) -> str:
+    way = (ahead.name if ahead is not None else ".") + ("r" if returning else "")
+    return f"{PREFIX} {frame.name} {x_cm} {y_cm} {theta_deg} {cell[0]} {cell[1]} >{way}"
 
 
 def _sides(sides: list[Side] | tuple[Side, ...]) -> str:
@@ -82,7 +94,10 @@ def _sides(sides: list[Side] | tuple[Side, ...]) -> str:
 def encode(said: Said) -> str:
     """``said`` as one Say: ``PF1 E x y θ cx cy`` then sides like ``3,-1N`` (a wall on the
     north side of (3, -1)) or ``3,-1e`` (its east side open)."""
-    text = _head(said.frame, said.x_cm, said.y_cm, said.theta_deg, said.cell) + _sides(said.sides)
+    head = _head(
+        said.frame, said.x_cm, said.y_cm, said.theta_deg, said.cell, said.ahead, said.returning
+    )
+    text = head + _sides(said.sides)
     if len(text) > SAY_LIMIT:
         raise ValueError(f"a fleet message of {len(text)} characters does not fit a Say")
     return text
@@ -94,7 +109,7 @@ def decode(text: str, cell_m: float) -> Said:
     m = _MESSAGE.fullmatch(text)
     if m is None:
         raise ValueError(f"not a {PREFIX} message: {text[:40]!r}")
-    frame, x, y, theta, cx, cy, sides = m.groups()
+    frame, x, y, theta, cx, cy, ahead, returning, sides = m.groups()
     said = Said(
         Heading[frame],
         int(x),
@@ -105,6 +120,8 @@ def decode(text: str, cell_m: float) -> Said:
             (((int(a), int(b)), Heading[s.upper()]), s.isupper())
             for a, b, s in _SIDE.findall(sides)
         ),
+        Heading[ahead] if ahead and ahead != "." else None,
+        returning == "r",
     )
     if not -180 <= said.theta_deg <= 180:
         raise ValueError(f"heading {said.theta_deg}° out of range")
@@ -160,6 +177,8 @@ class Fleet:
         self._grid_version = -1  # …at this version
         self._now = 0.0
         self.news: list[str] = []  # what the agent logs: offsets taken and given up
+        self._gave_way: dict[tuple[Cell, int], float] = {}  # (our cell, its id) → when
+        self._holding: tuple[tuple[int, Cell], float] | None = None  # (its id, cell), since
 
     # -- hearing -------------------------------------------------------------------
 
@@ -433,10 +452,87 @@ class Fleet:
                         found.add(((ci, cj), Heading.E))
         return frozenset(found)
 
+    # -- the traffic rule ------------------------------------------------------------
+
+    def conflicts(self, here: Cell, ahead: Cell | None, returning: bool) -> list[Conflict]:
+        """Placed robots heard lately whose way crosses ours now (our internal cells).
+
+        * head-on: it drives into our cell, and we into its cell or nowhere;
+        * same cell: we both drive into one cell next.
+
+        A robot standing in our way with nowhere to go is no conflict here: from its side
+        we drive into its cell (head-on), and it is the one to know whether it yields.
+        """
+        if not self.config.enabled or not self.config.traffic or self.own_id <= 0:
+            return []
+        horizon = self._now - self.config.fresh_s
+        start = self.arena.offset
+        found: list[Conflict] = []
+        for robot, peer in self.peers.items():
+            if peer.offset is None or peer.heard_at < horizon:
+                continue
+            said = peer.said
+            there = (
+                said.cell[0] + peer.offset[0] + start[0],
+                said.cell[1] + peer.offset[1] + start[1],
+            )
+            wants = said.ahead.step(there) if said.ahead is not None else None
+            if wants == here and ahead in (there, None) and there != here:
+                kind = "head-on"
+            elif ahead is not None and wants == ahead and ahead not in (here, there):
+                kind = "same cell"
+            else:
+                continue
+            # The rule both compute alike, from what both said: a robot on its way home has
+            # the way over one still searching (it knows its route; a searcher has others
+            # to try); otherwise the lower id (the lower CiberRato grid position).
+            yields = (said.returning, -robot) > (returning, -self.own_id)
+            found.append(Conflict(robot, there, wants, kind, yields))
+        return found
+
+    def traffic(self, here: Cell, ahead: Cell | None, returning: bool) -> tuple[Cell | None, bool]:
+        """What the rule asks of this robot now: (the cell of a robot to give way to, by
+        backing off to the nearest place to pass; whether to hold still).
+
+        Head-on, the robot that yields gives way (``ctx.give_way``); wanting the same
+        cell, it holds still until the other has gone in (it then comes on head-on, or
+        goes elsewhere).  A hold lasts ``hold_s`` at most, and a robot gives way to the
+        same robot from the same cell once in ``yield_again_s``, holding meanwhile: what
+        the rule cannot settle the obstacles' own patience does, no deadlock."""
+        cfg = self.config
+        now = self._now
+        mine = [c for c in self.conflicts(here, ahead, returning) if c.yields]
+        if not mine:
+            self._holding = None
+            return None, False
+        c = mine[0]
+        start = self.arena.offset
+        at = (c.at[0] - start[0], c.at[1] - start[1])
+        if c.kind == "head-on" and now - self._gave_way.get((here, c.robot), -math.inf) >= (
+            cfg.yield_again_s
+        ):
+            self._gave_way[(here, c.robot)] = now
+            self._holding = None
+            self.news.append(f"fleet: robot {c.robot} at {at} comes head-on and has the way")
+            return c.at, False
+        key = (c.robot, c.wants)
+        if self._holding is None or self._holding[0] != key:
+            self._holding = (key, now)
+            self.news.append(f"fleet: robot {c.robot} at {at} has the way ({c.kind}); holding")
+        return None, now - self._holding[1] < cfg.hold_s
+
     # -- saying ----------------------------------------------------------------------
 
-    def speak(self, pose: Pose, cell: Cell, gmap: GridMap) -> str:
-        """This cycle's message (our internal pose and cell, in our report frame)."""
+    def speak(
+        self,
+        pose: Pose,
+        cell: Cell,
+        gmap: GridMap,
+        ahead: Cell | None = None,
+        returning: bool = False,
+    ) -> str:
+        """This cycle's message (our internal pose and cell, in our report frame); ``ahead``
+        the cell we drive into next, if any."""
         if not self.config.enabled:
             return ""
         start = self.arena.offset
@@ -456,8 +552,10 @@ class Fleet:
         y_cm = round((pose.y - start[1] * c) * 100.0)
         theta = round(math.degrees(math.remainder(pose.theta, math.tau)))
         report = (cell[0] - start[0], cell[1] - start[1])
+        way = _towards(cell, ahead)
         while True:  # as many sides as fit one Say
-            text = _head(self.arena.heading, x_cm, y_cm, theta, report) + _sides(sides)
+            head = _head(self.arena.heading, x_cm, y_cm, theta, report, way, returning)
+            text = head + _sides(sides)
             if len(text) <= SAY_LIMIT or not sides:
                 break
             sides.pop()
@@ -484,6 +582,27 @@ class Fleet:
                     continue
                 out.append((((cell[0] - start[0], cell[1] - start[1]), side), wall))
         return out
+
+
+@dataclass(frozen=True, slots=True)
+class Conflict:
+    """Another placed robot's next cell and ours conflict (``Fleet.conflicts``)."""
+
+    robot: int  # its id
+    at: Cell  # where it stands (our internal cells)
+    wants: Cell  # the cell it drives into next
+    kind: str  # "head-on" or "same cell"
+    yields: bool  # whether this robot is the one to give way (the other drives on)
+
+
+def _towards(cell: Cell, ahead: Cell | None) -> Heading | None:
+    """The side of ``cell`` that ``ahead`` lies beyond (None: no next cell, or not beside)."""
+    if ahead is None or ahead == cell:
+        return None
+    try:
+        return Heading.between(cell, ahead)
+    except ValueError:
+        return None
 
 
 def _to_segment(x: float, y: float, ax: float, ay: float, bx: float, by: float) -> float:

@@ -21,7 +21,7 @@ from pathfinder.agent.figures import BudgetStatus, ObstacleFigures, PhaseTimes
 from pathfinder.agent.fleet import Fleet
 from pathfinder.agent.gridmap import DRIVEN, GridMap
 from pathfinder.agent.localiser import Localiser
-from pathfinder.agent.motion import WheelTargets
+from pathfinder.agent.motion import STOP, WheelTargets
 from pathfinder.agent.obstacles import ObstacleWatch
 from pathfinder.agent.planner import path_home
 from pathfinder.agent.sensor_filters import Perception
@@ -169,14 +169,18 @@ class Agent:
             lasting = self.watch.streak >= self.config.obstacles.company_cycles
             if self.surveyor.obstacle_seen(self.map, points, lasting):
                 ctx.log("obstacles: a wall read just now was something moving; unknown again")
+        hold = False
         if self.config.fleet.enabled:
             self._listen(p)
+            hold = self._traffic()
         self.surveyor.observe(self.map, p, ctx.pose, ctx.still_cycles, self.localiser.sigma)
         if self.map.blocked and self.map.expire_blocks(ctx.elapsed):
             ctx.log("obstacles: a blocked cell is tried again")
         self._watch(p.t)
         phase_before = ctx.phase
         targets, snapshot = self.arbiter.tick(ctx)
+        if hold and snapshot.active != "GiveWay":
+            targets = STOP  # the fleet's traffic rule: the other robot has the way
         if self.config.obstacles.enabled:
             targets = self._govern(targets, p.t)
         if ctx.phase is not phase_before:
@@ -190,7 +194,9 @@ class Agent:
         indicators = self._indicators
         if self.config.fleet.enabled:
             i = indicators
-            say = self.fleet.speak(ctx.pose, ctx.cell, self.map)
+            say = self.fleet.speak(
+                ctx.pose, ctx.cell, self.map, _next_cell(ctx), ctx.phase is _RETURNING
+            )
             indicators = Indicators(i.visiting, i.returning, i.end, say)
         return Decision(targets, snapshot, offsets, self.map.version != version, logs, indicators)
 
@@ -209,6 +215,22 @@ class Agent:
         for line in fleet.news:
             self.ctx.log(line)
         fleet.news.clear()
+
+    def _traffic(self) -> bool:
+        """The fleet's traffic rule (``Fleet.traffic``): give way to a placed robot coming
+        head-on that has the way, or hold still (returned) while it takes a cell we both
+        want.  Not while already giving way, nor once finished."""
+        ctx = self.ctx
+        if ctx.phase.finished or ctx.give_way is not None or self.arbiter.active == "GiveWay":
+            return False
+        cell, hold = self.fleet.traffic(ctx.cell, _next_cell(ctx), ctx.phase is _RETURNING)
+        for line in self.fleet.news:
+            ctx.log(line)
+        self.fleet.news.clear()
+        if cell is not None and self.map.contains(cell):
+            ctx.block(cell)
+            ctx.give_way = cell
+        return hold
 
     def _track_cells(self) -> None:
         ctx = self.ctx
@@ -433,6 +455,15 @@ class Agent:
     @property
     def return_cells(self) -> int:
         return max(0, len(self.return_trail) - 1)
+
+
+def _next_cell(ctx: Context) -> Cell | None:
+    """The cell the robot drives into next: the first of its way ahead beside its own."""
+    here = ctx.cell
+    for cell in ctx.path[:2]:
+        if cell != here:
+            return cell if abs(cell[0] - here[0]) + abs(cell[1] - here[1]) == 1 else None
+    return None
 
 
 def _patience(config: AgentConfig) -> float:
