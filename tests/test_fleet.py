@@ -20,6 +20,7 @@ from pathfinder.ciberrato.protocol import Actions, parse_actions, parse_measures
 from pathfinder.ciberrato.scoring import Scorer
 from pathfinder.config import ArenaConfig
 from pathfinder.maze.generate import generate_maze
+from pathfinder.maze.model import Maze
 from pathfinder.types import Cell, EdgeState, Heading, Pose
 
 ON = FleetConfig(enabled=True)
@@ -346,3 +347,56 @@ def test_no_rule_for_a_robot_not_placed_or_heard_long_ago_or_with_the_rule_off()
     assert _traffic(off, (-2, 0), (-3, 0)) == (None, False)
     unknown = _hearing(0, 1, _said((1, 0), Heading.E), (-4, 0))  # no id: nothing to agree on
     assert _traffic(unknown, (-2, 0), (-3, 0)) == (None, False)
+
+
+def _two_rooms() -> Maze:
+    """Two rooms of 3 x 3 joined by a one-cell corridor four cells long along y = 1; the
+    target at the far end of the east room.  Robots 1 and 2 start in the west room's
+    first column, (0, 1) and (0, 0): robot 1 comes back from the target into robot 2,
+    which has followed it to the corridor's mouth."""
+    walls = [((2, 0), "E"), ((3, 0), "N"), ((4, 0), "N"), ((5, 0), "N"), ((6, 0), "N")]
+    walls += [((6, 0), "E"), ((9, 0), "N"), ((3, 1), "N"), ((4, 1), "N"), ((5, 1), "N")]
+    walls += [((6, 1), "N"), ((8, 1), "N"), ((2, 2), "E"), ((6, 2), "E")]
+    return Maze.from_walls(
+        11,
+        3,
+        [(c, Heading[h]) for c, h in walls],
+        start=(0, 1),
+        heading=Heading.E,
+        targets=[(10, 1)],
+        name="two-rooms",
+    )
+
+
+def _two_robots(traffic: bool):
+    from pathfinder.runtime.run_config import RunConfig
+    from pathfinder.testing.ciberrato_runs import run_robots_on_emulator
+
+    settings = RunConfig().model_copy(update={"fleet": ON.model_copy(update={"traffic": traffic})})
+    poses = [StartPose(1.0, 3.0, 0.0), StartPose(1.0, 1.0, 0.0)]
+    return asyncio.run(run_robots_on_emulator(_two_rooms(), 1, poses, settings=settings))
+
+
+def test_two_robots_head_on_on_our_emulator_one_gives_way_and_both_come_home() -> None:
+    # Robot 1, returning, meets robot 2, searching, head-on: robot 2 gives way (it backs
+    # off to the nearest place to pass), robot 1 drives on home; then robot 2 finishes.
+    runs = _two_robots(traffic=True)
+    for run in runs:
+        assert run.summary["outcome"] == "home", (run.robot_id, run.summary["outcome"], run.logs)
+        assert run.collisions == 0 and run.score == 0
+    two = next(r for r in runs if r.robot_id == 2)
+    assert any(
+        "robot 1 at" in line and "comes head-on and has the way" in line for line in two.logs
+    )
+    one = next(r for r in runs if r.robot_id == 1)
+    assert not any("has the way" in line for line in one.logs)  # the one with the way drives on
+
+
+@pytest.mark.slow
+def test_without_the_traffic_rule_the_same_two_robots_do_not_both_come_home() -> None:
+    # The channel on, the rule off: robot 2 is still out there when the time is up.
+    runs = _two_robots(traffic=False)
+    assert [r.summary["outcome"] for r in sorted(runs, key=lambda r: r.robot_id)] == [
+        "home",
+        "timeout",
+    ]
