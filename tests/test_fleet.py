@@ -20,6 +20,7 @@ from pathfinder.ciberrato.protocol import Actions, parse_actions, parse_measures
 from pathfinder.ciberrato.scoring import Scorer
 from pathfinder.config import ArenaConfig
 from pathfinder.maze.generate import generate_maze
+from pathfinder.maze.model import Maze
 from pathfinder.types import Cell, EdgeState, Heading, Pose
 
 ON = FleetConfig(enabled=True)
@@ -250,3 +251,152 @@ def test_sightings_of_a_robot_moving_where_it_says_it_is_place_it() -> None:
             bx, by = (x + B_START[0] + s[0]) * C - 0.2 * C, (0.5 + B_START[1] + s[1]) * C
             fleet.sighted([(bx, by)], gmap)
         assert fleet.peers[2].offset == expected
+
+
+# -- the traffic rule --------------------------------------------------------------------
+
+
+def test_a_message_says_where_the_robot_heads_next_and_whether_it_is_returning() -> None:
+    said = Said(Heading.E, 70, 20, 180, (1, 0), (), Heading.W, True)
+    text = encode(said)
+    assert " >Wr" in text and decode(text, C) == said
+    assert decode("PF1 E 22 22 0 0 0", C).ahead is None  # nowhere to go: no token, or '.'
+    assert decode("PF1 E 22 22 0 0 0 >.", C) == decode("PF1 E 22 22 0 0 0", C)
+    for bad in ("PF1 E 22 22 0 0 0 >X", "PF1 E 22 22 0 0 0 >N r", "PF1 E 22 22 0 0 0 >Nrr"):
+        with pytest.raises(ValueError):
+            decode(bad, C)
+
+
+def _said(cell: Cell, ahead: Heading | None, returning: bool = False) -> Said:
+    x, y = (round((c + 0.5) * C * 100) for c in cell)
+    return Said(Heading.E, x, y, 0, cell, (), ahead, returning)
+
+
+def _hearing(own_id: int, other_id: int, said: Said, offset: Cell, cfg=ON) -> Fleet:
+    """A robot that has placed another: ``offset`` takes the other's report cells to ours."""
+    arena = Arena.start_frame(9, 9, Heading.E, GEOMETRY)
+    fleet = Fleet(cfg, arena, own_id)
+    here = Pose(*GEOMETRY.centre(arena.start), 0.0)
+    fleet.listen(((other_id, encode(said)),), 1.0, here, GridMap.for_arena(arena))
+    fleet.peers[other_id].offset = offset
+    return fleet
+
+
+def _internal(fleet: Fleet, report: Cell) -> Cell:
+    return (report[0] + fleet.arena.offset[0], report[1] + fleet.arena.offset[1])
+
+
+# Robot 1 starts at (0, 0), robot 2 four cells east of it, in one corridor along y = 0:
+# robot 2's report cells are robot 1's moved by (-4, 0).
+def _head_on(returning2: bool = False, returning1: bool = False) -> tuple[Fleet, Fleet]:
+    # 1 stands in (1, 0) heading east into (2, 0), where 2 stands heading west (robot 1's cells)
+    one = _hearing(1, 2, _said((-2, 0), Heading.W, returning2), (4, 0))
+    two = _hearing(2, 1, _said((1, 0), Heading.E, returning1), (-4, 0))
+    return one, two
+
+
+def _traffic(fleet: Fleet, here: Cell, ahead: Cell, returning: bool = False):
+    return fleet.traffic(_internal(fleet, here), _internal(fleet, ahead), returning)
+
+
+def test_head_on_exactly_one_robot_gives_way_and_both_agree_which() -> None:
+    one, two = _head_on()
+    # the lower id has the way: robot 1 drives on, robot 2 backs off (gives way to 1's cell)
+    assert _traffic(one, (1, 0), (2, 0)) == (None, False)
+    assert _traffic(two, (-2, 0), (-3, 0)) == (_internal(two, (-3, 0)), False)
+    assert "comes head-on" in two.news[-1]
+    # on its way home, robot 2 has the way over robot 1, still searching
+    one, two = _head_on(returning2=True)
+    assert _traffic(one, (1, 0), (2, 0)) == (_internal(one, (2, 0)), False)
+    assert _traffic(two, (-2, 0), (-3, 0), returning=True) == (None, False)
+
+
+def test_wanting_the_same_cell_the_robot_without_the_way_holds_still_for_a_while() -> None:
+    # 1 in (1, 0) and 2 in (3, 0) both want (2, 0)
+    one = _hearing(1, 2, _said((-1, 0), Heading.W), (4, 0))
+    two = _hearing(2, 1, _said((1, 0), Heading.E), (-4, 0))
+    assert _traffic(one, (1, 0), (2, 0)) == (None, False)
+    assert _traffic(two, (-1, 0), (-2, 0)) == (None, True)
+    # a hold is bounded: past hold_s the obstacles' own patience takes over
+    two._now += ON.hold_s
+    two.peers[1].heard_at = two._now
+    assert _traffic(two, (-1, 0), (-2, 0)) == (None, False)
+
+
+def test_giving_way_again_and_again_is_not_allowed_it_holds_meanwhile() -> None:
+    _one, two = _head_on()
+    assert _traffic(two, (-2, 0), (-3, 0))[0] is not None
+    for later in (1.0, ON.yield_again_s):  # heard again then
+        two._now += later
+        two.peers[1].heard_at = two._now
+        if later < ON.yield_again_s:
+            assert _traffic(two, (-2, 0), (-3, 0)) == (None, True)  # too soon: it holds
+    assert _traffic(two, (-2, 0), (-3, 0))[0] is not None
+
+
+def test_no_rule_for_a_robot_not_placed_or_heard_long_ago_or_with_the_rule_off() -> None:
+    _one, two = _head_on()
+    two.peers[1].offset = None
+    assert _traffic(two, (-2, 0), (-3, 0)) == (None, False)
+    _one, two = _head_on()
+    two._now += ON.fresh_s + 0.1
+    assert _traffic(two, (-2, 0), (-3, 0)) == (None, False)
+    off = _hearing(
+        2, 1, _said((1, 0), Heading.E), (-4, 0), FleetConfig(enabled=True, traffic=False)
+    )
+    assert _traffic(off, (-2, 0), (-3, 0)) == (None, False)
+    unknown = _hearing(0, 1, _said((1, 0), Heading.E), (-4, 0))  # no id: nothing to agree on
+    assert _traffic(unknown, (-2, 0), (-3, 0)) == (None, False)
+
+
+def _two_rooms() -> Maze:
+    """Two rooms of 3 x 3 joined by a one-cell corridor four cells long along y = 1; the
+    target at the far end of the east room.  Robots 1 and 2 start in the west room's
+    first column, (0, 1) and (0, 0): robot 1 comes back from the target into robot 2,
+    which has followed it to the corridor's mouth."""
+    walls = [((2, 0), "E"), ((3, 0), "N"), ((4, 0), "N"), ((5, 0), "N"), ((6, 0), "N")]
+    walls += [((6, 0), "E"), ((9, 0), "N"), ((3, 1), "N"), ((4, 1), "N"), ((5, 1), "N")]
+    walls += [((6, 1), "N"), ((8, 1), "N"), ((2, 2), "E"), ((6, 2), "E")]
+    return Maze.from_walls(
+        11,
+        3,
+        [(c, Heading[h]) for c, h in walls],
+        start=(0, 1),
+        heading=Heading.E,
+        targets=[(10, 1)],
+        name="two-rooms",
+    )
+
+
+def _two_robots(traffic: bool):
+    from pathfinder.runtime.run_config import RunConfig
+    from pathfinder.testing.ciberrato_runs import run_robots_on_emulator
+
+    settings = RunConfig().model_copy(update={"fleet": ON.model_copy(update={"traffic": traffic})})
+    poses = [StartPose(1.0, 3.0, 0.0), StartPose(1.0, 1.0, 0.0)]
+    return asyncio.run(run_robots_on_emulator(_two_rooms(), 1, poses, settings=settings))
+
+
+def test_two_robots_head_on_on_our_emulator_one_gives_way_and_both_come_home() -> None:
+    # Robot 1, returning, meets robot 2, searching, head-on: robot 2 gives way (it backs
+    # off to the nearest place to pass), robot 1 drives on home; then robot 2 finishes.
+    runs = _two_robots(traffic=True)
+    for run in runs:
+        assert run.summary["outcome"] == "home", (run.robot_id, run.summary["outcome"], run.logs)
+        assert run.collisions == 0 and run.score == 0
+    two = next(r for r in runs if r.robot_id == 2)
+    assert any(
+        "robot 1 at" in line and "comes head-on and has the way" in line for line in two.logs
+    )
+    one = next(r for r in runs if r.robot_id == 1)
+    assert not any("has the way" in line for line in one.logs)  # the one with the way drives on
+
+
+@pytest.mark.slow
+def test_without_the_traffic_rule_the_same_two_robots_do_not_both_come_home() -> None:
+    # The channel on, the rule off: robot 2 is still out there when the time is up.
+    runs = _two_robots(traffic=False)
+    assert [r.summary["outcome"] for r in sorted(runs, key=lambda r: r.robot_id)] == [
+        "home",
+        "timeout",
+    ]
