@@ -131,6 +131,17 @@ def decode(text: str, cell_m: float) -> Said:
     return said
 
 
+def _side_value(gmap: GridMap, cell: Cell, side: Heading) -> int:
+    """A side as the match reads it: 1 a wall this robot saw (not the grid's edge, nor one
+    a visit inferred), -1 open, 0 not known."""
+    state = gmap.connection(cell, side)
+    if state is EdgeState.FREE:
+        return -1
+    if state is EdgeState.OCCUPIED and gmap.confidence(cell, side) < OUTER:
+        return 1
+    return 0
+
+
 def line_key(cell: Cell, side: Heading) -> Line:
     """One name per grid line, whichever cell names it (N or E of the south/west cell)."""
     if side is Heading.S or side is Heading.W:
@@ -142,6 +153,7 @@ def line_key(cell: Cell, side: Heading) -> Line:
 class Peer:
     """Another robot heard: what it said last, its sides, and where its frame sits in ours."""
 
+    robot: int  # its id, as the simulator names it
     said: Said
     heard_at: float
     sides: dict[Line, bool] = field(default_factory=dict)  # its frame: True for a wall
@@ -206,7 +218,7 @@ class Fleet:
     def _heard(self, speaker: int, said: Said, now: float, pose: Pose, gmap: GridMap) -> None:
         peer = self.peers.get(speaker)
         if peer is None:
-            peer = self.peers[speaker] = Peer(said, now)
+            peer = self.peers[speaker] = Peer(speaker, said, now)
         peer.said, peer.heard_at = said, now
         peer.sides.update(said.sides)
         self._heard_now.append(peer)
@@ -270,7 +282,7 @@ class Fleet:
             peer.offset = offset
             self.placed += 1
             self.news.append(
-                f"fleet: robot {self._name(peer)}'s frame is ours moved by {offset} "
+                f"fleet: robot {peer.robot}'s frame is ours moved by {offset} "
                 f"({best} sides agree, next best {runner_up})"
             )
 
@@ -310,11 +322,7 @@ class Fleet:
         grid = np.zeros((2, gmap.width, gmap.height), dtype=np.int8)
         for cell in gmap.cells():
             for k, side in enumerate((Heading.N, Heading.E)):
-                state = gmap.connection(cell, side)
-                if state is EdgeState.FREE:
-                    grid[k, cell[0], cell[1]] = -1
-                elif state is EdgeState.OCCUPIED and gmap.confidence(cell, side) < OUTER:
-                    grid[k, cell[0], cell[1]] = 1
+                grid[k, cell[0], cell[1]] = _side_value(gmap, cell, side)
         return grid
 
     def _score(self, peer: Peer, offset: Cell, gmap: GridMap) -> tuple[int, int]:
@@ -326,18 +334,9 @@ class Fleet:
             cell = (cx + offset[0] + start[0], cy + offset[1] + start[1])
             if not gmap.contains(cell):
                 continue
-            state = gmap.connection(cell, side)
-            if state is EdgeState.OCCUPIED and gmap.confidence(cell, side) < OUTER:
-                # a wall this robot saw (not the grid's edge, nor one a visit inferred)
-                if wall:
-                    agree += 1
-                else:
-                    contra += 1
-            elif state is EdgeState.FREE:
-                if wall:
-                    contra += 1
-                else:
-                    agree += 1
+            value = _side_value(gmap, cell, side) * (1 if wall else -1)
+            agree += value > 0
+            contra += value < 0
         return agree, contra
 
     def sighted(self, points: list[tuple[float, float]], gmap: GridMap) -> None:
@@ -399,17 +398,14 @@ class Fleet:
             peer.offset = offset
             self.placed += 1
             self.news.append(
-                f"fleet: robot {self._name(peer)}'s frame is ours moved by {offset} "
+                f"fleet: robot {peer.robot}'s frame is ours moved by {offset} "
                 f"({votes} sightings fit, next best {second})"
             )
 
     def _drop(self, peer: Peer) -> None:
-        self.news.append(f"fleet: robot {self._name(peer)}'s frame offset {peer.offset} given up")
+        self.news.append(f"fleet: robot {peer.robot}'s frame offset {peer.offset} given up")
         peer.offset = None
         self.dropped += 1
-
-    def _name(self, peer: Peer) -> int:
-        return next(k for k, p in self.peers.items() if p is peer)
 
     # -- what it means ---------------------------------------------------------------
 

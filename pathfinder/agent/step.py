@@ -212,9 +212,14 @@ class Agent:
         if self.config.fleet.company and fleet.company():
             self.surveyor.company = True
         self.surveyor.fleet_lines = fleet.lines()
-        for line in fleet.news:
+        self._fleet_news()
+
+    def _fleet_news(self) -> None:
+        """What the fleet made of the others (offsets taken or given up, who has the way)
+        goes to the run's log."""
+        for line in self.fleet.news:
             self.ctx.log(line)
-        fleet.news.clear()
+        self.fleet.news.clear()
 
     def _traffic(self) -> bool:
         """The fleet's traffic rule (``Fleet.traffic``): give way to a placed robot coming
@@ -224,9 +229,7 @@ class Agent:
         if ctx.phase.finished or ctx.give_way is not None or self.arbiter.active == "GiveWay":
             return False
         cell, hold = self.fleet.traffic(ctx.cell, _next_cell(ctx), ctx.phase is _RETURNING)
-        for line in self.fleet.news:
-            ctx.log(line)
-        self.fleet.news.clear()
+        self._fleet_news()
         if cell is not None and self.map.contains(cell):
             ctx.block(cell)
             ctx.give_way = cell
