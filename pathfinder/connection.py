@@ -78,6 +78,10 @@ class Observation:
     # What nearby robots said this cycle, (speaker's id, text), own words included
     # (CiberRato's Say/Message); () where the robot has no such channel.
     heard: tuple[tuple[int, str], ...] = ()
+    # The arena has already accepted the robot's return (CiberRato: the ReturningLed taken on
+    # the target): from now on only reaching home counts, from wherever the robot is.  False
+    # where the arena does not say (our simulator, the serial link).
+    return_credited: bool = False
 
     def stamped(self, received_s: float) -> Observation:
         """This observation as received at ``received_s`` (cheaper than dataclasses.replace)."""
@@ -94,6 +98,7 @@ class Observation:
             self.raw,
             self.command_from_t,
             self.heard,
+            self.return_credited,
         )
 
 

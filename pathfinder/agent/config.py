@@ -44,6 +44,14 @@ class Strategy(StrEnum):
     paper = "paper"  # the paper: Dijkstra over what is known once the target is found
 
 
+class ReturnFrom(StrEnum):
+    """Where the return starts once the route home is chosen, if the arena took it already."""
+
+    target = "target"  # back to the target first, as where no arena credits the return
+    company = "company"  # from where the robot stands, once the run has company
+    always = "always"  # from where the robot stands, alone too
+
+
 class FilterConfig(ConfigModel):
     """The paper's sensor module."""
 
@@ -679,6 +687,16 @@ class BehaviourConfig(ConfigModel):
         description="the proof front-looks at every wall seen only on the move that would "
         "otherwise allow a shorter route (safer, much slower)",
     )
+    return_from: ReturnFrom = Field(
+        ReturnFrom.company,
+        description="where the return starts once the proof is done (complete, not needed or "
+        "cut short) if the arena has already credited the return (CiberRato accepts the "
+        "ReturningLed on the target's first visit; our simulator and the MR32 never say so, "
+        "and there the robot always drives back to the target first): target = drive back "
+        "to the target first anyway; company = go home from where the robot stands once the "
+        "run has company (the second trip into the target's dead end meets the robots queued "
+        "there and earns nothing); always = from where it stands, alone too",
+    )
     turn_cost: float = Field(
         0.0, ge=0, description="extra path cost per 90° turn, in cells", le=100
     )
@@ -826,6 +844,17 @@ class ObstacleConfig(ConfigModel):
         "to it makes room for what stands there first (GiveWay), once for each block: it is "
         "most often another robot waiting for this one to move (off: not measured to help "
         "yet, docs/agent.md, ninth round)",
+    )
+    pass_round: int = Field(
+        3,
+        ge=0,
+        le=20,
+        description="giving way, a robot held up on its way to the place to pass backs off to "
+        "another one round the new block (at most this many times on one way there), or "
+        "waits (at most block_s) for the way there to clear and then backs off on, instead of "
+        "waiting where it stands (in the target's only exit, jamming the robot inside); and "
+        "one with no place to pass tries its way again after give_way_wait_s however often "
+        "that cell was found held.  0 = off (docs/agent.md, eleventh round)",
     )
     pressed_next_door: bool = Field(
         False,

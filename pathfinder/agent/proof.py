@@ -8,6 +8,13 @@ the known route is proven and the robot heads back to the target to start
 the return.  Under a time limit the proof is cut short when the next look
 would not leave time to be home.
 
+Where the arena has taken the return already (CiberRato accepts the
+ReturningLed on the target's first visit) the drive back earns nothing: from
+then on only the distance left home counts.  With ``behaviours.return_from``
+the robot then goes home from where it stands once its proof is done (by
+default only when the run has company: the way back into the target's dead
+end is where the other robots queue).
+
 ``RouteProof.step`` decides the proof's next step each time the explorer has
 nothing in hand: a side of this cell to look at (the explorer looks), or a
 path for FollowPath to drive; the explorer otherwise only explores.
@@ -18,6 +25,7 @@ from __future__ import annotations
 import itertools
 
 from pathfinder.agent.behaviours.blackboard import Context, Phase, ProofStatus
+from pathfinder.agent.config import ReturnFrom
 from pathfinder.agent.gridmap import GridMap
 from pathfinder.agent.planner import (
     Path,
@@ -25,12 +33,24 @@ from pathfinder.agent.planner import (
     Proof,
     frontier,
     path_between,
+    path_home,
     prefer,
     prove_route,
     shortest_path,
 )
 from pathfinder.agent.survey import FRONT
 from pathfinder.types import Cell, EdgeState, Heading
+
+
+def home_from_here(ctx: Context) -> bool:
+    """Whether the return starts where the robot stands rather than back at the target.
+
+    Only where the arena has credited the return already (``Observation.return_credited``),
+    and then as ``behaviours.return_from`` says: with company, or always."""
+    if not ctx.return_credited:
+        return False
+    how = ctx.config.behaviours.return_from
+    return how is ReturnFrom.always or (how is ReturnFrom.company and ctx.company)
 
 
 class RouteProof:
@@ -77,6 +97,8 @@ class RouteProof:
         gmap = ctx.map
         travel = ctx.config.behaviours.explore_turn_cost
         if proof.proven:
+            if home_from_here(ctx):
+                return None  # the stop there starts the return, from there
             # Proven by what was read on the way in: a stop there would head back to the
             # target (the return starts there), so head there now.
             target = ctx.target_cell
@@ -128,6 +150,17 @@ class RouteProof:
             if here == target and ctx.off_centre() <= ctx.config.behaviours.home_tolerance_m:
                 assert proof.known is not None
                 ctx.log(f"route home {ctx.proof.value}: {proof.known.moves} cells")
+                ctx.phase = Phase.RETURNING
+                return None
+            if home_from_here(ctx):
+                # The arena took the return at the target already: going back there earns
+                # nothing, and with company it is a second trip into the target's dead end.
+                home = path_home(gmap, here, heading=ctx.heading)
+                moves = "no known" if home is None else f"{home.moves} cells"
+                ctx.log(
+                    f"route home {ctx.proof.value}: {moves} home from {gmap.report(here)}, not "
+                    f"via the target (the return was credited there already)"
+                )
                 ctx.phase = Phase.RETURNING
                 return None
             route = path_between(gmap, here, target, heading=ctx.heading, turn_cost=travel)
@@ -214,13 +247,21 @@ def _wanted(gmap: GridMap, on_route: tuple[Cell, ...], certain: int) -> set[tupl
 
 
 def _fits(ctx: Context, leg: tuple[Cell, ...], home: Path | None) -> bool:
-    """Whether driving ``leg``, back to the target and then home still beats the limit."""
+    """Whether driving ``leg``, back to the target and then home still beats the limit.
+
+    Going home from where the proof ends (``home_from_here``), the way home is timed from
+    the leg's end, not via the target."""
     if ctx.time_left is None:
         return True
     target = ctx.target_cell
     assert target is not None
     timer = ctx.timer
     seconds = timer.route_s(leg, ctx.heading, known=False)
+    if home_from_here(ctx):
+        heading = Heading.between(leg[-2], leg[-1]) if len(leg) > 1 else None
+        direct = path_home(ctx.map, leg[-1], heading=heading)
+        if direct is not None:
+            return ctx.fits(seconds + timer.route_s(direct.cells, heading))
     back = path_between(ctx.map, leg[-1], target)
     if back is not None:
         seconds += timer.route_s(

@@ -24,6 +24,7 @@ from pathfinder.agent.localiser import Localiser
 from pathfinder.agent.motion import STOP, WheelTargets
 from pathfinder.agent.obstacles import ObstacleWatch
 from pathfinder.agent.planner import path_home
+from pathfinder.agent.proof import home_from_here
 from pathfinder.agent.sensor_filters import Perception
 from pathfinder.agent.survey import Surveyor
 from pathfinder.arena import Arena
@@ -174,6 +175,8 @@ class Agent:
             self._listen(p)
             hold = self._traffic()
         self.surveyor.observe(self.map, p, ctx.pose, ctx.still_cycles, self.localiser.sigma)
+        ctx.company = self.surveyor.company
+        ctx.return_credited = p.observation.return_credited
         if self.map.blocked and self.map.expire_blocks(ctx.elapsed):
             ctx.log("obstacles: a blocked cell is tried again")
         self._watch(p.t)
@@ -388,7 +391,9 @@ class Agent:
             self.found_target_at = t
         if ctx.phase is Phase.RETURNING:
             assert ctx.target_cell is not None
-            self.return_trail = [ctx.target_cell]
+            # From the target, or from where it stands if it goes home from there (the arena
+            # took the return already: ``behaviours.return_from``).
+            self.return_trail = [ctx.cell if home_from_here(ctx) else ctx.target_cell]
             self.return_started_at = t
             route = path_home(self.map, ctx.cell, heading=ctx.heading)
             self.return_estimate_s = (

@@ -238,10 +238,20 @@ class CiberRatoConnection(RobotConnection):
             m,  # the Measures itself: the dashboard's raw view reads its ``ir`` in order
             None if self._command_from is None else self._command_from * self._cycle_s,
             m.messages,
+            self._return_credited(m, on_target),
         )
 
     def indicate(self, indicators: Indicators) -> None:
         self._wanted = indicators
+
+    def _return_credited(self, m: Measures, on_target: bool) -> bool:
+        """Whether the simulator has accepted the return: the ReturningLed this connection gave
+        on the target shows taken.  From then on the score counts only the distance left
+        home (a ReturningLed given on the target again would only restart that count), so the
+        agent may go home from wherever it stands."""
+        if self._return_taken:
+            return True
+        return self._returned_at is not None and on_target and m.leds.returning
 
     def _leds_now(self) -> Indicators:
         """The LEDs this cycle: each signal given once, where and when the simulator credits it.

@@ -75,6 +75,8 @@ class Context:
     give_way: Cell | None = None
     obstacle_at: float | None = None  # elapsed seconds of the last obstacle sighting
     sighted: tuple[Cell, ...] = ()  # the cells this cycle's obstacle readings fall in
+    company: bool = False  # the run has met something that is no wall (the survey's company)
+    return_credited: bool = False  # the arena took the return already (Observation's)
     # Whether a wall read on a side now may be something that moved there (the survey's).
     wall_suspect: Callable[[Cell, Heading], bool] = field(default=lambda _c, _h: False)
     # Whether a wall read on a side now is read with company near: doubted (the survey's).

@@ -13,6 +13,14 @@ cell from the same place after "going round" it, the way round did not take
 of patience first, so of two robots facing each other one gives way and the
 other drives on: no deadlock; and the one that gave way waits for the other to
 pass before it tries again: no livelock.
+
+Held up again on the way to the place to pass (a third robot behind it), it used
+to wait where it stood — on the default lab, in the target's only exit, with the
+robot at the target waiting for it.  With ``obstacles.pass_round`` it backs off
+to another place to pass round the new block, or, with none, waits for the way
+there to clear (at most ``block_s``) and backs off on; and a robot with no place
+to pass at all tries its way again after its wait even where the cell was found
+held before, rather than standing out a block of up to 96 s.
 """
 
 from __future__ import annotations
@@ -46,12 +54,23 @@ class GiveWay(Behaviour):
         # (where, what) of the last "going round": held up there by it again, the way
         # round did not take (the route's owner came back the same way), so make room.
         self.went_round: tuple[Cell, Cell] | None = None
+        # The line given way off: (across, the row or column), kept for a place to pass
+        # looked for again on the way; the cell that held the robot up on its way there;
+        # places looked for again; whether there was no place to pass at all.
+        self.line: tuple[bool, int] | None = None
+        self.held_by: Cell | None = None
+        self.replans = 0
+        self.nowhere = False
 
     def reset(self) -> None:
         super().reset()
         self.driver = None
         self.until = 0.0
         self.blocked = None
+        self.line = None
+        self.held_by = None
+        self.replans = 0
+        self.nowhere = False
 
     def test(self, ctx: Context) -> bool:
         return self.state is not self.State.IDLE or ctx.give_way is not None
@@ -69,8 +88,10 @@ class GiveWay(Behaviour):
         if self.state is self.State.BACKING:
             assert self.driver is not None
             if ctx.give_way is not None and ctx.give_way != self.blocked:
+                held, ctx.give_way = ctx.give_way, None
+                if ctx.config.obstacles.pass_round > 0:
+                    return self._round(ctx, held)
                 # held up again on the way back: stay where there is room
-                ctx.give_way = None
                 return self._wait(ctx)
             targets = self.driver.step(
                 ctx.pose,
@@ -82,6 +103,12 @@ class GiveWay(Behaviour):
             if not self.driver.arrived:
                 return targets
             return self._wait(ctx)
+        if self.held_by is not None and not ctx.map.is_blocked(self.held_by):
+            # the way to a place to pass is clear again (the block lifted or was seen empty)
+            self.held_by = None
+            route = self._passing_route(ctx)
+            if route is not None:
+                return self._back_off(ctx, route, "on to")
         if ctx.elapsed < self.until:
             return STOP
         self._done(ctx)
@@ -105,27 +132,56 @@ class GiveWay(Behaviour):
         except ValueError:
             towards = ctx.heading
         across = towards in (Heading.E, Heading.W)
+        self.line = (across, here[1] if across else here[0])
+        route = self._passing_route(ctx)
+        if route is None:
+            ctx.log(f"GiveWay: no place to pass {gmap.report(blocked)}; waiting")
+            self.nowhere = True
+            return self._wait(ctx)
+        return self._back_off(ctx, route, "to")
+
+    def _passing_route(self, ctx: Context) -> tuple[Cell, ...] | None:
+        """The way to the nearest place to pass: a cell off the line the obstacle comes
+        along, through sides known open (a cell never entered will do: the way into it is
+        open), round every cell blocked now.  None: there is none, or the robot is in one."""
+        assert self.line is not None
+        across, line = self.line
 
         def passing_place(c: Cell) -> bool:
-            # off the line the obstacle comes along, through sides known open (a cell
-            # never entered will do: the way into it is open)
-            return c[1] != here[1] if across else c[0] != here[0]
+            return c[1] != line if across else c[0] != line
 
-        route = shortest_path(gmap, [here], passing_place, heading=ctx.heading)
-        if route is None or route.moves == 0:
-            ctx.log(f"GiveWay: no place to pass {gmap.report(blocked)}; waiting")
-            return self._wait(ctx)
-        cells = list(route.cells)
-        place, by = gmap.report(cells[-1]), gmap.report(blocked)
-        ctx.log(f"GiveWay: backing off to {place} to let {by} by")
+        route = shortest_path(ctx.map, [ctx.cell], passing_place, heading=ctx.heading)
+        return None if route is None or route.moves == 0 else route.cells
+
+    def _back_off(self, ctx: Context, cells: tuple[Cell, ...], how: str) -> WheelTargets:
+        gmap = ctx.map
+        assert self.blocked is not None
+        place, by = gmap.report(cells[-1]), gmap.report(self.blocked)
+        ctx.log(f"GiveWay: backing off {how} {place} to let {by} by")
         self.driver = RouteDriver.through(
-            cells,
+            list(cells),
             ctx.centre,
             ctx.geometry.cell_m / 2,
             start=ctx.pose,
             rejoin_m=ctx.config.motion.rejoin_m,
         )
-        self.state, self.detail = self.State.BACKING, f"to {gmap.report(cells[-1])}"
+        self.state, self.detail = self.State.BACKING, f"to {place}"
+        return STOP
+
+    def _round(self, ctx: Context, held: Cell) -> WheelTargets:
+        """Held up by ``held`` on the way to the place to pass: another place round it, or
+        wait (at most ``block_s``) for the way to clear, then back off on from there."""
+        route = self._passing_route(ctx)  # ``held`` is blocked now: round it
+        if route is not None and self.replans < ctx.config.obstacles.pass_round:
+            self.replans += 1
+            return self._back_off(ctx, route, f"round {ctx.map.report(held)} to")
+        ctx.log(
+            f"GiveWay: held up by {ctx.map.report(held)} on the way to a place to pass; "
+            f"waiting for the way to clear"
+        )
+        self._wait(ctx)
+        self.held_by = held
+        self.until = ctx.elapsed + ctx.config.obstacles.block_s
         return STOP
 
     def _can_go_round(self, ctx: Context) -> bool:
@@ -137,13 +193,17 @@ class GiveWay(Behaviour):
 
     def _wait(self, ctx: Context) -> WheelTargets:
         self.driver = None
+        self.held_by = None
         self.until = ctx.elapsed + ctx.config.obstacles.give_way_wait_s
         self.state, self.detail = self.State.WAITING, "waiting for it to pass"
         return STOP
 
     def _done(self, ctx: Context) -> None:
-        if self.blocked is not None and ctx.map.block_count(self.blocked) <= 1:
+        nowhere = self.nowhere and ctx.config.obstacles.pass_round > 0
+        if self.blocked is not None and (nowhere or ctx.map.block_count(self.blocked) <= 1):
             # Let the owner of the route try that way again; a cell found held before
-            # keeps its (longer) block: what stands there is in no hurry to move.
+            # keeps its (longer) block: what stands there is in no hurry to move.  With
+            # nowhere else to go (no place to pass) the robot tries again all the same: the
+            # robot in its way may be waiting for it.
             ctx.map.unblock(self.blocked)
         self.reset()

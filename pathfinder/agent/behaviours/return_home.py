@@ -16,6 +16,7 @@ from pathfinder.agent.behaviours.base import Behaviour
 from pathfinder.agent.behaviours.blackboard import Context
 from pathfinder.agent.motion import STOP, WheelTargets
 from pathfinder.agent.planner import PathPurpose, path_home
+from pathfinder.agent.proof import home_from_here
 
 
 class ReturnHome(Behaviour):
@@ -38,6 +39,7 @@ class ReturnHome(Behaviour):
         if (
             self.state is not self.State.ROUTED  # taken and interrupted: go on from here
             and target is not None
+            and not home_from_here(ctx)  # the arena took the return: home from here
             and abs(target[0] - origin[0]) + abs(target[1] - origin[1]) <= 1
         ):
             origin = target
