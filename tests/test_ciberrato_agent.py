@@ -151,3 +151,31 @@ def test_dead_reckoning_drives_a_late_answer_from_the_cycle_it_reached_the_simul
     assert math.isclose(pose.theta, math.remainder(body.theta, math.tau), abs_tol=1e-9)
     # taking every answer as prompt is off by far more than a robot's width
     assert math.hypot(naive_pose.x - true[0], naive_pose.y - true[1]) > 0.1
+
+
+def test_the_connection_says_when_the_simulator_has_taken_the_return() -> None:
+    # CiberRato accepts the ReturningLed the connection gives on the target the cycle after
+    # the visit counted, whatever the agent does: from then on only the way home counts, and
+    # the observation says so (Observation.return_credited), so a robot with company need
+    # not drive back into the target's dead end to start home.
+    from pathfinder.ciberrato.config import ClientConfig
+    from pathfinder.ciberrato.connection import CiberRatoConnection
+    from pathfinder.ciberrato.protocol import Leds, Measures
+    from pathfinder.clock import MonotonicClock
+
+    connection = CiberRatoConnection(ClientConfig(), MonotonicClock())
+
+    def cycle(time: int, ground: int, visiting: bool, returning: bool) -> bool:
+        m = Measures(
+            time, False, 0.0, ground, (None,) * 4, None,
+            Leds(visiting=visiting, returning=returning), False, False,
+        )  # fmt: skip
+        connection._last = m
+        credited = connection._return_credited(m, ground >= 0)
+        connection._leds_now()
+        return credited
+
+    assert not cycle(10, 0, False, False)  # the visit given
+    assert not cycle(11, 0, True, False)  # the visit taken: the return given
+    assert cycle(12, 0, False, True)  # the return shown taken
+    assert cycle(13, -1, False, False)  # and it stays taken off the target
