@@ -124,9 +124,12 @@ def _junction(config: AgentConfig):  # type: ignore[no-untyped-def]
     return ctx
 
 
+_ROUND = _config(pass_round=3)  # obstacles.pass_round is off by default (measured)
+
+
 class TestHeldUpOnTheWayToAPlaceToPass:
     def test_it_backs_off_to_another_place_round_the_new_block(self):
-        ctx = _junction(AgentConfig())
+        ctx = _junction(_ROUND)
         give_way = GiveWay()
         give_way.execute(ctx)
         assert give_way.state is GiveWay.State.BACKING
@@ -140,7 +143,7 @@ class TestHeldUpOnTheWayToAPlaceToPass:
         assert give_way.detail == f"to {(6, 0) if taken == (6, 2) else (6, 2)}"
 
     def test_with_the_rule_off_it_waits_in_the_exit(self):
-        ctx = _junction(_config(pass_round=0))
+        ctx = _junction(AgentConfig())
         give_way = GiveWay()
         give_way.execute(ctx)
         taken = (6, 2) if give_way.detail == "to (6, 2)" else (6, 0)
@@ -151,7 +154,7 @@ class TestHeldUpOnTheWayToAPlaceToPass:
 
     def test_with_no_other_place_it_waits_for_the_way_there_and_then_backs_off_on(self):
         # The only place to pass, (3, 0), is behind the robot that held it up at (5, 1).
-        ctx = context(at((6, 1), Heading.E), size=(8, 3), start=(0, 1))
+        ctx = context(at((6, 1), Heading.E), size=(8, 3), start=(0, 1), config=_ROUND)
         _corridor_with_a_side(ctx.map, 8, 3)
         ctx.elapsed = 50.0
         ctx.block((7, 1))
@@ -173,7 +176,7 @@ class TestHeldUpOnTheWayToAPlaceToPass:
 
     def test_with_no_place_to_pass_it_tries_again_however_often_the_cell_was_held(self):
         # The robot at the target: its only way out is the cell the other robot stands in.
-        ctx = context(at((7, 1), Heading.W), size=(8, 3), start=(0, 1))
+        ctx = context(at((7, 1), Heading.W), size=(8, 3), start=(0, 1), config=_ROUND)
         _corridor_with_a_side(ctx.map, 8, 3)
         ctx.map.set_connection((7, 1), Heading.E, WALL, 3)
         ctx.block((6, 1))

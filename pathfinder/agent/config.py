@@ -846,7 +846,7 @@ class ObstacleConfig(ConfigModel):
         "yet, docs/agent.md, ninth round)",
     )
     pass_round: int = Field(
-        3,
+        0,
         ge=0,
         le=20,
         description="giving way, a robot held up on its way to the place to pass backs off to "
@@ -854,7 +854,8 @@ class ObstacleConfig(ConfigModel):
         "waits (at most block_s) for the way there to clear and then backs off on, instead of "
         "waiting where it stands (in the target's only exit, jamming the robot inside); and "
         "one with no place to pass tries its way again after give_way_wait_s however often "
-        "that cell was found held.  0 = off (docs/agent.md, eleventh round)",
+        "that cell was found held.  0 = off, the default: on our emulator it cost more runs "
+        "than it saved (docs/agent.md, eleventh round); measured at 3",
     )
     pressed_next_door: bool = Field(
         False,
