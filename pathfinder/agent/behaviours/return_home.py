@@ -6,6 +6,8 @@ the map knows.  With the default strategy the map has by then proved it is
 the shortest there is.  A robot that is neither on nor next to the target (a route
 taken and interrupted, or the pose moved it) goes on from its own cell: a route
 from the target would not start next to it, and FollowPath would drop it again.
+Nor does one whose arena took the return at the target already and that goes home
+from where its proof ended (``proof.home_from_here``): it starts from its own cell.
 """
 
 from __future__ import annotations
