@@ -111,6 +111,21 @@ def test_a_target_in_a_dead_end_is_found_with_company() -> None:
     assert runs[0].summary["found_target"] and outcomes[0] is Outcome.HOME
 
 
+def test_proven_with_company_a_robot_goes_home_without_a_second_trip_to_the_target() -> None:
+    # The emulator, like CiberRato, takes the return at the target's first visit: a robot
+    # whose proof ends elsewhere goes home from there once it has company
+    # (behaviours.return_from, docs/agent.md eleventh round).  On lab 8 three robots prove
+    # away from the target; driving back there first (main's way, ``target``), robot 3 met
+    # the others on the way and touched them three times.
+    runs = asyncio.run(run_robots_on_emulator(_lab(8), 8, _poses(STARTS)))
+    _assert_the_figures(runs)
+    acted = [r.robot_id for r in runs if any("not via the target" in line for line in r.logs)]
+    assert acted, "no robot went home from where its proof ended"
+    for run in runs:
+        if run.robot_id in acted:  # its return starts where the proof ended, not at the target
+            assert run.summary["return_path"][0] != run.summary["target"]
+
+
 def _outcome(run: RobotRun) -> tuple[object, ...]:
     s = run.summary
     return (s["outcome"], s["sim_time_s"], s["cycles"], run.score, run.collisions, s["map"])
