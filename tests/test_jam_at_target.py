@@ -9,10 +9,11 @@ waited for it (docs/agent.md, eleventh round).
 
 from __future__ import annotations
 
+import test_obstacles
 from agent_helpers import at, context
 from test_obstacles import _corridor_with_a_side
 
-from pathfinder.agent.behaviours.blackboard import Phase, ProofStatus
+from pathfinder.agent.behaviours.blackboard import Phase
 from pathfinder.agent.behaviours.explore_labyrinth import ExploreLabyrinth
 from pathfinder.agent.behaviours.give_way import GiveWay
 from pathfinder.agent.behaviours.return_home import ReturnHome
@@ -39,17 +40,9 @@ def _config(**changes: object) -> AgentConfig:
 def _proven_outside_the_target(config: AgentConfig, *, credited: bool, company: bool):  # type: ignore[no-untyped-def]
     """The corridor along y = 1 from the start (0, 1) to the target (9, 1), a dead end;
     (7, 0) a place to pass.  The proof is complete with the robot at (8, 1)."""
-    ctx = context(at((8, 1), Heading.W), size=(10, 3), start=(0, 1), config=config)
-    gmap = ctx.map
-    _corridor_with_a_side(gmap, 10, 7)
-    gmap.set_connection((9, 1), Heading.E, WALL, 3)
-    for side in (Heading.E, Heading.S, Heading.W):
-        gmap.set_connection((7, 0), side, WALL, 3)
-    gmap.set_connection((0, 1), Heading.W, WALL, 3)
-    ctx.target_cell = (9, 1)
-    ctx.phase = Phase.PROVING
-    ctx.proof = ProofStatus.COMPLETE
-    ctx.elapsed = 100.0
+    ctx, _explorer = test_obstacles.TestRoomMadeWhileWaiting()._back_to_the_target(make_room=False)
+    ctx.map.unblock((9, 1))  # nothing stands at the target this time
+    ctx.config = config
     ctx.return_credited, ctx.company = credited, company
     return ctx
 
