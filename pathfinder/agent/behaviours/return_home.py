@@ -6,6 +6,8 @@ the map knows.  With the default strategy the map has by then proved it is
 the shortest there is.  A robot that is neither on nor next to the target (a route
 taken and interrupted, or the pose moved it) goes on from its own cell: a route
 from the target would not start next to it, and FollowPath would drop it again.
+Nor does one whose arena took the return at the target already and that goes home
+from where its proof ended (``proof.home_from_here``): it starts from its own cell.
 """
 
 from __future__ import annotations
@@ -16,6 +18,7 @@ from pathfinder.agent.behaviours.base import Behaviour
 from pathfinder.agent.behaviours.blackboard import Context
 from pathfinder.agent.motion import STOP, WheelTargets
 from pathfinder.agent.planner import PathPurpose, path_home
+from pathfinder.agent.proof import home_from_here
 
 
 class ReturnHome(Behaviour):
@@ -38,6 +41,7 @@ class ReturnHome(Behaviour):
         if (
             self.state is not self.State.ROUTED  # taken and interrupted: go on from here
             and target is not None
+            and not home_from_here(ctx)  # the arena took the return: home from here
             and abs(target[0] - origin[0]) + abs(target[1] - origin[1]) <= 1
         ):
             origin = target
