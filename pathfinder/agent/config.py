@@ -849,6 +849,22 @@ class ObstacleConfig(ConfigModel):
         le=50,
         description="…over this many cycles, the heading steady (a turning beam sweeps)",
     )
+    company_cruise: float = Field(
+        0.0,
+        ge=0,
+        le=100,
+        description="once the run has company (company_cycles), and within company_near_s of "
+        "the last obstacle sighting, no forward command is faster than this (wheel command): "
+        "another robot reads like a wall that may stand ahead until 10-20 cm off, too late to "
+        "stop from exploring speed, and two robots closing need about 45 cm; 0 = off",
+    )
+    company_near_s: float = Field(
+        0.0,
+        ge=0,
+        le=3600,
+        description="…the cap holds this long after the last sighting; 0: for the rest of the "
+        "run once it has company",
+    )
     give_way_wait_s: float = Field(
         4.0,
         ge=0,

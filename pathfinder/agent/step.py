@@ -272,6 +272,7 @@ class Agent:
         for a while and GiveWay may back off to let it pass.
         """
         ctx, cfg = self.ctx, self.config.obstacles
+        targets = self._company_cap(targets)
         v = (targets.left + targets.right) / 2.0
         gap = ctx.ahead_cm if v > 0 else ctx.behind_cm if v < 0 else None
         coming = self.watch.coming_cm if v > 0 else None  # obstacles.coming_cm
@@ -299,6 +300,26 @@ class Agent:
             self._held_since = None
             self._blocked_ahead()
         return governed
+
+    def _company_cap(self, targets: WheelTargets) -> WheelTargets:
+        """With company near, drive forward no faster than ``obstacles.company_cruise``.
+
+        Another robot ahead reads like the wall that may stand there until it is 10-20 cm
+        off (docs/agent.md, tenth round): from exploring speed, two robots closing then
+        touch before either has stopped.  Slower, the same late sighting leaves room to
+        stop, so the approach limit holds.  Both wheels scale alike: an arc keeps its
+        radius.  Alone (no company) nothing changes.
+        """
+        cfg, ctx = self.config.obstacles, self.ctx
+        cruise = cfg.company_cruise
+        v = (targets.left + targets.right) / 2.0
+        if cruise <= 0.0 or v <= cruise or not self.surveyor.company:
+            return targets
+        seen = ctx.obstacle_at
+        if cfg.company_near_s > 0.0 and (seen is None or ctx.elapsed - seen > cfg.company_near_s):
+            return targets
+        scale = cruise / v
+        return WheelTargets(targets.left * scale, targets.right * scale)
 
     def _bumped(self, p: Perception, ctx: Context) -> None:
         """A collision the beams did not see coming is something against the front.
