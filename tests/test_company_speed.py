@@ -1,11 +1,18 @@
 """With company near, the robot drives slower: two robots that see each other late still stop."""
 
+import asyncio
+import math
+
 from agent_helpers import GEOMETRY, open_all
+from test_head_on import _corridor
 
 from pathfinder.agent.config import AgentConfig, ObstacleConfig
 from pathfinder.agent.motion import WheelTargets
 from pathfinder.agent.step import Agent
 from pathfinder.arena import Arena
+from pathfinder.ciberrato.emulator import StartPose
+from pathfinder.runtime.run_config import RunConfig
+from pathfinder.testing.ciberrato_runs import RobotRun, run_robots_on_emulator
 from pathfinder.types import Heading
 
 
@@ -58,3 +65,27 @@ def test_the_approach_limit_still_brakes_below_the_cap() -> None:
 def test_off_when_zero() -> None:
     agent = _agent(True, company_cruise=0.0)
     assert agent._govern(WheelTargets(90.0, 90.0), 0.0) == WheelTargets(90.0, 90.0)
+
+
+def _heard_corridor(cruise: float) -> list[RobotRun]:
+    # The fleet channel's hearing is company from the first word (fleet.company): the two
+    # robots know of each other before they meet, which the IR alone tells only at the
+    # meeting itself in this corridor.
+    settings = RunConfig()
+    obstacles = settings.obstacles.model_copy(update={"company_cruise": cruise})
+    fleet = settings.fleet.model_copy(update={"enabled": True, "company": True})
+    settings = settings.model_copy(update={"obstacles": obstacles, "fleet": fleet})
+    poses = [StartPose(1.0, 3.0, 0.0), StartPose(2.0 * 6 + 1.0, 3.0, math.pi)]
+    return asyncio.run(run_robots_on_emulator(_corridor(7), 1, poses, settings=settings))
+
+
+def test_robots_that_know_of_each_other_meet_head_on_without_touching() -> None:
+    # Head-on in a one-cell corridor each reads the other like the wall that may stand
+    # ahead until 10-20 cm off: from exploring speed both touch before they have stopped.
+    # Capped at company_cruise once they have company, the same late sighting leaves room.
+    without = _heard_corridor(0.0)
+    assert [run.collisions for run in without] == [1, 1]
+    runs = _heard_corridor(60.0)
+    for run in runs:
+        assert run.summary["outcome"] == "home", (run.robot_id, run.logs)
+        assert run.collisions == 0, (run.robot_id, run.collisions)

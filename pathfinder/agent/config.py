@@ -865,6 +865,13 @@ class ObstacleConfig(ConfigModel):
         description="…the cap holds this long after the last sighting; 0: for the rest of the "
         "run once it has company",
     )
+    company_cells: float = Field(
+        0.0,
+        ge=0,
+        le=100,
+        description="…and only this many cells or nearer from where company was seen within "
+        "company_near_s (or doubt_s, for which sightings are kept); 0: anywhere",
+    )
     give_way_wait_s: float = Field(
         4.0,
         ge=0,

@@ -318,6 +318,11 @@ class Agent:
         seen = ctx.obstacle_at
         if cfg.company_near_s > 0.0 and (seen is None or ctx.elapsed - seen > cfg.company_near_s):
             return targets
+        if cfg.company_cells > 0.0:
+            reach = cfg.company_cells * ctx.geometry.cell_m
+            within = cfg.company_near_s or cfg.doubt_s
+            if not self.surveyor.company_seen_within(ctx.pose.x, ctx.pose.y, reach, within):
+                return targets
         scale = cruise / v
         return WheelTargets(targets.left * scale, targets.right * scale)
 

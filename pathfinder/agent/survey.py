@@ -782,6 +782,14 @@ class Surveyor:
         reach = self.obstacles.doubt_cells * c
         return any(t > since and math.hypot(x - mx, y - my) <= reach for t, x, y in self._company)
 
+    def company_seen_within(self, x: float, y: float, reach_m: float, within_s: float) -> bool:
+        """Whether something lasting (company) was seen within ``reach_m`` of (x, y) in the
+        last ``within_s`` (sightings are kept ``doubt_s``)."""
+        since = self.now - within_s
+        return any(
+            t >= since and math.hypot(sx - x, sy - y) <= reach_m for t, sx, sy in self._company
+        )
+
     def obstacle_seen(
         self, gmap: GridMap, points: list[tuple[float, float]], lasting: bool = True
     ) -> bool:
