@@ -3,7 +3,7 @@
 import asyncio
 import math
 
-from agent_helpers import GEOMETRY, open_all
+from agent_helpers import CELL, GEOMETRY, at, open_all
 from test_head_on import _corridor
 
 from pathfinder.agent.config import AgentConfig, ObstacleConfig
@@ -54,6 +54,17 @@ def test_the_cap_holds_only_so_long_after_the_last_sighting() -> None:
     assert agent._govern(WheelTargets(90.0, 90.0), 0.0) == WheelTargets(45.0, 45.0)
     agent.ctx.elapsed = 16.0
     assert agent._govern(WheelTargets(90.0, 90.0), 0.0) == WheelTargets(90.0, 90.0)
+
+
+def test_with_company_cells_the_cap_holds_only_near_where_company_was_seen() -> None:
+    agent = _agent(False, company_cruise=45.0, company_cells=2.0)
+    agent.surveyor.now = agent.ctx.elapsed = 3.0
+    agent.surveyor.obstacle_seen(agent.map, [(4.2 * CELL, 0.5 * CELL)])  # company, 4 cells east
+    assert agent.surveyor.company
+    agent.ctx.pose = at((0, 0), Heading.E)
+    assert agent._govern(WheelTargets(90.0, 90.0), 0.0) == WheelTargets(90.0, 90.0)
+    agent.ctx.pose = at((3, 0), Heading.E)
+    assert agent._govern(WheelTargets(90.0, 90.0), 0.0) == WheelTargets(45.0, 45.0)
 
 
 def test_the_approach_limit_still_brakes_below_the_cap() -> None:
