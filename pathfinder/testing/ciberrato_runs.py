@@ -141,13 +141,15 @@ async def run_robots_on_emulator(
     async def one(robot_id: int) -> tuple[dict[str, Any], list[str], list[str]]:
         # Lockstep: a cycle lasts as long as the slowest of the robots sharing this process
         # takes to answer, so on a loaded machine a second without Measures is no lost link
-        # (seen as LinkLost with benches running beside the suite).
+        # (seen as LinkLost with benches running beside the suite); nor are five seconds
+        # before the first, while every robot's session opens in this one process.
         client = ClientConfig(
             port=port,
             robot_id=robot_id,
             start_sim=robot_id == 1,
             register_timeout_s=15.0,
             lost_after_s=LOCKSTEP_LOST_AFTER_S,
+            first_measures_s=LOCKSTEP_LOST_AFTER_S,
         )
         source = CiberRatoSource(client, arena)
         config = source.agent_config(settings or RunConfig())  # the robot's settings and its rank
