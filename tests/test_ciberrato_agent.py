@@ -179,3 +179,32 @@ def test_the_connection_says_when_the_simulator_has_taken_the_return() -> None:
     assert not cycle(11, 0, True, False)  # the visit taken: the return given
     assert cycle(12, 0, False, True)  # the return shown taken
     assert cycle(13, -1, False, False)  # and it stays taken off the target
+
+
+def test_the_return_stays_credited_when_the_cycle_that_showed_it_went_unanswered() -> None:
+    # The runtime late: the Measures showing the return taken on the target gets no Actions
+    # (so no _leds_now), and by the next one the robot is off the target.  The simulator
+    # took the return all the same: the flag must not be lost.
+    from pathfinder.ciberrato.config import ClientConfig
+    from pathfinder.ciberrato.connection import CiberRatoConnection
+    from pathfinder.ciberrato.protocol import Leds, Measures
+    from pathfinder.clock import MonotonicClock
+
+    connection = CiberRatoConnection(ClientConfig(), MonotonicClock())
+
+    def measures(time: int, ground: int, visiting: bool, returning: bool) -> Measures:
+        return Measures(
+            time, False, 0.0, ground, (None,) * 4, None,
+            Leds(visiting=visiting, returning=returning), False, False,
+        )  # fmt: skip
+
+    for m in (measures(10, 0, False, False), measures(11, 0, True, False)):
+        connection._last = m
+        connection._return_credited(m, True)
+        connection._leds_now()  # the visit given, then taken and the return given
+    shown = measures(12, 0, False, True)
+    connection._last = shown
+    assert connection._return_credited(shown, True)  # read, but never answered
+    off = measures(13, -1, False, False)
+    connection._last = off
+    assert connection._return_credited(off, False)

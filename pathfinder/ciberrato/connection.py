@@ -248,10 +248,12 @@ class CiberRatoConnection(RobotConnection):
         """Whether the simulator has accepted the return: the ReturningLed this connection gave
         on the target shows taken.  From then on the score counts only the distance left
         home (a ReturningLed given on the target again would only restart that count), so the
-        agent may go home from wherever it stands."""
-        if self._return_taken:
-            return True
-        return self._returned_at is not None and on_target and m.leds.returning
+        agent may go home from wherever it stands.  Latched here, as the Measures is read:
+        a Measures left unanswered (the runtime late) never reaches ``_leds_now``, and the
+        robot may be off the target by the next one."""
+        if self._returned_at is not None and on_target and m.leds.returning:
+            self._return_taken = True
+        return self._return_taken
 
     def _leds_now(self) -> Indicators:
         """The LEDs this cycle: each signal given once, where and when the simulator credits it.
@@ -272,8 +274,7 @@ class CiberRatoConnection(RobotConnection):
         if m is not None:
             if self._visited_at is not None and m.leds.visiting:
                 self._visit_taken = True
-            if self._returned_at is not None and on_target and m.leds.returning:
-                self._return_taken = True
+            self._return_credited(m, on_target)  # latches _return_taken
             if not self._visit_taken:
                 if on_target:
                     visiting = True
