@@ -155,7 +155,8 @@ class RouteProof:
             if home_from_here(ctx):
                 # The arena took the return at the target already: going back there earns
                 # nothing, and with company it is a second trip into the target's dead end.
-                home = path_home(gmap, here, heading=ctx.heading)
+                turn_cost = ctx.config.behaviours.turn_cost  # as ReturnHome plans it
+                home = path_home(gmap, here, heading=ctx.heading, turn_cost=turn_cost)
                 moves = "no known" if home is None else f"{home.moves} cells"
                 ctx.log(
                     f"route home {ctx.proof.value}: {moves} home from {gmap.report(here)}, not "
@@ -257,16 +258,16 @@ def _fits(ctx: Context, leg: tuple[Cell, ...], home: Path | None) -> bool:
     assert target is not None
     timer = ctx.timer
     seconds = timer.route_s(leg, ctx.heading, known=False)
+    heading = Heading.between(leg[-2], leg[-1]) if len(leg) > 1 else None  # at the leg's end
     if home_from_here(ctx):
-        heading = Heading.between(leg[-2], leg[-1]) if len(leg) > 1 else None
-        direct = path_home(ctx.map, leg[-1], heading=heading)
+        # the route ReturnHome will take from there (behaviours.turn_cost, as it plans)
+        turn_cost = ctx.config.behaviours.turn_cost
+        direct = path_home(ctx.map, leg[-1], heading=heading, turn_cost=turn_cost)
         if direct is not None:
             return ctx.fits(seconds + timer.route_s(direct.cells, heading))
     back = path_between(ctx.map, leg[-1], target)
     if back is not None:
-        seconds += timer.route_s(
-            back.cells, Heading.between(leg[-2], leg[-1]) if len(leg) > 1 else None
-        )
+        seconds += timer.route_s(back.cells, heading)
     if home is not None:
         seconds += timer.route_s(home.cells)
     return ctx.fits(seconds)
