@@ -89,7 +89,8 @@ class RouteProof:
         needs.  When the sides crossed there are known already (read on the
         approach), that leg is known now, so the explorer takes it on without
         the stop; proven by what was read on the way in, the leg is the way back
-        to the target.  None: a stop there decides (a look, no leg).
+        to the target (none where the robot goes home from there, ``home_from_here``:
+        the stop starts the return).  None: a stop there decides (a look, no leg).
         """
         if not self.started or ctx.proof is not None:
             return None
