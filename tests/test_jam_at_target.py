@@ -15,6 +15,7 @@ from test_obstacles import _corridor_with_a_side
 
 from pathfinder.agent.behaviours.blackboard import Phase
 from pathfinder.agent.behaviours.explore_labyrinth import ExploreLabyrinth
+from pathfinder.agent.behaviours.follow_path import FollowPath
 from pathfinder.agent.behaviours.give_way import GiveWay
 from pathfinder.agent.behaviours.return_home import ReturnHome
 from pathfinder.agent.config import AgentConfig, ReturnFrom
@@ -79,6 +80,23 @@ class TestNoSecondTrip:
         ctx = _proven_outside_the_target(target, credited=True, company=True)
         ExploreLabyrinth().execute(ctx)
         assert ctx.path_purpose is PathPurpose.TO_TARGET
+
+    def test_company_met_on_the_way_back_to_the_target_sends_it_home_from_there(self):
+        # Alone when the proof ended, it set off back to the target; another robot seen on
+        # the way gives it company, and the way back is dropped for the way home.
+        ctx = _proven_outside_the_target(AgentConfig(), credited=True, company=False)
+        ExploreLabyrinth().execute(ctx)
+        assert ctx.path_purpose is PathPurpose.TO_TARGET
+        follow = FollowPath()
+        follow.execute(ctx)
+        assert ctx.path_purpose is PathPurpose.TO_TARGET  # alone: on to the target
+        ctx.company = True
+        follow.execute(ctx)
+        assert ctx.path_purpose is PathPurpose.NONE
+        ExploreLabyrinth().execute(ctx)
+        assert ctx.phase is Phase.RETURNING
+        ReturnHome().execute(ctx)
+        assert ctx.path_purpose is PathPurpose.HOME and (9, 1) not in ctx.path
 
     def test_the_time_budget_times_the_way_home_from_the_legs_end(self):
         # A leg from (8, 1) to (7, 0) and home from there, against the same leg, back to

@@ -20,6 +20,7 @@ from pathfinder.agent.behaviours.base import Behaviour
 from pathfinder.agent.behaviours.blackboard import Context
 from pathfinder.agent.motion import STOP, Motion, WheelTargets
 from pathfinder.agent.planner import PathPurpose, turning_cells
+from pathfinder.agent.proof import home_from_here
 from pathfinder.agent.route import RouteDriver, first_blocked
 from pathfinder.types import Cell
 
@@ -136,7 +137,18 @@ class FollowPath(Behaviour):
         return True
 
     def _still_open(self, ctx: Context) -> bool:
-        """Drop the path if the map now shows one of its steps blocked."""
+        """Drop the path if the map now shows one of its steps blocked.
+
+        A way back to the target is dropped too once the robot may go home from where it
+        stands (``proof.home_from_here``: company met on the way, the return credited
+        already): the proof then starts the return here instead of a second trip into the
+        target's dead end, where the other robots queue.
+        """
+        if ctx.path_purpose is PathPurpose.TO_TARGET and home_from_here(ctx):
+            ctx.log("FollowPath: company met on the way back to the target; home from here")
+            ctx.set_path([], PathPurpose.NONE)
+            self.driver = None
+            return False
         key = (ctx.path_version, len(ctx.path), ctx.map.version)
         if key == self._checked:
             return True
