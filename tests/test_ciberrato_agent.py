@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import asyncio
 import math
 import random
 
@@ -9,6 +10,7 @@ import pytest
 
 from pathfinder.agent.config import DeadReckoningConfig
 from pathfinder.agent.dead_reckoning import DeadReckoner
+from pathfinder.ciberrato.connection import CiberRatoConnection
 from pathfinder.ciberrato.physics import Body, motor_output, next_pose
 from pathfinder.maze.files import resolve_maze
 from pathfinder.maze.generate import generate_maze
@@ -47,6 +49,36 @@ async def test_a_run_on_the_built_in_lab_finds_the_target_and_comes_home_shortes
     maze = resolve_maze(LAB, None, require_target=True)
     run = await run_on_emulator(maze, seed=1)
     _check_competition_run(run, maze.shortest_return_length())
+
+
+@pytest.mark.slow
+async def test_a_runtime_slow_to_answer_runs_the_same_lockstep_run(monkeypatch) -> None:
+    """The benches and tests rely on lockstep runs repeating exactly on a loaded machine.
+
+    The emulator used to run a cycle without the robot's answer after 1 s (2 of 30
+    bench runs came out different under load); a runtime 1.5 s late twice now changes
+    nothing: the same cycles, the same robot time, nothing skipped.
+    """
+    maze = resolve_maze(LAB, None, require_target=True)
+    plain = await run_on_emulator(maze, seed=1)
+    send = CiberRatoConnection.send_motors
+    answers = 0
+
+    async def late(self, left: int, right: int, ttl_ms: int = 200) -> None:
+        nonlocal answers
+        answers += 1
+        if answers in (300, 700):
+            await asyncio.sleep(1.5)  # the loaded laptop: this answer comes 1.5 s late
+        await send(self, left, right, ttl_ms)
+
+    monkeypatch.setattr(CiberRatoConnection, "send_motors", late)
+    slow = await run_on_emulator(maze, seed=1)
+    assert answers > 700
+    a, b = plain.summary, slow.summary
+    assert b["ciberrato"]["link"]["skipped_measures"] == 0
+    assert b["ciberrato"]["cycles"] == a["ciberrato"]["cycles"]
+    assert b["sim_time_s"] == a["sim_time_s"]
+    assert b["return_path"] == a["return_path"]
 
 
 @pytest.mark.slow

@@ -28,6 +28,9 @@ from pathfinder.types import Heading
 LOCKSTEP_LOST_AFTER_S = 30.0
 """How long robots on a lockstep emulator wait for Measures before the link counts as lost."""
 
+LOCKSTEP_IDLE_S = 10.0
+"""How long a lockstep emulator waits for an answer before it runs a cycle without it."""
+
 
 @dataclass
 class CiberRatoRun:
@@ -42,10 +45,12 @@ async def run_against(
     *,
     frame: str = "start",
     wrap_step: Callable[[Callable[[Any], Any]], Callable[[Any], Any]] | None = None,
+    lost_after_s: float | None = None,
 ) -> CiberRatoRun:
     """``pathfinder run --ciberrato --start-sim`` in-process, with the viewer's truth kept.
 
     ``wrap_step`` wraps the agent's step (a test's stalling laptop, a trace).
+    ``lost_after_s``: the client's patience for Measures (default: the real simulator's).
     """
     arena = (
         Arena.start_frame(maze.width, maze.height, maze.heading, ROBOT.arena)
@@ -53,6 +58,10 @@ async def run_against(
         else Arena(maze.width, maze.height, maze.start, maze.heading, ROBOT.arena)
     )
     client = ClientConfig(port=port, start_sim=True, register_timeout_s=15.0)
+    if lost_after_s is not None:
+        client = client.model_copy(
+            update={"lost_after_s": lost_after_s, "first_measures_s": lost_after_s}
+        )
     source = CiberRatoSource(client, arena)
     config = source.agent_config(RunConfig())
     session = RunSession(source, config, MonotonicClock(), TelemetryHub(), 1)
@@ -88,11 +97,15 @@ async def run_against(
 async def run_on_emulator(
     maze: Maze, seed: int, *, poses: list[StartPose] | None = None, frame: str = "start"
 ) -> CiberRatoRun:
-    emulator = Emulator(maze, EmulatorConfig(port=0, lockstep=True, seed=seed), poses=poses)
+    # Lockstep however loaded the machine: the emulator waits for the robot's answer (its
+    # 1 s idle default let a stalled process's run go on without it, so 2 of 30 bench runs
+    # came out different under load), and the robot waits as long for its Measures.
+    config = EmulatorConfig(port=0, lockstep=True, seed=seed, lockstep_idle_s=LOCKSTEP_IDLE_S)
+    emulator = Emulator(maze, config, poses=poses)
     port = await emulator.open()
     cycles = asyncio.create_task(emulator.run())
     try:
-        return await run_against(port, maze, frame=frame)
+        return await run_against(port, maze, frame=frame, lost_after_s=LOCKSTEP_LOST_AFTER_S)
     finally:
         emulator.close()  # ends the cycle loop; the cancel is for a loop that is sleeping
         cycles.cancel()
@@ -132,7 +145,9 @@ async def run_robots_on_emulator(
     (default: ``RunConfig()``).
     """
     count = robots or len(poses)
-    config = EmulatorConfig(port=0, lockstep=True, seed=seed, robots=count, lockstep_idle_s=10.0)
+    config = EmulatorConfig(
+        port=0, lockstep=True, seed=seed, robots=count, lockstep_idle_s=LOCKSTEP_IDLE_S
+    )
     emulator = Emulator(maze, config, poses=poses)
     port = await emulator.open()
     cycles = asyncio.create_task(emulator.run())
