@@ -900,7 +900,8 @@ class ObstacleConfig(ConfigModel):
         ge=0,
         le=100,
         description="…and only this many cells or nearer from where company was seen within "
-        "company_near_s (or doubt_s, for which sightings are kept); 0: anywhere",
+        "company_near_s (0: doubt_s), never longer ago than doubt_s: sightings are kept that "
+        "long; 0: anywhere",
     )
     give_way_wait_s: float = Field(
         4.0,
