@@ -43,6 +43,21 @@ class TestAvoidCollision:
         t = b.execute(ctx)
         assert t.left > t.right  # turning right, away from the left wall
 
+    def test_held_behind_it_turns_towards_the_room_instead_of_backing(self):
+        # A wall too close in front and another robot behind, within what the approach
+        # limit stops for: backing would be held at zero for good.
+        b = AvoidCollision()
+        ctx = context(at((1, 1), Heading.N), ir_cm=(30, 4, 15))
+        ctx.behind_cm = 14.0
+        assert b.test(ctx)
+        b.initialise(ctx)
+        t = b.execute(ctx)
+        assert t.left < 0 < t.right  # turning left, where there is more room
+        assert "held behind" in b.detail
+        ctx.behind_cm = 40.0  # far enough behind: backing off as before
+        t = b.execute(ctx)
+        assert t.left < 0 and t.right < 0
+
     def test_lets_go_only_with_a_margin(self):
         b = AvoidCollision()
         ctx = context(at((1, 1), Heading.N), ir_cm=(20, 10, 20))

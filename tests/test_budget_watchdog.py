@@ -228,6 +228,23 @@ class TestWatchdog:
         t = b.execute(ctx)
         assert t.left < 0 and t.right < 0
 
+    def test_recover_held_still_while_backing_off_squares_up_after_a_while(self):
+        # Another robot behind holds it at zero speed (the approach limit): backing off
+        # never gets anywhere, and it used to stand "backing off" until the time ran out.
+        ctx = context(at((1, 1), Heading.N), ir_cm=(20.0, 9.0, 20.0))
+        ctx.pose = dataclasses.replace(ctx.pose, theta=ctx.pose.theta + 0.4)
+        ctx.recovering = True
+        b = Recover()
+        b.initialise(ctx)
+        ctx.still_cycles = 1
+        for _ in range(ctx.config.watchdog.settle_cycles):
+            b.execute(ctx)
+        assert b.state is Recover.State.BACKING_OFF
+        cycles = int(ctx.config.watchdog.backoff_max_s * 1000 / ctx.config.robot.cycle_ms) + 1
+        for _ in range(cycles):  # ctx.speed stays 0: held still
+            b.execute(ctx)
+        assert b.state is Recover.State.SQUARING
+
 
 @pytest.mark.parametrize("limit", [None, 30.0])
 def test_budget_status_says_what_a_competitor_wants_to_know(limit):

@@ -1043,6 +1043,13 @@ class WatchdogConfig(ConfigModel):
     backoff_front_cm: float = Field(
         16.0, description="back off only when the front reading is below this", ge=0, le=100
     )
+    backoff_max_s: float = Field(
+        3.0,
+        gt=0,
+        le=60,
+        description="back off for at most this long: something behind that the approach limit "
+        "stops for (another robot) holds the robot still, and it squares up from where it is",
+    )
 
 
 class DeadReckoningConfig(ConfigModel):

@@ -3,6 +3,13 @@
 Active when an IR sensor says a wall is very close; it stops, backs off from a
 front wall or turns away from the nearer side wall, and lets go only once
 there is room again (with a margin, so it does not flicker on and off).
+
+With something behind that the approach limit stops for (another robot in the
+way back), backing is held at zero: the robot stood "clearing front" for good
+(the real simulator, five robots, a robot at the target with a wall 3.6 cm in
+front and another robot behind).  It then turns in place towards the side with
+more room instead: the round body sweeps nothing, and once the front sensor
+looks elsewhere the reflex lets go.
 """
 
 from __future__ import annotations
@@ -47,6 +54,14 @@ class AvoidCollision(Behaviour):
             return "left" if left <= right else "right"
         return None
 
+    @staticmethod
+    def _held_behind(ctx: Context) -> bool:
+        """Whether backing would be held still: something behind within what the approach
+        limit stops for (``obstacles.stop_cm`` and its margin)."""
+        behind = ctx.behind_cm
+        cfg = ctx.config.obstacles
+        return cfg.enabled and behind is not None and behind <= cfg.stop_cm + cfg.margin_cm
+
     def test(self, ctx: Context) -> bool:
         margin = (
             ctx.config.behaviours.avoid_release_cm if self.state is not self.State.IDLE else 0.0
@@ -57,9 +72,14 @@ class AvoidCollision(Behaviour):
         side = self._too_close(ctx, ctx.config.behaviours.avoid_release_cm) or "front"
         speed = ctx.config.motion.reverse_speed
         self.detail = f"clearing {side}"
-        if side == "front":
-            return WheelTargets(-speed, -speed)
         turn = speed * ctx.config.behaviours.avoid_turn_share
+        if side == "front":
+            if not self._held_behind(ctx):
+                return WheelTargets(-speed, -speed)
+            p = ctx.perception
+            left = p is not None and p.left_cm > p.right_cm  # more room on the left
+            side = "right" if left else "left"  # turn away from the side with less room
+            self.detail = f"clearing front: held behind, turning {'left' if left else 'right'}"
         if side == "left":  # turn right, away from the left wall
             return WheelTargets(turn, -turn)
         return WheelTargets(-turn, turn)

@@ -8,6 +8,11 @@ walls re-localise the pose (the agent widens the localiser's doubt so they
 can pull it back), backs off a wall that is in front, squares up with the
 grid, and then drops whatever path was being followed so the behaviour that
 set it plans again from where the robot really is.
+
+Backing off is bounded in time as well as in distance: a robot with another
+pressed behind it is held at zero speed by the approach limit, and counting
+only the distance it backed, it stood "backing off" until the run's time was up
+(the real simulator, five robots, at the target's dead end).
 """
 
 from __future__ import annotations
@@ -37,11 +42,13 @@ class Recover(Behaviour):
         super().__init__()
         self._still = 0
         self._backed = 0.0
+        self._backing_s = 0.0
 
     def reset(self) -> None:
         super().reset()
         self._still = 0
         self._backed = 0.0
+        self._backing_s = 0.0
 
     def test(self, ctx: Context) -> bool:
         return ctx.recovering
@@ -50,6 +57,7 @@ class Recover(Behaviour):
         self.state = self.State.STOPPING
         self._still = 0
         self._backed = 0.0
+        self._backing_s = 0.0
 
     def terminate(self, ctx: Context) -> None:
         self.state = self.State.IDLE
@@ -68,8 +76,10 @@ class Recover(Behaviour):
             close = p is not None and p.front_cm < cfg.backoff_front_cm
             self.state = self.State.BACKING_OFF if close else self.State.SQUARING
         if self.state is self.State.BACKING_OFF:
-            self._backed += ctx.speed * ctx.config.robot.cycle_ms / 1000.0
-            if self._backed < cfg.backoff_m:
+            cycle_s = ctx.config.robot.cycle_ms / 1000.0
+            self._backed += ctx.speed * cycle_s
+            self._backing_s += cycle_s
+            if self._backed < cfg.backoff_m and self._backing_s < cfg.backoff_max_s:
                 speed = ctx.config.motion.reverse_speed
                 return WheelTargets(-speed, -speed)
             self.state = self.State.SQUARING
