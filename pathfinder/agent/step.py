@@ -407,7 +407,7 @@ class Agent:
         self._progress_at = t
         self.localiser.doubt()  # let the walls pull a wrong pose back
         ctx.log(
-            f"watchdog: no progress for {cfg.stall_s:.0f} s at {ctx.cell}; "
+            f"watchdog: no progress for {cfg.stall_s:.0f} s at {self.map.report(ctx.cell)}; "
             f"recovery {self.recoveries}"
         )
 
