@@ -873,6 +873,23 @@ class ObstacleConfig(ConfigModel):
         "map allows a wall there (it blocks no cell and writes no wall); 0 = off, the "
         "default: on our emulator it cost more runs than it saved (docs/agent.md, tenth round)",
     )
+    halt_cm: float = Field(
+        0.0,
+        ge=0,
+        le=100,
+        description="something the obstacle watch calls an obstacle ahead nearer than this, "
+        "the robot driving at it faster than halt_speed: the wheels stop at once, past the "
+        "slew limiter (as for stale data), instead of ramping down over several cycles; two "
+        "robots meeting head-on see each other only about 20 cm apart and each needs about 10 "
+        "cm to stop at the slew limit; 0 = off",
+    )
+    halt_speed: float = Field(
+        30.0,
+        ge=0,
+        le=100,
+        description="…only from a forward wheel command faster than this (the held command "
+        "the slew limiter would ramp down from); slower, the ramp stops short enough",
+    )
     coming_cycles: int = Field(
         2,
         ge=1,

@@ -45,6 +45,7 @@ class Decision:
     map_changed: bool
     logs: list[str] = field(default_factory=list)
     indicators: Indicators = field(default_factory=Indicators)
+    halt: bool = False  # stop the wheels now, past the slew limiter (obstacles.halt_cm)
 
 
 class Agent:
@@ -106,6 +107,7 @@ class Agent:
         self._home_key: tuple[object, ...] | None = None  # what _home_s was worked out for
         self._home_s: float | None = None
         self._indicators = Indicators()  # the competition's signals, from the phase
+        self.halt = False  # this cycle's wheels stop past the slew limiter (halt_cm)
 
     @property
     def phase(self) -> Phase:
@@ -184,6 +186,7 @@ class Agent:
         targets, snapshot = self.arbiter.tick(ctx)
         if hold and snapshot.active != "GiveWay":
             targets = STOP  # the fleet's traffic rule: the other robot has the way
+        self.halt = False
         if self.config.obstacles.enabled:
             targets = self._govern(targets, p.t)
         if ctx.phase is not phase_before:
@@ -201,7 +204,9 @@ class Agent:
                 ctx.pose, ctx.cell, self.map, _next_cell(ctx), ctx.phase is _RETURNING
             )
             indicators = Indicators(i.visiting, i.returning, i.end, say)
-        return Decision(targets, snapshot, offsets, self.map.version != version, logs, indicators)
+        return Decision(
+            targets, snapshot, offsets, self.map.version != version, logs, indicators, self.halt
+        )
 
     def _listen(self, p: Perception) -> None:
         """The fleet channel: what the robots near this one said (``agent/fleet.py``).
@@ -286,6 +291,15 @@ class Agent:
         if gap is None:
             self._held_since = None
             return targets
+        if (
+            v > 0
+            and gap < cfg.halt_cm
+            and ctx.speed / ctx.motion.mps_per_unit > cfg.halt_speed
+            and not ctx.recovering
+        ):
+            # Seen too late to ramp down (obstacles.halt_cm): stop now, past the slew limit.
+            self.halt = True
+            targets, v = STOP, 0.0
         cap = ctx.motion.stopping_speed(max(0.0, (gap - cfg.stop_cm) / 200.0))
         if abs(v) <= cap:
             self._held_since = None

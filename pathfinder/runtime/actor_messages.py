@@ -32,5 +32,5 @@ class MotorRequest:
     targets: WheelTargets
     t: float  # robot time of the perception it answers
     wall: float
-    immediate: bool = False  # stop now, past the slew limiter (stale data)
+    immediate: bool = False  # stop now, past the slew limiter (stale data, obstacles.halt_cm)
     indicators: Indicators | None = None  # the run's signals (LEDs), None: unchanged

@@ -81,7 +81,7 @@ class ArbiterActor:
             self.cycles += 1
             for offset in decision.offsets:
                 self.offsets.put(offset)
-            put(MotorRequest(decision.targets, p.t, item.wall, False, decision.indicators))
+            put(MotorRequest(decision.targets, p.t, item.wall, decision.halt, decision.indicators))
             ctx = agent.ctx
             path_key = (ctx.path_version, len(ctx.path))
             if decision.map_changed or path_key != self._path_key:
