@@ -33,7 +33,7 @@ def test_an_obstacle_seen_near_at_speed_stops_the_wheels_past_the_slew_limit() -
 
 
 def test_farther_off_or_slow_the_approach_limit_ramps_down_as_before() -> None:
-    for ahead_cm, speed in ((30.0, 0.6), (18.0, 0.1), (None, 0.6)):
+    for ahead_cm, speed in ((30.0, 0.6), (18.0, 0.3), (None, 0.6)):
         agent = _agent(ahead_cm, speed, halt_cm=22.0)
         agent._govern(WheelTargets(100.0, 100.0), 0.0)
         assert not agent.halt, (ahead_cm, speed)

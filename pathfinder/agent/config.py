@@ -884,11 +884,12 @@ class ObstacleConfig(ConfigModel):
         "cm to stop at the slew limit; 0 = off",
     )
     halt_speed: float = Field(
-        30.0,
+        60.0,
         ge=0,
         le=100,
-        description="…only from a forward wheel command faster than this (the held command "
-        "the slew limiter would ramp down from); slower, the ramp stops short enough",
+        description="…only while the robot drives faster than this (wheel command, from its "
+        "measured speed): slower, two robots seen 20 cm apart stop apart at the slew limit, "
+        "and halting for every slow approach (30) cost robots home on our emulator",
     )
     coming_cycles: int = Field(
         2,
