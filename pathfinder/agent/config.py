@@ -881,7 +881,9 @@ class ObstacleConfig(ConfigModel):
         "the robot driving at it faster than halt_speed: the wheels stop at once, past the "
         "slew limiter (as for stale data), instead of ramping down over several cycles; two "
         "robots meeting head-on see each other only about 20 cm apart and each needs about 10 "
-        "cm to stop at the slew limit; 0 = off",
+        "cm to stop at the slew limit; 0 = off, the default: on our emulator, at 22, 52 "
+        "collisions instead of 83 but 113 robots home instead of 115 (docs/agent.md, "
+        "thirteenth round)",
     )
     halt_speed: float = Field(
         60.0,
