@@ -873,6 +873,26 @@ class ObstacleConfig(ConfigModel):
         "map allows a wall there (it blocks no cell and writes no wall); 0 = off, the "
         "default: on our emulator it cost more runs than it saved (docs/agent.md, tenth round)",
     )
+    halt_cm: float = Field(
+        0.0,
+        ge=0,
+        le=100,
+        description="something the obstacle watch calls an obstacle ahead nearer than this, "
+        "the robot driving at it faster than halt_speed: the wheels stop at once, past the "
+        "slew limiter (as for stale data), instead of ramping down over several cycles; two "
+        "robots meeting head-on see each other only about 20 cm apart and each needs about 10 "
+        "cm to stop at the slew limit; 0 = off, the default: on our emulator, at 22, 52 "
+        "collisions instead of 83 but 113 robots home instead of 115 (docs/agent.md, "
+        "thirteenth round)",
+    )
+    halt_speed: float = Field(
+        60.0,
+        ge=0,
+        le=100,
+        description="…only while the robot drives faster than this (wheel command, from its "
+        "measured speed): slower, two robots seen 20 cm apart stop apart at the slew limit, "
+        "and halting for every slow approach (30) cost robots home on our emulator",
+    )
     coming_cycles: int = Field(
         2,
         ge=1,
