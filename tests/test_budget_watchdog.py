@@ -216,8 +216,11 @@ class TestWatchdog:
         b.execute(ctx)
         assert not ctx.recovering and ctx.path == []  # the path's owner plans again
 
-    def test_recover_backs_off_a_wall_in_front(self):
+    @staticmethod
+    def _backing_off_a_wall_in_front(theta_off: float = 0.0):  # type: ignore[no-untyped-def]
+        """A Recover settled and backing off the wall 9 cm in front of the robot."""
         ctx = context(at((1, 1), Heading.N), ir_cm=(20.0, 9.0, 20.0))
+        ctx.pose = dataclasses.replace(ctx.pose, theta=ctx.pose.theta + theta_off)
         ctx.recovering = True
         b = Recover()
         b.initialise(ctx)
@@ -225,21 +228,17 @@ class TestWatchdog:
         for _ in range(ctx.config.watchdog.settle_cycles):
             b.execute(ctx)
         assert b.state is Recover.State.BACKING_OFF
+        return ctx, b
+
+    def test_recover_backs_off_a_wall_in_front(self):
+        ctx, b = self._backing_off_a_wall_in_front()
         t = b.execute(ctx)
         assert t.left < 0 and t.right < 0
 
     def test_recover_held_still_while_backing_off_squares_up_after_a_while(self):
         # Another robot behind holds it at zero speed (the approach limit): backing off
         # never gets anywhere, and it used to stand "backing off" until the time ran out.
-        ctx = context(at((1, 1), Heading.N), ir_cm=(20.0, 9.0, 20.0))
-        ctx.pose = dataclasses.replace(ctx.pose, theta=ctx.pose.theta + 0.4)
-        ctx.recovering = True
-        b = Recover()
-        b.initialise(ctx)
-        ctx.still_cycles = 1
-        for _ in range(ctx.config.watchdog.settle_cycles):
-            b.execute(ctx)
-        assert b.state is Recover.State.BACKING_OFF
+        ctx, b = self._backing_off_a_wall_in_front(theta_off=0.4)
         cycles = int(ctx.config.watchdog.backoff_max_s * 1000 / ctx.config.robot.cycle_ms) + 1
         for _ in range(cycles):  # ctx.speed stays 0: held still
             b.execute(ctx)
