@@ -3,6 +3,7 @@ comparing two runs, and a reload mid-run (against a real server and simulator)."
 
 from __future__ import annotations
 
+import time
 from collections.abc import Iterator
 from typing import Any
 
@@ -288,19 +289,25 @@ def test_a_state_answer_older_than_a_stop_keeps_its_result(browser, tmp_path_fac
             if not holding[0]:
                 route.continue_()
                 return
-            # answered by the server now (it still says "running"), read by the page later
-            held.append((route, route.fetch()))
+            held.append(route)  # answered by the server below, read by the page later
 
         pg.route("**/api/state", hold_while_running)
         with pg.expect_request("**/api/state"):
             pg.click("#btn-start")
         pg.wait_for_selector("#led-visiting[data-on=true]")
-        answer = held[0][1].json()
-        assert answer["state"] == "running"
+        # The route handler runs when Playwright next dispatches events, which can be
+        # after the LED is seen (CI saw it so, under load): let it dispatch until it has.
+        deadline = time.monotonic() + 10.0
+        while not held and time.monotonic() < deadline:
+            pg.wait_for_timeout(20)
+        assert held, "the page's /api/state request never reached the route"
+        answers = [(route, route.fetch()) for route in held]  # the server says "running" now
+        assert answers[0][1].json()["state"] == "running"
         pg.click("#btn-stop")
         pg.wait_for_selector("#result:not([hidden])")
         holding[0] = False
-        for route, response in held:
+        answers += [(route, route.fetch()) for route in held[len(answers) :]]
+        for route, response in answers:
             with pg.expect_response("**/api/state"):
                 route.fulfill(response=response)
         pg.evaluate("() => new Promise((done) => setTimeout(done, 50))")  # the answer is read
