@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import asyncio
+import functools
 
 import pytest
 
@@ -34,10 +35,15 @@ def _poses(cells: tuple[Cell, ...]) -> list[StartPose]:
 # One lab where three robots meet.  The emulator runs them in lockstep, waiting for every
 # robot that is not home, and each agent goes by the simulator's Time: the run is the same
 # every time, in any process, however loaded the machine, so issue 22's figures are asserted.
+@functools.cache
+def _three(seed: int) -> tuple[RobotRun, ...]:
+    """Each of these runs is seconds of lockstep; the tests that read one run share it."""
+    return tuple(asyncio.run(run_robots_on_emulator(_lab(seed), seed, _poses(STARTS))))
+
+
 @pytest.mark.parametrize("seed", [2])
 def test_three_robots_meet_and_all_come_home(seed: int) -> None:
-    maze = _lab(seed)
-    runs = asyncio.run(run_robots_on_emulator(maze, seed, _poses(STARTS)))
+    runs = _three(seed)
     assert len(runs) == 3
     for run in runs:
         summary = run.summary
@@ -46,9 +52,7 @@ def test_three_robots_meet_and_all_come_home(seed: int) -> None:
         assert run.score is not None and run.score <= 2 * run.collisions + 5
     # they met: each saw the others as obstacles, not walls
     assert all(r.summary["obstacles"]["sighting_cycles"] > 0 for r in runs)
-    # and the same lab, seed and config give the same run again
-    again = asyncio.run(run_robots_on_emulator(maze, seed, _poses(STARTS)))
-    assert [_outcome(r) for r in again] == [_outcome(r) for r in runs]
+    # (that the same lab, seed and config give the same run again: the five robots' test)
 
 
 def test_three_robots_map_no_wall_where_the_lab_has_none() -> None:
@@ -56,8 +60,7 @@ def test_three_robots_map_no_wall_where_the_lab_has_none() -> None:
     # from the centre then saw that robot: the glance, not the look, used to stay a wall.
     # Robot 1 glanced at (9, 1) E with robot 2 waiting just beyond the line (it reads like
     # the wall) and then only turned there on arcs: a beam through it now undoes the glance.
-    runs = asyncio.run(run_robots_on_emulator(_lab(2), 2, _poses(STARTS)))
-    assert [run.phantom_walls for run in runs] == [[], [], []]
+    assert [run.phantom_walls for run in _three(2)] == [[], [], []]
 
 
 # Five robots: a PathFinder grid's full house, on our own 8 x 5 lab with many loops (places to

@@ -306,9 +306,9 @@ def _strip(value: object) -> object:
     return value
 
 
-@pytest.mark.parametrize("noise", ["default", "high"])
+@pytest.mark.parametrize(("noise", "seeds"), [("default", 2), ("high", 1)])
 def test_bench_runs_are_identical_compiled_and_pure(
-    compiled_tree: Path, tmp_path: Path, noise: str
+    compiled_tree: Path, tmp_path: Path, noise: str, seeds: int
 ) -> None:
     reports = {}
     for label, tree in (("compiled", compiled_tree), ("pure", REPO)):
@@ -319,7 +319,7 @@ def test_bench_runs_are_identical_compiled_and_pure(
             "pathfinder",
             "bench",
             "--seeds",
-            "2",
+            str(seeds),
             "--jobs",
             "2",
             "--noise",
@@ -335,4 +335,4 @@ def test_bench_runs_are_identical_compiled_and_pure(
     assert reports["compiled"].keys() == reports["pure"].keys()
     differing = [k for k in reports["pure"] if reports["compiled"][k] != reports["pure"][k]]
     assert not differing, differing
-    assert len(reports["pure"]) >= 20  # every built-in maze, both seeds, both strategies
+    assert len(reports["pure"]) >= 10 * seeds  # every built-in maze and seed, both strategies

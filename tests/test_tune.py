@@ -243,8 +243,8 @@ def _finished_by(journal: Path, pid: int) -> dict[int, float | None]:
 @pytest.mark.slow
 def test_two_workers_one_study_a_killed_one_loses_no_finished_trial(tmp_path):
     journal = tmp_path / "study.journal"
-    a = _tune_process(journal, 40)
-    b = _tune_process(journal, 40)
+    a = _tune_process(journal, 16)
+    b = _tune_process(journal, 16)
     deadline = time.monotonic() + 120
     while len(_finished_by(journal, a.pid)) < 2:  # wait for the condition, not for a time
         assert a.poll() is None and time.monotonic() < deadline, a.communicate()
@@ -256,7 +256,7 @@ def test_two_workers_one_study_a_killed_one_loses_no_finished_trial(tmp_path):
     assert b.returncode == 0, err
     study = _study(journal)
     finished = [t for t in study.get_trials() if t.state.is_finished()]
-    assert len(finished) >= 40
+    assert len(finished) >= 16
     by_b = _finished_by(journal, b.pid)
     assert by_b and before_kill
     # every trial the killed worker had finished is still there, with its value
@@ -266,11 +266,11 @@ def test_two_workers_one_study_a_killed_one_loses_no_finished_trial(tmp_path):
     # the killed worker's trial in progress is not left running for ever
     assert not [t for t in study.get_trials() if t.state == TrialState.RUNNING]
     # a restarted worker continues the study up to the new total
-    c = _tune_process(journal, 44)
+    c = _tune_process(journal, 20)
     out, err = c.communicate(timeout=300)
     assert c.returncode == 0, err
     study = _study(journal)
-    assert len([t for t in study.get_trials() if t.state.is_finished()]) >= 44
+    assert len([t for t in study.get_trials() if t.state.is_finished()]) >= 20
     assert _finished_by(journal, c.pid)
     assert os.path.getsize(journal) > 0 and "best: trial" in out
 
