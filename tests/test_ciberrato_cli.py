@@ -153,6 +153,7 @@ async def test_run_ciberrato_drives_the_robot_home_and_reports_the_simulators_ve
         assert c["cycles"] < c["sim_time"] == 5000
         assert summary["time_limit_s"] == 250.0  # SimTime × 50 ms: the run's clock
         # --record: the run can be looked back at, with what the simulator said
+        assert "-robot1-run1" in summary["recording"]  # whose run, when several share a folder
         facts = run_facts(Path(summary["recording_path"]))
         assert (facts["source"], facts["outcome"]) == ("CiberRato", "home")
         assert facts["return_cells"] == 13 and facts["collisions"] == summary["collisions"]

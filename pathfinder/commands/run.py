@@ -195,6 +195,8 @@ async def _run(
 
     hub = TelemetryHub()
     stamp = time.strftime("%Y%m%dT%H%M%S", time.gmtime())
+    if source.recording_tag is not None:
+        stamp = f"{stamp}-{source.recording_tag}"
     recorder = Recorder(hub, runs_dir, stamp=stamp, header=source.recording_header)
     recorder.start()
     try:

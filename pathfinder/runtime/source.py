@@ -79,6 +79,11 @@ class RobotSource(abc.ABC):
     def describe(self) -> dict[str, object]:
         return {"kind": self.kind.value, "arena": self.arena.to_json()}
 
+    @property
+    def recording_tag(self) -> str | None:
+        """What a recording's name says besides its time, when one arena has several robots."""
+        return None
+
     def recording_header(self) -> dict[str, object]:
         """What a recording of a run from this source opens with, so a replay or an export
         can draw it without the source (``serve`` and ``run --record`` write the same)."""
@@ -200,6 +205,11 @@ class CiberRatoSource(RobotSource):
     def agent_config(self, config: Config) -> Config:
         """The robot's settings, and its rank among the robots of its arena (its id)."""
         return ciberrato.ranked(super().agent_config(config), self.client.robot_id)
+
+    @property
+    def recording_tag(self) -> str | None:
+        """``robot<id>``: several robots' runs of one second, in one folder, tell apart."""
+        return f"robot{self.client.robot_id}"
 
     def connect(self, clock: Clock) -> RobotConnection:
         from pathfinder.ciberrato.connection import CiberRatoConnection
