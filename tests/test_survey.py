@@ -345,13 +345,18 @@ def _near_share_surveyor(obstacles: ObstacleConfig | None) -> tuple[Surveyor, Ar
     return surveyor, ROBOT.arena
 
 
-def _pressed(front: float, past_cm: float, obstacles: ObstacleConfig | None = None) -> GridMap:
+def _pressed(
+    front: float, past_cm: float, obstacles: ObstacleConfig | None = None, company: bool = True
+) -> GridMap:
     """Stopped at (1, 1) facing west, ``past_cm`` beyond its centre towards the west side,
-    the front sensor reading ``front`` (a wall there reads 9 cm from the centre)."""
+    the front sensor reading ``front`` (a wall there reads 9 cm from the centre); with
+    ``company``, another robot seen far off before."""
     from pathfinder.types import Pose
 
     s, arena = _near_share_surveyor(obstacles)
     m = GridMap(3, 3, (1, 1))
+    if company:
+        s.obstacle_seen(m, [(10.0, 10.0)])
     x, y = arena.centre((1, 1))
     pose = Pose(x - past_cm / 100.0, y, Heading.W.angle)  # front W, left S, right N, back E
     for k in range(8):
@@ -373,6 +378,9 @@ def test_a_robot_pressed_against_the_front_is_no_wall():
     assert _pressed(6.0, past_cm=3.0).connection((1, 1), Heading.W) is EdgeState.OCCUPIED
     off = ObstacleConfig(near_share=0.0)
     assert _pressed(3.7, -1.5, off).connection((1, 1), Heading.W) is EdgeState.OCCUPIED
+    # alone nothing stands there: that near, it is the wall read from a pose gone wrong
+    alone = _pressed(3.7, -1.5, company=False)
+    assert alone.connection((1, 1), Heading.W) is EdgeState.OCCUPIED
 
 
 def _alongside(

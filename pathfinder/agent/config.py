@@ -966,6 +966,12 @@ class ObstacleConfig(ConfigModel):
     doubt_cells: float = Field(
         3.0, ge=0, le=10, description="…within this many cells of the side's middle"
     )
+    recheck_doubts: bool = Field(
+        False,
+        description="with company, a doubted wall between a visited cell and one never "
+        "visited is a place left to explore like an unknown side: the explorer goes and "
+        "looks at it again (once per doubt), instead of only when nothing else is left",
+    )
     bump_hold_s: float = Field(
         0.5,
         ge=0,

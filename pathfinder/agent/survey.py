@@ -84,19 +84,26 @@ def stopped_obstacle(
     survey: SurveyConfig,
     obstacles: ObstacleConfig,
     near_wall_cm: float | None = None,
+    company: bool = False,
 ) -> bool:
-    """A look from a centre too far for the wall it faces, too near for an opening, or
-    clearly nearer than that wall (``near_wall_cm``: where it reads from where the robot
-    stands, ``wall_cm`` if not given): an obstacle (another robot, a foot) stands in the
-    way, and the look decides nothing.
+    """A look from a centre too far for the wall it faces, too near for an opening, or,
+    once the run has ``company``, clearly nearer than that wall: an obstacle (another
+    robot, a foot) stands in the way, and the look decides nothing.
 
-    Nearer means under ``obstacles.near_share`` of that wall: another robot pressed
-    against this one reads 2-4 cm where the wall would read 9 (five robots on the real
-    simulator: phantom walls written that way).
+    Nearer means under ``obstacles.near_share`` of what that wall reads from the centre
+    (``wall_cm``) or from where the robot stands (``near_wall_cm``), whichever is
+    nearer: another robot pressed against this one, or standing across the line, read
+    2-6 cm where the wall would read 9-10 (the real simulator, five robots: phantom walls
+    written that way, most shutting a robot off until its time ran out).  Not from
+    where the robot stands alone: the pose is often some centimetres off along the
+    way it faces, and on our emulator true walls read 9 cm from a robot placed 4 cm
+    short of the centre.  Alone nothing stands there: a reading that near is the wall
+    read from a pose gone wrong, and stays the wall.
     """
     if not obstacles.enabled:
         return False
-    if cm < obstacles.near_share * (wall_cm if near_wall_cm is None else near_wall_cm):
+    nearest = wall_cm if near_wall_cm is None else min(wall_cm, near_wall_cm)
+    if company and cm < obstacles.near_share * nearest:
         return True
     return wall_cm + obstacles.stopped_margin_cm < cm < survey.front_free_cm
 
@@ -487,7 +494,7 @@ class Surveyor:
             known is EdgeState.OCCUPIED
             and self.company
             and gmap.doubtful(cell, side, FRONT)
-            and stopped_obstacle(cm, wall_cm, cfg, self.obstacles, near_wall_cm)
+            and stopped_obstacle(cm, wall_cm, cfg, self.obstacles, near_wall_cm, company=True)
         ):
             # A wall glanced at, or read with company near, and now a careful look sees
             # something standing beyond where it would be: that was the thing, not a wall.
@@ -510,7 +517,7 @@ class Surveyor:
             if known is EdgeState.OCCUPIED and cm <= cfg.front_wall_cm:
                 return self._confirm(gmap, cell, side, square=True)
             return False
-        if stopped_obstacle(cm, wall_cm, cfg, self.obstacles, near_wall_cm):
+        if stopped_obstacle(cm, wall_cm, cfg, self.obstacles, near_wall_cm, self.company):
             self.obstacle_looks += 1
             return False
         if cm <= cfg.front_wall_cm:

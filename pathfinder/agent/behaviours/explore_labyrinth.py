@@ -72,6 +72,7 @@ class ExploreLabyrinth(Behaviour):
         self._unlooked: tuple[Cell, Heading] | None = None  # the start's way out, taken unlooked
         self.direction: Heading | None = None
         self._looked_last: set[tuple[Cell, Heading]] = set()  # walls looked at once more
+        self._rechecked: set[tuple[tuple[Cell, Heading], float]] = set()  # (line, doubt since)
         self._look_from = 0.0  # when the look at ``side`` began (robot time)
         self._made_room: tuple[Cell, float | None] | None = None  # for which block, since when
         self._waiting_for: Cell | None = None  # the block being waited for
@@ -361,7 +362,7 @@ class ExploreLabyrinth(Behaviour):
                     and ctx.wall_suspect(cell, self.side)
                 )
                 if suspect or stopped_obstacle(
-                    front, wall_cm, survey, ctx.config.obstacles, near_wall_cm
+                    front, wall_cm, survey, ctx.config.obstacles, near_wall_cm, ctx.company
                 ):
                     # Something that is no wall stands there: look elsewhere for now.  A wall
                     # only glanced at there (or read with company near) was that thing: the
@@ -379,7 +380,7 @@ class ExploreLabyrinth(Behaviour):
                     return STOP
                 mid = (survey.front_wall_cm + survey.front_free_cm) / 2
                 state = EdgeState.OCCUPIED if front < mid else EdgeState.FREE
-                if state is EdgeState.OCCUPIED and ctx.map.doubted(cell, self.side):
+                if state is EdgeState.OCCUPIED and self._confirms(ctx, cell):
                     ctx.map.confirm(cell, self.side)  # looked at again, later: a wall
                 if ctx.map.set_connection(cell, self.side, state, FRONT) and (
                     state is EdgeState.OCCUPIED and ctx.wall_doubt(cell, self.side)
@@ -403,13 +404,22 @@ class ExploreLabyrinth(Behaviour):
                 self._unlooked = (here, out)
                 return self._move(ctx, here, out.step(here))
             return self._discover(ctx, prefer(ctx.heading, unknown))
+        recheck = self._rechecks(ctx)
+        mine = [h for c, h in recheck if c == here]
+        if mine:
+            side = prefer(ctx.heading, mine)
+            self._rechecked.add((line_key(here, side), gmap.doubted_since(here, side) or 0.0))
+            ctx.log(f"ExploreLabyrinth: looking again at doubted {gmap.report(here)} {side.name}")
+            return self._discover(ctx, side)
         step = self._unvisited_neighbour(ctx, here)
         if step is not None:
             return self._move(ctx, here, step)
+        is_frontier = frontier(gmap)
+        cells = {c for c, _h in recheck}
         route = shortest_path(
             gmap,
             [here],
-            frontier(gmap),
+            (lambda c: is_frontier(c) or c in cells) if cells else is_frontier,
             heading=ctx.heading,
             turn_cost=ctx.config.behaviours.explore_turn_cost,  # nearest in time, not in cells
             goal_cost=_look_cost(ctx),
@@ -618,6 +628,52 @@ class ExploreLabyrinth(Behaviour):
         return walls
 
     # -- helpers ----------------------------------------------------------------------
+
+    def _rechecks(self, ctx: Context) -> list[tuple[Cell, Heading]]:
+        """Doubted walls between a visited cell and one never visited, to be looked at again
+        like an unknown side (``obstacles.recheck_doubts``), once per doubt.
+
+        A robot standing across a line reads exactly like its wall; doubted, such a wall
+        was looked at again only when it decided a proof or nothing else was left, so a
+        phantom across the target's corridor kept a robot searching the rest of the lab
+        until its time ran out (the real simulator, five robots).  Not before the doubt is
+        ``obstacles.suspect_s`` old: the stop that wrote it would only read it again.
+        """
+        cfg = ctx.config.obstacles
+        gmap = ctx.map
+        if not cfg.recheck_doubts or not ctx.company or not gmap.doubted_walls:
+            return []
+        out = []
+        for c, h in _towards_unvisited(gmap):
+            since = gmap.doubted_since(c, h)
+            if (
+                since is None
+                or ctx.elapsed - since < cfg.suspect_s
+                or (line_key(c, h), since) in self._rechecked
+                or gmap.is_blocked(h.step(c))
+            ):
+                continue
+            out.append((c, h))
+        return out
+
+    def _confirms(self, ctx: Context, cell: Cell) -> bool:
+        """Whether settling a doubted wall as a wall confirms it: as a look from the centre
+        does in the survey, only once the doubt is ``obstacles.suspect_s`` old and nothing
+        is seen near the side just now.
+
+        Confirmed at once, a doubt written a moment before by the same stop was gone
+        before anything could look again: another robot standing across the line in
+        front (7.5 cm, where the wall would read 13) was settled and confirmed 0.35 s
+        after it was doubted, a phantom wall across the target's corridor (the real
+        simulator, five robots; that robot timed out).
+        """
+        assert self.side is not None
+        since = ctx.map.doubted_since(cell, self.side)
+        return (
+            since is not None
+            and ctx.elapsed - since >= ctx.config.obstacles.suspect_s
+            and not ctx.wall_suspect(cell, self.side)
+        )
 
     def _doubted_now(self, ctx: Context, cell: Cell) -> bool:
         """A wall this look has just read with company near: doubtful, but no reason to wait
