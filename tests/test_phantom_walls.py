@@ -20,11 +20,19 @@ from pathfinder.types import EdgeState, Heading
 WALL_CM = 10.25  # what the CiberRato robot's front sensor reads of a wall, from the centre
 
 
-def _settle(front_cm: float, short_m: float, company: bool, doubted_s: float | None = None):
+def _settle(
+    front_cm: float,
+    short_m: float,
+    company: bool,
+    doubted_s: float | None = None,
+    near_share: float = 0.7,
+):
     """The explorer stopped at (0, 0) facing east, ``short_m`` short of the centre, looking
     at its east side until the look settles, the front sensor reading ``front_cm``.
     ``doubted_s``: that side already a wall doubted that long ago."""
     config = CIBERRATO.agent_config(AgentConfig())
+    obstacles = config.obstacles.model_copy(update={"near_share": near_share})
+    config = config.model_copy(update={"obstacles": obstacles})
     ctx = context(
         at((0, 0), Heading.E, dx=-short_m), config=config, ir_cm=(front_cm, 70.0, 70.0, 70.0)
     )
@@ -69,6 +77,9 @@ class TestARobotAcrossTheLine:
     def test_alone_a_reading_that_near_is_the_wall_from_a_pose_gone_wrong(self):
         gmap = _settle(5.6, short_m=0.015, company=False)
         assert gmap.connection((0, 0), Heading.E) is EdgeState.OCCUPIED
+        # and with the rule off (obstacles.near_share 0), company or not
+        gmap = _settle(5.6, short_m=0.015, company=True, near_share=0.0)
+        assert gmap.connection((0, 0), Heading.E) is EdgeState.OCCUPIED
 
 
 class TestADoubtIsNotConfirmedByTheStopThatWroteIt:
@@ -92,3 +103,45 @@ def test_a_doubt_is_kept_by_the_map_until_confirmed():
     gmap.doubt((0, 0), Heading.E, 1.0)
     assert gmap.doubtful((1, 0), Heading.W, FRONT)
     assert gmap.confirm((0, 0), Heading.E) and not gmap.doubted((1, 0), Heading.W)
+
+
+class TestADoubtedWallIsLookedAtAgain:
+    def _explore(self, recheck: bool, doubted_s: float = 10.0):  # type: ignore[no-untyped-def]
+        # 3 x 2: the robot at (1, 0) has seen (0, 0) and (1, 0); (1, 0) E, towards (2, 0)
+        # never visited, is a wall read with company near (doubted); (0, 0) N is unknown.
+        config = AgentConfig()
+        config = config.model_copy(
+            update={"obstacles": config.obstacles.model_copy(update={"recheck_doubts": recheck})}
+        )
+        ctx = context(at((1, 0), Heading.W), size=(3, 2), config=config)
+        gmap = ctx.map
+        gmap.visit((0, 0))
+        gmap.visit((1, 0))
+        gmap.set_connection((0, 0), Heading.E, EdgeState.FREE, FRONT)
+        gmap.set_connection((0, 0), Heading.W, EdgeState.OCCUPIED, FRONT)
+        gmap.set_connection((1, 0), Heading.N, EdgeState.OCCUPIED, FRONT)
+        gmap.set_connection((1, 0), Heading.E, EdgeState.OCCUPIED, FRONT)
+        ctx.elapsed = 50.0
+        ctx.obstacle_at = 30.0
+        ctx.company = True
+        gmap.doubt((1, 0), Heading.E, ctx.elapsed - doubted_s)
+        behaviour = ExploreLabyrinth()
+        behaviour.execute(ctx)
+        return ctx, behaviour
+
+    def test_a_doubted_wall_towards_cells_never_visited_is_looked_at_like_an_unknown_side(self):
+        # The real simulator, five robots: a robot standing across the target's corridor,
+        # doubted, kept another robot searching the far end of the lab for 200 s.
+        ctx, behaviour = self._explore(recheck=True)
+        assert behaviour.state is ExploreLabyrinth.State.DISCOVERING
+        assert behaviour.side is Heading.E
+        # ...once per doubt: afterwards the rest of the lab comes first again
+        behaviour.state = ExploreLabyrinth.State.FINDING
+        behaviour.execute(ctx)
+        assert behaviour.state is ExploreLabyrinth.State.MOVING
+        assert behaviour.next_cell == (0, 0)
+
+    def test_not_before_the_doubt_is_a_moment_old_nor_with_the_rule_off(self):
+        for recheck, doubted_s in ((True, 0.5), (False, 10.0)):
+            _ctx, behaviour = self._explore(recheck=recheck, doubted_s=doubted_s)
+            assert behaviour.state is ExploreLabyrinth.State.MOVING

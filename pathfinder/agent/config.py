@@ -940,11 +940,12 @@ class ObstacleConfig(ConfigModel):
         0.0,
         ge=0,
         lt=1,
-        description="a look from a centre that reads nearer than this share of where the "
-        "wall it looks at would read (from where the robot stands) sees an obstacle, and so "
-        "does a moving look once the run has company: at 9 cm, margin_cm + margin_rel let "
-        "another robot pressed against this one at 2-4 cm vote wall; 0 = off (the default: "
-        "at 0.5 it did not help on either simulator, docs/agent.md, ninth round)",
+        description="once the run has company, a look from a centre that reads nearer than "
+        "this share of where the wall it looks at would read (from the centre or from where "
+        "the robot stands, whichever is nearer) sees an obstacle, and so does a moving look "
+        "(of the wall it predicts): at 9 cm, margin_cm + margin_rel let another robot "
+        "pressed against this one at 2-4 cm vote wall; 0 = off (docs/agent.md, ninth and "
+        "fifteenth rounds)",
     )
     suspect_s: float = Field(
         1.5,
