@@ -393,10 +393,13 @@ def test_two_robots_head_on_on_our_emulator_one_gives_way_and_both_come_home() -
 
 
 @pytest.mark.slow
-def test_without_the_traffic_rule_the_same_two_robots_do_not_both_come_home() -> None:
-    # The channel on, the rule off: robot 2 is still out there when the time is up.
+def test_without_the_traffic_rule_both_robots_come_home_as_a_doubt_outlives_its_stop() -> None:
+    # The channel on, the rule off.  Robot 2 reads robot 1, standing across the corridor's
+    # line, as its wall (7 cm); it used to confirm that doubt at once, settling its own
+    # undecided looks, and was still out there when the time was up.  A doubt now outlives
+    # the stop that wrote it (docs/agent.md, fifteenth round): robot 2 comes home too.
     runs = _two_robots(traffic=False)
     assert [r.summary["outcome"] for r in sorted(runs, key=lambda r: r.robot_id)] == [
         "home",
-        "timeout",
+        "home",
     ]
