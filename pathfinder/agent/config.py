@@ -788,6 +788,15 @@ class ObstacleConfig(ConfigModel):
         description="how much longer each rank waits than the one below it: more than a turn "
         "on the spot, so the other has set off before this one's patience runs out",
     )
+    returning_wait_s: float = Field(
+        0.0,
+        ge=0,
+        le=600,
+        description="a robot on its way home waits this much longer than its rank says before "
+        "giving way: more than the ranks' whole spread (rank_wait_s × (ranks − 1)), so of a "
+        "robot driving home and one still searching, the searching one gives way first, "
+        "whatever their ids; 0: the rank alone decides",
+    )
     block_s: float = Field(
         12.0,
         gt=0,
@@ -821,6 +830,14 @@ class ObstacleConfig(ConfigModel):
         le=3600,
         description="…and only for a block that lifts within this long (what is found there "
         "again and again, a robot that is home, is not waited for)",
+    )
+    wait_near_times: int = Field(
+        0,
+        ge=0,
+        le=1000,
+        description="…and only for a cell found held at most this many times: a robot that "
+        "is home stands in its start cell for good, and an explorer waiting for the cells "
+        "behind it kept coming back to it until its time ran out; 0: any",
     )
     home_yields: int = Field(
         3,

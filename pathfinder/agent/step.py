@@ -313,10 +313,24 @@ class Agent:
             self._held_since, self._held_gap = t, gap
             return governed
         self._held_gap = min(self._held_gap, gap)
-        if t - self._held_since >= self._patience_s and ctx.give_way is None:
+        if t - self._held_since >= self._patience_now(ctx) and ctx.give_way is None:
             self._held_since = None
             self._blocked_ahead()
         return governed
+
+    def _patience_now(self, ctx: Context) -> float:
+        """How long an obstacle ahead may hold the robot up before it gives way.
+
+        By rank alone, a robot driving home a few cells from its start gave way to one
+        still searching round the start cells, again and again, and timed out (the real
+        simulator, five robots: six times within four cells of home).  On its way home it
+        waits ``obstacles.returning_wait_s`` longer, more than the ranks' spread: the
+        searching robot, which has time and other places to go, gives way first.  Two
+        robots both on their way home keep the rank's order: no deadlock.
+        """
+        if ctx.phase is _RETURNING:
+            return self._patience_s + self.config.obstacles.returning_wait_s
+        return self._patience_s
 
     def _company_cap(self, targets: WheelTargets) -> WheelTargets:
         """With company near, drive forward no faster than ``obstacles.company_cruise``.

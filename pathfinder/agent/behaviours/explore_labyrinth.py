@@ -529,6 +529,8 @@ class ExploreLabyrinth(Behaviour):
         held = next((c for c in near.cells if gmap.is_blocked(c)), None)
         if held is None or gmap.blocked[held] - ctx.elapsed > cfg.wait_near_s:
             return None
+        if 0 < cfg.wait_near_times < gmap.block_count(held):
+            return None  # found held again and again: a robot that is home (waits for nothing)
         return held
 
     def _wait_near(self, ctx: Context, held: Cell) -> WheelTargets:
