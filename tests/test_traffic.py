@@ -33,12 +33,12 @@ class TestRightOfWay:
         return agent
 
     def test_on_its_way_home_it_outwaits_every_rank_of_searching_robot(self):
-        returning = self._agent(Phase.RETURNING, returning_wait_s=8.0)
+        returning = self._agent(Phase.RETURNING, returning_wait_s=8.0)  # rank 5: 2 s by rank
         cfg = returning.config.obstacles
         longest_search = cfg.patience_s + cfg.rank_wait_s * (cfg.ranks - 1)  # rank 1
         _held_for(returning, longest_search + 0.5)
         assert returning.ctx.give_way is None  # the searching robot has given way by now
-        _held_for(returning, cfg.patience_s + 8.0 + 0.2)
+        _held_for(returning, cfg.patience_s + cfg.returning_wait_s + 0.2)
         assert returning.ctx.give_way == (2, 0)  # still bounded: no deadlock
 
     def test_searching_it_gives_way_by_its_rank(self):
@@ -47,7 +47,7 @@ class TestRightOfWay:
         assert searching.ctx.give_way == (2, 0)
 
     def test_off_the_rank_alone_decides(self):
-        returning = self._agent(Phase.RETURNING, returning_wait_s=0.0)
+        returning = self._agent(Phase.RETURNING)  # off: the default
         _held_for(returning, returning.config.obstacles.patience_s + 0.2)
         assert returning.ctx.give_way == (2, 0)
 
@@ -81,12 +81,12 @@ class TestNotWaitedForAgain:
         return ctx, ExploreLabyrinth()
 
     def test_found_held_again_the_far_field_is_explored_instead(self):
-        ctx, behaviour = self._held(times=2, wait_near_times=1)
+        ctx, behaviour = self._held(times=2)
         behaviour.execute(ctx)
         assert ctx.give_way is None and behaviour.cells and behaviour.cells[-1] == (0, 1)
 
     def test_found_held_the_first_time_it_is_waited_for(self):
-        ctx, behaviour = self._held(times=1, wait_near_times=1)
+        ctx, behaviour = self._held(times=1)
         behaviour.execute(ctx)
         assert ctx.give_way == (9, 1) and not behaviour.cells  # makes room, then waits
 

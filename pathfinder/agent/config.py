@@ -832,7 +832,7 @@ class ObstacleConfig(ConfigModel):
         "again and again, a robot that is home, is not waited for)",
     )
     wait_near_times: int = Field(
-        0,
+        1,
         ge=0,
         le=1000,
         description="…and only for a cell found held at most this many times: a robot that "
