@@ -591,11 +591,13 @@ class TestALookFromOffTheCentre:
 class TestWaitedForWhenNear:
     """A block on the nearest way on is waited for when everything else is far away."""
 
-    def _held(self, lifts_in: float, far: int = 0):  # type: ignore[no-untyped-def]
+    def _held(self, lifts_in: float, far: int = 0, before: int = 0, **obstacles: object):  # type: ignore[no-untyped-def]
         # A corridor along y = 1, (0, 1) .. (8, 1) seen, (7, 0) a place to pass; the robot
-        # at (8, 1) finds (9, 1) beyond it held (a robot at the target, in a dead end).
+        # at (8, 1) finds (9, 1) beyond it held (a robot at the target, in a dead end),
+        # found held ``before`` times already.
         # The only other field left to explore: (far, 1)'s north side, unknown.
-        ctx = context(at((8, 1), Heading.E), size=(10, 3))
+        config = AgentConfig(obstacles=ObstacleConfig(**obstacles))
+        ctx = context(at((8, 1), Heading.E), size=(10, 3), config=config)
         gmap = ctx.map
         for x in range(9):
             gmap.visit((x, 1))
@@ -608,6 +610,9 @@ class TestWaitedForWhenNear:
             gmap.set_connection((7, 0), side, WALL, 3)
         ctx.elapsed = 100.0
         ctx.obstacle_at = 99.0
+        for _ in range(before):  # found there before, and lifted
+            gmap.block((9, 1), until=ctx.elapsed, since=ctx.elapsed - 1.0)
+            gmap.unblock((9, 1))
         gmap.block((9, 1), until=ctx.elapsed + lifts_in, since=ctx.elapsed)
         return ctx, ExploreLabyrinth()
 
@@ -637,6 +642,19 @@ class TestWaitedForWhenNear:
         ctx, behaviour = self._held(lifts_in=ctx_block_s() * 4)
         behaviour.execute(ctx)
         assert ctx.give_way is None and behaviour.cells and behaviour.cells[-1] == (0, 1)
+
+    def test_found_held_again_it_is_not_waited_for_even_if_it_lifts_soon(self):
+        # An explorer waited, again and again, next to a robot that was home (it stands in
+        # its start cell for good) for the one cell behind it, and timed out with the
+        # target unseen (obstacles.wait_near_times).
+        ctx, behaviour = self._held(lifts_in=ctx_block_s(), before=1)
+        behaviour.execute(ctx)
+        assert ctx.give_way is None and behaviour.cells and behaviour.cells[-1] == (0, 1)
+
+    def test_with_wait_near_times_off_any_block_that_lifts_soon_is_waited_for(self):
+        ctx, behaviour = self._held(lifts_in=ctx_block_s(), before=1, wait_near_times=0)
+        behaviour.execute(ctx)
+        assert ctx.give_way == (9, 1) and not behaviour.cells
 
 
 WALL = EdgeState.OCCUPIED

@@ -1,16 +1,14 @@
-"""Traffic round the start cells: who gives way to whom, and what is not waited for."""
+"""Traffic round the start cells: who gives way to whom (see also test_obstacles.py's
+TestWaitedForWhenNear: what is not waited for again)."""
 
-from agent_helpers import GEOMETRY, at, context, open_all
+from agent_helpers import GEOMETRY, at, open_all
 
 from pathfinder.agent.behaviours.blackboard import Phase
-from pathfinder.agent.behaviours.explore_labyrinth import ExploreLabyrinth
 from pathfinder.agent.config import AgentConfig, ObstacleConfig
 from pathfinder.agent.motion import WheelTargets
 from pathfinder.agent.step import Agent
 from pathfinder.arena import Arena
-from pathfinder.types import EdgeState, Heading
-
-WALL = EdgeState.OCCUPIED
+from pathfinder.types import Heading
 
 
 def _held_for(agent: Agent, seconds: float) -> None:
@@ -50,47 +48,3 @@ class TestRightOfWay:
         returning = self._agent(Phase.RETURNING)  # off: the default
         _held_for(returning, returning.config.obstacles.patience_s + 0.2)
         assert returning.ctx.give_way == (2, 0)
-
-
-class TestNotWaitedForAgain:
-    """An explorer waited, again and again, next to a robot that was home (it stands in its
-    start cell for good) for the one cell behind it, and timed out with the target unseen."""
-
-    def _held(self, times: int, **obstacles: object):  # type: ignore[no-untyped-def]
-        # A corridor along y = 1, (0, 1) .. (8, 1) seen, (7, 0) a place to pass; the robot
-        # at (8, 1) finds (9, 1) beyond it held.  The other field left: (0, 1)'s north side.
-        config = AgentConfig(obstacles=ObstacleConfig(**obstacles))
-        ctx = context(at((8, 1), Heading.E), size=(10, 3), config=config)
-        gmap = ctx.map
-        for x in range(9):
-            gmap.visit((x, 1))
-            gmap.set_connection((x, 1), Heading.E, EdgeState.FREE, 3)
-            if x != 0:
-                gmap.set_connection((x, 1), Heading.N, WALL, 3)
-            gmap.set_connection((x, 1), Heading.S, EdgeState.FREE if x == 7 else WALL, 3)
-        gmap.visit((7, 0))
-        for side in (Heading.E, Heading.S, Heading.W):
-            gmap.set_connection((7, 0), side, WALL, 3)
-        ctx.elapsed = 100.0
-        ctx.obstacle_at = 99.0
-        for _ in range(times - 1):  # found there before, and lifted
-            gmap.block((9, 1), until=ctx.elapsed, since=ctx.elapsed - 1.0)
-            gmap.unblock((9, 1))
-        # a block that lifts soon (within wait_near_s): worth waiting for, the first time
-        gmap.block((9, 1), until=ctx.elapsed + config.obstacles.block_s, since=ctx.elapsed)
-        return ctx, ExploreLabyrinth()
-
-    def test_found_held_again_the_far_field_is_explored_instead(self):
-        ctx, behaviour = self._held(times=2)
-        behaviour.execute(ctx)
-        assert ctx.give_way is None and behaviour.cells and behaviour.cells[-1] == (0, 1)
-
-    def test_found_held_the_first_time_it_is_waited_for(self):
-        ctx, behaviour = self._held(times=1)
-        behaviour.execute(ctx)
-        assert ctx.give_way == (9, 1) and not behaviour.cells  # makes room, then waits
-
-    def test_off_any_block_that_lifts_soon_is_waited_for(self):
-        ctx, behaviour = self._held(times=2, wait_near_times=0)
-        behaviour.execute(ctx)
-        assert ctx.give_way == (9, 1) and not behaviour.cells
