@@ -530,7 +530,7 @@ class ExploreLabyrinth(Behaviour):
         if held is None or gmap.blocked[held] - ctx.elapsed > cfg.wait_near_s:
             return None
         if 0 < cfg.wait_near_times < gmap.block_count(held):
-            return None  # found held again and again: a robot that is home (waits for nothing)
+            return None  # found held before: most likely a robot that is home, for good
         return held
 
     def _wait_near(self, ctx: Context, held: Cell) -> WheelTargets:
