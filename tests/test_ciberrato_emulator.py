@@ -14,7 +14,7 @@ from ciberrato_support import OpenLoopRun, corridor, fake_socket, open_room
 from pathfinder.ciberrato.client import CiberRatoClient
 from pathfinder.ciberrato.config import ClientConfig, EmulatorConfig
 from pathfinder.ciberrato.connection import CiberRatoConnection
-from pathfinder.ciberrato.emulator import Emulator, RunState, StartPose, start_poses
+from pathfinder.ciberrato.emulator import Emulator, Robot, RunState, StartPose, start_poses
 from pathfinder.ciberrato.physics import Body, Lab, Physics, next_pose
 from pathfinder.ciberrato.protocol import (
     Actions,
@@ -32,6 +32,7 @@ from pathfinder.ciberrato.scoring import LedInputs, Scorer
 from pathfinder.clock import MonotonicClock
 from pathfinder.maze.files import load_builtin
 from pathfinder.maze.model import Maze
+from pathfinder.robots.ciberrato import DEFAULT_IR_ANGLES
 from pathfinder.types import Heading
 
 QUIET = EmulatorConfig(port=0, lockstep=True).without_noise()
@@ -552,3 +553,40 @@ def test_the_visit_is_repeated_until_the_simulator_shows_it_and_the_return_waits
     assert cycle(23, 0) == (True, False)
     assert cycle(24, 0, shown=True) == (False, True)  # taken: now the return
     assert connection.leds_sent["visiting"] == 20 and connection.leds_sent["returning"] == 24
+
+
+class _SentMeasures:
+    """A robot's socket that keeps what the emulator sends it."""
+
+    unreachable = False
+
+    def __init__(self) -> None:
+        self.sent: list[bytes] = []
+
+    def send(self, data: bytes, _addr: object) -> None:
+        self.sent.append(data)
+
+
+def test_one_robots_lockstep_noise_does_not_depend_on_the_cycles_before_its_start() -> None:
+    # Before the Start the cycles come on the timer and each draws the sensors' noise: a
+    # loaded machine, slower to send the Start, had more of them, and one robot's lockstep
+    # run on lab-8x8 (seed 1) came home in 1535 cycles instead of 1539.
+    def after_the_start(cycles_before: int) -> list[tuple[object, ...]]:
+        emu = Emulator(corridor(4), EmulatorConfig(port=0, lockstep=True, seed=3))
+        pose = emu.poses[0]
+        sock = _SentMeasures()
+        angles = [math.radians(a) for a in DEFAULT_IR_ANGLES]
+        body = Body(pose.x, pose.y, pose.theta)
+        emu.robots[1] = Robot(1, "r", angles, body, Scorer(), ("x", 0), socket=sock)  # type: ignore[arg-type]
+        for _ in range(cycles_before):
+            emu.step()
+        emu._pending.start = True
+        sent_before = len(sock.sent)
+        for _ in range(6):
+            emu.step()
+        ms = [parse_message(data) for data in sock.sent[sent_before:]]
+        return [(m.time, m.ir, m.compass) for m in ms if isinstance(m, Measures)]
+
+    soon = after_the_start(1)
+    assert len(soon) == 6 and soon[-1][0] == 5
+    assert after_the_start(7) == soon

@@ -4,12 +4,15 @@ from __future__ import annotations
 
 import asyncio
 import functools
+from collections.abc import Callable
 
 import pytest
 
-from pathfinder.ciberrato.config import EmulatorConfig
+from pathfinder.ciberrato.client import CiberRatoClient
+from pathfinder.ciberrato.config import ClientConfig, EmulatorConfig
 from pathfinder.ciberrato.emulator import Emulator, Robot, StartPose
 from pathfinder.ciberrato.physics import Body
+from pathfinder.ciberrato.protocol import Actions
 from pathfinder.ciberrato.scoring import Scorer
 from pathfinder.cli import main
 from pathfinder.maze.generate import generate_maze
@@ -172,3 +175,50 @@ def test_emulate_robots_needs_that_many_start_positions(
 ) -> None:
     assert main(["emulate", "--ciberrato", "--maze", "lab-8x8.xml", "--robots", "3"]) == 2
     assert "--robots 3: the grid has 1 start position" in capsys.readouterr().err
+
+
+async def _until(condition: Callable[[], bool]) -> None:
+    """Let the loop turn (datagrams delivered, the cycle loop woken) until ``condition``."""
+    for _ in range(10_000):
+        if condition():
+            return
+        await asyncio.sleep(0)
+    raise AssertionError("the condition never held")
+
+
+async def test_an_answer_to_an_older_measures_does_not_run_the_next_lockstep_cycle() -> None:
+    # Before the Start the cycles come on the timer, robots or not.  Under load a robot's
+    # answer to a Measures from before the Start arrived after the Start's Measures had gone
+    # out: taken for the answer to that one, the next cycle ran without it, and the robot
+    # drove a cycle behind until it skipped a Measures: where, the load decided, and five
+    # robots' runs came out different.  Robot 2 here is that slow robot, made slow by hand.
+    config = EmulatorConfig(port=0, lockstep=True, robots=2, cycle_ms=5, lockstep_idle_s=60)
+    emulator = Emulator(_lab(4), config, poses=_poses(STARTS))
+    port = await emulator.open()
+    cycles = asyncio.create_task(emulator.run())
+    slow = CiberRatoClient(ClientConfig(port=port, robot_id=2, lost_after_s=60))
+    first = CiberRatoClient(ClientConfig(port=port, robot_id=1, start_sim=True, lost_after_s=60))
+    try:
+        await slow.open()
+        before = await slow.next_measures()  # read before the Start, answered after it
+        assert not before.start_button
+        await first.open()  # it starts the run
+        started = await first.wait_for_start()  # and answers the Start's Measures
+        assert started.time == 0
+        answers = emulator.robots[2].actions
+        slow.send_actions(Actions(0.0, 0.0))
+        await _until(lambda: emulator.robots[2].actions > answers)
+        for _ in range(100):  # were the cycle woken, this is time enough for it to run
+            await asyncio.sleep(0)
+        assert emulator.time == 0, "a cycle ran before robot 2 answered the Start's Measures"
+        m = await slow.newest_measures()
+        assert m.start_button and m.time == 0
+        slow.send_actions(Actions(0.0, 0.0))  # now every robot has answered: Time moves
+        m = await slow.newest_measures()
+        assert m.time == 1
+    finally:
+        slow.close()
+        first.close()
+        emulator.close()
+        cycles.cancel()
+        await asyncio.gather(cycles, return_exceptions=True)

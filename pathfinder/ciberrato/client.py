@@ -426,6 +426,8 @@ class CiberRatoClient:
         if self._robot is None or self._robot.transport is None or self.robot_address is None:
             raise CiberRatoError(f"not registered with the CiberRato simulator at {self.where}")
         self._unanswered = None
+        if answered.cycle is not None:  # a lockstep emulator: say which Measures this answers
+            actions = replace(actions, cycle=answered.cycle)
         self._robot.transport.sendto(actions.encode(), self.robot_address)
         self.stats.actions += 1
         if self.latency_sink is not None and answered.received_ns:

@@ -21,8 +21,8 @@ robot that has not signalled home (EndLed) and whose port is still open, and
 it says so in its Reply (``Lockstep="On"``, our own attribute) so that the
 client judges lateness on the simulator's Time, not the wall clock: several
 robots in one lab then run the same every time, however loaded the machine.
-With ``robots`` set the noise is drawn from the seed from the Start on, and
-robots are moved in Id order, so how long registering took changes nothing.
+With ``robots`` set, or in lockstep, the noise is drawn from the seed from the
+Start on, and robots are moved in Id order, so how long registering took changes nothing.
 A registration or a viewer command runs a cycle at once only when no robot
 owes an answer, so that no robot is left a Measures behind for the rest of
 the run.
@@ -188,6 +188,8 @@ class Robot:
     robot_hit: bool = False
     actions: int = 0
     say: str | None = None  # this cycle's Say (the last one that arrived), relayed next Measures
+    measures_cycle: int | None = None  # lockstep: the cycle of the last Measures sent to it
+    echoes: bool = False  # its Actions say which Measures they answer (``Cycle``)
 
 
 @dataclass
@@ -502,8 +504,25 @@ class Emulator:
         if request.say is not None:
             robot.say = request.say
         robot.actions += 1
-        robot.answered = True
-        self._wake_if_answered()
+        if self._answers_last_measures(robot, request.cycle):
+            robot.answered = True
+            self._wake_if_answered()
+
+    @staticmethod
+    def _answers_last_measures(robot: Robot, cycle: int | None) -> bool:
+        """Whether an Actions is the answer lockstep waits for: to the last Measures sent.
+
+        An answer to an older Measures (sent late, or one the robot read just before
+        the next arrived) applies its inputs like any other, but counted as the answer
+        to the newer one it would let the next cycle run before the robot has seen that
+        Measures, and how far behind it then ran depended on the machine's load.  A
+        client that echoes ``Cycle`` says which it answers; its untagged Actions (a stop
+        between cycles) answer nothing.  A client that never echoes counts as before.
+        """
+        if cycle is not None:
+            robot.echoes = True
+            return cycle == robot.measures_cycle
+        return not robot.echoes
 
     def _on_viewer(self, viewer: Viewer, data: bytes) -> None:
         try:
@@ -528,9 +547,13 @@ class Emulator:
         self._hold_start_for_robots()
         if self._pending.start and self.state in (RunState.IDLE, RunState.STOPPED):
             # Start shows on the buttons in this cycle and moves the clock from the next one.
-            if self.state is RunState.IDLE and self.config.robots is not None:
-                # However many cycles the robots took to register one after another
-                # (one robot alone registers the same way every time: left as it was).
+            if self.state is RunState.IDLE and (
+                self.config.robots is not None or self.config.lockstep
+            ):
+                # However many cycles the robots took to register one after another, or
+                # the one robot took to send its Start: before it the cycles come on the
+                # timer and each draws its sensors' noise, so a loaded machine (more
+                # cycles before the Start) gave one robot's lockstep run other noise.
                 self.rng.seed(self.config.seed)
             self.state = RunState.STARTING
         # By Id, not by who registered first: the noise each robot draws is the same every run.
@@ -563,6 +586,9 @@ class Emulator:
                 m = _with_score(m, robot)
             robot.answered = False
             robot.returning_sent = False
+            if self.config.lockstep:  # the answer names it (``_answers_last_measures``)
+                robot.measures_cycle = self.stats.cycles
+                m = replace(m, cycle=self.stats.cycles)
             if robot.socket is not None:
                 robot.socket.send(encode_measures(m), robot.address)
                 self.stats.measures_sent += 1

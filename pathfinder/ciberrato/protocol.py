@@ -104,6 +104,10 @@ class Actions:
     returning_led: bool | None = None
     end_led: bool | None = None
     say: str | None = None  # what robots within HEAR_UNITS hear next cycle (``sayable``)
+    # The lockstep emulator's ``Cycle`` of the Measures this answers (our own attribute, sent
+    # only to a simulator that said ``Lockstep="On"``): an answer that left after the next
+    # Measures was sent is then not taken for the answer to that one.
+    cycle: int | None = None
 
     def __post_init__(self) -> None:
         if self.say is not None:
@@ -126,6 +130,8 @@ class Actions:
         ):
             if value is not None:
                 parts.append(f' {attr}="{_on_off(value)}"')
+        if self.cycle is not None:
+            parts.append(f' Cycle="{self.cycle}"')
         if self.say:
             parts.append(f"><Say><![CDATA[{self.say}]]></Say></Actions>")
         else:
@@ -242,6 +248,7 @@ class Measures:
     messages: tuple[tuple[int, str], ...] = ()  # (speaker's Id, its Say) heard this cycle
     received_ns: int = 0
     bad_messages: int = 0  # <Message> elements dropped: no usable From, or an over-long text
+    cycle: int | None = None  # a lockstep emulator's own cycle count, echoed in the answer
 
 
 class RobotState(StrEnum):
@@ -295,6 +302,7 @@ class ActionRequest:
     returning_led: bool | None = None
     end_led: bool | None = None
     say: str | None = None
+    cycle: int | None = None  # the Measures it answers (``Actions.cycle``); None: not said
 
 
 class ViewerCommand(StrEnum):
@@ -461,6 +469,7 @@ def _measures(root: Element) -> Measures:
         score=score,
         messages=tuple(messages),
         bad_messages=bad_messages,
+        cycle=None if root.get("Cycle") is None else whole(root, "Cycle"),
     )
 
 
@@ -536,6 +545,7 @@ def parse_actions(data: bytes) -> ActionRequest:
         returning_led=led("ReturningLed"),
         end_led=led("EndLed"),
         say=say,
+        cycle=None if root.get("Cycle") is None else whole(root, "Cycle"),
     )
 
 
@@ -611,7 +621,8 @@ def encode_measures(m: Measures) -> bytes:
         head.append(f'Compass="{_number(m.compass)}"')
     if m.ground is not None:
         head.append(f'Ground="{m.ground}"')
-    lines = [f'<Measures Time="{m.time}">', f"\t<Sensors {' '.join(head)}>"]
+    cycle = "" if m.cycle is None else f' Cycle="{m.cycle}"'
+    lines = [f'<Measures Time="{m.time}"{cycle}>', f"\t<Sensors {' '.join(head)}>"]
     for k, value in enumerate(m.ir):
         if value is not None:
             lines.append(f'\t\t<IRSensor Id="{k}" Value="{_number(value)}"/>')
