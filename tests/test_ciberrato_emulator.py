@@ -590,3 +590,32 @@ def test_one_robots_lockstep_noise_does_not_depend_on_the_cycles_before_its_star
     soon = after_the_start(1)
     assert len(soon) == 6 and soon[-1][0] == 5
     assert after_the_start(7) == soon
+
+
+async def test_a_lockstep_cycle_run_without_an_owed_answer_is_counted() -> None:
+    # The one way left for a lockstep run to depend on the machine's speed: a robot silent
+    # for ``lockstep_idle_s``.  A repeatability check reads the count to tell it apart.
+    emu = Emulator(corridor(4), EmulatorConfig(port=0, lockstep=True, lockstep_idle_s=0.001))
+    pose = emu.poses[0]
+    robot = Robot(1, "r", [0.0] * 4, Body(pose.x, pose.y, 0.0), Scorer(), ("x", 0))
+    emu.robots[1] = robot
+    emu.state = RunState.RUNNING
+    cycles = asyncio.create_task(emu.run())
+    try:
+        while emu.stats.cycles < 3:  # the robot never answers
+            await asyncio.sleep(0.001)
+    finally:
+        emu.close()
+        await asyncio.gather(cycles, return_exceptions=True)
+    assert emu.stats.lockstep_timeouts >= 3  # each of those cycles ran on the time-out
+    robot.end = True  # home: no longer waited for, so a silent cycle is no timeout
+    emu._closed = False
+    before = emu.stats.lockstep_timeouts
+    cycles = asyncio.create_task(emu.run())
+    try:
+        while emu.stats.cycles < 6:
+            await asyncio.sleep(0.001)
+    finally:
+        emu.close()
+        await asyncio.gather(cycles, return_exceptions=True)
+    assert emu.stats.lockstep_timeouts == before

@@ -92,6 +92,9 @@ def test_five_robots_meet_and_all_come_home_with_no_wall_where_the_lab_has_none(
     _assert_the_figures(runs)
     assert sum(r.summary["obstacles"]["sighting_cycles"] > 0 for r in runs) >= 4  # they met
     again = _five(8)
+    # a cycle run without a robot's answer (a stall of LOCKSTEP_IDLE_S) would explain a
+    # difference: said first, so a failure names it
+    assert [r.lockstep_timeouts for r in runs + again] == [0] * 10
     assert [_outcome(r) for r in again] == [_outcome(r) for r in runs]
 
 

@@ -44,7 +44,6 @@ real simulator's habit of stopping reading a robot's queue at a bad datagram.
 from __future__ import annotations
 
 import asyncio
-import contextlib
 import logging
 import math
 import random
@@ -204,6 +203,9 @@ class EmulatorStats:
     foreign: int = 0
     socket_errors: int = 0
     viewers_dropped: int = 0
+    # Lockstep cycles run after ``lockstep_idle_s`` with a robot's answer still owed: each
+    # one makes the run depend on the machine's speed, so a repeatability check reads it.
+    lockstep_timeouts: int = 0
 
 
 @dataclass
@@ -458,8 +460,12 @@ class Emulator:
         Running one for a registration or a viewer command while a robot is
         still thinking would leave it a Measures behind for the rest of the run.
         """
-        if all(r.answered for r in self.robots.values() if self._owes_answers(r)):
+        if not self._owed():
             self._wake.set()
+
+    def _owed(self) -> bool:
+        """Whether a robot owes an answer to the last Measures (lockstep waits for it)."""
+        return any(not r.answered for r in self.robots.values() if self._owes_answers(r))
 
     @staticmethod
     def _owes_answers(robot: Robot) -> bool:
@@ -732,8 +738,11 @@ class Emulator:
                     if self.state is RunState.IDLE
                     else self.config.lockstep_idle_s
                 )
-                with contextlib.suppress(TimeoutError):
+                try:
                     await asyncio.wait_for(self._wake.wait(), idle_s)
+                except TimeoutError:
+                    if self.state is not RunState.IDLE and self._owed():
+                        self.stats.lockstep_timeouts += 1
                 if self._closed:
                     return
                 self._wake.clear()

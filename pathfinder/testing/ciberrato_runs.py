@@ -120,6 +120,9 @@ class RobotRun:
     score: float | None  # the emulator's own score for the robot (lower is better)
     collisions: int
     phantom_walls: list[str]  # walls in its map where the lab has none
+    # the emulator's cycles run without an owed answer (the whole run's): 0, or the run
+    # depended on the machine's speed and need not repeat
+    lockstep_timeouts: int = 0
 
 
 def phantom_walls(session: RunSession, maze: Maze, start: tuple[int, int]) -> list[str]:
@@ -198,6 +201,14 @@ async def run_robots_on_emulator(
     for k, (summary, logs, phantoms) in enumerate(results, start=1):
         robot = emulator.robots[k]
         runs.append(
-            RobotRun(k, summary, logs, robot.scorer.score, robot.scorer.collisions, phantoms)
+            RobotRun(
+                k,
+                summary,
+                logs,
+                robot.scorer.score,
+                robot.scorer.collisions,
+                phantoms,
+                emulator.stats.lockstep_timeouts,
+            )
         )
     return runs
