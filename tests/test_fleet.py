@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import asyncio
+import functools
 import re
 
 import pytest
@@ -368,13 +369,15 @@ def _two_rooms() -> Maze:
     )
 
 
+@functools.cache  # a few seconds of lockstep each; the tests that read one run share it
 def _two_robots(traffic: bool):
     from pathfinder.runtime.run_config import RunConfig
     from pathfinder.testing.ciberrato_runs import run_robots_on_emulator
 
     settings = RunConfig().model_copy(update={"fleet": ON.model_copy(update={"traffic": traffic})})
     poses = [StartPose(1.0, 3.0, 0.0), StartPose(1.0, 1.0, 0.0)]
-    return asyncio.run(run_robots_on_emulator(_two_rooms(), 1, poses, settings=settings))
+    runs = asyncio.run(run_robots_on_emulator(_two_rooms(), 1, poses, settings=settings))
+    return tuple(sorted(runs, key=lambda r: r.robot_id))
 
 
 def test_two_robots_head_on_on_our_emulator_one_gives_way_and_both_come_home() -> None:
@@ -392,14 +395,23 @@ def test_two_robots_head_on_on_our_emulator_one_gives_way_and_both_come_home() -
     assert not any("has the way" in line for line in one.logs)  # the one with the way drives on
 
 
-@pytest.mark.slow
+def test_without_the_traffic_rule_the_robot_coming_home_finds_its_start_held() -> None:
+    # What the rule is for.  Without it robot 2, searching, drives on into the west room
+    # and stands in robot 1's start cell when robot 1 comes back: robot 1 has to back off
+    # and make room, and is home 10 s later than with the rule, where robot 2 gives way.
+    with_rule, without = _two_robots(traffic=True), _two_robots(traffic=False)
+    one_with, one_without = with_rule[0], without[0]
+    assert not any("making room first" in line for line in one_with.logs)
+    assert any(
+        "(0, 1) is held by something; making room first" in line for line in one_without.logs
+    )
+    assert one_without.summary["sim_time_s"] >= one_with.summary["sim_time_s"] + 10.0
+
+
 def test_without_the_traffic_rule_both_robots_come_home_as_a_doubt_outlives_its_stop() -> None:
     # The channel on, the rule off.  Robot 2 reads robot 1, standing across the corridor's
     # line, as its wall (7 cm); it used to confirm that doubt at once, settling its own
     # undecided looks, and was still out there when the time was up.  A doubt now outlives
     # the stop that wrote it (docs/agent.md, fifteenth round): robot 2 comes home too.
     runs = _two_robots(traffic=False)
-    assert [r.summary["outcome"] for r in sorted(runs, key=lambda r: r.robot_id)] == [
-        "home",
-        "home",
-    ]
+    assert [r.summary["outcome"] for r in runs] == ["home", "home"]
