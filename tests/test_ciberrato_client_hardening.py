@@ -189,3 +189,23 @@ async def test_a_start_the_simulator_ignored_is_sent_again(via: str) -> None:
     finally:
         runner.cancel()
         emu.close()
+
+
+async def test_measures_right_behind_the_registration_reply_are_kept(server: FakeSocket) -> None:
+    # The simulator sends the first Measures as soon as the robot is registered: on a loaded
+    # machine it is read before register() has woken up to take the reply's address.  It used
+    # to be dropped as unexpected: in lockstep our emulator then waited its 10 s for an answer
+    # that never came, and the robot started a cycle late (issue 22: a two-robot run that
+    # did not repeat under load).
+    client = CiberRatoClient(ClientConfig(port=server.port), clock=ManualClock())
+    task = asyncio.create_task(client.register())
+    _data, addr = await server.received.get()
+    robot_port = await socket_on("127.0.0.1")
+    robot_port.send(encode_reply(PARAMETERS), addr)
+    robot_port.send(measures(0), addr)
+    await asyncio.wait_for(task, 5)
+    await settle(lambda: client.stats.measures + client.stats.unexpected >= 1)
+    assert (client.stats.measures, client.stats.unexpected) == (1, 0)
+    assert (await asyncio.wait_for(client.next_measures(), 5)).time == 0
+    client.close()
+    robot_port.close()

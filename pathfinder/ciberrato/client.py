@@ -327,6 +327,11 @@ class CiberRatoClient:
             return
         if isinstance(message, Reply):
             if self.robot_address is None:
+                if message.status is ReplyStatus.OK and message.parameters is not None:
+                    # Ours from now on, not once register() wakes: the first Measures
+                    # follows the reply at once and can be read first (a loaded machine),
+                    # and dropped, a lockstep simulator would wait for its answer in vain.
+                    self.robot_address = addr
                 self._replies.put_nowait((message, addr))
             else:
                 self.stats.unexpected += 1
