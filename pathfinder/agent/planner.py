@@ -301,3 +301,77 @@ def prefer(heading: Heading, sides: list[Heading]) -> Heading:
     """Of ``sides``, the one fewest turns away from ``heading`` (straight on first)."""
     order = prefer_order(heading)
     return min(sides, key=order.index)
+
+
+def pocket_behind(gmap: GridMap, mouth: Cell, outside: Cell) -> frozenset[Cell]:
+    """The cells next to ``mouth`` whose only known way to ``outside`` runs through it.
+
+    ``outside`` reaches what it reaches through sides known open, not through ``mouth``;
+    a neighbour of ``mouth`` not among them, on a side not known a wall, opens onto a part
+    of the lab that ``mouth`` may close off: a robot standing there for good shuts in
+    whatever is in there.  Blocks do not count (a cell held for now is still a cell).
+    Empty when ``mouth`` is ``outside`` or every way out of it is known to go round.
+    """
+    if mouth == outside:
+        return frozenset()
+    reached = {mouth, outside}
+    queue = deque([outside])
+    while queue:
+        cell = queue.popleft()
+        for side in Heading:
+            nxt = side.step(cell)
+            if (
+                nxt not in reached
+                and gmap.contains(nxt)
+                and gmap.connection(cell, side) is EdgeState.FREE
+            ):
+                reached.add(nxt)
+                queue.append(nxt)
+    return frozenset(
+        side.step(mouth)
+        for side in Heading
+        if gmap.contains(side.step(mouth))
+        and gmap.connection(mouth, side) is not EdgeState.OCCUPIED
+        and side.step(mouth) not in reached
+    )
+
+
+def way_to_a_branch(
+    gmap: GridMap, source: Cell, aside: Callable[[Cell], bool]
+) -> tuple[Cell, ...] | None:
+    """The fewest moves from ``source`` to a cell ``aside`` entered from a junction.
+
+    A junction is a cell with at least three sides not known walls: what drives on
+    through it has another way to go than into the cell beside it.  A cell off a line
+    reached round a bend (the corridor turning) is not: what comes along the corridor
+    follows it there.  Moves go through sides known open, round every cell blocked now,
+    as the planner's do.  None: no such cell (or ``source`` is one).
+    """
+
+    def junction(cell: Cell) -> bool:
+        return (
+            sum(
+                1
+                for side in Heading
+                if gmap.contains(side.step(cell))
+                and gmap.connection(cell, side) is not EdgeState.OCCUPIED
+            )
+            >= 3
+        )
+
+    parent: dict[Cell, Cell | None] = {source: None}
+    queue: deque[Cell] = deque([source])
+    while queue:
+        cell = queue.popleft()
+        before = parent[cell]
+        if before is not None and aside(cell) and junction(before):
+            cells = [cell]
+            while (prev := parent[cells[-1]]) is not None:
+                cells.append(prev)
+            return tuple(reversed(cells))
+        for side in Heading:
+            nxt = side.step(cell)
+            if nxt not in parent and gmap.contains(nxt) and gmap.passable(cell, side):
+                parent[nxt] = cell
+                queue.append(nxt)
+    return None

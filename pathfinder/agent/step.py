@@ -425,7 +425,7 @@ class Agent:
         )
         self._path_key = key
         progress = (len(self.trail), phase, self.map.version)
-        if progress != self._progress or stepped or ctx.recovering:
+        if progress != self._progress or stepped or ctx.recovering or ctx.standing_by:
             self._progress, self._progress_at = progress, t
             return
         if t - self._progress_at < cfg.stall_s:

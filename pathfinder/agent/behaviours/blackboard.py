@@ -76,6 +76,9 @@ class Context:
     obstacle_at: float | None = None  # elapsed seconds of the last obstacle sighting
     sighted: tuple[Cell, ...] = ()  # the cells this cycle's obstacle readings fall in
     company: bool = False  # the run has met something that is no wall (the survey's company)
+    # Standing awake on the start point on purpose, before finishing (a pocket's only way
+    # out: ``obstacles.home_pocket_wait_s``): no stall for the progress watchdog.
+    standing_by: bool = False
     return_credited: bool = False  # the arena took the return already (Observation's)
     # Whether a wall read on a side now may be something that moved there (the survey's).
     wall_suspect: Callable[[Cell, Heading], bool] = field(default=lambda _c, _h: False)

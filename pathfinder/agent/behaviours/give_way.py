@@ -30,7 +30,7 @@ from enum import StrEnum
 from pathfinder.agent.behaviours.base import Behaviour
 from pathfinder.agent.behaviours.blackboard import Context
 from pathfinder.agent.motion import STOP, WheelTargets
-from pathfinder.agent.planner import shortest_path
+from pathfinder.agent.planner import shortest_path, way_to_a_branch
 from pathfinder.agent.route import RouteDriver
 from pathfinder.types import Cell, Heading
 
@@ -150,6 +150,12 @@ class GiveWay(Behaviour):
         def passing_place(c: Cell) -> bool:
             return c[1] != line if across else c[0] != line
 
+        if ctx.config.obstacles.pass_at_junction:
+            # Off the line round a bend is still in the corridor the other comes along: it
+            # follows there, and the two give way to each other by turns (the L of (6, 0)
+            # and (7, 0) on the default lab).  Off the line at a junction, it drives by.
+            cells = way_to_a_branch(ctx.map, ctx.cell, passing_place)
+            return None if cells is None or len(cells) < 2 else cells
         route = shortest_path(ctx.map, [ctx.cell], passing_place, heading=ctx.heading)
         return None if route is None or route.moves == 0 else route.cells
 

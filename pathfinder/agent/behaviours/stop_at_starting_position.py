@@ -27,7 +27,7 @@ from enum import StrEnum
 from pathfinder.agent.behaviours.base import Behaviour
 from pathfinder.agent.behaviours.blackboard import Context, Phase
 from pathfinder.agent.motion import STOP, WheelTargets, creep_onto, rotate_in_place
-from pathfinder.agent.planner import PathPurpose
+from pathfinder.agent.planner import PathPurpose, pocket_behind
 from pathfinder.types import EdgeState, Heading, wrap_angle
 
 # Bound once: ``test`` runs every cycle of the way home.
@@ -44,6 +44,7 @@ class StopAtStartingPosition(Behaviour):
         APPROACHING = "approaching"  # creeping onto the start point
         SETTLING = "settling"  # standing still while the walls fix the pose
         STOPPING = "stopping"
+        HOLDING = "holding off finishing"  # awake on the start point: it shuts a pocket
         HOME = "home"
 
     initial = State.IDLE
@@ -58,6 +59,9 @@ class StopAtStartingPosition(Behaviour):
         self.creeps = 0  # final approaches begun (this arrival)
         self.since: float | None = None  # robot time the final approach began
         self.axis = 0.0  # the direction (radians) the robot creeps along
+        # Until when finishing is held off, the start being a pocket's only way out
+        # (``obstacles.home_pocket_wait_s``): None until first decided (this run).
+        self.hold_until: float | None = None
 
     def test(self, ctx: Context) -> bool:
         phase = ctx.phase
@@ -113,6 +117,7 @@ class StopAtStartingPosition(Behaviour):
         return False
 
     def terminate(self, ctx: Context) -> None:
+        ctx.standing_by = False
         if ctx.phase is not _HOME:
             self.state, self.detail = self.initial, ""  # a new arrival approaches afresh
             self.creeps, self.since = 0, None
@@ -123,14 +128,23 @@ class StopAtStartingPosition(Behaviour):
         self.since = None
         self.room_until = None
         self.company_at_arrival = None
+        self.hold_until = None
 
     def execute(self, ctx: Context) -> WheelTargets:
+        holding = self.state is self.State.HOLDING and ctx.elapsed < (self.hold_until or 0.0)
+        ctx.standing_by = holding
+        if holding:
+            return STOP  # on the start point already: stand there awake
         if ctx.phase is not _HOME and ctx.config.behaviours.home_approach:
             targets = self._approach(ctx)
             if targets is not None:
                 return targets
         self.state = self.State.STOPPING
         if ctx.still_cycles >= 1 and ctx.phase is not Phase.HOME:
+            if self._holding(ctx):
+                self.state, self.detail = self.State.HOLDING, "the start shuts a pocket"
+                ctx.standing_by = True
+                return STOP
             ctx.set_path([], PathPurpose.NONE)
             ctx.phase = Phase.HOME
             cx, cy = ctx.centre(ctx.map.start)
@@ -138,6 +152,36 @@ class StopAtStartingPosition(Behaviour):
             ctx.log(f"home: stopped at the starting position ({off[0]:+.1f}, {off[1]:+.1f}) cm")
             self.state = self.State.HOME
         return STOP
+
+    def _holding(self, ctx: Context) -> bool:
+        """Whether to stand awake in the start cell a while longer before finishing.
+
+        A finished robot stays where it is for good, an obstacle to the others.  If its
+        start cell is the only way into a pocket, a robot exploring in there when it
+        finishes is shut in until the time runs out; awake, this one makes room for it
+        when it comes out and is seen next door (``_room_wanted``).  Alone (no company)
+        there is nobody to shut in: it finishes at once.
+        """
+        wait = ctx.config.obstacles.home_pocket_wait_s
+        if self.hold_until is None:
+            self.hold_until = ctx.elapsed
+            outside = ctx.target_cell or next(iter(sorted(ctx.map.targets)), None)
+            if wait <= 0 or not ctx.company or outside is None:
+                return False
+            pocket = pocket_behind(ctx.map, ctx.map.start, outside)
+            if not pocket:
+                return False
+            until = ctx.elapsed + wait
+            left = ctx.time_left
+            if left is not None:
+                until = min(until, ctx.elapsed + left - ctx.config.budget.margin_s)
+            self.hold_until = until
+            ctx.log(
+                f"home: the start cell is the only known way to "
+                f"{', '.join(str(ctx.map.report(c)) for c in sorted(pocket))}; "
+                f"holding off finishing {max(until - ctx.elapsed, 0.0):.1f} s"
+            )
+        return ctx.elapsed < self.hold_until
 
     def _approach(self, ctx: Context) -> WheelTargets | None:
         """This cycle's creep onto the start point, or None once the robot stands on it."""

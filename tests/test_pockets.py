@@ -1,0 +1,145 @@
+"""The pocket behind another robot's start: a robot that has finished stays in its start
+cell for good, and shuts in whatever explores behind it (docs/agent.md, sixteenth round).
+
+On the default lab robot 5's start (4, 1) is the only way into the south-west corner; on
+our emulator (five robots, seeds 6 and 9) robot 2 explored in there while robot 5 drove
+home, robot 5 finished, and robot 2 backed off to (2, 2) "to let (4, 1) by" until its time
+ran out.
+"""
+
+from agent_helpers import at, context
+
+from pathfinder.agent.behaviours.blackboard import Phase
+from pathfinder.agent.behaviours.give_way import GiveWay
+from pathfinder.agent.behaviours.stop_at_starting_position import StopAtStartingPosition
+from pathfinder.agent.config import AgentConfig, BudgetConfig, ObstacleConfig
+from pathfinder.agent.gridmap import GridMap
+from pathfinder.agent.planner import pocket_behind
+from pathfinder.types import Cell, EdgeState, Heading
+
+WAIT_S = 30.0
+
+
+def _walls_but(gmap: GridMap, ways: list[tuple[Cell, Heading]]) -> None:
+    """Every side a wall, but ``ways``; every cell visited."""
+    for cell in gmap.cells():
+        gmap.visit(cell)
+        for side in Heading:
+            if gmap.contains(side.step(cell)):
+                gmap.set_connection(cell, side, EdgeState.OCCUPIED, 3)
+    for cell, side in ways:
+        gmap.set_connection(cell, side, EdgeState.FREE, 3)
+
+
+# Five by two: the corridor (0, 1)-(1, 1)-(2, 1), turning south to (2, 0), on to the
+# junction (3, 0), whose branches are (4, 0) and (3, 1).  Home is (1, 1); (0, 1) west of
+# it is a pocket whose only way out is home; the target lies at (4, 0).
+_L = [
+    ((0, 1), Heading.E),
+    ((1, 1), Heading.E),
+    ((2, 1), Heading.S),
+    ((2, 0), Heading.E),
+    ((3, 0), Heading.E),
+    ((3, 0), Heading.N),
+]
+
+
+def _home(*, company: bool = True, **obstacles: object) -> tuple[object, StopAtStartingPosition]:
+    config = AgentConfig(obstacles=ObstacleConfig(**obstacles))
+    ctx = context(
+        at((1, 1), Heading.W), size=(5, 2), start=(1, 1), phase=Phase.RETURNING, config=config
+    )
+    _walls_but(ctx.map, _L)
+    ctx.map.mark_target((4, 0))
+    ctx.target_cell = (4, 0)
+    ctx.company = company
+    ctx.still_cycles = 3
+    ctx.elapsed = 100.0
+    return ctx, StopAtStartingPosition()
+
+
+def _arrive(ctx, behaviour: StopAtStartingPosition) -> None:  # type: ignore[no-untyped-def]
+    assert behaviour.test(ctx)
+    behaviour.execute(ctx)
+
+
+class TestThePocketBehindAStart:
+    def test_a_start_that_is_the_only_way_into_a_dead_end_shuts_it(self):
+        ctx, _ = _home()
+        assert pocket_behind(ctx.map, (1, 1), (4, 0)) == {(0, 1)}
+
+    def test_a_start_with_a_known_way_round_shuts_nothing(self):
+        ctx, _ = _home()
+        ctx.map.set_connection((0, 1), Heading.S, EdgeState.FREE, 3)  # (0, 0) ...
+        ctx.map.set_connection((0, 0), Heading.E, EdgeState.FREE, 3)  # ... to (1, 0) ...
+        ctx.map.set_connection((1, 0), Heading.E, EdgeState.FREE, 3)  # ... to the bend
+        assert pocket_behind(ctx.map, (1, 1), (4, 0)) == frozenset()
+
+
+class TestHoldingOffFinishing:
+    """Back home with company, a robot whose start shuts a pocket stands there awake a
+    while: what comes out of the pocket is let out, not shut in for good."""
+
+    def test_it_does_not_finish_at_once_and_lets_out_what_comes_out_of_the_pocket(self):
+        ctx, behaviour = _home(home_pocket_wait_s=WAIT_S)
+        _arrive(ctx, behaviour)
+        assert ctx.phase is Phase.RETURNING and ctx.standing_by  # awake, no stall
+        ctx.elapsed += WAIT_S / 2
+        _arrive(ctx, behaviour)
+        assert ctx.phase is Phase.RETURNING
+        ctx.sighted = ((0, 1),)  # the explorer is back at the pocket's mouth
+        assert not behaviour.test(ctx)  # room is made: GiveWay drives
+        assert ctx.give_way == (0, 1)
+
+    def test_it_finishes_once_the_wait_is_over(self):
+        ctx, behaviour = _home(home_pocket_wait_s=WAIT_S)
+        _arrive(ctx, behaviour)
+        ctx.elapsed += WAIT_S + 0.1
+        _arrive(ctx, behaviour)
+        assert ctx.phase is Phase.HOME and not ctx.standing_by
+
+    def test_never_past_the_time_limit(self):
+        ctx, behaviour = _home(home_pocket_wait_s=WAIT_S)
+        budget = BudgetConfig(time_limit_s=ctx.elapsed + 10.0, margin_s=5.0)
+        ctx.config = ctx.config.model_copy(update={"budget": budget})
+        _arrive(ctx, behaviour)
+        assert ctx.phase is Phase.RETURNING
+        ctx.elapsed += 5.0
+        _arrive(ctx, behaviour)
+        assert ctx.phase is Phase.HOME  # the limit less its margin: home all the same
+
+    def test_alone_it_finishes_at_once(self):
+        ctx, behaviour = _home(company=False, home_pocket_wait_s=WAIT_S)
+        _arrive(ctx, behaviour)
+        assert ctx.phase is Phase.HOME
+
+    def test_a_start_that_shuts_nothing_finishes_at_once(self):
+        ctx, behaviour = _home(home_pocket_wait_s=WAIT_S)
+        ctx.map.set_connection((1, 1), Heading.W, EdgeState.OCCUPIED, 3)  # no pocket
+        _arrive(ctx, behaviour)
+        assert ctx.phase is Phase.HOME
+
+
+class TestAPlaceToPassAtAJunction:
+    """Round a bend of a corridor the robot it makes room for follows it: the place to
+    pass is off the line at a junction, where the other can drive by."""
+
+    def _making_room(self, **obstacles: object) -> GiveWay:
+        ctx, behaviour = _home(home_pocket_wait_s=WAIT_S, **obstacles)
+        _arrive(ctx, behaviour)
+        ctx.sighted = ((0, 1),)
+        assert not behaviour.test(ctx)
+        give_way = GiveWay()
+        assert give_way.test(ctx)
+        give_way.execute(ctx)
+        assert give_way.state is GiveWay.State.BACKING
+        self.ctx = ctx
+        return give_way
+
+    def test_off_the_line_at_the_junction_not_round_the_bend(self):
+        give_way = self._making_room(pass_at_junction=True)
+        assert give_way.detail == f"to {self.ctx.map.report((4, 0))}"
+
+    def test_without_the_rule_it_stops_round_the_bend(self):
+        give_way = self._making_room(pass_at_junction=False)
+        assert give_way.detail == f"to {self.ctx.map.report((2, 0))}"
