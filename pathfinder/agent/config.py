@@ -1048,21 +1048,23 @@ class ObstacleConfig(ConfigModel):
     )
     seed: int = Field(0, ge=0, le=2**32 - 1, description="seeds the random wait of rank 0")
     home_pocket_wait_s: float = Field(
-        0.0,
+        30.0,
         ge=0,
         le=3600,
-        description="back home with company met, a robot whose start cell is the only way into "
-        "a part of the lab (a pocket the walls close) holds off finishing this long, standing "
-        "there awake: a robot that has finished stays for good and shuts in whatever explores "
-        "in there, while one still awake makes room for what comes out (home_yields); never "
-        "past the time limit less budget.margin_s; 0: finish at once",
+        description="back home with company met, a robot whose start cell is the only known "
+        "way to a cell next to it (a pocket it may shut) holds off finishing this long, "
+        "standing there awake: a robot that has finished stays for good and shuts in whatever "
+        "explores in there, while one still awake makes room for what comes out (home_yields); "
+        "never "
+        "past the time limit less budget.margin_s (docs/agent.md, sixteenth round); 0: "
+        "finish at once",
     )
     pass_at_junction: bool = Field(
-        False,
+        True,
         description="giving way, the place to pass is a cell off the line entered from a "
         "junction (a cell with three sides or more not walls), not just the nearest cell off "
         "it: round a bend of a corridor the other robot follows, and the two gave way to "
-        "each other by turns",
+        "each other by turns (docs/agent.md, sixteenth round)",
     )
 
 
