@@ -14,10 +14,12 @@ from pathfinder.agent.behaviours.give_way import GiveWay
 from pathfinder.agent.behaviours.stop_at_starting_position import StopAtStartingPosition
 from pathfinder.agent.config import AgentConfig, BudgetConfig, ObstacleConfig
 from pathfinder.agent.gridmap import GridMap
-from pathfinder.agent.planner import pocket_behind
 from pathfinder.types import Cell, EdgeState, Heading
 
-WAIT_S = 30.0
+
+def _wait_s(ctx) -> float:  # type: ignore[no-untyped-def]
+    """The hold, by the defaults (main has no such setting: no hold)."""
+    return getattr(ctx.config.obstacles, "home_pocket_wait_s", 0.0)
 
 
 def _walls_but(gmap: GridMap, ways: list[tuple[Cell, Heading]]) -> None:
@@ -65,10 +67,14 @@ def _arrive(ctx, behaviour: StopAtStartingPosition) -> None:  # type: ignore[no-
 
 class TestThePocketBehindAStart:
     def test_a_start_that_is_the_only_way_into_a_dead_end_shuts_it(self):
+        from pathfinder.agent.planner import pocket_behind  # new: main has none
+
         ctx, _ = _home()
         assert pocket_behind(ctx.map, (1, 1), (4, 0)) == {(0, 1)}
 
     def test_a_start_with_a_known_way_round_shuts_nothing(self):
+        from pathfinder.agent.planner import pocket_behind
+
         ctx, _ = _home()
         ctx.map.set_connection((0, 1), Heading.S, EdgeState.FREE, 3)  # (0, 0) ...
         ctx.map.set_connection((0, 0), Heading.E, EdgeState.FREE, 3)  # ... to (1, 0) ...
@@ -81,10 +87,10 @@ class TestHoldingOffFinishing:
     while: what comes out of the pocket is let out, not shut in for good."""
 
     def test_it_does_not_finish_at_once_and_lets_out_what_comes_out_of_the_pocket(self):
-        ctx, behaviour = _home(home_pocket_wait_s=WAIT_S)
+        ctx, behaviour = _home()
         _arrive(ctx, behaviour)
         assert ctx.phase is Phase.RETURNING and ctx.standing_by  # awake, no stall
-        ctx.elapsed += WAIT_S / 2
+        ctx.elapsed += _wait_s(ctx) / 2
         _arrive(ctx, behaviour)
         assert ctx.phase is Phase.RETURNING
         ctx.sighted = ((0, 1),)  # the explorer is back at the pocket's mouth
@@ -92,14 +98,14 @@ class TestHoldingOffFinishing:
         assert ctx.give_way == (0, 1)
 
     def test_it_finishes_once_the_wait_is_over(self):
-        ctx, behaviour = _home(home_pocket_wait_s=WAIT_S)
+        ctx, behaviour = _home()
         _arrive(ctx, behaviour)
-        ctx.elapsed += WAIT_S + 0.1
+        ctx.elapsed += _wait_s(ctx) + 0.1
         _arrive(ctx, behaviour)
         assert ctx.phase is Phase.HOME and not ctx.standing_by
 
     def test_never_past_the_time_limit(self):
-        ctx, behaviour = _home(home_pocket_wait_s=WAIT_S)
+        ctx, behaviour = _home()
         budget = BudgetConfig(time_limit_s=ctx.elapsed + 10.0, margin_s=5.0)
         ctx.config = ctx.config.model_copy(update={"budget": budget})
         _arrive(ctx, behaviour)
@@ -109,12 +115,12 @@ class TestHoldingOffFinishing:
         assert ctx.phase is Phase.HOME  # the limit less its margin: home all the same
 
     def test_alone_it_finishes_at_once(self):
-        ctx, behaviour = _home(company=False, home_pocket_wait_s=WAIT_S)
+        ctx, behaviour = _home(company=False)
         _arrive(ctx, behaviour)
         assert ctx.phase is Phase.HOME
 
     def test_a_start_that_shuts_nothing_finishes_at_once(self):
-        ctx, behaviour = _home(home_pocket_wait_s=WAIT_S)
+        ctx, behaviour = _home()
         ctx.map.set_connection((1, 1), Heading.W, EdgeState.OCCUPIED, 3)  # no pocket
         _arrive(ctx, behaviour)
         assert ctx.phase is Phase.HOME
@@ -125,7 +131,7 @@ class TestAPlaceToPassAtAJunction:
     pass is off the line at a junction, where the other can drive by."""
 
     def _making_room(self, **obstacles: object) -> GiveWay:
-        ctx, behaviour = _home(home_pocket_wait_s=WAIT_S, **obstacles)
+        ctx, behaviour = _home(**obstacles)
         _arrive(ctx, behaviour)
         ctx.sighted = ((0, 1),)
         assert not behaviour.test(ctx)
@@ -137,7 +143,7 @@ class TestAPlaceToPassAtAJunction:
         return give_way
 
     def test_off_the_line_at_the_junction_not_round_the_bend(self):
-        give_way = self._making_room(pass_at_junction=True)
+        give_way = self._making_room()  # the default
         assert give_way.detail == f"to {self.ctx.map.report((4, 0))}"
 
     def test_without_the_rule_it_stops_round_the_bend(self):
