@@ -21,6 +21,11 @@ to another place to pass round the new block, or, with none, waits for the way
 there to clear (at most ``block_s``) and backs off on; and a robot with no place
 to pass at all tries its way again after its wait even where the cell was found
 held before, rather than standing out a block of up to 96 s.
+
+With ``obstacles.pass_at_junction`` the place to pass is the nearest cell off the line
+entered from a junction: the nearest cell off the line round a bend is still in the
+corridor the other robot comes along, it followed there, and the two gave way to each
+other by turns down the L of the default lab ((6, 0), (7, 0)).
 """
 
 from __future__ import annotations

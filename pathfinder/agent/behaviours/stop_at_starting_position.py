@@ -6,6 +6,10 @@ a pocket, a robot that explored into the pocket is shut in for the rest of the r
 before it finishes, a robot that sees something that is not a wall in an open cell next
 to its start makes room first: it blocks that cell and asks GiveWay to back off to a
 place to pass, then comes home again (at most ``obstacles.home_yields`` times).
+What explores deeper in the pocket is not in sight when the robot comes home, so with
+company met, a robot whose start cell is the only known way to a cell next to it stands
+there awake for ``obstacles.home_pocket_wait_s`` before it finishes (the return time
+does not count in CiberRato's score), making room for whatever comes out meanwhile.
 
 The final approach (``behaviours.home_approach``): a route ends within
 ``motion.arrive_m`` of its last centre and the motors' lag stops the robot
