@@ -916,6 +916,39 @@ class ObstacleConfig(ConfigModel):
         le=50,
         description="…over this many cycles, the heading steady (a turning beam sweeps)",
     )
+    head_on_cm: float = Field(
+        0.0,
+        ge=0,
+        le=100,
+        description="something the obstacle watch calls an obstacle ahead nearer than this, "
+        "whose front range fell over coming_cycles faster than the robot drove towards it "
+        "(head_on_share, head_on_fall_cm: it comes the other way), stops the wheels at once, "
+        "past the slew limiter, whatever the robot's speed: two robots head-on in a one-cell "
+        "corridor see each other only 17-20 cm apart, and ramping down each drives about 10 "
+        "cm more; unlike halt_cm it leaves alone what stands or drives away; 0 = off",
+    )
+    head_on_share: float = Field(
+        0.25,
+        ge=0,
+        le=10,
+        description="…the range fell more than 1 + this share of what the robot drove along "
+        "the beam (a wall comes nearer only by that)",
+    )
+    head_on_fall_cm: float = Field(
+        2.0,
+        ge=0,
+        le=100,
+        description="…plus this much (the range's noise at 20-30 cm)",
+    )
+    head_on_speed: float = Field(
+        30.0,
+        ge=0,
+        le=100,
+        description="…only while the robot drives faster than this (wheel command, from its "
+        "measured speed): a robot standing has no ramp to cut, and stopped facing another its "
+        "range's noise alone reads as closing now and then; halted then, it could not turn "
+        "away (ExploreLabyrinth's arcs)",
+    )
     company_cruise: float = Field(
         0.0,
         ge=0,

@@ -80,6 +80,11 @@ class ObstacleWatch:
         self._fronts: deque[tuple[float, Pose]] = deque()
         self.coming_cm: float | None = None  # something ahead coming the other way, if any
         self.coming = 0  # cycles something ahead was seen coming the other way
+        # the front reading and the pose of the last cycles, whatever they read: a head-on
+        # meeting (obstacles.head_on_cm)
+        self._recent: deque[tuple[float, Pose]] = deque()
+        self.closing = False  # the front range fell faster than the robot drove: head-on
+        self.head_on = 0  # cycles the front range was seen closing that way (the summary's)
         self.count = 0  # cycles with any sighting (the summary's figure)
         self.streak = 0  # consecutive cycles with one: a robot stays in view, noise does not
 
@@ -163,6 +168,7 @@ class ObstacleWatch:
             elif i == self._back:
                 self.behind_cm = cm
         self._coming(pose, latest_cm)
+        self._closing(pose, latest_cm)
         if self.sightings:
             self.count += 1
             self.streak += 1
@@ -203,6 +209,36 @@ class ObstacleWatch:
         if excess >= cfg.coming_cm:
             self.coming_cm = cm
             self.coming += 1
+
+    def _closing(self, pose: Pose, latest_cm: tuple[float, ...]) -> None:
+        """Whether the front range fell faster than the robot drove: something coming.
+
+        Two robots head-on in a one-cell corridor see each other only 17-20 cm apart: the
+        cone's edges read the corridor's sides about 37 cm ahead, and the obstacle margins
+        hide anything beyond that (docs/agent.md, tenth and thirteenth rounds).  A wall
+        comes nearer only by what the robot drives; another robot coming the other way,
+        by both.  Over the last ``coming_cycles``, the heading steady, a front range that
+        fell more than 1 + ``head_on_share`` times what the robot drove towards it, plus
+        ``head_on_fall_cm``, is closing (``closing``).  Only the agent's head-on halt reads
+        it, and only together with an obstacle sighting ahead.
+        """
+        cfg, i = self.config, self._front
+        self.closing = False
+        if cfg.head_on_cm <= 0 or i is None:
+            return
+        recent = self._recent
+        recent.append((latest_cm[i], pose))
+        if len(recent) <= cfg.coming_cycles:
+            return
+        old_cm, old = recent.popleft()
+        turned = abs(math.remainder(pose.theta - old.theta, math.tau))
+        if turned > math.radians(self.sensors[i].beam_half_angle_deg) / 4:
+            return
+        drove = (pose.x - old.x) * math.cos(old.theta) + (pose.y - old.y) * math.sin(old.theta)
+        fell = old_cm - latest_cm[i]
+        if fell > (1.0 + cfg.head_on_share) * max(0.0, drove) * 100.0 + cfg.head_on_fall_cm:
+            self.closing = True
+            self.head_on += 1
 
     def seen_clear(
         self,

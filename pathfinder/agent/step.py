@@ -300,12 +300,24 @@ class Agent:
             # Seen too late to ramp down (obstacles.halt_cm): stop now, past the slew limit.
             self.halt = True
             targets, v = STOP, 0.0
+        # Something seen coming the other way (obstacles.head_on_cm): stop now, past the
+        # slew limit, and go on being held up by it (patience by rank decides who gives way).
+        head_on = (
+            v > 0
+            and held
+            and gap < cfg.head_on_cm
+            and self.watch.closing
+            and ctx.speed / ctx.motion.mps_per_unit > cfg.head_on_speed
+        )
         cap = ctx.motion.stopping_speed(max(0.0, (gap - cfg.stop_cm) / 200.0))
         if abs(v) <= cap:
             self._held_since = None
             return targets
         scale = cap / abs(v) if cap >= self.config.motion.min_drive else 0.0
         governed = WheelTargets(targets.left * scale, targets.right * scale)
+        if head_on:
+            self.halt = True
+            governed = STOP
         if v < 0 or ctx.recovering or not held:
             return governed
         if self._held_since is None or gap > self._held_gap + cfg.margin_cm:
