@@ -923,9 +923,10 @@ class ObstacleConfig(ConfigModel):
         description="something the obstacle watch calls an obstacle ahead nearer than this, "
         "whose front range fell over coming_cycles faster than the robot drove towards it "
         "(head_on_share, head_on_fall_cm: it comes the other way), stops the wheels at once, "
-        "past the slew limiter, whatever the robot's speed: two robots head-on in a one-cell "
-        "corridor see each other only 17-20 cm apart, and ramping down each drives about 10 "
-        "cm more; unlike halt_cm it leaves alone what stands or drives away; 0 = off",
+        "past the slew limiter: two robots head-on in a one-cell corridor see each other only "
+        "17-20 cm apart, and ramping down each drives about 10 cm more; unlike halt_cm it "
+        "leaves alone what stands or drives away; 0 = off, the default: on our emulator, at "
+        "22, 124 of 144 robots home instead of 132 (docs/agent.md, sixteenth round)",
     )
     head_on_share: float = Field(
         0.25,

@@ -84,7 +84,7 @@ class ObstacleWatch:
         # meeting (obstacles.head_on_cm)
         self._recent: deque[tuple[float, Pose]] = deque()
         self.closing = False  # the front range fell faster than the robot drove: head-on
-        self.head_on = 0  # cycles the front range was seen closing that way (the summary's)
+        self.head_on = 0  # cycles the front range was seen closing that way (for traces)
         self.count = 0  # cycles with any sighting (the summary's figure)
         self.streak = 0  # consecutive cycles with one: a robot stays in view, noise does not
 
