@@ -66,13 +66,13 @@ def _arrive(ctx, behaviour: StopAtStartingPosition) -> None:  # type: ignore[no-
 
 
 class TestThePocketBehindAStart:
-    def test_a_start_that_is_the_only_way_into_a_dead_end_shuts_it(self):
+    def test_a_start_that_is_the_only_way_into_a_dead_end_shuts_it(self) -> None:
         from pathfinder.agent.planner import pocket_behind  # new: main has none
 
         ctx, _ = _home()
         assert pocket_behind(ctx.map, (1, 1), (4, 0)) == {(0, 1)}
 
-    def test_a_start_with_a_known_way_round_shuts_nothing(self):
+    def test_a_start_with_a_known_way_round_shuts_nothing(self) -> None:
         from pathfinder.agent.planner import pocket_behind
 
         ctx, _ = _home()
@@ -86,7 +86,7 @@ class TestHoldingOffFinishing:
     """Back home with company, a robot whose start shuts a pocket stands there awake a
     while: what comes out of the pocket is let out, not shut in for good."""
 
-    def test_it_does_not_finish_at_once_and_lets_out_what_comes_out_of_the_pocket(self):
+    def test_it_does_not_finish_at_once_and_lets_out_what_comes_out_of_the_pocket(self) -> None:
         ctx, behaviour = _home()
         _arrive(ctx, behaviour)
         assert ctx.phase is Phase.RETURNING and ctx.standing_by  # awake, no stall
@@ -97,14 +97,14 @@ class TestHoldingOffFinishing:
         assert not behaviour.test(ctx)  # room is made: GiveWay drives
         assert ctx.give_way == (0, 1)
 
-    def test_it_finishes_once_the_wait_is_over(self):
+    def test_it_finishes_once_the_wait_is_over(self) -> None:
         ctx, behaviour = _home()
         _arrive(ctx, behaviour)
         ctx.elapsed += _wait_s(ctx) + 0.1
         _arrive(ctx, behaviour)
         assert ctx.phase is Phase.HOME and not ctx.standing_by
 
-    def test_never_past_the_time_limit(self):
+    def test_never_past_the_time_limit(self) -> None:
         ctx, behaviour = _home()
         budget = BudgetConfig(time_limit_s=ctx.elapsed + 10.0, margin_s=5.0)
         ctx.config = ctx.config.model_copy(update={"budget": budget})
@@ -114,12 +114,12 @@ class TestHoldingOffFinishing:
         _arrive(ctx, behaviour)
         assert ctx.phase is Phase.HOME  # the limit less its margin: home all the same
 
-    def test_alone_it_finishes_at_once(self):
+    def test_alone_it_finishes_at_once(self) -> None:
         ctx, behaviour = _home(company=False)
         _arrive(ctx, behaviour)
         assert ctx.phase is Phase.HOME
 
-    def test_a_start_that_shuts_nothing_finishes_at_once(self):
+    def test_a_start_that_shuts_nothing_finishes_at_once(self) -> None:
         ctx, behaviour = _home()
         ctx.map.set_connection((1, 1), Heading.W, EdgeState.OCCUPIED, 3)  # no pocket
         _arrive(ctx, behaviour)
@@ -142,10 +142,10 @@ class TestAPlaceToPassAtAJunction:
         self.ctx = ctx
         return give_way
 
-    def test_off_the_line_at_the_junction_not_round_the_bend(self):
+    def test_off_the_line_at_the_junction_not_round_the_bend(self) -> None:
         give_way = self._making_room()  # the default
         assert give_way.detail == f"to {self.ctx.map.report((4, 0))}"
 
-    def test_without_the_rule_it_stops_round_the_bend(self):
+    def test_without_the_rule_it_stops_round_the_bend(self) -> None:
         give_way = self._making_room(pass_at_junction=False)
         assert give_way.detail == f"to {self.ctx.map.report((2, 0))}"
