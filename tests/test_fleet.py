@@ -370,11 +370,14 @@ def _two_rooms() -> Maze:
 
 
 @functools.cache  # a few seconds of lockstep each; the tests that read one run share it
-def _two_robots(traffic: bool):
+def _two_robots(traffic: bool, hold: bool = True):
     from pathfinder.runtime.run_config import RunConfig
     from pathfinder.testing.ciberrato_runs import run_robots_on_emulator
 
     settings = RunConfig().model_copy(update={"fleet": ON.model_copy(update={"traffic": traffic})})
+    if not hold:  # no holding off finishing at home (docs/agent.md, sixteenth round)
+        obstacles = settings.obstacles.model_copy(update={"home_pocket_wait_s": 0.0})
+        settings = settings.model_copy(update={"obstacles": obstacles})
     poses = [StartPose(1.0, 3.0, 0.0), StartPose(1.0, 1.0, 0.0)]
     runs = asyncio.run(run_robots_on_emulator(_two_rooms(), 1, poses, settings=settings))
     return tuple(sorted(runs, key=lambda r: r.robot_id))
@@ -399,7 +402,10 @@ def test_without_the_traffic_rule_the_robot_coming_home_finds_its_start_held() -
     # What the rule is for.  Without it robot 2, searching, drives on into the west room
     # and stands in robot 1's start cell when robot 1 comes back: robot 1 has to back off
     # and make room, and is home 10 s later than with the rule, where robot 2 gives way.
-    with_rule, without = _two_robots(traffic=True), _two_robots(traffic=False)
+    # (Robot 1 never explored the west room, so its start looks like the only way into
+    # (0, 0) and (0, 2): home, it would hold off finishing, here left out.)
+    with_rule = _two_robots(traffic=True, hold=False)
+    without = _two_robots(traffic=False, hold=False)
     one_with, one_without = with_rule[0], without[0]
     assert not any("making room first" in line for line in one_with.logs)
     assert any(
