@@ -582,6 +582,24 @@ class BehaviourConfig(ConfigModel):
     avoid_turn_share: float = Field(
         0.6, description="turning away runs at this share of reverse_speed", ge=0, le=1
     )
+    avoid_wedged_cycles: int = Field(
+        10,
+        ge=0,
+        le=1000,
+        description="AvoidCollision clearing the front with the collision flag on this many "
+        "cycles running, the front clear and a back or side reading touching, is wedged: it "
+        "drives away from the touch instead (0: off)",
+    )
+    avoid_wedged_cm: float = Field(
+        3.0, description="…a back or side reading at or below this is touching", ge=0, le=50
+    )
+    avoid_wedged_away_cycles: int = Field(
+        10,
+        ge=1,
+        le=1000,
+        description="…driving away at reverse_speed for at most this many cycles, then standing "
+        "until the touch is over",
+    )
     correct_threshold_m: float = Field(
         0.05, description="CorrectPosition: off by more than 5 cm", gt=0, le=1
     )

@@ -10,15 +10,28 @@ way back), backing is held at zero: the robot stood "clearing front" for good
 front and another robot behind).  It then turns in place towards the side with
 more room instead: the round body sweeps nothing, and once the front sensor
 looks elsewhere the reflex lets go.
+
+A collision counts as something against the front (``Agent._bumped``), so a
+robot whose back or side is pressed against a wall or post went on backing
+into it: the flag stayed on, every cycle renewed the bump's hold, and it stood
+there wedged for a minute (the real simulator, three robots, two cells from
+home, 41 collisions).  With the flag on ``behaviours.avoid_wedged_cycles``
+cycles running while clearing the front, the front sensor clear and a back or
+side sensor touching, the touch is measured where it is: the robot drives away
+from it (forward, arcing away from a side), bounded, and then stands until
+the hold runs out.  Two robots pressed front to front read touching in front,
+so nothing changes for them (the "touch while backing is something behind"
+guess flipped sides every cycle there).
 """
 
 from __future__ import annotations
 
+import math
 from enum import StrEnum
 
 from pathfinder.agent.behaviours.base import Behaviour
 from pathfinder.agent.behaviours.blackboard import Context
-from pathfinder.agent.motion import WheelTargets
+from pathfinder.agent.motion import STOP, WheelTargets
 
 
 class AvoidCollision(Behaviour):
@@ -30,6 +43,74 @@ class AvoidCollision(Behaviour):
         CLEARING = "clearing"
 
     initial = State.IDLE
+
+    def __init__(self) -> None:
+        super().__init__()
+        self._pressed = 0  # cycles running clearing the front with the collision flag on
+        self._away = 0  # cycles driven away from a touch behind or aside (0: not wedged)
+
+    def reset(self) -> None:
+        super().reset()
+        self._pressed = self._away = 0
+
+    def _wedged(self, ctx: Context) -> WheelTargets | None:
+        """Driving away from a touch the backing does not end (see the module's docstring)."""
+        cfg = ctx.config.behaviours
+        p = ctx.perception
+        if not cfg.avoid_wedged_cycles or p is None:
+            return None
+        collision = p.observation.collision
+        if p.front_cm <= cfg.avoid_front_cm + cfg.avoid_release_cm:
+            self._pressed = self._away = 0  # something really in front: the reflex as ever
+            return None
+        touches = self._touches(ctx)
+        if self._away:
+            if self._away > cfg.avoid_wedged_away_cycles or touches is None:
+                if collision:  # touched again standing: pushed, the reflex as ever
+                    self._pressed = self._away = 0
+                    return None
+                self.detail = "wedged: standing until the touch is over"
+                return STOP
+            return self._drive_away(ctx, touches)
+        self._pressed = self._pressed + 1 if collision else 0
+        if self._pressed < cfg.avoid_wedged_cycles or touches is None:
+            return None
+        return self._drive_away(ctx, touches)
+
+    @staticmethod
+    def _touches(ctx: Context) -> tuple[float, float] | None:
+        """Where the touches are (a sum of unit vectors, robot frame): the side and rear
+        sensors reading touching; ``None`` if none does."""
+        p = ctx.perception
+        assert p is not None
+        touching = ctx.config.behaviours.avoid_wedged_cm
+        x = y = 0.0
+        seen = False
+        for sensor, cm in zip(ctx.config.robot.ir_sensors, p.ir_cm, strict=False):
+            if abs(sensor.angle_deg) >= 90.0 and cm <= touching:  # abeam or behind the axle
+                angle = math.radians(sensor.angle_deg)
+                x, y, seen = x + math.cos(angle), y + math.sin(angle), True
+        return (x, y) if seen else None
+
+    def _drive_away(self, ctx: Context, touches: tuple[float, float]) -> WheelTargets:
+        cfg = ctx.config.behaviours
+        x, y = touches
+        if not self._away:
+            ctx.log("AvoidCollision: wedged, driving away from the touch")
+        self._away += 1
+        # The bump's hold put the touch in front (``ahead_cm`` 0); the front sensor reads
+        # clear, so the approach limit must not hold the robot still for it.
+        ctx.ahead_cm = None
+        speed = ctx.config.motion.reverse_speed
+        inner = speed * (1.0 - cfg.avoid_turn_share)
+        if abs(y) < abs(x):
+            self.detail = "wedged: driving away from the touch behind"
+            return WheelTargets(speed, speed)
+        if y > 0.0:  # touching on the left: arc right
+            self.detail = "wedged: driving away from the touch on the left"
+            return WheelTargets(speed, inner)
+        self.detail = "wedged: driving away from the touch on the right"
+        return WheelTargets(inner, speed)
 
     def _too_close(self, ctx: Context, margin: float) -> str | None:
         p = ctx.perception
@@ -74,6 +155,9 @@ class AvoidCollision(Behaviour):
         self.detail = f"clearing {side}"
         turn = speed * ctx.config.behaviours.avoid_turn_share
         if side == "front":
+            wedged = self._wedged(ctx)
+            if wedged is not None:
+                return wedged
             if not self._held_behind(ctx):
                 return WheelTargets(-speed, -speed)
             p = ctx.perception
@@ -90,3 +174,4 @@ class AvoidCollision(Behaviour):
     def initialise(self, ctx: Context) -> None:
         ctx.log("AvoidCollision: too close to a wall")
         self.state, self.detail = self.State.CLEARING, ""
+        self._pressed = self._away = 0
