@@ -10,13 +10,13 @@ import math
 from functools import cache
 
 from agent_helpers import GEOMETRY, at, open_all
+from ciberrato_support import corridor_with_a_way_round
 
 from pathfinder.agent.config import ObstacleConfig
 from pathfinder.agent.gridmap import GridMap
 from pathfinder.agent.obstacles import ObstacleWatch
 from pathfinder.ciberrato.emulator import StartPose
 from pathfinder.config import RobotConfig
-from pathfinder.maze.model import Maze
 from pathfinder.runtime.run_config import RunConfig
 from pathfinder.testing.ciberrato_runs import RobotRun, run_robots_on_emulator
 from pathfinder.types import EdgeState, Heading
@@ -50,17 +50,7 @@ class TestClosing:
         assert _closing(0.0, 0.03, (40.0, 33.0, 26.0, 19.0, 12.0)) == [False] * 5
 
 
-def _corridor(width: int) -> Maze:
-    """Row 1 is a corridor with a way round below it; the target is a dead end above."""
-    walls = []
-    for x in range(width):
-        if x not in (0, width - 1):
-            walls.append(((x, 1), Heading.S))
-        if x != width // 2:
-            walls.append(((x, 1), Heading.N))
-    return Maze.from_walls(
-        width, 3, walls, start=(0, 1), heading=Heading.E, targets=[(width // 2, 2)], name="corr"
-    )
+_corridor = corridor_with_a_way_round
 
 
 @cache

@@ -6,25 +6,13 @@ import asyncio
 import math
 
 import pytest
+from ciberrato_support import corridor_with_a_way_round
 
 from pathfinder.ciberrato.emulator import StartPose
-from pathfinder.maze.model import Maze
 from pathfinder.runtime.run_config import RunConfig
 from pathfinder.testing.ciberrato_runs import RobotRun, run_robots_on_emulator
-from pathfinder.types import Heading
 
-
-def _corridor(width: int) -> Maze:
-    """Row 1 is a corridor with a way round below it; the target is a dead end above."""
-    walls = []
-    for x in range(width):
-        if x not in (0, width - 1):
-            walls.append(((x, 1), Heading.S))
-        if x != width // 2:
-            walls.append(((x, 1), Heading.N))
-    return Maze.from_walls(
-        width, 3, walls, start=(0, 1), heading=Heading.E, targets=[(width // 2, 2)], name="corr"
-    )
+_corridor = corridor_with_a_way_round
 
 
 def _run(width: int, seed: int, coming_cm: float) -> list[RobotRun]:
