@@ -240,13 +240,40 @@ def _finished_by(journal: Path, pid: int) -> dict[int, float | None]:
     }
 
 
+def _running_by(journal: Path, pid: int) -> bool:
+    return any(
+        t.user_attrs.get("worker", "").endswith(f":{pid}")
+        for t in _study(journal).get_trials(deepcopy=False, states=(TrialState.RUNNING,))
+    )
+
+
+def test_a_trial_a_worker_was_killed_before_naming_is_failed_once_it_is_old(tmp_path):
+    # Optuna creates (and samples) a trial a moment before the objective names its worker:
+    # a worker killed then leaves a running trial with no name.  Failed once it is older
+    # than the grace a live worker could need; a young one may be a live worker's.
+    from datetime import datetime, timedelta
+
+    from pathfinder.tuning.storage import GRACE_S, fail_dead_workers_trials
+
+    study = optuna.create_study(
+        study_name="t", storage=JournalStorage(JournalFileBackend(str(tmp_path / "j")))
+    )
+    unnamed = study.ask()
+    assert fail_dead_workers_trials(study) == 0  # just started: a live worker's, maybe
+    later = datetime.now() + timedelta(seconds=GRACE_S + 1)
+    assert fail_dead_workers_trials(study, now=later) == 1
+    assert study.get_trials()[unnamed.number].state == TrialState.FAIL
+
+
 @pytest.mark.slow
 def test_two_workers_one_study_a_killed_one_loses_no_finished_trial(tmp_path):
     journal = tmp_path / "study.journal"
     a = _tune_process(journal, 16)
     b = _tune_process(journal, 16)
     deadline = time.monotonic() + 120
-    while len(_finished_by(journal, a.pid)) < 2:  # wait for the condition, not for a time
+    # Killed in the middle of a trial it has named as its own (the moment between Optuna
+    # creating a trial and the worker naming it is the unnamed case's test, below).
+    while len(_finished_by(journal, a.pid)) < 2 or not _running_by(journal, a.pid):
         assert a.poll() is None and time.monotonic() < deadline, a.communicate()
         time.sleep(0.05)
     a.send_signal(signal.SIGKILL)

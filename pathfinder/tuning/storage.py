@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import os
 import socket
+from datetime import datetime, timedelta
 from pathlib import Path
 from typing import Any
 
@@ -67,19 +68,30 @@ def _alive(pid: int) -> bool:
     return True
 
 
-def fail_dead_workers_trials(study: Any) -> int:
+def fail_dead_workers_trials(study: Any, now: datetime | None = None) -> int:
     """Trials left running by a worker of this machine that is gone (killed): failed now.
 
     A journal file has no heartbeat; without this a killed worker's trial would
-    stay "running" for ever.  Only this machine's processes can be checked.
+    stay "running" for ever.  Only this machine's processes can be checked.  A
+    worker names itself first thing in each trial, but Optuna creates the trial
+    (and samples it) a moment before: one killed in that moment leaves a trial
+    running with no name.  A live worker names its trial within milliseconds, so
+    one still unnamed ``GRACE_S`` after it started belongs to a dead worker
+    (wherever it ran).  ``now``: the wall clock Optuna stamps trials with (tests move it).
     """
     from optuna.trial import TrialState
 
     host = socket.gethostname()
+    unnamed_before = (now or datetime.now()) - timedelta(seconds=GRACE_S)
     failed = 0
     for t in study.get_trials(deepcopy=False, states=(TrialState.RUNNING,)):
-        name, _, pid = str(t.user_attrs.get("worker", "")).rpartition(":")
-        if name == host and pid.isdigit() and not _alive(int(pid)):
+        worker = t.user_attrs.get("worker")
+        if worker is None:
+            dead = t.datetime_start is not None and t.datetime_start < unnamed_before
+        else:
+            name, _, pid = str(worker).rpartition(":")
+            dead = name == host and pid.isdigit() and not _alive(int(pid))
+        if dead:
             study._storage.set_trial_state_values(t._trial_id, TrialState.FAIL)
             failed += 1
     return failed
