@@ -22,6 +22,11 @@ def _wait_s(ctx) -> float:  # type: ignore[no-untyped-def]
     return getattr(ctx.config.obstacles, "home_pocket_wait_s", 0.0)
 
 
+def _quiet_s(ctx) -> float:  # type: ignore[no-untyped-def]
+    """How long the hold lasts with nothing seen (main: its whole wait)."""
+    return getattr(ctx.config.obstacles, "home_pocket_quiet_s", 0.0) or _wait_s(ctx)
+
+
 def _walls_but(gmap: GridMap, ways: list[tuple[Cell, Heading]]) -> None:
     """Every side a wall, but ``ways``; every cell visited."""
     for cell in gmap.cells():
@@ -46,7 +51,10 @@ _L = [
 ]
 
 
-def _home(*, company: bool = True, **obstacles: object) -> tuple[object, StopAtStartingPosition]:
+def _home(
+    *, company: bool = True, seen: dict[Cell, float] | None = None, **obstacles: object
+) -> tuple[object, StopAtStartingPosition]:
+    """Home at 100 s; ``seen``: when something not a wall was last seen in which cells."""
     config = AgentConfig(obstacles=ObstacleConfig(**obstacles))
     ctx = context(
         at((1, 1), Heading.W), size=(5, 2), start=(1, 1), phase=Phase.RETURNING, config=config
@@ -57,6 +65,7 @@ def _home(*, company: bool = True, **obstacles: object) -> tuple[object, StopAtS
     ctx.company = company
     ctx.still_cycles = 3
     ctx.elapsed = 100.0
+    ctx.seen_at = {} if seen is None else seen
     return ctx, StopAtStartingPosition()
 
 
@@ -90,7 +99,7 @@ class TestHoldingOffFinishing:
         ctx, behaviour = _home()
         _arrive(ctx, behaviour)
         assert ctx.phase is Phase.RETURNING and ctx.standing_by  # awake, no stall
-        ctx.elapsed += _wait_s(ctx) / 2
+        ctx.elapsed += _quiet_s(ctx) / 2
         _arrive(ctx, behaviour)
         assert ctx.phase is Phase.RETURNING
         ctx.sighted = ((0, 1),)  # the explorer is back at the pocket's mouth
@@ -126,12 +135,71 @@ class TestHoldingOffFinishing:
         assert ctx.phase is Phase.HOME
 
 
+class TestTheHoldOnlyWhileNeeded:
+    """The map cannot tell a pocket from a side never explored, and most starts that look
+    like a pocket's mouth shut nobody in: the hold ends once nothing was seen behind the
+    start or near it for ``obstacles.home_pocket_quiet_s`` (twentieth round)."""
+
+    def _at(self, ctx, behaviour, elapsed: float) -> Phase:  # type: ignore[no-untyped-def]
+        ctx.elapsed = elapsed
+        _arrive(ctx, behaviour)
+        return ctx.phase
+
+    def test_nothing_seen_it_finishes_once_quiet_that_long(self) -> None:
+        ctx, behaviour = _home(home_pocket_quiet_s=10.0)
+        _arrive(ctx, behaviour)
+        assert self._at(ctx, behaviour, 109.9) is Phase.RETURNING and ctx.standing_by
+        assert self._at(ctx, behaviour, 110.1) is Phase.HOME and not ctx.standing_by
+
+    def test_by_the_defaults_a_hold_with_nothing_seen_is_shorter_than_the_wait(self) -> None:
+        ctx, behaviour = _home()
+        _arrive(ctx, behaviour)
+        assert self._at(ctx, behaviour, 100.0 + _wait_s(ctx) - 0.1) is Phase.HOME
+
+    def test_seen_before_it_came_home_counts_from_the_arrival(self) -> None:
+        ctx, behaviour = _home(seen={(0, 1): 60.0}, home_pocket_quiet_s=10.0)
+        _arrive(ctx, behaviour)
+        assert self._at(ctx, behaviour, 109.9) is Phase.RETURNING
+        assert self._at(ctx, behaviour, 110.1) is Phase.HOME
+
+    def test_seen_in_the_pocket_while_holding_keeps_it(self) -> None:
+        ctx, behaviour = _home(home_pocket_quiet_s=10.0)
+        _arrive(ctx, behaviour)
+        ctx.elapsed = 108.0
+        ctx.see(((0, 1),))  # glimpsed in the pocket
+        ctx.see(())
+        assert self._at(ctx, behaviour, 117.9) is Phase.RETURNING
+        assert self._at(ctx, behaviour, 118.1) is Phase.HOME
+
+    def test_seen_near_the_mouth_keeps_it_seen_far_does_not(self) -> None:
+        for cell, held in (((2, 0), True), ((4, 0), False)):  # two moves off; three
+            ctx, behaviour = _home(seen={cell: 108.0}, home_pocket_quiet_s=10.0)
+            _arrive(ctx, behaviour)
+            phase = self._at(ctx, behaviour, 112.0)
+            assert (phase is Phase.RETURNING) is held, cell
+
+    def test_never_past_the_wait(self) -> None:
+        ctx, behaviour = _home(home_pocket_quiet_s=10.0)
+        _arrive(ctx, behaviour)
+        ctx.seen_at[(0, 1)] = 100.0 + _wait_s(ctx)
+        assert self._at(ctx, behaviour, 100.0 + _wait_s(ctx) + 0.1) is Phase.HOME
+
+    def test_off_it_holds_the_whole_wait(self) -> None:
+        ctx, behaviour = _home(home_pocket_quiet_s=0.0)
+        _arrive(ctx, behaviour)
+        assert self._at(ctx, behaviour, 100.0 + _wait_s(ctx) - 0.1) is Phase.RETURNING
+
+
 class TestAPlaceToPassAtAJunction:
     """Round a bend of a corridor the robot it makes room for follows it: the place to
     pass is off the line at a junction, where the other can drive by."""
 
-    def _making_room(self, **obstacles: object) -> GiveWay:
+    def _making_room(
+        self, undecided: tuple[Cell, Heading] | None = None, **obstacles: object
+    ) -> GiveWay:
         ctx, behaviour = _home(**obstacles)
+        if undecided is not None:
+            ctx.map.set_connection(*undecided, EdgeState.UNDEFINED, 3)
         _arrive(ctx, behaviour)
         ctx.sighted = ((0, 1),)
         assert not behaviour.test(ctx)
@@ -149,3 +217,12 @@ class TestAPlaceToPassAtAJunction:
     def test_without_the_rule_it_stops_round_the_bend(self) -> None:
         give_way = self._making_room(pass_at_junction=False)
         assert give_way.detail == f"to {self.ctx.map.report((2, 0))}"
+
+    def test_a_bend_with_a_side_never_decided_passes_for_a_junction(self) -> None:
+        """(2, 0)'s west side left undecided: three sides not walls, so the bend counts."""
+        give_way = self._making_room(undecided=((2, 0), Heading.W))
+        assert give_way.detail == f"to {self.ctx.map.report((3, 0))}"  # round the bend only
+
+    def test_a_bend_it_has_been_in_counts_its_sides_known_open(self) -> None:
+        give_way = self._making_room(undecided=((2, 0), Heading.W), junction_seen_sides=True)
+        assert give_way.detail == f"to {self.ctx.map.report((4, 0))}"  # past the junction

@@ -1118,6 +1118,31 @@ class ObstacleConfig(ConfigModel):
         "it: round a bend of a corridor the other robot follows, and the two gave way to "
         "each other by turns (docs/agent.md, sixteenth round)",
     )
+    home_pocket_quiet_s: float = Field(
+        15.0,
+        ge=0,
+        le=3600,
+        description="the pocket hold (home_pocket_wait_s) ends once nothing not a wall has "
+        "been seen behind the start or within home_pocket_near moves of it for this long, "
+        "from the robot's arrival on: the map cannot tell a pocket from a side never "
+        "explored, and a robot shut in shows itself soon (docs/agent.md, twentieth round); "
+        "0: the whole wait",
+    )
+    home_pocket_near: int = Field(
+        2,
+        ge=0,
+        le=100,
+        description="what is seen this many moves from the start or nearer (through sides "
+        "not known walls) may be on its way into the pocket behind it: it keeps the pocket "
+        "hold going (home_pocket_quiet_s)",
+    )
+    junction_seen_sides: bool = Field(
+        False,
+        description="with pass_at_junction, a cell the robot has been in is a junction only "
+        "by its sides known open: a side it stood by and left undecided (a wall doubted with "
+        "company near) made a bend pass for a junction, and the robot made room round the "
+        "bend only (docs/agent.md, twentieth round)",
+    )
 
 
 class BudgetConfig(ConfigModel):

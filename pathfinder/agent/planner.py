@@ -303,17 +303,8 @@ def prefer(heading: Heading, sides: list[Heading]) -> Heading:
     return min(sides, key=order.index)
 
 
-def pocket_behind(gmap: GridMap, mouth: Cell, outside: Cell) -> frozenset[Cell]:
-    """The cells next to ``mouth`` whose only known way to ``outside`` runs through it.
-
-    ``outside`` reaches what it reaches through sides known open, not through ``mouth``;
-    a neighbour of ``mouth`` not among them, on a side not known a wall, opens onto a part
-    of the lab that ``mouth`` may close off: a robot standing there for good shuts in
-    whatever is in there.  Blocks do not count (a cell held for now is still a cell).
-    Empty when ``mouth`` is ``outside`` or every way out of it is known to go round.
-    """
-    if mouth == outside:
-        return frozenset()
+def _reached_open(gmap: GridMap, outside: Cell, mouth: Cell) -> set[Cell]:
+    """``mouth`` and what ``outside`` reaches through sides known open, not through ``mouth``."""
     reached = {mouth, outside}
     queue = deque([outside])
     while queue:
@@ -327,6 +318,21 @@ def pocket_behind(gmap: GridMap, mouth: Cell, outside: Cell) -> frozenset[Cell]:
             ):
                 reached.add(nxt)
                 queue.append(nxt)
+    return reached
+
+
+def pocket_behind(gmap: GridMap, mouth: Cell, outside: Cell) -> frozenset[Cell]:
+    """The cells next to ``mouth`` whose only known way to ``outside`` runs through it.
+
+    ``outside`` reaches what it reaches through sides known open, not through ``mouth``;
+    a neighbour of ``mouth`` not among them, on a side not known a wall, opens onto a part
+    of the lab that ``mouth`` may close off: a robot standing there for good shuts in
+    whatever is in there.  Blocks do not count (a cell held for now is still a cell).
+    Empty when ``mouth`` is ``outside`` or every way out of it is known to go round.
+    """
+    if mouth == outside:
+        return frozenset()
+    reached = _reached_open(gmap, outside, mouth)
     return frozenset(
         side.step(mouth)
         for side in Heading
@@ -336,8 +342,52 @@ def pocket_behind(gmap: GridMap, mouth: Cell, outside: Cell) -> frozenset[Cell]:
     )
 
 
+def pocket_cells(gmap: GridMap, mouth: Cell, outside: Cell, near: int = 0) -> frozenset[Cell]:
+    """Where a robot shut in by ``mouth`` may be: behind it, and within ``near`` moves of it.
+
+    Behind: the cells reached from ``pocket_behind``'s neighbours through sides not known
+    walls, neither through ``mouth`` nor into what ``outside`` reaches through sides known
+    open.  Near: ``mouth`` and the cells within ``near`` moves of it through sides not known
+    walls (what is seen there may be on its way in).  Empty when nothing is behind.
+    """
+    behind = pocket_behind(gmap, mouth, outside)
+    if not behind:
+        return frozenset()
+    reached = _reached_open(gmap, outside, mouth)
+    cells = set(behind)
+    queue = deque(behind)
+    while queue:
+        cell = queue.popleft()
+        for side in Heading:
+            nxt = side.step(cell)
+            if (
+                nxt not in cells
+                and nxt not in reached
+                and gmap.contains(nxt)
+                and gmap.connection(cell, side) is not EdgeState.OCCUPIED
+            ):
+                cells.add(nxt)
+                queue.append(nxt)
+    ring: dict[Cell, int] = {mouth: 0}
+    queue = deque([mouth])
+    while queue:
+        cell = queue.popleft()
+        if ring[cell] >= near:
+            continue
+        for side in Heading:
+            nxt = side.step(cell)
+            if (
+                nxt not in ring
+                and gmap.contains(nxt)
+                and gmap.connection(cell, side) is not EdgeState.OCCUPIED
+            ):
+                ring[nxt] = ring[cell] + 1
+                queue.append(nxt)
+    return frozenset(cells | ring.keys())
+
+
 def way_to_a_branch(
-    gmap: GridMap, source: Cell, aside: Callable[[Cell], bool]
+    gmap: GridMap, source: Cell, aside: Callable[[Cell], bool], *, seen_sides: bool = False
 ) -> tuple[Cell, ...] | None:
     """The fewest moves from ``source`` to a cell ``aside`` entered from a junction.
 
@@ -345,19 +395,23 @@ def way_to_a_branch(
     through it has another way to go than into the cell beside it.  A cell off a line
     reached round a bend (the corridor turning) is not: what comes along the corridor
     follows it there.  Moves go through sides known open, round every cell blocked now,
-    as the planner's do.  None: no such cell (or ``source`` is one).
+    as the planner's do.  None: no such cell (or ``source`` is one).  ``seen_sides``:
+    a cell the robot has been in counts only its sides known open.
     """
 
     def junction(cell: Cell) -> bool:
-        return (
-            sum(
-                1
-                for side in Heading
-                if gmap.contains(side.step(cell))
-                and gmap.connection(cell, side) is not EdgeState.OCCUPIED
-            )
-            >= 3
-        )
+        # With ``seen_sides``, a cell the robot has been in counts only the sides it knows
+        # open: one it stood in and left undecided was most likely read with company near
+        # (a wall doubted), not a way.
+        been = seen_sides and gmap.cell_state(cell) is EdgeState.FREE
+        ways = 0
+        for side in Heading:
+            if not gmap.contains(side.step(cell)):
+                continue
+            state = gmap.connection(cell, side)
+            if state is EdgeState.FREE or (state is not EdgeState.OCCUPIED and not been):
+                ways += 1
+        return ways >= 3
 
     parent: dict[Cell, Cell | None] = {source: None}
     queue: deque[Cell] = deque([source])

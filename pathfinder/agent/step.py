@@ -161,7 +161,7 @@ class Agent:
         self._track_cells()
         self.watch.update(self.map, ctx.pose, p.ir_latest_cm)
         ctx.ahead_cm, ctx.behind_cm = self.watch.ahead_cm, self.watch.behind_cm
-        ctx.sighted = tuple(s.cell for s in self.watch.sightings)
+        ctx.see(tuple(s.cell for s in self.watch.sightings))
         if self.map.blocked:
             self._seen_clear(p)
         self._bumped(p, ctx)

@@ -75,6 +75,9 @@ class Context:
     give_way: Cell | None = None
     obstacle_at: float | None = None  # elapsed seconds of the last obstacle sighting
     sighted: tuple[Cell, ...] = ()  # the cells this cycle's obstacle readings fall in
+    # The last time (elapsed s) something not a wall was seen in each cell: where the
+    # company was lately (``see``; the pocket hold's ``obstacles.home_pocket_seen_s``).
+    seen_at: dict[Cell, float] = field(default_factory=dict)
     company: bool = False  # the run has met something that is no wall (the survey's company)
     # Standing awake on the start point on purpose, before finishing (a pocket's only way
     # out: ``obstacles.home_pocket_wait_s``): no stall for the progress watchdog.
@@ -150,6 +153,12 @@ class Context:
         offset = corrected.compose(self.pose.inverse())
         self._offsets.append(offset)
         self.pose = corrected
+
+    def see(self, cells: tuple[Cell, ...]) -> None:
+        """This cycle's obstacle readings fall in ``cells``: remember when each was seen."""
+        self.sighted = cells
+        for cell in cells:
+            self.seen_at[cell] = self.elapsed
 
     def take_offsets(self) -> list[Pose]:
         offsets, self._offsets = self._offsets, []

@@ -159,7 +159,12 @@ class GiveWay(Behaviour):
             # Off the line round a bend is still in the corridor the other comes along: it
             # follows there, and the two give way to each other by turns (the L of (6, 0)
             # and (7, 0) on the default lab).  Off the line at a junction, it drives by.
-            cells = way_to_a_branch(ctx.map, ctx.cell, passing_place)
+            cells = way_to_a_branch(
+                ctx.map,
+                ctx.cell,
+                passing_place,
+                seen_sides=ctx.config.obstacles.junction_seen_sides,
+            )
             return None if cells is None or len(cells) < 2 else cells
         route = shortest_path(ctx.map, [ctx.cell], passing_place, heading=ctx.heading)
         return None if route is None or route.moves == 0 else route.cells

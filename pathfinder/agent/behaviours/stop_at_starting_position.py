@@ -31,8 +31,8 @@ from enum import StrEnum
 from pathfinder.agent.behaviours.base import Behaviour
 from pathfinder.agent.behaviours.blackboard import Context, Phase
 from pathfinder.agent.motion import STOP, WheelTargets, creep_onto, rotate_in_place
-from pathfinder.agent.planner import PathPurpose, pocket_behind
-from pathfinder.types import EdgeState, Heading, wrap_angle
+from pathfinder.agent.planner import PathPurpose, pocket_behind, pocket_cells
+from pathfinder.types import Cell, EdgeState, Heading, wrap_angle
 
 # Bound once: ``test`` runs every cycle of the way home.
 _HOME, _RETURNING = Phase.HOME, Phase.RETURNING
@@ -66,6 +66,10 @@ class StopAtStartingPosition(Behaviour):
         # Until when finishing is held off, the start being a pocket's only way out
         # (``obstacles.home_pocket_wait_s``): None until first decided (this run).
         self.hold_until: float | None = None
+        # Where a robot shut in may be seen (``obstacles.home_pocket_quiet_s``): the cells
+        # behind the start and near it; None: the hold lasts its whole wait.
+        self.pocket: frozenset[Cell] | None = None
+        self.hold_from = 0.0  # robot time the hold began
 
     def test(self, ctx: Context) -> bool:
         phase = ctx.phase
@@ -133,9 +137,11 @@ class StopAtStartingPosition(Behaviour):
         self.room_until = None
         self.company_at_arrival = None
         self.hold_until = None
+        self.pocket = None
+        self.hold_from = 0.0
 
     def execute(self, ctx: Context) -> WheelTargets:
-        holding = self.state is self.State.HOLDING and ctx.elapsed < (self.hold_until or 0.0)
+        holding = self.state is self.State.HOLDING and ctx.elapsed < self._hold_end(ctx)
         ctx.standing_by = holding
         if holding:
             return STOP  # on the start point already: stand there awake
@@ -166,7 +172,8 @@ class StopAtStartingPosition(Behaviour):
         when it comes out and is seen next door (``_room_wanted``).  Alone (no company)
         there is nobody to shut in: it finishes at once.
         """
-        wait = ctx.config.obstacles.home_pocket_wait_s
+        obstacles = ctx.config.obstacles
+        wait = obstacles.home_pocket_wait_s
         if self.hold_until is None:
             self.hold_until = ctx.elapsed
             outside = ctx.target_cell or next(iter(sorted(ctx.map.targets)), None)
@@ -180,12 +187,36 @@ class StopAtStartingPosition(Behaviour):
             if left is not None:
                 until = min(until, ctx.elapsed + left - ctx.config.budget.margin_s)
             self.hold_until = until
+            self.hold_from = ctx.elapsed
+            if obstacles.home_pocket_quiet_s > 0:
+                self.pocket = pocket_cells(
+                    ctx.map, ctx.map.start, outside, obstacles.home_pocket_near
+                )
+            end = self._hold_end(ctx)
+            shut = ", ".join(str(ctx.map.report(c)) for c in sorted(pocket))
+            quiet = " while anything is seen in there or near" if self.pocket else ""
             ctx.log(
-                f"home: the start cell is the only known way to "
-                f"{', '.join(str(ctx.map.report(c)) for c in sorted(pocket))}; "
-                f"holding off finishing {max(until - ctx.elapsed, 0.0):.1f} s"
+                f"home: the start cell is the only known way to {shut}; "
+                f"holding off finishing {end - ctx.elapsed:.1f} s{quiet}"
             )
-        return ctx.elapsed < self.hold_until
+        return ctx.elapsed < self._hold_end(ctx)
+
+    def _hold_end(self, ctx: Context) -> float:
+        """When the hold ends: its wait (``home_pocket_wait_s``), cut short once nothing
+        was seen where a robot shut in may be (behind the start or near it) for
+        ``obstacles.home_pocket_quiet_s`` since the robot came home.
+
+        The robot's map cannot tell a pocket from a side it never explored, and most
+        starts that look like a pocket's mouth shut nobody in, while a robot that is shut
+        in shows itself soon: on our emulator it came out to the mouth 10 and 12 s after
+        the robot at home arrived, on the real simulator 6 s.
+        """
+        until = self.hold_until or 0.0
+        if self.pocket is None:
+            return until
+        seen_at = ctx.seen_at
+        last = max((seen_at[c] for c in self.pocket if c in seen_at), default=self.hold_from)
+        return min(until, max(last, self.hold_from) + ctx.config.obstacles.home_pocket_quiet_s)
 
     def _approach(self, ctx: Context) -> WheelTargets | None:
         """This cycle's creep onto the start point, or None once the robot stands on it."""
