@@ -1104,7 +1104,8 @@ class ObstacleConfig(ConfigModel):
         ge=0,
         le=3600,
         description="back home with company met, a robot whose start cell is the only known "
-        "way to a cell next to it (a pocket it may shut) holds off finishing this long, "
+        "way to a cell next to it (a pocket it may shut) holds off finishing this long at "
+        "most (home_pocket_quiet_s ends it sooner), "
         "standing there awake: a robot that has finished stays for good and shuts in whatever "
         "explores in there, while one still awake makes room for what comes out (home_yields); "
         "never "
