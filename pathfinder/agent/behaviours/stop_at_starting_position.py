@@ -8,8 +8,11 @@ to its start makes room first: it blocks that cell and asks GiveWay to back off 
 place to pass, then comes home again (at most ``obstacles.home_yields`` times).
 What explores deeper in the pocket is not in sight when the robot comes home, so with
 company met, a robot whose start cell is the only known way to a cell next to it stands
-there awake for ``obstacles.home_pocket_wait_s`` before it finishes (the return time
-does not count in CiberRato's score), making room for whatever comes out meanwhile.
+there awake for up to ``obstacles.home_pocket_wait_s`` before it finishes (the return
+time does not count in CiberRato's score), making room for whatever comes out meanwhile;
+the hold ends sooner once nothing has been seen in the pocket or near the start for
+``obstacles.home_pocket_quiet_s`` (its map cannot tell a pocket from a side never
+explored, and what is shut in shows itself soon).
 
 The final approach (``behaviours.home_approach``): a route ends within
 ``motion.arrive_m`` of its last centre and the motors' lag stops the robot
