@@ -90,6 +90,14 @@ class TestThePocketBehindAStart:
         ctx.map.set_connection((1, 0), Heading.E, EdgeState.FREE, 3)  # ... to the bend
         assert pocket_behind(ctx.map, (1, 1), (4, 0)) == frozenset()
 
+    def test_where_a_robot_shut_in_may_be_seen_behind_and_near_the_start(self) -> None:
+        from pathfinder.agent.planner import pocket_cells  # new: main has none
+
+        ctx, _ = _home()
+        assert pocket_cells(ctx.map, (1, 1), (4, 0)) == {(0, 1), (1, 1)}
+        near = pocket_cells(ctx.map, (1, 1), (4, 0), near=2)
+        assert near == {(0, 1), (1, 1), (2, 1), (2, 0)}  # two moves on: round the bend
+
 
 class TestHoldingOffFinishing:
     """Back home with company, a robot whose start shuts a pocket stands there awake a

@@ -76,7 +76,7 @@ class Context:
     obstacle_at: float | None = None  # elapsed seconds of the last obstacle sighting
     sighted: tuple[Cell, ...] = ()  # the cells this cycle's obstacle readings fall in
     # The last time (elapsed s) something not a wall was seen in each cell: where the
-    # company was lately (``see``; the pocket hold's ``obstacles.home_pocket_seen_s``).
+    # company was lately (``see``; the pocket hold's ``obstacles.home_pocket_quiet_s``).
     seen_at: dict[Cell, float] = field(default_factory=dict)
     company: bool = False  # the run has met something that is no wall (the survey's company)
     # Standing awake on the start point on purpose, before finishing (a pocket's only way
