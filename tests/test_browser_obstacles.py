@@ -61,4 +61,5 @@ def test_a_wall_read_with_company_near_is_drawn_as_doubted(browser, tmp_path) ->
     drawn = draw(browser, tmp_path, gmap, "map-doubted-wall")
     assert drawn["lines"] == [["2", "0", "2", "1"]]  # the line between (1, 0) and (2, 0), once
     assert "another robot near" in drawn["title"]
-    assert drawn["walls"] == 2 * 3 + 2 + 1  # still a wall for driving: drawn as one too
+    # still a wall for driving, but not a wall in the map: drawn as doubted, not as a wall
+    assert drawn["walls"] == 2 * 3 + 2

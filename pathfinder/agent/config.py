@@ -1118,6 +1118,15 @@ class ObstacleConfig(ConfigModel):
         "it: round a bend of a corridor the other robot follows, and the two gave way to "
         "each other by turns (docs/agent.md, sixteenth round)",
     )
+    doubt_after_s: float = Field(
+        0.0,
+        ge=0,
+        le=600,
+        description="a wall read within this long before something lasting is seen within a "
+        "cell of its line is doubted from then on (as if read with company near): a robot "
+        "standing just across a line reads exactly like its wall and is seen as something "
+        "only once it moves, often after suspect_s (docs/agent.md, nineteenth round); 0: off",
+    )
 
 
 class BudgetConfig(ConfigModel):

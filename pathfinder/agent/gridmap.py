@@ -172,8 +172,40 @@ class GridMap:
         if self.connection(cell, side) is _O:
             self._doubted.setdefault(_line(cell, side), since)
 
+    def doubt_later(self, cell: Cell, side: Heading, since: float) -> bool:
+        """A wall read a while ago is doubted now (something was seen near it since): as
+        ``doubt``, and the map's JSON of both cells changes with it."""
+        if self.connection(cell, side) is not _O or self.doubted(cell, side):
+            return False
+        if self.confidence(cell, side) >= _OUTER:
+            return False  # the arena's outer wall, known now: no robot stands in it
+        self._doubted[_line(cell, side)] = since
+        self.version += 1
+        self.changed.add(cell)
+        neighbour = side.step(cell)
+        if self.contains(neighbour):
+            self.changed.add(neighbour)
+        return True
+
     def doubted(self, cell: Cell, side: Heading) -> bool:
         return bool(self._doubted) and _line(cell, side) in self._doubted
+
+    def known(self, cell: Cell, side: Heading) -> EdgeState:
+        """The connection as the map holds it known: a doubted wall is undecided.
+
+        Every wall vote a doubted side has came while another robot was seen near its
+        line, so the map does not hold it as a wall: driving keeps off it (as off an
+        obstacle, ``connection`` still reads it a wall), every proof counts it as possibly
+        open, and only a look with nothing near (``confirm``) makes it a wall.  What the
+        map reports (``cell_json``) and is checked against (``errors_against``) is this.
+        On the real simulator every phantom wall of the last stop's two tries was such a
+        side, left doubted to the end: it lay off every route, and the return was proven
+        without it.
+        """
+        state = self.connection(cell, side)
+        if state is _O and self._doubted and _line(cell, side) in self._doubted:
+            return _U
+        return state
 
     def doubted_since(self, cell: Cell, side: Heading) -> float | None:
         return self._doubted.get(_line(cell, side)) if self._doubted else None
@@ -397,7 +429,7 @@ class GridMap:
                 if x == 0:
                     sides.append(Heading.W)
                 for side in sides:
-                    state = self.connection(cell, side)
+                    state = self.known(cell, side)
                     if state is _U:
                         continue
                     wall = maze.has_wall((x, y), side)
@@ -416,7 +448,7 @@ class GridMap:
             "x": x,
             "y": y,
             "state": self.cell_state(cell).value,
-            **{h.name: self.connection(cell, h).value for h in Heading},
+            **{h.name: self.known(cell, h).value for h in Heading},
         }
         if self._doubted:
             doubted = [h.name for h in Heading if self.doubted(cell, h)]

@@ -179,6 +179,8 @@ class Surveyor:
         self.now = 0.0  # agent seconds, set by the agent each cycle
         self._sighted: list[tuple[float, float, float]] = []  # recent obstacles: t, x, y
         self._walls: list[tuple[float, Cell, Heading, int]] = []  # recent wall verdicts
+        # wall verdicts of the last ``obstacles.doubt_after_s`` (``_doubt_read``)
+        self._read: list[tuple[float, Cell, Heading, int]] = []
         self._seen_open: dict[tuple[Cell, Heading], float] = {}  # beams through a side: when
         self._company: list[tuple[float, float, float]] = []  # sightings kept for doubt_s
         # Set once an obstacle is seen: from then on walls only glanced at are looked at
@@ -608,7 +610,9 @@ class Surveyor:
         keep = self.now - self.obstacles.doubt_s
         self._company = [s for s in self._company if s[0] >= keep]
         self._company.append((self.now, x, y))
-        return self._take_back(gmap, [(self.now, x, y)])
+        taken = self._take_back(gmap, [(self.now, x, y)])
+        self._doubt_read(gmap, [(self.now, x, y)])
+        return taken
 
     def _relook(self, gmap: GridMap, cell: Cell, side: Heading) -> bool:
         """Once the run has met something that is no wall, walls only glanced at on the move
@@ -747,6 +751,32 @@ class Surveyor:
             return self._confirm(gmap, cell, side) or changed  # looked at again
         if changed and self.company_near(cell, side):
             gmap.doubt(cell, side, self.now)
+        elif changed and self.obstacles.doubt_after_s > 0:
+            self._read.append((self.now, cell, side, kind))
+        return changed
+
+    def _doubt_read(self, gmap: GridMap, seen: list[tuple[float, float, float]]) -> bool:
+        """Walls read in the last ``doubt_after_s`` within a cell of ``seen`` (t, x, y),
+        still walls, are doubted from now on.
+
+        A robot standing just across a line, its face where the wall's would be, reads
+        exactly like the wall and is no obstacle to the map's rays: nothing is seen until
+        it moves, and then often later than ``suspect_s`` (our emulator's five robots on
+        the default lab, seed 1: robot 4 glanced at (6, 5) E with robot 2 standing 0.16
+        units across it and saw it 2.5 s later, following it through that line).
+        """
+        if not self._read:
+            return False
+        keep = self.now - self.obstacles.doubt_after_s
+        self._read = [w for w in self._read if w[0] >= keep]
+        changed = False
+        for t, cell, side, kind in list(self._read):
+            if not self._seen_near(seen, cell, side, self.obstacles.doubt_after_s, self.cell_m):
+                continue
+            self._read.remove((t, cell, side, kind))
+            # a look since, however sure, was made with the thing still there, or it
+            # would not be seen near now: it proves nothing
+            changed |= gmap.doubt_later(cell, side, self.now)
         return changed
 
     def company_near(self, cell: Cell, side: Heading) -> bool:
@@ -818,7 +848,9 @@ class Surveyor:
         self._company = [s for s in self._company if s[0] >= keep]
         self._company += [(self.now, x, y) for x, y in points]
         self.company = self.company or bool(points)
-        return self._take_back(gmap, self._sighted)
+        taken = self._take_back(gmap, self._sighted)
+        self._doubt_read(gmap, [(self.now, x, y) for x, y in points])
+        return taken
 
     def _take_back(self, gmap: GridMap, seen: list[tuple[float, float, float]]) -> bool:
         """Wall verdicts of the last ``suspect_s`` within a cell of ``seen`` (t, x, y)
