@@ -100,10 +100,10 @@ def test_five_robots_meet_and_all_come_home_with_no_wall_where_the_lab_has_none(
 
 @pytest.mark.xfail(
     strict=True,
-    reason="issue 22, open: robot 3 reads robot 5, stopped head-on 7 cm short of it after a "
-    "touch, as the wall (7, -4) N (6 cm nearer than the wall, within the obstacle margins at "
-    "that range; a moving look that votes nothing there left side walls undecided where the "
-    "pose was off, and robots pinned themselves against them)",
+    reason="issue 22, open: robot 4 comes home at 238.9 s with 3 collisions, held up by the "
+    "others again and again round (-2, 2) and (-3, 4).  (Its phantom walls are gone: robot "
+    "3's two, (0, 0) N and (7, 0) N of the lab, were walls read with another robot near, "
+    "doubted to the end, and a doubted wall is no wall in the map: nineteenth round)",
 )
 def test_five_robots_on_lab_12_meet_every_figure() -> None:
     _assert_the_figures(_five(12))

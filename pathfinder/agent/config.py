@@ -1119,7 +1119,7 @@ class ObstacleConfig(ConfigModel):
         "each other by turns (docs/agent.md, sixteenth round)",
     )
     doubt_after_s: float = Field(
-        0.0,
+        5.0,
         ge=0,
         le=600,
         description="a wall read within this long before something lasting is seen within a "
