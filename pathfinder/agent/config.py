@@ -1144,6 +1144,15 @@ class ObstacleConfig(ConfigModel):
         "company near) made a bend pass for a junction, and the robot made room round the "
         "bend only (docs/agent.md, twentieth round)",
     )
+    doubt_after_s: float = Field(
+        5.0,
+        ge=0,
+        le=600,
+        description="a wall read within this long before something lasting is seen within a "
+        "cell of its line is doubted from then on (as if read with company near): a robot "
+        "standing just across a line reads exactly like its wall and is seen as something "
+        "only once it moves, often after suspect_s (docs/agent.md, nineteenth round); 0: off",
+    )
 
 
 class BudgetConfig(ConfigModel):
