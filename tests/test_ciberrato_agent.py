@@ -8,14 +8,18 @@ import random
 
 import pytest
 
-from pathfinder.agent.config import DeadReckoningConfig
+from pathfinder.agent.config import DeadReckoningConfig, FilterConfig
 from pathfinder.agent.dead_reckoning import DeadReckoner
+from pathfinder.agent.sensor_filters import SensorFilter
 from pathfinder.ciberrato.connection import CiberRatoConnection
 from pathfinder.ciberrato.physics import Body, motor_output, next_pose
+from pathfinder.config import FULL_SPEED, IRModelConfig
+from pathfinder.connection import Observation
 from pathfinder.maze.files import resolve_maze
 from pathfinder.maze.generate import generate_maze
 from pathfinder.robots.ciberrato import ROBOT, UNIT_M
 from pathfinder.testing.ciberrato_runs import run_on_emulator
+from pathfinder.types import Pose
 
 LAB = "lab-8x8.xml"
 
@@ -134,6 +138,36 @@ def test_dead_reckoning_counts_the_cycles_it_did_not_see(every: int) -> None:
     off = math.hypot(pose.x - (body.x - 5.0) * UNIT_M, pose.y - (body.y - 7.0) * UNIT_M)
     assert off < 1e-6
     assert reckoner.cycles == 420 and reckoner.caught_up == 420 - 420 // every
+
+
+@pytest.mark.parametrize("keeps", [True, False])
+def test_a_wrong_turn_from_the_walls_is_taken_back_by_the_compass(keeps: bool) -> None:
+    """A heading correction from the walls is taken at once, and the compass, which is
+    absolute, undoes it if the robot did not turn.  Kept in the frame alone (``keeps``
+    off), 2.5° taken wrongly at a corner stayed for good: four cells on the robot was
+    9 cm off sideways, read walls as obstacles and stood 50 s against one."""
+    robot = ROBOT.config
+    config = DeadReckoningConfig(compass_keeps_heading=keeps)
+    sensors = SensorFilter(FilterConfig(), robot, IRModelConfig(), Pose(0.0, 0.0, 0.0), config)
+    cycle_s = robot.cycle_ms / 1000.0
+    blind = (math.inf,) * len(robot.ir_sensors)
+    floor = (False,) * robot.ground_sensors
+
+    def drive(cycles: int, start: int) -> Pose:
+        pose = Pose(0.0, 0.0, 0.0)
+        for k in range(start, start + cycles):
+            sensors.commanded(0.6 * FULL_SPEED, 0.6 * FULL_SPEED)
+            pose = sensors.update(Observation(k * cycle_s, blind, floor, None, 0.0, 0)).pose
+        return pose
+
+    assert abs(drive(20, 0).theta) < 1e-9  # straight along the compass's 0
+    sensors.report_offset(Pose(0.0, 0.0, math.radians(3.0)))  # the walls' wrong turn
+    assert math.degrees(drive(1, 20).theta) == pytest.approx(3.0, abs=0.3)  # taken at once
+    after = math.degrees(drive(60, 21).theta)  # three seconds on, the compass still reads 0
+    if keeps:
+        assert abs(after) < 0.5
+    else:
+        assert after == pytest.approx(3.0, abs=0.1)
 
 
 def test_the_same_cycle_seen_twice_moves_the_reckoner_once() -> None:

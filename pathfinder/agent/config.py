@@ -1194,6 +1194,12 @@ class DeadReckoningConfig(ConfigModel):
         description="wheel outputs below this share of full speed: the robot stands, its "
         "heading is held (the compass's noise would only make it look as if it turned)",
     )
+    compass_keeps_heading: bool = Field(
+        True,
+        description="a heading correction reported from the walls turns the frame, and the "
+        "compass may take it back: it is handed to the compass filter as a turn of the frame "
+        "(off: the frame stays turned for good, and a wrong correction is never undone)",
+    )
     max_catch_up_cycles: int = Field(
         50,
         ge=1,

@@ -55,6 +55,11 @@ class DeadReckoner:
         (or from the observation's ``command_from_t``), replacing one that never got to."""
         self.command = (left / FULL_SPEED, right / FULL_SPEED)
 
+    def turn_frame(self, turn: float) -> None:
+        """The frame this pose is read in turned by ``turn`` (a correction from the walls):
+        the compass then steers the heading to undo it, unless the walls keep saying it."""
+        self.heading = math.remainder(self.heading + turn, math.tau)
+
     def _cycles_since(self, t: float | None, command_from_t: float | None) -> tuple[int, int]:
         """Simulator cycles from the last observation to one at robot time ``t`` (1 if
         unknown), and how many of them the command before the last one still drove."""

@@ -172,6 +172,14 @@ class SensorFilter:
         """
         self.transform = correction.compose(self.transform)
         self.offset_seq += 1
+        reckoner = self.reckoner
+        if reckoner is not None and reckoner.config.compass_keeps_heading:
+            # The compass is absolute: the frame's turn is the compass filter's to weigh.
+            # Kept in the transform alone, a turn the walls got wrong was beyond the
+            # compass's reach: 2.5° taken at a corner sent a CiberRato robot 9 cm off
+            # sideways four cells on, where it read walls as obstacles and stood 50 s
+            # against one (our 14 x 7 lab, seed 6, one robot).
+            reckoner.turn_frame(correction.theta)
 
     def rebase(self, origin: Pose) -> None:
         """The robot's odometry started over (reboot, RESET_ODOMETRY): map it to ``origin``."""
