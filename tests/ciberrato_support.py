@@ -16,6 +16,7 @@ from pathfinder.ciberrato.protocol import (
     encode_measures,
 )
 from pathfinder.maze.model import Maze
+from pathfinder.testing.ciberrato_runs import corridor_with_a_way_round  # noqa: F401 (the tests' name)
 from pathfinder.types import Heading
 
 Address = tuple[str, int]
@@ -77,23 +78,6 @@ def corridor(length: int = 3) -> Maze:
     """``length`` cells in a row, start at the west end facing east, target at the east end."""
     return Maze.from_walls(
         length, 1, [], start=(0, 0), heading=Heading.E, targets=[(length - 1, 0)], name="corridor"
-    )
-
-
-def corridor_with_a_way_round(width: int) -> Maze:
-    """Row 1 is a corridor with a way round below it; the target is a dead end above.
-
-    Two robots started at its two ends meet head-on in it (tests/test_head_on.py and
-    tests/test_corridor_meetings.py).
-    """
-    walls = []
-    for x in range(width):
-        if x not in (0, width - 1):
-            walls.append(((x, 1), Heading.S))
-        if x != width // 2:
-            walls.append(((x, 1), Heading.N))
-    return Maze.from_walls(
-        width, 3, walls, start=(0, 1), heading=Heading.E, targets=[(width // 2, 2)], name="corr"
     )
 
 

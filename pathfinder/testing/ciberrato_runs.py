@@ -212,3 +212,20 @@ async def run_robots_on_emulator(
             )
         )
     return runs
+
+
+def corridor_with_a_way_round(width: int) -> Maze:
+    """Row 1 is a corridor with a way round below it; the target is a dead end above.
+
+    Two robots started at its two ends meet head-on in it (tests/test_head_on.py,
+    tests/test_corridor_meetings.py and benchmarks/bench_company.py).
+    """
+    walls = []
+    for x in range(width):
+        if x not in (0, width - 1):
+            walls.append(((x, 1), Heading.S))
+        if x != width // 2:
+            walls.append(((x, 1), Heading.N))
+    return Maze.from_walls(
+        width, 3, walls, start=(0, 1), heading=Heading.E, targets=[(width // 2, 2)], name="corr"
+    )
