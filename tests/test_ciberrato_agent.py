@@ -140,14 +140,17 @@ def test_dead_reckoning_counts_the_cycles_it_did_not_see(every: int) -> None:
     assert reckoner.cycles == 420 and reckoner.caught_up == 420 - 420 // every
 
 
-@pytest.mark.parametrize("keeps", [True, False])
-def test_a_wrong_turn_from_the_walls_is_taken_back_by_the_compass(keeps: bool) -> None:
+@pytest.mark.parametrize(("limit", "left"), [(0.0, 0.0), (1.5, 1.5), (None, 3.0)])
+def test_a_wrong_turn_from_the_walls_is_taken_back_by_the_compass(
+    limit: float | None, left: float
+) -> None:
     """A heading correction from the walls is taken at once, and the compass, which is
-    absolute, undoes it if the robot did not turn.  Kept in the frame alone (``keeps``
-    off), 2.5° taken wrongly at a corner stayed for good: four cells on the robot was
-    9 cm off sideways, read walls as obstacles and stood 50 s against one."""
+    absolute, undoes what is past ``frame_turn_max_deg`` if the robot did not turn.  Kept
+    in the frame alone (unset), 2.5° taken wrongly at a corner stayed for good: four
+    cells on the robot was 9 cm off sideways, read walls as obstacles and stood 50 s
+    against one."""
     robot = ROBOT.config
-    config = DeadReckoningConfig(compass_keeps_heading=keeps)
+    config = DeadReckoningConfig(frame_turn_max_deg=limit)
     sensors = SensorFilter(FilterConfig(), robot, IRModelConfig(), Pose(0.0, 0.0, 0.0), config)
     cycle_s = robot.cycle_ms / 1000.0
     blind = (math.inf,) * len(robot.ir_sensors)
@@ -164,10 +167,7 @@ def test_a_wrong_turn_from_the_walls_is_taken_back_by_the_compass(keeps: bool) -
     sensors.report_offset(Pose(0.0, 0.0, math.radians(3.0)))  # the walls' wrong turn
     assert math.degrees(drive(1, 20).theta) == pytest.approx(3.0, abs=0.3)  # taken at once
     after = math.degrees(drive(60, 21).theta)  # three seconds on, the compass still reads 0
-    if keeps:
-        assert abs(after) < 0.5
-    else:
-        assert after == pytest.approx(3.0, abs=0.1)
+    assert after == pytest.approx(left, abs=0.4)
 
 
 def test_the_same_cycle_seen_twice_moves_the_reckoner_once() -> None:

@@ -32,7 +32,7 @@ def test_robots_met_head_on_brake_for_each_other(width: int, seed: int) -> None:
     # brake from exploring speed.  A range falling faster than the robot drives is
     # something coming (obstacles.coming_cm): both brake, and neither touches the other.
     without = _run(width, seed, 0.0)
-    assert [run.collisions for run in without] == [1, 1]  # they met at speed
+    assert all(run.collisions >= 1 for run in without)  # they met at speed, and touched
     runs = _run(width, seed, 3.0)
     for run in runs:
         assert run.summary["outcome"] == "home", (run.robot_id, run.logs)

@@ -1194,11 +1194,14 @@ class DeadReckoningConfig(ConfigModel):
         description="wheel outputs below this share of full speed: the robot stands, its "
         "heading is held (the compass's noise would only make it look as if it turned)",
     )
-    compass_keeps_heading: bool = Field(
-        True,
-        description="a heading correction reported from the walls turns the frame, and the "
-        "compass may take it back: it is handed to the compass filter as a turn of the frame "
-        "(off: the frame stays turned for good, and a wrong correction is never undone)",
+    frame_turn_max_deg: float | None = Field(
+        None,
+        ge=0,
+        le=45,
+        description="how far the walls' heading corrections may turn the frame away from "
+        "the compass, degrees: past it the compass takes the rest back (0: it takes back "
+        "every turn; unset: none, a turn stays in the frame for good; docs/agent.md, 'The "
+        "compass and a turn the walls got wrong')",
     )
     max_catch_up_cycles: int = Field(
         50,

@@ -130,6 +130,9 @@ class SensorFilter:
         self.config = config
         self.robot = robot
         self.transform = origin  # odometry frame → arena frame
+        # the transform's heading the compass holds it to (the origin's, plus whatever of
+        # the walls' turns was handed to the compass: frame_turn_max_deg)
+        self._frame_theta = origin.theta
         self.offset_seq = 0
         size = self._size = config.buffer_size
         names = [s.name for s in robot.ir_sensors]
@@ -173,17 +176,24 @@ class SensorFilter:
         self.transform = correction.compose(self.transform)
         self.offset_seq += 1
         reckoner = self.reckoner
-        if reckoner is not None and reckoner.config.compass_keeps_heading:
-            # The compass is absolute: the frame's turn is the compass filter's to weigh.
-            # Kept in the transform alone, a turn the walls got wrong was beyond the
-            # compass's reach: 2.5° taken at a corner sent a CiberRato robot 9 cm off
-            # sideways four cells on, where it read walls as obstacles and stood 50 s
-            # against one (our 14 x 7 lab, seed 6, one robot).
-            reckoner.turn_frame(correction.theta)
+        limit = None if reckoner is None else reckoner.config.frame_turn_max_deg
+        if limit is not None:
+            # The compass is absolute: how far the frame may turn from it is the compass's
+            # to say.  Kept in the transform alone, a turn the walls got wrong was beyond
+            # its reach: 2.5° taken at a corner sent a CiberRato robot 9 cm off sideways
+            # four cells on, where it read walls as obstacles and stood 50 s against one
+            # (our 14 x 7 lab, seed 6, one robot).
+            turned = math.remainder(self.transform.theta - self._frame_theta, math.tau)
+            bound = math.radians(limit)
+            excess = turned - max(-bound, min(bound, turned))
+            if excess:
+                self._frame_theta += excess
+                reckoner.turn_frame(excess)
 
     def rebase(self, origin: Pose) -> None:
         """The robot's odometry started over (reboot, RESET_ODOMETRY): map it to ``origin``."""
         self.transform = origin
+        self._frame_theta = origin.theta
         for buf in (self._x, self._y, self._sin, self._cos):
             buf.clear()
 
