@@ -1229,6 +1229,15 @@ class DeadReckoningConfig(ConfigModel):
         description="wheel outputs below this share of full speed: the robot stands, its "
         "heading is held (the compass's noise would only make it look as if it turned)",
     )
+    frame_turn_max_deg: float | None = Field(
+        None,
+        ge=0,
+        le=45,
+        description="how far the walls' heading corrections may turn the frame away from "
+        "the compass, degrees: past it the compass takes the rest back (0: it takes back "
+        "every turn; unset: none, a turn stays in the frame for good; docs/agent.md, 'The "
+        "compass and a turn the walls got wrong')",
+    )
     max_catch_up_cycles: int = Field(
         50,
         ge=1,
