@@ -1,6 +1,6 @@
 """Two robots head-on in a one-cell corridor: stopped at once, not ramped into each other.
 
-``obstacles.head_on_cm`` (off by default; docs/agent.md, seventeenth round).
+``obstacles.head_on_cm`` (docs/agent.md, seventeenth and twenty-first rounds).
 """
 
 from __future__ import annotations

@@ -90,3 +90,59 @@ def test_off_it_backs_as_ever() -> None:
     for _ in range(50):
         t = b.execute(ctx)
         assert t.left < 0 and t.right < 0
+
+
+def test_backing_into_a_touch_no_sensor_reads_drives_straight_away() -> None:
+    # Our emulator, five robots: backing into another robot behind the axle, outside the
+    # rear beam's cone (it read 8.7 cm with the bodies 0.2 mm apart), the flag on for 30 s.
+    ctx = wedged_context(17.3, 16.1, 14.1, 8.7)
+    b = AvoidCollision()
+    cfg = ctx.config.behaviours
+    b.initialise(ctx)
+    for _ in range(cfg.avoid_wedged_cycles - 1):
+        t = b.execute(ctx)
+        assert t.left < 0 and t.right < 0  # backing, as ever, for a while
+    for _ in range(cfg.avoid_wedged_away_cycles):
+        t = b.execute(ctx)
+        assert t.left > 0 and t.right > 0 and t.left == t.right  # straight away from it
+        assert ctx.ahead_cm is None
+        touch(ctx, (17.3, 16.1, 14.1, 8.7), collision=False)
+    assert b.execute(ctx) == STOP  # bounded: then it stands until the hold runs out
+
+
+def test_held_behind_the_turn_keeps_its_side_while_the_sides_flicker() -> None:
+    # Front against another robot, something behind: it turns in place.  The side
+    # readings (8.7 and 9.8 cm) swap with noise; chosen afresh each cycle, the robot
+    # turned back and forth against the other, a collision counted each flicker.
+    ctx = wedged_context(1.0, 8.7, 9.8, 6.6)
+    ctx.behind_cm = 6.6
+    b = AvoidCollision()
+    b.initialise(ctx)
+    turns = set()
+    for k in range(20):
+        left, right = (8.7, 9.8) if k % 2 else (9.8, 8.7)
+        touch(ctx, (1.0, left, right, 6.6), collision=True)
+        t = b.execute(ctx)
+        assert t.left == -t.right != 0  # turning in place
+        turns.add(t.left > 0)
+    assert len(turns) == 1
+
+
+def test_off_the_unseen_touch_and_the_kept_turn_are_as_before() -> None:
+    ctx = wedged_context(17.3, 16.1, 14.1, 8.7)
+    behaviours = ctx.config.behaviours.model_copy(
+        update={"avoid_wedged_unseen": False, "avoid_keep_turn": False}
+    )
+    ctx.config = ctx.config.model_copy(update={"behaviours": behaviours})
+    b = AvoidCollision()
+    b.initialise(ctx)
+    for _ in range(50):
+        t = b.execute(ctx)
+        assert t.left < 0 and t.right < 0  # backs on
+    ctx.behind_cm = 6.6
+    turns = set()
+    for k in range(4):
+        left, right = (8.7, 9.8) if k % 2 else (9.8, 8.7)
+        touch(ctx, (1.0, left, right, 6.6), collision=True)
+        turns.add(b.execute(ctx).left > 0)
+    assert turns == {True, False}  # chosen afresh each cycle

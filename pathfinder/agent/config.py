@@ -742,6 +742,21 @@ class BehaviourConfig(ConfigModel):
         ),
         description="priority list on the way home, highest first",
     )
+    avoid_wedged_unseen: bool = Field(
+        True,
+        description="AvoidCollision backing with the collision flag on avoid_wedged_cycles "
+        "cycles running, the front clear and no sensor reading the touch, takes the touch "
+        "for behind (CiberRato flags a robot only while it moves towards what it hits) and "
+        "drives straight away from it, as wedged: a robot behind the axle, outside the rear "
+        "beam's cone, read 8.7 cm with the bodies touching (docs/agent.md, twenty-first round)",
+    )
+    avoid_keep_turn: bool = Field(
+        True,
+        description="AvoidCollision held behind keeps the side it turns away from once chosen: "
+        "chosen afresh each cycle from side readings whose noise is larger than their "
+        "difference, a robot turned back and forth in place against another robot, each "
+        "flicker of its noisy forward speed a collision counted",
+    )
 
     @field_validator("searching", "returning")
     @classmethod
@@ -943,8 +958,8 @@ class ObstacleConfig(ConfigModel):
         "(head_on_share, head_on_fall_cm: it comes the other way), stops the wheels at once, "
         "past the slew limiter: two robots head-on in a one-cell corridor see each other only "
         "17-20 cm apart, and ramping down each drives about 10 cm more; unlike halt_cm it "
-        "leaves alone what stands or drives away; 0 = off, the default: on our emulator, at "
-        "22, 124 of 144 robots home instead of 132 (docs/agent.md, seventeenth round)",
+        "leaves alone what stands or drives away; 0 = off (docs/agent.md, seventeenth and "
+        "twenty-first rounds)",
     )
     head_on_share: float = Field(
         0.25,
@@ -966,7 +981,9 @@ class ObstacleConfig(ConfigModel):
         description="…only while the robot drives faster than this (wheel command, from its "
         "measured speed): a robot standing has no ramp to cut, and stopped facing another its "
         "range's noise alone reads as closing now and then; halted then, it could not turn "
-        "away (ExploreLabyrinth's arcs)",
+        "away (ExploreLabyrinth's arcs); on our emulator 60 (0.38 m/s: below it the ramp stops "
+        "short enough) lost fewer robots in the five-robot traffic round the start cells "
+        "(docs/agent.md, twenty-first round)",
     )
     company_cruise: float = Field(
         0.0,

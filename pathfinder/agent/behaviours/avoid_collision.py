@@ -21,7 +21,19 @@ side sensor touching, the touch is measured where it is: the robot drives away
 from it (forward, arcing away from a side), bounded, and then stands until
 the hold runs out.  Two robots pressed front to front read touching in front,
 so nothing changes for them (the "touch while backing is something behind"
-guess flipped sides every cycle there).
+guess flipped sides every cycle there).  Backing with the flag on that long and no
+sensor reading the touch (a robot behind the axle, outside the rear beam's cone:
+it read 8.7 cm with the bodies 0.2 mm apart), the touch is behind all the same:
+CiberRato flags a robot only while it moves towards what it hits, and it was
+backing.  It drives straight on, away from it (our emulator, five robots: a robot
+backed into another for 30 s, and the other, turning in place against it, took
+81 collisions).
+
+Held behind, the turn's side is kept once chosen: chosen afresh each cycle from
+the side readings (8.7 against 9.8 cm, their noise larger than the difference)
+the robot turned back and forth in place against another robot for half a
+minute, and every flicker of its noisy forward speed towards the other was a
+collision counted (our emulator, five robots).
 """
 
 from __future__ import annotations
@@ -48,10 +60,13 @@ class AvoidCollision(Behaviour):
         super().__init__()
         self._pressed = 0  # cycles running clearing the front with the collision flag on
         self._away = 0  # cycles driven away from a touch behind or aside (0: not wedged)
+        self._unseen = False  # driving away from a touch behind that no sensor reads
+        self._turn: str | None = None  # held behind: the side it turns away from, kept
 
     def reset(self) -> None:
         super().reset()
         self._pressed = self._away = 0
+        self._unseen, self._turn = False, None
 
     def _wedged(self, ctx: Context) -> WheelTargets | None:
         """Driving away from a touch the backing does not end (see the module's docstring)."""
@@ -62,8 +77,18 @@ class AvoidCollision(Behaviour):
         collision = p.observation.collision
         if p.front_cm <= cfg.avoid_front_cm + cfg.avoid_release_cm:
             self._pressed = self._away = 0  # something really in front: the reflex as ever
+            self._unseen = False
             return None
         touches = self._touches(ctx)
+        if self._away and self._unseen:
+            if self._away >= cfg.avoid_wedged_away_cycles:
+                if collision:  # touched again standing: the reflex as ever
+                    self._pressed = self._away = 0
+                    self._unseen = False
+                    return None
+                self.detail = "wedged: standing until the touch is over"
+                return STOP
+            return self._drive_away(ctx, (-1.0, 0.0))
         if self._away:
             if self._away > cfg.avoid_wedged_away_cycles or touches is None:
                 if collision:  # touched again standing: pushed, the reflex as ever
@@ -73,8 +98,12 @@ class AvoidCollision(Behaviour):
                 return STOP
             return self._drive_away(ctx, touches)
         self._pressed = self._pressed + 1 if collision else 0
-        if self._pressed < cfg.avoid_wedged_cycles or touches is None:
+        if self._pressed < cfg.avoid_wedged_cycles:
             return None
+        if touches is None:
+            if not cfg.avoid_wedged_unseen or self._held_behind(ctx):
+                return None  # turning in place, not backing: the touch could be anywhere
+            touches, self._unseen = (-1.0, 0.0), True  # backing into it: it is behind
         return self._drive_away(ctx, touches)
 
     @staticmethod
@@ -160,9 +189,12 @@ class AvoidCollision(Behaviour):
                 return wedged
             if not self._held_behind(ctx):
                 return WheelTargets(-speed, -speed)
-            p = ctx.perception
-            left = p is not None and p.left_cm > p.right_cm  # more room on the left
-            side = "right" if left else "left"  # turn away from the side with less room
+            if self._turn is None or not ctx.config.behaviours.avoid_keep_turn:
+                p = ctx.perception
+                left = p is not None and p.left_cm > p.right_cm  # more room on the left
+                self._turn = "right" if left else "left"  # away from the side with less room
+            side = self._turn
+            left = side == "right"
             self.detail = f"clearing front: held behind, turning {'left' if left else 'right'}"
         if side == "left":  # turn right, away from the left wall
             return WheelTargets(turn, -turn)
@@ -175,3 +207,4 @@ class AvoidCollision(Behaviour):
         ctx.log("AvoidCollision: too close to a wall")
         self.state, self.detail = self.State.CLEARING, ""
         self._pressed = self._away = 0
+        self._unseen, self._turn = False, None
