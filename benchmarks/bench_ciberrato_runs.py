@@ -57,6 +57,7 @@ from bench_support import (
     is_shortest,
     lab_14x7,
     machine,
+    maze_doc,
     median,
     metric_block,
     over,
@@ -88,20 +89,6 @@ def labs(count: int) -> list[Maze]:
     if len({(m.horizontal, m.vertical) for m in mazes}) != len(mazes):
         raise SystemExit("two generated labs have the same walls; the set would count one twice")
     return mazes
-
-
-def maze_doc(maze: Maze) -> dict[str, Any]:
-    """The maze's own fields: what the worker rebuilds it from, in either checkout."""
-    return {
-        "width": maze.width,
-        "height": maze.height,
-        "horizontal": [list(r) for r in maze.horizontal],
-        "vertical": [list(r) for r in maze.vertical],
-        "start": list(maze.start),
-        "heading": maze.heading.name,
-        "targets": [list(t) for t in maze.targets],
-        "name": maze.name,
-    }
 
 
 def maze_hash(maze: Maze) -> str:

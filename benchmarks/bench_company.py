@@ -64,6 +64,7 @@ from bench_support import (
     check_imports_from,
     checkout_env,
     machine,
+    maze_doc,
 )
 
 from pathfinder.maze.files import load_maze
@@ -140,19 +141,6 @@ def cases(args: argparse.Namespace) -> list[Case]:
                 ends = ((u * 0.5, u * 1.5, 0.0), (u * (length - 0.5), u * 1.5, math.pi))
                 out.append(Case(f"corridor {length}", corridor_with_a_way_round(length), s, ends))
     return out
-
-
-def maze_doc(maze: Maze) -> dict[str, Any]:
-    return {
-        "width": maze.width,
-        "height": maze.height,
-        "horizontal": [list(row) for row in maze.horizontal],
-        "vertical": [list(row) for row in maze.vertical],
-        "start": list(maze.start),
-        "heading": maze.heading.name,
-        "targets": [list(t) for t in maze.targets],
-        "name": maze.name,
-    }
 
 
 def one_case(checkout: Checkout, case: Case, config: str | None) -> dict[str, Any]:

@@ -62,6 +62,20 @@ def lab_14x7(seed: int, loop_fractions: tuple[float, ...]) -> Maze:
     )
 
 
+def maze_doc(maze: Maze) -> dict[str, Any]:
+    """The maze's own fields: what the worker rebuilds it from, in either checkout."""
+    return {
+        "width": maze.width,
+        "height": maze.height,
+        "horizontal": [list(r) for r in maze.horizontal],
+        "vertical": [list(r) for r in maze.vertical],
+        "start": list(maze.start),
+        "heading": maze.heading.name,
+        "targets": [list(t) for t in maze.targets],
+        "name": maze.name,
+    }
+
+
 # -- checkouts -----------------------------------------------------------------
 
 

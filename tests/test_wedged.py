@@ -42,12 +42,11 @@ def touch(ctx: Context, ir: tuple[float, float, float, float], *, collision: boo
     ctx.ahead_cm = 0.0  # what Agent._bumped makes of the collision
 
 
-def test_backing_into_a_touch_behind_turns_into_driving_away() -> None:
-    # The recording: front 18 cm, back 1 cm, the flag on, backing on and on.
-    ctx = wedged_context(18.0, 22.0, 45.0, 1.0)
-    b = AvoidCollision()
+def _backs_then_drives_straight_away(
+    ctx: Context, b: AvoidCollision, ir: tuple[float, float, float, float], *, collision: bool
+) -> None:
+    """Backing as ever for a while, then straight away from the touch behind, bounded."""
     cfg = ctx.config.behaviours
-    assert b.test(ctx)
     b.initialise(ctx)
     for _ in range(cfg.avoid_wedged_cycles - 1):
         t = b.execute(ctx)
@@ -57,7 +56,15 @@ def test_backing_into_a_touch_behind_turns_into_driving_away() -> None:
         assert t.left > 0 and t.right > 0 and t.left == t.right  # away from the touch behind
         assert ctx.ahead_cm is None  # the approach limit does not hold it for the bump
         assert "wedged" in b.detail
-        touch(ctx, (18.0, 22.0, 45.0, 1.0), collision=True)
+        touch(ctx, ir, collision=collision)
+
+
+def test_backing_into_a_touch_behind_turns_into_driving_away() -> None:
+    # The recording: front 18 cm, back 1 cm, the flag on, backing on and on.
+    ctx = wedged_context(18.0, 22.0, 45.0, 1.0)
+    b = AvoidCollision()
+    assert b.test(ctx)
+    _backs_then_drives_straight_away(ctx, b, (18.0, 22.0, 45.0, 1.0), collision=True)
     touch(ctx, (17.0, 22.0, 45.0, 4.0), collision=False)
     assert b.execute(ctx) == STOP  # bounded: then it stands until the hold runs out
 
@@ -97,16 +104,7 @@ def test_backing_into_a_touch_no_sensor_reads_drives_straight_away() -> None:
     # rear beam's cone (it read 8.7 cm with the bodies 0.2 mm apart), the flag on for 30 s.
     ctx = wedged_context(17.3, 16.1, 14.1, 8.7)
     b = AvoidCollision()
-    cfg = ctx.config.behaviours
-    b.initialise(ctx)
-    for _ in range(cfg.avoid_wedged_cycles - 1):
-        t = b.execute(ctx)
-        assert t.left < 0 and t.right < 0  # backing, as ever, for a while
-    for _ in range(cfg.avoid_wedged_away_cycles):
-        t = b.execute(ctx)
-        assert t.left > 0 and t.right > 0 and t.left == t.right  # straight away from it
-        assert ctx.ahead_cm is None
-        touch(ctx, (17.3, 16.1, 14.1, 8.7), collision=False)
+    _backs_then_drives_straight_away(ctx, b, (17.3, 16.1, 14.1, 8.7), collision=False)
     assert b.execute(ctx) == STOP  # bounded: then it stands until the hold runs out
 
 
