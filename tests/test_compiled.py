@@ -7,7 +7,8 @@ without numpy.  This suite builds one such wheel, unpacks it, checks that C
 stream against numpy itself, and runs ``pathfinder bench`` and ``pathfinder run``
 on the wheel and on the source tree (which draws from numpy) side by side.
 Where no C compiler is at hand the wheel comes out pure and the comparison is
-skipped: there is nothing compiled to compare.
+skipped: there is nothing compiled to compare.  With one at hand a pure wheel fails:
+mypyc refused a module, and hatch_build.py fell back to pure Python.
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ import importlib.machinery
 import importlib.util
 import json
 import os
+import shutil
 import subprocess
 import sys
 import sysconfig
@@ -59,11 +61,26 @@ def compiled_tree(compiled_wheel: Path, tmp_path_factory: pytest.TempPathFactory
     collected and runs this module last, so the build overlaps the rest of the suite.
     """
     if compiled_wheel.name.endswith("-none-any.whl"):
+        if _can_compile():
+            # hatch_build.py falls back to a pure wheel when mypyc refuses a module (a type
+            # error mypy finds): a compiler is here, so that fallback is a defect, not a
+            # machine without one (a None-typed attribute once slipped through as a skip)
+            pytest.fail(
+                "the wheel came out pure Python with a C compiler and Python headers here: "
+                "`pip wheel -v --no-deps .` shows why mypyc refused to compile"
+            )
         pytest.skip("the wheel came out pure Python (no C compiler or Python headers here)")
     tree = tmp_path_factory.mktemp("wheel") / "tree"
     with zipfile.ZipFile(compiled_wheel) as zf:
         zf.extractall(tree)
     return tree
+
+
+def _can_compile() -> bool:
+    """A C compiler and Python's headers: what hatch_build.py needs to compile (its checks)."""
+    headers = Path(sysconfig.get_paths()["include"], "Python.h").is_file()
+    compiler = (os.environ.get("CC") or sysconfig.get_config_var("CC") or "cc").split()[0]
+    return headers and shutil.which(compiler) is not None
 
 
 def _process(tree: Path, *args: str, check: bool = True) -> subprocess.CompletedProcess[str]:

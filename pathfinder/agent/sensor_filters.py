@@ -177,7 +177,7 @@ class SensorFilter:
         self.offset_seq += 1
         reckoner = self.reckoner
         limit = None if reckoner is None else reckoner.config.frame_turn_max_deg
-        if limit is not None:
+        if reckoner is not None and limit is not None:
             # The compass is absolute: how far the frame may turn from it is the compass's
             # to say.  Kept in the transform alone, a turn the walls got wrong was beyond
             # its reach: 2.5° taken at a corner sent a CiberRato robot 9 cm off sideways
