@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import asyncio
+import math
 from dataclasses import dataclass, field
 from typing import cast
 
 from pathfinder.ciberrato.client import CiberRatoClient
+from pathfinder.ciberrato.emulator import StartPose
 from pathfinder.ciberrato.protocol import (
     Actions,
     Leds,
@@ -16,7 +18,12 @@ from pathfinder.ciberrato.protocol import (
     encode_measures,
 )
 from pathfinder.maze.model import Maze
-from pathfinder.testing.ciberrato_runs import corridor_with_a_way_round  # noqa: F401 (the tests' name)
+from pathfinder.runtime.run_config import RunConfig
+from pathfinder.testing.ciberrato_runs import (
+    RobotRun,
+    corridor_with_a_way_round,
+    run_robots_on_emulator,
+)
 from pathfinder.types import Heading
 
 Address = tuple[str, int]
@@ -79,6 +86,19 @@ def corridor(length: int = 3) -> Maze:
     return Maze.from_walls(
         length, 1, [], start=(0, 0), heading=Heading.E, targets=[(length - 1, 0)], name="corridor"
     )
+
+
+def meet_in_the_corridor(width: int, seed: int, **obstacles: float) -> list[RobotRun]:
+    """Two robots started at the two ends of ``corridor_with_a_way_round(width)``, robot 1
+    at the west end facing east and robot 2 at the east end facing west, with these
+    ``[obstacles]`` settings changed."""
+    settings = RunConfig()
+    settings = settings.model_copy(
+        update={"obstacles": settings.obstacles.model_copy(update=obstacles)}
+    )
+    poses = [StartPose(1.0, 3.0, 0.0), StartPose(2.0 * (width - 1) + 1.0, 3.0, math.pi)]
+    maze = corridor_with_a_way_round(width)
+    return asyncio.run(run_robots_on_emulator(maze, seed, poses, settings=settings))
 
 
 def open_room(width: int = 4, height: int = 4) -> Maze:

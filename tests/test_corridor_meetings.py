@@ -5,20 +5,16 @@
 
 from __future__ import annotations
 
-import asyncio
-import math
 from functools import cache
 
 from agent_helpers import GEOMETRY, at, open_all
-from ciberrato_support import corridor_with_a_way_round
+from ciberrato_support import meet_in_the_corridor
 
 from pathfinder.agent.config import ObstacleConfig
 from pathfinder.agent.gridmap import GridMap
 from pathfinder.agent.obstacles import ObstacleWatch
-from pathfinder.ciberrato.emulator import StartPose
 from pathfinder.config import RobotConfig
-from pathfinder.runtime.run_config import RunConfig
-from pathfinder.testing.ciberrato_runs import RobotRun, run_robots_on_emulator
+from pathfinder.testing.ciberrato_runs import RobotRun
 from pathfinder.types import EdgeState, Heading
 
 
@@ -50,18 +46,9 @@ class TestClosing:
         assert _closing(0.0, 0.03, (40.0, 33.0, 26.0, 19.0, 12.0)) == [False] * 5
 
 
-_corridor = corridor_with_a_way_round
-
-
 @cache
 def _run(width: int, seed: int, head_on_cm: float) -> list[RobotRun]:
-    settings = RunConfig()
-    settings = settings.model_copy(
-        update={"obstacles": settings.obstacles.model_copy(update={"head_on_cm": head_on_cm})}
-    )
-    # robot 1 at the west end facing east, robot 2 at the east end facing west
-    poses = [StartPose(1.0, 3.0, 0.0), StartPose(2.0 * (width - 1) + 1.0, 3.0, math.pi)]
-    return asyncio.run(run_robots_on_emulator(_corridor(width), seed, poses, settings=settings))
+    return meet_in_the_corridor(width, seed, head_on_cm=head_on_cm)
 
 
 def test_two_robots_met_head_on_in_a_corridor_stop_apart() -> None:

@@ -2,27 +2,14 @@
 
 from __future__ import annotations
 
-import asyncio
-import math
-
 import pytest
-from ciberrato_support import corridor_with_a_way_round
+from ciberrato_support import meet_in_the_corridor
 
-from pathfinder.ciberrato.emulator import StartPose
-from pathfinder.runtime.run_config import RunConfig
-from pathfinder.testing.ciberrato_runs import RobotRun, run_robots_on_emulator
-
-_corridor = corridor_with_a_way_round
+from pathfinder.testing.ciberrato_runs import RobotRun
 
 
 def _run(width: int, seed: int, coming_cm: float) -> list[RobotRun]:
-    settings = RunConfig()
-    settings = settings.model_copy(
-        update={"obstacles": settings.obstacles.model_copy(update={"coming_cm": coming_cm})}
-    )
-    # robot 1 at the west end facing east, robot 2 at the east end facing west
-    poses = [StartPose(1.0, 3.0, 0.0), StartPose(2.0 * (width - 1) + 1.0, 3.0, math.pi)]
-    return asyncio.run(run_robots_on_emulator(_corridor(width), seed, poses, settings=settings))
+    return meet_in_the_corridor(width, seed, coming_cm=coming_cm)
 
 
 @pytest.mark.parametrize(("width", "seed"), [(7, 1)])

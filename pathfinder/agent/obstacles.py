@@ -201,14 +201,22 @@ class ObstacleWatch:
         if len(fronts) <= cfg.coming_cycles:
             return
         old_cm, old = fronts.popleft()
-        turned = abs(math.remainder(pose.theta - old.theta, math.tau))
-        if turned > math.radians(self.sensors[i].beam_half_angle_deg) / 4:
+        drove = self._drove_towards(i, old, pose)
+        if drove is None:
             return
-        drove = (pose.x - old.x) * math.cos(old.theta) + (pose.y - old.y) * math.sin(old.theta)
         excess = old_cm - cm - (1.0 + cfg.closing_share) * max(0.0, drove) * 100.0
         if excess >= cfg.coming_cm:
             self.coming_cm = cm
             self.coming += 1
+
+    def _drove_towards(self, i: int, old: Pose, pose: Pose) -> float | None:
+        """Metres driven along ``old``'s heading since ``old``, towards what sensor ``i``
+        sees ahead; None once the robot has turned by more than a quarter of its beam's
+        half-angle (the range then reads something else, not something nearer)."""
+        turned = abs(math.remainder(pose.theta - old.theta, math.tau))
+        if turned > math.radians(self.sensors[i].beam_half_angle_deg) / 4:
+            return None
+        return (pose.x - old.x) * math.cos(old.theta) + (pose.y - old.y) * math.sin(old.theta)
 
     def _closing(self, pose: Pose, latest_cm: tuple[float, ...]) -> None:
         """Whether the front range fell faster than the robot drove: something coming.
@@ -231,10 +239,9 @@ class ObstacleWatch:
         if len(recent) <= cfg.coming_cycles:
             return
         old_cm, old = recent.popleft()
-        turned = abs(math.remainder(pose.theta - old.theta, math.tau))
-        if turned > math.radians(self.sensors[i].beam_half_angle_deg) / 4:
+        drove = self._drove_towards(i, old, pose)
+        if drove is None:
             return
-        drove = (pose.x - old.x) * math.cos(old.theta) + (pose.y - old.y) * math.sin(old.theta)
         fell = old_cm - latest_cm[i]
         if fell > (1.0 + cfg.head_on_share) * max(0.0, drove) * 100.0 + cfg.head_on_fall_cm:
             self.closing = True
