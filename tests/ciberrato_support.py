@@ -88,11 +88,13 @@ def corridor(length: int = 3) -> Maze:
     )
 
 
-def meet_in_the_corridor(width: int, seed: int, **obstacles: float) -> list[RobotRun]:
+def meet_in_the_corridor(
+    width: int, seed: int, settings: RunConfig | None = None, **obstacles: float
+) -> list[RobotRun]:
     """Two robots started at the two ends of ``corridor_with_a_way_round(width)``, robot 1
-    at the west end facing east and robot 2 at the east end facing west, with these
-    ``[obstacles]`` settings changed."""
-    settings = RunConfig()
+    at the west end facing east and robot 2 at the east end facing west, both with
+    ``settings`` (the defaults if None) and these ``[obstacles]`` settings changed."""
+    settings = settings or RunConfig()
     settings = settings.model_copy(
         update={"obstacles": settings.obstacles.model_copy(update=obstacles)}
     )

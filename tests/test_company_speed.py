@@ -1,18 +1,14 @@
 """With company near, the robot drives slower: two robots that see each other late still stop."""
 
-import asyncio
-import math
-
 from agent_helpers import CELL, GEOMETRY, at, open_all
-from test_head_on import _corridor
+from ciberrato_support import meet_in_the_corridor
 
 from pathfinder.agent.config import AgentConfig, ObstacleConfig
 from pathfinder.agent.motion import WheelTargets
 from pathfinder.agent.step import Agent
 from pathfinder.arena import Arena
-from pathfinder.ciberrato.emulator import StartPose
 from pathfinder.runtime.run_config import RunConfig
-from pathfinder.testing.ciberrato_runs import RobotRun, run_robots_on_emulator
+from pathfinder.testing.ciberrato_runs import RobotRun
 from pathfinder.types import Heading
 
 
@@ -86,8 +82,7 @@ def _heard_corridor(cruise: float) -> list[RobotRun]:
     obstacles = settings.obstacles.model_copy(update={"company_cruise": cruise})
     fleet = settings.fleet.model_copy(update={"enabled": True, "company": True})
     settings = settings.model_copy(update={"obstacles": obstacles, "fleet": fleet})
-    poses = [StartPose(1.0, 3.0, 0.0), StartPose(2.0 * 6 + 1.0, 3.0, math.pi)]
-    return asyncio.run(run_robots_on_emulator(_corridor(7), 1, poses, settings=settings))
+    return meet_in_the_corridor(7, 1, settings)
 
 
 def test_robots_that_know_of_each_other_meet_head_on_without_touching() -> None:
